@@ -1,0 +1,42 @@
+"""The project's exceptions: one base class, user mistakes named precisely."""
+
+from __future__ import annotations
+
+__all__ = ["HyperIkError", "InputError", "NoSolutionFound"]
+
+
+class HyperIkError(Exception):
+    """Base class of every error drake_hyperik raises on purpose."""
+
+
+class InputError(HyperIkError, ValueError):
+    """A user mistake: a bad value in a file, a field or an argument.
+
+    The message names the file (when known), the field and the bad value, so
+    the command line can print it alone, without a traceback.
+    """
+
+    def __init__(self, field: str, value, problem: str, *, file: str | None = None):
+        self.field = field
+        self.value = value
+        self.problem = problem
+        self.file = file
+        super().__init__(self._message())
+
+    def _message(self) -> str:
+        where = f"{self.file}: " if self.file else ""
+        return f"{where}field '{self.field}': {self.value!r} {self.problem}"
+
+    def in_file(self, file: str, prefix: str = "") -> "InputError":
+        """The same error, located in ``file`` with ``prefix`` before the field."""
+        field = f"{prefix}.{self.field}" if prefix else self.field
+        return InputError(field, self.value, self.problem, file=file)
+
+
+class NoSolutionFound(HyperIkError):
+    """A solve that returned nothing verified; carries the program and result."""
+
+    def __init__(self, message: str, *, program=None, result=None):
+        super().__init__(message)
+        self.program = program
+        self.result = result
