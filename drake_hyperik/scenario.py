@@ -9,7 +9,6 @@ value (``scenarios/x.yaml: field 'arm.link_lengths_mm[2]': -3.0 must be > 0``).
 Every field carries its unit in its name; the ``to_*`` helpers convert to SI.
 """
 
-from __future__ import annotations
 
 import dataclasses
 import math
