@@ -129,6 +129,18 @@ class PathConfig:
     start_direction: list[float] = dataclasses.field(default_factory=lambda: [1.0, 0.0, 0.0])
     # Home configuration (deg) where the path starts; empty: solve the first waypoint freely.
     home_deg: list[float] = dataclasses.field(default_factory=list)
+    # Redundancy resolution solver (Eqs. 7-8): snopt (SQP, the paper's method) or ipopt.
+    solver: str = "snopt"
+    # Solve the baseline "no redundancy resolution" (Eq. 5 from a fresh start per waypoint).
+    baseline: bool = True
+    # Whole-path optimisation over all waypoints, warm-started from the sequential answer.
+    whole_path: bool = True
+    # With obstacles, also run the paper's penalty formulation (Eq. 9, 1000 per colliding point).
+    penalty: bool = True
+    # Smallest clearance (mm) the constraint formulation demands at each waypoint.
+    min_clearance_mm: float = 0.5
+    # Joint-space resolution (deg) of the collision/deviation samples between waypoints.
+    sample_resolution_deg: float = 1.0
 
 
 @dataclasses.dataclass
@@ -292,6 +304,10 @@ def _validate(sc: Scenario):
         if k < 1:
             raise InputError(f"multistart.starts_sweep[{i}]", k, "must be >= 1")
     # Obstacles and paths are checked by their own modules when they are built.
+    from drake_hyperik.paths import check_path_config
+
+    for i, p in enumerate(sc.paths):
+        check_path_config(p, prefix=f"paths[{i}]", num_joints=n)
 
 
 def load_scenario_text(text: str, *, file: str = "<text>") -> Scenario:
