@@ -221,7 +221,7 @@ def joint_centres(arm: ArmSpec, q: np.ndarray) -> np.ndarray:
     top of link 1, each universal joint's centre, and the tip.
     """
     frames = dh_frames(arm, q)
-    idx = [0, 1] + [2 + 2 * k for k in range(arm.modules)]
+    idx = [0, 1] + [3 + 2 * k for k in range(arm.modules)]
     return frames[..., idx, :3, 3]
 
 
