@@ -222,7 +222,7 @@ def joint_centres(arm: ArmSpec, q: np.ndarray) -> np.ndarray:
     """
     frames = dh_frames(arm, q)
     idx = [0, 1] + [3 + 2 * k for k in range(arm.modules)]
-    return frames[..., idx, :3, 3]
+    return frames[..., idx, :, :][..., :3, 3]
 
 
 def ee_jacobian(arm: ArmSpec, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

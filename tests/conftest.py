@@ -1,0 +1,11 @@
+"""Shared fixtures: the paper's arm model, built once per session."""
+
+import pytest
+
+from drake_hyperik.arm import PAPER_ARM
+from drake_hyperik.model import build_model
+
+
+@pytest.fixture(scope="session")
+def paper_model():
+    return build_model(PAPER_ARM)

@@ -1,0 +1,48 @@
+"""The generated URDF parses in Drake with universal joints, and the checked-in files are current."""
+
+from pathlib import Path
+
+import pytest
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.multibody.tree import JointIndex
+
+from drake_hyperik.arm import ArmSpec
+from drake_hyperik.urdf import arm_urdf, urdf_filename
+
+URDF_DIR = Path(__file__).resolve().parent.parent / "urdf"
+
+
+@pytest.mark.parametrize("modules", [4, 8, 16, 32])
+def test_checked_in_urdf_is_regenerated_identically(modules):
+    """urdf/hyper{9,17,33,65}.urdf equal what the generator writes today."""
+    arm = ArmSpec.uniform(modules)
+    path = URDF_DIR / urdf_filename(arm)
+    assert path.read_text() == arm_urdf(arm)
+
+
+@pytest.mark.parametrize("modules", [1, 4, 32])
+def test_urdf_parses_with_universal_joints(modules):
+    """Drake parses the URDF into one revolute joint, N UniversalJoints and an ee frame, base welded."""
+    arm = ArmSpec.uniform(modules)
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlantSceneGraph(builder, 0.0)
+    Parser(plant).AddModelsFromString(arm_urdf(arm), "urdf")
+    plant.Finalize()
+    types = [plant.get_joint(JointIndex(i)).type_name() for i in range(plant.num_joints())]
+    assert types.count("universal") == modules
+    assert types.count("revolute") == 1
+    assert types.count("weld") == 1
+    assert plant.num_positions() == 2 * modules + 1
+    assert plant.HasFrameNamed("ee")
+    assert plant.num_collision_geometries() == modules + 1
+
+
+def test_plain_urdf_universal_joint_is_refused():
+    """Drake's parser refuses <joint type="universal"> (only the drake:joint extension works)."""
+    text = arm_urdf(ArmSpec.uniform(1)).replace("<drake:joint", "<joint").replace("</drake:joint>", "</joint>")
+    plant = MultibodyPlant(0.0)
+    with pytest.raises(Exception):
+        Parser(plant).AddModelsFromString(text, "urdf")
+        plant.Finalize()
