@@ -29,6 +29,7 @@ __all__ = [
     "SolverConfig",
     "MultiStartConfig",
     "ObstacleConfig",
+    "CollisionConfig",
     "PathConfig",
     "Scenario",
     "load_scenario",
@@ -95,21 +96,48 @@ class MultiStartConfig:
 class ObstacleConfig:
     # Unique name.
     name: str = ""
-    # sphere, cylinder, cone, box, duct, frame, chamber.
+    # sphere, cylinder, cone, box (primitives); duct, frame, chamber (composites of
+    # primitives).  Shapes and frames: see drake_hyperik/obstacles.py.
     type: str = ""
-    # Position of the obstacle's reference point (mm) and orientation (roll, pitch, yaw; deg).
+    # Pose of the obstacle's frame: position (mm) and roll, pitch, yaw (deg).
+    # sphere/cylinder/box: the centre; cone: the centre of its base (apex along +z);
+    # duct/frame: the centre; chamber: the centre of its floor.
     position_mm: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 0.0])
     rpy_deg: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 0.0])
-    # Sphere, cylinder and cone radius (mm); cone: base radius.
+    # Sphere and cylinder radius, cone base radius, chamber sphere radius (mm).
     radius_mm: float = 0.0
-    # Cylinder and cone height, duct and frame depth (mm).
+    # Cylinder and cone height along the local z axis (mm).
     height_mm: float = 0.0
-    # Box size, duct/frame/chamber outer size (x, y, z; mm).
+    # box: edge lengths (x, y, z); duct: outer (length along x, width, height);
+    # frame: outer (thickness along x, width, height); chamber: inner (x, y, z) (mm).
     size_mm: list[float] = dataclasses.field(default_factory=list)
-    # Duct/frame opening, chamber inner size (mm).
+    # frame: the centred window (width, height) (mm).
     opening_mm: list[float] = dataclasses.field(default_factory=list)
-    # Wall thickness of composites (mm).
+    # duct and chamber wall thickness (mm).
     wall_mm: float = 0.0
+    # chamber: centre of its sphere relative to the chamber's frame (mm).
+    sphere_offset_mm: list[float] = dataclasses.field(default_factory=list)
+    # chamber: radius of the column from the floor up to the sphere (mm).
+    column_radius_mm: float = 0.0
+
+
+@dataclasses.dataclass
+class CollisionConfig:
+    # How the paper's penalty method (Eq. 6, Table 2) models a link: points (its axis,
+    # discretised) or cylinder (circles of surface points around those axis points).
+    link_model: str = "points"
+    # Axis points per mm of link (the paper: 20 points on a 20 mm link).
+    points_per_mm: float = 1.0
+    # Surface points per circle of the cylinder link model.
+    circle_points: int = 8
+    # Penalty C_i per colliding point of Eq. (6).
+    penalty: float = 100.0
+    # Constraint formulation: least signed distance between links and obstacles (mm).
+    clearance_mm: float = 0.5
+    # Constraint formulation's obstacles: boxes (the paper's bounding boxes) or exact shapes.
+    geometry: str = "boxes"
+    # Also keep non-adjacent links apart (off in the paper).
+    self_collision: bool = False
 
 
 @dataclasses.dataclass
@@ -157,6 +185,8 @@ class Scenario:
     multistart: MultiStartConfig = dataclasses.field(default_factory=MultiStartConfig)
     # Obstacles of a cluttered workspace.
     obstacles: list[ObstacleConfig] = dataclasses.field(default_factory=list)
+    # Collision models and the obstacle formulations' settings.
+    collision: CollisionConfig = dataclasses.field(default_factory=CollisionConfig)
     # Paths for redundancy resolution.
     paths: list[PathConfig] = dataclasses.field(default_factory=list)
     # Seed of every random choice.
@@ -308,6 +338,11 @@ def _validate(sc: Scenario):
 
     for i, p in enumerate(sc.paths):
         check_path_config(p, prefix=f"paths[{i}]", num_joints=n)
+    from drake_hyperik.obstacles import validate_obstacles
+    from drake_hyperik.collision import validate_collision_config
+
+    validate_obstacles(sc.obstacles)
+    validate_collision_config(sc.collision, prefix="collision")
 
 
 def load_scenario_text(text: str, *, file: str = "<text>") -> Scenario:
