@@ -1,0 +1,63 @@
+"""Multi-start and global search find many distinct verified solutions, deterministically."""
+
+import math
+
+import numpy as np
+
+from drake_hyperik.arm import PAPER_ARM, ee_position
+from drake_hyperik.multistart import MultiStartOptions, global_search, joint_distance, multistart
+
+P = np.array([0.018, 0.018, 0.02])
+
+
+def test_ten_starts_give_ten_distinct_verified_solutions(paper_model):
+    """As in Table 6, ten starts give ten distinct solutions of (18, 18, 20) mm, each verified."""
+    r = multistart(paper_model, P, options=MultiStartOptions(starts=10, local_solver="snopt"), seed=6)
+    assert len(r.starts) == 10 and len(r.solutions) == 10
+    qs = np.array([s.q for s in r.solutions])
+    for i in range(10):
+        assert np.linalg.norm(ee_position(PAPER_ARM, qs[i]) - P) <= 1e-9
+        others = np.delete(qs, i, axis=0)
+        assert np.all(joint_distance(PAPER_ARM, others, qs[i]) > math.radians(5))
+
+
+def test_basins_map_every_start_to_its_solution(paper_model):
+    """Every verified start records the solution it reached, and that solution is where it ended."""
+    r = multistart(paper_model, P, options=MultiStartOptions(starts=8, local_solver="nelder-mead"), seed=2)
+    for rec in r.starts:
+        if rec.solution >= 0:
+            assert joint_distance(PAPER_ARM, rec.q_end, r.solutions[rec.solution].q) <= math.radians(5)
+
+
+def test_duplicates_are_merged(paper_model):
+    """A huge distinctness threshold merges every solution into one."""
+    o = MultiStartOptions(starts=5, local_solver="snopt", distinct_rad=100.0)
+    r = multistart(paper_model, P, options=o, seed=0)
+    assert len(r.solutions) == 1
+    assert all(rec.solution == 0 for rec in r.starts)
+
+
+def test_critical_distance_filters_starts(paper_model):
+    """No two starts of one run lie within the critical distance of each other."""
+    o = MultiStartOptions(starts=10, local_solver="snopt", critical_distance_rad=4.0)
+    r = multistart(paper_model, P, options=o, seed=1)
+    s = np.array([rec.q_start for rec in r.starts])
+    for i in range(len(s)):
+        assert np.all(joint_distance(PAPER_ARM, np.delete(s, i, axis=0), s[i]) >= 4.0)
+
+
+def test_multistart_is_deterministic(paper_model):
+    """One seed, one answer."""
+    o = MultiStartOptions(starts=6, local_solver="snopt")
+    a = multistart(paper_model, P, options=o, seed=9)
+    b = multistart(paper_model, P, options=o, seed=9)
+    assert np.array_equal(np.array([s.q for s in a.solutions]), np.array([s.q for s in b.solutions]))
+
+
+def test_global_search_reports_a_verified_global_minimum(paper_model):
+    """Global search returns a best solution at the paper's precision, no worse than any it found."""
+    r = global_search(paper_model, np.array([0.038, 0.035, 0.025]),
+                      options=MultiStartOptions(starts=6, local_solver="nelder-mead"), seed=7)
+    assert r.best is not None and r.best.success
+    assert r.best.error_m <= 1e-12
+    assert r.best.error_m <= min(s.error_m for s in r.solutions) + 1e-15
