@@ -170,6 +170,47 @@ def dh_table(arm: ArmSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return a, alpha, d
 
 
+def _dh_chain(arm: ArmSpec, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Origins and axes of every D-H frame, by column operations (no 4x4 products).
+
+    With R_i = R_{i-1} Rz(theta_i) Rx(alpha_i) and
+    p_i = p_{i-1} + R_{i-1} (a_i cos theta_i, a_i sin theta_i, d_i) -- Eq. (1)
+    chained as Eq. (2) -- each step is a few vectorised column updates.
+
+    Returns:
+        ``(p, R)`` with shapes ``(..., n + 1, 3)`` and ``(..., n + 1, 3, 3)``.
+    """
+    q = np.asarray(q, dtype=float)
+    a, alpha, d = dh_table(arm)
+    n = arm.num_joints
+    if q.shape[-1] != n:
+        raise ValueError(f"expected {n} joint angles, got shape {q.shape}")
+    batch = q.shape[:-1]
+    ct, st = np.cos(q), np.sin(q)
+    ca, sa = np.cos(alpha), np.sin(alpha)
+    p_all = np.empty(batch + (n + 1, 3))
+    R_all = np.empty(batch + (n + 1, 3, 3))
+    x = np.broadcast_to(np.array([1.0, 0.0, 0.0]), batch + (3,))
+    y = np.broadcast_to(np.array([0.0, 1.0, 0.0]), batch + (3,))
+    z = np.broadcast_to(np.array([0.0, 0.0, 1.0]), batch + (3,))
+    p = np.zeros(batch + (3,))
+    p_all[..., 0, :] = p
+    R_all[..., 0, :, :] = np.eye(3)
+    for i in range(n):
+        c, s_ = ct[..., i, None], st[..., i, None]
+        # Rz(theta): rotate x and y about z.
+        xr = c * x + s_ * y
+        yr = c * y - s_ * x
+        p = p + a[i] * xr + d[i] * z
+        # Rx(alpha): rotate y and z about the new x.
+        x, y, z = xr, ca[i] * yr + sa[i] * z, ca[i] * z - sa[i] * yr
+        p_all[..., i + 1, :] = p
+        R_all[..., i + 1, :, 0] = x
+        R_all[..., i + 1, :, 1] = y
+        R_all[..., i + 1, :, 2] = z
+    return p_all, R_all
+
+
 def dh_frames(arm: ArmSpec, q: np.ndarray) -> np.ndarray:
     """All D-H frames X_0i (Eq. 1, Eq. 2) for a batch of configurations.
 
@@ -181,37 +222,17 @@ def dh_frames(arm: ArmSpec, q: np.ndarray) -> np.ndarray:
         Homogeneous transforms, shape ``(..., n + 1, 4, 4)``; entry 0 is the base
         frame (identity) and entry ``n`` the end-effector frame.
     """
-    q = np.asarray(q, dtype=float)
-    a, alpha, d = dh_table(arm)
-    n = arm.num_joints
-    if q.shape[-1] != n:
-        raise ValueError(f"expected {n} joint angles, got shape {q.shape}")
-    batch = q.shape[:-1]
-    ct, st = np.cos(q), np.sin(q)
-    ca, sa = np.cos(alpha), np.sin(alpha)
-    T = np.zeros(batch + (n, 4, 4))
-    T[..., 0, 0] = ct
-    T[..., 0, 1] = -st * ca
-    T[..., 0, 2] = st * sa
-    T[..., 0, 3] = a * ct
-    T[..., 1, 0] = st
-    T[..., 1, 1] = ct * ca
-    T[..., 1, 2] = -ct * sa
-    T[..., 1, 3] = a * st
-    T[..., 2, 1] = sa
-    T[..., 2, 2] = ca
-    T[..., 2, 3] = d
-    T[..., 3, 3] = 1.0
-    out = np.empty(batch + (n + 1, 4, 4))
-    out[..., 0, :, :] = np.eye(4)
-    for i in range(n):
-        out[..., i + 1, :, :] = out[..., i, :, :] @ T[..., i, :, :]
+    p, R = _dh_chain(arm, q)
+    out = np.zeros(p.shape[:-1] + (4, 4))
+    out[..., :3, :3] = R
+    out[..., :3, 3] = p
+    out[..., 3, 3] = 1.0
     return out
 
 
 def ee_position(arm: ArmSpec, q: np.ndarray) -> np.ndarray:
     """End-effector position p_WE (m), shape ``(..., 3)``, from the D-H model."""
-    return dh_frames(arm, q)[..., -1, :3, 3]
+    return _dh_chain(arm, q)[0][..., -1, :]
 
 
 def joint_centres(arm: ArmSpec, q: np.ndarray) -> np.ndarray:
@@ -220,9 +241,8 @@ def joint_centres(arm: ArmSpec, q: np.ndarray) -> np.ndarray:
     Link ``k`` is the segment from entry ``k`` to entry ``k + 1``: the base, the
     top of link 1, each universal joint's centre, and the tip.
     """
-    frames = dh_frames(arm, q)
     idx = [0, 1] + [3 + 2 * k for k in range(arm.modules)]
-    return frames[..., idx, :, :][..., :3, 3]
+    return _dh_chain(arm, q)[0][..., idx, :]
 
 
 def ee_jacobian(arm: ArmSpec, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -234,10 +254,10 @@ def ee_jacobian(arm: ArmSpec, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     Returns:
         ``(p, J)`` with shapes ``(..., 3)`` and ``(..., 3, n)``.
     """
-    frames = dh_frames(arm, q)
-    p_e = frames[..., -1, :3, 3]
-    z = frames[..., :-1, :3, 2]
-    o = frames[..., :-1, :3, 3]
+    p, R = _dh_chain(arm, q)
+    p_e = p[..., -1, :]
+    z = R[..., :-1, :, 2]
+    o = p[..., :-1, :]
     J = np.cross(z, p_e[..., None, :] - o)
     return p_e, np.swapaxes(J, -1, -2)
 

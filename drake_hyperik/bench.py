@@ -6,7 +6,9 @@ verified (error <= 1e-6 mm recomputed by Drake forward kinematics).  The
 peer, when installed (``pip install -e '.[bench]'``), is Robotics Toolbox's
 C++ ``ik_LM`` on the same D-H model, targets and starts, in the same run, so
 the ratios mean something on a shared, noisy machine.  Then the paper's
-multi-start case: 10 distinct solutions of (18, 18, 20) mm.
+multi-start case: 10 distinct solutions of (18, 18, 20) mm.  The batched
+solver (``solve_ik_batch``) is timed as its wall time divided by the number of
+targets: a throughput figure, beside the per-call latency of the others.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import time
 import numpy as np
 
 from drake_hyperik.arm import PAPER_ARM, dh_table, ee_position
+from drake_hyperik.batch import solve_ik_batch
 from drake_hyperik.ik import IkOptions, build_ik, random_configurations, solve_ik
 from drake_hyperik.model import build_model
 from drake_hyperik.multistart import MultiStartOptions, multistart
@@ -79,6 +82,15 @@ def bench_ik(*, targets: int = 1000, seed: int = 0, peer: bool = True) -> int:
             errs.append(r.error_m)
         medians[solver] = float(np.median(times))
         print(_row(f"drake {solver}" + ("" if n == targets else f" ({n})"), ok, n, times, errs))
+    # Throughput: every target in one vectorised batch, verified by Drake FK.
+    t0 = time.perf_counter()
+    batch = solve_ik_batch(model, P, seed=seed, q_starts=starts)
+    wall = time.perf_counter() - t0
+    share = [wall / targets] * targets
+    medians["batch"] = wall / targets
+    fell_back = sum(r.solver != "batch-lm" for r in batch)
+    print(_row("drake_hyperik batch LM", sum(r.success for r in batch), targets, share,
+               [r.error_m for r in batch]) + f"  (wall / targets; {fell_back} fell back to snopt)")
     if peer:
         out = peer_ik_lm(P, starts)
         if out is None:
@@ -90,6 +102,7 @@ def bench_ik(*, targets: int = 1000, seed: int = 0, peer: bool = True) -> int:
             medians["peer"] = float(np.median(times))
             print(_row("rtb ik_LM C++ (peer)", ok, targets, times, errs) + "  (one attempt, no restarts)")
             print(f"\nmedian time ratio drake snopt / rtb ik_LM: {medians['snopt'] / medians['peer']:.1f}")
+            print(f"time per target ratio batch LM / rtb ik_LM: {medians['batch'] / medians['peer']:.2f}")
     print(f"median time ratio nelder-mead / snopt: {medians['nelder-mead'] / medians['snopt']:.1f}")
     print(f"paper (MATLAB, Nelder-Mead): ~10 s per IK -> speed-up of drake snopt: "
           f"{10.0 / medians['snopt']:,.0f}x, of drake nelder-mead: {10.0 / medians['nelder-mead']:,.0f}x")
