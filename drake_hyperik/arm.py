@@ -15,6 +15,7 @@ radians) throughout.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import numpy as np
@@ -116,17 +117,25 @@ class ArmSpec:
         """Position of the first universal joint, fixed whatever theta_1."""
         return np.array([0.0, 0.0, self.link_lengths_m[0]])
 
-    @property
+    @functools.cached_property
     def q_lower(self) -> np.ndarray:
+        """Lower joint limits (rad), -inf where none; read-only."""
         if self.q_lower_rad is None:
-            return np.full(self.num_joints, -np.inf)
-        return np.asarray(self.q_lower_rad, dtype=float)
+            out = np.full(self.num_joints, -np.inf)
+        else:
+            out = np.asarray(self.q_lower_rad, dtype=float)
+        out.setflags(write=False)
+        return out
 
-    @property
+    @functools.cached_property
     def q_upper(self) -> np.ndarray:
+        """Upper joint limits (rad), +inf where none; read-only."""
         if self.q_upper_rad is None:
-            return np.full(self.num_joints, np.inf)
-        return np.asarray(self.q_upper_rad, dtype=float)
+            out = np.full(self.num_joints, np.inf)
+        else:
+            out = np.asarray(self.q_upper_rad, dtype=float)
+        out.setflags(write=False)
+        return out
 
     @property
     def has_limits(self) -> bool:

@@ -208,7 +208,10 @@ def polish(model: ArmModel, q: np.ndarray, p_W_target: np.ndarray, *, steps: int
         J = plant.CalcJacobianTranslationalVelocity(
             ctx, JacobianWrtVariable.kQDot, ee, np.zeros(3), world, world
         )
-        step = -np.linalg.lstsq(J, err, rcond=1e-10)[0]
+        # Minimum-norm step J^T (J J^T)^-1 e, lightly damped against singularity.
+        A = J @ J.T
+        A[np.diag_indices(3)] += 1e-18
+        step = -J.T @ np.linalg.solve(A, err)
         q_new = q + step
         if np.any(q_new < lo) or np.any(q_new > hi):
             break
