@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 from pydrake.autodiffutils import AutoDiffXd, ExtractValue
-from pydrake.solvers import MathematicalProgram, NloptSolver, SolverOptions
+from pydrake.solvers import IpoptSolver, MathematicalProgram, NloptSolver, SnoptSolver, SolverOptions
 
 from drake_hyperik.arm import ArmSpec
 from drake_hyperik.collision import LinkPointModel, link_point_model, penalty_objective_mm2
@@ -91,6 +91,8 @@ class ClutterOptions:
             best one starts the local solve (1: plain random starts).
         nm_max_evals: Nelder-Mead evaluations per local solve.
         nm_xtol_rel: Nelder-Mead relative step tolerance.
+        max_solver_iterations: Major-iteration cap of one SNOPT/IPOPT solve: a
+            start that leads nowhere is abandoned early for a new one.
     """
 
     method: str = "constraint"
@@ -107,6 +109,7 @@ class ClutterOptions:
     screen_samples: int = 64
     nm_max_evals: int = 20000
     nm_xtol_rel: float = 1e-10
+    max_solver_iterations: int = 300
 
     def __post_init__(self):
         if self.method not in METHODS:
@@ -120,7 +123,7 @@ class ClutterOptions:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise InputError(name, v, "must be finite and > 0")
-        for name in ("max_attempts", "screen_samples", "nm_max_evals"):
+        for name in ("max_attempts", "screen_samples", "nm_max_evals", "max_solver_iterations"):
             if getattr(self, name) < 1:
                 raise InputError(name, getattr(self, name), "must be >= 1")
 
@@ -216,6 +219,11 @@ class ClutterProblem:
                 tolerance_m=options.tolerance_m,
             )
             self.program = build_ik(self.model, self.ik_options)
+            if options.solver == "snopt":
+                self.program.solver_options.SetOption(SnoptSolver.id(), "Major iterations limit",
+                                                      int(options.max_solver_iterations))
+            else:
+                self.program.solver_options.SetOption(IpoptSolver.id(), "max_iter", int(options.max_solver_iterations))
             if geometry or options.self_collision:
                 self.distance_binding = self.program.ik.AddMinimumDistanceLowerBoundConstraint(
                     options.clearance_m, options.influence_m

@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from drake_hyperik.arm import ArmSpec, ee_position, joint_centres
+from drake_hyperik.arm import ArmSpec, joint_centres
 from drake_hyperik.errors import InputError
 
 __all__ = [
@@ -26,6 +26,7 @@ __all__ = [
     "LinkPointModel",
     "link_point_model",
     "link_points",
+    "link_points_from_centres",
     "points_in_boxes",
     "colliding_points",
     "penalty_objective_mm2",
@@ -90,7 +91,11 @@ def link_points(arm: ArmSpec, q: np.ndarray, model: LinkPointModel = LinkPointMo
         ``(points, link_index)``: points of shape ``(..., P, 3)`` (m) and, for
         each of the P points, the 0-based index of its link.
     """
-    centres = joint_centres(arm, q)  # (..., L + 1, 3)
+    return link_points_from_centres(arm, joint_centres(arm, q), model)
+
+
+def link_points_from_centres(arm: ArmSpec, centres: np.ndarray, model: LinkPointModel = LinkPointModel()):
+    """``link_points`` from already computed ``joint_centres`` (..., num_links + 1, 3)."""
     a, b = centres[..., :-1, :], centres[..., 1:, :]
     pts, owner = [], []
     first = 1 if model.skip_base_link else 0
@@ -129,8 +134,13 @@ def points_in_boxes(points: np.ndarray, lower_m: np.ndarray, upper_m: np.ndarray
     Returns:
         Booleans of shape ``(..., P, B)``: point p lies in box b (bounds included).
     """
-    p = np.asarray(points, dtype=float)[..., :, None, :]
-    return np.all((p >= lower_m) & (p <= upper_m), axis=-1)
+    p = np.asarray(points, dtype=float)
+    lower_m, upper_m = np.asarray(lower_m, dtype=float), np.asarray(upper_m, dtype=float)
+    out = np.empty(p.shape[:-1] + (len(lower_m),), dtype=bool)
+    x, y, z = p[..., 0], p[..., 1], p[..., 2]
+    for b, (lo, hi) in enumerate(zip(lower_m, upper_m)):
+        out[..., b] = (x >= lo[0]) & (x <= hi[0]) & (y >= lo[1]) & (y <= hi[1]) & (z >= lo[2]) & (z <= hi[2])
+    return out
 
 
 def colliding_points(
@@ -169,8 +179,13 @@ def penalty_objective_mm2(
     Returns:
         f of shape ``q.shape[:-1]``.
     """
-    e = (ee_position(arm, q) - np.asarray(p_W_target, dtype=float)) * 1000.0
-    return np.sum(e * e, axis=-1) + penalty * colliding_points(arm, q, lower_m, upper_m, model)
+    centres = joint_centres(arm, q)  # the last one is the tip E
+    e = (centres[..., -1, :] - np.asarray(p_W_target, dtype=float)) * 1000.0
+    f = np.sum(e * e, axis=-1)
+    if len(lower_m):
+        pts, _ = link_points_from_centres(arm, centres, model)
+        f = f + penalty * points_in_boxes(pts, lower_m, upper_m).sum(axis=(-1, -2))
+    return f
 
 
 def validate_collision_config(cfg, *, prefix: str = "collision") -> None:
