@@ -31,9 +31,10 @@ def test_exact_distances_to_each_shape(four_shapes):
     for link, ob, d in four_shapes.distances(ZERO):
         best[ob] = min(best.get(ob, np.inf), d)
     assert best["ball"] == pytest.approx(3e-3, abs=1e-9)
-    assert best["cone"] == pytest.approx(4e-3, abs=1e-6)  # mesh vs cylinder: GJK, ~1e-6 m
-    assert best["post"] == pytest.approx(5e-3, abs=1e-9)
-    assert best["cube"] == pytest.approx(6e-3, abs=1e-9)
+    # A cylinder link against a cylinder, box or mesh is solved iteratively (GJK): ~1e-6 m.
+    assert best["cone"] == pytest.approx(4e-3, abs=3e-6)
+    assert best["post"] == pytest.approx(5e-3, abs=3e-6)
+    assert best["cube"] == pytest.approx(6e-3, abs=3e-6)
 
 
 def test_only_link_obstacle_pairs_are_reported(four_shapes):
