@@ -18,7 +18,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_hyperik.arm import ArmSpec, joint_centres
 
-__all__ = ["get_meshcat", "draw_arm", "draw_obstacles", "draw_point", "solutions_html", "PALETTE"]
+__all__ = ["get_meshcat", "draw_arm", "draw_obstacles", "draw_point", "frame_camera", "solutions_html", "PALETTE"]
 
 PALETTE = [
     (0.90, 0.40, 0.10), (0.15, 0.45, 0.80), (0.20, 0.65, 0.30), (0.75, 0.20, 0.60),
@@ -62,6 +62,17 @@ def draw_point(meshcat: Meshcat, path: str, p: np.ndarray, radius=0.0012, rgba=(
     meshcat.SetTransform(path, RigidTransform(np.asarray(p, dtype=float)))
 
 
+def frame_camera(meshcat: Meshcat, points_m: np.ndarray):
+    """Point the camera at the bounding box of ``points_m`` (the arm is a few cm, Meshcat's default view metres)."""
+    pts = np.asarray(points_m, dtype=float).reshape(-1, 3)
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    centre = (lo + hi) / 2
+    size = max(float(np.linalg.norm(hi - lo)), 0.02)
+    meshcat.SetProperty("/Grid", "visible", False)
+    meshcat.SetProperty("/Axes", "visible", False)
+    meshcat.SetCameraPose(centre + size * np.array([0.55, -0.7, 0.45]), centre)
+
+
 def draw_obstacles(meshcat: Meshcat, obstacles: Sequence, path: str = "/obstacles"):
     """Draw ``ObstacleGeometry`` items (their shapes, poses and colours)."""
     for ob in obstacles:
@@ -91,12 +102,16 @@ def solutions_html(
     meshcat.SetProperty("/Background", "top_color", [0.95, 0.95, 0.97])
     meshcat.SetProperty("/Background", "bottom_color", [0.75, 0.78, 0.82])
     meshcat.SetObject("/base", Cylinder(arm.link_radius_m * 3, arm.link_radius_m), Rgba(0.3, 0.3, 0.3, 1))
+    framed = [np.zeros(3)]
     for i, (label, q) in enumerate(solutions):
         safe = "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in label)
         draw_arm(meshcat, f"/solutions/{safe}", arm, np.asarray(q), PALETTE[i % len(PALETTE)])
+        framed.append(joint_centres(arm, np.asarray(q)))
     for i, p in enumerate(targets):
         draw_point(meshcat, f"/targets/target{i}", p)
     draw_obstacles(meshcat, obstacles)
+    framed += [np.asarray(p).reshape(1, 3) for p in targets]
+    frame_camera(meshcat, np.vstack(framed))
     out_file = Path(out_file)
     out_file.parent.mkdir(parents=True, exist_ok=True)
     out_file.write_text(meshcat.StaticHtml())
