@@ -1,0 +1,181 @@
+"""IK among obstacles: both formulations verified, the constraint one solving whatever the penalty one does."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from drake_hyperik.arm import PAPER_ARM
+from drake_hyperik.clutter import (
+    ClutterOptions,
+    build_clutter,
+    clutter_options,
+    paper_scene_files,
+    solve_scene,
+)
+from drake_hyperik.collision import penalty_objective_mm2
+from drake_hyperik.compare import compare_main
+from drake_hyperik.errors import InputError
+from drake_hyperik.ik import IkOptions, build_ik, solve_ik
+from drake_hyperik.model import build_model
+from drake_hyperik.obstacles import build_scene
+from drake_hyperik.scenario import ObstacleConfig, load_scenario
+from drake_hyperik.verify import CollisionVerifier
+
+SCENES = {p.stem: p for p in paper_scene_files()}
+
+
+@pytest.fixture(scope="module")
+def paper_results():
+    """Per paper scene and method: the results of one seed, the penalty method on a short budget."""
+    out = {}
+    for name, path in SCENES.items():
+        sc = load_scenario(path)
+        sc.solver.time_budget_s = 1.0
+        out[name] = {m: solve_scene(sc, method=m) for m in ("constraint", "penalty")}
+    return out
+
+
+def test_paper_scene_files_exist_and_have_obstacles():
+    """Each of the seven paper scenes (Figs. 12-17) is a scenario with obstacles and targets."""
+    assert len(SCENES) == 7
+    for path in SCENES.values():
+        sc = load_scenario(path)
+        assert sc.obstacles and sc.targets_mm
+
+
+def test_constraint_solutions_are_verified_collision_free(paper_results):
+    """Every constraint-formulation answer reaches its target and is collision free by exact distances."""
+    for name, by_method in paper_results.items():
+        sc = load_scenario(SCENES[name])
+        verifier = CollisionVerifier(sc.arm_spec(), build_scene(sc.obstacles))
+        for r in by_method["constraint"]:
+            assert r.success, (name, r.reason)
+            assert r.error_m <= 1e-9
+            report = verifier.check(r.q)  # recomputed here, not trusted from the result
+            assert report.collision_free and report.min_distance_m >= 0.5e-3 - 1e-6, (name, report)
+            assert r.checks["collision_free"] and r.checks["clearance_constraint_holds"]
+
+
+def test_constraint_solves_every_scene_the_penalty_method_solves(paper_results):
+    """The scenes the penalty method solves (all targets verified) are a subset of the constraint's."""
+    solved = {m: {n for n, res in paper_results.items() if all(r.success for r in res[m])}
+              for m in ("constraint", "penalty")}
+    assert solved["penalty"] <= solved["constraint"]
+    assert solved["constraint"] == set(SCENES)
+
+
+def test_penalty_successes_are_verified_too(paper_results):
+    """A penalty-method success is collision free by exact distances and has no link point in a box."""
+    for name, by_method in paper_results.items():
+        for r in by_method["penalty"]:
+            if r.success:
+                assert r.checks["collision_free"] and r.checks["min_distance_mm"] >= 0
+                assert r.checks["box_points_in_collision"] == 0
+            else:
+                assert r.status == "not_solved" and r.reason
+
+
+@pytest.mark.parametrize("name", sorted(SCENES))
+def test_each_paper_scene_is_a_real_test(name):
+    """Some obstacle-free IK solutions of each scene's targets collide with its obstacles."""
+    sc = load_scenario(SCENES[name])
+    arm = sc.arm_spec()
+    model = build_model(arm)
+    program = build_ik(model, IkOptions())
+    verifier = CollisionVerifier(arm, build_scene(sc.obstacles))
+    colliding = 0
+    for p in sc.targets_m():
+        for seed in range(6):
+            r = solve_ik(model, p, program=program, seed=seed)
+            assert r.success
+            colliding += not verifier.check(r.q).collision_free
+    assert colliding >= 2
+
+
+def test_penalty_program_cost_is_eq6():
+    """The Nelder-Mead program's cost is Eq. (6) with the scene's boxes and the paper's point model."""
+    scene = build_scene([ObstacleConfig(name="ball", type="sphere", position_mm=[30, 0, 22], radius_mm=4)])
+    problem = build_clutter(PAPER_ARM, scene, ClutterOptions(method="penalty", solver="nelder-mead"))
+    prog = problem.penalty_program
+    prog.target_m = np.array([0.05, 0.01, 0.03])
+    q = np.zeros(PAPER_ARM.num_joints)
+    lo, hi = scene.box_bounds_m()
+    want = penalty_objective_mm2(PAPER_ARM, q, prog.target_m, lo, hi)
+    assert want > 100  # link 3 passes through the ball's box
+    assert prog.value(q) == pytest.approx(float(want))
+    (binding,) = prog.prog.GetAllCosts()
+    assert float(prog.prog.EvalBinding(binding, q)[0]) == pytest.approx(float(want))
+
+
+def test_constraint_program_has_the_distance_constraint():
+    """The constraint formulation adds one minimum-distance constraint with the clearance as its bound."""
+    scene = build_scene([ObstacleConfig(name="ball", type="sphere", position_mm=[30, 0, 40], radius_mm=4)])
+    problem = build_clutter(PAPER_ARM, scene, ClutterOptions(clearance_m=1e-3))
+    ev = problem.distance_binding.evaluator()
+    assert ev.distance_bound() == pytest.approx(1e-3)
+    assert [ob.name for ob in problem.model.obstacles] == ["ball#box"]
+
+
+def test_exact_shapes_reach_a_target_inside_a_box_but_outside_the_shape():
+    """A target in a sphere's box corner is infeasible with boxes (with the reason) and solved with exact shapes."""
+    scene = build_scene([ObstacleConfig(name="ball", type="sphere", position_mm=[40, 0, 30], radius_mm=8)])
+    target = np.array([0.0335, 0.0065, 0.0235])  # in the box's corner, 3.26 mm outside the sphere
+    assert scene.boxes_containing(target) and not scene.parts_containing(target, margin_m=1e-3)
+    boxed = build_clutter(PAPER_ARM, scene, ClutterOptions()).solve(target, seed=1)
+    assert boxed.status == "infeasible" and "bounding box of ball" in boxed.reason
+    exact = build_clutter(PAPER_ARM, scene, ClutterOptions(geometry="exact")).solve(target, seed=1)
+    assert exact.success and exact.checks["collision_free"]
+    assert exact.checks["min_distance_mm"] >= 0.5 - 1e-3
+
+
+def test_target_inside_an_obstacle_is_infeasible_and_the_scene_goes_on():
+    """A target inside an obstacle is reported infeasible with the reason; the next target is still solved."""
+    sc = load_scenario(SCENES["fig12_three_spheres"])
+    sc.targets_mm = [[14, 14, 27], [14, 14, 14]]  # the first is the centre of sphere 'above'
+    for method in ("constraint", "penalty"):
+        first, second = solve_scene(sc, method=method)
+        assert first.status == "infeasible" and "inside obstacle above" in first.reason
+        assert not first.success and first.to_json()["status"] == "infeasible"
+        if method == "constraint":
+            assert second.success
+
+
+def test_self_collision_option_keeps_links_apart():
+    """With self_collision on, non-adjacent links of the answer stay the clearance apart."""
+    scene = build_scene([ObstacleConfig(name="ball", type="sphere", position_mm=[20, 20, 40], radius_mm=5)])
+    problem = build_clutter(PAPER_ARM, scene, ClutterOptions(self_collision=True, clearance_m=1e-3))
+    r = problem.solve(np.array([0.005, 0.005, 0.025]), seed=3)  # close to the base: the arm must fold
+    assert r.success
+    query = problem.model.query_object(r.q)
+    inspector = query.inspector()
+    plant = problem.model.plant
+    for pair in query.ComputeSignedDistancePairwiseClosestPoints(0.01):
+        bodies = [plant.GetBodyFromFrameId(inspector.GetFrameId(g)).name() for g in (pair.id_A, pair.id_B)]
+        if all(b.startswith("link") for b in bodies):
+            assert abs(int(bodies[0][4:]) - int(bodies[1][4:])) >= 2
+            assert pair.distance >= 1e-3 - 1e-6
+
+
+def test_bad_clutter_options_are_input_errors():
+    """Unknown methods, mismatched solvers, and a clearance <= 0 raise InputError naming the field."""
+    with pytest.raises(InputError, match="method"):
+        ClutterOptions(method="magic")
+    with pytest.raises(InputError, match="solver"):
+        ClutterOptions(method="penalty", solver="snopt")
+    with pytest.raises(InputError, match="clearance_m"):
+        ClutterOptions(clearance_m=0.0)
+    sc = load_scenario(SCENES["fig15_cylinder_links"])
+    assert clutter_options(sc, method="penalty").point_model.link_model == "cylinder"
+    assert dataclasses.replace(clutter_options(sc), solver="ipopt").solver == "ipopt"
+
+
+def test_compare_writes_a_markdown_table(tmp_path):
+    """hyperik compare writes one row per method with the verified rate for each scene."""
+    status = compare_main([SCENES["fig12_three_spheres"]], seeds=1, out_dir=tmp_path)
+    assert status == 0
+    md = (tmp_path / "compare.md").read_text()
+    rows = [ln for ln in md.splitlines() if ln.startswith("| fig12_three_spheres")]
+    assert [r.split("|")[3].strip() for r in rows] == ["nelder-mead", "snopt", "ipopt"]
+    assert all(r.split("|")[4].strip().endswith("/1") for r in rows)
+    assert "1/1" in rows[1].split("|")[4]
