@@ -25,7 +25,7 @@ import numpy as np  # noqa: E402
 
 from drake_hyperik.arm import ArmSpec, joint_centres, wrap_angle  # noqa: E402
 
-__all__ = ["plot_configurations", "plot_convergence", "plot_basins", "plot_starts_sweep", "draw_arm_3d"]
+__all__ = ["plot_configurations", "plot_convergence", "plot_basins", "plot_starts_sweep", "draw_arm_3d", "draw_scene_3d"]
 
 
 def draw_arm_3d(ax, arm: ArmSpec, q: np.ndarray, colour="tab:orange", label=None):
@@ -95,6 +95,33 @@ def _draw_box(ax, box: np.ndarray, colour="tab:blue"):
         for j in range(i + 1, 8):
             if np.sum(corners[i] != corners[j]) == 1:
                 ax.plot(*zip(corners[i], corners[j]), color=colour, lw=0.8, alpha=0.7)
+
+
+def draw_scene_3d(ax, scene, *, colour="tab:green"):
+    """Draw an ``obstacles.Scene``'s true solids as wireframes (mm); boxes go through ``boxes_mm``."""
+    u = np.linspace(0, 2 * np.pi, 17)
+    for part in scene.parts:
+        if part.kind == "box":
+            half = np.asarray(part.size_m) / 2
+            corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
+            world = (corners @ part.R_WG.T + part.centre_m) * 1000
+            for i in range(8):
+                for j in range(i + 1, 8):
+                    if np.sum(corners[i] != corners[j]) == 1:
+                        ax.plot(*zip(world[i], world[j]), color=colour, lw=1.2)
+            continue
+        if part.kind == "sphere":
+            v = np.linspace(0, np.pi, 9)
+            U, V = np.meshgrid(u, v)
+            local = part.radius_m * np.stack([np.cos(U) * np.sin(V), np.sin(U) * np.sin(V), np.cos(V)], -1)
+        else:
+            h = part.height_m
+            zs = np.linspace(-h / 2, h / 2, 5) if part.kind == "cylinder" else np.linspace(0, h, 5)
+            U, Z = np.meshgrid(u, zs)
+            r = part.radius_m if part.kind == "cylinder" else part.radius_m * (1 - Z / h)
+            local = np.stack([r * np.cos(U), r * np.sin(U), Z], -1)
+        world = (local @ part.R_WG.T + part.centre_m) * 1000
+        ax.plot_wireframe(world[..., 0], world[..., 1], world[..., 2], color=colour, lw=0.6, alpha=0.8)
 
 
 def plot_convergence(histories: Sequence[tuple[str, Sequence[float]]], out_file: str | Path) -> Path:

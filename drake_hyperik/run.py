@@ -17,9 +17,11 @@ from pathlib import Path
 
 import numpy as np
 
+from drake_hyperik.clutter import build_clutter, clutter_options
 from drake_hyperik.errors import HyperIkError, InputError
 from drake_hyperik.ik import IkResult, build_ik, solve_ik
 from drake_hyperik.model import build_model
+from drake_hyperik.obstacles import build_scene
 from drake_hyperik.multistart import MultiStartOptions, global_search, multistart, starts_sweep
 from drake_hyperik.scenario import Scenario, load_scenario
 
@@ -56,6 +58,14 @@ def run_scenario(sc: Scenario, *, name: str, out_dir: Path, html: bool = True, q
     arm = sc.arm_spec()
     model = build_model(arm)
     options = sc.ik_options()
+    # With obstacles, targets are solved by drake_hyperik.clutter (the constraint
+    # formulation, or the paper's penalty method when solver.method is nelder-mead)
+    # and verified by exact distances to the true shapes.
+    scene = build_scene(sc.obstacles) if sc.obstacles else None
+    clutter = None
+    if scene is not None:
+        method = "penalty" if sc.solver.method == "nelder-mead" else "constraint"
+        clutter = build_clutter(arm, scene, clutter_options(sc, method=method))
     results: dict = {
         "scenario": name,
         "description": sc.description,
@@ -69,12 +79,26 @@ def run_scenario(sc: Scenario, *, name: str, out_dir: Path, html: bool = True, q
         "solver": sc.solver.method,
         "targets": [],
     }
+    if scene is not None:
+        results["obstacles"] = [
+            {"name": ob.name, "type": ob.type,
+             "boxes_mm": [{"part": b.name, "lower_mm": (b.lower_m * 1000).tolist(),
+                           "upper_mm": (b.upper_m * 1000).tolist()} for b in ob.boxes]}
+            for ob in scene.obstacles
+        ]
+        results["clutter"] = {"method": clutter.options.method, "solver": clutter.options.solver,
+                              "geometry": clutter.options.geometry,
+                              "clearance_mm": clutter.options.clearance_m * 1000,
+                              "link_model": clutter.options.point_model.link_model}
     # 2. IK per target, each verified; one failure never stops the others.
     program = build_ik(model, options)
     solved: list[IkResult] = []
     for i, p in enumerate(sc.targets_m()):
         try:
-            r = solve_ik(model, p, options=options, program=program, seed=sc.seed + i, q_seed=sc.q_seed())
+            if clutter is not None:
+                r = clutter.solve(p, seed=sc.seed + i)
+            else:
+                r = solve_ik(model, p, options=options, program=program, seed=sc.seed + i, q_seed=sc.q_seed())
         except HyperIkError as e:
             results["targets"].append({"target_mm": (p * 1000).tolist(), "success": False, "status": "error",
                                        "reason": str(e)})
@@ -122,6 +146,8 @@ def run_scenario(sc: Scenario, *, name: str, out_dir: Path, html: bool = True, q
             arm,
             [(f"({', '.join(f'{v:g}' for v in np.round(r.target_m * 1000, 3))}) mm", r.q, r.target_m) for r in ok],
             out_dir / "configurations.png",
+            boxes_mm=[np.array([b.lower_m, b.upper_m]) * 1000 for b in scene.boxes] if scene else (),
+            draw_scene=(lambda ax: report.draw_scene_3d(ax, scene)) if scene else None,
         )
     hist = [(f"{np.round(r.target_m * 1000, 2).tolist()}", r.history_mm2) for r in ok if r.history_mm2]
     if hist:
@@ -141,7 +167,8 @@ def run_scenario(sc: Scenario, *, name: str, out_dir: Path, html: bool = True, q
         for k, ms in enumerate(multi):
             shown += [(f"{ms.kind}{k}_solution{j + 1}", s.q) for j, s in enumerate(ms.solutions)]
         if shown:
-            solutions_html(arm, shown, out_dir / "view.html", targets=list(sc.targets_m()))
+            solutions_html(arm, shown, out_dir / "view.html", targets=list(sc.targets_m()),
+                           obstacles=scene.drawing_geometry() if scene else ())
     results["elapsed_s"] = time.perf_counter() - t_start
     (out_dir / "results.json").write_text(json.dumps(results, indent=2))
     return results
