@@ -10,6 +10,10 @@ out (self-collision is not part of the paper's problem).  Alongside, the
 paper's own figure is recomputed: how many link points lie in bounding boxes
 (Table 2).
 
+Accuracy: sphere pairs are solved in closed form; a link cylinder against a
+box, cylinder or convex mesh is solved iteratively (GJK/EPA) to about 1e-6 m,
+far below the clearances used here.
+
 ``CollisionVerifier.accept`` has the signature of ``solve_ik``'s ``accept``
 hook, so a solve only stops at a configuration that passes.
 """
