@@ -2,7 +2,7 @@
 
 The arm is drawn from the returned joints (links as cylinders between the
 D-H joint centres), one coloured copy per solution under
-``/solutions/<label>`` so each can be toggled in the viewer's controls; the
+``solutions/<label>`` (relative paths live under Meshcat's ``/drake``) so each can be toggled in the viewer's controls; the
 targets are small spheres and the obstacles are drawn from the model's
 geometry.  No browser is needed to write the file.
 """
@@ -73,7 +73,7 @@ def frame_camera(meshcat: Meshcat, points_m: np.ndarray):
     meshcat.SetCameraPose(centre + size * np.array([0.55, -0.7, 0.45]), centre)
 
 
-def draw_obstacles(meshcat: Meshcat, obstacles: Sequence, path: str = "/obstacles"):
+def draw_obstacles(meshcat: Meshcat, obstacles: Sequence, path: str = "obstacles"):
     """Draw ``ObstacleGeometry`` items (their shapes, poses and colours)."""
     for ob in obstacles:
         meshcat.SetObject(f"{path}/{ob.name}", ob.shape, Rgba(*ob.rgba))
@@ -98,17 +98,17 @@ def solutions_html(
         obstacles: ``ObstacleGeometry`` items to draw.
     """
     meshcat = get_meshcat()
-    meshcat.Delete()
+    meshcat.Delete()  # everything drawn below lives under /drake, so this clears the last view
     meshcat.SetProperty("/Background", "top_color", [0.95, 0.95, 0.97])
     meshcat.SetProperty("/Background", "bottom_color", [0.75, 0.78, 0.82])
-    meshcat.SetObject("/base", Cylinder(arm.link_radius_m * 3, arm.link_radius_m), Rgba(0.3, 0.3, 0.3, 1))
+    meshcat.SetObject("base", Cylinder(arm.link_radius_m * 3, arm.link_radius_m), Rgba(0.3, 0.3, 0.3, 1))
     framed = [np.zeros(3)]
     for i, (label, q) in enumerate(solutions):
         safe = "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in label)
-        draw_arm(meshcat, f"/solutions/{safe}", arm, np.asarray(q), PALETTE[i % len(PALETTE)])
+        draw_arm(meshcat, f"solutions/{safe}", arm, np.asarray(q), PALETTE[i % len(PALETTE)])
         framed.append(joint_centres(arm, np.asarray(q)))
     for i, p in enumerate(targets):
-        draw_point(meshcat, f"/targets/target{i}", p)
+        draw_point(meshcat, f"targets/target{i}", p)
     draw_obstacles(meshcat, obstacles)
     framed += [np.asarray(p).reshape(1, 3) for p in targets]
     frame_camera(meshcat, np.vstack(framed))
