@@ -1,6 +1,7 @@
 """IK among obstacles: both formulations verified, the constraint one solving whatever the penalty one does."""
 
 import dataclasses
+import json
 
 import numpy as np
 import pytest
@@ -179,3 +180,35 @@ def test_compare_writes_a_markdown_table(tmp_path):
     assert [r.split("|")[3].strip() for r in rows] == ["nelder-mead", "snopt", "ipopt"]
     assert all(r.split("|")[4].strip().endswith("/1") for r in rows)
     assert "1/1" in rows[1].split("|")[4]
+
+
+def test_run_records_collision_figures_and_reports_infeasible_targets(tmp_path, capsys):
+    """`hyperik run` on a scene writes min_distance_mm, collision_free and pairs per target; an infeasible one goes on."""
+    from drake_hyperik.cli import main
+
+    text = SCENES["fig12_three_spheres"].read_text().replace(
+        "targets_mm:\n  - [14, 14, 14]", "targets_mm:\n  - [27, 14, 14]\n  - [14, 14, 14]")
+    assert "[27, 14, 14]" in text
+    path = tmp_path / "scene.yaml"
+    path.write_text(text)
+    assert main(["run", str(path), "--out", str(tmp_path / "out"), "--no-html"]) == 0
+    res = json.loads((tmp_path / "out" / "scene" / "results.json").read_text())
+    first, second = res["targets"]
+    assert first["status"] == "infeasible" and "beyond_x" in first["reason"]
+    assert second["success"] and second["collision_free"] and second["min_distance_mm"] >= 0.5 - 1e-6
+    assert second["colliding_pairs"] == []
+    assert [b["part"] for ob in res["obstacles"] for b in ob["boxes_mm"]] == ["above", "beyond_x", "beyond_y"]
+    assert (tmp_path / "out" / "scene" / "configurations.png").exists()
+
+
+def test_bad_obstacle_file_exits_2_naming_file_obstacle_and_field(tmp_path, capsys):
+    """A scenario with an unknown obstacle type makes `hyperik run` exit 2 with file, obstacle and field."""
+    from drake_hyperik.cli import main
+
+    path = tmp_path / "bad.yaml"
+    path.write_text("obstacles:\n  - {name: a, type: sphere, radius_mm: 2, position_mm: [30, 0, 30]}\n"
+                    "  - {name: b, type: torus, radius_mm: 2}\ntargets_mm: [[40, 0, 20]]\n")
+    assert main(["run", str(path), "--out", str(tmp_path / "out"), "--no-html"]) == 2
+    out = capsys.readouterr()
+    msg = out.out + out.err
+    assert "bad.yaml" in msg and "obstacles[1].type" in msg and "torus" in msg and "Traceback" not in msg
