@@ -382,7 +382,6 @@ def bench_clutter(*, seeds: int = 10, seed: int = 0) -> int:
     """
     from drake_hyperik.scenario import load_scenario
 
-    rows = []
     all_solved = True
     constraint_times: list[float] = []
     print(f"hyperik bench clutter: {seeds} seed(s) from {seed}, per target; verified = exact SceneGraph "
@@ -416,7 +415,6 @@ def bench_clutter(*, seeds: int = 10, seed: int = 0) -> int:
         ratio = pn[2] / c[2] if c[2] > 0 else math.nan
         print(f"{path.stem:<24} {len(sc.targets_mm):>7} | {c[0]:>6}/{c[1]:<6} {c[2]:>9.2f} {c[3]:>10.3f} | "
               f"{pn[0]:>4}/{pn[1]:<5} {pn[2]:>9.1f} {pn[3]:>10.3f} | {ratio:>9.0f}x")
-        rows.append((path.stem, figures))
     med = _median_ms(constraint_times)
     print("-" * len(header))
     print(f"constraint formulation: every scene solved and verified: {'yes' if all_solved else 'NO'}; "

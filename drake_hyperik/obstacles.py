@@ -392,7 +392,6 @@ _FIELDS = {
     "chamber": ("size_mm", "wall_mm", "radius_mm", "sphere_offset_mm", "column_radius_mm"),
 }
 _VECTOR_LEN = {"size_mm": 3, "opening_mm": 2, "sphere_offset_mm": 3}
-_OPTIONAL_EMPTY = ()
 
 
 def _is_set(cfg, field: str) -> bool:
