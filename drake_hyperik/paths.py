@@ -226,7 +226,7 @@ def _build(cfg, num_joints):
         raise InputError("type", cfg.type, f"is not one of {list(PATH_TYPES)}")
     if num_joints is not None and cfg.home_deg and len(cfg.home_deg) != num_joints:
         raise InputError("home_deg", cfg.home_deg, f"needs {num_joints} values (one per joint) or none")
-    for name in ("sample_resolution_deg", "min_clearance_mm"):
+    for name in ("sample_resolution_deg",):
         value = getattr(cfg, name, None)
         if value is not None and (not math.isfinite(value) or value <= 0):
             raise InputError(name, value, "must be > 0")

@@ -45,11 +45,14 @@ from pydrake.multibody.inverse_kinematics import (
 )
 from pydrake.solvers import IpoptSolver, MathematicalProgram, SnoptSolver, SolverOptions
 
-from drake_hyperik.arm import ee_position, joint_centres, wrap_angle
+from drake_hyperik.arm import ArmSpec, ee_position, wrap_angle
+from drake_hyperik.collision import LinkPointModel, colliding_points
 from drake_hyperik.errors import InputError
 from drake_hyperik.ik import IkOptions, build_ik, polish, random_configurations, solve_ik
 from drake_hyperik.model import ArmModel
+from drake_hyperik.obstacles import Scene
 from drake_hyperik.paths import TaskPath
+from drake_hyperik.verify import CollisionVerifier
 
 __all__ = [
     "PATH_SOLVERS",
@@ -72,7 +75,6 @@ PATH_SOLVERS = ("snopt", "ipopt")
 FORMULATIONS = ("constraint", "penalty")
 _MM = 1e-3
 PAPER_PENALTY = 1000.0  # Eq. (9), Sect. 2.3
-POINTS_PER_LINK = 20  # Sect. 3.3: 20 points on a 20 mm link
 
 
 @dataclasses.dataclass
@@ -135,83 +137,37 @@ class PathOptions:
 class ObstacleCheck:
     """The two collision tests of a scene: exact clearance and the paper's point test.
 
-    ``clearance_m(q)`` is the smallest exact signed distance (SceneGraph) between
-    an arm link and an obstacle (negative: penetration); ``colliding_points(q)``
-    counts the link points (``POINTS_PER_LINK`` per link, on the link axes) inside
-    an obstacle's axis-aligned bounding box (Table 2), the count Eq. (9) penalises.
+    ``clearance_m(q)`` is the least exact signed distance between a link and a
+    true solid (``verify.CollisionVerifier``: SceneGraph, link-link pairs left
+    out; negative is penetration); ``colliding_points(q)`` counts the (link
+    point, bounding box) pairs of Table 2 (``collision.colliding_points``), the
+    count Eq. (9) penalises.
 
     Args:
-        model: The arm model with obstacles.
-        boxes_m: Bounding boxes ``(K, 2, 3)`` (min corner, max corner) of the
-            obstacles for the point test; default: computed from the model's
-            obstacle shapes.
+        arm: The arm.
+        scene: The obstacles (``obstacles.build_scene``).
+        point_model: The paper's link points (default: 20 on a 20 mm link).
     """
 
-    def __init__(self, model: ArmModel, boxes_m: np.ndarray | None = None):
-        self.model = model
-        self.obstacle_ids = set(model.obstacle_geometry_ids)
-        self.boxes_m = np.asarray(boxes_m if boxes_m is not None else _bounding_boxes(model), dtype=float)
-        self.boxes_m = self.boxes_m.reshape(-1, 2, 3)
-        t = np.linspace(0.0, 1.0, POINTS_PER_LINK)
-        self._t = t[None, :, None]
+    def __init__(self, arm: ArmSpec, scene: Scene, point_model: LinkPointModel = LinkPointModel()):
+        self.arm = arm
+        self.scene = scene
+        self.point_model = point_model
+        self.verifier = CollisionVerifier(arm, scene, point_model=point_model)
+        self.lower_m, self.upper_m = scene.box_bounds_m()
 
     @property
     def has_obstacles(self) -> bool:
-        return bool(self.obstacle_ids)
+        return bool(self.scene.parts)
 
     def clearance_m(self, q: np.ndarray) -> float:
-        """Smallest exact distance (m) from the arm to any obstacle at ``q`` (inf: none)."""
-        if not self.obstacle_ids:
-            return math.inf
-        query = self.model.query_object(q)
-        best = math.inf
-        for pair in query.ComputeSignedDistancePairwiseClosestPoints(1.0):
-            if (pair.id_A in self.obstacle_ids) != (pair.id_B in self.obstacle_ids):
-                best = min(best, pair.distance)
-        return best
-
-    def link_points(self, q: np.ndarray) -> np.ndarray:
-        """The point test's points on the link axes, shape ``(..., links * 20, 3)``."""
-        c = joint_centres(self.model.arm, q)
-        a, b = c[..., :-1, None, :], c[..., 1:, None, :]
-        pts = a + self._t * (b - a)
-        return pts.reshape(pts.shape[:-3] + (-1, 3))
+        """Least exact distance (m) from a link to a true solid at ``q`` (inf: none)."""
+        d = [t[2] for t in self.verifier.distances(np.asarray(q, dtype=float))]
+        return min(d) if d else math.inf
 
     def colliding_points(self, q: np.ndarray) -> np.ndarray:
-        """Number of link points inside a bounding box (Table 2), per configuration."""
-        if self.boxes_m.size == 0:
-            return np.zeros(np.shape(q)[:-1], dtype=int)
-        p = self.link_points(q)[..., :, None, :]
-        inside = np.all((p >= self.boxes_m[:, 0]) & (p <= self.boxes_m[:, 1]), axis=-1)
-        return inside.sum(axis=(-1, -2))
-
-
-def _bounding_boxes(model: ArmModel) -> np.ndarray:
-    """Axis-aligned boxes around the model's colliding obstacle shapes (sphere, box, cylinder)."""
-    from pydrake.geometry import Box, Capsule, Cylinder, Ellipsoid, Sphere
-
-    boxes = []
-    for ob in model.obstacles:
-        if not ob.collision:
-            continue
-        s = ob.shape
-        if isinstance(s, Sphere):
-            half = np.full(3, s.radius())
-        elif isinstance(s, Box):
-            half = 0.5 * np.array([s.width(), s.depth(), s.height()])
-        elif isinstance(s, Cylinder):
-            half = np.array([s.radius(), s.radius(), 0.5 * s.length()])
-        elif isinstance(s, Capsule):
-            half = np.array([s.radius(), s.radius(), 0.5 * s.length() + s.radius()])
-        elif isinstance(s, Ellipsoid):
-            half = np.array([s.a(), s.b(), s.c()])
-        else:
-            raise InputError("obstacles", ob.name, f"has a {type(s).__name__}: give its bounding box")
-        R = np.abs(ob.X_WG.rotation().matrix())
-        h = R @ half
-        p = ob.X_WG.translation()
-        boxes.append([p - h, p + h])
-    return np.asarray(boxes, dtype=float).reshape(-1, 2, 3)
+        """(link point, bounding box) pairs in collision (Table 2), per configuration."""
+        return colliding_points(self.arm, q, self.lower_m, self.upper_m, self.point_model)
 
 
 def _make_solver(name: str, max_iterations: int | None = None):
@@ -258,13 +214,12 @@ class RedundancyProgram:
         self.cost_binding = self.prog.AddQuadraticErrorCost(np.eye(n), np.zeros(n), self.q)
         self.distance_binding = None
         self.penalty_binding = None
-        if check is not None and check.has_obstacles:
-            if options.formulation == "constraint":
-                self.distance_binding = self.ik.AddMinimumDistanceLowerBoundConstraint(
-                    options.min_clearance_m, options.influence_m
-                )
-            else:
-                self.penalty_binding = self.prog.AddCost(self._penalty, self.q)
+        if options.formulation == "constraint" and model.obstacle_geometry_ids:
+            self.distance_binding = self.ik.AddMinimumDistanceLowerBoundConstraint(
+                options.min_clearance_m, options.influence_m
+            )
+        if options.formulation == "penalty" and check is not None and check.has_obstacles:
+            self.penalty_binding = self.prog.AddCost(self._penalty, self.q)
         self.solver, self.solver_options = _make_solver(options.solver)
         self.target_m = np.zeros(3)
         self.q_prev = np.zeros(n)
@@ -678,7 +633,7 @@ class WholePathProgram:
             self.position_bindings.append(self.prog.AddConstraint(c, self.Q[k]))
             if model.arm.has_limits:
                 self.prog.AddBoundingBoxConstraint(model.arm.q_lower, model.arm.q_upper, self.Q[k])
-            if check is not None and check.has_obstacles:
+            if model.obstacle_geometry_ids:
                 d = MinimumDistanceLowerBoundConstraint(plant, options.min_clearance_m, ctx,
                                                         influence_distance_offset=options.influence_m)
                 self.prog.AddConstraint(d, self.Q[k])
@@ -707,8 +662,9 @@ def solve_whole_path(
     """Whole-path optimisation over the waypoints ``sequential`` solved, warm-started from its answer.
 
     The answer is polished and verified waypoint by waypoint; if any waypoint
-    fails verification (or the solver reports failure), the sequential answer is
-    kept and ``extra['whole_path_kept_sequential']`` says why.  ``extra`` records
+    fails verification, or the answer's sum of squared steps is not below the
+    sequential one (an iteration cap can stop the solver early), the sequential
+    answer is kept and ``extra['whole_path_kept_sequential']`` says why.  ``extra`` records
     the joint motion saved against the sequential answer.
     """
     options = options or PathOptions()
@@ -728,8 +684,14 @@ def solve_whole_path(
             if not ok:
                 bad.append(f"waypoint {k}: {why}")
         info = result.get_solution_result().name
+        before_sq = joint_motion(sequential.q, q_home)["sum_sq_deg2"]
+        after_sq = joint_motion(Q, q_home)["sum_sq_deg2"]
         if bad:
             extra["whole_path_kept_sequential"] = f"{len(bad)} waypoints failed verification ({bad[0]}); solver: {info}"
+        elif after_sq > before_sq:
+            extra["whole_path_kept_sequential"] = (
+                f"its sum of squared steps {after_sq:.4g} deg^2 is above the sequential {before_sq:.4g}; solver: {info}"
+            )
         else:
             q_out = Q
         extra["whole_path_solver_result"] = info

@@ -164,9 +164,8 @@ class PathConfig:
     # Whole-path optimisation over all waypoints, warm-started from the sequential answer.
     whole_path: bool = True
     # With obstacles, also run the paper's penalty formulation (Eq. 9, 1000 per colliding point).
+    # (The constraint formulation keeps collision.clearance_mm from collision.geometry.)
     penalty: bool = True
-    # Smallest clearance (mm) the constraint formulation demands at each waypoint.
-    min_clearance_mm: float = 0.5
     # Joint-space resolution (deg) of the collision/deviation samples between waypoints.
     sample_resolution_deg: float = 1.0
 
