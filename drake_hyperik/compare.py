@@ -176,6 +176,9 @@ def compare_main(paths: list[Path], seeds: int, out_dir: Path) -> int:
     for path in paths:
         try:
             sc = load_scenario(path)
+            if not sc.targets_mm:
+                print(f"hyperik compare: {Path(path).name}: no targets_mm, skipped")
+                continue
             rows += compare_scene(sc, Path(path).stem, seeds=seeds)
         except HyperIkError as e:
             print(f"hyperik compare: error: {e}")
