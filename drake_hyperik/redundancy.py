@@ -501,6 +501,8 @@ def _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng):
     prog.set_waypoint(p, q_prev)
     penalty = formulation == "penalty"
     retries = min(options.retries, options.penalty_retries) if penalty else options.retries
+    if _unreachable_reason(model, p):
+        retries = 0  # out of reach: no restart can help
     starts = [q_prev] + _restart_points(model, q_prev, rng, retries)
     found = []
     first_why = ""
