@@ -139,6 +139,11 @@ def run_scenario(sc: Scenario, *, name: str, out_dir: Path, html: bool = True, q
                 for k, v in sweep.items()
             }
             report.plot_starts_sweep(sweep, out_dir / "converged_vs_starts.png")
+    # 3b. Paths: redundancy resolution, baseline and whole-path, verified; CSV/PNG/HTML per path.
+    if sc.paths:
+        from drake_hyperik.path_report import run_paths
+
+        results.update(run_paths(sc, out_dir, html=html, quick=quick, log=_log))
     # 4. Report: plots and the 3-D view.
     ok = [r for r in solved if r.success]
     if ok:
@@ -192,6 +197,9 @@ def run_scenarios(paths: list[Path], *, out_dir: Path, html: bool = True, quick:
         errs = [t["error_mm"] for t in targets if t.get("success")]
         times = [t["solve_time_s"] for t in targets if "solve_time_s" in t]
         extra = ""
+        if "paths" in res:
+            ok_paths = sum(p.get("methods", {}).get("redundancy", {}).get("success", False) for p in res["paths"])
+            extra = f"{ok_paths}/{len(res['paths'])} paths "
         if "multistart" in res:
             extra = ", ".join(f"{m['distinct_solutions']} sol." for m in res["multistart"])
         summary.append((path.stem, len(targets), n_ok, max(errs) if errs else float("nan"),
