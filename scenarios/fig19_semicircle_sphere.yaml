@@ -1,16 +1,19 @@
 description: >
   Fig. 19: a semicircular path behind a spherical obstacle.  The paper gives no
-  coordinates: ours are a sphere of radius 7 mm at (30, 0, 30) mm between the base and
+  coordinates: ours are a sphere of radius 7 mm at (36, 0, 34) mm between the base and
   the path, and the upper half of a circle of radius 12 mm centred at (45, 0, 30) mm in
-  the vertical plane x = 45 mm (8 mm behind the sphere's far side), from y = +12 mm
-  over the top to y = -12 mm, 50 waypoints; the home configuration (ours) has its tip
-  at the first waypoint.  Constraint formulation (exact distances, 0.5 mm clearance)
-  beside the paper's penalty formulation (Eq. 9).
+  the vertical plane x = 45 mm (2 mm behind the sphere's far side), from y = +12 mm
+  over the top to y = -12 mm, 50 waypoints; the links pass about 1 mm from the sphere.
+  The home configuration (ours) has its tip at the first waypoint.  Constraint
+  formulation (exact distances, 0.5 mm clearance) beside the paper's penalty
+  formulation (Eq. 9).  (Moving the sphere 2 mm further up and out, to (38, 0, 40) mm,
+  leaves waypoint 20 unsolvable from the previous configuration: greedy redundancy
+  resolution can steer into a dead end.)
 arm:
   modules: 4
   link_lengths_mm: [20]
 obstacles:
-  - {name: ball, type: sphere, position_mm: [30, 0, 30], radius_mm: 7}
+  - {name: ball, type: sphere, position_mm: [36, 0, 34], radius_mm: 7}
 collision:
   geometry: exact
   clearance_mm: 0.5
