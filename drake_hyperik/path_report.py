@@ -45,9 +45,9 @@ from drake_hyperik.redundancy import (  # noqa: E402
     PathSolution,
     solve_path,
     solve_path_baseline,
-    solve_whole_path,
     verify_path,
 )
+from drake_hyperik.whole_path import solve_whole_path  # noqa: E402
 from drake_hyperik.verify import filter_self_collisions  # noqa: E402
 
 __all__ = [

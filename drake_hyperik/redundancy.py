@@ -20,8 +20,8 @@ With obstacles two formulations run side by side:
   link point inside an obstacle's bounding box (Sect. 2.2, Table 2).
 
 The baseline "no redundancy resolution" is the paper's: plain IK (Eq. 5) at each
-waypoint from a fresh, seeded random start.  Beyond the paper, ``solve_whole_path``
-optimises all waypoints at once (sum_k ||q_{k+1} - q_k||^2 under every waypoint's
+waypoint from a fresh, seeded random start.  Beyond the paper,
+``whole_path.solve_whole_path`` optimises all waypoints at once (sum_k ||q_{k+1} - q_k||^2 under every waypoint's
 constraints), warm-started from the sequential answer, and ``verify_path`` samples
 the joint-space segments between waypoints for exact clearance and for the
 end-effector's deviation from the task path.
@@ -38,12 +38,8 @@ from collections.abc import Callable
 
 import numpy as np
 from pydrake.autodiffutils import AutoDiffXd
-from pydrake.multibody.inverse_kinematics import (
-    InverseKinematics,
-    MinimumDistanceLowerBoundConstraint,
-    PositionConstraint,
-)
-from pydrake.solvers import IpoptSolver, MathematicalProgram, SnoptSolver, SolverOptions
+from pydrake.multibody.inverse_kinematics import InverseKinematics
+from pydrake.solvers import IpoptSolver, SnoptSolver, SolverOptions
 
 from drake_hyperik.arm import ArmSpec, ee_position, wrap_angle
 from drake_hyperik.collision import LinkPointModel, colliding_points
@@ -56,6 +52,7 @@ from drake_hyperik.verify import CollisionVerifier
 
 __all__ = [
     "PATH_SOLVERS",
+    "WHOLE_PATH_SOLVERS",
     "FORMULATIONS",
     "PathOptions",
     "PathSolution",
@@ -64,14 +61,13 @@ __all__ = [
     "build_redundancy",
     "solve_path",
     "solve_path_baseline",
-    "build_whole_path",
-    "solve_whole_path",
     "verify_path",
     "joint_motion",
     "bench_paths",
 ]
 
 PATH_SOLVERS = ("snopt", "ipopt")
+WHOLE_PATH_SOLVERS = ("newton", "ipopt", "snopt")
 FORMULATIONS = ("constraint", "penalty")
 _MM = 1e-3
 PAPER_PENALTY = 1000.0  # Eq. (9), Sect. 2.3
@@ -99,9 +95,10 @@ class PathOptions:
         baseline_solver: Solver of the baseline's plain IK (``nelder-mead`` is
             the paper's Eq. 5; ``snopt`` the constraint form of the same IK).
         baseline_time_budget_s: Time budget of each baseline waypoint.
-        whole_path_solver: Solver of the whole-path program (``ipopt`` by
-            default: on 900 variables SNOPT's reduced-Hessian method is about
-            20x slower here).
+        whole_path_solver: Solver of the whole-path program: ``newton`` (the
+            default; a structured Newton method, see ``whole_path``), ``ipopt``
+            or ``snopt`` (on 900 variables their quasi-Newton Hessians need
+            thousands of iterations: seconds to minutes).
         whole_path_max_iterations: Iteration cap of the whole-path solve.
     """
 
@@ -116,7 +113,7 @@ class PathOptions:
     sample_resolution_rad: float = math.radians(1.0)
     baseline_solver: str = "snopt"
     baseline_time_budget_s: float = 1.0
-    whole_path_solver: str = "ipopt"
+    whole_path_solver: str = "newton"
     whole_path_max_iterations: int = 3000
 
     def __post_init__(self):
@@ -128,8 +125,9 @@ class PathOptions:
             v = getattr(self, name)
             if not math.isfinite(v) or v <= 0:
                 raise InputError(name, v, "must be finite and > 0")
-        if self.whole_path_solver not in PATH_SOLVERS:
-            raise InputError("whole_path_solver", self.whole_path_solver, f"is not one of {list(PATH_SOLVERS)}")
+        if self.whole_path_solver not in WHOLE_PATH_SOLVERS:
+            raise InputError("whole_path_solver", self.whole_path_solver,
+                             f"is not one of {list(WHOLE_PATH_SOLVERS)}")
         if self.retries < 0:
             raise InputError("retries", self.retries, "must be >= 0")
 
@@ -602,121 +600,6 @@ def solve_path_baseline(
         reason=reason,
         seed=seed,
         attempts=attempts,
-        tolerance_m=options.tolerance_m,
-    )
-
-
-class WholePathProgram:
-    """All waypoints in one program: minimise sum_k ||q_{k+1} - q_k||^2 (from home when given).
-
-    ``Q`` holds the decision variables, one row per waypoint; each row carries
-    its waypoint's position equality (Eq. 8), the joint limits, and with
-    obstacles the minimum-distance lower bound.
-    """
-
-    def __init__(self, model: ArmModel, path: TaskPath, count: int, q_home: np.ndarray | None,
-                 options: PathOptions, check: ObstacleCheck | None = None):
-        plant, ctx = model.plant, model.plant_context
-        n = plant.num_positions()
-        self.model, self.options = model, options
-        self.prog = MathematicalProgram()
-        self.Q = self.prog.NewContinuousVariables(count, n, "q")
-        step = np.block([[np.eye(n), -np.eye(n)], [-np.eye(n), np.eye(n)]]) * 2
-        for k in range(count - 1):
-            self.prog.AddQuadraticCost(step, np.zeros(2 * n), np.concatenate([self.Q[k], self.Q[k + 1]]),
-                                       is_convex=True)
-        if q_home is not None:
-            self.prog.AddQuadraticErrorCost(np.eye(n), np.asarray(q_home, dtype=float), self.Q[0])
-        world = plant.world_frame()
-        self.position_bindings = []
-        for k in range(count):
-            p = path.waypoints_m[k]
-            c = PositionConstraint(plant, world, p, p, model.ee, np.zeros(3), ctx)
-            self.position_bindings.append(self.prog.AddConstraint(c, self.Q[k]))
-            if model.arm.has_limits:
-                self.prog.AddBoundingBoxConstraint(model.arm.q_lower, model.arm.q_upper, self.Q[k])
-            if model.obstacle_geometry_ids:
-                d = MinimumDistanceLowerBoundConstraint(plant, options.min_clearance_m, ctx,
-                                                        influence_distance_offset=options.influence_m)
-                self.prog.AddConstraint(d, self.Q[k])
-        self.solver, self.solver_options = _make_solver(options.whole_path_solver,
-                                                        options.whole_path_max_iterations)
-
-    def solve(self, q_init: np.ndarray):
-        """Solve from the configurations ``q_init`` ``(count, n)``: ``(Q, result)``."""
-        result = self.solver.Solve(self.prog, np.asarray(q_init, dtype=float).ravel(), self.solver_options)
-        return result.GetSolution(self.Q), result
-
-
-def build_whole_path(model: ArmModel, path: TaskPath, count: int, q_home: np.ndarray | None = None,
-                     options: PathOptions | None = None, check: ObstacleCheck | None = None) -> WholePathProgram:
-    """Build the whole-path program over the first ``count`` waypoints (not solved)."""
-    return WholePathProgram(model, path, count, q_home, options or PathOptions(), check)
-
-
-def solve_whole_path(
-    model: ArmModel,
-    sequential: PathSolution,
-    *,
-    options: PathOptions | None = None,
-    check: ObstacleCheck | None = None,
-) -> PathSolution:
-    """Whole-path optimisation over the waypoints ``sequential`` solved, warm-started from its answer.
-
-    The answer is polished and verified waypoint by waypoint; if any waypoint
-    fails verification, or the answer's sum of squared steps is not below the
-    sequential one (an iteration cap can stop the solver early), the sequential
-    answer is kept and ``extra['whole_path_kept_sequential']`` says why.  ``extra`` records
-    the joint motion saved against the sequential answer.
-    """
-    options = options or PathOptions()
-    t0 = time.perf_counter()
-    path, count = sequential.path, sequential.num_solved
-    q_home = sequential.q_home
-    has_obs = check is not None and check.has_obstacles
-    extra = {}
-    q_out = sequential.q.copy()
-    if count >= 1:
-        prog = build_whole_path(model, path, count, q_home, options, check)
-        Q, result = prog.solve(sequential.q)
-        Q = np.array([polish(model, Q[k], path.waypoints_m[k]) for k in range(count)])
-        bad = []
-        for k in range(count):
-            ok, _, why = _accept(model, check, options, "constraint", Q[k], path.waypoints_m[k])
-            if not ok:
-                bad.append(f"waypoint {k}: {why}")
-        info = result.get_solution_result().name
-        before_sq = joint_motion(sequential.q, q_home)["sum_sq_deg2"]
-        after_sq = joint_motion(Q, q_home)["sum_sq_deg2"]
-        if bad:
-            extra["whole_path_kept_sequential"] = f"{len(bad)} waypoints failed verification ({bad[0]}); solver: {info}"
-        elif after_sq > before_sq:
-            extra["whole_path_kept_sequential"] = (
-                f"its sum of squared steps {after_sq:.4g} deg^2 is above the sequential {before_sq:.4g}; solver: {info}"
-            )
-        else:
-            q_out = Q
-        extra["whole_path_solver_result"] = info
-    before, after = joint_motion(sequential.q, q_home), joint_motion(q_out, q_home)
-    extra["sequential_total_joint_motion_deg"] = before["total_deg"]
-    extra["sequential_sum_squared_steps_deg2"] = before["sum_sq_deg2"]
-    extra["motion_saved_deg"] = before["total_deg"] - after["total_deg"]
-    extra["sum_squared_steps_saved_pct"] = (
-        100.0 * (1 - after["sum_sq_deg2"] / before["sum_sq_deg2"]) if before["sum_sq_deg2"] > 0 else 0.0
-    )
-    return PathSolution(
-        method="whole_path",
-        path=path,
-        q=q_out,
-        q_home=q_home,
-        solver=options.whole_path_solver,
-        formulation="constraint" if has_obs else "none",
-        solve_time_s=time.perf_counter() - t0,
-        failed_waypoint=sequential.failed_waypoint,
-        reason=sequential.reason,
-        seed=sequential.seed,
-        attempts=[1] * count,
-        extra=extra,
         tolerance_m=options.tolerance_m,
     )
 

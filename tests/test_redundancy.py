@@ -22,9 +22,9 @@ from drake_hyperik.redundancy import (
     joint_motion,
     solve_path,
     solve_path_baseline,
-    solve_whole_path,
     verify_path,
 )
+from drake_hyperik.whole_path import newton_whole_path, solve_whole_path
 from drake_hyperik.scenario import ObstacleConfig, load_scenario_text
 from drake_hyperik.verify import filter_self_collisions
 
@@ -225,3 +225,29 @@ def test_joints_csv_has_one_row_per_solved_waypoint(tmp_path, line_solutions):
     assert len(rows) == 1 + rr.num_solved
     first = rows[1].split(",")
     np.testing.assert_allclose([float(v) for v in first[4:13]], np.degrees(rr.q[0]), atol=1e-6)
+
+
+def test_newton_whole_path_meets_the_kkt_conditions(line_solutions):
+    """At the Newton answer every waypoint is reached and the cost gradient has no component along any waypoint's null space."""
+    rr, _ = line_solutions
+    Q, info = newton_whole_path(PAPER_ARM, LINE.waypoints_m, rr.q, HOME)
+    assert info["converged"] and info["iterations"] < 20
+    p, J = ee_jacobian(PAPER_ARM, Q)
+    assert np.abs(p - LINE.waypoints_m).max() < 1e-12
+    seq = np.vstack([HOME[None], Q])
+    g = 2 * (Q - seq[:-1])  # d/dq_k of ||q_k - q_{k-1}||^2 ...
+    g[:-1] -= 2 * (Q[1:] - Q[:-1])  # ... and of ||q_{k+1} - q_k||^2
+    for k in range(len(Q)):
+        Z = np.linalg.svd(J[k])[2][3:].T
+        assert np.abs(Z.T @ g[k]).max() < 1e-9
+
+
+def test_newton_and_ipopt_reach_the_same_whole_path_optimum(paper_model):
+    """On a short path the structured Newton solver and IPOPT on the Drake program agree to 1e-5 rad."""
+    path = line_path(np.array([45, -25, 25]) * MM, np.array([45, -5, 33]) * MM, 5)
+    rr = solve_path(paper_model, path, q_home=HOME)
+    newton = solve_whole_path(paper_model, rr)
+    ipopt = solve_whole_path(paper_model, rr, options=PathOptions(whole_path_solver="ipopt"))
+    assert "whole_path_kept_sequential" not in newton.extra
+    assert "whole_path_kept_sequential" not in ipopt.extra
+    np.testing.assert_allclose(newton.q, ipopt.q, atol=1e-5)
