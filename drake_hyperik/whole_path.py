@@ -33,6 +33,7 @@ import math
 import time
 
 import numpy as np
+from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 from pydrake.multibody.inverse_kinematics import MinimumDistanceLowerBoundConstraint, PositionConstraint
 from pydrake.solvers import MathematicalProgram
 
@@ -50,6 +51,7 @@ from drake_hyperik.redundancy import (
     verify_path,
 )
 
+_DEBUG = False
 __all__ = ["WholePathProgram", "build_whole_path", "newton_whole_path", "solve_whole_path"]
 
 
@@ -157,8 +159,9 @@ def _block_tridiagonal_solve(D: list[np.ndarray], B: list[np.ndarray], r: list[n
 
 
 def newton_whole_path(arm: ArmSpec, waypoints_m: np.ndarray, Q0: np.ndarray, q_home: np.ndarray | None = None,
-                      *, max_iterations: int = 50, tolerance_rad: float = 1e-11) -> tuple[np.ndarray, dict]:
-    """Newton's method on the whole-path KKT conditions (position equalities only).
+                      *, margin=None, max_iterations: int = 50,
+                      tolerance_rad: float = 1e-11) -> tuple[np.ndarray, dict]:
+    """Newton's method on the whole-path KKT conditions.
 
     Per iteration, with c_k = E(q_k) - P_k and J_k = dE/dq at q_k (D-H model):
     the step dq_k = -J_k^+ c_k + Z_k y_k keeps each waypoint's linearised
@@ -169,16 +172,26 @@ def newton_whole_path(arm: ArmSpec, waypoints_m: np.ndarray, Q0: np.ndarray, q_h
     (or the step followed by a second-order correction back onto the waypoints)
     is cut back until the merit f + mu sum_k ||c_k||_1 decreases.
 
+    Inequalities m(q_k) >= 0 (``margin``: the obstacle clearance) are handled by
+    an active set: a waypoint whose margin is (numerically) zero carries the row
+    dm/dq as one more equality; it leaves the set when its multiplier has the
+    wrong sign, and a step that would make an inactive margin negative is not
+    taken -- that waypoint joins the set and the step is recomputed.  (Their
+    curvature enters W by central differences of their gradients.)
+
     Args:
         arm: The arm.
         waypoints_m: The waypoints P_k, shape ``(N, 3)``.
-        Q0: Start configurations, shape ``(N, n)`` (the sequential answer).
+        Q0: Start configurations, shape ``(N, n)`` (the sequential answer,
+            which must satisfy every margin).
         q_home: Home configuration (cost term ||q_0 - q_home||^2), or None.
+        margin: Optional ``margin(q, gradient) -> m`` or ``(m, dm/dq)``.
         max_iterations: Iteration cap.
         tolerance_rad: Stop when the largest joint step is below this.
 
     Returns:
-        ``(Q, info)``; ``info`` has ``iterations``, ``converged``, ``cost``.
+        ``(Q, info)``; ``info`` has ``iterations``, ``converged``, ``cost`` and
+        ``active`` (waypoints on their margin's boundary).
     """
     P = np.asarray(waypoints_m, dtype=float)
     Q = np.array(Q0, dtype=float)
@@ -194,20 +207,37 @@ def newton_whole_path(arm: ArmSpec, waypoints_m: np.ndarray, Q0: np.ndarray, q_h
         p, J = ee_jacobian(arm, Qx)
         return p - P, J
 
+    def margins(Qx):
+        return np.array([margin(q, False) for q in Qx]) if margin is not None else np.zeros(N)
+
+    active = set(np.flatnonzero(margins(Q) <= 1e-4).tolist()) if margin is not None else set()
     c, J = residual(Q)
     g = _cost_gradient(Q, home)
     lam = np.array([-np.linalg.lstsq(J[k].T, g[k], rcond=None)[0] for k in range(N)])
-    converged, it = False, 0
-    for it in range(1, max_iterations + 1):
+    converged, it, replans = False, 0, 0
+    nu: dict[int, float] = {}  # multipliers of the active margins
+    while it < max_iterations:
+        it += 1
         c, J = residual(Q)
         g = _cost_gradient(Q, home)
         Hc = _constraint_hessians(arm, Q, lam)
         Wd = [diag[k] * np.eye(n) + Hc[k] for k in range(N)]  # W's diagonal blocks; off-diagonal -2 I
+        A, ce = list(J), list(c)
+        for k in active:
+            m_k, dm_k = margin(Q[k], True)
+            A[k] = np.vstack([J[k], dm_k[None]])
+            ce[k] = np.append(c[k], m_k)
+            if nu.get(k, 0.0) != 0.0:  # the margin's curvature, by central differences of its gradient
+                eps = 1e-6
+                Hm = np.array([(margin(Q[k] + eps * e, True)[1] - margin(Q[k] - eps * e, True)[1]) / (2 * eps)
+                               for e in np.eye(n)])
+                Wd[k] = Wd[k] + nu[k] * 0.5 * (Hm + Hm.T)
         Z, dqp = [], []
         for k in range(N):
-            U, S, Vt = np.linalg.svd(J[k])
-            Z.append(Vt[3:].T)
-            dqp.append(-Vt[:3].T @ ((U.T @ c[k]) / S))
+            U, S, Vt = np.linalg.svd(A[k])
+            rank = len(ce[k])
+            Z.append(Vt[rank:].T)
+            dqp.append(-Vt[:rank].T @ ((U.T @ ce[k]) / S))
         dqp = np.array(dqp)
         Wdqp = np.array([Wd[k] @ dqp[k] for k in range(N)])
         Wdqp[1:] -= 2 * dqp[:-1]
@@ -223,16 +253,23 @@ def newton_whole_path(arm: ArmSpec, waypoints_m: np.ndarray, Q0: np.ndarray, q_h
             except np.linalg.LinAlgError:
                 damping = 1e-6 if damping == 0.0 else damping * 10
                 if damping > 1e6:
-                    return Q, {"iterations": it, "converged": False, "cost": _cost(Q, home)}
+                    return Q, {"iterations": it, "converged": False, "cost": _cost(Q, home), "active": sorted(active)}
         dq = dqp + np.array([Z[k] @ y[k] for k in range(N)])
         Wdq = np.array([Wd[k] @ dq[k] for k in range(N)])
         Wdq[1:] -= 2 * dq[:-1]
         Wdq[:-1] -= 2 * dq[1:]
-        lam_new = np.array([-np.linalg.lstsq(J[k].T, g[k] + Wdq[k], rcond=None)[0] for k in range(N)])
-        mu = 2.0 * float(np.abs(lam_new).max()) + 1e-9
+        lam_ext = [-np.linalg.lstsq(A[k].T, g[k] + Wdq[k], rcond=None)[0] for k in range(N)]
+        lam_new = np.array([v[:3] for v in lam_ext])
+        # For m >= 0 the multiplier of the row dm/dq must be <= 0 (it pushes away from the obstacle).
+        release = {k for k in active if lam_ext[k][3] > 1e-12}
+        nu_new = {k: float(lam_ext[k][3]) for k in active}
+        mu = 2.0 * float(max(np.abs(v).max() for v in lam_ext)) + 1e-9
 
         def merit(Qx):
-            return _cost(Qx, home) + mu * float(np.abs(residual(Qx)[0]).sum())
+            f = _cost(Qx, home) + mu * float(np.abs(residual(Qx)[0]).sum())
+            if active:
+                f += mu * float(sum(abs(margin(Qx[k], False)) for k in active))
+            return f
 
         def corrected(Qx):
             # Second-order correction: one minimum-norm Gauss-Newton step back onto
@@ -241,24 +278,54 @@ def newton_whole_path(arm: ArmSpec, waypoints_m: np.ndarray, Q0: np.ndarray, q_h
             return Qx - np.einsum("kqi,ki->kq", np.linalg.pinv(Jx), cx)
 
         m0 = merit(Q)
-        alpha, accepted = 1.0, None
+        alpha, accepted, blocking = 1.0, None, set()
         while alpha > 1e-8:
             for trial in (Q + alpha * dq, corrected(Q + alpha * dq)):
-                if merit(trial) <= m0 + 1e-15:
-                    accepted = trial
-                    break
-            if accepted is not None:
+                if merit(trial) > m0 + 1e-15:
+                    continue
+                if margin is not None:
+                    mt = margins(trial)
+                    blocked = {k for k in range(N) if k not in active and mt[k] < 0}
+                    if blocked:
+                        blocking |= blocked
+                        continue
+                accepted = trial
+                break
+            if accepted is not None or blocking:
                 break
             alpha *= 0.5
+        if accepted is None and blocking and replans < 10 * N:
+            active |= blocking  # the step ran into these margins: keep them on the boundary
+            replans += 1
+            it -= 1
+            continue
         if accepted is None:
             break  # no descent: the start is already (numerically) stationary
         step = float(np.abs(accepted - Q).max())
+        if _DEBUG: print(it, alpha, step, _cost(accepted, home), sorted(active), sorted(release), replans)
         Q = accepted
         lam = lam + alpha * (lam_new - lam)
-        if step < tolerance_rad:
+        nu = {k: nu.get(k, 0.0) + alpha * (v - nu.get(k, 0.0)) for k, v in nu_new.items() if k not in release}
+        active -= release
+        if step < tolerance_rad and not release:
             converged = True
             break
-    return Q, {"iterations": it, "converged": converged, "cost": _cost(Q, home)}
+    return Q, {"iterations": it, "converged": converged, "cost": _cost(Q, home), "active": sorted(active)}
+
+
+def _clearance_margin(model: ArmModel, options: PathOptions):
+    """m(q) = 1 - y(q) >= 0 of Drake's minimum-distance constraint (the constraint formulation's clearance)."""
+    d = MinimumDistanceLowerBoundConstraint(model.plant, options.min_clearance_m, model.plant_context,
+                                            influence_distance_offset=options.influence_m)
+    ub = float(d.upper_bound()[0])
+
+    def margin(q, gradient=False):
+        if not gradient:
+            return ub - float(d.Eval(np.asarray(q, dtype=float))[0])
+        y = d.Eval(InitializeAutoDiff(np.asarray(q, dtype=float)))
+        return ub - float(ExtractValue(y).ravel()[0]), -ExtractGradient(y)[0]
+
+    return margin
 
 
 def solve_whole_path(
@@ -286,9 +353,12 @@ def solve_whole_path(
     q_out = sequential.q.copy()
     if count >= 1:
         if options.whole_path_solver == "newton":
-            Q, info = newton_whole_path(model.arm, path.waypoints_m[:count], sequential.q, q_home,
+            margin = _clearance_margin(model, options) if model.obstacle_geometry_ids else None
+            Q, info = newton_whole_path(model.arm, path.waypoints_m[:count], sequential.q, q_home, margin=margin,
                                         max_iterations=min(options.whole_path_max_iterations, 100))
             extra["whole_path_iterations"] = info["iterations"]
+            if margin is not None:
+                extra["whole_path_active_clearance_waypoints"] = info["active"]
             status = "converged" if info["converged"] else "not converged"
         else:
             Q, result = build_whole_path(model, path, count, q_home, options).solve(sequential.q)
