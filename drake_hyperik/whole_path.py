@@ -51,7 +51,6 @@ from drake_hyperik.redundancy import (
     verify_path,
 )
 
-_DEBUG = False
 __all__ = ["WholePathProgram", "build_whole_path", "newton_whole_path", "solve_whole_path"]
 
 
@@ -302,7 +301,6 @@ def newton_whole_path(arm: ArmSpec, waypoints_m: np.ndarray, Q0: np.ndarray, q_h
         if accepted is None:
             break  # no descent: the start is already (numerically) stationary
         step = float(np.abs(accepted - Q).max())
-        if _DEBUG: print(it, alpha, step, _cost(accepted, home), sorted(active), sorted(release), replans)
         Q = accepted
         lam = lam + alpha * (lam_new - lam)
         nu = {k: nu.get(k, 0.0) + alpha * (v - nu.get(k, 0.0)) for k, v in nu_new.items() if k not in release}
