@@ -4,6 +4,7 @@ import base64
 import json
 import math
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -251,3 +252,20 @@ def test_newton_and_ipopt_reach_the_same_whole_path_optimum(paper_model):
     assert "whole_path_kept_sequential" not in newton.extra
     assert "whole_path_kept_sequential" not in ipopt.extra
     np.testing.assert_allclose(newton.q, ipopt.q, atol=1e-5)
+
+
+def test_whole_path_in_the_chamber_keeps_the_clearance_and_moves_less():
+    """In the Fig. 20 chamber the whole-path answer keeps 0.5 mm clearance at every waypoint, collides nowhere between them, and beats the sequential motion."""
+    from drake_hyperik.path_report import build_path_scene, solve_path_config
+    from drake_hyperik.scenario import load_scenario
+
+    sc = load_scenario(Path(__file__).resolve().parent.parent / "scenarios" / "fig20_chamber.yaml")
+    sc.paths[0].waypoints = 20
+    ps = build_path_scene(sc)
+    _, sols = solve_path_config(ps, sc.paths[0], seed=sc.seed, methods=["redundancy", "whole_path"])
+    rr, whole = sols["redundancy"], sols["whole_path"]
+    assert rr.success and whole.success
+    assert "whole_path_kept_sequential" not in whole.extra
+    assert whole.clearance_m.min() >= 0.5 * MM - 1e-6
+    assert whole.between["min_clearance_m"] > 0
+    assert whole.motion()["sum_sq_deg2"] < rr.motion()["sum_sq_deg2"]
