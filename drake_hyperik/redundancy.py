@@ -501,10 +501,13 @@ def _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng):
     retries = min(options.retries, options.penalty_retries) if penalty else options.retries
     if _unreachable_reason(model, p):
         retries = 0  # out of reach: no restart can help
-    starts = [q_prev] + _restart_points(model, q_prev, rng, retries)
     found = []
     first_why = ""
-    for i, start in enumerate(starts):
+    starts = [q_prev]  # restarts are drawn only if the warm start fails
+    i = 0
+    while i < len(starts):
+        start = starts[i]
+        i += 1
         q, _ = prog.solve_once(start)
         q = polish(model, q, p)
         if penalty:
@@ -515,6 +518,8 @@ def _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng):
         else:
             ok, _, why = _accept(model, check, options, formulation, q, p)
             count = 0
+        if i == 1 and retries and (not ok or count > 0):
+            starts.extend(_restart_points(model, q_prev, rng, retries))
         if not ok:
             first_why = first_why or why
             continue
@@ -522,9 +527,9 @@ def _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng):
         found.append((cost, i, q))
         if penalty and count == 0:
             break
-        if not penalty and (i == 0 or len(found) >= 3):
+        if not penalty and (i == 1 or len(found) >= 3):
             break
-    attempts = i + 1
+    attempts = i
     if found:
         return min(found, key=lambda c: (c[0], c[1]))[2], attempts, ""
     unreachable = _unreachable_reason(model, p)
