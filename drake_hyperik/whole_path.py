@@ -227,7 +227,7 @@ def newton_whole_path(arm: ArmSpec, waypoints_m: np.ndarray, Q0: np.ndarray, q_h
             A[k] = np.vstack([J[k], dm_k[None]])
             ce[k] = np.append(c[k], m_k)
             if nu.get(k, 0.0) != 0.0:  # the margin's curvature, by central differences of its gradient
-                eps = 1e-6
+                eps = 1e-4  # distance gradients are GJK-accurate to ~1e-6: a wider stencil
                 Hm = np.array([(margin(Q[k] + eps * e, True)[1] - margin(Q[k] - eps * e, True)[1]) / (2 * eps)
                                for e in np.eye(n)])
                 Wd[k] = Wd[k] + nu[k] * 0.5 * (Hm + Hm.T)
@@ -272,9 +272,15 @@ def newton_whole_path(arm: ArmSpec, waypoints_m: np.ndarray, Q0: np.ndarray, q_h
 
         def corrected(Qx):
             # Second-order correction: one minimum-norm Gauss-Newton step back onto
-            # every waypoint (avoids the Maratos effect that stalls l1-merit steps).
+            # every waypoint and active margin (avoids the Maratos effect that
+            # stalls l1-merit steps).
             cx, Jx = residual(Qx)
-            return Qx - np.einsum("kqi,ki->kq", np.linalg.pinv(Jx), cx)
+            out = Qx - np.einsum("kqi,ki->kq", np.linalg.pinv(Jx), cx)
+            for k in active:
+                m_k, dm_k = margin(Qx[k], True)
+                Ak = np.vstack([Jx[k], dm_k[None]])
+                out[k] = Qx[k] - np.linalg.pinv(Ak) @ np.append(cx[k], m_k)
+            return out
 
         m0 = merit(Q)
         alpha, accepted, blocking = 1.0, None, set()
