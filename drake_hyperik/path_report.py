@@ -205,7 +205,8 @@ def plot_joint_angles(solutions: dict[str, PathSolution], out_file: str | Path, 
     for ax in axes[-1]:
         ax.set_xlabel("waypoint", fontsize=8)
     handles, labels = axes[0][0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8)
+    if labels:
+        fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8)
     fig.suptitle(title or "joint angles along the path")
     fig.tight_layout(rect=(0, 0.05, 1, 0.96))
     out_file = Path(out_file)

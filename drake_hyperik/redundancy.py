@@ -540,6 +540,11 @@ def _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng):
     )
 
 
+def _path_reason(result) -> str:
+    """``solve_ik``'s reason for a failed waypoint (a path keeps no closest configuration)."""
+    return (result.reason or result.status).replace("; closest configuration reported", "")
+
+
 def _free_start(model, p, options, check, formulation, seed):
     """First waypoint without a home configuration: plain IK, verified."""
     ik_options = IkOptions(solver=options.solver, tolerance_m=options.tolerance_m, history=False,
@@ -552,7 +557,7 @@ def _free_start(model, p, options, check, formulation, seed):
     r = solve_ik(model, p, options=ik_options, seed=seed, accept=accept)
     if r.success:
         return r.q, r.attempts, ""
-    return None, r.attempts, r.reason or r.status
+    return None, r.attempts, _path_reason(r)
 
 
 def solve_path_baseline(
@@ -589,7 +594,7 @@ def solve_path_baseline(
         attempts.append(r.attempts)
         if not r.success:
             failed = k
-            reason = f"waypoint {k} at {np.round(p / _MM, 3).tolist()} mm: {r.reason or r.status}"
+            reason = f"waypoint {k} at {np.round(p / _MM, 3).tolist()} mm: {_path_reason(r)}"
             break
         q = r.q if model.arm.has_limits else wrap_angle(r.q)
         qs.append(q)

@@ -269,3 +269,12 @@ def test_whole_path_in_the_chamber_keeps_the_clearance_and_moves_less():
     assert whole.clearance_m.min() >= 0.5 * MM - 1e-6
     assert whole.between["min_clearance_m"] > 0
     assert whole.motion()["sum_sq_deg2"] < rr.motion()["sum_sq_deg2"]
+
+
+def test_without_a_home_the_first_waypoint_is_solved_freely(paper_model):
+    """With no home configuration the first waypoint is plain IK from the seed, and the motion counts from it."""
+    s = verify_path(paper_model, solve_path(paper_model, LINE, seed=2))
+    assert s.success and s.q_home is None
+    assert s.motion()["total_deg"] == pytest.approx(joint_motion(s.q)["total_deg"])
+    again = solve_path(paper_model, LINE, seed=2)
+    np.testing.assert_array_equal(s.q, again.q)
