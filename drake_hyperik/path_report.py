@@ -23,7 +23,6 @@ from __future__ import annotations
 import csv
 import math
 import statistics
-import time
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -257,7 +256,9 @@ def motion_html(arm: ArmSpec, solutions: dict[str, PathSolution], out_file: str 
     ``SetTransform(..., time_in_recording)``), the recording is published into the
     page (``PublishRecording``; play it from the Animation controls), and
     ``StaticHtml`` writes the page.  The path is a line (``SetLine``), the
-    waypoints small spheres; each method is its own arm under ``/motion/<method>``.
+    waypoints small spheres; each method is its own arm under ``/motion/<method>``
+    (only redundancy resolution's is visible at first; toggle the others in the
+    controls).
     """
     from pydrake.geometry import Rgba
     from pydrake.math import RigidTransform
@@ -295,6 +296,10 @@ def motion_html(arm: ArmSpec, solutions: dict[str, PathSolution], out_file: str 
             framed.append(c)
     meshcat.StopRecording()
     meshcat.PublishRecording()
+    for method in solutions:
+        if method != "redundancy" and "redundancy" in solutions:
+            # One arm at a time by default; the others are a click away in the controls.
+            meshcat.SetProperty(f"motion/{method}", "visible", False)
     frame_camera(meshcat, np.vstack(framed))
     out_file = Path(out_file)
     out_file.parent.mkdir(parents=True, exist_ok=True)

@@ -34,7 +34,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Callable
 
 import numpy as np
 from pydrake.autodiffutils import AutoDiffXd
