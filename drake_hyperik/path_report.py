@@ -258,7 +258,8 @@ def motion_html(arm: ArmSpec, solutions: dict[str, PathSolution], out_file: str 
     ``StaticHtml`` writes the page.  The path is a line (``SetLine``), the
     waypoints small spheres; each method is its own arm under ``/motion/<method>``
     (only redundancy resolution's is visible at first; toggle the others in the
-    controls).
+    controls).  Obstacles between the camera and the arm (a chamber's near wall)
+    are drawn under ``/obstacles/between_camera_and_arm``, hidden at first.
     """
     from pydrake.geometry import Rgba
     from pydrake.math import RigidTransform
@@ -275,8 +276,18 @@ def motion_html(arm: ArmSpec, solutions: dict[str, PathSolution], out_file: str 
     step = max(1, path.num_waypoints // 40)
     for k in range(0, path.num_waypoints, step):
         draw_point(meshcat, f"path/waypoint{k}", path.waypoints_m[k], radius=0.0006, rgba=(0.9, 0.1, 0.1, 1.0))
-    draw_obstacles(meshcat, obstacles)
     framed = [dense, np.zeros((1, 3))]
+    lead = next((s for s in solutions.values() if s.num_solved), None)
+    if lead is not None:
+        seq = lead.q if lead.q_home is None else np.vstack([lead.q_home[None], lead.q])
+        framed += [joint_centres(arm, q) for q in seq]  # frame the first arm (the baseline's swings far)
+    eye, target = _camera(np.vstack(framed))
+    # Walls and roofs between the camera and the arm (a closed chamber) go in a group
+    # that starts hidden (a group: its visibility holds whatever order the page loads in).
+    occluding = [ob for ob in obstacles if _segment_hits_box(eye, target, *_aabb(ob))]
+    draw_obstacles(meshcat, [ob for ob in obstacles if ob not in occluding])
+    if occluding:
+        draw_obstacles(meshcat, occluding, path="/obstacles/between_camera_and_arm")
     colours = {"redundancy": PALETTE[1], "penalty": PALETTE[3], "baseline": PALETTE[0], "whole_path": PALETTE[2]}
     meshcat.StartRecording(frames_per_second=1.0 / seconds_per_waypoint, set_visualizations_while_recording=False)
     for method, s in solutions.items():
@@ -293,19 +304,63 @@ def motion_html(arm: ArmSpec, solutions: dict[str, PathSolution], out_file: str 
                 meshcat.SetTransform(f"{root}/link{i + 1}", X, t)
             for i in range(1, arm.num_links):
                 meshcat.SetTransform(f"{root}/joint{i}", RigidTransform(c[i]), t)
-            framed.append(c)
     meshcat.StopRecording()
     meshcat.PublishRecording()
     for method in solutions:
         if method != "redundancy" and "redundancy" in solutions:
             # One arm at a time by default; the others are a click away in the controls.
             meshcat.SetProperty(f"motion/{method}", "visible", False)
-    frame_camera(meshcat, np.vstack(framed))
+    frame_camera(meshcat, np.vstack(framed))  # grid and axes off
+    meshcat.SetCameraPose(eye, target)
+    if occluding:
+        meshcat.SetProperty("/obstacles/between_camera_and_arm", "visible", False)
     out_file = Path(out_file)
     out_file.parent.mkdir(parents=True, exist_ok=True)
     out_file.write_text(meshcat.StaticHtml())
     meshcat.DeleteRecording()
     return out_file
+
+
+def _camera(points_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eye and target framing ``points_m`` from the front-left, above."""
+    lo, hi = points_m.min(axis=0), points_m.max(axis=0)
+    centre = (lo + hi) / 2
+    size = max(float(np.linalg.norm(hi - lo)), 0.02)
+    return centre + size * np.array([0.55, -0.7, 0.45]), centre
+
+
+def _aabb(ob) -> tuple[np.ndarray, np.ndarray]:
+    """World axis-aligned box around an ``ObstacleGeometry`` (box, sphere, cylinder; else a 1 m box)."""
+    from pydrake.geometry import Box, Cylinder, Sphere
+
+    shape = ob.shape
+    if isinstance(shape, Box):
+        half = 0.5 * np.array([shape.width(), shape.depth(), shape.height()])
+    elif isinstance(shape, Sphere):
+        half = np.full(3, shape.radius())
+    elif isinstance(shape, Cylinder):
+        half = np.array([shape.radius(), shape.radius(), 0.5 * shape.length()])
+    else:
+        return np.full(3, np.inf), np.full(3, -np.inf)  # unknown extent: never hidden
+    R = np.abs(ob.X_WG.rotation().matrix())
+    p = ob.X_WG.translation()
+    return p - R @ half, p + R @ half
+
+
+def _segment_hits_box(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:
+    """Whether the segment a-b passes through the box [lo, hi] (slab test)."""
+    t0, t1 = 0.0, 1.0
+    d = b - a
+    for i in range(3):
+        if abs(d[i]) < 1e-15:
+            if a[i] < lo[i] or a[i] > hi[i]:
+                return False
+            continue
+        u, v = (lo[i] - a[i]) / d[i], (hi[i] - a[i]) / d[i]
+        t0, t1 = max(t0, min(u, v)), min(t1, max(u, v))
+        if t0 > t1:
+            return False
+    return True
 
 
 def _segment_pose(a: np.ndarray, b: np.ndarray):
