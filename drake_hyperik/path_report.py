@@ -176,7 +176,8 @@ def write_joints_csv(solution: PathSolution, out_file: str | Path) -> Path:
             p = solution.path.waypoints_m[k] / _MM
             err = solution.errors_m[k] / _MM if solution.errors_m is not None else ""
             clr = solution.clearance_m[k] / _MM if solution.clearance_m is not None else ""
-            w.writerow([k, *(f"{v:.6f}" for v in p), *(f"{v:.6f}" for v in np.degrees(solution.q[k])),
+            values = np.concatenate([p, np.degrees(solution.q[k])])
+            w.writerow([k, *(f"{round(v, 6) + 0.0:.6f}" for v in values),  # + 0.0: no "-0.000000"
                         f"{err:.3e}" if err != "" else "", f"{clr:.6f}" if clr != "" else ""])
     return out_file
 
