@@ -194,7 +194,9 @@ def plot_joint_angles(solutions: dict[str, PathSolution], out_file: str | Path, 
         for method, s in solutions.items():
             if s.num_solved == 0:
                 continue
-            ax.plot(np.arange(s.num_solved), np.degrees(s.q[:, j]), ".-", ms=3, lw=1,
+            base = method == "baseline"  # underneath, so the smooth lines stay visible
+            ax.plot(np.arange(s.num_solved), np.degrees(s.q[:, j]), ".-", ms=3, lw=0.8 if base else 1.4,
+                    alpha=0.55 if base else 1.0, zorder=1 if base else 3,
                     color=_COLOURS.get(method), label=_LABELS.get(method, method))
         ax.set_title(f"theta_{j + 1}", fontsize=9)
         ax.set_ylabel("deg", fontsize=8)
