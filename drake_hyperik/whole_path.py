@@ -17,14 +17,17 @@ with its structure used: the Hessian of the Lagrangian is exact (the cost's, plu
 each waypoint's sum_i lambda_i d^2 E_i / dq^2 by central differences of the D-H
 Jacobian), each waypoint's linearised constraint is eliminated in its null space,
 and the reduced system, block tridiagonal in the waypoints, is solved by block
-Cholesky in O(N); an l1 merit line search globalises it.  It converges
-quadratically in a few iterations (~0.1 s for 100 waypoints).  It handles the
-position equalities only: with obstacles it keeps the obstacle-free whole-path
-answer only if that answer verifies with the clearance at and between
-waypoints, else the sequential answer stays (``extra`` says why).
+Cholesky in O(N); an l1 merit line search with a second-order correction
+globalises it.  Without obstacles it converges quadratically in about five
+iterations (~0.1 s for 100 waypoints).  With obstacles, the clearance is the
+margin m = 1 - y >= 0 of Drake's ``MinimumDistanceLowerBoundConstraint`` (y <= 1),
+handled by an active set (waypoints on the boundary carry dm/dq as one more
+row); convergence there is slower (tens of iterations, capped at 100, and
+reported).  Joint limits are not modelled: an answer outside them is rejected.
 
 Every answer is polished with Drake's Jacobian and verified with Drake FK and
-exact distances before it replaces the sequential one.
+exact distances (at and between waypoints) before it replaces the sequential
+one; otherwise the sequential answer stays and ``extra`` says why.
 """
 
 from __future__ import annotations
@@ -373,6 +376,9 @@ def solve_whole_path(
             ok, _, why = _accept(model, check, options, "constraint", Q[k], path.waypoints_m[k])
             if ok and has_obs and check.clearance_m(Q[k]) < options.min_clearance_m - 1e-6:
                 ok, why = False, f"clearance below {options.min_clearance_m * 1000:g} mm"
+            if ok and model.arm.has_limits and (np.any(Q[k] < model.arm.q_lower - 1e-12)
+                                                or np.any(Q[k] > model.arm.q_upper + 1e-12)):
+                ok, why = False, "outside the joint limits (the Newton solver does not model them)"
             if not ok:
                 bad.append(f"waypoint {k}: {why}")
         before_sq = joint_motion(sequential.q, q_home)["sum_sq_deg2"]
