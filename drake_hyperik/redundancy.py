@@ -485,12 +485,26 @@ def _restart_points(model, q_prev, rng, count):
     return [np.clip(x, lo, hi) for x in out]
 
 
+def _move_is_clear(check: ObstacleCheck, q_a: np.ndarray, q_b: np.ndarray, resolution_rad: float):
+    """Whether the joint-space move q_a -> q_b is collision-free at ``verify_path``'s samples."""
+    delta = wrap_angle(q_b - q_a)
+    m = max(2, int(math.ceil(float(np.abs(delta).max()) / resolution_rad)))
+    for t in np.arange(1, m) / m:
+        c = check.clearance_m(q_a + t * delta)
+        if c <= 0:
+            return False, f"the move from the previous configuration collides (clearance {c / _MM:.3g} mm)"
+    return True, ""
+
+
 def _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng):
     """One waypoint of ``solve_path``: ``(q or None, attempts, why-not)``.
 
     The warm start from ``q_prev`` is tried first; if its answer does not
     verify, restarts (``_restart_points``) run until three verified answers are
-    found, and the one of least Eq. (7) cost is kept.  In the penalty formulation
+    found, and the one of least Eq. (7) cost is kept.  In the constraint
+    formulation an answer verifies only if the joint-space move to it from
+    ``q_prev`` is collision-free too (sampled as ``verify_path`` does), so a
+    restart cannot jump through an obstacle.  In the penalty formulation
     an answer verifies when it reaches P; the kept one has the least Eq. (9)
     value, so a collision-free answer wins when one is found (collisions that
     remain are reported, as the formulation allows them).
@@ -517,6 +531,8 @@ def _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng):
         else:
             ok, _, why = _accept(model, check, options, formulation, q, p)
             count = 0
+            if ok and check is not None and check.has_obstacles:
+                ok, why = _move_is_clear(check, q_prev, q, options.sample_resolution_rad)
         if i == 1 and retries and (not ok or count > 0):
             starts.extend(_restart_points(model, q_prev, rng, retries))
         if not ok:

@@ -6,9 +6,9 @@ description: >
   over the top to y = -12 mm, 50 waypoints; the links pass about 1 mm from the sphere.
   The home configuration (ours) has its tip at the first waypoint.  Constraint
   formulation (exact distances, 0.5 mm clearance) beside the paper's penalty
-  formulation (Eq. 9).  (Moving the sphere 2 mm further up and out, to (38, 0, 40) mm,
-  leaves waypoint 20 unsolvable from the previous configuration: greedy redundancy
-  resolution can steer into a dead end.)
+  formulation (Eq. 9).  (Moving the sphere further up and out, to (38, 0, 40) mm,
+  leaves a waypoint near the top of the arc unsolvable from the previous
+  configuration: greedy redundancy resolution can steer into a dead end.)
 arm:
   modules: 4
   link_lengths_mm: [20]
