@@ -278,3 +278,15 @@ def test_without_a_home_the_first_waypoint_is_solved_freely(paper_model):
     assert s.motion()["total_deg"] == pytest.approx(joint_motion(s.q)["total_deg"])
     again = solve_path(paper_model, LINE, seed=2)
     np.testing.assert_array_equal(s.q, again.q)
+
+
+def test_a_move_through_an_obstacle_does_not_verify(sphere_scene):
+    """The constraint formulation's move check rejects a joint-space move that sweeps through the sphere, and passes one that does not."""
+    from drake_hyperik.redundancy import _move_is_clear
+
+    _, check = sphere_scene
+    qa = np.radians([-60, 19.44, 0, 0, 0, 0, 0, 0, 0])
+    qb = np.radians([60, 19.44, 0, 0, 0, 0, 0, 0, 0])
+    ok, why = _move_is_clear(check, qa, qb, math.radians(1))
+    assert not ok and "collides" in why
+    assert _move_is_clear(check, qa, np.radians([-50, 19.44, 0, 0, 0, 0, 0, 0, 0]), math.radians(1))[0]
