@@ -512,7 +512,10 @@ def bench_main(*, seed: int = 0, scenario_dir: str | Path | None = None) -> int:
                 print(f"{'':<22} ratio penalty/baseline: motion {ratio:.3f}")
             if "whole_path" in sols:
                 w = sols["whole_path"]
-                print(f"{'':<22} whole path: joint motion saved {w.extra.get('motion_saved_deg', 0.0):.2f} deg, "
+                print(f"{'':<22} whole path ({w.extra.get('whole_path_solver')}, "
+                      f"{w.extra.get('whole_path_iterations', '-')} iterations, "
+                      f"{w.extra.get('whole_path_solver_result')}): joint motion saved "
+                      f"{w.extra.get('motion_saved_deg', 0.0):.2f} deg, "
                       f"sum of squared steps {w.extra.get('sum_squared_steps_saved_pct', 0.0):.2f} % lower"
                       + (f" (kept sequential: {w.extra['whole_path_kept_sequential']})"
                          if "whole_path_kept_sequential" in w.extra else ""))
