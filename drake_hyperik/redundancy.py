@@ -19,12 +19,13 @@ With obstacles two formulations run side by side:
 * ``penalty``: the paper's Eq. (9), a fixed penalty of 1000 added to f for each
   link point inside an obstacle's bounding box (Sect. 2.2, Table 2).
 
-The baseline "no redundancy resolution" is the paper's: plain IK (Eq. 5) at each
-waypoint from a fresh, seeded random start.  Beyond the paper,
-``whole_path.solve_whole_path`` optimises all waypoints at once (sum_k ||q_{k+1} - q_k||^2 under every waypoint's
-constraints), warm-started from the sequential answer, and ``verify_path`` samples
-the joint-space segments between waypoints for exact clearance and for the
-end-effector's deviation from the task path.
+The baseline "no redundancy resolution" is the paper's: plain IK (Eq. 5, by
+Nelder-Mead as in Sect. 2.4.1) at each waypoint from a fresh, seeded random
+start.  Beyond the paper, ``whole_path.solve_whole_path`` optimises all
+waypoints at once (sum_k ||q_{k+1} - q_k||^2 under every waypoint's
+constraints), warm-started from the sequential answer, and ``verify_path``
+samples the joint-space segments between waypoints for exact clearance and for
+the end-effector's deviation from the task path.
 
 SI units inside (m, rad); ``PathSolution.to_json`` reports mm and degrees.
 """
@@ -43,7 +44,7 @@ from pydrake.solvers import IpoptSolver, SnoptSolver, SolverOptions
 from drake_hyperik.arm import ArmSpec, ee_position, wrap_angle
 from drake_hyperik.collision import LinkPointModel, colliding_points
 from drake_hyperik.errors import InputError
-from drake_hyperik.ik import IkOptions, build_ik, polish, random_configurations, solve_ik
+from drake_hyperik.ik import SOLVERS, IkOptions, build_ik, polish, random_configurations, solve_ik
 from drake_hyperik.model import ArmModel
 from drake_hyperik.obstacles import Scene
 from drake_hyperik.paths import TaskPath
@@ -91,8 +92,9 @@ class PathOptions:
             gradient of the penalty, so restarts are its only way out).
         sample_resolution_rad: Largest joint change between two samples of a
             joint-space segment in ``verify_path``.
-        baseline_solver: Solver of the baseline's plain IK (``nelder-mead`` is
-            the paper's Eq. 5; ``snopt`` the constraint form of the same IK).
+        baseline_solver: Solver of the baseline's plain IK: ``nelder-mead``
+            minimises the paper's Eq. 5 (the default); ``snopt`` / ``ipopt``
+            solve the constraint form of the same IK (faster).
         baseline_time_budget_s: Time budget of each baseline waypoint.
         whole_path_solver: Solver of the whole-path program: ``newton`` (the
             default; a structured Newton method, see ``whole_path``), ``ipopt``
@@ -110,7 +112,7 @@ class PathOptions:
     retries: int = 30
     penalty_retries: int = 5
     sample_resolution_rad: float = math.radians(1.0)
-    baseline_solver: str = "snopt"
+    baseline_solver: str = "nelder-mead"
     baseline_time_budget_s: float = 1.0
     whole_path_solver: str = "newton"
     whole_path_max_iterations: int = 3000
@@ -127,6 +129,8 @@ class PathOptions:
         if self.whole_path_solver not in WHOLE_PATH_SOLVERS:
             raise InputError("whole_path_solver", self.whole_path_solver,
                              f"is not one of {list(WHOLE_PATH_SOLVERS)}")
+        if self.baseline_solver not in SOLVERS:
+            raise InputError("baseline_solver", self.baseline_solver, f"is not one of {list(SOLVERS)}")
         if self.retries < 0:
             raise InputError("retries", self.retries, "must be >= 0")
 

@@ -199,6 +199,8 @@ def test_bad_path_options_raise_input_errors():
         PathOptions(solver="nelder-mead")
     with pytest.raises(InputError, match="'formulation'"):
         PathOptions(formulation="barrier")
+    with pytest.raises(InputError, match="'baseline_solver'"):
+        PathOptions(baseline_solver="simplex")
     with pytest.raises(InputError, match="'min_clearance_m'"):
         PathOptions(min_clearance_m=0.0)
 
