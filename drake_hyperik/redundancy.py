@@ -353,8 +353,9 @@ class PathSolution:
             )
             out["colliding_points"] = self.colliding_points.tolist()
         for key, value in self.between.items():
-            if key.endswith("_m"):
-                out[key[:-2] + "_mm_between"] = None if value is None else value / _MM
+            if key.endswith("_m"):  # inf (nothing sampled) is not JSON: None
+                ok = value is not None and math.isfinite(value)
+                out[key[:-2] + "_mm_between"] = value / _MM if ok else None
             else:
                 out[key] = value
         out.update(self.extra)
@@ -447,7 +448,7 @@ def solve_path(
     formulation = options.formulation if has_obs else "none"
     prog = program or build_redundancy(model, options, check)
     rng = np.random.default_rng(seed)
-    qs, attempts, errors = [], [], []
+    qs, attempts = [], []
     failed, reason = None, ""
     q_prev = None if q_home is None else np.asarray(q_home, dtype=float)
     for k, p in enumerate(path.waypoints_m):
@@ -542,6 +543,8 @@ def _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng):
         if not ok:
             first_why = first_why or why
             continue
+        if not model.arm.has_limits:
+            q = q_prev + wrap_angle(q - q_prev)  # the same configuration, reached the shorter way round
         cost = float(np.sum((q - q_prev) ** 2)) + options.penalty * count
         found.append((cost, i, q))
         if penalty and count == 0:
