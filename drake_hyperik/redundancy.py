@@ -651,12 +651,15 @@ def verify_path(
     joint-space segment q_k + t * wrap(q_{k+1} - q_k) is sampled so that no joint
     moves more than ``resolution_rad`` between samples; at each sample the exact
     clearance and, on waypoint-to-waypoint segments, the end-effector's distance
-    from the task path between those waypoints (``TaskPath.piece_distance_m``).
+    (D-H forward kinematics) from the task path between those waypoints
+    (``TaskPath.piece_distance_m``).
 
     Returns:
         ``solution``, with ``errors_m``, ``clearance_m``, ``colliding_points``
-        and ``between`` (``min_clearance_m``, ``max_deviation_m``,
-        ``samples_between``, ``worst_segment``) filled.
+        and ``between`` filled: ``samples_between``, ``resolution_deg``,
+        ``max_deviation_m``, ``worst_deviation_segment`` and, with obstacles,
+        ``min_clearance_m`` and ``worst_clearance_segment`` (a segment is named
+        by the waypoint it starts from; -1 is the move from home).
     """
     t0 = time.perf_counter()
     res = resolution_rad or math.radians(1.0)
