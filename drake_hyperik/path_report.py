@@ -262,7 +262,7 @@ def motion_html(arm: ArmSpec, solutions: dict[str, PathSolution], out_file: str 
     waypoints small spheres; each method is its own arm under ``/motion/<method>``
     (only redundancy resolution's is visible at first; toggle the others in the
     controls).  Obstacles between the camera and the arm (a chamber's near wall)
-    are drawn under ``/obstacles/between_camera_and_arm``, hidden at first.
+    are drawn under ``obstacles/between_camera_and_arm``, hidden at first.
     """
     from pydrake.geometry import Rgba
     from pydrake.math import RigidTransform
@@ -290,7 +290,7 @@ def motion_html(arm: ArmSpec, solutions: dict[str, PathSolution], out_file: str 
     occluding = [ob for ob in obstacles if _segment_hits_box(eye, target, *_aabb(ob))]
     draw_obstacles(meshcat, [ob for ob in obstacles if ob not in occluding])
     if occluding:
-        draw_obstacles(meshcat, occluding, path="/obstacles/between_camera_and_arm")
+        draw_obstacles(meshcat, occluding, path="obstacles/between_camera_and_arm")
     colours = {"redundancy": PALETTE[1], "penalty": PALETTE[3], "baseline": PALETTE[0], "whole_path": PALETTE[2]}
     meshcat.StartRecording(frames_per_second=1.0 / seconds_per_waypoint, set_visualizations_while_recording=False)
     for method, s in solutions.items():
@@ -316,7 +316,7 @@ def motion_html(arm: ArmSpec, solutions: dict[str, PathSolution], out_file: str 
     frame_camera(meshcat, np.vstack(framed))  # grid and axes off
     meshcat.SetCameraPose(eye, target)
     if occluding:
-        meshcat.SetProperty("/obstacles/between_camera_and_arm", "visible", False)
+        meshcat.SetProperty("obstacles/between_camera_and_arm", "visible", False)
     out_file = Path(out_file)
     out_file.parent.mkdir(parents=True, exist_ok=True)
     out_file.write_text(meshcat.StaticHtml())

@@ -292,3 +292,13 @@ def test_a_move_through_an_obstacle_does_not_verify(sphere_scene):
     ok, why = _move_is_clear(check, qa, qb, math.radians(1))
     assert not ok and "collides" in why
     assert _move_is_clear(check, qa, np.radians([-50, 19.44, 0, 0, 0, 0, 0, 0, 0]), math.radians(1))[0]
+
+
+def test_motion_pages_do_not_inherit_obstacles(tmp_path, line_solutions, sphere_scene):
+    """A motion page written after one with obstacles shows none of them (everything lives under /drake and is cleared)."""
+    rr, _ = line_solutions
+    _, check = sphere_scene
+    first = motion_html(PAPER_ARM, {"redundancy": rr}, tmp_path / "a.html", obstacles=check.scene.drawing_geometry())
+    assert any(b"obstacles/ball" in m for m in _meshcat_messages(first.read_text()))
+    second = motion_html(PAPER_ARM, {"redundancy": rr}, tmp_path / "b.html")
+    assert not any(b"obstacles" in m for m in _meshcat_messages(second.read_text()))
