@@ -220,7 +220,7 @@ def plot_joint_angles(solutions: dict[str, PathSolution], out_file: str | Path, 
 def plot_path_configurations(arm: ArmSpec, solution: PathSolution, out_file: str | Path, *,
                              scene: Scene | None = None, shown: int = 8) -> Path:
     """The arm at ``shown`` waypoints along the path, the path drawn (Figs. 9, 18-20)."""
-    from drake_hyperik.report import draw_arm_3d, draw_scene_3d
+    from drake_hyperik.report import draw_arm_3d, draw_scene_3d, equal_axes
 
     fig = plt.figure(figsize=(6.5, 6))
     ax = fig.add_subplot(projection="3d")
@@ -235,15 +235,7 @@ def plot_path_configurations(arm: ArmSpec, solution: PathSolution, out_file: str
             pts.append(joint_centres(arm, solution.q[k]) / _MM)
     if scene is not None:
         draw_scene_3d(ax, scene)
-    allp = np.vstack(pts)
-    lo, hi = allp.min(axis=0), allp.max(axis=0)
-    c, half = (lo + hi) / 2, max(float((hi - lo).max()) / 2, 1.0)
-    ax.set_xlim(c[0] - half, c[0] + half)
-    ax.set_ylim(c[1] - half, c[1] + half)
-    ax.set_zlim(c[2] - half, c[2] + half)
-    ax.set_xlabel("x (mm)")
-    ax.set_ylabel("y (mm)")
-    ax.set_zlabel("z (mm)")
+    equal_axes(ax, np.vstack(pts))
     ax.set_title(f"{solution.path.name}: {_LABELS.get(solution.method, solution.method)}", fontsize=9)
     out_file = Path(out_file)
     fig.savefig(out_file, dpi=110)

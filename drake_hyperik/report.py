@@ -25,7 +25,7 @@ import numpy as np  # noqa: E402
 
 from drake_hyperik.arm import ArmSpec, joint_centres, wrap_angle  # noqa: E402
 
-__all__ = ["plot_configurations", "plot_convergence", "plot_basins", "plot_starts_sweep", "draw_arm_3d", "draw_scene_3d"]
+__all__ = ["equal_axes", "plot_configurations", "plot_convergence", "plot_basins", "plot_starts_sweep", "draw_arm_3d", "draw_scene_3d"]
 
 
 def draw_arm_3d(ax, arm: ArmSpec, q: np.ndarray, colour="tab:orange", label=None):
@@ -36,7 +36,18 @@ def draw_arm_3d(ax, arm: ArmSpec, q: np.ndarray, colour="tab:orange", label=None
     ax.plot([c[-1, 0]], [c[-1, 1]], [c[-1, 2]], "s", color=colour, ms=4)
 
 
-def _equal_axes(ax, points_mm: np.ndarray):
+def _save(fig, out_file: str | Path, dpi: int = 90) -> Path:
+    """Lay out, write and close ``fig``; returns the path."""
+    fig.tight_layout()
+    out_file = Path(out_file)
+    out_file.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out_file, dpi=dpi)
+    plt.close(fig)
+    return out_file
+
+
+def equal_axes(ax, points_mm: np.ndarray):
+    """Equal, labelled x/y/z limits (mm) around ``points_mm`` on a 3-D axes."""
     lo, hi = points_mm.min(axis=0), points_mm.max(axis=0)
     centre, half = (lo + hi) / 2, max(float((hi - lo).max()) / 2, 1.0)
     ax.set_xlim(centre[0] - half, centre[0] + half)
@@ -78,14 +89,9 @@ def plot_configurations(
             pts.append(np.asarray(box))
         if draw_scene is not None:
             draw_scene(ax)
-        _equal_axes(ax, np.vstack(pts))
+        equal_axes(ax, np.vstack(pts))
         ax.set_title(title, fontsize=9)
-    fig.tight_layout()
-    out_file = Path(out_file)
-    out_file.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out_file, dpi=90)
-    plt.close(fig)
-    return out_file
+    return _save(fig, out_file)
 
 
 def _draw_box(ax, box: np.ndarray, colour="tab:blue"):
@@ -136,12 +142,7 @@ def plot_convergence(histories: Sequence[tuple[str, Sequence[float]]], out_file:
     ax.grid(True, which="both", alpha=0.3)
     if histories:
         ax.legend(fontsize=8)
-    fig.tight_layout()
-    out_file = Path(out_file)
-    out_file.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out_file, dpi=90)
-    plt.close(fig)
-    return out_file
+    return _save(fig, out_file)
 
 
 def plot_basins(result, out_file: str | Path) -> Path:
@@ -177,12 +178,7 @@ def plot_basins(result, out_file: str | Path) -> Path:
         f"{len(result.starts)} starts, {len(result.solutions)} solutions",
         fontsize=9,
     )
-    fig.tight_layout()
-    out_file = Path(out_file)
-    out_file.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out_file, dpi=90)
-    plt.close(fig)
-    return out_file
+    return _save(fig, out_file)
 
 
 def plot_starts_sweep(sweep: dict, out_file: str | Path) -> Path:
@@ -197,9 +193,4 @@ def plot_starts_sweep(sweep: dict, out_file: str | Path) -> Path:
         ax.set_xlabel("solution")
         ax.set_ylabel("converged f (mm$^2$)")
         ax.grid(True, which="both", alpha=0.3)
-    fig.tight_layout()
-    out_file = Path(out_file)
-    out_file.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out_file, dpi=90)
-    plt.close(fig)
-    return out_file
+    return _save(fig, out_file)
