@@ -208,5 +208,7 @@ def run_scenarios(paths: list[Path], *, out_dir: Path, html: bool = True, quick:
     _log("")
     _log(f"{'scenario':<28} {'targets':>7} {'solved':>6} {'max err (mm)':>12} {'median (ms)':>11}  {'time (s)':>8}  multi")
     for name, n, k, e, t, extra, el in summary:
-        _log(f"{name:<28} {n:>7} {k:>6} {e:>12.2e} {t:>11.2f}  {el:>8.2f}  {extra}")
+        err = f"{e:.2e}" if e == e else "-"
+        med = f"{t:.2f}" if t == t else "-"
+        _log(f"{name:<28} {n:>7} {k:>6} {err:>12} {med:>11}  {el:>8.2f}  {extra}")
     return 2 if bad_files else 0
