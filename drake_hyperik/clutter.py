@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 from pydrake.autodiffutils import AutoDiffXd, ExtractValue
-from pydrake.solvers import IpoptSolver, MathematicalProgram, NloptSolver, SnoptSolver, SolverOptions
+from pydrake.solvers import MathematicalProgram, NloptSolver, SolverOptions
 
 from drake_hyperik.arm import ArmSpec
 from drake_hyperik.collision import LinkPointModel, link_point_model, penalty_objective_mm2
@@ -218,12 +218,8 @@ class ClutterProblem:
                 max_attempts=options.max_attempts,
                 tolerance_m=options.tolerance_m,
             )
-            self.program = build_ik(self.model, self.ik_options)
-            if options.solver == "snopt":
-                self.program.solver_options.SetOption(SnoptSolver.id(), "Major iterations limit",
-                                                      int(options.max_solver_iterations))
-            else:
-                self.program.solver_options.SetOption(IpoptSolver.id(), "max_iter", int(options.max_solver_iterations))
+            self.program = build_ik(self.model, self.ik_options,
+                                    max_solver_iterations=options.max_solver_iterations)
             if geometry or options.self_collision:
                 self.distance_binding = self.program.ik.AddMinimumDistanceLowerBoundConstraint(
                     options.clearance_m, options.influence_m

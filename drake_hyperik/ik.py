@@ -42,6 +42,7 @@ __all__ = [
     "IkResult",
     "IkProgram",
     "build_ik",
+    "make_gradient_solver",
     "solve_ik",
     "polish",
     "random_configurations",
@@ -233,7 +234,7 @@ class IkProgram:
     obstacle work) that add constraints before solving.
     """
 
-    def __init__(self, model: ArmModel, options: IkOptions):
+    def __init__(self, model: ArmModel, options: IkOptions, max_solver_iterations: int | None = None):
         self.model = model
         self.options = options
         plant = model.plant
@@ -264,7 +265,7 @@ class IkProgram:
         self._history: list[float] | None = None
         if options.history:
             self.prog.AddVisualizationCallback(self._record, self.q)
-        self.solver, self.solver_options = _make_solver(options)
+        self.solver, self.solver_options = _make_solver(options, max_solver_iterations)
 
     def _record(self, q):
         if self._history is not None:
@@ -299,27 +300,53 @@ class IkProgram:
         return result.GetSolution(self.q), result, history
 
 
-def _make_solver(options: IkOptions):
+def make_gradient_solver(name: str, *, max_iterations: int | None = None, ipopt_tol: float = 1e-10):
+    """SNOPT or IPOPT with the project's options: ``(solver, SolverOptions)``.
+
+    Args:
+        name: ``snopt`` or ``ipopt``.
+        max_iterations: Optional cap (SNOPT major iterations, IPOPT ``max_iter``).
+        ipopt_tol: IPOPT's convergence tolerance.
+    """
     opts = SolverOptions()
-    if options.solver == "snopt":
+    if name == "snopt":
         solver = SnoptSolver()
-    elif options.solver == "ipopt":
+        if max_iterations:
+            opts.SetOption(solver.id(), "Major iterations limit", int(max_iterations))
+    elif name == "ipopt":
         solver = IpoptSolver()
         opts.SetOption(solver.id(), "print_level", 0)
-        opts.SetOption(solver.id(), "tol", 1e-10)
+        opts.SetOption(solver.id(), "tol", ipopt_tol)
+        if max_iterations:
+            opts.SetOption(solver.id(), "max_iter", int(max_iterations))
     else:
-        solver = NloptSolver()
-        opts.SetOption(solver.id(), "algorithm", "LN_NELDERMEAD")
-        opts.SetOption(solver.id(), "max_eval", int(options.nm_max_evals))
-        opts.SetOption(solver.id(), "xtol_rel", float(options.nm_xtol_rel))
+        raise InputError("solver", name, "is not one of ['snopt', 'ipopt']")
+    if not solver.available() or not solver.enabled():
+        raise InputError("solver", name, "is not available in this Drake build")
+    return solver, opts
+
+
+def _make_solver(options: IkOptions, max_iterations: int | None = None):
+    if options.solver != "nelder-mead":
+        return make_gradient_solver(options.solver, max_iterations=max_iterations)
+    solver = NloptSolver()
+    opts = SolverOptions()
+    opts.SetOption(solver.id(), "algorithm", "LN_NELDERMEAD")
+    opts.SetOption(solver.id(), "max_eval", int(options.nm_max_evals))
+    opts.SetOption(solver.id(), "xtol_rel", float(options.nm_xtol_rel))
     if not solver.available() or not solver.enabled():
         raise InputError("solver", options.solver, "is not available in this Drake build")
     return solver, opts
 
 
-def build_ik(model: ArmModel, options: IkOptions | None = None) -> IkProgram:
-    """Build the IK program of ``model`` (not yet targeted or solved)."""
-    return IkProgram(model, options or IkOptions())
+def build_ik(model: ArmModel, options: IkOptions | None = None, *,
+             max_solver_iterations: int | None = None) -> IkProgram:
+    """Build the IK program of ``model`` (not yet targeted or solved).
+
+    Args:
+        max_solver_iterations: Optional SNOPT/IPOPT iteration cap.
+    """
+    return IkProgram(model, options or IkOptions(), max_solver_iterations)
 
 
 def _approach_ok(model: ArmModel, q, options: IkOptions) -> tuple[bool, float | None]:

@@ -39,12 +39,11 @@ import time
 import numpy as np
 from pydrake.autodiffutils import AutoDiffXd
 from pydrake.multibody.inverse_kinematics import InverseKinematics
-from pydrake.solvers import IpoptSolver, SnoptSolver, SolverOptions
 
 from drake_hyperik.arm import ArmSpec, ee_position, wrap_angle
 from drake_hyperik.collision import LinkPointModel, colliding_points
 from drake_hyperik.errors import InputError
-from drake_hyperik.ik import SOLVERS, IkOptions, build_ik, polish, random_configurations, solve_ik
+from drake_hyperik.ik import SOLVERS, IkOptions, build_ik, make_gradient_solver, polish, random_configurations, solve_ik
 from drake_hyperik.model import ArmModel
 from drake_hyperik.obstacles import Scene
 from drake_hyperik.paths import TaskPath
@@ -172,22 +171,11 @@ class ObstacleCheck:
 
 
 def _make_solver(name: str, max_iterations: int | None = None):
-    opts = SolverOptions()
-    if name == "snopt":
-        solver = SnoptSolver()
-        if max_iterations:
-            opts.SetOption(solver.id(), "Major iterations limit", int(max_iterations))
-    elif name == "ipopt":
-        solver = IpoptSolver()
-        opts.SetOption(solver.id(), "print_level", 0)
-        opts.SetOption(solver.id(), "tol", 1e-10 if max_iterations is None else 1e-7)
-        if max_iterations:
-            opts.SetOption(solver.id(), "max_iter", int(max_iterations))
-    else:
+    """SNOPT or IPOPT for the path programs (IPOPT looser when capped)."""
+    if name not in PATH_SOLVERS:
         raise InputError("solver", name, f"is not one of {list(PATH_SOLVERS)}")
-    if not solver.available() or not solver.enabled():
-        raise InputError("solver", name, "is not available in this Drake build")
-    return solver, opts
+    return make_gradient_solver(name, max_iterations=max_iterations,
+                                ipopt_tol=1e-10 if max_iterations is None else 1e-7)
 
 
 class RedundancyProgram:
