@@ -5,7 +5,7 @@ program (``ik``, ``multistart``) -> solve -> verify -> report (``report``,
 ``viewer``, ``run``).
 """
 
-from drake_hyperik.arm import PAPER_ARM, ArmSpec
+from drake_hyperik.arm.kinematics import PAPER_ARM, ArmSpec
 from drake_hyperik.errors import HyperIkError, InputError, NoSolutionFound
 
 __all__ = ["ArmSpec", "PAPER_ARM", "HyperIkError", "InputError", "NoSolutionFound", "__version__"]

@@ -16,7 +16,7 @@ class InputError(HyperIkError, ValueError):
     the command line can print it alone, without a traceback.
     """
 
-    def __init__(self, field: str, value, problem: str, *, file: str | None = None):
+    def __init__(self, field: str | None, value, problem: str, *, file: str | None = None):
         self.field = field
         self.value = value
         self.problem = problem
@@ -25,11 +25,13 @@ class InputError(HyperIkError, ValueError):
 
     def _message(self) -> str:
         where = f"{self.file}: " if self.file else ""
+        if self.field is None:  # the file itself (missing, unreadable, not YAML)
+            return f"{where}{self.problem}"
         return f"{where}field '{self.field}': {self.value!r} {self.problem}"
 
     def in_file(self, file: str, prefix: str = "") -> "InputError":
         """The same error, located in ``file`` with ``prefix`` before the field."""
-        field = f"{prefix}.{self.field}" if prefix else self.field
+        field = f"{prefix}.{self.field}" if prefix and self.field else (self.field or prefix or None)
         return InputError(field, self.value, self.problem, file=file)
 
 

@@ -9,7 +9,7 @@ arm:
   link_lengths_mm: [20]
 paths:
   - name: circle
-    type: circle
+    kind: circle
     centre_mm: [40, 0, 40]
     radius_mm: 15
     normal: [1, 0, 0]

@@ -10,7 +10,7 @@ arm:
   link_lengths_mm: [20]
 paths:
   - name: line
-    type: line
+    kind: line
     points_mm: [[45, -25, 25], [45, 25, 45]]
     waypoints: 100
     home_deg: [-29.05, -51.11, 0, 23.76, 0, 57.83, 0, 48.22, 0]

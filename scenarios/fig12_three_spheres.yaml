@@ -11,9 +11,9 @@ arm:
   modules: 4
   link_lengths_mm: [20]
 obstacles:
-  - {name: above, type: sphere, position_mm: [14, 14, 27], radius_mm: 7.5}
-  - {name: beyond_x, type: sphere, position_mm: [27, 14, 14], radius_mm: 7.5}
-  - {name: beyond_y, type: sphere, position_mm: [14, 27, 14], radius_mm: 7.5}
+  - {name: above, kind: sphere, position_mm: [14, 14, 27], radius_mm: 7.5}
+  - {name: beyond_x, kind: sphere, position_mm: [27, 14, 14], radius_mm: 7.5}
+  - {name: beyond_y, kind: sphere, position_mm: [14, 27, 14], radius_mm: 7.5}
 targets_mm:
   - [14, 14, 14]
 solver:

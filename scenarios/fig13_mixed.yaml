@@ -9,10 +9,10 @@ arm:
   modules: 4
   link_lengths_mm: [20]
 obstacles:
-  - {name: ball, type: sphere, position_mm: [14, 22, 40], radius_mm: 6}
-  - {name: post, type: cylinder, position_mm: [14, 4, 22], radius_mm: 3, height_mm: 44}
-  - {name: cone, type: cone, position_mm: [-2, 18, 0], radius_mm: 7, height_mm: 24}
-  - {name: block, type: box, position_mm: [18, 24, 18], size_mm: [10, 10, 6]}
+  - {name: ball, kind: sphere, position_mm: [14, 22, 40], radius_mm: 6}
+  - {name: post, kind: cylinder, position_mm: [14, 4, 22], radius_mm: 3, height_mm: 44}
+  - {name: cone, kind: cone, position_mm: [-2, 18, 0], radius_mm: 7, height_mm: 24}
+  - {name: block, kind: box, position_mm: [18, 24, 18], size_mm: [10, 10, 6]}
 targets_mm:
   - [5, 25, 25]
   - [22, 15, 30]

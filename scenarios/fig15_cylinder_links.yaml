@@ -9,11 +9,11 @@ arm:
   modules: 4
   link_lengths_mm: [20]
 obstacles:
-  - {name: post_a, type: cylinder, position_mm: [32, 8, 20], radius_mm: 4, height_mm: 40}
-  - {name: post_b, type: cylinder, position_mm: [30, 30, 20], radius_mm: 4, height_mm: 40}
-  - {name: beam, type: cylinder, position_mm: [42, 18, 42], rpy_deg: [90, 0, 0], radius_mm: 3, height_mm: 40}
-  - {name: cone_a, type: cone, position_mm: [44, 20, 0], radius_mm: 8, height_mm: 14}
-  - {name: cone_b, type: cone, position_mm: [58, 16, 0], radius_mm: 6, height_mm: 30}
+  - {name: post_a, kind: cylinder, position_mm: [32, 8, 20], radius_mm: 4, height_mm: 40}
+  - {name: post_b, kind: cylinder, position_mm: [30, 30, 20], radius_mm: 4, height_mm: 40}
+  - {name: beam, kind: cylinder, position_mm: [42, 18, 42], rpy_deg: [90, 0, 0], radius_mm: 3, height_mm: 40}
+  - {name: cone_a, kind: cone, position_mm: [44, 20, 0], radius_mm: 8, height_mm: 14}
+  - {name: cone_b, kind: cone, position_mm: [58, 16, 0], radius_mm: 6, height_mm: 30}
 targets_mm:
   - [35, 20, 30]
   - [46, 22, 30]

@@ -9,7 +9,7 @@ arm:
   modules: 4
   link_lengths_mm: [20]
 obstacles:
-  - {name: duct, type: duct, position_mm: [45, 0, 30], size_mm: [30, 16, 16], wall_mm: 2}
+  - {name: duct, kind: duct, position_mm: [45, 0, 30], size_mm: [30, 16, 16], wall_mm: 2}
 targets_mm:
   - [52, 0, 30]
 solver:

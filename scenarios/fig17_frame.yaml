@@ -9,7 +9,7 @@ arm:
   modules: 4
   link_lengths_mm: [20]
 obstacles:
-  - {name: frame, type: frame, position_mm: [10, 15, 13], size_mm: [2, 120, 120], opening_mm: [12, 12]}
+  - {name: frame, kind: frame, position_mm: [10, 15, 13], size_mm: [2, 120, 120], opening_mm: [12, 12]}
 targets_mm:
   - [20, 15, 13]
 solver:

@@ -11,13 +11,13 @@ arm:
   modules: 4
   link_lengths_mm: [20]
 obstacles:
-  - {name: ball, type: sphere, position_mm: [38, 0, 30], radius_mm: 7}
+  - {name: ball, kind: sphere, position_mm: [38, 0, 30], radius_mm: 7}
 collision:
   geometry: exact
   clearance_mm: 0.5
 paths:
   - name: circle_around_sphere
-    type: circle
+    kind: circle
     centre_mm: [38, 0, 30]
     radius_mm: 13
     normal: [0, 0, 1]

@@ -13,13 +13,13 @@ arm:
   modules: 4
   link_lengths_mm: [20]
 obstacles:
-  - {name: ball, type: sphere, position_mm: [36, 0, 34], radius_mm: 7}
+  - {name: ball, kind: sphere, position_mm: [36, 0, 34], radius_mm: 7}
 collision:
   geometry: exact
   clearance_mm: 0.5
 paths:
   - name: semicircle_behind_sphere
-    type: semicircle
+    kind: semicircle
     centre_mm: [45, 0, 30]
     radius_mm: 12
     normal: [1, 0, 0]

@@ -12,7 +12,7 @@ arm:
   link_lengths_mm: [20]
 obstacles:
   - name: chamber
-    type: chamber
+    kind: chamber
     position_mm: [0, 0, 0]
     size_mm: [130, 130, 70]
     wall_mm: 3
@@ -24,7 +24,7 @@ collision:
   clearance_mm: 0.5
 paths:
   - name: semicircle_over_sphere
-    type: semicircle
+    kind: semicircle
     centre_mm: [40, 0, 25]
     radius_mm: 14
     normal: [0, -1, 0]

@@ -2,8 +2,8 @@
 
 import pytest
 
-from drake_hyperik.arm import PAPER_ARM
-from drake_hyperik.model import build_model
+from drake_hyperik.arm.kinematics import PAPER_ARM
+from drake_hyperik.arm.plant import build_model
 
 
 @pytest.fixture(scope="session")

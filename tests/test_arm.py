@@ -5,7 +5,15 @@ import math
 import numpy as np
 import pytest
 
-from drake_hyperik.arm import PAPER_ARM, ArmSpec, dh_table, ee_jacobian, ee_position, joint_centres, wrap_angle
+from drake_hyperik.arm.kinematics import (
+    PAPER_ARM,
+    ArmSpec,
+    dh_table,
+    ee_jacobian,
+    ee_position,
+    joint_centres,
+    wrap_angle,
+)
 from drake_hyperik.errors import InputError
 
 # Paper Table 4 (Nelder-Mead, Eq. 5): printed target (mm) and joints (deg).
@@ -78,7 +86,7 @@ def test_drake_fk_matches_dh_reference(paper_model):
 @pytest.mark.parametrize("modules", [1, 2, 8])
 def test_drake_fk_matches_dh_for_other_module_counts(modules):
     """The generated plant matches the D-H model for any number of universal joints."""
-    from drake_hyperik.model import build_model
+    from drake_hyperik.arm.plant import build_model
 
     arm = ArmSpec(modules=modules, link_lengths_m=tuple(0.01 + 0.005 * k for k in range(modules + 1)))
     model = build_model(arm)

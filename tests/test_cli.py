@@ -10,7 +10,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def _hyperik(*args, cwd=ROOT):
     return subprocess.run(
-        [sys.executable, "-m", "drake_hyperik.cli", *args], cwd=cwd, capture_output=True, text=True, timeout=300
+        [sys.executable, "-m", "drake_hyperik.app.cli", *args], cwd=cwd, capture_output=True, text=True, timeout=300
     )
 
 

@@ -6,22 +6,20 @@ import json
 import numpy as np
 import pytest
 
-from drake_hyperik.arm import PAPER_ARM
-from drake_hyperik.clutter import (
-    ClutterOptions,
-    build_clutter,
-    clutter_options,
-    paper_scene_files,
-    solve_scene,
-)
-from drake_hyperik.collision import penalty_objective_mm2
-from drake_hyperik.compare import compare_main
+from drake_hyperik.arm.kinematics import PAPER_ARM
+from drake_hyperik.arm.plant import build_model
+from drake_hyperik.bench.clutter import paper_scene_files, solve_scene
+from drake_hyperik.bench.compare import compare_main
 from drake_hyperik.errors import InputError
-from drake_hyperik.ik import IkOptions, build_ik, solve_ik
-from drake_hyperik.model import build_model
-from drake_hyperik.obstacles import build_scene
-from drake_hyperik.scenario import ObstacleConfig, load_scenario
-from drake_hyperik.verify import CollisionVerifier
+from drake_hyperik.ik.clutter import ClutterOptions, build_clutter
+from drake_hyperik.ik.program import IkOptions, build_ik
+from drake_hyperik.ik.solve import solve_ik
+from drake_hyperik.scenario.load import load_scenario
+from drake_hyperik.scenario.options import clutter_options
+from drake_hyperik.scenario.schema import ObstacleConfig
+from drake_hyperik.scene.obstacles import build_scene
+from drake_hyperik.scene.points import penalty_objective_mm2
+from drake_hyperik.scene.verify import CollisionVerifier
 
 SCENES = {p.stem: p for p in paper_scene_files()}
 
@@ -96,7 +94,7 @@ def test_each_paper_scene_is_a_real_test(name):
 
 def test_penalty_program_cost_is_eq6():
     """The Nelder-Mead program's cost is Eq. (6) with the scene's boxes and the paper's point model."""
-    scene = build_scene([ObstacleConfig(name="ball", type="sphere", position_mm=[30, 0, 22], radius_mm=4)])
+    scene = build_scene([ObstacleConfig(name="ball", kind="sphere", position_mm=[30, 0, 22], radius_mm=4)])
     problem = build_clutter(PAPER_ARM, scene, ClutterOptions(method="penalty", solver="nelder-mead"))
     prog = problem.penalty_program
     prog.target_m = np.array([0.05, 0.01, 0.03])
@@ -111,7 +109,7 @@ def test_penalty_program_cost_is_eq6():
 
 def test_constraint_program_has_the_distance_constraint():
     """The constraint formulation adds one minimum-distance constraint with the clearance as its bound."""
-    scene = build_scene([ObstacleConfig(name="ball", type="sphere", position_mm=[30, 0, 40], radius_mm=4)])
+    scene = build_scene([ObstacleConfig(name="ball", kind="sphere", position_mm=[30, 0, 40], radius_mm=4)])
     problem = build_clutter(PAPER_ARM, scene, ClutterOptions(clearance_m=1e-3))
     ev = problem.distance_binding.evaluator()
     assert ev.distance_bound() == pytest.approx(1e-3)
@@ -120,7 +118,7 @@ def test_constraint_program_has_the_distance_constraint():
 
 def test_exact_shapes_reach_a_target_inside_a_box_but_outside_the_shape():
     """A target in a sphere's box corner is infeasible with boxes (with the reason) and solved with exact shapes."""
-    scene = build_scene([ObstacleConfig(name="ball", type="sphere", position_mm=[40, 0, 30], radius_mm=8)])
+    scene = build_scene([ObstacleConfig(name="ball", kind="sphere", position_mm=[40, 0, 30], radius_mm=8)])
     target = np.array([0.0335, 0.0065, 0.0235])  # in the box's corner, 3.26 mm outside the sphere
     assert scene.boxes_containing(target) and not scene.parts_containing(target, margin_m=1e-3)
     boxed = build_clutter(PAPER_ARM, scene, ClutterOptions()).solve(target, seed=1)
@@ -144,7 +142,7 @@ def test_target_inside_an_obstacle_is_infeasible_and_the_scene_goes_on():
 
 def test_self_collision_option_keeps_links_apart():
     """With self_collision on, non-adjacent links of the answer stay the clearance apart."""
-    scene = build_scene([ObstacleConfig(name="ball", type="sphere", position_mm=[20, 20, 40], radius_mm=5)])
+    scene = build_scene([ObstacleConfig(name="ball", kind="sphere", position_mm=[20, 20, 40], radius_mm=5)])
     problem = build_clutter(PAPER_ARM, scene, ClutterOptions(self_collision=True, clearance_m=1e-3))
     r = problem.solve(np.array([0.005, 0.005, 0.025]), seed=3)  # close to the base: the arm must fold
     assert r.success
@@ -184,7 +182,7 @@ def test_compare_writes_a_markdown_table(tmp_path):
 
 def test_run_records_collision_figures_and_reports_infeasible_targets(tmp_path, capsys):
     """`hyperik run` on a scene writes min_distance_mm, collision_free and pairs per target; an infeasible one goes on."""
-    from drake_hyperik.cli import main
+    from drake_hyperik.app.cli import main
 
     text = SCENES["fig12_three_spheres"].read_text().replace(
         "targets_mm:\n  - [14, 14, 14]", "targets_mm:\n  - [27, 14, 14]\n  - [14, 14, 14]")
@@ -203,12 +201,12 @@ def test_run_records_collision_figures_and_reports_infeasible_targets(tmp_path, 
 
 def test_bad_obstacle_file_exits_2_naming_file_obstacle_and_field(tmp_path, capsys):
     """A scenario with an unknown obstacle type makes `hyperik run` exit 2 with file, obstacle and field."""
-    from drake_hyperik.cli import main
+    from drake_hyperik.app.cli import main
 
     path = tmp_path / "bad.yaml"
-    path.write_text("obstacles:\n  - {name: a, type: sphere, radius_mm: 2, position_mm: [30, 0, 30]}\n"
-                    "  - {name: b, type: torus, radius_mm: 2}\ntargets_mm: [[40, 0, 20]]\n")
+    path.write_text("obstacles:\n  - {name: a, kind: sphere, radius_mm: 2, position_mm: [30, 0, 30]}\n"
+                    "  - {name: b, kind: torus, radius_mm: 2}\ntargets_mm: [[40, 0, 20]]\n")
     assert main(["run", str(path), "--out", str(tmp_path / "out"), "--no-html"]) == 2
     out = capsys.readouterr()
     msg = out.out + out.err
-    assert "bad.yaml" in msg and "obstacles[1].type" in msg and "torus" in msg and "Traceback" not in msg
+    assert "bad.yaml" in msg and "obstacles[1].kind" in msg and "torus" in msg and "Traceback" not in msg

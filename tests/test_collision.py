@@ -3,16 +3,15 @@
 import numpy as np
 import pytest
 
-from drake_hyperik.arm import PAPER_ARM, ArmSpec, joint_centres
-from drake_hyperik.collision import (
+from drake_hyperik.arm.kinematics import PAPER_ARM, ArmSpec, joint_centres
+from drake_hyperik.errors import InputError
+from drake_hyperik.scene.points import (
     LinkPointModel,
     colliding_points,
     link_points,
     penalty_objective_mm2,
     points_in_boxes,
 )
-from drake_hyperik.errors import InputError
-from drake_hyperik.model import build_model
 
 
 def test_twenty_points_per_twenty_mm_link_from_end_to_end():

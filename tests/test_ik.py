@@ -5,10 +5,11 @@ import math
 import numpy as np
 import pytest
 
-from drake_hyperik.arm import PAPER_ARM, ArmSpec, ee_position
+from drake_hyperik.arm.kinematics import PAPER_ARM, ArmSpec, ee_position
+from drake_hyperik.arm.plant import build_model
 from drake_hyperik.errors import InputError
-from drake_hyperik.ik import IkOptions, build_ik, solve_ik
-from drake_hyperik.model import build_model
+from drake_hyperik.ik.program import IkOptions, build_ik
+from drake_hyperik.ik.solve import solve_ik
 
 
 def _targets(n, seed):

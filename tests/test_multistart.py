@@ -4,8 +4,13 @@ import math
 
 import numpy as np
 
-from drake_hyperik.arm import PAPER_ARM, ee_position
-from drake_hyperik.multistart import MultiStartOptions, global_search, joint_distance, multistart
+from drake_hyperik.arm.kinematics import PAPER_ARM, ee_position
+from drake_hyperik.ik.multistart import (
+    MultiStartOptions,
+    global_search,
+    joint_distance,
+    multistart,
+)
 
 P = np.array([0.018, 0.018, 0.02])
 

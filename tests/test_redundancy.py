@@ -9,25 +9,23 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drake_hyperik.arm import PAPER_ARM, ee_jacobian, ee_position
+from drake_hyperik.app.paths import run_paths
+from drake_hyperik.arm.kinematics import PAPER_ARM, ee_jacobian, ee_position
+from drake_hyperik.arm.plant import build_model
 from drake_hyperik.errors import InputError
-from drake_hyperik.model import build_model
-from drake_hyperik.obstacles import build_scene
-from drake_hyperik.path_report import motion_html, run_paths, write_joints_csv
-from drake_hyperik.paths import line_path, semicircle_path
-from drake_hyperik.redundancy import (
-    ObstacleCheck,
-    PathOptions,
-    PathSolution,
-    build_redundancy,
-    joint_motion,
-    solve_path,
-    solve_path_baseline,
-    verify_path,
-)
-from drake_hyperik.whole_path import newton_whole_path, solve_whole_path
-from drake_hyperik.scenario import ObstacleConfig, load_scenario_text
-from drake_hyperik.verify import filter_self_collisions
+from drake_hyperik.paths.baseline import solve_path_baseline
+from drake_hyperik.paths.check import ObstacleCheck
+from drake_hyperik.paths.options import PathOptions
+from drake_hyperik.paths.redundancy import build_redundancy, solve_path
+from drake_hyperik.paths.solution import PathSolution, joint_motion
+from drake_hyperik.paths.tasks import line_path, semicircle_path
+from drake_hyperik.paths.verify import verify_path
+from drake_hyperik.paths.whole_path import newton_whole_path, solve_whole_path
+from drake_hyperik.report.paths import motion_html, write_joints_csv
+from drake_hyperik.scenario.load import load_scenario_text
+from drake_hyperik.scenario.schema import ObstacleConfig
+from drake_hyperik.scene.obstacles import build_scene
+from drake_hyperik.scene.verify import filter_self_collisions
 
 MM = 1e-3
 # Tip at (45, -25, 25) mm, the start of LINE (the fig09_line scenario's home).
@@ -45,7 +43,7 @@ def line_solutions(paper_model):
 @pytest.fixture(scope="module")
 def sphere_scene():
     """A sphere between the base and a semicircle behind it (as fig19, smaller and closer)."""
-    scene = build_scene([ObstacleConfig(name="ball", type="sphere", position_mm=[34, 0, 32], radius_mm=7)])
+    scene = build_scene([ObstacleConfig(name="ball", kind="sphere", position_mm=[34, 0, 32], radius_mm=7)])
     model = build_model(PAPER_ARM, scene.exact_geometry())
     filter_self_collisions(model)
     return model, ObstacleCheck(PAPER_ARM, scene)
@@ -108,7 +106,7 @@ def test_run_paths_writes_results_of_a_partly_solved_path(tmp_path):
     """run_paths returns JSON-ready results and writes CSV, PNG and HTML even when a waypoint fails."""
     sc = load_scenario_text(
         "paths:\n"
-        "  - {name: out, type: line, points_mm: [[40, 0, 40], [40, 0, 130]], waypoints: 10,"
+        "  - {name: out, kind: line, points_mm: [[40, 0, 40], [40, 0, 130]], waypoints: 10,"
         " home_deg: [0, 20, 0, 20, 0, 20, 0, 20, 0], whole_path: false}\n"
         "seed: 4\n",
         file="partial.yaml",
@@ -258,8 +256,8 @@ def test_newton_and_ipopt_reach_the_same_whole_path_optimum(paper_model):
 
 def test_whole_path_in_the_chamber_keeps_the_clearance_and_moves_less():
     """In the Fig. 20 chamber the whole-path answer keeps 0.5 mm clearance at every waypoint, collides nowhere between them, and beats the sequential motion."""
-    from drake_hyperik.path_report import build_path_scene, solve_path_config
-    from drake_hyperik.scenario import load_scenario
+    from drake_hyperik.scenario.load import load_scenario
+    from drake_hyperik.scenario.paths import build_path_scene, solve_path_config
 
     sc = load_scenario(Path(__file__).resolve().parent.parent / "scenarios" / "fig20_chamber.yaml")
     sc.paths[0].waypoints = 20
@@ -284,14 +282,14 @@ def test_without_a_home_the_first_waypoint_is_solved_freely(paper_model):
 
 def test_a_move_through_an_obstacle_does_not_verify(sphere_scene):
     """The constraint formulation's move check rejects a joint-space move that sweeps through the sphere, and passes one that does not."""
-    from drake_hyperik.redundancy import _move_is_clear
+    from drake_hyperik.paths.check import move_is_clear
 
     _, check = sphere_scene
     qa = np.radians([-60, 19.44, 0, 0, 0, 0, 0, 0, 0])
     qb = np.radians([60, 19.44, 0, 0, 0, 0, 0, 0, 0])
-    ok, why = _move_is_clear(check, qa, qb, math.radians(1))
+    ok, why = move_is_clear(check, qa, qb, math.radians(1))
     assert not ok and "collides" in why
-    assert _move_is_clear(check, qa, np.radians([-50, 19.44, 0, 0, 0, 0, 0, 0, 0]), math.radians(1))[0]
+    assert move_is_clear(check, qa, np.radians([-50, 19.44, 0, 0, 0, 0, 0, 0, 0]), math.radians(1))[0]
 
 
 def test_motion_pages_do_not_inherit_obstacles(tmp_path, line_solutions, sphere_scene):

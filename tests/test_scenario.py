@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 
 from drake_hyperik.errors import InputError
-from drake_hyperik.scenario import load_scenario, load_scenario_text
+from drake_hyperik.scenario.load import load_scenario, load_scenario_text
 
 SCENARIOS = sorted((Path(__file__).resolve().parent.parent / "scenarios").glob("*.yaml"))
 

@@ -5,11 +5,11 @@ from pathlib import Path
 import pytest
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
-from pydrake.systems.framework import DiagramBuilder
 from pydrake.multibody.tree import JointIndex
+from pydrake.systems.framework import DiagramBuilder
 
-from drake_hyperik.arm import ArmSpec
-from drake_hyperik.urdf import arm_urdf, urdf_filename
+from drake_hyperik.arm.kinematics import ArmSpec
+from drake_hyperik.arm.urdf import arm_urdf, urdf_filename
 
 URDF_DIR = Path(__file__).resolve().parent.parent / "urdf"
 
@@ -40,7 +40,7 @@ def test_urdf_parses_with_universal_joints(modules):
 
 
 def test_plain_urdf_universal_joint_is_refused():
-    """Drake's parser refuses <joint type="universal"> (only the drake:joint extension works)."""
+    """Drake's parser refuses <joint kind="universal"> (only the drake:joint extension works)."""
     text = arm_urdf(ArmSpec.uniform(1)).replace("<drake:joint", "<joint").replace("</drake:joint>", "</joint>")
     plant = MultibodyPlant(0.0)
     with pytest.raises(Exception):

@@ -7,9 +7,9 @@ import numpy as np
 from pydrake.geometry import Sphere
 from pydrake.math import RigidTransform
 
-from drake_hyperik.arm import PAPER_ARM
-from drake_hyperik.model import ObstacleGeometry
-from drake_hyperik.viewer import solutions_html
+from drake_hyperik.arm.kinematics import PAPER_ARM
+from drake_hyperik.report.views import solutions_html
+from drake_hyperik.scene.shapes import ObstacleGeometry
 
 
 def _scene_bytes(path) -> bytes:

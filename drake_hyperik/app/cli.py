@@ -1,0 +1,182 @@
+"""The ``hyperik`` command line.
+
+Subcommands:
+    run      Run scenario files (default: every file in scenarios/), write results.
+    ik       Solve IK for targets given on the command line.
+    urdf     Write the URDF of an arm with N universal joints.
+    bench    Benchmarks that print figures: ik, clutter, paths.
+    compare  Penalty vs constraint formulations over seeds, per scene.
+
+User mistakes print one line naming the file, field and value, and exit 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from drake_hyperik.errors import HyperIkError, InputError
+
+__all__ = ["main"]
+
+def _default_scenarios() -> list[Path]:
+    """``./scenarios/*.yaml`` when run from a folder that has them, else the bundled ones."""
+    from drake_hyperik.resources import bundled_scenarios
+
+    here = sorted(Path("scenarios").glob("*.yaml")) if Path("scenarios").is_dir() else []
+    return here or bundled_scenarios()
+
+
+def _cmd_run(args) -> int:
+    from drake_hyperik.app.run import run_scenarios
+
+    paths = [Path(p) for p in args.scenario] or _default_scenarios()
+    if not paths:
+        raise InputError("scenario", "scenarios/", "holds no *.yaml scenario files")
+    return run_scenarios(paths, out_dir=Path(args.out), html=not args.no_html, quick=args.quick)
+
+
+def _cmd_ik(args) -> int:
+    import math
+
+    import numpy as np
+
+    from drake_hyperik.arm.kinematics import ArmSpec
+    from drake_hyperik.arm.plant import build_model
+    from drake_hyperik.ik.multistart import MultiStartOptions, multistart
+    from drake_hyperik.ik.program import IkOptions, build_ik
+    from drake_hyperik.ik.solve import solve_ik
+
+    targets = args.target_mm or []
+    if not targets:
+        raise InputError("--target-mm", None, "is required (X Y Z in mm, repeatable)")
+    for t in targets:
+        for v in t:
+            if not math.isfinite(v):
+                raise InputError("--target-mm", t, "must be finite numbers")
+    arm = ArmSpec.uniform(args.modules, args.link_length_mm / 1000)
+    model = build_model(arm)
+    options = IkOptions(solver=args.solver, time_budget_s=args.time_budget_s)
+    program = build_ik(model, options)
+    entries = []
+    for i, t in enumerate(targets):
+        p = np.asarray(t) / 1000
+        if args.starts > 1:
+            ms = multistart(
+                model, p, options=MultiStartOptions(starts=args.starts, local_solver=args.solver), seed=args.seed
+            )
+            entry = ms.best.to_json() if ms.best is not None else {"target_mm": list(t), "success": False}
+            entry["solutions"] = [s.to_json() for s in ms.solutions]
+        else:
+            entry = solve_ik(model, p, options=options, program=program, seed=args.seed + i).to_json()
+        entries.append(entry)
+        if not args.json:
+            status = "ok" if entry["success"] else entry.get("status", "failed")
+            q = " ".join(f"{v:8.3f}" for v in entry.get("q_deg", []))
+            print(
+                f"target {t} mm: {status}  error {entry.get('error_mm', float('nan')):.3g} mm  "
+                f"time {entry.get('solve_time_s', 0) * 1e3:.2f} ms\n  q_deg: {q}"
+            )
+            if entry.get("reason"):
+                print(f"  {entry['reason']}")
+            if args.starts > 1:
+                print(f"  {len(entry['solutions'])} distinct solutions")
+    if args.json:
+        json.dump({"results": entries}, sys.stdout, indent=2)
+        print()
+    return 0 if all(e["success"] for e in entries) else 1
+
+
+def _cmd_urdf(args) -> int:
+    from drake_hyperik.arm.kinematics import ArmSpec
+    from drake_hyperik.arm.urdf import arm_urdf, write_urdf
+
+    arm = ArmSpec.uniform(args.modules, args.link_length_mm / 1000, args.link_radius_mm / 1000)
+    if args.out == "-":
+        sys.stdout.write(arm_urdf(arm))
+    else:
+        print(write_urdf(arm, args.out))
+    return 0
+
+
+def _cmd_bench(args) -> int:
+    if args.what == "ik":
+        from drake_hyperik.bench.ik import bench_ik
+
+        return bench_ik(targets=args.targets, seed=args.seed, peer=not args.no_peer)
+    if args.what == "clutter":
+        from drake_hyperik.bench.clutter import bench_clutter
+
+        return bench_clutter(seeds=args.seeds, seed=args.seed)
+    from drake_hyperik.bench.paths import bench_main as bench_paths
+
+    return bench_paths(seed=args.seed)
+
+
+def _cmd_compare(args) -> int:
+    from drake_hyperik.bench.compare import compare_main
+
+    paths = [Path(p) for p in args.scenario]
+    return compare_main(paths, seeds=args.seeds, out_dir=Path(args.out))
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="hyperik", description=__doc__.split("\n\n")[0])
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("run", help="run scenario files and write results")
+    p.add_argument("scenario", nargs="*", help="scenario YAML files (default: all in scenarios/)")
+    p.add_argument("--out", default="out", help="output directory (default: out)")
+    p.add_argument("--no-html", action="store_true", help="skip the Meshcat HTML views")
+    p.add_argument("--quick", action="store_true", help="fewer starts and sweeps (for tests)")
+    p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("ik", help="solve IK for targets")
+    p.add_argument("--target-mm", nargs=3, type=float, action="append", metavar=("X", "Y", "Z"))
+    p.add_argument("--solver", choices=["snopt", "ipopt", "nelder-mead"], default="snopt")
+    p.add_argument("--starts", type=int, default=1, help="multi-start: number of local solves")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--modules", type=int, default=4, help="universal joints (default 4: the paper's 9 DOF)")
+    p.add_argument("--link-length-mm", type=float, default=20.0)
+    p.add_argument("--time-budget-s", type=float, default=1.0)
+    p.add_argument("--json", action="store_true", help='print {"results": [...]}')
+    p.set_defaults(func=_cmd_ik)
+
+    p = sub.add_parser("urdf", help="write the URDF of an arm")
+    p.add_argument("--modules", type=int, default=4, help="universal joints (DOF = 2N + 1)")
+    p.add_argument("--link-length-mm", type=float, default=20.0)
+    p.add_argument("--link-radius-mm", type=float, default=2.0)
+    p.add_argument("--out", default="urdf", help="directory, or - for stdout")
+    p.set_defaults(func=_cmd_urdf)
+
+    p = sub.add_parser("bench", help="benchmarks (print figures)")
+    p.add_argument("what", choices=["ik", "clutter", "paths"])
+    p.add_argument("--targets", type=int, default=1000, help="ik: random reachable targets")
+    p.add_argument("--seeds", type=int, default=10, help="clutter: seeds per scene and method")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--no-peer", action="store_true", help="ik: skip the Robotics Toolbox peer")
+    p.set_defaults(func=_cmd_bench)
+
+    p = sub.add_parser("compare", help="penalty vs constraint formulations per scene")
+    p.add_argument("scenario", nargs="+")
+    p.add_argument("--seeds", type=int, default=10)
+    p.add_argument("--out", default="out/compare")
+    p.set_defaults(func=_cmd_compare)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except HyperIkError as e:
+        print(f"hyperik: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,108 @@
+"""``hyperik bench clutter``: verified success and time per paper scene and method."""
+
+from __future__ import annotations
+
+import math
+import statistics
+from collections.abc import Sequence
+from pathlib import Path
+
+from drake_hyperik.ik.clutter import METHODS, build_clutter
+from drake_hyperik.ik.solve import IkResult
+from drake_hyperik.resources import bundled_scenario
+from drake_hyperik.scenario.load import load_scenario
+from drake_hyperik.scenario.options import clutter_options
+from drake_hyperik.scene.obstacles import build_scene
+
+__all__ = ["PAPER_SCENES", "paper_scene_files", "solve_scene", "bench_clutter"]
+
+PAPER_SCENES = (
+    "fig12_three_spheres",
+    "fig12_four_spheres",
+    "fig13_mixed",
+    "fig14_cylinders_cones",
+    "fig15_cylinder_links",
+    "fig16_duct",
+    "fig17_frame",
+)
+
+
+def solve_scene(sc, *, method: str = "constraint", solver: str | None = None,
+                seed: int | None = None) -> list[IkResult]:
+    """Solve every target of a loaded ``Scenario`` among its obstacles, verified.
+
+    Args:
+        sc: The scenario (its arm, targets, obstacles and ``collision`` section).
+        method: ``constraint`` (default) or ``penalty``.
+        solver: Overrides the method's solver (``snopt``/``ipopt``).
+        seed: Seed of the restarts (default: the scenario's); target i uses ``seed + i``.
+
+    Returns:
+        One ``IkResult`` per target; ``checks`` carries ``min_distance_mm``,
+        ``collision_free`` and ``colliding_pairs`` of the exact verification.
+    """
+    arm = sc.arm_spec()
+    problem = build_clutter(arm, build_scene(sc.obstacles), clutter_options(sc, method=method, solver=solver))
+    base = sc.seed if seed is None else seed
+    return [problem.solve(p, seed=base + i) for i, p in enumerate(sc.targets_m())]
+
+
+def paper_scene_files() -> list[Path]:
+    """The scenario files of the paper's cluttered scenes (Figs. 12-17)."""
+    return [bundled_scenario(name) for name in PAPER_SCENES]
+
+
+def _median_ms(times: Sequence[float]) -> float:
+    return statistics.median(times) * 1000 if times else math.nan
+
+
+def bench_clutter(*, seeds: int = 10, seed: int = 0) -> int:
+    """``hyperik bench clutter``: verified success and median time per paper scene and method.
+
+    Every target of every paper scene is solved ``seeds`` times (seeds
+    ``seed, seed + 1, ...``) by the constraint formulation (SNOPT, boxes) and
+    the paper's penalty method (Eq. 6, Nelder-Mead), each answer verified.
+
+    Returns:
+        0 when the constraint formulation solved every target of every scene
+        with every seed, verified; 1 otherwise.
+    """
+    all_solved = True
+    constraint_times: list[float] = []
+    print(f"hyperik bench clutter: {seeds} seed(s) from {seed}, per target; verified = exact SceneGraph "
+          "distances to the true shapes >= 0 and error <= tolerance")
+    header = (f"{'scene':<24} {'targets':>7} | {'constraint ok':>13} {'median ms':>9} {'min clr mm':>10} | "
+              f"{'penalty ok':>10} {'median ms':>9} {'min clr mm':>10} | {'time ratio':>10}")
+    print(header)
+    print("-" * len(header))
+    for path in paper_scene_files():
+        sc = load_scenario(path)
+        arm = sc.arm_spec()
+        scene = build_scene(sc.obstacles)
+        figures = {}
+        for method in METHODS:
+            problem = build_clutter(arm, scene, clutter_options(sc, method=method))
+            ok = n = 0
+            times, clearances = [], []
+            for s in range(seed, seed + seeds):
+                for i, p in enumerate(sc.targets_m()):
+                    r = problem.solve(p, seed=s * 1000 + i)
+                    n += 1
+                    times.append(r.solve_time_s)
+                    if r.success:
+                        ok += 1
+                        clearances.append(r.checks["min_distance_mm"])
+            figures[method] = (ok, n, _median_ms(times), min(clearances) if clearances else math.nan)
+            if method == "constraint":
+                constraint_times.extend(times)
+                all_solved = all_solved and ok == n
+        c, pn = figures["constraint"], figures["penalty"]
+        ratio = pn[2] / c[2] if c[2] > 0 else math.nan
+        print(f"{path.stem:<24} {len(sc.targets_mm):>7} | {c[0]:>6}/{c[1]:<6} {c[2]:>9.2f} {c[3]:>10.3f} | "
+              f"{pn[0]:>4}/{pn[1]:<5} {pn[2]:>9.1f} {pn[3]:>10.3f} | {ratio:>9.0f}x")
+    med = _median_ms(constraint_times)
+    print("-" * len(header))
+    print(f"constraint formulation: every scene solved and verified: {'yes' if all_solved else 'NO'}; "
+          f"median {med:.2f} ms per IK (target < 10 ms: {'met' if med < 10 else 'NOT met'}); "
+          f"the paper: < 120 s per IK")
+    return 0 if all_solved else 1

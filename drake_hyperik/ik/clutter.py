@@ -1,0 +1,298 @@
+"""IK in a cluttered workspace: the paper's penalty method and Drake's distance constraints.
+
+Two formulations of one problem (Sect. 2.2, Sect. 3.3), built once per scene
+(``build_clutter``) and solved per target (``ClutterProblem.solve``):
+
+* ``penalty`` -- the paper's Eq. (6): minimise f = D^2 + sum_i C_i (D in mm, a
+  fixed C_i = 100 per link point inside a bounding box, Table 2), with NLopt's
+  Nelder-Mead (``LN_NELDERMEAD`` through Drake's ``NloptSolver``) restarted
+  from new start points until a verified solution is found.
+* ``constraint`` -- ``InverseKinematics`` on a plant whose obstacles are the
+  bounding boxes (or, optionally, the exact shapes) as SceneGraph collision
+  geometry: the position constraint E(theta) = P and a minimum-distance lower
+  bound (a clearance, 0.5 mm by default) between the links and the obstacles,
+  solved by SNOPT (default) or IPOPT, restarted until verified.
+
+Both start each local solve from the best of a batch of seeded random
+configurations scored by Eq. (6) with the vectorised point test, and both are
+verified the same way (``verify.CollisionVerifier``): the position error by
+Drake forward kinematics, and exact signed distances to the true shapes.
+Self-collision between non-adjacent links is off by default, as in the paper.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import numpy as np
+from pydrake.autodiffutils import AutoDiffXd, ExtractValue
+from pydrake.solvers import MathematicalProgram
+
+from drake_hyperik.arm.kinematics import ArmSpec
+from drake_hyperik.arm.plant import ArmModel, build_model
+from drake_hyperik.errors import InputError
+from drake_hyperik.ik.program import IkOptions, build_ik
+from drake_hyperik.ik.solve import IkResult, polish, random_configurations, solve_ik
+from drake_hyperik.ik.solvers import GRADIENT_SOLVERS, make_nelder_mead_solver
+from drake_hyperik.scene.obstacles import Scene
+from drake_hyperik.scene.points import LinkPointModel, penalty_objective_mm2
+from drake_hyperik.scene.verify import CollisionVerifier, filter_self_collisions
+from drake_hyperik.units import M_TO_MM
+
+__all__ = [
+    "METHODS",
+    "ClutterOptions",
+    "ClutterProblem",
+    "build_clutter",
+]
+
+METHODS = ("penalty", "constraint")
+
+
+@dataclasses.dataclass(frozen=True)
+class ClutterOptions:
+    """Settings of IK among obstacles (SI units).
+
+    Attributes:
+        method: ``penalty`` (Eq. 6 + Nelder-Mead) or ``constraint`` (distance
+            constraints + SNOPT/IPOPT).
+        solver: ``snopt`` or ``ipopt`` for ``constraint``; ``nelder-mead`` for
+            ``penalty``.
+        geometry: The constraint formulation's obstacles: ``boxes`` (the paper's
+            bounding boxes) or ``exact`` (the true shapes).
+        clearance_m: The constraint's least link-obstacle distance (m), > 0.
+        influence_m: Distance above ``clearance_m`` at which a pair starts to
+            count in the constraint (Drake's influence distance offset).
+        self_collision: Also keep non-adjacent links ``clearance_m`` apart
+            (constraint formulation only).
+        point_model: The paper's link points (Table 2) for Eq. (6) and the screen.
+        box_penalty: Eq. (6)'s C_i per link point inside a bounding box.
+        time_budget_s: Wall time per target, restarts included.
+        max_attempts: Most local solves per target.
+        tolerance_m: Largest position error counted as success.
+        screen_samples: Random configurations scored by Eq. (6) per start; the
+            best one starts the local solve (1: plain random starts).
+        nm_max_evals: Nelder-Mead evaluations per local solve.
+        nm_xtol_rel: Nelder-Mead relative step tolerance.
+        max_solver_iterations: Major-iteration cap of one SNOPT/IPOPT solve: a
+            start that leads nowhere is abandoned early for a new one.
+    """
+
+    method: str = "constraint"
+    solver: str = "snopt"
+    geometry: str = "boxes"
+    clearance_m: float = 0.5e-3
+    influence_m: float = 5e-3
+    self_collision: bool = False
+    point_model: LinkPointModel = LinkPointModel()
+    box_penalty: float = 100.0
+    time_budget_s: float = 2.0
+    max_attempts: int = 200
+    tolerance_m: float = 1e-9
+    screen_samples: int = 64
+    nm_max_evals: int = 20000
+    nm_xtol_rel: float = 1e-10
+    max_solver_iterations: int = 300
+
+    def __post_init__(self):
+        if self.method not in METHODS:
+            raise InputError("method", self.method, f"is not one of {list(METHODS)}")
+        allowed = ("nelder-mead",) if self.method == "penalty" else GRADIENT_SOLVERS
+        if self.solver not in allowed:
+            raise InputError("solver", self.solver, f"is not one of {list(allowed)} for the {self.method} method")
+        if self.geometry not in ("boxes", "exact"):
+            raise InputError("geometry", self.geometry, "is not one of ['boxes', 'exact']")
+        for name in ("clearance_m", "influence_m", "box_penalty", "time_budget_s", "tolerance_m"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise InputError(name, v, "must be finite and > 0")
+        for name in ("max_attempts", "screen_samples", "nm_max_evals", "max_solver_iterations"):
+            if getattr(self, name) < 1:
+                raise InputError(name, getattr(self, name), "must be >= 1")
+
+    def with_method(self, method: str, solver: str | None = None) -> "ClutterOptions":
+        """The same settings for another method (and its default solver)."""
+        solver = solver or ("nelder-mead" if method == "penalty" else "snopt")
+        return dataclasses.replace(self, method=method, solver=solver)
+
+
+class _PenaltyProgram:
+    """Eq. (6) as a ``MathematicalProgram`` with a Python cost, solved by Nelder-Mead."""
+
+    def __init__(self, arm: ArmSpec, scene: Scene, options: ClutterOptions):
+        self.arm = arm
+        self.options = options
+        self.lower, self.upper = scene.box_bounds_m()
+        self.target_m = np.zeros(3)
+        self.prog = MathematicalProgram()
+        self.q = self.prog.NewContinuousVariables(arm.num_joints, "q")
+        self.prog.AddCost(self._cost, self.q)
+        if arm.has_limits:
+            self.prog.AddBoundingBoxConstraint(arm.q_lower, arm.q_upper, self.q)
+        self.solver, self.solver_options = make_nelder_mead_solver(
+            max_evals=options.nm_max_evals, xtol_rel=options.nm_xtol_rel)
+        self._zero = np.zeros(arm.num_joints)
+
+    def value(self, q: np.ndarray) -> float:
+        return float(penalty_objective_mm2(self.arm, q, self.target_m, self.lower, self.upper,
+                                           model=self.options.point_model, penalty=self.options.box_penalty))
+
+    def _cost(self, q):
+        # NLopt evaluates costs with AutoDiffXd; Nelder-Mead needs no gradient.
+        if q.dtype == object:
+            return AutoDiffXd(self.value(ExtractValue(q).ravel()), self._zero)
+        return self.value(q)
+
+    def solve_once(self, q_start: np.ndarray) -> np.ndarray:
+        result = self.solver.Solve(self.prog, np.asarray(q_start, dtype=float), self.solver_options)
+        return result.GetSolution(self.q)
+
+
+class ClutterProblem:
+    """One scene's IK, built once, solved per target with either formulation.
+
+    Build it with ``build_clutter``.  Attributes: ``arm``, ``scene``,
+    ``options``, ``verifier`` (exact shapes), and for the constraint
+    formulation ``model`` (the plant whose obstacles are the boxes or shapes)
+    and ``program`` (its ``IkProgram``, with the minimum-distance constraint
+    in ``distance_binding``).
+    """
+
+    def __init__(self, arm: ArmSpec, scene: Scene, options: ClutterOptions):
+        self.arm = arm
+        self.scene = scene
+        self.options = options
+        self.verifier = CollisionVerifier(arm, scene, point_model=options.point_model)
+        self.model: ArmModel | None = None
+        self.program = None
+        self.distance_binding = None
+        self.penalty_program: _PenaltyProgram | None = None
+        if options.method == "constraint":
+            geometry = scene.box_geometry() if options.geometry == "boxes" else scene.exact_geometry()
+            self.model = build_model(arm, geometry)
+            if not options.self_collision:
+                filter_self_collisions(self.model)
+            self.ik_options = IkOptions(
+                solver=options.solver,
+                time_budget_s=options.time_budget_s,
+                max_attempts=options.max_attempts,
+                tolerance_m=options.tolerance_m,
+            )
+            self.program = build_ik(self.model, self.ik_options,
+                                    max_solver_iterations=options.max_solver_iterations)
+            if geometry or options.self_collision:
+                self.distance_binding = self.program.ik.AddMinimumDistanceLowerBoundConstraint(
+                    options.clearance_m, options.influence_m
+                )
+        else:
+            self.penalty_program = _PenaltyProgram(arm, scene, options)
+        self._lower, self._upper = scene.box_bounds_m()
+
+    def screened_start(self, p_W_target: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """The best of ``screen_samples`` random configurations by Eq. (6)."""
+        qs = random_configurations(self.arm, rng, self.options.screen_samples)
+        f = penalty_objective_mm2(self.arm, qs, p_W_target, self._lower, self._upper,
+                                  model=self.options.point_model, penalty=self.options.box_penalty)
+        return qs[int(np.argmin(f))]
+
+    def infeasible_result(self, p: np.ndarray, reason: str, seed: int) -> IkResult:
+        q = np.zeros(self.arm.num_joints)
+        ee = self.verifier.model.ee_position(q)
+        return IkResult(target_m=p, q=q, success=False, error_m=float(np.linalg.norm(ee - p)), ee_m=ee,
+                        solver=self.options.solver, attempts=0, seed=seed, status="infeasible", reason=reason,
+                        checks={"method": self.options.method, "geometry": self.options.geometry})
+
+    def solve(self, p_W_target, *, seed: int = 0) -> IkResult:
+        """Solve one target; the answer is verified (``checks`` holds the collision figures).
+
+        A target inside a true solid (or within the clearance of one, for the
+        constraint formulation), or a base link inside one, gives status
+        ``infeasible`` with the reason, without solving.
+        """
+        p = np.asarray(p_W_target, dtype=float)
+        if p.shape != (3,) or not np.all(np.isfinite(p)):
+            raise InputError("target", p_W_target, "must be three finite numbers")
+        o = self.options
+        margin = o.clearance_m if o.method == "constraint" else 0.0
+        reason = self.scene.infeasibility(self.arm, p, clearance_m=margin)
+        if not reason and o.method == "constraint" and o.geometry == "boxes":
+            inside = self.scene.boxes_containing(p)
+            if inside:
+                reason = (f"target lies inside the bounding box of {', '.join(inside)} "
+                          "(not the shape itself: try geometry: exact)")
+        if reason:
+            return self.infeasible_result(p, reason, seed)
+        t0 = time.perf_counter()
+        rng = np.random.default_rng(seed)
+        if o.method == "constraint":
+            result = solve_ik(self.model, p, options=self.ik_options, seed=seed,
+                              q_seed=self.screened_start(p, rng), program=self.program,
+                              accept=self._accept_constraint)
+        else:
+            result = self._solve_penalty(p, rng, seed)
+        result.solve_time_s = time.perf_counter() - t0
+        if not result.checks:
+            result.checks = self.verifier.check(result.q).to_json()
+        result.checks.update({"method": o.method, "geometry": o.geometry if o.method == "constraint" else "boxes"})
+        return result
+
+    def constraint_holds(self, q: np.ndarray) -> bool:
+        """Whether ``q`` keeps the formulation's own clearance (a solver may stop infeasible)."""
+        if self.distance_binding is None:
+            return True
+        ev = self.distance_binding.evaluator()
+        return bool(np.all(ev.Eval(np.asarray(q, dtype=float)) <= ev.upper_bound() + 1e-6))
+
+    def _accept_constraint(self, q: np.ndarray) -> tuple[bool, dict]:
+        # Verified = its own constraint holds (clearance to the boxes or shapes it was
+        # given) and, independently, exact distances to the true shapes are >= 0.
+        ok, figures = self.verifier.accept(q)
+        holds = self.constraint_holds(q)
+        figures["clearance_constraint_holds"] = holds
+        return ok and holds, figures
+
+    def _solve_penalty(self, p: np.ndarray, rng: np.random.Generator, seed: int) -> IkResult:
+        o = self.options
+        prog = self.penalty_program
+        prog.target_m = p
+        model = self.verifier.model
+        t0 = time.perf_counter()
+        best_any = None
+        found = None
+        attempts = 0
+        while attempts < o.max_attempts:
+            attempts += 1
+            q = prog.solve_once(self.screened_start(p, rng))
+            if np.all(np.isfinite(q)):
+                q_p = polish(model, q, p)
+                # Polishing moves only along the position error; keep it if Eq. (6) agrees.
+                if prog.value(q_p) <= prog.value(q):
+                    q = q_p
+                err = model.position_error_m(q, p)
+                f = prog.value(q)
+                if best_any is None or f < best_any[0]:
+                    best_any = (f, q)
+                if err <= o.tolerance_m and f - (err * M_TO_MM) ** 2 < o.box_penalty / 2:
+                    ok, figures = self.verifier.accept(q)
+                    if ok:
+                        found = (q, figures)
+                        break
+            if time.perf_counter() - t0 >= o.time_budget_s:
+                break
+        q, figures = found if found else (best_any[1] if best_any else np.zeros(self.arm.num_joints), {})
+        ee = model.ee_position(q)
+        err = float(np.linalg.norm(ee - p))
+        result = IkResult(target_m=p, q=q, success=found is not None, error_m=err, ee_m=ee,
+                          solver="nelder-mead", attempts=attempts, seed=seed, checks=dict(figures))
+        if found is None:
+            result.status = "not_solved"
+            result.reason = (f"no verified collision-free solution in {attempts} attempts "
+                             f"({time.perf_counter() - t0:.3f} s); best error {err * M_TO_MM:.3g} mm")
+        return result
+
+
+def build_clutter(arm: ArmSpec, scene: Scene, options: ClutterOptions | None = None) -> ClutterProblem:
+    """Build one scene's IK problem (models, programs, verifier); not yet solved."""
+    return ClutterProblem(arm, scene, options or ClutterOptions())

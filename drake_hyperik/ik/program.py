@@ -1,0 +1,175 @@
+"""The IK program: options, and the ``InverseKinematics`` program built once per model.
+
+Two formulations (``build_ik`` builds, ``IkProgram.solve_once`` solves from
+one start; ``ik.solve.solve_ik`` restarts, polishes and verifies):
+
+* ``nelder-mead`` -- the paper's: minimise f = D^2 = ||E(theta) - P||^2
+  (Eq. 5, Sect. 2.4.1), an ``InverseKinematics`` position cost (mm^2) solved
+  by NLopt's ``LN_NELDERMEAD``.
+* ``snopt`` / ``ipopt`` -- the constraint formulation: a position constraint
+  E(theta) = P on the ``ee`` frame (a feasibility problem in ``first`` mode;
+  plus the cost ||theta - theta_seed||^2 in ``nearest`` mode), solved by SQP
+  (SNOPT) or interior point (IPOPT).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+from pydrake.multibody.inverse_kinematics import InverseKinematics
+
+from drake_hyperik.arm.plant import ArmModel
+from drake_hyperik.errors import InputError
+from drake_hyperik.ik.solvers import SOLVE_TYPES, SOLVERS, make_solver
+from drake_hyperik.units import M_TO_MM
+
+__all__ = ["IkOptions", "IkProgram", "build_ik"]
+
+
+@dataclasses.dataclass
+class IkOptions:
+    """Settings of one IK solve (SI units).
+
+    Attributes:
+        solver: ``snopt`` (default), ``ipopt`` or ``nelder-mead`` (the paper's).
+        solve_type: ``first`` returns the first verified solution; ``nearest``
+            keeps solving until ``time_budget_s`` ends and returns the verified
+            solution closest to the seed configuration (as TRAC-IK).
+        time_budget_s: Wall-time budget per target, seconds.
+        max_attempts: Most local solves per target (restarts included).
+        tolerance_m: Largest position error that counts as success (1e-9 m =
+            1e-6 mm).
+        polish: Refine each answer with Gauss-Newton steps.
+        history: Record the objective value f = D^2 (mm^2) at every evaluation
+            (the convergence plot of Fig. 5); slows the solve.
+        approach_axis: Optional world direction the last link must point along.
+        approach_angle_rad: Largest angle between the last link and
+            ``approach_axis``.
+        nm_max_evals: Nelder-Mead evaluation cap per local solve.
+        nm_xtol_rel: Nelder-Mead relative step tolerance.
+    """
+
+    solver: str = "snopt"
+    solve_type: str = "first"
+    time_budget_s: float = 1.0
+    max_attempts: int = 200
+    tolerance_m: float = 1e-9
+    polish: bool = True
+    history: bool = False
+    approach_axis: tuple[float, float, float] | None = None
+    approach_angle_rad: float = math.pi
+    nm_max_evals: int = 20000
+    nm_xtol_rel: float = 1e-10
+
+    def __post_init__(self):
+        if self.solver not in SOLVERS:
+            raise InputError("solver", self.solver, f"is not one of {list(SOLVERS)}")
+        if self.solve_type not in SOLVE_TYPES:
+            raise InputError("solve_type", self.solve_type, f"is not one of {list(SOLVE_TYPES)}")
+        for name in ("time_budget_s", "tolerance_m"):
+            v = getattr(self, name)
+            if not math.isfinite(v) or v <= 0:
+                raise InputError(name, v, "must be finite and > 0")
+        if self.max_attempts < 1:
+            raise InputError("max_attempts", self.max_attempts, "must be >= 1")
+        if self.approach_axis is not None:
+            axis = np.asarray(self.approach_axis, dtype=float)
+            if axis.shape != (3,) or not np.all(np.isfinite(axis)) or np.linalg.norm(axis) == 0:
+                raise InputError("approach_axis", self.approach_axis, "must be a non-zero 3-vector")
+            if not (0 <= self.approach_angle_rad <= math.pi):
+                raise InputError("approach_angle_rad", self.approach_angle_rad, "must be in [0, pi]")
+            if self.solver == "nelder-mead":
+                raise InputError(
+                    "solver",
+                    self.solver,
+                    "is unconstrained and cannot take an approach constraint; use snopt or ipopt",
+                )
+
+
+class IkProgram:
+    """An IK program for one arm model, built once and re-targeted per solve.
+
+    Build it with ``build_ik``.  ``prog`` is the ``MathematicalProgram``;
+    ``position_binding`` the position constraint (or cost, for Nelder-Mead);
+    ``q`` its decision variables.  ``extra`` is a hook for callers (the
+    obstacle work) that add constraints before solving.
+    """
+
+    def __init__(self, model: ArmModel, options: IkOptions, max_solver_iterations: int | None = None):
+        self.model = model
+        self.options = options
+        plant = model.plant
+        self.ik = InverseKinematics(plant, model.plant_context, with_joint_limits=model.arm.has_limits)
+        self.prog = self.ik.get_mutable_prog()
+        self.q = self.ik.q()
+        self.target_m = np.zeros(3)
+        world = plant.world_frame()
+        if options.solver == "nelder-mead":
+            # Eq. (5), in mm^2 so the simplex tolerances act on the paper's scale.
+            self.position_binding = self.ik.AddPositionCost(
+                model.ee, np.zeros(3), world, self.target_m, np.eye(3) * M_TO_MM**2
+            )
+        else:
+            self.position_binding = self.ik.AddPositionConstraint(
+                model.ee, np.zeros(3), world, self.target_m, self.target_m
+            )
+        self.seed_cost = None
+        if options.solve_type == "nearest" and options.solver != "nelder-mead":
+            n = plant.num_positions()
+            self.seed_cost = self.prog.AddQuadraticErrorCost(np.eye(n), np.zeros(n), self.q)
+        if options.approach_axis is not None:
+            axis = np.asarray(options.approach_axis, dtype=float)
+            self.ik.AddAngleBetweenVectorsConstraint(
+                world, axis / np.linalg.norm(axis), model.ee, np.array([1.0, 0.0, 0.0]),
+                0.0, options.approach_angle_rad,
+            )
+        self._history: list[float] | None = None
+        if options.history:
+            self.prog.AddVisualizationCallback(self._record, self.q)
+        self.solver, self.solver_options = make_solver(
+            options.solver, max_iterations=max_solver_iterations, nm_max_evals=options.nm_max_evals,
+            nm_xtol_rel=options.nm_xtol_rel)
+
+    def _record(self, q):
+        if self._history is not None:
+            e = self.model.ee_position(q) - self.target_m
+            self._history.append(float(e @ e) * M_TO_MM**2)
+
+    def set_target(self, p_W_target: np.ndarray, q_seed: np.ndarray | None = None):
+        """Re-target the program to P (and the nearest-mode cost to ``q_seed``)."""
+        self.target_m = np.array(p_W_target, dtype=float)
+        ev = self.position_binding.evaluator()
+        if self.options.solver == "nelder-mead":
+            # A PositionCost cannot be re-targeted: replace it.
+            self.prog.RemoveCost(self.position_binding)
+            self.position_binding = self.ik.AddPositionCost(
+                self.model.ee, np.zeros(3), self.model.plant.world_frame(), self.target_m,
+                np.eye(3) * M_TO_MM**2,
+            )
+        else:
+            ev.set_bounds(self.target_m, self.target_m)
+        if self.seed_cost is not None and q_seed is not None:
+            q_seed = np.asarray(q_seed, dtype=float)
+            self.seed_cost.evaluator().UpdateCoefficients(
+                2 * np.eye(len(q_seed)), -2 * q_seed, float(q_seed @ q_seed)
+            )
+
+    def solve_once(self, q_start: np.ndarray):
+        """One local solve from ``q_start``: ``(q, result, history)``."""
+        if self.options.history:
+            self._history = []
+        result = self.solver.Solve(self.prog, np.asarray(q_start, dtype=float), self.solver_options)
+        history, self._history = self._history, None
+        return result.GetSolution(self.q), result, history
+
+
+def build_ik(model: ArmModel, options: IkOptions | None = None, *,
+             max_solver_iterations: int | None = None) -> IkProgram:
+    """Build the IK program of ``model`` (not yet targeted or solved).
+
+    Args:
+        max_solver_iterations: Optional SNOPT/IPOPT iteration cap.
+    """
+    return IkProgram(model, options or IkOptions(), max_solver_iterations)

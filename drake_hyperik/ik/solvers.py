@@ -1,0 +1,71 @@
+"""Every solver's set-up, written once: SNOPT, IPOPT and NLopt's Nelder-Mead.
+
+The names users may give (``SOLVERS`` for one IK, ``GRADIENT_SOLVERS`` for the
+constraint formulations) live here too, so a list of solver names is never
+written twice.
+"""
+
+from __future__ import annotations
+
+from pydrake.solvers import IpoptSolver, NloptSolver, SnoptSolver, SolverOptions
+
+from drake_hyperik.errors import InputError
+
+__all__ = ["SOLVERS", "GRADIENT_SOLVERS", "SOLVE_TYPES", "make_gradient_solver", "make_nelder_mead_solver",
+           "make_solver"]
+
+SOLVERS = ("snopt", "ipopt", "nelder-mead")
+GRADIENT_SOLVERS = ("snopt", "ipopt")
+SOLVE_TYPES = ("first", "nearest")
+
+
+def make_gradient_solver(name: str, *, max_iterations: int | None = None, ipopt_tol: float = 1e-10):
+    """SNOPT or IPOPT with the project's options: ``(solver, SolverOptions)``.
+
+    Args:
+        name: ``snopt`` or ``ipopt``.
+        max_iterations: Optional cap (SNOPT major iterations, IPOPT ``max_iter``).
+        ipopt_tol: IPOPT's convergence tolerance.
+    """
+    opts = SolverOptions()
+    if name == "snopt":
+        solver = SnoptSolver()
+        if max_iterations:
+            opts.SetOption(solver.id(), "Major iterations limit", int(max_iterations))
+    elif name == "ipopt":
+        solver = IpoptSolver()
+        opts.SetOption(solver.id(), "print_level", 0)
+        opts.SetOption(solver.id(), "tol", ipopt_tol)
+        if max_iterations:
+            opts.SetOption(solver.id(), "max_iter", int(max_iterations))
+    else:
+        raise InputError("solver", name, f"is not one of {list(GRADIENT_SOLVERS)}")
+    if not solver.available() or not solver.enabled():
+        raise InputError("solver", name, "is not available in this Drake build")
+    return solver, opts
+
+
+def make_nelder_mead_solver(*, max_evals: int, xtol_rel: float):
+    """NLopt's ``LN_NELDERMEAD`` (the paper's simplex search): ``(solver, SolverOptions)``.
+
+    Args:
+        max_evals: Objective evaluations per local solve (a count, so the
+            answer does not depend on machine load).
+        xtol_rel: Relative step tolerance.
+    """
+    solver = NloptSolver()
+    opts = SolverOptions()
+    opts.SetOption(solver.id(), "algorithm", "LN_NELDERMEAD")
+    opts.SetOption(solver.id(), "max_eval", int(max_evals))
+    opts.SetOption(solver.id(), "xtol_rel", float(xtol_rel))
+    if not solver.available() or not solver.enabled():
+        raise InputError("solver", "nelder-mead", "is not available in this Drake build")
+    return solver, opts
+
+
+def make_solver(name: str, *, max_iterations: int | None = None, nm_max_evals: int = 20000,
+                nm_xtol_rel: float = 1e-10):
+    """Any of ``SOLVERS`` with the project's options: ``(solver, SolverOptions)``."""
+    if name == "nelder-mead":
+        return make_nelder_mead_solver(max_evals=nm_max_evals, xtol_rel=nm_xtol_rel)
+    return make_gradient_solver(name, max_iterations=max_iterations)

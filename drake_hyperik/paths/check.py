@@ -1,0 +1,95 @@
+"""What a path's waypoint must satisfy: exact clearance, the paper's point test, reach.
+
+``ObstacleCheck`` holds the exact verifier and the paper's boxes; ``accept_waypoint``
+is the one verification of a waypoint answer used by every path method.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from drake_hyperik.arm.kinematics import ArmSpec, wrap_angle
+from drake_hyperik.arm.plant import ArmModel
+from drake_hyperik.scene.obstacles import Scene
+from drake_hyperik.scene.points import LinkPointModel, colliding_points
+from drake_hyperik.scene.verify import CollisionVerifier
+from drake_hyperik.units import MM
+
+__all__ = ["ObstacleCheck", "accept_waypoint", "unreachable_reason", "move_is_clear"]
+
+
+
+
+class ObstacleCheck:
+    """The two collision tests of a scene: exact clearance and the paper's point test.
+
+    ``clearance_m(q)`` is the least exact signed distance between a link and a
+    true solid (``verify.CollisionVerifier``: SceneGraph, link-link pairs left
+    out; negative is penetration); ``colliding_points(q)`` counts the (link
+    point, bounding box) pairs of Table 2 (``collision.colliding_points``), the
+    count Eq. (9) penalises.
+
+    Args:
+        arm: The arm.
+        scene: The obstacles (``obstacles.build_scene``).
+        point_model: The paper's link points (default: 20 on a 20 mm link).
+    """
+
+    def __init__(self, arm: ArmSpec, scene: Scene, point_model: LinkPointModel = LinkPointModel()):
+        self.arm = arm
+        self.scene = scene
+        self.point_model = point_model
+        self.verifier = CollisionVerifier(arm, scene, point_model=point_model)
+        self.lower_m, self.upper_m = scene.box_bounds_m()
+
+    @property
+    def has_obstacles(self) -> bool:
+        return bool(self.scene.parts)
+
+    def clearance_m(self, q: np.ndarray) -> float:
+        """Least exact distance (m) from a link to a true solid at ``q`` (inf: none)."""
+        d = [t[2] for t in self.verifier.distances(np.asarray(q, dtype=float))]
+        return min(d) if d else math.inf
+
+    def colliding_points(self, q: np.ndarray) -> np.ndarray:
+        """(link point, bounding box) pairs in collision (Table 2), per configuration."""
+        return colliding_points(self.arm, q, self.lower_m, self.upper_m, self.point_model)
+
+
+def unreachable_reason(model: ArmModel, p: np.ndarray) -> str | None:
+    arm = model.arm
+    if arm.distance_to_workspace_m(p) > 0:
+        dist = float(np.linalg.norm(p - arm.shoulder_m))
+        return (f"target is {dist / MM:.3f} mm from the shoulder, beyond the arm's reach of "
+                f"{arm.reach_m / MM:.3f} mm")
+    return None
+
+
+def accept_waypoint(model, check, options, formulation, q, p):
+    """Verify one waypoint answer: (ok, error_m, why-not)."""
+    err = model.position_error_m(q, p)
+    if not np.all(np.isfinite(q)) or err > options.tolerance_m:
+        return False, err, f"position error {err / MM:.3g} mm"
+    if check is not None and check.has_obstacles:
+        if formulation == "penalty":
+            count = int(check.colliding_points(q))
+            if count:
+                return False, err, f"{count} link points inside bounding boxes"
+        else:
+            c = check.clearance_m(q)
+            if c <= 0:
+                return False, err, f"in collision (clearance {c / MM:.3g} mm)"
+    return True, err, ""
+
+
+def move_is_clear(check: ObstacleCheck, q_a: np.ndarray, q_b: np.ndarray, resolution_rad: float):
+    """Whether the joint-space move q_a -> q_b is collision-free at ``verify_path``'s samples."""
+    delta = wrap_angle(q_b - q_a)
+    m = max(2, int(math.ceil(float(np.abs(delta).max()) / resolution_rad)))
+    for t in np.arange(1, m) / m:
+        c = check.clearance_m(q_a + t * delta)
+        if c <= 0:
+            return False, f"the move from the previous configuration collides (clearance {c / MM:.3g} mm)"
+    return True, ""

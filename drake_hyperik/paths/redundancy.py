@@ -1,0 +1,289 @@
+"""Redundancy resolution along task-space paths (paper Sect. 2.3, Eqs. 7-9; Sect. 3.2, 3.3).
+
+At waypoint k the arm moves as little as it can from the previous waypoint:
+
+    minimise  f = sum_j (theta_prev_j - theta_j)^2          (Eq. 7)
+    subject to  g = ||E(theta) - P_k||^2 = 0                 (Eq. 8)
+
+``theta_prev`` is the previous waypoint's answer (the home configuration for the
+first).  The program is one ``InverseKinematics`` with a position constraint
+E(theta) = P_k (Eq. 8 as three equalities, which SQP handles better than the
+squared norm) and the quadratic cost of Eq. 7; it is built once per path and
+re-targeted per waypoint, then solved by SQP (SNOPT, the paper's Sect. 2.4.3) or
+IPOPT, warm-started from ``theta_prev``.
+
+With obstacles two formulations run side by side:
+
+* ``constraint``: a minimum-distance lower bound on exact SceneGraph distances
+  (``MinimumDistanceLowerBoundConstraint``), the same as the obstacle work;
+* ``penalty``: the paper's Eq. (9), a fixed penalty of 1000 added to f for each
+  link point inside an obstacle's bounding box (Sect. 2.2, Table 2).
+
+The baseline "no redundancy resolution" is the paper's: plain IK (Eq. 5, by
+Nelder-Mead as in Sect. 2.4.1) at each waypoint from a fresh, seeded random
+start.  Beyond the paper, ``whole_path.solve_whole_path`` optimises all
+waypoints at once (sum_k ||q_{k+1} - q_k||^2 under every waypoint's
+constraints), warm-started from the sequential answer, and ``verify_path``
+samples the joint-space segments between waypoints for exact clearance and for
+the end-effector's deviation from the task path.
+
+SI units inside (m, rad); ``PathSolution.to_json`` reports mm and degrees.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from pydrake.autodiffutils import AutoDiffXd
+from pydrake.multibody.inverse_kinematics import InverseKinematics
+
+from drake_hyperik.arm.kinematics import wrap_angle
+from drake_hyperik.arm.plant import ArmModel
+from drake_hyperik.ik.solve import polish, random_configurations
+from drake_hyperik.paths.baseline import free_start
+from drake_hyperik.paths.check import (
+    ObstacleCheck,
+    accept_waypoint,
+    move_is_clear,
+    unreachable_reason,
+)
+from drake_hyperik.paths.options import PathOptions, make_path_solver
+from drake_hyperik.paths.solution import PathSolution
+from drake_hyperik.paths.tasks import TaskPath
+from drake_hyperik.units import MM
+
+__all__ = ["RedundancyProgram", "build_redundancy", "solve_path"]
+
+
+
+
+
+
+
+
+
+class RedundancyProgram:
+    """Eqs. (7)-(8) (or (9)) for one arm model, built once and re-targeted per waypoint.
+
+    Build it with ``build_redundancy``.  ``prog`` is the ``MathematicalProgram``,
+    ``q`` its decision variables, ``position_binding`` the position equality
+    E(q) = P (Eq. 8), ``cost_binding`` the cost sum_j (q_prev_j - q_j)^2 (Eq. 7),
+    ``distance_binding`` the minimum-distance constraint (constraint formulation
+    with obstacles) and ``penalty_binding`` the Eq. (9) penalty (penalty
+    formulation with obstacles).
+    """
+
+    def __init__(self, model: ArmModel, options: PathOptions, check: ObstacleCheck | None = None):
+        self.model = model
+        self.options = options
+        self.check = check
+        plant = model.plant
+        self.ik = InverseKinematics(plant, model.plant_context, with_joint_limits=model.arm.has_limits)
+        self.prog = self.ik.get_mutable_prog()
+        self.q = self.ik.q()
+        n = plant.num_positions()
+        zero = np.zeros(3)
+        self.position_binding = self.ik.AddPositionConstraint(model.ee, zero, plant.world_frame(), zero, zero)
+        self.cost_binding = self.prog.AddQuadraticErrorCost(np.eye(n), np.zeros(n), self.q)
+        self.distance_binding = None
+        self.penalty_binding = None
+        if options.formulation == "constraint" and model.obstacle_geometry_ids:
+            self.distance_binding = self.ik.AddMinimumDistanceLowerBoundConstraint(
+                options.min_clearance_m, options.influence_m
+            )
+        if options.formulation == "penalty" and check is not None and check.has_obstacles:
+            self.penalty_binding = self.prog.AddCost(self._penalty, self.q)
+        self.solver, self.solver_options = make_path_solver(options.solver)
+        self.target_m = np.zeros(3)
+        self.q_prev = np.zeros(n)
+
+    def _penalty(self, q):
+        """Eq. (9): ``penalty`` per link point in a bounding box (piecewise constant)."""
+        if q.dtype == object:
+            value = np.array([x.value() for x in q])
+            count = int(self.check.colliding_points(value))
+            # Zero derivative: the paper's penalty is flat between jumps.
+            return AutoDiffXd(self.options.point_penalty * count, np.zeros(q[0].derivatives().size))
+        return self.options.point_penalty * float(self.check.colliding_points(q))
+
+    def set_waypoint(self, p_W: np.ndarray, q_prev: np.ndarray) -> None:
+        """Re-target to waypoint P (Eq. 8) and the cost to ``q_prev`` (Eq. 7)."""
+        self.target_m = np.asarray(p_W, dtype=float)
+        self.q_prev = np.asarray(q_prev, dtype=float)
+        self.position_binding.evaluator().set_bounds(self.target_m, self.target_m)
+        n = len(self.q_prev)
+        self.cost_binding.evaluator().UpdateCoefficients(
+            2 * np.eye(n), -2 * self.q_prev, float(self.q_prev @ self.q_prev)
+        )
+
+    def solve_once(self, q_start: np.ndarray) -> tuple[np.ndarray, object]:
+        """One local solve from ``q_start``: ``(q, MathematicalProgramResult)``."""
+        result = self.solver.Solve(self.prog, np.asarray(q_start, dtype=float), self.solver_options)
+        return result.GetSolution(self.q), result
+
+
+def build_redundancy(model: ArmModel, options: PathOptions | None = None,
+                     check: ObstacleCheck | None = None) -> RedundancyProgram:
+    """Build the per-waypoint redundancy-resolution program (not yet targeted or solved)."""
+    return RedundancyProgram(model, options or PathOptions(), check)
+
+
+
+
+
+
+
+
+
+
+def solve_path(
+    model: ArmModel,
+    path: TaskPath,
+    *,
+    q_home: np.ndarray | None = None,
+    options: PathOptions | None = None,
+    check: ObstacleCheck | None = None,
+    seed: int = 0,
+    program: RedundancyProgram | None = None,
+) -> PathSolution:
+    """Redundancy resolution along ``path``, waypoint after waypoint (Eqs. 7-8, or 9).
+
+    Each waypoint minimises the joint rotation from the previous answer (from
+    ``q_home`` for the first) under the position equality, warm-started from the
+    previous answer, then is polished and verified (Drake FK; exact clearance or
+    the point test with obstacles).  A waypoint whose warm start fails is
+    retried from ``options.retries`` seeded random starts, keeping the verified
+    answer of least cost.  Without ``q_home`` the first waypoint is plain IK
+    from a seeded random start.  The first waypoint that still fails ends the
+    solve: the solved part is kept and ``failed_waypoint``/``reason`` say why.
+
+    Args:
+        model: The arm model (with its obstacles).
+        path: The task path.
+        q_home: Home configuration (rad), or None.
+        options: Settings.
+        check: Collision tests of the scene (None: no obstacles).
+        seed: Seed of the random starts (recorded).
+        program: A program from ``build_redundancy`` to reuse.
+
+    Returns:
+        The ``PathSolution`` (not yet through ``verify_path``'s segment checks).
+    """
+    options = options or PathOptions()
+    t0 = time.perf_counter()
+    has_obs = check is not None and check.has_obstacles
+    formulation = options.formulation if has_obs else "none"
+    prog = program or build_redundancy(model, options, check)
+    rng = np.random.default_rng(seed)
+    qs, attempts = [], []
+    failed, reason = None, ""
+    q_prev = None if q_home is None else np.asarray(q_home, dtype=float)
+    for k, p in enumerate(path.waypoints_m):
+        if q_prev is None:
+            q, n_try, why = free_start(model, p, options, check, formulation, seed)
+        else:
+            q, n_try, why = _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng)
+        attempts.append(n_try)
+        if q is None:
+            failed = k
+            reason = f"waypoint {k} at {np.round(p / MM, 3).tolist()} mm: {why}"
+            break
+        qs.append(q)
+        q_prev = q
+    n = model.num_positions
+    return PathSolution(
+        method="redundancy" if formulation != "penalty" else "penalty",
+        path=path,
+        q=np.asarray(qs, dtype=float).reshape(-1, n),
+        q_home=None if q_home is None else np.asarray(q_home, dtype=float),
+        solver=options.solver,
+        formulation=formulation,
+        solve_time_s=time.perf_counter() - t0,
+        failed_waypoint=failed,
+        reason=reason,
+        seed=seed,
+        attempts=attempts,
+        tolerance_m=options.tolerance_m,
+    )
+
+
+def _restart_points(model, q_prev, rng, count):
+    """Restarts of a failed waypoint: perturbations of q_prev of growing size, then uniform."""
+    scales = [0.05, 0.1, 0.2, 0.4, 0.8]
+    out = [q_prev + rng.normal(0.0, s, q_prev.shape) for s in scales[:count]]
+    if count > len(out):
+        out.extend(random_configurations(model.arm, rng, count - len(out)))
+    lo, hi = model.arm.q_lower, model.arm.q_upper
+    return [np.clip(x, lo, hi) for x in out]
+
+
+
+
+def _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng):
+    """One waypoint of ``solve_path``: ``(q or None, attempts, why-not)``.
+
+    The warm start from ``q_prev`` is tried first; if its answer does not
+    verify, restarts (``_restart_points``) run until three verified answers are
+    found, and the one of least Eq. (7) cost is kept.  In the constraint
+    formulation an answer verifies only if the joint-space move to it from
+    ``q_prev`` is collision-free too (sampled as ``verify_path`` does), so a
+    restart cannot jump through an obstacle.  In the penalty formulation
+    an answer verifies when it reaches P; the kept one has the least Eq. (9)
+    value, so a collision-free answer wins when one is found (collisions that
+    remain are reported, as the formulation allows them).
+    """
+    prog.set_waypoint(p, q_prev)
+    penalty = formulation == "penalty"
+    retries = min(options.retries, options.penalty_retries) if penalty else options.retries
+    if unreachable_reason(model, p):
+        retries = 0  # out of reach: no restart can help
+    found = []
+    first_why = ""
+    starts = [q_prev]  # restarts are drawn only if the warm start fails
+    i = 0
+    while i < len(starts):
+        start = starts[i]
+        i += 1
+        q, _ = prog.solve_once(start)
+        q = polish(model, q, p)
+        if penalty:
+            err = model.position_error_m(q, p)
+            ok = bool(np.all(np.isfinite(q))) and err <= options.tolerance_m
+            why = f"position error {err / MM:.3g} mm"
+            count = int(check.colliding_points(q)) if ok else 0
+        else:
+            ok, _, why = accept_waypoint(model, check, options, formulation, q, p)
+            count = 0
+            if ok and check is not None and check.has_obstacles:
+                ok, why = move_is_clear(check, q_prev, q, options.sample_resolution_rad)
+        if i == 1 and retries and (not ok or count > 0):
+            starts.extend(_restart_points(model, q_prev, rng, retries))
+        if not ok:
+            first_why = first_why or why
+            continue
+        if not model.arm.has_limits:
+            q = q_prev + wrap_angle(q - q_prev)  # the same configuration, reached the shorter way round
+        cost = float(np.sum((q - q_prev) ** 2)) + options.point_penalty * count
+        found.append((cost, i, q))
+        if penalty and count == 0:
+            break
+        if not penalty and (i == 1 or len(found) >= 3):
+            break
+    attempts = i
+    if found:
+        return min(found, key=lambda c: (c[0], c[1]))[2], attempts, ""
+    unreachable = unreachable_reason(model, p)
+    if unreachable:
+        return None, attempts, unreachable
+    return None, attempts, (
+        f"no verified solution from the warm start ({first_why}) nor from {attempts - 1} restarts"
+    )
+
+
+
+
+
+
+
+

@@ -1,0 +1,89 @@
+"""Verification of a solved path at and between its waypoints (exact clearance, deviation).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from drake_hyperik.arm.kinematics import ee_position, wrap_angle
+from drake_hyperik.arm.plant import ArmModel
+from drake_hyperik.paths.check import ObstacleCheck
+from drake_hyperik.paths.solution import PathSolution
+
+__all__ = ["verify_path"]
+
+
+
+
+def verify_path(
+    model: ArmModel,
+    solution: PathSolution,
+    *,
+    check: ObstacleCheck | None = None,
+    resolution_rad: float | None = None,
+) -> PathSolution:
+    """Verify every waypoint independently and sample the motion between them (in place).
+
+    At each solved waypoint: the position error by Drake forward kinematics; with
+    obstacles the exact clearance (SceneGraph) and the point-test count.
+    Between consecutive configurations (home to the first included), the
+    joint-space segment q_k + t * wrap(q_{k+1} - q_k) is sampled so that no joint
+    moves more than ``resolution_rad`` between samples; at each sample the exact
+    clearance and, on waypoint-to-waypoint segments, the end-effector's distance
+    (D-H forward kinematics) from the task path between those waypoints
+    (``TaskPath.piece_distance_m``).
+
+    Returns:
+        ``solution``, with ``errors_m``, ``clearance_m``, ``colliding_points``
+        and ``between`` filled: ``samples_between``, ``resolution_deg``,
+        ``max_deviation_m``, ``worst_deviation_segment`` and, with obstacles,
+        ``min_clearance_m`` and ``worst_clearance_segment`` (a segment is named
+        by the waypoint it starts from; -1 is the move from home).
+    """
+    t0 = time.perf_counter()
+    res = resolution_rad or math.radians(1.0)
+    path, q = solution.path, solution.q
+    has_obs = check is not None and check.has_obstacles
+    solution.errors_m = np.array(
+        [model.position_error_m(q[k], path.waypoints_m[k]) for k in range(len(q))], dtype=float
+    )
+    if has_obs:
+        solution.clearance_m = np.array([check.clearance_m(x) for x in q], dtype=float)
+        solution.colliding_points = np.asarray(check.colliding_points(q), dtype=int).reshape(-1)
+    seq = q if solution.q_home is None else np.vstack([solution.q_home[None], q])
+    offset = 0 if solution.q_home is None else 1  # seq index of waypoint 0
+    min_clear, worst_clear_seg = math.inf, None
+    max_dev, worst_dev_seg = 0.0, None
+    samples = 0
+    for i in range(len(seq) - 1):
+        delta = wrap_angle(seq[i + 1] - seq[i])
+        # At least the midpoint, where a segment strays farthest from the path.
+        m = max(2, int(math.ceil(float(np.abs(delta).max()) / res)))
+        t = np.arange(1, m) / m
+        if not len(t):
+            continue
+        qs = seq[i] + t[:, None] * delta
+        samples += len(t)
+        k = i - offset  # waypoint index of the segment's start (-1: from home)
+        if k >= 0:
+            dev = path.piece_distance_m(k, ee_position(model.arm, qs))
+            if dev.max() > max_dev:
+                max_dev, worst_dev_seg = float(dev.max()), k
+        if has_obs:
+            c = min(check.clearance_m(x) for x in qs)
+            if c < min_clear:
+                min_clear, worst_clear_seg = c, k
+    solution.between = {
+        "samples_between": samples,
+        "resolution_deg": math.degrees(res),
+        "max_deviation_m": max_dev,
+        "worst_deviation_segment": worst_dev_seg,
+    }
+    if has_obs:
+        solution.between["min_clearance_m"] = min_clear
+        solution.between["worst_clearance_segment"] = worst_clear_seg
+    solution.verify_time_s = time.perf_counter() - t0
+    return solution

@@ -1,0 +1,294 @@
+"""Paths of a scenario, end to end: solve, verify, and write joints CSV, plots and the motion view.
+
+``run_paths(scenario, out_dir)`` is what the runner calls for a scenario's
+``paths`` list.  For each path it runs, in order:
+
+1. redundancy resolution (Eqs. 7-8; with obstacles the constraint formulation),
+2. with obstacles, the paper's penalty formulation (Eq. 9),
+3. the baseline without redundancy resolution (Eq. 5 from fresh starts),
+4. the whole-path optimisation, warm-started from step 1,
+
+verifies every answer (``redundancy.verify_path``), and writes into ``out_dir``:
+``<path>_<method>_joints.csv`` (mm, deg), ``<path>_joints.png`` (each joint
+against the waypoint, with and without redundancy resolution: Figs. 10-11),
+``<path>_configurations.png`` (the arm along the path: Fig. 9, 18-20) and
+``<path>_motion.html`` (a Meshcat recording playing the motion, the path drawn).
+The returned dict is ``results.json``'s ``paths`` entry.
+
+``bench_main`` is ``hyperik bench paths``.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
+
+from drake_hyperik.arm.kinematics import ArmSpec, joint_centres
+from drake_hyperik.paths.solution import PathSolution
+from drake_hyperik.report.plots import subplots
+from drake_hyperik.scene.obstacles import Scene
+from drake_hyperik.units import MM
+
+__all__ = ["write_joints_csv", "plot_joint_angles", "plot_path_configurations", "motion_html", "summary_line",
+           "SUMMARY_HEADER", "fmt_mm", "safe_name"]
+
+_COLOURS = {"redundancy": "tab:blue", "penalty": "tab:purple", "baseline": "tab:red", "whole_path": "tab:green"}
+_LABELS = {
+    "redundancy": "redundancy resolution (Eqs. 7-8)",
+    "penalty": "redundancy resolution, penalty (Eq. 9)",
+    "baseline": "no redundancy resolution (Eq. 5)",
+    "whole_path": "whole-path optimisation",
+}
+
+
+
+
+
+
+
+
+def safe_name(name: str) -> str:
+    return "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in name) or "path"
+
+
+def write_joints_csv(solution: PathSolution, out_file: str | Path) -> Path:
+    """One row per solved waypoint: waypoint (mm), joints (deg), error (mm), clearance (mm)."""
+    out_file = Path(out_file)
+    n = solution.q.shape[1]
+    with out_file.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["waypoint", "x_mm", "y_mm", "z_mm"] + [f"q{j + 1}_deg" for j in range(n)]
+                   + ["error_mm", "clearance_mm"])
+        for k in range(solution.num_solved):
+            p = solution.path.waypoints_m[k] / MM
+            err = solution.errors_m[k] / MM if solution.errors_m is not None else ""
+            clr = solution.clearance_m[k] / MM if solution.clearance_m is not None else ""
+            values = np.concatenate([p, np.degrees(solution.q[k])])
+            w.writerow([k, *(f"{round(v, 6) + 0.0:.6f}" for v in values),  # + 0.0: no "-0.000000"
+                        f"{err:.3e}" if err != "" else "", f"{clr:.6f}" if clr != "" else ""])
+    return out_file
+
+
+def plot_joint_angles(solutions: dict[str, PathSolution], out_file: str | Path, *, title: str = "") -> Path:
+    """Each joint's angle against the waypoint, one panel per joint, one line per method (Figs. 10-11)."""
+    first = next(iter(solutions.values()))
+    n = first.q.shape[1]
+    cols = 3
+    rows = int(math.ceil(n / cols))
+    fig, axes = subplots(Figure(figsize=(4.2 * cols, 2.6 * rows)), rows, cols, squeeze=False, sharex=True)
+    for j in range(n):
+        ax = axes[j // cols][j % cols]
+        for method, s in solutions.items():
+            if s.num_solved == 0:
+                continue
+            base = method == "baseline"  # underneath, so the smooth lines stay visible
+            ax.plot(np.arange(s.num_solved), np.degrees(s.q[:, j]), ".-", ms=3, lw=0.8 if base else 1.4,
+                    alpha=0.55 if base else 1.0, zorder=1 if base else 3,
+                    color=_COLOURS.get(method), label=_LABELS.get(method, method))
+        ax.set_title(f"theta_{j + 1}", fontsize=9)
+        ax.set_ylabel("deg", fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.grid(alpha=0.3)
+    for j in range(n, rows * cols):
+        axes[j // cols][j % cols].axis("off")
+    for ax in axes[-1]:
+        ax.set_xlabel("waypoint", fontsize=8)
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    if labels:
+        fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8)
+    fig.suptitle(title or "joint angles along the path")
+    fig.tight_layout(rect=(0, 0.05, 1, 0.96))
+    out_file = Path(out_file)
+    fig.savefig(out_file, dpi=110)
+    return out_file
+
+
+def plot_path_configurations(arm: ArmSpec, solution: PathSolution, out_file: str | Path, *,
+                             scene: Scene | None = None, shown: int = 8) -> Path:
+    """The arm at ``shown`` waypoints along the path, the path drawn (Figs. 9, 18-20)."""
+    from drake_hyperik.report.plots import draw_arm_3d, draw_scene_3d, equal_axes
+
+    fig = Figure(figsize=(6.5, 6))
+    ax = fig.add_subplot(projection="3d")
+    dense = solution.path.point(np.linspace(0, 1, 200)) / MM
+    ax.plot(dense[:, 0], dense[:, 1], dense[:, 2], "k--", lw=1, label="task path")
+    pts = [dense, np.zeros((1, 3))]
+    if solution.num_solved:
+        idx = np.unique(np.linspace(0, solution.num_solved - 1, min(shown, solution.num_solved)).astype(int))
+        cmap = matplotlib.colormaps["viridis"]
+        for i, k in enumerate(idx):
+            draw_arm_3d(ax, arm, solution.q[k], colour=cmap(i / max(1, len(idx) - 1)))
+            pts.append(joint_centres(arm, solution.q[k]) / MM)
+    if scene is not None:
+        draw_scene_3d(ax, scene)
+    equal_axes(ax, np.vstack(pts))
+    ax.set_title(f"{solution.path.name}: {_LABELS.get(solution.method, solution.method)}", fontsize=9)
+    out_file = Path(out_file)
+    fig.savefig(out_file, dpi=110)
+    return out_file
+
+
+def motion_html(arm: ArmSpec, solutions: dict[str, PathSolution], out_file: str | Path, *,
+                obstacles: Sequence = (), seconds_per_waypoint: float = 0.1) -> Path:
+    """A self-contained HTML file that plays each method's motion along the path.
+
+    Drake's Meshcat records each link's pose per waypoint (``StartRecording``,
+    ``SetTransform(..., time_in_recording)``), the recording is published into the
+    page (``PublishRecording``; play it from the Animation controls), and
+    ``StaticHtml`` writes the page.  The path is a line (``SetLine``), the
+    waypoints small spheres; each method is its own arm under ``/motion/<method>``
+    (only redundancy resolution's is visible at first; toggle the others in the
+    controls).  Obstacles between the camera and the arm (a chamber's near wall)
+    are drawn under ``obstacles/between_camera_and_arm``, hidden at first.
+    """
+    from pydrake.geometry import Rgba
+    from pydrake.math import RigidTransform
+
+    from drake_hyperik.report.views import (
+        PALETTE,
+        draw_arm,
+        draw_obstacles,
+        draw_point,
+        frame_camera,
+        get_meshcat,
+    )
+
+    meshcat = get_meshcat()
+    meshcat.Delete()
+    meshcat.DeleteRecording()
+    first = next(iter(solutions.values()))
+    path = first.path
+    dense = path.point(np.linspace(0, 1, 400))
+    meshcat.SetLine("path/line", dense.T.copy(), 2.0, Rgba(0.1, 0.1, 0.1, 1.0))
+    step = max(1, path.num_waypoints // 40)
+    for k in range(0, path.num_waypoints, step):
+        draw_point(meshcat, f"path/waypoint{k}", path.waypoints_m[k], radius=0.0006, rgba=(0.9, 0.1, 0.1, 1.0))
+    framed = [dense, np.zeros((1, 3))]
+    lead = next((s for s in solutions.values() if s.num_solved), None)
+    if lead is not None:
+        seq = lead.q if lead.q_home is None else np.vstack([lead.q_home[None], lead.q])
+        framed += [joint_centres(arm, q) for q in seq]  # frame the first arm (the baseline's swings far)
+    eye, target = _camera(np.vstack(framed))
+    # Walls and roofs between the camera and the arm (a closed chamber) go in a group
+    # that starts hidden (a group: its visibility holds whatever order the page loads in).
+    occluding = [ob for ob in obstacles if _segment_hits_box(eye, target, *_aabb(ob))]
+    draw_obstacles(meshcat, [ob for ob in obstacles if ob not in occluding])
+    if occluding:
+        draw_obstacles(meshcat, occluding, path="obstacles/between_camera_and_arm")
+    colours = {"redundancy": PALETTE[1], "penalty": PALETTE[3], "baseline": PALETTE[0], "whole_path": PALETTE[2]}
+    meshcat.StartRecording(frames_per_second=1.0 / seconds_per_waypoint, set_visualizations_while_recording=False)
+    for method, s in solutions.items():
+        if s.num_solved == 0:
+            continue
+        root = f"motion/{method}"
+        seq = s.q if s.q_home is None else np.vstack([s.q_home[None], s.q])
+        draw_arm(meshcat, root, arm, seq[0], colours.get(method, PALETTE[4]))
+        for k, q in enumerate(seq):
+            c = joint_centres(arm, q)
+            t = k * seconds_per_waypoint
+            for i in range(arm.num_links):
+                X, _ = _segment_pose(c[i], c[i + 1])
+                meshcat.SetTransform(f"{root}/link{i + 1}", X, t)
+            for i in range(1, arm.num_links):
+                meshcat.SetTransform(f"{root}/joint{i}", RigidTransform(c[i]), t)
+    meshcat.StopRecording()
+    meshcat.PublishRecording()
+    for method in solutions:
+        if method != "redundancy" and "redundancy" in solutions:
+            # One arm at a time by default; the others are a click away in the controls.
+            meshcat.SetProperty(f"motion/{method}", "visible", False)
+    frame_camera(meshcat, np.vstack(framed))  # grid and axes off
+    meshcat.SetCameraPose(eye, target)
+    if occluding:
+        meshcat.SetProperty("obstacles/between_camera_and_arm", "visible", False)
+    out_file = Path(out_file)
+    out_file.parent.mkdir(parents=True, exist_ok=True)
+    out_file.write_text(meshcat.StaticHtml())
+    meshcat.DeleteRecording()
+    return out_file
+
+
+def _camera(points_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eye and target framing ``points_m`` from the front-left, above."""
+    lo, hi = points_m.min(axis=0), points_m.max(axis=0)
+    centre = (lo + hi) / 2
+    size = max(float(np.linalg.norm(hi - lo)), 0.02)
+    return centre + size * np.array([0.55, -0.7, 0.45]), centre
+
+
+def _aabb(ob) -> tuple[np.ndarray, np.ndarray]:
+    """World axis-aligned box around an ``ObstacleGeometry`` (box, sphere, cylinder; else a 1 m box)."""
+    from pydrake.geometry import Box, Cylinder, Sphere
+
+    shape = ob.shape
+    if isinstance(shape, Box):
+        half = 0.5 * np.array([shape.width(), shape.depth(), shape.height()])
+    elif isinstance(shape, Sphere):
+        half = np.full(3, shape.radius())
+    elif isinstance(shape, Cylinder):
+        half = np.array([shape.radius(), shape.radius(), 0.5 * shape.length()])
+    else:
+        return np.full(3, np.inf), np.full(3, -np.inf)  # unknown extent: never hidden
+    R = np.abs(ob.X_WG.rotation().matrix())
+    p = ob.X_WG.translation()
+    return p - R @ half, p + R @ half
+
+
+def _segment_hits_box(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:
+    """Whether the segment a-b passes through the box [lo, hi] (slab test)."""
+    t0, t1 = 0.0, 1.0
+    d = b - a
+    for i in range(3):
+        if abs(d[i]) < 1e-15:
+            if a[i] < lo[i] or a[i] > hi[i]:
+                return False
+            continue
+        u, v = (lo[i] - a[i]) / d[i], (hi[i] - a[i]) / d[i]
+        t0, t1 = max(t0, min(u, v)), min(t1, max(u, v))
+        if t0 > t1:
+            return False
+    return True
+
+
+def _segment_pose(a: np.ndarray, b: np.ndarray):
+    """Pose of a z-axis cylinder from ``a`` to ``b`` (as ``viewer.draw_arm`` draws a link)."""
+    from pydrake.math import RigidTransform, RotationMatrix
+
+    v = b - a
+    length = float(np.linalg.norm(v))
+    R = RotationMatrix.MakeFromOneVector(v / length, 2) if length > 0 else RotationMatrix()
+    return RigidTransform(R, (a + b) / 2), length
+
+
+
+
+
+
+def fmt_mm(v) -> str:
+    return "-" if v is None or not math.isfinite(v) else f"{v / MM:.3f}"
+
+
+def summary_line(name: str, method: str, s: PathSolution) -> str:
+    m = s.motion()
+    clear_at = float(s.clearance_m.min()) if s.clearance_m is not None and len(s.clearance_m) else None
+    clear_between = s.between.get("min_clearance_m")
+    status = "ok" if s.success else ("partial" if not s.complete else "FAIL")
+    line = (f"{name:<22} {method:<11} {s.num_solved:>3}/{s.path.num_waypoints:<3} {status:<7} "
+            f"{s.solve_time_s * 1000:>9.1f} {m['total_deg']:>10.1f} {m['largest_step_deg']:>8.2f} "
+            f"{fmt_mm(clear_at):>9} {fmt_mm(clear_between):>9} "
+            f"{fmt_mm(s.between.get('max_deviation_m')):>8}")
+    if s.reason:
+        line += f"  ({s.reason})"
+    return line
+
+
+SUMMARY_HEADER = (f"{'path':<22} {'method':<11} {'solved':>7} {'status':<7} {'time (ms)':>9} "
+           f"{'motion(deg)':>10} {'step(deg)':>8} {'clr@wp':>9} {'clr-betw':>9} {'dev(mm)':>8}")
+
+

@@ -1,0 +1,197 @@
+"""PNG plots of IK results, in the paper's style (Figs. 4-8).
+
+* ``plot_configurations`` -- the arm at each solution, one 3-D panel each
+  (Figs. 4 and 6).
+* ``plot_convergence`` -- f = D^2 against evaluations (Fig. 5).
+* ``plot_basins`` -- start points and the solutions they reached, projected on
+  the two principal directions of the wrapped joint vectors (Fig. 7).
+* ``plot_starts_sweep`` -- converged f of every solution against the number
+  of starts (Fig. 8).
+
+Matplotlib with the Agg backend: no screen is needed.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from drake_hyperik.arm.kinematics import ArmSpec, joint_centres, wrap_angle
+
+__all__ = ["subplots", "save_figure", "equal_axes", "plot_configurations", "plot_convergence", "plot_basins", "plot_starts_sweep", "draw_arm_3d", "draw_scene_3d"]
+
+
+def draw_arm_3d(ax, arm: ArmSpec, q: np.ndarray, colour="tab:orange", label=None):
+    """Draw the arm at ``q`` on a 3-D axes (mm)."""
+    c = joint_centres(arm, q) * 1000
+    ax.plot(c[:, 0], c[:, 1], c[:, 2], "-", color=colour, lw=2.5, label=label)
+    ax.plot(c[1:-1, 0], c[1:-1, 1], c[1:-1, 2], "o", color="k", ms=3)
+    ax.plot([c[-1, 0]], [c[-1, 1]], [c[-1, 2]], "s", color=colour, ms=4)
+
+
+def subplots(fig: Figure, *args, **kwargs):
+    """``(fig, axes)`` as ``pyplot.subplots`` gives, on a figure that needs no GUI backend."""
+    return fig, fig.subplots(*args, **kwargs)
+
+
+def save_figure(fig, out_file: str | Path, dpi: int = 90) -> Path:
+    """Lay out and write ``fig``; returns the path."""
+    fig.tight_layout()
+    out_file = Path(out_file)
+    out_file.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out_file, dpi=dpi)
+    return out_file
+
+
+def equal_axes(ax, points_mm: np.ndarray):
+    """Equal, labelled x/y/z limits (mm) around ``points_mm`` on a 3-D axes."""
+    lo, hi = points_mm.min(axis=0), points_mm.max(axis=0)
+    centre, half = (lo + hi) / 2, max(float((hi - lo).max()) / 2, 1.0)
+    ax.set_xlim(centre[0] - half, centre[0] + half)
+    ax.set_ylim(centre[1] - half, centre[1] + half)
+    ax.set_zlim(centre[2] - half, centre[2] + half)
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    ax.set_zlabel("z (mm)")
+
+
+def plot_configurations(
+    arm: ArmSpec,
+    configurations: Sequence[tuple[str, np.ndarray, np.ndarray]],
+    out_file: str | Path,
+    *,
+    boxes_mm: Sequence[np.ndarray] = (),
+    max_panels: int = 12,
+    draw_scene=None,
+) -> Path:
+    """One 3-D panel per ``(title, q, target_m)`` (Figs. 4 and 6).
+
+    Args:
+        boxes_mm: Axis-aligned boxes to draw, each ``[[xmin, ymin, zmin], [xmax, ymax, zmax]]``.
+        draw_scene: Optional ``f(ax)`` that draws more (obstacle shapes) on every panel.
+    """
+    configurations = list(configurations)[:max_panels]
+    n = max(1, len(configurations))
+    cols = min(3, n)
+    rows = math.ceil(n / cols)
+    fig = Figure(figsize=(4.2 * cols, 3.8 * rows))
+    for i, (title, q, target) in enumerate(configurations):
+        ax = fig.add_subplot(rows, cols, i + 1, projection="3d")
+        draw_arm_3d(ax, arm, q)
+        t = np.asarray(target) * 1000
+        ax.plot([t[0]], [t[1]], [t[2]], "*", color="red", ms=10)
+        pts = [joint_centres(arm, q) * 1000, t[None]]
+        for box in boxes_mm:
+            _draw_box(ax, np.asarray(box))
+            pts.append(np.asarray(box))
+        if draw_scene is not None:
+            draw_scene(ax)
+        equal_axes(ax, np.vstack(pts))
+        ax.set_title(title, fontsize=9)
+    return save_figure(fig, out_file)
+
+
+def _draw_box(ax, box: np.ndarray, colour="tab:blue"):
+    (x0, y0, z0), (x1, y1, z1) = box
+    corners = np.array([[x, y, z] for x in (x0, x1) for y in (y0, y1) for z in (z0, z1)])
+    for i in range(8):
+        for j in range(i + 1, 8):
+            if np.sum(corners[i] != corners[j]) == 1:
+                ax.plot(*zip(corners[i], corners[j]), color=colour, lw=0.8, alpha=0.7)
+
+
+def draw_scene_3d(ax, scene, *, colour="tab:green"):
+    """Draw an ``obstacles.Scene``'s true solids as wireframes (mm); boxes go through ``boxes_mm``."""
+    u = np.linspace(0, 2 * np.pi, 17)
+    for part in scene.parts:
+        if part.kind == "box":
+            half = np.asarray(part.size_m) / 2
+            corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
+            world = (corners @ part.R_WG.T + part.centre_m) * 1000
+            for i in range(8):
+                for j in range(i + 1, 8):
+                    if np.sum(corners[i] != corners[j]) == 1:
+                        ax.plot(*zip(world[i], world[j]), color=colour, lw=1.2)
+            continue
+        if part.kind == "sphere":
+            v = np.linspace(0, np.pi, 9)
+            U, V = np.meshgrid(u, v)
+            local = part.radius_m * np.stack([np.cos(U) * np.sin(V), np.sin(U) * np.sin(V), np.cos(V)], -1)
+        else:
+            h = part.height_m
+            zs = np.linspace(-h / 2, h / 2, 5) if part.kind == "cylinder" else np.linspace(0, h, 5)
+            U, Z = np.meshgrid(u, zs)
+            r = part.radius_m if part.kind == "cylinder" else part.radius_m * (1 - Z / h)
+            local = np.stack([r * np.cos(U), r * np.sin(U), Z], -1)
+        world = (local @ part.R_WG.T + part.centre_m) * 1000
+        ax.plot_wireframe(world[..., 0], world[..., 1], world[..., 2], color=colour, lw=0.6, alpha=0.8)
+
+
+def plot_convergence(histories: Sequence[tuple[str, Sequence[float]]], out_file: str | Path) -> Path:
+    """f = D^2 (mm^2) against function evaluations, log scale (Fig. 5)."""
+    fig, ax = subplots(Figure(figsize=(6.5, 4)))
+    for label, h in histories:
+        h = np.maximum(np.asarray(h, dtype=float), 1e-30)
+        ax.semilogy(np.arange(1, len(h) + 1), np.minimum.accumulate(h), label=label)
+    ax.set_xlabel("function evaluation")
+    ax.set_ylabel("best f = D$^2$ (mm$^2$)")
+    ax.set_title("Convergence (Eq. 5)")
+    ax.grid(True, which="both", alpha=0.3)
+    if histories:
+        ax.legend(fontsize=8)
+    return save_figure(fig, out_file)
+
+
+def plot_basins(result, out_file: str | Path) -> Path:
+    """Start points (dots) and the solutions they reached (stars), Fig. 7.
+
+    Joint vectors are wrapped, embedded as (cos, sin) pairs so that the
+    projection respects the circle, and projected on their two principal
+    directions.
+    """
+    starts = np.array([r.q_start for r in result.starts])
+    ends = np.array([r.q_end for r in result.starts])
+    fig, ax = subplots(Figure(figsize=(6, 5)))
+    if len(starts):
+        emb = lambda q: np.concatenate([np.cos(wrap_angle(q)), np.sin(wrap_angle(q))], axis=-1)  # noqa: E731
+        data = np.vstack([emb(starts), emb(ends)])
+        mean = data.mean(axis=0)
+        _, _, vt = np.linalg.svd(data - mean, full_matrices=False)
+        proj = lambda q: (emb(q) - mean) @ vt[:2].T  # noqa: E731
+        s2, e2 = proj(starts), proj(ends)
+        for k, r in enumerate(result.starts):
+            colour = f"C{r.solution % 10}" if r.solution >= 0 else "0.6"
+            ax.plot([s2[k, 0], e2[k, 0]], [s2[k, 1], e2[k, 1]], "-", color=colour, lw=0.7, alpha=0.6)
+            ax.plot(s2[k, 0], s2[k, 1], "o", color=colour, ms=4)
+        if result.solutions:
+            sol = proj(np.array([s.q for s in result.solutions]))
+            for i, (x, y) in enumerate(sol):
+                ax.plot(x, y, "*", color=f"C{i % 10}", ms=14, mec="k")
+    ax.set_xlabel("principal direction 1")
+    ax.set_ylabel("principal direction 2")
+    t = result.target_m * 1000
+    ax.set_title(
+        f"Basins of attraction, target ({t[0]:g}, {t[1]:g}, {t[2]:g}) mm: "
+        f"{len(result.starts)} starts, {len(result.solutions)} solutions",
+        fontsize=9,
+    )
+    return save_figure(fig, out_file)
+
+
+def plot_starts_sweep(sweep: dict, out_file: str | Path) -> Path:
+    """Converged f of each distinct solution against the number of starts (Fig. 8)."""
+    counts = sorted(sweep)
+    fig, axes = subplots(Figure(figsize=(3.2 * len(counts), 3.4)), 1, len(counts), squeeze=False)
+    for ax, k in zip(axes[0], counts):
+        res = sweep[k]
+        f = [max((s.error_m * 1000) ** 2, 1e-32) for s in res.solutions]
+        ax.semilogy(np.arange(1, len(f) + 1), f, "o-")
+        ax.set_title(f"{k} start points: {len(f)} solutions", fontsize=9)
+        ax.set_xlabel("solution")
+        ax.set_ylabel("converged f (mm$^2$)")
+        ax.grid(True, which="both", alpha=0.3)
+    return save_figure(fig, out_file)

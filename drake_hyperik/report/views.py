@@ -1,0 +1,118 @@
+"""Self-contained HTML 3-D views made with Drake's Meshcat (``Meshcat.StaticHtml()``).
+
+The arm is drawn from the returned joints (links as cylinders between the
+D-H joint centres), one coloured copy per solution under
+``solutions/<label>`` (relative paths live under Meshcat's ``/drake``) so each can be toggled in the viewer's controls; the
+targets are small spheres and the obstacles are drawn from the model's
+geometry.  No browser is needed to write the file.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+from pydrake.geometry import Cylinder, Meshcat, Rgba, Sphere
+from pydrake.math import RigidTransform, RotationMatrix
+
+from drake_hyperik.arm.kinematics import ArmSpec, joint_centres
+
+__all__ = ["get_meshcat", "draw_arm", "draw_obstacles", "draw_point", "frame_camera", "solutions_html", "PALETTE"]
+
+PALETTE = [
+    (0.90, 0.40, 0.10), (0.15, 0.45, 0.80), (0.20, 0.65, 0.30), (0.75, 0.20, 0.60),
+    (0.85, 0.75, 0.10), (0.35, 0.75, 0.80), (0.55, 0.35, 0.20), (0.45, 0.45, 0.45),
+    (0.95, 0.55, 0.65), (0.30, 0.30, 0.70),
+]
+
+_MESHCAT: Meshcat | None = None
+
+
+def get_meshcat() -> Meshcat:
+    """One Meshcat instance per process (it serves on localhost; no browser needed)."""
+    global _MESHCAT
+    if _MESHCAT is None:
+        _MESHCAT = Meshcat()
+    return _MESHCAT
+
+
+def _segment_pose(a: np.ndarray, b: np.ndarray) -> tuple[RigidTransform, float]:
+    v = b - a
+    length = float(np.linalg.norm(v))
+    R = RotationMatrix.MakeFromOneVector(v / length, 2) if length > 0 else RotationMatrix()
+    return RigidTransform(R, (a + b) / 2), length
+
+
+def draw_arm(meshcat: Meshcat, path: str, arm: ArmSpec, q: np.ndarray, rgb=(0.9, 0.4, 0.1), alpha=1.0):
+    """Draw the arm at ``q`` under ``path`` (links as cylinders, joints as spheres)."""
+    c = joint_centres(arm, q)
+    colour = Rgba(*rgb, alpha)
+    for k in range(arm.num_links):
+        X, length = _segment_pose(c[k], c[k + 1])
+        meshcat.SetObject(f"{path}/link{k + 1}", Cylinder(arm.link_radius_m, length), colour)
+        meshcat.SetTransform(f"{path}/link{k + 1}", X)
+    for k in range(1, arm.num_links):
+        meshcat.SetObject(f"{path}/joint{k}", Sphere(arm.link_radius_m * 1.25), Rgba(0.2, 0.2, 0.2, alpha))
+        meshcat.SetTransform(f"{path}/joint{k}", RigidTransform(c[k]))
+
+
+def draw_point(meshcat: Meshcat, path: str, p: np.ndarray, radius=0.0012, rgba=(0.9, 0.1, 0.1, 1.0)):
+    meshcat.SetObject(path, Sphere(radius), Rgba(*rgba))
+    meshcat.SetTransform(path, RigidTransform(np.asarray(p, dtype=float)))
+
+
+def frame_camera(meshcat: Meshcat, points_m: np.ndarray):
+    """Point the camera at the bounding box of ``points_m`` (the arm is a few cm, Meshcat's default view metres)."""
+    pts = np.asarray(points_m, dtype=float).reshape(-1, 3)
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    centre = (lo + hi) / 2
+    size = max(float(np.linalg.norm(hi - lo)), 0.02)
+    meshcat.SetProperty("/Grid", "visible", False)
+    meshcat.SetProperty("/Axes", "visible", False)
+    meshcat.SetCameraPose(centre + size * np.array([0.55, -0.7, 0.45]), centre)
+
+
+def draw_obstacles(meshcat: Meshcat, obstacles: Sequence, path: str = "obstacles"):
+    """Draw ``ObstacleGeometry`` items (their shapes, poses and colours)."""
+    for ob in obstacles:
+        meshcat.SetObject(f"{path}/{ob.name}", ob.shape, Rgba(*ob.rgba))
+        meshcat.SetTransform(f"{path}/{ob.name}", ob.X_WG)
+
+
+def solutions_html(
+    arm: ArmSpec,
+    solutions: Sequence[tuple[str, np.ndarray]],
+    out_file: str | Path,
+    *,
+    targets: Sequence[np.ndarray] = (),
+    obstacles: Sequence = (),
+) -> Path:
+    """Write a self-contained HTML view of labelled configurations.
+
+    Args:
+        arm: The arm.
+        solutions: ``(label, q)`` pairs; each is drawn in its own colour.
+        out_file: The HTML file to write.
+        targets: Target points (m), drawn as red spheres.
+        obstacles: ``ObstacleGeometry`` items to draw.
+    """
+    meshcat = get_meshcat()
+    meshcat.Delete()  # everything drawn below lives under /drake, so this clears the last view
+    meshcat.SetProperty("/Background", "top_color", [0.95, 0.95, 0.97])
+    meshcat.SetProperty("/Background", "bottom_color", [0.75, 0.78, 0.82])
+    meshcat.SetObject("base", Cylinder(arm.link_radius_m * 3, arm.link_radius_m), Rgba(0.3, 0.3, 0.3, 1))
+    framed = [np.zeros(3)]
+    for i, (label, q) in enumerate(solutions):
+        safe = "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in label)
+        draw_arm(meshcat, f"solutions/{safe}", arm, np.asarray(q), PALETTE[i % len(PALETTE)])
+        framed.append(joint_centres(arm, np.asarray(q)))
+    for i, p in enumerate(targets):
+        draw_point(meshcat, f"targets/target{i}", p)
+    draw_obstacles(meshcat, obstacles)
+    framed += [np.asarray(p).reshape(1, 3) for p in targets]
+    frame_camera(meshcat, np.vstack(framed))
+    out_file = Path(out_file)
+    out_file.parent.mkdir(parents=True, exist_ok=True)
+    out_file.write_text(meshcat.StaticHtml())
+    return out_file

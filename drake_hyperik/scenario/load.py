@@ -1,0 +1,237 @@
+"""Loading scenario files: YAML -> checked ``Scenario``, every mistake one clear error.
+
+The file is read as UTF-8 and parsed with PyYAML under YAML 1.2 number rules
+(``1e-6`` is a number, as a user means it; PyYAML's YAML 1.1 would read a
+string).  Before anything is built the document is bounded: at most
+``MAX_FILE_BYTES`` bytes, ``MAX_DEPTH`` levels of nesting and ``MAX_NODES``
+values after alias expansion (a 700-byte alias bomb is refused, not
+expanded).  Then the raw document is walked against the schema so that a
+mistake is reported as one error naming the file, the field path as the user
+wrote it and the bad value (``x.yaml: field 'arm.link_lengths_mm[2]': -3.0
+must be > 0``), and loaded with ``pydrake.common.yaml.yaml_load_typed``
+(unknown keys are errors).  Semantic checks, in the user's units, are
+``scenario.options.validate``.
+"""
+
+import dataclasses
+import math
+import re
+import types
+import typing
+import warnings
+from pathlib import Path
+
+import yaml
+from pydrake.common.yaml import yaml_load_typed
+
+from drake_hyperik.errors import InputError
+from drake_hyperik.scenario.schema import Scenario
+
+__all__ = ["load_scenario", "load_scenario_text", "MAX_FILE_BYTES", "MAX_DEPTH", "MAX_NODES", "MAX_ABS_NUMBER"]
+
+MAX_FILE_BYTES = 10_000_000
+MAX_DEPTH = 32
+MAX_NODES = 2_000_000
+# Every number in a scenario is a length (mm), an angle (deg), a time (s), a
+# count or a tolerance: none is meaningful beyond this magnitude, and refusing
+# it up front keeps overflow out of every solver and plot.
+MAX_ABS_NUMBER = 1e6
+
+
+class _Yaml12Loader(yaml.SafeLoader):
+    """SafeLoader with YAML 1.2's float syntax (``1e-6``, ``.5``, ``1E3``)."""
+
+
+_Yaml12Loader.yaml_implicit_resolvers = {k: list(v) for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+_FLOAT_12 = re.compile(
+    r"""^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?
+    |[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$""",
+    re.X,
+)
+for _ch in list("-+0123456789."):
+    _Yaml12Loader.yaml_implicit_resolvers[_ch] = [
+        (tag, r) for tag, r in _Yaml12Loader.yaml_implicit_resolvers.get(_ch, []) if tag != "tag:yaml.org,2002:float"
+    ]
+_Yaml12Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_12, list("-+0123456789."))
+# Integers must still win over floats: re-add the int resolver first.
+for _ch in list("-+0123456789"):
+    res = _Yaml12Loader.yaml_implicit_resolvers[_ch]
+    res.sort(key=lambda tr: tr[0] != "tag:yaml.org,2002:int")
+
+
+def _bounded_compose(text: str, file: str):
+    """The YAML node graph, refusing syntax errors, deep nesting and alias bombs."""
+    try:
+        node = yaml.compose(text, Loader=_Yaml12Loader)
+    except yaml.MarkedYAMLError as e:
+        mark = e.problem_mark
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        raise InputError(None, None, f"is not valid YAML{where}: {e.problem}", file=file) from None
+    except yaml.YAMLError as e:
+        raise InputError(None, None, f"is not valid YAML: {str(e).splitlines()[0]}", file=file) from None
+    except RecursionError:
+        raise InputError(None, None, f"nests deeper than {MAX_DEPTH} levels", file=file) from None
+    if node is None:
+        return None
+    sizes: dict[int, int] = {}
+
+    def size(n, depth: int) -> int:
+        if depth > MAX_DEPTH:
+            raise InputError(None, None, f"nests deeper than {MAX_DEPTH} levels", file=file)
+        if id(n) in sizes:  # an alias: counted again at full size, computed once
+            return sizes[id(n)]
+        if isinstance(n, yaml.MappingNode):
+            total = 1 + sum(size(k, depth + 1) + size(v, depth + 1) for k, v in n.value)
+        elif isinstance(n, yaml.SequenceNode):
+            total = 1 + sum(size(v, depth + 1) for v in n.value)
+        else:
+            total = 1
+        if total > MAX_NODES:
+            raise InputError(None, None, f"expands to more than {MAX_NODES:,} values (YAML aliases?)", file=file)
+        sizes[id(n)] = total
+        return total
+
+    size(node, 0)
+    return node
+
+
+def _type_name(t) -> str:
+    return getattr(t, "__name__", str(t))
+
+
+def _check(value, schema, path: str):
+    """Raise InputError (no file yet) if ``value`` does not fit ``schema``."""
+    origin = typing.get_origin(schema)
+    if dataclasses.is_dataclass(schema):
+        if not isinstance(value, dict):
+            raise InputError(path or "<top>", value, f"must be a mapping of {_type_name(schema)} fields")
+        hints = typing.get_type_hints(schema)
+        for key, sub in value.items():
+            if key not in hints:
+                known = ", ".join(hints)
+                raise InputError(f"{path}.{key}" if path else str(key), sub, f"is an unknown key (known: {known})")
+            _check(sub, hints[key], f"{path}.{key}" if path else key)
+        return
+    if origin in (typing.Union, types.UnionType):
+        args = [a for a in typing.get_args(schema) if a is not type(None)]
+        if value is None:
+            return
+        return _check(value, args[0], path)
+    if origin is list:
+        if not isinstance(value, list):
+            raise InputError(path, value, "must be a list")
+        (item,) = typing.get_args(schema)
+        for i, v in enumerate(value):
+            _check(v, item, f"{path}[{i}]")
+        return
+    if schema is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise InputError(path, value, "must be a number")
+        if not math.isfinite(value):
+            raise InputError(path, value, "must be finite")
+        if abs(value) > MAX_ABS_NUMBER:
+            raise InputError(path, value, f"is out of range (every number must be within +-{MAX_ABS_NUMBER:g})")
+        return
+    if schema is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise InputError(path, value, "must be an integer")
+        if abs(value) > 2**62:
+            raise InputError(path, value, "is out of range (must be within +-2**62)")
+        return
+    if schema is bool:
+        if not isinstance(value, bool):
+            raise InputError(path, value, "must be true or false")
+        return
+    if schema is str:
+        if not isinstance(value, str):
+            raise InputError(path, value, "must be a string")
+        return
+
+
+# Old key -> new key, per section (kept working, with a deprecation message).
+_RENAMED = {
+    "obstacles[]": {"type": "kind"},
+    "paths[]": {"type": "kind", "penalty": "penalty_method"},
+    "collision": {"penalty": "box_penalty"},
+}
+
+
+def _rename_deprecated(raw, file: str) -> None:
+    """Rewrite old keys in place, warning once per key."""
+    if not isinstance(raw, dict):
+        return
+    for section, renames in _RENAMED.items():
+        name = section.rstrip("[]")
+        value = raw.get(name)
+        items = value if section.endswith("[]") and isinstance(value, list) else [value]
+        for i, item in enumerate(items):
+            if not isinstance(item, dict):
+                continue
+            for old, new in renames.items():
+                if old in item and new not in item:
+                    item[new] = item.pop(old)
+                    where = f"{name}[{i}]" if section.endswith("[]") else name
+                    warnings.warn(f"{file}: field '{where}.{old}' is deprecated; call it '{new}'",
+                                  FutureWarning, stacklevel=3)
+
+
+def load_scenario_text(text: str, *, file: str = "<text>", base_dir: str | Path | None = None) -> Scenario:
+    """Parse and check scenario YAML ``text``; errors name ``file``.
+
+    Args:
+        text: The YAML document.
+        file: The name errors give for it.
+        base_dir: The folder relative paths inside the scenario resolve against.
+    """
+    from drake_hyperik.scenario.options import validate
+
+    if len(text) > MAX_FILE_BYTES:
+        raise InputError(None, None, f"is larger than {MAX_FILE_BYTES:,} bytes", file=file)
+    node = _bounded_compose(text, file)
+    if node is None:
+        raise InputError(None, None, "is empty (a scenario needs at least targets_mm, paths or obstacles)", file=file)
+    try:
+        raw = _Yaml12Loader(text).get_single_data()
+    except (yaml.YAMLError, RecursionError) as e:  # composed fine above; should not happen
+        raise InputError(None, None, f"could not be read as YAML ({e})", file=file) from None
+    _rename_deprecated(raw, file)
+    try:
+        _check(raw, Scenario, "")
+    except InputError as e:
+        raise e.in_file(file) from None
+    # Re-emitted canonically (numbers as YAML 1.1 floats, aliases expanded
+    # within the bound checked above) for Drake's typed loader.
+    canonical = yaml.safe_dump(raw, default_flow_style=True, width=1 << 30)
+    try:
+        sc = yaml_load_typed(schema=Scenario, data=canonical)
+    except (RuntimeError, ValueError) as e:  # should not happen after the walk
+        raise InputError(None, None, f"could not be loaded ({e})", file=file) from None
+    sc._file = file
+    sc._base_dir = Path(base_dir) if base_dir is not None else Path.cwd()
+    try:
+        validate(sc)
+    except InputError as e:
+        raise e.in_file(file) from None
+    return sc
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Load and check the scenario file at ``path``."""
+    path = Path(path)
+    if not path.exists():
+        raise InputError(None, None, "does not exist", file=str(path))
+    if path.is_dir():
+        raise InputError(None, None, "is a folder, not a scenario file", file=str(path))
+    try:
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise InputError(None, None, f"is larger than {MAX_FILE_BYTES:,} bytes", file=str(path))
+        data = path.read_bytes()
+    except OSError as e:
+        raise InputError(None, None, f"cannot be read ({e.strerror})", file=str(path)) from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise InputError(None, None, f"is not UTF-8 text (byte {e.start}: {data[e.start:e.start + 1]!r})",
+                         file=str(path)) from None
+    return load_scenario_text(text, file=str(path), base_dir=path.resolve().parent)

@@ -1,0 +1,202 @@
+"""Scenario files: the schema, in millimetres and degrees.
+
+A scenario is one YAML file (the bundled ones in ``scenarios/``) loaded into
+the ``Scenario`` dataclass (``scenario.load``); every field is commented with
+its meaning and unit, and carries the unit in its name.  The one conversion to
+the solvers' SI options is ``scenario.options``; the methods below delegate
+to it.
+"""
+
+import dataclasses
+
+__all__ = [
+    "ArmConfig",
+    "SolverConfig",
+    "MultiStartConfig",
+    "ObstacleConfig",
+    "CollisionConfig",
+    "PathConfig",
+    "Scenario",
+    "MULTISTART_KINDS",
+]
+
+MULTISTART_KINDS = ("none", "multistart", "global")
+
+
+@dataclasses.dataclass
+class ArmConfig:
+    # Number of universal joints; the arm has 2 * modules + 1 DOF.
+    modules: int = 4
+    # Link lengths (mm), base link first: modules + 1 values, or one value for all.
+    link_lengths_mm: list[float] = dataclasses.field(default_factory=lambda: [20.0])
+    # Link radius (mm) of the collision/visual cylinders.
+    link_radius_mm: float = 2.0
+    # Optional joint limits (deg), one per joint; empty means none.
+    q_lower_deg: list[float] = dataclasses.field(default_factory=list)
+    q_upper_deg: list[float] = dataclasses.field(default_factory=list)
+
+
+@dataclasses.dataclass
+class SolverConfig:
+    # snopt (constraint formulation, default), ipopt, or nelder-mead (the paper's Eq. 5).
+    method: str = "snopt"
+    # first: the first verified solution; nearest: the verified one closest to q_seed_deg.
+    solve_type: str = "first"
+    # Wall-time budget per target (s).
+    time_budget_s: float = 2.0
+    # Most local solves per target.
+    max_attempts: int = 200
+    # Largest position error counted as success (mm).
+    tolerance_mm: float = 1e-6
+    # Record the objective at every evaluation (Fig. 5 convergence plots).
+    history: bool = True
+    # Seed configuration (deg) for the first start and for nearest mode; empty: none.
+    q_seed_deg: list[float] = dataclasses.field(default_factory=list)
+    # Optional approach constraint: the last link within approach_angle_deg of this axis.
+    approach_axis: list[float] = dataclasses.field(default_factory=list)
+    approach_angle_deg: float = 180.0
+
+
+@dataclasses.dataclass
+class MultiStartConfig:
+    # none, multistart (Table 3, Table 6) or global (scatter-search global search, Table 7).
+    kind: str = "none"
+    # Local solves (start points actually solved).
+    starts: int = 10
+    # Uniform points sampled per round and scored with the cheap D-H screen.
+    samples_per_round: int = 200
+    # Critical distance (deg, wrapped joint space) of the start filters.
+    critical_distance_deg: float = 30.0
+    # Two solutions are distinct when their wrapped joint distance exceeds this (deg).
+    distinct_deg: float = 5.0
+    # Local solver of each start: nelder-mead (the paper's), snopt or ipopt.
+    local_solver: str = "nelder-mead"
+    # Converged value against the number of starts (Fig. 8): the counts to try; empty: skip.
+    starts_sweep: list[int] = dataclasses.field(default_factory=list)
+
+
+@dataclasses.dataclass
+class ObstacleConfig:
+    # Unique name.
+    name: str = ""
+    # sphere, cylinder, cone, box (primitives); duct, frame, chamber (composites of
+    # primitives).  Shapes and frames: see drake_hyperik/obstacles.py.
+    kind: str = ""
+    # Pose of the obstacle's frame: position (mm) and roll, pitch, yaw (deg).
+    # sphere/cylinder/box: the centre; cone: the centre of its base (apex along +z);
+    # duct/frame: the centre; chamber: the centre of its floor.
+    position_mm: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 0.0])
+    rpy_deg: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 0.0])
+    # Sphere and cylinder radius, cone base radius, chamber sphere radius (mm).
+    radius_mm: float = 0.0
+    # Cylinder and cone height along the local z axis (mm).
+    height_mm: float = 0.0
+    # box: edge lengths (x, y, z); duct: outer (length along x, width, height);
+    # frame: outer (thickness along x, width, height); chamber: inner (x, y, z) (mm).
+    size_mm: list[float] = dataclasses.field(default_factory=list)
+    # frame: the centred window (width, height) (mm).
+    opening_mm: list[float] = dataclasses.field(default_factory=list)
+    # duct and chamber wall thickness (mm).
+    wall_mm: float = 0.0
+    # chamber: centre of its sphere relative to the chamber's frame (mm).
+    sphere_offset_mm: list[float] = dataclasses.field(default_factory=list)
+    # chamber: radius of the column from the floor up to the sphere (mm).
+    column_radius_mm: float = 0.0
+
+
+@dataclasses.dataclass
+class CollisionConfig:
+    # How the paper's penalty method (Eq. 6, Table 2) models a link: points (its axis,
+    # discretised) or cylinder (circles of surface points around those axis points).
+    link_model: str = "points"
+    # Axis points per mm of link (the paper: 20 points on a 20 mm link).
+    points_per_mm: float = 1.0
+    # Surface points per circle of the cylinder link model.
+    circle_points: int = 8
+    # Eq. (6)'s penalty C_i per link point inside a bounding box (the paper: 100).
+    # (Formerly `penalty`, still read with a deprecation message.)
+    box_penalty: float = 100.0
+    # Constraint formulation: least signed distance between links and obstacles (mm).
+    clearance_mm: float = 0.5
+    # Constraint formulation's obstacles: boxes (the paper's bounding boxes) or exact shapes.
+    geometry: str = "boxes"
+    # Also keep non-adjacent links apart (off in the paper).
+    self_collision: bool = False
+
+
+@dataclasses.dataclass
+class PathConfig:
+    # Name of the path.
+    name: str = ""
+    # line, circle, semicircle or polyline.
+    kind: str = ""
+    # Number of waypoints.
+    waypoints: int = 20
+    # line: start and end points; polyline: vertices (mm).
+    points_mm: list[list[float]] = dataclasses.field(default_factory=list)
+    # circle/semicircle: centre (mm), radius (mm), plane normal, start direction.
+    centre_mm: list[float] = dataclasses.field(default_factory=list)
+    radius_mm: float = 0.0
+    normal: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 1.0])
+    start_direction: list[float] = dataclasses.field(default_factory=lambda: [1.0, 0.0, 0.0])
+    # Home configuration (deg) where the path starts; empty: solve the first waypoint freely.
+    home_deg: list[float] = dataclasses.field(default_factory=list)
+    # Redundancy resolution solver (Eqs. 7-8): snopt (SQP, the paper's method) or ipopt.
+    solver: str = "snopt"
+    # Solve the baseline "no redundancy resolution" (Eq. 5 from a fresh start per waypoint).
+    baseline: bool = True
+    # Whole-path optimisation over all waypoints, warm-started from the sequential answer.
+    whole_path: bool = True
+    # With obstacles, also run the paper's penalty method (Eq. 9, point_penalty 1000 per
+    # link point in a box).  (Formerly `penalty`, still read with a deprecation message.)
+    # (The constraint formulation keeps collision.clearance_mm from collision.geometry.)
+    penalty_method: bool = True
+    # Joint-space resolution (deg) of the collision/deviation samples between waypoints.
+    sample_resolution_deg: float = 1.0
+
+
+@dataclasses.dataclass
+class Scenario:
+    # What the scenario shows (and where its numbers come from).
+    description: str = ""
+    # The arm.
+    arm: ArmConfig = dataclasses.field(default_factory=ArmConfig)
+    # Targets of the end-effector (mm).
+    targets_mm: list[list[float]] = dataclasses.field(default_factory=list)
+    # Solver settings.
+    solver: SolverConfig = dataclasses.field(default_factory=SolverConfig)
+    # Multiple solutions.
+    multistart: MultiStartConfig = dataclasses.field(default_factory=MultiStartConfig)
+    # Obstacles of a cluttered workspace.
+    obstacles: list[ObstacleConfig] = dataclasses.field(default_factory=list)
+    # Collision models and the obstacle formulations' settings.
+    collision: CollisionConfig = dataclasses.field(default_factory=CollisionConfig)
+    # Paths for redundancy resolution.
+    paths: list[PathConfig] = dataclasses.field(default_factory=list)
+    # Seed of every random choice.
+    seed: int = 0
+
+    # --- conversions to SI (scenario.options does the work) -----------------
+    def arm_spec(self):
+        """The ``ArmSpec`` (SI) of the ``arm`` section."""
+        from drake_hyperik.scenario import options
+
+        return options.arm_spec(self)
+
+    def targets_m(self):
+        """The targets (m), an (N, 3) array."""
+        from drake_hyperik.scenario import options
+
+        return options.targets_m(self)
+
+    def ik_options(self):
+        """The ``IkOptions`` of the ``solver`` section."""
+        from drake_hyperik.scenario import options
+
+        return options.ik_options(self)
+
+    def q_seed(self):
+        """The seed configuration (rad), or None."""
+        from drake_hyperik.scenario import options
+
+        return options.q_seed(self)

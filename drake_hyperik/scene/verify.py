@@ -1,0 +1,148 @@
+"""Independent collision verification: exact SceneGraph signed distances to the true shapes.
+
+Whatever formulation produced a configuration (the paper's boxes and points,
+or Drake's distance constraints on boxes or shapes), it is checked here the
+same way: the arm model is rebuilt with every obstacle's exact solid (sphere,
+cylinder, box; a cone as a convex mesh circumscribing it), and SceneGraph's
+``ComputeSignedDistancePairwiseClosestPoints`` gives the signed distance
+between every link cylinder and every solid.  Link-link pairs are filtered
+out (self-collision is not part of the paper's problem).  Alongside, the
+paper's own figure is recomputed: how many link points lie in bounding boxes
+(Table 2).
+
+Accuracy: sphere pairs are solved in closed form; a link cylinder against a
+box, cylinder or convex mesh is solved iteratively (GJK/EPA) to about 1e-6 m,
+far below the clearances used here.
+
+``CollisionVerifier.accept`` has the signature of ``solve_ik``'s ``accept``
+hook, so a solve only stops at a configuration that passes.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
+
+from drake_hyperik.arm.kinematics import ArmSpec
+from drake_hyperik.arm.plant import ArmModel, build_model
+from drake_hyperik.scene.obstacles import Scene
+from drake_hyperik.scene.points import LinkPointModel, colliding_points
+from drake_hyperik.units import M_TO_MM
+
+__all__ = ["CollisionReport", "CollisionVerifier", "link_geometry_ids", "filter_self_collisions"]
+
+
+
+@dataclasses.dataclass
+class CollisionReport:
+    """Verified collision figures of one configuration.
+
+    Attributes:
+        min_distance_m: Least signed distance between any link and any true
+            solid (m; negative is penetration; +inf without obstacles).
+        collision_free: ``min_distance_m >= clearance`` of the verifier
+            (clearance 0 by default: touching is allowed, overlap is not).
+        colliding_pairs: ``(link, obstacle part, signed distance m)`` for
+            every pair below the clearance, worst first.
+        closest_pair: ``(link, obstacle part)`` of the least distance.
+        box_points: The paper's count: (point, box) pairs with a link point
+            inside a bounding box (Table 2), with the verifier's point model.
+    """
+
+    min_distance_m: float
+    collision_free: bool
+    colliding_pairs: list[tuple[str, str, float]]
+    closest_pair: tuple[str, str] | None
+    box_points: int
+
+    def to_json(self) -> dict:
+        """The figures ``results.json`` records per solution (mm)."""
+        d = self.min_distance_m
+        return {
+            "min_distance_mm": d * M_TO_MM if math.isfinite(d) else None,
+            "collision_free": bool(self.collision_free),
+            "colliding_pairs": [
+                {"link": a, "obstacle": b, "distance_mm": dist * M_TO_MM} for a, b, dist in self.colliding_pairs
+            ],
+            "closest_pair": list(self.closest_pair) if self.closest_pair else None,
+            "box_points_in_collision": int(self.box_points),
+        }
+
+
+def link_geometry_ids(model: ArmModel) -> list:
+    """Collision geometry ids of the arm's links, in link order."""
+    plant = model.plant
+    ids = []
+    for body in model.link_bodies:
+        ids.extend(plant.GetCollisionGeometriesForBody(body))
+    return ids
+
+
+def filter_self_collisions(model: ArmModel) -> None:
+    """Exclude every link-link pair from the collision queries of ``model.context``."""
+    sg_context = model.scene_graph.GetMyMutableContextFromRoot(model.context)
+    manager = model.scene_graph.collision_filter_manager(sg_context)
+    manager.Apply(CollisionFilterDeclaration().ExcludeWithin(GeometrySet(link_geometry_ids(model))))
+
+
+class CollisionVerifier:
+    """Exact distances between the arm's links and a scene's true solids.
+
+    Args:
+        arm: The arm.
+        scene: The obstacles.
+        clearance_m: Least distance counted as collision free (default 0).
+        point_model: The paper's link points for the box count.
+    """
+
+    def __init__(self, arm: ArmSpec, scene: Scene, *, clearance_m: float = 0.0,
+                 point_model: LinkPointModel = LinkPointModel()):
+        self.arm = arm
+        self.scene = scene
+        self.clearance_m = float(clearance_m)
+        self.point_model = point_model
+        self.model = build_model(arm, scene.exact_geometry())
+        filter_self_collisions(self.model)
+        plant = self.model.plant
+        self._link_of = {}
+        for body in self.model.link_bodies:
+            for gid in plant.GetCollisionGeometriesForBody(body):
+                self._link_of[gid] = body.name()
+        self._obstacle_of = {}
+        inspector = self.model.query_object(np.zeros(arm.num_joints)).inspector()
+        for gid in self.model.obstacle_geometry_ids:
+            self._obstacle_of[gid] = inspector.GetName(gid)
+        self._lower, self._upper = scene.box_bounds_m()
+
+    def distances(self, q: np.ndarray) -> list[tuple[str, str, float]]:
+        """Signed distance (m) of every (link, obstacle part) pair at ``q``."""
+        query = self.model.query_object(q)
+        out = []
+        for pair in query.ComputeSignedDistancePairwiseClosestPoints():
+            a, b = pair.id_A, pair.id_B
+            if a in self._obstacle_of:
+                a, b = b, a
+            if a in self._link_of and b in self._obstacle_of:
+                out.append((self._link_of[a], self._obstacle_of[b], float(pair.distance)))
+        return out
+
+    def check(self, q: np.ndarray) -> CollisionReport:
+        """The verified figures of configuration ``q``."""
+        q = np.asarray(q, dtype=float)
+        pairs = sorted(self.distances(q), key=lambda t: t[2])
+        if pairs:
+            min_d = pairs[0][2]
+            closest = (pairs[0][0], pairs[0][1])
+        else:
+            min_d, closest = math.inf, None
+        colliding = [p for p in pairs if p[2] < self.clearance_m]
+        count = int(colliding_points(self.arm, q, self._lower, self._upper, self.point_model))
+        return CollisionReport(min_d, not colliding, colliding, closest, count)
+
+    def accept(self, q: np.ndarray) -> tuple[bool, dict]:
+        """``solve_ik``'s hook: ``(collision free, figures for results.json)``."""
+        report = self.check(q)
+        return report.collision_free, report.to_json()
