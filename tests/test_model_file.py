@@ -1,0 +1,195 @@
+"""Loading a user's arm from a URDF/SDF file: chain description, meshes, errors."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from pydrake.planning import RobotDiagramBuilder
+
+from drake_hyperik.arm.model_file import ModelFileSpec, load_model_file
+from drake_hyperik.errors import InputError
+
+URDF = Path(__file__).resolve().parent.parent / "urdf"
+INERTIA = ('<inertial><mass value="0.1"/><inertia ixx="1e-4" iyy="1e-4" izz="1e-4" ixy="0" '
+           'ixz="0" iyz="0"/></inertial>')
+
+
+def _link(name, collision=""):
+    return f'<link name="{name}">{INERTIA}{collision}</link>'
+
+
+def _joint(name, kind, parent, child, xyz="0 0 0.1", extra='<axis xyz="0 1 0"/>'):
+    return (f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
+            f'<origin xyz="{xyz}"/>{extra}</joint>')
+
+
+def _write(tmp_path, body, name="arm.urdf"):
+    path = tmp_path / name
+    path.write_text(f'<?xml version="1.0"?>\n<robot name="arm">{body}</robot>\n')
+    return path
+
+
+def _load(path, **kwargs):
+    return load_model_file(ModelFileSpec(path, **kwargs), RobotDiagramBuilder())
+
+
+def _mesh_link(name, uri):
+    return _link(name, f'<collision><geometry><mesh filename="{uri}"/></geometry></collision>'
+                       f'<visual><geometry><mesh filename="{uri}"/></geometry></visual>')
+
+
+def _cube_stl(folder):
+    trimesh = pytest.importorskip("trimesh")
+    folder.mkdir(parents=True, exist_ok=True)
+    trimesh.creation.box(extents=(0.02, 0.02, 0.02)).export(str(folder / "cube.stl"))
+
+
+def _two_links_with_mesh(tmp_path, uri):
+    body = (_link("base") + _mesh_link("l1", uri) + _link("l2")
+            + _joint("j1", "revolute", "base", "l1", extra='<axis xyz="0 0 1"/>'
+                     '<limit lower="-1" upper="1"/>')
+            + _joint("j2", "continuous", "l1", "l2"))
+    return _write(tmp_path, body)
+
+
+def test_snake_chain_description():
+    """The plain-URDF snake loads as 13 revolute joints in q order, welded at base_link."""
+    loaded = _load(URDF / "snake_revolute_pairs.urdf", tip_frame="tool0")
+    assert loaded.joint_names[:3] == ("yaw0", "pitch1", "yaw1")
+    assert loaded.position_indices == tuple(range(13))
+    assert set(loaded.joint_types) == {"revolute"}
+    assert loaded.welded_to_world == "base_link" and loaded.held_joint_names == ()
+    assert loaded.collision_mode == "model"
+    np.testing.assert_allclose(loaded.upper_limits, np.full(13, np.pi / 2))
+
+
+def test_arm7_limits_from_datasheet():
+    """The 7-DOF arm's limits are the datasheet's +-170/120/.../175 degrees."""
+    loaded = _load(URDF / "arm7_tool.urdf", tip_frame="tool0")
+    degrees = np.degrees(loaded.upper_limits)
+    np.testing.assert_allclose(degrees, [170, 120, 170, 120, 170, 120, 175])
+    np.testing.assert_allclose(loaded.lower_limits, -loaded.upper_limits)
+
+
+def test_continuous_joint_has_infinite_limits(tmp_path):
+    """A continuous joint is a revolute chain joint with -inf/+inf limits."""
+    body = (_link("base") + _link("l1") + _link("l2")
+            + _joint("j1", "revolute", "base", "l1", extra='<axis xyz="0 0 1"/>'
+                     '<limit lower="-1" upper="1"/>') + _joint("j2", "continuous", "l1", "l2"))
+    loaded = _load(_write(tmp_path, body), tip_frame="l2")
+    assert loaded.joint_names == ("j1", "j2")
+    assert loaded.lower_limits.tolist() == [-1.0, -np.inf]
+    assert loaded.upper_limits.tolist() == [1.0, np.inf]
+
+
+def test_side_branch_is_held_and_capsules_fill_in(tmp_path):
+    """Joints off the chain are held, and links without collision get capsules."""
+    body = (_link("base") + _link("a") + _link("b")
+            + _joint("ja", "revolute", "base", "a", extra='<axis xyz="0 0 1"/>')
+            + _joint("jb", "revolute", "base", "b", xyz="0.1 0 0"))
+    loaded = _load(_write(tmp_path, body), tip_frame="a", link_radius_m=0.01)
+    assert loaded.joint_names == ("ja",) and loaded.held_joint_names == ("jb",)
+    assert loaded.link_collision["base"] == "capsules" and loaded.collision_mode == "capsules"
+
+
+def test_model_welded_to_world_is_not_welded_again(tmp_path):
+    """A model that fixes its root to link 'world' is used as written."""
+    body = (_link("base") + _link("l1") + _joint("fix", "fixed", "world", "base", extra="")
+            + _joint("j1", "revolute", "base", "l1"))
+    loaded = _load(_write(tmp_path, body), tip_frame="l1")
+    assert loaded.welded_to_world is None and loaded.base_frame == "base"
+
+
+def test_stl_collision_mesh_is_converted(tmp_path):
+    """An STL mesh named by package:// is converted to a cached OBJ and reported."""
+    _cube_stl(tmp_path / "pkg" / "meshes")
+    path = _two_links_with_mesh(tmp_path, "package://my_arm/meshes/cube.stl")
+    builder = RobotDiagramBuilder()
+    spec = ModelFileSpec(path, tip_frame="l2", package_paths={"my_arm": str(tmp_path / "pkg")},
+                         mesh_cache_dir=tmp_path / "cache")
+    loaded = load_model_file(spec, builder)
+    assert loaded.link_collision["l1"] == "converted meshes"
+    assert loaded.collision_mode == "capsules"  # 'base' has no collision geometry
+    assert len(list((tmp_path / "cache").glob("cube-*.obj"))) == 1
+    plant = builder.plant()
+    assert len(plant.GetCollisionGeometriesForBody(plant.GetBodyByName("l1"))) == 1
+
+
+def test_unconvertible_mesh_falls_back_to_capsules(tmp_path):
+    """A mesh trimesh cannot read is dropped and its link gets a capsule."""
+    (tmp_path / "broken.stl").write_text("this is not an STL file")
+    path = _two_links_with_mesh(tmp_path, "broken.stl")
+    loaded = _load(path, tip_frame="l2", mesh_cache_dir=tmp_path / "cache")
+    assert loaded.link_collision["l1"] == "capsules"
+    assert any("broken.stl" in note for note in loaded.notes)
+
+
+def _raises(path, field, *words, **spec):
+    with pytest.raises(InputError) as info:
+        _load(path, **spec)
+    error = info.value
+    assert error.file == str(path) and error.field == field
+    for word in words:
+        assert word in str(error)
+    return error
+
+
+def test_error_missing_file(tmp_path):
+    """A missing model file is an InputError on field 'path'."""
+    _raises(tmp_path / "nope.urdf", "path", "does not exist", tip_frame="tool0")
+
+
+def test_error_missing_mesh(tmp_path):
+    """A mesh URI to a missing file names the link and the URI."""
+    path = _two_links_with_mesh(tmp_path, "meshes/gone.obj")
+    error = _raises(path, "link 'l1' <collision> mesh", "missing file", tip_frame="l2")
+    assert error.value == "meshes/gone.obj"
+
+
+def test_error_unknown_package(tmp_path):
+    """A package:// URI of a package not in package_paths is refused."""
+    path = _two_links_with_mesh(tmp_path, "package://other/cube.obj")
+    _raises(path, "link 'l1' <collision> mesh", "package_paths", tip_frame="l2")
+
+
+def test_error_unknown_tip_frame():
+    """An unknown tip frame lists the model's frames."""
+    path = URDF / "arm7_tool.urdf"
+    error = _raises(path, "tip_frame", "is not a frame of the model", "flange", tip_frame="tool9")
+    assert error.value == "tool9"
+
+
+def test_error_unknown_base_frame():
+    """An unknown base frame is refused on field 'base_frame'."""
+    _raises(URDF / "arm7_tool.urdf", "base_frame", "not a frame", tip_frame="tool0",
+            base_frame="pedestal")
+
+
+def test_error_tip_not_downstream_of_base(tmp_path):
+    """Base and tip on two branches are not one serial chain."""
+    body = (_link("base") + _link("a") + _link("b") + _joint("ja", "revolute", "base", "a")
+            + _joint("jb", "revolute", "base", "b"))
+    _raises(_write(tmp_path, body), "tip_frame", "not downstream", "serial chain",
+            tip_frame="b", base_frame="a")
+
+
+def test_error_closed_loop(tmp_path):
+    """A link that is the child of two joints is a closed loop."""
+    body = (_link("base") + _link("a") + _link("b") + _joint("j1", "revolute", "base", "a")
+            + _joint("j2", "revolute", "a", "b") + _joint("j3", "revolute", "base", "b"))
+    error = _raises(_write(tmp_path, body), "joint", "kinematic loop", tip_frame="b")
+    assert error.value == "j3"
+
+
+def test_error_unsupported_joint_type(tmp_path):
+    """A planar joint on the chain is refused, naming the joint and its type."""
+    body = (_link("base") + _link("a") + _link("b") + _joint("j1", "revolute", "base", "a")
+            + _joint("slide", "planar", "a", "b", extra='<axis xyz="0 0 1"/>'))
+    error = _raises(_write(tmp_path, body), "joint", "planar", "not supported", tip_frame="b")
+    assert error.value == "slide"
+
+
+def test_error_unparsable_model(tmp_path):
+    """A model Drake refuses becomes an InputError on field 'path'."""
+    body = _link("base") + _joint("j1", "revolute", "base", "ghost")
+    _raises(_write(tmp_path, body), "path", "Drake", tip_frame="base")
