@@ -193,3 +193,29 @@ def test_error_unparsable_model(tmp_path):
     """A model Drake refuses becomes an InputError on field 'path'."""
     body = _link("base") + _joint("j1", "revolute", "base", "ghost")
     _raises(_write(tmp_path, body), "path", "Drake", tip_frame="base")
+
+
+def test_sdf_with_relative_stl_and_frame(tmp_path):
+    """An SDF model with a relative STL mesh and a <frame> tip loads and converts."""
+    _cube_stl(tmp_path)
+    inertia = ("<inertial><mass>0.1</mass><inertia><ixx>1e-4</ixx><iyy>1e-4</iyy>"
+               "<izz>1e-4</izz></inertia></inertial>")
+    path = tmp_path / "arm.sdf"
+    path.write_text(
+        '<?xml version="1.0"?><sdf version="1.7"><model name="s"><link name="base"/>'
+        f'<link name="l1">{inertia}<collision name="c"><geometry><mesh><uri>cube.stl</uri>'
+        '</mesh></geometry></collision></link><joint name="j1" type="revolute"><parent>base'
+        '</parent><child>l1</child><axis><xyz>0 0 1</xyz><limit><lower>-1</lower><upper>1'
+        '</upper></limit></axis></joint><frame name="tool0" attached_to="l1">'
+        '<pose>0 0 0.1 0 0 0</pose></frame></model></sdf>')
+    loaded = _load(path, tip_frame="tool0", mesh_cache_dir=tmp_path / "cache")
+    assert loaded.joint_names == ("j1",) and loaded.upper_limits.tolist() == [1.0]
+    assert loaded.link_collision["l1"] == "converted meshes"
+
+
+def test_undeclared_drake_prefix_is_accepted(tmp_path):
+    """A URDF using drake:joint without declaring xmlns:drake loads, as Drake allows."""
+    body = (_link("base") + _link("l1") + '<drake:joint name="u" type="universal"><parent '
+            'link="base"/><child link="l1"/><origin xyz="0 0 0.1"/></drake:joint>')
+    loaded = _load(_write(tmp_path, body), tip_frame="l1")
+    assert loaded.joint_types == ("universal",) and loaded.num_positions == 2

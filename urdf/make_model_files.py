@@ -100,7 +100,9 @@ def snake_universal() -> str:
             "     (Drake: R_FM = Rx(q0) Ry(q1)).  Joint u1's frame F has F_x = link y,\n"
             "     F_y = link z, so (q0, q1) = (pitch_k, yaw_k) of snake_revolute_pairs.urdf\n"
             "     with the same order, signs and zero; the links after u1 are modelled\n"
-            "     along their z axis and tool0 is turned back to the pair snake's axes.\n")
+            "     along their z axis and tool0 is turned back to the pair snake's axes.\n"
+            "     Drake's URDF parser reads no <limit> on a drake:joint, so the universal\n"
+            "     joints here have no position limits (the pair snake has +-90 deg).\n")
     text = _snake_header("snake_universal", note)
     text += _cylinder_link("link0", SNAKE_LENGTHS[0], SNAKE_RADIUS, "x", 0.01)
     text += _joint("yaw0", "revolute", "base_link", "link0", "0 0 0.01", axis="0 0 1",

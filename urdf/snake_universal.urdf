@@ -7,6 +7,8 @@
      F_y = link z, so (q0, q1) = (pitch_k, yaw_k) of snake_revolute_pairs.urdf
      with the same order, signs and zero; the links after u1 are modelled
      along their z axis and tool0 is turned back to the pair snake's axes.
+     Drake's URDF parser reads no <limit> on a drake:joint, so the universal
+     joints here have no position limits (the pair snake has +-90 deg).
  -->
 <robot name="snake_universal" xmlns:drake="http://drake.mit.edu">
   <link name="base_link">

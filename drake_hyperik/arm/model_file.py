@@ -71,10 +71,12 @@ class ModelFileSpec:
         object.__setattr__(self, "path", Path(self.path))
         offset = tuple(float(x) for x in self.tip_offset_m)
         if len(offset) != 3 or not all(math.isfinite(x) for x in offset):
-            raise InputError("tip_offset_m", self.tip_offset_m, "must be three finite numbers")
+            raise InputError("tip_offset_m", self.tip_offset_m, "must be three finite numbers",
+                             file=str(self.path))
         object.__setattr__(self, "tip_offset_m", offset)
         if not self.link_radius_m > 0:
-            raise InputError("link_radius_m", self.link_radius_m, "must be positive")
+            raise InputError("link_radius_m", self.link_radius_m, "must be positive",
+                             file=str(self.path))
 
 
 @dataclass(frozen=True)
