@@ -105,3 +105,18 @@ def test_bad_batch_shape_is_refused():
     _, _, chain = _chain("arm7_tool")
     with pytest.raises(ValueError):
         chain.tip_pose(np.zeros((2, 6)))
+
+
+def test_base_mid_arm_holds_upstream_joints():
+    """With base_frame mid-arm, upstream joints are held at defaults and FK still equals Drake."""
+    plant, loaded, chain = _chain("arm7_tool", base_frame="link3", tip_offset_m=OFFSET)
+    assert loaded.joint_names == ("joint4", "joint5", "joint6", "joint7")
+    assert loaded.held_joint_names == ("joint1", "joint2", "joint3")
+    assert loaded.welded_to_world == "base_link"
+    context = plant.CreateDefaultContext()
+    q_default = plant.GetPositions(context)
+    for qk in _random_q(chain, 20, seed=4):
+        q = q_default.copy()
+        q[list(chain.position_indices)] = qk
+        p_drake, _ = _drake_tool(plant, context, q)
+        assert np.abs(chain.tip_position(qk)[0] - p_drake).max() < TOL
