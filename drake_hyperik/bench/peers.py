@@ -1,0 +1,529 @@
+"""Benchmark peers behind one interface, each at its best and at OUR accuracy.
+
+Every peer solves the same targets from the same starts and is configured so
+that when it stops on success its answer already meets our bar:
+
+* position error <= ``tol_m`` (default 1e-9 m = 1e-6 mm);
+* for pose targets (4x4), also orientation error <= ``rot_tol_deg``
+  (default 0.01 deg).
+
+Each stopping rule is set with a 10 % margin (``MARGIN``), because a peer's own
+error may be measured slightly differently from ours.  The benchmark must still
+recompute the error of every returned ``q`` with its own forward kinematics;
+``PeerResult.reported_success`` is the peer's claim, nothing more.
+
+Peers (each imported inside its function; a missing package gives
+``available=False`` and the reason, never an ImportError):
+
+``rtb_ik_lm``
+    Robotics Toolbox for Python, C++ ``ETS.ik_LM``.  Its stopping rule (read
+    in ``roboticstoolbox/ets/cpp-extensions/ik.cpp``, ``_IK_loop``) is
+    ``*E = 0.5 * e.transpose() * We * e; if (*E < tol)`` with ``We =
+    diag(mask)``: with mask [1,1,1,0,0,0] that is ``0.5*|e_p|^2 < tol``, so
+    ``tol`` is set to ``0.5*(MARGIN*tol_m)^2``.  ``slimit`` restarts from
+    random configurations within ``qlim`` (C ``rand()``, seeded here with
+    ``srand(seed)``); the number of searches it used is returned as
+    ``attempts``.
+
+``pinocchio_dls``
+    Pinocchio model (``JointModelRZ`` with fixed placements) and a damped
+    least-squares / Levenberg-Marquardt loop in Python on the 3xN (or 6xN)
+    ``LOCAL_WORLD_ALIGNED`` frame Jacobian, adaptive damping, random restarts.
+
+``tracik``
+    TRAC-IK through ``pytracik``.  ``pytracik.ik`` passes no ``bounds`` (the
+    C++ ``CartToJnt(q_init, p_in, q_out, bounds=KDL::Twist::Zero())`` default
+    is used), so a position-only task cannot be told to ignore orientation.
+    For position targets the URDF gets a zero-offset 3-joint wrist
+    (z, y, x revolute) after the tip and the target orientation is the
+    identity: the wrist absorbs any orientation without moving the tip, and
+    only the arm's joints are returned.  TRAC-IK's test is KDL
+    ``Equal(twist, Twist::Zero(), eps)``, per component ``|e_i| < eps``, so
+    ``eps = MARGIN*min(tol_m, tol_rad)/sqrt(3)`` bounds the norm.
+
+Models: a D-H table ``(a, alpha, d)`` (standard D-H, each link
+``Rz(theta) Tz(d) Tx(a) Rx(alpha)``), or a :class:`UrdfModel` (URDF file, tip
+link, optional base link) so benchmarks can run peers on a user's robot.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+import os
+import tempfile
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import numpy as np
+
+__all__ = [
+    "MARGIN",
+    "PEERS",
+    "PeerResult",
+    "UrdfModel",
+    "dh_to_urdf",
+    "pinocchio_dls",
+    "rtb_ik_lm",
+    "rtb_tol_from_accuracy",
+    "run_peer",
+    "tracik",
+]
+
+MARGIN = 0.9
+"""Each peer's stopping rule is set to MARGIN * our tolerance."""
+
+TOL_M = 1e-9
+ROT_TOL_DEG = 0.01
+
+
+@dataclass
+class UrdfModel:
+    """A user's robot for the peers: URDF file, tip link, optional base link (default: root)."""
+
+    path: str
+    tip: str
+    base: str | None = None
+
+
+@dataclass
+class PeerResult:
+    """One peer's answers on a set of targets."""
+
+    name: str
+    available: bool
+    reason: str = ""
+    config: str = ""
+    q: np.ndarray | None = None  # (N, n): the joints returned per target (start if it gave none)
+    reported_success: np.ndarray | None = None  # (N,) bool: the peer's own claim
+    times_s: np.ndarray | None = None  # (N,) wall time per call
+    attempts: np.ndarray | None = None  # (N,) starts used (1 = first start); None if unknown
+    iterations: np.ndarray | None = None  # (N,) total iterations; None if unknown
+    extra: dict = field(default_factory=dict)
+
+
+# ----------------------------------------------------------------------------- helpers
+
+
+def rtb_tol_from_accuracy(tol_m: float = TOL_M, margin: float = MARGIN) -> float:
+    """RTB ``ik_LM`` ``tol`` such that its stop ``0.5*|e|^2 < tol`` implies ``|e| < margin*tol_m``."""
+    return 0.5 * (margin * tol_m) ** 2
+
+
+def _split_targets(targets: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+    """(N,3) positions or (N,4,4) poses -> (positions (N,3), rotations (N,3,3) or None)."""
+    t = np.asarray(targets, dtype=float)
+    if t.ndim == 2 and t.shape[1] == 3:
+        return t, None
+    if t.ndim == 3 and t.shape[1:] == (4, 4):
+        return t[:, :3, 3].copy(), t[:, :3, :3].copy()
+    raise ValueError(f"targets must be (N,3) positions or (N,4,4) poses, got {t.shape}")
+
+
+def _dh_fixed(a: float, alpha: float, d: float) -> np.ndarray:
+    """The fixed part Tz(d) Tx(a) Rx(alpha) of one standard D-H link."""
+    ca, sa = math.cos(alpha), math.sin(alpha)
+    return np.array([[1.0, 0.0, 0.0, a], [0.0, ca, -sa, 0.0], [0.0, sa, ca, d], [0.0, 0.0, 0.0, 1.0]])
+
+
+def _unavailable(name: str, exc: Exception) -> PeerResult:
+    return PeerResult(name=name, available=False, reason=f"{type(exc).__name__}: {exc}")
+
+
+def _seed_c_rand(seed: int) -> None:
+    """RTB restarts use Eigen's Random(), i.e. C ``rand()``: seed it for repeatable runs."""
+    try:
+        ctypes.CDLL(None).srand(ctypes.c_uint(seed & 0xFFFFFFFF))
+    except (OSError, AttributeError):  # not fatal: runs are then not repeatable
+        pass
+
+
+def dh_to_urdf(dh, *, lower: float = -math.pi, upper: float = math.pi, wrist: bool = False,
+               name: str = "dh_arm") -> str:
+    """A plain URDF of a standard D-H chain: links ``link0..linkN``, tip link ``tip``.
+
+    Joint i (revolute about z) is placed by the fixed part of link i-1
+    (``origin xyz="a 0 d" rpy="alpha 0 0"``, identity for the first); the tip
+    is a fixed joint with the last link's fixed part.  ``wrist=True`` adds
+    three zero-offset revolute joints (z, y, x) ending in link ``wrist_tip``,
+    which lets a full-pose solver such as TRAC-IK do a position-only task.
+    """
+    a, alpha, d = ([float(x) for x in np.asarray(v, dtype=float)] for v in dh)
+    n = len(a)
+    lower, upper = float(lower), float(upper)
+    out = [f'<?xml version="1.0"?>', f'<robot name="{name}">']
+    links = [f"link{i}" for i in range(n + 1)] + ["tip"]
+    lim = f'<limit lower="{lower!r}" upper="{upper!r}" effort="0" velocity="1"/>'
+
+    def origin(i):
+        if i < 0:
+            return '<origin xyz="0 0 0" rpy="0 0 0"/>'
+        return f'<origin xyz="{a[i]!r} 0 {d[i]!r}" rpy="{alpha[i]!r} 0 0"/>'
+
+    for ln in links:
+        out.append(f'  <link name="{ln}"/>')
+    for i in range(n):
+        out.append(f'  <joint name="q{i + 1}" type="revolute"><parent link="link{i}"/>'
+                   f'<child link="link{i + 1}"/>{origin(i - 1)}<axis xyz="0 0 1"/>{lim}</joint>')
+    out.append(f'  <joint name="tip_fixed" type="fixed"><parent link="link{n}"/><child link="tip"/>'
+               f'{origin(n - 1)}</joint>')
+    if wrist:
+        prev = "tip"
+        for k, ax in enumerate(("0 0 1", "0 1 0", "1 0 0")):
+            child = ("wrist_a", "wrist_b", "wrist_tip")[k]
+            out.append(f'  <link name="{child}"/>')
+            out.append(f'  <joint name="wrist{k}" type="revolute"><parent link="{prev}"/>'
+                       f'<child link="{child}"/><origin xyz="0 0 0" rpy="0 0 0"/>'
+                       f'<axis xyz="{ax}"/>{lim}</joint>')
+            prev = child
+    out.append("</robot>")
+    return "\n".join(out) + "\n"
+
+
+def _write_temp_urdf(text: str) -> str:
+    fd, path = tempfile.mkstemp(suffix=".urdf", prefix="peer_")
+    with os.fdopen(fd, "w") as f:
+        f.write(text)
+    return path
+
+
+def _urdf_root_link(path: str) -> str:
+    import xml.etree.ElementTree as ET
+
+    root = ET.parse(path).getroot()
+    links = {ln.get("name") for ln in root.findall("link")}
+    children = {j.find("child").get("link") for j in root.findall("joint")}
+    roots = sorted(links - children)
+    if len(roots) != 1:
+        raise ValueError(f"{path}: cannot tell the root link among {roots}")
+    return roots[0]
+
+
+# ----------------------------------------------------------------------------- RTB
+
+
+def rtb_ik_lm(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: float = ROT_TOL_DEG,
+              ilimit: int = 30, slimit: int = 100, method: str = "chan", k: float = 1.0,
+              seed: int = 0, _ets=None, _label: str = "D-H") -> PeerResult:
+    """Robotics Toolbox C++ ``ETS.ik_LM`` on a ``DHRobot`` of the D-H table.
+
+    Position targets: mask [1,1,1,0,0,0], so E = 0.5*|e_p|^2.  Pose targets:
+    mask all ones, E = 0.5*(|e_p|^2 + |e_r|^2): ``tol`` from the tighter of
+    ``tol_m`` and the rotation tolerance in rad bounds both.  ``tol =
+    0.5*(MARGIN*min)^2``.  Restarts: up to ``slimit`` searches in total, each
+    of ``ilimit`` iterations, the first from the given start; ``attempts`` is
+    RTB's ``searches``.  ``joint_limits=False`` (the arm has none); ``qlim`` =
+    [-pi, pi] only bounds the random restarts.
+    """
+    name = "rtb ik_LM"
+    try:
+        import roboticstoolbox as rtb
+    except Exception as exc:  # noqa: BLE001 - any import failure means unavailable
+        return _unavailable(name, exc)
+    P, R = _split_targets(targets)
+    if _ets is None:
+        a, alpha, d = (np.asarray(v, dtype=float) for v in dh)
+        ets = rtb.DHRobot([rtb.RevoluteDH(a=a[i], alpha=alpha[i], d=d[i], qlim=[-math.pi, math.pi])
+                           for i in range(len(a))]).ets()
+    else:
+        ets = _ets
+    if R is None:
+        mask = np.array([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])
+        bound = tol_m
+    else:
+        mask = np.ones(6)
+        bound = min(tol_m, math.radians(rot_tol_deg))
+    tol = rtb_tol_from_accuracy(bound)
+    starts = np.asarray(starts, dtype=float)
+    _seed_c_rand(seed)
+    N = len(P)
+    qs = np.empty((N, ets.n))
+    ok = np.zeros(N, bool)
+    times = np.empty(N)
+    att = np.empty(N, int)
+    its = np.empty(N, int)
+    for i in range(N):
+        T = np.eye(4)
+        T[:3, 3] = P[i]
+        if R is not None:
+            T[:3, :3] = R[i]
+        t0 = time.perf_counter()
+        sol = ets.ik_LM(T, q0=starts[i], ilimit=ilimit, slimit=slimit, tol=tol, mask=mask,
+                        joint_limits=False, k=k, method=method)
+        times[i] = time.perf_counter() - t0
+        qs[i] = np.asarray(sol.q, dtype=float)
+        ok[i] = bool(sol.success)
+        att[i] = int(sol.searches)
+        its[i] = int(sol.iterations)
+    task = "position (mask 1,1,1,0,0,0)" if R is None else "pose (mask all 1)"
+    config = (f"rtb {rtb.__version__} C++ ETS.ik_LM on {_label}, {task}, method={method}, k={k}, "
+              f"tol={tol:.3g} (0.5*({MARGIN}*{bound:.3g})^2; stop 0.5*e'We e < tol), "
+              f"ilimit={ilimit}, slimit={slimit} searches (random restarts in qlim, srand({seed})), "
+              f"joint_limits=False")
+    return PeerResult(name, True, config=config, q=qs, reported_success=ok, times_s=times,
+                      attempts=att, iterations=its)
+
+
+# ----------------------------------------------------------------------------- Pinocchio
+
+
+def _pin_model_from_dh(dh):
+    import pinocchio as pin
+
+    a, alpha, d = (np.asarray(v, dtype=float) for v in dh)
+    model = pin.Model()
+    parent = 0
+    placement = pin.SE3.Identity()
+    for i in range(len(a)):
+        parent = model.addJoint(parent, pin.JointModelRZ(), placement, f"q{i + 1}")
+        F = _dh_fixed(a[i], alpha[i], d[i])
+        placement = pin.SE3(F[:3, :3], F[:3, 3])
+    fid = model.addFrame(pin.Frame("tip", parent, 0, placement, pin.FrameType.OP_FRAME))
+    return model, fid
+
+
+def pinocchio_dls(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: float = ROT_TOL_DEG,
+                  max_iter: int = 50, max_restarts: int = 20, damping: float = 1e-6,
+                  adaptive: bool = True, seed: int = 0, _model=None, _label: str = "D-H"
+                  ) -> PeerResult:
+    """Damped least squares (Levenberg-Marquardt) on a Pinocchio model, restarts in [-pi, pi]^n.
+
+    Step ``dq = J^T (J J^T + lam I)^-1 e`` on the 3xn (pose: 6xn, error
+    ``[p* - p, log3(R* R^T)]``) ``LOCAL_WORLD_ALIGNED`` frame Jacobian.  With
+    ``adaptive`` the damping is ``lam = damping + |e|^2`` (Chan-style: large far
+    away, vanishing near the solution so the last steps are Gauss-Newton and
+    converge quadratically); the step is accepted only if it lowers |e|,
+    otherwise lam *= 10 and retry.  Stop when |e_p| <= MARGIN*tol_m (and
+    |e_r| <= MARGIN*tol_rad).  After ``max_iter`` iterations without success,
+    restart from a uniform random q (``np.random.default_rng(seed)``), at most
+    ``max_restarts`` more starts.
+    """
+    name = "pinocchio DLS"
+    try:
+        import pinocchio as pin
+    except Exception as exc:  # noqa: BLE001
+        return _unavailable(name, exc)
+    if _model is None:
+        model, fid = _pin_model_from_dh(dh)
+    else:
+        model, fid = _model
+    if model.nq != model.nv:
+        raise NotImplementedError("pinocchio_dls needs nq == nv (no continuous/free joints)")
+    data = model.createData()
+    P, R = _split_targets(targets)
+    pose = R is not None
+    tol_p = MARGIN * tol_m
+    tol_r = MARGIN * math.radians(rot_tol_deg)
+    lo = np.where(np.isfinite(model.lowerPositionLimit), model.lowerPositionLimit, -math.pi)
+    hi = np.where(np.isfinite(model.upperPositionLimit), model.upperPositionLimit, math.pi)
+    lo = np.maximum(lo, -math.pi)
+    hi = np.minimum(hi, math.pi)
+    rng = np.random.default_rng(seed)
+    starts = np.asarray(starts, dtype=float)
+    N, n = len(P), model.nv
+    m = 6 if pose else 3
+    I = np.eye(m)
+    LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+    def err(q, i):
+        pin.framesForwardKinematics(model, data, q)
+        M = data.oMf[fid]
+        ep = P[i] - M.translation
+        if not pose:
+            return ep, ep, float(np.linalg.norm(ep)), 0.0
+        er = pin.log3(R[i] @ M.rotation.T)
+        return np.concatenate([ep, er]), ep, float(np.linalg.norm(ep)), float(np.linalg.norm(er))
+
+    qs = np.empty((N, n))
+    ok = np.zeros(N, bool)
+    times = np.empty(N)
+    att = np.zeros(N, int)
+    its = np.zeros(N, int)
+    for i in range(N):
+        t0 = time.perf_counter()
+        q = starts[i].copy()
+        done = False
+        for attempt in range(1 + max_restarts):
+            if attempt:
+                q = rng.uniform(lo, hi)
+            att[i] = attempt + 1
+            e, _, np_, nr = err(q, i)
+            for _ in range(max_iter):
+                if np_ <= tol_p and nr <= tol_r:
+                    done = True
+                    break
+                its[i] += 1
+                pin.computeJointJacobians(model, data, q)
+                J = pin.getFrameJacobian(model, data, fid, LWA)
+                J = J[:3] if not pose else J
+                ee = float(e @ e)
+                lam = damping + (ee if adaptive else 0.0)
+                JJt = J @ J.T
+                for _ in range(8):
+                    dq = J.T @ np.linalg.solve(JJt + lam * I, e)
+                    qn = q + dq
+                    en, _, npn, nrn = err(qn, i)
+                    if float(en @ en) < ee:
+                        break
+                    lam *= 10.0
+                q, e, np_, nr = qn, en, npn, nrn
+            if done or (np_ <= tol_p and nr <= tol_r):
+                done = True
+                break
+        times[i] = time.perf_counter() - t0
+        qs[i] = q
+        ok[i] = done
+    task = "position 3xn" if not pose else "pose 6xn (log3 orientation error)"
+    config = (f"pinocchio {pin.__version__} model of {_label}, Python DLS/LM on {task} "
+              f"LOCAL_WORLD_ALIGNED frame Jacobian, lam = {damping:g}"
+              f"{' + |e|^2 (adaptive)' if adaptive else ''}, x10 until |e| decreases (<= 8 tries), "
+              f"stop |e_p| <= {tol_p:.3g} m" + (f", |e_r| <= {tol_r:.3g} rad" if pose else "")
+              + f", max_iter={max_iter} per start, up to {max_restarts} random restarts "
+              f"(uniform in [-pi, pi], default_rng({seed}))")
+    return PeerResult(name, True, config=config, q=qs, reported_success=ok, times_s=times,
+                      attempts=att, iterations=its)
+
+
+# ----------------------------------------------------------------------------- TRAC-IK
+
+
+def tracik(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: float = ROT_TOL_DEG,
+           timeout_s: float = 0.005, solve_type: str = "Speed", limit: float = 2 * math.pi,
+           _urdf: UrdfModel | None = None, _label: str = "D-H") -> PeerResult:
+    """TRAC-IK (``pytracik``): KDL Newton with random restarts || NLopt SQP, first success wins.
+
+    ``pytracik.ik(solver, seed, x, y, z, qx, qy, qz, qw)`` exposes no
+    ``bounds`` (per-axis tolerances of the C++ ``CartToJnt``), so every call
+    is a full-pose task with zero tolerance bounds.  Position targets: the
+    D-H URDF gets a zero-offset z-y-x wrist after the tip (3 dummy joints that
+    move orientation but not the tip point) and the target orientation is
+    identity; the dummy joints are dropped from ``q``.  TRAC-IK's success
+    test is KDL ``Equal(twist, 0, eps)``: each of the 6 components < eps, so
+    ``eps = MARGIN*min(tol_m, tol_rad)/sqrt(3)`` makes |e_p| < MARGIN*tol_m.
+    The wrist's orientation error is also held to eps rad (it costs the solver
+    little: those joints decouple).  Joint limits [-``limit``, ``limit``]
+    (TRAC-IK needs finite limits for its random restarts; 2 pi keeps every
+    start inside).  ``timeout_s`` is TRAC-IK's own time budget per call; its
+    restart count is not exposed.
+    """
+    name = "TRAC-IK"
+    try:
+        import pytracik
+    except Exception as exc:  # noqa: BLE001
+        return _unavailable(name, exc)
+    P, R = _split_targets(targets)
+    pose = R is not None
+    starts = np.asarray(starts, dtype=float)
+    tmp = None
+    if _urdf is None:
+        wrist = not pose
+        tmp = _write_temp_urdf(dh_to_urdf(dh, lower=-limit, upper=limit, wrist=wrist))
+        path, base, tip = tmp, "link0", ("wrist_tip" if wrist else "tip")
+        n_arm = len(np.asarray(dh[0]))
+    else:
+        path, tip = _urdf.path, _urdf.tip
+        base = _urdf.base or _urdf_root_link(path)
+        wrist = False
+        n_arm = None
+    if not pose and not wrist:
+        raise ValueError("TRAC-IK on a user URDF needs pose (4x4) targets: pytracik has no bounds")
+    eps = MARGIN * min(tol_m, math.radians(rot_tol_deg)) / math.sqrt(3.0)
+    st = {"Speed": pytracik.SolveType.Speed, "Distance": pytracik.SolveType.Distance,
+          "Manip1": pytracik.SolveType.Manip1, "Manip2": pytracik.SolveType.Manip2}[solve_type]
+    try:
+        with open(path) as f:
+            text = f.read()
+        solver = pytracik.TRAC_IK(base, tip, text, timeout_s, eps, st)
+    finally:
+        if tmp is not None:
+            os.unlink(tmp)
+    n = pytracik.get_num_joints(solver)
+    n_arm = n - 3 if wrist else n if n_arm is None else n_arm
+    N = len(P)
+    qs = np.empty((N, n_arm))
+    ok = np.zeros(N, bool)
+    times = np.empty(N)
+    for i in range(N):
+        seed_q = np.zeros(n)
+        seed_q[:n_arm] = starts[i]
+        if pose:
+            qw, qx, qy, qz = _quat_wxyz(R[i])
+        else:
+            qw, qx, qy, qz = 1.0, 0.0, 0.0, 0.0
+        t0 = time.perf_counter()
+        r = pytracik.ik(solver, seed_q, P[i][0], P[i][1], P[i][2], qx, qy, qz, qw)
+        times[i] = time.perf_counter() - t0
+        ok[i] = r[0] >= 0  # r[0] = (float)CartToJnt(...): >= 0 solved, < 0 failed
+        qs[i] = np.asarray(r[1:1 + n_arm]) if ok[i] else starts[i]
+    task = ("position: zero-offset z-y-x wrist, identity orientation target" if wrist
+            else "pose")
+    config = (f"pytracik TRAC-IK on {_label} ({n} joints, {task}), solve_type={solve_type}, "
+              f"eps={eps:.3g} per twist component ({MARGIN}*{min(tol_m, math.radians(rot_tol_deg)):.3g}"
+              f"/sqrt 3), timeout={timeout_s * 1e3:g} ms per call, no bounds (not exposed), "
+              f"joint limits +-{limit:.4g}")
+    return PeerResult(name, True, config=config, q=qs, reported_success=ok, times_s=times)
+
+
+def _quat_wxyz(Rm: np.ndarray) -> tuple[float, float, float, float]:
+    """Unit quaternion (w, x, y, z) of a rotation matrix (Shepperd's method)."""
+    m = Rm
+    t = m[0, 0] + m[1, 1] + m[2, 2]
+    if t > 0:
+        s = 2.0 * math.sqrt(1.0 + t)
+        w, x, y, z = 0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s
+    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
+        w, x, y, z = (m[2, 1] - m[1, 2]) / s, 0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s
+    elif m[1, 1] > m[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2])
+        w, x, y, z = (m[0, 2] - m[2, 0]) / s, (m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s
+    else:
+        s = 2.0 * math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
+        w, x, y, z = (m[1, 0] - m[0, 1]) / s, (m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s
+    return w, x, y, z
+
+
+# ----------------------------------------------------------------------------- generic entry
+
+
+PEERS: dict[str, Callable[..., PeerResult]] = {
+    "rtb": rtb_ik_lm,
+    "pinocchio": pinocchio_dls,
+    "tracik": tracik,
+}
+
+
+def run_peer(name: str, model, targets, starts, **options) -> PeerResult:
+    """Run peer ``name`` ("rtb", "pinocchio", "tracik") on a D-H table or a :class:`UrdfModel`.
+
+    ``model``: ``(a, alpha, d)`` arrays, or ``UrdfModel(path, tip, base=None)``
+    (rtb: ``rtb.Robot.URDF`` then ``robot.ets(start=base, end=tip)``;
+    pinocchio: ``pin.buildModelFromUrdf`` and the tip frame; tracik: the file
+    itself, pose targets only).  ``targets``: (N,3) positions or (N,4,4)
+    poses; ``starts``: (N, n).  ``options`` go to the peer function.
+    """
+    if name not in PEERS:
+        raise ValueError(f"unknown peer {name!r}; choose from {sorted(PEERS)}")
+    if not isinstance(model, UrdfModel):
+        return PEERS[name](model, targets, starts, **options)
+    label = f"URDF {os.path.basename(model.path)} -> {model.tip}"
+    if name == "rtb":
+        try:
+            import roboticstoolbox as rtb
+        except Exception as exc:  # noqa: BLE001
+            return _unavailable("rtb ik_LM", exc)
+        robot = rtb.Robot.URDF(os.path.abspath(model.path))
+        ets = robot.ets(start=model.base, end=model.tip) if model.base else robot.ets(end=model.tip)
+        return rtb_ik_lm(None, targets, starts, _ets=ets, _label=label, **options)
+    if name == "pinocchio":
+        try:
+            import pinocchio as pin
+        except Exception as exc:  # noqa: BLE001
+            return _unavailable("pinocchio DLS", exc)
+        pm = pin.buildModelFromUrdf(model.path)
+        if not pm.existFrame(model.tip):
+            raise ValueError(f"{model.path}: no frame {model.tip!r}")
+        return pinocchio_dls(None, targets, starts, _model=(pm, pm.getFrameId(model.tip)),
+                             _label=label, **options)
+    return tracik(None, targets, starts, _urdf=model, _label=label, **options)
