@@ -188,6 +188,27 @@ def _write_temp_urdf(text: str) -> str:
     return path
 
 
+def _urdf_with_wrist(path: str, tip: str) -> str:
+    """The URDF text of ``path`` with a zero-offset z-y-x revolute wrist after link ``tip``."""
+    import xml.etree.ElementTree as ET
+
+    root = ET.parse(path).getroot()
+    if tip not in {ln.get("name") for ln in root.findall("link")}:
+        raise ValueError(f"{path}: no link {tip!r}")
+    prev = tip
+    for k, ax in enumerate(("0 0 1", "0 1 0", "1 0 0")):
+        child = ("peer_wrist_a", "peer_wrist_b", "peer_wrist_tip")[k]
+        ET.SubElement(root, "link", name=child)
+        j = ET.SubElement(root, "joint", name=f"peer_wrist{k}", type="revolute")
+        ET.SubElement(j, "parent", link=prev)
+        ET.SubElement(j, "child", link=child)
+        ET.SubElement(j, "origin", xyz="0 0 0", rpy="0 0 0")
+        ET.SubElement(j, "axis", xyz=ax)
+        ET.SubElement(j, "limit", lower=repr(-math.pi), upper=repr(math.pi), effort="0", velocity="1")
+        prev = child
+    return ET.tostring(root, encoding="unicode")
+
+
 def _urdf_root_link(path: str) -> str:
     import xml.etree.ElementTree as ET
 
@@ -204,7 +225,7 @@ def _urdf_root_link(path: str) -> str:
 
 
 def rtb_ik_lm(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: float = ROT_TOL_DEG,
-              ilimit: int = 30, slimit: int = 100, method: str = "chan", k: float = 1.0,
+              ilimit: int = 30, slimit: int = 100, method: str = "wampler", k: float = 1e-6,
               seed: int = 0, _ets=None, _label: str = "D-H") -> PeerResult:
     """Robotics Toolbox C++ ``ETS.ik_LM`` on a ``DHRobot`` of the D-H table.
 
@@ -285,7 +306,7 @@ def _pin_model_from_dh(dh):
 
 def pinocchio_dls(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: float = ROT_TOL_DEG,
                   max_iter: int = 50, max_restarts: int = 20, damping: float = 1e-6,
-                  adaptive: bool = True, seed: int = 0, _model=None, _label: str = "D-H"
+                  adaptive: bool = False, seed: int = 0, _model=None, _label: str = "D-H"
                   ) -> PeerResult:
     """Damped least squares (Levenberg-Marquardt) on a Pinocchio model, restarts in [-pi, pi]^n.
 
@@ -389,7 +410,7 @@ def pinocchio_dls(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: flo
 
 
 def tracik(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: float = ROT_TOL_DEG,
-           timeout_s: float = 0.005, solve_type: str = "Speed", limit: float = 2 * math.pi,
+           timeout_s: float = 0.005, solve_type: str = "Speed", limit: float = math.pi,
            _urdf: UrdfModel | None = None, _label: str = "D-H") -> PeerResult:
     """TRAC-IK (``pytracik``): KDL Newton with random restarts || NLopt SQP, first success wins.
 
@@ -403,8 +424,11 @@ def tracik(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: float = RO
     ``eps = MARGIN*min(tol_m, tol_rad)/sqrt(3)`` makes |e_p| < MARGIN*tol_m.
     The wrist's orientation error is also held to eps rad (it costs the solver
     little: those joints decouple).  Joint limits [-``limit``, ``limit``]
-    (TRAC-IK needs finite limits for its random restarts; 2 pi keeps every
-    start inside).  ``timeout_s`` is TRAC-IK's own time budget per call; its
+    (TRAC-IK needs finite limits for its random restarts; the default pi is
+    the box the other peers restart in, and every target of a [-pi, pi]^n
+    sample has a solution inside; 2 pi measured no better).  Measured on the
+    paper arm: ``solve_type="Distance"`` always spends the whole timeout, so
+    ``Speed`` (first solution) is the fair setting.  ``timeout_s`` is TRAC-IK's own time budget per call; its
     restart count is not exposed.
     """
     name = "TRAC-IK"
@@ -422,12 +446,14 @@ def tracik(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: float = RO
         path, base, tip = tmp, "link0", ("wrist_tip" if wrist else "tip")
         n_arm = len(np.asarray(dh[0]))
     else:
-        path, tip = _urdf.path, _urdf.tip
-        base = _urdf.base or _urdf_root_link(path)
-        wrist = False
+        base = _urdf.base or _urdf_root_link(_urdf.path)
+        wrist = not pose
+        if wrist:
+            tmp = _write_temp_urdf(_urdf_with_wrist(_urdf.path, _urdf.tip))
+            path, tip = tmp, "peer_wrist_tip"
+        else:
+            path, tip = _urdf.path, _urdf.tip
         n_arm = None
-    if not pose and not wrist:
-        raise ValueError("TRAC-IK on a user URDF needs pose (4x4) targets: pytracik has no bounds")
     eps = MARGIN * min(tol_m, math.radians(rot_tol_deg)) / math.sqrt(3.0)
     st = {"Speed": pytracik.SolveType.Speed, "Distance": pytracik.SolveType.Distance,
           "Manip1": pytracik.SolveType.Manip1, "Manip2": pytracik.SolveType.Manip2}[solve_type]
@@ -500,7 +526,8 @@ def run_peer(name: str, model, targets, starts, **options) -> PeerResult:
     ``model``: ``(a, alpha, d)`` arrays, or ``UrdfModel(path, tip, base=None)``
     (rtb: ``rtb.Robot.URDF`` then ``robot.ets(start=base, end=tip)``;
     pinocchio: ``pin.buildModelFromUrdf`` and the tip frame; tracik: the file
-    itself, pose targets only).  ``targets``: (N,3) positions or (N,4,4)
+    file, with the zero-offset wrist appended after the tip for position
+    targets).  ``targets``: (N,3) positions or (N,4,4)
     poses; ``starts``: (N, n).  ``options`` go to the peer function.
     """
     if name not in PEERS:
