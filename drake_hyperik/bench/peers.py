@@ -524,7 +524,7 @@ def run_peer(name: str, model, targets, starts, **options) -> PeerResult:
     """Run peer ``name`` ("rtb", "pinocchio", "tracik") on a D-H table or a :class:`UrdfModel`.
 
     ``model``: ``(a, alpha, d)`` arrays, or ``UrdfModel(path, tip, base=None)``
-    (rtb: ``rtb.Robot.URDF`` then ``robot.ets(start=base, end=tip)``;
+    (rtb: ``URDF_read`` + ``rtb.Robot`` (``Robot.URDF`` on older rtb) then ``robot.ets(start=base, end=tip)``;
     pinocchio: ``pin.buildModelFromUrdf`` and the tip frame; tracik: the file
     file, with the zero-offset wrist appended after the tip for position
     targets).  ``targets``: (N,3) positions or (N,4,4)
@@ -540,7 +540,13 @@ def run_peer(name: str, model, targets, starts, **options) -> PeerResult:
             import roboticstoolbox as rtb
         except Exception as exc:  # noqa: BLE001
             return _unavailable("rtb ik_LM", exc)
-        robot = rtb.Robot.URDF(os.path.abspath(model.path))
+        try:  # rtb >= 1.5: Robot.URDF is deprecated in favour of URDF_read + Robot
+            from roboticstoolbox.models.URDF.URDFRobot import URDF_read
+
+            links, rname, _ = URDF_read(os.path.abspath(model.path))
+            robot = rtb.Robot(links, name=rname)
+        except ImportError:
+            robot = rtb.Robot.URDF(os.path.abspath(model.path))
         ets = robot.ets(start=model.base, end=model.tip) if model.base else robot.ets(end=model.tip)
         return rtb_ik_lm(None, targets, starts, _ets=ets, _label=label, **options)
     if name == "pinocchio":

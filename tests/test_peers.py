@@ -1,0 +1,130 @@
+"""The benchmark peers, checked by an independent numpy D-H forward kinematics.
+
+Each peer is optional: its test is skipped when the package is not installed.
+No timing is asserted.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from drake_hyperik.bench import peers
+
+# Table 1 of the paper: (a, alpha_deg, d) per link, all links 0.02 m.
+_TABLE = [(0, 90, 0.02), (0, -90, 0), (0.02, 90, 0), (0, -90, 0), (0.02, 90, 0),
+          (0, -90, 0), (0.02, 90, 0), (0, -90, 0), (0.02, 0, 0)]
+A = np.array([r[0] for r in _TABLE], float)
+ALPHA = np.radians([r[1] for r in _TABLE])
+D = np.array([r[2] for r in _TABLE], float)
+DH = (A, ALPHA, D)
+TOL_M = 1e-9
+ROT_TOL_DEG = 0.01
+N = 50
+
+
+def fk(Q: np.ndarray) -> np.ndarray:
+    """(N, 9) joints -> (N, 4, 4) tip poses; each link Rz(theta) Tz(d) Tx(a) Rx(alpha)."""
+    Q = np.atleast_2d(Q)
+    T = np.tile(np.eye(4), (len(Q), 1, 1))
+    for i in range(len(A)):
+        c, s = np.cos(Q[:, i]), np.sin(Q[:, i])
+        ca, sa = math.cos(ALPHA[i]), math.sin(ALPHA[i])
+        L = np.zeros((len(Q), 4, 4))
+        L[:, 0, 0], L[:, 0, 1], L[:, 0, 2], L[:, 0, 3] = c, -s * ca, s * sa, A[i] * c
+        L[:, 1, 0], L[:, 1, 1], L[:, 1, 2], L[:, 1, 3] = s, c * ca, -c * sa, A[i] * s
+        L[:, 2, 1], L[:, 2, 2], L[:, 2, 3], L[:, 3, 3] = sa, ca, D[i], 1.0
+        T = T @ L
+    return T
+
+
+def _problem(seed=0, n=N):
+    rng = np.random.default_rng(seed)
+    T = fk(rng.uniform(-np.pi, np.pi, (n, 9)))
+    starts = rng.uniform(-np.pi, np.pi, (n, 9))
+    return T, starts
+
+
+def _ok(q, T, pose):
+    F = fk(q)
+    good = np.linalg.norm(F[:, :3, 3] - T[:, :3, 3], axis=1) <= TOL_M
+    if pose:
+        c = (np.trace(np.swapaxes(F[:, :3, :3], 1, 2) @ T[:, :3, :3], axis1=1, axis2=2) - 1) / 2
+        good &= np.degrees(np.arccos(np.clip(c, -1, 1))) <= ROT_TOL_DEG
+    return good
+
+
+_MODULE = {"rtb": "roboticstoolbox", "pinocchio": "pinocchio", "tracik": "pytracik"}
+
+
+def test_fk_matches_known_pose():
+    # q = 0: the arm stands along +x after the shoulder at z = l1 (4 links of 0.02 m).
+    T = fk(np.zeros((1, 9)))[0]
+    np.testing.assert_allclose(T[:3, 3], [0.08, 0.0, 0.02], atol=1e-15)
+
+
+@pytest.mark.parametrize("name", sorted(_MODULE))
+def test_peer_positions_meet_1e_9_m(name):
+    pytest.importorskip(_MODULE[name])
+    T, starts = _problem()
+    r = peers.run_peer(name, DH, T[:, :3, 3], starts)
+    assert r.available, r.reason
+    assert r.q.shape == (N, 9) and r.times_s.shape == (N,)
+    assert r.config
+    assert _ok(r.q, T, pose=False).mean() >= 0.95, r.config
+
+
+@pytest.mark.parametrize("name", sorted(_MODULE))
+def test_peer_poses_meet_accuracy(name):
+    pytest.importorskip(_MODULE[name])
+    T, starts = _problem(seed=1, n=20)
+    r = peers.run_peer(name, DH, T, starts)
+    assert _ok(r.q, T, pose=True).mean() >= 0.95, r.config
+
+
+@pytest.mark.parametrize("name", sorted(_MODULE))
+def test_peer_on_urdf_of_the_same_chain(name, tmp_path):
+    """The generic URDF entry point: same answers' accuracy, checked by the D-H FK."""
+    pytest.importorskip(_MODULE[name])
+    path = tmp_path / "arm.urdf"
+    path.write_text(peers.dh_to_urdf(DH))
+    T, starts = _problem(seed=2, n=20)
+    r = peers.run_peer(name, peers.UrdfModel(str(path), "tip"), T[:, :3, 3], starts)
+    assert r.available, r.reason
+    assert _ok(r.q, T, pose=False).mean() >= 0.95, r.config
+
+
+def test_rtb_tol_from_accuracy():
+    # RTB stops when 0.5*|e|^2 < tol: the derived tol must imply |e| < 1e-9 m.
+    tol = peers.rtb_tol_from_accuracy(TOL_M)
+    assert math.sqrt(2 * tol) < TOL_M
+    assert math.sqrt(2 * 1e-18) > TOL_M  # the old tol=1e-18 stopped at 1.41e-9 m
+
+
+def test_rtb_reported_success_is_within_1e_9_m():
+    pytest.importorskip("roboticstoolbox")
+    T, starts = _problem(seed=3)
+    r = peers.rtb_ik_lm(DH, T[:, :3, 3], starts)
+    err = np.linalg.norm(fk(r.q)[:, :3, 3] - T[:, :3, 3], axis=1)
+    assert r.reported_success.mean() >= 0.95
+    assert np.all(err[r.reported_success] <= TOL_M)
+    assert np.all(r.attempts >= 1)
+
+
+def test_missing_peer_is_reported_not_raised(monkeypatch):
+    import builtins
+
+    real = builtins.__import__
+
+    def fake(name, *args, **kwargs):
+        if name in ("roboticstoolbox", "pinocchio", "pytracik"):
+            raise ImportError(f"no {name}")
+        return real(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", fake)
+    T, starts = _problem(n=2)
+    for name in _MODULE:
+        r = peers.run_peer(name, DH, T[:, :3, 3], starts)
+        assert not r.available and "ImportError" in r.reason
