@@ -128,3 +128,29 @@ def test_missing_peer_is_reported_not_raised(monkeypatch):
     for name in _MODULE:
         r = peers.run_peer(name, DH, T[:, :3, 3], starts)
         assert not r.available and "ImportError" in r.reason
+
+
+def _report(n: int = 200) -> None:
+    """``python tests/test_peers.py``: success and median ms per target on n targets."""
+    T, starts = _problem(seed=0, n=n)
+    print(f"{n} seeded random reachable targets (FK of U[-pi,pi]^9), starts U[-pi,pi]^9, "
+          f"success = |e| <= 1e-9 m by the test's own numpy D-H FK")
+    for name in sorted(_MODULE):
+        r = peers.run_peer(name, DH, T[:, :3, 3], starts)
+        if not r.available:
+            print(f"{name}: not available ({r.reason})")
+            continue
+        err = np.linalg.norm(fk(r.q)[:, :3, 3] - T[:, :3, 3], axis=1)
+        ok = err <= TOL_M
+        att = "" if r.attempts is None else (f", attempts mean {r.attempts.mean():.2f} "
+                                             f"max {r.attempts.max()}")
+        its = "" if r.iterations is None else f", iterations median {np.median(r.iterations):.0f}"
+        print(f"{r.name:<14} success {100 * ok.mean():6.2f}% (claimed {100 * r.reported_success.mean():.2f}%, "
+              f"claimed but > 1e-9 m: {int(np.sum(r.reported_success & ~ok))}), "
+              f"median {1e3 * np.median(r.times_s):.3f} ms, p95 {1e3 * np.percentile(r.times_s, 95):.3f} ms, "
+              f"max err {err[ok].max():.2e} m{att}{its}")
+        print(f"    config: {r.config}")
+
+
+if __name__ == "__main__":
+    _report()
