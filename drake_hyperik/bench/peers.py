@@ -416,7 +416,9 @@ def tracik(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: float = RO
 
     ``pytracik.ik(solver, seed, x, y, z, qx, qy, qz, qw)`` exposes no
     ``bounds`` (per-axis tolerances of the C++ ``CartToJnt``), so every call
-    is a full-pose task with zero tolerance bounds.  Position targets: the
+    is a full-pose task with zero tolerance bounds.  (``TRAC_IK.cart_to_jnt``
+    is bound with a ``KDL::Twist`` bounds argument, but pytracik 0.0.3 binds
+    no KDL types, so it cannot be called from Python: TypeError.)  Position targets: the
     D-H URDF gets a zero-offset z-y-x wrist after the tip (3 dummy joints that
     move orientation but not the tip point) and the target orientation is
     identity; the dummy joints are dropped from ``q``.  TRAC-IK's success
