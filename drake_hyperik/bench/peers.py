@@ -48,15 +48,30 @@ link, optional base link) so benchmarks can run peers on a user's robot.
 
 from __future__ import annotations
 
-import ctypes
 import math
 import os
-import tempfile
 import time
-from dataclasses import dataclass, field
-from typing import Callable, Sequence
+from typing import Callable
 
 import numpy as np
+
+from drake_hyperik.bench.peer_models import (
+    MARGIN,
+    ROT_TOL_DEG,
+    TOL_M,
+    PeerResult,
+    UrdfModel,
+    dh_fixed,
+    dh_to_urdf,
+    quat_wxyz,
+    rtb_tol_from_accuracy,
+    seed_c_rand,
+    split_targets,
+    unavailable,
+    urdf_root_link,
+    urdf_with_wrist,
+    write_temp_urdf,
+)
 
 __all__ = [
     "MARGIN",
@@ -71,154 +86,33 @@ __all__ = [
     "tracik",
 ]
 
-MARGIN = 0.9
 """Each peer's stopping rule is set to MARGIN * our tolerance."""
 
-TOL_M = 1e-9
-ROT_TOL_DEG = 0.01
 
 
-@dataclass
-class UrdfModel:
-    """A user's robot for the peers: URDF file, tip link, optional base link (default: root)."""
-
-    path: str
-    tip: str
-    base: str | None = None
 
 
-@dataclass
-class PeerResult:
-    """One peer's answers on a set of targets."""
-
-    name: str
-    available: bool
-    reason: str = ""
-    config: str = ""
-    q: np.ndarray | None = None  # (N, n): the joints returned per target (start if it gave none)
-    reported_success: np.ndarray | None = None  # (N,) bool: the peer's own claim
-    times_s: np.ndarray | None = None  # (N,) wall time per call
-    attempts: np.ndarray | None = None  # (N,) starts used (1 = first start); None if unknown
-    iterations: np.ndarray | None = None  # (N,) total iterations; None if unknown
-    extra: dict = field(default_factory=dict)
 
 
 # ----------------------------------------------------------------------------- helpers
 
 
-def rtb_tol_from_accuracy(tol_m: float = TOL_M, margin: float = MARGIN) -> float:
-    """RTB ``ik_LM`` ``tol`` such that its stop ``0.5*|e|^2 < tol`` implies ``|e| < margin*tol_m``."""
-    return 0.5 * (margin * tol_m) ** 2
 
 
-def _split_targets(targets: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
-    """(N,3) positions or (N,4,4) poses -> (positions (N,3), rotations (N,3,3) or None)."""
-    t = np.asarray(targets, dtype=float)
-    if t.ndim == 2 and t.shape[1] == 3:
-        return t, None
-    if t.ndim == 3 and t.shape[1:] == (4, 4):
-        return t[:, :3, 3].copy(), t[:, :3, :3].copy()
-    raise ValueError(f"targets must be (N,3) positions or (N,4,4) poses, got {t.shape}")
 
 
-def _dh_fixed(a: float, alpha: float, d: float) -> np.ndarray:
-    """The fixed part Tz(d) Tx(a) Rx(alpha) of one standard D-H link."""
-    ca, sa = math.cos(alpha), math.sin(alpha)
-    return np.array([[1.0, 0.0, 0.0, a], [0.0, ca, -sa, 0.0], [0.0, sa, ca, d], [0.0, 0.0, 0.0, 1.0]])
 
 
-def _unavailable(name: str, exc: Exception) -> PeerResult:
-    return PeerResult(name=name, available=False, reason=f"{type(exc).__name__}: {exc}")
 
 
-def _seed_c_rand(seed: int) -> None:
-    """RTB restarts use Eigen's Random(), i.e. C ``rand()``: seed it for repeatable runs."""
-    try:
-        ctypes.CDLL(None).srand(ctypes.c_uint(seed & 0xFFFFFFFF))
-    except (OSError, AttributeError):  # not fatal: runs are then not repeatable
-        pass
 
 
-def dh_to_urdf(dh, *, lower: float = -math.pi, upper: float = math.pi, wrist: bool = False,
-               name: str = "dh_arm") -> str:
-    """A plain URDF of a standard D-H chain: links ``link0..linkN``, tip link ``tip``.
-
-    Joint i (revolute about z) is placed by the fixed part of link i-1
-    (``origin xyz="a 0 d" rpy="alpha 0 0"``, identity for the first); the tip
-    is a fixed joint with the last link's fixed part.  ``wrist=True`` adds
-    three zero-offset revolute joints (z, y, x) ending in link ``wrist_tip``,
-    which lets a full-pose solver such as TRAC-IK do a position-only task.
-    """
-    a, alpha, d = ([float(x) for x in np.asarray(v, dtype=float)] for v in dh)
-    n = len(a)
-    lower, upper = float(lower), float(upper)
-    out = [f'<?xml version="1.0"?>', f'<robot name="{name}">']
-    links = [f"link{i}" for i in range(n + 1)] + ["tip"]
-    lim = f'<limit lower="{lower!r}" upper="{upper!r}" effort="0" velocity="1"/>'
-
-    def origin(i):
-        if i < 0:
-            return '<origin xyz="0 0 0" rpy="0 0 0"/>'
-        return f'<origin xyz="{a[i]!r} 0 {d[i]!r}" rpy="{alpha[i]!r} 0 0"/>'
-
-    for ln in links:
-        out.append(f'  <link name="{ln}"/>')
-    for i in range(n):
-        out.append(f'  <joint name="q{i + 1}" type="revolute"><parent link="link{i}"/>'
-                   f'<child link="link{i + 1}"/>{origin(i - 1)}<axis xyz="0 0 1"/>{lim}</joint>')
-    out.append(f'  <joint name="tip_fixed" type="fixed"><parent link="link{n}"/><child link="tip"/>'
-               f'{origin(n - 1)}</joint>')
-    if wrist:
-        prev = "tip"
-        for k, ax in enumerate(("0 0 1", "0 1 0", "1 0 0")):
-            child = ("wrist_a", "wrist_b", "wrist_tip")[k]
-            out.append(f'  <link name="{child}"/>')
-            out.append(f'  <joint name="wrist{k}" type="revolute"><parent link="{prev}"/>'
-                       f'<child link="{child}"/><origin xyz="0 0 0" rpy="0 0 0"/>'
-                       f'<axis xyz="{ax}"/>{lim}</joint>')
-            prev = child
-    out.append("</robot>")
-    return "\n".join(out) + "\n"
 
 
-def _write_temp_urdf(text: str) -> str:
-    fd, path = tempfile.mkstemp(suffix=".urdf", prefix="peer_")
-    with os.fdopen(fd, "w") as f:
-        f.write(text)
-    return path
 
 
-def _urdf_with_wrist(path: str, tip: str) -> str:
-    """The URDF text of ``path`` with a zero-offset z-y-x revolute wrist after link ``tip``."""
-    import xml.etree.ElementTree as ET
-
-    root = ET.parse(path).getroot()
-    if tip not in {ln.get("name") for ln in root.findall("link")}:
-        raise ValueError(f"{path}: no link {tip!r}")
-    prev = tip
-    for k, ax in enumerate(("0 0 1", "0 1 0", "1 0 0")):
-        child = ("peer_wrist_a", "peer_wrist_b", "peer_wrist_tip")[k]
-        ET.SubElement(root, "link", name=child)
-        j = ET.SubElement(root, "joint", name=f"peer_wrist{k}", type="revolute")
-        ET.SubElement(j, "parent", link=prev)
-        ET.SubElement(j, "child", link=child)
-        ET.SubElement(j, "origin", xyz="0 0 0", rpy="0 0 0")
-        ET.SubElement(j, "axis", xyz=ax)
-        ET.SubElement(j, "limit", lower=repr(-math.pi), upper=repr(math.pi), effort="0", velocity="1")
-        prev = child
-    return ET.tostring(root, encoding="unicode")
 
 
-def _urdf_root_link(path: str) -> str:
-    import xml.etree.ElementTree as ET
-
-    root = ET.parse(path).getroot()
-    links = {ln.get("name") for ln in root.findall("link")}
-    children = {j.find("child").get("link") for j in root.findall("joint")}
-    roots = sorted(links - children)
-    if len(roots) != 1:
-        raise ValueError(f"{path}: cannot tell the root link among {roots}")
-    return roots[0]
 
 
 # ----------------------------------------------------------------------------- RTB
@@ -241,8 +135,8 @@ def rtb_ik_lm(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: float =
     try:
         import roboticstoolbox as rtb
     except Exception as exc:  # noqa: BLE001 - any import failure means unavailable
-        return _unavailable(name, exc)
-    P, R = _split_targets(targets)
+        return unavailable(name, exc)
+    P, R = split_targets(targets)
     if _ets is None:
         a, alpha, d = (np.asarray(v, dtype=float) for v in dh)
         ets = rtb.DHRobot([rtb.RevoluteDH(a=a[i], alpha=alpha[i], d=d[i], qlim=[-math.pi, math.pi])
@@ -257,7 +151,7 @@ def rtb_ik_lm(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: float =
         bound = min(tol_m, math.radians(rot_tol_deg))
     tol = rtb_tol_from_accuracy(bound)
     starts = np.asarray(starts, dtype=float)
-    _seed_c_rand(seed)
+    seed_c_rand(seed)
     N = len(P)
     qs = np.empty((N, ets.n))
     ok = np.zeros(N, bool)
@@ -289,7 +183,7 @@ def rtb_ik_lm(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: float =
 # ----------------------------------------------------------------------------- Pinocchio
 
 
-def _pin_model_from_dh(dh):
+def pin_model_from_dh(dh):
     import pinocchio as pin
 
     a, alpha, d = (np.asarray(v, dtype=float) for v in dh)
@@ -298,7 +192,7 @@ def _pin_model_from_dh(dh):
     placement = pin.SE3.Identity()
     for i in range(len(a)):
         parent = model.addJoint(parent, pin.JointModelRZ(), placement, f"q{i + 1}")
-        F = _dh_fixed(a[i], alpha[i], d[i])
+        F = dh_fixed(a[i], alpha[i], d[i])
         placement = pin.SE3(F[:3, :3], F[:3, 3])
     fid = model.addFrame(pin.Frame("tip", parent, 0, placement, pin.FrameType.OP_FRAME))
     return model, fid
@@ -324,15 +218,15 @@ def pinocchio_dls(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: flo
     try:
         import pinocchio as pin
     except Exception as exc:  # noqa: BLE001
-        return _unavailable(name, exc)
+        return unavailable(name, exc)
     if _model is None:
-        model, fid = _pin_model_from_dh(dh)
+        model, fid = pin_model_from_dh(dh)
     else:
         model, fid = _model
     if model.nq != model.nv:
         raise NotImplementedError("pinocchio_dls needs nq == nv (no continuous/free joints)")
     data = model.createData()
-    P, R = _split_targets(targets)
+    P, R = split_targets(targets)
     pose = R is not None
     tol_p = MARGIN * tol_m
     tol_r = MARGIN * math.radians(rot_tol_deg)
@@ -437,21 +331,21 @@ def tracik(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: float = RO
     try:
         import pytracik
     except Exception as exc:  # noqa: BLE001
-        return _unavailable(name, exc)
-    P, R = _split_targets(targets)
+        return unavailable(name, exc)
+    P, R = split_targets(targets)
     pose = R is not None
     starts = np.asarray(starts, dtype=float)
     tmp = None
     if _urdf is None:
         wrist = not pose
-        tmp = _write_temp_urdf(dh_to_urdf(dh, lower=-limit, upper=limit, wrist=wrist))
+        tmp = write_temp_urdf(dh_to_urdf(dh, lower=-limit, upper=limit, wrist=wrist))
         path, base, tip = tmp, "link0", ("wrist_tip" if wrist else "tip")
         n_arm = len(np.asarray(dh[0]))
     else:
-        base = _urdf.base or _urdf_root_link(_urdf.path)
+        base = _urdf.base or urdf_root_link(_urdf.path)
         wrist = not pose
         if wrist:
-            tmp = _write_temp_urdf(_urdf_with_wrist(_urdf.path, _urdf.tip))
+            tmp = write_temp_urdf(urdf_with_wrist(_urdf.path, _urdf.tip))
             path, tip = tmp, "peer_wrist_tip"
         else:
             path, tip = _urdf.path, _urdf.tip
@@ -476,7 +370,7 @@ def tracik(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: float = RO
         seed_q = np.zeros(n)
         seed_q[:n_arm] = starts[i]
         if pose:
-            qw, qx, qy, qz = _quat_wxyz(R[i])
+            qw, qx, qy, qz = quat_wxyz(R[i])
         else:
             qw, qx, qy, qz = 1.0, 0.0, 0.0, 0.0
         t0 = time.perf_counter()
@@ -493,23 +387,6 @@ def tracik(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: float = RO
     return PeerResult(name, True, config=config, q=qs, reported_success=ok, times_s=times)
 
 
-def _quat_wxyz(Rm: np.ndarray) -> tuple[float, float, float, float]:
-    """Unit quaternion (w, x, y, z) of a rotation matrix (Shepperd's method)."""
-    m = Rm
-    t = m[0, 0] + m[1, 1] + m[2, 2]
-    if t > 0:
-        s = 2.0 * math.sqrt(1.0 + t)
-        w, x, y, z = 0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s
-    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
-        w, x, y, z = (m[2, 1] - m[1, 2]) / s, 0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s
-    elif m[1, 1] > m[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2])
-        w, x, y, z = (m[0, 2] - m[2, 0]) / s, (m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s
-    else:
-        s = 2.0 * math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
-        w, x, y, z = (m[1, 0] - m[0, 1]) / s, (m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s
-    return w, x, y, z
 
 
 # ----------------------------------------------------------------------------- generic entry
@@ -541,7 +418,7 @@ def run_peer(name: str, model, targets, starts, **options) -> PeerResult:
         try:
             import roboticstoolbox as rtb
         except Exception as exc:  # noqa: BLE001
-            return _unavailable("rtb ik_LM", exc)
+            return unavailable("rtb ik_LM", exc)
         try:  # rtb >= 1.5: Robot.URDF is deprecated in favour of URDF_read + Robot
             from roboticstoolbox.models.URDF.URDFRobot import URDF_read
 
@@ -555,7 +432,7 @@ def run_peer(name: str, model, targets, starts, **options) -> PeerResult:
         try:
             import pinocchio as pin
         except Exception as exc:  # noqa: BLE001
-            return _unavailable("pinocchio DLS", exc)
+            return unavailable("pinocchio DLS", exc)
         pm = pin.buildModelFromUrdf(model.path)
         if not pm.existFrame(model.tip):
             raise ValueError(f"{model.path}: no frame {model.tip!r}")
