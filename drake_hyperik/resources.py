@@ -18,14 +18,10 @@ _REPO = Path(__file__).resolve().parent.parent
 
 
 def _data_dir(name: str) -> Path:
-    try:
-        root = importlib.resources.files(f"drake_hyperik.data.{name}")
-        path = Path(str(root))
-        if path.is_dir():
-            return path
-    except (ModuleNotFoundError, TypeError):
-        pass
-    return _REPO / name
+    # Installed (wheel): drake_hyperik/data/<name>; editable install or source
+    # checkout: the repository's top-level folder.
+    packaged = Path(str(importlib.resources.files("drake_hyperik"))) / "data" / name
+    return packaged if packaged.is_dir() else _REPO / name
 
 
 def scenario_dir() -> Path:
