@@ -8,7 +8,7 @@ from pydrake.geometry import Sphere
 from pydrake.math import RigidTransform
 
 from drake_hyperik.arm.kinematics import PAPER_ARM
-from drake_hyperik.report.views import solutions_html
+from drake_hyperik.report.views import draw_arm, get_meshcat, solutions_html
 from drake_hyperik.scene.shapes import ObstacleGeometry
 
 
@@ -18,8 +18,29 @@ def _scene_bytes(path) -> bytes:
     return b"".join(base64.b64decode(b) for b in blobs)
 
 
+def _view(out_file):
+    ob = ObstacleGeometry("ball", Sphere(0.005), RigidTransform([0.03, 0.0, 0.02]))
+    return solutions_html(PAPER_ARM, [("only", np.zeros(9))], out_file, targets=[np.array([0.05, 0, 0.02])],
+                          obstacles=[ob])
+
+
+def _animated_view(out_file):
+    """A view with a published recording and hidden objects, as the path views make."""
+    meshcat = get_meshcat()
+    draw_arm(meshcat, "motion/zzzanimated", PAPER_ARM, np.zeros(9))
+    meshcat.StartRecording(frames_per_second=10.0, set_visualizations_while_recording=False)
+    for k in range(50):
+        meshcat.SetTransform("motion/zzzanimated/link1", RigidTransform([0.001 * k, 0, 0]), 0.1 * k)
+    meshcat.StopRecording()
+    meshcat.PublishRecording()
+    meshcat.SetProperty("motion/zzzanimated", "visible", False)
+    meshcat.SetProperty("/Background", "top_color", [0.1, 0.2, 0.3])
+    out_file.write_text(meshcat.StaticHtml())
+    return out_file
+
+
 def test_second_view_does_not_carry_the_first_views_objects(tmp_path):
-    """Writing a view clears what the previous view drew (one Meshcat serves the whole process)."""
+    """Writing a view clears what the previous view drew (objects of another scene never appear)."""
     ob = ObstacleGeometry("zzzunique_ball", Sphere(0.005), RigidTransform([0.03, 0.0, 0.02]))
     first = solutions_html(PAPER_ARM, [("only", np.zeros(9))], tmp_path / "a.html", obstacles=[ob])
     second = solutions_html(PAPER_ARM, [("other", np.full(9, 0.2))], tmp_path / "b.html")
@@ -27,3 +48,22 @@ def test_second_view_does_not_carry_the_first_views_objects(tmp_path):
     assert b"zzzunique_ball" not in _scene_bytes(second)
     assert b"solutions/other" in _scene_bytes(second) and b"solutions/only" not in _scene_bytes(second)
     assert "<html" in second.read_text().lower()
+
+
+def test_a_view_written_after_an_animated_view_is_identical_to_it_written_alone(tmp_path):
+    """A view's HTML is byte-identical whether written alone or after a view with a recording."""
+    alone = _view(tmp_path / "alone.html").read_text()
+    animated = _animated_view(tmp_path / "animated.html")
+    assert b"zzzanimated" in _scene_bytes(animated)
+    after_animation = _view(tmp_path / "after_animation.html").read_text()
+    after_view = _view(tmp_path / "after_view.html").read_text()
+    assert after_animation == alone
+    assert after_view == alone
+
+
+def test_views_do_not_print_the_meshcat_server_line(tmp_path, capsys, caplog):
+    """Making a view prints and logs nothing about the Meshcat server it starts."""
+    _view(tmp_path / "quiet.html")
+    out = capsys.readouterr()
+    assert "listening" not in out.out + out.err
+    assert "listening" not in caplog.text

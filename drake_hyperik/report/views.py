@@ -5,10 +5,17 @@ D-H joint centres), one coloured copy per solution under
 ``solutions/<label>`` (relative paths live under Meshcat's ``/drake``) so each can be toggled in the viewer's controls; the
 targets are small spheres and the obstacles are drawn from the model's
 geometry.  No browser is needed to write the file.
+
+Every view starts from a clean Meshcat: ``get_meshcat`` makes a new instance
+(about 40 ms) after releasing the previous one, because ``Meshcat.Delete()``
+leaves a published animation (and properties set on absolute paths) behind,
+so a reused instance would write the previous view's recording into the next
+file.  The constructor's "listening on localhost:7000" log line is silenced.
 """
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -30,10 +37,22 @@ _MESHCAT: Meshcat | None = None
 
 
 def get_meshcat() -> Meshcat:
-    """One Meshcat instance per process (it serves on localhost; no browser needed)."""
+    """A Meshcat with nothing in it, for one view (no objects, properties or animation).
+
+    The previous view's instance is released first, so its port is reused and
+    the process never holds more than one server (it serves on localhost; no
+    browser is needed).  Drake's "Meshcat listening for connections" INFO
+    line is not printed.
+    """
     global _MESHCAT
-    if _MESHCAT is None:
+    _MESHCAT = None  # drop the last view's server before starting the next one
+    logger = logging.getLogger("drake")
+    level = logger.level
+    logger.setLevel(max(logging.WARNING, level))
+    try:
         _MESHCAT = Meshcat()
+    finally:
+        logger.setLevel(level)
     return _MESHCAT
 
 
@@ -97,8 +116,7 @@ def solutions_html(
         targets: Target points (m), drawn as red spheres.
         obstacles: ``ObstacleGeometry`` items to draw.
     """
-    meshcat = get_meshcat()
-    meshcat.Delete()  # everything drawn below lives under /drake, so this clears the last view
+    meshcat = get_meshcat()  # a clean instance: nothing of the previous view is carried over
     meshcat.SetProperty("/Background", "top_color", [0.95, 0.95, 0.97])
     meshcat.SetProperty("/Background", "bottom_color", [0.75, 0.78, 0.82])
     meshcat.SetObject("base", Cylinder(arm.link_radius_m * 3, arm.link_radius_m), Rgba(0.3, 0.3, 0.3, 1))
