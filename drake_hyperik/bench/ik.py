@@ -1,124 +1,258 @@
-"""``hyperik bench ik``: success rate and solve time per solver, beside a peer.
+"""``hyperik bench ik``: verified success and solve time of our solvers and of every installed peer.
 
 On N seeded random reachable targets (forward kinematics of uniform random
-configurations), each solver is run from seeded random starts; success is
-verified (error <= 1e-6 mm recomputed by Drake forward kinematics).  The
-peer, when installed (``pip install -e '.[bench]'``), is Robotics Toolbox's
-C++ ``ik_LM`` on the same D-H model, targets and starts, in the same run, so
-the ratios mean something on a shared, noisy machine.  Then the paper's
-multi-start case: 10 distinct solutions of (18, 18, 20) mm.  The batched
-solver (``solve_ik_batch``) is timed as its wall time divided by the number of
-targets: a throughput figure, beside the per-call latency of the others.
+configurations) and N seeded random starts, in one run:
+
+* ours -- ``solve_ik`` with SNOPT (every target), IPOPT and Nelder-Mead (a
+  share of them), each from the shared start then seeded restarts, and the
+  batched solver (``solve_ik_batch``, timed as its wall time divided by the
+  number of targets: a throughput figure beside the others' latency);
+* every peer of :mod:`drake_hyperik.bench.peers` that is installed (Robotics
+  Toolbox ``ik_LM``, Pinocchio DLS, TRAC-IK), from the same starts, each
+  configured so that its own stopping rule implies 0.9 x our accuracy (its
+  configuration line is printed).
+
+Success is recomputed for every row from the returned joints by Drake forward
+kinematics: error <= 1e-6 mm.  Our claimed successes are checked again by the
+D-H forward kinematics (numpy, independent of Drake); that is the only check
+that can fail the command.  Then the paper's multi-start case: 10 distinct
+solutions of (18, 18, 20) mm.  Speed targets W1, W1b and W2 are printed as
+``[met]``/``[missed]`` and never fail the command (times on a shared machine).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
 
 from drake_hyperik.arm.kinematics import PAPER_ARM, dh_table, ee_position
-from drake_hyperik.arm.plant import build_model
+from drake_hyperik.arm.plant import ArmModel, build_model
+from drake_hyperik.bench.peers import PEERS, run_peer
+from drake_hyperik.bench.targets import Check, Target, print_checks, print_targets
+from drake_hyperik.errors import InputError
 from drake_hyperik.ik.batch import solve_ik_batch
 from drake_hyperik.ik.multistart import MultiStartOptions, multistart
 from drake_hyperik.ik.program import IkOptions, build_ik
 from drake_hyperik.ik.solve import random_configurations, solve_ik
 
-__all__ = ["bench_ik", "peer_ik_lm"]
+__all__ = ["Row", "bench_ik", "run_ours", "run_peers", "run_multistart"]
 
-TOL_M = 1e-9
+TOL_M = IkOptions().tolerance_m
+"""Our success bar, 1e-9 m = 1e-6 mm: every row is judged by it."""
+
+SHARES = (("snopt", 1.0), ("ipopt", 0.2), ("nelder-mead", 0.2))
+"""Our single-target solvers and the share of the targets each solves."""
+
+MULTISTART_TARGET_M = np.array([0.018, 0.018, 0.020])
+"""The paper's multi-start target (Table 6)."""
 
 
-def _row(name, ok, n, times, errs):
-    t = np.asarray(times) * 1e3
-    e = np.asarray(errs) * 1e3
-    return (f"{name:<26} {100 * ok / n:7.2f}% {np.median(t):11.3f} {np.percentile(t, 95):9.3f} "
-            f"{np.median(e):12.2e} {np.max(e):10.2e}")
+@dataclasses.dataclass
+class Row:
+    """One solver's figures on the shared targets.
+
+    Attributes:
+        name: Solver, as printed.
+        errors_m: Error per target recomputed by Drake FK from the returned joints (m).
+        times_s: Wall time per target (s); the batch's is its wall time / N.
+        attempts: Starts used per target (1 = the shared start only), or None if unknown.
+        note: Printed after the figures.
+    """
+
+    name: str
+    errors_m: np.ndarray
+    times_s: np.ndarray
+    attempts: np.ndarray | None = None
+    note: str = ""
+
+    @property
+    def solved(self) -> int:
+        return int(np.sum(self.errors_m <= TOL_M))
+
+    @property
+    def median_s(self) -> float:
+        return float(np.median(self.times_s))
+
+    def line(self) -> str:
+        n = len(self.errors_m)
+        t = self.times_s * 1e3
+        e = self.errors_m * 1e3
+        att = "-" if self.attempts is None else f"{np.mean(self.attempts):.2f}/{int(np.max(self.attempts))}"
+        return (f"{self.name:<26} {self.solved:>5}/{n:<5} {100 * self.solved / n:7.2f}% {np.median(t):10.4f} "
+                f"{np.percentile(t, 95):9.4f} {att:>9} {np.median(e):11.2e} {np.max(e):10.2e}"
+                + (f"  {self.note}" if self.note else ""))
 
 
-def peer_ik_lm(targets: np.ndarray, starts: np.ndarray):
-    """Robotics Toolbox ``ik_LM`` (C++) on the paper's D-H model, or None if not installed.
+HEADER = (f"{'method':<26} {'solved':>11} {'success':>8} {'median ms':>10} {'p95 ms':>9} {'att mean/max':>9} "
+          f"{'median err mm':>11} {'max err mm':>10}")
+
+
+def _drake_errors(model: ArmModel, q: np.ndarray, P: np.ndarray) -> np.ndarray:
+    return np.array([model.position_error_m(q[i], P[i]) for i in range(len(P))])
+
+
+def _recheck(name: str, results, P: np.ndarray) -> Check:
+    """Our claimed successes, recomputed by the numpy D-H forward kinematics (independent of Drake)."""
+    claimed = [i for i, r in enumerate(results) if r.success]
+    if not claimed:
+        return Check(f"{name}: claimed successes, by D-H FK", True, "none claimed")
+    q = np.array([results[i].q for i in claimed])
+    e = np.linalg.norm(ee_position(PAPER_ARM, q) - P[claimed], axis=1)
+    bad = int(np.sum(e > TOL_M))
+    return Check(f"{name}: claimed successes, by D-H FK", bad == 0,
+                 f"{len(claimed) - bad}/{len(claimed)} within 1e-6 mm, worst {np.max(e) * 1e3:.2e} mm")
+
+
+def run_ours(model: ArmModel, P: np.ndarray, starts: np.ndarray, *, seed: int) -> tuple[list[Row], list[Check]]:
+    """Our solvers on targets ``P`` (N, 3) from ``starts`` (N, n); target i restarts with seed ``seed + i``."""
+    rows, checks = [], []
+    N = len(P)
+    for solver, share in SHARES:
+        n = max(1, int(N * share))
+        options = IkOptions(solver=solver)
+        program = build_ik(model, options)
+        results = [solve_ik(model, P[i], options=options, program=program, seed=seed + i, q_seed=starts[i])
+                   for i in range(n)]
+        rows.append(Row(f"drake {solver}" + ("" if n == N else f" ({n})"),
+                        np.array([r.error_m for r in results]), np.array([r.solve_time_s for r in results]),
+                        np.array([r.attempts for r in results])))
+        checks.append(_recheck(f"drake {solver}", results, P[:n]))
+    t0 = time.perf_counter()
+    batch = solve_ik_batch(model, P, seed=seed, q_starts=starts)
+    wall = time.perf_counter() - t0
+    fell_back = sum(r.solver != "batch-lm" for r in batch)
+    rows.append(Row("drake_hyperik batch LM", np.array([r.error_m for r in batch]), np.full(N, wall / N),
+                    np.array([r.attempts for r in batch]),
+                    note=f"(wall / targets; {fell_back} fell back to snopt)"))
+    checks.append(_recheck("batch LM", batch, P))
+    return rows, checks
+
+
+def run_peers(model: ArmModel, P: np.ndarray, starts: np.ndarray, *, seed: int) -> list[tuple[str, Row | None, str]]:
+    """Every peer of ``PEERS`` on the same targets and starts: ``(name, row or None, config or reason)``."""
+    out = []
+    for key in PEERS:
+        options = {"tol_m": TOL_M}
+        if key in ("rtb", "pinocchio"):  # TRAC-IK's restarts take no seed
+            options["seed"] = seed
+        r = run_peer(key, dh_table(PAPER_ARM), P, starts, **options)
+        if not r.available:
+            out.append((r.name, None, r.reason))
+            continue
+        claimed = int(np.sum(r.reported_success))
+        out.append((r.name, Row(f"{r.name} (peer)", _drake_errors(model, r.q, P), np.asarray(r.times_s),
+                                r.attempts, note=f"(claims {claimed})"), r.config))
+    return out
+
+
+def run_multistart(model: ArmModel, *, seed: int, seeds: int) -> tuple[list[str], list[Check], dict]:
+    """10 starts at (18, 18, 20) mm with each local solver, seeds ``seed ... seed + seeds - 1``.
 
     Returns:
-        ``(q, times)``: the joints it returned and the wall time of each call.
+        Printed lines, the checks (every solution verified by D-H FK), and per
+        local solver ``(median elapsed s, fewest distinct solutions)``.
     """
-    try:
-        import roboticstoolbox as rtb
-    except ImportError:
-        return None
-    a, alpha, d = dh_table(PAPER_ARM)
-    ets = rtb.DHRobot([rtb.RevoluteDH(a=a[i], alpha=alpha[i], d=d[i]) for i in range(len(a))]).ets()
-    mask = np.array([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])
-    qs, times = [], []
-    for p, q0 in zip(targets, starts):
-        T = np.eye(4)
-        T[:3, 3] = p
-        t0 = time.perf_counter()
-        sol = ets.ik_LM(T, q0=q0, ilimit=100, slimit=100, tol=1e-18, mask=mask, joint_limits=False)
-        times.append(time.perf_counter() - t0)
-        qs.append(np.asarray(sol.q, dtype=float))
-    return np.array(qs), times
+    p = MULTISTART_TARGET_M
+    lines = [f"{'local solver':<14} {'distinct':>8} {'all verified':>12} {'time ms':>9} {'vs paper':>10}"]
+    checks, figures = [], {}
+    for local in ("snopt", "nelder-mead"):
+        times, counts, worst = [], [], 0.0
+        for k in range(seeds):
+            ms = multistart(model, p, options=MultiStartOptions(starts=10, local_solver=local), seed=seed + k)
+            times.append(ms.elapsed_s)
+            counts.append(len(ms.solutions))
+            if ms.solutions:
+                e = np.linalg.norm(ee_position(PAPER_ARM, np.array([s.q for s in ms.solutions])) - p, axis=1)
+                worst = max(worst, float(np.max(e)))
+        t = float(np.median(times))
+        verified = worst <= TOL_M
+        figures[local] = (t, min(counts))
+        checks.append(Check(f"multi-start {local}: every solution, by D-H FK", verified,
+                            f"worst {worst * 1e3:.2e} mm over {sum(counts)} solutions"))
+        lines.append(f"{local:<14} {min(counts):>8} {str(verified):>12} {t * 1e3:9.1f} {45.0 / t:9,.0f}x"
+                     f"   (median of {seeds} seed(s) from {seed}; fewest distinct {min(counts)})")
+    return lines, checks, figures
 
 
-def bench_ik(*, targets: int = 1000, seed: int = 0, peer: bool = True) -> int:
-    """Print success rate and median/p95 solve time per solver; returns 0."""
+def bench_ik(*, targets: int = 1000, seed: int = 0, peer: bool = True, multistart_seeds: int = 5) -> int:
+    """``hyperik bench ik``: print every solver's verified success and time, ours beside the peers.
+
+    Args:
+        targets: Random reachable targets (>= 1).
+        seed: Seed of the targets, the starts and every restart (printed).
+        peer: Run the installed peers.
+        multistart_seeds: Seeds of the multi-start case (>= 1).
+
+    Returns:
+        0, or 1 when one of our claimed successes fails the independent D-H
+        recheck.  A missed speed target (W1, W1b, W2) never fails the command.
+
+    Raises:
+        InputError: ``targets`` or ``multistart_seeds`` < 1.
+    """
+    if targets < 1:
+        raise InputError("--targets", targets, "must be >= 1")
+    if multistart_seeds < 1:
+        raise InputError("multistart_seeds", multistart_seeds, "must be >= 1")
     rng = np.random.default_rng(seed)
     model = build_model(PAPER_ARM)
     P = ee_position(PAPER_ARM, random_configurations(PAPER_ARM, rng, targets))
     starts = random_configurations(PAPER_ARM, rng, targets)
-    print(f"hyperik bench ik: {targets} random reachable targets, 9-DOF paper arm, seed {seed}")
-    print("success = error <= 1e-6 mm recomputed by Drake FK; times per target (restarts included)\n")
-    print(f"{'method':<26} {'success':>8} {'median ms':>11} {'p95 ms':>9} {'median err mm':>13} {'max err mm':>10}")
-    medians = {}
-    for solver, share in (("snopt", 1.0), ("ipopt", 0.2), ("nelder-mead", 0.2)):
-        n = max(1, int(targets * share))
-        options = IkOptions(solver=solver)
-        program = build_ik(model, options)
-        ok, times, errs = 0, [], []
-        for i in range(n):
-            r = solve_ik(model, P[i], options=options, program=program, seed=seed + i, q_seed=starts[i])
-            ok += r.success
-            times.append(r.solve_time_s)
-            errs.append(r.error_m)
-        medians[solver] = float(np.median(times))
-        print(_row(f"drake {solver}" + ("" if n == targets else f" ({n})"), ok, n, times, errs))
-    # Throughput: every target in one vectorised batch, verified by Drake FK.
-    t0 = time.perf_counter()
-    batch = solve_ik_batch(model, P, seed=seed, q_starts=starts)
-    wall = time.perf_counter() - t0
-    share = [wall / targets] * targets
-    medians["batch"] = wall / targets
-    fell_back = sum(r.solver != "batch-lm" for r in batch)
-    print(_row("drake_hyperik batch LM", sum(r.success for r in batch), targets, share,
-               [r.error_m for r in batch]) + f"  (wall / targets; {fell_back} fell back to snopt)")
+    print(f"hyperik bench ik: {targets} random reachable targets and starts, 9-DOF paper arm, seed {seed}")
+    print("success = error <= 1e-6 mm recomputed by Drake FK from the returned joints, for every row; "
+          "times per target, restarts included; att = starts used\n")
+    print(HEADER)
+    rows, checks = run_ours(model, P, starts, seed=seed)
+    for row in rows:
+        print(row.line())
+    ours = {row.name.split(" (")[0]: row for row in rows}
+    peer_rows: list[Row] = []
+    configs = []
     if peer:
-        out = peer_ik_lm(P, starts)
-        if out is None:
-            print(f"{'rtb ik_LM (peer)':<26} not installed: pip install -e '.[bench]'")
-        else:
-            q, times = out
-            errs = np.linalg.norm(ee_position(PAPER_ARM, q) - P, axis=1)
-            ok = int(np.sum(errs <= TOL_M))
-            medians["peer"] = float(np.median(times))
-            print(_row("rtb ik_LM C++ (peer)", ok, targets, times, errs) + "  (one attempt, no restarts)")
-            print(f"\nmedian time ratio drake snopt / rtb ik_LM: {medians['snopt'] / medians['peer']:.1f}")
-            print(f"time per target ratio batch LM / rtb ik_LM: {medians['batch'] / medians['peer']:.2f}")
-    print(f"median time ratio nelder-mead / snopt: {medians['nelder-mead'] / medians['snopt']:.1f}")
+        for name, row, text in run_peers(model, P, starts, seed=seed):
+            if row is None:
+                print(f"{name + ' (peer)':<26} not installed: pip install -e '.[bench]'   ({text})")
+                continue
+            print(row.line())
+            peer_rows.append(row)
+            configs.append((name, text))
+    if configs:
+        print("\npeer configurations (each stopping rule set to 0.9 x our 1e-6 mm):")
+        for name, text in configs:
+            print(f"  {name}: {text}")
+        print("\nratio ours / peer of the median time per target (< 1: ours faster):")
+        names = list(ours)
+        w = max(len(n) for n in names) + 2
+        print(f"  {'peer':<22}" + "".join(f"{n:>{w}}" for n in names))
+        for row in peer_rows:
+            print(f"  {row.name:<22}" + "".join(f"{ours[n].median_s / row.median_s:>{w}.2f}" for n in names))
+    snopt, nm = ours["drake snopt"], ours["drake nelder-mead"]
+    print(f"\nmedian time ratio nelder-mead / snopt: {nm.median_s / snopt.median_s:.1f}")
     print(f"paper (MATLAB, Nelder-Mead): ~10 s per IK -> speed-up of drake snopt: "
-          f"{10.0 / medians['snopt']:,.0f}x, of drake nelder-mead: {10.0 / medians['nelder-mead']:,.0f}x")
+          f"{10.0 / snopt.median_s:,.0f}x, of drake nelder-mead: {10.0 / nm.median_s:,.0f}x")
 
-    # The paper's multi-start case (Table 6): 10 starts at (18, 18, 20) mm.
-    p = np.array([0.018, 0.018, 0.02])
     print("\nmulti-start, (18, 18, 20) mm, 10 starts (paper: 10 distinct solutions in ~45 s)")
-    print(f"{'local solver':<14} {'distinct':>8} {'all verified':>12} {'time ms':>9} {'vs paper':>10}")
-    for local in ("snopt", "nelder-mead"):
-        times, counts, verified = [], [], True
-        for k in range(5):
-            ms = multistart(model, p, options=MultiStartOptions(starts=10, local_solver=local), seed=seed + k)
-            times.append(ms.elapsed_s)
-            counts.append(len(ms.solutions))
-            verified &= all(np.linalg.norm(ee_position(PAPER_ARM, s.q) - p) <= TOL_M for s in ms.solutions)
-        t = float(np.median(times))
-        print(f"{local:<14} {min(counts):>8} {str(verified):>12} {t * 1e3:9.1f} {45.0 / t:9,.0f}x"
-              f"   (median of 5 seeds; fewest distinct {min(counts)})")
-    return 0
+    lines, ms_checks, ms = run_multistart(model, seed=seed, seeds=multistart_seeds)
+    print("\n".join(lines))
+    checks += ms_checks
+
+    print()
+    goals = []
+    if peer_rows:
+        fastest = min(peer_rows, key=lambda r: r.median_s)
+        goals.append(Target("W1: our one IK (drake snopt, median) <= the fastest peer's median",
+                            snopt.median_s <= fastest.median_s,
+                            f"{snopt.median_s * 1e3:.4f} ms vs {fastest.name} {fastest.median_s * 1e3:.4f} ms"))
+    else:
+        goals.append(Target("W1: our one IK (drake snopt, median) <= the fastest peer's median", False,
+                            "no peer ran"))
+    batch = ours["drake_hyperik batch LM"]
+    goals.append(Target("W1b: batch LM <= 10 us per target", batch.median_s <= 10e-6,
+                        f"{batch.median_s * 1e6:.2f} us per target"))
+    t_ms, fewest = ms["snopt"]
+    goals.append(Target("W2: 10 distinct solutions of (18, 18, 20) mm in <= 5 ms (multi-start snopt, median)",
+                        fewest >= 10 and t_ms <= 5e-3, f"{t_ms * 1e3:.1f} ms, fewest distinct {fewest}"))
+    print_targets(goals)
+    return print_checks(checks)

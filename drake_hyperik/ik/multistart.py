@@ -43,6 +43,7 @@ __all__ = [
     "StartRecord",
     "MultiStartResult",
     "joint_distance",
+    "converged_f_mm2",
     "multistart",
     "global_search",
     "starts_sweep",
@@ -102,8 +103,10 @@ class StartRecord:
         q_start: Start point (rad).
         f_start_mm2: Its score f = D^2 (+ penalties) in mm^2.
         q_end: Where the local solve ended (rad).
-        f_end_mm2: f there, mm^2.
+        f_end_mm2: f there, mm^2 (after the Gauss-Newton polish of ``solve_ik``).
         solution: Index into ``MultiStartResult.solutions``, or -1 if not verified.
+        f_converged_mm2: f = D^2 (Eq. 5, mm^2) at the local solver's own answer,
+            before polishing: the converged objective the paper plots (Fig. 8).
     """
 
     q_start: np.ndarray
@@ -111,6 +114,7 @@ class StartRecord:
     q_end: np.ndarray
     f_end_mm2: float
     solution: int
+    f_converged_mm2: float | None = None
 
 
 @dataclasses.dataclass
@@ -126,6 +130,10 @@ class MultiStartResult:
     best: IkResult | None
     sampled: int = 0
 
+    def converged_f_mm2(self) -> list[float]:
+        """Per solution, f = D^2 (Eq. 5, mm^2) where its local solve converged, before polishing (Fig. 8)."""
+        return [converged_f_mm2(s) for s in self.solutions]
+
     def to_json(self) -> dict:
         return {
             "kind": self.kind,
@@ -137,16 +145,24 @@ class MultiStartResult:
             "elapsed_s": self.elapsed_s,
             "best": self.best.to_json() if self.best is not None else None,
             "solutions": [s.to_json() for s in self.solutions],
+            "converged_f_mm2": self.converged_f_mm2(),
             "basins": [
                 {
                     "q_start_rad": r.q_start.tolist(),
                     "f_start_mm2": r.f_start_mm2,
+                    "f_converged_mm2": r.f_converged_mm2,
                     "f_end_mm2": r.f_end_mm2,
                     "solution": r.solution,
                 }
                 for r in self.starts
             ],
         }
+
+
+def converged_f_mm2(result: IkResult) -> float:
+    """f = D^2 (Eq. 5, mm^2) at the local solver's answer before polishing (after it, if not recorded)."""
+    e = result.error_before_polish_m if result.error_before_polish_m is not None else result.error_m
+    return float((e * 1000) ** 2)
 
 
 def joint_distance(arm, q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
@@ -197,7 +213,7 @@ class _Collector:
                 self.solutions.append(r)
                 index = len(self.solutions) - 1
         rec = StartRecord(q_start=np.array(q_start), f_start_mm2=float(f_start), q_end=r.q,
-                          f_end_mm2=f_end, solution=index)
+                          f_end_mm2=f_end, solution=index, f_converged_mm2=converged_f_mm2(r))
         self.records.append(rec)
         return rec
 

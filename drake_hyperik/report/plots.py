@@ -5,8 +5,8 @@
 * ``plot_convergence`` -- f = D^2 against evaluations (Fig. 5).
 * ``plot_basins`` -- start points and the solutions they reached, projected on
   the two principal directions of the wrapped joint vectors (Fig. 7).
-* ``plot_starts_sweep`` -- converged f of every solution against the number
-  of starts (Fig. 8).
+* ``plot_starts_sweep`` -- converged f of every solution, before polishing,
+  against the number of starts (Fig. 8).
 
 Matplotlib with the Agg backend: no screen is needed.
 """
@@ -21,6 +21,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from drake_hyperik.arm.kinematics import ArmSpec, joint_centres, wrap_angle
+from drake_hyperik.ik.multistart import converged_f_mm2
 
 __all__ = ["subplots", "save_figure", "equal_axes", "plot_configurations", "plot_convergence", "plot_basins", "plot_starts_sweep", "draw_arm_3d", "draw_scene_3d"]
 
@@ -183,15 +184,21 @@ def plot_basins(result, out_file: str | Path) -> Path:
 
 
 def plot_starts_sweep(sweep: dict, out_file: str | Path) -> Path:
-    """Converged f of each distinct solution against the number of starts (Fig. 8)."""
+    """Converged f of each distinct solution against the number of starts (Fig. 8).
+
+    f = D^2 (Eq. 5, mm^2) where each local solve converged, before the
+    Gauss-Newton polish (``converged_f_mm2``), as the paper plots: after the
+    polish every value is rounding noise (~1e-25 mm^2).
+    """
     counts = sorted(sweep)
-    fig, axes = subplots(Figure(figsize=(3.2 * len(counts), 3.4)), 1, len(counts), squeeze=False)
+    fig, axes = subplots(Figure(figsize=(3.2 * len(counts), 3.6)), 1, len(counts), squeeze=False)
     for ax, k in zip(axes[0], counts):
         res = sweep[k]
-        f = [max((s.error_m * 1000) ** 2, 1e-32) for s in res.solutions]
+        f = [max(converged_f_mm2(s), 1e-32) for s in res.solutions]
         ax.semilogy(np.arange(1, len(f) + 1), f, "o-")
         ax.set_title(f"{k} start points: {len(f)} solutions", fontsize=9)
         ax.set_xlabel("solution")
-        ax.set_ylabel("converged f (mm$^2$)")
+        ax.set_ylabel("converged f = D$^2$ (mm$^2$)")
         ax.grid(True, which="both", alpha=0.3)
+    fig.suptitle("Converged objective (Eq. 5) of each solution, before polishing (Fig. 8)", fontsize=10)
     return save_figure(fig, out_file)
