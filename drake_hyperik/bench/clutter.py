@@ -1,4 +1,9 @@
-"""``hyperik bench clutter``: verified success and time per paper scene and method."""
+"""``hyperik bench clutter``: verified success and time per paper scene and method.
+
+The exit code is 1 only when a target of the constraint formulation is not
+solved and verified; the time target is printed as ``[met]``/``[missed]`` and
+never fails the command (times on a shared machine).
+"""
 
 from __future__ import annotations
 
@@ -7,6 +12,7 @@ import statistics
 from collections.abc import Sequence
 from pathlib import Path
 
+from drake_hyperik.bench.targets import Check, Target, print_checks, print_targets
 from drake_hyperik.ik.clutter import METHODS, build_clutter
 from drake_hyperik.ik.solve import IkResult
 from drake_hyperik.resources import bundled_scenario
@@ -65,9 +71,10 @@ def bench_clutter(*, seeds: int = 10, seed: int = 0) -> int:
 
     Returns:
         0 when the constraint formulation solved every target of every scene
-        with every seed, verified; 1 otherwise.
+        with every seed, verified; 1 otherwise.  The time target (median < 10
+        ms per IK) is reported as ``[met]``/``[missed]`` and never fails it.
     """
-    all_solved = True
+    checks: list[Check] = []
     constraint_times: list[float] = []
     print(f"hyperik bench clutter: {seeds} seed(s) from {seed}, per target; verified = exact SceneGraph "
           "distances to the true shapes >= 0 and error <= tolerance")
@@ -95,14 +102,14 @@ def bench_clutter(*, seeds: int = 10, seed: int = 0) -> int:
             figures[method] = (ok, n, _median_ms(times), min(clearances) if clearances else math.nan)
             if method == "constraint":
                 constraint_times.extend(times)
-                all_solved = all_solved and ok == n
+                checks.append(Check(f"{path.stem}: constraint formulation, every target solved and verified",
+                                    ok == n, f"{ok}/{n}"))
         c, pn = figures["constraint"], figures["penalty"]
         ratio = pn[2] / c[2] if c[2] > 0 else math.nan
         print(f"{path.stem:<24} {len(sc.targets_mm):>7} | {c[0]:>6}/{c[1]:<6} {c[2]:>9.2f} {c[3]:>10.3f} | "
               f"{pn[0]:>4}/{pn[1]:<5} {pn[2]:>9.1f} {pn[3]:>10.3f} | {ratio:>9.0f}x")
     med = _median_ms(constraint_times)
     print("-" * len(header))
-    print(f"constraint formulation: every scene solved and verified: {'yes' if all_solved else 'NO'}; "
-          f"median {med:.2f} ms per IK (target < 10 ms: {'met' if med < 10 else 'NOT met'}); "
-          f"the paper: < 120 s per IK")
-    return 0 if all_solved else 1
+    print("the paper: < 120 s per IK")
+    print_targets([Target("constraint formulation: median < 10 ms per IK", med < 10, f"{med:.2f} ms")])
+    return print_checks(checks)

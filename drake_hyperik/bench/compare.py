@@ -7,8 +7,16 @@ success rate (position error within tolerance and exact SceneGraph distances
 to the true shapes >= 0), the median and 95th-percentile wall time per IK,
 the least clearance among verified solutions, and the median joint
 displacement from home (the scenario's ``solver.q_seed_deg``, or the zero
-configuration), ||wrap(theta - theta_home)|| in degrees.  Printed as a table
-and written as ``compare.md`` (and ``compare.json``) in the output directory.
+configuration), ||wrap(theta - theta_home)|| in degrees.  A progress line is
+printed as each scene x method finishes; the table is printed at the end and
+written as ``compare.md`` (and ``compare.json``) in the output directory.
+
+Every random choice is a recorded seed: target i of seed s is solved with the
+random seed ``s * stride + i`` (``stride`` = max(1000, number of targets), so
+no two runs share one); scenes, methods, seeds and targets run in a fixed
+order, so a run repeats exactly up to the times and the solvers' own time
+budgets.  Mistakes (``--seeds`` < 1, a file that does not load, no file with
+targets) raise ``InputError`` before anything is solved; the CLI prints them.
 """
 
 from __future__ import annotations
@@ -17,18 +25,19 @@ import dataclasses
 import json
 import math
 import statistics
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
 
 from drake_hyperik.arm.kinematics import wrap_angle
-from drake_hyperik.errors import HyperIkError
+from drake_hyperik.errors import InputError
 from drake_hyperik.ik.clutter import build_clutter
 from drake_hyperik.scenario.options import clutter_options
 from drake_hyperik.scene.obstacles import build_scene
 
-__all__ = ["COMPARE_METHODS", "MethodStats", "compare_scene", "format_table", "to_markdown", "compare_main"]
+__all__ = ["COMPARE_METHODS", "MethodStats", "run_seed", "compare_scene", "format_table", "to_markdown",
+           "compare_main"]
 
 COMPARE_METHODS = (("penalty", "nelder-mead"), ("constraint", "snopt"), ("constraint", "ipopt"))
 
@@ -75,12 +84,23 @@ class MethodStats:
         return d
 
 
+def _progress(line: str) -> None:
+    print(line, flush=True)
+
+
+def run_seed(s: int, i: int, num_targets: int) -> int:
+    """The random seed of target ``i`` under seed ``s``: ``s * max(1000, num_targets) + i`` (all distinct)."""
+    return s * max(1000, num_targets) + i
+
+
 def compare_scene(sc, name: str, *, seeds: int, seed: int | None = None,
-                  methods: Sequence[tuple[str, str]] = COMPARE_METHODS) -> list[MethodStats]:
+                  methods: Sequence[tuple[str, str]] = COMPARE_METHODS,
+                  log: Callable[[str], None] | None = _progress) -> list[MethodStats]:
     """Solve every target of scenario ``sc`` with every method and ``seeds`` seeds.
 
     Seeds are ``base + k`` for k < ``seeds`` (base: ``seed`` or the scenario's);
-    target i of seed s uses the random seed ``s * 1000 + i``.
+    target i of seed s uses the random seed ``run_seed(s, i, number of targets)``.
+    ``log`` gets one progress line per method (None: silent).
     """
     arm = sc.arm_spec()
     scene = build_scene(sc.obstacles)
@@ -92,9 +112,10 @@ def compare_scene(sc, name: str, *, seeds: int, seed: int | None = None,
         problem = build_clutter(arm, scene, clutter_options(sc, method=method, solver=solver))
         times, clearances, moves = [], [], []
         verified = infeasible = runs = 0
+        targets = list(sc.targets_m())
         for s in seed_list:
-            for i, p in enumerate(sc.targets_m()):
-                r = problem.solve(p, seed=s * 1000 + i)
+            for i, p in enumerate(targets):
+                r = problem.solve(p, seed=run_seed(s, i, len(targets)))
                 runs += 1
                 if r.status == "infeasible":
                     infeasible += 1
@@ -112,6 +133,10 @@ def compare_scene(sc, name: str, *, seeds: int, seed: int | None = None,
             median_displacement_deg=statistics.median(moves) if moves else None,
             seeds=seed_list,
         ))
+        if log is not None:
+            row = rows[-1]
+            log(f"hyperik compare: {name} {method}/{solver}: {row.verified}/{row.runs} verified, "
+                f"{row.infeasible} infeasible, median {row.median_ms:.2f} ms")
     return rows
 
 
@@ -143,7 +168,8 @@ def to_markdown(rows: Sequence[MethodStats], *, seeds: int) -> str:
     out = [
         "# Penalty vs constraint formulations in clutter",
         "",
-        f"Every target of every scene solved with {seeds} seed(s) per method. *Verified*: position error "
+        f"Every target of every scene solved with {seeds} seed(s) per method (target i of seed s: random "
+        "seed s * max(1000, targets) + i). *Verified*: position error "
         "within tolerance by Drake forward kinematics and exact SceneGraph signed distances between the "
         "links and the true shapes >= 0. Times are wall time per IK, restarts included. Displacement: "
         "||wrap(theta - theta_home)|| of the verified solutions.",
@@ -162,33 +188,39 @@ def to_markdown(rows: Sequence[MethodStats], *, seeds: int) -> str:
 def compare_main(paths: list[Path], seeds: int, out_dir: Path) -> int:
     """``hyperik compare``: compare the methods on each scenario file; write ``out_dir/compare.md``.
 
-    A file that cannot be loaded is reported and skipped (exit code 2 at the end).
+    Every file is loaded before anything is solved; a file without
+    ``targets_mm`` (a path scenario) is skipped with a note.
 
     Returns:
-        0, or 2 when any file had an error.
+        0 (a method that fails where another succeeds is a finding, not an error).
+
+    Raises:
+        InputError: ``seeds`` < 1, a file that does not load (naming it), or no
+            file with targets.
     """
     from drake_hyperik.scenario.load import load_scenario
 
     if seeds < 1:
-        print(f"hyperik compare: error: --seeds must be >= 1, got {seeds}")
-        return 2
-    rows: list[MethodStats] = []
-    status = 0
+        raise InputError("--seeds", seeds, "must be >= 1")
+    scenarios = []
     for path in paths:
-        try:
-            sc = load_scenario(path)
-            if not sc.targets_mm:
-                print(f"hyperik compare: {Path(path).name}: no targets_mm, skipped")
-                continue
-            rows += compare_scene(sc, Path(path).stem, seeds=seeds)
-        except HyperIkError as e:
-            print(f"hyperik compare: error: {e}")
-            status = 2
+        sc = load_scenario(path)  # raises InputError naming the file and field
+        if not sc.targets_mm:
+            _progress(f"hyperik compare: {Path(path).name}: no targets_mm, skipped")
+            continue
+        scenarios.append((Path(path).stem, sc))
+    if not scenarios:
+        raise InputError("scenario", [str(p) for p in paths], "holds no scenario with targets_mm to compare")
+    _progress(f"hyperik compare: {len(scenarios)} scene(s) x {len(COMPARE_METHODS)} methods x {seeds} seed(s)")
+    rows: list[MethodStats] = []
+    for name, sc in scenarios:
+        rows += compare_scene(sc, name, seeds=seeds)
     print(format_table(rows))
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "compare.md").write_text(to_markdown(rows, seeds=seeds))
-    (out_dir / "compare.json").write_text(json.dumps({"seeds": seeds, "rows": [r.to_json() for r in rows]},
-                                                     indent=2))
+    (out_dir / "compare.json").write_text(json.dumps(
+        {"seeds": seeds, "run_seed": "seed * max(1000, targets) + target index",
+         "rows": [r.to_json() for r in rows]}, indent=2))
     print(f"wrote {out_dir / 'compare.md'}")
-    return status
+    return 0

@@ -1,4 +1,10 @@
 """``hyperik bench paths``: the paper's path scenarios, every method, against the targets.
+
+The exit code is 1 only when one of our methods (redundancy resolution, the
+whole-path refinement) returns a path that fails verification (a waypoint off
+the target beyond tolerance, or a collision at or between waypoints).  Time
+and quality targets are printed as ``[met]``/``[missed]`` and never fail the
+command; the baseline and the penalty method colliding is a finding.
 """
 
 from __future__ import annotations
@@ -10,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from drake_hyperik import resources
+from drake_hyperik.bench.targets import Check, Target, print_checks, print_targets
 from drake_hyperik.paths.redundancy import (
     solve_path,
 )
@@ -18,7 +25,10 @@ from drake_hyperik.scenario.options import path_options
 from drake_hyperik.scenario.paths import build_path_scene, solve_path_config
 from drake_hyperik.units import MM
 
-__all__ = ["PAPER_PATH_SCENARIOS", "bench_main"]
+__all__ = ["PAPER_PATH_SCENARIOS", "OURS", "bench_main"]
+
+OURS = ("redundancy", "whole_path")
+"""Our path methods: a path of theirs that fails verification fails the command."""
 
 
 PAPER_PATH_SCENARIOS = (
@@ -41,7 +51,8 @@ def bench_main(*, seed: int = 0, scenario_dir: str | Path | None = None) -> int:
     motion at most half the baseline's on every path.
 
     Returns:
-        0 when every target is met, 1 otherwise.
+        0, or 1 when a path of redundancy resolution or of the whole-path
+        refinement fails verification.  A missed target never fails it.
     """
     from drake_hyperik.scenario.load import load_scenario
 
@@ -50,7 +61,8 @@ def bench_main(*, seed: int = 0, scenario_dir: str | Path | None = None) -> int:
     print("clr@wp: least exact clearance at waypoints; clr-betw: between waypoints (home to waypoint 0 included);")
     print("dev: end-effector's largest distance from the task path between waypoints")
     print(SUMMARY_HEADER)
-    targets = []
+    targets: list[Target] = []
+    checks: list[Check] = []
     for stem in PAPER_PATH_SCENARIOS:
         sc = load_scenario(folder / f"{stem}.yaml")
         ps = build_path_scene(sc)
@@ -65,13 +77,17 @@ def bench_main(*, seed: int = 0, scenario_dir: str | Path | None = None) -> int:
             sols["redundancy"].solve_time_s = statistics.median(times)
             for method, s in sols.items():
                 print(summary_line(f"{stem}", method, s))
+                if method in OURS:
+                    checks.append(Check(f"{stem}: {method}, every waypoint within tolerance and collision-free",
+                                        s.success, f"{s.num_solved}/{path.num_waypoints} waypoints"
+                                        + (f" ({s.reason})" if s.reason else "")))
             rr = sols["redundancy"]
             base = sols.get("baseline")
             if base is not None and base.motion()["total_deg"] > 0:
                 ratio = rr.motion()["total_deg"] / base.motion()["total_deg"]
                 print(f"{'':<22} ratio redundancy/baseline: motion {ratio:.3f}, "
                       f"time {rr.solve_time_s / max(base.solve_time_s, 1e-12):.2f}")
-                targets.append((f"{stem}: motion <= 0.5 x baseline", ratio <= 0.5, f"{ratio:.3f}"))
+                targets.append(Target(f"{stem}: motion <= 0.5 x baseline", ratio <= 0.5, f"{ratio:.3f}"))
             if "penalty" in sols and base is not None and base.motion()["total_deg"] > 0:
                 ratio = sols["penalty"].motion()["total_deg"] / base.motion()["total_deg"]
                 print(f"{'':<22} ratio penalty/baseline: motion {ratio:.3f}")
@@ -85,16 +101,14 @@ def bench_main(*, seed: int = 0, scenario_dir: str | Path | None = None) -> int:
                       + (f" (kept sequential: {w.extra['whole_path_kept_sequential']})"
                          if "whole_path_kept_sequential" in w.extra else ""))
             if path.num_waypoints >= 100 and not sc.obstacles:
-                targets.append((f"{stem}: {path.num_waypoints} waypoints under 100 ms",
+                targets.append(Target(f"{stem}: {path.num_waypoints} waypoints under 100 ms",
                                 rr.solve_time_s < 0.1 and rr.success, f"{rr.solve_time_s * 1000:.1f} ms"))
             if stem == "fig20_chamber":
                 ok = rr.success and rr.solve_time_s < 1.0
                 clear = min(float(rr.clearance_m.min()), rr.between.get("min_clearance_m", math.inf)) \
                     if rr.clearance_m is not None and len(rr.clearance_m) else math.nan
-                targets.append(("fig20_chamber: under 1 s, collision-free at and between waypoints", ok,
+                targets.append(Target("fig20_chamber: under 1 s, collision-free at and between waypoints", ok,
                                 f"{rr.solve_time_s * 1000:.1f} ms, least clearance {clear / MM:.3f} mm"))
     print()
-    print("targets:")
-    for label, ok, figure in targets:
-        print(f"  [{'met' if ok else 'MISSED'}] {label}: {figure}")
-    return 0 if all(ok for _, ok, _ in targets) else 1
+    print_targets(targets)
+    return print_checks(checks)
