@@ -168,11 +168,11 @@ def to_markdown(rows: Sequence[MethodStats], *, seeds: int) -> str:
     out = [
         "# Penalty vs constraint formulations in clutter",
         "",
-        f"Every target of every scene solved with {seeds} seed(s) per method (target i of seed s: random "
-        "seed s * max(1000, targets) + i). *Verified*: position error "
-        "within tolerance by Drake forward kinematics and exact SceneGraph signed distances between the "
-        "links and the true shapes >= 0. Times are wall time per IK, restarts included. Displacement: "
-        "||wrap(theta - theta_home)|| of the verified solutions.",
+        (f"Every target of every scene solved with {seeds} seed(s) per method (target i of seed s: random "
+         "seed s * max(1000, targets) + i). *Verified*: position error "
+         "within tolerance by Drake forward kinematics and exact SceneGraph signed distances between the "
+         "links and the true shapes >= 0. Times are wall time per IK, restarts included. Displacement: "
+         "||wrap(theta - theta_home)|| of the verified solutions."),
         "",
         "| " + " | ".join(_COLUMNS) + " |",
         "|" + "|".join("---" if j < 3 else "---:" for j in range(len(_COLUMNS))) + "|",

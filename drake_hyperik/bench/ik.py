@@ -81,12 +81,12 @@ class Row:
         e = self.errors_m * 1e3
         att = "-" if self.attempts is None else f"{np.mean(self.attempts):.2f}/{int(np.max(self.attempts))}"
         return (f"{self.name:<26} {self.solved:>5}/{n:<5} {100 * self.solved / n:7.2f}% {np.median(t):10.4f} "
-                f"{np.percentile(t, 95):9.4f} {att:>9} {np.median(e):11.2e} {np.max(e):10.2e}"
+                f"{np.percentile(t, 95):9.4f} {att:>12} {np.median(e):13.2e} {np.max(e):10.2e}"
                 + (f"  {self.note}" if self.note else ""))
 
 
-HEADER = (f"{'method':<26} {'solved':>11} {'success':>8} {'median ms':>10} {'p95 ms':>9} {'att mean/max':>9} "
-          f"{'median err mm':>11} {'max err mm':>10}")
+HEADER = (f"{'method':<26} {'solved':>11} {'success':>8} {'median ms':>10} {'p95 ms':>9} {'att mean/max':>12} "
+          f"{'median err mm':>13} {'max err mm':>10}")
 
 
 def _drake_errors(model: ArmModel, q: np.ndarray, P: np.ndarray) -> np.ndarray:
