@@ -142,8 +142,9 @@ def run_peers(model: ArmModel, P: np.ndarray, starts: np.ndarray, *, seed: int) 
             out.append((r.name, None, r.reason))
             continue
         claimed = int(np.sum(r.reported_success))
+        config = r.config if "seed" in options else r.config + "; its random restarts take no seed (not repeatable)"
         out.append((r.name, Row(f"{r.name} (peer)", _drake_errors(model, r.q, P), np.asarray(r.times_s),
-                                r.attempts, note=f"(claims {claimed})"), r.config))
+                                r.attempts, note=f"(claims {claimed})"), config))
     return out
 
 
@@ -200,7 +201,8 @@ def bench_ik(*, targets: int = 1000, seed: int = 0, peer: bool = True, multistar
     model = build_model(PAPER_ARM)
     P = ee_position(PAPER_ARM, random_configurations(PAPER_ARM, rng, targets))
     starts = random_configurations(PAPER_ARM, rng, targets)
-    print(f"hyperik bench ik: {targets} random reachable targets and starts, 9-DOF paper arm, seed {seed}")
+    print(f"hyperik bench ik: {targets} random reachable targets and starts, 9-DOF paper arm, seed {seed} "
+          f"(our restarts on target i: seed {seed} + i)")
     print("success = error <= 1e-6 mm recomputed by Drake FK from the returned joints, for every row; "
           "times per target, restarts included; att = starts used\n")
     print(HEADER)
