@@ -57,6 +57,9 @@ def _ok(q, T, pose):
 
 
 _MODULE = {"rtb": "roboticstoolbox", "pinocchio": "pinocchio", "tracik": "pytracik"}
+# TRAC-IK stops on wall time (5 ms per call by default): on a loaded CI machine that is a
+# speed figure, not accuracy, so the accuracy tests give it a generous budget.
+_OPTS = {"tracik": {"timeout_s": 0.1}}
 
 
 def test_fk_matches_known_pose():
@@ -69,7 +72,7 @@ def test_fk_matches_known_pose():
 def test_peer_positions_meet_1e_9_m(name):
     pytest.importorskip(_MODULE[name])
     T, starts = _problem()
-    r = peers.run_peer(name, DH, T[:, :3, 3], starts)
+    r = peers.run_peer(name, DH, T[:, :3, 3], starts, **_OPTS.get(name, {}))
     assert r.available, r.reason
     assert r.q.shape == (N, 9) and r.times_s.shape == (N,)
     assert r.config
@@ -80,7 +83,7 @@ def test_peer_positions_meet_1e_9_m(name):
 def test_peer_poses_meet_accuracy(name):
     pytest.importorskip(_MODULE[name])
     T, starts = _problem(seed=1, n=20)
-    r = peers.run_peer(name, DH, T, starts)
+    r = peers.run_peer(name, DH, T, starts, **_OPTS.get(name, {}))
     assert _ok(r.q, T, pose=True).mean() >= 0.95, r.config
 
 
@@ -91,7 +94,7 @@ def test_peer_on_urdf_of_the_same_chain(name, tmp_path):
     path = tmp_path / "arm.urdf"
     path.write_text(peers.dh_to_urdf(DH))
     T, starts = _problem(seed=2, n=20)
-    r = peers.run_peer(name, peers.UrdfModel(str(path), "tip"), T[:, :3, 3], starts)
+    r = peers.run_peer(name, peers.UrdfModel(str(path), "tip"), T[:, :3, 3], starts, **_OPTS.get(name, {}))
     assert r.available, r.reason
     assert _ok(r.q, T, pose=False).mean() >= 0.95, r.config
 
@@ -126,7 +129,7 @@ def test_missing_peer_is_reported_not_raised(monkeypatch):
     monkeypatch.setattr(builtins, "__import__", fake)
     T, starts = _problem(n=2)
     for name in _MODULE:
-        r = peers.run_peer(name, DH, T[:, :3, 3], starts)
+        r = peers.run_peer(name, DH, T[:, :3, 3], starts, **_OPTS.get(name, {}))
         assert not r.available and "ImportError" in r.reason
 
 
@@ -136,7 +139,7 @@ def _report(n: int = 200) -> None:
     print(f"{n} seeded random reachable targets (FK of U[-pi,pi]^9), starts U[-pi,pi]^9, "
           f"success = |e| <= 1e-9 m by the test's own numpy D-H FK")
     for name in sorted(_MODULE):
-        r = peers.run_peer(name, DH, T[:, :3, 3], starts)
+        r = peers.run_peer(name, DH, T[:, :3, 3], starts, **_OPTS.get(name, {}))
         if not r.available:
             print(f"{name}: not available ({r.reason})")
             continue
