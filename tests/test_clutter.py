@@ -70,9 +70,9 @@ def test_penalty_successes_are_verified_too(paper_results):
         for r in by_method["penalty"]:
             if r.success:
                 assert r.checks["collision_free"] and r.checks["min_distance_mm"] >= 0
-                assert r.checks["box_points_in_collision"] == 0
+                assert r.checks["points_in_boxes"] == 0
             else:
-                assert r.status == "not_solved" and r.reason
+                assert r.status in ("not_solved", "not_converged") and r.reason
 
 
 @pytest.mark.parametrize("name", sorted(SCENES))

@@ -90,7 +90,7 @@ def run_scenario(sc: Scenario, *, name: str, out_dir: Path, html: bool = True, q
     for i, p in enumerate(sc.targets_m()):
         try:
             if clutter is not None:
-                r = clutter.solve(p, seed=sc.seed + i)
+                r = clutter.solve(p, seed=sc.seed + i, q_seed=sc.q_seed())
             else:
                 r = solve_ik(model, p, options=options, program=program, seed=sc.seed + i, q_seed=sc.q_seed())
         except HyperIkError as e:

@@ -28,14 +28,14 @@ import time
 
 import numpy as np
 from pydrake.autodiffutils import AutoDiffXd, ExtractValue
-from pydrake.solvers import MathematicalProgram
+from pydrake.solvers import MathematicalProgram, SolutionResult
 
 from drake_hyperik.arm.kinematics import ArmSpec
 from drake_hyperik.arm.plant import ArmModel, build_model
 from drake_hyperik.errors import InputError
 from drake_hyperik.ik.program import IkOptions, build_ik
-from drake_hyperik.ik.solve import IkResult, polish, random_configurations, solve_ik
-from drake_hyperik.ik.solvers import GRADIENT_SOLVERS, make_nelder_mead_solver
+from drake_hyperik.ik.solve import IkResult, constraint_checks, polish, random_configurations, solve_ik
+from drake_hyperik.ik.solvers import GRADIENT_SOLVERS, SOLVE_TYPES, make_nelder_mead_solver
 from drake_hyperik.scene.obstacles import Scene
 from drake_hyperik.scene.points import LinkPointModel, penalty_objective_mm2
 from drake_hyperik.scene.verify import CollisionVerifier, filter_self_collisions
@@ -49,6 +49,10 @@ __all__ = [
 ]
 
 METHODS = ("penalty", "constraint")
+
+# A verified constraint-formulation answer keeps the clearance asked, less this
+# numerical slack (1e-6 mm), by exact distances from the returned joints.
+CLEARANCE_SLACK_M = 1e-9
 
 
 @dataclasses.dataclass(frozen=True)
@@ -69,8 +73,23 @@ class ClutterOptions:
             (constraint formulation only).
         point_model: The paper's link points (Table 2) for Eq. (6) and the screen.
         box_penalty: Eq. (6)'s C_i per link point inside a bounding box.
-        time_budget_s: Wall time per target, restarts included.
+        time_budget_s: Wall-time safety net per target: counts decide the
+            answer; a solve this stops says so (``checks["stopped_by"]``).
         max_attempts: Most local solves per target.
+        penalty_attempts: Most Nelder-Mead solves per target of the penalty
+            formulation (each takes 0.1-0.5 s; with ``max_attempts`` the
+            smaller applies).
+        solve_type: ``first`` (the first verified solution) or ``nearest``
+            (the verified solution closest to the solve's ``q_seed`` after
+            ``nearest_attempts`` local solves; the constraint formulation
+            also minimises ||q - q_seed||^2 in each solve).
+        nearest_attempts: Local solves of ``nearest`` mode (capped by
+            ``max_attempts``, and by ``penalty_attempts`` for ``penalty``).
+        approach_axis: Optional world direction the last link must point
+            along (constraint formulation only: Nelder-Mead on Eq. 6 is
+            unconstrained and refuses it).
+        approach_angle_rad: Largest angle between the last link and
+            ``approach_axis``.
         tolerance_m: Largest position error counted as success.
         screen_samples: Random configurations scored by Eq. (6) per start; the
             best one starts the local solve (1: plain random starts).
@@ -88,8 +107,13 @@ class ClutterOptions:
     self_collision: bool = False
     point_model: LinkPointModel = LinkPointModel()
     box_penalty: float = 100.0
-    time_budget_s: float = 2.0
+    time_budget_s: float = 30.0
     max_attempts: int = 200
+    penalty_attempts: int = 8
+    solve_type: str = "first"
+    nearest_attempts: int = 200
+    approach_axis: tuple[float, float, float] | None = None
+    approach_angle_rad: float = math.pi
     tolerance_m: float = 1e-9
     screen_samples: int = 64
     nm_max_evals: int = 20000
@@ -108,9 +132,36 @@ class ClutterOptions:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise InputError(name, v, "must be finite and > 0")
-        for name in ("max_attempts", "screen_samples", "nm_max_evals", "max_solver_iterations"):
+        for name in ("max_attempts", "penalty_attempts", "nearest_attempts", "screen_samples", "nm_max_evals",
+                     "max_solver_iterations"):
             if getattr(self, name) < 1:
                 raise InputError(name, getattr(self, name), "must be >= 1")
+        if self.solve_type not in SOLVE_TYPES:
+            raise InputError("solve_type", self.solve_type, f"is not one of {list(SOLVE_TYPES)}")
+        if self.approach_axis is not None:
+            axis = np.asarray(self.approach_axis, dtype=float)
+            if axis.shape != (3,) or not np.all(np.isfinite(axis)) or np.linalg.norm(axis) == 0:
+                raise InputError("approach_axis", self.approach_axis, "must be a non-zero 3-vector")
+            if not (0 <= self.approach_angle_rad <= math.pi):
+                raise InputError("approach_angle_rad", self.approach_angle_rad, "must be in [0, pi]")
+            if self.method == "penalty":
+                raise InputError("approach_axis", list(self.approach_axis),
+                                 "nelder-mead/penalty cannot take an approach constraint; use snopt or ipopt")
+
+    @property
+    def required_clearance_m(self) -> float:
+        """Least exact link-obstacle distance a verified answer must keep (0 for ``penalty``).
+
+        The penalty formulation (Eq. 6) has no clearance: its answers need only
+        be free of overlap with the true shapes.
+        """
+        return self.clearance_m if self.method == "constraint" else 0.0
+
+    @property
+    def attempt_limit(self) -> int:
+        """The local solves one target may take (by count, never by time)."""
+        n = self.nearest_attempts if self.solve_type == "nearest" else self.max_attempts
+        return min(n, self.penalty_attempts) if self.method == "penalty" else n
 
     def with_method(self, method: str, solver: str | None = None) -> "ClutterOptions":
         """The same settings for another method (and its default solver)."""
@@ -145,9 +196,11 @@ class _PenaltyProgram:
             return AutoDiffXd(self.value(ExtractValue(q).ravel()), self._zero)
         return self.value(q)
 
-    def solve_once(self, q_start: np.ndarray) -> np.ndarray:
+    def solve_once(self, q_start: np.ndarray) -> tuple[np.ndarray, bool]:
+        """One Nelder-Mead solve: ``(q, whether it stopped at the evaluation cap)``."""
         result = self.solver.Solve(self.prog, np.asarray(q_start, dtype=float), self.solver_options)
-        return result.GetSolution(self.q)
+        capped = result.get_solution_result() == SolutionResult.kIterationLimit
+        return result.GetSolution(self.q), capped
 
 
 class ClutterProblem:
@@ -176,9 +229,13 @@ class ClutterProblem:
                 filter_self_collisions(self.model)
             self.ik_options = IkOptions(
                 solver=options.solver,
+                solve_type=options.solve_type,
                 time_budget_s=options.time_budget_s,
                 max_attempts=options.max_attempts,
+                nearest_attempts=min(options.nearest_attempts, options.max_attempts),
                 tolerance_m=options.tolerance_m,
+                approach_axis=options.approach_axis,
+                approach_angle_rad=options.approach_angle_rad,
             )
             self.program = build_ik(self.model, self.ik_options,
                                     max_solver_iterations=options.max_solver_iterations)
@@ -204,8 +261,25 @@ class ClutterProblem:
                         solver=self.options.solver, attempts=0, seed=seed, status="infeasible", reason=reason,
                         checks={"method": self.options.method, "geometry": self.options.geometry})
 
-    def solve(self, p_W_target, *, seed: int = 0) -> IkResult:
-        """Solve one target; the answer is verified (``checks`` holds the collision figures).
+    def solve(self, p_W_target, *, seed: int = 0, q_seed: np.ndarray | None = None) -> IkResult:
+        """Solve one target; the answer is verified (``checks`` holds the figures).
+
+        Verified means, from the returned joints: the position error within
+        ``tolerance_m`` (Drake FK), exact distances to the true shapes of at
+        least ``options.required_clearance_m`` (the clearance asked, for the
+        constraint formulation; no overlap for the penalty one), the joint
+        limits, and the approach angle if asked.  ``checks`` records each
+        figure beside what was asked (``clearance_mm`` / ``clearance_required_mm``,
+        ``approach_angle_deg`` / ``approach_angle_limit_deg``,
+        ``seed_distance_deg`` in nearest mode, ``joint_limits_respected``) and
+        which limit ended the solve (``stopped_by``).
+
+        Args:
+            p_W_target: The target P (m).
+            seed: Seed of the random starts (recorded).
+            q_seed: The reference configuration of ``nearest`` mode (default:
+                the zero configuration); unused in ``first`` mode.  The first
+                start is always the screened random one (a seed may collide).
 
         A target inside a true solid (or within the clearance of one, for the
         constraint formulation), or a base link inside one, gives status
@@ -215,6 +289,10 @@ class ClutterProblem:
         if p.shape != (3,) or not np.all(np.isfinite(p)):
             raise InputError("target", p_W_target, "must be three finite numbers")
         o = self.options
+        if q_seed is not None:
+            q_seed = np.asarray(q_seed, dtype=float)
+            if q_seed.shape != (self.arm.num_joints,) or not np.all(np.isfinite(q_seed)):
+                raise InputError("q_seed", q_seed.tolist(), f"must be {self.arm.num_joints} finite angles")
         margin = o.clearance_m if o.method == "constraint" else 0.0
         reason = self.scene.infeasibility(self.arm, p, clearance_m=margin)
         if not reason and o.method == "constraint" and o.geometry == "boxes":
@@ -227,16 +305,31 @@ class ClutterProblem:
         t0 = time.perf_counter()
         rng = np.random.default_rng(seed)
         if o.method == "constraint":
-            result = solve_ik(self.model, p, options=self.ik_options, seed=seed,
-                              q_seed=self.screened_start(p, rng), program=self.program,
+            result = solve_ik(self.model, p, options=self.ik_options, seed=seed, q_seed=q_seed,
+                              q_start=self.screened_start(p, rng), program=self.program,
                               accept=self._accept_constraint)
         else:
-            result = self._solve_penalty(p, rng, seed)
+            result = self._solve_penalty(p, rng, seed, q_seed)
         result.solve_time_s = time.perf_counter() - t0
-        if not result.checks:
-            result.checks = self.verifier.check(result.q).to_json()
-        result.checks.update({"method": o.method, "geometry": o.geometry if o.method == "constraint" else "boxes"})
+        report = self.verifier.check(result.q)  # the returned joints, whatever was tried
+        figures = report.to_json()
+        figures.update(result.checks)
+        figures.update(self._clearance_figures(report.min_distance_m))
+        figures.update({"method": o.method, "geometry": o.geometry if o.method == "constraint" else "boxes"})
+        result.checks = figures
+        # Success only if every figure recomputed here from the returned joints holds.
+        result.success = bool(result.success and report.collision_free and figures["clearance_holds"])
         return result
+
+    def _clearance_figures(self, min_distance_m: float) -> dict:
+        need = self.options.required_clearance_m
+        return {
+            "clearance_mm": min_distance_m * M_TO_MM if math.isfinite(min_distance_m) else None,
+            "clearance_requested_mm": self.options.clearance_m * M_TO_MM,
+            "clearance_required_mm": need * M_TO_MM,
+            "clearance_holds": bool(min_distance_m >= need - CLEARANCE_SLACK_M) if need > 0
+            else bool(min_distance_m >= 0),
+        }
 
     def constraint_holds(self, q: np.ndarray) -> bool:
         """Whether ``q`` keeps the formulation's own clearance (a solver may stop infeasible)."""
@@ -247,24 +340,41 @@ class ClutterProblem:
 
     def _accept_constraint(self, q: np.ndarray) -> tuple[bool, dict]:
         # Verified = its own constraint holds (clearance to the boxes or shapes it was
-        # given) and, independently, exact distances to the true shapes are >= 0.
-        ok, figures = self.verifier.accept(q)
+        # given) and, independently, exact distances to the true shapes keep the
+        # clearance asked (boxes enclose the shapes, so both agree for either geometry).
+        report = self.verifier.check(q)
+        figures = report.to_json()
+        clearance = self._clearance_figures(report.min_distance_m)
+        figures.update(clearance)
         holds = self.constraint_holds(q)
         figures["clearance_constraint_holds"] = holds
-        return ok and holds, figures
+        return report.collision_free and clearance["clearance_holds"] and holds, figures
 
-    def _solve_penalty(self, p: np.ndarray, rng: np.random.Generator, seed: int) -> IkResult:
+    def _solve_penalty(self, p: np.ndarray, rng: np.random.Generator, seed: int,
+                       q_seed: np.ndarray | None) -> IkResult:
+        """Eq. (6) by Nelder-Mead from screened starts, ``options.attempt_limit`` solves at most.
+
+        ``first`` mode stops at the first verified answer; ``nearest`` makes
+        every solve and keeps the verified answer closest to ``q_seed``.
+        """
         o = self.options
         prog = self.penalty_program
         prog.target_m = p
         model = self.verifier.model
+        nearest = o.solve_type == "nearest"
+        q_ref = None
+        if nearest:
+            q_ref = np.zeros(self.arm.num_joints) if q_seed is None else q_seed
+            q_ref = np.clip(q_ref, self.arm.q_lower, self.arm.q_upper)
         t0 = time.perf_counter()
-        best_any = None
-        found = None
+        best_any = None  # (Eq. 6 value, q, capped)
+        found = None  # (seed distance, q, figures)
         attempts = 0
-        while attempts < o.max_attempts:
+        limit = o.attempt_limit
+        stopped_by = "attempts"
+        while attempts < limit:
             attempts += 1
-            q = prog.solve_once(self.screened_start(p, rng))
+            q, capped = prog.solve_once(self.screened_start(p, rng))
             if np.all(np.isfinite(q)):
                 q_p = polish(model, q, p)
                 # Polishing moves only along the position error; keep it if Eq. (6) agrees.
@@ -273,23 +383,38 @@ class ClutterProblem:
                 err = model.position_error_m(q, p)
                 f = prog.value(q)
                 if best_any is None or f < best_any[0]:
-                    best_any = (f, q)
+                    best_any = (f, q, capped)
                 if err <= o.tolerance_m and f - (err * M_TO_MM) ** 2 < o.box_penalty / 2:
-                    ok, figures = self.verifier.accept(q)
-                    if ok:
-                        found = (q, figures)
-                        break
-            if time.perf_counter() - t0 >= o.time_budget_s:
+                    held, figures = constraint_checks(model, q, q_ref=q_ref)
+                    ok, collision = self.verifier.accept(q)
+                    figures.update(collision)
+                    if ok and held:
+                        score = float(np.linalg.norm(q - q_ref)) if nearest else 0.0
+                        if found is None or score < found[0]:
+                            found = (score, q, figures)
+                        if not nearest:
+                            stopped_by = "first_verified"
+                            break
+            if time.perf_counter() - t0 >= o.time_budget_s and attempts < limit:
+                stopped_by = "time_budget"
                 break
-        q, figures = found if found else (best_any[1] if best_any else np.zeros(self.arm.num_joints), {})
+        if found:
+            q, figures = found[1], found[2]
+        else:
+            q = best_any[1] if best_any else np.zeros(self.arm.num_joints)
+            figures = constraint_checks(model, q, q_ref=q_ref)[1]
+        figures["stopped_by"] = stopped_by
         ee = model.ee_position(q)
         err = float(np.linalg.norm(ee - p))
         result = IkResult(target_m=p, q=q, success=found is not None, error_m=err, ee_m=ee,
                           solver="nelder-mead", attempts=attempts, seed=seed, checks=dict(figures))
         if found is None:
-            result.status = "not_solved"
-            result.reason = (f"no verified collision-free solution in {attempts} attempts "
-                             f"({time.perf_counter() - t0:.3f} s); best error {err * M_TO_MM:.3g} mm")
+            capped = bool(best_any and best_any[2])
+            result.status = "not_converged" if capped else "not_solved"
+            budget = "the time budget" if stopped_by == "time_budget" else f"{attempts} attempts"
+            result.reason = (f"no verified collision-free solution in {budget} "
+                             f"({time.perf_counter() - t0:.3f} s); best error {err * M_TO_MM:.3g} mm"
+                             + ("; its solve stopped at the evaluation cap unconverged" if capped else ""))
         return result
 
 

@@ -35,10 +35,15 @@ class IkOptions:
     Attributes:
         solver: ``snopt`` (default), ``ipopt`` or ``nelder-mead`` (the paper's).
         solve_type: ``first`` returns the first verified solution; ``nearest``
-            keeps solving until ``time_budget_s`` ends and returns the verified
-            solution closest to the seed configuration (as TRAC-IK).
-        time_budget_s: Wall-time budget per target, seconds.
-        max_attempts: Most local solves per target (restarts included).
+            makes ``nearest_attempts`` local solves and returns the verified
+            solution closest to the seed configuration (as TRAC-IK, but by
+            count, so the answer does not depend on the machine's speed).
+        time_budget_s: Wall-time safety net per target, seconds: the counts
+            (``max_attempts``, ``nearest_attempts``) decide the answer; a solve
+            this stops says so (``checks["stopped_by"] == "time_budget"``).
+        max_attempts: Most local solves per target in ``first`` mode
+            (restarts included).
+        nearest_attempts: Local solves per target in ``nearest`` mode.
         tolerance_m: Largest position error that counts as success (1e-9 m =
             1e-6 mm).
         polish: Refine each answer with Gauss-Newton steps.
@@ -53,8 +58,9 @@ class IkOptions:
 
     solver: str = "snopt"
     solve_type: str = "first"
-    time_budget_s: float = 1.0
+    time_budget_s: float = 30.0
     max_attempts: int = 200
+    nearest_attempts: int = 200
     tolerance_m: float = 1e-9
     polish: bool = True
     history: bool = False
@@ -72,8 +78,9 @@ class IkOptions:
             v = getattr(self, name)
             if not math.isfinite(v) or v <= 0:
                 raise InputError(name, v, "must be finite and > 0")
-        if self.max_attempts < 1:
-            raise InputError("max_attempts", self.max_attempts, "must be >= 1")
+        for name in ("max_attempts", "nearest_attempts"):
+            if getattr(self, name) < 1:
+                raise InputError(name, getattr(self, name), "must be >= 1")
         if self.approach_axis is not None:
             axis = np.asarray(self.approach_axis, dtype=float)
             if axis.shape != (3,) or not np.all(np.isfinite(axis)) or np.linalg.norm(axis) == 0:

@@ -28,6 +28,7 @@ from collections.abc import Callable
 
 import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.solvers import SolutionResult
 
 from drake_hyperik.arm.kinematics import wrap_angle
 from drake_hyperik.arm.plant import ArmModel
@@ -35,7 +36,15 @@ from drake_hyperik.errors import InputError
 from drake_hyperik.ik.program import IkOptions, IkProgram, build_ik
 from drake_hyperik.units import M_TO_MM
 
-__all__ = ["IkResult", "solve_ik", "polish", "random_configurations"]
+__all__ = [
+    "IkResult",
+    "solve_ik",
+    "polish",
+    "random_configurations",
+    "constraint_checks",
+    "approach_angle_rad",
+    "stretched_toward",
+]
 
 
 
@@ -57,10 +66,16 @@ class IkResult:
         solve_time_s: Wall time of the whole solve (restarts included).
         seed: The random seed of the restarts.
         history_mm2: f = D^2 (mm^2) per evaluation, when recorded.
-        status: ``solved``, ``unreachable``, ``infeasible`` or ``not_solved``.
+        status: ``solved``, ``unreachable``, ``infeasible``, ``not_solved``
+            or ``not_converged`` (the best attempt's solve hit its iteration or
+            evaluation cap unconverged).
         reason: Human-readable reason when not solved.
         error_before_polish_m: The solver's own error, before polishing.
-        checks: Extra verification figures (collision clearance etc.).
+        checks: What the answer achieves for each constraint asked, from its
+            joints (``constraint_checks``: joint limits, approach angle, seed
+            distance; collision clearance in clutter) and which limit ended the
+            solve (``stopped_by``: ``first_verified``, ``attempts``,
+            ``unreachable`` or ``time_budget``).
     """
 
     target_m: np.ndarray
@@ -151,14 +166,86 @@ def polish(model: ArmModel, q: np.ndarray, p_W_target: np.ndarray, *, steps: int
     return q
 
 
-def _approach_ok(model: ArmModel, q, options: IkOptions) -> tuple[bool, float | None]:
-    if options.approach_axis is None:
-        return True, None
-    model.plant.SetPositions(model.plant_context, q)
+# Numerical slack of the checks made from the returned joints: the solvers meet
+# constraints to ~1e-6 and polishing moves the joints by ~1e-7 rad; an answer
+# short by more than the slack is rejected and the solve goes on.
+APPROACH_SLACK_RAD = 1e-8
+LIMIT_SLACK_RAD = 1e-12
+
+
+def approach_angle_rad(model: ArmModel, q, axis) -> float:
+    """Angle between the last link (the ``ee`` frame's x axis) and ``axis`` at ``q``, by Drake FK."""
+    model.plant.SetPositions(model.plant_context, np.asarray(q, dtype=float))
     x_W = model.ee.CalcPoseInWorld(model.plant_context).rotation().matrix()[:, 0]
-    axis = np.asarray(options.approach_axis, dtype=float)
-    angle = math.acos(max(-1.0, min(1.0, float(x_W @ axis) / np.linalg.norm(axis))))
-    return angle <= options.approach_angle_rad + 1e-9, angle
+    axis = np.asarray(axis, dtype=float)
+    return math.acos(max(-1.0, min(1.0, float(x_W @ axis) / np.linalg.norm(axis))))
+
+
+def constraint_checks(model: ArmModel, q, *, approach_axis=None, approach_angle_rad_max: float = math.pi,
+                      q_ref: np.ndarray | None = None) -> tuple[bool, dict]:
+    """What ``q`` achieves for each constraint asked, recomputed from the joints.
+
+    Returns ``(all hold, figures)``; the figures are ``joint_limits_respected``
+    (with ``joint_limit_violation_deg``), with an approach constraint
+    ``approach_angle_deg`` / ``approach_angle_limit_deg`` / ``approach_holds``,
+    and with a reference ``q_ref`` (nearest mode) ``seed_distance_deg``
+    (||q - q_ref||, unwrapped, the quantity ``nearest`` minimises).
+    """
+    q = np.asarray(q, dtype=float)
+    arm = model.arm
+    over = np.maximum(arm.q_lower - q, q - arm.q_upper)
+    violation = float(np.max(over)) if np.all(np.isfinite(q)) else math.inf
+    limits_ok = violation <= LIMIT_SLACK_RAD
+    figures = {"joint_limits_respected": bool(limits_ok),
+               "joint_limit_violation_deg": max(0.0, math.degrees(violation)) if math.isfinite(violation) else None}
+    ok = limits_ok
+    if approach_axis is not None:
+        angle = approach_angle_rad(model, q, approach_axis) if np.all(np.isfinite(q)) else math.inf
+        holds = angle <= approach_angle_rad_max + APPROACH_SLACK_RAD
+        figures.update({"approach_angle_deg": math.degrees(angle) if math.isfinite(angle) else None,
+                        "approach_angle_limit_deg": math.degrees(approach_angle_rad_max),
+                        "approach_holds": bool(holds)})
+        ok = ok and holds
+    if q_ref is not None:
+        figures["seed_distance_deg"] = math.degrees(float(np.linalg.norm(q - q_ref)))
+    return bool(ok), figures
+
+
+def stretched_toward(model: ArmModel, p_W_target: np.ndarray) -> np.ndarray | None:
+    """The closest configuration to an out-of-reach target: the arm stretched from the shoulder at it.
+
+    For the paper's arm (joint 1 about the base z axis, then pitch/yaw pairs,
+    straight and level at q = 0) theta_1 is the target's azimuth, the first
+    pitch its elevation seen from the shoulder, every other joint 0; the tip
+    is then ``reach`` from the shoulder on the line to the target, at the
+    least possible distance ``|P - shoulder| - reach``.  Returns None when the
+    construction does not give that distance by Drake FK (another geometry) or
+    leaves the joint limits.
+    """
+    arm = model.arm
+    d = np.asarray(p_W_target, dtype=float) - arm.shoulder_m
+    dist = float(np.linalg.norm(d))
+    if dist <= arm.reach_m or arm.num_joints < 2:
+        return None
+    azimuth, elevation = math.atan2(d[1], d[0]), math.atan2(d[2], math.hypot(d[0], d[1]))
+    best = None
+    for a, e in ((azimuth, elevation), (azimuth + math.pi, math.pi - elevation),
+                 (azimuth - math.pi, math.pi - elevation), (azimuth, -elevation)):
+        q = np.zeros(arm.num_joints)
+        q[0], q[1] = a, e
+        if np.any(q < arm.q_lower) or np.any(q > arm.q_upper):
+            continue
+        err = model.position_error_m(q, p_W_target)
+        if abs(err - (dist - arm.reach_m)) <= 1e-12 and (best is None or err < best[0]):
+            best = (err, q)
+    return None if best is None else best[1]
+
+
+def _hit_cap(result) -> bool:
+    try:
+        return result.get_solution_result() == SolutionResult.kIterationLimit
+    except AttributeError:
+        return False
 
 
 def solve_ik(
@@ -168,25 +255,38 @@ def solve_ik(
     options: IkOptions | None = None,
     seed: int = 0,
     q_seed: np.ndarray | None = None,
+    q_start: np.ndarray | None = None,
     program: IkProgram | None = None,
     accept: Callable[[np.ndarray], tuple[bool, dict]] | None = None,
 ) -> IkResult:
     """Solve IK for one target, restarting from seeded random starts, and verify.
+
+    Counts decide the answer: ``first`` mode stops at the first verified
+    solution or after ``max_attempts`` local solves, ``nearest`` mode makes
+    ``nearest_attempts`` and keeps the verified one closest to ``q_seed``.
+    ``time_budget_s`` is only a safety net (``checks["stopped_by"]`` says
+    which limit ended the solve).  A candidate is verified from its joints:
+    position error by Drake FK within ``tolerance_m``, the joint limits, the
+    approach angle if asked, and ``accept`` if given.  An out-of-reach target
+    returns status ``unreachable`` with the true closest configuration (the
+    arm stretched at it, ``stretched_toward``) when it can be constructed.
 
     Args:
         model: The arm model.
         p_W_target: Target position P in the world (m).
         options: Solver settings.
         seed: Seed of the random restarts (recorded in the result).
-        q_seed: First start, and the reference of ``nearest`` mode (default: a
-            random first start, and the zero configuration as reference).
+        q_seed: The reference of ``nearest`` mode, and the first start unless
+            ``q_start`` is given (default: a random first start, and the zero
+            configuration as reference).
+        q_start: The first start, when it differs from ``q_seed``.
         program: A program from ``build_ik`` to reuse (must match ``options``).
         accept: Extra verification of a candidate (the obstacle work passes its
             exact collision check): returns ``(ok, figures)``.
 
     Returns:
         The verified ``IkResult``; ``success`` is False (with ``status`` and
-        ``reason``) when nothing verified was found within the budget.
+        ``reason``) when nothing verified was found.
     """
     options = options or (program.options if program else IkOptions())
     t0 = time.perf_counter()
@@ -197,46 +297,67 @@ def solve_ik(
     rng = np.random.default_rng(seed)
     q_ref = np.zeros(arm.num_joints) if q_seed is None else np.asarray(q_seed, dtype=float)
     q_ref = np.clip(q_ref, arm.q_lower, arm.q_upper)
+    nearest = options.solve_type == "nearest"
+    ref_for_checks = q_ref if nearest else None
+
+    def checks_of(q):
+        return constraint_checks(model, q, approach_axis=options.approach_axis,
+                                 approach_angle_rad_max=options.approach_angle_rad, q_ref=ref_for_checks)
 
     outside = arm.distance_to_workspace_m(p)
     prog = program or build_ik(model, options)
     prog.set_target(p, q_ref)
 
-    best = None  # (score, q, raw_error, history)
-    best_any = None  # closest configuration found, verified or not
+    best = None  # (score, q, raw_error, history, figures)
+    best_any = None  # closest configuration found, verified or not, and whether its solve hit a cap
     attempts = 0
+    limit = options.nearest_attempts if nearest else options.max_attempts
+    stopped_by = "attempts"
     # The zero configuration is the stretched-out singular one: start a
     # default solve from a random point instead.
-    start = q_ref if q_seed is not None else random_configurations(arm, rng, 1)[0]
-    while attempts < options.max_attempts:
+    if q_start is not None:
+        start = np.asarray(q_start, dtype=float)
+    else:
+        start = q_ref if q_seed is not None else random_configurations(arm, rng, 1)[0]
+    while attempts < limit:
         attempts += 1
-        q, _, history = prog.solve_once(start)
+        q, solver_result, history = prog.solve_once(start)
         raw_err = model.position_error_m(q, p)
         if options.polish:
             q = polish(model, q, p)
         err = model.position_error_m(q, p)
         ok = err <= options.tolerance_m and bool(np.all(np.isfinite(q)))
-        ok = ok and _approach_ok(model, q, options)[0]
-        figures = {}
+        held, figures = checks_of(q)
+        ok = ok and held
         if ok and accept is not None:
-            ok, figures = accept(q)
+            ok, extra = accept(q)
+            figures.update(extra)
         if best_any is None or err < best_any[0]:
-            best_any = (err, q, raw_err, history, figures)
+            best_any = (err, q, raw_err, history, figures, _hit_cap(solver_result))
         if ok:
             score = float(np.linalg.norm(q - q_ref))
             if best is None or score < best[0]:
                 best = (score, q, raw_err, history, figures)
-            if options.solve_type == "first":
+            if not nearest:
+                stopped_by = "first_verified"
                 break
-        if time.perf_counter() - t0 >= options.time_budget_s:
-            break
         if outside > 0 and attempts >= 3:
-            break  # out of reach: a few tries give the closest configuration
+            stopped_by = "unreachable"
+            break  # out of reach: a few tries, then the constructed closest configuration
+        if time.perf_counter() - t0 >= options.time_budget_s and attempts < limit:
+            stopped_by = "time_budget"
+            break
         start = random_configurations(arm, rng, 1)[0]
+    if best is None and outside > 0:
+        q_far = stretched_toward(model, p)
+        if q_far is not None:
+            err_far = model.position_error_m(q_far, p)
+            if err_far <= best_any[0]:
+                best_any = (err_far, q_far, err_far, None, checks_of(q_far)[1], False)
     elapsed = time.perf_counter() - t0
 
     chosen = best if best is not None else best_any
-    _, q, raw_err, history, figures = chosen
+    q, raw_err, history, figures = chosen[1], chosen[2], chosen[3], chosen[4]
     ee = model.ee_position(q)
     err = float(np.linalg.norm(ee - p))
     result = IkResult(
@@ -254,6 +375,9 @@ def solve_ik(
         error_before_polish_m=raw_err,
         checks=dict(figures),
     )
+    result.checks["stopped_by"] = stopped_by
+    if nearest:
+        result.checks["nearest_attempts"] = options.nearest_attempts
     if best is None:
         if outside > 0:
             result.status = "unreachable"
@@ -263,11 +387,11 @@ def solve_ik(
                 f"of {arm.reach_m * M_TO_MM:.3f} mm; closest configuration reported"
             )
         else:
-            result.status = "not_solved"
+            capped = best_any[5]
+            result.status = "not_converged" if capped else "not_solved"
+            budget = "the time budget" if stopped_by == "time_budget" else f"{attempts} attempts"
             result.reason = (
-                f"no verified solution in {attempts} attempts ({elapsed:.3f} s); "
-                f"best error {err * M_TO_MM:.3g} mm"
+                f"no verified solution in {budget} ({elapsed:.3f} s); best error {err * M_TO_MM:.3g} mm"
+                + ("; its solve stopped at the iteration cap unconverged" if capped else "")
             )
-    if best is not None and options.approach_axis is not None:
-        result.checks["approach_angle_deg"] = math.degrees(_approach_ok(model, q, options)[1])
     return result

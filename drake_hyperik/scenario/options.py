@@ -166,6 +166,19 @@ def clutter_options(sc, *, method: str = "constraint", solver: str | None = None
     c, s = sc.collision, sc.solver
     if solver is None:
         solver = "nelder-mead" if method == "penalty" else (s.method if s.method != "nelder-mead" else "snopt")
+    if s.approach_axis and method == "penalty":
+        raise InputError("solver.approach_axis", list(s.approach_axis),
+                         "nelder-mead/penalty cannot take an approach constraint; use snopt or ipopt")
+    with _in_section("solver"):
+        solver_fields = dict(
+            solve_type=s.solve_type,
+            time_budget_s=s.time_budget_s,
+            max_attempts=s.max_attempts,
+            tolerance_m=mm_to_m(s.tolerance_mm),
+            approach_axis=tuple(s.approach_axis) if s.approach_axis else None,
+            approach_angle_rad=deg_to_rad(s.approach_angle_deg),
+        )
+        ClutterOptions(**solver_fields)  # the solver section's own checks, labelled solver.*
     with _in_section("collision", {"box_penalty": "box_penalty"}):
         return ClutterOptions(
             method=method,
@@ -175,9 +188,7 @@ def clutter_options(sc, *, method: str = "constraint", solver: str | None = None
             self_collision=c.self_collision,
             point_model=link_point_model(c),
             box_penalty=c.box_penalty,
-            time_budget_s=s.time_budget_s,
-            max_attempts=s.max_attempts,
-            tolerance_m=mm_to_m(s.tolerance_mm),
+            **solver_fields,
         )
 
 

@@ -68,7 +68,7 @@ class CollisionReport:
                 {"link": a, "obstacle": b, "distance_mm": dist * M_TO_MM} for a, b, dist in self.colliding_pairs
             ],
             "closest_pair": list(self.closest_pair) if self.closest_pair else None,
-            "box_points_in_collision": int(self.box_points),
+            "points_in_boxes": int(self.box_points),
         }
 
 
