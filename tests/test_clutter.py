@@ -26,11 +26,10 @@ SCENES = {p.stem: p for p in paper_scene_files()}
 
 @pytest.fixture(scope="module")
 def paper_results():
-    """Per paper scene and method: the results of one seed, the penalty method on a short budget."""
+    """Per paper scene and method: the results of one seed (the penalty method: its default 8 solves at most)."""
     out = {}
     for name, path in SCENES.items():
         sc = load_scenario(path)
-        sc.solver.time_budget_s = 1.0
         out[name] = {m: solve_scene(sc, method=m) for m in ("constraint", "penalty")}
     return out
 

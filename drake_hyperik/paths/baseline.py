@@ -11,7 +11,7 @@ from drake_hyperik.arm.kinematics import wrap_angle
 from drake_hyperik.arm.plant import ArmModel
 from drake_hyperik.ik.program import IkOptions, build_ik
 from drake_hyperik.ik.solve import solve_ik
-from drake_hyperik.paths.check import ObstacleCheck, accept_waypoint
+from drake_hyperik.paths.check import ObstacleCheck, accept_waypoint, required_clearance_m
 from drake_hyperik.paths.options import PathOptions
 from drake_hyperik.paths.solution import PathSolution, failure_reason
 from drake_hyperik.paths.tasks import TaskPath
@@ -65,7 +65,7 @@ def solve_path_baseline(
         accept = None
         if has_obs:
             def accept(q, p=p):
-                ok, _, _ = accept_waypoint(model, check, options, "constraint", q, p)
+                ok, _, _ = accept_waypoint(model, check, options, "collision-check", q, p)
                 return ok, {}
         r = solve_ik(model, p, options=ik_options, seed=seed + k, program=program, accept=accept)
         attempts.append(r.attempts)
@@ -88,4 +88,8 @@ def solve_path_baseline(
         seed=seed,
         attempts=attempts,
         tolerance_m=options.tolerance_m,
+        required_clearance_m=required_clearance_m(options, "collision-check") if has_obs else 0.0,
+        requested_clearance_m=options.min_clearance_m if has_obs else None,
+        q_lower=model.arm.q_lower,
+        q_upper=model.arm.q_upper,
     )

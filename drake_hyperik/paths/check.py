@@ -17,7 +17,16 @@ from drake_hyperik.scene.points import LinkPointModel, colliding_points
 from drake_hyperik.scene.verify import CollisionVerifier
 from drake_hyperik.units import MM
 
-__all__ = ["ObstacleCheck", "accept_waypoint", "unreachable_reason", "move_is_clear"]
+__all__ = [
+    "CLEARANCE_SLACK_M",
+    "ObstacleCheck",
+    "accept_waypoint",
+    "clearance_holds",
+    "required_clearance_m",
+    "within_limits",
+    "unreachable_reason",
+    "move_is_clear",
+]
 
 
 
@@ -67,11 +76,45 @@ def unreachable_reason(model: ArmModel, p: np.ndarray) -> str | None:
     return None
 
 
+# Numerical slack of the clearance check (1e-6 mm): the exact distance must be
+# at least the clearance asked, less this.
+CLEARANCE_SLACK_M = 1e-9
+
+
+def required_clearance_m(options, formulation: str) -> float:
+    """The least exact clearance a waypoint answer must keep (0: only no overlap).
+
+    The constraint formulation and the baseline's collision check keep the
+    clearance asked (``options.min_clearance_m``); the penalty formulation
+    (Eq. 9) has no clearance and the obstacle-free case no obstacles.
+    """
+    return options.min_clearance_m if formulation in ("constraint", "collision-check") else 0.0
+
+
+def clearance_holds(clearance_m: float, required_m: float) -> bool:
+    """Whether an exact clearance meets ``required_m`` (> 0 when nothing is required)."""
+    return clearance_m >= required_m - CLEARANCE_SLACK_M if required_m > 0 else clearance_m > 0
+
+
+def within_limits(arm, q) -> bool:
+    """Whether every configuration of ``q`` (one or a batch) is within the joint limits."""
+    q = np.asarray(q, dtype=float)
+    return bool(np.all(q >= arm.q_lower) and np.all(q <= arm.q_upper))
+
+
 def accept_waypoint(model, check, options, formulation, q, p):
-    """Verify one waypoint answer: (ok, error_m, why-not)."""
+    """Verify one waypoint answer from its joints: (ok, error_m, why-not).
+
+    The position error by Drake FK within ``options.tolerance_m``, the joint
+    limits, and with obstacles: for ``penalty`` no link point in a bounding box,
+    otherwise (``constraint``, ``collision-check``) an exact clearance of at
+    least ``options.min_clearance_m`` (``required_clearance_m``).
+    """
     err = model.position_error_m(q, p)
     if not np.all(np.isfinite(q)) or err > options.tolerance_m:
         return False, err, f"position error {err / MM:.3g} mm"
+    if not within_limits(model.arm, q):
+        return False, err, "outside the joint limits"
     if check is not None and check.has_obstacles:
         if formulation == "penalty":
             count = int(check.colliding_points(q))
@@ -79,8 +122,9 @@ def accept_waypoint(model, check, options, formulation, q, p):
                 return False, err, f"{count} link points inside bounding boxes"
         else:
             c = check.clearance_m(q)
-            if c <= 0:
-                return False, err, f"in collision (clearance {c / MM:.3g} mm)"
+            need = required_clearance_m(options, formulation)
+            if not clearance_holds(c, need):
+                return False, err, f"clearance {c / MM:.3g} mm, below the {need / MM:g} mm asked"
     return True, err, ""
 
 

@@ -46,7 +46,9 @@ from drake_hyperik.paths.check import (
     ObstacleCheck,
     accept_waypoint,
     move_is_clear,
+    required_clearance_m,
     unreachable_reason,
+    within_limits,
 )
 from drake_hyperik.paths.options import PathOptions, make_path_solver
 from drake_hyperik.paths.solution import PathSolution
@@ -205,6 +207,10 @@ def solve_path(
         seed=seed,
         attempts=attempts,
         tolerance_m=options.tolerance_m,
+        required_clearance_m=required_clearance_m(options, formulation) if has_obs else 0.0,
+        requested_clearance_m=options.min_clearance_m if has_obs else None,
+        q_lower=model.arm.q_lower,
+        q_upper=model.arm.q_upper,
     )
 
 
@@ -249,8 +255,8 @@ def _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng):
         q = polish(model, q, p)
         if penalty:
             err = model.position_error_m(q, p)
-            ok = bool(np.all(np.isfinite(q))) and err <= options.tolerance_m
-            why = f"position error {err / MM:.3g} mm"
+            ok = bool(np.all(np.isfinite(q))) and err <= options.tolerance_m and within_limits(model.arm, q)
+            why = f"position error {err / MM:.3g} mm" if err > options.tolerance_m else "outside the joint limits"
             count = int(check.colliding_points(q)) if ok else 0
         else:
             ok, _, why = accept_waypoint(model, check, options, formulation, q, p)

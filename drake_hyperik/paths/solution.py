@@ -9,6 +9,7 @@ import math
 import numpy as np
 
 from drake_hyperik.arm.kinematics import wrap_angle
+from drake_hyperik.paths.check import clearance_holds
 from drake_hyperik.paths.tasks import TaskPath
 from drake_hyperik.units import MM
 
@@ -37,9 +38,19 @@ class PathSolution:
         attempts: Local solves per waypoint.
         errors_m: Verified position error per solved waypoint (Drake FK).
         clearance_m: Exact clearance per solved waypoint (None: no obstacles).
-        colliding_points: Point-test count per solved waypoint (None: no obstacles).
+        colliding_points: Per solved waypoint, the link points inside the paper's
+            bounding boxes (Table 2; ``points_in_boxes`` in the JSON: a point in
+            a box is not a collision with the true shape).  None: no obstacles.
         between: Figures of the joint-space segments (``verify_path``).
         extra: Method-specific figures (whole-path saving ...).
+        required_clearance_m: The least exact clearance each waypoint must keep
+            to count as success (the clearance asked, for the constraint
+            formulation and the baseline's collision check; 0 -- no overlap --
+            for the penalty formulation, which has no clearance).  Between
+            waypoints no overlap is required.
+        requested_clearance_m: The clearance the options asked (None: no obstacles).
+        q_lower: Lower joint limits the answer must respect (rad; None: unchecked).
+        q_upper: Upper joint limits (rad; None: unchecked).
     """
 
     method: str
@@ -60,6 +71,10 @@ class PathSolution:
     extra: dict = dataclasses.field(default_factory=dict)
     verify_time_s: float = 0.0
     tolerance_m: float = 1e-9
+    required_clearance_m: float = 0.0
+    requested_clearance_m: float | None = None
+    q_lower: np.ndarray | None = None
+    q_upper: np.ndarray | None = None
 
     @property
     def num_solved(self) -> int:
@@ -70,15 +85,53 @@ class PathSolution:
         return self.failed_waypoint is None and self.num_solved == self.path.num_waypoints
 
     @property
+    def joint_limits_respected(self) -> bool | None:
+        """Whether every solved waypoint is within the joint limits (None: not given)."""
+        if self.q_lower is None and self.q_upper is None:
+            return None
+        lo = -np.inf if self.q_lower is None else self.q_lower
+        hi = np.inf if self.q_upper is None else self.q_upper
+        return bool(np.all(self.q >= lo) and np.all(self.q <= hi))
+
+    def failed_checks(self) -> list[str]:
+        """Why the solution is not a success, one item per check that does not hold (empty: success).
+
+        Every figure is the one recomputed from the returned joints by ``verify_path``.
+        """
+        out = []
+        if not self.complete:
+            out.append(self.reason or f"only {self.num_solved} of {self.path.num_waypoints} waypoints solved")
+        if self.errors_m is None:
+            out.append("not verified (verify_path not run)")
+            return out
+        if len(self.errors_m) and not np.all(self.errors_m <= self.tolerance_m):
+            out.append(f"position error {float(self.errors_m.max()) / MM:.3g} mm above the tolerance "
+                       f"{self.tolerance_m / MM:g} mm")
+        if self.joint_limits_respected is False:
+            out.append("a waypoint is outside the joint limits")
+        if self.clearance_m is not None and len(self.clearance_m):
+            worst = float(self.clearance_m.min())
+            if not clearance_holds(worst, self.required_clearance_m):
+                out.append(f"clearance {worst / MM:.4g} mm at a waypoint, "
+                           + (f"below the {self.required_clearance_m / MM:g} mm required"
+                              if self.required_clearance_m > 0 else "in collision"))
+        between = self.between.get("min_clearance_m", math.inf)
+        if self.clearance_m is not None and not between > 0:
+            out.append(f"collision between waypoints (clearance {between / MM:.4g} mm)")
+        return out
+
+    @property
     def success(self) -> bool:
-        """Every waypoint solved, verified within tolerance, and collision-free at and between waypoints."""
-        if not self.complete or self.errors_m is None:
-            return False
-        ok = bool(np.all(self.errors_m <= self.tolerance_m))
-        if self.clearance_m is not None:
-            ok = ok and bool(np.all(self.clearance_m > 0))
-            ok = ok and self.between.get("min_clearance_m", math.inf) > 0
-        return ok
+        """Every waypoint solved and, from the returned joints, within tolerance, within the joint
+        limits, keeping the required clearance at waypoints and free of collision between them."""
+        return not self.failed_checks()
+
+    @property
+    def status(self) -> str:
+        """``solved`` (a success), ``partial`` (a waypoint failed) or ``not_verified`` (solved, a check fails)."""
+        if self.success:
+            return "solved"
+        return "partial" if not self.complete else "not_verified"
 
     def motion(self) -> dict:
         return joint_motion(self.q, self.q_home)
@@ -91,10 +144,10 @@ class PathSolution:
             "solver": self.solver,
             "formulation": self.formulation,
             "success": self.success,
-            "status": "solved" if self.complete else "partial",
+            "status": self.status,
             "solved_waypoints": self.num_solved,
             "failed_waypoint": self.failed_waypoint,
-            "reason": self.reason,
+            "reason": "; ".join(self.failed_checks()),
             "seed": self.seed,
             "solve_time_s": self.solve_time_s,
             "verify_time_s": self.verify_time_s,
@@ -106,13 +159,20 @@ class PathSolution:
             "largest_step_deg": m["largest_step_deg"],
             "sum_squared_steps_deg2": m["sum_sq_deg2"],
             "attempts": list(self.attempts),
+            "joint_limits_respected": self.joint_limits_respected,
         }
         if self.clearance_m is not None:
             out["clearance_mm"] = (self.clearance_m / MM).tolist()
             out["min_clearance_mm_at_waypoints"] = (
                 float(self.clearance_m.min() / MM) if len(self.clearance_m) else None
             )
-            out["colliding_points"] = self.colliding_points.tolist()
+            out["points_in_boxes"] = self.colliding_points.tolist()
+            out["clearance_requested_mm"] = (None if self.requested_clearance_m is None
+                                             else self.requested_clearance_m / MM)
+            out["clearance_required_mm"] = self.required_clearance_m / MM
+            out["clearance_holds"] = bool(
+                clearance_holds(float(self.clearance_m.min()), self.required_clearance_m)
+            ) if len(self.clearance_m) else None
         for key, value in self.between.items():
             if key.endswith("_m"):  # inf (nothing sampled) is not JSON: None
                 ok = value is not None and math.isfinite(value)

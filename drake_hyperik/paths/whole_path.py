@@ -417,4 +417,8 @@ def solve_whole_path(
         attempts=[1] * count,
         extra=extra,
         tolerance_m=options.tolerance_m,
+        required_clearance_m=options.min_clearance_m if has_obs else 0.0,
+        requested_clearance_m=options.min_clearance_m if has_obs else None,
+        q_lower=model.arm.q_lower,
+        q_upper=model.arm.q_upper,
     )

@@ -42,8 +42,9 @@ class SolverConfig:
     method: str = "snopt"
     # first: the first verified solution; nearest: the verified one closest to q_seed_deg.
     solve_type: str = "first"
-    # Wall-time budget per target (s).
-    time_budget_s: float = 2.0
+    # Wall-time safety net per target (s): counts (max_attempts...) decide the answer;
+    # a solve this stops says so (stopped_by: time_budget).
+    time_budget_s: float = 30.0
     # Most local solves per target.
     max_attempts: int = 200
     # Largest position error counted as success (mm).
