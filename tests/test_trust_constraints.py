@@ -239,3 +239,14 @@ def test_clutter_answers_are_identical_across_runs_even_under_load():
         proc.wait()
         burner.join()
     assert loaded == quiet
+
+
+def test_a_whole_path_stopped_at_its_iteration_cap_is_labelled_not_converged(paper_model):
+    """A verified path whose optimisation stopped at the iteration cap has status not_converged and says why."""
+    home = np.radians([-29.05, -51.11, 0, 23.76, 0, 57.83, 0, 48.22, 0])
+    path = line_path(np.array([45, -25, 25]) * MM, np.array([45, 25, 45]) * MM, 5)
+    s = verify_path(paper_model, solve_path(paper_model, path, q_home=home, seed=3))
+    assert s.success and s.to_json()["status"] == "solved"
+    s.extra["whole_path_solver_result"] = "not converged"
+    js = s.to_json()
+    assert js["success"] and js["status"] == "not_converged" and "iteration cap" in js["reason"]

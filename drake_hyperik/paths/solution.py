@@ -127,10 +127,18 @@ class PathSolution:
         return not self.failed_checks()
 
     @property
+    def converged(self) -> bool:
+        """False when the method's optimisation stopped at its iteration cap unconverged (the whole path)."""
+        return self.extra.get("whole_path_solver_result") not in ("not converged", "IterationLimit",
+                                                                    "kIterationLimit")
+
+    @property
     def status(self) -> str:
-        """``solved`` (a success), ``partial`` (a waypoint failed) or ``not_verified`` (solved, a check fails)."""
+        """``solved`` (a success), ``not_converged`` (a success, but its optimisation stopped at the
+        iteration cap: verified, not optimal), ``partial`` (a waypoint failed) or ``not_verified``
+        (every waypoint solved, a check fails)."""
         if self.success:
-            return "solved"
+            return "solved" if self.converged else "not_converged"
         return "partial" if not self.complete else "not_verified"
 
     def motion(self) -> dict:
@@ -147,7 +155,8 @@ class PathSolution:
             "status": self.status,
             "solved_waypoints": self.num_solved,
             "failed_waypoint": self.failed_waypoint,
-            "reason": "; ".join(self.failed_checks()),
+            "reason": "; ".join(self.failed_checks()) or ("" if self.converged else
+                      "verified, but its optimisation stopped at the iteration cap unconverged"),
             "seed": self.seed,
             "solve_time_s": self.solve_time_s,
             "verify_time_s": self.verify_time_s,
