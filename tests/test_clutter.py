@@ -26,11 +26,10 @@ SCENES = {p.stem: p for p in paper_scene_files()}
 
 @pytest.fixture(scope="module")
 def paper_results():
-    """Per paper scene and method: the results of one seed, the penalty method on a short budget."""
+    """Per paper scene and method: the results of one seed (the penalty method: its default 8 solves at most)."""
     out = {}
     for name, path in SCENES.items():
         sc = load_scenario(path)
-        sc.solver.time_budget_s = 1.0
         out[name] = {m: solve_scene(sc, method=m) for m in ("constraint", "penalty")}
     return out
 
@@ -70,9 +69,9 @@ def test_penalty_successes_are_verified_too(paper_results):
         for r in by_method["penalty"]:
             if r.success:
                 assert r.checks["collision_free"] and r.checks["min_distance_mm"] >= 0
-                assert r.checks["box_points_in_collision"] == 0
+                assert r.checks["points_in_boxes"] == 0
             else:
-                assert r.status == "not_solved" and r.reason
+                assert r.status in ("not_solved", "not_converged") and r.reason
 
 
 @pytest.mark.parametrize("name", sorted(SCENES))
