@@ -19,7 +19,7 @@ from pydrake.planning import RobotDiagramBuilder
 from drake_hyperik.arm.kinematics import ArmSpec
 from drake_hyperik.arm.urdf import EE_FRAME, arm_urdf, joint_names, link_name
 
-__all__ = ["ArmModel", "build_model"]
+__all__ = ["ArmModel", "build_model", "register_obstacles", "position_names"]
 
 
 class ArmModel:
@@ -31,6 +31,7 @@ class ArmModel:
         plant: The ``MultibodyPlant``; positions are the paper's theta (rad).
         scene_graph: The ``SceneGraph``.
         ee: The end-effector frame.
+        joint_names: One name per position, in Drake's order (``position_names``).
         context: A diagram context owned by this model.
         plant_context: The plant's sub-context of ``context``.
         obstacles: The obstacle geometry registered in the scene.
@@ -50,14 +51,7 @@ class ArmModel:
                 k = joint.num_positions()
                 joint.set_position_limits(lo[start : start + k], hi[start : start + k])
                 start += k
-        friction = CoulombFriction(1.0, 1.0)
-        world = plant.world_body()
-        self.obstacle_geometry_ids = []
-        for ob in self.obstacles:
-            plant.RegisterVisualGeometry(world, ob.X_WG, ob.shape, ob.name, np.array(ob.rgba))
-            if ob.collision:
-                gid = plant.RegisterCollisionGeometry(world, ob.X_WG, ob.shape, ob.name, friction)
-                self.obstacle_geometry_ids.append(gid)
+        self.obstacle_geometry_ids = register_obstacles(plant, self.obstacles)
         plant.Finalize()
         self.diagram = builder.Build()
         self.plant = plant
@@ -66,6 +60,7 @@ class ArmModel:
         self.context = self.diagram.CreateDefaultContext()
         self.plant_context = plant.GetMyContextFromRoot(self.context)
         self.link_bodies = [plant.GetBodyByName(link_name(k + 1)) for k in range(arm.num_links)]
+        self.joint_names = position_names(plant)
 
     @property
     def num_positions(self) -> int:
@@ -89,6 +84,24 @@ class ArmModel:
         """The SceneGraph query object at ``q`` (for exact distance queries)."""
         self.plant.SetPositions(self.plant_context, np.asarray(q, dtype=float))
         return self.plant.get_geometry_query_input_port().Eval(self.plant_context)
+
+
+def position_names(plant) -> tuple[str, ...]:
+    """One name per position of a finalised ``plant``, in Drake's order (a universal
+    joint ``u`` gives ``u_qx`` and ``u_qy``)."""
+    return tuple(plant.GetPositionNames(add_model_instance_prefix=False, always_add_suffix=False))
+
+
+def register_obstacles(plant, obstacles: Sequence) -> list:
+    """Weld ``obstacles`` to the world of an unfinalised ``plant``; their collision geometry ids."""
+    friction = CoulombFriction(1.0, 1.0)
+    world = plant.world_body()
+    ids = []
+    for ob in obstacles:
+        plant.RegisterVisualGeometry(world, ob.X_WG, ob.shape, ob.name, np.array(ob.rgba))
+        if ob.collision:
+            ids.append(plant.RegisterCollisionGeometry(world, ob.X_WG, ob.shape, ob.name, friction))
+    return ids
 
 
 def build_model(arm: ArmSpec, obstacles: Sequence = ()) -> ArmModel:

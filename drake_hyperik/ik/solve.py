@@ -78,6 +78,7 @@ class IkResult:
     reason: str = ""
     error_before_polish_m: float | None = None
     checks: dict = dataclasses.field(default_factory=dict)
+    joint_names: tuple[str, ...] = ()  # one per entry of q, Drake's position order
 
     @property
     def q_deg_wrapped(self) -> np.ndarray:
@@ -105,6 +106,8 @@ class IkResult:
             out["reason"] = self.reason
         if self.history_mm2 is not None:
             out["history_mm2"] = self.history_mm2
+        if self.joint_names:
+            out["joint_names"] = list(self.joint_names)
         out.update(self.checks)
         return out
 
@@ -135,6 +138,7 @@ def polish(model: ArmModel, q: np.ndarray, p_W_target: np.ndarray, *, steps: int
         J = plant.CalcJacobianTranslationalVelocity(
             ctx, JacobianWrtVariable.kQDot, ee, np.zeros(3), world, world
         )
+        J[:, lo == hi] = 0.0  # held joints (a model file's joints off the chain) stay put
         # Minimum-norm step J^T (J J^T)^-1 e, lightly damped against singularity.
         A = J @ J.T
         A[np.diag_indices(3)] += 1e-18
@@ -253,6 +257,7 @@ def solve_ik(
         history_mm2=history,
         error_before_polish_m=raw_err,
         checks=dict(figures),
+        joint_names=tuple(getattr(model, "joint_names", ())),
     )
     if best is None:
         if outside > 0:
