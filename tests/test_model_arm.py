@@ -100,3 +100,68 @@ def test_results_carry_joint_names_in_position_order(arm7):
     out = r.to_json()
     assert out["joint_names"] == [f"joint{k}" for k in range(1, 8)]
     assert len(out["q_rad"]) == len(out["joint_names"])
+
+
+def _reachable_pose(model, rng, shrink=0.8):
+    """A pose the arm reaches: FK at a random configuration inside its limits."""
+    from drake_hyperik.ik.pose import PoseTarget
+
+    lo = np.where(np.isfinite(model.arm.q_lower), model.arm.q_lower, -np.pi) * shrink
+    hi = np.where(np.isfinite(model.arm.q_upper), model.arm.q_upper, np.pi) * shrink
+    model.plant.SetPositions(model.plant_context, rng.uniform(lo, hi))
+    X = model.ee.CalcPoseInWorld(model.plant_context)
+    return PoseTarget(X.translation(), X.rotation())
+
+
+@pytest.mark.parametrize("solver", ["snopt", "ipopt", "nelder-mead"])
+def test_arm7_pose_ik_is_verified_in_position_and_orientation(arm7, solver):
+    """7-DOF pose IK meets both the position and the orientation tolerance by Drake FK, within the limits."""
+    from drake_hyperik.ik.pose import orientation_error_rad, solve_pose_ik
+
+    target = _reachable_pose(arm7, np.random.default_rng(5))
+    r = solve_pose_ik(arm7, target, options=IkOptions(solver=solver), seed=0)
+    assert r.success
+    arm7.plant.SetPositions(arm7.plant_context, r.q)
+    X = arm7.ee.CalcPoseInWorld(arm7.plant_context)
+    assert np.linalg.norm(X.translation() - target.p_W_m) <= 1e-9
+    assert orientation_error_rad(X.rotation(), target.R_WT) <= target.orientation_tolerance_rad
+    assert np.all(r.q >= arm7.arm.q_lower) and np.all(r.q <= arm7.arm.q_upper)
+    out = r.to_json()
+    assert out["orientation_error_deg"] <= out["orientation_tolerance_deg"] and out["error_mm"] <= 1e-6
+    assert (out.get("orientation_weight_mm2_per_rad2") is not None) == (solver == "nelder-mead")
+
+
+def test_an_unreachable_orientation_is_not_success(hyper9):
+    """A reachable position with the tip turned against it is reported as not solved, never success."""
+    from pydrake.math import RotationMatrix
+
+    from drake_hyperik.ik.pose import PoseTarget, solve_pose_ik
+
+    # Almost stretched straight up, yet turned 90 deg sideways: only a bent arm could turn so.
+    hyper9.plant.SetPositions(hyper9.plant_context, np.zeros(9))
+    R_straight = hyper9.ee.CalcPoseInWorld(hyper9.plant_context).rotation()
+    target = PoseTarget(np.array([0.0, 0.0, 0.0999]), R_straight @ RotationMatrix.MakeXRotation(np.pi / 2))
+    r = solve_pose_ik(hyper9, target, options=IkOptions(max_attempts=5), seed=0)
+    assert not r.success and r.status in ("not_solved", "unreachable") and r.reason
+
+
+def test_orientation_error_is_the_rotation_angle():
+    """orientation_error_rad returns the angle of the relative rotation, also for tiny angles."""
+    from pydrake.math import RotationMatrix
+
+    from drake_hyperik.ik.pose import orientation_error_rad
+
+    R = RotationMatrix.MakeZRotation(0.3)
+    for angle in (1e-9, 0.25, 3.0):
+        turned = R @ RotationMatrix.MakeXRotation(angle)
+        assert orientation_error_rad(turned, R) == pytest.approx(angle, rel=1e-6)
+
+
+def test_nelder_mead_weight_is_refused_for_constraint_solvers(arm7):
+    """The pose-error weight w is a Nelder-Mead setting; snopt refuses it with an InputError."""
+    from drake_hyperik.errors import InputError
+    from drake_hyperik.ik.pose import solve_pose_ik
+
+    target = _reachable_pose(arm7, np.random.default_rng(1))
+    with pytest.raises(InputError, match="orientation_weight_mm2"):
+        solve_pose_ik(arm7, target, options=IkOptions(solver="snopt"), orientation_weight_mm2=10.0)

@@ -1,0 +1,336 @@
+"""6-D pose IK: the tool point at a position *and* the tip frame at an orientation.
+
+The position-only problem (Eq. 5) of ``ik.solve`` extended by an orientation
+target R_WT (a roll-pitch-yaw in the scenario files), with a tolerance on the
+angle between the tip frame's orientation R_WE and R_WT.  ``build_pose_ik``
+builds the program, ``PoseProgram.solve_once`` solves it from one start and
+``solve_pose_ik`` restarts, polishes and verifies.  Two formulations:
+
+* ``snopt`` / ``ipopt`` -- constraints: ``AddPositionConstraint`` E(theta) = P
+  and ``AddOrientationConstraint`` angle(R_WE, R_WT) <= theta_bound with
+  theta_bound the target's orientation tolerance (a feasibility problem in
+  ``first`` mode; plus ||theta - theta_seed||^2 in ``nearest`` mode).
+* ``nelder-mead`` -- the paper's simplex search on a weighted pose error,
+
+      f = |E(theta) - P|_mm^2 + 2 w (1 - cos angle) ~= |dp|_mm^2 + w angle_rad^2
+
+  (Drake's ``PositionCost`` and ``OrientationCost``; 2 (1 - cos a) = a^2 +
+  O(a^4)).  The weight ``w`` (mm^2 per rad^2) defaults to (reach_mm / pi)^2:
+  half a turn of orientation error costs as much as a position error of the
+  arm's whole reach, so neither term swamps the other on any arm size.
+
+Every answer is polished by Gauss-Newton steps on the 6 x N Drake Jacobian
+(angular rows: the world-frame rotation error log(R_WE R_WT^T); translational
+rows: the position error), then verified from the returned joints: the
+position error (Drake FK of the tool point) within ``tolerance_m`` and the
+orientation error (the angle of R_WT^T R_WE) within the target's tolerance.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import numpy as np
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.multibody.inverse_kinematics import InverseKinematics
+from pydrake.multibody.tree import JacobianWrtVariable
+
+from drake_hyperik.errors import InputError
+from drake_hyperik.ik.program import IkOptions
+from drake_hyperik.ik.solve import IkResult, random_configurations
+from drake_hyperik.ik.solvers import make_solver
+from drake_hyperik.units import M_TO_MM, deg_to_rad, mm_to_m, rad_to_deg
+
+__all__ = ["PoseTarget", "PoseResult", "PoseProgram", "build_pose_ik", "solve_pose_ik",
+           "polish_pose", "orientation_error_rad", "default_orientation_weight_mm2",
+           "DEFAULT_ORIENTATION_TOLERANCE_DEG"]
+
+DEFAULT_ORIENTATION_TOLERANCE_DEG = 0.01
+
+
+@dataclasses.dataclass(frozen=True)
+class PoseTarget:
+    """A 6-D target of the tool point (SI).
+
+    Attributes:
+        p_W_m: Position P of the tool point in the world (m).
+        R_WT: Orientation of the tip frame in the world.
+        orientation_tolerance_rad: Largest angle between R_WE and R_WT that
+            counts as success (> 0); also the orientation constraint's bound.
+    """
+
+    p_W_m: np.ndarray
+    R_WT: RotationMatrix
+    orientation_tolerance_rad: float = math.radians(DEFAULT_ORIENTATION_TOLERANCE_DEG)
+
+    def __post_init__(self):
+        p = np.asarray(self.p_W_m, dtype=float)
+        if p.shape != (3,) or not np.all(np.isfinite(p)):
+            raise InputError("position", self.p_W_m, "must be three finite numbers")
+        object.__setattr__(self, "p_W_m", p)
+        if not isinstance(self.R_WT, RotationMatrix):
+            object.__setattr__(self, "R_WT", RotationMatrix(np.asarray(self.R_WT, dtype=float)))
+        tol = self.orientation_tolerance_rad
+        if not (math.isfinite(tol) and 0 < tol <= math.pi):
+            raise InputError("orientation_tolerance_rad", tol, "must be in (0, pi]")
+
+    @classmethod
+    def from_mm_deg(cls, position_mm, rpy_deg, orientation_tolerance_deg: float =
+                    DEFAULT_ORIENTATION_TOLERANCE_DEG) -> "PoseTarget":
+        """A target from edge units: position (mm), roll-pitch-yaw (deg), tolerance (deg)."""
+        rpy = np.asarray(rpy_deg, dtype=float)
+        if rpy.shape != (3,) or not np.all(np.isfinite(rpy)):
+            raise InputError("rpy_deg", list(np.ravel(rpy_deg)), "must be three finite numbers")
+        tol = float(orientation_tolerance_deg)
+        if not (math.isfinite(tol) and 0 < tol <= 180):
+            raise InputError("orientation_tolerance_deg", tol, "must be in (0, 180]")
+        return cls(mm_to_m(np.asarray(position_mm, dtype=float)),
+                   RotationMatrix(RollPitchYaw(deg_to_rad(rpy))), deg_to_rad(tol))
+
+    @property
+    def X_WT(self) -> RigidTransform:
+        return RigidTransform(self.R_WT, self.p_W_m)
+
+    @property
+    def rpy_deg(self) -> np.ndarray:
+        return rad_to_deg(RollPitchYaw(self.R_WT).vector())
+
+
+def orientation_error_rad(R_WE: RotationMatrix, R_WT: RotationMatrix) -> float:
+    """The angle (rad) of R_WT^T R_WE, accurate near zero (2 atan2(|v|, |w|) of its quaternion)."""
+    quat = (R_WT.inverse() @ R_WE).ToQuaternion()
+    return 2.0 * math.atan2(float(np.linalg.norm(quat.xyz())), abs(quat.w()))
+
+
+def _rotation_error_W(R_WE: RotationMatrix, R_WT: RotationMatrix) -> np.ndarray:
+    """The world-frame rotation vector log(R_WE R_WT^T) (rad)."""
+    quat = (R_WE @ R_WT.inverse()).ToQuaternion()
+    v, w = quat.xyz(), quat.w()
+    if w < 0:
+        v, w = -v, -w
+    n = float(np.linalg.norm(v))
+    if n < 1e-12:
+        return 2.0 * v
+    return (2.0 * math.atan2(n, w) / n) * v
+
+
+def default_orientation_weight_mm2(arm) -> float:
+    """Nelder-Mead's w (mm^2 per rad^2): (reach_mm / pi)^2, or (1000 / pi)^2 if the reach is unbounded."""
+    reach_mm = arm.reach_m * M_TO_MM if math.isfinite(arm.reach_m) else 1000.0
+    return (reach_mm / math.pi) ** 2
+
+
+@dataclasses.dataclass
+class PoseResult(IkResult):
+    """One pose target's answer, verified in position and orientation.
+
+    Attributes (besides ``IkResult``'s, whose ``error_m`` is the position error):
+        pose: The target.
+        orientation_error_rad: Angle between R_WE and R_WT by Drake FK (rad).
+        ee_rpy_rad: Roll-pitch-yaw of the tip frame at ``q`` (rad).
+        orientation_weight_mm2: Nelder-Mead's w, when it was used.
+    """
+
+    pose: PoseTarget | None = None
+    orientation_error_rad: float = math.nan
+    ee_rpy_rad: np.ndarray | None = None
+    orientation_weight_mm2: float | None = None
+
+    def to_json(self) -> dict:
+        out = super().to_json()
+        out["rpy_deg"] = self.pose.rpy_deg.tolist()
+        out["orientation_tolerance_deg"] = rad_to_deg(self.pose.orientation_tolerance_rad)
+        out["orientation_error_deg"] = rad_to_deg(self.orientation_error_rad)
+        out["ee_rpy_deg"] = rad_to_deg(self.ee_rpy_rad).tolist()
+        if self.orientation_weight_mm2 is not None:
+            out["orientation_weight_mm2_per_rad2"] = self.orientation_weight_mm2
+        return out
+
+
+class PoseProgram:
+    """The pose IK program of one model and one target (build with ``build_pose_ik``).
+
+    ``prog`` is the ``MathematicalProgram``, ``q`` its decision variables;
+    ``position_binding`` and ``orientation_binding`` the two constraints (or
+    costs, for Nelder-Mead).
+    """
+
+    def __init__(self, model, target: PoseTarget, options: IkOptions, *,
+                 q_reference: np.ndarray | None = None, orientation_weight_mm2: float | None = None,
+                 max_solver_iterations: int | None = None):
+        if options.approach_axis is not None:
+            raise InputError("approach_axis", options.approach_axis,
+                             "cannot be combined with a pose target: the pose fixes the orientation")
+        self.model, self.target, self.options = model, target, options
+        plant, world = model.plant, model.plant.world_frame()
+        self.ik = InverseKinematics(plant, model.plant_context, with_joint_limits=model.arm.has_limits)
+        self.prog = self.ik.get_mutable_prog()
+        self.q = self.ik.q()
+        p, R = target.p_W_m, target.R_WT
+        self.orientation_weight_mm2 = None
+        if options.solver == "nelder-mead":
+            w = orientation_weight_mm2 or default_orientation_weight_mm2(model.arm)
+            self.orientation_weight_mm2 = float(w)
+            self.position_binding = self.ik.AddPositionCost(model.ee, np.zeros(3), world, p,
+                                                            np.eye(3) * M_TO_MM**2)
+            self.orientation_binding = self.ik.AddOrientationCost(world, R, model.ee,
+                                                                  RotationMatrix(), 2.0 * w)
+        else:
+            self.position_binding = self.ik.AddPositionConstraint(model.ee, np.zeros(3), world, p, p)
+            self.orientation_binding = self.ik.AddOrientationConstraint(
+                world, R, model.ee, RotationMatrix(), target.orientation_tolerance_rad)
+            if options.solve_type == "nearest":
+                n = plant.num_positions()
+                ref = np.zeros(n) if q_reference is None else np.asarray(q_reference, dtype=float)
+                self.prog.AddQuadraticErrorCost(np.eye(n), ref, self.q)
+        self.solver, self.solver_options = make_solver(
+            options.solver, max_iterations=max_solver_iterations, nm_max_evals=options.nm_max_evals,
+            nm_xtol_rel=options.nm_xtol_rel)
+
+    def solve_once(self, q_start: np.ndarray):
+        """One local solve from ``q_start``: ``(q, result)``."""
+        result = self.solver.Solve(self.prog, np.asarray(q_start, dtype=float), self.solver_options)
+        return result.GetSolution(self.q), result
+
+
+def build_pose_ik(model, target: PoseTarget, options: IkOptions | None = None, **kwargs) -> PoseProgram:
+    """Build the pose IK program of ``model`` for ``target`` (not yet solved).
+
+    Keyword arguments are ``PoseProgram``'s: ``q_reference``,
+    ``orientation_weight_mm2``, ``max_solver_iterations``.
+    """
+    return PoseProgram(model, target, options or IkOptions(), **kwargs)
+
+
+def _pose_errors(model, q, target: PoseTarget):
+    """(position error vector (m), world rotation error vector (rad), R_WE) at ``q``."""
+    model.plant.SetPositions(model.plant_context, q)
+    X = model.ee.CalcPoseInWorld(model.plant_context)
+    return X.translation() - target.p_W_m, _rotation_error_W(X.rotation(), target.R_WT), X.rotation()
+
+
+def polish_pose(model, q: np.ndarray, target: PoseTarget, *, steps: int = 8) -> np.ndarray:
+    """Gauss-Newton refinement of the pose with minimum-norm steps on the 6 x N Jacobian.
+
+    Held joints (equal limits) keep their value; a step that leaves the joint
+    limits, or does not reduce the error |dp| + reach * |angle|, is not taken.
+    """
+    plant, ctx, world = model.plant, model.plant_context, model.plant.world_frame()
+    lo, hi = model.arm.q_lower, model.arm.q_upper
+    scale = model.arm.reach_m if math.isfinite(model.arm.reach_m) else 1.0
+    q = np.array(q, dtype=float)
+    dp, dw, _ = _pose_errors(model, q, target)
+    e = float(np.linalg.norm(dp) + scale * np.linalg.norm(dw))
+    for _ in range(steps):
+        if e <= 1e-15:
+            break
+        J = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kQDot, model.ee, np.zeros(3),
+                                              world, world)
+        J[:, lo == hi] = 0.0
+        A = J @ J.T
+        A[np.diag_indices(6)] += 1e-18
+        q_new = q - J.T @ np.linalg.solve(A, np.concatenate([dw, dp]))
+        if np.any(q_new < lo) or np.any(q_new > hi):
+            break
+        dp_new, dw_new, _ = _pose_errors(model, q_new, target)
+        e_new = float(np.linalg.norm(dp_new) + scale * np.linalg.norm(dw_new))
+        if e_new >= e:
+            break
+        q, dp, dw, e = q_new, dp_new, dw_new, e_new
+    return q
+
+
+def solve_pose_ik(model, target: PoseTarget, *, options: IkOptions | None = None, seed: int = 0,
+                  q_seed: np.ndarray | None = None, orientation_weight_mm2: float | None = None,
+                  accept=None) -> PoseResult:
+    """Solve pose IK for one target, restarting from seeded random starts, and verify.
+
+    Args:
+        model: The arm model (``build_model`` or ``build_model_from_file``).
+        target: The pose.
+        options: Solver settings (``tolerance_m`` bounds the position error).
+        seed: Seed of the random restarts (recorded in the result).
+        q_seed: First start, and the reference of ``nearest`` mode.
+        orientation_weight_mm2: Nelder-Mead's w (mm^2/rad^2); default
+            ``default_orientation_weight_mm2(model.arm)``.  Refused with the
+            gradient solvers, which take the orientation as a constraint.
+        accept: Extra verification of a candidate: returns ``(ok, figures)``.
+
+    Returns:
+        The verified ``PoseResult``: ``success`` only when both the position
+        and the orientation error, recomputed by Drake FK from the returned
+        joints, are within tolerance (and ``accept`` agrees).
+    """
+    options = options or IkOptions()
+    if orientation_weight_mm2 is not None and options.solver != "nelder-mead":
+        raise InputError("orientation_weight_mm2", orientation_weight_mm2,
+                         "only applies to nelder-mead; snopt/ipopt constrain the orientation")
+    if orientation_weight_mm2 is not None and not (math.isfinite(orientation_weight_mm2)
+                                                   and orientation_weight_mm2 > 0):
+        raise InputError("orientation_weight_mm2", orientation_weight_mm2, "must be finite and > 0")
+    t0 = time.perf_counter()
+    arm = model.arm
+    rng = np.random.default_rng(seed)
+    q_ref = np.zeros(arm.num_joints) if q_seed is None else np.asarray(q_seed, dtype=float)
+    q_ref = np.clip(q_ref, arm.q_lower, arm.q_upper)
+    prog = build_pose_ik(model, target, options, q_reference=q_ref,
+                         orientation_weight_mm2=orientation_weight_mm2)
+    outside = arm.distance_to_workspace_m(target.p_W_m)
+    best, best_any, attempts = None, None, 0
+    start = q_ref if q_seed is not None else random_configurations(arm, rng, 1)[0]
+    while attempts < options.max_attempts:
+        attempts += 1
+        q, _ = prog.solve_once(start)
+        dp, dw, _ = _pose_errors(model, q, target)
+        raw = float(np.linalg.norm(dp))
+        if options.polish and np.all(np.isfinite(q)):
+            q = polish_pose(model, q, target)
+        dp, _, R_WE = _pose_errors(model, q, target)
+        err, ang = float(np.linalg.norm(dp)), orientation_error_rad(R_WE, target.R_WT)
+        ok = bool(np.all(np.isfinite(q))) and err <= options.tolerance_m
+        ok = ok and ang <= target.orientation_tolerance_rad
+        figures = {}
+        if ok and accept is not None:
+            ok, figures = accept(q)
+        # Closest so far, by the error in units of the tolerances.
+        score_any = err / options.tolerance_m + ang / target.orientation_tolerance_rad
+        if best_any is None or score_any < best_any[0]:
+            best_any = (score_any, q, raw, figures)
+        if ok:
+            score = float(np.linalg.norm(q - q_ref))
+            if best is None or score < best[0]:
+                best = (score, q, raw, figures)
+            if options.solve_type == "first":
+                break
+        if time.perf_counter() - t0 >= options.time_budget_s:
+            break
+        if outside > 0 and attempts >= 3:
+            break
+        start = random_configurations(arm, rng, 1)[0]
+    elapsed = time.perf_counter() - t0
+    _, q, raw, figures = best if best is not None else best_any
+    # Verification from the returned joints, by Drake forward kinematics.
+    model.plant.SetPositions(model.plant_context, q)
+    X = model.ee.CalcPoseInWorld(model.plant_context)
+    err = float(np.linalg.norm(X.translation() - target.p_W_m))
+    ang = orientation_error_rad(X.rotation(), target.R_WT)
+    result = PoseResult(
+        target_m=target.p_W_m, q=q, success=best is not None, error_m=err, ee_m=X.translation().copy(),
+        solver=options.solver, attempts=attempts, solve_time_s=elapsed, seed=seed,
+        error_before_polish_m=raw, checks=dict(figures),
+        joint_names=tuple(getattr(model, "joint_names", ())), pose=target,
+        orientation_error_rad=ang, ee_rpy_rad=RollPitchYaw(X.rotation()).vector(),
+        orientation_weight_mm2=prog.orientation_weight_mm2)
+    if best is None:
+        if outside > 0:
+            result.status = "unreachable"
+            result.reason = (f"target is {outside * M_TO_MM:.3f} mm beyond the arm's reach bound of "
+                             f"{arm.reach_m * M_TO_MM:.3f} mm; closest configuration reported")
+        else:
+            result.status = "not_solved"
+            result.reason = (f"no verified pose in {attempts} attempts ({elapsed:.3f} s); best "
+                             f"position error {err * M_TO_MM:.3g} mm, orientation error "
+                             f"{rad_to_deg(ang):.3g} deg")
+    return result
