@@ -1,5 +1,6 @@
 """Bring your own arm: IK on an ArmModel built from a model file, positions and 6-D poses."""
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -165,3 +166,77 @@ def test_nelder_mead_weight_is_refused_for_constraint_solvers(arm7):
     target = _reachable_pose(arm7, np.random.default_rng(1))
     with pytest.raises(InputError, match="orientation_weight_mm2"):
         solve_pose_ik(arm7, target, options=IkOptions(solver="snopt"), orientation_weight_mm2=10.0)
+
+
+SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+
+
+def _scenario(tmp_path, text):
+    from drake_hyperik.scenario.load import load_scenario
+
+    path = tmp_path / "s.yaml"
+    path.write_text(text)
+    return load_scenario(path)
+
+
+@pytest.mark.parametrize("arm, field, words", [
+    ("{model: m.urdf, tip_frame: l3, modules: 6}", "arm.model", "arm.modules"),
+    ("{model: m.urdf, tip_frame: l3, link_lengths_mm: [30]}", "arm.model", "arm.link_lengths_mm"),
+    ("{model: m.urdf}", "arm.tip_frame", "required"),
+    ("{model: missing.urdf, tip_frame: l3}", "arm.model", "does not exist"),
+    ("{model: m.urdf, tip_frame: nowhere}", "arm.model", "'tip_frame': 'nowhere' is not a frame"),
+    ("{tip_frame: l3}", "arm.tip_frame", "needs arm.model"),
+])
+def test_scenario_model_mistakes_name_the_field(tmp_path, arm, field, words):
+    """A wrong arm.model section is one InputError naming the scenario file, the field and the problem."""
+    from drake_hyperik.errors import InputError
+
+    (tmp_path / "m.urdf").write_text(_branch_urdf(tmp_path).read_text())
+    with pytest.raises(InputError) as info:
+        _scenario(tmp_path, f"arm: {arm}\ntargets_mm: [[0.1, 0, 0.2]]\n")
+    message = str(info.value)
+    assert message.startswith(str(tmp_path / "s.yaml")) and f"'{field}'" in message and words in message
+
+
+@pytest.mark.parametrize("extra, field", [
+    ("multistart: {kind: multistart}", "poses"),
+    ("solver: {approach_axis: [1, 0, 0]}", "solver.approach_axis"),
+    ("poses: [{position_mm: [1, 2], rpy_deg: [0, 0, 0]}]", "poses[0].position_mm"),
+    ("poses: [{position_mm: [1, 2, 3], orientation_tolerance_deg: 0}]", "poses[0].orientation_tolerance_deg"),
+])
+def test_pose_settings_not_honoured_are_refused(tmp_path, extra, field):
+    """Settings the pose runner cannot honour, or malformed poses, are refused naming the field."""
+    from drake_hyperik.errors import InputError
+
+    poses = "" if extra.startswith("poses") else "poses: [{position_mm: [20, 20, 40]}]\n"
+    with pytest.raises(InputError, match=re.escape(f"field '{field}'")):
+        _scenario(tmp_path, poses + extra + "\n")
+
+
+def test_model_path_is_relative_to_the_scenario_file(tmp_path, monkeypatch):
+    """arm.model resolves against the scenario's folder, not the working directory."""
+    from drake_hyperik.scenario.model import build_scenario_model
+
+    (tmp_path / "arms").mkdir()
+    (tmp_path / "arms" / "m.urdf").write_text(_branch_urdf(tmp_path).read_text())
+    monkeypatch.chdir("/")
+    sc = _scenario(tmp_path, "arm: {model: arms/m.urdf, tip_frame: l3, tip_offset_mm: [0, 0, 100]}\n"
+                             "targets_mm: [[100, 50, 200]]\n")
+    model = build_scenario_model(sc)
+    assert model.arm.num_joints == 4
+    np.testing.assert_allclose(model.ee_position(np.zeros(4)), [0.0, 0.0, 0.4], atol=1e-15)
+
+
+@pytest.mark.parametrize("name", ["snake_pose", "arm7_pose"])
+def test_bundled_pose_scenarios_run_verified(tmp_path, name):
+    """hyperik run solves every target and pose of the bundled model-file scenarios, verified in both errors."""
+    from drake_hyperik.app.run import run_scenario
+    from drake_hyperik.scenario.load import load_scenario
+
+    res = run_scenario(load_scenario(SCENARIOS / f"{name}.yaml"), name=name, out_dir=tmp_path,
+                       html=False, quick=True)
+    poses = [t for t in res["targets"] if "rpy_deg" in t]
+    assert len(poses) == 4 and all(t["success"] for t in res["targets"])
+    assert all(t["orientation_error_deg"] <= t["orientation_tolerance_deg"] for t in poses)
+    assert all(t["error_mm"] <= 1e-6 for t in res["targets"])
+    assert (tmp_path / "results.json").is_file() and (tmp_path / "configurations.png").is_file()

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_hyperik.arm.plant import build_model
+from drake_hyperik.app.model_run import run_model_scenario
 from drake_hyperik.errors import HyperIkError, InputError
 from drake_hyperik.ik.clutter import build_clutter
 from drake_hyperik.ik.multistart import (
@@ -27,6 +27,7 @@ from drake_hyperik.ik.multistart import (
 from drake_hyperik.ik.program import build_ik
 from drake_hyperik.ik.solve import IkResult, solve_ik
 from drake_hyperik.scenario.load import load_scenario
+from drake_hyperik.scenario.model import build_scenario_model, uses_model_runner
 from drake_hyperik.scenario.options import clutter_options, multistart_options
 from drake_hyperik.scenario.schema import Scenario
 from drake_hyperik.scene.obstacles import build_scene
@@ -46,11 +47,13 @@ def run_scenario(sc: Scenario, *, name: str, out_dir: Path, html: bool = True, q
     """
     from drake_hyperik.report import plots as report
 
+    if uses_model_runner(sc):  # a model-file arm or 6-D poses
+        return run_model_scenario(sc, name=name, out_dir=out_dir, html=html, quick=quick)
     t_start = time.perf_counter()
     out_dir.mkdir(parents=True, exist_ok=True)
     # 1. Model: the arm (and the scene).
     arm = sc.arm_spec()
-    model = build_model(arm)
+    model = build_scenario_model(sc)
     options = sc.ik_options()
     # With obstacles, targets are solved by drake_hyperik.ik.clutter (the constraint
     # formulation, or the paper's penalty method when solver.method is nelder-mead)

@@ -126,7 +126,9 @@ def default_orientation_weight_mm2(arm) -> float:
 class PoseResult(IkResult):
     """One pose target's answer, verified in position and orientation.
 
-    Attributes (besides ``IkResult``'s, whose ``error_m`` is the position error):
+    Attributes (besides ``IkResult``'s, whose ``error_m`` is the position error and
+    ``history_mm2`` the pose error f = |dp|_mm^2 + w angle_rad^2 per evaluation, with
+    Nelder-Mead's w or, for the constraint solvers, the default w):
         pose: The target.
         orientation_error_rad: Angle between R_WE and R_WT by Drake FK (rad).
         ee_rpy_rad: Roll-pitch-yaw of the tip frame at ``q`` (rad).
@@ -185,14 +187,28 @@ class PoseProgram:
                 n = plant.num_positions()
                 ref = np.zeros(n) if q_reference is None else np.asarray(q_reference, dtype=float)
                 self.prog.AddQuadraticErrorCost(np.eye(n), ref, self.q)
+        self._history: list[float] | None = None
+        self.history_weight_mm2 = self.orientation_weight_mm2 or default_orientation_weight_mm2(model.arm)
+        if options.history:
+            self.prog.AddVisualizationCallback(self._record, self.q)
         self.solver, self.solver_options = make_solver(
             options.solver, max_iterations=max_solver_iterations, nm_max_evals=options.nm_max_evals,
             nm_xtol_rel=options.nm_xtol_rel)
 
+    def _record(self, q):
+        if self._history is not None:
+            dp, _, R_WE = _pose_errors(self.model, q, self.target)
+            angle = orientation_error_rad(R_WE, self.target.R_WT)
+            self._history.append(float(dp @ dp) * M_TO_MM**2 + self.history_weight_mm2 * angle**2)
+
     def solve_once(self, q_start: np.ndarray):
-        """One local solve from ``q_start``: ``(q, result)``."""
+        """One local solve from ``q_start``: ``(q, result, history)``; ``history`` (with
+        ``options.history``) is the pose error f = |dp|_mm^2 + w angle^2 (mm^2) per evaluation."""
+        if self.options.history:
+            self._history = []
         result = self.solver.Solve(self.prog, np.asarray(q_start, dtype=float), self.solver_options)
-        return result.GetSolution(self.q), result
+        history, self._history = self._history, None
+        return result.GetSolution(self.q), result, history
 
 
 def build_pose_ik(model, target: PoseTarget, options: IkOptions | None = None, **kwargs) -> PoseProgram:
@@ -282,7 +298,7 @@ def solve_pose_ik(model, target: PoseTarget, *, options: IkOptions | None = None
     start = q_ref if q_seed is not None else random_configurations(arm, rng, 1)[0]
     while attempts < options.max_attempts:
         attempts += 1
-        q, _ = prog.solve_once(start)
+        q, _, history = prog.solve_once(start)
         dp, dw, _ = _pose_errors(model, q, target)
         raw = float(np.linalg.norm(dp))
         if options.polish and np.all(np.isfinite(q)):
@@ -297,11 +313,11 @@ def solve_pose_ik(model, target: PoseTarget, *, options: IkOptions | None = None
         # Closest so far, by the error in units of the tolerances.
         score_any = err / options.tolerance_m + ang / target.orientation_tolerance_rad
         if best_any is None or score_any < best_any[0]:
-            best_any = (score_any, q, raw, figures)
+            best_any = (score_any, q, raw, figures, history)
         if ok:
             score = float(np.linalg.norm(q - q_ref))
             if best is None or score < best[0]:
-                best = (score, q, raw, figures)
+                best = (score, q, raw, figures, history)
             if options.solve_type == "first":
                 break
         if time.perf_counter() - t0 >= options.time_budget_s:
@@ -310,7 +326,7 @@ def solve_pose_ik(model, target: PoseTarget, *, options: IkOptions | None = None
             break
         start = random_configurations(arm, rng, 1)[0]
     elapsed = time.perf_counter() - t0
-    _, q, raw, figures = best if best is not None else best_any
+    _, q, raw, figures, history = best if best is not None else best_any
     # Verification from the returned joints, by Drake forward kinematics.
     model.plant.SetPositions(model.plant_context, q)
     X = model.ee.CalcPoseInWorld(model.plant_context)
@@ -319,7 +335,8 @@ def solve_pose_ik(model, target: PoseTarget, *, options: IkOptions | None = None
     result = PoseResult(
         target_m=target.p_W_m, q=q, success=best is not None, error_m=err, ee_m=X.translation().copy(),
         solver=options.solver, attempts=attempts, solve_time_s=elapsed, seed=seed,
-        error_before_polish_m=raw, checks=dict(figures),
+        error_before_polish_m=raw, checks=dict(figures), history_mm2=history,
+        iterations=len(history) if history is not None else None,
         joint_names=tuple(getattr(model, "joint_names", ())), pose=target,
         orientation_error_rad=ang, ee_rpy_rad=RollPitchYaw(X.rotation()).vector(),
         orientation_weight_mm2=prog.orientation_weight_mm2)

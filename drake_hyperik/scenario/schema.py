@@ -16,6 +16,7 @@ __all__ = [
     "ObstacleConfig",
     "CollisionConfig",
     "PathConfig",
+    "PoseConfig",
     "Scenario",
     "MULTISTART_KINDS",
 ]
@@ -29,11 +30,24 @@ class ArmConfig:
     modules: int = 4
     # Link lengths (mm), base link first: modules + 1 values, or one value for all.
     link_lengths_mm: list[float] = dataclasses.field(default_factory=lambda: [20.0])
-    # Link radius (mm) of the collision/visual cylinders.
+    # Link radius (mm) of the collision/visual cylinders; with `model`, of the capsules given
+    # to links that have no usable collision geometry.
     link_radius_mm: float = 2.0
     # Optional joint limits (deg), one per joint; empty means none.
     q_lower_deg: list[float] = dataclasses.field(default_factory=list)
     q_upper_deg: list[float] = dataclasses.field(default_factory=list)
+    # Bring your own arm: a .urdf or .sdf model file, relative to this scenario file; empty:
+    # the built-in arm above.  With a model, modules, link_lengths_mm and q_*_deg must stay
+    # unset (the file gives the geometry and the limits).
+    model: str = ""
+    # Package name -> folder (relative to this scenario file), for package:// URIs in the model.
+    package_paths: dict[str, str] = dataclasses.field(default_factory=dict)
+    # Frame welded to the world at the start of the chain; empty: the model's root link.
+    base_frame: str = ""
+    # Frame at the end of the chain (required with a model); its orientation is what poses set.
+    tip_frame: str = ""
+    # Tool point in tip_frame coordinates (mm): the point targets_mm and poses place.
+    tip_offset_mm: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 0.0])
 
 
 @dataclasses.dataclass
@@ -156,13 +170,26 @@ class PathConfig:
 
 
 @dataclasses.dataclass
+class PoseConfig:
+    # Position of the tool point (mm).
+    position_mm: list[float] = dataclasses.field(default_factory=list)
+    # Orientation of the tip frame: roll, pitch, yaw (deg) about the world's x, y, z axes.
+    rpy_deg: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 0.0])
+    # Largest angle (deg) between the tip frame and rpy_deg that counts as success (> 0);
+    # the constraint formulation's bound on that angle too.
+    orientation_tolerance_deg: float = 0.01
+
+
+@dataclasses.dataclass
 class Scenario:
     # What the scenario shows (and where its numbers come from).
     description: str = ""
     # The arm.
     arm: ArmConfig = dataclasses.field(default_factory=ArmConfig)
-    # Targets of the end-effector (mm).
+    # Targets of the end-effector (mm), position only.
     targets_mm: list[list[float]] = dataclasses.field(default_factory=list)
+    # 6-D targets: a position and an orientation of the tool point each (solved by ik.pose).
+    poses: list[PoseConfig] = dataclasses.field(default_factory=list)
     # Solver settings.
     solver: SolverConfig = dataclasses.field(default_factory=SolverConfig)
     # Multiple solutions.
