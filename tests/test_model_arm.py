@@ -240,3 +240,44 @@ def test_bundled_pose_scenarios_run_verified(tmp_path, name):
     assert all(t["orientation_error_deg"] <= t["orientation_tolerance_deg"] for t in poses)
     assert all(t["error_mm"] <= 1e-6 for t in res["targets"])
     assert (tmp_path / "results.json").is_file() and (tmp_path / "configurations.png").is_file()
+
+
+def _cli(argv, capsys):
+    from drake_hyperik.app.cli import main
+
+    code = main(argv)
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+@pytest.mark.parametrize("body, element", [
+    ('<link name="base"/><link name="l1"/><joint name="j1" type="planar"><parent link="base"/>'
+     '<child link="l1"/><axis xyz="0 0 1"/></joint>', "'joint': 'j1'"),
+    ('<link name="base"/><link name="l1"/><joint name="j1" type="revolute"><parent link="base"/>'
+     '<child link="l1"/><axis xyz="0 0 1"/></joint><oops', "is not well-formed XML"),
+    ('<link name="base"/><link name="l1"/><joint name="j1" type="revolute"><parent link="ghost"/>'
+     '<child link="l1"/><axis xyz="0 0 1"/></joint>', "is not a model Drake can parse"),
+    ('<link name="base"/><link name="l1"/><joint name="j1" type="continuous"><parent link="base"/>'
+     '<child link="l1"/><axis xyz="0 0 1"/></joint>', "'tip_frame': 'tool0'"),
+])
+def test_model_file_errors_exit_2_with_one_line(tmp_path, capsys, body, element):
+    """A broken model file makes `hyperik ik --model` exit 2 with one line naming the file and the element."""
+    path = tmp_path / "bad.urdf"
+    path.write_text(f'<?xml version="1.0"?><robot name="bad">{body}</robot>')
+    code, out, err = _cli(["ik", "--model", str(path), "--tip-frame", "tool0" if "tool0" in element else "l1",
+                           "--target-mm", "1", "2", "3"], capsys)
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert str(path) in err and element in err
+
+
+def test_cli_solves_a_pose_on_a_model_file(capsys):
+    """`hyperik ik --model --tip-frame --target-mm --rpy-deg --json` prints a verified pose with joint names."""
+    import json
+
+    code, out, _ = _cli(["ik", "--model", str(URDF / "arm7_tool.urdf"), "--tip-frame", "tool0",
+                         "--target-mm", "274.3", "771.0", "938.0", "--rpy-deg", "-51.3", "9.1", "13.7",
+                         "--json"], capsys)
+    (entry,) = json.loads(out)["results"]
+    assert code == 0 and entry["success"] and entry["joint_names"][0] == "joint1"
+    assert entry["error_mm"] <= 1e-6 and entry["orientation_error_deg"] <= 0.01

@@ -49,6 +49,10 @@ def _cmd_ik(args) -> int:
     from drake_hyperik.ik.program import IkOptions, build_ik
     from drake_hyperik.ik.solve import solve_ik
 
+    if args.model or args.rpy_deg:  # your own arm, or 6-D poses
+        from drake_hyperik.app.model_ik import run_model_ik
+
+        return run_model_ik(args)
     targets = args.target_mm or []
     if not targets:
         raise InputError("--target-mm", None, "is required (X Y Z in mm, repeatable)")
@@ -142,6 +146,14 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--link-length-mm", type=float, default=20.0)
     p.add_argument("--time-budget-s", type=float, default=1.0)
     p.add_argument("--json", action="store_true", help='print {"results": [...]}')
+    p.add_argument("--model", help="your own arm: a .urdf or .sdf model file")
+    p.add_argument("--package-path", action="append", metavar="NAME=DIR", help="package:// folder (repeatable)")
+    p.add_argument("--base-frame", help="model frame welded to the world (default: its root link)")
+    p.add_argument("--tip-frame", help="model frame at the end of the chain (required with --model)")
+    p.add_argument("--tip-offset-mm", nargs=3, type=float, metavar=("X", "Y", "Z"), help="tool point in the tip frame")
+    p.add_argument("--rpy-deg", nargs=3, type=float, action="append", metavar=("R", "P", "Y"),
+                   help="6-D pose: tip frame roll-pitch-yaw (deg); once, or once per --target-mm")
+    p.add_argument("--orientation-tolerance-deg", type=float, help="with --rpy-deg (default 0.01)")
     p.set_defaults(func=_cmd_ik)
 
     p = sub.add_parser("urdf", help="write the URDF of an arm")
