@@ -281,3 +281,18 @@ def test_cli_solves_a_pose_on_a_model_file(capsys):
     (entry,) = json.loads(out)["results"]
     assert code == 0 and entry["success"] and entry["joint_names"][0] == "joint1"
     assert entry["error_mm"] <= 1e-6 and entry["orientation_error_deg"] <= 0.01
+
+
+@pytest.mark.parametrize("solver", ["snopt", "ipopt", "nelder-mead"])
+def test_pose_ik_from_a_mid_arm_base_holds_the_upstream_joints(solver):
+    """With base_frame link3, joints 1-3 stay at their defaults and the 4-DOF chain still reaches a reachable pose."""
+    from drake_hyperik.ik.pose import PoseTarget, solve_pose_ik
+
+    model = build_model_from_file(ModelFileSpec(URDF / "arm7_tool.urdf", tip_frame="tool0", base_frame="link3"))
+    assert model.arm.held.tolist() == [True] * 3 + [False] * 4
+    q = np.array([0.0, 0.0, 0.0, 0.5, 0.4, -0.3, 0.8])
+    model.plant.SetPositions(model.plant_context, q)
+    X = model.ee.CalcPoseInWorld(model.plant_context)
+    r = solve_pose_ik(model, PoseTarget(X.translation(), X.rotation()), options=IkOptions(solver=solver))
+    assert r.success and np.all(r.q[:3] == 0.0)
+    assert r.error_m <= 1e-9 and r.orientation_error_rad <= r.pose.orientation_tolerance_rad

@@ -228,7 +228,7 @@ def _pose_errors(model, q, target: PoseTarget):
 
 
 def polish_pose(model, q: np.ndarray, target: PoseTarget, *, steps: int = 8) -> np.ndarray:
-    """Gauss-Newton refinement of the pose with minimum-norm steps on the 6 x N Jacobian.
+    """Gauss-Newton refinement of the pose with minimum-norm least-squares steps on the 6 x N Jacobian.
 
     Held joints (equal limits) keep their value; a step that leaves the joint
     limits, or does not reduce the error |dp| + reach * |angle|, is not taken.
@@ -244,10 +244,12 @@ def polish_pose(model, q: np.ndarray, target: PoseTarget, *, steps: int = 8) -> 
             break
         J = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kQDot, model.ee, np.zeros(3),
                                               world, world)
-        J[:, lo == hi] = 0.0
-        A = J @ J.T
-        A[np.diag_indices(6)] += 1e-18
-        q_new = q - J.T @ np.linalg.solve(A, np.concatenate([dw, dp]))
+        held = lo == hi
+        J[:, held] = 0.0
+        # Minimum-norm least-squares step (also for chains of fewer than 6 DOF).
+        step = -np.linalg.lstsq(J, np.concatenate([dw, dp]), rcond=None)[0]
+        step[held] = 0.0  # exactly: the SVD leaves ~1e-20 in zero columns
+        q_new = q + step
         if np.any(q_new < lo) or np.any(q_new > hi):
             break
         dp_new, dw_new, _ = _pose_errors(model, q_new, target)
