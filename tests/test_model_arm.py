@@ -296,3 +296,61 @@ def test_pose_ik_from_a_mid_arm_base_holds_the_upstream_joints(solver):
     r = solve_pose_ik(model, PoseTarget(X.translation(), X.rotation()), options=IkOptions(solver=solver))
     assert r.success and np.all(r.q[:3] == 0.0)
     assert r.error_m <= 1e-9 and r.orientation_error_rad <= r.pose.orientation_tolerance_rad
+
+
+@pytest.fixture(scope="module")
+def snake_clutter():
+    from drake_hyperik.ik.clutter import ClutterOptions
+    from drake_hyperik.ik.model_clutter import build_model_clutter
+    from drake_hyperik.scenario.schema import ObstacleConfig
+    from drake_hyperik.scene.obstacles import build_scene
+
+    scene = build_scene([ObstacleConfig(name="ball", kind="sphere", position_mm=[60, 20, 0], radius_mm=15)])
+    spec = ModelFileSpec(URDF / "snake_revolute_pairs.urdf", tip_frame="tool0")
+    return build_model_clutter(spec, scene, ClutterOptions(geometry="exact", clearance_m=0.5e-3))
+
+
+def test_model_clutter_answers_keep_clear_of_the_sphere(snake_clutter):
+    """Position and pose answers among obstacles are verified, and the link axes stay r_ball + r_link from the centre."""
+    from drake_hyperik.ik.pose import PoseTarget
+
+    model = snake_clutter.verify_model
+    results = [snake_clutter.solve(np.array([0.090, 0.020, 0.010]), seed=0),
+               snake_clutter.solve_pose(PoseTarget.from_mm_deg([93.5, 37.7, -36.8], [6.0, 20.6, -10.3]), seed=0)]
+    for r in results:
+        assert r.success and r.checks["collision_free"] and r.checks["min_distance_mm"] >= 0
+        assert model.position_error_m(r.q, r.target_m) <= 1e-9
+        # Independent of SceneGraph: sampled link axes against the sphere (link radius 4 mm).
+        axis = model.chain.link_points(model.chain.chain_q(r.q), samples_per_link=200)[0]
+        gap = np.linalg.norm(axis - np.array([0.060, 0.020, 0.0]), axis=1) - 0.015 - 0.004
+        assert gap.min() >= -1e-5
+
+
+def test_model_clutter_target_inside_an_obstacle_is_infeasible(snake_clutter):
+    """A target inside the sphere is reported infeasible with the obstacle named, never success."""
+    r = snake_clutter.solve(np.array([0.060, 0.020, 0.0]), seed=0)
+    assert not r.success and r.status == "infeasible" and "ball" in r.reason
+
+
+def test_model_clutter_refuses_the_penalty_method(tmp_path):
+    """The paper's penalty method needs the built-in arm: with arm.model and obstacles it is refused by name."""
+    from drake_hyperik.errors import InputError
+
+    (tmp_path / "m.urdf").write_text((URDF / "snake_revolute_pairs.urdf").read_text())
+    with pytest.raises(InputError, match=re.escape("field 'solver.method'")):
+        _scenario(tmp_path, "arm: {model: m.urdf, tip_frame: tool0}\ntargets_mm: [[90, 20, 10]]\n"
+                            "obstacles: [{name: b, kind: sphere, position_mm: [60, 20, 0], radius_mm: 15}]\n"
+                            "solver: {method: nelder-mead}\n")
+
+
+def test_bundled_clutter_scenario_runs_verified(tmp_path):
+    """hyperik run on snake_clutter verifies every answer by exact distances and reports the target in the ball."""
+    from drake_hyperik.app.run import run_scenario
+    from drake_hyperik.scenario.load import load_scenario
+
+    res = run_scenario(load_scenario(SCENARIOS / "snake_clutter.yaml"), name="snake_clutter", out_dir=tmp_path,
+                       html=False, quick=True)
+    status = [t["status"] for t in res["targets"]]
+    assert status == ["solved", "solved", "infeasible", "solved"]
+    assert all(t["min_distance_mm"] >= 0 and t["clearance_constraint_holds"] for t in res["targets"] if t["success"])
+    assert res["clutter"]["geometry"] == "exact"

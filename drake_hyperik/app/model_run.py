@@ -6,9 +6,11 @@ position target (``ik.solve.solve_ik``: the constraint formulation with
 snopt/ipopt, or Eq. 5 with nelder-mead), solve every pose
 (``ik.pose.solve_pose_ik``), each verified from the returned joints by Drake
 forward kinematics, then write ``results.json``, a PNG of the solutions and a
-Meshcat HTML view.  One bad target is reported and the run goes on.
-Sections this runner does not run (multistart, paths, obstacles) are refused
-when the scenario is loaded (``scenario.model.validate_model_arm``).
+Meshcat HTML view.  With obstacles (model-file arms only) targets and poses
+are solved by ``ik.model_clutter`` and verified by exact SceneGraph distances
+too.  One bad target is reported and the run goes on.  Sections this runner
+does not run (multistart, paths) are refused when the scenario is loaded
+(``scenario.model.validate_model_arm``).
 """
 
 from __future__ import annotations
@@ -20,10 +22,13 @@ from pathlib import Path
 import numpy as np
 
 from drake_hyperik.errors import HyperIkError
+from drake_hyperik.ik.model_clutter import build_model_clutter
 from drake_hyperik.ik.pose import solve_pose_ik
 from drake_hyperik.ik.program import build_ik
 from drake_hyperik.ik.solve import solve_ik
 from drake_hyperik.scenario.model import build_scenario_model, model_file_spec, pose_targets
+from drake_hyperik.scenario.options import clutter_options
+from drake_hyperik.scene.obstacles import build_scene
 from drake_hyperik.units import M_TO_MM, rad_to_deg
 
 __all__ = ["run_model_scenario"]
@@ -65,19 +70,30 @@ def run_model_scenario(sc, *, name: str, out_dir: Path, html: bool = True, quick
     """
     t_start = time.perf_counter()
     out_dir.mkdir(parents=True, exist_ok=True)
-    # 1. Model: the built-in arm or the model file.
-    model = build_scenario_model(sc)
+    # 1. Model: the built-in arm or the model file; with obstacles (model files only), the
+    # constraint formulation on the model's own collision geometry (ik.model_clutter).
+    scene = build_scene(sc.obstacles) if sc.obstacles else None
+    clutter = build_model_clutter(model_file_spec(sc), scene, clutter_options(sc)) if scene else None
+    model = clutter.verify_model if clutter else build_scenario_model(sc)
     options = sc.ik_options()
     q_seed = None if sc.arm.model else sc.q_seed()
     results: dict = {"scenario": name, "description": sc.description, "seed": sc.seed,
                      "arm": _arm_summary(sc, model), "solver": sc.solver.method, "targets": []}
+    if clutter is not None:
+        results["obstacles"] = [{"name": ob.name, "kind": ob.kind} for ob in scene.obstacles]
+        o = clutter.options
+        results["clutter"] = {"method": o.method, "solver": o.solver, "geometry": o.geometry,
+                              "clearance_mm": o.clearance_m * M_TO_MM, "arm_geometry": model.loaded.collision_mode}
     shown = []  # (label, q, target_m, R_WT or None) of every verified answer
     # 2. Position targets, each verified; one failure never stops the others.
-    program = build_ik(model, options) if sc.targets_mm else None
+    program = build_ik(model, options) if sc.targets_mm and clutter is None else None
     for i, p in enumerate(sc.targets_m()):
         label = f"{np.round(p * M_TO_MM, 3).tolist()} mm"
         try:
-            r = solve_ik(model, p, options=options, program=program, seed=sc.seed + i, q_seed=q_seed)
+            if clutter is not None:
+                r = clutter.solve(p, seed=sc.seed + i)
+            else:
+                r = solve_ik(model, p, options=options, program=program, seed=sc.seed + i, q_seed=q_seed)
         except HyperIkError as e:
             results["targets"].append(_error_entry("target_mm", (p * M_TO_MM).tolist(), e))
             _log(f"  target {label}: error: {e}")
@@ -92,8 +108,11 @@ def run_model_scenario(sc, *, name: str, out_dir: Path, html: bool = True, quick
         label = (f"{np.round(target.p_W_m * M_TO_MM, 3).tolist()} mm, "
                  f"rpy {np.round(target.rpy_deg, 2).tolist()} deg")
         try:
-            r = solve_pose_ik(model, target, options=options, seed=sc.seed + len(sc.targets_mm) + j,
-                              q_seed=q_seed)
+            seed = sc.seed + len(sc.targets_mm) + j
+            if clutter is not None:
+                r = clutter.solve_pose(target, seed=seed)
+            else:
+                r = solve_pose_ik(model, target, options=options, seed=seed, q_seed=q_seed)
         except HyperIkError as e:
             results["targets"].append(_error_entry("target_mm", (target.p_W_m * M_TO_MM).tolist(), e))
             _log(f"  pose {label}: error: {e}")
@@ -108,12 +127,13 @@ def run_model_scenario(sc, *, name: str, out_dir: Path, html: bool = True, quick
     if shown:
         from drake_hyperik.report.model_views import plot_arm_configurations
 
-        plot_arm_configurations(model, shown, out_dir / "configurations.png")
+        plot_arm_configurations(model, shown, out_dir / "configurations.png", scene=scene)
         if html:
             from drake_hyperik.report.model_views import arm_solutions_html
 
             arm_solutions_html(model, [(f"target{k}", q) for k, (_, q, _, _) in enumerate(shown)],
-                               out_dir / "view.html", targets=[t for _, _, t, _ in shown])
+                               out_dir / "view.html", targets=[t for _, _, t, _ in shown],
+                               obstacles=scene.drawing_geometry() if scene else ())
     results["elapsed_s"] = time.perf_counter() - t_start
     (out_dir / "results.json").write_text(json.dumps(results, indent=2))
     return results

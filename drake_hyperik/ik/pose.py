@@ -262,7 +262,7 @@ def polish_pose(model, q: np.ndarray, target: PoseTarget, *, steps: int = 8) -> 
 
 def solve_pose_ik(model, target: PoseTarget, *, options: IkOptions | None = None, seed: int = 0,
                   q_seed: np.ndarray | None = None, orientation_weight_mm2: float | None = None,
-                  accept=None) -> PoseResult:
+                  program: PoseProgram | None = None, accept=None) -> PoseResult:
     """Solve pose IK for one target, restarting from seeded random starts, and verify.
 
     Args:
@@ -274,6 +274,9 @@ def solve_pose_ik(model, target: PoseTarget, *, options: IkOptions | None = None
         orientation_weight_mm2: Nelder-Mead's w (mm^2/rad^2); default
             ``default_orientation_weight_mm2(model.arm)``.  Refused with the
             gradient solvers, which take the orientation as a constraint.
+        program: A program from ``build_pose_ik`` for this model and target, to
+            which the caller added constraints (the obstacle work); it must
+            match ``options`` (and ``q_seed`` for ``nearest`` mode).
         accept: Extra verification of a candidate: returns ``(ok, figures)``.
 
     Returns:
@@ -293,8 +296,8 @@ def solve_pose_ik(model, target: PoseTarget, *, options: IkOptions | None = None
     rng = np.random.default_rng(seed)
     q_ref = np.zeros(arm.num_joints) if q_seed is None else np.asarray(q_seed, dtype=float)
     q_ref = np.clip(q_ref, arm.q_lower, arm.q_upper)
-    prog = build_pose_ik(model, target, options, q_reference=q_ref,
-                         orientation_weight_mm2=orientation_weight_mm2)
+    prog = program or build_pose_ik(model, target, options, q_reference=q_ref,
+                                    orientation_weight_mm2=orientation_weight_mm2)
     outside = arm.distance_to_workspace_m(target.p_W_m)
     best, best_any, attempts = None, None, 0
     start = q_ref if q_seed is not None else random_configurations(arm, rng, 1)[0]

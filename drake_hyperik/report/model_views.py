@@ -20,8 +20,8 @@ from pydrake.geometry import Cylinder, Rgba, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_hyperik.arm.kinematics import joint_centres
-from drake_hyperik.report.plots import equal_axes, save_figure
-from drake_hyperik.report.views import PALETTE, draw_point, frame_camera, get_meshcat
+from drake_hyperik.report.plots import draw_scene_3d, equal_axes, save_figure
+from drake_hyperik.report.views import PALETTE, draw_obstacles, draw_point, frame_camera, get_meshcat
 from drake_hyperik.units import M_TO_MM
 
 __all__ = ["arm_points", "plot_arm_configurations", "arm_solutions_html"]
@@ -41,8 +41,8 @@ def _tip_axis(model, q) -> tuple[np.ndarray, np.ndarray]:
     return X.translation(), X.rotation().matrix()[:, 2]
 
 
-def plot_arm_configurations(model, entries: Sequence[tuple], out_file: str | Path) -> Path:
-    """One 3-D panel (mm) per ``(label, q, target_m, R_WT or None)`` entry."""
+def plot_arm_configurations(model, entries: Sequence[tuple], out_file: str | Path, *, scene=None) -> Path:
+    """One 3-D panel (mm) per ``(label, q, target_m, R_WT or None)`` entry (and the obstacles of ``scene``)."""
     n = max(len(entries), 1)
     cols = min(n, 3)
     rows = math.ceil(n / cols)
@@ -63,14 +63,16 @@ def plot_arm_configurations(model, entries: Sequence[tuple], out_file: str | Pat
                 ax.plot([p[0] * M_TO_MM, end[0]], [p[1] * M_TO_MM, end[1]], [p[2] * M_TO_MM, end[2]],
                         "-", color=colour, lw=1.5)
                 shown.append(end[None, :])
+        if scene is not None:
+            draw_scene_3d(ax, scene)
         equal_axes(ax, np.vstack(shown))
         ax.set_title(label, fontsize=8)
     return save_figure(fig, out_file)
 
 
 def arm_solutions_html(model, solutions: Sequence[tuple[str, np.ndarray]], out_file: str | Path, *,
-                       targets: Sequence[np.ndarray] = ()) -> Path:
-    """Write a self-contained HTML view of labelled configurations of ``model``."""
+                       targets: Sequence[np.ndarray] = (), obstacles: Sequence = ()) -> Path:
+    """Write a self-contained HTML view of labelled configurations of ``model`` (and ``obstacles``)."""
     meshcat = get_meshcat()
     meshcat.Delete()
     meshcat.SetProperty("/Background", "top_color", [0.95, 0.95, 0.97])
@@ -95,6 +97,7 @@ def arm_solutions_html(model, solutions: Sequence[tuple[str, np.ndarray]], out_f
         framed.append(c)
     for i, p in enumerate(targets):
         draw_point(meshcat, f"targets/target{i}", p, radius=1.5 * radius)
+    draw_obstacles(meshcat, obstacles)
     framed += [np.asarray(p).reshape(1, 3) for p in targets]
     frame_camera(meshcat, np.vstack(framed))
     out_file = Path(out_file)

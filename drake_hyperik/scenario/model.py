@@ -130,6 +130,22 @@ def validate_model_arm(sc) -> None:
         raise InputError("arm.model", a.model, f"cannot be used: {e}") from None
 
 
+_POINT_SETTINGS = {"link_model": "points", "points_per_mm": 1.0, "circle_points": 8, "box_penalty": 100.0}
+
+
+def _check_model_clutter(sc) -> None:
+    """Obstacles with a model-file arm: the constraint formulation on the model's own geometry."""
+    if sc.solver.method == "nelder-mead":
+        _refuse("solver.method", sc.solver.method, "with arm.model and obstacles must be snopt or ipopt: "
+                "the paper's penalty method needs the built-in arm's link points")
+    if sc.collision.self_collision:
+        _refuse("collision.self_collision", True, "is not supported with arm.model yet")
+    for name, default in _POINT_SETTINGS.items():
+        if getattr(sc.collision, name) != default:
+            _refuse(f"collision.{name}", getattr(sc.collision, name), "applies to the paper's link points "
+                    "of the built-in arm; with arm.model the model's own collision geometry is used")
+
+
 def _refuse_beside(field: str, sc) -> None:
     """Sections the model-file and pose runner does not run: refused, never dropped."""
     value = sc.arm.model if field == "arm.model" else f"<{len(sc.poses)} poses>"
@@ -139,8 +155,11 @@ def _refuse_beside(field: str, sc) -> None:
     if sc.paths:
         _refuse(field, value, "cannot be combined with paths yet (redundancy resolution uses the "
                 "built-in arm)")
-    if sc.obstacles:
-        _refuse(field, value, "cannot be combined with obstacles yet")
+    if sc.obstacles and not sc.arm.model:
+        _refuse(field, value, "cannot be combined with obstacles on the built-in arm yet "
+                "(with arm.model they are solved by ik.model_clutter)")
+    if sc.obstacles and sc.arm.model:
+        _check_model_clutter(sc)
     if field == "poses" and sc.solver.approach_axis:
         _refuse("solver.approach_axis", sc.solver.approach_axis,
                 "cannot be combined with poses: a pose fixes the orientation")
