@@ -354,3 +354,22 @@ def test_bundled_clutter_scenario_runs_verified(tmp_path):
     assert status == ["solved", "solved", "infeasible", "solved"]
     assert all(t["min_distance_mm"] >= 0 and t["clearance_constraint_holds"] for t in res["targets"] if t["success"])
     assert res["clutter"]["geometry"] == "exact"
+
+
+def test_scenario_package_paths_resolve_against_the_scenario_file(tmp_path, monkeypatch):
+    """arm.package_paths folders are relative to the scenario file, so package:// meshes load from anywhere."""
+    from drake_hyperik.scenario.model import build_scenario_model
+
+    (tmp_path / "pkg").mkdir()
+    (tmp_path / "pkg" / "tet.obj").write_text("v 0 0 0\nv 0.01 0 0\nv 0 0.01 0\nv 0 0 0.01\n"
+                                              "f 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n")
+    mesh = '<collision><geometry><mesh filename="package://tets/tet.obj"/></geometry></collision>'
+    (tmp_path / "m.urdf").write_text(
+        f'<?xml version="1.0"?><robot name="m"><link name="base"/><link name="l1">{INERTIA}{mesh}</link>'
+        '<joint name="j1" type="continuous"><parent link="base"/><child link="l1"/>'
+        '<origin xyz="0 0 0.1"/><axis xyz="0 0 1"/></joint></robot>')
+    monkeypatch.chdir("/")
+    sc = _scenario(tmp_path, "arm: {model: m.urdf, tip_frame: l1, package_paths: {tets: pkg}}\n"
+                             "targets_mm: [[0, 0, 100]]\n")
+    model = build_scenario_model(sc)
+    assert model.loaded.link_collision["l1"] == "model"
