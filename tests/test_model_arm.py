@@ -373,3 +373,14 @@ def test_scenario_package_paths_resolve_against_the_scenario_file(tmp_path, monk
                              "targets_mm: [[0, 0, 100]]\n")
     model = build_scenario_model(sc)
     assert model.loaded.link_collision["l1"] == "model"
+
+
+@pytest.mark.parametrize("argv, flag", [
+    (["--tip-frame", "ee"], "--tip-frame"),
+    (["--orientation-tolerance-deg", "0.1"], "--orientation-tolerance-deg"),
+    (["--model", str(URDF / "hyper9.urdf"), "--tip-frame", "ee", "--modules", "6"], "--model"),
+])
+def test_model_flags_without_their_partner_are_refused(capsys, argv, flag):
+    """A model or pose flag that cannot be honoured exits 2 naming the flag, never silently ignored."""
+    code, _, err = _cli(["ik", "--target-mm", "20", "20", "40", *argv], capsys)
+    assert code == 2 and f"'{flag}'" in err

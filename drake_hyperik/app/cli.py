@@ -49,9 +49,9 @@ def _cmd_ik(args) -> int:
     from drake_hyperik.ik.program import IkOptions, build_ik
     from drake_hyperik.ik.solve import solve_ik
 
-    if args.model or args.rpy_deg:  # your own arm, or 6-D poses
-        from drake_hyperik.app.model_ik import run_model_ik
+    from drake_hyperik.app.model_ik import run_model_ik, wants_model_ik
 
+    if wants_model_ik(args):  # your own arm or 6-D poses (or one of their flags: checked there)
         return run_model_ik(args)
     targets = args.target_mm or []
     if not targets:

@@ -22,7 +22,15 @@ import numpy as np
 from drake_hyperik.errors import InputError
 from drake_hyperik.units import mm_to_m
 
-__all__ = ["run_model_ik", "parse_package_paths"]
+__all__ = ["run_model_ik", "wants_model_ik", "parse_package_paths"]
+
+_FLAGS = ("model", "package_path", "base_frame", "tip_frame", "tip_offset_mm", "rpy_deg",
+          "orientation_tolerance_deg")
+
+
+def wants_model_ik(args) -> bool:
+    """Whether any of this module's flags is on the command line (then it checks them all)."""
+    return any(getattr(args, name, None) not in (None, [], "") for name in _FLAGS)
 
 
 def parse_package_paths(items) -> dict[str, str]:
