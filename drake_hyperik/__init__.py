@@ -13,11 +13,14 @@ solves) -> verification (``scene.verify``, ``paths.verify``) -> ``report``;
 """
 
 from drake_hyperik.arm.kinematics import PAPER_ARM, ArmSpec
+from drake_hyperik.arm.model_arm import build_model_from_file
+from drake_hyperik.arm.model_file import ModelFileSpec
 from drake_hyperik.arm.plant import ArmModel, build_model
 from drake_hyperik.errors import HyperIkError, InputError, NoSolutionFound
 from drake_hyperik.ik.batch import solve_ik_batch
 from drake_hyperik.ik.clutter import ClutterOptions, build_clutter
 from drake_hyperik.ik.multistart import MultiStartOptions, global_search, multistart
+from drake_hyperik.ik.pose import PoseTarget, solve_pose_ik
 from drake_hyperik.ik.program import IkOptions, build_ik
 from drake_hyperik.ik.solve import IkResult, solve_ik
 from drake_hyperik.paths.options import PathOptions
@@ -31,11 +34,15 @@ __all__ = [
     "PAPER_ARM",
     "ArmModel",
     "build_model",
+    "ModelFileSpec",
+    "build_model_from_file",
     "IkOptions",
     "IkResult",
     "build_ik",
     "solve_ik",
     "solve_ik_batch",
+    "PoseTarget",
+    "solve_pose_ik",
     "MultiStartOptions",
     "multistart",
     "global_search",
