@@ -1,0 +1,207 @@
+"""Fast single-target position IK: Levenberg-Marquardt on the chain's own D-H Jacobian.
+
+``solve_ik_fast`` is the latency path.  It never builds a
+``MathematicalProgram``: the local solve is damped least squares on the
+analytic D-H Jacobian (``ik.lm_kernel``; compiled by numba when installed),
+from the given start and then from seeded random restarts (count-limited,
+never time-limited), converging to ~1e-13 m.  Only the answer it returns is
+then checked, once, by Drake forward kinematics (``ArmModel.ee_position``):
+``success`` means that recomputed error is within ``tolerance_m``.
+
+``FastSolver`` holds the D-H table and work buffers of one model, so repeated
+calls allocate almost nothing; ``solve_ik_fast`` keeps one per model.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import weakref
+
+import numpy as np
+
+from drake_hyperik.arm.kinematics import dh_table
+from drake_hyperik.arm.plant import ArmModel
+from drake_hyperik.errors import InputError
+from drake_hyperik.ik import lm_kernel
+from drake_hyperik.ik.batch import lm_batch
+from drake_hyperik.ik.solve import IkResult
+from drake_hyperik.units import M_TO_MM
+
+__all__ = ["FastSolver", "solve_ik_fast", "lm_solve_many"]
+
+SOLVER = "lm"
+
+
+class FastSolver:
+    """The D-H model of ``model.arm`` in the kernel's layout, with reusable buffers.
+
+    Attributes:
+        model: The Drake model answers are verified on.
+        backend: ``numba`` or ``python`` (see ``ik.lm_kernel``).
+    """
+
+    def __init__(self, model: ArmModel):
+        arm = model.arm
+        self.model = model
+        self.backend = lm_kernel.BACKEND
+        self.n = n = arm.num_joints
+        a, alpha, d = dh_table(arm)
+        ca, sa = np.cos(alpha), np.sin(alpha)
+        # Exact zeros for the right angles keep the chain's zero terms exact.
+        ca[np.abs(ca) < 1e-15] = 0.0
+        self.limited = bool(arm.has_limits)
+        lo = np.where(np.isfinite(arm.q_lower), arm.q_lower, -1e300)
+        hi = np.where(np.isfinite(arm.q_upper), arm.q_upper, 1e300)
+        # Random restarts: uniform within the limits, or [-pi, pi] where there are none.
+        self.start_lo = np.where(np.isfinite(arm.q_lower), arm.q_lower, -math.pi)
+        self.start_span = np.where(np.isfinite(arm.q_upper), arm.q_upper, math.pi) - self.start_lo
+        scale2 = max(arm.reach_m + arm.link_lengths_m[0], 1e-3) ** 2
+        # Damping lambda^2 relative to |J J^T| ~ reach^2.
+        self.lam2 = (1e-4 * scale2, 1e-24 * scale2, 1e4 * scale2)
+        if self.backend == "numba":
+            self.tables = tuple(np.ascontiguousarray(v, dtype=float) for v in (a, d, ca, sa, lo, hi))
+            self.qn = np.empty(n)
+            self.scratch = np.empty((6, n))
+            self.Ja = np.empty((3, n))
+            self.Jb = np.empty((3, n))
+        else:
+            self.tables = tuple([float(x) for x in v] for v in (a, d, ca, sa, lo, hi))
+            self.qn = [0.0] * n
+            self.scratch = [[0.0] * n for _ in range(6)]
+            self.Ja = [[0.0] * n for _ in range(3)]
+            self.Jb = [[0.0] * n for _ in range(3)]
+
+    def local(self, p_W, q0, *, max_iterations: int, converge_m: float) -> tuple[np.ndarray, float, int]:
+        """One Levenberg-Marquardt solve from ``q0``: ``(q, D-H error (m), steps)``."""
+        a, d, ca, sa, lo, hi = self.tables
+        if self.backend == "numba":
+            q = np.array(q0, dtype=float)
+        else:
+            q = [float(x) for x in q0]
+        err2, it = lm_kernel.lm_solve(self.n, a, d, ca, sa, lo, hi, self.limited,
+                                      float(p_W[0]), float(p_W[1]), float(p_W[2]), q, self.qn,
+                                      self.scratch, self.Ja, self.Jb, int(max_iterations),
+                                      converge_m * converge_m, *self.lam2)
+        return np.asarray(q, dtype=float), math.sqrt(err2), it
+
+    def random_start(self, rng: np.random.Generator) -> np.ndarray:
+        return self.start_lo + self.start_span * rng.random(self.n)
+
+
+_SOLVERS: "weakref.WeakKeyDictionary[ArmModel, FastSolver]" = weakref.WeakKeyDictionary()
+
+
+def _solver_for(model: ArmModel) -> FastSolver:
+    s = _SOLVERS.get(model)
+    if s is None:
+        s = _SOLVERS[model] = FastSolver(model)
+    return s
+
+
+def solve_ik_fast(
+    model: ArmModel,
+    p_W,
+    *,
+    seed: int = 0,
+    q_seed: np.ndarray | None = None,
+    tolerance_m: float = 1e-9,
+    converge_m: float = 1e-13,
+    max_iterations: int = 100,
+    max_restarts: int = 20,
+) -> IkResult:
+    """Position IK of one target by Levenberg-Marquardt on the D-H Jacobian, verified by Drake FK.
+
+    Args:
+        model: The arm model (a D-H arm; its joint limits are respected).
+        p_W: Target position P in the world (m).
+        seed: Seed of the random restarts (and of the first start when
+            ``q_seed`` is None); recorded in the result.
+        q_seed: First start (clamped to the limits); default a seeded random one.
+        tolerance_m: Success threshold of the Drake-recomputed error (1e-9 m = 1e-6 mm).
+        converge_m: D-H error at which a local solve stops.
+        max_iterations: Steps per local solve.
+        max_restarts: Random restarts after the first start (a count, never a time).
+
+    Returns:
+        An ``IkResult`` (solver ``lm``).  ``success`` is False with status
+        ``unreachable`` (target beyond the arm's reach: the closest
+        configuration found is returned) or ``not_solved``.
+    """
+    t0 = time.perf_counter()
+    p = np.asarray(p_W, dtype=float)
+    if p.shape != (3,) or not np.all(np.isfinite(p)):
+        raise InputError("target", p_W, "must be three finite numbers")
+    solver = _solver_for(model)
+    arm = model.arm
+    outside = arm.distance_to_workspace_m(p)
+    rng = None
+    if q_seed is None:
+        rng = np.random.default_rng(seed)
+        start = solver.random_start(rng)
+    else:
+        start = np.clip(np.asarray(q_seed, dtype=float), arm.q_lower, arm.q_upper)
+    # Beyond reach every local solve ends at the same stretched-out pose: a few suffice.
+    budget = 1 + (min(max_restarts, 2) if outside > 0 else max_restarts)
+    best_q, best_err, steps, attempts = None, math.inf, 0, 0
+    while attempts < budget:
+        attempts += 1
+        q, err, it = solver.local(p, start, max_iterations=max_iterations, converge_m=converge_m)
+        steps += it
+        if err < best_err:
+            best_q, best_err = q, err
+        if err <= tolerance_m:
+            break
+        if rng is None:
+            rng = np.random.default_rng(seed)
+        start = solver.random_start(rng)
+    # The one independent check: Drake forward kinematics from the returned joints.
+    ee = model.ee_position(best_q)
+    e = ee - p
+    error = math.sqrt(float(e @ e))
+    success = error <= tolerance_m
+    result = IkResult(target_m=p, q=best_q, success=success, error_m=error, ee_m=ee, solver=SOLVER,
+                      iterations=steps, attempts=attempts, solve_time_s=time.perf_counter() - t0,
+                      seed=seed, error_before_polish_m=best_err)
+    if not success:
+        if outside > 0:
+            result.status = "unreachable"
+            dist = float(np.linalg.norm(p - arm.shoulder_m))
+            result.reason = (f"target is {dist * M_TO_MM:.3f} mm from the shoulder, beyond the arm's "
+                             f"reach of {arm.reach_m * M_TO_MM:.3f} mm; closest configuration reported")
+        else:
+            result.status = "not_solved"
+            result.reason = (f"no verified solution in {attempts} starts ({steps} LM steps); "
+                             f"best error {error * M_TO_MM:.3g} mm")
+    return result
+
+
+def lm_solve_many(arm, P: np.ndarray, q0: np.ndarray, *, max_iterations: int = 100,
+                  converge_m: float = 1e-13) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Levenberg-Marquardt for many targets, each from its own start (a drop-in for ``lm_batch``).
+
+    Compiled (numba), this is one loop over targets, each stopping as soon as
+    it converges; without numba it is the vectorised ``ik.batch.lm_batch``.
+
+    Returns:
+        ``(q, err, iterations)``: joints (N, n), D-H errors (N,) in metres,
+        and steps per target.
+    """
+    P = np.ascontiguousarray(P, dtype=float).reshape(-1, 3)
+    Q = np.array(q0, dtype=float, order="C").reshape(len(P), arm.num_joints)
+    if lm_kernel.BACKEND != "numba":
+        return lm_batch(arm, P, Q, max_iterations=max_iterations, converge_m=converge_m)
+    n = arm.num_joints
+    a, alpha, d = dh_table(arm)
+    ca, sa = np.cos(alpha), np.sin(alpha)
+    ca[np.abs(ca) < 1e-15] = 0.0
+    lo = np.where(np.isfinite(arm.q_lower), arm.q_lower, -1e300)
+    hi = np.where(np.isfinite(arm.q_upper), arm.q_upper, 1e300)
+    scale2 = max(arm.reach_m + arm.link_lengths_m[0], 1e-3) ** 2
+    err2 = np.empty(len(P))
+    iters = np.empty(len(P), dtype=np.int64)
+    lm_kernel.lm_many(n, a, d, ca, sa, lo, hi, bool(arm.has_limits), P, Q, err2, iters,
+                      np.empty((6, n)), np.empty(n), np.empty((3, n)), np.empty((3, n)),
+                      int(max_iterations), converge_m * converge_m,
+                      1e-4 * scale2, 1e-24 * scale2, 1e4 * scale2)
+    return Q, np.sqrt(err2), iters
