@@ -130,17 +130,23 @@ def solve_ik_fast(
     """
     t0 = time.perf_counter()
     p = np.asarray(p_W, dtype=float)
-    if p.shape != (3,) or not np.all(np.isfinite(p)):
+    if p.shape != (3,) or not all(math.isfinite(x) for x in p):
         raise InputError("target", p_W, "must be three finite numbers")
     solver = _solver_for(model)
     arm = model.arm
-    outside = arm.distance_to_workspace_m(p)
+    # arm.distance_to_workspace_m, in scalars (this wrapper's cost is the latency).
+    h = arm.link_lengths_m[0]  # the shoulder is (0, 0, h)
+    outside = math.sqrt(p[0] * p[0] + p[1] * p[1] + (p[2] - h) ** 2) - arm.reach_m
     rng = None
     if q_seed is None:
         rng = np.random.default_rng(seed)
         start = solver.random_start(rng)
-    else:
+    elif len(q_seed) != solver.n:
+        raise InputError("q_seed", q_seed, f"needs {solver.n} joint angles")
+    elif solver.limited:
         start = np.clip(np.asarray(q_seed, dtype=float), arm.q_lower, arm.q_upper)
+    else:
+        start = q_seed
     # Beyond reach every local solve ends at the same stretched-out pose: a few suffice.
     budget = 1 + (min(max_restarts, 2) if outside > 0 else max_restarts)
     best_q, best_err, steps, attempts = None, math.inf, 0, 0

@@ -1,0 +1,148 @@
+"""``bench_scale``: one-IK latency at 9, 17, 33 and 65 DOF, and batch throughput, beside the peers.
+
+Workloads (issue 10):
+
+* W1 -- one position IK of the paper's 9-DOF arm to 1e-6 mm; target: the
+  fast solver at or below the fastest peer.
+* W1b -- many 9-DOF targets at once; target: <= 10 us per target, Drake
+  verification included.
+* W6 -- one IK of generated arms of 17, 33 and 65 DOF; target: <= 2 ms at 65 DOF.
+
+Every method gets the same seeded random reachable targets (D-H forward
+kinematics of uniform random configurations) and the same starts, in the same
+run, so the ratios mean something on a shared, noisy machine; only ratios and
+medians are printed, nothing is asserted about time.  Success is verified for
+every method alike: the position error recomputed by Drake forward kinematics
+from the returned joints is at most 1e-9 m (1e-6 mm).  Our times are wall
+times around the whole call (restarts, Drake verification and result
+included); the peers' are their own per-call times (``bench.peers``, each
+stopping at 0.9 x our tolerance).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from drake_hyperik.arm.kinematics import PAPER_ARM, ArmSpec, dh_table, ee_position
+from drake_hyperik.arm.plant import build_model
+from drake_hyperik.bench.peers import run_peer
+from drake_hyperik.ik import lm_kernel
+from drake_hyperik.ik.batch import solve_ik_batch
+from drake_hyperik.ik.batch_fast import solve_ik_batch_fast
+from drake_hyperik.ik.fast import solve_ik_fast
+from drake_hyperik.ik.program import IkOptions, build_ik
+from drake_hyperik.ik.solve import random_configurations, solve_ik
+
+__all__ = ["bench_scale"]
+
+TOL_M = 1e-9
+PEER_LABELS = {"rtb": "rtb ik_LM C++", "tracik": "trac-ik", "pinocchio": "pinocchio DLS"}
+
+
+def _verified(model, Q, P) -> np.ndarray:
+    """Drake-FK errors (m) of each returned configuration."""
+    return np.array([model.position_error_m(q, p) for q, p in zip(Q, P)])
+
+
+def _ours(model, P, S, seed, method, program=None):
+    times, Q = np.empty(len(P)), np.empty_like(S)
+    for i in range(len(P)):
+        t0 = time.perf_counter()
+        if method == "lm":
+            r = solve_ik_fast(model, P[i], q_seed=S[i], seed=seed + i)
+        else:
+            r = solve_ik(model, P[i], q_seed=S[i], seed=seed + i, program=program)
+        times[i] = time.perf_counter() - t0
+        Q[i] = r.q
+    return Q, times
+
+
+def _line(label, errs, times):
+    ok = np.mean(errs <= TOL_M) * 100
+    return (f"  {label:<24} {ok:7.1f}% {np.median(times) * 1e3:11.4f} {np.percentile(times, 95) * 1e3:9.4f}"
+            f" {np.max(errs) * 1e3:11.2e}")
+
+
+def _case(arm, n_targets, seed, peers, snopt_share):
+    """Medians (s) per method on one arm; prints a row each."""
+    model = build_model(arm)
+    rng = np.random.default_rng(seed)
+    P = ee_position(arm, random_configurations(arm, rng, n_targets))
+    S = random_configurations(arm, rng, n_targets)
+    solve_ik_fast(model, P[0], q_seed=S[0])  # first call: numba loads its cache / compiles
+    print(f"\n{arm.num_joints} DOF ({arm.modules} universal joints), {n_targets} targets, seed {seed}")
+    print(f"  {'method':<24} {'success':>8} {'median ms':>11} {'p95 ms':>9} {'max err mm':>11}")
+    med = {}
+    Q, t = _ours(model, P, S, seed, "lm")
+    med["lm"] = float(np.median(t))
+    print(_line(f"solve_ik_fast ({lm_kernel.BACKEND})", _verified(model, Q, P), t))
+    k = max(10, int(n_targets * snopt_share))
+    program = build_ik(model, IkOptions(solver="snopt"))
+    Q, t = _ours(model, P[:k], S[:k], seed, "snopt", program)
+    med["snopt"] = float(np.median(t))
+    print(_line(f"solve_ik snopt ({k})", _verified(model, Q, P[:k]), t))
+    for name in peers:
+        res = run_peer(name, dh_table(arm), P, S, **({} if name == "tracik" else {"seed": seed}))
+        if not res.available:
+            print(f"  {PEER_LABELS[name]:<24} not available: {res.reason}")
+            continue
+        med[name] = float(np.median(res.times_s))
+        print(_line(PEER_LABELS[name], _verified(model, res.q, P), res.times_s))
+    return med
+
+
+def _verdict(ok: bool, text: str) -> str:
+    return f"  [{'met' if ok else 'missed'}] {text}"
+
+
+def _batch(n_targets, seed):
+    """W1b: us per target of the whole batch (LM + Drake verification of every answer)."""
+    arm = PAPER_ARM
+    model = build_model(arm)
+    rng = np.random.default_rng(seed)
+    P = ee_position(arm, random_configurations(arm, rng, n_targets))
+    S = random_configurations(arm, rng, n_targets)
+    solve_ik_batch_fast(model, P[:2], q_starts=S[:2])  # warm (numba cache)
+    t0 = time.perf_counter()
+    fast = solve_ik_batch_fast(model, P, seed=seed, q_starts=S)
+    fast_s = (time.perf_counter() - t0) / n_targets
+    fast_ok = np.mean(_verified(model, [r.q for r in fast], P) <= TOL_M) * 100
+    t0 = time.perf_counter()
+    results = solve_ik_batch(model, P, seed=seed, q_starts=S)
+    old_s = (time.perf_counter() - t0) / n_targets
+    old_ok = np.mean([r.success for r in results]) * 100
+    print(f"\nW1b batch, 9 DOF, {n_targets} targets, seed {seed} (wall time / targets: LM, restarts, Drake verification, results)")
+    print(f"  solve_ik_batch_fast             {fast_ok:6.1f}%  {fast_s * 1e6:8.2f} us/target")
+    print(f"  solve_ik_batch (lm_batch)       {old_ok:6.1f}%  {old_s * 1e6:8.2f} us/target")
+    return fast_s, old_s
+
+
+def bench_scale(*, targets: int = 200, seed: int = 0, batch_targets: int = 2000) -> int:
+    """Print W1, W1b and W6 medians, success rates and ratios with [met]/[missed]; returns 0."""
+    print("bench_scale: one-IK latency vs DOF and batch throughput; success = Drake-FK error <= 1e-6 mm")
+    print(f"kernel backend: {lm_kernel.BACKEND}; times: ours around the whole call, peers' per call")
+    verdicts = []
+    w1 = _case(PAPER_ARM, targets, seed, ("rtb", "tracik", "pinocchio"), 0.5)
+    peers = {k: v for k, v in w1.items() if k in PEER_LABELS}
+    if peers:
+        fastest = min(peers, key=peers.get)
+        verdicts.append(_verdict(w1["lm"] <= peers[fastest],
+                                 f"W1 9 DOF: solve_ik_fast {w1['lm'] * 1e3:.4f} ms vs fastest peer "
+                                 f"{PEER_LABELS[fastest]} {peers[fastest] * 1e3:.4f} ms "
+                                 f"(ratio {w1['lm'] / peers[fastest]:.2f}); vs snopt {w1['snopt'] / w1['lm']:.0f}x faster"))
+    fast_s, old_s = _batch(batch_targets, seed)
+    verdicts.append(_verdict(fast_s <= 10e-6, f"W1b batch: {fast_s * 1e6:.2f} us/target <= 10 us "
+                                               f"(solve_ik_batch today {old_s * 1e6:.2f}; ratio {old_s / fast_s:.1f}x)"))
+    for modules in (8, 16, 32):
+        arm = ArmSpec.uniform(modules)
+        med = _case(arm, max(20, targets // 4), seed, ("rtb",), 0.5)
+        text = (f"W6 {arm.num_joints} DOF: solve_ik_fast {med['lm'] * 1e3:.4f} ms; "
+                f"snopt {med['snopt'] * 1e3:.3f} ms (ratio {med['snopt'] / med['lm']:.0f}x)")
+        if "rtb" in med:
+            text += f"; rtb {med['rtb'] * 1e3:.4f} ms (ratio fast/rtb {med['lm'] / med['rtb']:.2f})"
+        verdicts.append(_verdict(med["lm"] <= 2e-3, text + " (target <= 2 ms)"))
+    print("\nverdicts")
+    print("\n".join(verdicts))
+    return 0
