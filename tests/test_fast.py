@@ -1,0 +1,156 @@
+"""The fast LM solver (ik.fast, ik.batch_fast): verified precision, limits, unreachable targets, determinism.
+
+Every success is re-checked here by Drake forward kinematics from the returned
+joints.  No timing is asserted.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from drake_hyperik.arm.kinematics import PAPER_ARM, ArmSpec, ee_position
+from drake_hyperik.arm.plant import build_model
+from drake_hyperik.errors import InputError
+from drake_hyperik.ik import lm_kernel
+from drake_hyperik.ik.batch import lm_batch
+from drake_hyperik.ik.batch_fast import solve_ik_batch_fast, verify_positions
+from drake_hyperik.ik.fast import lm_solve_many, solve_ik_fast
+from drake_hyperik.ik.solve import random_configurations
+
+TOL_M = 1e-9
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _targets(arm, seed, count):
+    rng = np.random.default_rng(seed)
+    return ee_position(arm, random_configurations(arm, rng, count))
+
+
+def _verified_rate(model, targets, seed):
+    ok = 0
+    for i, p in enumerate(targets):
+        r = solve_ik_fast(model, p, seed=seed + i)
+        drake_err = model.position_error_m(r.q, p)
+        assert r.success == (drake_err <= TOL_M)
+        assert r.solver == "lm" and r.seed == seed + i
+        ok += drake_err <= TOL_M
+    return ok / len(targets)
+
+
+def test_paper_arm_reaches_paper_precision_on_random_targets(paper_model):
+    """On 300 seeded random reachable targets of the 9-DOF arm, >= 99 % reach 1e-6 mm by Drake FK."""
+    assert _verified_rate(paper_model, _targets(PAPER_ARM, 10, 300), seed=100) >= 0.99
+
+
+def test_33_dof_arm_reaches_paper_precision():
+    """On 50 seeded random reachable targets of a 33-DOF arm, >= 99 % reach 1e-6 mm by Drake FK."""
+    arm = ArmSpec.uniform(16)
+    assert _verified_rate(build_model(arm), _targets(arm, 11, 50), seed=200) >= 0.99
+
+
+def test_joint_limits_are_respected():
+    """With joint limits of +-50 deg, every returned configuration is within them, and most targets are solved."""
+    lim = math.radians(50)
+    arm = ArmSpec(q_lower_rad=(-lim,) * 9, q_upper_rad=(lim,) * 9)
+    model = build_model(arm)
+    targets = _targets(arm, 12, 60)
+    rng = np.random.default_rng(3)
+    ok = 0
+    for i, p in enumerate(targets):
+        # Starts outside the limits too: they are clamped first.
+        r = solve_ik_fast(model, p, seed=i, q_seed=rng.uniform(-2 * lim, 2 * lim, 9))
+        assert np.all(r.q >= -lim) and np.all(r.q <= lim)
+        ok += model.position_error_m(r.q, p) <= TOL_M
+    assert ok >= 0.9 * len(targets)
+
+
+def test_unreachable_target_is_not_success(paper_model):
+    """A target beyond the reach fails with status "unreachable" and the closest configuration (stretched out)."""
+    p = np.array([0.2, 0.0, 0.02])
+    r = solve_ik_fast(paper_model, p, seed=0)
+    assert not r.success
+    assert r.status == "unreachable"
+    assert "reach" in r.reason
+    assert r.error_m == pytest.approx(0.2 - PAPER_ARM.reach_m, abs=1e-6)
+    assert r.error_m == pytest.approx(paper_model.position_error_m(r.q, p), abs=1e-15)
+
+
+def test_same_seed_gives_identical_joints(paper_model):
+    """Two calls with the same seed (random first start) return bit-identical joints; another seed may differ."""
+    p = np.array([0.018, 0.018, 0.02])
+    a = solve_ik_fast(paper_model, p, seed=5)
+    b = solve_ik_fast(paper_model, p, seed=5)
+    c = solve_ik_fast(paper_model, p, seed=6)
+    assert a.success and b.success and c.success
+    assert np.array_equal(a.q, b.q)
+    assert not np.array_equal(a.q, c.q)
+
+
+def test_bad_inputs_raise_input_error(paper_model):
+    """A non-finite target or a start of the wrong length is an InputError naming the field."""
+    with pytest.raises(InputError, match="target"):
+        solve_ik_fast(paper_model, [0.01, math.nan, 0.02])
+    with pytest.raises(InputError, match="q_seed"):
+        solve_ik_fast(paper_model, [0.01, 0.01, 0.02], q_seed=np.zeros(5))
+
+
+def test_lm_solve_many_matches_the_batch_contract():
+    """lm_solve_many returns (q, D-H error, steps) like lm_batch, and converges on random targets."""
+    rng = np.random.default_rng(7)
+    P = _targets(PAPER_ARM, 7, 100)
+    Q0 = random_configurations(PAPER_ARM, rng, 100)
+    q, err, it = lm_solve_many(PAPER_ARM, P, Q0)
+    q_ref, err_ref, it_ref = lm_batch(PAPER_ARM, P, Q0)
+    assert q.shape == q_ref.shape and err.shape == err_ref.shape and it.shape == it_ref.shape
+    assert np.mean(err <= TOL_M) >= 0.95
+    assert np.allclose(np.linalg.norm(ee_position(PAPER_ARM, q) - P, axis=1), err, atol=1e-15)
+
+
+def test_batch_fast_solves_every_random_target(paper_model):
+    """300 random reachable targets in one fast batch: all verified with error <= 1e-6 mm by Drake FK."""
+    P = _targets(PAPER_ARM, 4, 300)
+    results = solve_ik_batch_fast(paper_model, P, seed=1)
+    assert len(results) == 300
+    _, errs = verify_positions(paper_model, np.array([r.q for r in results]), P)
+    for r, e, p in zip(results, errs, P):
+        assert r.success and e <= TOL_M and r.seed == 1
+        assert paper_model.position_error_m(r.q, p) == pytest.approx(e, abs=1e-15)
+
+
+def test_batch_fast_reports_unconverged_targets():
+    """Without fallback, an out-of-reach target in the fast batch is unsolved and the others solved; limits hold."""
+    lim = math.radians(50)
+    arm = ArmSpec(q_lower_rad=(-lim,) * 9, q_upper_rad=(lim,) * 9)
+    model = build_model(arm)
+    P = np.vstack([_targets(arm, 5, 2), [[0.5, 0.0, 0.0]]])
+    results = solve_ik_batch_fast(model, P, seed=0, fallback=False)
+    assert [r.success for r in results] == [True, True, False]
+    assert results[2].status == "not_solved"
+    assert all(np.all(np.abs(r.q) <= lim) for r in results)
+
+
+@pytest.mark.skipif(lm_kernel.BACKEND != "numba", reason="numba not installed: the fallback is what ran above")
+def test_plain_python_fallback_solves_too():
+    """With numba disabled, the same kernel source runs as plain Python and reaches 1e-6 mm on random targets."""
+    code = (
+        "import numpy as np\n"
+        "from drake_hyperik.arm.kinematics import PAPER_ARM, ee_position\n"
+        "from drake_hyperik.arm.plant import build_model\n"
+        "from drake_hyperik.ik import lm_kernel\n"
+        "from drake_hyperik.ik.fast import solve_ik_fast\n"
+        "from drake_hyperik.ik.solve import random_configurations\n"
+        "assert lm_kernel.BACKEND == 'python'\n"
+        "m = build_model(PAPER_ARM)\n"
+        "P = ee_position(PAPER_ARM, random_configurations(PAPER_ARM, np.random.default_rng(1), 30))\n"
+        "print(sum(m.position_error_m(solve_ik_fast(m, p, seed=i).q, p) <= 1e-9 for i, p in enumerate(P)))\n"
+    )
+    env = dict(os.environ, DRAKE_HYPERIK_NO_NUMBA="1", PYTHONPATH=str(ROOT))
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    assert int(out.stdout.strip()) >= 29
