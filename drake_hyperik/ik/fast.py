@@ -28,13 +28,30 @@ from drake_hyperik.ik.batch import lm_batch
 from drake_hyperik.ik.solve import IkResult
 from drake_hyperik.units import M_TO_MM
 
-__all__ = ["FastSolver", "solve_ik_fast", "lm_solve_many"]
+__all__ = ["FastSolver", "kernel_tables", "solve_ik_fast", "lm_solve_many"]
 
 SOLVER = "lm"
 
 
+def kernel_tables(arm) -> tuple[np.ndarray, tuple[float, float, float]]:
+    """The kernel's D-H rows (a, d, cos alpha, sin alpha, lower, upper; 6 x n) and damping.
+
+    The damping triple is lambda^2 initial, smallest and largest (m^2), relative
+    to |J J^T| ~ (the arm's length)^2.
+    """
+    a, alpha, d = dh_table(arm)
+    ca, sa = np.cos(alpha), np.sin(alpha)
+    ca[np.abs(ca) < 1e-15] = 0.0  # exact zeros for the right angles
+    lo = np.where(np.isfinite(arm.q_lower), arm.q_lower, -1e300)
+    hi = np.where(np.isfinite(arm.q_upper), arm.q_upper, 1e300)
+    scale2 = max(arm.reach_m + arm.link_lengths_m[0], 1e-3) ** 2
+    return np.vstack([a, d, ca, sa, lo, hi]), (1e-4 * scale2, 1e-24 * scale2, 1e4 * scale2)
+
+
 class FastSolver:
     """The D-H model of ``model.arm`` in the kernel's layout, with reusable buffers.
+
+    Not thread-safe (the buffers are shared): one solver per thread.
 
     Attributes:
         model: The Drake model answers are verified on.
@@ -46,43 +63,25 @@ class FastSolver:
         self.model = model
         self.backend = lm_kernel.BACKEND
         self.n = n = arm.num_joints
-        a, alpha, d = dh_table(arm)
-        ca, sa = np.cos(alpha), np.sin(alpha)
-        # Exact zeros for the right angles keep the chain's zero terms exact.
-        ca[np.abs(ca) < 1e-15] = 0.0
         self.limited = bool(arm.has_limits)
-        lo = np.where(np.isfinite(arm.q_lower), arm.q_lower, -1e300)
-        hi = np.where(np.isfinite(arm.q_upper), arm.q_upper, 1e300)
+        tables, self.lam2 = kernel_tables(arm)
         # Random restarts: uniform within the limits, or [-pi, pi] where there are none.
         self.start_lo = np.where(np.isfinite(arm.q_lower), arm.q_lower, -math.pi)
         self.start_span = np.where(np.isfinite(arm.q_upper), arm.q_upper, math.pi) - self.start_lo
-        scale2 = max(arm.reach_m + arm.link_lengths_m[0], 1e-3) ** 2
-        # Damping lambda^2 relative to |J J^T| ~ reach^2.
-        self.lam2 = (1e-4 * scale2, 1e-24 * scale2, 1e4 * scale2)
         if self.backend == "numba":
-            self.tables = tuple(np.ascontiguousarray(v, dtype=float) for v in (a, d, ca, sa, lo, hi))
-            self.qn = np.empty(n)
-            self.scratch = np.empty((6, n))
-            self.Ja = np.empty((3, n))
-            self.Jb = np.empty((3, n))
-        else:
-            self.tables = tuple([float(x) for x in v] for v in (a, d, ca, sa, lo, hi))
-            self.qn = [0.0] * n
-            self.scratch = [[0.0] * n for _ in range(6)]
-            self.Ja = [[0.0] * n for _ in range(3)]
-            self.Jb = [[0.0] * n for _ in range(3)]
+            self.tables, self.work = tables, np.empty((13, n))
+        else:  # plain Python indexes lists far faster than numpy arrays
+            self.tables, self.work = tables.tolist(), np.zeros((13, n)).tolist()
 
     def local(self, p_W, q0, *, max_iterations: int, converge_m: float) -> tuple[np.ndarray, float, int]:
         """One Levenberg-Marquardt solve from ``q0``: ``(q, D-H error (m), steps)``."""
-        a, d, ca, sa, lo, hi = self.tables
         if self.backend == "numba":
             q = np.array(q0, dtype=float)
         else:
             q = [float(x) for x in q0]
-        err2, it = lm_kernel.lm_solve(self.n, a, d, ca, sa, lo, hi, self.limited,
-                                      float(p_W[0]), float(p_W[1]), float(p_W[2]), q, self.qn,
-                                      self.scratch, self.Ja, self.Jb, int(max_iterations),
-                                      converge_m * converge_m, *self.lam2)
+        t0, t1, t2 = float(p_W[0]), float(p_W[1]), float(p_W[2])
+        err2, it = lm_kernel.lm_run(self.n, self.tables, self.limited, t0, t1, t2, q, self.work,
+                                    max_iterations, converge_m * converge_m, *self.lam2)
         return np.asarray(q, dtype=float), math.sqrt(err2), it
 
     def random_start(self, rng: np.random.Generator) -> np.ndarray:
@@ -130,7 +129,7 @@ def solve_ik_fast(
     """
     t0 = time.perf_counter()
     p = np.asarray(p_W, dtype=float)
-    if p.shape != (3,) or not all(math.isfinite(x) for x in p):
+    if p.shape != (3,) or not math.isfinite(p[0]) or not math.isfinite(p[1]) or not math.isfinite(p[2]):
         raise InputError("target", p_W, "must be three finite numbers")
     solver = _solver_for(model)
     arm = model.arm
@@ -197,17 +196,9 @@ def lm_solve_many(arm, P: np.ndarray, q0: np.ndarray, *, max_iterations: int = 1
     Q = np.array(q0, dtype=float, order="C").reshape(len(P), arm.num_joints)
     if lm_kernel.BACKEND != "numba":
         return lm_batch(arm, P, Q, max_iterations=max_iterations, converge_m=converge_m)
-    n = arm.num_joints
-    a, alpha, d = dh_table(arm)
-    ca, sa = np.cos(alpha), np.sin(alpha)
-    ca[np.abs(ca) < 1e-15] = 0.0
-    lo = np.where(np.isfinite(arm.q_lower), arm.q_lower, -1e300)
-    hi = np.where(np.isfinite(arm.q_upper), arm.q_upper, 1e300)
-    scale2 = max(arm.reach_m + arm.link_lengths_m[0], 1e-3) ** 2
+    tables, lam2 = kernel_tables(arm)
     err2 = np.empty(len(P))
     iters = np.empty(len(P), dtype=np.int64)
-    lm_kernel.lm_many(n, a, d, ca, sa, lo, hi, bool(arm.has_limits), P, Q, err2, iters,
-                      np.empty((6, n)), np.empty(n), np.empty((3, n)), np.empty((3, n)),
-                      int(max_iterations), converge_m * converge_m,
-                      1e-4 * scale2, 1e-24 * scale2, 1e4 * scale2)
+    lm_kernel.lm_many(arm.num_joints, tables, bool(arm.has_limits), P, Q, err2, iters,
+                      np.empty((13, arm.num_joints)), int(max_iterations), converge_m * converge_m, *lam2)
     return Q, np.sqrt(err2), iters

@@ -24,7 +24,7 @@ from __future__ import annotations
 import os
 from math import cos, sin
 
-__all__ = ["BACKEND", "fk_jacobian", "lm_solve", "lm_many"]
+__all__ = ["BACKEND", "fk_jacobian", "lm_solve", "lm_run", "lm_many"]
 
 
 def fk_jacobian(n, a, d, ca, sa, q, scratch, J):
@@ -161,16 +161,26 @@ def lm_solve(n, a, d, ca, sa, lo, hi, limited, t0, t1, t2, q, qn, scratch, Ja, J
     return err2, it
 
 
-def lm_many(n, a, d, ca, sa, lo, hi, limited, P, Q, err2, iters, scratch, qn, Ja, Jb,
-            max_iterations, converge2, lam2, lam2_min, lam2_max):
-    """``lm_solve`` for every row: targets ``P`` (N x 3), starts/answers ``Q`` (N x n) in place.
+def lm_run(n, tables, limited, t0, t1, t2, q, work, max_iterations, converge2, lam2, lam2_min, lam2_max):
+    """``lm_solve`` with its arrays packed, so a compiled call has few arguments to dispatch.
+
+    ``tables`` rows: a, d, cos(alpha), sin(alpha), lower, upper limits (6 x n);
+    ``work`` rows: qn, scratch (6), Ja (3), Jb (3) (13 x n).
+    """
+    return lm_solve(n, tables[0], tables[1], tables[2], tables[3], tables[4], tables[5], limited,
+                    t0, t1, t2, q, work[0], work[1:7], work[7:10], work[10:13],
+                    max_iterations, converge2, lam2, lam2_min, lam2_max)
+
+
+def lm_many(n, tables, limited, P, Q, err2, iters, work, max_iterations, converge2, lam2, lam2_min, lam2_max):
+    """``lm_run`` for every row: targets ``P`` (N x 3), starts/answers ``Q`` (N x n) in place.
 
     Fills ``err2`` and ``iters`` (N,); compiled, this is the batch path (each
     target stops as soon as it converges, with no per-target Python cost).
     """
     for k in range(P.shape[0]):
-        e, it = lm_solve(n, a, d, ca, sa, lo, hi, limited, P[k, 0], P[k, 1], P[k, 2], Q[k], qn,
-                         scratch, Ja, Jb, max_iterations, converge2, lam2, lam2_min, lam2_max)
+        e, it = lm_run(n, tables, limited, P[k, 0], P[k, 1], P[k, 2], Q[k], work,
+                       max_iterations, converge2, lam2, lam2_min, lam2_max)
         err2[k] = e
         iters[k] = it
 
@@ -187,5 +197,6 @@ if not os.environ.get("DRAKE_HYPERIK_NO_NUMBA"):
         _jit = numba.njit(cache=True, nogil=True)
         fk_jacobian = _jit(fk_jacobian)
         lm_solve = _jit(lm_solve)
+        lm_run = _jit(lm_run)
         lm_many = _jit(lm_many)
         BACKEND = "numba"
