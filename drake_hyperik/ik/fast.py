@@ -64,6 +64,7 @@ class FastSolver:
         self.backend = lm_kernel.BACKEND
         self.n = n = arm.num_joints
         self.limited = bool(arm.has_limits)
+        self.reach_m = arm.reach_m
         tables, self.lam2 = kernel_tables(arm)
         # Random restarts: uniform within the limits, or [-pi, pi] where there are none.
         self.start_lo = np.where(np.isfinite(arm.q_lower), arm.q_lower, -math.pi)
@@ -73,14 +74,14 @@ class FastSolver:
         else:  # plain Python indexes lists far faster than numpy arrays
             self.tables, self.work = tables.tolist(), np.zeros((13, n)).tolist()
 
-    def local(self, p_W, q0, *, max_iterations: int, converge_m: float) -> tuple[np.ndarray, float, int]:
-        """One Levenberg-Marquardt solve from ``q0``: ``(q, D-H error (m), steps)``."""
+    def local(self, x: float, y: float, z: float, q0, *, max_iterations: int,
+              converge_m: float) -> tuple[np.ndarray, float, int]:
+        """One Levenberg-Marquardt solve towards (x, y, z) from ``q0``: ``(q, D-H error (m), steps)``."""
         if self.backend == "numba":
             q = np.array(q0, dtype=float)
         else:
-            q = [float(x) for x in q0]
-        t0, t1, t2 = float(p_W[0]), float(p_W[1]), float(p_W[2])
-        err2, it = lm_kernel.lm_run(self.n, self.tables, self.limited, t0, t1, t2, q, self.work,
+            q = [float(v) for v in q0]
+        err2, it = lm_kernel.lm_run(self.n, self.tables, self.limited, x, y, z, q, self.work,
                                     max_iterations, converge_m * converge_m, *self.lam2)
         return np.asarray(q, dtype=float), math.sqrt(err2), it
 
@@ -128,14 +129,17 @@ def solve_ik_fast(
         configuration found is returned) or ``not_solved``.
     """
     t0 = time.perf_counter()
-    p = np.asarray(p_W, dtype=float)
-    if p.shape != (3,) or not math.isfinite(p[0]) or not math.isfinite(p[1]) or not math.isfinite(p[2]):
+    # Plain floats from here on: in this wrapper numpy scalars would cost more than the solve.
+    p = np.array(p_W, dtype=float)
+    if p.shape != (3,):
+        raise InputError("target", p_W, "must be three finite numbers")
+    x, y, z = p.tolist()
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
         raise InputError("target", p_W, "must be three finite numbers")
     solver = _solver_for(model)
     arm = model.arm
-    # arm.distance_to_workspace_m, in scalars (this wrapper's cost is the latency).
-    h = arm.link_lengths_m[0]  # the shoulder is (0, 0, h)
-    outside = math.sqrt(p[0] * p[0] + p[1] * p[1] + (p[2] - h) ** 2) - arm.reach_m
+    # arm.distance_to_workspace_m, in scalars; the shoulder is (0, 0, link 1).
+    outside = math.sqrt(x * x + y * y + (z - arm.link_lengths_m[0]) ** 2) - solver.reach_m
     rng = None
     if q_seed is None:
         rng = np.random.default_rng(seed)
@@ -151,7 +155,7 @@ def solve_ik_fast(
     best_q, best_err, steps, attempts = None, math.inf, 0, 0
     while attempts < budget:
         attempts += 1
-        q, err, it = solver.local(p, start, max_iterations=max_iterations, converge_m=converge_m)
+        q, err, it = solver.local(x, y, z, start, max_iterations=max_iterations, converge_m=converge_m)
         steps += it
         if err < best_err:
             best_q, best_err = q, err
@@ -162,8 +166,8 @@ def solve_ik_fast(
         start = solver.random_start(rng)
     # The one independent check: Drake forward kinematics from the returned joints.
     ee = model.ee_position(best_q)
-    e = ee - p
-    error = math.sqrt(float(e @ e))
+    ex, ey, ez = ee.tolist()
+    error = math.sqrt((ex - x) ** 2 + (ey - y) ** 2 + (ez - z) ** 2)
     success = error <= tolerance_m
     result = IkResult(target_m=p, q=best_q, success=success, error_m=error, ee_m=ee, solver=SOLVER,
                       iterations=steps, attempts=attempts, solve_time_s=time.perf_counter() - t0,
