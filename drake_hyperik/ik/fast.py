@@ -31,6 +31,16 @@ from drake_hyperik.units import M_TO_MM
 __all__ = ["FastSolver", "kernel_tables", "solve_ik_fast", "lm_solve_many"]
 
 SOLVER = "lm"
+_MASK64 = (1 << 64) - 1
+_PCG_INC = 0xDA3E39CB94B95BDB  # any odd 128-bit increment
+
+
+def _splitmix64(x: int) -> int:
+    """The splitmix64 finaliser: a well-mixed 64-bit integer from any 64-bit integer."""
+    x = (x + 0x9E3779B97F4A7C15) & _MASK64
+    x = ((x ^ (x >> 30)) * 0xBF58476D1CE4E5B9) & _MASK64
+    x = ((x ^ (x >> 27)) * 0x94D049BB133111EB) & _MASK64
+    return x ^ (x >> 31)
 
 
 def kernel_tables(arm) -> tuple[np.ndarray, tuple[float, float, float]]:
@@ -69,6 +79,8 @@ class FastSolver:
         # Random restarts: uniform within the limits, or [-pi, pi] where there are none.
         self.start_lo = np.where(np.isfinite(arm.q_lower), arm.q_lower, -math.pi)
         self.start_span = np.where(np.isfinite(arm.q_upper), arm.q_upper, math.pi) - self.start_lo
+        self._bits = np.random.PCG64(0)
+        self._rng = np.random.Generator(self._bits)
         if self.backend == "numba":
             self.tables, self.work = tables, np.empty((13, n))
         else:  # plain Python indexes lists far faster than numpy arrays
@@ -87,6 +99,19 @@ class FastSolver:
 
     def random_start(self, rng: np.random.Generator) -> np.ndarray:
         return self.start_lo + self.start_span * rng.random(self.n)
+
+    def generator(self, seed: int) -> np.random.Generator:
+        """This solver's generator, reset to a state that depends only on ``seed``.
+
+        ``np.random.default_rng(seed)`` hashes the seed through a
+        ``SeedSequence`` (~7 us, as long as a whole solve); setting a PCG64
+        state from two splitmix64 mixes of the seed costs ~1 us and is as
+        reproducible.
+        """
+        s = _splitmix64(seed & _MASK64)
+        self._bits.state = {"bit_generator": "PCG64", "has_uint32": 0, "uinteger": 0,
+                            "state": {"state": (s << 64) | _splitmix64(s), "inc": _PCG_INC}}
+        return self._rng
 
 
 _SOLVERS: "weakref.WeakKeyDictionary[ArmModel, FastSolver]" = weakref.WeakKeyDictionary()
@@ -142,7 +167,7 @@ def solve_ik_fast(
     outside = math.sqrt(x * x + y * y + (z - arm.link_lengths_m[0]) ** 2) - solver.reach_m
     rng = None
     if q_seed is None:
-        rng = np.random.default_rng(seed)
+        rng = solver.generator(seed)
         start = solver.random_start(rng)
     elif len(q_seed) != solver.n:
         raise InputError("q_seed", q_seed, f"needs {solver.n} joint angles")
@@ -162,7 +187,7 @@ def solve_ik_fast(
         if err <= tolerance_m:
             break
         if rng is None:
-            rng = np.random.default_rng(seed)
+            rng = solver.generator(seed)
         start = solver.random_start(rng)
     # The one independent check: Drake forward kinematics from the returned joints.
     ee = model.ee_position(best_q)
