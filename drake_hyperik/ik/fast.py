@@ -93,6 +93,8 @@ class FastSolver:
             q = np.array(q0, dtype=float)
         else:
             q = [float(v) for v in q0]
+        if len(q) != self.n:  # the compiled kernel does not check bounds
+            raise ValueError(f"expected {self.n} joint angles, got {len(q)}")
         err2, it = lm_kernel.lm_run(self.n, self.tables, self.limited, x, y, z, q, self.work,
                                     max_iterations, converge_m * converge_m, *self.lam2)
         return np.asarray(q, dtype=float), math.sqrt(err2), it
