@@ -97,7 +97,7 @@ def _verdict(ok: bool, text: str) -> str:
     return f"  [{'met' if ok else 'missed'}] {text}"
 
 
-def _batch(n_targets, seed):
+def _batch(n_targets, seed, repeats=5):
     """W1b: us per target of the whole batch (LM + Drake verification of every answer)."""
     arm = PAPER_ARM
     model = build_model(arm)
@@ -105,17 +105,25 @@ def _batch(n_targets, seed):
     P = ee_position(arm, random_configurations(arm, rng, n_targets))
     S = random_configurations(arm, rng, n_targets)
     solve_ik_batch_fast(model, P[:2], q_starts=S[:2])  # warm (numba cache)
-    t0 = time.perf_counter()
-    fast = solve_ik_batch_fast(model, P, seed=seed, q_starts=S)
-    fast_s = (time.perf_counter() - t0) / n_targets
+    walls = []
+    for _ in range(repeats):  # the median of a few batches: one wall time is at the mercy of the load
+        t0 = time.perf_counter()
+        fast = solve_ik_batch_fast(model, P, seed=seed, q_starts=S)
+        walls.append(time.perf_counter() - t0)
+    fast_s = float(np.median(walls)) / n_targets
     fast_ok = np.mean(_verified(model, [r.q for r in fast], P) <= TOL_M) * 100
-    t0 = time.perf_counter()
-    results = solve_ik_batch(model, P, seed=seed, q_starts=S)
-    old_s = (time.perf_counter() - t0) / n_targets
+    old_walls = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        results = solve_ik_batch(model, P, seed=seed, q_starts=S)
+        old_walls.append(time.perf_counter() - t0)
+    old_s = float(np.median(old_walls)) / n_targets
     old_ok = np.mean([r.success for r in results]) * 100
     print(f"\nW1b batch, 9 DOF, {n_targets} targets, seed {seed} (wall time / targets: LM, restarts, Drake verification, results)")
-    print(f"  solve_ik_batch_fast             {fast_ok:6.1f}%  {fast_s * 1e6:8.2f} us/target")
-    print(f"  solve_ik_batch (lm_batch)       {old_ok:6.1f}%  {old_s * 1e6:8.2f} us/target")
+    print(f"  solve_ik_batch_fast             {fast_ok:6.1f}%  {fast_s * 1e6:8.2f} us/target"
+          f"  (median of {repeats} batches; min {min(walls) / n_targets * 1e6:.2f})")
+    print(f"  solve_ik_batch (lm_batch)       {old_ok:6.1f}%  {old_s * 1e6:8.2f} us/target"
+          f"  (median of {repeats} batches; min {min(old_walls) / n_targets * 1e6:.2f})")
     return fast_s, old_s
 
 
