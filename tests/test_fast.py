@@ -154,3 +154,14 @@ def test_plain_python_fallback_solves_too():
     env = dict(os.environ, DRAKE_HYPERIK_NO_NUMBA="1", PYTHONPATH=str(ROOT))
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
     assert int(out.stdout.strip()) >= 29
+
+
+def test_targets_at_the_shoulder_and_at_full_reach_are_solved(paper_model):
+    """Targets at the shoulder and exactly at full reach (the singular stretched pose) reach 1e-6 mm by Drake FK."""
+    rng = np.random.default_rng(9)
+    for frac in (0.0, 1.0):
+        for i in range(20):
+            u = rng.normal(size=3)
+            p = PAPER_ARM.shoulder_m + frac * PAPER_ARM.reach_m * u / np.linalg.norm(u)
+            r = solve_ik_fast(paper_model, p, seed=i)
+            assert r.success and paper_model.position_error_m(r.q, p) <= TOL_M
