@@ -94,11 +94,13 @@ def test_same_seed_gives_identical_joints(paper_model):
 
 
 def test_bad_inputs_raise_input_error(paper_model):
-    """A non-finite target or a start of the wrong length is an InputError naming the field."""
+    """A non-finite target, or a start of the wrong length or not finite, is an InputError naming the field."""
     with pytest.raises(InputError, match="target"):
         solve_ik_fast(paper_model, [0.01, math.nan, 0.02])
     with pytest.raises(InputError, match="q_seed"):
         solve_ik_fast(paper_model, [0.01, 0.01, 0.02], q_seed=np.zeros(5))
+    with pytest.raises(InputError, match="q_seed"):
+        solve_ik_fast(paper_model, [0.01, 0.01, 0.02], q_seed=[math.inf] + [0.0] * 8)
 
 
 def test_lm_solve_many_matches_the_batch_contract():

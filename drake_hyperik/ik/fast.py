@@ -172,7 +172,7 @@ def solve_ik_fast(
         rng = solver.generator(seed)
         start = solver.random_start(rng)
     elif len(q_seed) != solver.n:
-        raise InputError("q_seed", q_seed, f"needs {solver.n} joint angles")
+        raise InputError("q_seed", q_seed, f"needs {solver.n} finite joint angles")
     elif solver.limited:
         start = np.clip(np.asarray(q_seed, dtype=float), arm.q_lower, arm.q_upper)
     else:
@@ -182,9 +182,16 @@ def solve_ik_fast(
     best_q, best_err, steps, attempts = None, math.inf, 0, 0
     while attempts < budget:
         attempts += 1
-        q, err, it = solver.local(x, y, z, start, max_iterations=max_iterations, converge_m=converge_m)
+        try:
+            q, err, it = solver.local(x, y, z, start, max_iterations=max_iterations, converge_m=converge_m)
+        except ValueError:  # math.cos(inf) in the plain-Python kernel
+            err = math.nan
+        # A non-finite start is found here, not before: checking every angle first
+        # would cost more than the solve.  (Random starts are always finite.)
+        if math.isnan(err):
+            raise InputError("q_seed", q_seed, f"needs {solver.n} finite joint angles")
         steps += it
-        if err < best_err:
+        if best_q is None or err < best_err:
             best_q, best_err = q, err
         if err <= tolerance_m:
             break
