@@ -139,10 +139,11 @@ def test_batch_fast_reports_unconverged_targets():
 
 
 @pytest.mark.skipif(lm_kernel.BACKEND != "numba", reason="numba not installed: the fallback is what ran above")
-def test_plain_python_fallback_solves_too():
-    """With numba disabled, the same kernel source runs as plain Python and reaches 1e-6 mm on random targets."""
+def test_plain_python_fallback_gives_the_compiled_answers(paper_model, tmp_path):
+    """With numba disabled, the same kernel source runs as plain Python and returns the compiled joints (to 1e-12 rad)."""
+    out = tmp_path / "q.npy"
     code = (
-        "import numpy as np\n"
+        "import sys, numpy as np\n"
         "from drake_hyperik.arm.kinematics import PAPER_ARM, ee_position\n"
         "from drake_hyperik.arm.plant import build_model\n"
         "from drake_hyperik.ik import lm_kernel\n"
@@ -151,11 +152,15 @@ def test_plain_python_fallback_solves_too():
         "assert lm_kernel.BACKEND == 'python'\n"
         "m = build_model(PAPER_ARM)\n"
         "P = ee_position(PAPER_ARM, random_configurations(PAPER_ARM, np.random.default_rng(1), 30))\n"
-        "print(sum(m.position_error_m(solve_ik_fast(m, p, seed=i).q, p) <= 1e-9 for i, p in enumerate(P)))\n"
+        "np.save(sys.argv[1], np.array([solve_ik_fast(m, p, seed=i).q for i, p in enumerate(P)]))\n"
     )
     env = dict(os.environ, DRAKE_HYPERIK_NO_NUMBA="1", PYTHONPATH=str(ROOT))
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
-    assert int(out.stdout.strip()) >= 29
+    subprocess.run([sys.executable, "-c", code, str(out)], env=env, check=True)
+    q_python = np.load(out)
+    P = ee_position(PAPER_ARM, random_configurations(PAPER_ARM, np.random.default_rng(1), 30))
+    q_numba = np.array([solve_ik_fast(paper_model, p, seed=i).q for i, p in enumerate(P)])
+    assert np.max(np.abs(q_python - q_numba)) <= 1e-12
+    assert all(paper_model.position_error_m(q, p) <= TOL_M for q, p in zip(q_python, P))
 
 
 def test_targets_at_the_shoulder_and_at_full_reach_are_solved(paper_model):
