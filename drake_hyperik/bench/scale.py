@@ -97,34 +97,41 @@ def _verdict(ok: bool, text: str) -> str:
     return f"  [{'met' if ok else 'missed'}] {text}"
 
 
-def _batch(n_targets, seed, repeats=5):
-    """W1b: us per target of the whole batch (LM + Drake verification of every answer)."""
+def _batch_walls(solve, model, P, S, seed, size, rounds):
+    """Per-target wall times (s) of ``solve`` on consecutive sub-batches of ``size`` targets, ``rounds`` times."""
+    walls, results = [], []
+    for _ in range(rounds):
+        results = []
+        for k in range(0, len(P), size):
+            t0 = time.perf_counter()
+            results += solve(model, P[k:k + size], seed=seed + k, q_starts=S[k:k + size])
+            walls.append((time.perf_counter() - t0) / len(P[k:k + size]))
+    return np.array(walls), results
+
+
+def _batch(n_targets, seed, size=250, rounds=5):
+    """W1b: us per target of whole batches (LM, restarts, Drake verification of every answer, results).
+
+    The figure is the median over sub-batches of ``size`` targets (``rounds`` passes
+    over all targets): one long wall time is at the mercy of the shared machine's load.
+    """
     arm = PAPER_ARM
     model = build_model(arm)
     rng = np.random.default_rng(seed)
     P = ee_position(arm, random_configurations(arm, rng, n_targets))
     S = random_configurations(arm, rng, n_targets)
     solve_ik_batch_fast(model, P[:2], q_starts=S[:2])  # warm (numba cache)
-    walls = []
-    for _ in range(repeats):  # the median of a few batches: one wall time is at the mercy of the load
-        t0 = time.perf_counter()
-        fast = solve_ik_batch_fast(model, P, seed=seed, q_starts=S)
-        walls.append(time.perf_counter() - t0)
-    fast_s = float(np.median(walls)) / n_targets
-    fast_ok = np.mean(_verified(model, [r.q for r in fast], P) <= TOL_M) * 100
-    old_walls = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        results = solve_ik_batch(model, P, seed=seed, q_starts=S)
-        old_walls.append(time.perf_counter() - t0)
-    old_s = float(np.median(old_walls)) / n_targets
-    old_ok = np.mean([r.success for r in results]) * 100
-    print(f"\nW1b batch, 9 DOF, {n_targets} targets, seed {seed} (wall time / targets: LM, restarts, Drake verification, results)")
-    print(f"  solve_ik_batch_fast             {fast_ok:6.1f}%  {fast_s * 1e6:8.2f} us/target"
-          f"  (median of {repeats} batches; min {min(walls) / n_targets * 1e6:.2f})")
-    print(f"  solve_ik_batch (lm_batch)       {old_ok:6.1f}%  {old_s * 1e6:8.2f} us/target"
-          f"  (median of {repeats} batches; min {min(old_walls) / n_targets * 1e6:.2f})")
-    return fast_s, old_s
+    print(f"\nW1b batch, 9 DOF, {n_targets} targets in batches of {size}, seed {seed}")
+    print("  (wall time / targets of each batch: LM, restarts, Drake verification, results; "
+          f"median and min over {rounds} passes)")
+    out = []
+    for label, solve, r in (("solve_ik_batch_fast", solve_ik_batch_fast, rounds),
+                            ("solve_ik_batch (lm_batch)", solve_ik_batch, max(1, rounds // 2))):
+        walls, results = _batch_walls(solve, model, P, S, seed, size, r)
+        ok = np.mean(_verified(model, [x.q for x in results], P) <= TOL_M) * 100
+        out.append(float(np.median(walls)))
+        print(f"  {label:<28} {ok:6.1f}%  {np.median(walls) * 1e6:8.2f} us/target  (min {walls.min() * 1e6:.2f})")
+    return out[0], out[1]
 
 
 def bench_scale(*, targets: int = 200, seed: int = 0, batch_targets: int = 2000) -> int:
