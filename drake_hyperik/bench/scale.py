@@ -147,6 +147,8 @@ def bench_scale(*, targets: int = 200, seed: int = 0, batch_targets: int = 2000)
                                  f"W1 9 DOF: solve_ik_fast {w1['lm'] * 1e3:.4f} ms vs fastest peer "
                                  f"{PEER_LABELS[fastest]} {peers[fastest] * 1e3:.4f} ms "
                                  f"(ratio {w1['lm'] / peers[fastest]:.2f}); vs snopt {w1['snopt'] / w1['lm']:.0f}x faster"))
+    else:
+        verdicts.append("  [n/a] W1 9 DOF: no peer installed (pip install -e '.[bench]')")
     fast_s, old_s = _batch(batch_targets, seed)
     verdicts.append(_verdict(fast_s <= 10e-6, f"W1b batch: {fast_s * 1e6:.2f} us/target <= 10 us "
                                                f"(solve_ik_batch today {old_s * 1e6:.2f}; ratio {old_s / fast_s:.1f}x)"))

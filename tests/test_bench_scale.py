@@ -1,0 +1,13 @@
+"""bench.scale runs end to end on a few targets and prints every workload's verdict (no timing asserted)."""
+
+from drake_hyperik.bench.scale import bench_scale
+
+
+def test_bench_scale_prints_a_verdict_per_workload(capsys):
+    """A small bench_scale run prints 100 % verified success for the fast solver and one [met]/[missed] (or [n/a] without peers) line per workload."""
+    assert bench_scale(targets=20, batch_targets=250) == 0
+    out = capsys.readouterr().out
+    verdicts = [line for line in out.splitlines() if line.lstrip().startswith(("[met]", "[missed]", "[n/a]"))]
+    assert [v.split("]")[1].split()[0] for v in verdicts] == ["W1", "W1b", "W6", "W6", "W6"]
+    fast_rows = [line for line in out.splitlines() if line.lstrip().startswith("solve_ik_fast (")]
+    assert len(fast_rows) == 4 and all("100.0%" in row for row in fast_rows)
