@@ -34,6 +34,7 @@ from drake_hyperik.ik.batch_fast import solve_ik_batch_fast
 from drake_hyperik.ik.fast import solve_ik_fast
 from drake_hyperik.ik.program import IkOptions, build_ik
 from drake_hyperik.ik.solve import random_configurations, solve_ik
+from drake_hyperik.units import M_TO_MM
 
 __all__ = ["bench_scale"]
 
@@ -62,7 +63,7 @@ def _ours(model, P, S, seed, method, program=None):
 def _line(label, errs, times):
     ok = np.mean(errs <= TOL_M) * 100
     return (f"  {label:<24} {ok:7.1f}% {np.median(times) * 1e3:11.4f} {np.percentile(times, 95) * 1e3:9.4f}"
-            f" {np.max(errs) * 1e3:11.2e}")
+            f" {np.max(errs) * M_TO_MM:11.2e}")
 
 
 def _case(arm, n_targets, seed, peers, snopt_share):
