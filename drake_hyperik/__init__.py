@@ -22,7 +22,8 @@ from drake_hyperik.ik.clutter import ClutterOptions, build_clutter
 from drake_hyperik.ik.multistart import MultiStartOptions, global_search, multistart
 from drake_hyperik.ik.pose import PoseTarget, solve_pose_ik
 from drake_hyperik.ik.program import IkOptions, build_ik
-from drake_hyperik.ik.solve import IkResult, solve_ik
+from drake_hyperik.ik.result import IkResult
+from drake_hyperik.ik.solve import solve_ik
 from drake_hyperik.paths.options import PathOptions
 from drake_hyperik.paths.redundancy import solve_path
 from drake_hyperik.paths.tasks import circle_path, line_path, semicircle_path

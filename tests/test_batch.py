@@ -6,7 +6,8 @@ import numpy as np
 
 from drake_hyperik.arm.kinematics import PAPER_ARM, ArmSpec, ee_position
 from drake_hyperik.arm.plant import build_model
-from drake_hyperik.ik.batch import BatchOptions, lm_batch, solve_ik_batch
+from drake_hyperik.ik.batch import BatchOptions, solve_ik_batch
+from drake_hyperik.ik.lm_numpy import lm_batch
 
 
 def test_batch_solves_every_random_target_to_paper_precision(paper_model):

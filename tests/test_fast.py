@@ -19,9 +19,9 @@ from drake_hyperik.arm.kinematics import PAPER_ARM, ArmSpec, ee_position
 from drake_hyperik.arm.plant import build_model
 from drake_hyperik.errors import InputError
 from drake_hyperik.ik import lm_kernel
-from drake_hyperik.ik.batch import lm_batch
 from drake_hyperik.ik.batch_fast import solve_ik_batch_fast, verify_positions
 from drake_hyperik.ik.fast import lm_solve_many, solve_ik_fast
+from drake_hyperik.ik.lm_numpy import lm_batch
 from drake_hyperik.ik.solve import random_configurations
 
 TOL_M = 1e-9

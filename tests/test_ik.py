@@ -113,8 +113,28 @@ def test_other_module_counts_solve(modules):
 def test_bad_options_are_refused():
     """Unknown solvers, bad budgets and an approach axis with Nelder-Mead raise InputError."""
     with pytest.raises(InputError):
-        IkOptions(solver="lm")
+        IkOptions(solver="newton-raphson")
     with pytest.raises(InputError):
         IkOptions(time_budget_s=-1)
     with pytest.raises(InputError):
         IkOptions(solver="nelder-mead", approach_axis=(0, 0, 1), approach_angle_rad=0.1)
+
+
+def test_lm_solver_answers_are_verified_and_refuse_what_they_cannot_honour(paper_model):
+    """solver 'lm' (ik.fast) gives FK-verified answers, the true closest configuration, and refuses approach/nearest."""
+    import math
+
+    rng = np.random.default_rng(7)
+    options = IkOptions(solver="lm")
+    for i in range(20):
+        p = paper_model.ee_position(rng.uniform(-math.pi, math.pi, 9))
+        r = solve_ik(paper_model, p, options=options, seed=i)
+        assert r.success and r.solver == "lm"
+        assert paper_model.position_error_m(r.q, p) <= 1e-9
+    far = solve_ik(paper_model, [0.5, 0.0, 0.0], options=options)
+    closest = np.linalg.norm(np.array([0.5, 0.0, 0.0]) - PAPER_ARM.shoulder_m) - PAPER_ARM.reach_m
+    assert far.status == "unreachable" and abs(far.error_m - closest) < 1e-6
+    with pytest.raises(InputError):
+        IkOptions(solver="lm", solve_type="nearest")
+    with pytest.raises(InputError):
+        IkOptions(solver="lm", approach_axis=(0, 0, -1), approach_angle_rad=0.3)

@@ -26,7 +26,7 @@ def test_every_checked_in_scenario_loads(path):
         ("arm: {link_lengths_mm: [20, -1, 20, 20, 20]}", "arm.link_lengths_mm[1]", "-1"),
         ("targets_mm: [[1, .nan, 2]]", "targets_mm[0][1]", "nan"),
         ("targets_mm: [[1, 2]]", "targets_mm[0]", "[1.0, 2.0]"),
-        ("solver: {method: lm}", "solver.method", "'lm'"),
+        ("solver: {method: gauss}", "solver.method", "'gauss'"),
         ("solver: {time_budget_s: fast}", "solver.time_budget_s", "'fast'"),
         ("seed: 1.5", "seed", "1.5"),
         ("multistart: {kind: many}", "multistart.kind", "'many'"),

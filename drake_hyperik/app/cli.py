@@ -43,13 +43,12 @@ def _cmd_ik(args) -> int:
 
     import numpy as np
 
+    from drake_hyperik.app.model_ik import run_model_ik, wants_model_ik
     from drake_hyperik.arm.kinematics import ArmSpec
     from drake_hyperik.arm.plant import build_model
     from drake_hyperik.ik.multistart import MultiStartOptions, multistart
     from drake_hyperik.ik.program import IkOptions, build_ik
     from drake_hyperik.ik.solve import solve_ik
-
-    from drake_hyperik.app.model_ik import run_model_ik, wants_model_ik
 
     if wants_model_ik(args):  # your own arm or 6-D poses (or one of their flags: checked there)
         return run_model_ik(args)

@@ -24,7 +24,12 @@ from pydrake.geometry import Meshcat
 
 from drake_hyperik.paths.redundancy import solve_path
 from drake_hyperik.paths.tasks import line_path
-from drake_hyperik.report.views import draw_arm, draw_obstacles, draw_point, frame_camera
+from drake_hyperik.report.views import (
+    draw_arm,
+    draw_obstacles,
+    draw_point,
+    frame_camera,
+)
 from drake_hyperik.scenario.options import path_options
 from drake_hyperik.scenario.paths import build_path_scene
 from drake_hyperik.units import M_TO_MM, MM

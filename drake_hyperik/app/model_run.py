@@ -26,7 +26,11 @@ from drake_hyperik.ik.model_clutter import build_model_clutter
 from drake_hyperik.ik.pose import solve_pose_ik
 from drake_hyperik.ik.program import build_ik
 from drake_hyperik.ik.solve import solve_ik
-from drake_hyperik.scenario.model import build_scenario_model, model_file_spec, pose_targets
+from drake_hyperik.scenario.model import (
+    build_scenario_model,
+    model_file_spec,
+    pose_targets,
+)
 from drake_hyperik.scenario.options import clutter_options
 from drake_hyperik.scene.obstacles import build_scene
 from drake_hyperik.units import M_TO_MM, rad_to_deg

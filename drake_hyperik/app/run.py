@@ -25,7 +25,8 @@ from drake_hyperik.ik.multistart import (
     starts_sweep,
 )
 from drake_hyperik.ik.program import build_ik
-from drake_hyperik.ik.solve import IkResult, solve_ik
+from drake_hyperik.ik.result import IkResult
+from drake_hyperik.ik.solve import solve_ik
 from drake_hyperik.scenario.load import load_scenario
 from drake_hyperik.scenario.model import build_scenario_model, uses_model_runner
 from drake_hyperik.scenario.options import clutter_options, multistart_options

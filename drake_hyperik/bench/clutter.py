@@ -14,7 +14,7 @@ from pathlib import Path
 
 from drake_hyperik.bench.targets import Check, Target, print_checks, print_targets
 from drake_hyperik.ik.clutter import METHODS, build_clutter
-from drake_hyperik.ik.solve import IkResult
+from drake_hyperik.ik.result import IkResult
 from drake_hyperik.resources import bundled_scenario
 from drake_hyperik.scenario.load import load_scenario
 from drake_hyperik.scenario.options import clutter_options

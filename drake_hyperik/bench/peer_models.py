@@ -11,7 +11,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-
 __all__ = ["MARGIN", "TOL_M", "ROT_TOL_DEG", "UrdfModel", "PeerResult", "rtb_tol_from_accuracy", "split_targets", "dh_fixed", "unavailable", "seed_c_rand", "dh_to_urdf", "write_temp_urdf", "urdf_with_wrist", "urdf_root_link", "quat_wxyz"]
 
 MARGIN = 0.9

@@ -20,7 +20,8 @@ import numpy as np
 
 from drake_hyperik.arm.plant import ArmModel
 from drake_hyperik.ik.fast import lm_solve_many, solve_ik_fast
-from drake_hyperik.ik.solve import IkResult, random_configurations
+from drake_hyperik.ik.result import IkResult
+from drake_hyperik.ik.solve import random_configurations
 from drake_hyperik.units import M_TO_MM
 
 __all__ = ["solve_ik_batch_fast", "verify_positions"]

@@ -34,8 +34,18 @@ from drake_hyperik.arm.kinematics import ArmSpec
 from drake_hyperik.arm.plant import ArmModel, build_model
 from drake_hyperik.errors import InputError
 from drake_hyperik.ik.program import IkOptions, build_ik
-from drake_hyperik.ik.solve import IkResult, constraint_checks, polish, random_configurations, solve_ik
-from drake_hyperik.ik.solvers import GRADIENT_SOLVERS, SOLVE_TYPES, make_nelder_mead_solver
+from drake_hyperik.ik.result import IkResult
+from drake_hyperik.ik.solve import (
+    constraint_checks,
+    polish,
+    random_configurations,
+    solve_ik,
+)
+from drake_hyperik.ik.solvers import (
+    GRADIENT_SOLVERS,
+    SOLVE_TYPES,
+    make_nelder_mead_solver,
+)
 from drake_hyperik.scene.obstacles import Scene
 from drake_hyperik.scene.points import LinkPointModel, penalty_objective_mm2
 from drake_hyperik.scene.verify import CollisionVerifier, filter_self_collisions

@@ -24,8 +24,8 @@ from drake_hyperik.arm.kinematics import dh_table
 from drake_hyperik.arm.plant import ArmModel
 from drake_hyperik.errors import InputError
 from drake_hyperik.ik import lm_kernel
-from drake_hyperik.ik.batch import lm_batch
-from drake_hyperik.ik.solve import IkResult
+from drake_hyperik.ik.lm_numpy import lm_batch
+from drake_hyperik.ik.result import IkResult
 from drake_hyperik.units import M_TO_MM
 
 __all__ = ["FastSolver", "kernel_tables", "solve_ik_fast", "lm_solve_many"]

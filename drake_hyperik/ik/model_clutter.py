@@ -31,7 +31,8 @@ from drake_hyperik.errors import InputError
 from drake_hyperik.ik.clutter import ClutterOptions
 from drake_hyperik.ik.pose import PoseResult, PoseTarget, build_pose_ik, solve_pose_ik
 from drake_hyperik.ik.program import IkOptions, build_ik
-from drake_hyperik.ik.solve import IkResult, solve_ik
+from drake_hyperik.ik.result import IkResult
+from drake_hyperik.ik.solve import solve_ik
 from drake_hyperik.scene.obstacles import Scene
 from drake_hyperik.units import M_TO_MM
 

@@ -35,7 +35,8 @@ from drake_hyperik.arm.kinematics import ee_position, wrap_angle
 from drake_hyperik.arm.plant import ArmModel
 from drake_hyperik.errors import InputError
 from drake_hyperik.ik.program import IkOptions, build_ik
-from drake_hyperik.ik.solve import IkResult, random_configurations, solve_ik
+from drake_hyperik.ik.result import IkResult
+from drake_hyperik.ik.solve import random_configurations, solve_ik
 from drake_hyperik.ik.solvers import SOLVERS
 
 __all__ = [

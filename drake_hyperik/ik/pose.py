@@ -39,7 +39,8 @@ from pydrake.multibody.tree import JacobianWrtVariable
 
 from drake_hyperik.errors import InputError
 from drake_hyperik.ik.program import IkOptions
-from drake_hyperik.ik.solve import IkResult, random_configurations
+from drake_hyperik.ik.result import IkResult
+from drake_hyperik.ik.solve import random_configurations
 from drake_hyperik.ik.solvers import make_solver
 from drake_hyperik.units import M_TO_MM, deg_to_rad, mm_to_m, rad_to_deg
 

@@ -33,7 +33,9 @@ class IkOptions:
     """Settings of one IK solve (SI units).
 
     Attributes:
-        solver: ``snopt`` (default), ``ipopt`` or ``nelder-mead`` (the paper's).
+        solver: ``snopt`` (default), ``ipopt``, ``nelder-mead`` (the paper's), or
+            ``lm`` (Levenberg-Marquardt on the D-H Jacobian, ``ik.fast``: the
+            fastest; position targets in ``first`` mode; SNOPT is its fallback).
         solve_type: ``first`` returns the first verified solution; ``nearest``
             makes ``nearest_attempts`` local solves and returns the verified
             solution closest to the seed configuration (as TRAC-IK, but by
@@ -87,12 +89,14 @@ class IkOptions:
                 raise InputError("approach_axis", self.approach_axis, "must be a non-zero 3-vector")
             if not (0 <= self.approach_angle_rad <= math.pi):
                 raise InputError("approach_angle_rad", self.approach_angle_rad, "must be in [0, pi]")
-            if self.solver == "nelder-mead":
+            if self.solver in ("nelder-mead", "lm"):
                 raise InputError(
                     "solver",
                     self.solver,
                     "is unconstrained and cannot take an approach constraint; use snopt or ipopt",
                 )
+        if self.solver == "lm" and self.solve_type != "first":
+            raise InputError("solver", self.solver, "solves solve_type 'first' only; use snopt or ipopt for 'nearest'")
 
 
 class IkProgram:
@@ -135,8 +139,9 @@ class IkProgram:
         self._history: list[float] | None = None
         if options.history:
             self.prog.AddVisualizationCallback(self._record, self.q)
+        # ``lm`` runs outside Drake (ik.fast); its program is SNOPT's, the fallback.
         self.solver, self.solver_options = make_solver(
-            options.solver, max_iterations=max_solver_iterations, nm_max_evals=options.nm_max_evals,
+            "snopt" if options.solver == "lm" else options.solver, max_iterations=max_solver_iterations, nm_max_evals=options.nm_max_evals,
             nm_xtol_rel=options.nm_xtol_rel)
 
     def _record(self, q):

@@ -30,10 +30,12 @@ import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.solvers import SolutionResult
 
-from drake_hyperik.arm.kinematics import wrap_angle
+from drake_hyperik.arm.kinematics import ArmSpec
 from drake_hyperik.arm.plant import ArmModel
 from drake_hyperik.errors import InputError
+from drake_hyperik.ik.fast import solve_ik_fast
 from drake_hyperik.ik.program import IkOptions, IkProgram, build_ik
+from drake_hyperik.ik.result import IkResult
 from drake_hyperik.units import M_TO_MM
 
 __all__ = [
@@ -48,83 +50,6 @@ __all__ = [
 
 
 
-@dataclasses.dataclass
-class IkResult:
-    """One target's answer, verified.
-
-    Attributes:
-        target_m: The target P (m).
-        q: Joint angles theta (rad), as returned (not wrapped).
-        success: Verified: error within tolerance (and every other check).
-        error_m: ||E(q) - P|| recomputed by Drake forward kinematics (m).
-        ee_m: E(q) by Drake forward kinematics (m).
-        solver: Solver name.
-        iterations: Objective/constraint evaluations of the successful local
-            solve when ``history`` is on (the solvers report no iteration count
-            through Drake), else None.
-        attempts: Local solves made.
-        solve_time_s: Wall time of the whole solve (restarts included).
-        seed: The random seed of the restarts.
-        history_mm2: f = D^2 (mm^2) per evaluation, when recorded.
-        status: ``solved``, ``unreachable``, ``infeasible``, ``not_solved``
-            or ``not_converged`` (the best attempt's solve hit its iteration or
-            evaluation cap unconverged).
-        reason: Human-readable reason when not solved.
-        error_before_polish_m: The solver's own error, before polishing.
-        checks: What the answer achieves for each constraint asked, from its
-            joints (``constraint_checks``: joint limits, approach angle, seed
-            distance; collision clearance in clutter) and which limit ended the
-            solve (``stopped_by``: ``first_verified``, ``attempts``,
-            ``unreachable`` or ``time_budget``).
-    """
-
-    target_m: np.ndarray
-    q: np.ndarray
-    success: bool
-    error_m: float
-    ee_m: np.ndarray
-    solver: str
-    iterations: int | None = None
-    attempts: int = 0
-    solve_time_s: float = 0.0
-    seed: int | None = None
-    history_mm2: list[float] | None = None
-    status: str = "solved"
-    reason: str = ""
-    error_before_polish_m: float | None = None
-    checks: dict = dataclasses.field(default_factory=dict)
-    joint_names: tuple[str, ...] = ()  # one per entry of q, Drake's position order
-
-    @property
-    def q_deg_wrapped(self) -> np.ndarray:
-        return np.degrees(wrap_angle(self.q))
-
-    def to_json(self) -> dict:
-        """A JSON-ready dict in the edge units (mm, degrees)."""
-        out = {
-            "target_mm": (self.target_m * M_TO_MM).tolist(),
-            "success": bool(self.success),
-            "status": self.status,
-            "q_rad": self.q.tolist(),
-            "q_deg": self.q_deg_wrapped.tolist(),
-            "ee_mm": (self.ee_m * M_TO_MM).tolist(),
-            "error_mm": self.error_m * M_TO_MM,
-            "solve_time_s": self.solve_time_s,
-            "solver": self.solver,
-            "iterations": self.iterations,
-            "attempts": self.attempts,
-            "seed": self.seed,
-        }
-        if self.error_before_polish_m is not None:
-            out["error_before_polish_mm"] = self.error_before_polish_m * M_TO_MM
-        if self.reason:
-            out["reason"] = self.reason
-        if self.history_mm2 is not None:
-            out["history_mm2"] = self.history_mm2
-        if self.joint_names:
-            out["joint_names"] = list(self.joint_names)
-        out.update(self.checks)
-        return out
 
 
 def random_configurations(arm, rng: np.random.Generator, count: int) -> np.ndarray:
@@ -252,6 +177,27 @@ def _hit_cap(result) -> bool:
         return False
 
 
+def _solve_lm(model, p, options, seed, q_first, accept, t0):
+    """``lm``: ``ik.fast`` first; its verified answer, an out-of-reach result, or None (fall back)."""
+    if not isinstance(model.arm, ArmSpec):
+        raise InputError("solver", "lm", "needs the generated D-H arm; use snopt or ipopt for a model file")
+    r = solve_ik_fast(model, p, seed=seed, q_seed=q_first, tolerance_m=options.tolerance_m,
+                      max_restarts=max(0, min(options.max_attempts, 1000) - 1))
+    if r.success and accept is not None:
+        ok, figures = accept(r.q)
+        r.checks.update(figures)
+        if not ok:
+            return None
+    if r.success or r.status == "unreachable":
+        holds, figures = constraint_checks(model, r.q)
+        r.checks.update(figures)
+        if r.success and not holds:
+            return None
+        r.solve_time_s = time.perf_counter() - t0
+        return r
+    return None
+
+
 def solve_ik(
     model: ArmModel,
     p_W_target,
@@ -298,6 +244,12 @@ def solve_ik(
     p = np.asarray(p_W_target, dtype=float)
     if p.shape != (3,) or not np.all(np.isfinite(p)):
         raise InputError("target", p_W_target, "must be three finite numbers")
+    if options.solver == "lm":
+        fast = _solve_lm(model, p, options, seed, q_start if q_start is not None else q_seed, accept, t0)
+        if fast is not None:
+            return fast
+        options = dataclasses.replace(options, solver="snopt")  # the fallback
+        program = None
     rng = np.random.default_rng(seed)
     q_ref = np.zeros(arm.num_joints) if q_seed is None else np.asarray(q_seed, dtype=float)
     q_ref = np.clip(q_ref, arm.q_lower, arm.q_upper)

@@ -14,7 +14,9 @@ from drake_hyperik.errors import InputError
 __all__ = ["SOLVERS", "GRADIENT_SOLVERS", "SOLVE_TYPES", "make_gradient_solver", "make_nelder_mead_solver",
            "make_solver"]
 
-SOLVERS = ("snopt", "ipopt", "nelder-mead")
+SOLVERS = ("snopt", "ipopt", "nelder-mead", "lm")
+# ``lm``: Levenberg-Marquardt on the D-H arm's own Jacobian (ik.fast), compiled with
+# numba; position targets in ``first`` mode only, SNOPT as its fallback.
 GRADIENT_SOLVERS = ("snopt", "ipopt")
 SOLVE_TYPES = ("first", "nearest")
 

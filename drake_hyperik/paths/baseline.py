@@ -11,7 +11,11 @@ from drake_hyperik.arm.kinematics import wrap_angle
 from drake_hyperik.arm.plant import ArmModel
 from drake_hyperik.ik.program import IkOptions, build_ik
 from drake_hyperik.ik.solve import solve_ik
-from drake_hyperik.paths.check import ObstacleCheck, accept_waypoint, required_clearance_m
+from drake_hyperik.paths.check import (
+    ObstacleCheck,
+    accept_waypoint,
+    required_clearance_m,
+)
 from drake_hyperik.paths.options import PathOptions
 from drake_hyperik.paths.solution import PathSolution, failure_reason
 from drake_hyperik.paths.tasks import TaskPath

@@ -21,7 +21,13 @@ from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_hyperik.arm.kinematics import joint_centres
 from drake_hyperik.report.plots import draw_scene_3d, equal_axes, save_figure
-from drake_hyperik.report.views import PALETTE, draw_obstacles, draw_point, frame_camera, get_meshcat
+from drake_hyperik.report.views import (
+    PALETTE,
+    draw_obstacles,
+    draw_point,
+    frame_camera,
+    get_meshcat,
+)
 from drake_hyperik.units import M_TO_MM
 
 __all__ = ["arm_points", "plot_arm_configurations", "arm_solutions_html"]

@@ -21,7 +21,14 @@ import statistics
 from collections.abc import Sequence
 from pathlib import Path
 
-from drake_hyperik.report.paper import MISPRINTS, PAPER_TIMES_S, TABLE4, TABLE6, TABLE7, check_row
+from drake_hyperik.report.paper import (
+    MISPRINTS,
+    PAPER_TIMES_S,
+    TABLE4,
+    TABLE6,
+    TABLE7,
+    check_row,
+)
 
 __all__ = ["ScenarioEntry", "write_index"]
 

@@ -250,7 +250,9 @@ def _check_arm(sc) -> None:
 
 def validate(sc) -> None:
     """Check a loaded scenario; errors name the field path as the user wrote it."""
-    from drake_hyperik.scenario.model import validate_model_arm  # arm.model, tip frame, poses
+    from drake_hyperik.scenario.model import (
+        validate_model_arm,  # arm.model, tip frame, poses
+    )
 
     validate_model_arm(sc)
     _check_sizes(sc)
