@@ -80,9 +80,9 @@ def test_no_matplotlib_backend_switch_at_import():
 
 
 def test_lower_stages_do_not_import_higher_ones():
-    """Each stage imports only the stages below it: arm < scene < ik < paths < scenario < report < bench < app."""
+    """Each stage imports only the stages below it: arm < scene < ik < paths < scenario < report < bench = reach < app."""
     order = {"units": 0, "errors": 0, "resources": 0, "arm": 1, "scene": 2, "ik": 3, "paths": 4, "scenario": 5,
-             "report": 6, "bench": 7, "app": 8}
+             "report": 6, "bench": 7, "reach": 7, "app": 8}
     bad = []
     for mod, deps in _graph().items():
         if mod == "drake_hyperik":  # the curated public API re-exports every stage
