@@ -6,6 +6,8 @@ Subcommands:
     urdf     Write the URDF of an arm with N universal joints.
     bench    Benchmarks that print figures: ik, clutter, paths.
     compare  Penalty vs constraint formulations over seeds, per scene.
+    reach    Reachability map of a scenario's workspace (Dask, Parquet chunks, resumable).
+    sweep    Scenarios x methods x seeds from a spec file (Dask, Parquet chunks, resumable).
 
 User mistakes print one line naming the file, field and value, and exit 2.
 """
@@ -106,6 +108,10 @@ def _cmd_bench(args) -> int:
         from drake_hyperik.bench.ik import bench_ik
 
         return bench_ik(targets=args.targets, seed=args.seed, peer=not args.no_peer)
+    if args.what == "reach":
+        from drake_hyperik.reach.bench import bench_reach
+
+        return bench_reach(seed=args.seed)
     if args.what == "clutter":
         from drake_hyperik.bench.clutter import bench_clutter
 
@@ -120,6 +126,29 @@ def _cmd_compare(args) -> int:
 
     paths = [Path(p) for p in args.scenario]
     return compare_main(paths, seeds=args.seeds, out_dir=Path(args.out))
+
+
+def _cmd_reach(args) -> int:
+    from drake_hyperik.reach.commands import reach_main
+
+    return reach_main(args.scenario, step_mm=args.step_mm, region_mm=args.region_mm, starts=args.starts,
+                      attempts=args.attempts, chunk_points=args.chunk_points, seed=args.seed, workers=args.workers,
+                      scheduler=args.scheduler, out=args.out, max_chunks=args.max_chunks, html=not args.no_html)
+
+
+def _cmd_sweep(args) -> int:
+    from drake_hyperik.reach.commands import sweep_main
+
+    return sweep_main(args.spec, out=args.out, workers=args.workers, scheduler=args.scheduler,
+                      max_chunks=args.max_chunks)
+
+
+def _add_engine_args(p) -> None:
+    p.add_argument("--workers", type=int, default=None,
+                   help="local Dask worker processes (default: CPUs); 0: serial, without Dask")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="an existing Dask scheduler, e.g. tcp://host:8786 (default: $DASK_SCHEDULER_ADDRESS)")
+    p.add_argument("--max-chunks", type=int, default=None, help="compute at most this many chunks now")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -152,7 +181,7 @@ def _parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_urdf)
 
     p = sub.add_parser("bench", help="benchmarks (print figures)")
-    p.add_argument("what", choices=["ik", "clutter", "paths"])
+    p.add_argument("what", choices=["ik", "clutter", "paths", "reach"])
     p.add_argument("--targets", type=int, default=1000, help="ik: random reachable targets")
     p.add_argument("--seeds", type=int, default=10, help="clutter: seeds per scene and method")
     p.add_argument("--seed", type=int, default=0)
@@ -164,6 +193,26 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--seeds", type=int, default=10)
     p.add_argument("--out", default="out/compare")
     p.set_defaults(func=_cmd_compare)
+
+    p = sub.add_parser("reach", help="reachability map of a scenario (Parquet chunks, resumable)")
+    p.add_argument("scenario", help="scenario YAML file or bundled name")
+    p.add_argument("--step-mm", type=float, default=10.0, help="grid spacing (mm, default 10)")
+    p.add_argument("--region-mm", type=float, nargs=6, metavar=("X0", "X1", "Y0", "Y1", "Z0", "Z1"),
+                   help="grid bounds (mm; default: the arm's reach box about the shoulder, z >= 0)")
+    p.add_argument("--starts", type=int, default=4, help="multi-start solves per point for n_solutions (0: skip)")
+    p.add_argument("--attempts", type=int, default=10, help="most local solves of a point's single solve")
+    p.add_argument("--chunk-points", type=int, default=64, help="points per chunk (file, Dask task)")
+    p.add_argument("--seed", type=int, default=None, help="seed (default: the scenario's)")
+    p.add_argument("--out", default=None, help="output folder (default: out/reach/<scenario>)")
+    p.add_argument("--no-html", action="store_true", help="skip the Meshcat HTML view")
+    _add_engine_args(p)
+    p.set_defaults(func=_cmd_reach)
+
+    p = sub.add_parser("sweep", help="scenarios x methods x seeds from a spec file (Parquet chunks, resumable)")
+    p.add_argument("spec", help="sweep spec YAML (see drake_hyperik/reach/sweep.py)")
+    p.add_argument("--out", default=None, help="output folder (default: out/sweep/<spec name>)")
+    _add_engine_args(p)
+    p.set_defaults(func=_cmd_sweep)
     return ap
 
 

@@ -134,7 +134,7 @@ def check_manifest(out_dir: Path, manifest: dict) -> bool:
                              "another --out", file=str(path)) from None
         if old == manifest:
             return True
-        keys = sorted(k for k in set(old) | set(manifest) if old.get(k) != manifest.get(k))
+        keys = [k for k in list(manifest) + [k for k in old if k not in manifest] if old.get(k) != manifest.get(k)]
         diff = "; ".join(f"{k}: {old.get(k)!r} there, {manifest.get(k)!r} now" for k in keys[:3])
         raise InputError("--out", str(out_dir), f"holds results made with other arguments ({diff}); "
                          "re-run with the same arguments to resume, or choose another folder")

@@ -44,9 +44,9 @@ class ReachJob:
         """
         s = self.settings
         return {"format": FORMAT, "scenario": self.source.name, "scenario_sha256": self.source.sha256,
-                "region_mm": list(s.region_mm), "step_mm": s.step_mm, "grid_shape": list(self.grid.shape),
-                "points": self.grid.size, "starts": s.starts, "seed": s.seed, "attempts": s.attempts,
-                "chunk_points": s.chunk_points, "multistart_local_solver": "snopt"}
+                "region_mm": list(s.region_mm), "step_mm": s.step_mm, "starts": s.starts, "seed": s.seed,
+                "attempts": s.attempts, "chunk_points": s.chunk_points, "multistart_local_solver": "snopt",
+                "grid_shape": list(self.grid.shape), "points": self.grid.size}
 
 
 def plan_map(source: ScenarioSource, settings: ReachSettings | None = None) -> ReachJob:

@@ -145,7 +145,7 @@ class PointSolver:
             candidates += [s.q for s in ms.solutions]
         verified = []  # (q, error, distance), each recomputed from the joints
         for q in candidates:
-            ok, err, dist = verified_figures(self, q, p)
+            ok, err, dist = verified_figures(self.free, self.verifier, self.tolerance_m, q, p)
             if ok:
                 verified.append((q, err, dist))
         distinct: list[np.ndarray] = []
@@ -170,14 +170,19 @@ class PointSolver:
         return row | {"status": status, "reachable": bool(reachable), "reason": reason}
 
 
-def verified_figures(solver: PointSolver, q: np.ndarray, p: np.ndarray) -> tuple[bool, float, float]:
-    """``(verified, error m, least distance m)``: Drake FK error <= tolerance and exact distances >= 0."""
+def verified_figures(model, verifier, tolerance_m: float, q: np.ndarray, p: np.ndarray) -> tuple[bool, float, float]:
+    """``(verified, error m, least distance m)`` of joints ``q`` for target ``p``, recomputed from ``q`` alone.
+
+    Verified: the position error by Drake forward kinematics of ``model`` is
+    at most ``tolerance_m`` and the exact SceneGraph distances of
+    ``verifier`` (``scene.verify.CollisionVerifier``) to the true shapes are >= 0.
+    """
     q = np.asarray(q, dtype=float)
     if not np.all(np.isfinite(q)):
         return False, float("inf"), float("-inf")
-    err = solver.free.position_error_m(q, p)
-    report = solver.verifier.check(q)
-    return bool(err <= solver.tolerance_m and report.collision_free), err, report.min_distance_m
+    err = model.position_error_m(q, p)
+    report = verifier.check(q)
+    return bool(err <= tolerance_m and report.collision_free), err, report.min_distance_m
 
 
 _CACHE: dict[tuple, PointSolver] = {}

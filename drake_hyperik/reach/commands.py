@@ -1,0 +1,71 @@
+"""The ``hyperik reach`` and ``hyperik sweep`` commands: run, then print and draw.
+
+``reach_main``: map a scenario (``reach.map``), then -- once every chunk is
+on disk -- print the counts and write ``slices_z.png`` and ``map.html``
+beside the chunks.  ``sweep_main``: run a sweep (``reach.sweep``) and print
+its table.  A run stopped early (``max_chunks``) says how to resume.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from drake_hyperik.reach.engine import RunSummary
+from drake_hyperik.reach.grid import ReachSettings, scenario_source
+
+__all__ = ["reach_main", "sweep_main"]
+
+
+def _report_run(s: RunSummary, out_dir: Path, command: str) -> None:
+    load = f", load average {os.getloadavg()[0]:.1f}" if hasattr(os, "getloadavg") else ""
+    print(f"{s.computed} chunk(s) computed ({s.where}), {s.skipped} already on disk; {s.rows_computed} rows in "
+          f"{s.elapsed_s:.2f} s = {s.rows_per_s:.1f} rows/s (cluster start {s.cluster_start_s:.2f} s apart){load}")
+    if not s.complete:
+        print(f"stopped with {s.chunks - s.skipped - s.computed} of {s.chunks} chunks to go: run `{command}` "
+              f"again to resume")
+
+
+def reach_main(scenario: str, *, step_mm: float = 10.0, region_mm=None, starts: int = 4, attempts: int = 10,
+               chunk_points: int = 64, seed: int | None = None, workers: int | None = None,
+               scheduler: str | None = None, out: str | None = None, max_chunks: int | None = None,
+               html: bool = True) -> int:
+    """``hyperik reach``: returns 0 when the map is complete, 1 when stopped early (resumable)."""
+    from drake_hyperik.reach.map import map_reach, read_map, summarize
+    from drake_hyperik.reach.pictures import map_html, plot_slices
+    from drake_hyperik.scene.obstacles import build_scene
+
+    src = scenario_source(scenario)
+    settings = ReachSettings(step_mm=step_mm, region_mm=tuple(region_mm) if region_mm else None, starts=starts,
+                             seed=seed, attempts=attempts, chunk_points=chunk_points)
+    out_dir = Path(out) if out else Path("out") / "reach" / src.name
+    job, s = map_reach(src, settings, out_dir=out_dir, workers=workers, scheduler=scheduler, max_chunks=max_chunks)
+    g = job.grid
+    print(f"hyperik reach {src.name}: {g.size} points ({' x '.join(map(str, g.shape))}) at {g.origin_mm} mm + "
+          f"{g.step_mm:g} mm steps, region {list(job.settings.region_mm)} mm, seed {job.settings.seed}, "
+          f"{job.settings.starts} start(s), {len(job.chunks)} chunk(s) -> {out_dir / 'chunks'}")
+    _report_run(s, out_dir, "the same command")
+    if not s.complete:
+        return 1
+    table = read_map(out_dir)
+    print(summarize(table))
+    sc = src.load()
+    png = plot_slices(table, out_dir / "slices_z.png", arm=sc.arm_spec(), title=f"{src.name}: reachability")
+    print(f"wrote {png}")
+    if html:
+        print(f"wrote {map_html(table, out_dir / 'map.html', arm=sc.arm_spec(), scene=build_scene(sc.obstacles), step_mm=g.step_mm)}")
+    return 0
+
+
+def sweep_main(spec: str, *, out: str | None = None, workers: int | None = None, scheduler: str | None = None,
+               max_chunks: int | None = None) -> int:
+    """``hyperik sweep``: returns 0 when complete, 1 when stopped early (resumable)."""
+    from drake_hyperik.reach.sweep import read_sweep, run_sweep, summary_table
+
+    out_dir, s = run_sweep(spec, out_dir=out, workers=workers, scheduler=scheduler, max_chunks=max_chunks)
+    print(f"hyperik sweep {Path(spec).name}: {s.chunks} cell(s) (scenario x method x seed) -> {out_dir / 'chunks'}")
+    _report_run(s, out_dir, "the same command")
+    if not s.complete:
+        return 1
+    print(summary_table(read_sweep(out_dir)))
+    return 0

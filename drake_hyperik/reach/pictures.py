@@ -1,0 +1,183 @@
+"""Pictures of a reachability map: heat-map slices (PNG) and a 3-D view (HTML).
+
+* ``plot_slices`` -- planes of the grid (z = const by default), one row per
+  plane and one column per quantity: ``reachable`` (ignoring the
+  obstacles), ``collision_free`` (points inside a solid in dark grey) and
+  ``n_solutions``; the dashed circle is the reach ball's section.
+* ``map_html`` -- the grid points in Meshcat, one point cloud per status
+  (toggled in the viewer's controls; ``unreachable`` hidden at first), the
+  obstacles' true shapes and the arm at the solution of largest clearance.
+
+Matplotlib through ``matplotlib.figure.Figure`` (no GUI backend).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+from matplotlib.colors import ListedColormap
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle
+
+from drake_hyperik.report.plots import save_figure, subplots
+from drake_hyperik.units import M_TO_MM, mm_to_m
+
+__all__ = ["STATUS_RGBA", "slice_levels", "slice_arrays", "plot_slices", "map_html"]
+
+STATUS_RGBA = {
+    "solved": (0.20, 0.65, 0.30, 1.0),
+    "blocked": (0.95, 0.55, 0.10, 1.0),
+    "infeasible": (0.25, 0.25, 0.25, 1.0),
+    "not_solved": (0.85, 0.15, 0.15, 1.0),
+    "error": (0.75, 0.20, 0.60, 1.0),
+    "unreachable": (0.70, 0.70, 0.75, 0.35),
+}
+_AXES = "xyz"
+
+
+def _coords(table: pa.Table) -> np.ndarray:
+    return np.stack([table.column(f"{a}_mm").to_numpy() for a in _AXES], axis=1)
+
+
+def slice_levels(table: pa.Table, *, axis: str = "z", count: int = 4) -> list[float]:
+    """Up to ``count`` evenly spread levels (mm) of ``axis`` that hold a reachable point."""
+    xyz = _coords(table)
+    k = _AXES.index(axis)
+    reach = table.column("reachable").to_numpy(zero_copy_only=False)
+    levels = np.unique(xyz[reach, k]) if reach.any() else np.unique(xyz[:, k])
+    pick = np.unique(np.round(np.linspace(0, len(levels) - 1, min(count, len(levels)))).astype(int))
+    return [float(levels[i]) for i in pick]
+
+
+def slice_arrays(table: pa.Table, level_mm: float, *, axis: str = "z"):
+    """The plane ``axis = level_mm`` as 2-D arrays (NaN where the map has no point).
+
+    Returns:
+        ``(u_mm, v_mm, {quantity: array[len(u), len(v)]})`` for the two other
+        axes in order; ``collision_free`` is 0 (no), 1 (yes) or 0.5 (inside a
+        solid); ``n_solutions`` is NaN where not counted.
+    """
+    xyz = _coords(table)
+    k = _AXES.index(axis)
+    others = [i for i in range(3) if i != k]
+    sel = np.isclose(xyz[:, k], level_mm, atol=1e-9)
+    if not sel.any():
+        raise ValueError(f"no grid points at {axis} = {level_mm} mm")
+    u, v = (np.unique(xyz[sel, i]) for i in others)
+    iu = np.searchsorted(u, xyz[sel, others[0]])
+    iv = np.searchsorted(v, xyz[sel, others[1]])
+    status = np.array(table.column("status").to_pylist(), dtype=object)[sel]
+    out = {}
+    for name in ("reachable", "collision_free", "n_solutions"):
+        col = table.column(name).to_pylist()
+        vals = np.array([np.nan if c is None else float(c) for c in np.array(col, dtype=object)[sel]])
+        if name == "collision_free":
+            vals = np.where(status == "infeasible", 0.5, vals)
+        if name == "n_solutions":
+            vals = np.where(status == "unreachable", np.nan, vals)
+        arr = np.full((len(u), len(v)), np.nan)
+        arr[iu, iv] = vals
+        out[name] = arr
+    return u, v, out
+
+
+def plot_slices(table: pa.Table, out_file: str | Path, *, arm=None, axis: str = "z",
+                levels_mm: Sequence[float] | None = None, title: str = "") -> Path:
+    """Heat maps of ``reachable``, ``collision_free`` and ``n_solutions`` on planes of the grid.
+
+    Args:
+        table: The map (``reach.map.read_map``).
+        out_file: The PNG to write.
+        arm: The ``ArmSpec``, to draw the reach ball's section (optional).
+        axis: The axis normal to the planes (``x``, ``y`` or ``z``).
+        levels_mm: The planes (default: ``slice_levels``).
+        title: The figure's title.
+    """
+    levels = list(levels_mm) if levels_mm is not None else slice_levels(table, axis=axis)
+    k = _AXES.index(axis)
+    names = [a for a in _AXES if a != axis]
+    fig, axes = subplots(Figure(figsize=(11, 3.3 * len(levels) + 0.4)), len(levels), 3, squeeze=False)
+    panels = (("reachable", ListedColormap(["0.88", "tab:blue"]), (0, 1), "reachable (no obstacles)"),
+              ("collision_free", ListedColormap(["0.88", "0.25", "tab:green"]), (0, 1), "collision-free reachable"),
+              ("n_solutions", "viridis", None, "distinct solutions"))
+    for row, level in zip(axes, levels):
+        u, v, arrays = slice_arrays(table, level, axis=axis)
+        step = float(np.min(np.diff(u))) if len(u) > 1 else (float(np.min(np.diff(v))) if len(v) > 1 else 1.0)
+        extent = [u[0] - step / 2, u[-1] + step / 2, v[0] - step / 2, v[-1] + step / 2]
+        for ax, (name, cmap, lim, label) in zip(row, panels):
+            data = np.ma.masked_invalid(arrays[name].T)
+            if lim is None:
+                top = np.nanmax(arrays[name]) if np.isfinite(arrays[name]).any() else 1.0
+                lim = (0, max(float(top), 1.0))
+            ax.set_facecolor("0.88")
+            im = ax.imshow(data, origin="lower", extent=extent, cmap=cmap, vmin=lim[0], vmax=lim[1],
+                           interpolation="nearest")
+            if name == "n_solutions":
+                fig.colorbar(im, ax=ax, shrink=0.8)
+            if arm is not None:
+                s = arm.shoulder_m * M_TO_MM
+                r2 = (arm.reach_m * M_TO_MM) ** 2 - (level - s[k]) ** 2
+                if r2 > 0:
+                    centre = [s[i] for i in range(3) if i != k]
+                    ax.add_patch(Circle(centre, np.sqrt(r2), fill=False, ls="--", lw=0.8, color="k"))
+            ax.set_title(f"{label}, {axis} = {level:g} mm", fontsize=9)
+            ax.set_xlabel(f"{names[0]} (mm)")
+            ax.set_ylabel(f"{names[1]} (mm)")
+            ax.set_aspect("equal")
+    if title:
+        fig.suptitle(title)
+    return save_figure(fig, out_file)
+
+
+def map_html(table: pa.Table, out_file: str | Path, *, arm, scene=None, step_mm: float | None = None) -> Path:
+    """A self-contained Meshcat view of the map: points coloured by status, obstacles, one arm.
+
+    Args:
+        table: The map.
+        out_file: The HTML file to write.
+        arm: The ``ArmSpec`` (its base is drawn, and the arm at the solution
+            of largest clearance).
+        scene: The ``Scene`` whose true shapes are drawn (optional).
+        step_mm: The grid's spacing, for the point size (default: guessed).
+    """
+    from pydrake.geometry import Cylinder, Rgba
+    from pydrake.perception import PointCloud
+
+    from drake_hyperik.report.views import draw_arm, draw_obstacles, frame_camera, get_meshcat
+
+    xyz = mm_to_m(_coords(table))
+    status = np.array(table.column("status").to_pylist(), dtype=object)
+    if step_mm is None:
+        gaps = np.diff(np.unique(xyz[:, 0])) * M_TO_MM
+        step_mm = float(gaps.min()) if len(gaps) else 5.0
+    meshcat = get_meshcat()
+    meshcat.Delete()
+    meshcat.SetProperty("/Background", "top_color", [0.95, 0.95, 0.97])
+    meshcat.SetProperty("/Background", "bottom_color", [0.75, 0.78, 0.82])
+    meshcat.SetObject("base", Cylinder(arm.link_radius_m * 3, arm.link_radius_m), Rgba(0.3, 0.3, 0.3, 1))
+    for name, rgba in STATUS_RGBA.items():
+        pts = xyz[status == name]
+        if not len(pts):
+            continue
+        cloud = PointCloud(len(pts))
+        cloud.mutable_xyzs()[:] = pts.T
+        meshcat.SetObject(f"map/{name}", cloud, point_size=mm_to_m(step_mm) * 0.35, rgba=Rgba(*rgba))
+        if name == "unreachable":
+            meshcat.SetProperty(f"map/{name}", "visible", False)
+    if scene is not None:
+        draw_obstacles(meshcat, scene.drawing_geometry())
+    clearance = np.array([np.nan if c is None else c for c in table.column("clearance_mm").to_pylist()])
+    q_col = table.column("q_rad").to_pylist()
+    solved = [i for i, q in enumerate(q_col) if q is not None]
+    if solved:
+        best = max(solved, key=lambda i: (np.nan_to_num(clearance[i], nan=np.inf), -i))
+        draw_arm(meshcat, "best_clearance_arm", arm, np.asarray(q_col[best]))
+    shown = xyz[status != "unreachable"]
+    frame_camera(meshcat, shown if len(shown) else xyz)
+    out_file = Path(out_file)
+    out_file.parent.mkdir(parents=True, exist_ok=True)
+    out_file.write_text(meshcat.StaticHtml())
+    return out_file
