@@ -1,7 +1,8 @@
 """The ``hyperik reach`` and ``hyperik sweep`` commands: run, then print and draw.
 
 ``reach_main``: map a scenario (``reach.map``), then -- once every chunk is
-on disk -- print the counts and write ``slices_z.png`` and ``map.html``
+on disk -- print the counts and write ``slices_z.png``, ``slices_y.png``
+and ``map.html``
 beside the chunks.  ``sweep_main``: run a sweep (``reach.sweep``) and print
 its table.  A run stopped early (``max_chunks``) says how to resume.
 """
@@ -50,10 +51,13 @@ def reach_main(scenario: str, *, step_mm: float = 10.0, region_mm=None, starts: 
     table = read_map(out_dir)
     print(summarize(table))
     sc = src.load()
-    png = plot_slices(table, out_dir / "slices_z.png", arm=sc.arm_spec(), title=f"{src.name}: reachability")
-    print(f"wrote {png}")
+    arm, scene = sc.arm_spec(), build_scene(sc.obstacles)
+    for axis in ("z", "y"):
+        png = plot_slices(table, out_dir / f"slices_{axis}.png", arm=arm, scene=scene, axis=axis,
+                          title=f"{src.name}: reachability")
+        print(f"wrote {png}")
     if html:
-        print(f"wrote {map_html(table, out_dir / 'map.html', arm=sc.arm_spec(), scene=build_scene(sc.obstacles), step_mm=g.step_mm)}")
+        print(f"wrote {map_html(table, out_dir / 'map.html', arm=arm, scene=scene, step_mm=g.step_mm)}")
     return 0
 
 

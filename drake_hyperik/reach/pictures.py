@@ -3,7 +3,8 @@
 * ``plot_slices`` -- planes of the grid (z = const by default), one row per
   plane and one column per quantity: ``reachable`` (ignoring the
   obstacles), ``collision_free`` (points inside a solid in dark grey) and
-  ``n_solutions``; the dashed circle is the reach ball's section.
+  ``n_solutions``; the dashed circle is the reach ball's section, red
+  outlines the sections of the obstacles' bounding boxes.
 * ``map_html`` -- the grid points in Meshcat, one point cloud per status
   (toggled in the viewer's controls; ``unreachable`` hidden at first), the
   obstacles' true shapes and the arm at the solution of largest clearance.
@@ -20,7 +21,7 @@ import numpy as np
 import pyarrow as pa
 from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
-from matplotlib.patches import Circle
+from matplotlib.patches import Circle, Rectangle
 
 from drake_hyperik.report.plots import save_figure, subplots
 from drake_hyperik.units import M_TO_MM, mm_to_m
@@ -42,12 +43,16 @@ def _coords(table: pa.Table) -> np.ndarray:
     return np.stack([table.column(f"{a}_mm").to_numpy() for a in _AXES], axis=1)
 
 
-def slice_levels(table: pa.Table, *, axis: str = "z", count: int = 4) -> list[float]:
-    """Up to ``count`` evenly spread levels (mm) of ``axis`` that hold a reachable point."""
+def slice_levels(table: pa.Table, *, axis: str = "z", count: int = 3) -> list[float]:
+    """Up to ``count`` evenly spread levels (mm) of ``axis`` among those with at least half the most
+    reachable points of any level (the full sections of the reach ball, not its caps)."""
     xyz = _coords(table)
     k = _AXES.index(axis)
     reach = table.column("reachable").to_numpy(zero_copy_only=False)
-    levels = np.unique(xyz[reach, k]) if reach.any() else np.unique(xyz[:, k])
+    levels, inverse = np.unique(xyz[:, k], return_inverse=True)
+    per_level = np.bincount(inverse, weights=reach.astype(float), minlength=len(levels))
+    if per_level.max() > 0:
+        levels = levels[per_level >= 0.5 * per_level.max()]
     pick = np.unique(np.round(np.linspace(0, len(levels) - 1, min(count, len(levels)))).astype(int))
     return [float(levels[i]) for i in pick]
 
@@ -84,7 +89,7 @@ def slice_arrays(table: pa.Table, level_mm: float, *, axis: str = "z"):
     return u, v, out
 
 
-def plot_slices(table: pa.Table, out_file: str | Path, *, arm=None, axis: str = "z",
+def plot_slices(table: pa.Table, out_file: str | Path, *, arm=None, scene=None, axis: str = "z",
                 levels_mm: Sequence[float] | None = None, title: str = "") -> Path:
     """Heat maps of ``reachable``, ``collision_free`` and ``n_solutions`` on planes of the grid.
 
@@ -92,6 +97,7 @@ def plot_slices(table: pa.Table, out_file: str | Path, *, arm=None, axis: str = 
         table: The map (``reach.map.read_map``).
         out_file: The PNG to write.
         arm: The ``ArmSpec``, to draw the reach ball's section (optional).
+        scene: The ``Scene``, to outline its bounding boxes' sections (optional).
         axis: The axis normal to the planes (``x``, ``y`` or ``z``).
         levels_mm: The planes (default: ``slice_levels``).
         title: The figure's title.
@@ -123,6 +129,12 @@ def plot_slices(table: pa.Table, out_file: str | Path, *, arm=None, axis: str = 
                 if r2 > 0:
                     centre = [s[i] for i in range(3) if i != k]
                     ax.add_patch(Circle(centre, np.sqrt(r2), fill=False, ls="--", lw=0.8, color="k"))
+            for box in scene.boxes if scene is not None else ():
+                lo, hi = box.lower_m * M_TO_MM, box.upper_m * M_TO_MM
+                if lo[k] <= level <= hi[k]:
+                    a, b = (i for i in range(3) if i != k)
+                    ax.add_patch(Rectangle((lo[a], lo[b]), hi[a] - lo[a], hi[b] - lo[b], fill=False, lw=0.8,
+                                           color="tab:red"))
             ax.set_title(f"{label}, {axis} = {level:g} mm", fontsize=9)
             ax.set_xlabel(f"{names[0]} (mm)")
             ax.set_ylabel(f"{names[1]} (mm)")

@@ -160,13 +160,17 @@ class PointSolver:
                           "error_mm": err * M_TO_MM, "q_rad": [float(v) for v in q]}
         free = solve_ik(self.free, p, options=self.free_options, program=self.free_program, seed=seed_solve)
         reachable = free.success and self.free.position_error_m(free.q, p) <= self.tolerance_m
+        # Reasons name counts, not times: rows do not depend on the machine (time_s apart).
+        tried = f"{r.attempts} attempt(s) of the {self.clutter.options.method} formulation" + (
+            f" and {self.starts} multi-start solve(s)" if self.starts else "")
         if r.status == "infeasible":
             status, reason = "infeasible", r.reason
         elif reachable:
             status = "blocked"
-            reason = r.reason or "no candidate passed the verification"
+            reason = f"reachable without the obstacles, but no verified collision-free solution in {tried}"
         else:
-            status, reason = "not_solved", free.reason or r.reason
+            status = "not_solved"
+            reason = f"no verified solution in {free.attempts} attempt(s) even without the obstacles"
         return row | {"status": status, "reachable": bool(reachable), "reason": reason}
 
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import statistics
 from pathlib import Path
 
@@ -185,6 +186,7 @@ def plan_sweep(spec: SweepSpec, sources: list[ScenarioSource]) -> tuple[list[Chu
 
 
 _CACHE: dict[tuple, tuple] = {}
+_TIMES = re.compile(r" \([0-9.]+ s\)")  # times leave the reasons: they are in time_s
 
 
 def _problem(task: SweepTask):
@@ -223,7 +225,7 @@ def solve_cell(task: SweepTask) -> list[dict]:
             status = r.status if not r.success or ok else "not_verified"
             row |= {"status": status, "success": bool(r.success and ok), "error_mm": err * M_TO_MM,
                     "min_distance_mm": dist * M_TO_MM if np.isfinite(dist) else None, "attempts": r.attempts,
-                    "q_rad": [float(v) for v in r.q], "reason": r.reason, "time_s": r.solve_time_s}
+                    "q_rad": [float(v) for v in r.q], "reason": _TIMES.sub("", r.reason), "time_s": r.solve_time_s}
         except Exception as e:  # noqa: BLE001 -- a bad target is a row, not a failed sweep
             row |= {"status": "error", "success": False, "reason": f"{type(e).__name__}: {e}"}
         rows.append(row)

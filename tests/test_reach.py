@@ -1,0 +1,183 @@
+"""Reachability maps and sweeps on Dask: deterministic, resumable, fault tolerant, verified."""
+
+import dataclasses
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from drake_hyperik.arm.plant import build_model
+from drake_hyperik.errors import InputError
+from drake_hyperik.reach.engine import run_chunks
+from drake_hyperik.reach.grid import ReachSettings, build_grid, default_region_mm, point_seeds, scenario_source
+from drake_hyperik.reach.map import map_reach, plan_map, read_map
+from drake_hyperik.reach.point import MAP_SCHEMA, solve_chunk
+from drake_hyperik.reach.sweep import load_sweep_spec, read_sweep, run_sweep
+from drake_hyperik.scene.obstacles import build_scene
+from drake_hyperik.scene.verify import CollisionVerifier
+
+# 27 points beside the shelf of scenarios/reach_shelf.yaml: solved, blocked, infeasible and unreachable ones.
+SETTINGS = ReachSettings(region_mm=(40, 60, -30, -10, 45, 65), step_mm=10, starts=2, chunk_points=9)
+TESTS = Path(__file__).resolve().parent
+
+
+def _rows(table):
+    return table.drop_columns(["time_s"])
+
+
+@pytest.fixture(scope="module")
+def shelf():
+    return scenario_source("reach_shelf")
+
+
+@pytest.fixture(scope="module")
+def serial_map(shelf, tmp_path_factory):
+    out = tmp_path_factory.mktemp("serial")
+    map_reach(shelf, SETTINGS, out_dir=out, workers=0, progress=False)
+    return read_map(out)
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    """An existing 2-worker cluster whose workers can import this test module."""
+    from distributed import LocalCluster
+
+    old = os.environ.get("PYTHONPATH")
+    os.environ["PYTHONPATH"] = os.pathsep.join([str(TESTS)] + ([old] if old else []))
+    try:
+        c = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0")
+    finally:
+        if old is None:
+            del os.environ["PYTHONPATH"]
+        else:
+            os.environ["PYTHONPATH"] = old
+    yield c
+    c.close()
+
+
+def solve_chunk_dying_once(payload):
+    """``solve_chunk``, but the first attempt at a chunk kills its worker process (while the marker is absent)."""
+    marker, task = payload
+    if not Path(marker).exists():
+        Path(marker).write_text("killed once")
+        os._exit(1)
+    return solve_chunk(task)
+
+
+def test_default_region_is_the_reach_box_above_the_base():
+    """The default region of the paper's arm is shoulder +- 80 mm on x and y and 0..100 mm on z, on the step."""
+    from drake_hyperik.arm.kinematics import PAPER_ARM
+
+    assert default_region_mm(PAPER_ARM, 10.0) == (-80.0, 80.0, -80.0, 80.0, 0.0, 100.0)
+    assert default_region_mm(PAPER_ARM, 30.0) == (-90.0, 90.0, -90.0, 90.0, 0.0, 120.0)
+    g = build_grid((0, 20, 0, 0, -5, 5), 10.0)
+    assert g.shape == (3, 1, 2) and g.points_mm()[4].tolist() == [10.0, 0.0, 5.0]
+    assert point_seeds(3, 7) == point_seeds(3, 7) != point_seeds(3, 8)
+
+
+@pytest.mark.parametrize("kwargs, flag", [({"step_mm": 0}, "--step-mm"), ({"starts": -1}, "--starts"),
+                                           ({"region_mm": (0, 1, 5, 2, 0, 1)}, "--region-mm"),
+                                           ({"seed": -3}, "--seed"), ({"attempts": 0}, "--attempts")])
+def test_bad_settings_are_refused_naming_the_flag(kwargs, flag):
+    """Each bad map setting raises an InputError that names its command-line flag."""
+    with pytest.raises(InputError) as e:
+        ReachSettings(**kwargs)
+    assert e.value.field == flag
+
+
+def test_every_reported_success_is_verified_by_fk_and_exact_distances(shelf, serial_map):
+    """Every collision-free row's joints reach the point by Drake FK and clear the true shapes (exact distances)."""
+    sc = shelf.load()
+    arm = sc.arm_spec()
+    model, verifier = build_model(arm), CollisionVerifier(arm, build_scene(sc.obstacles))
+    rows = serial_map.to_pylist()
+    statuses = {r["status"] for r in rows}
+    assert {"solved", "blocked", "infeasible", "unreachable"} <= statuses, statuses
+    for r in rows:
+        assert r["collision_free"] == (r["status"] == "solved")
+        if not r["collision_free"]:
+            assert r["q_rad"] is None and (r["status"] != "blocked" or r["reachable"])
+            continue
+        p = np.array([r["x_mm"], r["y_mm"], r["z_mm"]]) / 1000
+        assert model.position_error_m(r["q_rad"], p) <= 1e-9
+        report = verifier.check(r["q_rad"])
+        assert report.collision_free and report.min_distance_m * 1000 == pytest.approx(r["clearance_mm"])
+        assert r["reachable"] and r["n_solutions"] >= 1
+
+
+def test_two_worker_local_cluster_gives_exactly_the_serial_map(shelf, serial_map, tmp_path):
+    """A map computed on a 2-worker LocalCluster equals the serial one row for row (timings apart)."""
+    _, s = map_reach(shelf, SETTINGS, out_dir=tmp_path, workers=2, progress=False)
+    assert s.where == "local cluster of 2 worker(s)" and s.computed == 3
+    assert _rows(read_map(tmp_path)).equals(_rows(serial_map))
+
+
+def test_a_killed_workers_chunk_is_recomputed(shelf, serial_map, cluster, tmp_path):
+    """A chunk whose worker process dies mid-chunk is redone on an existing cluster; the map equals the serial one."""
+    job = plan_map(shelf, SETTINGS)
+    marker = tmp_path / "killed"
+    chunks = [dataclasses.replace(c, payload=(str(marker), c.payload)) for c in job.chunks]
+    s = run_chunks(chunks, solve_chunk_dying_once, out_dir=tmp_path / "map", manifest=job.manifest(),
+                   schema=MAP_SCHEMA, scheduler=cluster.scheduler_address, progress=False)
+    assert marker.exists() and s.complete and s.where == cluster.scheduler_address
+    assert _rows(read_map(tmp_path / "map")).equals(_rows(serial_map))
+
+
+def test_a_rerun_resumes_and_other_arguments_are_refused(shelf, serial_map, tmp_path):
+    """A map stopped after one chunk resumes to the full map; other arguments into its folder are an InputError."""
+    _, first = map_reach(shelf, SETTINGS, out_dir=tmp_path, workers=0, max_chunks=1, progress=False)
+    _, second = map_reach(shelf, SETTINGS, out_dir=tmp_path, workers=0, progress=False)
+    assert (first.computed, first.complete, second.skipped, second.computed) == (1, False, 1, 2)
+    assert _rows(read_map(tmp_path)).equals(_rows(serial_map))
+    with pytest.raises(InputError, match="starts: 2 there, 3 now"):
+        map_reach(shelf, dataclasses.replace(SETTINGS, starts=3), out_dir=tmp_path, workers=0, progress=False)
+
+
+def _spec(tmp_path, text):
+    path = tmp_path / "spec.yaml"
+    path.write_text(text)
+    return path
+
+
+def test_a_sweep_stopped_part_way_then_rerun_equals_a_full_run(tmp_path):
+    """A sweep interrupted after two chunks and run again gives the same rows as one uninterrupted run."""
+    spec = _spec(tmp_path, "scenarios: [fig12_three_spheres, reach_shelf]\nseeds: [0, 1]\nmethods: [constraint/snopt]\n"
+                           "max_attempts: 20\ntime_budget_s: 100\n")
+    _, part = run_sweep(spec, out_dir=tmp_path / "a", workers=0, max_chunks=2, progress=False)
+    _, rest = run_sweep(spec, out_dir=tmp_path / "a", workers=0, progress=False)
+    _, full = run_sweep(spec, out_dir=tmp_path / "b", workers=0, progress=False)
+    assert (part.computed, rest.skipped, rest.computed, full.computed) == (2, 2, 2, 4)
+    a, b = read_sweep(tmp_path / "a"), read_sweep(tmp_path / "b")
+    assert a.num_rows == 1 * 2 + 2 * 2 and _rows(a).equals(_rows(b))
+    assert all(a.column("success").to_pylist())
+
+
+@pytest.mark.parametrize("text, field", [
+    ("scenarios: [fig12_three_spheres]\nseeds: [0]\nmethod: [constraint/snopt]\n", "method"),
+    ("scenarios: [fig12_three_spheres]\nseeds: [0]\nmethods: [constraint/nlopt]\n", "methods[0]"),
+    ("scenarios: [no_such_scene]\nseeds: [0]\n", "scenarios[0]"),
+    ("scenarios: [fig12_three_spheres]\nseeds: [0, -1]\n", "seeds[1]"),
+    ("scenarios: [fig12_three_spheres]\n", "seeds"),
+])
+def test_bad_sweep_specs_name_the_file_and_field(tmp_path, text, field):
+    """A mistake in a sweep spec raises an InputError naming the spec file and the field."""
+    spec = _spec(tmp_path, text)
+    with pytest.raises(InputError) as e:
+        load_sweep_spec(spec)
+    assert e.value.field == field and e.value.file == str(spec)
+
+
+def test_cli_reach_writes_chunks_pictures_and_resumes(tmp_path, capsys):
+    """``hyperik reach`` writes Parquet chunks, a manifest, slice PNGs and the HTML view; a re-run skips every chunk."""
+    from drake_hyperik.app.cli import main
+
+    argv = ["reach", "reach_shelf", "--region-mm", "20", "40", "-10", "10", "45", "65", "--starts", "2",
+            "--chunk-points", "9", "--workers", "0", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    assert len(list((tmp_path / "chunks").glob("chunk-*.parquet"))) == 3
+    for name in ("manifest.json", "slices_z.png", "slices_y.png", "map.html"):
+        assert (tmp_path / name).stat().st_size > 0, name
+    assert main(argv + ["--no-html"]) == 0
+    assert "0 chunk(s) computed (serial), 3 already on disk" in capsys.readouterr().out
+    assert main(argv[:-4] + ["--workers", "1", "--scheduler", "tcp://127.0.0.1:1", "--out", str(tmp_path)]) == 2
