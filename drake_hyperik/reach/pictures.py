@@ -91,7 +91,7 @@ def slice_arrays(table: pa.Table, level_mm: float, *, axis: str = "z"):
 
 def plot_slices(table: pa.Table, out_file: str | Path, *, arm=None, scene=None, axis: str = "z",
                 levels_mm: Sequence[float] | None = None, title: str = "") -> Path:
-    """Heat maps of ``reachable``, ``collision_free`` and ``n_solutions`` on planes of the grid.
+    """Heat maps of ``reachable``, ``collision_free`` and ``n_solutions`` (when counted) on planes of the grid.
 
     Args:
         table: The map (``reach.map.read_map``).
@@ -105,10 +105,13 @@ def plot_slices(table: pa.Table, out_file: str | Path, *, arm=None, scene=None, 
     levels = list(levels_mm) if levels_mm is not None else slice_levels(table, axis=axis)
     k = _AXES.index(axis)
     names = [a for a in _AXES if a != axis]
-    fig, axes = subplots(Figure(figsize=(11, 3.3 * len(levels) + 0.4)), len(levels), 3, squeeze=False)
-    panels = (("reachable", ListedColormap(["0.88", "tab:blue"]), (0, 1), "reachable (no obstacles)"),
+    panels = [("reachable", ListedColormap(["0.88", "tab:blue"]), (0, 1), "reachable (no obstacles)"),
               ("collision_free", ListedColormap(["0.88", "0.25", "tab:green"]), (0, 1), "collision-free reachable"),
-              ("n_solutions", "viridis", None, "distinct solutions"))
+              ("n_solutions", "viridis", None, "distinct solutions")]
+    if table.column("n_solutions").null_count == table.num_rows:  # not counted (starts = 0)
+        panels.pop()
+    fig, axes = subplots(Figure(figsize=(3.7 * len(panels), 3.3 * len(levels) + 0.4)), len(levels), len(panels),
+                         squeeze=False)
     for row, level in zip(axes, levels):
         u, v, arrays = slice_arrays(table, level, axis=axis)
         step = float(np.min(np.diff(u))) if len(u) > 1 else (float(np.min(np.diff(v))) if len(v) > 1 else 1.0)
