@@ -18,7 +18,7 @@ from drake_hyperik.scene.obstacles import build_scene
 from drake_hyperik.scene.verify import CollisionVerifier
 
 # 27 points beside the shelf of scenarios/reach_shelf.yaml: solved, blocked, infeasible and unreachable ones.
-SETTINGS = ReachSettings(region_mm=(40, 60, -30, -10, 45, 65), step_mm=10, starts=2, chunk_points=9)
+SETTINGS = ReachSettings(region_mm=(40, 60, -30, -10, 45, 65), step_mm=10, starts=2, attempts=4, chunk_points=9)
 TESTS = Path(__file__).resolve().parent
 
 
@@ -124,6 +124,18 @@ def test_a_killed_workers_chunk_is_recomputed(shelf, serial_map, cluster, tmp_pa
     assert _rows(read_map(tmp_path / "map")).equals(_rows(serial_map))
 
 
+def test_the_scheduler_address_from_the_environment_is_used_unchanged(shelf, cluster, tmp_path, monkeypatch):
+    """With DASK_SCHEDULER_ADDRESS set, a map runs on that cluster, and an explicit worker count is refused."""
+    from drake_hyperik.reach.engine import SCHEDULER_ENV
+
+    monkeypatch.setenv(SCHEDULER_ENV, cluster.scheduler_address)
+    _, s = map_reach(shelf, SETTINGS, out_dir=tmp_path, max_chunks=1, progress=False)
+    assert s.where == cluster.scheduler_address and s.computed == 1
+    assert len(cluster.workers) == 2
+    with pytest.raises(InputError, match="DASK_SCHEDULER_ADDRESS"):
+        map_reach(shelf, SETTINGS, out_dir=tmp_path, workers=2, progress=False)
+
+
 def test_a_rerun_resumes_and_other_arguments_are_refused(shelf, serial_map, tmp_path):
     """A map stopped after one chunk resumes to the full map; other arguments into its folder are an InputError."""
     _, first = map_reach(shelf, SETTINGS, out_dir=tmp_path, workers=0, max_chunks=1, progress=False)
@@ -151,6 +163,9 @@ def test_a_sweep_stopped_part_way_then_rerun_equals_a_full_run(tmp_path):
     a, b = read_sweep(tmp_path / "a"), read_sweep(tmp_path / "b")
     assert a.num_rows == 1 * 2 + 2 * 2 and _rows(a).equals(_rows(b))
     assert all(a.column("success").to_pylist())
+    from drake_hyperik.app.cli import main
+
+    assert main(["sweep", str(spec), "--workers", "0", "--out", str(tmp_path / "b")]) == 0  # all on disk: the table
 
 
 @pytest.mark.parametrize("text, field", [
@@ -172,8 +187,8 @@ def test_cli_reach_writes_chunks_pictures_and_resumes(tmp_path, capsys):
     """``hyperik reach`` writes Parquet chunks, a manifest, slice PNGs and the HTML view; a re-run skips every chunk."""
     from drake_hyperik.app.cli import main
 
-    argv = ["reach", "reach_shelf", "--region-mm", "20", "40", "-10", "10", "45", "65", "--starts", "2",
-            "--chunk-points", "9", "--workers", "0", "--out", str(tmp_path)]
+    argv = ["reach", "reach_shelf", "--region-mm", "20", "40", "-10", "10", "45", "65", "--starts", "0",
+            "--attempts", "3", "--chunk-points", "9", "--workers", "0", "--out", str(tmp_path)]
     assert main(argv) == 0
     assert len(list((tmp_path / "chunks").glob("chunk-*.parquet"))) == 3
     for name in ("manifest.json", "slices_z.png", "slices_y.png", "map.html"):

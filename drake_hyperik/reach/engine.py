@@ -45,6 +45,7 @@ __all__ = ["Chunk", "RunSummary", "SCHEDULER_ENV", "chunk_file", "read_chunks", 
 
 SCHEDULER_ENV = "DASK_SCHEDULER_ADDRESS"
 RETRIES = 2
+CONNECT_TIMEOUT_S = 10
 
 
 @dataclasses.dataclass(frozen=True)
@@ -191,7 +192,11 @@ def _client(workers: int | None, scheduler: str | None):
     from distributed import Client, LocalCluster
 
     if scheduler:
-        return Client(scheduler), None, scheduler
+        try:
+            return Client(scheduler, timeout=CONNECT_TIMEOUT_S), None, scheduler
+        except (OSError, TimeoutError, ValueError) as e:
+            raise InputError("--scheduler", scheduler, f"cannot be reached in {CONNECT_TIMEOUT_S} s "
+                             f"({type(e).__name__}: {e})") from None
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                            dashboard_address=":0")
     return Client(cluster), cluster, f"local cluster of {workers} worker(s)"
