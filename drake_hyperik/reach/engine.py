@@ -17,8 +17,9 @@ Where the chunks run:
   existing Dask cluster, used unchanged (its workers must import
   ``drake_hyperik``);
 * otherwise a ``LocalCluster(n_workers=workers, threads_per_worker=1,
-  processes=True)`` started for the job and closed after it.  Worker
-  processes inherit ``os.environ`` (so ``PYTHONPATH``).
+  processes=True)`` started for the job (its workers import the job's
+  module before the clock starts) and closed after it.  Worker processes
+  inherit ``os.environ`` (so ``PYTHONPATH``).
 
 Every chunk is submitted with ``retries=2``: a chunk whose worker dies (or
 raises) is computed again, from the same payload, so gives the same rows.
@@ -27,6 +28,7 @@ raises) is computed again, from the same payload, so gives the same rows.
 from __future__ import annotations
 
 import dataclasses
+import importlib
 import json
 import os
 import sys
@@ -73,7 +75,8 @@ class RunSummary:
         computed: Chunks computed by this call.
         rows_computed: Rows of the computed chunks.
         elapsed_s: Wall time of the computation (cluster start excluded).
-        cluster_start_s: Time to start (or connect to) the cluster; 0 when serial.
+        cluster_start_s: Time to start (or connect to) the cluster -- for a local
+            cluster, its workers' import of the job's module included; 0 when serial.
         where: ``serial``, ``local cluster of N workers`` or the scheduler address.
     """
 
@@ -187,6 +190,11 @@ class _Progress:
             sys.stderr.flush()
 
 
+def import_module(name: str) -> None:
+    """Import ``name`` (run on every worker of a new local cluster, so its start includes the imports)."""
+    importlib.import_module(name)
+
+
 def _client(workers: int | None, scheduler: str | None):
     """(client, cluster or None, description): the Dask client of the job."""
     from distributed import Client, LocalCluster
@@ -276,8 +284,9 @@ def run_chunks(
         t_start = time.perf_counter()
         client, cluster, where = _client(workers, scheduler)
         try:
-            if cluster is not None:
+            if cluster is not None:  # a cluster of our own: started, and the job's module imported
                 client.wait_for_workers(workers)
+                client.run(import_module, solve.__module__)
             start_s = time.perf_counter() - t_start
             t0 = time.perf_counter()
             futures = {client.submit(solve, c.payload, retries=RETRIES, pure=False): c for c in pending}

@@ -29,7 +29,15 @@ import time
 import numpy as np
 import pyarrow as pa
 
+from drake_hyperik.arm.plant import build_model
+from drake_hyperik.ik.clutter import build_clutter
+from drake_hyperik.ik.multistart import joint_distance, multistart
+from drake_hyperik.ik.program import IkOptions, build_ik
+from drake_hyperik.ik.solve import solve_ik
 from drake_hyperik.reach.grid import Grid, ReachSettings, ScenarioSource, point_seeds
+from drake_hyperik.scenario.options import clutter_options, multistart_options
+from drake_hyperik.scene.obstacles import build_scene
+from drake_hyperik.scene.points import penalty_objective_mm2
 from drake_hyperik.units import M_TO_MM, mm_to_m
 
 __all__ = ["STATUSES", "MAP_SCHEMA", "MapTask", "PointSolver", "point_solver", "verified_figures",
@@ -87,12 +95,6 @@ class PointSolver:
     """
 
     def __init__(self, source: ScenarioSource, *, attempts: int, starts: int):
-        from drake_hyperik.arm.plant import build_model
-        from drake_hyperik.ik.clutter import build_clutter
-        from drake_hyperik.ik.program import IkOptions, build_ik
-        from drake_hyperik.scenario.options import clutter_options, multistart_options
-        from drake_hyperik.scene.obstacles import build_scene
-
         sc = source.load()
         self.scenario = sc
         self.arm = sc.arm_spec()
@@ -113,8 +115,6 @@ class PointSolver:
         self._lower, self._upper = self.scene.box_bounds_m()
 
     def _score(self, p: np.ndarray):
-        from drake_hyperik.scene.points import penalty_objective_mm2
-
         o = self.clutter.options
 
         def score(q):
@@ -125,9 +125,6 @@ class PointSolver:
 
     def solve(self, p_mm: np.ndarray, seed_solve: int, seed_multi: int | None) -> dict:
         """The map's row of point ``p_mm`` (without ``point`` and ``time_s``)."""
-        from drake_hyperik.ik.multistart import joint_distance, multistart
-        from drake_hyperik.ik.solve import solve_ik
-
         p = mm_to_m(np.asarray(p_mm, dtype=float))
         row = {"x_mm": float(p_mm[0]), "y_mm": float(p_mm[1]), "z_mm": float(p_mm[2]),
                "reachable": False, "collision_free": False, "n_solutions": 0 if self.starts else None,

@@ -33,10 +33,14 @@ import numpy as np
 import pyarrow as pa
 import yaml
 
+from drake_hyperik.arm.plant import build_model
 from drake_hyperik.errors import InputError
+from drake_hyperik.ik.clutter import build_clutter
 from drake_hyperik.reach.engine import Chunk, RunSummary, read_chunks, run_chunks
 from drake_hyperik.reach.grid import ScenarioSource, scenario_source
 from drake_hyperik.reach.point import verified_figures
+from drake_hyperik.scenario.options import clutter_options
+from drake_hyperik.scene.obstacles import build_scene
 from drake_hyperik.units import M_TO_MM
 
 __all__ = ["SWEEP_METHODS", "SWEEP_SCHEMA", "SweepSpec", "SweepTask", "load_sweep_spec", "plan_sweep",
@@ -193,11 +197,6 @@ def _problem(task: SweepTask):
     """This process's (scenario, clutter problem, obstacle-free model) of a task, built once."""
     key = (task.source.path, task.source.sha256, task.method, task.solver, task.max_attempts, task.time_budget_s)
     if key not in _CACHE:
-        from drake_hyperik.arm.plant import build_model
-        from drake_hyperik.ik.clutter import build_clutter
-        from drake_hyperik.scenario.options import clutter_options
-        from drake_hyperik.scene.obstacles import build_scene
-
         sc = task.source.load()
         options = clutter_options(sc, method=task.method, solver=task.solver)
         if task.max_attempts:
