@@ -1,14 +1,15 @@
 """``hyperik bench reach``: points per second of a map, serially and with 1 and 2 local Dask workers.
 
-The same small grid of a cluttered paper scene is mapped into fresh folders
-(each run twice, the faster kept): in this process without Dask, then on a ``LocalCluster`` of
-1 and of 2 worker processes.  Printed per run: the cluster's start time
-(apart), the map's wall time (first submission to last chunk on disk, the
-workers' imports and model builds included), points per second, and the
-workers' busy fraction (the points' own solve times over wall time x
-workers).  Then a scaling estimate computed from those figures (Amdahl's
-law fitted to the 2-worker speed-up), printed as the calculation, and
-whether the three maps agree row for row (timings apart).
+The same small grid of a cluttered paper scene (245 points) is mapped into
+fresh folders, each run twice and the faster kept: in this process without
+Dask, then on a ``LocalCluster`` of 1 and of 2 worker processes.  Printed
+per run: the cluster's start time (apart; the workers' imports included),
+the map's wall time (first submission to last chunk on disk, the workers'
+model builds included), points per second, and the workers' busy fraction
+(the points' own solve times over wall time x workers).  Then a scaling
+estimate computed from those figures (Amdahl's law through the 2-worker
+speed-up), printed as the calculation, and whether the maps agree row for
+row (timings apart).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import numpy as np
 
 from drake_hyperik.reach.grid import ReachSettings, scenario_source
 from drake_hyperik.reach.map import map_reach, read_map
+from drake_hyperik.reach.point import clear_cache
 
 __all__ = ["BENCH_SCENE", "BENCH_SETTINGS", "bench_reach"]
 
@@ -47,6 +49,7 @@ def bench_reach(*, seed: int = 0, repeats: int = 2) -> int:
             best = None
             for k in range(repeats):  # the fastest of the repeats: other load on the machine only slows
                 out = Path(tmp) / f"w{workers}-{k}"
+                clear_cache()  # every serial run builds its models, as every worker does
                 job, s = map_reach(src, settings, out_dir=out, workers=workers, progress=False)
                 table = read_map(out)
                 busy = float(np.sum(table.column("time_s").to_numpy())) / (s.elapsed_s * max(workers, 1))

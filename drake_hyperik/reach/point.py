@@ -41,7 +41,7 @@ from drake_hyperik.scene.points import penalty_objective_mm2
 from drake_hyperik.units import M_TO_MM, mm_to_m
 
 __all__ = ["STATUSES", "MAP_SCHEMA", "MapTask", "PointSolver", "point_solver", "verified_figures",
-           "solve_chunk"]
+           "clear_cache", "solve_chunk"]
 
 STATUSES = {
     "solved": "a verified collision-free solution",
@@ -198,6 +198,11 @@ def point_solver(source: ScenarioSource, *, attempts: int, starts: int) -> Point
             _CACHE.pop(next(iter(_CACHE)))
         _CACHE[key] = PointSolver(source, attempts=attempts, starts=starts)
     return _CACHE[key]
+
+
+def clear_cache() -> None:
+    """Forget this process's built models (the next chunk builds them again)."""
+    _CACHE.clear()
 
 
 def solve_chunk(task: MapTask) -> list[dict]:
