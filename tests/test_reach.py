@@ -65,6 +65,16 @@ def solve_chunk_dying_once(payload):
     return solve_chunk(task)
 
 
+def solve_chunk_failing_once(payload):
+    """``solve_chunk``, but the first attempt at every chunk raises (while its marker is absent)."""
+    marker, task = payload
+    mark = Path(f"{marker}-{task.start}")
+    if not mark.exists():
+        mark.write_text("failed once")
+        raise RuntimeError("a transient failure")
+    return solve_chunk(task)
+
+
 def test_default_region_is_the_reach_box_above_the_base():
     """The default region of the paper's arm is shoulder +- 80 mm on x and y and 0..100 mm on z, on the step."""
     from drake_hyperik.arm.kinematics import PAPER_ARM
@@ -121,6 +131,16 @@ def test_a_killed_workers_chunk_is_recomputed(shelf, serial_map, cluster, tmp_pa
     s = run_chunks(chunks, solve_chunk_dying_once, out_dir=tmp_path / "map", manifest=job.manifest(),
                    schema=MAP_SCHEMA, scheduler=cluster.scheduler_address, progress=False)
     assert marker.exists() and s.complete and s.where == cluster.scheduler_address
+    assert _rows(read_map(tmp_path / "map")).equals(_rows(serial_map))
+
+
+def test_a_chunk_that_raises_is_retried(shelf, serial_map, cluster, tmp_path):
+    """A chunk whose first attempt raises is retried (retries=2) and the map equals the serial one."""
+    job = plan_map(shelf, SETTINGS)
+    chunks = [dataclasses.replace(c, payload=(str(tmp_path / "failed"), c.payload)) for c in job.chunks]
+    s = run_chunks(chunks, solve_chunk_failing_once, out_dir=tmp_path / "map", manifest=job.manifest(),
+                   schema=MAP_SCHEMA, scheduler=cluster.scheduler_address, progress=False)
+    assert s.complete and len(list(tmp_path.glob("failed-*"))) == 3
     assert _rows(read_map(tmp_path / "map")).equals(_rows(serial_map))
 
 

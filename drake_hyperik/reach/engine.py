@@ -40,7 +40,7 @@ from typing import Any
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from drake_hyperik.errors import InputError
+from drake_hyperik.errors import HyperIkError, InputError
 
 __all__ = ["Chunk", "RunSummary", "SCHEDULER_ENV", "chunk_file", "read_chunks", "check_manifest", "resolve_where",
            "run_chunks"]
@@ -292,7 +292,12 @@ def run_chunks(
             futures = {client.submit(solve, c.payload, retries=RETRIES, pure=False): c for c in pending}
             for fut in as_completed(futures):
                 c = futures[fut]
-                rows = fut.result()
+                try:
+                    rows = fut.result()
+                except Exception as e:  # a chunk that failed every retry (or whose workers all died)
+                    raise HyperIkError(f"chunk {c.index} failed after {RETRIES} retries ({type(e).__name__}: "
+                                       f"{e}); the finished chunks are on disk in {out_dir}, a re-run resumes "
+                                       "from them") from e
                 _write_chunk(out_dir, c.index, rows, schema)
                 rows_done += len(rows)
                 bar.step(len(rows))
