@@ -50,7 +50,7 @@ def bench_reach(*, seed: int = 0, repeats: int = 2) -> int:
             for k in range(repeats):  # the fastest of the repeats: other load on the machine only slows
                 out = Path(tmp) / f"w{workers}-{k}"
                 clear_cache()  # every serial run builds its models, as every worker does
-                job, s = map_reach(src, settings, out_dir=out, workers=workers, progress=False)
+                _, s = map_reach(src, settings, out_dir=out, workers=workers, progress=False)
                 table = read_map(out)
                 busy = float(np.sum(table.column("time_s").to_numpy())) / (s.elapsed_s * max(workers, 1))
                 print(f"{label + f' #{k + 1}':<22} {s.cluster_start_s:>15.2f} {s.elapsed_s:>10.2f} "
