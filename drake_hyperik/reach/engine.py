@@ -228,6 +228,12 @@ def resolve_where(workers: int | None, scheduler: str | None) -> tuple[int | Non
     return workers, scheduler
 
 
+def _say_interrupted(out_dir: Path, chunks: Sequence[Chunk]) -> None:
+    on_disk = sum(chunk_file(out_dir, c.index).exists() for c in chunks)
+    sys.stderr.write(f"\ninterrupted: {on_disk} of {len(chunks)} chunks are on disk in {out_dir}; "
+                     "the same command resumes from them\n")
+
+
 def run_chunks(
     chunks: Sequence[Chunk],
     solve: Callable[[Any], list[dict]],
@@ -272,11 +278,15 @@ def run_chunks(
     where = "serial"
     if pending and workers == 0 and not scheduler:
         t0 = time.perf_counter()
-        for c in pending:
-            rows = solve(c.payload)
-            _write_chunk(out_dir, c.index, rows, schema)
-            rows_done += len(rows)
-            bar.step(len(rows))
+        try:
+            for c in pending:
+                rows = solve(c.payload)
+                _write_chunk(out_dir, c.index, rows, schema)
+                rows_done += len(rows)
+                bar.step(len(rows))
+        except KeyboardInterrupt:
+            _say_interrupted(out_dir, chunks)
+            raise
         elapsed = time.perf_counter() - t0
     elif pending:
         from distributed import as_completed
@@ -302,10 +312,16 @@ def run_chunks(
                 rows_done += len(rows)
                 bar.step(len(rows))
             elapsed = time.perf_counter() - t0
+        except KeyboardInterrupt:
+            _say_interrupted(out_dir, chunks)
+            raise
         finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
+            try:
+                client.close()
+                if cluster is not None:
+                    cluster.close()
+            except BaseException:  # noqa: BLE001 -- shutting down after an interrupt: the interrupt wins
+                pass
     else:
         elapsed = 0.0
     bar.close()
