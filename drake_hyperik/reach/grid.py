@@ -96,8 +96,9 @@ class ReachSettings:
         step_mm: Grid spacing (mm), > 0.
         region_mm: ``(x0, x1, y0, y1, z0, z1)`` (mm), lower <= upper; None:
             the default region (module docstring).
-        starts: Local solves of the multi-start per point that counts distinct
-            solutions (``n_solutions``); 0 skips it.
+        starts: Local solves of the multi-start per point; ``n_solutions``
+            counts the distinct verified collision-free ones together with
+            the single solve's answer (so at most 1 + starts); 0 skips it.
         seed: Seed of every random choice (default: the scenario's); point p
             uses the seeds ``SeedSequence([seed, p])`` generates, so results
             depend neither on the workers nor on the chunking.

@@ -60,7 +60,8 @@ MAP_SCHEMA = pa.schema([
     ("status", pa.string()),  # one of STATUSES
     ("reachable", pa.bool_()),  # a verified solution ignoring the obstacles exists
     ("collision_free", pa.bool_()),  # a verified collision-free solution exists
-    ("n_solutions", pa.int32()),  # distinct verified collision-free solutions (null: starts = 0)
+    ("n_solutions", pa.int32()),  # distinct verified collision-free solutions, single solve + multi-start
+    #                               (at most 1 + starts; null: starts = 0)
     ("clearance_mm", pa.float64()),  # least link-solid distance of the best solution (null: none/no obstacles)
     ("error_mm", pa.float64()),  # position error of the best solution by Drake FK (null: none)
     ("q_rad", pa.list_(pa.float64())),  # joints of the best solution (null: none)
