@@ -5,5 +5,6 @@
 * ``engine`` -- chunks on Dask or serially, streamed to Parquet, resumable;
 * ``map`` -- plan, run and read a map; ``sweep`` -- scenarios x seeds x methods;
 * ``pictures`` -- heat-map slices (PNG) and a 3-D view (HTML);
+* ``commands`` -- the command-line entry points (run, print, draw);
 * ``bench`` -- points per second serially and with 1 and 2 workers.
 """
