@@ -67,3 +67,46 @@ def test_views_do_not_print_the_meshcat_server_line(tmp_path, capsys, caplog):
     out = capsys.readouterr()
     assert "listening" not in out.out + out.err
     assert "listening" not in caplog.text
+
+
+def test_views_carry_a_legend_naming_each_solution(tmp_path):
+    """A solutions view has a legend box naming every solution, the target and the base."""
+    from drake_hyperik.arm.kinematics import PAPER_ARM
+    from drake_hyperik.report.views import solutions_html
+
+    q = np.full(PAPER_ARM.num_joints, 0.2)
+    page = solutions_html(PAPER_ARM, [("solution 1", q), ("solution 2", -q)], tmp_path / "v.html",
+                          targets=[np.array([0.02, 0.0, 0.05])]).read_text()
+    assert "hyperik-legend" in page
+    assert all(name in page for name in ("solution 1", "solution 2", "target", "base"))
+
+
+def test_front_and_side_views_clip_obstacles_to_the_axes(tmp_path):
+    """The Figs. 16-17 style PNG draws nothing outside its axes' limits, even for a large wall."""
+    import matplotlib
+
+    from drake_hyperik.arm.kinematics import PAPER_ARM
+    from drake_hyperik.report import projections
+    from drake_hyperik.scenario.schema import ObstacleConfig
+    from drake_hyperik.scene.obstacles import build_scene
+
+    scene = build_scene([ObstacleConfig(name="wall", kind="box", position_mm=[30, 0, 20], size_mm=[2, 400, 400])])
+    q = np.full(PAPER_ARM.num_joints, 0.2)
+    seen = []
+    original = projections._clip
+
+    def spy(ax, lo, hi):
+        original(ax, lo, hi)
+        for line in ax.lines:
+            pts = np.stack([np.asarray(v, dtype=float) for v in line.get_data_3d()], -1)
+            pts = pts[~np.isnan(pts).any(axis=1)]
+            seen.append(bool(np.all((pts >= lo - 1e-6) & (pts <= hi + 1e-6))))
+
+    projections._clip = spy
+    try:
+        out = projections.plot_front_side(PAPER_ARM, [("t", q, np.array([0.02, 0.0, 0.05]))], tmp_path / "fs.png",
+                                          scene=scene)
+    finally:
+        projections._clip = original
+    assert out.exists() and seen and all(seen)
+    assert matplotlib.image.imread(out).shape[1] >= 1000  # large enough to read the arm

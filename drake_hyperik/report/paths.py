@@ -147,7 +147,7 @@ def motion_html(arm: ArmSpec, solutions: dict[str, PathSolution], out_file: str 
     controls).  Obstacles between the camera and the arm (a chamber's near wall)
     are drawn under ``obstacles/between_camera_and_arm``, hidden at first.
     """
-    from pydrake.geometry import Rgba
+    from pydrake.geometry import Cylinder, Rgba
     from pydrake.math import RigidTransform
 
     from drake_hyperik.report.views import (
@@ -157,6 +157,7 @@ def motion_html(arm: ArmSpec, solutions: dict[str, PathSolution], out_file: str 
         draw_point,
         frame_camera,
         get_meshcat,
+        with_legend,
     )
 
     meshcat = get_meshcat()
@@ -181,6 +182,7 @@ def motion_html(arm: ArmSpec, solutions: dict[str, PathSolution], out_file: str 
     draw_obstacles(meshcat, [ob for ob in obstacles if ob not in occluding])
     if occluding:
         draw_obstacles(meshcat, occluding, path="obstacles/between_camera_and_arm")
+    meshcat.SetObject("base", Cylinder(arm.link_radius_m * 3, arm.link_radius_m), Rgba(0.3, 0.3, 0.3, 1))
     colours = {"redundancy": PALETTE[1], "penalty": PALETTE[3], "baseline": PALETTE[0], "whole_path": PALETTE[2]}
     meshcat.StartRecording(frames_per_second=1.0 / seconds_per_waypoint, set_visualizations_while_recording=False)
     for method, s in solutions.items():
@@ -209,7 +211,15 @@ def motion_html(arm: ArmSpec, solutions: dict[str, PathSolution], out_file: str 
         meshcat.SetProperty("obstacles/between_camera_and_arm", "visible", False)
     out_file = Path(out_file)
     out_file.parent.mkdir(parents=True, exist_ok=True)
-    out_file.write_text(meshcat.StaticHtml())
+    names = {"redundancy": "redundancy resolution (Eqs. 7-8)", "penalty": "penalty method (Eq. 9)",
+             "baseline": "no redundancy resolution (Eq. 5 per waypoint)", "whole_path": "whole-path program"}
+    legend = [(names.get(m, m) + ("" if m == "redundancy" or "redundancy" not in solutions else " (hidden: controls)"),
+               colours.get(m, PALETTE[4])) for m, s in solutions.items() if s.num_solved]
+    legend += [("task path and waypoints", (0.9, 0.1, 0.1)), ("base", (0.3, 0.3, 0.3))]
+    if len(obstacles):
+        legend.append(("obstacles" + (" (walls in front hidden: controls)" if occluding else ""), (0.25, 0.45, 0.85)))
+    page = with_legend(meshcat.StaticHtml(), legend, title=f"{path.name}: play it in Animation")
+    out_file.write_text(page)
     meshcat.DeleteRecording()
     return out_file
 

@@ -25,7 +25,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_hyperik.arm.kinematics import ArmSpec, joint_centres
 
-__all__ = ["get_meshcat", "draw_arm", "draw_obstacles", "draw_point", "frame_camera", "solutions_html", "PALETTE"]
+__all__ = ["with_legend", "get_meshcat", "draw_arm", "draw_obstacles", "draw_point", "frame_camera", "solutions_html", "PALETTE"]
 
 PALETTE = [
     (0.90, 0.40, 0.10), (0.15, 0.45, 0.80), (0.20, 0.65, 0.30), (0.75, 0.20, 0.60),
@@ -99,6 +99,23 @@ def draw_obstacles(meshcat: Meshcat, obstacles: Sequence, path: str = "obstacles
         meshcat.SetTransform(f"{path}/{ob.name}", ob.X_WG)
 
 
+def with_legend(page: str, entries: Sequence[tuple[str, tuple[float, float, float]]], *, title: str = "") -> str:
+    """``page`` (a Meshcat ``StaticHtml``) with a fixed legend box: a colour swatch per entry."""
+    import html
+
+    def swatch(rgb):
+        r, g, b = (int(round(255 * c)) for c in rgb)
+        return f"<span style='display:inline-block;width:12px;height:12px;background:rgb({r},{g},{b});" \
+               "margin-right:6px;vertical-align:middle'></span>"
+
+    rows = "".join(f"<div>{swatch(rgb)}{html.escape(label)}</div>" for label, rgb in entries)
+    head = f"<div style='font-weight:600;margin-bottom:4px'>{html.escape(title)}</div>" if title else ""
+    box = ("<div id='hyperik-legend' style='position:fixed;left:10px;bottom:10px;z-index:10;background:rgba(255,"
+           "255,255,.85);padding:6px 10px;border-radius:4px;font:12px system-ui,sans-serif;max-height:40vh;"
+           f"overflow:auto'>{head}{rows}</div>")
+    return page.replace("</body>", box + "</body>", 1) if "</body>" in page else page + box
+
+
 def solutions_html(
     arm: ArmSpec,
     solutions: Sequence[tuple[str, np.ndarray]],
@@ -121,9 +138,11 @@ def solutions_html(
     meshcat.SetProperty("/Background", "bottom_color", [0.75, 0.78, 0.82])
     meshcat.SetObject("base", Cylinder(arm.link_radius_m * 3, arm.link_radius_m), Rgba(0.3, 0.3, 0.3, 1))
     framed = [np.zeros(3)]
+    legend = []
     for i, (label, q) in enumerate(solutions):
         safe = "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in label)
         draw_arm(meshcat, f"solutions/{safe}", arm, np.asarray(q), PALETTE[i % len(PALETTE)])
+        legend.append((label, PALETTE[i % len(PALETTE)]))
         framed.append(joint_centres(arm, np.asarray(q)))
     for i, p in enumerate(targets):
         draw_point(meshcat, f"targets/target{i}", p)
@@ -132,5 +151,10 @@ def solutions_html(
     frame_camera(meshcat, np.vstack(framed))
     out_file = Path(out_file)
     out_file.parent.mkdir(parents=True, exist_ok=True)
-    out_file.write_text(meshcat.StaticHtml())
+    if len(targets):
+        legend.append(("target" + ("s" if len(targets) > 1 else ""), (0.9, 0.1, 0.1)))
+    if len(obstacles):
+        legend.append(("obstacles (bounding boxes red, true shapes blue)", (0.25, 0.45, 0.85)))
+    legend.append(("base", (0.3, 0.3, 0.3)))
+    out_file.write_text(with_legend(meshcat.StaticHtml(), legend, title="drake_hyperik"))
     return out_file
