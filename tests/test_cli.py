@@ -59,7 +59,7 @@ def test_run_writes_results_plots_and_html(tmp_path):
         "multistart: {kind: multistart, starts: 4, local_solver: snopt, starts_sweep: [2, 4]}\n"
     )
     r = _hyperik("run", str(sc), "--out", str(tmp_path / "out"))
-    assert r.returncode == 0, r.stderr
+    assert r.returncode == 1, r.stderr  # one target is out of reach: exit 1, the other still solved
     d = tmp_path / "out" / "mini"
     res = json.loads((d / "results.json").read_text())
     assert [t["success"] for t in res["targets"]] == [True, False]

@@ -189,7 +189,7 @@ def test_run_records_collision_figures_and_reports_infeasible_targets(tmp_path, 
     assert "[27, 14, 14]" in text
     path = tmp_path / "scene.yaml"
     path.write_text(text)
-    assert main(["run", str(path), "--out", str(tmp_path / "out"), "--no-html"]) == 0
+    assert main(["run", str(path), "--out", str(tmp_path / "out"), "--no-html"]) == 1  # one infeasible target
     res = json.loads((tmp_path / "out" / "scene" / "results.json").read_text())
     first, second = res["targets"]
     assert first["status"] == "infeasible" and "beyond_x" in first["reason"]

@@ -3,11 +3,15 @@
 ``build_path_scene`` makes the plant the distance constraint sees and the exact
 check; ``solve_path_config`` runs redundancy resolution (Eqs. 7-8), the paper's
 penalty method (Eq. 9), the baseline and the whole-path program on one path,
-each verified by ``verify_path``; ``run_paths`` writes the results and files.
+each verified by ``verify_path``.  ``solve_paths`` solves every path of a
+scenario (the JSON entries, file names included, are ready before any file is
+written); ``write_path_files`` then writes the CSV, PNG and HTML files;
+``run_paths`` does both.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 from drake_hyperik.errors import HyperIkError
@@ -24,13 +28,22 @@ from drake_hyperik.report.paths import (
 from drake_hyperik.scenario.paths import build_path_scene, solve_path_config
 from drake_hyperik.units import MM
 
-__all__ = ["run_paths"]
+__all__ = ["SolvedPaths", "solve_paths", "write_path_files", "run_paths"]
 
 
+@dataclasses.dataclass
+class SolvedPaths:
+    """A scenario's paths, solved and verified, before any file is written.
 
+    Attributes:
+        scene: The ``PathScene`` they were solved in.
+        entries: One JSON-ready dict per path (``results.json``'s ``paths``).
+        solved: ``(entry, path, {method: PathSolution})`` of each path that was built.
+    """
 
-
-
+    scene: object
+    entries: list[dict]
+    solved: list[tuple[dict, TaskPath, dict[str, PathSolution]]]
 
 
 def _path_json(path: TaskPath, cfg, seed: int, solutions: dict[str, PathSolution]) -> dict:
@@ -52,49 +65,70 @@ def _path_json(path: TaskPath, cfg, seed: int, solutions: dict[str, PathSolution
     return out
 
 
-def run_paths(scenario, out_dir: str | Path, *, html: bool = True, quick: bool = False, log=print) -> dict:
-    """Solve, verify and report every path of a loaded scenario.
+def _file_names(stem: str, sols: dict[str, PathSolution], html: bool) -> dict[str, str]:
+    files = {f"{method}_csv": f"{stem}_{method}_joints.csv" for method in sols}
+    files["joints_png"] = f"{stem}_joints.png"
+    files["configurations_png"] = f"{stem}_configurations.png"
+    if html:
+        files["motion_html"] = f"{stem}_motion.html"
+    return files
+
+
+def solve_paths(scenario, *, quick: bool = False, html: bool = True, log=print) -> SolvedPaths:
+    """Solve and verify every path of a loaded scenario; no file is written.
 
     Args:
         scenario: A loaded ``Scenario`` with a ``paths`` list.
-        out_dir: Where the CSV, PNG and HTML files go.
-        html: Write the Meshcat motion view.
         quick: Cap the whole-path optimisation (see ``solve_path_config``).
+        html: Name the Meshcat motion view among each entry's files.
         log: Progress printer.
 
     Returns:
-        ``{"paths": [...]}``: one JSON-ready dict per path (``results.json``).
-        A path whose waypoint cannot be solved keeps its solved part, and its
-        entry names the waypoint and the reason; a path that cannot even be
-        built (bad config) gets an ``error`` entry.
+        The ``SolvedPaths``.  A path whose waypoint cannot be solved keeps its
+        solved part, and its entry names the waypoint and the reason; a path
+        that cannot even be built (bad config) gets an ``error`` entry.
     """
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     ps = build_path_scene(scenario)
-    entries = []
+    entries, solved = [], []
     for i, cfg in enumerate(scenario.paths):
         seed = scenario.seed + 1000 * i
         try:
             path, sols = solve_path_config(ps, cfg, index=i, seed=seed, quick=quick)
         except HyperIkError as e:
-            entries.append({"name": cfg.name, "kind": cfg.kind, "error": str(e)})
+            entries.append({"name": cfg.name, "kind": cfg.kind, "seed": seed, "error": str(e)})
             log(f"  path {cfg.name or i}: error: {e}")
             continue
         entry = _path_json(path, cfg, seed, sols)
-        stem = safe_name(path.name)
-        files = {}
-        for method, s in sols.items():
-            files[f"{method}_csv"] = write_joints_csv(s, out_dir / f"{stem}_{method}_joints.csv").name
-        files["joints_png"] = plot_joint_angles(sols, out_dir / f"{stem}_joints.png",
-                                                title=f"{path.name}: joint angles along the path").name
-        files["configurations_png"] = plot_path_configurations(
-            ps.arm, sols["redundancy"], out_dir / f"{stem}_configurations.png", scene=ps.scene).name
-        if html:
-            obstacles = ps.scene.drawing_geometry() if ps.scene is not None else ()
-            files["motion_html"] = motion_html(ps.arm, sols, out_dir / f"{stem}_motion.html",
-                                               obstacles=obstacles).name
-        entry["files"] = files
+        entry["files"] = _file_names(safe_name(path.name), sols, html)
         entries.append(entry)
+        solved.append((entry, path, sols))
         for method, s in sols.items():
             log("  " + summary_line(path.name, method, s))
-    return {"paths": entries}
+    return SolvedPaths(ps, entries, solved)
+
+
+def write_path_files(paths: SolvedPaths, out_dir: str | Path, *, html: bool = True) -> None:
+    """Write each solved path's CSV of joints, PNG plots and (``html``) motion view, as its entry names them."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    ps = paths.scene
+    for entry, path, sols in paths.solved:
+        files = entry["files"]
+        for method, s in sols.items():
+            write_joints_csv(s, out_dir / files[f"{method}_csv"])
+        plot_joint_angles(sols, out_dir / files["joints_png"], title=f"{path.name}: joint angles along the path")
+        plot_path_configurations(ps.arm, sols["redundancy"], out_dir / files["configurations_png"], scene=ps.scene)
+        if html and "motion_html" in files:
+            obstacles = ps.scene.drawing_geometry() if ps.scene is not None else ()
+            motion_html(ps.arm, sols, out_dir / files["motion_html"], obstacles=obstacles)
+
+
+def run_paths(scenario, out_dir: str | Path, *, html: bool = True, quick: bool = False, log=print) -> dict:
+    """Solve, verify and report every path of a loaded scenario (``solve_paths``, then ``write_path_files``).
+
+    Returns:
+        ``{"paths": [...]}``: one JSON-ready dict per path (``results.json``).
+    """
+    paths = solve_paths(scenario, quick=quick, html=html, log=log)
+    write_path_files(paths, out_dir, html=html)
+    return {"paths": paths.entries}

@@ -1,17 +1,26 @@
 """The scenario runner behind ``hyperik run``.
 
 For each scenario file: load and check it, build the model, solve every
-target (verified), find multiple solutions if asked, then write
-``results.json``, PNG plots and a Meshcat HTML view into ``<out>/<scenario>``.
-One bad target (out of reach, infeasible, not solved) is reported and the run
-goes on; one bad scenario file is reported (exit code 2 at the end) and the
-other files still run.
+target (verified), find multiple solutions and solve the paths if asked, then
+write ``results.json`` (first, atomically: the plots cannot lose it), the PNG
+plots and a Meshcat HTML view into ``<out>/<scenario>``.  One bad target (out
+of reach, infeasible, not solved, even an unexpected error) is recorded and the
+run goes on; one bad scenario file is reported in one line and the other files
+still run.  The exit code is the worst over the files: 0 every target and path
+solved, 1 some not solved, 2 bad input, 3 an internal error (a bug; its
+traceback is written beside the results).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import os
+import reprlib
+import sys
+import tempfile
 import time
+import traceback
 from pathlib import Path
 
 import numpy as np
@@ -19,23 +28,214 @@ import numpy as np
 from drake_hyperik.arm.plant import build_model
 from drake_hyperik.errors import HyperIkError, InputError
 from drake_hyperik.ik.clutter import build_clutter
-from drake_hyperik.ik.multistart import (
-    global_search,
-    multistart,
-    starts_sweep,
-)
+from drake_hyperik.ik.multistart import global_search, multistart, starts_sweep
 from drake_hyperik.ik.program import build_ik
-from drake_hyperik.ik.solve import IkResult, solve_ik
+from drake_hyperik.ik.solve import solve_ik
 from drake_hyperik.scenario.load import load_scenario
 from drake_hyperik.scenario.options import clutter_options, multistart_options
 from drake_hyperik.scenario.schema import Scenario
 from drake_hyperik.scene.obstacles import build_scene
+from drake_hyperik.units import M_TO_MM
 
-__all__ = ["run_scenario", "run_scenarios"]
+__all__ = ["run_scenario", "run_scenarios", "write_results", "error_line", "EXIT_OK", "EXIT_UNSOLVED",
+           "EXIT_BAD_INPUT", "EXIT_INTERNAL", "SHOWN"]
+
+EXIT_OK, EXIT_UNSOLVED, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
+# Configurations drawn in the plots and the 3-D view ("first 12 of N" beyond).
+SHOWN = 12
+# Up to this many targets every target gets a line; beyond, a progress line every N targets.
+VERBOSE_TARGETS = 50
+
+_short = reprlib.Repr()
+_short.maxlist = _short.maxtuple = 6
+_short.maxstring = _short.maxother = 80
+
+
+def error_line(e: BaseException) -> str:
+    """The one line ``hyperik`` prints for an error: file, field (or argument) and value, short."""
+    if isinstance(e, InputError):
+        where = f"{e.file}: " if e.file else ""
+        if e.field is None:
+            return f"hyperik: error: {where}{e.problem}"
+        field = f"argument {e.field}" if e.field.startswith("-") else f"field '{e.field}'"
+        return f"hyperik: error: {where}{field}: {_short.repr(e.value)} {e.problem}"
+    return "hyperik: error: " + " ".join(str(e).split())
 
 
 def _log(msg: str):
     print(msg, flush=True)
+
+
+def _mm(p) -> list:
+    return np.round(np.asarray(p) * M_TO_MM, 3).tolist()
+
+
+@dataclasses.dataclass
+class _Setup:
+    """A scenario's arm, plant, IK program and (with obstacles) scene and clutter solver."""
+
+    arm: object
+    model: object
+    options: object
+    program: object
+    scene: object = None
+    clutter: object = None
+
+
+def _build(sc: Scenario) -> _Setup:
+    arm = sc.arm_spec()
+    model = build_model(arm)
+    options = sc.ik_options()
+    setup = _Setup(arm, model, options, build_ik(model, options))
+    # With obstacles, targets are solved by drake_hyperik.ik.clutter (the constraint
+    # formulation, or the paper's penalty method when solver.method is nelder-mead)
+    # and verified by exact distances to the true shapes.
+    if sc.obstacles:
+        setup.scene = build_scene(sc.obstacles)
+        method = "penalty" if sc.solver.method == "nelder-mead" else "constraint"
+        setup.clutter = build_clutter(arm, setup.scene, clutter_options(sc, method=method))
+    return setup
+
+
+def _header(sc: Scenario, name: str, s: _Setup) -> dict:
+    arm = s.arm
+    results: dict = {
+        "scenario": name,
+        "description": sc.description,
+        "seed": sc.seed,
+        "arm": {"modules": arm.modules, "dof": arm.num_joints,
+                "link_lengths_mm": [x * M_TO_MM for x in arm.link_lengths_m], "reach_mm": arm.reach_m * M_TO_MM},
+        "solver": sc.solver.method,
+        "targets": [],
+    }
+    if s.scene is not None:
+        results["obstacles"] = [
+            {"name": ob.name, "kind": ob.kind,
+             "boxes_mm": [{"part": b.name, "lower_mm": (b.lower_m * M_TO_MM).tolist(),
+                           "upper_mm": (b.upper_m * M_TO_MM).tolist()} for b in ob.boxes]}
+            for ob in s.scene.obstacles
+        ]
+        o = s.clutter.options
+        results["clutter"] = {"method": o.method, "solver": o.solver, "geometry": o.geometry,
+                              "clearance_mm": o.clearance_m * M_TO_MM, "link_model": o.point_model.link_model}
+    return results
+
+
+def _solve_one(sc: Scenario, s: _Setup, i: int, p: np.ndarray, q_seed):
+    """``(IkResult or None, JSON entry)`` of target ``i``; an error becomes an entry, never a raise."""
+    try:
+        if s.clutter is not None:
+            r = s.clutter.solve(p, seed=sc.seed + i)
+        else:
+            r = solve_ik(s.model, p, options=s.options, program=s.program, seed=sc.seed + i, q_seed=q_seed)
+    except HyperIkError as e:
+        return None, {"target_mm": _mm(p), "success": False, "status": "error", "reason": str(e),
+                      "seed": sc.seed + i}
+    except Exception as e:  # noqa: BLE001 -- a bug in one target must not lose the others
+        return None, {"target_mm": _mm(p), "success": False, "status": "error", "seed": sc.seed + i,
+                      "reason": f"internal error: {type(e).__name__}: {e}"}
+    return r, r.to_json()
+
+
+def _solve_targets(sc: Scenario, s: _Setup, results: dict) -> list:
+    """IK per target, each verified; returns ``(index, IkResult)`` of those that returned one."""
+    targets = sc.targets_m()
+    n, q_seed, t0 = len(targets), sc.q_seed(), time.perf_counter()
+    every = max(VERBOSE_TARGETS, -(-n // 20))
+    solved = []
+    for i, p in enumerate(targets):
+        r, entry = _solve_one(sc, s, i, p, q_seed)
+        results["targets"].append(entry)
+        if r is not None:
+            solved.append((i, r))
+        if n <= VERBOSE_TARGETS:
+            tag = entry["status"] if not entry["success"] else "ok"
+            err = f", error {r.error_m * M_TO_MM:.2e} mm, {r.solve_time_s * 1000:.2f} ms" if r is not None else ""
+            reason = f" ({entry['reason']})" if entry.get("reason") else ""
+            _log(f"  target {_mm(p)} mm: {tag}{err}{reason}")
+        elif (i + 1) % every == 0 or i + 1 == n:
+            ok = sum(t["success"] for t in results["targets"])
+            _log(f"  targets {i + 1:,}/{n:,}: {ok:,} solved, {time.perf_counter() - t0:.1f} s")
+    return solved
+
+
+def _solve_multistart(sc: Scenario, s: _Setup, results: dict, *, quick: bool):
+    """Multiple solutions per reachable target and the starts sweep (Fig. 8), if asked."""
+    if sc.multistart.kind == "none":
+        return [], None
+    mopt, multi = multistart_options(sc, quick=quick), []
+    fn = multistart if sc.multistart.kind == "multistart" else global_search
+    for i, p in enumerate(sc.targets_m()):
+        if s.arm.distance_to_workspace_m(p) > 0:
+            continue
+        ms = fn(s.model, p, options=mopt, seed=sc.seed + i, ik_options=s.options)
+        multi.append(ms)
+        _log(f"  {sc.multistart.kind} {_mm(p)} mm: {len(ms.solutions)} distinct "
+             f"solutions from {len(ms.starts)} local solves in {ms.elapsed_s:.3f} s")
+    results["multistart"] = [ms.to_json() for ms in multi]
+    sweep = None
+    if sc.multistart.starts_sweep and multi:
+        counts = sc.multistart.starts_sweep[:2] if quick else sc.multistart.starts_sweep
+        sweep = starts_sweep(s.model, multi[0].target_m, counts, options=mopt, seed=sc.seed, ik_options=s.options)
+        results["starts_sweep"] = {
+            str(k): {"distinct_solutions": len(v.solutions),
+                     "converged_f_mm2": [(x.error_m * M_TO_MM) ** 2 for x in v.solutions],
+                     "elapsed_s": v.elapsed_s}
+            for k, v in sweep.items()
+        }
+    return multi, sweep
+
+
+def write_results(results: dict, out_file: Path) -> Path:
+    """Write ``results`` as JSON atomically (a temporary file, then ``os.replace``)."""
+    fd, tmp = tempfile.mkstemp(dir=out_file.parent, prefix=f".{out_file.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as f:
+            json.dump(results, f, indent=2)
+        os.replace(tmp, out_file)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return out_file
+
+
+def _plot(sc: Scenario, s: _Setup, solved: list, multi: list, sweep, out_dir: Path) -> None:
+    """PNG plots: configurations (Figs. 4/6), convergence (Fig. 5), basins (Fig. 7), sweep (Fig. 8)."""
+    from drake_hyperik.report import plots as report
+
+    ok = [r for _, r in solved if r.success]
+    if ok:
+        report.plot_configurations(
+            s.arm, [(f"({', '.join(f'{v:g}' for v in _mm(r.target_m))}) mm", r.q, r.target_m) for r in ok[:SHOWN]],
+            out_dir / "configurations.png", total=len(ok), max_panels=SHOWN,
+            boxes_mm=[np.array([b.lower_m, b.upper_m]) * M_TO_MM for b in s.scene.boxes] if s.scene else (),
+            draw_scene=(lambda ax: report.draw_scene_3d(ax, s.scene)) if s.scene else None,
+        )
+    hist = [(f"{np.round(r.target_m * M_TO_MM, 2).tolist()}", r.history_mm2) for r in ok if r.history_mm2]
+    if hist:
+        report.plot_convergence(hist[:SHOWN], out_dir / "convergence.png", total=len(hist))
+    for k, ms in enumerate(multi[:SHOWN]):
+        if ms.solutions:
+            report.plot_configurations(
+                s.arm, [(f"solution {j + 1}", x.q, ms.target_m) for j, x in enumerate(ms.solutions[:SHOWN])],
+                out_dir / f"{ms.kind}_{k}_solutions.png", total=len(ms.solutions), max_panels=SHOWN)
+            report.plot_basins(ms, out_dir / f"{ms.kind}_{k}_basins.png")
+    if sweep:
+        report.plot_starts_sweep(sweep, out_dir / "converged_vs_starts.png")
+    if len(ok) > SHOWN or len(multi) > SHOWN:
+        _log(f"  plots and view show the first {SHOWN} of {len(ok):,} solved targets")
+
+
+def _view(sc: Scenario, s: _Setup, solved: list, multi: list, out_dir: Path) -> None:
+    """The self-contained Meshcat HTML view of the first ``SHOWN`` targets and multi-start solutions."""
+    from drake_hyperik.report.views import solutions_html
+
+    shown = [(f"target{i}", r.q) for i, r in solved[:SHOWN]]
+    for k, ms in enumerate(multi[:SHOWN]):
+        shown += [(f"{ms.kind}{k}_solution{j + 1}", x.q) for j, x in enumerate(ms.solutions[:SHOWN])]
+    if shown:
+        solutions_html(s.arm, shown, out_dir / "view.html", targets=list(sc.targets_m()[:SHOWN]),
+                       obstacles=s.scene.drawing_geometry() if s.scene else ())
 
 
 def run_scenario(sc: Scenario, *, name: str, out_dir: Path, html: bool = True, quick: bool = False) -> dict:
@@ -44,165 +244,94 @@ def run_scenario(sc: Scenario, *, name: str, out_dir: Path, html: bool = True, q
     Returns:
         The JSON-ready results (also written to ``out_dir/results.json``).
     """
-    from drake_hyperik.report import plots as report
+    from drake_hyperik.app.paths import solve_paths, write_path_files
 
     t_start = time.perf_counter()
     out_dir.mkdir(parents=True, exist_ok=True)
-    # 1. Model: the arm (and the scene).
-    arm = sc.arm_spec()
-    model = build_model(arm)
-    options = sc.ik_options()
-    # With obstacles, targets are solved by drake_hyperik.ik.clutter (the constraint
-    # formulation, or the paper's penalty method when solver.method is nelder-mead)
-    # and verified by exact distances to the true shapes.
-    scene = build_scene(sc.obstacles) if sc.obstacles else None
-    clutter = None
-    if scene is not None:
-        method = "penalty" if sc.solver.method == "nelder-mead" else "constraint"
-        clutter = build_clutter(arm, scene, clutter_options(sc, method=method))
-    results: dict = {
-        "scenario": name,
-        "description": sc.description,
-        "seed": sc.seed,
-        "arm": {
-            "modules": arm.modules,
-            "dof": arm.num_joints,
-            "link_lengths_mm": [x * 1000 for x in arm.link_lengths_m],
-            "reach_mm": arm.reach_m * 1000,
-        },
-        "solver": sc.solver.method,
-        "targets": [],
-    }
-    if scene is not None:
-        results["obstacles"] = [
-            {"name": ob.name, "kind": ob.kind,
-             "boxes_mm": [{"part": b.name, "lower_mm": (b.lower_m * 1000).tolist(),
-                           "upper_mm": (b.upper_m * 1000).tolist()} for b in ob.boxes]}
-            for ob in scene.obstacles
-        ]
-        results["clutter"] = {"method": clutter.options.method, "solver": clutter.options.solver,
-                              "geometry": clutter.options.geometry,
-                              "clearance_mm": clutter.options.clearance_m * 1000,
-                              "link_model": clutter.options.point_model.link_model}
+    # 1. Model: the arm, the scene and the IK program.
+    setup = _build(sc)
+    results = _header(sc, name, setup)
     # 2. IK per target, each verified; one failure never stops the others.
-    program = build_ik(model, options)
-    solved: list[IkResult] = []
-    for i, p in enumerate(sc.targets_m()):
-        try:
-            if clutter is not None:
-                r = clutter.solve(p, seed=sc.seed + i)
-            else:
-                r = solve_ik(model, p, options=options, program=program, seed=sc.seed + i, q_seed=sc.q_seed())
-        except HyperIkError as e:
-            results["targets"].append({"target_mm": (p * 1000).tolist(), "success": False, "status": "error",
-                                       "reason": str(e)})
-            _log(f"  target {np.round(p * 1000, 3).tolist()} mm: error: {e}")
-            continue
-        results["targets"].append(r.to_json())
-        solved.append(r)
-        tag = "ok" if r.success else r.status
-        _log(
-            f"  target {np.round(p * 1000, 3).tolist()} mm: {tag}, error {r.error_m * 1000:.2e} mm, "
-            f"{r.solve_time_s * 1000:.2f} ms" + (f" ({r.reason})" if r.reason else "")
-        )
-    # 3. Multiple solutions.
-    multi = []
-    if sc.multistart.kind != "none":
-        mopt = multistart_options(sc, quick=quick)
-        base = sc.ik_options()
-        for i, p in enumerate(sc.targets_m()):
-            if arm.distance_to_workspace_m(p) > 0:
-                continue
-            fn = multistart if sc.multistart.kind == "multistart" else global_search
-            ms = fn(model, p, options=mopt, seed=sc.seed + i, ik_options=base)
-            multi.append(ms)
-            _log(
-                f"  {sc.multistart.kind} {np.round(p * 1000, 3).tolist()} mm: {len(ms.solutions)} distinct "
-                f"solutions from {len(ms.starts)} local solves in {ms.elapsed_s:.3f} s"
-            )
-        results["multistart"] = [ms.to_json() for ms in multi]
-        if sc.multistart.starts_sweep and multi:
-            counts = sc.multistart.starts_sweep[:2] if quick else sc.multistart.starts_sweep
-            sweep = starts_sweep(model, multi[0].target_m, counts, options=mopt, seed=sc.seed, ik_options=base)
-            results["starts_sweep"] = {
-                str(k): {
-                    "distinct_solutions": len(v.solutions),
-                    "converged_f_mm2": [(s.error_m * 1000) ** 2 for s in v.solutions],
-                    "elapsed_s": v.elapsed_s,
-                }
-                for k, v in sweep.items()
-            }
-            report.plot_starts_sweep(sweep, out_dir / "converged_vs_starts.png")
-    # 3b. Paths: redundancy resolution, baseline and whole-path, verified; CSV/PNG/HTML per path.
-    if sc.paths:
-        from drake_hyperik.app.paths import run_paths
-
-        results.update(run_paths(sc, out_dir, html=html, quick=quick, log=_log))
-    # 4. Report: plots and the 3-D view.
-    ok = [r for r in solved if r.success]
-    if ok:
-        report.plot_configurations(
-            arm,
-            [(f"({', '.join(f'{v:g}' for v in np.round(r.target_m * 1000, 3))}) mm", r.q, r.target_m) for r in ok],
-            out_dir / "configurations.png",
-            boxes_mm=[np.array([b.lower_m, b.upper_m]) * 1000 for b in scene.boxes] if scene else (),
-            draw_scene=(lambda ax: report.draw_scene_3d(ax, scene)) if scene else None,
-        )
-    hist = [(f"{np.round(r.target_m * 1000, 2).tolist()}", r.history_mm2) for r in ok if r.history_mm2]
-    if hist:
-        report.plot_convergence(hist, out_dir / "convergence.png")
-    for k, ms in enumerate(multi):
-        if ms.solutions:
-            report.plot_configurations(
-                arm,
-                [(f"solution {j + 1}", s.q, ms.target_m) for j, s in enumerate(ms.solutions)],
-                out_dir / f"{ms.kind}_{k}_solutions.png",
-            )
-            report.plot_basins(ms, out_dir / f"{ms.kind}_{k}_basins.png")
-    if html:
-        from drake_hyperik.report.views import solutions_html
-
-        shown = [(f"target{i}", r.q) for i, r in enumerate(solved)]
-        for k, ms in enumerate(multi):
-            shown += [(f"{ms.kind}{k}_solution{j + 1}", s.q) for j, s in enumerate(ms.solutions)]
-        if shown:
-            solutions_html(arm, shown, out_dir / "view.html", targets=list(sc.targets_m()),
-                           obstacles=scene.drawing_geometry() if scene else ())
+    solved = _solve_targets(sc, setup, results)
+    # 3. Multiple solutions (Tables 3, 6, 7; Fig. 8).
+    multi, sweep = _solve_multistart(sc, setup, results, quick=quick)
+    # 4. Paths: redundancy resolution, baseline and whole-path, each verified.
+    paths = solve_paths(sc, quick=quick, html=html, log=_log) if sc.paths else None
+    if paths is not None:
+        results["paths"] = paths.entries
     results["elapsed_s"] = time.perf_counter() - t_start
-    (out_dir / "results.json").write_text(json.dumps(results, indent=2))
+    # 5. results.json first: the plots come after and cannot lose it.
+    write_results(results, out_dir / "results.json")
+    # 6. Plots, the paths' CSV/PNG/HTML files, and the 3-D view.
+    _plot(sc, setup, solved, multi, sweep, out_dir)
+    if paths is not None:
+        write_path_files(paths, out_dir, html=html)
+    if html:
+        _view(sc, setup, solved, multi, out_dir)
     return results
 
 
+def _unsolved(res: dict) -> bool:
+    """True if a target or a path of ``res`` was not solved (and verified)."""
+    if any(not t.get("success") for t in res["targets"]):
+        return True
+    return any(not p.get("methods", {}).get("redundancy", {}).get("success", False) for p in res.get("paths", []))
+
+
+def _run_file(path: Path, out_dir: Path, *, html: bool, quick: bool) -> tuple[int, dict | None]:
+    """``(exit code, results)`` of one scenario file; every error is one line, never a raise."""
+    try:
+        sc = load_scenario(path)
+        res = run_scenario(sc, name=path.stem, out_dir=out_dir / path.stem, html=html, quick=quick)
+    except InputError as e:
+        print(error_line(e if e.file else e.in_file(str(path))), file=sys.stderr, flush=True)
+        return EXIT_BAD_INPUT, None
+    except OSError as e:  # the output folder: a file in the way, no space, no permission
+        where = e.filename or out_dir / path.stem
+        print(f"hyperik: error: {path}: cannot write {where} ({e.strerror or e})", file=sys.stderr, flush=True)
+        return EXIT_BAD_INPUT, None
+    except Exception as e:  # noqa: BLE001 -- a bug in one file must not stop the others
+        note = ""
+        try:
+            tb = out_dir / path.stem / "traceback.txt"
+            tb.write_text(traceback.format_exc())
+            note = f"; traceback in {tb}"
+        except OSError:
+            pass
+        print(f"hyperik: error: {path}: internal error {type(e).__name__}: {' '.join(str(e).split())[:200]} "
+              f"(a bug, please report it{note})", file=sys.stderr, flush=True)
+        return EXIT_INTERNAL, None
+    return (EXIT_UNSOLVED if _unsolved(res) else EXIT_OK), res
+
+
+def _summary_row(name: str, res: dict) -> str:
+    targets = res["targets"]
+    n_ok = sum(t["success"] for t in targets)
+    errs = [t["error_mm"] for t in targets if t.get("success")]
+    times = [t["solve_time_s"] for t in targets if "solve_time_s" in t]
+    extra = ""
+    if "paths" in res:
+        ok_paths = sum(p.get("methods", {}).get("redundancy", {}).get("success", False) for p in res["paths"])
+        extra = f"{ok_paths}/{len(res['paths'])} paths "
+    if "multistart" in res:
+        extra = ", ".join(f"{m['distinct_solutions']} sol." for m in res["multistart"][:SHOWN])
+    err = f"{max(errs):.2e}" if errs else "-"
+    med = f"{float(np.median(times)) * 1000:.2f}" if times else "-"
+    return f"{name:<28} {len(targets):>7} {n_ok:>6} {err:>12} {med:>11}  {res['elapsed_s']:>8.2f}  {extra}"
+
+
 def run_scenarios(paths: list[Path], *, out_dir: Path, html: bool = True, quick: bool = False) -> int:
-    """Run scenario files; print progress and a summary.  Returns the exit code."""
-    summary = []
-    bad_files = 0
+    """Run scenario files; print progress and a summary.  Returns the worst exit code over the files."""
+    rows, code = [], EXIT_OK
     for path in paths:
         _log(f"[{path.name}]")
-        try:
-            sc = load_scenario(path)
-        except InputError as e:
-            _log(f"hyperik: error: {e}")
-            bad_files += 1
-            continue
-        res = run_scenario(sc, name=path.stem, out_dir=out_dir / path.stem, html=html, quick=quick)
-        targets = res["targets"]
-        n_ok = sum(t["success"] for t in targets)
-        errs = [t["error_mm"] for t in targets if t.get("success")]
-        times = [t["solve_time_s"] for t in targets if "solve_time_s" in t]
-        extra = ""
-        if "paths" in res:
-            ok_paths = sum(p.get("methods", {}).get("redundancy", {}).get("success", False) for p in res["paths"])
-            extra = f"{ok_paths}/{len(res['paths'])} paths "
-        if "multistart" in res:
-            extra = ", ".join(f"{m['distinct_solutions']} sol." for m in res["multistart"])
-        summary.append((path.stem, len(targets), n_ok, max(errs) if errs else float("nan"),
-                        float(np.median(times)) * 1000 if times else float("nan"), extra, res["elapsed_s"]))
-        _log(f"  -> {out_dir / path.stem}")
+        status, res = _run_file(path, out_dir, html=html, quick=quick)
+        code = max(code, status)
+        if res is not None:
+            rows.append(_summary_row(path.stem, res))
+            _log(f"  -> {out_dir / path.stem}")
     _log("")
     _log(f"{'scenario':<28} {'targets':>7} {'solved':>6} {'max err (mm)':>12} {'median (ms)':>11}  {'time (s)':>8}  multi")
-    for name, n, k, e, t, extra, el in summary:
-        err = f"{e:.2e}" if e == e else "-"
-        med = f"{t:.2f}" if t == t else "-"
-        _log(f"{name:<28} {n:>7} {k:>6} {err:>12} {med:>11}  {el:>8.2f}  {extra}")
-    return 2 if bad_files else 0
+    for row in rows:
+        _log(row)
+    return code

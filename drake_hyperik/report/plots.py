@@ -66,15 +66,21 @@ def plot_configurations(
     *,
     boxes_mm: Sequence[np.ndarray] = (),
     max_panels: int = 12,
+    total: int | None = None,
     draw_scene=None,
 ) -> Path:
-    """One 3-D panel per ``(title, q, target_m)`` (Figs. 4 and 6).
+    """One 3-D panel per ``(title, q, target_m)`` (Figs. 4 and 6), at most ``max_panels``.
 
     Args:
         boxes_mm: Axis-aligned boxes to draw, each ``[[xmin, ymin, zmin], [xmax, ymax, zmax]]``.
+        max_panels: The most panels drawn; beyond, the figure says "first K of N".
+        total: How many configurations there are in all (default: ``len(configurations)``),
+            when the caller passes only the first few.
         draw_scene: Optional ``f(ax)`` that draws more (obstacle shapes) on every panel.
     """
-    configurations = list(configurations)[:max_panels]
+    configurations = list(configurations)
+    total = max(len(configurations), total or 0)
+    configurations = configurations[:max_panels]
     n = max(1, len(configurations))
     cols = min(3, n)
     rows = math.ceil(n / cols)
@@ -92,6 +98,8 @@ def plot_configurations(
             draw_scene(ax)
         equal_axes(ax, np.vstack(pts))
         ax.set_title(title, fontsize=9)
+    if total > len(configurations):
+        fig.suptitle(f"first {len(configurations)} of {total:,} configurations", fontsize=11)
     return save_figure(fig, out_file)
 
 
@@ -131,15 +139,26 @@ def draw_scene_3d(ax, scene, *, colour="tab:green"):
         ax.plot_wireframe(world[..., 0], world[..., 1], world[..., 2], color=colour, lw=0.6, alpha=0.8)
 
 
-def plot_convergence(histories: Sequence[tuple[str, Sequence[float]]], out_file: str | Path) -> Path:
-    """f = D^2 (mm^2) against function evaluations, log scale (Fig. 5)."""
+def plot_convergence(histories: Sequence[tuple[str, Sequence[float]]], out_file: str | Path, *,
+                     max_lines: int = 12, total: int | None = None) -> Path:
+    """f = D^2 (mm^2) against function evaluations, log scale (Fig. 5).
+
+    Args:
+        histories: ``(label, f values)`` per solve.
+        max_lines: The most curves (and legend entries) drawn; beyond, the title says "first K of N".
+        total: How many histories there are in all (default: ``len(histories)``).
+    """
+    histories = list(histories)
+    total = max(len(histories), total or 0)
+    histories = histories[:max_lines]
     fig, ax = subplots(Figure(figsize=(6.5, 4)))
     for label, h in histories:
         h = np.maximum(np.asarray(h, dtype=float), 1e-30)
         ax.semilogy(np.arange(1, len(h) + 1), np.minimum.accumulate(h), label=label)
     ax.set_xlabel("function evaluation")
     ax.set_ylabel("best f = D$^2$ (mm$^2$)")
-    ax.set_title("Convergence (Eq. 5)")
+    shown = f": first {len(histories)} of {total:,} targets" if total > len(histories) else ""
+    ax.set_title(f"Convergence (Eq. 5){shown}")
     ax.grid(True, which="both", alpha=0.3)
     if histories:
         ax.legend(fontsize=8)

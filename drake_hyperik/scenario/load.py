@@ -59,16 +59,35 @@ for _ch in list("-+0123456789"):
     res.sort(key=lambda tr: tr[0] != "tag:yaml.org,2002:int")
 
 
+def _yaml_error(e: Exception, file: str) -> InputError:
+    """One line for a PyYAML error: where (line, column) and what."""
+    if isinstance(e, yaml.MarkedYAMLError):
+        mark = e.problem_mark or e.context_mark
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        what = " ".join(str(e.problem or e.context or "").split())
+        return InputError(None, None, f"is not valid YAML{where}: {what}", file=file)
+    first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+    return InputError(None, None, f"is not valid YAML: {first}", file=file)
+
+
+def _duplicate_key(n: "yaml.MappingNode", file: str) -> None:
+    """Refuse a mapping that gives one key twice (YAML forbids it; PyYAML keeps the last)."""
+    seen: dict[str, object] = {}
+    for k, _ in n.value:
+        if isinstance(k, yaml.ScalarNode) and k.value != "<<":
+            if k.value in seen:
+                first, mark = seen[k.value], k.start_mark
+                raise InputError(None, None, f"is not valid YAML at line {mark.line + 1}, column {mark.column + 1}: "
+                                 f"key {k.value!r} is given twice (first at line {first.line + 1})", file=file)
+            seen[k.value] = k.start_mark
+
+
 def _bounded_compose(text: str, file: str):
-    """The YAML node graph, refusing syntax errors, deep nesting and alias bombs."""
+    """The YAML node graph, refusing syntax errors, duplicate keys, deep nesting and alias bombs."""
     try:
         node = yaml.compose(text, Loader=_Yaml12Loader)
-    except yaml.MarkedYAMLError as e:
-        mark = e.problem_mark
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        raise InputError(None, None, f"is not valid YAML{where}: {e.problem}", file=file) from None
     except yaml.YAMLError as e:
-        raise InputError(None, None, f"is not valid YAML: {str(e).splitlines()[0]}", file=file) from None
+        raise _yaml_error(e, file) from None
     except RecursionError:
         raise InputError(None, None, f"nests deeper than {MAX_DEPTH} levels", file=file) from None
     if node is None:
@@ -81,6 +100,7 @@ def _bounded_compose(text: str, file: str):
         if id(n) in sizes:  # an alias: counted again at full size, computed once
             return sizes[id(n)]
         if isinstance(n, yaml.MappingNode):
+            _duplicate_key(n, file)
             total = 1 + sum(size(k, depth + 1) + size(v, depth + 1) for k, v in n.value)
         elif isinstance(n, yaml.SequenceNode):
             total = 1 + sum(size(v, depth + 1) for v in n.value)
@@ -95,6 +115,9 @@ def _bounded_compose(text: str, file: str):
     return node
 
 
+_KIND = {list: "list", str: "string", int: "number", float: "number", bool: "boolean"}
+
+
 def _type_name(t) -> str:
     return getattr(t, "__name__", str(t))
 
@@ -104,7 +127,10 @@ def _check(value, schema, path: str):
     origin = typing.get_origin(schema)
     if dataclasses.is_dataclass(schema):
         if not isinstance(value, dict):
-            raise InputError(path or "<top>", value, f"must be a mapping of {_type_name(schema)} fields")
+            if not path:  # the document itself: a list or a scalar
+                raise InputError(None, None, f"holds a {_KIND.get(type(value), type(value).__name__)}, not a mapping of scenario fields "
+                                 f"({', '.join(typing.get_type_hints(schema))})")
+            raise InputError(path, value, f"must be a mapping of {_type_name(schema)} fields")
         hints = typing.get_type_hints(schema)
         for key, sub in value.items():
             if key not in hints:
@@ -192,8 +218,10 @@ def load_scenario_text(text: str, *, file: str = "<text>", base_dir: str | Path 
         raise InputError(None, None, "is empty (a scenario needs at least targets_mm, paths or obstacles)", file=file)
     try:
         raw = _Yaml12Loader(text).get_single_data()
-    except (yaml.YAMLError, RecursionError) as e:  # composed fine above; should not happen
-        raise InputError(None, None, f"could not be read as YAML ({e})", file=file) from None
+    except yaml.YAMLError as e:  # composed fine above: an unknown tag such as !!python/object
+        raise _yaml_error(e, file) from None
+    except RecursionError:
+        raise InputError(None, None, f"nests deeper than {MAX_DEPTH} levels", file=file) from None
     _rename_deprecated(raw, file)
     try:
         _check(raw, Scenario, "")

@@ -24,6 +24,8 @@ __all__ = [
     "MAX_TARGETS",
     "MAX_WAYPOINTS",
     "MAX_STARTS",
+    "MAX_OBSTACLES",
+    "MAX_LINK_POINTS",
     "arm_spec",
     "targets_m",
     "ik_options",
@@ -41,6 +43,8 @@ MAX_TARGETS = 100_000
 MAX_WAYPOINTS = 100_000
 MAX_STARTS = 10_000
 MAX_OBSTACLES = 10_000
+# Link points of the paper's collision model (Table 2) over the whole arm.
+MAX_LINK_POINTS = 100_000
 
 # SI field of an option class -> (the scenario's field, factor from SI to the edge unit).
 _SI_TO_EDGE = {
@@ -237,6 +241,33 @@ def _check_arm(sc) -> None:
             raise InputError(f"arm.q_lower_deg[{i}]", lo, f"is above arm.q_upper_deg[{i}] = {hi!r}")
 
 
+def _check_path_points(p, i: int) -> None:
+    """A path's points in the user's millimetres (the path classes check them in metres)."""
+    pts = [list(v) for v in p.points_mm]
+    if any(len(v) != 3 for v in pts):
+        return  # the path classes name the bad point
+    if p.kind == "line" and len(pts) == 2 and pts[0] == pts[1]:
+        raise InputError(f"paths[{i}].points_mm", pts, "start and end must differ")
+    if p.kind == "polyline":
+        if len(pts) < 2:
+            raise InputError(f"paths[{i}].points_mm", pts, "needs at least two vertices")
+        for k in range(1, len(pts)):
+            if pts[k] == pts[k - 1]:
+                raise InputError(f"paths[{i}].points_mm[{k}]", pts[k], "repeats the vertex before it")
+
+
+def _check_link_points(sc) -> None:
+    """The collision model's point count stays within ``MAX_LINK_POINTS``."""
+    c, a = sc.collision, sc.arm
+    lengths = list(a.link_lengths_mm) * (a.modules + 1 if len(a.link_lengths_mm) == 1 else 1)
+    per_circle = c.circle_points if c.link_model == "cylinder" else 1
+    total = sum(max(2, round(x * c.points_per_mm)) for x in lengths) * max(per_circle, 1)
+    if total > MAX_LINK_POINTS:
+        field = "collision.circle_points" if per_circle * len(lengths) * 2 > MAX_LINK_POINTS else "collision.points_per_mm"
+        raise InputError(field, getattr(c, field.split(".")[1]),
+                         f"makes {total:,} link points, over the limit of {MAX_LINK_POINTS:,}")
+
+
 def validate(sc) -> None:
     """Check a loaded scenario; errors name the field path as the user wrote it."""
     _check_sizes(sc)
@@ -263,10 +294,12 @@ def validate(sc) -> None:
     from drake_hyperik.scene.points import validate_collision_config
 
     for i, p in enumerate(sc.paths):
+        _check_path_points(p, i)
         check_path_config(p, prefix=f"paths[{i}]", num_joints=arm.num_joints)
         with _in_section(f"paths[{i}]"):
             path_options(sc, p)
     validate_obstacles(sc.obstacles)
     validate_collision_config(sc.collision, prefix="collision")
+    _check_link_points(sc)
     if sc.obstacles:
         clutter_options(sc)
