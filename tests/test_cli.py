@@ -70,3 +70,98 @@ def test_run_writes_results_plots_and_html(tmp_path):
     html = (d / "view.html").read_text()
     assert "<html" in html.lower() and len(html) > 10000
     assert "mini" in r.stdout  # the summary table
+
+
+def _main(*args):
+    from drake_hyperik.app.cli import main
+
+    return main([str(a) for a in args])
+
+
+def test_every_option_in_help_has_a_description_and_its_default(capsys):
+    """Every option of every command's --help has a description and shows its default, and the exit codes."""
+    import re
+
+    import pytest
+
+    for command in (["run"], ["ik"], ["urdf"], ["bench", "ik"], ["bench", "clutter"], ["bench", "paths"], ["compare"]):
+        with pytest.raises(SystemExit) as e:
+            _main(*command, "--help")
+        assert e.value.code == 0
+        text = capsys.readouterr().out
+        assert "exit codes:" in text and "2  bad input" in text
+        options = text.split("options:")[1].split("exit codes:")[0]
+        blocks = re.split(r"\n  (?=-)", options)[1:]
+        assert blocks, command
+        for block in blocks:
+            if block.startswith("-h, --help"):
+                continue
+            name, _, description = block.partition(" ")
+            assert "(default:" in " ".join(block.split()), (command, name)
+            assert len(description.split()) >= 3, (command, name)
+
+
+def test_many_targets_print_progress_and_cap_the_plots(tmp_path, capsys, monkeypatch):
+    """With more than 50 targets the run prints progress lines, not one line each, and draws at most 12 panels."""
+    import numpy as np
+
+    from drake_hyperik.report import plots
+
+    drawn = []
+    real = plots.plot_configurations
+
+    def spy(arm, configurations, out_file, **kw):
+        drawn.append((len(list(configurations)), kw.get("total")))
+        return real(arm, configurations, out_file, **kw)
+
+    monkeypatch.setattr(plots, "plot_configurations", spy)
+    rng = np.random.default_rng(0)
+    d = rng.normal(size=(60, 3))
+    targets = (d / np.linalg.norm(d, axis=1)[:, None] * 30).round(3).tolist()
+    sc = tmp_path / "many.yaml"
+    sc.write_text(f"targets_mm: {targets}\nsolver: {{history: false}}\n")
+    assert _main("run", sc, "--out", tmp_path / "out", "--no-html") == 0
+    out = capsys.readouterr().out
+    assert "targets 50/60: " in out and "targets 60/60: 60 solved" in out
+    assert "target [" not in out  # no per-target lines
+    assert drawn == [(12, 60)]
+    assert len(json.loads((tmp_path / "out" / "many" / "results.json").read_text())["targets"]) == 60
+
+
+def test_results_json_is_written_before_the_plots(tmp_path, capsys, monkeypatch):
+    """A failure while plotting (exit 3, one line) leaves every target's result in results.json, and no temp file."""
+    from drake_hyperik.report import plots
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("plotting broke")
+
+    monkeypatch.setattr(plots, "plot_configurations", broken)
+    sc = tmp_path / "two.yaml"
+    sc.write_text("targets_mm: [[18, 18, 20], [20, 10, 30]]\nsolver: {history: false}\n")
+    assert _main("run", sc, "--out", tmp_path / "out", "--no-html") == 3
+    err = capsys.readouterr().err
+    assert err.count("hyperik: error:") == 1 and "RuntimeError: plotting broke" in err and "Traceback" not in err
+    d = tmp_path / "out" / "two"
+    assert [t["success"] for t in json.loads((d / "results.json").read_text())["targets"]] == [True, True]
+    assert "Traceback" in (d / "traceback.txt").read_text()
+    assert sorted(p.name for p in d.iterdir()) == ["results.json", "traceback.txt"]
+
+
+def test_a_target_that_raises_never_loses_the_others(tmp_path, capsys, monkeypatch):
+    """An unexpected error in one target is recorded as that target's error; the others are solved (exit 1)."""
+    from drake_hyperik.app import run
+
+    real = run.solve_ik
+
+    def flaky(model, p, **kw):
+        if kw["seed"] == 1:
+            raise RuntimeError("solver crashed")
+        return real(model, p, **kw)
+
+    monkeypatch.setattr(run, "solve_ik", flaky)
+    sc = tmp_path / "three.yaml"
+    sc.write_text("targets_mm: [[18, 18, 20], [20, 10, 30], [10, 20, 30]]\nsolver: {history: false}\n")
+    assert _main("run", sc, "--out", tmp_path / "out", "--no-html") == 1
+    res = json.loads((tmp_path / "out" / "three" / "results.json").read_text())["targets"]
+    assert [t["success"] for t in res] == [True, False, True]
+    assert res[1]["status"] == "error" and "RuntimeError: solver crashed" in res[1]["reason"]

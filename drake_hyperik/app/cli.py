@@ -132,7 +132,7 @@ def _ik_entry(model, t, i: int, args, options, program) -> dict:
     try:
         if args.starts > 1:
             ms = multistart(model, p, options=MultiStartOptions(starts=args.starts, local_solver=args.solver),
-                            seed=args.seed + i)
+                            seed=args.seed + i, ik_options=options)
             entry = ms.best.to_json() if ms.best is not None else {"target_mm": list(t), "success": False,
                                                                      "status": "not solved"}
             entry["solutions"] = [s.to_json() for s in ms.solutions]
@@ -264,7 +264,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", **seed)
     _add_arm(p)
     p.add_argument("--time-budget-s", type=_float_in(0, MAX_TIME_S, open_low=True), default=1.0,
-                   help="wall-time budget per target (s)")
+                   help="wall-time budget per target (s); with --starts, per local solve")
     p.add_argument("--json", action="store_true", help='print {"results": [...]} instead of text')
 
     p = _add(sub, "urdf", "write the URDF of an arm with N universal joints", _cmd_urdf)
@@ -272,11 +272,16 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="urdf", help="output folder, or - for stdout")
 
     p = _add(sub, "bench", "benchmarks that print figures", _cmd_bench)
-    p.add_argument("what", choices=["ik", "clutter", "paths"], help="which benchmark")
-    p.add_argument("--targets", type=_int_in(1, MAX_TARGETS), default=1000, help="ik: random reachable targets")
-    p.add_argument("--seeds", type=_int_in(1, MAX_SEEDS), default=10, help="clutter: seeds per scene and method")
-    p.add_argument("--seed", **seed)
-    p.add_argument("--no-peer", action="store_true", help="ik: skip the Robotics Toolbox peer")
+    what = p.add_subparsers(dest="what", required=True, parser_class=_Parser, metavar="BENCHMARK")
+    b = _add(what, "ik", "IK over random reachable targets, against the peers", _cmd_bench)
+    b.add_argument("--targets", type=_int_in(1, MAX_TARGETS), default=1000, help="random reachable targets")
+    b.add_argument("--seed", **seed)
+    b.add_argument("--no-peer", action="store_true", help="skip the Robotics Toolbox peer")
+    b = _add(what, "clutter", "IK in clutter: penalty vs constraint formulations", _cmd_bench)
+    b.add_argument("--seeds", type=_int_in(1, MAX_SEEDS), default=10, help="seeds per scene and method")
+    b.add_argument("--seed", **seed)
+    b = _add(what, "paths", "redundancy resolution along the paper's paths", _cmd_bench)
+    b.add_argument("--seed", **seed)
 
     p = _add(sub, "compare", "penalty vs constraint formulations per scene, over seeds", _cmd_compare)
     p.add_argument("scenario", nargs="+", help="scenario YAML files with obstacles")

@@ -18,7 +18,6 @@ import json
 import os
 import reprlib
 import sys
-import tempfile
 import time
 import traceback
 from pathlib import Path
@@ -58,7 +57,8 @@ def error_line(e: BaseException) -> str:
         if e.field is None:
             return f"hyperik: error: {where}{e.problem}"
         field = f"argument {e.field}" if e.field.startswith("-") else f"field '{e.field}'"
-        return f"hyperik: error: {where}{field}: {_short.repr(e.value)} {e.problem}"
+        value = "" if e.value is None else f"{_short.repr(e.value)} "
+        return f"hyperik: error: {where}{field}: {value}{e.problem}"
     return "hyperik: error: " + " ".join(str(e).split())
 
 
@@ -188,9 +188,9 @@ def _solve_multistart(sc: Scenario, s: _Setup, results: dict, *, quick: bool):
 
 def write_results(results: dict, out_file: Path) -> Path:
     """Write ``results`` as JSON atomically (a temporary file, then ``os.replace``)."""
-    fd, tmp = tempfile.mkstemp(dir=out_file.parent, prefix=f".{out_file.name}.", suffix=".tmp")
+    tmp = out_file.with_name(f".{out_file.name}.{os.getpid()}.tmp")
     try:
-        with os.fdopen(fd, "w") as f:
+        with open(tmp, "w") as f:
             json.dump(results, f, indent=2)
         os.replace(tmp, out_file)
     except BaseException:

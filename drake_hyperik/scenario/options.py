@@ -26,6 +26,7 @@ __all__ = [
     "MAX_STARTS",
     "MAX_OBSTACLES",
     "MAX_LINK_POINTS",
+    "MAX_OBSTACLE_MM",
     "arm_spec",
     "targets_m",
     "ik_options",
@@ -45,6 +46,9 @@ MAX_STARTS = 10_000
 MAX_OBSTACLES = 10_000
 # Link points of the paper's collision model (Table 2) over the whole arm.
 MAX_LINK_POINTS = 100_000
+# Every obstacle dimension (a diameter, a height, an edge, an opening, a wall): its
+# boundary is sampled every millimetre to find its bounding boxes (Sect. 2.2).
+MAX_OBSTACLE_MM = 1000.0
 
 # SI field of an option class -> (the scenario's field, factor from SI to the edge unit).
 _SI_TO_EDGE = {
@@ -256,6 +260,21 @@ def _check_path_points(p, i: int) -> None:
                 raise InputError(f"paths[{i}].points_mm[{k}]", pts[k], "repeats the vertex before it")
 
 
+def _check_obstacle_sizes(sc) -> None:
+    """Every obstacle dimension within ``MAX_OBSTACLE_MM`` (radii count twice: a diameter)."""
+    for i, ob in enumerate(sc.obstacles):
+        for name, factor in (("radius_mm", 2), ("column_radius_mm", 2), ("height_mm", 1), ("wall_mm", 1),
+                             ("size_mm", 1), ("opening_mm", 1)):
+            value = getattr(ob, name)
+            items = enumerate(value) if isinstance(value, list) else [(None, value)]
+            for k, v in items:
+                if abs(v) * factor > MAX_OBSTACLE_MM:
+                    field = f"obstacles[{i}].{name}" + (f"[{k}]" if k is not None else "")
+                    what = "a diameter" if factor == 2 else "a dimension"
+                    raise InputError(field, v, f"is over the obstacle size limit ({what} at most {MAX_OBSTACLE_MM:g} mm: "
+                                               "the boundary is sampled every mm)")
+
+
 def _check_link_points(sc) -> None:
     """The collision model's point count stays within ``MAX_LINK_POINTS``."""
     c, a = sc.collision, sc.arm
@@ -300,6 +319,7 @@ def validate(sc) -> None:
             path_options(sc, p)
     validate_obstacles(sc.obstacles)
     validate_collision_config(sc.collision, prefix="collision")
-    _check_link_points(sc)
     if sc.obstacles:
+        _check_obstacle_sizes(sc)
+        _check_link_points(sc)
         clutter_options(sc)
