@@ -5,6 +5,7 @@ scenario text or on command-line arguments; none of them solves anything, so
 the table stays fast.
 """
 
+import json
 import warnings
 
 import pytest
@@ -138,6 +139,27 @@ def test_bad_file_among_good_ones_is_reported_and_the_others_run(tmp_path, capsy
     for name in ("a", "c"):
         assert (tmp_path / "out" / name / "results.json").exists()
     assert not (tmp_path / "out" / "bad").exists()
+
+
+def test_every_bad_file_between_two_good_ones_is_one_line(tmp_path, capsys):
+    """`hyperik run a.yaml <every bad case> c.yaml` prints one line per bad file, in order, still solves a and c, exits 2."""
+    good = "targets_mm: [[18, 18, 20]]\nsolver: {history: false}\n"
+    files = [tmp_path / "a.yaml"]
+    files[0].write_text(good)
+    for k, (_, text, _) in enumerate(SCENARIO_CASES):
+        files.append(tmp_path / f"bad{k:02d}.yaml")
+        files[-1].write_bytes(text if isinstance(text, bytes) else text.encode())
+    files.append(tmp_path / "c.yaml")
+    files[-1].write_text(good)
+    assert main(["run", *map(str, files), "--out", str(tmp_path / "out"), "--no-html"]) == 2
+    out = capsys.readouterr()
+    assert "Traceback" not in out.out + out.err
+    errors = [line for line in out.err.splitlines() if line.startswith("hyperik: error:")]
+    assert [line.split(": ")[2] for line in errors] == [str(f) for f in files[1:-1]]
+    for k, (_, _, expected) in enumerate(SCENARIO_CASES):
+        assert all(part in errors[k] for part in expected), errors[k]
+    for name in ("a", "c"):
+        assert json.loads((tmp_path / "out" / name / "results.json").read_text())["targets"][0]["success"]
 
 
 def test_readme_scenario_example_loads():

@@ -58,3 +58,38 @@ def test_si_conversions():
     assert arm.link_lengths_m == (0.01, 0.02, 0.03)
     assert sc.targets_m().tolist() == [[0.001, 0.002, 0.003]]
     assert sc.ik_options().tolerance_m == pytest.approx(1e-6)
+
+
+def test_scalars_follow_yaml_1_2():
+    """Numbers and booleans are read as YAML 1.2 says (1e-6 a number, 010 ten, `on` a string, not True)."""
+    sc = load_scenario_text(
+        "description: on\n"
+        "targets_mm: [[1e-6, .5, 1E1], [010, 0x10, -2.5e+1]]\n"
+        "solver: {tolerance_mm: 1e-6, history: false}\n"
+        "obstacles: [{name: no, kind: sphere, radius_mm: 3, position_mm: [100, 0, 0]}]\n")
+    assert sc.description == "on" and sc.obstacles[0].name == "no"
+    assert sc.targets_mm == [[1e-6, 0.5, 10.0], [10.0, 16.0, -25.0]]
+    assert sc.solver.tolerance_mm == 1e-6 and sc.solver.history is False
+    with pytest.raises(InputError, match=r"field 'solver.history': 'yes' must be true or false"):
+        load_scenario_text("solver: {history: yes}", file="bad.yaml")
+
+
+def test_limits_are_refused_up_front_naming_the_limit():
+    """Module counts, waypoints, starts, obstacle sizes and link points beyond the documented limits are refused."""
+    from drake_hyperik.scenario import options
+
+    cases = [
+        (f"arm: {{modules: {options.MAX_MODULES + 1}}}", "arm.modules", str(options.MAX_MODULES)),
+        ("paths: [{name: l, kind: line, points_mm: [[18, 18, 20], [20, 18, 20]], waypoints: 100001}]",
+         "paths[0].waypoints", f"{options.MAX_WAYPOINTS:,}"),
+        ("multistart: {starts: 10001}", "multistart.starts", f"{options.MAX_STARTS:,}"),
+        ("obstacles: [{name: b, kind: box, size_mm: [10, 2000, 10]}]", "obstacles[0].size_mm[1]",
+         f"{options.MAX_OBSTACLE_MM:g} mm"),
+        ("collision: {link_model: cylinder, circle_points: 100000}\n"
+         "obstacles: [{name: s, kind: sphere, radius_mm: 3, position_mm: [100, 0, 0]}]",
+         "collision.circle_points", f"{options.MAX_LINK_POINTS:,}"),
+    ]
+    for text, field, limit in cases:
+        with pytest.raises(InputError) as e:
+            load_scenario_text(text, file="big.yaml")
+        assert f"'{field}'" in str(e.value) and limit in str(e.value), str(e.value)

@@ -39,24 +39,40 @@ MAX_ABS_NUMBER = 1e6
 
 
 class _Yaml12Loader(yaml.SafeLoader):
-    """SafeLoader with YAML 1.2's float syntax (``1e-6``, ``.5``, ``1E3``)."""
+    """SafeLoader with YAML 1.2 core-schema scalars.
+
+    PyYAML follows YAML 1.1, where ``1e-6`` is a string, ``on``/``no`` are
+    booleans, ``010`` is octal 8, ``1:20`` is 80 and ``2001-12-14`` is a date.
+    Here, as in YAML 1.2: ``1e-6``, ``.5`` and ``1E3`` are numbers; only
+    ``true``/``false`` are booleans; ``010`` is ten (``0o10`` octal, ``0x10``
+    hex); everything else is a string.
+    """
 
 
-_Yaml12Loader.yaml_implicit_resolvers = {k: list(v) for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
 _FLOAT_12 = re.compile(
     r"""^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?
     |[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$""",
     re.X,
 )
-for _ch in list("-+0123456789."):
-    _Yaml12Loader.yaml_implicit_resolvers[_ch] = [
-        (tag, r) for tag, r in _Yaml12Loader.yaml_implicit_resolvers.get(_ch, []) if tag != "tag:yaml.org,2002:float"
-    ]
-_Yaml12Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_12, list("-+0123456789."))
-# Integers must still win over floats: re-add the int resolver first.
-for _ch in list("-+0123456789"):
-    res = _Yaml12Loader.yaml_implicit_resolvers[_ch]
-    res.sort(key=lambda tr: tr[0] != "tag:yaml.org,2002:int")
+_Yaml12Loader.yaml_implicit_resolvers = {}
+for _tag, _regexp, _first in [  # int before float: "4" is an integer
+    ("null", re.compile(r"^(?:~|null|Null|NULL|)$"), ["~", "n", "N", ""]),
+    ("bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF")),
+    ("int", re.compile(r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$"), list("-+0123456789")),
+    ("float", _FLOAT_12, list("-+0123456789.")),
+    ("merge", re.compile(r"^(?:<<)$"), ["<"]),
+]:
+    _Yaml12Loader.add_implicit_resolver(f"tag:yaml.org,2002:{_tag}", _regexp, _first)
+
+
+def _construct_int(loader, node) -> int:
+    text = loader.construct_scalar(node)
+    if text.startswith(("0x", "0o")):
+        return int(text[2:], 16 if text[1] == "x" else 8)
+    return int(text, 10)
+
+
+_Yaml12Loader.add_constructor("tag:yaml.org,2002:int", _construct_int)
 
 
 def _yaml_error(e: Exception, file: str) -> InputError:
