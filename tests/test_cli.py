@@ -165,3 +165,44 @@ def test_a_target_that_raises_never_loses_the_others(tmp_path, capsys, monkeypat
     res = json.loads((tmp_path / "out" / "three" / "results.json").read_text())["targets"]
     assert [t["success"] for t in res] == [True, False, True]
     assert res[1]["status"] == "error" and "RuntimeError: solver crashed" in res[1]["reason"]
+
+
+def test_ctrl_c_keeps_what_was_solved(tmp_path, capsys, monkeypatch):
+    """Ctrl-C during a run exits 130 and leaves the targets solved so far in results.json, marked interrupted."""
+    from drake_hyperik.app import run
+
+    real = run.solve_ik
+
+    def interrupted(model, p, **kw):
+        if kw["seed"] == 1:
+            raise KeyboardInterrupt
+        return real(model, p, **kw)
+
+    monkeypatch.setattr(run, "solve_ik", interrupted)
+    sc = tmp_path / "two.yaml"
+    sc.write_text("targets_mm: [[18, 18, 20], [20, 10, 30]]\nsolver: {history: false}\n")
+    assert _main("run", sc, "--out", tmp_path / "out", "--no-html") == 130
+    res = json.loads((tmp_path / "out" / "two" / "results.json").read_text())
+    assert res["interrupted"] and [t["success"] for t in res["targets"]] == [True]
+
+
+def test_a_path_that_raises_never_loses_the_others(tmp_path, capsys, monkeypatch):
+    """An unexpected error in one path is recorded as that path's error; the other path is solved and written."""
+    from drake_hyperik.app import paths
+
+    real = paths.solve_path_config
+
+    def flaky(ps, cfg, **kw):
+        if cfg.name == "broken":
+            raise RuntimeError("path solver crashed")
+        return real(ps, cfg, **kw)
+
+    monkeypatch.setattr(paths, "solve_path_config", flaky)
+    line = "kind: line, points_mm: [[18, 18, 20], [20, 18, 20]], waypoints: 3, baseline: false, whole_path: false"
+    sc = tmp_path / "paths.yaml"
+    sc.write_text(f"paths: [{{name: broken, {line}}}, {{name: fine, {line}}}]\n")
+    assert _main("run", sc, "--out", tmp_path / "out", "--no-html") == 1
+    entries = json.loads((tmp_path / "out" / "paths" / "results.json").read_text())["paths"]
+    assert "RuntimeError: path solver crashed" in entries[0]["error"]
+    assert entries[1]["methods"]["redundancy"]["success"]
+    assert (tmp_path / "out" / "paths" / entries[1]["files"]["joints_png"]).exists()

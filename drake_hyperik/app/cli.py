@@ -308,6 +308,7 @@ def main(argv: list[str] | None = None) -> int:
             print(error_line(e), file=sys.stderr, flush=True)
             return 2
         except KeyboardInterrupt:
+            print("hyperik: interrupted", file=sys.stderr, flush=True)
             return 130
 
 

@@ -94,9 +94,10 @@ def solve_paths(scenario, *, quick: bool = False, html: bool = True, log=print) 
         seed = scenario.seed + 1000 * i
         try:
             path, sols = solve_path_config(ps, cfg, index=i, seed=seed, quick=quick)
-        except HyperIkError as e:
-            entries.append({"name": cfg.name, "kind": cfg.kind, "seed": seed, "error": str(e)})
-            log(f"  path {cfg.name or i}: error: {e}")
+        except Exception as e:  # noqa: BLE001 -- one bad path (or a bug in it) must not lose the others
+            reason = str(e) if isinstance(e, HyperIkError) else f"internal error: {type(e).__name__}: {e}"
+            entries.append({"name": cfg.name, "kind": cfg.kind, "seed": seed, "error": reason})
+            log(f"  path {cfg.name or i}: error: {reason}")
             continue
         entry = _path_json(path, cfg, seed, sols)
         entry["files"] = _file_names(safe_name(path.name), sols, html)

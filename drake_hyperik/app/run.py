@@ -165,14 +165,22 @@ def _solve_multistart(sc: Scenario, s: _Setup, results: dict, *, quick: bool):
         return [], None
     mopt, multi = multistart_options(sc, quick=quick), []
     fn = multistart if sc.multistart.kind == "multistart" else global_search
+    results["multistart"] = []
     for i, p in enumerate(sc.targets_m()):
         if s.arm.distance_to_workspace_m(p) > 0:
             continue
-        ms = fn(s.model, p, options=mopt, seed=sc.seed + i, ik_options=s.options)
+        try:
+            ms = fn(s.model, p, options=mopt, seed=sc.seed + i, ik_options=s.options)
+        except Exception as e:  # noqa: BLE001 -- one target's search must not lose the others
+            reason = str(e) if isinstance(e, HyperIkError) else f"internal error: {type(e).__name__}: {e}"
+            results["multistart"].append({"kind": sc.multistart.kind, "target_mm": _mm(p), "seed": sc.seed + i,
+                                          "distinct_solutions": 0, "error": reason})
+            _log(f"  {sc.multistart.kind} {_mm(p)} mm: error: {reason}")
+            continue
         multi.append(ms)
+        results["multistart"].append(ms.to_json())
         _log(f"  {sc.multistart.kind} {_mm(p)} mm: {len(ms.solutions)} distinct "
              f"solutions from {len(ms.starts)} local solves in {ms.elapsed_s:.3f} s")
-    results["multistart"] = [ms.to_json() for ms in multi]
     sweep = None
     if sc.multistart.starts_sweep and multi:
         counts = sc.multistart.starts_sweep[:2] if quick else sc.multistart.starts_sweep
@@ -251,12 +259,17 @@ def run_scenario(sc: Scenario, *, name: str, out_dir: Path, html: bool = True, q
     # 1. Model: the arm, the scene and the IK program.
     setup = _build(sc)
     results = _header(sc, name, setup)
-    # 2. IK per target, each verified; one failure never stops the others.
-    solved = _solve_targets(sc, setup, results)
-    # 3. Multiple solutions (Tables 3, 6, 7; Fig. 8).
-    multi, sweep = _solve_multistart(sc, setup, results, quick=quick)
-    # 4. Paths: redundancy resolution, baseline and whole-path, each verified.
-    paths = solve_paths(sc, quick=quick, html=html, log=_log) if sc.paths else None
+    try:
+        # 2. IK per target, each verified; one failure never stops the others.
+        solved = _solve_targets(sc, setup, results)
+        # 3. Multiple solutions (Tables 3, 6, 7; Fig. 8).
+        multi, sweep = _solve_multistart(sc, setup, results, quick=quick)
+        # 4. Paths: redundancy resolution, baseline and whole-path, each verified.
+        paths = solve_paths(sc, quick=quick, html=html, log=_log) if sc.paths else None
+    except KeyboardInterrupt:  # Ctrl-C keeps what was solved
+        results.update(interrupted=True, elapsed_s=time.perf_counter() - t_start)
+        write_results(results, out_dir / "results.json")
+        raise
     if paths is not None:
         results["paths"] = paths.entries
     results["elapsed_s"] = time.perf_counter() - t_start
