@@ -38,8 +38,8 @@ MAX_NODES = 2_000_000
 MAX_ABS_NUMBER = 1e6
 
 
-class _Yaml12Loader(yaml.SafeLoader):
-    """SafeLoader with YAML 1.2 core-schema scalars.
+class _Yaml12Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
+    """SafeLoader (libyaml's parser when there is one) with YAML 1.2 core-schema scalars.
 
     PyYAML follows YAML 1.1, where ``1e-6`` is a string, ``on``/``no`` are
     booleans, ``010`` is octal 8, ``1:20`` is 80 and ``2001-12-14`` is a date.
@@ -81,6 +81,8 @@ def _yaml_error(e: Exception, file: str) -> InputError:
         mark = e.problem_mark or e.context_mark
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         what = " ".join(str(e.problem or e.context or "").split())
+        if "nesting depth" in what:  # libyaml's own bound (1000 levels)
+            return InputError(None, None, f"nests deeper than {MAX_DEPTH} levels", file=file)
         return InputError(None, None, f"is not valid YAML{where}: {what}", file=file)
     first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
     return InputError(None, None, f"is not valid YAML: {first}", file=file)
@@ -98,16 +100,26 @@ def _duplicate_key(n: "yaml.MappingNode", file: str) -> None:
             seen[k.value] = k.start_mark
 
 
-def _bounded_compose(text: str, file: str):
-    """The YAML node graph, refusing syntax errors, duplicate keys, deep nesting and alias bombs."""
+def _bounded_load(text: str, file: str):
+    """The YAML document (None if empty), parsed once, refusing syntax errors, duplicate keys,
+    deep nesting and alias bombs before anything is constructed."""
+    loader = _Yaml12Loader(text)
     try:
-        node = yaml.compose(text, Loader=_Yaml12Loader)
-    except yaml.YAMLError as e:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        _bound(node, file)
+        return loader.construct_document(node)
+    except yaml.YAMLError as e:  # syntax, or an unknown tag such as !!python/object
         raise _yaml_error(e, file) from None
     except RecursionError:
         raise InputError(None, None, f"nests deeper than {MAX_DEPTH} levels", file=file) from None
-    if node is None:
-        return None
+    finally:
+        loader.dispose()
+
+
+def _bound(node, file: str) -> None:
+    """Refuse duplicate keys, more than ``MAX_DEPTH`` levels and more than ``MAX_NODES`` values."""
     sizes: dict[int, int] = {}
 
     def size(n, depth: int) -> int:
@@ -128,7 +140,6 @@ def _bounded_compose(text: str, file: str):
         return total
 
     size(node, 0)
-    return node
 
 
 _KIND = {list: "list", str: "string", int: "number", float: "number", bool: "boolean"}
@@ -229,15 +240,9 @@ def load_scenario_text(text: str, *, file: str = "<text>", base_dir: str | Path 
 
     if len(text) > MAX_FILE_BYTES:
         raise InputError(None, None, f"is larger than {MAX_FILE_BYTES:,} bytes", file=file)
-    node = _bounded_compose(text, file)
-    if node is None:
+    raw = _bounded_load(text, file)
+    if raw is None:
         raise InputError(None, None, "is empty (a scenario needs at least targets_mm, paths or obstacles)", file=file)
-    try:
-        raw = _Yaml12Loader(text).get_single_data()
-    except yaml.YAMLError as e:  # composed fine above: an unknown tag such as !!python/object
-        raise _yaml_error(e, file) from None
-    except RecursionError:
-        raise InputError(None, None, f"nests deeper than {MAX_DEPTH} levels", file=file) from None
     _rename_deprecated(raw, file)
     try:
         _check(raw, Scenario, "")
@@ -245,7 +250,8 @@ def load_scenario_text(text: str, *, file: str = "<text>", base_dir: str | Path 
         raise e.in_file(file) from None
     # Re-emitted canonically (numbers as YAML 1.1 floats, aliases expanded
     # within the bound checked above) for Drake's typed loader.
-    canonical = yaml.safe_dump(raw, default_flow_style=True, width=1 << 30)
+    canonical = yaml.dump(raw, Dumper=getattr(yaml, "CSafeDumper", yaml.SafeDumper), default_flow_style=True,
+                          width=1 << 30)
     try:
         sc = yaml_load_typed(schema=Scenario, data=canonical)
     except (RuntimeError, ValueError) as e:  # should not happen after the walk
