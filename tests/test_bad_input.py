@@ -25,7 +25,7 @@ SCENARIO_CASES = [
     ("only a comment", "# nothing\n", ["is empty"]),
     ("not UTF-8", b"arm: {modules: \xff}\n", ["is not UTF-8", "byte 15"]),
     ("syntax error", "arm: {modules: 4\n", ["is not valid YAML at line 2, column 1"]),
-    ("tab indentation", "arm:\n\tmodules: 4\n", ["is not valid YAML at line 2"]),
+    ("tab indentation", "arm:\n\tmodules: 4\n", ["is not valid YAML at line 2", "a tab; YAML indents with spaces"]),
     ("duplicate key", "seed: 1\nseed: 2\n", ["line 2", "'seed' is given twice"]),
     ("python tag", "seed: !!python/object:os.system 1\n", ["line 1, column 7", "constructor"]),
     ("alias bomb", ALIAS_BOMB, ["expands to more than 2,000,000 values"]),

@@ -75,12 +75,18 @@ def _construct_int(loader, node) -> int:
 _Yaml12Loader.add_constructor("tag:yaml.org,2002:int", _construct_int)
 
 
-def _yaml_error(e: Exception, file: str) -> InputError:
+def _yaml_error(e: Exception, file: str, text: str | None = None) -> InputError:
     """One line for a PyYAML error: where (line, column) and what."""
     if isinstance(e, yaml.MarkedYAMLError):
         mark = e.problem_mark or e.context_mark
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         what = " ".join(str(e.problem or e.context or "").split())
+        if e.problem and e.context:
+            what += f" ({' '.join(str(e.context).split())})"
+        if mark and mark.buffer is None and text is not None:
+            lines = text.splitlines()
+            if mark.line < len(lines) and lines[mark.line][mark.column:mark.column + 1] == "\t":
+                what += ": a tab; YAML indents with spaces"
         if "nesting depth" in what:  # libyaml's own bound (1000 levels)
             return InputError(None, None, f"nests deeper than {MAX_DEPTH} levels", file=file)
         return InputError(None, None, f"is not valid YAML{where}: {what}", file=file)
@@ -111,7 +117,7 @@ def _bounded_load(text: str, file: str):
         _bound(node, file)
         return loader.construct_document(node)
     except yaml.YAMLError as e:  # syntax, or an unknown tag such as !!python/object
-        raise _yaml_error(e, file) from None
+        raise _yaml_error(e, file, text) from None
     except RecursionError:
         raise InputError(None, None, f"nests deeper than {MAX_DEPTH} levels", file=file) from None
     finally:
