@@ -93,3 +93,22 @@ def test_limits_are_refused_up_front_naming_the_limit():
         with pytest.raises(InputError) as e:
             load_scenario_text(text, file="big.yaml")
         assert f"'{field}'" in str(e.value) and limit in str(e.value), str(e.value)
+
+
+@pytest.mark.parametrize("text,field", [
+    ("multistart: {starts_sweep: [10, 20]}", "multistart.starts_sweep"),
+    ("multistart: {kind: multistart, starts_sweep: [" + ", ".join(["2"] * 21) + "]}", "multistart.starts_sweep"),
+    ("obstacles: [{name: s, kind: sphere, radius_mm: 3, position_mm: [100, 0, 0]}]\nmultistart: {kind: global}",
+     "multistart.kind"),
+    ("obstacles: [{name: s, kind: sphere, radius_mm: 3, position_mm: [100, 0, 0]}]\nsolver: {solve_type: nearest}",
+     "solver.solve_type"),
+    ("obstacles: [{name: s, kind: sphere, radius_mm: 3, position_mm: [100, 0, 0]}]\n"
+     "solver: {q_seed_deg: [0, 0, 0, 0, 0, 0, 0, 0, 0]}", "solver.q_seed_deg"),
+    ("obstacles: [{name: s, kind: sphere, radius_mm: 3, position_mm: [100, 0, 0]}]\nsolver: {approach_axis: [0, 0, 1]}",
+     "solver.approach_axis"),
+])
+def test_options_the_solvers_would_not_honour_are_refused(text, field):
+    """An option the chosen solver would ignore (a sweep without multi-start, a seed with obstacles) is an error."""
+    with pytest.raises(InputError) as e:
+        load_scenario_text(text, file="x.yaml")
+    assert f"'{field}'" in str(e.value)

@@ -27,6 +27,7 @@ __all__ = [
     "MAX_OBSTACLES",
     "MAX_LINK_POINTS",
     "MAX_OBSTACLE_MM",
+    "MAX_SWEEP",
     "arm_spec",
     "targets_m",
     "ik_options",
@@ -287,6 +288,28 @@ def _check_link_points(sc) -> None:
                          f"makes {total:,} link points, over the limit of {MAX_LINK_POINTS:,}")
 
 
+MAX_SWEEP = 20  # counts in multistart.starts_sweep (one multi-start and one figure panel each)
+
+
+def _check_combinations(sc) -> None:
+    """Refuse options that the chosen solvers would not honour (never silently dropped)."""
+    m, s = sc.multistart, sc.solver
+    if m.starts_sweep and m.kind == "none":
+        raise InputError("multistart.starts_sweep", m.starts_sweep, "needs multistart.kind: multistart or global")
+    if len(m.starts_sweep) > MAX_SWEEP:
+        raise InputError("multistart.starts_sweep", f"<{len(m.starts_sweep)} counts>", f"exceeds the limit of {MAX_SWEEP}")
+    if not sc.obstacles:
+        return
+    why = "is not supported with obstacles (the clutter solvers do not take it): remove it or the obstacles"
+    if m.kind != "none":
+        raise InputError("multistart.kind", m.kind, why)
+    if s.solve_type != "first":
+        raise InputError("solver.solve_type", s.solve_type, why)
+    for name in ("q_seed_deg", "approach_axis"):
+        if getattr(s, name):
+            raise InputError(f"solver.{name}", getattr(s, name), why)
+
+
 def validate(sc) -> None:
     """Check a loaded scenario; errors name the field path as the user wrote it."""
     _check_sizes(sc)
@@ -305,6 +328,7 @@ def validate(sc) -> None:
     if sc.multistart.kind not in ("none", "multistart", "global"):
         raise InputError("multistart.kind", sc.multistart.kind, "is not one of ['none', 'multistart', 'global']")
     multistart_options(sc)
+    _check_combinations(sc)
     for i, k in enumerate(sc.multistart.starts_sweep):
         if not 1 <= k <= MAX_STARTS:
             raise InputError(f"multistart.starts_sweep[{i}]", k, f"must be between 1 and {MAX_STARTS:,}")
