@@ -112,3 +112,16 @@ def test_options_the_solvers_would_not_honour_are_refused(text, field):
     with pytest.raises(InputError) as e:
         load_scenario_text(text, file="x.yaml")
     assert f"'{field}'" in str(e.value)
+
+
+def test_path_option_errors_name_the_section_the_user_wrote():
+    """A bad clearance or resolution used by paths is reported at its own field, in mm or degrees."""
+    line = "paths: [{name: l, kind: line, points_mm: [[18, 18, 20], [20, 18, 20]]PLUS}]\n"
+    cases = [
+        (line.replace("PLUS", "") + "collision: {clearance_mm: -1}", "field 'collision.clearance_mm': -1.0"),
+        (line.replace("PLUS", ", sample_resolution_deg: 1e-9"), "field 'paths[0].sample_resolution_deg': 1e-09"),
+    ]
+    for text, expected in cases:
+        with pytest.raises(InputError) as e:
+            load_scenario_text(text, file="x.yaml")
+        assert expected in str(e.value), str(e.value)

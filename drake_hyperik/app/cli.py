@@ -138,8 +138,9 @@ def _ik_entry(model, t, i: int, args, options, program) -> dict:
             entry["solutions"] = [s.to_json() for s in ms.solutions]
             return entry
         return solve_ik(model, p, options=options, program=program, seed=args.seed + i).to_json()
-    except HyperIkError as e:
-        return {"target_mm": list(t), "success": False, "status": "error", "reason": str(e), "seed": args.seed + i}
+    except Exception as e:  # noqa: BLE001 -- one target (even a bug in it) must not lose the others
+        reason = str(e) if isinstance(e, HyperIkError) else f"internal error: {type(e).__name__}: {e}"
+        return {"target_mm": list(t), "success": False, "status": "error", "reason": reason, "seed": args.seed + i}
 
 
 def _print_ik(t, entry: dict, starts: int) -> None:

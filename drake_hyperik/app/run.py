@@ -231,7 +231,7 @@ def _plot(sc: Scenario, s: _Setup, solved: list, multi: list, sweep, out_dir: Pa
     if sweep:
         report.plot_starts_sweep(sweep, out_dir / "converged_vs_starts.png")
     if len(ok) > SHOWN or len(multi) > SHOWN:
-        _log(f"  plots and view show the first {SHOWN} of {len(ok):,} solved targets")
+        _log(f"  plots (and the view) show the first {SHOWN} of {len(ok):,} solved targets")
 
 
 def _view(sc: Scenario, s: _Setup, solved: list, multi: list, out_dir: Path) -> None:

@@ -63,6 +63,8 @@ _SI_TO_EDGE = {
     "distinct_rad": ("distinct_deg", math.degrees(1.0)),
     "clearance_m": ("clearance_mm", M_TO_MM),
     "points_per_m": ("points_per_mm", 1.0 / M_TO_MM),
+    "min_clearance_m": ("clearance_mm", M_TO_MM),
+    "sample_resolution_rad": ("sample_resolution_deg", math.degrees(1.0)),
     "solver": ("method", 1.0),
 }
 
@@ -194,7 +196,11 @@ def path_options(sc, cfg, formulation: str = "constraint", *, quick: bool = Fals
     """The ``PathOptions`` of one of the scenario's paths."""
     from drake_hyperik.paths.options import PathOptions
 
-    with _in_section("paths"):
+    i = next((k for k, p in enumerate(sc.paths) if p is cfg), 0)
+    # Each PathOptions field comes from the section the user wrote it in.
+    renames = {"tolerance_m": "solver.tolerance_mm", "min_clearance_m": "collision.clearance_mm",
+               "sample_resolution_rad": f"paths[{i}].sample_resolution_deg", "solver": f"paths[{i}].solver"}
+    with _in_section("", renames):
         return PathOptions(
             solver=cfg.solver,
             formulation=formulation,
@@ -288,6 +294,7 @@ def _check_link_points(sc) -> None:
                          f"makes {total:,} link points, over the limit of {MAX_LINK_POINTS:,}")
 
 
+MIN_SAMPLE_RESOLUTION_DEG = 0.01  # paths' collision samples between waypoints
 MAX_SWEEP = 20  # counts in multistart.starts_sweep (one multi-start and one figure panel each)
 
 
@@ -336,13 +343,15 @@ def validate(sc) -> None:
     from drake_hyperik.scene.obstacles import validate_obstacles
     from drake_hyperik.scene.points import validate_collision_config
 
+    validate_obstacles(sc.obstacles)
+    validate_collision_config(sc.collision, prefix="collision")
     for i, p in enumerate(sc.paths):
         _check_path_points(p, i)
         check_path_config(p, prefix=f"paths[{i}]", num_joints=arm.num_joints)
-        with _in_section(f"paths[{i}]"):
-            path_options(sc, p)
-    validate_obstacles(sc.obstacles)
-    validate_collision_config(sc.collision, prefix="collision")
+        if p.sample_resolution_deg < MIN_SAMPLE_RESOLUTION_DEG:
+            raise InputError(f"paths[{i}].sample_resolution_deg", p.sample_resolution_deg,
+                             f"must be >= {MIN_SAMPLE_RESOLUTION_DEG:g} (finer would check millions of configurations per step)")
+        path_options(sc, p)
     if sc.obstacles:
         _check_obstacle_sizes(sc)
         _check_link_points(sc)
