@@ -42,6 +42,8 @@ __all__ = ["run_scenario", "run_scenarios", "write_results", "error_line", "EXIT
 EXIT_OK, EXIT_UNSOLVED, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 # Configurations drawn in the plots and the 3-D view ("first 12 of N" beyond).
 SHOWN = 12
+# Obstacle parts drawn as wireframes in the configuration plots (beyond: bounding boxes only).
+SHAPES_DRAWN = 100
 # Up to this many targets every target gets a line; beyond, a progress line every N targets.
 VERBOSE_TARGETS = 50
 
@@ -212,12 +214,14 @@ def _plot(sc: Scenario, s: _Setup, solved: list, multi: list, sweep, out_dir: Pa
     from drake_hyperik.report import plots as report
 
     ok = [r for _, r in solved if r.success]
+    # The true shapes as wireframes up to SHAPES_DRAWN parts; beyond, their bounding boxes only.
+    shapes = s.scene is not None and len(s.scene.parts) <= SHAPES_DRAWN
     if ok:
         report.plot_configurations(
             s.arm, [(f"({', '.join(f'{v:g}' for v in _mm(r.target_m))}) mm", r.q, r.target_m) for r in ok[:SHOWN]],
             out_dir / "configurations.png", total=len(ok), max_panels=SHOWN,
             boxes_mm=[np.array([b.lower_m, b.upper_m]) * M_TO_MM for b in s.scene.boxes] if s.scene else (),
-            draw_scene=(lambda ax: report.draw_scene_3d(ax, s.scene)) if s.scene else None,
+            draw_scene=(lambda ax: report.draw_scene_3d(ax, s.scene)) if shapes else None,
         )
     hist = [(f"{np.round(r.target_m * M_TO_MM, 2).tolist()}", r.history_mm2) for r in ok if r.history_mm2]
     if hist:

@@ -91,9 +91,9 @@ def plot_configurations(
         t = np.asarray(target) * 1000
         ax.plot([t[0]], [t[1]], [t[2]], "*", color="red", ms=10)
         pts = [joint_centres(arm, q) * 1000, t[None]]
-        for box in boxes_mm:
-            _draw_box(ax, np.asarray(box))
-            pts.append(np.asarray(box))
+        if len(boxes_mm):
+            _draw_boxes(ax, boxes_mm)
+            pts.append(np.asarray(boxes_mm, dtype=float).reshape(-1, 3))
         if draw_scene is not None:
             draw_scene(ax)
         equal_axes(ax, np.vstack(pts))
@@ -103,13 +103,18 @@ def plot_configurations(
     return save_figure(fig, out_file)
 
 
-def _draw_box(ax, box: np.ndarray, colour="tab:blue"):
-    (x0, y0, z0), (x1, y1, z1) = box
-    corners = np.array([[x, y, z] for x in (x0, x1) for y in (y0, y1) for z in (z0, z1)])
-    for i in range(8):
-        for j in range(i + 1, 8):
-            if np.sum(corners[i] != corners[j]) == 1:
-                ax.plot(*zip(corners[i], corners[j]), color=colour, lw=0.8, alpha=0.7)
+_BOX_EDGES = [(i, j) for i in range(8) for j in range(i + 1, 8) if bin(i ^ j).count("1") == 1]
+
+
+def _draw_boxes(ax, boxes_mm, colour="tab:blue"):
+    """Every box's 12 edges as one line collection (thousands of boxes stay cheap)."""
+    from mpl_toolkits.mplot3d.art3d import Line3DCollection
+
+    segments = []
+    for (x0, y0, z0), (x1, y1, z1) in np.asarray(boxes_mm, dtype=float):
+        corners = np.array([[x, y, z] for x in (x0, x1) for y in (y0, y1) for z in (z0, z1)])
+        segments += [(corners[i], corners[j]) for i, j in _BOX_EDGES]
+    ax.add_collection3d(Line3DCollection(segments, colors=colour, linewidths=0.8, alpha=0.7))
 
 
 def draw_scene_3d(ax, scene, *, colour="tab:green"):
