@@ -1,11 +1,12 @@
 """Loading scenario files: YAML -> checked ``Scenario``, every mistake one clear error.
 
-The file is read as UTF-8 and parsed with PyYAML under YAML 1.2 number rules
-(``1e-6`` is a number, as a user means it; PyYAML's YAML 1.1 would read a
-string).  Before anything is built the document is bounded: at most
-``MAX_FILE_BYTES`` bytes, ``MAX_DEPTH`` levels of nesting and ``MAX_NODES``
+The file is read as UTF-8 and parsed once with PyYAML (libyaml's parser when
+installed) under YAML 1.2 core-schema scalars (``1e-6`` is a number, as a user
+means it, where YAML 1.1 reads a string; ``on`` is a string, not true).
+Before anything is constructed the document is bounded: at most
+``MAX_FILE_BYTES`` bytes, ``MAX_DEPTH`` levels of nesting, ``MAX_NODES``
 values after alias expansion (a 700-byte alias bomb is refused, not
-expanded).  Then the raw document is walked against the schema so that a
+expanded) and no key given twice.  Then the raw document is walked against the schema so that a
 mistake is reported as one error naming the file, the field path as the user
 wrote it and the bad value (``x.yaml: field 'arm.link_lengths_mm[2]': -3.0
 must be > 0``), and loaded with ``pydrake.common.yaml.yaml_load_typed``
@@ -83,7 +84,7 @@ def _yaml_error(e: Exception, file: str, text: str | None = None) -> InputError:
         what = " ".join(str(e.problem or e.context or "").split())
         if e.problem and e.context:
             what += f" ({' '.join(str(e.context).split())})"
-        if mark and mark.buffer is None and text is not None:
+        if mark and text is not None:
             lines = text.splitlines()
             if mark.line < len(lines) and lines[mark.line][mark.column:mark.column + 1] == "\t":
                 what += ": a tab; YAML indents with spaces"
