@@ -383,4 +383,4 @@ def test_scenario_package_paths_resolve_against_the_scenario_file(tmp_path, monk
 def test_model_flags_without_their_partner_are_refused(capsys, argv, flag):
     """A model or pose flag that cannot be honoured exits 2 naming the flag, never silently ignored."""
     code, _, err = _cli(["ik", "--target-mm", "20", "20", "40", *argv], capsys)
-    assert code == 2 and f"'{flag}'" in err
+    assert code == 2 and flag in err and len(err.strip().splitlines()) == 1

@@ -44,3 +44,23 @@ def test_index_links_every_file_and_sets_the_paper_beside_ours(tmp_path):
     assert "(18, 18, 20)" in text and "4.23e-10" in text  # paper's target and error beside ours
     assert "refused" in text and "field &#x27;seed&#x27;" in text
     assert "speed-up" in text and "<td>10</td>" in text  # the paper's ~10 s per IK beside ours
+
+
+def test_a_run_writes_its_page_with_the_paper_tables_beside_ours(tmp_path):
+    """A small `hyperik run` writes index.html linking every scenario's files, the paper's Tables 4, 6, 7 beside ours."""
+    from drake_hyperik.app.cli import main
+    from drake_hyperik.resources import bundled_scenario
+
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("seed: -1\n")
+    files = [str(bundled_scenario(n)) for n in ("table4_ik", "table6_multistart", "table7_global")] + [str(bad)]
+    assert main(["run", "--quick", "--out", str(tmp_path / "out"), *files]) == 2  # the bad file, the others ran
+    text = (tmp_path / "out" / "index.html").read_text()
+    links = re.findall(r"href='([^'#][^']*)'", text)
+    for name in ("table4_ik", "table6_multistart", "table7_global"):
+        assert f"{name}/results.json" in links and f"{name}/view.html" in links
+    assert all((tmp_path / "out" / link).exists() for link in links)
+    for row in (*TABLE4, *TABLE6, *TABLE7):
+        assert f"{row.error_mm:.3g}" in text  # every printed error of Tables 4, 6 and 7
+    assert "Table 4" in text and "Table 6" in text and "Table 7" in text
+    assert "refused" in text and "bad.yaml" in text

@@ -58,3 +58,79 @@ def test_si_conversions():
     assert arm.link_lengths_m == (0.01, 0.02, 0.03)
     assert sc.targets_m().tolist() == [[0.001, 0.002, 0.003]]
     assert sc.ik_options().tolerance_m == pytest.approx(1e-6)
+
+
+def test_scalars_follow_yaml_1_2():
+    """Numbers and booleans are read as YAML 1.2 says (1e-6 a number, 010 ten, `on` a string, not True)."""
+    sc = load_scenario_text(
+        "description: on\n"
+        "targets_mm: [[1e-6, .5, 1E1], [010, 0x10, -2.5e+1]]\n"
+        "solver: {tolerance_mm: 1e-6, history: false}\n"
+        "obstacles: [{name: no, kind: sphere, radius_mm: 3, position_mm: [100, 0, 0]}]\n")
+    assert sc.description == "on" and sc.obstacles[0].name == "no"
+    assert sc.targets_mm == [[1e-6, 0.5, 10.0], [10.0, 16.0, -25.0]]
+    assert sc.solver.tolerance_mm == 1e-6 and sc.solver.history is False
+    with pytest.raises(InputError, match=r"field 'solver.history': 'yes' must be true or false"):
+        load_scenario_text("solver: {history: yes}", file="bad.yaml")
+
+
+def test_limits_are_refused_up_front_naming_the_limit():
+    """Module counts, waypoints, starts, obstacle sizes and link points beyond the documented limits are refused."""
+    from drake_hyperik.scenario import options
+
+    cases = [
+        (f"arm: {{modules: {options.MAX_MODULES + 1}}}", "arm.modules", str(options.MAX_MODULES)),
+        ("paths: [{name: l, kind: line, points_mm: [[18, 18, 20], [20, 18, 20]], waypoints: 100001}]",
+         "paths[0].waypoints", f"{options.MAX_WAYPOINTS:,}"),
+        ("multistart: {starts: 10001}", "multistart.starts", f"{options.MAX_STARTS:,}"),
+        ("obstacles: [{name: b, kind: box, size_mm: [10, 2000, 10]}]", "obstacles[0].size_mm[1]",
+         f"{options.MAX_OBSTACLE_MM:g} mm"),
+        ("collision: {link_model: cylinder, circle_points: 100000}\n"
+         "obstacles: [{name: s, kind: sphere, radius_mm: 3, position_mm: [100, 0, 0]}]",
+         "collision.circle_points", f"{options.MAX_LINK_POINTS:,}"),
+    ]
+    for text, field, limit in cases:
+        with pytest.raises(InputError) as e:
+            load_scenario_text(text, file="big.yaml")
+        assert f"'{field}'" in str(e.value) and limit in str(e.value), str(e.value)
+
+
+@pytest.mark.parametrize("text,field", [
+    ("multistart: {starts_sweep: [10, 20]}", "multistart.starts_sweep"),
+    ("multistart: {kind: multistart, starts_sweep: [" + ", ".join(["2"] * 21) + "]}", "multistart.starts_sweep"),
+    ("obstacles: [{name: s, kind: sphere, radius_mm: 3, position_mm: [100, 0, 0]}]\nmultistart: {kind: global}",
+     "multistart.kind"),
+    ("obstacles: [{name: s, kind: sphere, radius_mm: 3, position_mm: [100, 0, 0]}]\nsolver: {method: lm}",
+     "solver.method"),
+    ("obstacles: [{name: s, kind: sphere, radius_mm: 3, position_mm: [100, 0, 0]}]\n"
+     "solver: {method: nelder-mead, approach_axis: [0, 0, 1], approach_angle_deg: 30}", "solver.method"),
+])
+def test_options_the_solvers_would_not_honour_are_refused(text, field):
+    """An option the chosen solver would ignore (a sweep without multi-start, a seed with obstacles) is an error."""
+    with pytest.raises(InputError) as e:
+        load_scenario_text(text, file="x.yaml")
+    assert f"'{field}'" in str(e.value)
+
+
+def test_path_option_errors_name_the_section_the_user_wrote():
+    """A bad clearance or resolution used by paths is reported at its own field, in mm or degrees."""
+    line = "paths: [{name: l, kind: line, points_mm: [[18, 18, 20], [20, 18, 20]]PLUS}]\n"
+    cases = [
+        (line.replace("PLUS", "") + "collision: {clearance_mm: -1}", "field 'collision.clearance_mm': -1.0"),
+        (line.replace("PLUS", ", sample_resolution_deg: 1e-9"), "field 'paths[0].sample_resolution_deg': 1e-09"),
+    ]
+    for text, expected in cases:
+        with pytest.raises(InputError) as e:
+            load_scenario_text(text, file="x.yaml")
+        assert expected in str(e.value), str(e.value)
+
+
+@pytest.mark.parametrize("solver", [
+    "{solve_type: nearest, q_seed_deg: [0, 30, 0, 30, 0, 30, 0, 30, 0]}",
+    "{approach_axis: [0, 0, -1], approach_angle_deg: 40}",
+])
+def test_clutter_scenarios_take_what_the_clutter_solvers_honour(solver):
+    """With obstacles, nearest with a seed and an approach constraint load (the constraint formulation honours them)."""
+    sc = load_scenario_text("obstacles: [{name: s, kind: sphere, radius_mm: 3, position_mm: [100, 0, 0]}]\n"
+                            f"targets_mm: [[30, 0, 30]]\nsolver: {solver}\n", file="x.yaml")
+    assert sc.obstacles and sc.targets_mm

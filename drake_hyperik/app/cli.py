@@ -4,10 +4,12 @@ Subcommands:
     run      Run scenario files (default: every file in scenarios/), write results.
     ik       Solve IK for targets given on the command line.
     urdf     Write the URDF of an arm with N universal joints.
-    bench    Benchmarks that print figures: ik, clutter, paths.
+    bench    Benchmarks that print figures: ik, clutter, paths, scale, reach.
     compare  Penalty vs constraint formulations over seeds, per scene.
     reach    Reachability map of a scenario's workspace (Dask, Parquet chunks, resumable).
     sweep    Scenarios x methods x seeds from a spec file (Dask, Parquet chunks, resumable).
+    reproduce  The paper's scenarios and the paper-fidelity page (index.html).
+    interact   A live Meshcat session: the arm follows the target sliders.
 
 User mistakes print one line naming the file, field and value, and exit 2.
 """
@@ -15,13 +17,81 @@ User mistakes print one line naming the file, field and value, and exit 2.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import math
+import os
 import sys
+import warnings
 from pathlib import Path
 
 from drake_hyperik.errors import HyperIkError, InputError
 
 __all__ = ["main"]
+
+DESCRIPTION = ("Inverse kinematics and redundancy resolution of hyper-redundant arms with universal joints,\n"
+               "on Drake (mm and degrees at the command line).")
+EPILOG = """\
+exit codes:
+  0  every target and path solved (and verified)
+  1  some target or path not solved (each is reported; the others go on)
+  2  bad input: a scenario file, a field or an argument (one line each:
+     "hyperik: error: FILE: field 'PATH': VALUE PROBLEM"; the other files still run)
+  3  an internal error (a bug; its traceback is written beside the results)
+"""
+
+# Bounds of the numeric arguments; the scenario limits are scenario.options.MAX_*.
+MAX_MM = 1e6
+MAX_SEED = 2**63 - 1
+MAX_TIME_S = 1e6
+MAX_SEEDS = 1000
+
+
+def _int_in(lo: int, hi: int):
+    """An argparse type: an integer in [lo, hi]."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} must be an integer") from None
+        if not lo <= value <= hi:
+            bound = f">= {lo:,}" if hi >= 2**62 else f"between {lo:,} and {hi:,}"
+            raise argparse.ArgumentTypeError(f"{value} must be {bound}")
+        return value
+
+    return parse
+
+
+def _float_in(lo: float, hi: float, *, open_low: bool = False):
+    """An argparse type: a finite number in [lo, hi] (or (lo, hi] with ``open_low``)."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} must be a number") from None
+        if not math.isfinite(value) or value > hi or value < lo or (open_low and value == lo):
+            low = f"> {lo:g}" if open_low else f">= {lo:g}"
+            raise argparse.ArgumentTypeError(f"{value:g} must be finite, {low} and <= {hi:g}")
+        return value
+
+    return parse
+
+
+def _out_dir(option: str, value: str) -> Path:
+    """``value`` as an output folder, created; a file in the way or no permission is an ``InputError``."""
+    path = Path(value)
+    if path.exists() and not path.is_dir():
+        raise InputError(option, value, "is an existing file, not a folder")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise InputError(option, value, f"cannot be created ({e.strerror or e})") from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise InputError(option, value, "is not writable")
+    return path
+
 
 def _default_scenarios() -> list[Path]:
     """``./scenarios/*.yaml`` when run from a folder that has them, else the bundled ones."""
@@ -37,57 +107,75 @@ def _cmd_run(args) -> int:
     paths = [Path(p) for p in args.scenario] or _default_scenarios()
     if not paths:
         raise InputError("scenario", "scenarios/", "holds no *.yaml scenario files")
-    return run_scenarios(paths, out_dir=Path(args.out), html=not args.no_html, quick=args.quick)
+    out = _out_dir("--out", args.out)
+    return run_scenarios(paths, out_dir=out, html=not args.no_html, quick=args.quick)
+
+
+def _arm(args, radius_mm: float = 2.0):
+    """The uniform ``ArmSpec`` of ``--modules`` and ``--link-length-mm``; its errors name the arguments (mm)."""
+    from drake_hyperik.arm.kinematics import ArmSpec
+
+    names = {"modules": ("--modules", 1.0), "link_radius_m": ("--link-radius-mm", 1000.0)}
+    try:
+        return ArmSpec.uniform(args.modules, args.link_length_mm / 1000, radius_mm / 1000)
+    except InputError as e:
+        field = (e.field or "").partition("[")[0]
+        name, factor = names.get(field, ("--link-length-mm", 1000.0))
+        value = e.value * factor if isinstance(e.value, (int, float)) else e.value
+        raise InputError(name, value, e.problem) from None
+
+
+def _ik_entry(model, t, i: int, args, options, program) -> dict:
+    """The JSON entry of target ``t`` (mm); an error becomes an entry, never a raise."""
+    import numpy as np
+
+    from drake_hyperik.ik.multistart import MultiStartOptions, multistart
+    from drake_hyperik.ik.solve import solve_ik
+
+    p = np.asarray(t) / 1000
+    try:
+        if args.starts > 1:
+            ms = multistart(model, p, options=MultiStartOptions(starts=args.starts, local_solver=args.solver),
+                            seed=args.seed + i, ik_options=options)
+            entry = ms.best.to_json() if ms.best is not None else {"target_mm": list(t), "success": False,
+                                                                     "status": "not solved"}
+            entry["solutions"] = [s.to_json() for s in ms.solutions]
+            return entry
+        return solve_ik(model, p, options=options, program=program, seed=args.seed + i).to_json()
+    except Exception as e:  # noqa: BLE001 -- one target (even a bug in it) must not lose the others
+        reason = str(e) if isinstance(e, HyperIkError) else f"internal error: {type(e).__name__}: {e}"
+        return {"target_mm": list(t), "success": False, "status": "error", "reason": reason, "seed": args.seed + i}
+
+
+def _print_ik(t, entry: dict, starts: int) -> None:
+    status = "ok" if entry["success"] else entry.get("status", "failed")
+    q = " ".join(f"{v:8.3f}" for v in entry.get("q_deg", []))
+    print(f"target {t} mm: {status}  error {entry.get('error_mm', float('nan')):.3g} mm  "
+          f"time {entry.get('solve_time_s', 0) * 1e3:.2f} ms\n  q_deg: {q}")
+    if entry.get("reason"):
+        print(f"  {entry['reason']}")
+    if starts > 1:
+        print(f"  {len(entry.get('solutions', []))} distinct solutions")
 
 
 def _cmd_ik(args) -> int:
-    import math
-
-    import numpy as np
-
     from drake_hyperik.app.model_ik import run_model_ik, wants_model_ik
-    from drake_hyperik.arm.kinematics import ArmSpec
     from drake_hyperik.arm.plant import build_model
-    from drake_hyperik.ik.multistart import MultiStartOptions, multistart
     from drake_hyperik.ik.program import IkOptions, build_ik
-    from drake_hyperik.ik.solve import solve_ik
 
     if wants_model_ik(args):  # your own arm or 6-D poses (or one of their flags: checked there)
         return run_model_ik(args)
     targets = args.target_mm or []
     if not targets:
         raise InputError("--target-mm", None, "is required (X Y Z in mm, repeatable)")
-    for t in targets:
-        for v in t:
-            if not math.isfinite(v):
-                raise InputError("--target-mm", t, "must be finite numbers")
-    arm = ArmSpec.uniform(args.modules, args.link_length_mm / 1000)
-    model = build_model(arm)
+    model = build_model(_arm(args))
     options = IkOptions(solver=args.solver, time_budget_s=args.time_budget_s)
     program = build_ik(model, options)
     entries = []
     for i, t in enumerate(targets):
-        p = np.asarray(t) / 1000
-        if args.starts > 1:
-            ms = multistart(
-                model, p, options=MultiStartOptions(starts=args.starts, local_solver=args.solver), seed=args.seed
-            )
-            entry = ms.best.to_json() if ms.best is not None else {"target_mm": list(t), "success": False}
-            entry["solutions"] = [s.to_json() for s in ms.solutions]
-        else:
-            entry = solve_ik(model, p, options=options, program=program, seed=args.seed + i).to_json()
-        entries.append(entry)
+        entries.append(_ik_entry(model, t, i, args, options, program))
         if not args.json:
-            status = "ok" if entry["success"] else entry.get("status", "failed")
-            q = " ".join(f"{v:8.3f}" for v in entry.get("q_deg", []))
-            print(
-                f"target {t} mm: {status}  error {entry.get('error_mm', float('nan')):.3g} mm  "
-                f"time {entry.get('solve_time_s', 0) * 1e3:.2f} ms\n  q_deg: {q}"
-            )
-            if entry.get("reason"):
-                print(f"  {entry['reason']}")
-            if args.starts > 1:
-                print(f"  {len(entry['solutions'])} distinct solutions")
+            _print_ik(t, entries[-1], args.starts)
     if args.json:
         json.dump({"results": entries}, sys.stdout, indent=2)
         print()
@@ -95,14 +183,17 @@ def _cmd_ik(args) -> int:
 
 
 def _cmd_urdf(args) -> int:
-    from drake_hyperik.arm.kinematics import ArmSpec
     from drake_hyperik.arm.urdf import arm_urdf, write_urdf
 
-    arm = ArmSpec.uniform(args.modules, args.link_length_mm / 1000, args.link_radius_mm / 1000)
+    arm = _arm(args, args.link_radius_mm)
     if args.out == "-":
         sys.stdout.write(arm_urdf(arm))
-    else:
-        print(write_urdf(arm, args.out))
+        return 0
+    out = _out_dir("--out", args.out)
+    try:
+        print(write_urdf(arm, out))
+    except OSError as e:
+        raise InputError("--out", args.out, f"cannot be written ({e.strerror or e})") from None
     return 0
 
 
@@ -115,6 +206,10 @@ def _cmd_bench(args) -> int:
         from drake_hyperik.reach.bench import bench_reach
 
         return bench_reach(seed=args.seed)
+    if args.what == "scale":
+        from drake_hyperik.bench.scale import bench_scale
+
+        return bench_scale(targets=args.targets, seed=args.seed)
     if args.what == "clutter":
         from drake_hyperik.bench.clutter import bench_clutter
 
@@ -124,11 +219,71 @@ def _cmd_bench(args) -> int:
     return bench_paths(seed=args.seed)
 
 
+def _scenario_path(name: str) -> Path:
+    """A scenario file, or the name of a bundled one."""
+    from drake_hyperik.resources import bundled_scenario
+
+    path = Path(name)
+    if path.exists() or path.suffix:
+        return path
+    return bundled_scenario(name)
+
+
+def _cmd_reproduce(args) -> int:
+    from drake_hyperik.app.run import run_scenarios
+    from drake_hyperik.report.paper import REPRODUCE_SCENARIOS
+    from drake_hyperik.resources import bundled_scenario
+
+    paths = [bundled_scenario(name) for name in REPRODUCE_SCENARIOS]
+    return run_scenarios(paths, out_dir=_out_dir("--out", args.out), html=not args.no_html, quick=args.quick,
+                         title="drake_hyperik: the paper reproduced")
+
+
+def _cmd_interact(args) -> int:
+    from drake_hyperik.app.interact import InteractiveSession
+    from drake_hyperik.scenario.load import load_scenario
+
+    InteractiveSession(load_scenario(_scenario_path(args.scenario))).run(max_steps=args.max_steps)
+    return 0
+
+
 def _cmd_compare(args) -> int:
     from drake_hyperik.bench.compare import compare_main
 
     paths = [Path(p) for p in args.scenario]
-    return compare_main(paths, seeds=args.seeds, out_dir=Path(args.out))
+    return compare_main(paths, seeds=args.seeds, out_dir=_out_dir("--out", args.out))
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ``ArgumentParser`` whose mistakes are one ``InputError`` line, not usage text and ``SystemExit``."""
+
+    def error(self, message: str):
+        raise InputError(None, None, f"{message} (see {self.prog} --help)")
+
+
+class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """Every option with its default; the epilog's table kept as written."""
+
+    def __init__(self, prog):
+        super().__init__(prog, max_help_position=32)
+
+
+def _add(sub, name: str, help: str, func):
+    p = sub.add_parser(name, help=help, description=help, epilog=EPILOG, formatter_class=_Formatter)
+    p.set_defaults(func=func)
+    return p
+
+
+def _add_arm(p, radius: bool = False) -> None:
+    from drake_hyperik.scenario.options import MAX_MODULES
+
+    p.add_argument("--modules", type=_int_in(1, MAX_MODULES), default=4,
+                   help=f"universal joints, DOF = 2N + 1 (4: the paper's 9 DOF; at most {MAX_MODULES})")
+    p.add_argument("--link-length-mm", type=_float_in(0, MAX_MM, open_low=True), default=20.0,
+                   help="length of every link (mm)")
+    if radius:
+        p.add_argument("--link-radius-mm", type=_float_in(0, MAX_MM, open_low=True), default=2.0,
+                       help="radius of the links' cylinders (mm)")
 
 
 def _cmd_reach(args) -> int:
@@ -147,96 +302,128 @@ def _cmd_sweep(args) -> int:
 
 
 def _add_engine_args(p) -> None:
-    p.add_argument("--workers", type=int, default=None,
+    p.add_argument("--workers", type=_int_in(0, 1024), default=None,
                    help="local Dask worker processes (default: CPUs); 0: serial, without Dask")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="an existing Dask scheduler, e.g. tcp://host:8786 (default: $DASK_SCHEDULER_ADDRESS)")
-    p.add_argument("--max-chunks", type=int, default=None, help="compute at most this many chunks now")
+    p.add_argument("--max-chunks", type=_int_in(1, 10**9), default=None, help="compute at most this many chunks now")
 
 
 def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="hyperik", description=__doc__.split("\n\n")[0])
-    sub = ap.add_subparsers(dest="command", required=True)
+    from drake_hyperik.scenario.options import MAX_STARTS, MAX_TARGETS
 
-    p = sub.add_parser("run", help="run scenario files and write results")
-    p.add_argument("scenario", nargs="*", help="scenario YAML files (default: all in scenarios/)")
-    p.add_argument("--out", default="out", help="output directory (default: out)")
+    seed = dict(type=_int_in(0, MAX_SEED), default=0, help="seed of every random choice (recorded in the results)")
+    ap = _Parser(prog="hyperik", description=DESCRIPTION, epilog=EPILOG, formatter_class=_Formatter)
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="COMMAND")
+
+    p = _add(sub, "run", "run scenario files and write results", _cmd_run)
+    p.add_argument("scenario", nargs="*", default=[], help="scenario YAML files (none: all in scenarios/)")
+    p.add_argument("--out", default="out", help="output folder (one subfolder per scenario)")
     p.add_argument("--no-html", action="store_true", help="skip the Meshcat HTML views")
     p.add_argument("--quick", action="store_true", help="fewer starts and sweeps (for tests)")
-    p.set_defaults(func=_cmd_run)
 
-    p = sub.add_parser("ik", help="solve IK for targets")
-    p.add_argument("--target-mm", nargs=3, type=float, action="append", metavar=("X", "Y", "Z"))
-    p.add_argument("--solver", choices=["snopt", "ipopt", "nelder-mead"], default="snopt")
-    p.add_argument("--starts", type=int, default=1, help="multi-start: number of local solves")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--modules", type=int, default=4, help="universal joints (default 4: the paper's 9 DOF)")
-    p.add_argument("--link-length-mm", type=float, default=20.0)
-    p.add_argument("--time-budget-s", type=float, default=1.0)
-    p.add_argument("--json", action="store_true", help='print {"results": [...]}')
+    p = _add(sub, "ik", "solve IK for targets given on the command line", _cmd_ik)
+    p.add_argument("--target-mm", nargs=3, type=_float_in(-MAX_MM, MAX_MM), action="append", metavar=("X", "Y", "Z"),
+                   help="a target (mm); repeat for more (at least one is required)")
+    p.add_argument("--solver", choices=["lm", "snopt", "ipopt", "nelder-mead"], default="snopt",
+                   help="local solver (lm: Levenberg-Marquardt on the D-H Jacobian, the fastest; nelder-mead: "
+                        "the paper's Eq. 5)")
+    p.add_argument("--starts", type=_int_in(1, MAX_STARTS), default=1,
+                   help="multi-start: local solves per target (1: a single solve)")
+    p.add_argument("--seed", **seed)
+    _add_arm(p)
+    p.add_argument("--time-budget-s", type=_float_in(0, MAX_TIME_S, open_low=True), default=1.0,
+                   help="wall-time safety net per target (s); with --starts, per local solve")
+    p.add_argument("--json", action="store_true", help='print {"results": [...]} instead of text')
     p.add_argument("--model", help="your own arm: a .urdf or .sdf model file")
     p.add_argument("--package-path", action="append", metavar="NAME=DIR", help="package:// folder (repeatable)")
     p.add_argument("--base-frame", help="model frame welded to the world (default: its root link)")
     p.add_argument("--tip-frame", help="model frame at the end of the chain (required with --model)")
-    p.add_argument("--tip-offset-mm", nargs=3, type=float, metavar=("X", "Y", "Z"), help="tool point in the tip frame")
-    p.add_argument("--rpy-deg", nargs=3, type=float, action="append", metavar=("R", "P", "Y"),
+    p.add_argument("--tip-offset-mm", nargs=3, type=_float_in(-MAX_MM, MAX_MM), metavar=("X", "Y", "Z"),
+                   help="tool point in the tip frame (mm)")
+    p.add_argument("--rpy-deg", nargs=3, type=_float_in(-MAX_MM, MAX_MM), action="append", metavar=("R", "P", "Y"),
                    help="6-D pose: tip frame roll-pitch-yaw (deg); once, or once per --target-mm")
-    p.add_argument("--orientation-tolerance-deg", type=float, help="with --rpy-deg (default 0.01)")
-    p.set_defaults(func=_cmd_ik)
+    p.add_argument("--orientation-tolerance-deg", type=_float_in(0, 180, open_low=True),
+                   help="with --rpy-deg (default 0.01)")
 
-    p = sub.add_parser("urdf", help="write the URDF of an arm")
-    p.add_argument("--modules", type=int, default=4, help="universal joints (DOF = 2N + 1)")
-    p.add_argument("--link-length-mm", type=float, default=20.0)
-    p.add_argument("--link-radius-mm", type=float, default=2.0)
-    p.add_argument("--out", default="urdf", help="directory, or - for stdout")
-    p.set_defaults(func=_cmd_urdf)
+    p = _add(sub, "urdf", "write the URDF of an arm with N universal joints", _cmd_urdf)
+    _add_arm(p, radius=True)
+    p.add_argument("--out", default="urdf", help="output folder, or - for stdout")
 
-    p = sub.add_parser("bench", help="benchmarks (print figures)")
-    p.add_argument("what", choices=["ik", "clutter", "paths", "reach"])
-    p.add_argument("--targets", type=int, default=1000, help="ik: random reachable targets")
-    p.add_argument("--seeds", type=int, default=10, help="clutter: seeds per scene and method")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--no-peer", action="store_true", help="ik: skip the Robotics Toolbox peer")
-    p.set_defaults(func=_cmd_bench)
+    p = _add(sub, "bench", "benchmarks that print figures", _cmd_bench)
+    what = p.add_subparsers(dest="what", required=True, parser_class=_Parser, metavar="BENCHMARK")
+    b = _add(what, "ik", "IK over random reachable targets, against the peers", _cmd_bench)
+    b.add_argument("--targets", type=_int_in(1, MAX_TARGETS), default=1000, help="random reachable targets")
+    b.add_argument("--seed", **seed)
+    b.add_argument("--no-peer", action="store_true", help="skip the peers (Robotics Toolbox, Pinocchio, TRAC-IK)")
+    b = _add(what, "clutter", "IK in clutter: penalty vs constraint formulations", _cmd_bench)
+    b.add_argument("--seeds", type=_int_in(1, MAX_SEEDS), default=10, help="seeds per scene and method")
+    b.add_argument("--seed", **seed)
+    b = _add(what, "paths", "redundancy resolution along the paper's paths", _cmd_bench)
+    b.add_argument("--seed", **seed)
+    b = _add(what, "scale", "one IK and the batch over DOF 9/17/33/65, and obstacles 1 to 200", _cmd_bench)
+    b.add_argument("--targets", type=_int_in(1, MAX_TARGETS), default=200, help="random reachable targets per arm")
+    b.add_argument("--seed", **seed)
+    b = _add(what, "reach", "reachability map points per second: serial, 1 and 2 Dask workers", _cmd_bench)
+    b.add_argument("--seed", **seed)
 
-    p = sub.add_parser("compare", help="penalty vs constraint formulations per scene")
-    p.add_argument("scenario", nargs="+")
-    p.add_argument("--seeds", type=int, default=10)
-    p.add_argument("--out", default="out/compare")
-    p.set_defaults(func=_cmd_compare)
+    p = _add(sub, "compare", "penalty vs constraint formulations per scene, over seeds", _cmd_compare)
+    p.add_argument("scenario", nargs="+", help="scenario YAML files with obstacles")
+    p.add_argument("--seeds", type=_int_in(1, MAX_SEEDS), default=10, help="seeds per scene and method")
+    p.add_argument("--out", default="out/compare", help="output folder (compare.md)")
 
-    p = sub.add_parser("reach", help="reachability map of a scenario (Parquet chunks, resumable)")
+    p = _add(sub, "reach", "reachability map of a scenario (Parquet chunks, resumable)", _cmd_reach)
     p.add_argument("scenario", help="scenario YAML file or bundled name")
-    p.add_argument("--step-mm", type=float, default=10.0, help="grid spacing (mm, default 10)")
-    p.add_argument("--region-mm", type=float, nargs=6, metavar=("X0", "X1", "Y0", "Y1", "Z0", "Z1"),
+    p.add_argument("--step-mm", type=_float_in(0, MAX_MM, open_low=True), default=10.0, help="grid spacing (mm)")
+    p.add_argument("--region-mm", type=_float_in(-MAX_MM, MAX_MM), nargs=6, metavar=("X0", "X1", "Y0", "Y1", "Z0", "Z1"),
                    help="grid bounds (mm; default: the arm's reach box about the shoulder, z >= 0)")
-    p.add_argument("--starts", type=int, default=4, help="multi-start solves per point for n_solutions (0: skip)")
-    p.add_argument("--attempts", type=int, default=10, help="most local solves of a point's single solve")
-    p.add_argument("--chunk-points", type=int, default=64, help="points per chunk (file, Dask task)")
-    p.add_argument("--seed", type=int, default=None, help="seed (default: the scenario's)")
+    p.add_argument("--starts", type=_int_in(0, MAX_STARTS), default=4,
+                   help="multi-start solves per point for n_solutions (0: skip)")
+    p.add_argument("--attempts", type=_int_in(1, 100_000), default=10, help="most local solves of a point's single solve")
+    p.add_argument("--chunk-points", type=_int_in(1, 1_000_000), default=64, help="points per chunk (file, Dask task)")
+    p.add_argument("--seed", type=_int_in(0, MAX_SEED), default=None, help="seed (default: the scenario's)")
     p.add_argument("--out", default=None, help="output folder (default: out/reach/<scenario>)")
     p.add_argument("--no-html", action="store_true", help="skip the Meshcat HTML view")
     _add_engine_args(p)
-    p.set_defaults(func=_cmd_reach)
 
-    p = sub.add_parser("sweep", help="scenarios x methods x seeds from a spec file (Parquet chunks, resumable)")
+    p = _add(sub, "sweep", "scenarios x methods x seeds from a spec file (Parquet chunks, resumable)", _cmd_sweep)
     p.add_argument("spec", help="sweep spec YAML (see drake_hyperik/reach/sweep.py)")
     p.add_argument("--out", default=None, help="output folder (default: out/sweep/<spec name>)")
     _add_engine_args(p)
-    p.set_defaults(func=_cmd_sweep)
+
+    p = _add(sub, "reproduce", "run the paper's scenarios and write the paper-fidelity page", _cmd_reproduce)
+    p.add_argument("--out", default="out/reproduce", help="output folder (index.html and one folder per scenario)")
+    p.add_argument("--no-html", action="store_true", help="skip the Meshcat HTML views")
+    p.add_argument("--quick", action="store_true", help="fewer starts and sweeps")
+
+    p = _add(sub, "interact", "a live Meshcat session: the arm follows the target sliders", _cmd_interact)
+    p.add_argument("scenario", help="scenario YAML file or bundled name")
+    p.add_argument("--max-steps", type=_int_in(1, 10**9), default=None, help="stop after this many moves")
     return ap
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    """Warnings (deprecated keys) as one ``hyperik: warning:`` line."""
+    print(f"hyperik: warning: {message}", file=sys.stderr if file is None else file, flush=True)
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
-    try:
-        return args.func(args)
-    except HyperIkError as e:
-        print(f"hyperik: error: {e}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        return 130
+    """Run ``hyperik`` with ``argv``; returns the exit code (see ``EPILOG``)."""
+    with warnings.catch_warnings():
+        warnings.showwarning = _show_warning
+        try:
+            args = _parser().parse_args(argv)
+            return args.func(args)
+        except HyperIkError as e:
+            from drake_hyperik.app.run import error_line
+
+            print(error_line(e), file=sys.stderr, flush=True)
+            return 2
+        except KeyboardInterrupt:
+            print("hyperik: interrupted", file=sys.stderr, flush=True)
+            return 130
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    with contextlib.suppress(BrokenPipeError):
+        sys.exit(main())

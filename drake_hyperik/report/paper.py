@@ -17,7 +17,16 @@ import numpy as np
 from drake_hyperik.arm.kinematics import PAPER_ARM, ee_position
 from drake_hyperik.units import M_TO_MM, deg_to_rad
 
-__all__ = ["PaperRow", "TABLE4", "TABLE6", "TABLE7", "PAPER_TIMES_S", "MISPRINTS", "check_row"]
+__all__ = ["REPRODUCE_SCENARIOS", "PaperRow", "TABLE4", "TABLE6", "TABLE7", "PAPER_TIMES_S", "MISPRINTS", "check_row"]
+
+
+# The bundled scenarios behind every table and time the paper reports (``hyperik reproduce``).
+REPRODUCE_SCENARIOS = (
+    "table4_ik", "table4_snopt", "table6_multistart", "table7_global",
+    "fig09_line", "fig09_circle",
+    "fig12_three_spheres", "fig12_four_spheres", "fig13_mixed", "fig14_cylinders_cones", "fig15_cylinder_links",
+    "fig16_duct", "fig17_frame", "fig18_circle_sphere", "fig19_semicircle_sphere", "fig20_chamber",
+)
 
 
 @dataclasses.dataclass(frozen=True)

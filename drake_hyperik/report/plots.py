@@ -67,15 +67,21 @@ def plot_configurations(
     *,
     boxes_mm: Sequence[np.ndarray] = (),
     max_panels: int = 12,
+    total: int | None = None,
     draw_scene=None,
 ) -> Path:
-    """One 3-D panel per ``(title, q, target_m)`` (Figs. 4 and 6).
+    """One 3-D panel per ``(title, q, target_m)`` (Figs. 4 and 6), at most ``max_panels``.
 
     Args:
         boxes_mm: Axis-aligned boxes to draw, each ``[[xmin, ymin, zmin], [xmax, ymax, zmax]]``.
+        max_panels: The most panels drawn; beyond, the figure says "first K of N".
+        total: How many configurations there are in all (default: ``len(configurations)``),
+            when the caller passes only the first few.
         draw_scene: Optional ``f(ax)`` that draws more (obstacle shapes) on every panel.
     """
-    configurations = list(configurations)[:max_panels]
+    configurations = list(configurations)
+    total = max(len(configurations), total or 0)
+    configurations = configurations[:max_panels]
     n = max(1, len(configurations))
     cols = min(3, n)
     rows = math.ceil(n / cols)
@@ -86,23 +92,30 @@ def plot_configurations(
         t = np.asarray(target) * 1000
         ax.plot([t[0]], [t[1]], [t[2]], "*", color="red", ms=10)
         pts = [joint_centres(arm, q) * 1000, t[None]]
-        for box in boxes_mm:
-            _draw_box(ax, np.asarray(box))
-            pts.append(np.asarray(box))
+        if len(boxes_mm):
+            _draw_boxes(ax, boxes_mm)
+            pts.append(np.asarray(boxes_mm, dtype=float).reshape(-1, 3))
         if draw_scene is not None:
             draw_scene(ax)
         equal_axes(ax, np.vstack(pts))
         ax.set_title(title, fontsize=9)
+    if total > len(configurations):
+        fig.suptitle(f"first {len(configurations)} of {total:,} configurations", fontsize=11)
     return save_figure(fig, out_file)
 
 
-def _draw_box(ax, box: np.ndarray, colour="tab:blue"):
-    (x0, y0, z0), (x1, y1, z1) = box
-    corners = np.array([[x, y, z] for x in (x0, x1) for y in (y0, y1) for z in (z0, z1)])
-    for i in range(8):
-        for j in range(i + 1, 8):
-            if np.sum(corners[i] != corners[j]) == 1:
-                ax.plot(*zip(corners[i], corners[j]), color=colour, lw=0.8, alpha=0.7)
+_BOX_EDGES = [(i, j) for i in range(8) for j in range(i + 1, 8) if bin(i ^ j).count("1") == 1]
+
+
+def _draw_boxes(ax, boxes_mm, colour="tab:blue"):
+    """Every box's 12 edges as one line collection (thousands of boxes stay cheap)."""
+    from mpl_toolkits.mplot3d.art3d import Line3DCollection
+
+    segments = []
+    for (x0, y0, z0), (x1, y1, z1) in np.asarray(boxes_mm, dtype=float):
+        corners = np.array([[x, y, z] for x in (x0, x1) for y in (y0, y1) for z in (z0, z1)])
+        segments += [(corners[i], corners[j]) for i, j in _BOX_EDGES]
+    ax.add_collection3d(Line3DCollection(segments, colors=colour, linewidths=0.8, alpha=0.7))
 
 
 def draw_scene_3d(ax, scene, *, colour="tab:green"):
@@ -132,15 +145,26 @@ def draw_scene_3d(ax, scene, *, colour="tab:green"):
         ax.plot_wireframe(world[..., 0], world[..., 1], world[..., 2], color=colour, lw=0.6, alpha=0.8)
 
 
-def plot_convergence(histories: Sequence[tuple[str, Sequence[float]]], out_file: str | Path) -> Path:
-    """f = D^2 (mm^2) against function evaluations, log scale (Fig. 5)."""
+def plot_convergence(histories: Sequence[tuple[str, Sequence[float]]], out_file: str | Path, *,
+                     max_lines: int = 12, total: int | None = None) -> Path:
+    """f = D^2 (mm^2) against function evaluations, log scale (Fig. 5).
+
+    Args:
+        histories: ``(label, f values)`` per solve.
+        max_lines: The most curves (and legend entries) drawn; beyond, the title says "first K of N".
+        total: How many histories there are in all (default: ``len(histories)``).
+    """
+    histories = list(histories)
+    total = max(len(histories), total or 0)
+    histories = histories[:max_lines]
     fig, ax = subplots(Figure(figsize=(6.5, 4)))
     for label, h in histories:
         h = np.maximum(np.asarray(h, dtype=float), 1e-30)
         ax.semilogy(np.arange(1, len(h) + 1), np.minimum.accumulate(h), label=label)
     ax.set_xlabel("function evaluation")
     ax.set_ylabel("best f = D$^2$ (mm$^2$)")
-    ax.set_title("Convergence (Eq. 5)")
+    shown = f": first {len(histories)} of {total:,} targets" if total > len(histories) else ""
+    ax.set_title(f"Convergence (Eq. 5){shown}")
     ax.grid(True, which="both", alpha=0.3)
     if histories:
         ax.legend(fontsize=8)

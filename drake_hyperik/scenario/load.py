@@ -1,11 +1,12 @@
 """Loading scenario files: YAML -> checked ``Scenario``, every mistake one clear error.
 
-The file is read as UTF-8 and parsed with PyYAML under YAML 1.2 number rules
-(``1e-6`` is a number, as a user means it; PyYAML's YAML 1.1 would read a
-string).  Before anything is built the document is bounded: at most
-``MAX_FILE_BYTES`` bytes, ``MAX_DEPTH`` levels of nesting and ``MAX_NODES``
+The file is read as UTF-8 and parsed once with PyYAML (libyaml's parser when
+installed) under YAML 1.2 core-schema scalars (``1e-6`` is a number, as a user
+means it, where YAML 1.1 reads a string; ``on`` is a string, not true).
+Before anything is constructed the document is bounded: at most
+``MAX_FILE_BYTES`` bytes, ``MAX_DEPTH`` levels of nesting, ``MAX_NODES``
 values after alias expansion (a 700-byte alias bomb is refused, not
-expanded).  Then the raw document is walked against the schema so that a
+expanded) and no key given twice.  Then the raw document is walked against the schema so that a
 mistake is reported as one error naming the file, the field path as the user
 wrote it and the bad value (``x.yaml: field 'arm.link_lengths_mm[2]': -3.0
 must be > 0``), and loaded with ``pydrake.common.yaml.yaml_load_typed``
@@ -38,41 +39,94 @@ MAX_NODES = 2_000_000
 MAX_ABS_NUMBER = 1e6
 
 
-class _Yaml12Loader(yaml.SafeLoader):
-    """SafeLoader with YAML 1.2's float syntax (``1e-6``, ``.5``, ``1E3``)."""
+class _Yaml12Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
+    """SafeLoader (libyaml's parser when there is one) with YAML 1.2 core-schema scalars.
+
+    PyYAML follows YAML 1.1, where ``1e-6`` is a string, ``on``/``no`` are
+    booleans, ``010`` is octal 8, ``1:20`` is 80 and ``2001-12-14`` is a date.
+    Here, as in YAML 1.2: ``1e-6``, ``.5`` and ``1E3`` are numbers; only
+    ``true``/``false`` are booleans; ``010`` is ten (``0o10`` octal, ``0x10``
+    hex); everything else is a string.
+    """
 
 
-_Yaml12Loader.yaml_implicit_resolvers = {k: list(v) for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
 _FLOAT_12 = re.compile(
     r"""^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?
     |[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$""",
     re.X,
 )
-for _ch in list("-+0123456789."):
-    _Yaml12Loader.yaml_implicit_resolvers[_ch] = [
-        (tag, r) for tag, r in _Yaml12Loader.yaml_implicit_resolvers.get(_ch, []) if tag != "tag:yaml.org,2002:float"
-    ]
-_Yaml12Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_12, list("-+0123456789."))
-# Integers must still win over floats: re-add the int resolver first.
-for _ch in list("-+0123456789"):
-    res = _Yaml12Loader.yaml_implicit_resolvers[_ch]
-    res.sort(key=lambda tr: tr[0] != "tag:yaml.org,2002:int")
+_Yaml12Loader.yaml_implicit_resolvers = {}
+for _tag, _regexp, _first in [  # int before float: "4" is an integer
+    ("null", re.compile(r"^(?:~|null|Null|NULL|)$"), ["~", "n", "N", ""]),
+    ("bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF")),
+    ("int", re.compile(r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$"), list("-+0123456789")),
+    ("float", _FLOAT_12, list("-+0123456789.")),
+    ("merge", re.compile(r"^(?:<<)$"), ["<"]),
+]:
+    _Yaml12Loader.add_implicit_resolver(f"tag:yaml.org,2002:{_tag}", _regexp, _first)
 
 
-def _bounded_compose(text: str, file: str):
-    """The YAML node graph, refusing syntax errors, deep nesting and alias bombs."""
-    try:
-        node = yaml.compose(text, Loader=_Yaml12Loader)
-    except yaml.MarkedYAMLError as e:
-        mark = e.problem_mark
+def _construct_int(loader, node) -> int:
+    text = loader.construct_scalar(node)
+    if text.startswith(("0x", "0o")):
+        return int(text[2:], 16 if text[1] == "x" else 8)
+    return int(text, 10)
+
+
+_Yaml12Loader.add_constructor("tag:yaml.org,2002:int", _construct_int)
+
+
+def _yaml_error(e: Exception, file: str, text: str | None = None) -> InputError:
+    """One line for a PyYAML error: where (line, column) and what."""
+    if isinstance(e, yaml.MarkedYAMLError):
+        mark = e.problem_mark or e.context_mark
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        raise InputError(None, None, f"is not valid YAML{where}: {e.problem}", file=file) from None
-    except yaml.YAMLError as e:
-        raise InputError(None, None, f"is not valid YAML: {str(e).splitlines()[0]}", file=file) from None
+        what = " ".join(str(e.problem or e.context or "").split())
+        if e.problem and e.context:
+            what += f" ({' '.join(str(e.context).split())})"
+        if mark and text is not None:
+            lines = text.splitlines()
+            if mark.line < len(lines) and lines[mark.line][mark.column:mark.column + 1] == "\t":
+                what += ": a tab; YAML indents with spaces"
+        if "nesting depth" in what:  # libyaml's own bound (1000 levels)
+            return InputError(None, None, f"nests deeper than {MAX_DEPTH} levels", file=file)
+        return InputError(None, None, f"is not valid YAML{where}: {what}", file=file)
+    first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+    return InputError(None, None, f"is not valid YAML: {first}", file=file)
+
+
+def _duplicate_key(n: "yaml.MappingNode", file: str) -> None:
+    """Refuse a mapping that gives one key twice (YAML forbids it; PyYAML keeps the last)."""
+    seen: dict[str, object] = {}
+    for k, _ in n.value:
+        if isinstance(k, yaml.ScalarNode) and k.value != "<<":
+            if k.value in seen:
+                first, mark = seen[k.value], k.start_mark
+                raise InputError(None, None, f"is not valid YAML at line {mark.line + 1}, column {mark.column + 1}: "
+                                 f"key {k.value!r} is given twice (first at line {first.line + 1})", file=file)
+            seen[k.value] = k.start_mark
+
+
+def _bounded_load(text: str, file: str):
+    """The YAML document (None if empty), parsed once, refusing syntax errors, duplicate keys,
+    deep nesting and alias bombs before anything is constructed."""
+    loader = _Yaml12Loader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        _bound(node, file)
+        return loader.construct_document(node)
+    except yaml.YAMLError as e:  # syntax, or an unknown tag such as !!python/object
+        raise _yaml_error(e, file, text) from None
     except RecursionError:
         raise InputError(None, None, f"nests deeper than {MAX_DEPTH} levels", file=file) from None
-    if node is None:
-        return None
+    finally:
+        loader.dispose()
+
+
+def _bound(node, file: str) -> None:
+    """Refuse duplicate keys, more than ``MAX_DEPTH`` levels and more than ``MAX_NODES`` values."""
     sizes: dict[int, int] = {}
 
     def size(n, depth: int) -> int:
@@ -81,6 +135,7 @@ def _bounded_compose(text: str, file: str):
         if id(n) in sizes:  # an alias: counted again at full size, computed once
             return sizes[id(n)]
         if isinstance(n, yaml.MappingNode):
+            _duplicate_key(n, file)
             total = 1 + sum(size(k, depth + 1) + size(v, depth + 1) for k, v in n.value)
         elif isinstance(n, yaml.SequenceNode):
             total = 1 + sum(size(v, depth + 1) for v in n.value)
@@ -92,7 +147,9 @@ def _bounded_compose(text: str, file: str):
         return total
 
     size(node, 0)
-    return node
+
+
+_KIND = {list: "list", str: "string", int: "number", float: "number", bool: "boolean"}
 
 
 def _type_name(t) -> str:
@@ -104,7 +161,10 @@ def _check(value, schema, path: str):
     origin = typing.get_origin(schema)
     if dataclasses.is_dataclass(schema):
         if not isinstance(value, dict):
-            raise InputError(path or "<top>", value, f"must be a mapping of {_type_name(schema)} fields")
+            if not path:  # the document itself: a list or a scalar
+                raise InputError(None, None, f"holds a {_KIND.get(type(value), type(value).__name__)}, not a mapping of scenario fields "
+                                 f"({', '.join(typing.get_type_hints(schema))})")
+            raise InputError(path, value, f"must be a mapping of {_type_name(schema)} fields")
         hints = typing.get_type_hints(schema)
         for key, sub in value.items():
             if key not in hints:
@@ -187,13 +247,9 @@ def load_scenario_text(text: str, *, file: str = "<text>", base_dir: str | Path 
 
     if len(text) > MAX_FILE_BYTES:
         raise InputError(None, None, f"is larger than {MAX_FILE_BYTES:,} bytes", file=file)
-    node = _bounded_compose(text, file)
-    if node is None:
+    raw = _bounded_load(text, file)
+    if raw is None:
         raise InputError(None, None, "is empty (a scenario needs at least targets_mm, paths or obstacles)", file=file)
-    try:
-        raw = _Yaml12Loader(text).get_single_data()
-    except (yaml.YAMLError, RecursionError) as e:  # composed fine above; should not happen
-        raise InputError(None, None, f"could not be read as YAML ({e})", file=file) from None
     _rename_deprecated(raw, file)
     try:
         _check(raw, Scenario, "")
@@ -201,7 +257,8 @@ def load_scenario_text(text: str, *, file: str = "<text>", base_dir: str | Path 
         raise e.in_file(file) from None
     # Re-emitted canonically (numbers as YAML 1.1 floats, aliases expanded
     # within the bound checked above) for Drake's typed loader.
-    canonical = yaml.safe_dump(raw, default_flow_style=True, width=1 << 30)
+    canonical = yaml.dump(raw, Dumper=getattr(yaml, "CSafeDumper", yaml.SafeDumper), default_flow_style=True,
+                          width=1 << 30)
     try:
         sc = yaml_load_typed(schema=Scenario, data=canonical)
     except (RuntimeError, ValueError) as e:  # should not happen after the walk

@@ -24,6 +24,10 @@ __all__ = [
     "MAX_TARGETS",
     "MAX_WAYPOINTS",
     "MAX_STARTS",
+    "MAX_OBSTACLES",
+    "MAX_LINK_POINTS",
+    "MAX_OBSTACLE_MM",
+    "MAX_SWEEP",
     "arm_spec",
     "targets_m",
     "ik_options",
@@ -41,6 +45,11 @@ MAX_TARGETS = 100_000
 MAX_WAYPOINTS = 100_000
 MAX_STARTS = 10_000
 MAX_OBSTACLES = 10_000
+# Link points of the paper's collision model (Table 2) over the whole arm.
+MAX_LINK_POINTS = 100_000
+# Every obstacle dimension (a diameter, a height, an edge, an opening, a wall): its
+# boundary is sampled every millimetre to find its bounding boxes (Sect. 2.2).
+MAX_OBSTACLE_MM = 1000.0
 
 # SI field of an option class -> (the scenario's field, factor from SI to the edge unit).
 _SI_TO_EDGE = {
@@ -54,6 +63,8 @@ _SI_TO_EDGE = {
     "distinct_rad": ("distinct_deg", math.degrees(1.0)),
     "clearance_m": ("clearance_mm", M_TO_MM),
     "points_per_m": ("points_per_mm", 1.0 / M_TO_MM),
+    "min_clearance_m": ("clearance_mm", M_TO_MM),
+    "sample_resolution_rad": ("sample_resolution_deg", math.degrees(1.0)),
     "solver": ("method", 1.0),
 }
 
@@ -196,7 +207,11 @@ def path_options(sc, cfg, formulation: str = "constraint", *, quick: bool = Fals
     """The ``PathOptions`` of one of the scenario's paths."""
     from drake_hyperik.paths.options import PathOptions
 
-    with _in_section("paths"):
+    i = next((k for k, p in enumerate(sc.paths) if p is cfg), 0)
+    # Each PathOptions field comes from the section the user wrote it in.
+    renames = {"tolerance_m": "solver.tolerance_mm", "min_clearance_m": "collision.clearance_mm",
+               "sample_resolution_rad": f"paths[{i}].sample_resolution_deg", "solver": f"paths[{i}].solver"}
+    with _in_section("", renames):
         return PathOptions(
             solver=cfg.solver,
             formulation=formulation,
@@ -248,6 +263,71 @@ def _check_arm(sc) -> None:
             raise InputError(f"arm.q_lower_deg[{i}]", lo, f"is above arm.q_upper_deg[{i}] = {hi!r}")
 
 
+def _check_path_points(p, i: int) -> None:
+    """A path's points in the user's millimetres (the path classes check them in metres)."""
+    pts = [list(v) for v in p.points_mm]
+    if any(len(v) != 3 for v in pts):
+        return  # the path classes name the bad point
+    if p.kind == "line" and len(pts) == 2 and pts[0] == pts[1]:
+        raise InputError(f"paths[{i}].points_mm", pts, "start and end must differ")
+    if p.kind == "polyline":
+        if len(pts) < 2:
+            raise InputError(f"paths[{i}].points_mm", pts, "needs at least two vertices")
+        for k in range(1, len(pts)):
+            if pts[k] == pts[k - 1]:
+                raise InputError(f"paths[{i}].points_mm[{k}]", pts[k], "repeats the vertex before it")
+
+
+def _check_obstacle_sizes(sc) -> None:
+    """Every obstacle dimension within ``MAX_OBSTACLE_MM`` (radii count twice: a diameter)."""
+    for i, ob in enumerate(sc.obstacles):
+        for name, factor in (("radius_mm", 2), ("column_radius_mm", 2), ("height_mm", 1), ("wall_mm", 1),
+                             ("size_mm", 1), ("opening_mm", 1)):
+            value = getattr(ob, name)
+            items = enumerate(value) if isinstance(value, list) else [(None, value)]
+            for k, v in items:
+                if abs(v) * factor > MAX_OBSTACLE_MM:
+                    field = f"obstacles[{i}].{name}" + (f"[{k}]" if k is not None else "")
+                    what = "a diameter" if factor == 2 else "a dimension"
+                    raise InputError(field, v, f"is over the obstacle size limit ({what} at most {MAX_OBSTACLE_MM:g} mm: "
+                                               "the boundary is sampled every mm)")
+
+
+def _check_link_points(sc) -> None:
+    """The collision model's point count stays within ``MAX_LINK_POINTS``."""
+    c, a = sc.collision, sc.arm
+    lengths = list(a.link_lengths_mm) * (a.modules + 1 if len(a.link_lengths_mm) == 1 else 1)
+    per_circle = c.circle_points if c.link_model == "cylinder" else 1
+    total = sum(max(2, round(x * c.points_per_mm)) for x in lengths) * max(per_circle, 1)
+    if total > MAX_LINK_POINTS:
+        field = "collision.circle_points" if per_circle * len(lengths) * 2 > MAX_LINK_POINTS else "collision.points_per_mm"
+        raise InputError(field, getattr(c, field.split(".")[1]),
+                         f"makes {total:,} link points, over the limit of {MAX_LINK_POINTS:,}")
+
+
+MIN_SAMPLE_RESOLUTION_DEG = 0.01  # paths' collision samples between waypoints
+MAX_SWEEP = 20  # counts in multistart.starts_sweep (one multi-start and one figure panel each)
+
+
+def _check_combinations(sc) -> None:
+    """Refuse options that the chosen solvers would not honour (never silently dropped)."""
+    m, s = sc.multistart, sc.solver
+    if m.starts_sweep and m.kind == "none":
+        raise InputError("multistart.starts_sweep", m.starts_sweep, "needs multistart.kind: multistart or global")
+    if len(m.starts_sweep) > MAX_SWEEP:
+        raise InputError("multistart.starts_sweep", f"<{len(m.starts_sweep)} counts>", f"exceeds the limit of {MAX_SWEEP}")
+    if not sc.obstacles:
+        return
+    # The clutter solvers honour solve_type, q_seed_deg and (constraint formulation) the
+    # approach constraint; they run no multi-start, and lm knows no obstacles.
+    if m.kind != "none":
+        raise InputError("multistart.kind", m.kind, "is not supported with obstacles (the clutter solvers run no "
+                         "multi-start): remove it or the obstacles")
+    if s.method == "lm":
+        raise InputError("solver.method", s.method, "knows no obstacles; use snopt or ipopt (distance constraints) "
+                         "or nelder-mead (the paper's penalty method)")
+
+
 def validate(sc) -> None:
     """Check a loaded scenario; errors name the field path as the user wrote it."""
     from drake_hyperik.scenario.model import (
@@ -271,6 +351,7 @@ def validate(sc) -> None:
     if sc.multistart.kind not in ("none", "multistart", "global"):
         raise InputError("multistart.kind", sc.multistart.kind, "is not one of ['none', 'multistart', 'global']")
     multistart_options(sc)
+    _check_combinations(sc)
     for i, k in enumerate(sc.multistart.starts_sweep):
         if not 1 <= k <= MAX_STARTS:
             raise InputError(f"multistart.starts_sweep[{i}]", k, f"must be between 1 and {MAX_STARTS:,}")
@@ -278,11 +359,16 @@ def validate(sc) -> None:
     from drake_hyperik.scene.obstacles import validate_obstacles
     from drake_hyperik.scene.points import validate_collision_config
 
-    for i, p in enumerate(sc.paths):
-        check_path_config(p, prefix=f"paths[{i}]", num_joints=arm.num_joints)
-        with _in_section(f"paths[{i}]"):
-            path_options(sc, p)
     validate_obstacles(sc.obstacles)
     validate_collision_config(sc.collision, prefix="collision")
+    for i, p in enumerate(sc.paths):
+        _check_path_points(p, i)
+        check_path_config(p, prefix=f"paths[{i}]", num_joints=arm.num_joints)
+        if p.sample_resolution_deg < MIN_SAMPLE_RESOLUTION_DEG:
+            raise InputError(f"paths[{i}].sample_resolution_deg", p.sample_resolution_deg,
+                             f"must be >= {MIN_SAMPLE_RESOLUTION_DEG:g} (finer would check millions of configurations per step)")
+        path_options(sc, p)
     if sc.obstacles:
+        _check_obstacle_sizes(sc)
+        _check_link_points(sc)
         clutter_options(sc)
