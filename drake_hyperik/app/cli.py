@@ -155,7 +155,14 @@ def _print_ik(t, entry: dict, starts: int) -> None:
     if entry.get("reason"):
         print(f"  {entry['reason']}")
     if starts > 1:
-        print(f"  {len(entry.get('solutions', []))} distinct solutions")
+        solutions = entry.get("solutions", [])
+        print(f"  {len(solutions)} distinct solutions (q in degrees, wrapped to (-180, 180]; error by Drake FK)")
+        if solutions:
+            n = len(solutions[0].get("q_deg", []))
+            print("  " + f"{'#':>3} " + " ".join(f"{'q' + str(j + 1):>8}" for j in range(n)) + f" {'error mm':>10}")
+            for k, s in enumerate(solutions, 1):
+                print("  " + f"{k:>3} " + " ".join(f"{v:8.2f}" for v in s.get("q_deg", []))
+                      + f" {s.get('error_mm', float('nan')):10.2e}")
 
 
 def _cmd_ik(args) -> int:
