@@ -77,7 +77,7 @@ def bench_clutter(*, seeds: int = 10, seed: int = 0) -> int:
     checks: list[Check] = []
     constraint_times: list[float] = []
     print(f"hyperik bench clutter: {seeds} seed(s) from {seed}, per target; verified = exact SceneGraph "
-          "distances to the true shapes >= 0 and error <= tolerance")
+          "distances to the true shapes >= the clearance asked (0 for the penalty method) and error <= tolerance")
     header = (f"{'scene':<24} {'targets':>7} | {'constraint ok':>13} {'median ms':>9} {'min clr mm':>10} | "
               f"{'penalty ok':>10} {'median ms':>9} {'min clr mm':>10} | {'time ratio':>10}")
     print(header)

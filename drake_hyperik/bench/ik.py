@@ -42,7 +42,7 @@ __all__ = ["Row", "bench_ik", "run_ours", "run_peers", "run_multistart"]
 TOL_M = IkOptions().tolerance_m
 """Our success bar, 1e-9 m = 1e-6 mm: every row is judged by it."""
 
-SHARES = (("snopt", 1.0), ("ipopt", 0.2), ("nelder-mead", 0.2))
+SHARES = (("lm", 1.0), ("snopt", 1.0), ("ipopt", 0.2), ("nelder-mead", 0.2))
 """Our single-target solvers and the share of the targets each solves."""
 
 MULTISTART_TARGET_M = np.array([0.018, 0.018, 0.020])
@@ -109,6 +109,9 @@ def run_ours(model: ArmModel, P: np.ndarray, starts: np.ndarray, *, seed: int) -
     """Our solvers on targets ``P`` (N, 3) from ``starts`` (N, n); target i restarts with seed ``seed + i``."""
     rows, checks = [], []
     N = len(P)
+    # Warm-up: numba loads (or compiles) the LM kernel once per process, not per target.
+    solve_ik(model, P[0], options=IkOptions(solver="lm"), seed=seed)
+    solve_ik_batch(model, P[:4], seed=seed, q_starts=starts[:4])
     for solver, share in SHARES:
         n = max(1, int(N * share))
         options = IkOptions(solver=solver)
@@ -158,7 +161,7 @@ def run_multistart(model: ArmModel, *, seed: int, seeds: int) -> tuple[list[str]
     p = MULTISTART_TARGET_M
     lines = [f"{'local solver':<14} {'distinct':>8} {'all verified':>12} {'time ms':>9} {'vs paper':>10}"]
     checks, figures = [], {}
-    for local in ("snopt", "nelder-mead"):
+    for local in ("lm", "snopt", "nelder-mead"):
         times, counts, worst = [], [], 0.0
         for k in range(seeds):
             ms = multistart(model, p, options=MultiStartOptions(starts=10, local_solver=local), seed=seed + k)
@@ -230,10 +233,11 @@ def bench_ik(*, targets: int = 1000, seed: int = 0, peer: bool = True, multistar
         print(f"  {'peer':<22}" + "".join(f"{n:>{w}}" for n in names))
         for row in peer_rows:
             print(f"  {row.name:<22}" + "".join(f"{ours[n].median_s / row.median_s:>{w}.2f}" for n in names))
-    snopt, nm = ours["drake snopt"], ours["drake nelder-mead"]
+    snopt, nm, lm = ours["drake snopt"], ours["drake nelder-mead"], ours["drake lm"]
     print(f"\nmedian time ratio nelder-mead / snopt: {nm.median_s / snopt.median_s:.1f}")
     print(f"paper (MATLAB, Nelder-Mead): ~10 s per IK -> speed-up of drake snopt: "
-          f"{10.0 / snopt.median_s:,.0f}x, of drake nelder-mead: {10.0 / nm.median_s:,.0f}x")
+          f"{10.0 / snopt.median_s:,.0f}x, of drake nelder-mead: {10.0 / nm.median_s:,.0f}x, "
+          f"of drake lm: {10.0 / lm.median_s:,.0f}x")
 
     print("\nmulti-start, (18, 18, 20) mm, 10 starts (paper: 10 distinct solutions in ~45 s)")
     lines, ms_checks, ms = run_multistart(model, seed=seed, seeds=multistart_seeds)
@@ -244,17 +248,17 @@ def bench_ik(*, targets: int = 1000, seed: int = 0, peer: bool = True, multistar
     goals = []
     if peer_rows:
         fastest = min(peer_rows, key=lambda r: r.median_s)
-        goals.append(Target("W1: our one IK (drake snopt, median) <= the fastest peer's median",
-                            snopt.median_s <= fastest.median_s,
-                            f"{snopt.median_s * 1e3:.4f} ms vs {fastest.name} {fastest.median_s * 1e3:.4f} ms"))
+        goals.append(Target("W1: our one IK (drake lm, median) <= the fastest peer's median",
+                            lm.median_s <= fastest.median_s,
+                            f"{lm.median_s * 1e3:.4f} ms vs {fastest.name} {fastest.median_s * 1e3:.4f} ms"))
     else:
-        goals.append(Target("W1: our one IK (drake snopt, median) <= the fastest peer's median", False,
+        goals.append(Target("W1: our one IK (drake lm, median) <= the fastest peer's median", False,
                             "no peer ran"))
     batch = ours["drake_hyperik batch LM"]
     goals.append(Target("W1b: batch LM <= 10 us per target", batch.median_s <= 10e-6,
                         f"{batch.median_s * 1e6:.2f} us per target"))
-    t_ms, fewest = ms["snopt"]
-    goals.append(Target("W2: 10 distinct solutions of (18, 18, 20) mm in <= 5 ms (multi-start snopt, median)",
+    t_ms, fewest = ms["lm"]
+    goals.append(Target("W2: 10 distinct solutions of (18, 18, 20) mm in <= 5 ms (multi-start lm, median)",
                         fewest >= 10 and t_ms <= 5e-3, f"{t_ms * 1e3:.1f} ms, fewest distinct {fewest}"))
     print_targets(goals)
     return print_checks(checks)
