@@ -93,7 +93,7 @@ def test_front_and_side_views_clip_obstacles_to_the_axes(tmp_path):
     scene = build_scene([ObstacleConfig(name="wall", kind="box", position_mm=[30, 0, 20], size_mm=[2, 400, 400])])
     q = np.full(PAPER_ARM.num_joints, 0.2)
     seen = []
-    original = projections._clip
+    original = projections.clip_to_axes
 
     def spy(ax, lo, hi):
         original(ax, lo, hi)
@@ -102,11 +102,11 @@ def test_front_and_side_views_clip_obstacles_to_the_axes(tmp_path):
             pts = pts[~np.isnan(pts).any(axis=1)]
             seen.append(bool(np.all((pts >= lo - 1e-6) & (pts <= hi + 1e-6))))
 
-    projections._clip = spy
+    projections.clip_to_axes = spy
     try:
         out = projections.plot_front_side(PAPER_ARM, [("t", q, np.array([0.02, 0.0, 0.05]))], tmp_path / "fs.png",
                                           scene=scene)
     finally:
-        projections._clip = original
+        projections.clip_to_axes = original
     assert out.exists() and seen and all(seen)
     assert matplotlib.image.imread(out).shape[1] >= 1000  # large enough to read the arm

@@ -18,6 +18,7 @@ from drake_hyperik.errors import HyperIkError
 from drake_hyperik.paths.solution import PathSolution
 from drake_hyperik.paths.tasks import TaskPath
 from drake_hyperik.report.paths import (
+    SUMMARY_HEADER,
     motion_html,
     plot_joint_angles,
     plot_path_configurations,
@@ -90,6 +91,7 @@ def solve_paths(scenario, *, quick: bool = False, html: bool = True, log=print) 
     """
     ps = build_path_scene(scenario)
     entries, solved = [], []
+    log("  " + SUMMARY_HEADER)
     for i, cfg in enumerate(scenario.paths):
         seed = scenario.seed + 1000 * i
         try:

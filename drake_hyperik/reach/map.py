@@ -18,7 +18,13 @@ import numpy as np
 import pyarrow as pa
 
 from drake_hyperik.reach.engine import Chunk, RunSummary, read_chunks, run_chunks
-from drake_hyperik.reach.grid import Grid, ReachSettings, ScenarioSource, build_grid, default_region_mm
+from drake_hyperik.reach.grid import (
+    Grid,
+    ReachSettings,
+    ScenarioSource,
+    build_grid,
+    default_region_mm,
+)
 from drake_hyperik.reach.point import MAP_SCHEMA, STATUSES, MapTask, solve_chunk
 
 __all__ = ["FORMAT", "ReachJob", "plan_map", "map_reach", "read_map", "summarize"]

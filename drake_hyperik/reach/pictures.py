@@ -161,7 +161,12 @@ def map_html(table: pa.Table, out_file: str | Path, *, arm, scene=None, step_mm:
     from pydrake.geometry import Cylinder, Rgba
     from pydrake.perception import PointCloud
 
-    from drake_hyperik.report.views import draw_arm, draw_obstacles, frame_camera, get_meshcat
+    from drake_hyperik.report.views import (
+        draw_arm,
+        draw_obstacles,
+        frame_camera,
+        get_meshcat,
+    )
 
     xyz = mm_to_m(_coords(table))
     status = np.array(table.column("status").to_pylist(), dtype=object)

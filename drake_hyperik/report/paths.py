@@ -112,7 +112,12 @@ def plot_joint_angles(solutions: dict[str, PathSolution], out_file: str | Path, 
 def plot_path_configurations(arm: ArmSpec, solution: PathSolution, out_file: str | Path, *,
                              scene: Scene | None = None, shown: int = 8) -> Path:
     """The arm at ``shown`` waypoints along the path, the path drawn (Figs. 9, 18-20)."""
-    from drake_hyperik.report.plots import draw_arm_3d, draw_scene_3d, equal_axes
+    from drake_hyperik.report.plots import (
+        clip_to_axes,
+        draw_arm_3d,
+        draw_scene_3d,
+        equal_axes,
+    )
 
     fig = Figure(figsize=(6.5, 6))
     ax = fig.add_subplot(projection="3d")
@@ -128,6 +133,13 @@ def plot_path_configurations(arm: ArmSpec, solution: PathSolution, out_file: str
     if scene is not None:
         draw_scene_3d(ax, scene)
     equal_axes(ax, np.vstack(pts))
+    clip_to_axes(ax)
+    if solution.num_solved:
+        from matplotlib.cm import ScalarMappable
+        from matplotlib.colors import Normalize
+
+        bar = ScalarMappable(norm=Normalize(0, solution.num_solved - 1), cmap=matplotlib.colormaps["viridis"])
+        fig.colorbar(bar, ax=ax, shrink=0.6, pad=0.1, label="waypoint")
     ax.set_title(f"{solution.path.name}: {_LABELS.get(solution.method, solution.method)}", fontsize=9)
     out_file = Path(out_file)
     fig.savefig(out_file, dpi=110)

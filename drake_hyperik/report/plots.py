@@ -23,7 +23,7 @@ from matplotlib.figure import Figure
 from drake_hyperik.arm.kinematics import ArmSpec, joint_centres, wrap_angle
 from drake_hyperik.ik.multistart import converged_f_mm2
 
-__all__ = ["subplots", "save_figure", "equal_axes", "plot_configurations", "plot_convergence", "plot_basins", "plot_starts_sweep", "draw_arm_3d", "draw_scene_3d"]
+__all__ = ["clip_to_axes", "subplots", "save_figure", "equal_axes", "plot_configurations", "plot_convergence", "plot_basins", "plot_starts_sweep", "draw_arm_3d", "draw_scene_3d"]
 
 
 def draw_arm_3d(ax, arm: ArmSpec, q: np.ndarray, colour="tab:orange", label=None):
@@ -58,6 +58,11 @@ def equal_axes(ax, points_mm: np.ndarray):
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
     ax.set_zlabel("z (mm)")
+    from matplotlib.ticker import MaxNLocator
+
+    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):  # few, small tick labels: they never overlap
+        axis.set_major_locator(MaxNLocator(5))
+    ax.tick_params(labelsize=7)
 
 
 def plot_configurations(
@@ -85,7 +90,7 @@ def plot_configurations(
     n = max(1, len(configurations))
     cols = min(3, n)
     rows = math.ceil(n / cols)
-    fig = Figure(figsize=(4.2 * cols, 3.8 * rows))
+    fig = Figure(figsize=(max(4.2 * cols, 7.0), max(3.8 * rows, 6.0)))
     for i, (title, q, target) in enumerate(configurations):
         ax = fig.add_subplot(rows, cols, i + 1, projection="3d")
         draw_arm_3d(ax, arm, q)
@@ -98,6 +103,7 @@ def plot_configurations(
         if draw_scene is not None:
             draw_scene(ax)
         equal_axes(ax, np.vstack(pts))
+        clip_to_axes(ax)
         ax.set_title(title, fontsize=9)
     if total > len(configurations):
         fig.suptitle(f"first {len(configurations)} of {total:,} configurations", fontsize=11)
@@ -226,3 +232,54 @@ def plot_starts_sweep(sweep: dict, out_file: str | Path) -> Path:
         ax.grid(True, which="both", alpha=0.3)
     fig.suptitle("Converged objective (Eq. 5) of each solution, before polishing (Fig. 8)", fontsize=10)
     return save_figure(fig, out_file)
+
+
+def _clip_segment(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray):
+    """The part of segment a-b inside the box [lo, hi] (Liang-Barsky), or None."""
+    t0, t1, d = 0.0, 1.0, b - a
+    for k in range(3):
+        if abs(d[k]) < 1e-15:
+            if a[k] < lo[k] or a[k] > hi[k]:
+                return None
+            continue
+        ta, tb = (lo[k] - a[k]) / d[k], (hi[k] - a[k]) / d[k]
+        t0, t1 = max(t0, min(ta, tb)), min(t1, max(ta, tb))
+        if t0 > t1:
+            return None
+    return a + t0 * d, a + t1 * d
+
+
+def _clipped_polyline(pts: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """A polyline cut at the box: its inside pieces separated by NaN rows."""
+    out = []
+    for a, b in zip(pts[:-1], pts[1:]):
+        if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+            continue
+        piece = _clip_segment(a, b, lo, hi)
+        if piece is not None:
+            out.extend([piece[0], piece[1], np.full(3, np.nan)])
+    return np.array(out) if out else np.full((1, 3), np.nan)
+
+
+def clip_to_axes(ax, lo: np.ndarray | None = None, hi: np.ndarray | None = None):
+    """Cut every drawn line at the axes' box (3-D axes do not clip their artists); default: its limits."""
+    if lo is None or hi is None:
+        lo = np.array([ax.get_xlim()[0], ax.get_ylim()[0], ax.get_zlim()[0]])
+        hi = np.array([ax.get_xlim()[1], ax.get_ylim()[1], ax.get_zlim()[1]])
+    for line in ax.lines:
+        pts = np.stack([np.asarray(v, dtype=float) for v in line.get_data_3d()], -1)
+        if len(pts) == 1:
+            if not np.all((pts[0] >= lo) & (pts[0] <= hi)):
+                line.set_data_3d(np.array([np.nan]), np.array([np.nan]), np.array([np.nan]))
+            continue
+        c = _clipped_polyline(pts, lo, hi)
+        line.set_data_3d(c[:, 0], c[:, 1], c[:, 2])
+    for coll in ax.collections:
+        segments = getattr(coll, "_segments3d", None)
+        if segments is None:
+            continue
+        pieces = []
+        for s in segments:
+            c = _clipped_polyline(np.asarray(s, dtype=float), lo, hi)
+            pieces += [seg for seg in np.split(c, np.where(np.isnan(c[:, 0]))[0]) if len(seg[~np.isnan(seg[:, 0])]) >= 2]
+        coll.set_segments([seg[~np.isnan(seg[:, 0])] for seg in pieces])

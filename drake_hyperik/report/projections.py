@@ -17,7 +17,12 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from drake_hyperik.arm.kinematics import ArmSpec, joint_centres
-from drake_hyperik.report.plots import draw_arm_3d, draw_scene_3d, save_figure
+from drake_hyperik.report.plots import (
+    clip_to_axes,
+    draw_arm_3d,
+    draw_scene_3d,
+    save_figure,
+)
 from drake_hyperik.units import M_TO_MM
 
 __all__ = ["VIEWS", "plot_front_side"]
@@ -41,54 +46,6 @@ def _frame(ax, points_mm: np.ndarray, depth_axis: int, margin_mm: float = 8.0):
             label("xyz"[k] + " (mm)", fontsize=8)
     ax.tick_params(labelsize=7)
     return centre - half, centre + half
-
-
-def _clip_segment(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray):
-    """The part of segment a-b inside the box [lo, hi] (Liang-Barsky), or None."""
-    t0, t1, d = 0.0, 1.0, b - a
-    for k in range(3):
-        if abs(d[k]) < 1e-15:
-            if a[k] < lo[k] or a[k] > hi[k]:
-                return None
-            continue
-        ta, tb = (lo[k] - a[k]) / d[k], (hi[k] - a[k]) / d[k]
-        t0, t1 = max(t0, min(ta, tb)), min(t1, max(ta, tb))
-        if t0 > t1:
-            return None
-    return a + t0 * d, a + t1 * d
-
-
-def _clipped_polyline(pts: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """A polyline cut at the box: its inside pieces separated by NaN rows."""
-    out = []
-    for a, b in zip(pts[:-1], pts[1:]):
-        if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
-            continue
-        piece = _clip_segment(a, b, lo, hi)
-        if piece is not None:
-            out.extend([piece[0], piece[1], np.full(3, np.nan)])
-    return np.array(out) if out else np.full((1, 3), np.nan)
-
-
-def _clip(ax, lo: np.ndarray, hi: np.ndarray):
-    """Cut every drawn line at the axes' box (3-D axes do not clip their artists)."""
-    for line in ax.lines:
-        pts = np.stack([np.asarray(v, dtype=float) for v in line.get_data_3d()], -1)
-        if len(pts) == 1:
-            if not np.all((pts[0] >= lo) & (pts[0] <= hi)):
-                line.set_data_3d([np.nan], [np.nan], [np.nan])
-            continue
-        c = _clipped_polyline(pts, lo, hi)
-        line.set_data_3d(c[:, 0], c[:, 1], c[:, 2])
-    for coll in ax.collections:
-        segments = getattr(coll, "_segments3d", None)
-        if segments is None:
-            continue
-        pieces = []
-        for s in segments:
-            c = _clipped_polyline(np.asarray(s, dtype=float), lo, hi)
-            pieces += [seg for seg in np.split(c, np.where(np.isnan(c[:, 0]))[0]) if len(seg[~np.isnan(seg[:, 0])]) >= 2]
-        coll.set_segments([seg[~np.isnan(seg[:, 0])] for seg in pieces])
 
 
 def plot_front_side(
@@ -116,7 +73,7 @@ def plot_front_side(
             ax.plot([t[0]], [t[1]], [t[2]], "*", color="red", ms=12)
             ax.plot([0], [0], [0], "s", color="k", ms=7)
             lo, hi = _frame(ax, framed, depth_axis=1 if c == 0 else 0)
-            _clip(ax, lo, hi)
+            clip_to_axes(ax, lo, hi)
             ax.view_init(elev=elev, azim=azim)
             ax.set_title(f"{label}: {title}", fontsize=10)
     if len(configurations) > len(shown):
