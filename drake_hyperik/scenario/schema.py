@@ -33,8 +33,9 @@ class ArmConfig:
     # Link radius (mm) of the collision/visual cylinders; with `model`, of the capsules given
     # to links that have no usable collision geometry.
     link_radius_mm: float = 2.0
-    # Optional joint limits (deg), one per joint; empty means none.
+    # Optional lower joint limits (deg), one per joint; empty means none.
     q_lower_deg: list[float] = dataclasses.field(default_factory=list)
+    # Optional upper joint limits (deg), one per joint; empty means none.
     q_upper_deg: list[float] = dataclasses.field(default_factory=list)
     # Bring your own arm: a .urdf or .sdf model file, relative to this scenario file; empty:
     # the built-in arm above.  With a model, modules, link_lengths_mm and q_*_deg must stay
@@ -59,16 +60,18 @@ class SolverConfig:
     # Wall-time safety net per target (s): counts (max_attempts...) decide the answer;
     # a solve this stops says so (stopped_by: time_budget).
     time_budget_s: float = 30.0
-    # Most local solves per target.
+    # Most local solves per target (count).
     max_attempts: int = 200
     # Largest position error counted as success (mm).
     tolerance_mm: float = 1e-6
-    # Record the objective at every evaluation (Fig. 5 convergence plots).
+    # Record the objective at every evaluation (Fig. 5 convergence plots); a flag.
     history: bool = True
     # Seed configuration (deg) for the first start and for nearest mode; empty: none.
     q_seed_deg: list[float] = dataclasses.field(default_factory=list)
-    # Optional approach constraint: the last link within approach_angle_deg of this axis.
+    # Optional approach constraint: the last link within approach_angle_deg of this axis,
+    # a direction in world coordinates (unitless; its length does not matter); empty: none.
     approach_axis: list[float] = dataclasses.field(default_factory=list)
+    # Largest angle (deg) between the last link and approach_axis; 180 leaves it free.
     approach_angle_deg: float = 180.0
 
 
@@ -76,9 +79,9 @@ class SolverConfig:
 class MultiStartConfig:
     # none, multistart (Table 3, Table 6) or global (scatter-search global search, Table 7).
     kind: str = "none"
-    # Local solves (start points actually solved).
+    # Local solves (start points actually solved; count).
     starts: int = 10
-    # Uniform points sampled per round and scored with the cheap D-H screen.
+    # Uniform points sampled per round and scored with the cheap D-H screen (count).
     samples_per_round: int = 200
     # Critical distance (deg, wrapped joint space) of the start filters.
     critical_distance_deg: float = 30.0
@@ -86,21 +89,23 @@ class MultiStartConfig:
     distinct_deg: float = 5.0
     # Local solver of each start: nelder-mead (the paper's), snopt or ipopt.
     local_solver: str = "nelder-mead"
-    # Converged value against the number of starts (Fig. 8): the counts to try; empty: skip.
+    # Converged value against the number of starts (Fig. 8): the counts of starts to try;
+    # empty: skip.
     starts_sweep: list[int] = dataclasses.field(default_factory=list)
 
 
 @dataclasses.dataclass
 class ObstacleConfig:
-    # Unique name.
+    # Unique name of the obstacle (names its geometry in reports and distances).
     name: str = ""
     # sphere, cylinder, cone, box (primitives); duct, frame, chamber (composites of
     # primitives).  Shapes and frames: see drake_hyperik/obstacles.py.
     kind: str = ""
-    # Pose of the obstacle's frame: position (mm) and roll, pitch, yaw (deg).
+    # Position of the obstacle's frame in the world (mm).
     # sphere/cylinder/box: the centre; cone: the centre of its base (apex along +z);
     # duct/frame: the centre; chamber: the centre of its floor.
     position_mm: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 0.0])
+    # Orientation of the obstacle's frame: roll, pitch, yaw (deg) about the world's x, y, z.
     rpy_deg: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 0.0])
     # Sphere and cylinder radius, cone base radius, chamber sphere radius (mm).
     radius_mm: float = 0.0
@@ -126,43 +131,49 @@ class CollisionConfig:
     link_model: str = "points"
     # Axis points per mm of link (the paper: 20 points on a 20 mm link).
     points_per_mm: float = 1.0
-    # Surface points per circle of the cylinder link model.
+    # Surface points per circle of the cylinder link model (count).
     circle_points: int = 8
-    # Eq. (6)'s penalty C_i per link point inside a bounding box (the paper: 100).
+    # Eq. (6)'s penalty C_i per link point inside a bounding box (objective units, as the
+    # squared error in mm^2; the paper: 100).
     # (Formerly `penalty`, still read with a deprecation message.)
     box_penalty: float = 100.0
     # Constraint formulation: least signed distance between links and obstacles (mm).
     clearance_mm: float = 0.5
     # Constraint formulation's obstacles: boxes (the paper's bounding boxes) or exact shapes.
     geometry: str = "boxes"
-    # Also keep non-adjacent links apart (off in the paper).
+    # Also keep non-adjacent links apart (off in the paper); a flag.
     self_collision: bool = False
 
 
 @dataclasses.dataclass
 class PathConfig:
-    # Name of the path.
+    # Unique name of the path (names its files in the report).
     name: str = ""
     # line, circle, semicircle or polyline.
     kind: str = ""
-    # Number of waypoints.
+    # Number of waypoints (count).
     waypoints: int = 20
     # line: start and end points; polyline: vertices (mm).
     points_mm: list[list[float]] = dataclasses.field(default_factory=list)
-    # circle/semicircle: centre (mm), radius (mm), plane normal, start direction.
+    # circle/semicircle: centre (mm).
     centre_mm: list[float] = dataclasses.field(default_factory=list)
+    # circle/semicircle: radius (mm).
     radius_mm: float = 0.0
+    # circle/semicircle: normal of the circle's plane (unitless direction).
     normal: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 1.0])
+    # circle/semicircle: direction from the centre to the first waypoint (unitless).
     start_direction: list[float] = dataclasses.field(default_factory=lambda: [1.0, 0.0, 0.0])
     # Home configuration (deg) where the path starts; empty: solve the first waypoint freely.
     home_deg: list[float] = dataclasses.field(default_factory=list)
     # Redundancy resolution solver (Eqs. 7-8): snopt (SQP, the paper's method) or ipopt.
     solver: str = "snopt"
-    # Solve the baseline "no redundancy resolution" (Eq. 5 from a fresh start per waypoint).
+    # Solve the baseline "no redundancy resolution" (Eq. 5 from a fresh start per waypoint);
+    # a flag.
     baseline: bool = True
-    # Whole-path optimisation over all waypoints, warm-started from the sequential answer.
+    # Whole-path optimisation over all waypoints, warm-started from the sequential answer;
+    # a flag.
     whole_path: bool = True
-    # With obstacles, also run the paper's penalty method (Eq. 9, point_penalty 1000 per
+    # With obstacles, also run the paper's penalty method, a flag (Eq. 9, point_penalty 1000 per
     # link point in a box).  (Formerly `penalty`, still read with a deprecation message.)
     # (The constraint formulation keeps collision.clearance_mm from collision.geometry.)
     penalty_method: bool = True
@@ -183,25 +194,25 @@ class PoseConfig:
 
 @dataclasses.dataclass
 class Scenario:
-    # What the scenario shows (and where its numbers come from).
+    # What the scenario shows (and where its numbers come from); free text.
     description: str = ""
-    # The arm.
+    # The arm: built-in modules or a model file (ArmConfig).
     arm: ArmConfig = dataclasses.field(default_factory=ArmConfig)
     # Targets of the end-effector (mm), position only.
     targets_mm: list[list[float]] = dataclasses.field(default_factory=list)
     # 6-D targets: a position and an orientation of the tool point each (solved by ik.pose).
     poses: list[PoseConfig] = dataclasses.field(default_factory=list)
-    # Solver settings.
+    # Solver settings of position IK (SolverConfig).
     solver: SolverConfig = dataclasses.field(default_factory=SolverConfig)
-    # Multiple solutions.
+    # Multiple solutions: multi-start or global search (MultiStartConfig).
     multistart: MultiStartConfig = dataclasses.field(default_factory=MultiStartConfig)
-    # Obstacles of a cluttered workspace.
+    # Obstacles of a cluttered workspace, in the world frame (ObstacleConfig each).
     obstacles: list[ObstacleConfig] = dataclasses.field(default_factory=list)
-    # Collision models and the obstacle formulations' settings.
+    # Collision models and the obstacle formulations' settings (CollisionConfig).
     collision: CollisionConfig = dataclasses.field(default_factory=CollisionConfig)
-    # Paths for redundancy resolution.
+    # Paths for redundancy resolution (PathConfig each).
     paths: list[PathConfig] = dataclasses.field(default_factory=list)
-    # Seed of every random choice.
+    # Seed of every random choice (an integer; results record it).
     seed: int = 0
 
     # --- conversions to SI (scenario.options does the work) -----------------
