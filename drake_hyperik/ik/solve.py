@@ -198,6 +198,93 @@ def _solve_lm(model, p, options, seed, q_first, accept, t0):
     return None
 
 
+def _first_start(arm, rng, q_ref, q_seed, q_start) -> np.ndarray:
+    """The first local solve's start: ``q_start``, else ``q_seed``, else a seeded random one.
+
+    The zero configuration is the stretched-out singular one, so a default
+    solve starts from a random point instead.
+    """
+    if q_start is not None:
+        return np.asarray(q_start, dtype=float)
+    return q_ref if q_seed is not None else random_configurations(arm, rng, 1)[0]
+
+
+def _verify(model, q, p, options, checks_of, accept) -> tuple[bool, float, dict]:
+    """Verify one candidate from its joints: ``(ok, error (m), figures)``.
+
+    Position error by Drake FK within ``tolerance_m``, finite joints, the
+    limits and approach angle (``checks_of``), then ``accept`` if given.
+    """
+    err = model.position_error_m(q, p)
+    ok = err <= options.tolerance_m and bool(np.all(np.isfinite(q)))
+    held, figures = checks_of(q)
+    ok = ok and held
+    if ok and accept is not None:
+        ok, extra = accept(q)
+        figures.update(extra)
+    return ok, err, figures
+
+
+def _restart(model, prog, p, options, *, rng, start, q_ref, nearest, checks_of, accept, outside, t0):
+    """Local solves from ``start`` then seeded random starts, until a count or the budget ends them.
+
+    Returns:
+        ``(best, best_any, attempts, stopped_by)``: ``best`` the verified
+        candidate closest to ``q_ref`` as ``(score, q, raw_error, history,
+        figures)`` or None; ``best_any`` the closest configuration found,
+        verified or not, as ``(error, q, raw_error, history, figures,
+        hit_cap)``.
+    """
+    arm = model.arm
+    best = None
+    best_any = None
+    attempts = 0
+    limit = options.nearest_attempts if nearest else options.max_attempts
+    stopped_by = "attempts"
+    while attempts < limit:
+        attempts += 1
+        q, solver_result, history = prog.solve_once(start)
+        raw_err = model.position_error_m(q, p)
+        if options.polish:
+            q = polish(model, q, p)
+        ok, err, figures = _verify(model, q, p, options, checks_of, accept)
+        if best_any is None or err < best_any[0]:
+            best_any = (err, q, raw_err, history, figures, _hit_cap(solver_result))
+        if ok:
+            score = float(np.linalg.norm(q - q_ref))
+            if best is None or score < best[0]:
+                best = (score, q, raw_err, history, figures)
+            if not nearest:
+                stopped_by = "first_verified"
+                break
+        if outside > 0 and attempts >= 3:
+            stopped_by = "unreachable"
+            break  # out of reach: a few tries, then the constructed closest configuration
+        if time.perf_counter() - t0 >= options.time_budget_s and attempts < limit:
+            stopped_by = "time_budget"
+            break
+        start = random_configurations(arm, rng, 1)[0]
+    return best, best_any, attempts, stopped_by
+
+
+def _explain_failure(result: IkResult, arm, p, *, outside, capped, stopped_by, attempts, elapsed) -> None:
+    """Set ``status`` and ``reason`` of a result with no verified solution."""
+    if outside > 0:
+        result.status = "unreachable"
+        dist = float(np.linalg.norm(p - arm.shoulder_m))
+        result.reason = (
+            f"target is {dist * M_TO_MM:.3f} mm from the shoulder, beyond the arm's reach "
+            f"of {arm.reach_m * M_TO_MM:.3f} mm; closest configuration reported"
+        )
+        return
+    result.status = "not_converged" if capped else "not_solved"
+    budget = "the time budget" if stopped_by == "time_budget" else f"{attempts} attempts"
+    result.reason = (
+        f"no verified solution in {budget} ({elapsed:.3f} s); best error {result.error_m * M_TO_MM:.3g} mm"
+        + ("; its solve stopped at the iteration cap unconverged" if capped else "")
+    )
+
+
 def solve_ik(
     model: ArmModel,
     p_W_target,
@@ -244,12 +331,14 @@ def solve_ik(
     p = np.asarray(p_W_target, dtype=float)
     if p.shape != (3,) or not np.all(np.isfinite(p)):
         raise InputError("target", p_W_target, "must be three finite numbers")
+    # 1. The lm solver first (ik.fast); SNOPT when it finds nothing verified.
     if options.solver == "lm":
         fast = _solve_lm(model, p, options, seed, q_start if q_start is not None else q_seed, accept, t0)
         if fast is not None:
             return fast
         options = dataclasses.replace(options, solver="snopt")  # the fallback
         program = None
+    # 2. The reference configuration and the verification of a candidate.
     rng = np.random.default_rng(seed)
     q_ref = np.zeros(arm.num_joints) if q_seed is None else np.asarray(q_seed, dtype=float)
     q_ref = np.clip(q_ref, arm.q_lower, arm.q_upper)
@@ -260,50 +349,15 @@ def solve_ik(
         return constraint_checks(model, q, approach_axis=options.approach_axis,
                                  approach_angle_rad_max=options.approach_angle_rad, q_ref=ref_for_checks)
 
+    # 3. The program, re-targeted, and the restarts.
     outside = arm.distance_to_workspace_m(p)
     prog = program or build_ik(model, options)
     prog.set_target(p, q_ref)
-
-    best = None  # (score, q, raw_error, history, figures)
-    best_any = None  # closest configuration found, verified or not, and whether its solve hit a cap
-    attempts = 0
-    limit = options.nearest_attempts if nearest else options.max_attempts
-    stopped_by = "attempts"
-    # The zero configuration is the stretched-out singular one: start a
-    # default solve from a random point instead.
-    if q_start is not None:
-        start = np.asarray(q_start, dtype=float)
-    else:
-        start = q_ref if q_seed is not None else random_configurations(arm, rng, 1)[0]
-    while attempts < limit:
-        attempts += 1
-        q, solver_result, history = prog.solve_once(start)
-        raw_err = model.position_error_m(q, p)
-        if options.polish:
-            q = polish(model, q, p)
-        err = model.position_error_m(q, p)
-        ok = err <= options.tolerance_m and bool(np.all(np.isfinite(q)))
-        held, figures = checks_of(q)
-        ok = ok and held
-        if ok and accept is not None:
-            ok, extra = accept(q)
-            figures.update(extra)
-        if best_any is None or err < best_any[0]:
-            best_any = (err, q, raw_err, history, figures, _hit_cap(solver_result))
-        if ok:
-            score = float(np.linalg.norm(q - q_ref))
-            if best is None or score < best[0]:
-                best = (score, q, raw_err, history, figures)
-            if not nearest:
-                stopped_by = "first_verified"
-                break
-        if outside > 0 and attempts >= 3:
-            stopped_by = "unreachable"
-            break  # out of reach: a few tries, then the constructed closest configuration
-        if time.perf_counter() - t0 >= options.time_budget_s and attempts < limit:
-            stopped_by = "time_budget"
-            break
-        start = random_configurations(arm, rng, 1)[0]
+    start = _first_start(arm, rng, q_ref, q_seed, q_start)
+    best, best_any, attempts, stopped_by = _restart(
+        model, prog, p, options, rng=rng, start=start, q_ref=q_ref, nearest=nearest,
+        checks_of=checks_of, accept=accept, outside=outside, t0=t0)
+    # 4. Out of reach: the constructed closest configuration if it is closer.
     if best is None and outside > 0:
         q_far = stretched_toward(model, p)
         if q_far is not None:
@@ -312,15 +366,15 @@ def solve_ik(
                 best_any = (err_far, q_far, err_far, None, checks_of(q_far)[1], False)
     elapsed = time.perf_counter() - t0
 
+    # 5. The result, its figures recomputed from the chosen joints.
     chosen = best if best is not None else best_any
     q, raw_err, history, figures = chosen[1], chosen[2], chosen[3], chosen[4]
     ee = model.ee_position(q)
-    err = float(np.linalg.norm(ee - p))
     result = IkResult(
         target_m=p,
         q=q,
         success=best is not None,
-        error_m=err,
+        error_m=float(np.linalg.norm(ee - p)),
         ee_m=ee,
         solver=options.solver,
         iterations=len(history) if history is not None else None,
@@ -336,19 +390,6 @@ def solve_ik(
     if nearest:
         result.checks["nearest_attempts"] = options.nearest_attempts
     if best is None:
-        if outside > 0:
-            result.status = "unreachable"
-            dist = float(np.linalg.norm(p - arm.shoulder_m))
-            result.reason = (
-                f"target is {dist * M_TO_MM:.3f} mm from the shoulder, beyond the arm's reach "
-                f"of {arm.reach_m * M_TO_MM:.3f} mm; closest configuration reported"
-            )
-        else:
-            capped = best_any[5]
-            result.status = "not_converged" if capped else "not_solved"
-            budget = "the time budget" if stopped_by == "time_budget" else f"{attempts} attempts"
-            result.reason = (
-                f"no verified solution in {budget} ({elapsed:.3f} s); best error {err * M_TO_MM:.3g} mm"
-                + ("; its solve stopped at the iteration cap unconverged" if capped else "")
-            )
+        _explain_failure(result, arm, p, outside=outside, capped=best_any[5], stopped_by=stopped_by,
+                         attempts=attempts, elapsed=elapsed)
     return result
