@@ -317,6 +317,12 @@ def _add_engine_args(p) -> None:
 
 
 def _parser() -> argparse.ArgumentParser:
+    """The ``hyperik`` command line: one block per sub-command, in ``--help`` order.
+
+    Long on purpose: it is a table, read top to bottom like the help it
+    prints; the shared pieces are already helpers (``_add``, ``_add_arm``,
+    ``_add_engine_args``), and splitting the blocks would scatter it.
+    """
     from drake_hyperik.scenario.options import MAX_STARTS, MAX_TARGETS
 
     seed = dict(type=_int_in(0, MAX_SEED), default=0, help="seed of every random choice (recorded in the results)")

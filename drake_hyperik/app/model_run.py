@@ -62,6 +62,69 @@ def _error_entry(key: str, value, error: Exception) -> dict:
     return {key: value, "success": False, "status": "error", "reason": str(error)}
 
 
+def _solve_targets(sc, model, clutter, options, q_seed, results: dict, shown: list) -> None:
+    """Position targets, each verified; one failure never stops the others.
+
+    Appends each target's JSON entry to ``results["targets"]`` and each
+    verified answer to ``shown`` as ``(label, q, target_m, None)``.
+    """
+    program = build_ik(model, options) if sc.targets_mm and clutter is None else None
+    for i, p in enumerate(sc.targets_m()):
+        label = f"{np.round(p * M_TO_MM, 3).tolist()} mm"
+        try:
+            if clutter is not None:
+                r = clutter.solve(p, seed=sc.seed + i)
+            else:
+                r = solve_ik(model, p, options=options, program=program, seed=sc.seed + i, q_seed=q_seed)
+        except HyperIkError as e:
+            results["targets"].append(_error_entry("target_mm", (p * M_TO_MM).tolist(), e))
+            _log(f"  target {label}: error: {e}")
+            continue
+        results["targets"].append(r.to_json())
+        if r.success:
+            shown.append((label, r.q, r.target_m, None))
+        _log(f"  target {label}: {'ok' if r.success else r.status}, error {r.error_m * M_TO_MM:.2e} mm, "
+             f"{r.solve_time_s * 1000:.2f} ms" + (f" ({r.reason})" if r.reason else ""))
+
+
+def _solve_poses(sc, model, clutter, options, q_seed, results: dict, shown: list) -> None:
+    """Poses: position and orientation, both verified; entries appended as in ``_solve_targets``."""
+    for j, target in enumerate(pose_targets(sc)):
+        label = (f"{np.round(target.p_W_m * M_TO_MM, 3).tolist()} mm, "
+                 f"rpy {np.round(target.rpy_deg, 2).tolist()} deg")
+        try:
+            seed = sc.seed + len(sc.targets_mm) + j
+            if clutter is not None:
+                r = clutter.solve_pose(target, seed=seed)
+            else:
+                r = solve_pose_ik(model, target, options=options, seed=seed, q_seed=q_seed)
+        except HyperIkError as e:
+            results["targets"].append(_error_entry("target_mm", (target.p_W_m * M_TO_MM).tolist(), e))
+            _log(f"  pose {label}: error: {e}")
+            continue
+        results["targets"].append(r.to_json())
+        if r.success:
+            shown.append((label, r.q, r.target_m, target.R_WT))
+        _log(f"  pose {label}: {'ok' if r.success else r.status}, error {r.error_m * M_TO_MM:.2e} mm "
+             f"{rad_to_deg(r.orientation_error_rad):.2e} deg, {r.solve_time_s * 1000:.2f} ms"
+             + (f" ({r.reason})" if r.reason else ""))
+
+
+def _write_views(model, shown: list, out_dir: Path, scene, html: bool) -> None:
+    """The verified solutions drawn from their returned joints: a PNG and, with ``html``, a 3-D view."""
+    if not shown:
+        return
+    from drake_hyperik.report.model_views import plot_arm_configurations
+
+    plot_arm_configurations(model, shown, out_dir / "configurations.png", scene=scene)
+    if html:
+        from drake_hyperik.report.model_views import arm_solutions_html
+
+        arm_solutions_html(model, [(f"target{k}", q) for k, (_, q, _, _) in enumerate(shown)],
+                           out_dir / "view.html", targets=[t for _, _, t, _ in shown],
+                           obstacles=scene.drawing_geometry() if scene else ())
+
+
 def run_model_scenario(sc, *, name: str, out_dir: Path, html: bool = True, quick: bool = False) -> dict:
     """Run one loaded scenario with a model-file arm or poses; write its results into ``out_dir``.
 
@@ -90,54 +153,11 @@ def run_model_scenario(sc, *, name: str, out_dir: Path, html: bool = True, quick
                               "clearance_mm": o.clearance_m * M_TO_MM, "arm_geometry": model.loaded.collision_mode}
     shown = []  # (label, q, target_m, R_WT or None) of every verified answer
     # 2. Position targets, each verified; one failure never stops the others.
-    program = build_ik(model, options) if sc.targets_mm and clutter is None else None
-    for i, p in enumerate(sc.targets_m()):
-        label = f"{np.round(p * M_TO_MM, 3).tolist()} mm"
-        try:
-            if clutter is not None:
-                r = clutter.solve(p, seed=sc.seed + i)
-            else:
-                r = solve_ik(model, p, options=options, program=program, seed=sc.seed + i, q_seed=q_seed)
-        except HyperIkError as e:
-            results["targets"].append(_error_entry("target_mm", (p * M_TO_MM).tolist(), e))
-            _log(f"  target {label}: error: {e}")
-            continue
-        results["targets"].append(r.to_json())
-        if r.success:
-            shown.append((label, r.q, r.target_m, None))
-        _log(f"  target {label}: {'ok' if r.success else r.status}, error {r.error_m * M_TO_MM:.2e} mm, "
-             f"{r.solve_time_s * 1000:.2f} ms" + (f" ({r.reason})" if r.reason else ""))
+    _solve_targets(sc, model, clutter, options, q_seed, results, shown)
     # 3. Poses: position and orientation, both verified.
-    for j, target in enumerate(pose_targets(sc)):
-        label = (f"{np.round(target.p_W_m * M_TO_MM, 3).tolist()} mm, "
-                 f"rpy {np.round(target.rpy_deg, 2).tolist()} deg")
-        try:
-            seed = sc.seed + len(sc.targets_mm) + j
-            if clutter is not None:
-                r = clutter.solve_pose(target, seed=seed)
-            else:
-                r = solve_pose_ik(model, target, options=options, seed=seed, q_seed=q_seed)
-        except HyperIkError as e:
-            results["targets"].append(_error_entry("target_mm", (target.p_W_m * M_TO_MM).tolist(), e))
-            _log(f"  pose {label}: error: {e}")
-            continue
-        results["targets"].append(r.to_json())
-        if r.success:
-            shown.append((label, r.q, r.target_m, target.R_WT))
-        _log(f"  pose {label}: {'ok' if r.success else r.status}, error {r.error_m * M_TO_MM:.2e} mm "
-             f"{rad_to_deg(r.orientation_error_rad):.2e} deg, {r.solve_time_s * 1000:.2f} ms"
-             + (f" ({r.reason})" if r.reason else ""))
+    _solve_poses(sc, model, clutter, options, q_seed, results, shown)
     # 4. Report: the solutions drawn from the returned joints.
-    if shown:
-        from drake_hyperik.report.model_views import plot_arm_configurations
-
-        plot_arm_configurations(model, shown, out_dir / "configurations.png", scene=scene)
-        if html:
-            from drake_hyperik.report.model_views import arm_solutions_html
-
-            arm_solutions_html(model, [(f"target{k}", q) for k, (_, q, _, _) in enumerate(shown)],
-                               out_dir / "view.html", targets=[t for _, _, t, _ in shown],
-                               obstacles=scene.drawing_geometry() if scene else ())
+    _write_views(model, shown, out_dir, scene, html)
     results["elapsed_s"] = time.perf_counter() - t_start
     (out_dir / "results.json").write_text(json.dumps(results, indent=2))
     return results
