@@ -180,6 +180,51 @@ def run_multistart(model: ArmModel, *, seed: int, seeds: int) -> tuple[list[str]
     return lines, checks, figures
 
 
+def _print_peers(model, P, starts, *, seed: int, ours: dict) -> list[Row]:
+    """Run the installed peers, print their rows, configurations and time ratios; return their rows."""
+    peer_rows: list[Row] = []
+    configs = []
+    for name, row, text in run_peers(model, P, starts, seed=seed):
+        if row is None:
+            print(f"{name + ' (peer)':<26} not installed: pip install -e '.[bench]'   ({text})")
+            continue
+        print(row.line())
+        peer_rows.append(row)
+        configs.append((name, text))
+    if configs:
+        print("\npeer configurations (each stopping rule set to 0.9 x our 1e-6 mm):")
+        for name, text in configs:
+            print(f"  {name}: {text}")
+        print("\nratio ours / peer of the median time per target (< 1: ours faster):")
+        names = list(ours)
+        w = max(len(n) for n in names) + 2
+        print(f"  {'peer':<22}" + "".join(f"{n:>{w}}" for n in names))
+        for row in peer_rows:
+            print(f"  {row.name:<22}" + "".join(f"{ours[n].median_s / row.median_s:>{w}.2f}" for n in names))
+    return peer_rows
+
+
+def _speed_goals(ours: dict, peer_rows: list[Row], ms: dict) -> list[Target]:
+    """The speed targets W1 (one IK vs the fastest peer), W1b (batch) and W2 (multi-start)."""
+    lm = ours["drake lm"]
+    goals = []
+    if peer_rows:
+        fastest = min(peer_rows, key=lambda r: r.median_s)
+        goals.append(Target("W1: our one IK (drake lm, median) <= the fastest peer's median",
+                            lm.median_s <= fastest.median_s,
+                            f"{lm.median_s * 1e3:.4f} ms vs {fastest.name} {fastest.median_s * 1e3:.4f} ms"))
+    else:
+        goals.append(Target("W1: our one IK (drake lm, median) <= the fastest peer's median", False,
+                            "no peer ran"))
+    batch = ours["drake_hyperik batch LM"]
+    goals.append(Target("W1b: batch LM <= 10 us per target", batch.median_s <= 10e-6,
+                        f"{batch.median_s * 1e6:.2f} us per target"))
+    t_ms, fewest = ms["lm"]
+    goals.append(Target("W2: 10 distinct solutions of (18, 18, 20) mm in <= 5 ms (multi-start lm, median)",
+                        fewest >= 10 and t_ms <= 5e-3, f"{t_ms * 1e3:.1f} ms, fewest distinct {fewest}"))
+    return goals
+
+
 def bench_ik(*, targets: int = 1000, seed: int = 0, peer: bool = True, multistart_seeds: int = 5) -> int:
     """``hyperik bench ik``: print every solver's verified success and time, ours beside the peers.
 
@@ -200,6 +245,7 @@ def bench_ik(*, targets: int = 1000, seed: int = 0, peer: bool = True, multistar
         raise InputError("--targets", targets, "must be >= 1")
     if multistart_seeds < 1:
         raise InputError("multistart_seeds", multistart_seeds, "must be >= 1")
+    # 1. The targets and starts, seeded.
     rng = np.random.default_rng(seed)
     model = build_model(PAPER_ARM)
     P = ee_position(PAPER_ARM, random_configurations(PAPER_ARM, rng, targets))
@@ -209,56 +255,25 @@ def bench_ik(*, targets: int = 1000, seed: int = 0, peer: bool = True, multistar
     print("success = error <= 1e-6 mm recomputed by Drake FK from the returned joints, for every row; "
           "times per target, restarts included; att = starts used\n")
     print(HEADER)
+    # 2. Our solvers, then the peers beside them.
     rows, checks = run_ours(model, P, starts, seed=seed)
     for row in rows:
         print(row.line())
     ours = {row.name.split(" (")[0]: row for row in rows}
-    peer_rows: list[Row] = []
-    configs = []
-    if peer:
-        for name, row, text in run_peers(model, P, starts, seed=seed):
-            if row is None:
-                print(f"{name + ' (peer)':<26} not installed: pip install -e '.[bench]'   ({text})")
-                continue
-            print(row.line())
-            peer_rows.append(row)
-            configs.append((name, text))
-    if configs:
-        print("\npeer configurations (each stopping rule set to 0.9 x our 1e-6 mm):")
-        for name, text in configs:
-            print(f"  {name}: {text}")
-        print("\nratio ours / peer of the median time per target (< 1: ours faster):")
-        names = list(ours)
-        w = max(len(n) for n in names) + 2
-        print(f"  {'peer':<22}" + "".join(f"{n:>{w}}" for n in names))
-        for row in peer_rows:
-            print(f"  {row.name:<22}" + "".join(f"{ours[n].median_s / row.median_s:>{w}.2f}" for n in names))
+    peer_rows = _print_peers(model, P, starts, seed=seed, ours=ours) if peer else []
     snopt, nm, lm = ours["drake snopt"], ours["drake nelder-mead"], ours["drake lm"]
     print(f"\nmedian time ratio nelder-mead / snopt: {nm.median_s / snopt.median_s:.1f}")
     print(f"paper (MATLAB, Nelder-Mead): ~10 s per IK -> speed-up of drake snopt: "
           f"{10.0 / snopt.median_s:,.0f}x, of drake nelder-mead: {10.0 / nm.median_s:,.0f}x, "
           f"of drake lm: {10.0 / lm.median_s:,.0f}x")
 
+    # 3. Multi-start (Table 3's case).
     print("\nmulti-start, (18, 18, 20) mm, 10 starts (paper: 10 distinct solutions in ~45 s)")
     lines, ms_checks, ms = run_multistart(model, seed=seed, seeds=multistart_seeds)
     print("\n".join(lines))
     checks += ms_checks
 
+    # 4. The speed targets (reported) and the verification lines (the exit code).
     print()
-    goals = []
-    if peer_rows:
-        fastest = min(peer_rows, key=lambda r: r.median_s)
-        goals.append(Target("W1: our one IK (drake lm, median) <= the fastest peer's median",
-                            lm.median_s <= fastest.median_s,
-                            f"{lm.median_s * 1e3:.4f} ms vs {fastest.name} {fastest.median_s * 1e3:.4f} ms"))
-    else:
-        goals.append(Target("W1: our one IK (drake lm, median) <= the fastest peer's median", False,
-                            "no peer ran"))
-    batch = ours["drake_hyperik batch LM"]
-    goals.append(Target("W1b: batch LM <= 10 us per target", batch.median_s <= 10e-6,
-                        f"{batch.median_s * 1e6:.2f} us per target"))
-    t_ms, fewest = ms["lm"]
-    goals.append(Target("W2: 10 distinct solutions of (18, 18, 20) mm in <= 5 ms (multi-start lm, median)",
-                        fewest >= 10 and t_ms <= 5e-3, f"{t_ms * 1e3:.1f} ms, fewest distinct {fewest}"))
-    print_targets(goals)
+    print_targets(_speed_goals(ours, peer_rows, ms))
     return print_checks(checks)
