@@ -86,35 +86,6 @@ __all__ = [
     "tracik",
 ]
 
-"""Each peer's stopping rule is set to MARGIN * our tolerance."""
-
-
-
-
-
-
-
-# ----------------------------------------------------------------------------- helpers
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
 # ----------------------------------------------------------------------------- RTB
 
 
@@ -198,6 +169,80 @@ def pin_model_from_dh(dh):
     return model, fid
 
 
+def _restart_box(model) -> tuple[np.ndarray, np.ndarray]:
+    """The box of ``pinocchio_dls``'s random restarts: the joint limits within [-pi, pi]."""
+    lo = np.where(np.isfinite(model.lowerPositionLimit), model.lowerPositionLimit, -math.pi)
+    hi = np.where(np.isfinite(model.upperPositionLimit), model.upperPositionLimit, math.pi)
+    return np.maximum(lo, -math.pi), np.minimum(hi, math.pi)
+
+
+def _pin_task(pin, model, fid, P, R):
+    """``(err, jacobian)`` of ``pinocchio_dls``'s task: position (R None) or pose of frame ``fid``.
+
+    ``err(q, i)`` returns ``(e, e_p, |e_p|, |e_r|)`` with ``e = [p* - p, log3(R* R^T)]``
+    (position only: ``e = e_p``); ``jacobian(q)`` the 3xn or 6xn
+    ``LOCAL_WORLD_ALIGNED`` frame Jacobian.
+    """
+    data = model.createData()
+    pose = R is not None
+
+    def err(q, i):
+        pin.framesForwardKinematics(model, data, q)
+        M = data.oMf[fid]
+        ep = P[i] - M.translation
+        if not pose:
+            return ep, ep, float(np.linalg.norm(ep)), 0.0
+        er = pin.log3(R[i] @ M.rotation.T)
+        return np.concatenate([ep, er]), ep, float(np.linalg.norm(ep)), float(np.linalg.norm(er))
+
+    def jacobian(q):
+        pin.computeJointJacobians(model, data, q)
+        J = pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        return J[:3] if not pose else J
+
+    return err, jacobian
+
+
+def _dls_target(err, jacobian, start, *, rng, lo, hi, max_restarts, **step):
+    """One target of ``pinocchio_dls``: ``start``, then uniform restarts; ``(q, done, attempts, steps)``."""
+    q = start.copy()
+    done = False
+    attempts = steps = 0
+    for attempt in range(1 + max_restarts):
+        if attempt:
+            q = rng.uniform(lo, hi)
+        attempts = attempt + 1
+        q, done, k = _dls_start(err, jacobian, q, **step)
+        steps += k
+        if done:
+            break
+    return q, done, attempts, steps
+
+
+def _dls_start(err, jacobian, q, *, tol_p, tol_r, max_iter, damping, adaptive, m):
+    """One start of ``pinocchio_dls``: at most ``max_iter`` damped steps; ``(q, done, steps)``."""
+    I = np.eye(m)
+    e, _, np_, nr = err(q)
+    steps = 0
+    for _ in range(max_iter):
+        if np_ <= tol_p and nr <= tol_r:
+            return q, True, steps
+        steps += 1
+        J = jacobian(q)
+        ee = float(e @ e)
+        lam = damping + (ee if adaptive else 0.0)
+        JJt = J @ J.T
+        for _ in range(8):
+            dq = J.T @ np.linalg.solve(JJt + lam * I, e)
+            qn = q + dq
+            en, _, npn, nrn = err(qn)
+            if float(en @ en) < ee:
+                break
+            lam *= 10.0
+        q, e, np_, nr = qn, en, npn, nrn
+    return q, bool(np_ <= tol_p and nr <= tol_r), steps
+
+
 def pinocchio_dls(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: float = ROT_TOL_DEG,
                   max_iter: int = 50, max_restarts: int = 20, damping: float = 1e-6,
                   adaptive: bool = False, seed: int = 0, _model=None, _label: str = "D-H"
@@ -225,31 +270,15 @@ def pinocchio_dls(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: flo
         model, fid = _model
     if model.nq != model.nv:
         raise NotImplementedError("pinocchio_dls needs nq == nv (no continuous/free joints)")
-    data = model.createData()
     P, R = split_targets(targets)
     pose = R is not None
     tol_p = MARGIN * tol_m
     tol_r = MARGIN * math.radians(rot_tol_deg)
-    lo = np.where(np.isfinite(model.lowerPositionLimit), model.lowerPositionLimit, -math.pi)
-    hi = np.where(np.isfinite(model.upperPositionLimit), model.upperPositionLimit, math.pi)
-    lo = np.maximum(lo, -math.pi)
-    hi = np.minimum(hi, math.pi)
+    lo, hi = _restart_box(model)
     rng = np.random.default_rng(seed)
     starts = np.asarray(starts, dtype=float)
     N, n = len(P), model.nv
-    m = 6 if pose else 3
-    I = np.eye(m)
-    LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-
-    def err(q, i):
-        pin.framesForwardKinematics(model, data, q)
-        M = data.oMf[fid]
-        ep = P[i] - M.translation
-        if not pose:
-            return ep, ep, float(np.linalg.norm(ep)), 0.0
-        er = pin.log3(R[i] @ M.rotation.T)
-        return np.concatenate([ep, er]), ep, float(np.linalg.norm(ep)), float(np.linalg.norm(er))
-
+    err, jacobian = _pin_task(pin, model, fid, P, R)
     qs = np.empty((N, n))
     ok = np.zeros(N, bool)
     times = np.empty(N)
@@ -257,38 +286,10 @@ def pinocchio_dls(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: flo
     its = np.zeros(N, int)
     for i in range(N):
         t0 = time.perf_counter()
-        q = starts[i].copy()
-        done = False
-        for attempt in range(1 + max_restarts):
-            if attempt:
-                q = rng.uniform(lo, hi)
-            att[i] = attempt + 1
-            e, _, np_, nr = err(q, i)
-            for _ in range(max_iter):
-                if np_ <= tol_p and nr <= tol_r:
-                    done = True
-                    break
-                its[i] += 1
-                pin.computeJointJacobians(model, data, q)
-                J = pin.getFrameJacobian(model, data, fid, LWA)
-                J = J[:3] if not pose else J
-                ee = float(e @ e)
-                lam = damping + (ee if adaptive else 0.0)
-                JJt = J @ J.T
-                for _ in range(8):
-                    dq = J.T @ np.linalg.solve(JJt + lam * I, e)
-                    qn = q + dq
-                    en, _, npn, nrn = err(qn, i)
-                    if float(en @ en) < ee:
-                        break
-                    lam *= 10.0
-                q, e, np_, nr = qn, en, npn, nrn
-            if done or (np_ <= tol_p and nr <= tol_r):
-                done = True
-                break
+        qs[i], ok[i], att[i], its[i] = _dls_target(
+            lambda x, i=i: err(x, i), jacobian, starts[i], rng=rng, lo=lo, hi=hi, max_restarts=max_restarts,
+            tol_p=tol_p, tol_r=tol_r, max_iter=max_iter, damping=damping, adaptive=adaptive, m=6 if pose else 3)
         times[i] = time.perf_counter() - t0
-        qs[i] = q
-        ok[i] = done
     task = "position 3xn" if not pose else "pose 6xn (log3 orientation error)"
     config = (f"pinocchio {pin.__version__} model of {_label}, Python DLS/LM on {task} "
               f"LOCAL_WORLD_ALIGNED frame Jacobian, lam = {damping:g}"
@@ -301,6 +302,36 @@ def pinocchio_dls(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: flo
 
 
 # ----------------------------------------------------------------------------- TRAC-IK
+
+
+def _tracik_solver(pytracik, dh, _urdf, *, pose, limit, timeout_s, eps, solve_type):
+    """``tracik``'s ``(TRAC_IK solver, its joints, the arm's joints, wrist added)``, wrist if position."""
+    tmp = None
+    wrist = not pose
+    if _urdf is None:
+        tmp = write_temp_urdf(dh_to_urdf(dh, lower=-limit, upper=limit, wrist=wrist))
+        path, base, tip = tmp, "link0", ("wrist_tip" if wrist else "tip")
+        n_arm = len(np.asarray(dh[0]))
+    else:
+        base = _urdf.base or urdf_root_link(_urdf.path)
+        if wrist:
+            tmp = write_temp_urdf(urdf_with_wrist(_urdf.path, _urdf.tip))
+            path, tip = tmp, "peer_wrist_tip"
+        else:
+            path, tip = _urdf.path, _urdf.tip
+        n_arm = None
+    st = {"Speed": pytracik.SolveType.Speed, "Distance": pytracik.SolveType.Distance,
+          "Manip1": pytracik.SolveType.Manip1, "Manip2": pytracik.SolveType.Manip2}[solve_type]
+    try:
+        with open(path) as f:
+            text = f.read()
+        solver = pytracik.TRAC_IK(base, tip, text, timeout_s, eps, st)
+    finally:
+        if tmp is not None:
+            os.unlink(tmp)
+    n = pytracik.get_num_joints(solver)
+    n_arm = n - 3 if wrist else n if n_arm is None else n_arm
+    return solver, n, n_arm, wrist
 
 
 def tracik(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: float = ROT_TOL_DEG,
@@ -335,33 +366,9 @@ def tracik(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: float = RO
     P, R = split_targets(targets)
     pose = R is not None
     starts = np.asarray(starts, dtype=float)
-    tmp = None
-    if _urdf is None:
-        wrist = not pose
-        tmp = write_temp_urdf(dh_to_urdf(dh, lower=-limit, upper=limit, wrist=wrist))
-        path, base, tip = tmp, "link0", ("wrist_tip" if wrist else "tip")
-        n_arm = len(np.asarray(dh[0]))
-    else:
-        base = _urdf.base or urdf_root_link(_urdf.path)
-        wrist = not pose
-        if wrist:
-            tmp = write_temp_urdf(urdf_with_wrist(_urdf.path, _urdf.tip))
-            path, tip = tmp, "peer_wrist_tip"
-        else:
-            path, tip = _urdf.path, _urdf.tip
-        n_arm = None
     eps = MARGIN * min(tol_m, math.radians(rot_tol_deg)) / math.sqrt(3.0)
-    st = {"Speed": pytracik.SolveType.Speed, "Distance": pytracik.SolveType.Distance,
-          "Manip1": pytracik.SolveType.Manip1, "Manip2": pytracik.SolveType.Manip2}[solve_type]
-    try:
-        with open(path) as f:
-            text = f.read()
-        solver = pytracik.TRAC_IK(base, tip, text, timeout_s, eps, st)
-    finally:
-        if tmp is not None:
-            os.unlink(tmp)
-    n = pytracik.get_num_joints(solver)
-    n_arm = n - 3 if wrist else n if n_arm is None else n_arm
+    solver, n, n_arm, wrist = _tracik_solver(pytracik, dh, _urdf, pose=pose, limit=limit, timeout_s=timeout_s,
+                                             eps=eps, solve_type=solve_type)
     N = len(P)
     qs = np.empty((N, n_arm))
     ok = np.zeros(N, bool)
@@ -385,8 +392,6 @@ def tracik(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: float = RO
               f"/sqrt 3), timeout={timeout_s * 1e3:g} ms per call, no bounds (not exposed), "
               f"joint limits +-{limit:.4g}")
     return PeerResult(name, True, config=config, q=qs, reported_success=ok, times_s=times)
-
-
 
 
 # ----------------------------------------------------------------------------- generic entry
