@@ -38,6 +38,28 @@ def verify_positions(model: ArmModel, Q: np.ndarray, P: np.ndarray) -> tuple[np.
     return ee, np.sqrt(np.sum((ee - P) ** 2, axis=1))
 
 
+def _solve_with_restarts(arm, P, Q0, rng, *, tolerance_m, max_iterations, restarts):
+    """Batch LM from ``Q0``, then rounds of seeded random starts for the unconverged targets.
+
+    Returns:
+        ``(Q, err, iterations, attempts)`` per target; ``err`` is LM's own
+        error (m), before the Drake check.
+    """
+    Q, err, iters = lm_solve_many(arm, P, Q0, max_iterations=max_iterations)
+    attempts = np.ones(len(P), dtype=int)
+    for _ in range(restarts):
+        todo = np.flatnonzero(err > tolerance_m)
+        if not len(todo):
+            break
+        q2, err2, it2 = lm_solve_many(arm, P[todo], random_configurations(arm, rng, len(todo)),
+                                      max_iterations=max_iterations)
+        better = err2 < err[todo]
+        Q[todo[better]], err[todo[better]] = q2[better], err2[better]
+        iters[todo] += it2
+        attempts[todo] += 1
+    return Q, err, iters, attempts
+
+
 def solve_ik_batch_fast(
     model: ArmModel,
     targets_m: np.ndarray,
@@ -71,18 +93,8 @@ def solve_ik_batch_fast(
     N = len(P)
     rng = np.random.default_rng(seed)
     Q0 = random_configurations(arm, rng, N) if q_starts is None else np.clip(q_starts, arm.q_lower, arm.q_upper)
-    Q, err, iters = lm_solve_many(arm, P, Q0, max_iterations=max_iterations)
-    attempts = np.ones(N, dtype=int)
-    for _ in range(restarts):
-        todo = np.flatnonzero(err > tolerance_m)
-        if not len(todo):
-            break
-        q2, err2, it2 = lm_solve_many(arm, P[todo], random_configurations(arm, rng, len(todo)),
-                                      max_iterations=max_iterations)
-        better = err2 < err[todo]
-        Q[todo[better]], err[todo[better]] = q2[better], err2[better]
-        iters[todo] += it2
-        attempts[todo] += 1
+    Q, err, iters, attempts = _solve_with_restarts(arm, P, Q0, rng, tolerance_m=tolerance_m,
+                                                   max_iterations=max_iterations, restarts=restarts)
     ee, drake_err = verify_positions(model, Q, P)
     share = (time.perf_counter() - t0) / max(N, 1)
     results = []

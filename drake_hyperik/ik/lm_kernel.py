@@ -32,6 +32,11 @@ def fk_jacobian(n, a, d, ca, sa, q, scratch, J):
 
     ``scratch`` is a 6 x n buffer (joint axes z_{i-1} and origins p_{i-1}).
 
+    Long on purpose: a numba kernel whose two loops (forward pass, Jacobian
+    columns with J J^T accumulated) must stay in one compiled function, on
+    scalars and preallocated buffers, for the inner loop to stay allocation-free
+    and inlined; split into helpers it would pass arrays across calls.
+
     Returns:
         ``(px, py, pz, m00, m01, m02, m11, m12, m22)``: p_E and the upper
         triangle of J J^T.
@@ -117,6 +122,11 @@ def lm_solve(n, a, d, ca, sa, lo, hi, limited, t0, t1, t2, q, qn, scratch, Ja, J
     Returns:
         ``(err2, iterations)``: the final squared error |e|^2 (m^2) and the
         steps tried.
+
+    Long on purpose: one numba loop (step, clamp, accept or reject, damping
+    update) that must stay in one compiled function on scalars and the given
+    buffers; its pieces share a dozen scalars, which helpers would pass back
+    and forth on every iteration.
     """
     p0, p1, p2, m00, m01, m02, m11, m12, m22 = fk_jacobian(n, a, d, ca, sa, q, scratch, Ja)
     e0 = t0 - p0

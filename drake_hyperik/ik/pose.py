@@ -261,47 +261,28 @@ def polish_pose(model, q: np.ndarray, target: PoseTarget, *, steps: int = 8) -> 
     return q
 
 
-def solve_pose_ik(model, target: PoseTarget, *, options: IkOptions | None = None, seed: int = 0,
-                  q_seed: np.ndarray | None = None, orientation_weight_mm2: float | None = None,
-                  program: PoseProgram | None = None, accept=None) -> PoseResult:
-    """Solve pose IK for one target, restarting from seeded random starts, and verify.
-
-    Args:
-        model: The arm model (``build_model`` or ``build_model_from_file``).
-        target: The pose.
-        options: Solver settings (``tolerance_m`` bounds the position error).
-        seed: Seed of the random restarts (recorded in the result).
-        q_seed: First start, and the reference of ``nearest`` mode.
-        orientation_weight_mm2: Nelder-Mead's w (mm^2/rad^2); default
-            ``default_orientation_weight_mm2(model.arm)``.  Refused with the
-            gradient solvers, which take the orientation as a constraint.
-        program: A program from ``build_pose_ik`` for this model and target, to
-            which the caller added constraints (the obstacle work); it must
-            match ``options`` (and ``q_seed`` for ``nearest`` mode).
-        accept: Extra verification of a candidate: returns ``(ok, figures)``.
-
-    Returns:
-        The verified ``PoseResult``: ``success`` only when both the position
-        and the orientation error, recomputed by Drake FK from the returned
-        joints, are within tolerance (and ``accept`` agrees).
-    """
-    options = options or IkOptions()
+def _check_weight(options: IkOptions, orientation_weight_mm2: float | None) -> None:
+    """Refuse an orientation weight with the gradient solvers, or one not finite and > 0."""
     if orientation_weight_mm2 is not None and options.solver != "nelder-mead":
         raise InputError("orientation_weight_mm2", orientation_weight_mm2,
                          "only applies to nelder-mead; snopt/ipopt constrain the orientation")
     if orientation_weight_mm2 is not None and not (math.isfinite(orientation_weight_mm2)
                                                    and orientation_weight_mm2 > 0):
         raise InputError("orientation_weight_mm2", orientation_weight_mm2, "must be finite and > 0")
-    t0 = time.perf_counter()
+
+
+def _pose_restarts(model, prog, target: PoseTarget, options: IkOptions, *, rng, start, q_ref, accept,
+                   outside, t0):
+    """Local solves from ``start`` then seeded random starts, each polished and verified.
+
+    Returns:
+        ``(best, best_any, attempts)``: ``best`` the verified candidate closest
+        to ``q_ref`` as ``(score, q, raw_error, figures, history)`` or None;
+        ``best_any`` the closest candidate by the error in units of the
+        tolerances.
+    """
     arm = model.arm
-    rng = np.random.default_rng(seed)
-    q_ref = np.zeros(arm.num_joints) if q_seed is None else np.asarray(q_seed, dtype=float)
-    q_ref = np.clip(q_ref, arm.q_lower, arm.q_upper)
-    prog = program or build_pose_ik(model, target, options, q_reference=q_ref,
-                                    orientation_weight_mm2=orientation_weight_mm2)
-    outside = arm.distance_to_workspace_m(target.p_W_m)
     best, best_any, attempts = None, None, 0
-    start = q_ref if q_seed is not None else random_configurations(arm, rng, 1)[0]
     while attempts < options.max_attempts:
         attempts += 1
         q, _, history = prog.solve_once(start)
@@ -331,22 +312,27 @@ def solve_pose_ik(model, target: PoseTarget, *, options: IkOptions | None = None
         if outside > 0 and attempts >= 3:
             break
         start = random_configurations(arm, rng, 1)[0]
-    elapsed = time.perf_counter() - t0
-    _, q, raw, figures, history = best if best is not None else best_any
-    # Verification from the returned joints, by Drake forward kinematics.
+    return best, best_any, attempts
+
+
+def _pose_result(model, target: PoseTarget, options: IkOptions, prog, *, chosen, success: bool, attempts,
+                 elapsed, seed, outside) -> PoseResult:
+    """The ``PoseResult`` of ``chosen``, both errors recomputed by Drake FK from its joints."""
+    arm = model.arm
+    _, q, raw, figures, history = chosen
     model.plant.SetPositions(model.plant_context, q)
     X = model.ee.CalcPoseInWorld(model.plant_context)
     err = float(np.linalg.norm(X.translation() - target.p_W_m))
     ang = orientation_error_rad(X.rotation(), target.R_WT)
     result = PoseResult(
-        target_m=target.p_W_m, q=q, success=best is not None, error_m=err, ee_m=X.translation().copy(),
+        target_m=target.p_W_m, q=q, success=success, error_m=err, ee_m=X.translation().copy(),
         solver=options.solver, attempts=attempts, solve_time_s=elapsed, seed=seed,
         error_before_polish_m=raw, checks=dict(figures), history_mm2=history,
         iterations=len(history) if history is not None else None,
         joint_names=tuple(getattr(model, "joint_names", ())), pose=target,
         orientation_error_rad=ang, ee_rpy_rad=RollPitchYaw(X.rotation()).vector(),
         orientation_weight_mm2=prog.orientation_weight_mm2)
-    if best is None:
+    if not success:
         if outside > 0:
             result.status = "unreachable"
             result.reason = (f"target is {outside * M_TO_MM:.3f} mm beyond the arm's reach bound of "
@@ -357,3 +343,49 @@ def solve_pose_ik(model, target: PoseTarget, *, options: IkOptions | None = None
                              f"position error {err * M_TO_MM:.3g} mm, orientation error "
                              f"{rad_to_deg(ang):.3g} deg")
     return result
+
+
+def solve_pose_ik(model, target: PoseTarget, *, options: IkOptions | None = None, seed: int = 0,
+                  q_seed: np.ndarray | None = None, orientation_weight_mm2: float | None = None,
+                  program: PoseProgram | None = None, accept=None) -> PoseResult:
+    """Solve pose IK for one target, restarting from seeded random starts, and verify.
+
+    Args:
+        model: The arm model (``build_model`` or ``build_model_from_file``).
+        target: The pose.
+        options: Solver settings (``tolerance_m`` bounds the position error).
+        seed: Seed of the random restarts (recorded in the result).
+        q_seed: First start, and the reference of ``nearest`` mode.
+        orientation_weight_mm2: Nelder-Mead's w (mm^2/rad^2); default
+            ``default_orientation_weight_mm2(model.arm)``.  Refused with the
+            gradient solvers, which take the orientation as a constraint.
+        program: A program from ``build_pose_ik`` for this model and target, to
+            which the caller added constraints (the obstacle work); it must
+            match ``options`` (and ``q_seed`` for ``nearest`` mode).
+        accept: Extra verification of a candidate: returns ``(ok, figures)``.
+
+    Returns:
+        The verified ``PoseResult``: ``success`` only when both the position
+        and the orientation error, recomputed by Drake FK from the returned
+        joints, are within tolerance (and ``accept`` agrees).
+    """
+    options = options or IkOptions()
+    _check_weight(options, orientation_weight_mm2)
+    t0 = time.perf_counter()
+    arm = model.arm
+    # 1. The reference configuration and the program (built here unless given).
+    rng = np.random.default_rng(seed)
+    q_ref = np.zeros(arm.num_joints) if q_seed is None else np.asarray(q_seed, dtype=float)
+    q_ref = np.clip(q_ref, arm.q_lower, arm.q_upper)
+    prog = program or build_pose_ik(model, target, options, q_reference=q_ref,
+                                    orientation_weight_mm2=orientation_weight_mm2)
+    # 2. The restarts.
+    outside = arm.distance_to_workspace_m(target.p_W_m)
+    start = q_ref if q_seed is not None else random_configurations(arm, rng, 1)[0]
+    best, best_any, attempts = _pose_restarts(model, prog, target, options, rng=rng, start=start, q_ref=q_ref,
+                                              accept=accept, outside=outside, t0=t0)
+    elapsed = time.perf_counter() - t0
+    # 3. Verification from the returned joints, by Drake forward kinematics.
+    return _pose_result(model, target, options, prog, chosen=best if best is not None else best_any,
+                        success=best is not None, attempts=attempts, elapsed=elapsed, seed=seed,
+                        outside=outside)

@@ -22,6 +22,7 @@ forward kinematics from the returned joints, and only an error within
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import time
 from collections.abc import Callable
@@ -285,6 +286,48 @@ def _explain_failure(result: IkResult, arm, p, *, outside, capped, stopped_by, a
     )
 
 
+def _closest_of(model, p, best_any, checks_of):
+    """``best_any``, or the arm stretched at the out-of-reach target ``p`` when that is no farther."""
+    q_far = stretched_toward(model, p)
+    if q_far is not None:
+        err_far = model.position_error_m(q_far, p)
+        if err_far <= best_any[0]:
+            return (err_far, q_far, err_far, None, checks_of(q_far)[1], False)
+    return best_any
+
+
+def _ik_result(model, p, options, *, best, best_any, attempts, elapsed, seed, stopped_by, outside,
+               nearest) -> IkResult:
+    """The ``IkResult`` of the chosen candidate (``best``, else ``best_any``), FK recomputed from its joints."""
+    arm = model.arm
+    chosen = best if best is not None else best_any
+    q, raw_err, history, figures = chosen[1], chosen[2], chosen[3], chosen[4]
+    ee = model.ee_position(q)
+    result = IkResult(
+        target_m=p,
+        q=q,
+        success=best is not None,
+        error_m=float(np.linalg.norm(ee - p)),
+        ee_m=ee,
+        solver=options.solver,
+        iterations=len(history) if history is not None else None,
+        attempts=attempts,
+        solve_time_s=elapsed,
+        seed=seed,
+        history_mm2=history,
+        error_before_polish_m=raw_err,
+        checks=dict(figures),
+        joint_names=tuple(getattr(model, "joint_names", ())),
+    )
+    result.checks["stopped_by"] = stopped_by
+    if nearest:
+        result.checks["nearest_attempts"] = options.nearest_attempts
+    if best is None:
+        _explain_failure(result, arm, p, outside=outside, capped=best_any[5], stopped_by=stopped_by,
+                         attempts=attempts, elapsed=elapsed)
+    return result
+
+
 def solve_ik(
     model: ArmModel,
     p_W_target,
@@ -324,6 +367,9 @@ def solve_ik(
     Returns:
         The verified ``IkResult``; ``success`` is False (with ``status`` and
         ``reason``) when nothing verified was found.
+
+    Over 60 lines because of this contract and the signature; the body is five
+    numbered steps, each a named helper (``_restart``, ``_ik_result``, ...).
     """
     options = options or (program.options if program else IkOptions())
     t0 = time.perf_counter()
@@ -345,10 +391,8 @@ def solve_ik(
     nearest = options.solve_type == "nearest"
     ref_for_checks = q_ref if nearest else None
 
-    def checks_of(q):
-        return constraint_checks(model, q, approach_axis=options.approach_axis,
-                                 approach_angle_rad_max=options.approach_angle_rad, q_ref=ref_for_checks)
-
+    checks_of = functools.partial(constraint_checks, model, approach_axis=options.approach_axis,
+                                  approach_angle_rad_max=options.approach_angle_rad, q_ref=ref_for_checks)
     # 3. The program, re-targeted, and the restarts.
     outside = arm.distance_to_workspace_m(p)
     prog = program or build_ik(model, options)
@@ -359,37 +403,9 @@ def solve_ik(
         checks_of=checks_of, accept=accept, outside=outside, t0=t0)
     # 4. Out of reach: the constructed closest configuration if it is closer.
     if best is None and outside > 0:
-        q_far = stretched_toward(model, p)
-        if q_far is not None:
-            err_far = model.position_error_m(q_far, p)
-            if err_far <= best_any[0]:
-                best_any = (err_far, q_far, err_far, None, checks_of(q_far)[1], False)
+        best_any = _closest_of(model, p, best_any, checks_of)
     elapsed = time.perf_counter() - t0
 
     # 5. The result, its figures recomputed from the chosen joints.
-    chosen = best if best is not None else best_any
-    q, raw_err, history, figures = chosen[1], chosen[2], chosen[3], chosen[4]
-    ee = model.ee_position(q)
-    result = IkResult(
-        target_m=p,
-        q=q,
-        success=best is not None,
-        error_m=float(np.linalg.norm(ee - p)),
-        ee_m=ee,
-        solver=options.solver,
-        iterations=len(history) if history is not None else None,
-        attempts=attempts,
-        solve_time_s=elapsed,
-        seed=seed,
-        history_mm2=history,
-        error_before_polish_m=raw_err,
-        checks=dict(figures),
-        joint_names=tuple(getattr(model, "joint_names", ())),
-    )
-    result.checks["stopped_by"] = stopped_by
-    if nearest:
-        result.checks["nearest_attempts"] = options.nearest_attempts
-    if best is None:
-        _explain_failure(result, arm, p, outside=outside, capped=best_any[5], stopped_by=stopped_by,
-                         attempts=attempts, elapsed=elapsed)
-    return result
+    return _ik_result(model, p, options, best=best, best_any=best_any, attempts=attempts, elapsed=elapsed,
+                      seed=seed, stopped_by=stopped_by, outside=outside, nearest=nearest)
