@@ -18,6 +18,42 @@ __all__ = ["verify_path"]
 
 
 
+def _sample_segments(model: ArmModel, solution: PathSolution, check: ObstacleCheck | None, res: float):
+    """Sample every joint-space segment (home to waypoint 0 included) at ``res`` (rad) per joint.
+
+    Returns:
+        ``(samples, max_deviation_m, worst_deviation_segment, min_clearance_m,
+        worst_clearance_segment)``; the clearance figures only with ``check``
+        (else ``inf`` and None).
+    """
+    path, q = solution.path, solution.q
+    has_obs = check is not None
+    seq = q if solution.q_home is None else np.vstack([solution.q_home[None], q])
+    offset = 0 if solution.q_home is None else 1  # seq index of waypoint 0
+    min_clear, worst_clear_seg = math.inf, None
+    max_dev, worst_dev_seg = 0.0, None
+    samples = 0
+    for i in range(len(seq) - 1):
+        delta = wrap_angle(seq[i + 1] - seq[i])
+        # At least the midpoint, where a segment strays farthest from the path.
+        m = max(2, int(math.ceil(float(np.abs(delta).max()) / res)))
+        t = np.arange(1, m) / m
+        if not len(t):
+            continue
+        qs = seq[i] + t[:, None] * delta
+        samples += len(t)
+        k = i - offset  # waypoint index of the segment's start (-1: from home)
+        if k >= 0:
+            dev = path.piece_distance_m(k, ee_position(model.arm, qs))
+            if dev.max() > max_dev:
+                max_dev, worst_dev_seg = float(dev.max()), k
+        if has_obs:
+            c = min(check.clearance_m(x) for x in qs)
+            if c < min_clear:
+                min_clear, worst_clear_seg = c, k
+    return samples, max_dev, worst_dev_seg, min_clear, worst_clear_seg
+
+
 def verify_path(
     model: ArmModel,
     solution: PathSolution,
@@ -53,29 +89,8 @@ def verify_path(
     if has_obs:
         solution.clearance_m = np.array([check.clearance_m(x) for x in q], dtype=float)
         solution.colliding_points = np.asarray(check.colliding_points(q), dtype=int).reshape(-1)
-    seq = q if solution.q_home is None else np.vstack([solution.q_home[None], q])
-    offset = 0 if solution.q_home is None else 1  # seq index of waypoint 0
-    min_clear, worst_clear_seg = math.inf, None
-    max_dev, worst_dev_seg = 0.0, None
-    samples = 0
-    for i in range(len(seq) - 1):
-        delta = wrap_angle(seq[i + 1] - seq[i])
-        # At least the midpoint, where a segment strays farthest from the path.
-        m = max(2, int(math.ceil(float(np.abs(delta).max()) / res)))
-        t = np.arange(1, m) / m
-        if not len(t):
-            continue
-        qs = seq[i] + t[:, None] * delta
-        samples += len(t)
-        k = i - offset  # waypoint index of the segment's start (-1: from home)
-        if k >= 0:
-            dev = path.piece_distance_m(k, ee_position(model.arm, qs))
-            if dev.max() > max_dev:
-                max_dev, worst_dev_seg = float(dev.max()), k
-        if has_obs:
-            c = min(check.clearance_m(x) for x in qs)
-            if c < min_clear:
-                min_clear, worst_clear_seg = c, k
+    samples, max_dev, worst_dev_seg, min_clear, worst_clear_seg = _sample_segments(
+        model, solution, check if has_obs else None, res)
     solution.between = {
         "samples_between": samples,
         "resolution_deg": math.degrees(res),

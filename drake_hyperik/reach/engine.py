@@ -234,6 +234,65 @@ def _say_interrupted(out_dir: Path, chunks: Sequence[Chunk]) -> None:
                      "the same command resumes from them\n")
 
 
+def _run_serial(pending, solve, *, out_dir: Path, chunks, schema, bar) -> tuple[int, float]:
+    """The pending chunks in this process, one after another; ``(rows, elapsed_s)``."""
+    rows_done = 0
+    t0 = time.perf_counter()
+    try:
+        for c in pending:
+            rows = solve(c.payload)
+            _write_chunk(out_dir, c.index, rows, schema)
+            rows_done += len(rows)
+            bar.step(len(rows))
+    except KeyboardInterrupt:
+        _say_interrupted(out_dir, chunks)
+        raise
+    return rows_done, time.perf_counter() - t0
+
+
+def _run_dask(pending, solve, *, out_dir: Path, chunks, schema, bar, workers, scheduler):
+    """The pending chunks on Dask, each written as it finishes.
+
+    Returns:
+        ``(rows, elapsed_s, cluster_start_s, where)``.
+    """
+    from distributed import as_completed
+
+    rows_done = 0
+    t_start = time.perf_counter()
+    client, cluster, where = _client(workers, scheduler)
+    try:
+        if cluster is not None:  # a cluster of our own: started, and the job's module imported
+            client.wait_for_workers(workers)
+            client.run(import_module, solve.__module__)
+        start_s = time.perf_counter() - t_start
+        t0 = time.perf_counter()
+        futures = {client.submit(solve, c.payload, retries=RETRIES, pure=False): c for c in pending}
+        for fut in as_completed(futures):
+            c = futures[fut]
+            try:
+                rows = fut.result()
+            except Exception as e:  # a chunk that failed every retry (or whose workers all died)
+                raise HyperIkError(f"chunk {c.index} failed after {RETRIES} retries ({type(e).__name__}: "
+                                   f"{e}); the finished chunks are on disk in {out_dir}, a re-run resumes "
+                                   "from them") from e
+            _write_chunk(out_dir, c.index, rows, schema)
+            rows_done += len(rows)
+            bar.step(len(rows))
+        elapsed = time.perf_counter() - t0
+    except KeyboardInterrupt:
+        _say_interrupted(out_dir, chunks)
+        raise
+    finally:
+        try:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+        except BaseException:  # noqa: BLE001 -- shutting down after an interrupt: the interrupt wins
+            pass
+    return rows_done, elapsed, start_s, where
+
+
 def run_chunks(
     chunks: Sequence[Chunk],
     solve: Callable[[Any], list[dict]],
@@ -273,57 +332,13 @@ def run_chunks(
         pending = pending[:max_chunks]
     on_disk = sum(c.size for c in chunks if chunk_file(out_dir, c.index).exists())
     bar = _Progress(label, len(chunks), sum(c.size for c in chunks), skipped, on_disk, progress)
-    rows_done = 0
-    start_s = 0.0
-    where = "serial"
+    rows_done, elapsed, start_s, where = 0, 0.0, 0.0, "serial"
     if pending and workers == 0 and not scheduler:
-        t0 = time.perf_counter()
-        try:
-            for c in pending:
-                rows = solve(c.payload)
-                _write_chunk(out_dir, c.index, rows, schema)
-                rows_done += len(rows)
-                bar.step(len(rows))
-        except KeyboardInterrupt:
-            _say_interrupted(out_dir, chunks)
-            raise
-        elapsed = time.perf_counter() - t0
+        rows_done, elapsed = _run_serial(pending, solve, out_dir=out_dir, chunks=chunks, schema=schema, bar=bar)
     elif pending:
-        from distributed import as_completed
-
-        t_start = time.perf_counter()
-        client, cluster, where = _client(workers, scheduler)
-        try:
-            if cluster is not None:  # a cluster of our own: started, and the job's module imported
-                client.wait_for_workers(workers)
-                client.run(import_module, solve.__module__)
-            start_s = time.perf_counter() - t_start
-            t0 = time.perf_counter()
-            futures = {client.submit(solve, c.payload, retries=RETRIES, pure=False): c for c in pending}
-            for fut in as_completed(futures):
-                c = futures[fut]
-                try:
-                    rows = fut.result()
-                except Exception as e:  # a chunk that failed every retry (or whose workers all died)
-                    raise HyperIkError(f"chunk {c.index} failed after {RETRIES} retries ({type(e).__name__}: "
-                                       f"{e}); the finished chunks are on disk in {out_dir}, a re-run resumes "
-                                       "from them") from e
-                _write_chunk(out_dir, c.index, rows, schema)
-                rows_done += len(rows)
-                bar.step(len(rows))
-            elapsed = time.perf_counter() - t0
-        except KeyboardInterrupt:
-            _say_interrupted(out_dir, chunks)
-            raise
-        finally:
-            try:
-                client.close()
-                if cluster is not None:
-                    cluster.close()
-            except BaseException:  # noqa: BLE001 -- shutting down after an interrupt: the interrupt wins
-                pass
-    else:
-        elapsed = 0.0
+        rows_done, elapsed, start_s, where = _run_dask(pending, solve, out_dir=out_dir, chunks=chunks,
+                                                       schema=schema, bar=bar, workers=workers,
+                                                       scheduler=scheduler)
     bar.close()
     return RunSummary(chunks=len(chunks), skipped=skipped, computed=len(pending), rows_computed=rows_done,
                       elapsed_s=elapsed, cluster_start_s=start_s, where=where)

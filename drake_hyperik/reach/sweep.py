@@ -93,14 +93,8 @@ def _is_int(v) -> bool:
     return isinstance(v, int) and not isinstance(v, bool)
 
 
-def load_sweep_spec(path: str | Path) -> tuple[SweepSpec, list[ScenarioSource]]:
-    """Read and check a spec file; errors name the file, the field and the value.
-
-    Returns:
-        The spec and its scenarios' sources (each scenario loaded and checked).
-    """
-    path = Path(path)
-    file = str(path)
+def _read_mapping(path: Path, file: str) -> dict:
+    """The spec file's YAML mapping, its keys checked against ``SweepSpec``'s fields."""
     if not path.is_file():
         raise InputError(None, None, "does not exist" if not path.exists() else "is not a file", file=file)
     try:
@@ -115,6 +109,11 @@ def load_sweep_spec(path: str | Path) -> tuple[SweepSpec, list[ScenarioSource]]:
     for key in raw:
         if key not in known:
             raise InputError(str(key), raw[key], f"is an unknown key (known: {', '.join(known)})", file=file)
+    return raw
+
+
+def _check_lists(raw: dict, file: str) -> dict:
+    """``scenarios``, ``seeds`` and ``methods``: non-empty lists; seeds distinct integers, known methods."""
     for key in ("scenarios", "seeds"):
         if key not in raw:
             raise InputError(key, None, "is required", file=file)
@@ -132,6 +131,11 @@ def load_sweep_spec(path: str | Path) -> tuple[SweepSpec, list[ScenarioSource]]:
     for i, m in enumerate(lists["methods"]):
         if m not in SWEEP_METHODS:
             raise InputError(f"methods[{i}]", m, f"is not one of {list(SWEEP_METHODS)}", file=file)
+    return lists
+
+
+def _check_limits(raw: dict, file: str) -> tuple[int, float]:
+    """``max_attempts`` (count) and ``time_budget_s`` (s), each 0 for the scenario's own."""
     attempts = raw.get("max_attempts", 0)
     if not _is_int(attempts) or not 0 <= attempts <= 100_000:
         raise InputError("max_attempts", attempts, "must be an integer in [0, 100000] (0: the scenario's own)",
@@ -141,8 +145,13 @@ def load_sweep_spec(path: str | Path) -> tuple[SweepSpec, list[ScenarioSource]]:
                                                                                and 0 <= budget <= 1e6):
         raise InputError("time_budget_s", budget, "must be a number in [0, 1e6] s (0: the scenario's own)",
                          file=file)
+    return attempts, budget
+
+
+def _load_sources(names: list, path: Path, file: str) -> list[ScenarioSource]:
+    """Each scenario resolved next to the spec file, loaded and checked to have targets; distinct names."""
     sources = []
-    for i, name in enumerate(lists["scenarios"]):
+    for i, name in enumerate(names):
         if not isinstance(name, str) or not name:
             raise InputError(f"scenarios[{i}]", name, "must be a scenario file or bundled name", file=file)
         src = scenario_source(name, base_dir=path.resolve().parent, field=f"scenarios[{i}]", file=file)
@@ -150,7 +159,22 @@ def load_sweep_spec(path: str | Path) -> tuple[SweepSpec, list[ScenarioSource]]:
             raise InputError(f"scenarios[{i}]", name, "has no targets_mm to solve", file=file)
         sources.append(src)
     if len({s.name for s in sources}) != len(sources):
-        raise InputError("scenarios", lists["scenarios"], "names two files of the same name", file=file)
+        raise InputError("scenarios", names, "names two files of the same name", file=file)
+    return sources
+
+
+def load_sweep_spec(path: str | Path) -> tuple[SweepSpec, list[ScenarioSource]]:
+    """Read and check a spec file; errors name the file, the field and the value.
+
+    Returns:
+        The spec and its scenarios' sources (each scenario loaded and checked).
+    """
+    path = Path(path)
+    file = str(path)
+    raw = _read_mapping(path, file)
+    lists = _check_lists(raw, file)
+    attempts, budget = _check_limits(raw, file)
+    sources = _load_sources(lists["scenarios"], path, file)
     runs = len(sources) * len(lists["seeds"]) * len(lists["methods"])
     if runs > MAX_RUNS:
         raise InputError("seeds", f"<{len(lists['seeds'])} seeds>", f"make {runs:,} cells, above the limit of "
