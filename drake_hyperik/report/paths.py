@@ -134,56 +134,31 @@ def plot_path_configurations(arm: ArmSpec, solution: PathSolution, out_file: str
     return out_file
 
 
-def motion_html(arm: ArmSpec, solutions: dict[str, PathSolution], out_file: str | Path, *,
-                obstacles: Sequence = (), seconds_per_waypoint: float = 0.1) -> Path:
-    """A self-contained HTML file that plays each method's motion along the path.
+_METHOD_NAMES = {"redundancy": "redundancy resolution (Eqs. 7-8)", "penalty": "penalty method (Eq. 9)",
+                 "baseline": "no redundancy resolution (Eq. 5 per waypoint)", "whole_path": "whole-path program"}
 
-    Drake's Meshcat records each link's pose per waypoint (``StartRecording``,
-    ``SetTransform(..., time_in_recording)``), the recording is published into the
-    page (``PublishRecording``; play it from the Animation controls), and
-    ``StaticHtml`` writes the page.  The path is a line (``SetLine``), the
-    waypoints small spheres; each method is its own arm under ``/motion/<method>``
-    (only redundancy resolution's is visible at first; toggle the others in the
-    controls).  Obstacles between the camera and the arm (a chamber's near wall)
-    are drawn under ``obstacles/between_camera_and_arm``, hidden at first.
-    """
-    from pydrake.geometry import Cylinder, Rgba
-    from pydrake.math import RigidTransform
 
-    from drake_hyperik.report.views import (
-        PALETTE,
-        draw_arm,
-        draw_obstacles,
-        draw_point,
-        frame_camera,
-        get_meshcat,
-        with_legend,
-    )
+def _draw_task_path(meshcat, path) -> np.ndarray:
+    """The task path as a line and (at most ~40) waypoints as small spheres; the line's points (m)."""
+    from pydrake.geometry import Rgba
 
-    meshcat = get_meshcat()
-    meshcat.Delete()
-    meshcat.DeleteRecording()
-    first = next(iter(solutions.values()))
-    path = first.path
+    from drake_hyperik.report.views import draw_point
+
     dense = path.point(np.linspace(0, 1, 400))
     meshcat.SetLine("path/line", dense.T.copy(), 2.0, Rgba(0.1, 0.1, 0.1, 1.0))
     step = max(1, path.num_waypoints // 40)
     for k in range(0, path.num_waypoints, step):
         draw_point(meshcat, f"path/waypoint{k}", path.waypoints_m[k], radius=0.0006, rgba=(0.9, 0.1, 0.1, 1.0))
-    framed = [dense, np.zeros((1, 3))]
-    lead = next((s for s in solutions.values() if s.num_solved), None)
-    if lead is not None:
-        seq = lead.q if lead.q_home is None else np.vstack([lead.q_home[None], lead.q])
-        framed += [joint_centres(arm, q) for q in seq]  # frame the first arm (the baseline's swings far)
-    eye, target = _camera(np.vstack(framed))
-    # Walls and roofs between the camera and the arm (a closed chamber) go in a group
-    # that starts hidden (a group: its visibility holds whatever order the page loads in).
-    occluding = [ob for ob in obstacles if _segment_hits_box(eye, target, *_aabb(ob))]
-    draw_obstacles(meshcat, [ob for ob in obstacles if ob not in occluding])
-    if occluding:
-        draw_obstacles(meshcat, occluding, path="obstacles/between_camera_and_arm")
-    meshcat.SetObject("base", Cylinder(arm.link_radius_m * 3, arm.link_radius_m), Rgba(0.3, 0.3, 0.3, 1))
-    colours = {"redundancy": PALETTE[1], "penalty": PALETTE[3], "baseline": PALETTE[0], "whole_path": PALETTE[2]}
+    return dense
+
+
+def _record_motions(meshcat, arm: ArmSpec, solutions: dict[str, PathSolution], colours: dict,
+                    seconds_per_waypoint: float) -> None:
+    """Record each solved method's arm under ``motion/<method>``, one frame per waypoint, and publish it."""
+    from pydrake.math import RigidTransform
+
+    from drake_hyperik.report.views import PALETTE, draw_arm
+
     meshcat.StartRecording(frames_per_second=1.0 / seconds_per_waypoint, set_visualizations_while_recording=False)
     for method, s in solutions.items():
         if s.num_solved == 0:
@@ -201,23 +176,78 @@ def motion_html(arm: ArmSpec, solutions: dict[str, PathSolution], out_file: str 
                 meshcat.SetTransform(f"{root}/joint{i}", RigidTransform(c[i]), t)
     meshcat.StopRecording()
     meshcat.PublishRecording()
+
+
+def _motion_legend(solutions: dict[str, PathSolution], colours: dict, obstacles: Sequence,
+                   occluding: list) -> list:
+    """The legend of the motion page: each solved method (hidden ones said so), path, base, obstacles."""
+    from drake_hyperik.report.views import PALETTE
+
+    legend = [(_METHOD_NAMES.get(m, m)
+               + ("" if m == "redundancy" or "redundancy" not in solutions else " (hidden: controls)"),
+               colours.get(m, PALETTE[4])) for m, s in solutions.items() if s.num_solved]
+    legend += [("task path and waypoints", (0.9, 0.1, 0.1)), ("base", (0.3, 0.3, 0.3))]
+    if len(obstacles):
+        legend.append(("obstacles" + (" (walls in front hidden: controls)" if occluding else ""), (0.25, 0.45, 0.85)))
+    return legend
+
+
+def motion_html(arm: ArmSpec, solutions: dict[str, PathSolution], out_file: str | Path, *,
+                obstacles: Sequence = (), seconds_per_waypoint: float = 0.1) -> Path:
+    """A self-contained HTML file that plays each method's motion along the path.
+
+    Drake's Meshcat records each link's pose per waypoint (``StartRecording``,
+    ``SetTransform(..., time_in_recording)``), the recording is published into the
+    page (``PublishRecording``; play it from the Animation controls), and
+    ``StaticHtml`` writes the page.  The path is a line (``SetLine``), the
+    waypoints small spheres; each method is its own arm under ``/motion/<method>``
+    (only redundancy resolution's is visible at first; toggle the others in the
+    controls).  Obstacles between the camera and the arm (a chamber's near wall)
+    are drawn under ``obstacles/between_camera_and_arm``, hidden at first.
+    """
+    from pydrake.geometry import Cylinder, Rgba
+
+    from drake_hyperik.report.views import (
+        PALETTE,
+        draw_obstacles,
+        frame_camera,
+        get_meshcat,
+        with_legend,
+    )
+
+    # 1. A fresh Meshcat scene with the task path.
+    meshcat = get_meshcat()
+    meshcat.Delete()
+    meshcat.DeleteRecording()
+    path = next(iter(solutions.values())).path
+    dense = _draw_task_path(meshcat, path)
+    # 2. The camera frames the path and the first solved arm (the baseline's swings far).
+    framed = [dense, np.zeros((1, 3))]
+    lead = next((s for s in solutions.values() if s.num_solved), None)
+    if lead is not None:
+        seq = lead.q if lead.q_home is None else np.vstack([lead.q_home[None], lead.q])
+        framed += [joint_centres(arm, q) for q in seq]
+    eye, target = _camera(np.vstack(framed))
+    # 3. Obstacles; walls between camera and arm in a group hidden at first (it holds in any load order).
+    occluding = [ob for ob in obstacles if _segment_hits_box(eye, target, *_aabb(ob))]
+    draw_obstacles(meshcat, [ob for ob in obstacles if ob not in occluding])
+    if occluding:
+        draw_obstacles(meshcat, occluding, path="obstacles/between_camera_and_arm")
+    meshcat.SetObject("base", Cylinder(arm.link_radius_m * 3, arm.link_radius_m), Rgba(0.3, 0.3, 0.3, 1))
+    # 4. Each method's motion, recorded; one arm at a time by default (the others a click away).
+    colours = {"redundancy": PALETTE[1], "penalty": PALETTE[3], "baseline": PALETTE[0], "whole_path": PALETTE[2]}
+    _record_motions(meshcat, arm, solutions, colours, seconds_per_waypoint)
     for method in solutions:
         if method != "redundancy" and "redundancy" in solutions:
-            # One arm at a time by default; the others are a click away in the controls.
             meshcat.SetProperty(f"motion/{method}", "visible", False)
     frame_camera(meshcat, np.vstack(framed))  # grid and axes off
     meshcat.SetCameraPose(eye, target)
     if occluding:
         meshcat.SetProperty("obstacles/between_camera_and_arm", "visible", False)
+    # 5. The page, with its legend.
     out_file = Path(out_file)
     out_file.parent.mkdir(parents=True, exist_ok=True)
-    names = {"redundancy": "redundancy resolution (Eqs. 7-8)", "penalty": "penalty method (Eq. 9)",
-             "baseline": "no redundancy resolution (Eq. 5 per waypoint)", "whole_path": "whole-path program"}
-    legend = [(names.get(m, m) + ("" if m == "redundancy" or "redundancy" not in solutions else " (hidden: controls)"),
-               colours.get(m, PALETTE[4])) for m, s in solutions.items() if s.num_solved]
-    legend += [("task path and waypoints", (0.9, 0.1, 0.1)), ("base", (0.3, 0.3, 0.3))]
-    if len(obstacles):
-        legend.append(("obstacles" + (" (walls in front hidden: controls)" if occluding else ""), (0.25, 0.45, 0.85)))
+    legend = _motion_legend(solutions, colours, obstacles, occluding)
     page = with_legend(meshcat.StaticHtml(), legend, title=f"{path.name}: play it in Animation")
     out_file.write_text(page)
     meshcat.DeleteRecording()
