@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import CoulombFriction
 from pydrake.planning import RobotDiagramBuilder
@@ -19,7 +20,7 @@ from pydrake.planning import RobotDiagramBuilder
 from drake_hyperik.arm.kinematics import ArmSpec
 from drake_hyperik.arm.urdf import EE_FRAME, arm_urdf, joint_names, link_name
 
-__all__ = ["ArmModel", "build_model", "register_obstacles", "position_names"]
+__all__ = ["ArmModel", "build_model", "register_obstacles", "position_names", "exclude_collisions_within"]
 
 
 class ArmModel:
@@ -108,3 +109,13 @@ def build_model(arm: ArmSpec, obstacles: Sequence = ()) -> ArmModel:
     """Build the Drake model of ``arm`` with ``obstacles`` welded to the world."""
     return ArmModel(arm, obstacles)
 
+
+def exclude_collisions_within(model, geometry_ids) -> None:
+    """Exclude every pair among ``geometry_ids`` from the collision queries of ``model.context``.
+
+    ``model`` is any model with ``scene_graph`` and a root ``context`` (``ArmModel``,
+    ``ModelFileArmModel``).
+    """
+    sg_context = model.scene_graph.GetMyMutableContextFromRoot(model.context)
+    manager = model.scene_graph.collision_filter_manager(sg_context)
+    manager.Apply(CollisionFilterDeclaration().ExcludeWithin(GeometrySet(list(geometry_ids))))

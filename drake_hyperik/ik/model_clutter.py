@@ -23,10 +23,10 @@ import math
 import time
 
 import numpy as np
-from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
 
 from drake_hyperik.arm.model_arm import ModelFileArmModel, build_model_from_file
 from drake_hyperik.arm.model_file import ModelFileSpec
+from drake_hyperik.arm.plant import exclude_collisions_within
 from drake_hyperik.errors import InputError
 from drake_hyperik.ik.clutter import ClutterOptions
 from drake_hyperik.ik.pose import PoseResult, PoseTarget, build_pose_ik, solve_pose_ik
@@ -47,9 +47,8 @@ def arm_geometry_ids(model: ModelFileArmModel) -> list:
 
 
 def _exclude_arm_pairs(model: ModelFileArmModel) -> None:
-    sg_context = model.scene_graph.GetMyMutableContextFromRoot(model.context)
-    manager = model.scene_graph.collision_filter_manager(sg_context)
-    manager.Apply(CollisionFilterDeclaration().ExcludeWithin(GeometrySet(arm_geometry_ids(model))))
+    """Exclude every pair of the arm's own geometries (self-collision is not checked here)."""
+    exclude_collisions_within(model, arm_geometry_ids(model))
 
 
 class ModelClutterProblem:

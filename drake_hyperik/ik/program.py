@@ -25,7 +25,20 @@ from drake_hyperik.errors import InputError
 from drake_hyperik.ik.solvers import SOLVE_TYPES, SOLVERS, make_solver
 from drake_hyperik.units import M_TO_MM
 
-__all__ = ["IkOptions", "IkProgram", "build_ik"]
+__all__ = ["IkOptions", "IkProgram", "build_ik", "check_approach"]
+
+
+def check_approach(approach_axis, approach_angle_rad: float) -> None:
+    """Refuse an approach axis that is not a non-zero finite 3-vector, or an angle outside [0, pi] (rad).
+
+    Raises:
+        InputError: naming ``approach_axis`` or ``approach_angle_rad`` and the bad value.
+    """
+    axis = np.asarray(approach_axis, dtype=float)
+    if axis.shape != (3,) or not np.all(np.isfinite(axis)) or np.linalg.norm(axis) == 0:
+        raise InputError("approach_axis", approach_axis, "must be a non-zero 3-vector")
+    if not (0 <= approach_angle_rad <= math.pi):
+        raise InputError("approach_angle_rad", approach_angle_rad, "must be in [0, pi]")
 
 
 @dataclasses.dataclass
@@ -84,11 +97,7 @@ class IkOptions:
             if getattr(self, name) < 1:
                 raise InputError(name, getattr(self, name), "must be >= 1")
         if self.approach_axis is not None:
-            axis = np.asarray(self.approach_axis, dtype=float)
-            if axis.shape != (3,) or not np.all(np.isfinite(axis)) or np.linalg.norm(axis) == 0:
-                raise InputError("approach_axis", self.approach_axis, "must be a non-zero 3-vector")
-            if not (0 <= self.approach_angle_rad <= math.pi):
-                raise InputError("approach_angle_rad", self.approach_angle_rad, "must be in [0, pi]")
+            check_approach(self.approach_axis, self.approach_angle_rad)
             if self.solver in ("nelder-mead", "lm"):
                 raise InputError(
                     "solver",
