@@ -1,4 +1,4 @@
-"""The D-H model of Table 1 and the Drake plant agree, and reproduce the paper's tables."""
+"""The D-H model of Table 1 (arm.kinematics): its tables, Jacobian, batches and checks reproduce the paper."""
 
 import math
 
@@ -72,28 +72,6 @@ def test_misprinted_targets_are_not_reached(row, printed_mm):
     p_mm = ee_position(PAPER_ARM, np.radians(q_deg)) * 1000
     # The z sign flips a 40 mm difference, far beyond the printed precision.
     assert np.linalg.norm(p_mm - np.array(printed_mm)) > 39 > 100 * _rounding_bound_mm(q_deg)
-
-
-def test_drake_fk_matches_dh_reference(paper_model):
-    """Drake forward kinematics equals the numpy D-H implementation on 1000 random configurations."""
-    rng = np.random.default_rng(0)
-    q = rng.uniform(-2 * math.pi, 2 * math.pi, (1000, 9))
-    p_dh = ee_position(PAPER_ARM, q)
-    worst = max(np.linalg.norm(paper_model.ee_position(qi) - pi) for qi, pi in zip(q, p_dh))
-    assert worst < 1e-12
-
-
-@pytest.mark.parametrize("modules", [1, 2, 8])
-def test_drake_fk_matches_dh_for_other_module_counts(modules):
-    """The generated plant matches the D-H model for any number of universal joints."""
-    from drake_hyperik.arm.plant import build_model
-
-    arm = ArmSpec(modules=modules, link_lengths_m=tuple(0.01 + 0.005 * k for k in range(modules + 1)))
-    model = build_model(arm)
-    assert model.num_positions == 2 * modules + 1
-    rng = np.random.default_rng(modules)
-    for q in rng.uniform(-4, 4, (50, arm.num_joints)):
-        assert np.linalg.norm(model.ee_position(q) - ee_position(arm, q)) < 1e-12
 
 
 def test_table1_dh_parameters():

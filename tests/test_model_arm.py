@@ -227,21 +227,6 @@ def test_model_path_is_relative_to_the_scenario_file(tmp_path, monkeypatch):
     np.testing.assert_allclose(model.ee_position(np.zeros(4)), [0.0, 0.0, 0.4], atol=1e-15)
 
 
-@pytest.mark.parametrize("name", ["snake_pose", "arm7_pose"])
-def test_bundled_pose_scenarios_run_verified(tmp_path, name):
-    """hyperik run solves every target and pose of the bundled model-file scenarios, verified in both errors."""
-    from drake_hyperik.app.run import run_scenario
-    from drake_hyperik.scenario.load import load_scenario
-
-    res = run_scenario(load_scenario(SCENARIOS / f"{name}.yaml"), name=name, out_dir=tmp_path,
-                       html=False, quick=True)
-    poses = [t for t in res["targets"] if "rpy_deg" in t]
-    assert len(poses) == 4 and all(t["success"] for t in res["targets"])
-    assert all(t["orientation_error_deg"] <= t["orientation_tolerance_deg"] for t in poses)
-    assert all(t["error_mm"] <= 1e-6 for t in res["targets"])
-    assert (tmp_path / "results.json").is_file() and (tmp_path / "configurations.png").is_file()
-
-
 def _cli(argv, capsys):
     from drake_hyperik.app.cli import main
 
@@ -341,19 +326,6 @@ def test_model_clutter_refuses_the_penalty_method(tmp_path):
         _scenario(tmp_path, "arm: {model: m.urdf, tip_frame: tool0}\ntargets_mm: [[90, 20, 10]]\n"
                             "obstacles: [{name: b, kind: sphere, position_mm: [60, 20, 0], radius_mm: 15}]\n"
                             "solver: {method: nelder-mead}\n")
-
-
-def test_bundled_clutter_scenario_runs_verified(tmp_path):
-    """hyperik run on snake_clutter verifies every answer by exact distances and reports the target in the ball."""
-    from drake_hyperik.app.run import run_scenario
-    from drake_hyperik.scenario.load import load_scenario
-
-    res = run_scenario(load_scenario(SCENARIOS / "snake_clutter.yaml"), name="snake_clutter", out_dir=tmp_path,
-                       html=False, quick=True)
-    status = [t["status"] for t in res["targets"]]
-    assert status == ["solved", "solved", "infeasible", "solved"]
-    assert all(t["min_distance_mm"] >= 0 and t["clearance_constraint_holds"] for t in res["targets"] if t["success"])
-    assert res["clutter"]["geometry"] == "exact"
 
 
 def test_scenario_package_paths_resolve_against_the_scenario_file(tmp_path, monkeypatch):

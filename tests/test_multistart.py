@@ -66,3 +66,13 @@ def test_global_search_reports_a_verified_global_minimum(paper_model):
     assert r.best is not None and r.best.success
     assert r.best.error_m <= 1e-12
     assert r.best.error_m <= min(s.error_m for s in r.solutions) + 1e-15
+
+
+def test_multistart_records_the_objective_before_polishing(paper_model):
+    """Each start records f = D^2 at the local solver's answer before polishing, and each solution's is in the JSON."""
+    r = multistart(paper_model, P, options=MultiStartOptions(starts=4, local_solver="nelder-mead"), seed=3)
+    for rec in r.starts:
+        assert rec.f_converged_mm2 is not None and rec.f_converged_mm2 >= rec.f_end_mm2
+    assert r.converged_f_mm2() == [(s.error_before_polish_m * 1000) ** 2 for s in r.solutions]
+    assert r.to_json()["converged_f_mm2"] == r.converged_f_mm2()
+    assert max(r.converged_f_mm2()) > 1e-20  # Nelder-Mead stops well above the polished ~1e-25

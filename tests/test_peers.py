@@ -63,6 +63,7 @@ _OPTS = {"tracik": {"timeout_s": 0.1}}
 
 
 def test_fk_matches_known_pose():
+    """The independent D-H FK puts the tip at (80, 0, 20) mm at q = 0."""
     # q = 0: the arm stands along +x after the shoulder at z = l1 (4 links of 0.02 m).
     T = fk(np.zeros((1, 9)))[0]
     np.testing.assert_allclose(T[:3, 3], [0.08, 0.0, 0.02], atol=1e-15)
@@ -70,6 +71,7 @@ def test_fk_matches_known_pose():
 
 @pytest.mark.parametrize("name", sorted(_MODULE))
 def test_peer_positions_meet_1e_9_m(name):
+    """Each installed peer reaches at least 95 % of the position targets within 1e-9 m by the D-H FK."""
     pytest.importorskip(_MODULE[name])
     T, starts = _problem()
     r = peers.run_peer(name, DH, T[:, :3, 3], starts, **_OPTS.get(name, {}))
@@ -81,6 +83,7 @@ def test_peer_positions_meet_1e_9_m(name):
 
 @pytest.mark.parametrize("name", sorted(_MODULE))
 def test_peer_poses_meet_accuracy(name):
+    """Each installed peer reaches at least 95 % of the pose targets within our position and orientation bars."""
     pytest.importorskip(_MODULE[name])
     T, starts = _problem(seed=1, n=20)
     r = peers.run_peer(name, DH, T, starts, **_OPTS.get(name, {}))
@@ -100,6 +103,7 @@ def test_peer_on_urdf_of_the_same_chain(name, tmp_path):
 
 
 def test_rtb_tol_from_accuracy():
+    """The RTB tolerance derived from 1e-9 m implies |e| < 1e-9 m under its 0.5*|e|^2 < tol rule."""
     # RTB stops when 0.5*|e|^2 < tol: the derived tol must imply |e| < 1e-9 m.
     tol = peers.rtb_tol_from_accuracy(TOL_M)
     assert math.sqrt(2 * tol) < TOL_M
@@ -107,6 +111,7 @@ def test_rtb_tol_from_accuracy():
 
 
 def test_rtb_reported_success_is_within_1e_9_m():
+    """Every success RTB reports is within 1e-9 m by the D-H FK, and it reports at least 95 %."""
     pytest.importorskip("roboticstoolbox")
     T, starts = _problem(seed=3)
     r = peers.rtb_ik_lm(DH, T[:, :3, 3], starts)
@@ -117,6 +122,7 @@ def test_rtb_reported_success_is_within_1e_9_m():
 
 
 def test_missing_peer_is_reported_not_raised(monkeypatch):
+    """A peer whose package cannot be imported comes back unavailable with a reason, never an ImportError."""
     import builtins
 
     real = builtins.__import__

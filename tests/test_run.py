@@ -1,0 +1,127 @@
+"""Running scenarios (app.run, app.model_run, app.paths): results on disk, one failure never loses the others."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from drake_hyperik.app.paths import run_paths
+from drake_hyperik.scenario.load import load_scenario_text
+
+SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+
+
+def _main(*args):
+    from drake_hyperik.app.cli import main
+
+    return main([str(a) for a in args])
+
+
+def test_run_paths_writes_results_of_a_partly_solved_path(tmp_path):
+    """run_paths returns JSON-ready results and writes CSV, PNG and HTML even when a waypoint fails."""
+    sc = load_scenario_text(
+        "paths:\n"
+        "  - {name: out, kind: line, points_mm: [[40, 0, 40], [40, 0, 130]], waypoints: 10,"
+        " home_deg: [0, 20, 0, 20, 0, 20, 0, 20, 0], whole_path: false}\n"
+        "seed: 4\n",
+        file="partial.yaml",
+    )
+    res = run_paths(sc, tmp_path, log=lambda msg: None)
+    entry = json.loads(json.dumps(res))["paths"][0]
+    rr = entry["methods"]["redundancy"]
+    assert rr["failed_waypoint"] == 5 and rr["solved_waypoints"] == 5
+    assert entry["seed"] == 4 and len(entry["waypoints_mm"]) == 10
+    rows = (tmp_path / entry["files"]["redundancy_csv"]).read_text().strip().splitlines()
+    assert len(rows) == 1 + 5
+    assert rows[0].startswith("waypoint,x_mm,y_mm,z_mm,q1_deg")
+    for key in ("joints_png", "configurations_png", "motion_html"):
+        assert (tmp_path / entry["files"][key]).stat().st_size > 0
+
+
+def test_a_target_that_raises_never_loses_the_others(tmp_path, capsys, monkeypatch):
+    """An unexpected error in one target is recorded as that target's error; the others are solved (exit 1)."""
+    from drake_hyperik.app import run
+
+    real = run.solve_ik
+
+    def flaky(model, p, **kw):
+        if kw["seed"] == 1:
+            raise RuntimeError("solver crashed")
+        return real(model, p, **kw)
+
+    monkeypatch.setattr(run, "solve_ik", flaky)
+    sc = tmp_path / "three.yaml"
+    sc.write_text("targets_mm: [[18, 18, 20], [20, 10, 30], [10, 20, 30]]\nsolver: {history: false}\n")
+    assert _main("run", sc, "--out", tmp_path / "out", "--no-html") == 1
+    res = json.loads((tmp_path / "out" / "three" / "results.json").read_text())["targets"]
+    assert [t["success"] for t in res] == [True, False, True]
+    assert res[1]["status"] == "error" and "RuntimeError: solver crashed" in res[1]["reason"]
+
+
+def test_ctrl_c_keeps_what_was_solved(tmp_path, capsys, monkeypatch):
+    """Ctrl-C during a run exits 130 and leaves the targets solved so far in results.json, marked interrupted."""
+    from drake_hyperik.app import run
+
+    real = run.solve_ik
+
+    def interrupted(model, p, **kw):
+        if kw["seed"] == 1:
+            raise KeyboardInterrupt
+        return real(model, p, **kw)
+
+    monkeypatch.setattr(run, "solve_ik", interrupted)
+    sc = tmp_path / "two.yaml"
+    sc.write_text("targets_mm: [[18, 18, 20], [20, 10, 30]]\nsolver: {history: false}\n")
+    assert _main("run", sc, "--out", tmp_path / "out", "--no-html") == 130
+    res = json.loads((tmp_path / "out" / "two" / "results.json").read_text())
+    assert res["interrupted"] and [t["success"] for t in res["targets"]] == [True]
+
+
+def test_a_path_that_raises_never_loses_the_others(tmp_path, capsys, monkeypatch):
+    """An unexpected error in one path is recorded as that path's error; the other path is solved and written."""
+    from drake_hyperik.app import paths
+
+    real = paths.solve_path_config
+
+    def flaky(ps, cfg, **kw):
+        if cfg.name == "broken":
+            raise RuntimeError("path solver crashed")
+        return real(ps, cfg, **kw)
+
+    monkeypatch.setattr(paths, "solve_path_config", flaky)
+    line = "kind: line, points_mm: [[18, 18, 20], [20, 18, 20]], waypoints: 3, baseline: false, whole_path: false"
+    sc = tmp_path / "paths.yaml"
+    sc.write_text(f"paths: [{{name: broken, {line}}}, {{name: fine, {line}}}]\n")
+    assert _main("run", sc, "--out", tmp_path / "out", "--no-html") == 1
+    entries = json.loads((tmp_path / "out" / "paths" / "results.json").read_text())["paths"]
+    assert "RuntimeError: path solver crashed" in entries[0]["error"]
+    assert entries[1]["methods"]["redundancy"]["success"]
+    assert (tmp_path / "out" / "paths" / entries[1]["files"]["joints_png"]).exists()
+
+
+@pytest.mark.parametrize("name", ["snake_pose", "arm7_pose"])
+def test_bundled_pose_scenarios_run_verified(tmp_path, name):
+    """hyperik run solves every target and pose of the bundled model-file scenarios, verified in both errors."""
+    from drake_hyperik.app.run import run_scenario
+    from drake_hyperik.scenario.load import load_scenario
+
+    res = run_scenario(load_scenario(SCENARIOS / f"{name}.yaml"), name=name, out_dir=tmp_path,
+                       html=False, quick=True)
+    poses = [t for t in res["targets"] if "rpy_deg" in t]
+    assert len(poses) == 4 and all(t["success"] for t in res["targets"])
+    assert all(t["orientation_error_deg"] <= t["orientation_tolerance_deg"] for t in poses)
+    assert all(t["error_mm"] <= 1e-6 for t in res["targets"])
+    assert (tmp_path / "results.json").is_file() and (tmp_path / "configurations.png").is_file()
+
+
+def test_bundled_clutter_scenario_runs_verified(tmp_path):
+    """hyperik run on snake_clutter verifies every answer by exact distances and reports the target in the ball."""
+    from drake_hyperik.app.run import run_scenario
+    from drake_hyperik.scenario.load import load_scenario
+
+    res = run_scenario(load_scenario(SCENARIOS / "snake_clutter.yaml"), name="snake_clutter", out_dir=tmp_path,
+                       html=False, quick=True)
+    status = [t["status"] for t in res["targets"]]
+    assert status == ["solved", "solved", "infeasible", "solved"]
+    assert all(t["min_distance_mm"] >= 0 and t["clearance_constraint_holds"] for t in res["targets"] if t["success"])
+    assert res["clutter"]["geometry"] == "exact"
