@@ -32,6 +32,7 @@ from matplotlib.figure import Figure
 from drake_hyperik.arm.kinematics import ArmSpec, joint_centres
 from drake_hyperik.paths.solution import PathSolution
 from drake_hyperik.report.plots import subplots
+from drake_hyperik.report.views import camera_for, segment_pose
 from drake_hyperik.scene.obstacles import Scene
 from drake_hyperik.units import MM
 
@@ -182,7 +183,7 @@ def _record_motions(meshcat, arm: ArmSpec, solutions: dict[str, PathSolution], c
             c = joint_centres(arm, q)
             t = k * seconds_per_waypoint
             for i in range(arm.num_links):
-                X, _ = _segment_pose(c[i], c[i + 1])
+                X, _ = segment_pose(c[i], c[i + 1])
                 meshcat.SetTransform(f"{root}/link{i + 1}", X, t)
             for i in range(1, arm.num_links):
                 meshcat.SetTransform(f"{root}/joint{i}", RigidTransform(c[i]), t)
@@ -239,9 +240,8 @@ def motion_html(arm: ArmSpec, solutions: dict[str, PathSolution], out_file: str 
     if lead is not None:
         seq = lead.q if lead.q_home is None else np.vstack([lead.q_home[None], lead.q])
         framed += [joint_centres(arm, q) for q in seq]
-    eye, target = _camera(np.vstack(framed))
+    eye, target, occluding = camera_for(np.vstack(framed), obstacles)
     # 3. Obstacles; walls between camera and arm in a group hidden at first (it holds in any load order).
-    occluding = [ob for ob in obstacles if _segment_hits_box(eye, target, *_aabb(ob))]
     draw_obstacles(meshcat, [ob for ob in obstacles if ob not in occluding])
     if occluding:
         draw_obstacles(meshcat, occluding, path="obstacles/between_camera_and_arm")
@@ -264,62 +264,6 @@ def motion_html(arm: ArmSpec, solutions: dict[str, PathSolution], out_file: str 
     out_file.write_text(page)
     meshcat.DeleteRecording()
     return out_file
-
-
-def _camera(points_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Eye and target framing ``points_m`` from the front-left, above."""
-    lo, hi = points_m.min(axis=0), points_m.max(axis=0)
-    centre = (lo + hi) / 2
-    size = max(float(np.linalg.norm(hi - lo)), 0.02)
-    return centre + size * np.array([0.55, -0.7, 0.45]), centre
-
-
-def _aabb(ob) -> tuple[np.ndarray, np.ndarray]:
-    """World axis-aligned box around an ``ObstacleGeometry`` (box, sphere, cylinder; else a 1 m box)."""
-    from pydrake.geometry import Box, Cylinder, Sphere
-
-    shape = ob.shape
-    if isinstance(shape, Box):
-        half = 0.5 * np.array([shape.width(), shape.depth(), shape.height()])
-    elif isinstance(shape, Sphere):
-        half = np.full(3, shape.radius())
-    elif isinstance(shape, Cylinder):
-        half = np.array([shape.radius(), shape.radius(), 0.5 * shape.length()])
-    else:
-        return np.full(3, np.inf), np.full(3, -np.inf)  # unknown extent: never hidden
-    R = np.abs(ob.X_WG.rotation().matrix())
-    p = ob.X_WG.translation()
-    return p - R @ half, p + R @ half
-
-
-def _segment_hits_box(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:
-    """Whether the segment a-b passes through the box [lo, hi] (slab test)."""
-    t0, t1 = 0.0, 1.0
-    d = b - a
-    for i in range(3):
-        if abs(d[i]) < 1e-15:
-            if a[i] < lo[i] or a[i] > hi[i]:
-                return False
-            continue
-        u, v = (lo[i] - a[i]) / d[i], (hi[i] - a[i]) / d[i]
-        t0, t1 = max(t0, min(u, v)), min(t1, max(u, v))
-        if t0 > t1:
-            return False
-    return True
-
-
-def _segment_pose(a: np.ndarray, b: np.ndarray):
-    """Pose of a z-axis cylinder from ``a`` to ``b`` (as ``viewer.draw_arm`` draws a link)."""
-    from pydrake.math import RigidTransform, RotationMatrix
-
-    v = b - a
-    length = float(np.linalg.norm(v))
-    R = RotationMatrix.MakeFromOneVector(v / length, 2) if length > 0 else RotationMatrix()
-    return RigidTransform(R, (a + b) / 2), length
-
-
-
-
 
 
 def fmt_mm(v) -> str:

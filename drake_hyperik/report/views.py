@@ -25,7 +25,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_hyperik.arm.kinematics import ArmSpec, joint_centres
 
-__all__ = ["with_legend", "get_meshcat", "draw_arm", "draw_obstacles", "draw_point", "frame_camera", "solutions_html", "PALETTE"]
+__all__ = ["camera_for", "geometry_aabb", "segment_pose", "with_legend", "get_meshcat", "draw_arm", "draw_obstacles", "draw_point", "frame_camera", "solutions_html", "PALETTE"]
 
 PALETTE = [
     (0.90, 0.40, 0.10), (0.15, 0.45, 0.80), (0.20, 0.65, 0.30), (0.75, 0.20, 0.60),
@@ -56,7 +56,7 @@ def get_meshcat() -> Meshcat:
     return _MESHCAT
 
 
-def _segment_pose(a: np.ndarray, b: np.ndarray) -> tuple[RigidTransform, float]:
+def segment_pose(a: np.ndarray, b: np.ndarray) -> tuple[RigidTransform, float]:
     v = b - a
     length = float(np.linalg.norm(v))
     R = RotationMatrix.MakeFromOneVector(v / length, 2) if length > 0 else RotationMatrix()
@@ -68,7 +68,7 @@ def draw_arm(meshcat: Meshcat, path: str, arm: ArmSpec, q: np.ndarray, rgb=(0.9,
     c = joint_centres(arm, q)
     colour = Rgba(*rgb, alpha)
     for k in range(arm.num_links):
-        X, length = _segment_pose(c[k], c[k + 1])
+        X, length = segment_pose(c[k], c[k + 1])
         meshcat.SetObject(f"{path}/link{k + 1}", Cylinder(arm.link_radius_m, length), colour)
         meshcat.SetTransform(f"{path}/link{k + 1}", X)
     for k in range(1, arm.num_links):
@@ -90,6 +90,73 @@ def frame_camera(meshcat: Meshcat, points_m: np.ndarray):
     meshcat.SetProperty("/Grid", "visible", False)
     meshcat.SetProperty("/Axes", "visible", False)
     meshcat.SetCameraPose(centre + size * np.array([0.55, -0.7, 0.45]), centre)
+
+
+def geometry_aabb(ob) -> tuple[np.ndarray, np.ndarray]:
+    """World axis-aligned box around an ``ObstacleGeometry`` (box, sphere, cylinder; other shapes: empty)."""
+    from pydrake.geometry import Box
+
+    shape = ob.shape
+    if isinstance(shape, Box):
+        half = 0.5 * np.array([shape.width(), shape.depth(), shape.height()])
+    elif isinstance(shape, Sphere):
+        half = np.full(3, shape.radius())
+    elif isinstance(shape, Cylinder):
+        half = np.array([shape.radius(), shape.radius(), 0.5 * shape.length()])
+    else:
+        return np.full(3, np.inf), np.full(3, -np.inf)  # unknown extent: never in the way
+    R = np.abs(ob.X_WG.rotation().matrix())
+    p = ob.X_WG.translation()
+    return p - R @ half, p + R @ half
+
+
+def _segment_hits_box(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:
+    """Whether the segment a-b passes through the box [lo, hi] (slab test)."""
+    t0, t1 = 0.0, 1.0
+    d = b - a
+    for i in range(3):
+        if abs(d[i]) < 1e-15:
+            if a[i] < lo[i] or a[i] > hi[i]:
+                return False
+            continue
+        u, w = (lo[i] - a[i]) / d[i], (hi[i] - a[i]) / d[i]
+        t0, t1 = max(t0, min(u, w)), min(t1, max(u, w))
+        if t0 > t1:
+            return False
+    return True
+
+
+# Viewing directions tried, best first when nothing is in the way: front-left above (the default),
+# then round the arm and from higher up.
+_VIEW_DIRECTIONS = [np.array(d, dtype=float) for d in (
+    (0.55, -0.7, 0.45), (-0.55, -0.7, 0.45), (0.7, 0.55, 0.45), (-0.7, 0.55, 0.45),
+    (0.55, 0.7, 0.45), (-0.55, 0.7, 0.45), (0.7, -0.55, 0.45), (-0.7, -0.55, 0.45),
+    (0.3, -0.4, 0.85), (-0.3, 0.4, 0.85), (0.0, 0.0, 1.0))]
+
+
+def camera_for(points_m: np.ndarray, obstacles: Sequence = ()) -> tuple[np.ndarray, np.ndarray, list]:
+    """Eye and target framing ``points_m`` (the arm and its targets) from a side where little is in the way.
+
+    Each direction of ``_VIEW_DIRECTIONS`` is scored by how many of ``obstacles``
+    cross the sight lines from the eye to the framed points' centre and corners; the
+    first with the fewest wins.  Returns ``(eye, target, obstacles still in the way)``:
+    the caller draws those in a group that starts hidden.
+    """
+    pts = np.asarray(points_m, dtype=float).reshape(-1, 3)
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    centre = (lo + hi) / 2
+    size = max(float(np.linalg.norm(hi - lo)), 0.02)
+    boxes = [(ob, *geometry_aabb(ob)) for ob in obstacles]
+    aims = [centre, *pts[:: max(1, len(pts) // 8)]]
+    best = None
+    for k, d in enumerate(_VIEW_DIRECTIONS):
+        eye = centre + size * d / np.linalg.norm(d) * 1.05
+        blocking = [ob for ob, b_lo, b_hi in boxes if any(_segment_hits_box(eye, a, b_lo, b_hi) for a in aims)]
+        if best is None or len(blocking) < len(best[2]):
+            best = (eye, centre, blocking)
+        if not blocking:
+            break
+    return best
 
 
 def draw_obstacles(meshcat: Meshcat, obstacles: Sequence, path: str = "obstacles"):
@@ -146,15 +213,22 @@ def solutions_html(
         framed.append(joint_centres(arm, np.asarray(q)))
     for i, p in enumerate(targets):
         draw_point(meshcat, f"targets/target{i}", p)
-    draw_obstacles(meshcat, obstacles)
     framed += [np.asarray(p).reshape(1, 3) for p in targets]
-    frame_camera(meshcat, np.vstack(framed))
+    eye, centre, in_way = camera_for(np.vstack(framed), obstacles)
+    draw_obstacles(meshcat, [ob for ob in obstacles if ob not in in_way])
+    if in_way:  # what still stands between the camera and the arm starts hidden (toggle in the controls)
+        draw_obstacles(meshcat, in_way, path="obstacles/between_camera_and_arm")
+    frame_camera(meshcat, np.vstack(framed))  # grid and axes off
+    meshcat.SetCameraPose(eye, centre)
+    if in_way:
+        meshcat.SetProperty("obstacles/between_camera_and_arm", "visible", False)
     out_file = Path(out_file)
     out_file.parent.mkdir(parents=True, exist_ok=True)
     if len(targets):
         legend.append(("target" + ("s" if len(targets) > 1 else ""), (0.9, 0.1, 0.1)))
     if len(obstacles):
-        legend.append(("obstacles (bounding boxes red, true shapes blue)", (0.25, 0.45, 0.85)))
+        legend.append(("obstacles (bounding boxes red, true shapes blue)"
+                       + ("; those in front of the arm hidden: Open Controls" if in_way else ""), (0.25, 0.45, 0.85)))
     legend.append(("base", (0.3, 0.3, 0.3)))
     out_file.write_text(with_legend(meshcat.StaticHtml(), legend, title="drake_hyperik"))
     return out_file
