@@ -19,78 +19,38 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
-import math
-import os
 import sys
 import warnings
 from pathlib import Path
 
+from drake_hyperik.app.args import (
+    EPILOG,
+    MAX_MM,
+    MAX_SEED,
+    MAX_SEEDS,
+    MAX_TIME_S,
+    Formatter,
+    Parser,
+    add_arm,
+    add_command,
+    add_engine_args,
+    float_in,
+    int_in,
+    out_dir,
+)
 from drake_hyperik.errors import HyperIkError, InputError
 
 __all__ = ["main"]
 
 DESCRIPTION = ("Inverse kinematics and redundancy resolution of hyper-redundant arms with universal joints,\n"
                "on Drake (mm and degrees at the command line).")
-EPILOG = """\
-exit codes:
-  0  every target and path solved (and verified)
-  1  some target or path not solved (each is reported; the others go on)
-  2  bad input: a scenario file, a field or an argument (one line each:
-     "hyperik: error: FILE: field 'PATH': VALUE PROBLEM"; the other files still run)
-  3  an internal error (a bug; its traceback is written beside the results)
-"""
-
-# Bounds of the numeric arguments; the scenario limits are scenario.options.MAX_*.
-MAX_MM = 1e6
-MAX_SEED = 2**63 - 1
-MAX_TIME_S = 1e6
-MAX_SEEDS = 1000
 
 
-def _int_in(lo: int, hi: int):
-    """An argparse type: an integer in [lo, hi]."""
-
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} must be an integer") from None
-        if not lo <= value <= hi:
-            bound = f">= {lo:,}" if hi >= 2**62 else f"between {lo:,} and {hi:,}"
-            raise argparse.ArgumentTypeError(f"{value} must be {bound}")
-        return value
-
-    return parse
 
 
-def _float_in(lo: float, hi: float, *, open_low: bool = False):
-    """An argparse type: a finite number in [lo, hi] (or (lo, hi] with ``open_low``)."""
-
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} must be a number") from None
-        if not math.isfinite(value) or value > hi or value < lo or (open_low and value == lo):
-            low = f"> {lo:g}" if open_low else f">= {lo:g}"
-            raise argparse.ArgumentTypeError(f"{value:g} must be finite, {low} and <= {hi:g}")
-        return value
-
-    return parse
 
 
-def _out_dir(option: str, value: str) -> Path:
-    """``value`` as an output folder, created; a file in the way or no permission is an ``InputError``."""
-    path = Path(value)
-    if path.exists() and not path.is_dir():
-        raise InputError(option, value, "is an existing file, not a folder")
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise InputError(option, value, f"cannot be created ({e.strerror or e})") from None
-    if not os.access(path, os.W_OK | os.X_OK):
-        raise InputError(option, value, "is not writable")
-    return path
+
 
 
 def _default_scenarios() -> list[Path]:
@@ -107,7 +67,7 @@ def _cmd_run(args) -> int:
     paths = [Path(p) for p in args.scenario] or _default_scenarios()
     if not paths:
         raise InputError("scenario", "scenarios/", "holds no *.yaml scenario files")
-    out = _out_dir("--out", args.out)
+    out = out_dir("--out", args.out)
     return run_scenarios(paths, out_dir=out, html=not args.no_html, quick=args.quick)
 
 
@@ -196,7 +156,7 @@ def _cmd_urdf(args) -> int:
     if args.out == "-":
         sys.stdout.write(arm_urdf(arm))
         return 0
-    out = _out_dir("--out", args.out)
+    out = out_dir("--out", args.out)
     try:
         print(write_urdf(arm, out))
     except OSError as e:
@@ -206,6 +166,8 @@ def _cmd_urdf(args) -> int:
 
 def _cmd_bench(args) -> int:
     if args.what == "ik":
+        if args.model or args.tip_frame:
+            return _bench_model(args)
         from drake_hyperik.bench.ik import bench_ik
 
         return bench_ik(targets=args.targets, seed=args.seed, peer=not args.no_peer)
@@ -242,7 +204,7 @@ def _cmd_reproduce(args) -> int:
     from drake_hyperik.resources import bundled_scenario
 
     paths = [bundled_scenario(name) for name in REPRODUCE_SCENARIOS]
-    return run_scenarios(paths, out_dir=_out_dir("--out", args.out), html=not args.no_html, quick=args.quick,
+    return run_scenarios(paths, out_dir=out_dir("--out", args.out), html=not args.no_html, quick=args.quick,
                          title="drake_hyperik: the paper reproduced")
 
 
@@ -254,43 +216,35 @@ def _cmd_interact(args) -> int:
     return 0
 
 
+def _bench_model(args) -> int:
+    from drake_hyperik.bench.model_ik import bench_model_ik
+
+    if not (args.model and args.tip_frame):
+        raise InputError("--model" if not args.model else "--tip-frame", args.model or args.tip_frame,
+                         "needs --model FILE and --tip-frame NAME together")
+    paths = {}
+    for item in args.package_path or []:
+        name, sep, folder = item.partition("=")
+        if not sep or not name or not folder:
+            raise InputError("--package-path", item, "must be NAME=DIR")
+        paths[name] = folder
+    return bench_model_ik(args.model, args.tip_frame, base_frame=args.base_frame, package_paths=paths,
+                          targets=min(args.targets, 1000), seed=args.seed, peer=not args.no_peer)
+
+
 def _cmd_compare(args) -> int:
     from drake_hyperik.bench.compare import compare_main
 
     paths = [Path(p) for p in args.scenario]
-    return compare_main(paths, seeds=args.seeds, out_dir=_out_dir("--out", args.out))
+    return compare_main(paths, seeds=args.seeds, out_dir=out_dir("--out", args.out))
 
 
-class _Parser(argparse.ArgumentParser):
-    """An ``ArgumentParser`` whose mistakes are one ``InputError`` line, not usage text and ``SystemExit``."""
-
-    def error(self, message: str):
-        raise InputError(None, None, f"{message} (see {self.prog} --help)")
 
 
-class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
-    """Every option with its default; the epilog's table kept as written."""
-
-    def __init__(self, prog):
-        super().__init__(prog, max_help_position=32)
 
 
-def _add(sub, name: str, help: str, func):
-    p = sub.add_parser(name, help=help, description=help, epilog=EPILOG, formatter_class=_Formatter)
-    p.set_defaults(func=func)
-    return p
 
 
-def _add_arm(p, radius: bool = False) -> None:
-    from drake_hyperik.scenario.options import MAX_MODULES
-
-    p.add_argument("--modules", type=_int_in(1, MAX_MODULES), default=4,
-                   help=f"universal joints, DOF = 2N + 1 (4: the paper's 9 DOF; at most {MAX_MODULES})")
-    p.add_argument("--link-length-mm", type=_float_in(0, MAX_MM, open_low=True), default=20.0,
-                   help="length of every link (mm)")
-    if radius:
-        p.add_argument("--link-radius-mm", type=_float_in(0, MAX_MM, open_low=True), default=2.0,
-                       help="radius of the links' cylinders (mm)")
 
 
 def _cmd_reach(args) -> int:
@@ -308,110 +262,108 @@ def _cmd_sweep(args) -> int:
                       max_chunks=args.max_chunks)
 
 
-def _add_engine_args(p) -> None:
-    p.add_argument("--workers", type=_int_in(0, 1024), default=None,
-                   help="local Dask worker processes (default: CPUs); 0: serial, without Dask")
-    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="an existing Dask scheduler, e.g. tcp://host:8786 (default: $DASK_SCHEDULER_ADDRESS)")
-    p.add_argument("--max-chunks", type=_int_in(1, 10**9), default=None, help="compute at most this many chunks now")
 
 
 def _parser() -> argparse.ArgumentParser:
     """The ``hyperik`` command line: one block per sub-command, in ``--help`` order.
 
     Long on purpose: it is a table, read top to bottom like the help it
-    prints; the shared pieces are already helpers (``_add``, ``_add_arm``,
-    ``_add_engine_args``), and splitting the blocks would scatter it.
+    prints; the shared pieces are already helpers (``add_command``, ``add_arm``,
+    ``add_engine_args``), and splitting the blocks would scatter it.
     """
     from drake_hyperik.scenario.options import MAX_STARTS, MAX_TARGETS
 
-    seed = dict(type=_int_in(0, MAX_SEED), default=0, help="seed of every random choice (recorded in the results)")
-    ap = _Parser(prog="hyperik", description=DESCRIPTION, epilog=EPILOG, formatter_class=_Formatter)
-    sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="COMMAND")
+    seed = dict(type=int_in(0, MAX_SEED), default=0, help="seed of every random choice (recorded in the results)")
+    ap = Parser(prog="hyperik", description=DESCRIPTION, epilog=EPILOG, formatter_class=Formatter)
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=Parser, metavar="COMMAND")
 
-    p = _add(sub, "run", "run scenario files and write results", _cmd_run)
+    p = add_command(sub, "run", "run scenario files and write results", _cmd_run)
     p.add_argument("scenario", nargs="*", default=[], help="scenario YAML files (none: all in scenarios/)")
     p.add_argument("--out", default="out", help="output folder (one subfolder per scenario)")
     p.add_argument("--no-html", action="store_true", help="skip the Meshcat HTML views")
     p.add_argument("--quick", action="store_true", help="fewer starts and sweeps (for tests)")
 
-    p = _add(sub, "ik", "solve IK for targets given on the command line", _cmd_ik)
-    p.add_argument("--target-mm", nargs=3, type=_float_in(-MAX_MM, MAX_MM), action="append", metavar=("X", "Y", "Z"),
+    p = add_command(sub, "ik", "solve IK for targets given on the command line", _cmd_ik)
+    p.add_argument("--target-mm", nargs=3, type=float_in(-MAX_MM, MAX_MM), action="append", metavar=("X", "Y", "Z"),
                    help="a target (mm); repeat for more (at least one is required)")
     p.add_argument("--solver", choices=["lm", "snopt", "ipopt", "nelder-mead"], default="snopt",
                    help="local solver (lm: Levenberg-Marquardt on the D-H Jacobian, the fastest; nelder-mead: "
                         "the paper's Eq. 5)")
-    p.add_argument("--starts", type=_int_in(1, MAX_STARTS), default=1,
+    p.add_argument("--starts", type=int_in(1, MAX_STARTS), default=1,
                    help="multi-start: local solves per target (1: a single solve)")
     p.add_argument("--seed", **seed)
-    _add_arm(p)
-    p.add_argument("--time-budget-s", type=_float_in(0, MAX_TIME_S, open_low=True), default=1.0,
+    add_arm(p)
+    p.add_argument("--time-budget-s", type=float_in(0, MAX_TIME_S, open_low=True), default=1.0,
                    help="wall-time safety net per target (s); with --starts, per local solve")
     p.add_argument("--json", action="store_true", help='print {"results": [...]} instead of text')
     p.add_argument("--model", help="your own arm: a .urdf or .sdf model file")
     p.add_argument("--package-path", action="append", metavar="NAME=DIR", help="package:// folder (repeatable)")
     p.add_argument("--base-frame", help="model frame welded to the world (default: its root link)")
     p.add_argument("--tip-frame", help="model frame at the end of the chain (required with --model)")
-    p.add_argument("--tip-offset-mm", nargs=3, type=_float_in(-MAX_MM, MAX_MM), metavar=("X", "Y", "Z"),
+    p.add_argument("--tip-offset-mm", nargs=3, type=float_in(-MAX_MM, MAX_MM), metavar=("X", "Y", "Z"),
                    help="tool point in the tip frame (mm)")
-    p.add_argument("--rpy-deg", nargs=3, type=_float_in(-MAX_MM, MAX_MM), action="append", metavar=("R", "P", "Y"),
+    p.add_argument("--rpy-deg", nargs=3, type=float_in(-MAX_MM, MAX_MM), action="append", metavar=("R", "P", "Y"),
                    help="6-D pose: tip frame roll-pitch-yaw (deg); once, or once per --target-mm")
-    p.add_argument("--orientation-tolerance-deg", type=_float_in(0, 180, open_low=True),
+    p.add_argument("--orientation-tolerance-deg", type=float_in(0, 180, open_low=True),
                    help="with --rpy-deg (default 0.01)")
 
-    p = _add(sub, "urdf", "write the URDF of an arm with N universal joints", _cmd_urdf)
-    _add_arm(p, radius=True)
+    p = add_command(sub, "urdf", "write the URDF of an arm with N universal joints", _cmd_urdf)
+    add_arm(p, radius=True)
     p.add_argument("--out", default="urdf", help="output folder, or - for stdout")
 
-    p = _add(sub, "bench", "benchmarks that print figures", _cmd_bench)
-    what = p.add_subparsers(dest="what", required=True, parser_class=_Parser, metavar="BENCHMARK")
-    b = _add(what, "ik", "IK over random reachable targets, against the peers", _cmd_bench)
-    b.add_argument("--targets", type=_int_in(1, MAX_TARGETS), default=1000, help="random reachable targets")
+    p = add_command(sub, "bench", "benchmarks that print figures", _cmd_bench)
+    what = p.add_subparsers(dest="what", required=True, parser_class=Parser, metavar="BENCHMARK")
+    b = add_command(what, "ik", "IK over random reachable targets, against the peers", _cmd_bench)
+    b.add_argument("--targets", type=int_in(1, MAX_TARGETS), default=1000, help="random reachable targets")
     b.add_argument("--seed", **seed)
     b.add_argument("--no-peer", action="store_true", help="skip the peers (Robotics Toolbox, Pinocchio, TRAC-IK)")
-    b = _add(what, "clutter", "IK in clutter: penalty vs constraint formulations", _cmd_bench)
-    b.add_argument("--seeds", type=_int_in(1, MAX_SEEDS), default=10, help="seeds per scene and method")
+    b.add_argument("--model", help="your own arm (URDF or SDF; the peers need a URDF) instead of the paper's")
+    b.add_argument("--tip-frame", help="with --model: the end-effector frame")
+    b.add_argument("--base-frame", help="with --model: the frame welded to the world (default: its root)")
+    b.add_argument("--package-path", action="append", metavar="NAME=DIR", help="with --model: package:// folders")
+    b = add_command(what, "clutter", "IK in clutter: penalty vs constraint formulations", _cmd_bench)
+    b.add_argument("--seeds", type=int_in(1, MAX_SEEDS), default=10, help="seeds per scene and method")
     b.add_argument("--seed", **seed)
-    b = _add(what, "paths", "redundancy resolution along the paper's paths", _cmd_bench)
+    b = add_command(what, "paths", "redundancy resolution along the paper's paths", _cmd_bench)
     b.add_argument("--seed", **seed)
-    b = _add(what, "scale", "one IK and the batch over DOF 9/17/33/65, and obstacles 1 to 200", _cmd_bench)
-    b.add_argument("--targets", type=_int_in(1, MAX_TARGETS), default=200, help="random reachable targets per arm")
+    b = add_command(what, "scale", "one IK and the batch over DOF 9/17/33/65, and obstacles 1 to 200", _cmd_bench)
+    b.add_argument("--targets", type=int_in(1, MAX_TARGETS), default=200, help="random reachable targets per arm")
     b.add_argument("--seed", **seed)
-    b = _add(what, "reach", "reachability map points per second: serial, 1 and 2 Dask workers", _cmd_bench)
+    b = add_command(what, "reach", "reachability map points per second: serial, 1 and 2 Dask workers", _cmd_bench)
     b.add_argument("--seed", **seed)
 
-    p = _add(sub, "compare", "penalty vs constraint formulations per scene, over seeds", _cmd_compare)
+    p = add_command(sub, "compare", "penalty vs constraint formulations per scene, over seeds", _cmd_compare)
     p.add_argument("scenario", nargs="+", help="scenario YAML files with obstacles")
-    p.add_argument("--seeds", type=_int_in(1, MAX_SEEDS), default=10, help="seeds per scene and method")
+    p.add_argument("--seeds", type=int_in(1, MAX_SEEDS), default=10, help="seeds per scene and method")
     p.add_argument("--out", default="out/compare", help="output folder (compare.md)")
 
-    p = _add(sub, "reach", "reachability map of a scenario (Parquet chunks, resumable)", _cmd_reach)
+    p = add_command(sub, "reach", "reachability map of a scenario (Parquet chunks, resumable)", _cmd_reach)
     p.add_argument("scenario", help="scenario YAML file or bundled name")
-    p.add_argument("--step-mm", type=_float_in(0, MAX_MM, open_low=True), default=10.0, help="grid spacing (mm)")
-    p.add_argument("--region-mm", type=_float_in(-MAX_MM, MAX_MM), nargs=6, metavar=("X0", "X1", "Y0", "Y1", "Z0", "Z1"),
+    p.add_argument("--step-mm", type=float_in(0, MAX_MM, open_low=True), default=10.0, help="grid spacing (mm)")
+    p.add_argument("--region-mm", type=float_in(-MAX_MM, MAX_MM), nargs=6, metavar=("X0", "X1", "Y0", "Y1", "Z0", "Z1"),
                    help="grid bounds (mm; default: the arm's reach box about the shoulder, z >= 0)")
-    p.add_argument("--starts", type=_int_in(0, MAX_STARTS), default=4,
+    p.add_argument("--starts", type=int_in(0, MAX_STARTS), default=4,
                    help="multi-start solves per point for n_solutions (0: skip)")
-    p.add_argument("--attempts", type=_int_in(1, 100_000), default=10, help="most local solves of a point's single solve")
-    p.add_argument("--chunk-points", type=_int_in(1, 1_000_000), default=64, help="points per chunk (file, Dask task)")
-    p.add_argument("--seed", type=_int_in(0, MAX_SEED), default=None, help="seed (default: the scenario's)")
+    p.add_argument("--attempts", type=int_in(1, 100_000), default=10, help="most local solves of a point's single solve")
+    p.add_argument("--chunk-points", type=int_in(1, 1_000_000), default=64, help="points per chunk (file, Dask task)")
+    p.add_argument("--seed", type=int_in(0, MAX_SEED), default=None, help="seed (default: the scenario's)")
     p.add_argument("--out", default=None, help="output folder (default: out/reach/<scenario>)")
     p.add_argument("--no-html", action="store_true", help="skip the Meshcat HTML view")
-    _add_engine_args(p)
+    add_engine_args(p)
 
-    p = _add(sub, "sweep", "scenarios x methods x seeds from a spec file (Parquet chunks, resumable)", _cmd_sweep)
+    p = add_command(sub, "sweep", "scenarios x methods x seeds from a spec file (Parquet chunks, resumable)", _cmd_sweep)
     p.add_argument("spec", help="sweep spec YAML (see drake_hyperik/reach/sweep.py)")
     p.add_argument("--out", default=None, help="output folder (default: out/sweep/<spec name>)")
-    _add_engine_args(p)
+    add_engine_args(p)
 
-    p = _add(sub, "reproduce", "run the paper's scenarios and write the paper-fidelity page", _cmd_reproduce)
+    p = add_command(sub, "reproduce", "run the paper's scenarios and write the paper-fidelity page", _cmd_reproduce)
     p.add_argument("--out", default="out/reproduce", help="output folder (index.html and one folder per scenario)")
     p.add_argument("--no-html", action="store_true", help="skip the Meshcat HTML views")
     p.add_argument("--quick", action="store_true", help="fewer starts and sweeps")
 
-    p = _add(sub, "interact", "a live Meshcat session: the arm follows the target sliders", _cmd_interact)
+    p = add_command(sub, "interact", "a live Meshcat session: the arm follows the target sliders", _cmd_interact)
     p.add_argument("scenario", help="scenario YAML file or bundled name")
-    p.add_argument("--max-steps", type=_int_in(1, 10**9), default=None, help="stop after this many moves")
+    p.add_argument("--max-steps", type=int_in(1, 10**9), default=None, help="stop after this many moves")
     return ap
 
 

@@ -1,0 +1,128 @@
+"""``hyperik bench ik --model FILE --tip-frame NAME``: IK of a user's arm beside the peers, same accuracy.
+
+On N seeded random reachable targets of the model (forward kinematics of
+uniform random configurations within its limits), our solvers (SNOPT on the
+position constraint; SNOPT on position + orientation constraints for poses)
+and every installed peer on the same URDF, targets and starts; success is
+recomputed by Drake FK for everyone: position error <= 1e-6 mm and, for poses,
+orientation error <= 0.01 degree.  Times are per target, restarts included.
+A missed speed target is printed, never fails the command; a claimed success
+of ours that does not verify does.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+from pydrake.math import RotationMatrix
+
+from drake_hyperik.arm.model_arm import build_model_from_file
+from drake_hyperik.arm.model_file import ModelFileSpec
+from drake_hyperik.bench.peer_models import ROT_TOL_DEG, TOL_M, UrdfModel
+from drake_hyperik.bench.peers import PEERS, run_peer
+from drake_hyperik.errors import InputError
+from drake_hyperik.ik.pose import PoseTarget, orientation_error_rad, solve_pose_ik
+from drake_hyperik.ik.program import IkOptions, build_ik
+from drake_hyperik.ik.solve import solve_ik
+
+__all__ = ["bench_model_ik"]
+
+
+def _random_q(model, rng, count: int) -> np.ndarray:
+    lo = np.where(np.isfinite(model.arm.q_lower), model.arm.q_lower, -math.pi)
+    hi = np.where(np.isfinite(model.arm.q_upper), model.arm.q_upper, math.pi)
+    return rng.uniform(lo, hi, size=(count, len(lo)))
+
+
+def _pose(model, q) -> tuple[np.ndarray, RotationMatrix]:
+    model.plant.SetPositions(model.plant_context, np.asarray(q, dtype=float))
+    X = model.ee.CalcPoseInWorld(model.plant_context)
+    return X.translation().copy(), X.rotation()
+
+
+def _errors(model, Q, P, R=None) -> tuple[np.ndarray, np.ndarray]:
+    """Position (m) and orientation (rad) errors by Drake FK of each row of Q."""
+    pos, rot = [], []
+    for k, q in enumerate(Q):
+        p, Rq = _pose(model, q)
+        pos.append(float(np.linalg.norm(p - P[k])))
+        rot.append(orientation_error_rad(Rq, R[k]) if R is not None else 0.0)
+    return np.array(pos), np.array(rot)
+
+
+def _row(name, pos_err, rot_err, times, note="") -> str:
+    ok = (pos_err <= TOL_M) & (rot_err <= math.radians(ROT_TOL_DEG) + 1e-12)
+    t = np.asarray(times) * 1e3
+    return (f"{name:<32} {int(ok.sum()):>5}/{len(ok):<5} {100 * ok.mean():7.2f}% {np.median(t):10.4f} "
+            f"{np.percentile(t, 95):9.4f} {np.max(pos_err) * 1e3:11.2e} {math.degrees(np.max(rot_err)):10.2e}  {note}")
+
+
+def _ours(model, P, R, starts, seed: int):
+    options = IkOptions(solver="snopt")
+    program = build_ik(model, options)
+    pos = [solve_ik(model, P[i], options=options, program=program, seed=seed + i, q_seed=starts[i])
+           for i in range(len(P))]
+    poses = [solve_pose_ik(model, PoseTarget(P[i], R[i], math.radians(ROT_TOL_DEG)), options=options,
+                           seed=seed + i, q_seed=starts[i]) for i in range(len(P))]
+    return pos, poses
+
+
+def bench_model_ik(model_file: str | Path, tip_frame: str, *, base_frame: str | None = None,
+                   package_paths: dict | None = None, targets: int = 200, seed: int = 0, peer: bool = True) -> int:
+    """Print success and time per target of ours and the peers on a user's model; returns 0 or 1 (verification)."""
+    if targets < 1:
+        raise InputError("--targets", targets, "must be >= 1")
+    spec = ModelFileSpec(Path(model_file), tip_frame, package_paths=dict(package_paths or {}), base_frame=base_frame)
+    model = build_model_from_file(spec)
+    rng = np.random.default_rng(seed)
+    Q_true = _random_q(model, rng, targets)
+    starts = _random_q(model, rng, targets)
+    P, R = zip(*(_pose(model, q) for q in Q_true))
+    P, R = np.array(P), list(R)
+    chain_only = model.arm.chain_indices == tuple(range(model.num_positions))
+    print(f"hyperik bench ik --model {Path(model_file).name} --tip-frame {tip_frame}: {targets} random reachable "
+          f"targets and poses, {model.num_positions} positions, seed {seed}")
+    print("success = Drake FK from the returned joints: position <= 1e-6 mm (and orientation <= 0.01 deg for poses)")
+    print(f"\n{'method':<32} {'solved':>11} {'success':>8} {'median ms':>10} {'p95 ms':>9} {'max err mm':>11} "
+          f"{'max err deg':>10}")
+    pos, poses = _ours(model, P, R, starts, seed)
+    e_pos, _ = _errors(model, [r.q for r in pos], P)
+    print(_row("drake snopt, positions", e_pos, np.zeros(targets), [r.solve_time_s for r in pos]))
+    e_p, e_r = _errors(model, [r.q for r in poses], P, R)
+    print(_row("drake snopt, poses", e_p, e_r, [r.solve_time_s for r in poses]))
+    bad = sum(r.success and e > TOL_M for r, e in zip(pos, e_pos))
+    bad += sum(r.success and (p > TOL_M or o > math.radians(ROT_TOL_DEG) + 1e-12) for r, p, o in zip(poses, e_p, e_r))
+    if peer:
+        _peers(model, spec, P, R, starts, seed, chain_only)
+    print(f"\nverification: {'every claimed success of ours verifies' if not bad else f'{bad} claimed successes FAIL'}")
+    return 0 if not bad else 1
+
+
+def _peers(model, spec, P, R, starts, seed: int, chain_only: bool) -> None:
+    if spec.path.suffix.lower() != ".urdf" or not chain_only:
+        print(f"{'peers':<32} skipped: they take a URDF whose every joint lies on the chain")
+        return
+    urdf = UrdfModel(str(spec.path), spec.tip_frame, spec.base_frame)
+    T = np.zeros((len(P), 4, 4))
+    T[:, :3, :3] = [r.matrix() for r in R]
+    T[:, :3, 3] = P
+    T[:, 3, 3] = 1.0
+    configs = []
+    for key in PEERS:
+        for label, goal, rot in (("positions", P, None), ("poses", T, R)):
+            # TRAC-IK stops on wall time: 50 ms per call so a 7-DOF pose is not cut short.
+            extra = {"seed": seed} if key in ("rtb", "pinocchio") else {"timeout_s": 0.05}
+            r = run_peer(key, urdf, goal, starts, tol_m=TOL_M, rot_tol_deg=ROT_TOL_DEG, **extra)
+            if not r.available:
+                print(f"{r.name + ' (peer)':<32} not installed: pip install -e '.[bench]' ({r.reason})")
+                break
+            e_p, e_r = _errors(model, r.q, P, rot)
+            print(_row(f"{r.name}, {label} (peer)", e_p, e_r if rot is not None else np.zeros(len(P)), r.times_s,
+                       f"(claims {int(np.sum(r.reported_success))})"))
+            if label == "poses":
+                configs.append(f"  {r.name}: {r.config}")
+    if configs:
+        print("\npeer configurations (each stopping rule at 0.9 x our accuracy):")
+        print("\n".join(configs))
