@@ -125,3 +125,44 @@ def test_bundled_clutter_scenario_runs_verified(tmp_path):
     assert status == ["solved", "solved", "infeasible", "solved"]
     assert all(t["min_distance_mm"] >= 0 and t["clearance_constraint_holds"] for t in res["targets"] if t["success"])
     assert res["clutter"]["geometry"] == "exact"
+
+
+def _without_times(value):
+    """A results.json tree with every wall-time field removed (the only thing allowed to differ)."""
+    if isinstance(value, dict):
+        return {k: _without_times(v) for k, v in value.items()
+                if not (k.endswith("_s") or k in ("elapsed_s", "solve_time_s", "verify_time_s", "stopped_by"))}
+    if isinstance(value, list):
+        return [_without_times(v) for v in value]
+    return value
+
+
+def test_two_runs_at_the_same_seed_write_identical_results_even_under_load(tmp_path):
+    """`hyperik run` twice (the second beside a CPU-burning process) writes the same results.json apart from times."""
+    import json
+    import multiprocessing
+    import time as _time
+
+    from drake_hyperik.app.cli import main
+    from drake_hyperik.resources import bundled_scenario
+
+    files = [str(bundled_scenario(n)) for n in ("fig13_mixed", "table4_snopt", "fig19_semicircle_sphere")]
+    assert main(["run", "--quick", "--no-html", "--out", str(tmp_path / "a"), *files]) == 0
+    burner = multiprocessing.get_context("spawn").Process(target=_burn, args=(_time.time() + 60,), daemon=True)
+    burner.start()
+    try:
+        assert main(["run", "--quick", "--no-html", "--out", str(tmp_path / "b"), *files]) == 0
+    finally:
+        burner.terminate()
+    for name in ("fig13_mixed", "table4_snopt", "fig19_semicircle_sphere"):
+        a = json.loads((tmp_path / "a" / name / "results.json").read_text())
+        b = json.loads((tmp_path / "b" / name / "results.json").read_text())
+        assert _without_times(a) == _without_times(b), name
+
+
+def _burn(until: float) -> None:
+    import time as _time
+
+    x = 0
+    while _time.time() < until:
+        x += 1
