@@ -36,3 +36,14 @@ def test_unreachable_slider_target_leaves_the_arm_and_says_why():
     r = session.step()
     assert r is not None and not r.moved and r.reason
     assert r.q_rad == before
+
+
+def test_interact_refuses_a_model_file_arm():
+    """A model-file scenario is refused (not silently replaced by the generated arm)."""
+    import pytest
+
+    from drake_hyperik.errors import InputError
+
+    sc = load_scenario(bundled_scenario("snake_pose"))
+    with pytest.raises(InputError, match="arm.model"):
+        InteractiveSession(sc, meshcat=Meshcat())

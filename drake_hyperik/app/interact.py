@@ -22,6 +22,7 @@ import time
 import numpy as np
 from pydrake.geometry import Meshcat
 
+from drake_hyperik.errors import InputError
 from drake_hyperik.paths.redundancy import solve_path
 from drake_hyperik.paths.tasks import line_path
 from drake_hyperik.report.views import (
@@ -63,6 +64,12 @@ class InteractiveSession:
     """
 
     def __init__(self, sc, *, meshcat: Meshcat | None = None, waypoints: int = 5):
+        if sc.arm.model:
+            raise InputError("arm.model", sc.arm.model, "is not supported by hyperik interact yet (it drives the "
+                             "generated arm); solve a model-file arm with hyperik run or hyperik ik --model")
+        if getattr(sc, "poses", None):
+            raise InputError("poses", f"<{len(sc.poses)} poses>", "are not supported by hyperik interact yet "
+                             "(position sliders only); use targets_mm")
         self.sc = sc
         self.ps = build_path_scene(sc)
         self.meshcat = meshcat or Meshcat()
