@@ -12,10 +12,21 @@ SCENARIOS = sorted((Path(__file__).resolve().parent.parent / "scenarios").glob("
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.name)
 def test_every_checked_in_scenario_loads(path):
-    """Each scenario in scenarios/ loads and describes itself."""
+    """Each scenario in scenarios/ loads and describes itself; its arm builds (a model file's or the generated one)."""
+    from drake_hyperik.scenario.model import build_scenario_model
+
     sc = load_scenario(path)
     assert sc.description
-    sc.arm_spec()
+    assert build_scenario_model(sc).num_positions >= 1
+
+
+def test_the_generated_arm_spec_of_a_model_file_scenario_is_refused():
+    """Asking a model-file scenario for the generated arm's spec is an error, so no command solves the wrong arm."""
+    from drake_hyperik.resources import bundled_scenario
+
+    sc = load_scenario(bundled_scenario("snake_pose"))
+    with pytest.raises(InputError, match="arm.model"):
+        sc.arm_spec()
 
 
 @pytest.mark.parametrize(

@@ -217,9 +217,20 @@ class Scenario:
 
     # --- conversions to SI (scenario.options does the work) -----------------
     def arm_spec(self):
-        """The ``ArmSpec`` (SI) of the ``arm`` section."""
+        """The ``ArmSpec`` (SI) of the generated arm of the ``arm`` section.
+
+        Raises:
+            InputError: the scenario names a model file (``arm.model``): the
+                caller works on the generated arm only, and must not silently
+                solve that arm instead.
+        """
+        from drake_hyperik.errors import InputError
         from drake_hyperik.scenario import options
 
+        if self.arm.model:
+            raise InputError("arm.model", self.arm.model, "names a model file, and this command works on the "
+                             "generated arm only (hyperik run and hyperik ik --model take model files)",
+                             file=getattr(self, "_file", None))
         return options.arm_spec(self)
 
     def targets_m(self):
