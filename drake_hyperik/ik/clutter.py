@@ -27,12 +27,12 @@ import math
 import time
 
 import numpy as np
-from pydrake.autodiffutils import AutoDiffXd, ExtractValue
-from pydrake.solvers import MathematicalProgram, SolutionResult
 
 from drake_hyperik.arm.kinematics import ArmSpec
 from drake_hyperik.arm.plant import ArmModel, build_model
 from drake_hyperik.errors import InputError
+from drake_hyperik.ik.clutter_lm import LM_BATCH, LM_ROUNDS, lm_candidates
+from drake_hyperik.ik.penalty_program import PenaltyProgram
 from drake_hyperik.ik.program import IkOptions, build_ik
 from drake_hyperik.ik.result import IkResult
 from drake_hyperik.ik.solve import (
@@ -44,7 +44,6 @@ from drake_hyperik.ik.solve import (
 from drake_hyperik.ik.solvers import (
     GRADIENT_SOLVERS,
     SOLVE_TYPES,
-    make_nelder_mead_solver,
 )
 from drake_hyperik.scene.obstacles import Scene
 from drake_hyperik.scene.points import LinkPointModel, penalty_objective_mm2
@@ -63,6 +62,8 @@ METHODS = ("penalty", "constraint")
 # A verified constraint-formulation answer keeps the clearance asked, less this
 # numerical slack (1e-6 mm), by exact distances from the returned joints.
 CLEARANCE_SLACK_M = 1e-9
+# Most LM answers the LM-first stage verifies exactly before SNOPT takes over.
+LM_EXACT_CHECKS = 24
 
 
 @dataclasses.dataclass(frozen=True)
@@ -179,40 +180,6 @@ class ClutterOptions:
         return dataclasses.replace(self, method=method, solver=solver)
 
 
-class _PenaltyProgram:
-    """Eq. (6) as a ``MathematicalProgram`` with a Python cost, solved by Nelder-Mead."""
-
-    def __init__(self, arm: ArmSpec, scene: Scene, options: ClutterOptions):
-        self.arm = arm
-        self.options = options
-        self.lower, self.upper = scene.box_bounds_m()
-        self.target_m = np.zeros(3)
-        self.prog = MathematicalProgram()
-        self.q = self.prog.NewContinuousVariables(arm.num_joints, "q")
-        self.prog.AddCost(self._cost, self.q)
-        if arm.has_limits:
-            self.prog.AddBoundingBoxConstraint(arm.q_lower, arm.q_upper, self.q)
-        self.solver, self.solver_options = make_nelder_mead_solver(
-            max_evals=options.nm_max_evals, xtol_rel=options.nm_xtol_rel)
-        self._zero = np.zeros(arm.num_joints)
-
-    def value(self, q: np.ndarray) -> float:
-        return float(penalty_objective_mm2(self.arm, q, self.target_m, self.lower, self.upper,
-                                           model=self.options.point_model, penalty=self.options.box_penalty))
-
-    def _cost(self, q):
-        # NLopt evaluates costs with AutoDiffXd; Nelder-Mead needs no gradient.
-        if q.dtype == object:
-            return AutoDiffXd(self.value(ExtractValue(q).ravel()), self._zero)
-        return self.value(q)
-
-    def solve_once(self, q_start: np.ndarray) -> tuple[np.ndarray, bool]:
-        """One Nelder-Mead solve: ``(q, whether it stopped at the evaluation cap)``."""
-        result = self.solver.Solve(self.prog, np.asarray(q_start, dtype=float), self.solver_options)
-        capped = result.get_solution_result() == SolutionResult.kIterationLimit
-        return result.GetSolution(self.q), capped
-
-
 class ClutterProblem:
     """One scene's IK, built once, solved per target with either formulation.
 
@@ -231,7 +198,7 @@ class ClutterProblem:
         self.model: ArmModel | None = None
         self.program = None
         self.distance_binding = None
-        self.penalty_program: _PenaltyProgram | None = None
+        self.penalty_program: PenaltyProgram | None = None
         if options.method == "constraint":
             geometry = scene.box_geometry() if options.geometry == "boxes" else scene.exact_geometry()
             self.model = build_model(arm, geometry)
@@ -254,8 +221,11 @@ class ClutterProblem:
                     options.clearance_m, options.influence_m
                 )
         else:
-            self.penalty_program = _PenaltyProgram(arm, scene, options)
+            self.penalty_program = PenaltyProgram(arm, scene, options)
         self._lower, self._upper = scene.box_bounds_m()
+        # The position task by LM first (first mode, no approach or self-collision constraint).
+        self._lm_first = (options.method == "constraint" and options.solve_type == "first"
+                          and options.approach_axis is None and not options.self_collision)
 
     def screened_start(self, p_W_target: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """The best of ``screen_samples`` random configurations by Eq. (6)."""
@@ -315,9 +285,11 @@ class ClutterProblem:
         t0 = time.perf_counter()
         rng = np.random.default_rng(seed)
         if o.method == "constraint":
-            result = solve_ik(self.model, p, options=self.ik_options, seed=seed, q_seed=q_seed,
-                              q_start=self.screened_start(p, rng), program=self.program,
-                              accept=self._accept_constraint)
+            result, q_start = self._solve_lm_first(p, rng, seed) if self._lm_first else (None, None)
+            if result is None:  # SNOPT/IPOPT with the distance constraint, warm-started from LM's best
+                result = solve_ik(self.model, p, options=self.ik_options, seed=seed, q_seed=q_seed,
+                                  q_start=self.screened_start(p, rng) if q_start is None else q_start,
+                                  program=self.program, accept=self._accept_constraint)
         else:
             result = self._solve_penalty(p, rng, seed, q_seed)
         result.solve_time_s = time.perf_counter() - t0
@@ -330,6 +302,38 @@ class ClutterProblem:
         # Success only if every figure recomputed here from the returned joints holds.
         result.success = bool(result.success and report.collision_free and figures["clearance_holds"])
         return result
+
+    def _solve_lm_first(self, p: np.ndarray, rng: np.random.Generator, seed: int):
+        """The position task by LM first (``ik.clutter_lm``): ``(verified IkResult or None, best start)``.
+
+        Answers with no link point in a bounding box are verified as a SNOPT
+        answer is (``_accept_constraint``, joint limits, Drake FK error), at most
+        ``LM_EXACT_CHECKS`` of them; the best-ranked answer is SNOPT's start otherwise.
+        """
+        o, model = self.options, self.verifier.model
+        best, checked = None, 0
+        for rounds in range(1, LM_ROUNDS + 1):
+            Q, f, _ = lm_candidates(self.arm, p, rng, count=LM_BATCH, lower_m=self._lower, upper_m=self._upper,
+                                    point_model=o.point_model, box_penalty=o.box_penalty)
+            if best is None or f[0] < best[1]:
+                best = (Q[0], f[0])
+            for q in Q[f < o.box_penalty / 2]:
+                if checked >= LM_EXACT_CHECKS:
+                    return None, best[0]
+                if model.position_error_m(q, p) > o.tolerance_m:
+                    continue
+                held, figures = constraint_checks(model, q)
+                if not held:
+                    continue
+                checked += 1
+                ok, extra = self._accept_constraint(q)
+                if ok:
+                    figures.update(extra)
+                    figures.update({"stopped_by": "first_verified", "stage": "lm"})
+                    ee = model.ee_position(q)
+                    return IkResult(target_m=p, q=q, success=True, error_m=float(np.linalg.norm(ee - p)), ee_m=ee,
+                                    solver="lm", attempts=rounds, seed=seed, checks=figures), q
+        return None, best[0]
 
     def _clearance_figures(self, min_distance_m: float) -> dict:
         need = self.options.required_clearance_m
@@ -352,8 +356,10 @@ class ClutterProblem:
         # Verified = its own constraint holds (clearance to the boxes or shapes it was
         # given) and, independently, exact distances to the true shapes keep the
         # clearance asked (boxes enclose the shapes, so both agree for either geometry).
-        report = self.verifier.check(q)
+        # The paper's box count waits for the answer's final check (the same joints).
+        report = self.verifier.check(q, count_points=False)
         figures = report.to_json()
+        figures.pop("points_in_boxes")
         clearance = self._clearance_figures(report.min_distance_m)
         figures.update(clearance)
         holds = self.constraint_holds(q)

@@ -32,8 +32,11 @@ from drake_hyperik.scene.obstacles import Scene
 from drake_hyperik.scene.points import LinkPointModel, colliding_points
 from drake_hyperik.units import M_TO_MM
 
-__all__ = ["CollisionReport", "CollisionVerifier", "link_geometry_ids", "filter_self_collisions"]
+__all__ = ["CollisionReport", "CollisionVerifier", "link_geometry_ids", "filter_self_collisions", "NEAR_M"]
 
+# Pairs farther apart than this (m) are culled by SceneGraph's broad phase in
+# ``CollisionVerifier.check`` (if none is nearer, all pairs are computed).
+NEAR_M = 0.02
 
 
 @dataclasses.dataclass
@@ -116,12 +119,20 @@ class CollisionVerifier:
         for gid in self.model.obstacle_geometry_ids:
             self._obstacle_of[gid] = inspector.GetName(gid)
         self._lower, self._upper = scene.box_bounds_m()
+        self._last = None  # (joints as bytes, their CollisionReport)
 
-    def distances(self, q: np.ndarray) -> list[tuple[str, str, float]]:
-        """Signed distance (m) of every (link, obstacle part) pair at ``q``."""
+    def distances(self, q: np.ndarray, max_distance_m: float = math.inf) -> list[tuple[str, str, float]]:
+        """Signed distance (m) of every (link, obstacle part) pair at ``q`` (those within ``max_distance_m``).
+
+        SceneGraph's broad phase drops the pairs farther apart than
+        ``max_distance_m`` before any exact distance is computed, so a far
+        obstacle costs almost nothing.
+        """
         query = self.model.query_object(q)
         out = []
-        for pair in query.ComputeSignedDistancePairwiseClosestPoints():
+        pairs = (query.ComputeSignedDistancePairwiseClosestPoints() if math.isinf(max_distance_m)
+                 else query.ComputeSignedDistancePairwiseClosestPoints(max_distance_m))
+        for pair in pairs:
             a, b = pair.id_A, pair.id_B
             if a in self._obstacle_of:
                 a, b = b, a
@@ -129,18 +140,39 @@ class CollisionVerifier:
                 out.append((self._link_of[a], self._obstacle_of[b], float(pair.distance)))
         return out
 
-    def check(self, q: np.ndarray) -> CollisionReport:
-        """The verified figures of configuration ``q``."""
-        q = np.asarray(q, dtype=float)
-        pairs = sorted(self.distances(q), key=lambda t: t[2])
+    def check(self, q: np.ndarray, *, count_points: bool = True) -> CollisionReport:
+        """The verified figures of configuration ``q``.
+
+        Exact distances are computed only for the pairs within ``NEAR_M`` (the
+        least distance and every pair below the clearance are among them); when
+        no pair is that close, every pair is computed, so ``min_distance_m`` is
+        always the exact least distance.  The report of the last configuration
+        is kept: checking the same joints again costs nothing.  Without
+        ``count_points`` the paper's box count is left for later (``box_points``
+        -1; a later ``check`` of the same joints adds it).
+        """
+        q = np.array(q, dtype=float)
+        key = q.tobytes()
+        if self._last is not None and self._last[0] == key:
+            report = self._last[1]
+            if count_points and report.box_points < 0:
+                report.box_points = self._box_points(q)
+            return report
+        near = max(NEAR_M, 2 * self.clearance_m)
+        pairs = sorted(self.distances(q, near) or self.distances(q), key=lambda t: t[2])
         if pairs:
             min_d = pairs[0][2]
             closest = (pairs[0][0], pairs[0][1])
         else:
             min_d, closest = math.inf, None
         colliding = [p for p in pairs if p[2] < self.clearance_m]
-        count = int(colliding_points(self.arm, q, self._lower, self._upper, self.point_model))
-        return CollisionReport(min_d, not colliding, colliding, closest, count)
+        count = self._box_points(q) if count_points else -1
+        report = CollisionReport(min_d, not colliding, colliding, closest, count)
+        self._last = (key, report)
+        return report
+
+    def _box_points(self, q: np.ndarray) -> int:
+        return int(colliding_points(self.arm, q, self._lower, self._upper, self.point_model))
 
     def accept(self, q: np.ndarray) -> tuple[bool, dict]:
         """``solve_ik``'s hook: ``(collision free, figures for results.json)``."""

@@ -1,0 +1,47 @@
+"""The latency stage of the constraint formulation among obstacles: the position task first, by LM.
+
+Most targets of the paper's scenes have collision-free solutions all around, so
+the constraint formulation's SNOPT solve (position constraint + minimum-distance
+constraint, Sect. 3.3) is usually more than is needed.  ``lm_candidates`` solves
+the position task alone, E(theta) = P, by Levenberg-Marquardt on the D-H Jacobian
+(``ik.fast.lm_solve_many``, compiled) from a batch of seeded random starts, and
+ranks the answers by the paper's Eq. (6) (points in bounding boxes, Table 2):
+answers with no link point in a box come first.  The caller verifies those exactly
+as it verifies a SNOPT answer (Drake FK, exact SceneGraph distances >= the
+clearance asked, the formulation's own clearance, the joint limits) and falls back
+to SNOPT with the distance constraint, warm-started from the best-ranked answer,
+when none passes.  Nothing here decides success.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from drake_hyperik.arm.kinematics import ArmSpec
+from drake_hyperik.ik.fast import lm_solve_many
+from drake_hyperik.ik.solve import random_configurations
+from drake_hyperik.scene.points import LinkPointModel, penalty_objective_mm2
+
+__all__ = ["LM_BATCH", "LM_ROUNDS", "lm_candidates"]
+
+# Starts per batch, and batches before SNOPT takes over (a count, never a time).
+LM_BATCH = 16
+LM_ROUNDS = 8
+
+
+def lm_candidates(arm: ArmSpec, p_W_target: np.ndarray, rng: np.random.Generator, *, count: int,
+                  lower_m: np.ndarray, upper_m: np.ndarray, point_model: LinkPointModel,
+                  box_penalty: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Position-only LM answers from ``count`` seeded random starts, best Eq. (6) value first.
+
+    Returns:
+        ``(Q, f, err)``: joints ``(count, n)``, their Eq. (6) values (mm^2, the
+        points-in-boxes penalty included) and D-H position errors (m), sorted by
+        ``f`` (ties in start order).
+    """
+    p = np.asarray(p_W_target, dtype=float)
+    starts = random_configurations(arm, rng, count)
+    Q, err, _ = lm_solve_many(arm, np.tile(p, (count, 1)), starts)
+    f = penalty_objective_mm2(arm, Q, p, lower_m, upper_m, model=point_model, penalty=box_penalty)
+    order = np.argsort(f, kind="stable")
+    return Q[order], f[order], err[order]
