@@ -7,6 +7,8 @@ Workloads (issue 10):
 * W1b -- many 9-DOF targets at once; target: <= 10 us per target, Drake
   verification included.
 * W6 -- one IK of generated arms of 17, 33 and 65 DOF; target: <= 2 ms at 65 DOF.
+* W7 -- one IK among 1, 10, 50, 100 and 200 small spheres (``bench.obstacles``);
+  target: 200 spheres <= 2 x the time of 1.
 
 Every method gets the same seeded random reachable targets (D-H forward
 kinematics of uniform random configurations) and the same starts, in the same
@@ -27,6 +29,7 @@ import numpy as np
 
 from drake_hyperik.arm.kinematics import PAPER_ARM, ArmSpec, dh_table, ee_position
 from drake_hyperik.arm.plant import build_model
+from drake_hyperik.bench.obstacles import obstacle_sweep
 from drake_hyperik.bench.peers import run_peer
 from drake_hyperik.ik import lm_kernel
 from drake_hyperik.ik.batch import solve_ik_batch
@@ -136,7 +139,7 @@ def _batch(n_targets, seed, size=250, rounds=5):
 
 
 def bench_scale(*, targets: int = 200, seed: int = 0, batch_targets: int = 2000) -> int:
-    """Print W1, W1b and W6 medians, success rates and ratios with [met]/[missed]; returns 0."""
+    """Print W1, W1b, W6 and W7 medians, success rates and ratios with [met]/[missed]; returns 0."""
     print("bench_scale: one-IK latency vs DOF and batch throughput; success = Drake-FK error <= 1e-6 mm")
     print(f"kernel backend: {lm_kernel.BACKEND}; times: ours around the whole call, peers' per call")
     verdicts = []
@@ -161,6 +164,7 @@ def bench_scale(*, targets: int = 200, seed: int = 0, batch_targets: int = 2000)
         if "rtb" in med:
             text += f"; rtb {med['rtb'] * 1e3:.4f} ms (ratio fast/rtb {med['lm'] / med['rtb']:.2f})"
         verdicts.append(_verdict(med["lm"] <= 2e-3, text + " (target <= 2 ms)"))
+    verdicts.append(obstacle_sweep(targets=max(5, targets // 20), seed=seed)[1])
     print("\nverdicts")
     print("\n".join(verdicts))
     return 0

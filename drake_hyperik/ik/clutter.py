@@ -223,6 +223,8 @@ class ClutterProblem:
         else:
             self.penalty_program = PenaltyProgram(arm, scene, options)
         self._lower, self._upper = scene.box_bounds_m()
+        far = np.full(3, 1e3)  # a point in no solid: only the base link's test can fire
+        self._base_blocked = bool(scene.parts) and bool(scene.infeasibility(arm, far))
         # The position task by LM first (first mode, no approach or self-collision constraint).
         self._lm_first = (options.method == "constraint" and options.solve_type == "first"
                           and options.approach_axis is None and not options.self_collision)
@@ -274,8 +276,12 @@ class ClutterProblem:
             if q_seed.shape != (self.arm.num_joints,) or not np.all(np.isfinite(q_seed)):
                 raise InputError("q_seed", q_seed.tolist(), f"must be {self.arm.num_joints} finite angles")
         margin = o.clearance_m if o.method == "constraint" else 0.0
-        reason = self.scene.infeasibility(self.arm, p, clearance_m=margin)
-        if not reason and o.method == "constraint" and o.geometry == "boxes":
+        # A solid can hold the target only if its bounding box grown by the margin does; the
+        # base link's test does not depend on the target (made once, in __init__).
+        boxed = (p >= self._lower - margin) & (p <= self._upper + margin)
+        near = bool(np.any(np.all(boxed, axis=1)))
+        reason = self.scene.infeasibility(self.arm, p, clearance_m=margin) if near or self._base_blocked else ""
+        if not reason and near and o.method == "constraint" and o.geometry == "boxes":
             inside = self.scene.boxes_containing(p)
             if inside:
                 reason = (f"target lies inside the bounding box of {', '.join(inside)} "

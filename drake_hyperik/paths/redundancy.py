@@ -38,7 +38,7 @@ import numpy as np
 from pydrake.autodiffutils import AutoDiffXd
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 
-from drake_hyperik.arm.kinematics import wrap_angle
+from drake_hyperik.arm.kinematics import ArmSpec, wrap_angle
 from drake_hyperik.arm.plant import ArmModel
 from drake_hyperik.ik.solve import polish, random_configurations
 from drake_hyperik.paths.baseline import free_start
@@ -53,6 +53,7 @@ from drake_hyperik.paths.check import (
 from drake_hyperik.paths.options import PathOptions, make_path_solver
 from drake_hyperik.paths.solution import PathSolution
 from drake_hyperik.paths.tasks import TaskPath
+from drake_hyperik.paths.waypoint_newton import WaypointNewton
 from drake_hyperik.units import MM
 
 __all__ = ["RedundancyProgram", "build_redundancy", "solve_path"]
@@ -97,6 +98,8 @@ class RedundancyProgram:
         if options.formulation == "penalty" and check is not None and check.has_obstacles:
             self.penalty_binding = self.prog.AddCost(self._penalty, self.q)
         self.solver, self.solver_options = make_path_solver(options.solver)
+        # Eqs. (7)-(8) by Newton steps before SQP (the D-H arm; see paths.waypoint_newton).
+        self.newton = WaypointNewton(model.arm) if isinstance(model.arm, ArmSpec) else None
         self.target_m = np.zeros(3)
         self.q_prev = np.zeros(n)
 
@@ -246,6 +249,16 @@ def _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng):
         retries = 0  # out of reach: no restart can help
     found = []
     first_why = ""
+    if prog.newton is not None and not penalty:
+        # Newton steps on the KKT system first: its answer, verified as an SQP answer is
+        # (with obstacles: the exact clearance and a clear move), is the warm start's optimum.
+        q, _ = prog.newton.solve(p, q_prev)
+        if q is not None:
+            ok, _, why = accept_waypoint(model, check, options, formulation, q, p)
+            if ok and check is not None and check.has_obstacles:
+                ok, why = move_is_clear(check, q_prev, q, options.sample_resolution_rad)
+            if ok:
+                return q, 1, ""
     starts = [q_prev]  # restarts are drawn only if the warm start fails
     i = 0
     while i < len(starts):
@@ -285,11 +298,3 @@ def _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng):
     return None, attempts, (
         f"no verified solution from the warm start ({first_why}) nor from {attempts - 1} restarts"
     )
-
-
-
-
-
-
-
-

@@ -28,15 +28,16 @@ from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
 
 from drake_hyperik.arm.kinematics import ArmSpec
 from drake_hyperik.arm.plant import ArmModel, build_model
+from drake_hyperik.scene.box_count import count_points_in_boxes
 from drake_hyperik.scene.obstacles import Scene
-from drake_hyperik.scene.points import LinkPointModel, colliding_points
+from drake_hyperik.scene.points import LinkPointModel, link_points
 from drake_hyperik.units import M_TO_MM
 
 __all__ = ["CollisionReport", "CollisionVerifier", "link_geometry_ids", "filter_self_collisions", "NEAR_M"]
 
 # Pairs farther apart than this (m) are culled by SceneGraph's broad phase in
 # ``CollisionVerifier.check`` (if none is nearer, all pairs are computed).
-NEAR_M = 0.02
+NEAR_M = 0.005
 
 
 @dataclasses.dataclass
@@ -172,7 +173,9 @@ class CollisionVerifier:
         return report
 
     def _box_points(self, q: np.ndarray) -> int:
-        return int(colliding_points(self.arm, q, self._lower, self._upper, self.point_model))
+        if len(self._lower) == 0:
+            return 0
+        return int(count_points_in_boxes(link_points(self.arm, q, self.point_model)[0], self._lower, self._upper))
 
     def accept(self, q: np.ndarray) -> tuple[bool, dict]:
         """``solve_ik``'s hook: ``(collision free, figures for results.json)``."""
