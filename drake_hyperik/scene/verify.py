@@ -36,7 +36,7 @@ from drake_hyperik.units import M_TO_MM
 __all__ = ["CollisionReport", "CollisionVerifier", "link_geometry_ids", "filter_self_collisions", "NEAR_M"]
 
 # Pairs farther apart than this (m) are culled by SceneGraph's broad phase in
-# ``CollisionVerifier.check`` (if none is nearer, all pairs are computed).
+# ``CollisionVerifier.check`` (if none is nearer: 4x, 16x, then all pairs).
 NEAR_M = 0.005
 
 
@@ -129,7 +129,9 @@ class CollisionVerifier:
         ``max_distance_m`` before any exact distance is computed, so a far
         obstacle costs almost nothing.
         """
-        query = self.model.query_object(q)
+        return self._pairs(self.model.query_object(q), max_distance_m)
+
+    def _pairs(self, query, max_distance_m: float) -> list[tuple[str, str, float]]:
         out = []
         pairs = (query.ComputeSignedDistancePairwiseClosestPoints() if math.isinf(max_distance_m)
                  else query.ComputeSignedDistancePairwiseClosestPoints(max_distance_m))
@@ -146,8 +148,8 @@ class CollisionVerifier:
 
         Exact distances are computed only for the pairs within ``NEAR_M`` (the
         least distance and every pair below the clearance are among them); when
-        no pair is that close, every pair is computed, so ``min_distance_m`` is
-        always the exact least distance.  The report of the last configuration
+        no pair is that close, within 4 and then 16 times ``NEAR_M``, and then
+        every pair, so ``min_distance_m`` is always the exact least distance.  The report of the last configuration
         is kept: checking the same joints again costs nothing.  Without
         ``count_points`` the paper's box count is left for later (``box_points``
         -1; a later ``check`` of the same joints adds it).
@@ -159,8 +161,14 @@ class CollisionVerifier:
             if count_points and report.box_points < 0:
                 report.box_points = self._box_points(q)
             return report
-        near = max(NEAR_M, 2 * self.clearance_m)
-        pairs = sorted(self.distances(q, near) or self.distances(q), key=lambda t: t[2])
+        near, pairs = max(NEAR_M, 2 * self.clearance_m), []
+        query = self.model.query_object(q)
+        for _ in range(3):  # 5, 20, 80 mm: the first radius holding a pair decides the least distance
+            pairs = self._pairs(query, near)
+            if pairs:
+                break
+            near *= 4
+        pairs = sorted(pairs or self._pairs(query, math.inf), key=lambda t: t[2])
         if pairs:
             min_d = pairs[0][2]
             closest = (pairs[0][0], pairs[0][1])
