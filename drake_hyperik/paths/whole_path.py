@@ -22,8 +22,9 @@ globalises it.  Without obstacles it converges quadratically in about five
 iterations (~0.1 s for 100 waypoints).  With obstacles, the clearance is the
 margin m = 1 - y >= 0 of Drake's ``MinimumDistanceLowerBoundConstraint`` (y <= 1),
 handled by an active set (waypoints on the boundary carry dm/dq as one more
-row); convergence there is slower (tens of iterations, capped at 100, and
-reported).  Joint limits are not modelled: an answer outside them is rejected.
+row); a remembered Levenberg shift where the reduced Hessian is indefinite and a
+trust region on the joint step make it converge there too (tens of iterations,
+capped at 100, and reported).  The solver is ``paths.whole_path_newton``.  Joint limits are not modelled: an answer outside them is rejected.
 
 Every answer is polished with Drake's Jacobian and verified with Drake FK and
 exact distances (at and between waypoints) before it replaces the sequential
@@ -43,7 +44,6 @@ from pydrake.multibody.inverse_kinematics import (
 )
 from pydrake.solvers import MathematicalProgram
 
-from drake_hyperik.arm.kinematics import ArmSpec, ee_jacobian
 from drake_hyperik.arm.plant import ArmModel
 from drake_hyperik.ik.solve import polish
 from drake_hyperik.paths.check import ObstacleCheck, accept_waypoint
@@ -51,6 +51,7 @@ from drake_hyperik.paths.options import PathOptions, make_path_solver
 from drake_hyperik.paths.solution import PathSolution, joint_motion
 from drake_hyperik.paths.tasks import TaskPath
 from drake_hyperik.paths.verify import verify_path
+from drake_hyperik.paths.whole_path_newton import newton_whole_path
 
 __all__ = ["WholePathProgram", "build_whole_path", "newton_whole_path", "solve_whole_path"]
 
@@ -101,221 +102,6 @@ def build_whole_path(model: ArmModel, path: TaskPath, count: int, q_home: np.nda
                      options: PathOptions | None = None) -> WholePathProgram:
     """Build the whole-path ``MathematicalProgram`` over the first ``count`` waypoints (not solved)."""
     return WholePathProgram(model, path, count, q_home, options or PathOptions())
-
-
-def _cost(Q: np.ndarray, q_home: np.ndarray | None) -> float:
-    d = np.diff(Q, axis=0)
-    f = float(np.sum(d * d))
-    if q_home is not None:
-        f += float(np.sum((Q[0] - q_home) ** 2))
-    return f
-
-
-def _cost_gradient(Q: np.ndarray, q_home: np.ndarray | None) -> np.ndarray:
-    g = np.zeros_like(Q)
-    d = np.diff(Q, axis=0)
-    g[1:] += 2 * d
-    g[:-1] -= 2 * d
-    if q_home is not None:
-        g[0] += 2 * (Q[0] - q_home)
-    return g
-
-
-def _constraint_hessians(arm: ArmSpec, Q: np.ndarray, lam: np.ndarray, eps: float = 1e-6) -> np.ndarray:
-    """sum_i lambda_ki d^2 E_i(q_k) / dq^2 per waypoint, by central differences of the D-H Jacobian."""
-    n = Q.shape[1]
-    E = np.eye(n) * eps
-    _, Jp = ee_jacobian(arm, Q[:, None, :] + E[None])  # (N, n, 3, n)
-    _, Jm = ee_jacobian(arm, Q[:, None, :] - E[None])
-    H = np.einsum("kjiq,ki->kjq", Jp - Jm, lam) / (2 * eps)
-    return 0.5 * (H + np.transpose(H, (0, 2, 1)))
-
-
-def _block_tridiagonal_solve(D: list[np.ndarray], B: list[np.ndarray], r: list[np.ndarray]):
-    """Solve the SPD block-tridiagonal system (diagonal D_k, super-diagonal B_k) by block Cholesky.
-
-    Raises ``np.linalg.LinAlgError`` when a pivot block is not positive definite.
-    """
-    N = len(D)
-    chol, z = [], []
-    for k in range(N):
-        M = D[k]
-        rk = r[k]
-        if k:
-            C = B[k - 1]  # M_{k-1,k}
-            X = np.linalg.solve(chol[k - 1], C)  # L_{k-1}^{-1} C
-            M = M - X.T @ X
-            rk = rk - X.T @ z[k - 1]
-        L = np.linalg.cholesky(M)
-        chol.append(L)
-        z.append(np.linalg.solve(L, rk))
-    y = [None] * N
-    for k in range(N - 1, -1, -1):
-        rhs = z[k]
-        if k < N - 1:
-            rhs = rhs - np.linalg.solve(chol[k], B[k]) @ y[k + 1]
-        y[k] = np.linalg.solve(chol[k].T, rhs)
-    return y
-
-
-def newton_whole_path(arm: ArmSpec, waypoints_m: np.ndarray, Q0: np.ndarray, q_home: np.ndarray | None = None,
-                      *, margin=None, max_iterations: int = 50,
-                      tolerance_rad: float = 1e-11) -> tuple[np.ndarray, dict]:
-    """Newton's method on the whole-path KKT conditions.
-
-    Per iteration, with c_k = E(q_k) - P_k and J_k = dE/dq at q_k (D-H model):
-    the step dq_k = -J_k^+ c_k + Z_k y_k keeps each waypoint's linearised
-    constraint (Z_k its Jacobian's null space), and y solves the reduced Newton
-    system Z^T W Z y = -Z^T (g + W dq_p), W the exact Hessian of the Lagrangian
-    (block tridiagonal); multipliers come from least squares on W dq + g + J^T
-    lambda = 0.  A pivot that is not positive definite adds damping.  The step
-    (or the step followed by a second-order correction back onto the waypoints)
-    is cut back until the merit f + mu sum_k ||c_k||_1 decreases.
-
-    Inequalities m(q_k) >= 0 (``margin``: the obstacle clearance) are handled by
-    an active set: a waypoint whose margin is (numerically) zero carries the row
-    dm/dq as one more equality; it leaves the set when its multiplier has the
-    wrong sign, and a step that would make an inactive margin negative is not
-    taken -- that waypoint joins the set and the step is recomputed.  (Their
-    curvature enters W by central differences of their gradients.)
-
-    Args:
-        arm: The arm.
-        waypoints_m: The waypoints P_k, shape ``(N, 3)``.
-        Q0: Start configurations, shape ``(N, n)`` (the sequential answer,
-            which must satisfy every margin).
-        q_home: Home configuration (cost term ||q_0 - q_home||^2), or None.
-        margin: Optional ``margin(q, gradient) -> m`` or ``(m, dm/dq)``.
-        max_iterations: Iteration cap.
-        tolerance_rad: Stop when the largest joint step is below this.
-
-    Returns:
-        ``(Q, info)``; ``info`` has ``iterations``, ``converged``, ``cost`` and
-        ``active`` (waypoints on their margin's boundary).
-    """
-    P = np.asarray(waypoints_m, dtype=float)
-    Q = np.array(Q0, dtype=float)
-    N, n = Q.shape
-    home = None if q_home is None else np.asarray(q_home, dtype=float)
-    diag = np.full(N, 4.0)
-    diag[0] = 2.0 + (2.0 if home is not None else 0.0)
-    diag[-1] = 2.0 if N > 1 else diag[-1]
-    if N == 1:
-        diag[0] = 2.0 if home is not None else 0.0
-
-    def residual(Qx):
-        p, J = ee_jacobian(arm, Qx)
-        return p - P, J
-
-    def margins(Qx):
-        return np.array([margin(q, False) for q in Qx]) if margin is not None else np.zeros(N)
-
-    active = set(np.flatnonzero(margins(Q) <= 1e-4).tolist()) if margin is not None else set()
-    c, J = residual(Q)
-    g = _cost_gradient(Q, home)
-    lam = np.array([-np.linalg.lstsq(J[k].T, g[k], rcond=None)[0] for k in range(N)])
-    converged, it, replans = False, 0, 0
-    nu: dict[int, float] = {}  # multipliers of the active margins
-    while it < max_iterations:
-        it += 1
-        c, J = residual(Q)
-        g = _cost_gradient(Q, home)
-        Hc = _constraint_hessians(arm, Q, lam)
-        Wd = [diag[k] * np.eye(n) + Hc[k] for k in range(N)]  # W's diagonal blocks; off-diagonal -2 I
-        A, ce = list(J), list(c)
-        for k in active:
-            m_k, dm_k = margin(Q[k], True)
-            A[k] = np.vstack([J[k], dm_k[None]])
-            ce[k] = np.append(c[k], m_k)
-            if nu.get(k, 0.0) != 0.0:  # the margin's curvature, by central differences of its gradient
-                eps = 1e-4  # distance gradients are GJK-accurate to ~1e-6: a wider stencil
-                Hm = np.array([(margin(Q[k] + eps * e, True)[1] - margin(Q[k] - eps * e, True)[1]) / (2 * eps)
-                               for e in np.eye(n)])
-                Wd[k] = Wd[k] + nu[k] * 0.5 * (Hm + Hm.T)
-        Z, dqp = [], []
-        for k in range(N):
-            U, S, Vt = np.linalg.svd(A[k])
-            rank = len(ce[k])
-            Z.append(Vt[rank:].T)
-            dqp.append(-Vt[:rank].T @ ((U.T @ ce[k]) / S))
-        dqp = np.array(dqp)
-        Wdqp = np.array([Wd[k] @ dqp[k] for k in range(N)])
-        Wdqp[1:] -= 2 * dqp[:-1]
-        Wdqp[:-1] -= 2 * dqp[1:]
-        r = [-Z[k].T @ (g[k] + Wdqp[k]) for k in range(N)]
-        B = [-2 * Z[k].T @ Z[k + 1] for k in range(N - 1)]
-        damping = 0.0
-        while True:
-            D = [Z[k].T @ Wd[k] @ Z[k] + damping * np.eye(Z[k].shape[1]) for k in range(N)]
-            try:
-                y = _block_tridiagonal_solve(D, B, r)
-                break
-            except np.linalg.LinAlgError:
-                damping = 1e-6 if damping == 0.0 else damping * 10
-                if damping > 1e6:
-                    return Q, {"iterations": it, "converged": False, "cost": _cost(Q, home), "active": sorted(active)}
-        dq = dqp + np.array([Z[k] @ y[k] for k in range(N)])
-        Wdq = np.array([Wd[k] @ dq[k] for k in range(N)])
-        Wdq[1:] -= 2 * dq[:-1]
-        Wdq[:-1] -= 2 * dq[1:]
-        lam_ext = [-np.linalg.lstsq(A[k].T, g[k] + Wdq[k], rcond=None)[0] for k in range(N)]
-        lam_new = np.array([v[:3] for v in lam_ext])
-        # For m >= 0 the multiplier of the row dm/dq must be <= 0 (it pushes away from the obstacle).
-        release = {k for k in active if lam_ext[k][3] > 1e-12}
-        nu_new = {k: float(lam_ext[k][3]) for k in active}
-        mu = 2.0 * float(max(np.abs(v).max() for v in lam_ext)) + 1e-9
-
-        def merit(Qx):
-            f = _cost(Qx, home) + mu * float(np.abs(residual(Qx)[0]).sum())
-            if active:
-                f += mu * float(sum(abs(margin(Qx[k], False)) for k in active))
-            return f
-
-        def corrected(Qx):
-            # Second-order correction: one minimum-norm Gauss-Newton step back onto
-            # every waypoint and active margin (avoids the Maratos effect that
-            # stalls l1-merit steps).
-            cx, Jx = residual(Qx)
-            out = Qx - np.einsum("kqi,ki->kq", np.linalg.pinv(Jx), cx)
-            for k in active:
-                m_k, dm_k = margin(Qx[k], True)
-                Ak = np.vstack([Jx[k], dm_k[None]])
-                out[k] = Qx[k] - np.linalg.pinv(Ak) @ np.append(cx[k], m_k)
-            return out
-
-        m0 = merit(Q)
-        alpha, accepted, blocking = 1.0, None, set()
-        while alpha > 1e-8:
-            for trial in (Q + alpha * dq, corrected(Q + alpha * dq)):
-                if merit(trial) > m0 + 1e-15:
-                    continue
-                if margin is not None:
-                    mt = margins(trial)
-                    blocked = {k for k in range(N) if k not in active and mt[k] < 0}
-                    if blocked:
-                        blocking |= blocked
-                        continue
-                accepted = trial
-                break
-            if accepted is not None or blocking:
-                break
-            alpha *= 0.5
-        if accepted is None and blocking and replans < 10 * N:
-            active |= blocking  # the step ran into these margins: keep them on the boundary
-            replans += 1
-            it -= 1
-            continue
-        if accepted is None:
-            break  # no descent: the start is already (numerically) stationary
-        step = float(np.abs(accepted - Q).max())
-        Q = accepted
-        lam = lam + alpha * (lam_new - lam)
-        nu = {k: nu.get(k, 0.0) + alpha * (v - nu.get(k, 0.0)) for k, v in nu_new.items() if k not in release}
-        active -= release
-        if step < tolerance_rad and not release:
-            converged = True
-            break
-    return Q, {"iterations": it, "converged": converged, "cost": _cost(Q, home), "active": sorted(active)}
 
 
 def _clearance_margin(model: ArmModel, options: PathOptions):
