@@ -76,23 +76,23 @@ def block_tridiagonal_solve(D: list[np.ndarray], B: list[np.ndarray], r: list[np
     Raises ``np.linalg.LinAlgError`` when a pivot block is not positive definite.
     """
     N = len(D)
-    chol, z, X = [], [], [None] * N
+    # The blocks are small (n - 3 unknowns): L_k^{-1} once per block is cheaper than three solves.
+    Linv, z, X = [], [], [None] * N
     for k in range(N):
         M = D[k]
         rk = r[k]
         if k:
-            X[k] = np.linalg.solve(chol[k - 1], B[k - 1])  # L_{k-1}^{-1} M_{k-1,k}
+            X[k] = Linv[k - 1] @ B[k - 1]  # L_{k-1}^{-1} M_{k-1,k}
             M = M - X[k].T @ X[k]
             rk = rk - X[k].T @ z[k - 1]
-        L = np.linalg.cholesky(M)
-        chol.append(L)
-        z.append(np.linalg.solve(L, rk))
+        Linv.append(np.linalg.inv(np.linalg.cholesky(M)))
+        z.append(Linv[k] @ rk)
     y = [None] * N
     for k in range(N - 1, -1, -1):
         rhs = z[k]
         if k < N - 1:
             rhs = rhs - X[k + 1] @ y[k + 1]
-        y[k] = np.linalg.solve(chol[k].T, rhs)
+        y[k] = Linv[k].T @ rhs
     return y
 
 
@@ -161,12 +161,15 @@ def _linearise(pb: _Problem, Q, lam, active, nu):
 
 def _null_space_split(A, ce):
     """Step 2: per waypoint the null-space basis Z_k of A_k and the minimum-norm dq_p = -A_k^+ c_k."""
-    Z, dqp = [], []
-    for Ak, ck in zip(A, ce):
-        U, S, Vt = np.linalg.svd(Ak)
-        rank = len(ck)
-        Z.append(Vt[rank:].T)
-        dqp.append(-Vt[:rank].T @ ((U.T @ ck) / S))
+    Z, dqp = [None] * len(A), [None] * len(A)
+    for rows in {len(c) for c in ce}:  # one batched SVD per row count (3, or 4 with a margin)
+        ks = [k for k in range(len(A)) if len(ce[k]) == rows]
+        U, S, Vt = np.linalg.svd(np.array([A[k] for k in ks]))
+        C = np.array([ce[k] for k in ks])
+        step = -np.einsum("kji,kj->ki", Vt[:, :rows], np.einsum("kji,kj->ki", U, C) / S)
+        for i, k in enumerate(ks):
+            Z[k] = Vt[i, rows:].T
+            dqp[k] = step[i]
     return Z, np.array(dqp)
 
 
@@ -194,7 +197,14 @@ def _reduced_step(pb: _Problem, Wd, Z, dqp, g, damping):
 def _multipliers(pb: _Problem, Wd, A, g, dq, active):
     """Step 6: least-squares multipliers of W dq + g + A^T lambda = 0; those of the active margins."""
     Wdq = pb.w_times(Wd, dq)
-    lam_ext = [-np.linalg.lstsq(A[k].T, g[k] + Wdq[k], rcond=None)[0] for k in range(pb.N)]
+    v = g + Wdq
+    lam_ext = [None] * pb.N
+    for rows in {len(a) for a in A}:  # least squares, batched: lambda = -(A A^T)^-1 A v (A has full row rank)
+        ks = [k for k in range(pb.N) if len(A[k]) == rows]
+        Ak = np.array([A[k] for k in ks])
+        sol = -np.linalg.solve(Ak @ np.transpose(Ak, (0, 2, 1)), np.einsum("kij,kj->ki", Ak, v[ks])[..., None])
+        for i, k in enumerate(ks):
+            lam_ext[k] = sol[i, :, 0]
     lam_new = np.array([v[:3] for v in lam_ext])
     nu_new = {k: float(lam_ext[k][3]) for k in active}
     mu = 2.0 * float(max(np.abs(v).max() for v in lam_ext)) + 1e-9
