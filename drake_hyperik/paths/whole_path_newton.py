@@ -14,7 +14,7 @@ One iteration is a sequence of named steps:
 3. ``_reduced_step``: y solves Z^T W Z y = -Z^T (g + W dq_p), block tridiagonal, by
    block Cholesky in O(N).  Where it is not positive definite (a saddle, or far from
    the solution) a Levenberg shift mu I is added; mu is remembered between
-   iterations (quartered, then doubled until the factorisation succeeds), so a
+   iterations (halved, then doubled until the factorisation succeeds), so a
    shift that is no longer needed fades out and Newton's quadratic rate returns.
 4. Trust region: the joint step dq = dq_p + Z y is scaled to at most ``radius``
    (infinity norm); the radius doubles after a full step and shrinks to the
@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from drake_hyperik.arm.kinematics import ArmSpec, ee_jacobian
+from drake_hyperik.arm.kinematics import ArmSpec, ee_jacobian, ee_position
 
 __all__ = ["newton_whole_path", "path_cost", "path_cost_gradient", "block_tridiagonal_solve"]
 
@@ -123,7 +123,7 @@ class _Problem:
         return out
 
     def merit(self, Qx, mu, active):
-        f = path_cost(Qx, self.home) + mu * float(np.abs(self.residual(Qx)[0]).sum())
+        f = path_cost(Qx, self.home) + mu * float(np.abs(ee_position(self.arm, Qx) - self.P).sum())
         if active:
             f += mu * float(sum(abs(self.margin(Qx[k], False)) for k in active))
         return f
@@ -175,13 +175,13 @@ def _null_space_split(A, ce):
 
 def _reduced_step(pb: _Problem, Wd, Z, dqp, g, damping):
     """Step 3: dq = dq_p + Z y from the reduced Newton system, with the least Levenberg shift that
-    factors (starting from a quarter of the last one).  Returns ``(dq, shift)`` or ``(None, shift)``."""
+    factors (starting from half the last one).  Returns ``(dq, shift)`` or ``(None, shift)``."""
     N = pb.N
     Wdqp = pb.w_times(Wd, dqp)
     r = [-Z[k].T @ (g[k] + Wdqp[k]) for k in range(N)]
     B = [-2 * Z[k].T @ Z[k + 1] for k in range(N - 1)]
     ZWZ = [Z[k].T @ Wd[k] @ Z[k] for k in range(N)]
-    shift = damping / 4 if damping > 0 else 0.0
+    shift = damping / 2 if damping > 0 else 0.0
     while True:
         D = [ZWZ[k] + shift * np.eye(len(ZWZ[k])) for k in range(N)] if shift else ZWZ
         try:
