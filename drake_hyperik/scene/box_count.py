@@ -6,14 +6,20 @@ the same count (bounds included, a NaN point in no box) by spatial hashing: spac
 is cut into cubic cells as large as the largest box edge, so each box overlaps at
 most 2 x 2 x 2 cells; the points are sorted once by cell, each box takes the
 points of its cells (``searchsorted``), and only those (point, box) pairs are
-tested coordinate by coordinate.
+tested coordinate by coordinate.  Up to ``DIRECT_BOXES`` boxes (the paper's
+scenes) the direct test is used: it is cheaper there.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["count_points_in_boxes"]
+from drake_hyperik.scene.points import points_in_boxes
+
+__all__ = ["DIRECT_BOXES", "count_points_in_boxes"]
+
+# Up to this many boxes every (point, box) pair is tested directly (scene.points).
+DIRECT_BOXES = 16
 
 
 def count_points_in_boxes(points: np.ndarray, lower_m: np.ndarray, upper_m: np.ndarray) -> np.ndarray:
@@ -34,6 +40,8 @@ def count_points_in_boxes(points: np.ndarray, lower_m: np.ndarray, upper_m: np.n
     flat = pts.reshape(-1, 3)
     if len(lower_m) == 0 or flat.shape[0] == 0:
         return np.zeros(lead, dtype=int)
+    if len(lower_m) <= DIRECT_BOXES:  # a few (often large) boxes: the direct test is cheaper
+        return points_in_boxes(pts, lower_m, upper_m).sum(axis=(-1, -2))
     groups = flat.shape[0] // P
     ok = np.all(np.isfinite(flat), axis=1)  # a NaN point is in no box
     idx = np.flatnonzero(ok)
