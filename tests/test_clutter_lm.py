@@ -10,6 +10,7 @@ from drake_hyperik.ik.clutter_lm import lm_candidates
 from drake_hyperik.scenario.load import load_scenario
 from drake_hyperik.scenario.options import clutter_options
 from drake_hyperik.scenario.schema import ObstacleConfig
+from drake_hyperik.scene.box_count import BoxIndex
 from drake_hyperik.scene.obstacles import build_scene
 from drake_hyperik.scene.points import LinkPointModel
 from drake_hyperik.scene.verify import CollisionVerifier
@@ -22,7 +23,7 @@ def test_lm_candidates_reach_the_target_and_come_best_eq6_first():
     sc = load_scenario(SCENES["fig13_mixed"])
     lo, hi = build_scene(sc.obstacles).box_bounds_m()
     p = sc.targets_m()[0]
-    Q, f, err = lm_candidates(PAPER_ARM, p, np.random.default_rng(0), count=16, lower_m=lo, upper_m=hi,
+    Q, f, err = lm_candidates(PAPER_ARM, p, np.random.default_rng(0), count=16, boxes=BoxIndex(lo, hi),
                               point_model=LinkPointModel(), box_penalty=100.0)
     assert Q.shape == (16, PAPER_ARM.num_joints) and np.all(np.diff(f) >= 0)
     reached = err <= 1e-9

@@ -45,6 +45,7 @@ from drake_hyperik.ik.solvers import (
     GRADIENT_SOLVERS,
     SOLVE_TYPES,
 )
+from drake_hyperik.scene.box_count import BoxIndex
 from drake_hyperik.scene.obstacles import Scene
 from drake_hyperik.scene.points import LinkPointModel, penalty_objective_mm2
 from drake_hyperik.scene.verify import CollisionVerifier, filter_self_collisions
@@ -223,6 +224,7 @@ class ClutterProblem:
         else:
             self.penalty_program = PenaltyProgram(arm, scene, options)
         self._lower, self._upper = scene.box_bounds_m()
+        self._boxes = BoxIndex(self._lower, self._upper)  # the LM stage's Eq. (6) count
         far = np.full(3, 1e3)  # a point in no solid: only the base link's test can fire
         self._base_blocked = bool(scene.parts) and bool(scene.infeasibility(arm, far))
         # The position task by LM first (first mode, no approach or self-collision constraint).
@@ -319,7 +321,7 @@ class ClutterProblem:
         o, model = self.options, self.verifier.model
         best, checked = None, 0
         for rounds in range(1, LM_ROUNDS + 1):
-            Q, f, _ = lm_candidates(self.arm, p, rng, count=LM_BATCH, lower_m=self._lower, upper_m=self._upper,
+            Q, f, _ = lm_candidates(self.arm, p, rng, count=LM_BATCH, boxes=self._boxes,
                                     point_model=o.point_model, box_penalty=o.box_penalty)
             if best is None or f[0] < best[1]:
                 best = (Q[0], f[0])

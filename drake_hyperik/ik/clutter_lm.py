@@ -20,7 +20,7 @@ import numpy as np
 from drake_hyperik.arm.kinematics import ArmSpec, joint_centres
 from drake_hyperik.ik.fast import lm_solve_many
 from drake_hyperik.ik.solve import random_configurations
-from drake_hyperik.scene.box_count import count_points_in_boxes
+from drake_hyperik.scene.box_count import BoxIndex
 from drake_hyperik.scene.points import LinkPointModel, link_points_from_centres
 
 __all__ = ["LM_BATCH", "LM_ROUNDS", "eq6_values_mm2", "lm_candidates"]
@@ -30,20 +30,20 @@ LM_BATCH = 16
 LM_ROUNDS = 8
 
 
-def eq6_values_mm2(arm: ArmSpec, Q: np.ndarray, p_W_target: np.ndarray, lower_m: np.ndarray,
-                   upper_m: np.ndarray, *, point_model: LinkPointModel, box_penalty: float) -> np.ndarray:
+def eq6_values_mm2(arm: ArmSpec, Q: np.ndarray, p_W_target: np.ndarray, boxes: BoxIndex, *,
+                   point_model: LinkPointModel, box_penalty: float) -> np.ndarray:
     """Eq. (6), f = D^2 (mm^2) + C m, as ``scene.points.penalty_objective_mm2``, m counted near pairs only."""
     centres = joint_centres(arm, Q)  # the last one is the tip E
     e = (centres[..., -1, :] - np.asarray(p_W_target, dtype=float)) * 1000.0
     f = np.sum(e * e, axis=-1)
-    if len(lower_m):
+    if len(boxes.lower):
         pts, _ = link_points_from_centres(arm, centres, point_model)
-        f = f + box_penalty * count_points_in_boxes(pts, lower_m, upper_m)
+        f = f + box_penalty * boxes.count(pts)
     return f
 
 
 def lm_candidates(arm: ArmSpec, p_W_target: np.ndarray, rng: np.random.Generator, *, count: int,
-                  lower_m: np.ndarray, upper_m: np.ndarray, point_model: LinkPointModel,
+                  boxes: BoxIndex, point_model: LinkPointModel,
                   box_penalty: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Position-only LM answers from ``count`` seeded random starts, best Eq. (6) value first.
 
@@ -55,6 +55,6 @@ def lm_candidates(arm: ArmSpec, p_W_target: np.ndarray, rng: np.random.Generator
     p = np.asarray(p_W_target, dtype=float)
     starts = random_configurations(arm, rng, count)
     Q, err, _ = lm_solve_many(arm, np.tile(p, (count, 1)), starts)
-    f = eq6_values_mm2(arm, Q, p, lower_m, upper_m, point_model=point_model, box_penalty=box_penalty)
+    f = eq6_values_mm2(arm, Q, p, boxes, point_model=point_model, box_penalty=box_penalty)
     order = np.argsort(f, kind="stable")
     return Q[order], f[order], err[order]

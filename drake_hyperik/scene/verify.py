@@ -28,7 +28,7 @@ from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
 
 from drake_hyperik.arm.kinematics import ArmSpec
 from drake_hyperik.arm.plant import ArmModel, build_model
-from drake_hyperik.scene.box_count import count_points_in_boxes
+from drake_hyperik.scene.box_count import BoxIndex
 from drake_hyperik.scene.obstacles import Scene
 from drake_hyperik.scene.points import LinkPointModel, link_points
 from drake_hyperik.units import M_TO_MM
@@ -121,6 +121,7 @@ class CollisionVerifier:
             self._obstacle_of[gid] = inspector.GetName(gid)
         self._lower, self._upper = scene.box_bounds_m()
         self._last = None  # (joints as bytes, their CollisionReport)
+        self._boxes = BoxIndex(self._lower, self._upper)
 
     def distances(self, q: np.ndarray, max_distance_m: float = math.inf) -> list[tuple[str, str, float]]:
         """Signed distance (m) of every (link, obstacle part) pair at ``q`` (those within ``max_distance_m``).
@@ -183,7 +184,7 @@ class CollisionVerifier:
     def _box_points(self, q: np.ndarray) -> int:
         if len(self._lower) == 0:
             return 0
-        return int(count_points_in_boxes(link_points(self.arm, q, self.point_model)[0], self._lower, self._upper))
+        return int(self._boxes.count(link_points(self.arm, q, self.point_model)[0]))
 
     def accept(self, q: np.ndarray) -> tuple[bool, dict]:
         """``solve_ik``'s hook: ``(collision free, figures for results.json)``."""
