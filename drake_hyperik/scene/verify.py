@@ -28,12 +28,16 @@ from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
 
 from drake_hyperik.arm.kinematics import ArmSpec
 from drake_hyperik.arm.plant import ArmModel, build_model
+from drake_hyperik.scene.box_count import BoxIndex
 from drake_hyperik.scene.obstacles import Scene
-from drake_hyperik.scene.points import LinkPointModel, colliding_points
+from drake_hyperik.scene.points import LinkPointModel, link_points
 from drake_hyperik.units import M_TO_MM
 
-__all__ = ["CollisionReport", "CollisionVerifier", "link_geometry_ids", "filter_self_collisions"]
+__all__ = ["CollisionReport", "CollisionVerifier", "link_geometry_ids", "filter_self_collisions", "NEAR_M"]
 
+# Pairs farther apart than this (m) are culled by SceneGraph's broad phase in
+# ``CollisionVerifier.check`` (if none is nearer: 4x, 16x, then all pairs).
+NEAR_M = 0.005
 
 
 @dataclasses.dataclass
@@ -116,12 +120,23 @@ class CollisionVerifier:
         for gid in self.model.obstacle_geometry_ids:
             self._obstacle_of[gid] = inspector.GetName(gid)
         self._lower, self._upper = scene.box_bounds_m()
+        self._last = None  # (joints as bytes, their CollisionReport)
+        self._boxes = BoxIndex(self._lower, self._upper)
 
-    def distances(self, q: np.ndarray) -> list[tuple[str, str, float]]:
-        """Signed distance (m) of every (link, obstacle part) pair at ``q``."""
-        query = self.model.query_object(q)
+    def distances(self, q: np.ndarray, max_distance_m: float = math.inf) -> list[tuple[str, str, float]]:
+        """Signed distance (m) of every (link, obstacle part) pair at ``q`` (those within ``max_distance_m``).
+
+        SceneGraph's broad phase drops the pairs farther apart than
+        ``max_distance_m`` before any exact distance is computed, so a far
+        obstacle costs almost nothing.
+        """
+        return self._pairs(self.model.query_object(q), max_distance_m)
+
+    def _pairs(self, query, max_distance_m: float) -> list[tuple[str, str, float]]:
         out = []
-        for pair in query.ComputeSignedDistancePairwiseClosestPoints():
+        pairs = (query.ComputeSignedDistancePairwiseClosestPoints() if math.isinf(max_distance_m)
+                 else query.ComputeSignedDistancePairwiseClosestPoints(max_distance_m))
+        for pair in pairs:
             a, b = pair.id_A, pair.id_B
             if a in self._obstacle_of:
                 a, b = b, a
@@ -129,18 +144,47 @@ class CollisionVerifier:
                 out.append((self._link_of[a], self._obstacle_of[b], float(pair.distance)))
         return out
 
-    def check(self, q: np.ndarray) -> CollisionReport:
-        """The verified figures of configuration ``q``."""
-        q = np.asarray(q, dtype=float)
-        pairs = sorted(self.distances(q), key=lambda t: t[2])
+    def check(self, q: np.ndarray, *, count_points: bool = True) -> CollisionReport:
+        """The verified figures of configuration ``q``.
+
+        Exact distances are computed only for the pairs within ``NEAR_M`` (the
+        least distance and every pair below the clearance are among them); when
+        no pair is that close, within 4 and then 16 times ``NEAR_M``, and then
+        every pair, so ``min_distance_m`` is always the exact least distance.  The report of the last configuration
+        is kept: checking the same joints again costs nothing.  Without
+        ``count_points`` the paper's box count is left for later (``box_points``
+        -1; a later ``check`` of the same joints adds it).
+        """
+        q = np.array(q, dtype=float)
+        key = q.tobytes()
+        if self._last is not None and self._last[0] == key:
+            report = self._last[1]
+            if count_points and report.box_points < 0:
+                report.box_points = self._box_points(q)
+            return report
+        near, pairs = max(NEAR_M, 2 * self.clearance_m), []
+        query = self.model.query_object(q)
+        for _ in range(3):  # 5, 20, 80 mm: the first radius holding a pair decides the least distance
+            pairs = self._pairs(query, near)
+            if pairs:
+                break
+            near *= 4
+        pairs = sorted(pairs or self._pairs(query, math.inf), key=lambda t: t[2])
         if pairs:
             min_d = pairs[0][2]
             closest = (pairs[0][0], pairs[0][1])
         else:
             min_d, closest = math.inf, None
         colliding = [p for p in pairs if p[2] < self.clearance_m]
-        count = int(colliding_points(self.arm, q, self._lower, self._upper, self.point_model))
-        return CollisionReport(min_d, not colliding, colliding, closest, count)
+        count = self._box_points(q) if count_points else -1
+        report = CollisionReport(min_d, not colliding, colliding, closest, count)
+        self._last = (key, report)
+        return report
+
+    def _box_points(self, q: np.ndarray) -> int:
+        if len(self._lower) == 0:
+            return 0
+        return int(self._boxes.count(link_points(self.arm, q, self.point_model)[0]))
 
     def accept(self, q: np.ndarray) -> tuple[bool, dict]:
         """``solve_ik``'s hook: ``(collision free, figures for results.json)``."""
