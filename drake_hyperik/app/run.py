@@ -356,6 +356,24 @@ def _summary_row(name: str, res: dict) -> str:
     return f"{name:<28} {len(targets):>7} {n_ok:>6} {err:>12} {med:>11}  {res['elapsed_s']:>8.2f}  {extra}"
 
 
+def _warm_up() -> None:
+    """Load the compiled kernels once per process (numba's cache), so no scenario's time carries it."""
+    from drake_hyperik.arm.kinematics import PAPER_ARM
+    from drake_hyperik.arm.plant import build_model
+    from drake_hyperik.ik import lm_kernel
+    from drake_hyperik.ik.fast import solve_ik_fast
+    from drake_hyperik.paths.redundancy import solve_path
+    from drake_hyperik.paths.tasks import line_path
+
+    t0 = time.perf_counter()
+    model = build_model(PAPER_ARM)
+    q = np.full(PAPER_ARM.num_joints, 0.3)
+    p = model.ee_position(q)
+    solve_ik_fast(model, p, seed=0)
+    solve_path(model, line_path(p, p + 1e-3, 2), q_home=q)
+    _log(f"(kernels ready: {lm_kernel.BACKEND}, {time.perf_counter() - t0:.2f} s, once per process)")
+
+
 def run_scenarios(paths: list[Path], *, out_dir: Path, html: bool = True, quick: bool = False,
                   title: str = "hyperik run") -> int:
     """Run scenario files; print progress and a summary; write the run's page ``index.html``.
@@ -363,6 +381,7 @@ def run_scenarios(paths: list[Path], *, out_dir: Path, html: bool = True, quick:
     Returns the worst exit code over the files.
     """
     rows, code, entries = [], EXIT_OK, []
+    _warm_up()
     for path in paths:
         _log(f"[{path.name}]")
         status, res, line = _run_file(path, out_dir, html=html, quick=quick)

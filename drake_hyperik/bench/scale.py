@@ -37,6 +37,8 @@ from drake_hyperik.ik.batch_fast import solve_ik_batch_fast
 from drake_hyperik.ik.fast import solve_ik_fast
 from drake_hyperik.ik.program import IkOptions, build_ik
 from drake_hyperik.ik.solve import random_configurations, solve_ik
+from drake_hyperik.paths.redundancy import solve_path
+from drake_hyperik.paths.tasks import line_path
 from drake_hyperik.units import M_TO_MM
 
 __all__ = ["bench_scale"]
@@ -138,6 +140,32 @@ def _batch(n_targets, seed, size=250, rounds=5):
     return out[0], out[1]
 
 
+def _path_scale(seed: int) -> str:
+    """W6 paths: 100-waypoint redundancy resolution at 9 and 65 DOF (median of 3), verified by Drake FK."""
+    print("\nW6 paths: a 100-waypoint line (20, 20, 10 mm) from a bent home, redundancy resolution (Eqs. 7-8)")
+    print(f"  {'DOF':>4} {'solved':>8} {'max err mm':>11} {'median ms':>10}")
+    med = {}
+    for modules in (4, 32):
+        arm = ArmSpec.uniform(modules, 0.02, 0.002)
+        model = build_model(arm)
+        q0 = np.full(arm.num_joints, 0.15)
+        p0 = ee_position(arm, q0)
+        path = line_path(p0, p0 + np.array([-0.02, 0.02, -0.01]), 100)
+        solve_path(model, path, q_home=q0, seed=seed)  # warm-up: the compiled kernel, the program
+        times, sol = [], None
+        for s in range(3):
+            t0 = time.perf_counter()
+            sol = solve_path(model, path, q_home=q0, seed=seed + s)
+            times.append(time.perf_counter() - t0)
+        errs = [model.position_error_m(q, w) for q, w in zip(sol.q, path.waypoints_m)]
+        ok = sol.complete and max(errs) <= TOL_M
+        med[arm.num_joints] = (float(np.median(times)), ok)
+        print(f"  {arm.num_joints:>4} {sol.num_solved:>4}/100 {max(errs) * 1e3:11.2e} {med[arm.num_joints][0] * 1e3:10.1f}")
+    t65, ok65 = med[65]
+    return _verdict(ok65 and t65 <= 0.1, f"W6 path 65 DOF: 100 waypoints in {t65 * 1e3:.1f} ms, all verified: {ok65} "
+                                         "(target <= 100 ms)")
+
+
 def bench_scale(*, targets: int = 200, seed: int = 0, batch_targets: int = 2000) -> int:
     """Print W1, W1b, W6 and W7 medians, success rates and ratios with [met]/[missed]; returns 0."""
     print("bench_scale: one-IK latency vs DOF and batch throughput; success = Drake-FK error <= 1e-6 mm")
@@ -165,6 +193,7 @@ def bench_scale(*, targets: int = 200, seed: int = 0, batch_targets: int = 2000)
             text += f"; rtb {med['rtb'] * 1e3:.4f} ms (ratio fast/rtb {med['lm'] / med['rtb']:.2f})"
         verdicts.append(_verdict(med["lm"] <= 2e-3, text + " (target <= 2 ms)"))
     verdicts.append(obstacle_sweep(targets=max(5, targets // 20), seed=seed)[1])
+    verdicts.append(_path_scale(seed))
     print("\nverdicts")
     print("\n".join(verdicts))
     return 0
