@@ -132,6 +132,10 @@ def _cmd_ik(args) -> int:
 
     if wants_model_ik(args):  # your own arm or 6-D poses (or one of their flags: checked there)
         return run_model_ik(args)
+    if args.solver == "lm" and not args.json:
+        from drake_hyperik.app.run import warm_up_kernels
+
+        warm_up_kernels()  # the compiled kernel loads once (~0.3 s); the times below are per target
     targets = args.target_mm or []
     if not targets:
         raise InputError("--target-mm", None, "is required (X Y Z in mm, repeatable)")

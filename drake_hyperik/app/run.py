@@ -39,7 +39,7 @@ from drake_hyperik.scene.obstacles import build_scene
 from drake_hyperik.units import M_TO_MM
 
 __all__ = ["run_scenario", "run_scenarios", "write_results", "error_line", "EXIT_OK", "EXIT_UNSOLVED",
-           "EXIT_BAD_INPUT", "EXIT_INTERNAL", "SHOWN"]
+           "EXIT_BAD_INPUT", "EXIT_INTERNAL", "SHOWN", "warm_up_kernels"]
 
 EXIT_OK, EXIT_UNSOLVED, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 # Configurations drawn in the plots and the 3-D view ("first 12 of N" beyond).
@@ -356,7 +356,7 @@ def _summary_row(name: str, res: dict) -> str:
     return f"{name:<28} {len(targets):>7} {n_ok:>6} {err:>12} {med:>11}  {res['elapsed_s']:>8.2f}  {extra}"
 
 
-def _warm_up() -> None:
+def warm_up_kernels() -> None:
     """Load the compiled kernels once per process (numba's cache), so no scenario's time carries it."""
     from drake_hyperik.arm.kinematics import PAPER_ARM
     from drake_hyperik.arm.plant import build_model
@@ -381,7 +381,7 @@ def run_scenarios(paths: list[Path], *, out_dir: Path, html: bool = True, quick:
     Returns the worst exit code over the files.
     """
     rows, code, entries = [], EXIT_OK, []
-    _warm_up()
+    warm_up_kernels()
     for path in paths:
         _log(f"[{path.name}]")
         status, res, line = _run_file(path, out_dir, html=html, quick=quick)
