@@ -156,6 +156,32 @@ def solve_ik_fast(
         configuration found is returned) or ``not_solved``.
     """
     t0 = time.perf_counter()
+    p, x, y, z = _checked_target(p_W)
+    solver = _solver_for(model)
+    arm = model.arm
+    # arm.distance_to_workspace_m, in scalars; the shoulder is (0, 0, link 1).
+    outside = math.sqrt(x * x + y * y + (z - arm.link_lengths_m[0]) ** 2) - solver.reach_m
+    rng, start = _first_start(solver, arm, seed, q_seed)
+    # Beyond reach every local solve ends at the same stretched-out pose: a few suffice.
+    budget = 1 + (min(max_restarts, 2) if outside > 0 else max_restarts)
+    best_q, best_err, steps, attempts = _restarts(
+        solver, (x, y, z), start, rng, seed=seed, q_seed=q_seed, budget=budget,
+        tolerance_m=tolerance_m, converge_m=converge_m, max_iterations=max_iterations)
+    # The one independent check: Drake forward kinematics from the returned joints.
+    ee = model.ee_position(best_q)
+    ex, ey, ez = ee.tolist()
+    error = math.sqrt((ex - x) ** 2 + (ey - y) ** 2 + (ez - z) ** 2)
+    success = error <= tolerance_m
+    result = IkResult(target_m=p, q=best_q, success=success, error_m=error, ee_m=ee, solver=SOLVER,
+                      iterations=steps, attempts=attempts, solve_time_s=time.perf_counter() - t0,
+                      seed=seed, error_before_polish_m=best_err)
+    if not success:
+        _explain_failure(result, arm, p, outside=outside, attempts=attempts, steps=steps, error=error)
+    return result
+
+
+def _checked_target(p_W) -> tuple[np.ndarray, float, float, float]:
+    """The target as an array and three plain floats; InputError unless three finite numbers."""
     # Plain floats from here on: in this wrapper numpy scalars would cost more than the solve.
     p = np.array(p_W, dtype=float)
     if p.shape != (3,):
@@ -163,10 +189,11 @@ def solve_ik_fast(
     x, y, z = p.tolist()
     if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
         raise InputError("target", p_W, "must be three finite numbers")
-    solver = _solver_for(model)
-    arm = model.arm
-    # arm.distance_to_workspace_m, in scalars; the shoulder is (0, 0, link 1).
-    outside = math.sqrt(x * x + y * y + (z - arm.link_lengths_m[0]) ** 2) - solver.reach_m
+    return p, x, y, z
+
+
+def _first_start(solver: FastSolver, arm, seed: int, q_seed):
+    """The first start and the generator drawn for it (None when ``q_seed`` is given)."""
     rng = None
     if q_seed is None:
         rng = solver.generator(seed)
@@ -177,8 +204,13 @@ def solve_ik_fast(
         start = np.clip(np.asarray(q_seed, dtype=float), arm.q_lower, arm.q_upper)
     else:
         start = q_seed
-    # Beyond reach every local solve ends at the same stretched-out pose: a few suffice.
-    budget = 1 + (min(max_restarts, 2) if outside > 0 else max_restarts)
+    return rng, start
+
+
+def _restarts(solver: FastSolver, xyz, start, rng, *, seed: int, q_seed, budget: int,
+              tolerance_m: float, converge_m: float, max_iterations: int):
+    """Local solves from ``start`` then seeded random starts: ``(best q, best error, steps, attempts)``."""
+    x, y, z = xyz
     best_q, best_err, steps, attempts = None, math.inf, 0, 0
     while attempts < budget:
         attempts += 1
@@ -198,25 +230,21 @@ def solve_ik_fast(
         if rng is None:
             rng = solver.generator(seed)
         start = solver.random_start(rng)
-    # The one independent check: Drake forward kinematics from the returned joints.
-    ee = model.ee_position(best_q)
-    ex, ey, ez = ee.tolist()
-    error = math.sqrt((ex - x) ** 2 + (ey - y) ** 2 + (ez - z) ** 2)
-    success = error <= tolerance_m
-    result = IkResult(target_m=p, q=best_q, success=success, error_m=error, ee_m=ee, solver=SOLVER,
-                      iterations=steps, attempts=attempts, solve_time_s=time.perf_counter() - t0,
-                      seed=seed, error_before_polish_m=best_err)
-    if not success:
-        if outside > 0:
-            result.status = "unreachable"
-            dist = float(np.linalg.norm(p - arm.shoulder_m))
-            result.reason = (f"target is {dist * M_TO_MM:.3f} mm from the shoulder, beyond the arm's "
-                             f"reach of {arm.reach_m * M_TO_MM:.3f} mm; closest configuration reported")
-        else:
-            result.status = "not_solved"
-            result.reason = (f"no verified solution in {attempts} starts ({steps} LM steps); "
-                             f"best error {error * M_TO_MM:.3g} mm")
-    return result
+    return best_q, best_err, steps, attempts
+
+
+def _explain_failure(result: IkResult, arm, p: np.ndarray, *, outside: float, attempts: int,
+                     steps: int, error: float) -> None:
+    """Set a failed result's status (``unreachable`` or ``not_solved``) and reason."""
+    if outside > 0:
+        result.status = "unreachable"
+        dist = float(np.linalg.norm(p - arm.shoulder_m))
+        result.reason = (f"target is {dist * M_TO_MM:.3f} mm from the shoulder, beyond the arm's "
+                         f"reach of {arm.reach_m * M_TO_MM:.3f} mm; closest configuration reported")
+    else:
+        result.status = "not_solved"
+        result.reason = (f"no verified solution in {attempts} starts ({steps} LM steps); "
+                         f"best error {error * M_TO_MM:.3g} mm")
 
 
 def lm_solve_many(arm, P: np.ndarray, q0: np.ndarray, *, max_iterations: int = 100,
