@@ -266,26 +266,33 @@ def multistart(
         order = np.argsort(pool_f, kind="stable")
         keep = order[: max(1, int(math.ceil(options.keep_fraction * len(order))))]
         # Choose this round's starts before solving any of them.
-        chosen = []
-        for idx in keep:
-            if len(col.records) + len(chosen) >= options.starts:
-                break
-            x = pool[idx]
-            better = pool_f < pool_f[idx]
-            if np.any(better) and np.any(joint_distance(arm, pool[better], x) < rc):
-                continue
-            if len(col.solutions) and np.any(joint_distance(arm, col.found(), x) < rc):
-                continue
-            if len(started) and np.any(joint_distance(arm, started, x) < rc):
-                continue
-            chosen.append(idx)
-            started = np.vstack([started, x])
+        chosen, started = _choose_starts(col, pool, pool_f, keep, started, rc)
         for idx in chosen:
             col.solve(pool[idx], pool_f[idx])
         # Kept, unused points carry over to the next round.
         rest = np.setdiff1d(keep, chosen)
         pool, pool_f = pool[rest], pool_f[rest]
     return _finish(col, p, "multistart", seed, t0, sampled, reference=None)
+
+
+def _choose_starts(col, pool, pool_f, keep, started, rc):
+    """A round's starts among ``keep`` by the critical-distance filters: ``(chosen, started)``."""
+    arm = col.model.arm
+    chosen = []
+    for idx in keep:
+        if len(col.records) + len(chosen) >= col.options.starts:
+            break
+        x = pool[idx]
+        better = pool_f < pool_f[idx]
+        if np.any(better) and np.any(joint_distance(arm, pool[better], x) < rc):
+            continue
+        if len(col.solutions) and np.any(joint_distance(arm, col.found(), x) < rc):
+            continue
+        if len(started) and np.any(joint_distance(arm, started, x) < rc):
+            continue
+        chosen.append(idx)
+        started = np.vstack([started, x])
+    return chosen, started
 
 
 def _finish(col, p, kind, seed, t0, sampled, reference):
@@ -345,19 +352,7 @@ def global_search(
     hi = np.where(np.isfinite(arm.q_upper), arm.q_upper, math.pi)
     x0 = np.zeros(n) if q0 is None else np.clip(np.asarray(q0, dtype=float), lo, hi)
 
-    # Scatter search trial points: a diverse stratified set, then combinations
-    # (x + r (y - x), r in (-0.5, 1.5)) of pairs from its best tenth.
-    n_div = max(2, options.trial_points // 2)
-    div = _latin_hypercube(rng, n_div, lo, hi)
-    f_div = score(div)
-    elite = div[np.argsort(f_div, kind="stable")[: max(2, n_div // 10)]]
-    n_comb = options.trial_points - n_div
-    i = rng.integers(0, len(elite), n_comb)
-    j = (i + 1 + rng.integers(0, len(elite) - 1, n_comb)) % len(elite)
-    r = rng.uniform(-0.5, 1.5, (n_comb, 1))
-    comb = np.clip(elite[i] + r * (elite[j] - elite[i]), lo, hi)
-    trial = np.vstack([div, comb])
-    trial_f = np.concatenate([f_div, score(comb)])
+    trial, trial_f = _scatter_trial_points(rng, options.trial_points, lo, hi, score)
     sampled = len(trial)
 
     basins: list[tuple[np.ndarray, float]] = []  # (solution q, radius)
@@ -376,8 +371,31 @@ def global_search(
     if options.starts > 1:
         run(trial[best1], threshold)
     # Stage 2: the remaining trial points through the score and distance filters.
+    _stage2(col, trial[s1:], trial_f[s1:], threshold, basins, run, t0)
+    return _finish(col, p, "global", seed, t0, sampled, reference=x0)
+
+
+def _scatter_trial_points(rng, count, lo, hi, score):
+    """Scatter-search trial points and their scores: a diverse set, then combinations of its elite."""
+    # Scatter search trial points: a diverse stratified set, then combinations
+    # (x + r (y - x), r in (-0.5, 1.5)) of pairs from its best tenth.
+    n_div = max(2, count // 2)
+    div = _latin_hypercube(rng, n_div, lo, hi)
+    f_div = score(div)
+    elite = div[np.argsort(f_div, kind="stable")[: max(2, n_div // 10)]]
+    n_comb = count - n_div
+    i = rng.integers(0, len(elite), n_comb)
+    j = (i + 1 + rng.integers(0, len(elite) - 1, n_comb)) % len(elite)
+    r = rng.uniform(-0.5, 1.5, (n_comb, 1))
+    comb = np.clip(elite[i] + r * (elite[j] - elite[i]), lo, hi)
+    return np.vstack([div, comb]), np.concatenate([f_div, score(comb)])
+
+
+def _stage2(col, trial, trial_f, threshold, basins, run, t0):
+    """Global search stage 2: solve each trial point below the threshold and outside every basin."""
+    options, arm = col.options, col.model.arm
     wait = 0
-    for k in range(s1, len(trial)):
+    for k in range(len(trial)):
         if len(col.records) >= options.starts or time.perf_counter() - t0 > options.time_budget_s:
             break
         x, fx = trial[k], float(trial_f[k])
@@ -391,7 +409,6 @@ def global_search(
             if wait >= options.max_wait:
                 threshold += options.threshold_factor * (1 + abs(threshold))
                 wait = 0
-    return _finish(col, p, "global", seed, t0, sampled, reference=x0)
 
 
 def starts_sweep(
