@@ -143,52 +143,16 @@ def solve_whole_path(
     extra: dict = {"whole_path_solver": options.whole_path_solver}
     q_out = sequential.q.copy()
     if count >= 1:
-        if options.whole_path_solver == "newton":
-            margin = _clearance_margin(model, options) if model.obstacle_geometry_ids else None
-            Q, info = newton_whole_path(model.arm, path.waypoints_m[:count], sequential.q, q_home, margin=margin,
-                                        max_iterations=min(options.whole_path_max_iterations, 100))
-            extra["whole_path_iterations"] = info["iterations"]
-            if margin is not None:
-                extra["whole_path_active_clearance_waypoints"] = info["active"]
-            status = "converged" if info["converged"] else "not converged"
-        else:
-            Q, result = build_whole_path(model, path, count, q_home, options).solve(sequential.q)
-            status = result.get_solution_result().name
+        Q, status = _run_solver(model, sequential, count, options, extra)
         Q = np.array([polish(model, Q[k], path.waypoints_m[k]) for k in range(count)])
-        bad = []
-        for k in range(count):
-            ok, _, why = accept_waypoint(model, check, options, "constraint", Q[k], path.waypoints_m[k])
-            if ok and has_obs and check.clearance_m(Q[k]) < options.min_clearance_m - 1e-6:
-                ok, why = False, f"clearance below {options.min_clearance_m * 1000:g} mm"
-            if ok and model.arm.has_limits and (np.any(Q[k] < model.arm.q_lower - 1e-12)
-                                                or np.any(Q[k] > model.arm.q_upper + 1e-12)):
-                ok, why = False, "outside the joint limits (the Newton solver does not model them)"
-            if not ok:
-                bad.append(f"waypoint {k}: {why}")
-        before_sq = joint_motion(sequential.q, q_home)["sum_sq_deg2"]
-        after_sq = joint_motion(Q, q_home)["sum_sq_deg2"]
-        if not bad and has_obs:
-            trial = PathSolution(method="whole_path", path=path, q=Q, q_home=q_home, solver="", formulation="")
-            verify_path(model, trial, check=check, resolution_rad=options.sample_resolution_rad)
-            if trial.between.get("min_clearance_m", math.inf) <= 0:
-                bad.append(f"collision between waypoints (segment {trial.between['worst_clearance_segment']})")
-        if bad:
-            extra["whole_path_kept_sequential"] = f"{len(bad)} checks failed ({bad[0]}); solver: {status}"
-        elif after_sq > before_sq:
-            extra["whole_path_kept_sequential"] = (
-                f"its sum of squared steps {after_sq:.4g} deg^2 is above the sequential {before_sq:.4g}; "
-                f"solver: {status}"
-            )
+        bad = _waypoint_failures(model, check, options, path, Q, has_obs)
+        kept = _kept_sequential_reason(model, check, options, sequential, Q, bad, has_obs, status)
+        if kept:
+            extra["whole_path_kept_sequential"] = kept
         else:
             q_out = Q
         extra["whole_path_solver_result"] = status
-    before, after = joint_motion(sequential.q, q_home), joint_motion(q_out, q_home)
-    extra["sequential_total_joint_motion_deg"] = before["total_deg"]
-    extra["sequential_sum_squared_steps_deg2"] = before["sum_sq_deg2"]
-    extra["motion_saved_deg"] = before["total_deg"] - after["total_deg"]
-    extra["sum_squared_steps_saved_pct"] = (
-        100.0 * (1 - after["sum_sq_deg2"] / before["sum_sq_deg2"]) if before["sum_sq_deg2"] > 0 else 0.0
-    )
+    _record_motion_saved(extra, sequential.q, q_out, q_home)
     return PathSolution(
         method="whole_path",
         path=path,
@@ -207,4 +171,68 @@ def solve_whole_path(
         requested_clearance_m=options.min_clearance_m if has_obs else None,
         q_lower=model.arm.q_lower,
         q_upper=model.arm.q_upper,
+    )
+
+
+def _run_solver(model: ArmModel, sequential: PathSolution, count: int, options: PathOptions,
+                extra: dict):
+    """The chosen whole-path solver from the sequential answer: ``(Q, status)``; notes go in ``extra``."""
+    path, q_home = sequential.path, sequential.q_home
+    if options.whole_path_solver == "newton":
+        margin = _clearance_margin(model, options) if model.obstacle_geometry_ids else None
+        Q, info = newton_whole_path(model.arm, path.waypoints_m[:count], sequential.q, q_home, margin=margin,
+                                    max_iterations=min(options.whole_path_max_iterations, 100))
+        extra["whole_path_iterations"] = info["iterations"]
+        if margin is not None:
+            extra["whole_path_active_clearance_waypoints"] = info["active"]
+        status = "converged" if info["converged"] else "not converged"
+    else:
+        Q, result = build_whole_path(model, path, count, q_home, options).solve(sequential.q)
+        status = result.get_solution_result().name
+    return Q, status
+
+
+def _waypoint_failures(model: ArmModel, check, options: PathOptions, path: TaskPath, Q: np.ndarray,
+                       has_obs: bool) -> list[str]:
+    """Why each waypoint of ``Q`` fails verification (position, clearance, joint limits)."""
+    bad = []
+    for k in range(len(Q)):
+        ok, _, why = accept_waypoint(model, check, options, "constraint", Q[k], path.waypoints_m[k])
+        if ok and has_obs and check.clearance_m(Q[k]) < options.min_clearance_m - 1e-6:
+            ok, why = False, f"clearance below {options.min_clearance_m * 1000:g} mm"
+        if ok and model.arm.has_limits and (np.any(Q[k] < model.arm.q_lower - 1e-12)
+                                            or np.any(Q[k] > model.arm.q_upper + 1e-12)):
+            ok, why = False, "outside the joint limits (the Newton solver does not model them)"
+        if not ok:
+            bad.append(f"waypoint {k}: {why}")
+    return bad
+
+
+def _kept_sequential_reason(model: ArmModel, check, options: PathOptions, sequential: PathSolution,
+                            Q: np.ndarray, bad: list[str], has_obs: bool, status: str) -> str | None:
+    """Why the sequential answer is kept instead of ``Q`` (a failed check, or more motion); None to take ``Q``."""
+    path, q_home = sequential.path, sequential.q_home
+    before_sq = joint_motion(sequential.q, q_home)["sum_sq_deg2"]
+    after_sq = joint_motion(Q, q_home)["sum_sq_deg2"]
+    if not bad and has_obs:
+        trial = PathSolution(method="whole_path", path=path, q=Q, q_home=q_home, solver="", formulation="")
+        verify_path(model, trial, check=check, resolution_rad=options.sample_resolution_rad)
+        if trial.between.get("min_clearance_m", math.inf) <= 0:
+            bad.append(f"collision between waypoints (segment {trial.between['worst_clearance_segment']})")
+    if bad:
+        return f"{len(bad)} checks failed ({bad[0]}); solver: {status}"
+    if after_sq > before_sq:
+        return (f"its sum of squared steps {after_sq:.4g} deg^2 is above the sequential {before_sq:.4g}; "
+                f"solver: {status}")
+    return None
+
+
+def _record_motion_saved(extra: dict, q_sequential: np.ndarray, q_out: np.ndarray, q_home) -> None:
+    """Record in ``extra`` the sequential answer's motion and what the whole-path answer saves."""
+    before, after = joint_motion(q_sequential, q_home), joint_motion(q_out, q_home)
+    extra["sequential_total_joint_motion_deg"] = before["total_deg"]
+    extra["sequential_sum_squared_steps_deg2"] = before["sum_sq_deg2"]
+    extra["motion_saved_deg"] = before["total_deg"] - after["total_deg"]
+    extra["sum_squared_steps_saved_pct"] = (
+        100.0 * (1 - after["sum_sq_deg2"] / before["sum_sq_deg2"]) if before["sum_sq_deg2"] > 0 else 0.0
     )
