@@ -181,21 +181,9 @@ def solve_path(
     formulation = options.formulation if has_obs else "none"
     prog = program or build_redundancy(model, options, check)
     rng = np.random.default_rng(seed)
-    qs, attempts = [], []
-    failed, reason = None, ""
     q_prev = None if q_home is None else np.asarray(q_home, dtype=float)
-    for k, p in enumerate(path.waypoints_m):
-        if q_prev is None:
-            q, n_try, why = free_start(model, p, options, check, formulation, seed)
-        else:
-            q, n_try, why = _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng)
-        attempts.append(n_try)
-        if q is None:
-            failed = k
-            reason = f"waypoint {k} at {np.round(p / MM, 3).tolist()} mm: {why}"
-            break
-        qs.append(q)
-        q_prev = q
+    qs, attempts, failed, reason = _solve_waypoints(model, prog, path, q_prev, options, check,
+                                                    formulation, rng, seed)
     n = model.num_positions
     return PathSolution(
         method="redundancy" if formulation != "penalty" else "penalty",
@@ -215,6 +203,25 @@ def solve_path(
         q_lower=model.arm.q_lower,
         q_upper=model.arm.q_upper,
     )
+
+
+def _solve_waypoints(model, prog, path, q_prev, options, check, formulation, rng, seed):
+    """Waypoint after waypoint until one fails: ``(qs, attempts, failed waypoint, reason)``."""
+    qs, attempts = [], []
+    failed, reason = None, ""
+    for k, p in enumerate(path.waypoints_m):
+        if q_prev is None:
+            q, n_try, why = free_start(model, p, options, check, formulation, seed)
+        else:
+            q, n_try, why = _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng)
+        attempts.append(n_try)
+        if q is None:
+            failed = k
+            reason = f"waypoint {k} at {np.round(p / MM, 3).tolist()} mm: {why}"
+            break
+        qs.append(q)
+        q_prev = q
+    return qs, attempts, failed, reason
 
 
 def _restart_points(model, q_prev, rng, count):
@@ -250,15 +257,9 @@ def _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng):
     found = []
     first_why = ""
     if prog.newton is not None and not penalty:
-        # Newton steps on the KKT system first: its answer, verified as an SQP answer is
-        # (with obstacles: the exact clearance and a clear move), is the warm start's optimum.
-        q, _ = prog.newton.solve(p, q_prev)
+        q = _newton_answer(model, prog, p, q_prev, options, check, formulation)
         if q is not None:
-            ok, _, why = accept_waypoint(model, check, options, formulation, q, p)
-            if ok and check is not None and check.has_obstacles:
-                ok, why = move_is_clear(check, q_prev, q, options.sample_resolution_rad)
-            if ok:
-                return q, 1, ""
+            return q, 1, ""
     starts = [q_prev]  # restarts are drawn only if the warm start fails
     i = 0
     while i < len(starts):
@@ -266,16 +267,7 @@ def _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng):
         i += 1
         q, _ = prog.solve_once(start)
         q = polish(model, q, p)
-        if penalty:
-            err = model.position_error_m(q, p)
-            ok = bool(np.all(np.isfinite(q))) and err <= options.tolerance_m and within_limits(model.arm, q)
-            why = f"position error {err / MM:.3g} mm" if err > options.tolerance_m else "outside the joint limits"
-            count = int(check.colliding_points(q)) if ok else 0
-        else:
-            ok, _, why = accept_waypoint(model, check, options, formulation, q, p)
-            count = 0
-            if ok and check is not None and check.has_obstacles:
-                ok, why = move_is_clear(check, q_prev, q, options.sample_resolution_rad)
+        ok, why, count = _verify_answer(model, p, q_prev, q, options, check, formulation)
         if i == 1 and retries and (not ok or count > 0):
             starts.extend(_restart_points(model, q_prev, rng, retries))
         if not ok:
@@ -292,9 +284,41 @@ def _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng):
     attempts = i
     if found:
         return min(found, key=lambda c: (c[0], c[1]))[2], attempts, ""
+    return None, attempts, _failure_reason(model, p, first_why, attempts)
+
+
+def _newton_answer(model, prog, p, q_prev, options, check, formulation):
+    """The Newton answer of Eqs. (7)-(8) at ``p`` if it verifies, else None."""
+    # Newton steps on the KKT system first: its answer, verified as an SQP answer is
+    # (with obstacles: the exact clearance and a clear move), is the warm start's optimum.
+    q, _ = prog.newton.solve(p, q_prev)
+    if q is not None:
+        ok, _, why = accept_waypoint(model, check, options, formulation, q, p)
+        if ok and check is not None and check.has_obstacles:
+            ok, why = move_is_clear(check, q_prev, q, options.sample_resolution_rad)
+        if ok:
+            return q
+    return None
+
+
+def _verify_answer(model, p, q_prev, q, options, check, formulation):
+    """Verify one local answer at ``p``: ``(ok, why-not, link points in boxes (penalty only))``."""
+    if formulation == "penalty":
+        err = model.position_error_m(q, p)
+        ok = bool(np.all(np.isfinite(q))) and err <= options.tolerance_m and within_limits(model.arm, q)
+        why = f"position error {err / MM:.3g} mm" if err > options.tolerance_m else "outside the joint limits"
+        count = int(check.colliding_points(q)) if ok else 0
+    else:
+        ok, _, why = accept_waypoint(model, check, options, formulation, q, p)
+        count = 0
+        if ok and check is not None and check.has_obstacles:
+            ok, why = move_is_clear(check, q_prev, q, options.sample_resolution_rad)
+    return ok, why, count
+
+
+def _failure_reason(model, p, first_why, attempts):
+    """Why no answer verified at ``p``: out of reach, or what the warm start and restarts hit."""
     unreachable = unreachable_reason(model, p)
     if unreachable:
-        return None, attempts, unreachable
-    return None, attempts, (
-        f"no verified solution from the warm start ({first_why}) nor from {attempts - 1} restarts"
-    )
+        return unreachable
+    return f"no verified solution from the warm start ({first_why}) nor from {attempts - 1} restarts"
