@@ -32,7 +32,7 @@ from matplotlib.figure import Figure
 from drake_hyperik.arm.kinematics import ArmSpec, joint_centres
 from drake_hyperik.paths.solution import PathSolution
 from drake_hyperik.report.plots import subplots
-from drake_hyperik.report.views import camera_for, segment_pose
+from drake_hyperik.report.views import segment_pose
 from drake_hyperik.scene.obstacles import Scene
 from drake_hyperik.units import MM
 
@@ -222,8 +222,7 @@ def motion_html(arm: ArmSpec, solutions: dict[str, PathSolution], out_file: str 
 
     from drake_hyperik.report.views import (
         PALETTE,
-        draw_obstacles,
-        frame_camera,
+        draw_obstacles_and_camera,
         get_meshcat,
         with_legend,
     )
@@ -240,22 +239,18 @@ def motion_html(arm: ArmSpec, solutions: dict[str, PathSolution], out_file: str 
     if lead is not None:
         seq = lead.q if lead.q_home is None else np.vstack([lead.q_home[None], lead.q])
         framed += [joint_centres(arm, q) for q in seq]
-    eye, target, occluding = camera_for(np.vstack(framed), obstacles)
-    # 3. Obstacles; walls between camera and arm in a group hidden at first (it holds in any load order).
-    draw_obstacles(meshcat, [ob for ob in obstacles if ob not in occluding])
-    if occluding:
-        draw_obstacles(meshcat, occluding, path="obstacles/between_camera_and_arm")
-    meshcat.SetObject("base", Cylinder(arm.link_radius_m * 3, arm.link_radius_m), Rgba(0.3, 0.3, 0.3, 1))
-    # 4. Each method's motion, recorded; one arm at a time by default (the others a click away).
+    # 3. Obstacles (walls between camera and arm in a group hidden at first), the base, and
+    # 4. each method's motion, recorded; one arm at a time by default (the others a click away).
     colours = {"redundancy": PALETTE[1], "penalty": PALETTE[3], "baseline": PALETTE[0], "whole_path": PALETTE[2]}
-    _record_motions(meshcat, arm, solutions, colours, seconds_per_waypoint)
-    for method in solutions:
-        if method != "redundancy" and "redundancy" in solutions:
-            meshcat.SetProperty(f"motion/{method}", "visible", False)
-    frame_camera(meshcat, np.vstack(framed))  # grid and axes off
-    meshcat.SetCameraPose(eye, target)
-    if occluding:
-        meshcat.SetProperty("obstacles/between_camera_and_arm", "visible", False)
+
+    def record():
+        meshcat.SetObject("base", Cylinder(arm.link_radius_m * 3, arm.link_radius_m), Rgba(0.3, 0.3, 0.3, 1))
+        _record_motions(meshcat, arm, solutions, colours, seconds_per_waypoint)
+        for method in solutions:
+            if method != "redundancy" and "redundancy" in solutions:
+                meshcat.SetProperty(f"motion/{method}", "visible", False)
+
+    occluding = draw_obstacles_and_camera(meshcat, np.vstack(framed), obstacles, before_camera=record)
     # 5. The page, with its legend.
     out_file = Path(out_file)
     out_file.parent.mkdir(parents=True, exist_ok=True)

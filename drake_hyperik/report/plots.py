@@ -23,7 +23,7 @@ from matplotlib.figure import Figure
 from drake_hyperik.arm.kinematics import ArmSpec, joint_centres, wrap_angle
 from drake_hyperik.ik.multistart import converged_f_mm2
 
-__all__ = ["clip_to_axes", "subplots", "save_figure", "equal_axes", "plot_configurations", "plot_convergence", "plot_basins", "plot_starts_sweep", "draw_arm_3d", "draw_scene_3d"]
+__all__ = ["clip_segment", "clip_to_axes", "subplots", "save_figure", "equal_axes", "plot_configurations", "plot_convergence", "plot_basins", "plot_starts_sweep", "draw_arm_3d", "draw_scene_3d"]
 
 
 def draw_arm_3d(ax, arm: ArmSpec, q: np.ndarray, colour="tab:orange", label=None):
@@ -234,7 +234,7 @@ def plot_starts_sweep(sweep: dict, out_file: str | Path) -> Path:
     return save_figure(fig, out_file)
 
 
-def _clip_segment(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray):
+def clip_segment(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray):
     """The part of segment a-b inside the box [lo, hi] (Liang-Barsky), or None."""
     t0, t1, d = 0.0, 1.0, b - a
     for k in range(3):
@@ -255,7 +255,7 @@ def _clipped_polyline(pts: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.nda
     for a, b in zip(pts[:-1], pts[1:]):
         if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
             continue
-        piece = _clip_segment(a, b, lo, hi)
+        piece = clip_segment(a, b, lo, hi)
         if piece is not None:
             out.extend([piece[0], piece[1], np.full(3, np.nan)])
     return np.array(out) if out else np.full((1, 3), np.nan)

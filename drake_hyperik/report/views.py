@@ -24,8 +24,9 @@ from pydrake.geometry import Cylinder, Meshcat, Rgba, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_hyperik.arm.kinematics import ArmSpec, joint_centres
+from drake_hyperik.report.plots import clip_segment
 
-__all__ = ["camera_for", "geometry_aabb", "segment_pose", "with_legend", "get_meshcat", "draw_arm", "draw_obstacles", "draw_point", "frame_camera", "solutions_html", "PALETTE"]
+__all__ = ["camera_for", "draw_obstacles_and_camera", "geometry_aabb", "segment_pose", "with_legend", "get_meshcat", "draw_arm", "draw_obstacles", "draw_point", "frame_camera", "solutions_html", "PALETTE"]
 
 PALETTE = [
     (0.90, 0.40, 0.10), (0.15, 0.45, 0.80), (0.20, 0.65, 0.30), (0.75, 0.20, 0.60),
@@ -110,22 +111,6 @@ def geometry_aabb(ob) -> tuple[np.ndarray, np.ndarray]:
     return p - R @ half, p + R @ half
 
 
-def _segment_hits_box(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:
-    """Whether the segment a-b passes through the box [lo, hi] (slab test)."""
-    t0, t1 = 0.0, 1.0
-    d = b - a
-    for i in range(3):
-        if abs(d[i]) < 1e-15:
-            if a[i] < lo[i] or a[i] > hi[i]:
-                return False
-            continue
-        u, w = (lo[i] - a[i]) / d[i], (hi[i] - a[i]) / d[i]
-        t0, t1 = max(t0, min(u, w)), min(t1, max(u, w))
-        if t0 > t1:
-            return False
-    return True
-
-
 # Viewing directions tried, best first when nothing is in the way: front-left above (the default),
 # then round the arm and from higher up.
 _VIEW_DIRECTIONS = [np.array(d, dtype=float) for d in (
@@ -151,12 +136,35 @@ def camera_for(points_m: np.ndarray, obstacles: Sequence = ()) -> tuple[np.ndarr
     best = None
     for k, d in enumerate(_VIEW_DIRECTIONS):
         eye = centre + size * d / np.linalg.norm(d) * 1.05
-        blocking = [ob for ob, b_lo, b_hi in boxes if any(_segment_hits_box(eye, a, b_lo, b_hi) for a in aims)]
+        blocking = [ob for ob, b_lo, b_hi in boxes if any(clip_segment(eye, a, b_lo, b_hi) is not None for a in aims)]
         if best is None or len(blocking) < len(best[2]):
             best = (eye, centre, blocking)
         if not blocking:
             break
     return best
+
+
+def draw_obstacles_and_camera(meshcat: Meshcat, framed_m: np.ndarray, obstacles: Sequence,
+                              *, before_camera=None) -> list:
+    """Draw ``obstacles`` and point the camera at ``framed_m`` from a side where little is in the way.
+
+    What still stands between the camera and the arm is drawn under
+    ``obstacles/between_camera_and_arm``, a group that starts hidden (toggle it in
+    the controls).  ``before_camera`` runs after the obstacles are drawn and before
+    the camera is set (a motion view records its animation there).  Returns the
+    hidden obstacles.
+    """
+    eye, centre, in_way = camera_for(framed_m, obstacles)
+    draw_obstacles(meshcat, [ob for ob in obstacles if ob not in in_way])
+    if in_way:
+        draw_obstacles(meshcat, in_way, path="obstacles/between_camera_and_arm")
+    if before_camera is not None:
+        before_camera()
+    frame_camera(meshcat, framed_m)  # grid and axes off
+    meshcat.SetCameraPose(eye, centre)
+    if in_way:
+        meshcat.SetProperty("obstacles/between_camera_and_arm", "visible", False)
+    return in_way
 
 
 def draw_obstacles(meshcat: Meshcat, obstacles: Sequence, path: str = "obstacles"):
@@ -214,14 +222,7 @@ def solutions_html(
     for i, p in enumerate(targets):
         draw_point(meshcat, f"targets/target{i}", p)
     framed += [np.asarray(p).reshape(1, 3) for p in targets]
-    eye, centre, in_way = camera_for(np.vstack(framed), obstacles)
-    draw_obstacles(meshcat, [ob for ob in obstacles if ob not in in_way])
-    if in_way:  # what still stands between the camera and the arm starts hidden (toggle in the controls)
-        draw_obstacles(meshcat, in_way, path="obstacles/between_camera_and_arm")
-    frame_camera(meshcat, np.vstack(framed))  # grid and axes off
-    meshcat.SetCameraPose(eye, centre)
-    if in_way:
-        meshcat.SetProperty("obstacles/between_camera_and_arm", "visible", False)
+    in_way = draw_obstacles_and_camera(meshcat, np.vstack(framed), obstacles)
     out_file = Path(out_file)
     out_file.parent.mkdir(parents=True, exist_ok=True)
     if len(targets):
