@@ -87,7 +87,7 @@ class _Setup:
 
 
 def _build(sc: Scenario) -> _Setup:
-    arm = sc.arm_spec()
+    arm = sc.load_arm()
     model = build_scenario_model(sc)
     options = sc.ik_options()
     setup = _Setup(arm, model, options, build_ik(model, options))

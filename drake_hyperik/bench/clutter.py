@@ -47,7 +47,7 @@ def solve_scene(sc, *, method: str = "constraint", solver: str | None = None,
         One ``IkResult`` per target; ``checks`` carries ``min_distance_mm``,
         ``collision_free`` and ``colliding_pairs`` of the exact verification.
     """
-    arm = sc.arm_spec()
+    arm = sc.load_arm()
     problem = build_clutter(arm, build_scene(sc.obstacles), clutter_options(sc, method=method, solver=solver))
     base = sc.seed if seed is None else seed
     return [problem.solve(p, seed=base + i) for i, p in enumerate(sc.targets_m())]
@@ -84,7 +84,7 @@ def bench_clutter(*, seeds: int = 10, seed: int = 0) -> int:
     print("-" * len(header))
     for path in paper_scene_files():
         sc = load_scenario(path)
-        arm = sc.arm_spec()
+        arm = sc.load_arm()
         scene = build_scene(sc.obstacles)
         figures = {}
         for method in METHODS:

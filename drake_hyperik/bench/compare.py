@@ -102,7 +102,7 @@ def compare_scene(sc, name: str, *, seeds: int, seed: int | None = None,
     target i of seed s uses the random seed ``run_seed(s, i, number of targets)``.
     ``log`` gets one progress line per method (None: silent).
     """
-    arm = sc.arm_spec()
+    arm = sc.load_arm()
     scene = build_scene(sc.obstacles)
     home = np.radians(sc.solver.q_seed_deg) if sc.solver.q_seed_deg else np.zeros(arm.num_joints)
     base = sc.seed if seed is None else seed

@@ -28,7 +28,8 @@ import time
 
 import numpy as np
 
-from drake_hyperik.arm.kinematics import ArmSpec
+from drake_hyperik.arm.plant import as_arm
+from drake_hyperik.arm.arm import Arm
 from drake_hyperik.arm.plant import ArmModel, build_model
 from drake_hyperik.errors import InputError
 from drake_hyperik.ik.clutter_lm import LM_BATCH, LM_ROUNDS, lm_candidates
@@ -191,7 +192,8 @@ class ClutterProblem:
     in ``distance_binding``).
     """
 
-    def __init__(self, arm: ArmSpec, scene: Scene, options: ClutterOptions):
+    def __init__(self, arm: Arm, scene: Scene, options: ClutterOptions):
+        arm = as_arm(arm)
         self.arm = arm
         self.scene = scene
         self.options = options
@@ -442,6 +444,7 @@ class ClutterProblem:
         return result
 
 
-def build_clutter(arm: ArmSpec, scene: Scene, options: ClutterOptions | None = None) -> ClutterProblem:
+def build_clutter(arm: Arm, scene: Scene, options: ClutterOptions | None = None) -> ClutterProblem:
     """Build one scene's IK problem (models, programs, verifier); not yet solved."""
+    arm = as_arm(arm)
     return ClutterProblem(arm, scene, options or ClutterOptions())

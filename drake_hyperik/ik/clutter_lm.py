@@ -17,7 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from drake_hyperik.arm.kinematics import ArmSpec, joint_centres
+from drake_hyperik.arm.plant import as_arm
+from drake_hyperik.arm.arm import Arm
 from drake_hyperik.ik.fast import lm_solve_many
 from drake_hyperik.ik.solve import random_configurations
 from drake_hyperik.scene.box_count import BoxIndex
@@ -30,10 +31,11 @@ LM_BATCH = 16
 LM_ROUNDS = 8
 
 
-def eq6_values_mm2(arm: ArmSpec, Q: np.ndarray, p_W_target: np.ndarray, boxes: BoxIndex, *,
+def eq6_values_mm2(arm: Arm, Q: np.ndarray, p_W_target: np.ndarray, boxes: BoxIndex, *,
                    point_model: LinkPointModel, box_penalty: float) -> np.ndarray:
     """Eq. (6), f = D^2 (mm^2) + C m, as ``scene.points.penalty_objective_mm2``, m counted near pairs only."""
-    centres = joint_centres(arm, Q)  # the last one is the tip E
+    arm = as_arm(arm)
+    centres = arm.joint_centres(Q)  # the last one is the tip E
     e = (centres[..., -1, :] - np.asarray(p_W_target, dtype=float)) * 1000.0
     f = np.sum(e * e, axis=-1)
     if len(boxes.lower):
@@ -42,7 +44,7 @@ def eq6_values_mm2(arm: ArmSpec, Q: np.ndarray, p_W_target: np.ndarray, boxes: B
     return f
 
 
-def lm_candidates(arm: ArmSpec, p_W_target: np.ndarray, rng: np.random.Generator, *, count: int,
+def lm_candidates(arm: Arm, p_W_target: np.ndarray, rng: np.random.Generator, *, count: int,
                   boxes: BoxIndex, point_model: LinkPointModel,
                   box_penalty: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Position-only LM answers from ``count`` seeded random starts, best Eq. (6) value first.
@@ -52,6 +54,7 @@ def lm_candidates(arm: ArmSpec, p_W_target: np.ndarray, rng: np.random.Generator
         points-in-boxes penalty included) and D-H position errors (m), sorted by
         ``f`` (ties in start order).
     """
+    arm = as_arm(arm)
     p = np.asarray(p_W_target, dtype=float)
     starts = random_configurations(arm, rng, count)
     Q, err, _ = lm_solve_many(arm, np.tile(p, (count, 1)), starts)

@@ -31,7 +31,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from drake_hyperik.arm.kinematics import ee_position, wrap_angle
+from drake_hyperik.arm.plant import as_arm
+from drake_hyperik.arm.arm import wrap_angle
 from drake_hyperik.arm.plant import ArmModel
 from drake_hyperik.errors import InputError
 from drake_hyperik.ik.program import IkOptions, build_ik
@@ -168,6 +169,7 @@ def converged_f_mm2(result: IkResult) -> float:
 
 def joint_distance(arm, q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
     """Joint-space distance, wrapped on joints without limits; broadcasts over batches."""
+    arm = as_arm(arm)
     d = np.asarray(q1, dtype=float) - np.asarray(q2, dtype=float)
     continuous = ~(np.isfinite(arm.q_lower) | np.isfinite(arm.q_upper))
     d = np.where(continuous, wrap_angle(d), d)
@@ -175,8 +177,9 @@ def joint_distance(arm, q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
 
 
 def _default_score(arm, p: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+    arm = as_arm(arm)
     def score(q: np.ndarray) -> np.ndarray:
-        e = (ee_position(arm, q) - p) * 1000
+        e = (arm.tip_position(q) - p) * 1000
         return np.sum(e * e, axis=-1)
 
     return score

@@ -11,7 +11,8 @@ import numpy as np
 from pydrake.autodiffutils import AutoDiffXd, ExtractValue
 from pydrake.solvers import MathematicalProgram, SolutionResult
 
-from drake_hyperik.arm.kinematics import ArmSpec
+from drake_hyperik.arm.plant import as_arm
+from drake_hyperik.arm.arm import Arm
 from drake_hyperik.ik.solvers import make_nelder_mead_solver
 from drake_hyperik.scene.obstacles import Scene
 from drake_hyperik.scene.points import penalty_objective_mm2
@@ -22,7 +23,8 @@ __all__ = ["PenaltyProgram"]
 class PenaltyProgram:
     """Eq. (6) as a ``MathematicalProgram`` with a Python cost, solved by Nelder-Mead."""
 
-    def __init__(self, arm: ArmSpec, scene: Scene, options):
+    def __init__(self, arm: Arm, scene: Scene, options):
+        arm = as_arm(arm)
         self.arm = arm
         self.options = options
         self.lower, self.upper = scene.box_bounds_m()

@@ -7,7 +7,7 @@ import dataclasses
 
 import numpy as np
 
-from drake_hyperik.arm.kinematics import wrap_angle
+from drake_hyperik.arm.arm import wrap_angle
 from drake_hyperik.units import M_TO_MM
 
 __all__ = ["IkResult"]

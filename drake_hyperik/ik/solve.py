@@ -31,7 +31,6 @@ import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.solvers import SolutionResult
 
-from drake_hyperik.arm.kinematics import ArmSpec
 from drake_hyperik.arm.plant import ArmModel
 from drake_hyperik.errors import InputError
 from drake_hyperik.ik.fast import solve_ik_fast
@@ -180,7 +179,7 @@ def _hit_cap(result) -> bool:
 
 def _solve_lm(model, p, options, seed, q_first, accept, t0):
     """``lm``: ``ik.fast`` first; its verified answer, an out-of-reach result, or None (fall back)."""
-    if not isinstance(model.arm, ArmSpec):
+    if model.arm.spec is None:
         raise InputError("solver", "lm", "needs the generated D-H arm; use snopt or ipopt for a model file")
     r = solve_ik_fast(model, p, seed=seed, q_seed=q_first, tolerance_m=options.tolerance_m,
                       max_restarts=max(0, min(options.max_attempts, 1000) - 1))

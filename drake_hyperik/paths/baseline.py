@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 
-from drake_hyperik.arm.kinematics import wrap_angle
+from drake_hyperik.arm.arm import wrap_angle
 from drake_hyperik.arm.plant import ArmModel
 from drake_hyperik.ik.program import IkOptions, build_ik
 from drake_hyperik.ik.solve import solve_ik

@@ -10,7 +10,8 @@ import math
 
 import numpy as np
 
-from drake_hyperik.arm.kinematics import ArmSpec, wrap_angle
+from drake_hyperik.arm.plant import as_arm
+from drake_hyperik.arm.arm import Arm, wrap_angle
 from drake_hyperik.arm.plant import ArmModel
 from drake_hyperik.scene.obstacles import Scene
 from drake_hyperik.scene.points import LinkPointModel, colliding_points
@@ -46,7 +47,8 @@ class ObstacleCheck:
         point_model: The paper's link points (default: 20 on a 20 mm link).
     """
 
-    def __init__(self, arm: ArmSpec, scene: Scene, point_model: LinkPointModel = LinkPointModel()):
+    def __init__(self, arm: Arm, scene: Scene, point_model: LinkPointModel = LinkPointModel()):
+        arm = as_arm(arm)
         self.arm = arm
         self.scene = scene
         self.point_model = point_model

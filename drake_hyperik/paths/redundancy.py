@@ -38,7 +38,7 @@ import numpy as np
 from pydrake.autodiffutils import AutoDiffXd
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 
-from drake_hyperik.arm.kinematics import ArmSpec, wrap_angle
+from drake_hyperik.arm.arm import Arm, wrap_angle
 from drake_hyperik.arm.plant import ArmModel
 from drake_hyperik.ik.solve import polish, random_configurations
 from drake_hyperik.paths.baseline import free_start
@@ -98,8 +98,8 @@ class RedundancyProgram:
         if options.formulation == "penalty" and check is not None and check.has_obstacles:
             self.penalty_binding = self.prog.AddCost(self._penalty, self.q)
         self.solver, self.solver_options = make_path_solver(options.solver)
-        # Eqs. (7)-(8) by Newton steps before SQP (the D-H arm; see paths.waypoint_newton).
-        self.newton = WaypointNewton(model.arm) if isinstance(model.arm, ArmSpec) else None
+        # Eqs. (7)-(8) by Newton steps before SQP (see paths.waypoint_newton).
+        self.newton = WaypointNewton(model.arm)
         self.target_m = np.zeros(3)
         self.q_prev = np.zeros(n)
 

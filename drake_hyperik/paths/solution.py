@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from drake_hyperik.arm.kinematics import wrap_angle
+from drake_hyperik.arm.arm import wrap_angle
 from drake_hyperik.paths.check import clearance_holds
 from drake_hyperik.paths.tasks import TaskPath
 from drake_hyperik.units import MM

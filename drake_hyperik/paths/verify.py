@@ -8,7 +8,7 @@ import time
 
 import numpy as np
 
-from drake_hyperik.arm.kinematics import ee_position, wrap_angle
+from drake_hyperik.arm.arm import wrap_angle
 from drake_hyperik.arm.plant import ArmModel
 from drake_hyperik.paths.check import ObstacleCheck
 from drake_hyperik.paths.solution import PathSolution
@@ -44,7 +44,7 @@ def _sample_segments(model: ArmModel, solution: PathSolution, check: ObstacleChe
         samples += len(t)
         k = i - offset  # waypoint index of the segment's start (-1: from home)
         if k >= 0:
-            dev = path.piece_distance_m(k, ee_position(model.arm, qs))
+            dev = path.piece_distance_m(k, model.arm.tip_position(qs))
             if dev.max() > max_dev:
                 max_dev, worst_dev_seg = float(dev.max()), k
         if has_obs:

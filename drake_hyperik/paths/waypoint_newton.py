@@ -13,7 +13,8 @@ part of r outside range(J^T).  At a fixed point c = 0 and r lies in range(J^T):
 exactly the KKT conditions of Eqs. (7)-(8).  The neglected curvature term
 lambda^T d^2E/dq^2 is of the order of the step, so near q_prev the iteration
 contracts fast (a few steps for the paper's 0.4-degree steps).  E and J come
-from the compiled D-H kernel (``ik.lm_kernel.fk_jacobian``).
+from the arm's chain (``Arm.tip_jacobian``; on the paper's arm family the
+compiled D-H kernel ``ik.lm_kernel.fk_jacobian``, which is faster).
 
 Nothing here decides success: the caller verifies the answer (Drake FK, joint
 limits, exact clearance with obstacles) as it verifies an SQP answer, and runs
@@ -24,7 +25,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from drake_hyperik.arm.kinematics import ArmSpec
+from drake_hyperik.arm.plant import as_arm
+from drake_hyperik.arm.arm import Arm
 from drake_hyperik.ik import lm_kernel
 from drake_hyperik.ik.fast import kernel_tables
 
@@ -32,21 +34,24 @@ __all__ = ["WaypointNewton"]
 
 
 class WaypointNewton:
-    """Newton's method on one waypoint's KKT system, for one D-H arm (buffers reused; not thread-safe).
+    """Newton's method on one waypoint's KKT system, for one arm (buffers reused; not thread-safe).
 
     Args:
-        arm: The D-H arm.
+        arm: The arm.
         max_iterations: Steps per waypoint before giving up (a count).
         step_tolerance_rad: Converged when the next step's largest joint move is below this ...
         error_tolerance_m: ... and the D-H position error is below this.
     """
 
-    def __init__(self, arm: ArmSpec, *, max_iterations: int = 30, step_tolerance_rad: float = 1e-10,
+    def __init__(self, arm: Arm, *, max_iterations: int = 30, step_tolerance_rad: float = 1e-10,
                  error_tolerance_m: float = 1e-13):
-        tables, _ = kernel_tables(arm)
+        arm = as_arm(arm)
         self.arm = arm
         self.n = arm.num_joints
-        self.a, self.d, self.ca, self.sa = (np.ascontiguousarray(tables[i]) for i in range(4))
+        self._dh = arm.spec is not None
+        if self._dh:
+            tables, _ = kernel_tables(arm)
+            self.a, self.d, self.ca, self.sa = (np.ascontiguousarray(tables[i]) for i in range(4))
         self.lo, self.hi = arm.q_lower, arm.q_upper
         self.max_iterations = max_iterations
         self.step_tol = step_tolerance_rad
@@ -55,6 +60,9 @@ class WaypointNewton:
         self._J = np.empty((3, self.n))
 
     def _residual(self, q: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        if not self._dh:
+            e, J = self.arm.tip_jacobian(q)
+            return e - p, J, J @ J.T
         out = lm_kernel.fk_jacobian(self.n, self.a, self.d, self.ca, self.sa, q, self._scratch, self._J)
         m00, m01, m02, m11, m12, m22 = out[3:]
         A = np.array([[m00, m01, m02], [m01, m11, m12], [m02, m12, m22]])

@@ -35,7 +35,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from drake_hyperik.arm.kinematics import ArmSpec, ee_jacobian, ee_position
+from drake_hyperik.arm.plant import as_arm
+from drake_hyperik.arm.arm import Arm
 
 __all__ = ["newton_whole_path", "path_cost", "path_cost_gradient", "block_tridiagonal_solve"]
 
@@ -60,12 +61,13 @@ def path_cost_gradient(Q: np.ndarray, q_home: np.ndarray | None) -> np.ndarray:
     return g
 
 
-def _constraint_hessians(arm: ArmSpec, Q: np.ndarray, lam: np.ndarray, eps: float = 1e-6) -> np.ndarray:
+def _constraint_hessians(arm: Arm, Q: np.ndarray, lam: np.ndarray, eps: float = 1e-6) -> np.ndarray:
     """sum_i lambda_ki d^2 E_i(q_k) / dq^2 per waypoint, by central differences of the D-H Jacobian."""
+    arm = as_arm(arm)
     n = Q.shape[1]
     E = np.eye(n) * eps
-    _, Jp = ee_jacobian(arm, Q[:, None, :] + E[None])  # (N, n, 3, n)
-    _, Jm = ee_jacobian(arm, Q[:, None, :] - E[None])
+    _, Jp = arm.tip_jacobian(Q[:, None, :] + E[None])  # (N, n, 3, n)
+    _, Jm = arm.tip_jacobian(Q[:, None, :] - E[None])
     H = np.einsum("kjiq,ki->kjq", Jp - Jm, lam) / (2 * eps)
     return 0.5 * (H + np.transpose(H, (0, 2, 1)))
 
@@ -100,6 +102,7 @@ class _Problem:
     """The data of one whole-path solve and its pieces (residuals, margins, W products)."""
 
     def __init__(self, arm, P, home, margin, N):
+        arm = as_arm(arm)
         self.arm, self.P, self.home, self.margin, self.N = arm, P, home, margin, N
         self.diag = np.full(N, 4.0)  # W's cost part: diagonal blocks diag_k I, off-diagonal -2 I
         self.diag[0] = 2.0 + (2.0 if home is not None else 0.0)
@@ -108,7 +111,7 @@ class _Problem:
             self.diag[0] = 2.0 if home is not None else 0.0
 
     def residual(self, Qx):
-        p, J = ee_jacobian(self.arm, Qx)
+        p, J = self.arm.tip_jacobian(Qx)
         return p - self.P, J
 
     def margins(self, Qx):
@@ -123,7 +126,7 @@ class _Problem:
         return out
 
     def merit(self, Qx, mu, active):
-        f = path_cost(Qx, self.home) + mu * float(np.abs(ee_position(self.arm, Qx) - self.P).sum())
+        f = path_cost(Qx, self.home) + mu * float(np.abs(self.arm.tip_position(Qx) - self.P).sum())
         if active:
             f += mu * float(sum(abs(self.margin(Qx[k], False)) for k in active))
         return f
@@ -232,7 +235,7 @@ def _line_search(pb: _Problem, Q, dq, mu, active):
     return None, alpha, blocking
 
 
-def newton_whole_path(arm: ArmSpec, waypoints_m: np.ndarray, Q0: np.ndarray, q_home: np.ndarray | None = None,
+def newton_whole_path(arm: Arm, waypoints_m: np.ndarray, Q0: np.ndarray, q_home: np.ndarray | None = None,
                       *, margin=None, max_iterations: int = 50,
                       tolerance_rad: float = 1e-11) -> tuple[np.ndarray, dict]:
     """Newton's method on the whole-path KKT conditions (the module's steps 1-6), from ``Q0``.
@@ -251,6 +254,7 @@ def newton_whole_path(arm: ArmSpec, waypoints_m: np.ndarray, Q0: np.ndarray, q_h
         ``(Q, info)``; ``info`` has ``iterations``, ``converged``, ``cost`` and
         ``active`` (waypoints on their margin's boundary).
     """
+    arm = as_arm(arm)
     Q = np.array(Q0, dtype=float)
     N = Q.shape[0]
     home = None if q_home is None else np.asarray(q_home, dtype=float)

@@ -51,7 +51,7 @@ def reach_main(scenario: str, *, step_mm: float = 10.0, region_mm=None, starts: 
     table = read_map(out_dir)
     print(summarize(table))
     sc = src.load()
-    arm, scene = sc.arm_spec(), build_scene(sc.obstacles)
+    arm, scene = sc.load_arm(), build_scene(sc.obstacles)
     for axis in ("z", "y"):
         png = plot_slices(table, out_dir / f"slices_{axis}.png", arm=arm, scene=scene, axis=axis,
                           title=f"{src.name}: reachability")

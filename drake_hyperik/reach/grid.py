@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from drake_hyperik.arm.plant import as_arm
 from drake_hyperik.errors import InputError
 from drake_hyperik.units import M_TO_MM
 
@@ -141,6 +142,7 @@ class ReachSettings:
 
 def default_region_mm(arm, step_mm: float) -> tuple[float, ...]:
     """The arm's reach box about the shoulder, z >= 0, widened to multiples of ``step_mm``."""
+    arm = as_arm(arm)
     s, r = arm.shoulder_m * M_TO_MM, arm.reach_m * M_TO_MM
     lo = np.array([s[0] - r, s[1] - r, max(0.0, s[2] - r)])
     hi = s + r

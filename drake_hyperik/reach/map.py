@@ -59,7 +59,7 @@ def plan_map(source: ScenarioSource, settings: ReachSettings | None = None) -> R
     """Resolve the settings against the scenario (seed, default region) and cut the grid into chunks."""
     settings = settings or ReachSettings()
     sc = source.load()
-    region = settings.region_mm or default_region_mm(sc.arm_spec(), settings.step_mm)
+    region = settings.region_mm or default_region_mm(sc.load_arm(), settings.step_mm)
     seed = sc.seed if settings.seed is None else settings.seed
     settings = dataclasses.replace(settings, region_mm=region, seed=seed)
     grid = build_grid(region, settings.step_mm)

@@ -23,6 +23,7 @@ from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Rectangle
 
+from drake_hyperik.arm.plant import as_arm
 from drake_hyperik.report.plots import save_figure, subplots
 from drake_hyperik.units import M_TO_MM, mm_to_m
 
@@ -102,6 +103,7 @@ def plot_slices(table: pa.Table, out_file: str | Path, *, arm=None, scene=None, 
         levels_mm: The planes (default: ``slice_levels``).
         title: The figure's title.
     """
+    arm = as_arm(arm)
     levels = list(levels_mm) if levels_mm is not None else slice_levels(table, axis=axis)
     k = _AXES.index(axis)
     names = [a for a in _AXES if a != axis]
@@ -158,6 +160,7 @@ def map_html(table: pa.Table, out_file: str | Path, *, arm, scene=None, step_mm:
         scene: The ``Scene`` whose true shapes are drawn (optional).
         step_mm: The grid's spacing, for the point size (default: guessed).
     """
+    arm = as_arm(arm)
     from pydrake.geometry import Cylinder, Rgba
     from pydrake.perception import PointCloud
 

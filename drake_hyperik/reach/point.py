@@ -98,7 +98,7 @@ class PointSolver:
     def __init__(self, source: ScenarioSource, *, attempts: int, starts: int):
         sc = source.load()
         self.scenario = sc
-        self.arm = sc.arm_spec()
+        self.arm = sc.load_arm()
         self.scene = build_scene(sc.obstacles)
         method = "penalty" if sc.solver.method == "nelder-mead" else "constraint"
         options = dataclasses.replace(clutter_options(sc, method=method), time_budget_s=_NO_TIME_LIMIT_S,

@@ -227,7 +227,7 @@ def _problem(task: SweepTask):
             options = dataclasses.replace(options, max_attempts=task.max_attempts)
         if task.time_budget_s:
             options = dataclasses.replace(options, time_budget_s=task.time_budget_s)
-        arm = sc.arm_spec()
+        arm = sc.load_arm()
         if len(_CACHE) >= 16:
             _CACHE.pop(next(iter(_CACHE)))
         _CACHE[key] = (sc, build_clutter(arm, build_scene(sc.obstacles), options), build_model(arm))

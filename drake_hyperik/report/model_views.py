@@ -19,7 +19,6 @@ from matplotlib.figure import Figure
 from pydrake.geometry import Cylinder, Rgba, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 
-from drake_hyperik.arm.kinematics import joint_centres
 from drake_hyperik.report.plots import draw_scene_3d, equal_axes, save_figure
 from drake_hyperik.report.views import (
     PALETTE,
@@ -38,7 +37,7 @@ def arm_points(model, q: np.ndarray) -> np.ndarray:
     chain = getattr(model, "chain", None)
     if chain is not None:
         return chain.link_points(chain.chain_q(np.asarray(q, dtype=float)))[0]
-    return joint_centres(model.arm, np.asarray(q, dtype=float))
+    return model.arm.joint_centres(np.asarray(q, dtype=float))
 
 
 def _tip_axis(model, q) -> tuple[np.ndarray, np.ndarray]:

@@ -29,7 +29,8 @@ import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
 
-from drake_hyperik.arm.kinematics import ArmSpec, joint_centres
+from drake_hyperik.arm.plant import as_arm
+from drake_hyperik.arm.arm import Arm
 from drake_hyperik.paths.solution import PathSolution
 from drake_hyperik.report.plots import subplots
 from drake_hyperik.report.views import segment_pose
@@ -110,9 +111,10 @@ def plot_joint_angles(solutions: dict[str, PathSolution], out_file: str | Path, 
     return out_file
 
 
-def plot_path_configurations(arm: ArmSpec, solution: PathSolution, out_file: str | Path, *,
+def plot_path_configurations(arm: Arm, solution: PathSolution, out_file: str | Path, *,
                              scene: Scene | None = None, shown: int = 8) -> Path:
     """The arm at ``shown`` waypoints along the path, the path drawn (Figs. 9, 18-20)."""
+    arm = as_arm(arm)
     from drake_hyperik.report.plots import (
         clip_to_axes,
         draw_arm_3d,
@@ -130,7 +132,7 @@ def plot_path_configurations(arm: ArmSpec, solution: PathSolution, out_file: str
         cmap = matplotlib.colormaps["viridis"]
         for i, k in enumerate(idx):
             draw_arm_3d(ax, arm, solution.q[k], colour=cmap(i / max(1, len(idx) - 1)))
-            pts.append(joint_centres(arm, solution.q[k]) / MM)
+            pts.append(arm.joint_centres(solution.q[k]) / MM)
     if scene is not None:
         draw_scene_3d(ax, scene)
     equal_axes(ax, np.vstack(pts))
@@ -165,9 +167,10 @@ def _draw_task_path(meshcat, path) -> np.ndarray:
     return dense
 
 
-def _record_motions(meshcat, arm: ArmSpec, solutions: dict[str, PathSolution], colours: dict,
+def _record_motions(meshcat, arm: Arm, solutions: dict[str, PathSolution], colours: dict,
                     seconds_per_waypoint: float) -> None:
     """Record each solved method's arm under ``motion/<method>``, one frame per waypoint, and publish it."""
+    arm = as_arm(arm)
     from pydrake.math import RigidTransform
 
     from drake_hyperik.report.views import PALETTE, draw_arm
@@ -180,7 +183,7 @@ def _record_motions(meshcat, arm: ArmSpec, solutions: dict[str, PathSolution], c
         seq = s.q if s.q_home is None else np.vstack([s.q_home[None], s.q])
         draw_arm(meshcat, root, arm, seq[0], colours.get(method, PALETTE[4]))
         for k, q in enumerate(seq):
-            c = joint_centres(arm, q)
+            c = arm.joint_centres(q)
             t = k * seconds_per_waypoint
             for i in range(arm.num_links):
                 X, _ = segment_pose(c[i], c[i + 1])
@@ -205,7 +208,7 @@ def _motion_legend(solutions: dict[str, PathSolution], colours: dict, obstacles:
     return legend
 
 
-def motion_html(arm: ArmSpec, solutions: dict[str, PathSolution], out_file: str | Path, *,
+def motion_html(arm: Arm, solutions: dict[str, PathSolution], out_file: str | Path, *,
                 obstacles: Sequence = (), seconds_per_waypoint: float = 0.1) -> Path:
     """A self-contained HTML file that plays each method's motion along the path.
 
@@ -218,6 +221,7 @@ def motion_html(arm: ArmSpec, solutions: dict[str, PathSolution], out_file: str 
     controls).  Obstacles between the camera and the arm (a chamber's near wall)
     are drawn under ``obstacles/between_camera_and_arm``, hidden at first.
     """
+    arm = as_arm(arm)
     from pydrake.geometry import Cylinder, Rgba
 
     from drake_hyperik.report.views import (
@@ -238,7 +242,7 @@ def motion_html(arm: ArmSpec, solutions: dict[str, PathSolution], out_file: str 
     lead = next((s for s in solutions.values() if s.num_solved), None)
     if lead is not None:
         seq = lead.q if lead.q_home is None else np.vstack([lead.q_home[None], lead.q])
-        framed += [joint_centres(arm, q) for q in seq]
+        framed += [arm.joint_centres(q) for q in seq]
     # 3. Obstacles (walls between camera and arm in a group hidden at first), the base, and
     # 4. each method's motion, recorded; one arm at a time by default (the others a click away).
     colours = {"redundancy": PALETTE[1], "penalty": PALETTE[3], "baseline": PALETTE[0], "whole_path": PALETTE[2]}

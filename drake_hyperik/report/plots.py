@@ -20,15 +20,17 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from drake_hyperik.arm.kinematics import ArmSpec, joint_centres, wrap_angle
+from drake_hyperik.arm.plant import as_arm
+from drake_hyperik.arm.arm import Arm, wrap_angle
 from drake_hyperik.ik.multistart import converged_f_mm2
 
 __all__ = ["clip_segment", "clip_to_axes", "subplots", "save_figure", "equal_axes", "plot_configurations", "plot_convergence", "plot_basins", "plot_starts_sweep", "draw_arm_3d", "draw_scene_3d"]
 
 
-def draw_arm_3d(ax, arm: ArmSpec, q: np.ndarray, colour="tab:orange", label=None):
+def draw_arm_3d(ax, arm: Arm, q: np.ndarray, colour="tab:orange", label=None):
     """Draw the arm at ``q`` on a 3-D axes (mm)."""
-    c = joint_centres(arm, q) * 1000
+    arm = as_arm(arm)
+    c = arm.joint_centres(q) * 1000
     ax.plot(c[:, 0], c[:, 1], c[:, 2], "-", color=colour, lw=2.5, label=label)
     ax.plot(c[1:-1, 0], c[1:-1, 1], c[1:-1, 2], "o", color="k", ms=3)
     ax.plot([c[-1, 0]], [c[-1, 1]], [c[-1, 2]], "s", color=colour, ms=4)
@@ -66,7 +68,7 @@ def equal_axes(ax, points_mm: np.ndarray):
 
 
 def plot_configurations(
-    arm: ArmSpec,
+    arm: Arm,
     configurations: Sequence[tuple[str, np.ndarray, np.ndarray]],
     out_file: str | Path,
     *,
@@ -84,6 +86,7 @@ def plot_configurations(
             when the caller passes only the first few.
         draw_scene: Optional ``f(ax)`` that draws more (obstacle shapes) on every panel.
     """
+    arm = as_arm(arm)
     configurations = list(configurations)
     total = max(len(configurations), total or 0)
     configurations = configurations[:max_panels]
@@ -96,7 +99,7 @@ def plot_configurations(
         draw_arm_3d(ax, arm, q)
         t = np.asarray(target) * 1000
         ax.plot([t[0]], [t[1]], [t[2]], "*", color="red", ms=10)
-        pts = [joint_centres(arm, q) * 1000, t[None]]
+        pts = [arm.joint_centres(q) * 1000, t[None]]
         if len(boxes_mm):
             _draw_boxes(ax, boxes_mm)
             pts.append(np.asarray(boxes_mm, dtype=float).reshape(-1, 3))

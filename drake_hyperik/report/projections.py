@@ -16,7 +16,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from drake_hyperik.arm.kinematics import ArmSpec, joint_centres
+from drake_hyperik.arm.plant import as_arm
+from drake_hyperik.arm.arm import Arm
 from drake_hyperik.report.plots import (
     clip_to_axes,
     draw_arm_3d,
@@ -49,7 +50,7 @@ def _frame(ax, points_mm: np.ndarray, depth_axis: int, margin_mm: float = 8.0):
 
 
 def plot_front_side(
-    arm: ArmSpec,
+    arm: Arm,
     configurations: Sequence[tuple[str, np.ndarray, np.ndarray]],
     out_file: str | Path,
     *,
@@ -57,12 +58,13 @@ def plot_front_side(
     max_rows: int = 6,
 ) -> Path:
     """Front and side view of each ``(label, q, target_m)`` (at most ``max_rows``, said in the title)."""
+    arm = as_arm(arm)
     configurations = list(configurations)
     shown = configurations[:max_rows]
     rows = max(1, len(shown))
     fig = Figure(figsize=(11, 5.2 * rows))
     for r, (label, q, target) in enumerate(shown):
-        arm_mm = joint_centres(arm, np.asarray(q)) * M_TO_MM
+        arm_mm = arm.joint_centres(np.asarray(q)) * M_TO_MM
         t = np.asarray(target, dtype=float) * M_TO_MM
         framed = np.vstack([arm_mm, t[None]])
         for c, (title, elev, azim) in enumerate(VIEWS):

@@ -23,7 +23,8 @@ import numpy as np
 from pydrake.geometry import Cylinder, Meshcat, Rgba, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 
-from drake_hyperik.arm.kinematics import ArmSpec, joint_centres
+from drake_hyperik.arm.plant import as_arm
+from drake_hyperik.arm.arm import Arm
 from drake_hyperik.report.plots import clip_segment
 
 __all__ = ["camera_for", "draw_obstacles_and_camera", "geometry_aabb", "segment_pose", "with_legend", "get_meshcat", "draw_arm", "draw_obstacles", "draw_point", "frame_camera", "solutions_html", "PALETTE"]
@@ -64,9 +65,10 @@ def segment_pose(a: np.ndarray, b: np.ndarray) -> tuple[RigidTransform, float]:
     return RigidTransform(R, (a + b) / 2), length
 
 
-def draw_arm(meshcat: Meshcat, path: str, arm: ArmSpec, q: np.ndarray, rgb=(0.9, 0.4, 0.1), alpha=1.0):
+def draw_arm(meshcat: Meshcat, path: str, arm: Arm, q: np.ndarray, rgb=(0.9, 0.4, 0.1), alpha=1.0):
     """Draw the arm at ``q`` under ``path`` (links as cylinders, joints as spheres)."""
-    c = joint_centres(arm, q)
+    arm = as_arm(arm)
+    c = arm.joint_centres(q)
     colour = Rgba(*rgb, alpha)
     for k in range(arm.num_links):
         X, length = segment_pose(c[k], c[k + 1])
@@ -192,7 +194,7 @@ def with_legend(page: str, entries: Sequence[tuple[str, tuple[float, float, floa
 
 
 def solutions_html(
-    arm: ArmSpec,
+    arm: Arm,
     solutions: Sequence[tuple[str, np.ndarray]],
     out_file: str | Path,
     *,
@@ -208,6 +210,7 @@ def solutions_html(
         targets: Target points (m), drawn as red spheres.
         obstacles: ``ObstacleGeometry`` items to draw.
     """
+    arm = as_arm(arm)
     meshcat = get_meshcat()  # a clean instance: nothing of the previous view is carried over
     meshcat.SetProperty("/Background", "top_color", [0.95, 0.95, 0.97])
     meshcat.SetProperty("/Background", "bottom_color", [0.75, 0.78, 0.82])
@@ -218,7 +221,7 @@ def solutions_html(
         safe = "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in label)
         draw_arm(meshcat, f"solutions/{safe}", arm, np.asarray(q), PALETTE[i % len(PALETTE)])
         legend.append((label, PALETTE[i % len(PALETTE)]))
-        framed.append(joint_centres(arm, np.asarray(q)))
+        framed.append(arm.joint_centres(np.asarray(q)))
     for i, p in enumerate(targets):
         draw_point(meshcat, f"targets/target{i}", p)
     framed += [np.asarray(p).reshape(1, 3) for p in targets]

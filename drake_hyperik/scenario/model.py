@@ -21,7 +21,7 @@ from drake_hyperik.arm.model_file import ModelFileSpec
 from drake_hyperik.errors import InputError
 from drake_hyperik.units import mm_to_m
 
-__all__ = ["model_file_spec", "build_scenario_model", "pose_targets", "validate_model_arm",
+__all__ = ["model_file_spec", "arm_source", "scenario_arm", "build_scenario_model", "pose_targets", "validate_model_arm",
            "uses_model_runner", "MAX_POSES"]
 
 MAX_POSES = 100_000
@@ -53,16 +53,24 @@ def model_file_spec(sc) -> ModelFileSpec | None:
     )
 
 
-def build_scenario_model(sc, obstacles=()):
-    """The ``ArmModel`` of the scenario: its model file's arm, or the built-in arm."""
+def arm_source(sc):
+    """What the scenario's arm is built from: its ``ModelFileSpec``, or the built-in arm's ``ArmSpec``."""
     spec = model_file_spec(sc)
-    if spec is None:
-        from drake_hyperik.arm.plant import build_model
+    return sc.arm_spec() if spec is None else spec
 
-        return build_model(sc.arm_spec(), obstacles)
-    from drake_hyperik.arm.model_arm import build_model_from_file
 
-    return build_model_from_file(spec, obstacles)
+def build_scenario_model(sc, obstacles=()):
+    """The ``ArmModel`` of the scenario (its model file's arm, or the built-in arm), one loading path."""
+    from drake_hyperik.arm.plant import build_model
+
+    return build_model(arm_source(sc), obstacles)
+
+
+def scenario_arm(sc):
+    """The scenario's :class:`~drake_hyperik.arm.arm.Arm` (either kind), read from its plant."""
+    from drake_hyperik.arm.plant import load_arm
+
+    return load_arm(arm_source(sc))
 
 
 def pose_targets(sc) -> list:

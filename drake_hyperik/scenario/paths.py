@@ -13,7 +13,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from drake_hyperik.arm.kinematics import ArmSpec
+from drake_hyperik.arm.arm import Arm
 from drake_hyperik.arm.plant import ArmModel, build_model
 from drake_hyperik.paths.baseline import solve_path_baseline
 from drake_hyperik.paths.check import ObstacleCheck
@@ -45,7 +45,7 @@ class PathScene:
 
     def __init__(self, sc):
         self.scenario = sc
-        self.arm: ArmSpec = sc.arm_spec()
+        self.arm: Arm = sc.load_arm()
         self.scene: Scene | None = build_scene(sc.obstacles) if sc.obstacles else None
         geometry = []
         if self.scene is not None:

@@ -216,6 +216,12 @@ class Scenario:
     seed: int = 0
 
     # --- conversions to SI (scenario.options does the work) -----------------
+    def load_arm(self):
+        """The scenario's :class:`~drake_hyperik.arm.arm.Arm`: its model file's, or the built-in arm."""
+        from drake_hyperik.scenario.model import scenario_arm
+
+        return scenario_arm(self)
+
     def arm_spec(self):
         """The ``ArmSpec`` (SI) of the generated arm of the ``arm`` section.
 

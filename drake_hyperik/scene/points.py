@@ -18,7 +18,8 @@ import math
 
 import numpy as np
 
-from drake_hyperik.arm.kinematics import ArmSpec, joint_centres
+from drake_hyperik.arm.plant import as_arm
+from drake_hyperik.arm.arm import Arm
 from drake_hyperik.errors import InputError
 
 __all__ = [
@@ -63,8 +64,9 @@ class LinkPointModel:
             raise InputError("circle_points", self.circle_points, "must be >= 3")
 
 
-def _axis_weights(arm: ArmSpec, model: LinkPointModel) -> list[np.ndarray]:
+def _axis_weights(arm: Arm, model: LinkPointModel) -> list[np.ndarray]:
     """Per link, the fractions t in [0, 1] of its axis points (both ends included)."""
+    arm = as_arm(arm)
     out = []
     for length in arm.link_lengths_m:
         n = max(2, int(round(length * model.points_per_m)))
@@ -72,7 +74,7 @@ def _axis_weights(arm: ArmSpec, model: LinkPointModel) -> list[np.ndarray]:
     return out
 
 
-def link_points(arm: ArmSpec, q: np.ndarray, model: LinkPointModel = LinkPointModel()) -> tuple[np.ndarray, np.ndarray]:
+def link_points(arm: Arm, q: np.ndarray, model: LinkPointModel = LinkPointModel()) -> tuple[np.ndarray, np.ndarray]:
     """The query points on every link for a batch of configurations.
 
     Args:
@@ -84,11 +86,13 @@ def link_points(arm: ArmSpec, q: np.ndarray, model: LinkPointModel = LinkPointMo
         ``(points, link_index)``: points of shape ``(..., P, 3)`` (m) and, for
         each of the P points, the 0-based index of its link.
     """
-    return link_points_from_centres(arm, joint_centres(arm, q), model)
+    arm = as_arm(arm)
+    return link_points_from_centres(arm, arm.joint_centres(q), model)
 
 
-def link_points_from_centres(arm: ArmSpec, centres: np.ndarray, model: LinkPointModel = LinkPointModel()):
+def link_points_from_centres(arm: Arm, centres: np.ndarray, model: LinkPointModel = LinkPointModel()):
     """``link_points`` from already computed ``joint_centres`` (..., num_links + 1, 3)."""
+    arm = as_arm(arm)
     a, b = centres[..., :-1, :], centres[..., 1:, :]
     pts, owner = [], []
     first = 1 if model.skip_base_link else 0
@@ -137,7 +141,7 @@ def points_in_boxes(points: np.ndarray, lower_m: np.ndarray, upper_m: np.ndarray
 
 
 def colliding_points(
-    arm: ArmSpec,
+    arm: Arm,
     q: np.ndarray,
     lower_m: np.ndarray,
     upper_m: np.ndarray,
@@ -148,6 +152,7 @@ def colliding_points(
     Returns:
         Integer counts of shape ``q.shape[:-1]``.
     """
+    arm = as_arm(arm)
     if len(lower_m) == 0:
         return np.zeros(np.shape(q)[:-1], dtype=int)
     pts, _ = link_points(arm, q, model)
@@ -155,7 +160,7 @@ def colliding_points(
 
 
 def penalty_objective_mm2(
-    arm: ArmSpec,
+    arm: Arm,
     q: np.ndarray,
     p_W_target: np.ndarray,
     lower_m: np.ndarray,
@@ -172,7 +177,8 @@ def penalty_objective_mm2(
     Returns:
         f of shape ``q.shape[:-1]``.
     """
-    centres = joint_centres(arm, q)  # the last one is the tip E
+    arm = as_arm(arm)
+    centres = arm.joint_centres(q)  # the last one is the tip E
     e = (centres[..., -1, :] - np.asarray(p_W_target, dtype=float)) * 1000.0
     f = np.sum(e * e, axis=-1)
     if len(lower_m):

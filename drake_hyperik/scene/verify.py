@@ -26,7 +26,8 @@ import math
 import numpy as np
 from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
 
-from drake_hyperik.arm.kinematics import ArmSpec
+from drake_hyperik.arm.plant import as_arm
+from drake_hyperik.arm.arm import Arm
 from drake_hyperik.arm.plant import ArmModel, build_model
 from drake_hyperik.scene.box_count import BoxIndex
 from drake_hyperik.scene.obstacles import Scene
@@ -102,8 +103,9 @@ class CollisionVerifier:
         point_model: The paper's link points for the box count.
     """
 
-    def __init__(self, arm: ArmSpec, scene: Scene, *, clearance_m: float = 0.0,
+    def __init__(self, arm: Arm, scene: Scene, *, clearance_m: float = 0.0,
                  point_model: LinkPointModel = LinkPointModel()):
+        arm = as_arm(arm)
         self.arm = arm
         self.scene = scene
         self.clearance_m = float(clearance_m)
