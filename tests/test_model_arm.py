@@ -199,7 +199,6 @@ def test_scenario_model_mistakes_name_the_field(tmp_path, arm, field, words):
 
 
 @pytest.mark.parametrize("extra, field", [
-    ("multistart: {kind: multistart}", "poses"),
     ("solver: {approach_axis: [1, 0, 0]}", "solver.approach_axis"),
     ("poses: [{position_mm: [1, 2], rpy_deg: [0, 0, 0]}]", "poses[0].position_mm"),
     ("poses: [{position_mm: [1, 2, 3], orientation_tolerance_deg: 0}]", "poses[0].orientation_tolerance_deg"),
@@ -285,21 +284,20 @@ def test_pose_ik_from_a_mid_arm_base_holds_the_upstream_joints(solver):
 
 @pytest.fixture(scope="module")
 def snake_clutter():
-    from drake_hyperik.ik.clutter import ClutterOptions
-    from drake_hyperik.ik.model_clutter import build_model_clutter
+    from drake_hyperik.ik.clutter import ClutterOptions, build_clutter
     from drake_hyperik.scenario.schema import ObstacleConfig
     from drake_hyperik.scene.obstacles import build_scene
 
     scene = build_scene([ObstacleConfig(name="ball", kind="sphere", position_mm=[60, 20, 0], radius_mm=15)])
     spec = ModelFileSpec(URDF / "snake_revolute_pairs.urdf", tip_frame="tool0")
-    return build_model_clutter(spec, scene, ClutterOptions(geometry="exact", clearance_m=0.5e-3))
+    return build_clutter(spec, scene, ClutterOptions(geometry="exact", clearance_m=0.5e-3))
 
 
 def test_model_clutter_answers_keep_clear_of_the_sphere(snake_clutter):
     """Position and pose answers among obstacles are verified, and the link axes stay r_ball + r_link from the centre."""
     from drake_hyperik.ik.pose import PoseTarget
 
-    model = snake_clutter.verify_model
+    model = snake_clutter.verifier.model
     results = [snake_clutter.solve(np.array([0.090, 0.020, 0.010]), seed=0),
                snake_clutter.solve_pose(PoseTarget.from_mm_deg([93.5, 37.7, -36.8], [6.0, 20.6, -10.3]), seed=0)]
     for r in results:
@@ -317,15 +315,18 @@ def test_model_clutter_target_inside_an_obstacle_is_infeasible(snake_clutter):
     assert not r.success and r.status == "infeasible" and "ball" in r.reason
 
 
-def test_model_clutter_refuses_the_penalty_method(tmp_path):
-    """The paper's penalty method needs the built-in arm: with arm.model and obstacles it is refused by name."""
-    from drake_hyperik.errors import InputError
+def test_model_clutter_penalty_method_answers_verify(tmp_path):
+    """The paper's penalty method (Eq. 6, link points along the chain) solves a model arm among obstacles, verified."""
+    from drake_hyperik.app.run import run_scenario
 
     (tmp_path / "m.urdf").write_text((URDF / "snake_revolute_pairs.urdf").read_text())
-    with pytest.raises(InputError, match=re.escape("field 'solver.method'")):
-        _scenario(tmp_path, "arm: {model: m.urdf, tip_frame: tool0}\ntargets_mm: [[90, 20, 10]]\n"
-                            "obstacles: [{name: b, kind: sphere, position_mm: [60, 20, 0], radius_mm: 15}]\n"
-                            "solver: {method: nelder-mead}\n")
+    sc = _scenario(tmp_path, "arm: {model: m.urdf, tip_frame: tool0}\ntargets_mm: [[90, 20, 10]]\n"
+                             "obstacles: [{name: b, kind: sphere, position_mm: [60, 20, 0], radius_mm: 15}]\n"
+                             "solver: {method: nelder-mead}\n")
+    res = run_scenario(sc, name="s", out_dir=tmp_path / "out", html=False, quick=True)
+    t = res["targets"][0]
+    assert t["success"] and t["collision_free"] and t["clearance_holds"] and t["min_distance_mm"] >= 0
+    assert t["solver"] == "nelder-mead" and t["error_mm"] <= 1e-6
 
 
 def test_scenario_package_paths_resolve_against_the_scenario_file(tmp_path, monkeypatch):

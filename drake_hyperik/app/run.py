@@ -24,7 +24,6 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_hyperik.app.model_run import run_model_scenario
 from drake_hyperik.errors import HyperIkError, InputError
 from drake_hyperik.ik.clutter import build_clutter
 from drake_hyperik.ik.multistart import global_search, multistart, starts_sweep
@@ -32,11 +31,12 @@ from drake_hyperik.ik.program import build_ik
 from drake_hyperik.ik.solve import solve_ik
 from drake_hyperik.report.page import write_index
 from drake_hyperik.scenario.load import load_scenario
-from drake_hyperik.scenario.model import build_scenario_model, uses_model_runner
+from drake_hyperik.ik.pose import solve_pose_ik
+from drake_hyperik.scenario.model import build_scenario_model, pose_targets
 from drake_hyperik.scenario.options import clutter_options, multistart_options
 from drake_hyperik.scenario.schema import Scenario
 from drake_hyperik.scene.obstacles import build_scene
-from drake_hyperik.units import M_TO_MM
+from drake_hyperik.units import M_TO_MM, rad_to_deg
 
 __all__ = ["run_scenario", "run_scenarios", "write_results", "error_line", "EXIT_OK", "EXIT_UNSOLVED",
            "EXIT_BAD_INPUT", "EXIT_INTERNAL", "SHOWN", "warm_up_kernels"]
@@ -101,14 +101,31 @@ def _build(sc: Scenario) -> _Setup:
     return setup
 
 
+def _arm_summary(arm, model) -> dict:
+    """The results header's ``arm``: the same fields for every arm (``modules`` for the paper's family)."""
+    loaded = model.loaded
+    held = [n for n, h in zip(arm.joint_names, arm.held) if h]
+    out = {"name": arm.name, "dof": arm.dof, "num_positions": arm.num_positions,
+           "joint_names": list(arm.joint_names), "held_positions": held,
+           "link_lengths_mm": [x * M_TO_MM for x in arm.link_lengths_m],
+           "reach_mm": arm.reach_m * M_TO_MM, "shoulder_mm": (arm.shoulder_m * M_TO_MM).tolist(),
+           "base_frame": loaded.base_frame, "tip_frame": loaded.tip_frame,
+           "tip_offset_mm": [x * M_TO_MM for x in loaded.tip_offset_m],
+           "collision": loaded.collision_mode, "notes": list(loaded.notes)}
+    if arm.spec is not None:
+        out["modules"] = arm.spec.modules
+    else:
+        out["model"] = arm.file
+        out["held_joints"] = list(loaded.held_joint_names)
+    return out
+
+
 def _header(sc: Scenario, name: str, s: _Setup) -> dict:
-    arm = s.arm
     results: dict = {
         "scenario": name,
         "description": sc.description,
         "seed": sc.seed,
-        "arm": {"modules": arm.modules, "dof": arm.num_joints,
-                "link_lengths_mm": [x * M_TO_MM for x in arm.link_lengths_m], "reach_mm": arm.reach_m * M_TO_MM},
+        "arm": _arm_summary(s.arm, s.model),
         "solver": sc.solver.method,
         "targets": [],
     }
@@ -121,7 +138,8 @@ def _header(sc: Scenario, name: str, s: _Setup) -> dict:
         ]
         o = s.clutter.options
         results["clutter"] = {"method": o.method, "solver": o.solver, "geometry": o.geometry,
-                              "clearance_mm": o.clearance_m * M_TO_MM, "link_model": o.point_model.link_model}
+                              "clearance_mm": o.clearance_m * M_TO_MM, "link_model": o.point_model.link_model,
+                              "arm_geometry": s.model.loaded.collision_mode}
     return results
 
 
@@ -160,6 +178,32 @@ def _solve_targets(sc: Scenario, s: _Setup, results: dict) -> list:
         elif (i + 1) % every == 0 or i + 1 == n:
             ok = sum(t["success"] for t in results["targets"])
             _log(f"  targets {i + 1:,}/{n:,}: {ok:,} solved, {time.perf_counter() - t0:.1f} s")
+    return solved
+
+
+def _solve_poses(sc: Scenario, s: _Setup, results: dict) -> list:
+    """6-D poses, each verified in position and orientation (and clearance among obstacles)."""
+    solved = []
+    q_seed = sc.q_seed()
+    for j, target in enumerate(pose_targets(sc)):
+        label = (f"{np.round(target.p_W_m * M_TO_MM, 3).tolist()} mm, "
+                 f"rpy {np.round(target.rpy_deg, 2).tolist()} deg")
+        seed = sc.seed + len(sc.targets_mm) + j
+        try:
+            if s.clutter is not None:
+                r = s.clutter.solve_pose(target, seed=seed, q_seed=q_seed)
+            else:
+                r = solve_pose_ik(s.model, target, options=s.options, seed=seed, q_seed=q_seed)
+        except HyperIkError as e:
+            results["targets"].append({"target_mm": _mm(target.p_W_m), "success": False, "status": "error",
+                                       "reason": str(e), "seed": seed})
+            _log(f"  pose {label}: error: {e}")
+            continue
+        results["targets"].append(r.to_json())
+        solved.append((len(results["targets"]) - 1, r))
+        _log(f"  pose {label}: {'ok' if r.success else r.status}, error {r.error_m * M_TO_MM:.2e} mm "
+             f"{rad_to_deg(r.orientation_error_rad):.2e} deg, {r.solve_time_s * 1000:.2f} ms"
+             + (f" ({r.reason})" if r.reason else ""))
     return solved
 
 
@@ -272,8 +316,6 @@ def run_scenario(sc: Scenario, *, name: str, out_dir: Path, html: bool = True, q
     """
     from drake_hyperik.app.paths import solve_paths, write_path_files
 
-    if uses_model_runner(sc):  # a model-file arm or 6-D poses
-        return run_model_scenario(sc, name=name, out_dir=out_dir, html=html, quick=quick)
     t_start = time.perf_counter()
     out_dir.mkdir(parents=True, exist_ok=True)
     # 1. Model: the arm, the scene and the IK program.
@@ -282,6 +324,7 @@ def run_scenario(sc: Scenario, *, name: str, out_dir: Path, html: bool = True, q
     try:
         # 2. IK per target, each verified; one failure never stops the others.
         solved = _solve_targets(sc, setup, results)
+        solved += _solve_poses(sc, setup, results)
         # 3. Multiple solutions (Tables 3, 6, 7; Fig. 8).
         multi, sweep = _solve_multistart(sc, setup, results, quick=quick)
         # 4. Paths: redundancy resolution, baseline and whole-path, each verified.

@@ -79,6 +79,15 @@ class Arm:
     skeleton_joints: tuple[int, ...]
 
     @property
+    def tool_axis(self) -> np.ndarray:
+        """The tool's axis in the tool frame: the approach axis of ``approach_axis`` constraints.
+
+        The paper's arm: its last link (the last D-H frame's x axis); any other
+        arm: the tip frame's z axis (the ROS convention for a tool frame).
+        """
+        return np.array([1.0, 0.0, 0.0]) if self.spec is not None else np.array([0.0, 0.0, 1.0])
+
+    @property
     def spec(self):
         """The generating ``ArmSpec`` (the paper's arm family), or None."""
         from drake_hyperik.arm.kinematics import ArmSpec

@@ -32,13 +32,12 @@ from drake_hyperik.arm.plant import as_arm
 from drake_hyperik.arm.arm import Arm
 from drake_hyperik.arm.plant import ArmModel, build_model
 from drake_hyperik.errors import InputError
-from drake_hyperik.ik.clutter_lm import LM_BATCH, LM_ROUNDS, lm_candidates
+from drake_hyperik.ik.clutter_lm import LM_BATCH, LM_ROUNDS, lm_candidates, lm_candidates_support
 from drake_hyperik.ik.penalty_program import PenaltyProgram
 from drake_hyperik.ik.program import IkOptions, build_ik
 from drake_hyperik.ik.result import IkResult
 from drake_hyperik.ik.solve import (
     constraint_checks,
-    polish,
     random_configurations,
     solve_ik,
 )
@@ -231,7 +230,8 @@ class ClutterProblem:
         self._base_blocked = bool(scene.parts) and bool(scene.infeasibility(arm, far))
         # The position task by LM first (first mode, no approach or self-collision constraint).
         self._lm_first = (options.method == "constraint" and options.solve_type == "first"
-                          and options.approach_axis is None and not options.self_collision)
+                          and options.approach_axis is None and not options.self_collision
+                          and lm_candidates_support(arm))
 
     def screened_start(self, p_W_target: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """The best of ``screen_samples`` random configurations by Eq. (6)."""
@@ -378,70 +378,21 @@ class ClutterProblem:
 
     def _solve_penalty(self, p: np.ndarray, rng: np.random.Generator, seed: int,
                        q_seed: np.ndarray | None) -> IkResult:
-        """Eq. (6) by Nelder-Mead from screened starts, ``options.attempt_limit`` solves at most.
+        """Eq. (6) by Nelder-Mead from screened starts (``ik.clutter_penalty``)."""
+        from drake_hyperik.ik.clutter_penalty import solve_penalty
 
-        ``first`` mode stops at the first verified answer; ``nearest`` makes
-        every solve and keeps the verified answer closest to ``q_seed``.
+        return solve_penalty(self, p, rng, seed, q_seed)
+
+    def solve_pose(self, target, *, seed: int = 0, q_seed: np.ndarray | None = None):
+        """Solve one 6-D pose among the obstacles (the constraint formulation, SNOPT/IPOPT).
+
+        Verified as :meth:`solve`: position and orientation from the returned
+        joints by Drake FK, the joint limits, exact distances to the true
+        shapes of at least the clearance asked.
         """
-        o = self.options
-        prog = self.penalty_program
-        prog.target_m = p
-        model = self.verifier.model
-        nearest = o.solve_type == "nearest"
-        q_ref = None
-        if nearest:
-            q_ref = np.zeros(self.arm.num_joints) if q_seed is None else q_seed
-            q_ref = np.clip(q_ref, self.arm.q_lower, self.arm.q_upper)
-        t0 = time.perf_counter()
-        best_any = None  # (Eq. 6 value, q, capped)
-        found = None  # (seed distance, q, figures)
-        attempts = 0
-        limit = o.attempt_limit
-        stopped_by = "attempts"
-        while attempts < limit:
-            attempts += 1
-            q, capped = prog.solve_once(self.screened_start(p, rng))
-            if np.all(np.isfinite(q)):
-                q_p = polish(model, q, p)
-                # Polishing moves only along the position error; keep it if Eq. (6) agrees.
-                if prog.value(q_p) <= prog.value(q):
-                    q = q_p
-                err = model.position_error_m(q, p)
-                f = prog.value(q)
-                if best_any is None or f < best_any[0]:
-                    best_any = (f, q, capped)
-                if err <= o.tolerance_m and f - (err * M_TO_MM) ** 2 < o.box_penalty / 2:
-                    held, figures = constraint_checks(model, q, q_ref=q_ref)
-                    ok, collision = self.verifier.accept(q)
-                    figures.update(collision)
-                    if ok and held:
-                        score = float(np.linalg.norm(q - q_ref)) if nearest else 0.0
-                        if found is None or score < found[0]:
-                            found = (score, q, figures)
-                        if not nearest:
-                            stopped_by = "first_verified"
-                            break
-            if time.perf_counter() - t0 >= o.time_budget_s and attempts < limit:
-                stopped_by = "time_budget"
-                break
-        if found:
-            q, figures = found[1], found[2]
-        else:
-            q = best_any[1] if best_any else np.zeros(self.arm.num_joints)
-            figures = constraint_checks(model, q, q_ref=q_ref)[1]
-        figures["stopped_by"] = stopped_by
-        ee = model.ee_position(q)
-        err = float(np.linalg.norm(ee - p))
-        result = IkResult(target_m=p, q=q, success=found is not None, error_m=err, ee_m=ee,
-                          solver="nelder-mead", attempts=attempts, seed=seed, checks=dict(figures))
-        if found is None:
-            capped = bool(best_any and best_any[2])
-            result.status = "not_converged" if capped else "not_solved"
-            budget = "the time budget" if stopped_by == "time_budget" else f"{attempts} attempts"
-            result.reason = (f"no verified collision-free solution in {budget} "
-                             f"({time.perf_counter() - t0:.3f} s); best error {err * M_TO_MM:.3g} mm"
-                             + ("; its solve stopped at the evaluation cap unconverged" if capped else ""))
-        return result
+        from drake_hyperik.ik.clutter_penalty import solve_pose
+
+        return solve_pose(self, target, seed=seed, q_seed=q_seed)
 
 
 def build_clutter(arm: Arm, scene: Scene, options: ClutterOptions | None = None) -> ClutterProblem:

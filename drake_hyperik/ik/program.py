@@ -142,7 +142,7 @@ class IkProgram:
         if options.approach_axis is not None:
             axis = np.asarray(options.approach_axis, dtype=float)
             self.ik.AddAngleBetweenVectorsConstraint(
-                world, axis / np.linalg.norm(axis), model.ee, np.array([1.0, 0.0, 0.0]),
+                world, axis / np.linalg.norm(axis), model.ee, model.arm.tool_axis,
                 0.0, options.approach_angle_rad,
             )
         self._history: list[float] | None = None

@@ -9,8 +9,9 @@ scenario file, like ``arm.package_paths``) is loaded by
 
 ``validate_model_arm`` checks both sections in the user's words (called by
 ``scenario.options.validate``): a model together with the built-in arm's
-geometry or limits is an error naming ``arm.model``, and so is every setting
-the model-file and pose runner does not honour yet.
+geometry or limits is an error naming ``arm.model``.  Every capability runs
+on either arm; what remains refused is what no method can honour (an
+approach axis beside a pose, a pose by the penalty method).
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from drake_hyperik.errors import InputError
 from drake_hyperik.units import mm_to_m
 
 __all__ = ["model_file_spec", "arm_source", "scenario_arm", "build_scenario_model", "pose_targets", "validate_model_arm",
-           "uses_model_runner", "MAX_POSES"]
+           "MAX_POSES"]
 
 MAX_POSES = 100_000
 _BUILT_IN = {"modules": 4, "link_lengths_mm": [20.0], "q_lower_deg": [], "q_upper_deg": []}
@@ -30,11 +31,6 @@ _BUILT_IN = {"modules": 4, "link_lengths_mm": [20.0], "q_lower_deg": [], "q_uppe
 
 def _base_dir(sc) -> Path:
     return Path(getattr(sc, "_base_dir", None) or Path.cwd())
-
-
-def uses_model_runner(sc) -> bool:
-    """Whether the scenario needs ``app.model_run`` (a model-file arm, or poses)."""
-    return bool(sc.arm.model or sc.poses)
 
 
 def model_file_spec(sc) -> ModelFileSpec | None:
@@ -113,8 +109,12 @@ def validate_model_arm(sc) -> None:
             raise InputError("arm.package_paths", a.package_paths, "needs arm.model (a model file)")
         if any(a.tip_offset_mm):
             raise InputError("arm.tip_offset_mm", a.tip_offset_mm, "needs arm.model (a model file)")
-    if sc.poses:
-        _refuse_beside("poses", sc)
+    if sc.poses and sc.solver.approach_axis:
+        _refuse("solver.approach_axis", sc.solver.approach_axis,
+                "cannot be combined with poses: a pose fixes the orientation")
+    if sc.poses and sc.obstacles and sc.solver.method == "nelder-mead":
+        _refuse("solver.method", sc.solver.method, "cannot solve poses among obstacles: the paper's penalty "
+                "method (Eq. 6) has no orientation term; use snopt or ipopt")
     if not a.model:
         return
     changed = [name for name, default in _BUILT_IN.items() if getattr(a, name) != default]
@@ -123,12 +123,6 @@ def validate_model_arm(sc) -> None:
                          + ": the model file gives the arm's geometry and joint limits")
     if not a.tip_frame:
         raise InputError("arm.tip_frame", a.tip_frame, "is required with arm.model (the chain's last frame)")
-    if sc.solver.q_seed_deg:
-        _refuse("solver.q_seed_deg", sc.solver.q_seed_deg, "is not supported with arm.model yet")
-    if sc.solver.approach_axis:
-        _refuse("solver.approach_axis", sc.solver.approach_axis,
-                "applies to the built-in arm's last link; with arm.model give poses instead")
-    _refuse_beside("arm.model", sc)
     spec = model_file_spec(sc)
     if not spec.path.is_file():
         raise InputError("arm.model", a.model, f"does not exist (looked for {spec.path})")
@@ -136,38 +130,3 @@ def validate_model_arm(sc) -> None:
         build_scenario_model(sc)
     except InputError as e:
         raise InputError("arm.model", a.model, f"cannot be used: {e}") from None
-
-
-_POINT_SETTINGS = {"link_model": "points", "points_per_mm": 1.0, "circle_points": 8, "box_penalty": 100.0}
-
-
-def _check_model_clutter(sc) -> None:
-    """Obstacles with a model-file arm: the constraint formulation on the model's own geometry."""
-    if sc.solver.method == "nelder-mead":
-        _refuse("solver.method", sc.solver.method, "with arm.model and obstacles must be snopt or ipopt: "
-                "the paper's penalty method needs the built-in arm's link points")
-    if sc.collision.self_collision:
-        _refuse("collision.self_collision", True, "is not supported with arm.model yet")
-    for name, default in _POINT_SETTINGS.items():
-        if getattr(sc.collision, name) != default:
-            _refuse(f"collision.{name}", getattr(sc.collision, name), "applies to the paper's link points "
-                    "of the built-in arm; with arm.model the model's own collision geometry is used")
-
-
-def _refuse_beside(field: str, sc) -> None:
-    """Sections the model-file and pose runner does not run: refused, never dropped."""
-    value = sc.arm.model if field == "arm.model" else f"<{len(sc.poses)} poses>"
-    if sc.multistart.kind != "none":
-        _refuse(field, value, f"cannot be combined with multistart.kind = {sc.multistart.kind!r} yet "
-                "(multiple solutions use the built-in arm's D-H screen)")
-    if sc.paths:
-        _refuse(field, value, "cannot be combined with paths yet (redundancy resolution uses the "
-                "built-in arm)")
-    if sc.obstacles and not sc.arm.model:
-        _refuse(field, value, "cannot be combined with obstacles on the built-in arm yet "
-                "(with arm.model they are solved by ik.model_clutter)")
-    if sc.obstacles and sc.arm.model:
-        _check_model_clutter(sc)
-    if field == "poses" and sc.solver.approach_axis:
-        _refuse("solver.approach_axis", sc.solver.approach_axis,
-                "cannot be combined with poses: a pose fixes the orientation")

@@ -337,16 +337,17 @@ def validate(sc) -> None:
     validate_model_arm(sc)
     _check_sizes(sc)
     _check_arm(sc)
-    n = 2 * sc.arm.modules + 1
+    n = sc.load_arm().num_positions if sc.arm.model else 2 * sc.arm.modules + 1
     for i, t in enumerate(sc.targets_mm):
         if len(t) != 3:
             raise InputError(f"targets_mm[{i}]", t, "must be [x, y, z] in mm")
     s = sc.solver
     if s.q_seed_deg and len(s.q_seed_deg) != n:
-        raise InputError("solver.q_seed_deg", s.q_seed_deg, f"needs {n} values or none")
+        raise InputError("solver.q_seed_deg", s.q_seed_deg, f"needs {n} values (one per position, in "
+                         "the arm's joint_names order) or none")
     if s.approach_axis and (len(s.approach_axis) != 3 or np.linalg.norm(s.approach_axis) == 0):
         raise InputError("solver.approach_axis", s.approach_axis, "must be a non-zero [x, y, z]")
-    arm = arm_spec(sc)
+    arm = sc.load_arm() if sc.arm.model else arm_spec(sc)
     ik_options(sc)
     if sc.multistart.kind not in ("none", "multistart", "global"):
         raise InputError("multistart.kind", sc.multistart.kind, "is not one of ['none', 'multistart', 'global']")

@@ -34,7 +34,8 @@ from drake_hyperik.scene.obstacles import Scene
 from drake_hyperik.scene.points import LinkPointModel, link_points
 from drake_hyperik.units import M_TO_MM
 
-__all__ = ["CollisionReport", "CollisionVerifier", "link_geometry_ids", "filter_self_collisions", "NEAR_M"]
+__all__ = ["CollisionReport", "CollisionVerifier", "link_geometry_ids", "arm_geometry_ids", "filter_self_collisions",
+           "NEAR_M"]
 
 # Pairs farther apart than this (m) are culled by SceneGraph's broad phase in
 # ``CollisionVerifier.check`` (if none is nearer: 4x, 16x, then all pairs).
@@ -86,11 +87,18 @@ def link_geometry_ids(model: ArmModel) -> list:
     return ids
 
 
+def arm_geometry_ids(model: ArmModel) -> list:
+    """Collision geometry ids of every body of the arm's model (fixed base links too)."""
+    plant = model.plant
+    return [gid for instance in model.loaded.model_instances for index in plant.GetBodyIndices(instance)
+            for gid in plant.GetCollisionGeometriesForBody(plant.get_body(index))]
+
+
 def filter_self_collisions(model: ArmModel) -> None:
-    """Exclude every link-link pair from the collision queries of ``model.context``."""
+    """Exclude every pair among the arm's own bodies from the collision queries of ``model.context``."""
     sg_context = model.scene_graph.GetMyMutableContextFromRoot(model.context)
     manager = model.scene_graph.collision_filter_manager(sg_context)
-    manager.Apply(CollisionFilterDeclaration().ExcludeWithin(GeometrySet(link_geometry_ids(model))))
+    manager.Apply(CollisionFilterDeclaration().ExcludeWithin(GeometrySet(arm_geometry_ids(model))))
 
 
 class CollisionVerifier:
