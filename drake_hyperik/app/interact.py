@@ -64,9 +64,6 @@ class InteractiveSession:
     """
 
     def __init__(self, sc, *, meshcat: Meshcat | None = None, waypoints: int = 5):
-        if sc.arm.model:
-            raise InputError("arm.model", sc.arm.model, "is not supported by hyperik interact yet (it drives the "
-                             "generated arm); solve a model-file arm with hyperik run or hyperik ik --model")
         if getattr(sc, "poses", None):
             raise InputError("poses", f"<{len(sc.poses)} poses>", "are not supported by hyperik interact yet "
                              "(position sliders only); use targets_mm")
@@ -92,14 +89,15 @@ class InteractiveSession:
     def _draw_static(self):
         if self.ps.scene is not None:
             draw_obstacles(self.meshcat, self.ps.scene.drawing_geometry())
-        reach = self.ps.arm.reach_m
-        frame_camera(self.meshcat, np.array([[-reach, -reach, 0.0], [reach, reach, reach]]))
+        reach, c = self.ps.arm.reach_m, self.ps.arm.shoulder_m
+        frame_camera(self.meshcat, c + np.array([[-reach, -reach, -reach], [reach, reach, reach]]))
 
     def _add_controls(self):
         p = self.ps.model.ee_position(self.q) * M_TO_MM
         r = self.ps.arm.reach_m * M_TO_MM
-        for name, value in zip(_SLIDERS, p):
-            self.meshcat.AddSlider(name, -r, r, 0.01, float(value))
+        centre = self.ps.arm.shoulder_m * M_TO_MM
+        for name, value, c in zip(_SLIDERS, p, centre):
+            self.meshcat.AddSlider(name, c - r, c + r, 0.01, float(value))
         self.meshcat.AddSlider("method (0 redundancy, 1 penalty)", 0, len(METHODS) - 1, 1, 0)
         self.meshcat.AddButton("Stop")
 

@@ -32,6 +32,7 @@ from drake_hyperik.arm.plant import as_arm
 from drake_hyperik.arm.arm import Arm
 from drake_hyperik.arm.plant import ArmModel, build_model
 from drake_hyperik.errors import InputError
+from drake_hyperik.ik.acceptance import Task, accept, clearance_figures
 from drake_hyperik.ik.clutter_lm import LM_BATCH, LM_ROUNDS, lm_candidates, lm_candidates_support
 from drake_hyperik.ik.penalty_program import PenaltyProgram
 from drake_hyperik.ik.program import IkOptions, build_ik
@@ -62,7 +63,6 @@ METHODS = ("penalty", "constraint")
 
 # A verified constraint-formulation answer keeps the clearance asked, less this
 # numerical slack (1e-6 mm), by exact distances from the returned joints.
-CLEARANCE_SLACK_M = 1e-9
 # Most LM answers the LM-first stage verifies exactly before SNOPT takes over.
 LM_EXACT_CHECKS = 24
 
@@ -303,15 +303,24 @@ class ClutterProblem:
         else:
             result = self._solve_penalty(p, rng, seed, q_seed)
         result.solve_time_s = time.perf_counter() - t0
-        report = self.verifier.check(result.q)  # the returned joints, whatever was tried
-        figures = report.to_json()
-        figures.update(result.checks)
-        figures.update(self._clearance_figures(report.min_distance_m))
+        # The one acceptance, from the returned joints whatever was tried (ik.acceptance).
+        ok, figures = accept(self.verifier.model, result.q, self.task(p), self.verifier)
+        figures = {**result.checks, **figures}
+        figures.update(self._clearance_figures(figures.get("min_distance_mm", math.inf) / M_TO_MM
+                                               if figures.get("min_distance_mm") is not None else math.inf))
         figures.update({"method": o.method, "geometry": o.geometry if o.method == "constraint" else "boxes"})
         result.checks = figures
         # Success only if every figure recomputed here from the returned joints holds.
-        result.success = bool(result.success and report.collision_free and figures["clearance_holds"])
+        result.success = bool(result.success and ok)
         return result
+
+    def task(self, p: np.ndarray, *, R_WT=None, orientation_tolerance_rad: float = 0.0) -> Task:
+        """What an answer for target ``p`` must achieve (``ik.acceptance``)."""
+        o = self.options
+        return Task(np.asarray(p, dtype=float), tolerance_m=o.tolerance_m, R_WT=R_WT,
+                    orientation_tolerance_rad=orientation_tolerance_rad,
+                    approach_axis=None if o.approach_axis is None else np.asarray(o.approach_axis, dtype=float),
+                    approach_angle_rad=o.approach_angle_rad, clearance_m=o.required_clearance_m)
 
     def _solve_lm_first(self, p: np.ndarray, rng: np.random.Generator, seed: int):
         """The position task by LM first (``ik.clutter_lm``): ``(verified IkResult or None, best start)``.
@@ -346,14 +355,8 @@ class ClutterProblem:
         return None, best[0]
 
     def _clearance_figures(self, min_distance_m: float) -> dict:
-        need = self.options.required_clearance_m
-        return {
-            "clearance_mm": min_distance_m * M_TO_MM if math.isfinite(min_distance_m) else None,
-            "clearance_requested_mm": self.options.clearance_m * M_TO_MM,
-            "clearance_required_mm": need * M_TO_MM,
-            "clearance_holds": bool(min_distance_m >= need - CLEARANCE_SLACK_M) if need > 0
-            else bool(min_distance_m >= 0),
-        }
+        return clearance_figures(min_distance_m, required_m=self.options.required_clearance_m,
+                                 requested_m=self.options.clearance_m)
 
     def constraint_holds(self, q: np.ndarray) -> bool:
         """Whether ``q`` keeps the formulation's own clearance (a solver may stop infeasible)."""

@@ -12,6 +12,7 @@ import time
 import numpy as np
 
 from drake_hyperik.errors import InputError
+from drake_hyperik.ik.acceptance import accept
 from drake_hyperik.ik.pose import build_pose_ik, solve_pose_ik
 from drake_hyperik.ik.program import IkOptions
 from drake_hyperik.ik.result import IkResult
@@ -110,13 +111,13 @@ def solve_pose(problem, target, *, seed: int = 0, q_seed: np.ndarray | None = No
                                                               tolerance_m=o.tolerance_m)
     result = solve_pose_ik(problem.model, target, options=options, seed=seed, program=prog,
                            accept=problem._accept_constraint, q_seed=q_seed)
-    report = problem.verifier.check(result.q)
-    figures = report.to_json()
-    figures.update(result.checks)
-    figures.update(problem._clearance_figures(report.min_distance_m))
-    figures.update({"method": o.method, "geometry": o.geometry})
+    task = problem.task(p, R_WT=target.R_WT.matrix(), orientation_tolerance_rad=target.orientation_tolerance_rad)
+    ok, figures = accept(problem.verifier.model, result.q, task, problem.verifier)
+    figures = {**result.checks, **figures, "method": o.method, "geometry": o.geometry}
+    figures.update(problem._clearance_figures(figures["min_distance_mm"] / M_TO_MM
+                                              if figures.get("min_distance_mm") is not None else -np.inf))
     result.checks = figures
-    result.success = bool(result.success and report.collision_free and figures["clearance_holds"])
+    result.success = bool(result.success and ok)
     if reason:
         result.success, result.status, result.reason = False, "infeasible", reason
     elif not result.success and result.status == "ok":

@@ -10,9 +10,9 @@ import math
 
 import numpy as np
 
-from drake_hyperik.arm.plant import as_arm
 from drake_hyperik.arm.arm import Arm, wrap_angle
-from drake_hyperik.arm.plant import ArmModel
+from drake_hyperik.arm.plant import ArmModel, as_arm
+from drake_hyperik.ik.acceptance import CLEARANCE_SLACK_M, clearance_figures
 from drake_hyperik.scene.obstacles import Scene
 from drake_hyperik.scene.points import LinkPointModel, colliding_points
 from drake_hyperik.scene.verify import CollisionVerifier
@@ -78,9 +78,6 @@ def unreachable_reason(model: ArmModel, p: np.ndarray) -> str | None:
     return None
 
 
-# Numerical slack of the clearance check (1e-6 mm): the exact distance must be
-# at least the clearance asked, less this.
-CLEARANCE_SLACK_M = 1e-9
 
 
 def required_clearance_m(options, formulation: str) -> float:
@@ -94,8 +91,8 @@ def required_clearance_m(options, formulation: str) -> float:
 
 
 def clearance_holds(clearance_m: float, required_m: float) -> bool:
-    """Whether an exact clearance meets ``required_m`` (> 0 when nothing is required)."""
-    return clearance_m >= required_m - CLEARANCE_SLACK_M if required_m > 0 else clearance_m > 0
+    """Whether an exact clearance meets ``required_m``: the one acceptance's rule (``ik.acceptance``)."""
+    return clearance_figures(clearance_m, required_m=required_m)["clearance_holds"]
 
 
 def within_limits(arm, q) -> bool:

@@ -24,12 +24,14 @@ the scenario's text and numbers.
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 
 import numpy as np
 import pyarrow as pa
 
 from drake_hyperik.arm.plant import build_model
+from drake_hyperik.ik.acceptance import Task, accept
 from drake_hyperik.ik.clutter import build_clutter
 from drake_hyperik.ik.multistart import joint_distance, multistart
 from drake_hyperik.ik.program import IkOptions, build_ik
@@ -40,7 +42,7 @@ from drake_hyperik.scene.obstacles import build_scene
 from drake_hyperik.scene.points import penalty_objective_mm2
 from drake_hyperik.units import M_TO_MM, mm_to_m
 
-__all__ = ["STATUSES", "MAP_SCHEMA", "MapTask", "PointSolver", "point_solver", "verified_figures",
+__all__ = ["STATUSES", "MAP_SCHEMA", "MapTask", "PointSolver", "point_solver",
            "clear_cache", "solve_chunk"]
 
 STATUSES = {
@@ -137,15 +139,18 @@ class PointSolver:
                                                               f"reach of {self.arm.reach_m * M_TO_MM:.3f} mm"}
         r = self.clutter.solve(p, seed=seed_solve)
         candidates = [r.q] if r.success else []
+        task = Task(p, tolerance_m=self.tolerance_m, clearance_m=self.clutter.options.required_clearance_m)
         if self.starts and r.status != "infeasible":
             ms = multistart(self.free, p, options=self.ms_options, seed=seed_multi, score=self._score(p),
-                            accept=self.verifier.accept, ik_options=self.free_options)
+                            accept=lambda q: accept(self.free, q, task, self.verifier),
+                            ik_options=self.free_options)
             candidates += [s.q for s in ms.solutions]
-        verified = []  # (q, error, distance), each recomputed from the joints
+        verified = []  # (q, error, distance), each through the one acceptance
         for q in candidates:
-            ok, err, dist = verified_figures(self.free, self.verifier, self.tolerance_m, q, p)
+            ok, figures = accept(self.free, q, task, self.verifier)
             if ok:
-                verified.append((q, err, dist))
+                verified.append((q, figures["error_mm"] / M_TO_MM, figures["min_distance_mm"] / M_TO_MM
+                                 if figures["min_distance_mm"] is not None else math.inf))
         distinct: list[np.ndarray] = []
         for q, _, _ in verified:
             if not distinct or np.min(joint_distance(self.arm, np.array(distinct), q)) > self.ms_options.distinct_rad:
@@ -170,21 +175,6 @@ class PointSolver:
             status = "not_solved"
             reason = f"no verified solution in {free.attempts} attempt(s) even without the obstacles"
         return row | {"status": status, "reachable": bool(reachable), "reason": reason}
-
-
-def verified_figures(model, verifier, tolerance_m: float, q: np.ndarray, p: np.ndarray) -> tuple[bool, float, float]:
-    """``(verified, error m, least distance m)`` of joints ``q`` for target ``p``, recomputed from ``q`` alone.
-
-    Verified: the position error by Drake forward kinematics of ``model`` is
-    at most ``tolerance_m`` and the exact SceneGraph distances of
-    ``verifier`` (``scene.verify.CollisionVerifier``) to the true shapes are >= 0.
-    """
-    q = np.asarray(q, dtype=float)
-    if not np.all(np.isfinite(q)):
-        return False, float("inf"), float("-inf")
-    err = model.position_error_m(q, p)
-    report = verifier.check(q)
-    return bool(err <= tolerance_m and report.collision_free), err, report.min_distance_m
 
 
 _CACHE: dict[tuple, PointSolver] = {}

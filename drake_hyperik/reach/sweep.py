@@ -38,7 +38,7 @@ from drake_hyperik.errors import InputError
 from drake_hyperik.ik.clutter import build_clutter
 from drake_hyperik.reach.engine import Chunk, RunSummary, read_chunks, run_chunks
 from drake_hyperik.reach.grid import ScenarioSource, scenario_source
-from drake_hyperik.reach.point import verified_figures
+from drake_hyperik.ik.acceptance import Task, accept
 from drake_hyperik.scenario.options import clutter_options
 from drake_hyperik.scene.obstacles import build_scene
 from drake_hyperik.units import M_TO_MM
@@ -244,7 +244,10 @@ def solve_cell(task: SweepTask) -> list[dict]:
                "z_mm": float(p[2] * M_TO_MM), "random_seed": task.seed * 1000 + i}
         try:
             r = problem.solve(p, seed=task.seed * 1000 + i)
-            ok, err, dist = verified_figures(free, problem.verifier, problem.options.tolerance_m, r.q, p)
+            task_ = Task(p, tolerance_m=problem.options.tolerance_m, clearance_m=problem.options.required_clearance_m)
+            ok, figures = accept(free, r.q, task_, problem.verifier)
+            err = figures["error_mm"] / M_TO_MM if figures.get("error_mm") is not None else np.inf
+            dist = figures["min_distance_mm"] / M_TO_MM if figures.get("min_distance_mm") is not None else -np.inf
             status = r.status if not r.success or ok else "not_verified"
             row |= {"status": status, "success": bool(r.success and ok), "error_mm": err * M_TO_MM,
                     "min_distance_mm": dist * M_TO_MM if np.isfinite(dist) else None, "attempts": r.attempts,
