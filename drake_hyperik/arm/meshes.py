@@ -6,11 +6,12 @@ resolves every ``<mesh>`` of a ``<collision>`` or ``<visual>`` (``package://``
 through the given package folders, ``file://`` and relative paths against the
 model file's folder), converts STL/DAE files to OBJ in a cache folder keyed by
 a hash of the file, and writes absolute ``file://`` URIs back.  When a mesh
-cannot be converted (``trimesh`` is missing or fails) the element is dropped;
-a link left with no collision geometry then gets capsules (see
-``model_file``).
+cannot be converted (``trimesh`` fails to read it) the element is dropped and
+the reason kept; a link left with no collision geometry then gets capsules
+(see ``model_file``, which says so on the console).
 
-``trimesh`` is an optional dependency, imported only when a mesh needs it.
+``trimesh`` (and ``pycollada`` for DAE) are regular dependencies, imported
+only when a mesh needs them.
 """
 
 from __future__ import annotations
@@ -23,9 +24,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from urllib.parse import unquote, urlparse
 
-from drake_hyperik.errors import InputError
+from drake_hyperik.errors import HyperIkError, InputError
 
-__all__ = ["RewrittenModel", "default_cache_dir", "resolve_uri", "convert_mesh", "rewrite_model"]
+__all__ = ["RewrittenModel", "MeshConversionError", "default_cache_dir", "resolve_uri",
+           "convert_mesh", "rewrite_model"]
 
 CONVERTIBLE = (".stl", ".dae")
 MODEL = "model"
@@ -44,12 +46,19 @@ class RewrittenModel:
             ``"model"`` (kept as written), ``"converted meshes"`` (some mesh
             converted to OBJ) or ``"dropped"`` (no usable element left).
         notes: One line per dropped element, saying why.
+        dropped_collision: Per link whose every ``<collision>`` was dropped:
+            the first dropped mesh and why (``"meshes/a.dae: <reason>"``).
     """
 
     text: str
     extension: str
     link_collision: dict[str, str] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+    dropped_collision: dict[str, str] = field(default_factory=dict)
+
+
+class MeshConversionError(HyperIkError):
+    """A mesh that could not be converted to OBJ; the message says why."""
 
 
 def default_cache_dir() -> Path:
@@ -89,44 +98,39 @@ def resolve_uri(uri: str, model_dir: Path, package_paths, *, file: str, field: s
     return path if path.is_absolute() else (model_dir / path)
 
 
-def convert_mesh(path: Path, cache_dir: Path) -> Path | None:
-    """An OBJ copy of an STL/DAE mesh, or None when it cannot be converted.
+def convert_mesh(path: Path, cache_dir: Path) -> Path:
+    """An OBJ copy of an STL/DAE mesh.
 
     The copy is ``cache_dir/<stem>-<sha256 of the file, 16 hex>.obj`` and is
-    reused when present.  Needs the optional ``trimesh`` package.
+    reused when present.  Only vertices and faces are written (no normals,
+    colours or textures: collision needs none, and computing normals is slow).
+
+    Raises:
+        MeshConversionError: ``trimesh`` (or ``pycollada`` for DAE) is missing,
+            cannot read the file, or finds no triangles in it.
     """
     digest = hashlib.sha256(path.read_bytes()).hexdigest()[:16]
     out = Path(cache_dir) / f"{path.stem}-{digest}.obj"
     if out.is_file():
         return out
     try:
-        import trimesh  # optional dependency
-
-        mesh = trimesh.load(str(path), force="mesh")
-        if len(getattr(mesh, "faces", ())) == 0:
-            return None
-        out.parent.mkdir(parents=True, exist_ok=True)
-        tmp = out.with_suffix(f".{os.getpid()}.tmp.obj")
-        mesh.export(str(tmp), file_type="obj")
-        tmp.replace(out)
-        return out
-    except Exception:  # noqa: BLE001 - any failure means "fall back to capsules"
-        return None
-
-
-def _parse_xml(path: Path) -> tuple[ET.Element, dict[str, str]]:
-    """The root element and the namespace prefixes declared in the file."""
-    text = path.read_text()
+        import trimesh
+        from trimesh.exchange.obj import export_obj
+    except ImportError as error:  # a regular dependency, but an environment may lack it
+        raise MeshConversionError(f"trimesh is not installed ({error})") from None
     try:
-        namespaces = {p: u for _, (p, u) in ET.iterparse(path, events=("start-ns",))}
-        return ET.fromstring(text), namespaces
-    except ET.ParseError as error:
-        if "unbound prefix" not in str(error):
-            raise InputError("path", str(path), f"is not well-formed XML: {error}",
-                             file=str(path)) from None
-    # Drake accepts an undeclared drake: prefix; ElementTree does not.
-    text = re.sub(r"<(robot|sdf)\b", r'<\1 xmlns:drake="http://drake.mit.edu"', text, count=1)
-    return ET.fromstring(text), {"drake": "http://drake.mit.edu"}
+        mesh = trimesh.load(str(path), force="mesh")
+    except Exception as error:  # noqa: BLE001 - any reader failure is "cannot convert"
+        detail = " ".join(f"{type(error).__name__}: {error}".split())[:200]
+        raise MeshConversionError(f"trimesh cannot read it ({detail})") from None
+    if len(getattr(mesh, "faces", ())) == 0:
+        raise MeshConversionError("trimesh finds no triangles in it")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_suffix(f".{os.getpid()}.tmp.obj")
+    tmp.write_text(export_obj(mesh, include_normals=False, include_color=False,
+                              include_texture=False))
+    tmp.replace(out)
+    return out
 
 
 def _mesh_uri_nodes(geometry_owner: ET.Element, is_sdf: bool):
@@ -146,11 +150,14 @@ def _rewrite_element(elem, is_sdf, ctx) -> str:
         if not path.is_file():
             raise InputError(field_name, uri, f"refers to a missing file {path}", file=ctx["file"])
         if path.suffix.lower() in CONVERTIBLE:
-            converted = convert_mesh(path, ctx["cache"])
-            if converted is None:
-                ctx["notes"].append(f"{field_name} {uri}: could not convert to OBJ; dropped")
+            try:
+                path, state = convert_mesh(path, ctx["cache"]), CONVERTED
+            except MeshConversionError as error:
+                ctx["notes"].append(f"{field_name} {uri}: cannot be converted to OBJ: {error}; "
+                                    "dropped")
+                if elem.tag == "collision":
+                    ctx["dropped"].setdefault(ctx["link"], f"{uri}: {error}")
                 return DROPPED
-            path, state = converted, CONVERTED
         new_uri = path.resolve().as_uri()
         if attr:
             node.set(attr, new_uri)
@@ -159,22 +166,26 @@ def _rewrite_element(elem, is_sdf, ctx) -> str:
     return state
 
 
-def rewrite_model(path: Path, package_paths, cache_dir: Path | None = None) -> RewrittenModel:
+def rewrite_model(root: ET.Element, namespaces: dict[str, str], *, path: Path, package_paths,
+                  cache_dir: Path | None = None) -> RewrittenModel:
     """The model's XML with meshes resolved, converted or dropped.
 
     Args:
-        path: A ``.urdf`` or ``.sdf`` file.
+        root: The parsed ``<robot>`` or ``<sdf>`` element (changed in place).
+        namespaces: Prefix -> URI of the namespaces the file declares, so
+            the rewritten text keeps its prefixes (``drake:``).
+        path: The ``.urdf`` or ``.sdf`` file, for relative URIs and errors.
         package_paths: Package name -> folder, for ``package://`` URIs.
         cache_dir: Folder of converted meshes; :func:`default_cache_dir` if None.
 
     Raises:
-        InputError: Malformed XML, an unknown package or a missing mesh file.
+        InputError: An unknown package or a missing mesh file.
     """
     path = Path(path)
-    root, namespaces = _parse_xml(path)
     is_sdf = root.tag == "sdf"
     ctx = {"dir": path.parent.resolve(), "packages": dict(package_paths), "file": str(path),
-           "cache": Path(cache_dir) if cache_dir else default_cache_dir(), "notes": []}
+           "cache": Path(cache_dir) if cache_dir else default_cache_dir(), "notes": [],
+           "dropped": {}}
     link_collision: dict[str, str] = {}
     for link in root.iter("link"):
         ctx["link"] = link.get("name", "?")
@@ -194,4 +205,7 @@ def rewrite_model(path: Path, package_paths, cache_dir: Path | None = None) -> R
         if prefix:
             ET.register_namespace(prefix, uri)
     text = ET.tostring(root, encoding="unicode")
-    return RewrittenModel(text, "sdf" if is_sdf else "urdf", link_collision, ctx["notes"])
+    dropped = {link: why for link, why in ctx["dropped"].items()
+               if link_collision.get(link) == DROPPED}
+    return RewrittenModel(text, "sdf" if is_sdf else "urdf", link_collision, ctx["notes"],
+                          dropped)
