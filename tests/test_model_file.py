@@ -39,7 +39,8 @@ def _mesh_link(name, uri):
 
 
 def _cube_stl(folder):
-    trimesh = pytest.importorskip("trimesh")
+    import trimesh
+
     folder.mkdir(parents=True, exist_ok=True)
     trimesh.creation.box(extents=(0.02, 0.02, 0.02)).export(str(folder / "cube.stl"))
 
@@ -116,12 +117,30 @@ def test_stl_collision_mesh_is_converted(tmp_path):
 
 
 def test_unconvertible_mesh_falls_back_to_capsules(tmp_path):
-    """A mesh trimesh cannot read is dropped and its link gets a capsule."""
+    """A mesh trimesh cannot read is dropped, its link gets a capsule, and one warning says why."""
     (tmp_path / "broken.stl").write_text("this is not an STL file")
     path = _two_links_with_mesh(tmp_path, "broken.stl")
-    loaded = _load(path, tip_frame="l2", mesh_cache_dir=tmp_path / "cache")
+    with pytest.warns(UserWarning) as said:
+        loaded = _load(path, tip_frame="l2", mesh_cache_dir=tmp_path / "cache")
     assert loaded.link_collision["l1"] == "capsules"
     assert any("broken.stl" in note for note in loaded.notes)
+    (line,) = [str(w.message) for w in said]
+    assert line.startswith(f"{path}: link 'l1': collision mesh broken.stl: trimesh ")
+    assert "capsules of radius 2 mm" in line and "\n" not in line
+
+
+def test_drake_warnings_name_the_file_once_per_kind(tmp_path, caplog):
+    """Drake's parser warnings become one warning per kind naming the file, and none reach logging."""
+    transmission = '<transmission name="t{}"><type>other</type></transmission>'
+    body = (_link("base") + _link("l1") + _joint("j1", "revolute", "base", "l1")
+            + "".join(transmission.format(k) for k in range(3)))
+    path = _write(tmp_path, body)
+    with pytest.warns(UserWarning) as said:
+        _load(path, tip_frame="l1")
+    (line,) = [str(w.message) for w in said]
+    assert line.startswith(f"{path}: 3 Drake parser warnings of this kind: A <transmission> ")
+    assert "literal-string" not in line
+    assert not [r for r in caplog.records if r.name == "drake"]
 
 
 def _raises(path, field, *words, **spec):
@@ -219,3 +238,147 @@ def test_undeclared_drake_prefix_is_accepted(tmp_path):
             'link="base"/><child link="l1"/><origin xyz="0 0 0.1"/></drake:joint>')
     loaded = _load(_write(tmp_path, body), tip_frame="l1")
     assert loaded.joint_types == ("universal",) and loaded.num_positions == 2
+
+
+def test_dae_collision_mesh_is_converted(tmp_path):
+    """A DAE collision mesh converts to OBJ with the regular dependencies (trimesh, pycollada)."""
+    import trimesh
+
+    data = trimesh.exchange.dae.export_collada(trimesh.creation.box(extents=(0.02, 0.02, 0.02)))
+    (tmp_path / "cube.dae").write_bytes(data)
+    path = _two_links_with_mesh(tmp_path, "cube.dae")
+    loaded = _load(path, tip_frame="l2", mesh_cache_dir=tmp_path / "cache")
+    assert loaded.link_collision["l1"] == "converted meshes"
+    assert len(list((tmp_path / "cache").glob("cube-*.obj"))) == 1
+
+
+def _write_bytes(tmp_path, data, name="arm.urdf"):
+    path = tmp_path / name
+    path.write_bytes(data)
+    return path
+
+
+def test_error_binary_file(tmp_path):
+    """Random bytes named arm.urdf are 'not a text file', not a UnicodeDecodeError."""
+    path = _write_bytes(tmp_path, bytes(range(128, 256)) * 4)
+    _raises(path, "path", "is not a text file", "0x80", tip_frame="l1")
+
+
+@pytest.mark.parametrize("data, words", [
+    (b"", ["is empty"]),
+    (b"  \n\n", ["is empty"]),
+    (b"robot: {name: arm}\n", ["is not XML", "robot: {name: arm}"]),
+    (b"<robot name='a'><link name='l1'>", ["is not well-formed XML"]),
+    (b"<?xml version='1.0'?><robot name='a'/>", ["has no <link> element"]),
+    (b"<?xml version='1.0'?><sdf version='1.7'><model name='m'/></sdf>", ["has no <link>", "SDF"]),
+    (b"<html><body/></html>", ["root element is <html>"]),
+], ids=["empty", "blank", "yaml", "truncated", "no links", "sdf without links", "html"])
+def test_error_file_is_not_a_model(tmp_path, data, words):
+    """An empty, non-XML, truncated, link-less or non-model file is one InputError on 'path'."""
+    _raises(_write_bytes(tmp_path, data), "path", *words, tip_frame="l1")
+
+
+def test_error_xacro_file(tmp_path):
+    """A .xacro file is refused with the xacro command line that makes a URDF of it."""
+    path = _write_bytes(tmp_path, b"<robot/>", name="arm.urdf.xacro")
+    _raises(path, "path", "is a xacro file", "xacro arm.urdf.xacro > arm.urdf", tip_frame="l1")
+
+
+def test_error_urdf_holding_xacro_macros(tmp_path):
+    """A .urdf that still holds xacro elements is refused: run xacro first."""
+    body = ('<xacro:property name="l" value="0.1"/>' + _link("base") + _link("l1")
+            + _joint("j1", "revolute", "base", "l1", xyz="0 0 ${l}"))
+    path = tmp_path / "arm.urdf"
+    path.write_text('<robot name="a" xmlns:xacro="http://www.ros.org/wiki/xacro">'
+                    f'{body}</robot>')
+    _raises(path, "path", "xacro macros", "run xacro first", tip_frame="l1")
+
+
+@pytest.mark.parametrize("xyz, rpy, axis, field, value", [
+    ("0 nan 0.1", "0 0 0", "0 0 1", "joint 'j1' <origin> xyz", "0 nan 0.1"),
+    ("0 0 0.1", "0 inf 0", "0 0 1", "joint 'j1' <origin> rpy", "0 inf 0"),
+    ("0 0 0.1", "0 0 0", "nan 0 1", "joint 'j1' <axis> xyz", "nan 0 1"),
+    ("0 0", "0 0 0", "0 0 1", "joint 'j1' <origin> xyz", "0 0"),
+    ("0 x 0", "0 0 0", "0 0 1", "joint 'j1' <origin> xyz", "0 x 0"),
+], ids=["nan xyz", "inf rpy", "nan axis", "two numbers", "a word"])
+def test_error_joint_number_not_finite(tmp_path, xyz, rpy, axis, field, value):
+    """A joint origin or axis that is not three finite numbers names the joint and attribute."""
+    extra = f'<axis xyz="{axis}"/><limit lower="-1" upper="1"/>'
+    body = (_link("base") + _link("l1")
+            + _joint("j1", "revolute", "base", "l1", xyz=xyz, extra=extra).replace(
+                "<origin ", f'<origin rpy="{rpy}" '))
+    error = _raises(_write(tmp_path, body), field, "finite", tip_frame="l1")
+    assert error.value == value
+
+
+@pytest.mark.parametrize("old, new, field", [
+    ('<mass value="0.1"/>', '<mass value="nan"/>', "link 'l1' <inertial><mass> value"),
+    ('ixx="1e-4"', 'ixx="inf"', "link 'l1' <inertial><inertia> ixx"),
+    ('upper="1"', 'upper="nan"', "joint 'j1' <limit> upper"),
+], ids=["mass", "inertia", "limit"])
+def test_error_other_numbers_not_finite(tmp_path, old, new, field):
+    """A non-finite mass, inertia or limit names the element and attribute."""
+    body = (_link("base") + _link("l1").replace(old, new)
+            + _joint("j1", "revolute", "base", "l1", extra='<axis xyz="0 0 1"/>'
+                     '<limit lower="-1" upper="1"/>').replace(old, new))
+    _raises(_write(tmp_path, body), field, "finite number", tip_frame="l1")
+
+
+@pytest.mark.parametrize("kind", ["revolute", "continuous", "prismatic"])
+def test_error_lower_limit_above_upper(tmp_path, kind):
+    """lower > upper on any joint is an InputError naming it, before Drake's assertion."""
+    body = (_link("base") + _link("l1") + _link("l2") + _joint("j1", "revolute", "base", "l1")
+            + _joint("bad", kind, "l1", "l2", extra='<axis xyz="0 0 1"/>'
+                     '<limit lower="1" upper="-1"/>'))
+    error = _raises(_write(tmp_path, body), "joint 'bad' <limit>", "lower limit above",
+                    tip_frame="l1")
+    assert error.value == "lower=1 upper=-1"
+
+
+def test_error_negative_velocity_limit(tmp_path):
+    """A negative URDF velocity limit (Drake asserts on it) names the joint."""
+    body = (_link("base") + _link("l1") + _joint("j1", "revolute", "base", "l1", extra=(
+        '<axis xyz="0 0 1"/><limit lower="-1" upper="1" velocity="-2"/>')))
+    _raises(_write(tmp_path, body), "joint 'j1' <limit> velocity", "negative", tip_frame="l1")
+
+
+def _sdf(tmp_path, pose="0 0 0.1 0 0 0", limit="<lower>-1</lower><upper>1</upper>"):
+    path = tmp_path / "arm.sdf"
+    path.write_text(
+        '<?xml version="1.0"?><sdf version="1.7"><model name="s"><link name="base"/>'
+        f'<link name="l1"><pose>{pose}</pose></link><joint name="j1" type="revolute">'
+        '<parent>base</parent><child>l1</child><axis><xyz>0 0 1</xyz>'
+        f'<limit>{limit}</limit></axis></joint></model></sdf>')
+    return path
+
+
+def test_sdf_infinite_limits_load(tmp_path):
+    """An SDF joint with -inf/inf limits (no limit) loads."""
+    loaded = _load(_sdf(tmp_path, limit="<lower>-inf</lower><upper>inf</upper>"), tip_frame="l1")
+    assert loaded.upper_limits.tolist() == [np.inf]
+
+
+@pytest.mark.parametrize("spec, field", [
+    ({"pose": "0 nan 0.1 0 0 0"}, "link 'l1' <pose>"),
+    ({"limit": "<lower>nan</lower><upper>1</upper>"}, "joint 'j1' <axis><limit><lower>"),
+    ({"limit": "<lower>1</lower><upper>-1</upper>"}, "joint 'j1' <axis><limit>"),
+], ids=["nan pose", "nan limit", "lower above upper"])
+def test_error_sdf_numbers(tmp_path, spec, field):
+    """A non-finite SDF pose or limit, or lower > upper, names the element."""
+    _raises(_sdf(tmp_path, **spec), field, tip_frame="l1")
+
+
+def test_error_chain_without_movable_joints(tmp_path):
+    """A base frame equal to the tip leaves no movable joint: an InputError, not 'not solved'."""
+    body = _link("base") + _link("l1") + _joint("j1", "revolute", "base", "l1")
+    error = _raises(_write(tmp_path, body), "base_frame", "no movable joints",
+                    "from 'l1' to 'l1'", tip_frame="l1", base_frame="l1")
+    assert error.value == "l1"
+
+
+def test_error_tip_on_the_root_has_no_movable_joints(tmp_path):
+    """A tip frame on the root link (or behind fixed joints only) names the tip frame."""
+    body = (_link("base") + _link("flange") + _link("l1")
+            + _joint("fix", "fixed", "base", "flange", extra="")
+            + _joint("j1", "revolute", "base", "l1"))
+    _raises(_write(tmp_path, body), "tip_frame", "no movable joints", tip_frame="flange")

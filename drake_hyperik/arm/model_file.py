@@ -372,12 +372,11 @@ def _check_numbers(root: ET.Element, file: str):
             if not numeric:
                 continue
             values = _floats(text)
-            wanted = " or ".join(map(str, lengths or (1,)))
             if values is None or len(values) not in (lengths or (1,)) \
                     or not all(map(math.isfinite, values)):
-                noun = "number" if wanted == "1" else "numbers"
-                raise InputError(f"{label} {name}", text, f"must be {wanted} finite {noun}",
-                                 file=file)
+                wanted = (f"{' or '.join(map(str, lengths))} finite numbers" if lengths
+                          else "a finite number")
+                raise InputError(f"{label} {name}", text, f"must be {wanted}", file=file)
 
 
 def _check_limits(root: ET.Element, file: str):
