@@ -187,3 +187,98 @@ def test_deprecated_keys_load_with_a_future_warning(text, old, new):
         load_scenario_text(text, file="old.yaml")
     messages = [str(w.message) for w in caught if issubclass(w.category, FutureWarning)]
     assert any(old in m and new in m for m in messages), messages
+
+
+# Model files for `hyperik ik --model`: a two-link arm whose joint j1 moves link l1.
+INERTIA = ('<inertial><mass value="0.1"/><inertia ixx="1e-4" iyy="1e-4" izz="1e-4" ixy="0" '
+           'ixz="0" iyz="0"/></inertial>')
+
+
+def _arm_urdf(origin='xyz="0 0 0.1"', axis="0 0 1", limit='lower="-1" upper="1"', extra=""):
+    return ('<?xml version="1.0"?>\n<robot name="arm">\n'
+            f'<link name="base">{INERTIA}</link>\n<link name="l1">{INERTIA}</link>\n'
+            '<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>'
+            f'<origin {origin}/><axis xyz="{axis}"/><limit {limit}/></joint>\n{extra}</robot>\n')
+
+
+# (id, file name, contents, extra arguments, substrings of the one error line after the file)
+MODEL_CASES = [
+    ("binary file", "arm.urdf", bytes(range(256)) * 8, [], ["is not a text file"]),
+    ("empty file", "arm.urdf", b"", [], ["is empty"]),
+    ("not XML", "arm.urdf", b"name: arm\nlinks: []\n", [], ["is not XML"]),
+    ("no links", "arm.urdf", b'<?xml version="1.0"?><robot name="arm"/>', [],
+     ["has no <link> element"]),
+    ("xacro file", "arm.urdf.xacro", b'<robot name="arm"/>', [],
+     ["is a xacro file", "xacro arm.urdf.xacro > arm.urdf"]),
+    ("xacro macros in a urdf", "arm.urdf",
+     _arm_urdf(origin='xyz="0 0 ${l}"').replace('name="arm"', 'name="arm" xmlns:xacro='
+                                                 '"http://www.ros.org/wiki/xacro"'), [],
+     ["xacro macros", "run xacro first"]),
+    ("nan in origin xyz", "arm.urdf", _arm_urdf(origin='xyz="0 nan 0.1"'), [],
+     ["field 'joint 'j1' <origin> xyz'", "'0 nan 0.1'", "3 finite numbers"]),
+    ("inf in origin rpy", "arm.urdf", _arm_urdf(origin='xyz="0 0 0.1" rpy="0 inf 0"'), [],
+     ["field 'joint 'j1' <origin> rpy'", "'0 inf 0'"]),
+    ("nan in axis", "arm.urdf", _arm_urdf(axis="nan 0 1"), [],
+     ["field 'joint 'j1' <axis> xyz'", "'nan 0 1'"]),
+    ("lower above upper", "arm.urdf", _arm_urdf(limit='lower="1" upper="-1"'), [],
+     ["field 'joint 'j1' <limit>'", "'lower=1 upper=-1'", "lower limit above"]),
+    ("base frame is the tip", "arm.urdf", _arm_urdf(), ["--base-frame", "l1"],
+     ["field 'base_frame'", "the chain from 'l1' to 'l1' has no movable joints"]),
+]
+
+
+@pytest.mark.parametrize("name,data,extra,expected", [c[1:] for c in MODEL_CASES],
+                         ids=[c[0] for c in MODEL_CASES])
+def test_bad_model_file_is_one_line_and_exit_2(tmp_path, capsys, name, data, extra, expected):
+    """A bad `--model` file exits 2 with one stderr line naming the file and the element, no traceback."""
+    path = tmp_path / name
+    path.write_bytes(data if isinstance(data, bytes) else data.encode())
+    code = main(["ik", "--model", str(path), "--tip-frame", "l1", "--target-mm", "0", "0", "100",
+                 *extra])
+    out = capsys.readouterr()
+    assert code == 2 and out.out == ""
+    assert out.err.count("\n") == 1, out.err
+    line = _one_error_line_of(out)
+    assert line.startswith(f"hyperik: error: {path}: "), line
+    for part in expected:
+        assert part in line, line
+
+
+def _one_error_line_of(out) -> str:
+    text = out.out + out.err
+    assert "Traceback" not in text
+    (line,) = [line for line in text.splitlines() if line.startswith("hyperik: error:")]
+    return line
+
+
+def test_lower_above_upper_exits_2_from_the_installed_command(tmp_path):
+    """The real `hyperik` process exits 2 with one line where Drake's assertion ended it with 1."""
+    import subprocess
+    import sys
+
+    path = tmp_path / "arm.urdf"
+    path.write_text(_arm_urdf(limit='lower="1" upper="-1"'))
+    done = subprocess.run([sys.executable, "-m", "drake_hyperik.app.cli", "ik", "--model", str(path),
+                           "--tip-frame", "l1", "--target-mm", "0", "0", "100"],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2, done.stderr
+    assert done.stderr.splitlines() == [f"hyperik: error: {path}: field 'joint 'j1' <limit>': "
+                                        "'lower=1 upper=-1' has its lower limit above its upper one"]
+
+
+def test_model_file_warnings_are_one_line_each(tmp_path, capsys):
+    """Drake's parser warnings and a capsule fallback are each one `hyperik: warning:` line naming the file."""
+    (tmp_path / "broken.stl").write_text("not an STL file")
+    mesh = '<collision><geometry><mesh filename="broken.stl"/></geometry></collision>'
+    text = _arm_urdf(extra='<transmission name="t1"><type>x</type></transmission>\n' * 12)
+    path = tmp_path / "arm.urdf"
+    path.write_text(text.replace(f'<link name="l1">{INERTIA}', f'<link name="l1">{INERTIA}{mesh}'))
+    code = main(["ik", "--model", str(path), "--tip-frame", "l1", "--target-mm", "0", "0", "100"])
+    err = capsys.readouterr().err
+    assert code == 0 and "Traceback" not in err and "literal-string" not in err
+    assert err.splitlines() == [
+        f"hyperik: warning: {path}: 12 Drake parser warnings of this kind: A <transmission> has a "
+        "type that isn't 'SimpleTransmission'. Drake only supports 'SimpleTransmission'; all other "
+        "transmission types will be ignored.",
+        f"hyperik: warning: {path}: link 'l1': collision mesh broken.stl: trimesh finds no "
+        "triangles in it; capsules of radius 2 mm stand in for it"], err
