@@ -393,12 +393,13 @@ def _check_limits(root: ET.Element, file: str):
             limits = [(f"{label} <limit>", {_local(k): v for k, v in limit.attrib.items()})
                       for limit in elem.findall("limit")]
         for where, values in limits:
+            values = {k: v.strip() for k, v in values.items() if v and v.strip()}
             lower, upper = values.get("lower"), values.get("upper")
             if lower is not None and upper is not None and float(lower) > float(upper):
-                raise InputError(where, f"lower={lower.strip()} upper={upper.strip()}",
+                raise InputError(where, f"lower={lower} upper={upper}",
                                  "has its lower limit above its upper one", file=file)
             for name in () if is_sdf else ("velocity", "acceleration"):
-                if values.get(name) is not None and float(values[name]) < 0:
+                if name in values and float(values[name]) < 0:
                     raise InputError(f"{where} {name}", values[name], "must not be negative",
                                      file=file)
 
