@@ -16,11 +16,9 @@ further down the tree, the model's free root body is welded to the world and
 the joints above the base are held.
 
 Mistakes in the file or the spec raise :class:`~drake_hyperik.errors.InputError`
-naming the file and the element, before Drake sees them where Drake would
-crash or throw a bare ``ValueError``: a binary, empty or non-XML file, a xacro
-file, a model without links, a number that is not finite (origins, axes,
-inertias, limits, geometry), a joint whose lower limit exceeds its upper one,
-a chain without a movable joint.  Drake's parser warnings are said once, on
+naming the file and the element: :mod:`~drake_hyperik.arm.model_xml` reads and
+checks the XML before Drake sees it (where Drake would crash or throw a bare
+``ValueError``), and this module refuses a chain without a movable joint.  Drake's parser warnings are said once, on
 the console, as ``warnings.warn`` lines naming the file, one per kind; so is a
 link whose collision mesh could not be converted and that gets capsules.
 """
@@ -28,12 +26,10 @@ link whose collision mesh could not be converted and that gets capsules.
 from __future__ import annotations
 
 import contextlib
-import io
 import logging
 import math
 import re
 import warnings
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -42,7 +38,7 @@ from pydrake.geometry import Capsule, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import CoulombFriction
 
-from drake_hyperik.arm import meshes
+from drake_hyperik.arm import meshes, model_xml
 from drake_hyperik.errors import InputError
 
 __all__ = ["ModelFileSpec", "LoadedChain", "load_model_file", "add_model_file",
@@ -52,7 +48,6 @@ SUPPORTED_CHAIN_JOINTS = ("revolute", "prismatic", "universal", "weld")
 CAPSULES = "capsules"
 NONE = "none"
 WORLD = "world"
-DRAKE_NS = "http://drake.mit.edu"
 
 
 @dataclass(frozen=True)
@@ -199,10 +194,8 @@ def add_model_file(spec: ModelFileSpec, plant, parser) -> LoadedChain:
         InputError: A mistake in the file or the spec.
     """
     file = str(spec.path)
-    _check_path(spec.path, file)
-    root, namespaces = _read_xml(spec.path, file)
-    _check_numbers(root, file)
-    _check_limits(root, file)
+    root, namespaces = model_xml.read_model_xml(spec.path)
+    model_xml.check_model_xml(root, file)
     _register_packages(parser, spec.package_paths, file)
     model = meshes.rewrite_model(root, namespaces, path=spec.path,
                                  package_paths=spec.package_paths, cache_dir=spec.mesh_cache_dir)
@@ -220,188 +213,6 @@ def add_model_file(spec: ModelFileSpec, plant, parser) -> LoadedChain:
         tip_offset_m=spec.tip_offset_m, joint_names=tuple(j.name() for j in movable),
         joint_types=tuple(j.type_name() for j in movable), held_joint_names=tuple(held),
         welded_to_world=welded, link_collision=link_collision, notes=tuple(model.notes))
-
-
-def _check_path(path: Path, file: str):
-    """The file exists and is a URDF or SDF (a xacro file is named as one)."""
-    if not path.is_file():
-        raise InputError("path", file, "does not exist or is not a file", file=file)
-    if path.suffix.lower() == ".xacro":
-        out = path.name.removesuffix(path.suffix)
-        out = out if out.lower().endswith((".urdf", ".sdf")) else f"{out}.urdf"
-        raise _xacro_error(path, file, "is a xacro file", out)
-    if path.suffix.lower() not in (".urdf", ".sdf"):
-        raise InputError("path", file, "is neither a .urdf nor an .sdf file", file=file)
-
-
-def _xacro_error(path: Path, file: str, what: str, out: str) -> InputError:
-    return InputError("path", file, f"{what}: run xacro first (xacro {path.name} > {out}) and "
-                      "load its output", file=file)
-
-
-# Reading the XML ---------------------------------------------------------------------------
-
-def _read_xml(path: Path, file: str) -> tuple[ET.Element, dict[str, str]]:
-    """The root element and the namespace prefixes declared; InputError if the
-    file is not the XML text of a URDF or SDF model."""
-    try:
-        data = path.read_bytes()
-    except OSError as error:
-        raise InputError("path", file, f"cannot be read ({error.strerror or error})",
-                         file=file) from None
-    text = _decode(data, file)
-    if not text.strip():
-        raise InputError("path", file, "is empty; a URDF or SDF model is XML text", file=file)
-    if not text.lstrip().startswith("<"):
-        start = " ".join(text.split())[:30]
-        raise InputError("path", file, f"is not XML: it starts with {start!r}, and a URDF or SDF "
-                         "file starts with '<'", file=file)
-    if re.search(r"<xacro:|xmlns:xacro\s*=|\$\{|\$\(find ", text):
-        raise _xacro_error(path, file, "holds xacro macros (xacro: elements or ${...})",
-                           f"{path.stem}.expanded{path.suffix}")
-    root, namespaces = _parse_xml_text(text, file)
-    if root.tag not in ("robot", "sdf"):
-        raise InputError("path", file, f"is XML whose root element is <{root.tag}>, not <robot> "
-                         "(URDF) or <sdf>", file=file)
-    if next(root.iter("link"), None) is None and next(root.iter("include"), None) is None:
-        kind = "SDF" if root.tag == "sdf" else "URDF"
-        raise InputError("path", file, f"has no <link> element; a {kind} model needs at least "
-                         "one link", file=file)
-    return root, namespaces
-
-
-def _decode(data: bytes, file: str) -> str:
-    """The file's text, in the encoding its XML declaration names (UTF-8 by default)."""
-    declared = re.match(rb"\s*<\?xml[^>]*encoding=[\"']([A-Za-z0-9._-]+)", data)
-    encoding = declared.group(1).decode() if declared else "utf-8-sig"  # -sig: skip a BOM
-    try:
-        text = data.decode(encoding)
-    except (UnicodeDecodeError, LookupError) as error:
-        name = "UTF-8" if encoding == "utf-8-sig" else encoding
-        where = (f"byte 0x{data[error.start]:02x} at offset {error.start} is not {name}"
-                 if isinstance(error, UnicodeDecodeError) else f"unknown encoding {encoding!r}")
-        raise InputError("path", file, f"is not a text file ({where}); a URDF or SDF model is "
-                         "XML text", file=file) from None
-    if "\x00" in text:
-        raise InputError("path", file, "is not a text file (it holds NUL bytes); a URDF or SDF "
-                         "model is XML text", file=file)
-    return text
-
-
-def _parse_xml_text(text: str, file: str) -> tuple[ET.Element, dict[str, str]]:
-    try:
-        namespaces = {p: u for _, (p, u) in ET.iterparse(io.StringIO(text), events=("start-ns",))}
-        return ET.fromstring(text), namespaces
-    except ET.ParseError as error:
-        if "unbound prefix" not in str(error):
-            raise InputError("path", file, f"is not well-formed XML: {error}",
-                             file=file) from None
-    # Drake accepts an undeclared drake: prefix; ElementTree does not.
-    text = re.sub(r"<(robot|sdf)\b", rf'<\1 xmlns:drake="{DRAKE_NS}"', text, count=1)
-    try:
-        return ET.fromstring(text), {"drake": DRAKE_NS}
-    except ET.ParseError as error:
-        raise InputError("path", file, f"is not well-formed XML: {error}", file=file) from None
-
-
-# Checking the numbers ----------------------------------------------------------------------
-
-# URDF attributes that are vectors (allowed lengths), and the elements whose attributes are
-# numbers; Drake throws a bare ValueError on a vector that is not finite or of the wrong length.
-_URDF_VECTORS = {"xyz": (3,), "rpy": (3,), "size": (3,), "scale": (1, 3)}
-_URDF_SCALARS = {"mass": ("value",), "inertia": ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"),
-                 "limit": ("lower", "upper", "effort", "velocity", "acceleration"),
-                 "sphere": ("radius",), "cylinder": ("radius", "length"),
-                 "capsule": ("radius", "length"), "dynamics": ("damping", "friction"),
-                 "mimic": ("multiplier", "offset")}
-# URDF elements Drake ignores, whose contents are anyone's (Gazebo, ros2_control).
-_URDF_IGNORED = ("gazebo", "ros2_control")
-# SDF elements whose text is numbers; lower and upper limits may be +-inf (no limit).
-_SDF_NUMBERS = ("pose", "xyz", "lower", "upper", "effort", "velocity", "mass", "ixx", "ixy",
-                "ixz", "iyy", "iyz", "izz", "radius", "length", "size", "scale", "damping",
-                "friction", "spring_reference", "spring_stiffness")
-_SDF_IGNORED = ("plugin",)
-
-
-def _local(tag: str) -> str:
-    return tag.rpartition("}")[2]
-
-
-def _elements(root: ET.Element, ignored):
-    """(element, its local tag, its label: ``joint 'j1' <origin>``) of every element."""
-    def walk(elem, owner, path):
-        tag = _local(elem.tag)
-        if tag in ignored:
-            return
-        if tag in ("link", "joint", "frame", "model") and elem.get("name") is not None:
-            owner, path = f"{tag} '{elem.get('name')}'", ""
-        else:
-            path = f"{path}<{tag}>"
-        yield elem, tag, " ".join(x for x in (owner, path) if x)
-        for child in elem:
-            yield from walk(child, owner, path)
-    yield from walk(root, "", "")
-
-
-def _floats(text: str) -> list[float] | None:
-    try:
-        return [float(x) for x in text.split()]
-    except ValueError:
-        return None
-
-
-def _check_numbers(root: ET.Element, file: str):
-    """Every number Drake reads is a finite number (vectors of the right length)."""
-    if root.tag == "sdf":
-        for elem, tag, label in _elements(root, _SDF_IGNORED):
-            if tag not in _SDF_NUMBERS or len(elem):
-                continue
-            values = _floats(elem.text or "")
-            ok_inf = tag in ("lower", "upper")
-            if values is None or not all(math.isfinite(v) or (ok_inf and math.isinf(v))
-                                         for v in values):
-                raise InputError(label, (elem.text or "").strip(), "must be finite numbers",
-                                 file=file)
-        return
-    for elem, tag, label in _elements(root, _URDF_IGNORED):
-        for key, text in elem.attrib.items():
-            name = _local(key)
-            lengths = _URDF_VECTORS.get(name)
-            numeric = (lengths or name in _URDF_SCALARS.get(tag, ())
-                       or (name == "value" and elem.tag.startswith(f"{{{DRAKE_NS}}}")))
-            if not numeric:
-                continue
-            values = _floats(text)
-            if values is None or len(values) not in (lengths or (1,)) \
-                    or not all(map(math.isfinite, values)):
-                wanted = (f"{' or '.join(map(str, lengths))} finite numbers" if lengths
-                          else "a finite number")
-                raise InputError(f"{label} {name}", text, f"must be {wanted}", file=file)
-
-
-def _check_limits(root: ET.Element, file: str):
-    """Each joint's lower limit <= upper limit, velocity and acceleration limits >= 0
-    (Drake would stop the process with a failed assertion)."""
-    is_sdf = root.tag == "sdf"
-    for elem, tag, label in _elements(root, _SDF_IGNORED if is_sdf else _URDF_IGNORED):
-        if tag != "joint" or elem.get("name") is None:
-            continue
-        if is_sdf:
-            limits = [(f"{label} <{axis}><limit>", {c.tag: c.text for c in limit})
-                      for axis in ("axis", "axis2") for limit in elem.findall(f"{axis}/limit")]
-        else:
-            limits = [(f"{label} <limit>", {_local(k): v for k, v in limit.attrib.items()})
-                      for limit in elem.findall("limit")]
-        for where, values in limits:
-            values = {k: v.strip() for k, v in values.items() if v and v.strip()}
-            lower, upper = values.get("lower"), values.get("upper")
-            if lower is not None and upper is not None and float(lower) > float(upper):
-                raise InputError(where, f"lower={lower} upper={upper}",
-                                 "has its lower limit above its upper one", file=file)
-            for name in () if is_sdf else ("velocity", "acceleration"):
-                if name in values and float(values[name]) < 0:
-                    raise InputError(f"{where} {name}", values[name], "must not be negative",
-                                     file=file)
 
 
 # Parsing with Drake ------------------------------------------------------------------------
