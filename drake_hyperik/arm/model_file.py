@@ -18,9 +18,10 @@ the joints above the base are held.
 Mistakes in the file or the spec raise :class:`~drake_hyperik.errors.InputError`
 naming the file and the element: :mod:`~drake_hyperik.arm.model_xml` reads and
 checks the XML before Drake sees it (where Drake would crash or throw a bare
-``ValueError``), and this module refuses a chain without a movable joint.  Drake's parser warnings are said once, on
-the console, as ``warnings.warn`` lines naming the file, one per kind; so is a
-link whose collision mesh could not be converted and that gets capsules.
+``ValueError``), and this module refuses a chain without a movable joint.
+Drake's parser warnings are said once, as ``warnings.warn`` lines naming the
+file, one per kind (``hyperik`` prints them on stderr); so is a link whose
+collision mesh could not be converted and that gets capsules instead.
 """
 
 from __future__ import annotations
