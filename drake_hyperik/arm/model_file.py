@@ -16,12 +16,21 @@ further down the tree, the model's free root body is welded to the world and
 the joints above the base are held.
 
 Mistakes in the file or the spec raise :class:`~drake_hyperik.errors.InputError`
-naming the file and the element.
+naming the file and the element: :mod:`~drake_hyperik.arm.model_xml` reads and
+checks the XML before Drake sees it (where Drake would crash or throw a bare
+``ValueError``), and this module refuses a chain without a movable joint.
+Drake's parser warnings are said once, as ``warnings.warn`` lines naming the
+file, one per kind (``hyperik`` prints them on stderr); so is a link whose
+collision mesh could not be converted and that gets capsules instead.
 """
 
 from __future__ import annotations
 
+import contextlib
+import logging
 import math
+import re
+import warnings
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -30,7 +39,7 @@ from pydrake.geometry import Capsule, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import CoulombFriction
 
-from drake_hyperik.arm import meshes
+from drake_hyperik.arm import meshes, model_xml
 from drake_hyperik.errors import InputError
 
 __all__ = ["ModelFileSpec", "LoadedChain", "load_model_file", "add_model_file",
@@ -186,23 +195,18 @@ def add_model_file(spec: ModelFileSpec, plant, parser) -> LoadedChain:
         InputError: A mistake in the file or the spec.
     """
     file = str(spec.path)
-    if not spec.path.is_file():
-        raise InputError("path", file, "does not exist or is not a file", file=file)
-    if spec.path.suffix.lower() not in (".urdf", ".sdf"):
-        raise InputError("path", file, "is neither a .urdf nor an .sdf file", file=file)
+    root, namespaces = model_xml.read_model_xml(spec.path)
+    model_xml.check_model_xml(root, file)
     _register_packages(parser, spec.package_paths, file)
-    model = meshes.rewrite_model(spec.path, spec.package_paths, spec.mesh_cache_dir)
-    try:
-        instances = tuple(parser.AddModelsFromString(model.text, model.extension))
-    except RuntimeError as error:
-        message = str(error).replace("<literal-string>", "")
-        raise InputError("path", file, f"is not a model Drake can parse: {message}",
-                         file=file) from None
+    model = meshes.rewrite_model(root, namespaces, path=spec.path,
+                                 package_paths=spec.package_paths, cache_dir=spec.mesh_cache_dir)
+    instances = _parse(parser, model, file)
     tree = _Tree(plant, instances, file)
     base, tip = tree.base_frame(spec.base_frame), tree.frame("tip_frame", spec.tip_frame)
-    chain = tree.chain(base, tip)
+    chain = tree.chain(base, tip, base_field="base_frame" if spec.base_frame else "tip_frame")
     welded = tree.weld_root(base)
     link_collision = _add_capsules(plant, tree, model.link_collision, spec.link_radius_m)
+    _say_dropped_meshes(model.dropped_collision, link_collision, spec.link_radius_m, file)
     movable = [j for j in chain if j.type_name() != "weld"]
     held = [j.name() for j in tree.joints if j.type_name() != "weld" and j not in movable]
     return LoadedChain(
@@ -210,6 +214,69 @@ def add_model_file(spec: ModelFileSpec, plant, parser) -> LoadedChain:
         tip_offset_m=spec.tip_offset_m, joint_names=tuple(j.name() for j in movable),
         joint_types=tuple(j.type_name() for j in movable), held_joint_names=tuple(held),
         welded_to_world=welded, link_collision=link_collision, notes=tuple(model.notes))
+
+
+# Parsing with Drake ------------------------------------------------------------------------
+
+_DRAKE_PLACE = re.compile(r"(<literal-string>\.(urdf|sdf)|<data-string>)(:\d+)?:\s*"
+                          r"((error|warning):\s*)?")
+
+
+@contextlib.contextmanager
+def _drake_log():
+    """The records of the ``drake`` logger during the block, kept off the console."""
+    records: list[logging.LogRecord] = []
+
+    class Keep(logging.Handler):
+        def emit(self, record):
+            records.append(record)
+
+    logger = logging.getLogger("drake")
+    handlers, propagate = logger.handlers[:], logger.propagate
+    logger.handlers, logger.propagate = [Keep()], False
+    try:
+        yield records
+    finally:
+        logger.handlers, logger.propagate = handlers, propagate
+
+
+def _drake_text(message: str) -> str:
+    """A Drake message without its ``<literal-string>.urdf:1: warning:`` place."""
+    return " ".join(_DRAKE_PLACE.sub("", message).split())
+
+
+def _parse(parser, model, file: str) -> tuple:
+    """The model instances Drake adds; its warnings said once per kind, naming ``file``."""
+    with _drake_log() as records:
+        try:
+            instances = tuple(parser.AddModelsFromString(model.text, model.extension))
+        except (RuntimeError, ValueError, SystemExit) as error:
+            # SystemExit: a failed assertion inside Drake; the checks above should forestall it.
+            said = [_drake_text(r.getMessage()) for r in records if r.levelno >= logging.ERROR]
+            message = "; ".join(dict.fromkeys(said + [_drake_text(str(error))]))
+            raise InputError("path", file, f"is not a model Drake can parse: {message}",
+                             file=file) from None
+    kinds: dict[str, int] = {}
+    for record in records:
+        if record.levelno >= logging.WARNING:
+            kind = _drake_text(record.getMessage())
+            kinds[kind] = kinds.get(kind, 0) + 1
+        else:
+            logging.getLogger("drake").handle(record)
+    for kind, count in kinds.items():
+        said = "a Drake parser warning" if count == 1 else f"{count} Drake parser warnings"
+        warnings.warn(f"{file}: {said} of this kind: {kind}", UserWarning, stacklevel=4)
+    return instances
+
+
+def _say_dropped_meshes(dropped: dict[str, str], link_collision: dict[str, str], radius: float,
+                        file: str):
+    """One console line per link whose collision meshes could not be converted."""
+    for link, why in dropped.items():
+        instead = (f"capsules of radius {radius * 1e3:g} mm stand in for it"
+                   if link_collision.get(link) == CAPSULES else "it has no collision geometry")
+        warnings.warn(f"{file}: link '{link}': collision mesh {why}; {instead}", UserWarning,
+                      stacklevel=4)
 
 
 def _register_packages(parser, package_paths, file):
@@ -285,8 +352,9 @@ class _Tree:
                              "links", file=self.file)
         return self.plant.get_body(roots.pop()).body_frame()
 
-    def chain(self, base, tip):
-        """Joints from ``base`` to ``tip`` (base first), checked."""
+    def chain(self, base, tip, base_field="base_frame"):
+        """Joints from ``base`` to ``tip`` (base first), checked: supported types,
+        one movable joint at least (else InputError on ``base_field``)."""
         up, _ = self.path_to_root(tip.body())
         base_body = base.body().index()
         stop = next((k for k, j in enumerate(up) if j.parent_body().index() == base_body), None)
@@ -305,6 +373,11 @@ class _Tree:
                                  "is not supported on the chain from "
                                  f"'{base.name()}' to '{tip.name()}'; supported: revolute, "
                                  "continuous, prismatic, universal, fixed", file=self.file)
+        if all(joint.type_name() == "weld" for joint in chain):
+            name = base.name() if base_field == "base_frame" else tip.name()
+            raise InputError(base_field, name, f"leaves nothing to solve: the chain from "
+                             f"'{base.name()}' to '{tip.name()}' has no movable joints",
+                             file=self.file)
         return chain
 
     def weld_root(self, base):
