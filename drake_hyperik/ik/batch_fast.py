@@ -1,5 +1,8 @@
 """Many targets at the fast solver's speed: compiled LM per target, then Drake verification of each.
 
+Any model: the paper's arm or a user's model file (the chain kernel of
+``ik.fast``); starts and answers are plant positions, held joints keep their value.
+
 ``solve_ik_batch_fast`` is the throughput twin of ``ik.batch.solve_ik_batch``
 (same arguments, same ``IkResult`` list, solver ``batch-lm``): every target
 runs the Levenberg-Marquardt kernel of ``ik.fast`` from its own start
@@ -38,20 +41,21 @@ def verify_positions(model: ArmModel, Q: np.ndarray, P: np.ndarray) -> tuple[np.
     return ee, np.sqrt(np.sum((ee - P) ** 2, axis=1))
 
 
-def _solve_with_restarts(arm, P, Q0, rng, *, tolerance_m, max_iterations, restarts):
+def _solve_with_restarts(model, P, Q0, rng, *, tolerance_m, max_iterations, restarts):
     """Batch LM from ``Q0``, then rounds of seeded random starts for the unconverged targets.
 
     Returns:
         ``(Q, err, iterations, attempts)`` per target; ``err`` is LM's own
         error (m), before the Drake check.
     """
-    Q, err, iters = lm_solve_many(arm, P, Q0, max_iterations=max_iterations)
+    arm = model.arm
+    Q, err, iters = lm_solve_many(model, P, Q0, max_iterations=max_iterations)
     attempts = np.ones(len(P), dtype=int)
     for _ in range(restarts):
         todo = np.flatnonzero(err > tolerance_m)
         if not len(todo):
             break
-        q2, err2, it2 = lm_solve_many(arm, P[todo], random_configurations(arm, rng, len(todo)),
+        q2, err2, it2 = lm_solve_many(model, P[todo], random_configurations(arm, rng, len(todo)),
                                       max_iterations=max_iterations)
         better = err2 < err[todo]
         Q[todo[better]], err[todo[better]] = q2[better], err2[better]
@@ -77,7 +81,7 @@ def solve_ik_batch_fast(
         model: The arm model.
         targets_m: Targets, shape (N, 3), metres.
         seed: Seed of the random starts and restarts (recorded in each result).
-        q_starts: Optional first starts, shape (N, n).
+        q_starts: Optional first starts, shape (N, nq) plant positions.
         tolerance_m: Success threshold of the Drake-recomputed error.
         max_iterations: LM steps per start.
         restarts: Rounds of fresh seeded random starts for unconverged targets.
@@ -93,7 +97,7 @@ def solve_ik_batch_fast(
     N = len(P)
     rng = np.random.default_rng(seed)
     Q0 = random_configurations(arm, rng, N) if q_starts is None else np.clip(q_starts, arm.q_lower, arm.q_upper)
-    Q, err, iters, attempts = _solve_with_restarts(arm, P, Q0, rng, tolerance_m=tolerance_m,
+    Q, err, iters, attempts = _solve_with_restarts(model, P, Q0, rng, tolerance_m=tolerance_m,
                                                    max_iterations=max_iterations, restarts=restarts)
     ee, drake_err = verify_positions(model, Q, P)
     share = (time.perf_counter() - t0) / max(N, 1)

@@ -1,15 +1,22 @@
-"""Fast single-target position IK: Levenberg-Marquardt on the chain's own D-H Jacobian.
+"""Fast single-target position IK of any serial arm: Levenberg-Marquardt on the chain kernel.
 
 ``solve_ik_fast`` is the latency path.  It never builds a
-``MathematicalProgram``: the local solve is damped least squares on the
-analytic D-H Jacobian (``ik.lm_kernel``; compiled by numba when installed),
-from the given start and then from seeded random restarts (count-limited,
-never time-limited), converging to ~1e-13 m.  Only the answer it returns is
-then checked, once, by Drake forward kinematics (``ArmModel.ee_position``):
+``MathematicalProgram``: the local solve is box-constrained damped least
+squares on the analytic Jacobian of the arm's serial chain
+(``ik.chain_kernel``; compiled by numba when installed), read from the plant
+(:func:`chain_of`: the paper's arm and any user model file alike), from the
+given start and then from seeded random restarts (count-limited, never
+time-limited), converging to ~1e-13 m.  Only the answer it returns is then
+checked, once, by Drake forward kinematics (``model.ee_position``):
 ``success`` means that recomputed error is within ``tolerance_m``.
 
-``FastSolver`` holds the D-H table and work buffers of one model, so repeated
-calls allocate almost nothing; ``solve_ik_fast`` keeps one per model.
+The public interface is in plant positions (Drake's order, every position);
+the kernel works on the chain's columns (``KinematicChain.position_indices``)
+and every other position stays at its held value (equal limits) or default.
+
+``FastSolver`` holds the packed chain and work buffers of one model, so
+repeated calls allocate almost nothing; ``solve_ik_fast`` keeps one per model
+(:func:`fast_solver`).  Pose targets: ``ik.fast_pose``.
 """
 
 from __future__ import annotations
@@ -20,15 +27,16 @@ import weakref
 
 import numpy as np
 
-from drake_hyperik.arm.kinematics import dh_table
-from drake_hyperik.arm.plant import ArmModel
+from drake_hyperik.arm.chain import KinematicChain
+from drake_hyperik.arm.kinematics import ArmSpec, dh_table
+from drake_hyperik.arm.plant import ArmModel, build_model
 from drake_hyperik.errors import InputError
-from drake_hyperik.ik import lm_kernel
+from drake_hyperik.ik import chain_kernel
 from drake_hyperik.ik.lm_numpy import lm_batch
 from drake_hyperik.ik.result import IkResult
 from drake_hyperik.units import M_TO_MM
 
-__all__ = ["FastSolver", "kernel_tables", "solve_ik_fast", "lm_solve_many"]
+__all__ = ["FastSolver", "chain_of", "fast_solver", "kernel_tables", "solve_ik_fast", "lm_solve_many"]
 
 SOLVER = "lm"
 _MASK64 = (1 << 64) - 1
@@ -44,10 +52,11 @@ def _splitmix64(x: int) -> int:
 
 
 def kernel_tables(arm) -> tuple[np.ndarray, tuple[float, float, float]]:
-    """The kernel's D-H rows (a, d, cos alpha, sin alpha, lower, upper; 6 x n) and damping.
+    """The D-H kernel's rows (a, d, cos alpha, sin alpha, lower, upper; 6 x n) and damping.
 
-    The damping triple is lambda^2 initial, smallest and largest (m^2), relative
-    to |J J^T| ~ (the arm's length)^2.
+    For ``ik.lm_kernel`` users on the generated D-H arm (``paths.waypoint_newton``);
+    the solvers here run on the chain kernel.  The damping triple is lambda^2
+    initial, smallest and largest (m^2), relative to |J J^T| ~ (the arm's length)^2.
     """
     a, alpha, d = dh_table(arm)
     ca, sa = np.cos(alpha), np.sin(alpha)
@@ -58,49 +67,113 @@ def kernel_tables(arm) -> tuple[np.ndarray, tuple[float, float, float]]:
     return np.vstack([a, d, ca, sa, lo, hi]), (1e-4 * scale2, 1e-24 * scale2, 1e4 * scale2)
 
 
+_CHAINS: "weakref.WeakKeyDictionary[object, KinematicChain]" = weakref.WeakKeyDictionary()
+
+
+def chain_of(model) -> KinematicChain:
+    """The serial chain from the world to ``model.ee``.
+
+    ``model.chain`` if the model has one, else read from ``model.plant``
+    (cached per model).
+    """
+    chain = getattr(model, "chain", None)
+    if chain is not None:
+        return chain
+    chain = _CHAINS.get(model)
+    if chain is None:
+        chain = _CHAINS[model] = KinematicChain(model.plant, model.plant.world_frame(), model.ee)
+    return chain
+
+
 class FastSolver:
-    """The D-H model of ``model.arm`` in the kernel's layout, with reusable buffers.
+    """The chain of one model in the kernel's layout, with reusable buffers.
 
     Not thread-safe (the buffers are shared): one solver per thread.
 
     Attributes:
         model: The Drake model answers are verified on.
-        backend: ``numba`` or ``python`` (see ``ik.lm_kernel``).
+        chain: Its :class:`~drake_hyperik.arm.chain.KinematicChain` (:func:`chain_of`).
+        backend: ``numba`` or ``python`` (see ``ik.chain_kernel``).
+        n: Chain columns; ``nq``: plant positions.
+        columns: Plant index of each chain column.
+        q_fixed: Plant positions with every off-chain entry at its held
+            value (equal limits) or its default.
+        scale_m: The chain's length (m); the damping is relative to its square.
+        orientation_weight_m: Default weight (m/rad) of the orientation
+            residual of pose targets: ``scale_m / pi`` (half a turn costs as
+            much as the chain's length).
     """
 
-    def __init__(self, model: ArmModel):
+    def __init__(self, model):
         arm = model.arm
-        self.model = model
-        self.backend = lm_kernel.BACKEND
-        self.n = n = arm.num_joints
+        chain = chain_of(model)
+        self.model, self.chain = model, chain
+        self.backend = chain_kernel.BACKEND
+        self.n = n = chain.num_positions
+        self.nq = nq = model.num_positions
+        self.columns = np.array(chain.position_indices, dtype=np.int64)
+        self.identity = n == nq and bool(np.all(self.columns == np.arange(nq)))
+        lower, upper = np.asarray(arm.q_lower, float), np.asarray(arm.q_upper, float)
+        self.q_lower, self.q_upper = lower, upper
         self.limited = bool(arm.has_limits)
-        self.reach_m = arm.reach_m
-        tables, self.lam2 = kernel_tables(arm)
-        # Random restarts: uniform within the limits, or [-pi, pi] where there are none.
-        self.start_lo = np.where(np.isfinite(arm.q_lower), arm.q_lower, -math.pi)
-        self.start_span = np.where(np.isfinite(arm.q_upper), arm.q_upper, math.pi) - self.start_lo
+        default = np.asarray(model.plant.GetPositions(model.plant.CreateDefaultContext()), float)
+        self.q_fixed = np.where(lower == upper, lower, default)
+        lo, hi = lower[self.columns], upper[self.columns]
+        self.geom, self.limits = chain_kernel.pack_chain(chain, lo, hi)
+        self.scale_m = chain_kernel.length_scale_m(chain, lo, hi)
+        self.lam2 = chain_kernel.damping(self.scale_m)
+        self.orientation_weight_m = self.scale_m / math.pi
+        self.reach_m = float(arm.reach_m)
+        self.shoulder = tuple(float(v) for v in arm.shoulder_m)
+        # Random restarts: uniform within the limits, or [-pi, pi] where there are none (every
+        # plant position is drawn, so the stream matches ``random_configurations``'s box).
+        self.start_lo = np.where(np.isfinite(lower), lower, -math.pi)
+        self.start_span = np.where(np.isfinite(upper), upper, math.pi) - self.start_lo
         self._bits = np.random.PCG64(0)
         self._rng = np.random.Generator(self._bits)
-        if self.backend == "numba":
-            self.tables, self.work = tables, np.empty((13, n))
-        else:  # plain Python indexes lists far faster than numpy arrays
-            self.tables, self.work = tables.tolist(), np.zeros((13, n)).tolist()
+        self.work = chain_kernel.work_buffer(n, len(chain.axes))
 
-    def local(self, x: float, y: float, z: float, q0, *, max_iterations: int,
-              converge_m: float) -> tuple[np.ndarray, float, int]:
-        """One Levenberg-Marquardt solve towards (x, y, z) from ``q0``: ``(q, D-H error (m), steps)``."""
-        if self.backend == "numba":
-            q = np.array(q0, dtype=float)
-        else:
-            q = [float(v) for v in q0]
-        if len(q) != self.n:  # the compiled kernel does not check bounds
-            raise ValueError(f"expected {self.n} joint angles, got {len(q)}")
-        err2, it = lm_kernel.lm_run(self.n, self.tables, self.limited, x, y, z, q, self.work,
-                                    max_iterations, converge_m * converge_m, *self.lam2)
-        return np.asarray(q, dtype=float), math.sqrt(err2), it
+    def local(self, target: np.ndarray, q0, *, max_iterations: int, converge_m: float,
+              converge_rad: float = 1e-12) -> tuple[np.ndarray, float, float, int]:
+        """One Levenberg-Marquardt solve from chain positions ``q0``.
+
+        Args:
+            target: (3,) position P (m), or (12,) P then R_WT row-major (a pose).
+            q0: Chain start (n,), clamped into the limits.
+            max_iterations: Steps tried.
+            converge_m, converge_rad: Stop when the position error and (poses)
+                the orientation error are at most these.
+
+        Returns:
+            ``(q, position error (m), orientation error (rad), steps)`` by the
+            kernel's own forward kinematics (q: chain columns).
+        """
+        q = np.array(q0, dtype=float)
+        if q.shape != (self.n,):  # the compiled kernel does not check bounds
+            raise ValueError(f"expected {self.n} chain positions, got {q.shape}")
+        if self.limited:
+            np.clip(q, self.limits[0], self.limits[1], out=q)
+        mode = 3 if len(target) == 3 else 6
+        ep2, er2, it = chain_kernel.lm_solve(
+            self.geom, self.limits, mode, target, self.orientation_weight_m, q, self.work,
+            max_iterations, converge_m * converge_m, converge_rad * converge_rad, *self.lam2)
+        return q, math.sqrt(ep2), math.sqrt(er2), it
+
+    def to_plant(self, q_chain: np.ndarray) -> np.ndarray:
+        """Plant positions (nq,) of chain positions: off-chain entries at ``q_fixed``."""
+        if self.identity:
+            return q_chain
+        q = self.q_fixed.copy()
+        q[self.columns] = q_chain
+        return q
+
+    def to_chain(self, q_plant: np.ndarray) -> np.ndarray:
+        """The chain columns of plant positions."""
+        return q_plant if self.identity else np.asarray(q_plant, float)[self.columns]
 
     def random_start(self, rng: np.random.Generator) -> np.ndarray:
-        return self.start_lo + self.start_span * rng.random(self.n)
+        """Seeded uniform chain start within the limits ([-pi, pi] where there are none)."""
+        return self.to_chain(self.start_lo + self.start_span * rng.random(self.nq))
 
     def generator(self, seed: int) -> np.random.Generator:
         """This solver's generator, reset to a state that depends only on ``seed``.
@@ -115,11 +188,31 @@ class FastSolver:
                             "state": {"state": (s << 64) | _splitmix64(s), "inc": _PCG_INC}}
         return self._rng
 
+    def first_start(self, seed: int, q_seed):
+        """The first chain start and the generator drawn for it (None when ``q_seed`` is given).
 
-_SOLVERS: "weakref.WeakKeyDictionary[ArmModel, FastSolver]" = weakref.WeakKeyDictionary()
+        Raises:
+            InputError: ``q_seed`` is not one value per plant position.
+        """
+        if q_seed is None:
+            rng = self.generator(seed)
+            return rng, self.random_start(rng)
+        if len(q_seed) != self.nq:
+            raise InputError("q_seed", q_seed, f"needs {self.nq} finite joint angles")
+        # A non-finite start is found by the solve (NaN), not here: checking first costs more.
+        return None, self.to_chain(np.asarray(q_seed, dtype=float))
+
+    def outside_m(self, x: float, y: float, z: float) -> float:
+        """How far (x, y, z) lies beyond the reach ball about the shoulder (m; <= 0 inside)."""
+        sx, sy, sz = self.shoulder
+        return math.sqrt((x - sx) ** 2 + (y - sy) ** 2 + (z - sz) ** 2) - self.reach_m
 
 
-def _solver_for(model: ArmModel) -> FastSolver:
+_SOLVERS: "weakref.WeakKeyDictionary[object, FastSolver]" = weakref.WeakKeyDictionary()
+
+
+def fast_solver(model) -> FastSolver:
+    """The cached :class:`FastSolver` of ``model``."""
     s = _SOLVERS.get(model)
     if s is None:
         s = _SOLVERS[model] = FastSolver(model)
@@ -137,36 +230,37 @@ def solve_ik_fast(
     max_iterations: int = 100,
     max_restarts: int = 20,
 ) -> IkResult:
-    """Position IK of one target by Levenberg-Marquardt on the D-H Jacobian, verified by Drake FK.
+    """Position IK of one target by Levenberg-Marquardt on the chain Jacobian, verified by Drake FK.
 
     Args:
-        model: The arm model (a D-H arm; its joint limits are respected).
+        model: The arm model (``build_model`` or ``build_model_from_file``;
+            its joint limits are respected, its held joints keep their value).
         p_W: Target position P in the world (m).
         seed: Seed of the random restarts (and of the first start when
             ``q_seed`` is None); recorded in the result.
-        q_seed: First start (clamped to the limits); default a seeded random one.
+        q_seed: First start, plant positions (clamped to the limits); default a
+            seeded random one.
         tolerance_m: Success threshold of the Drake-recomputed error (1e-9 m = 1e-6 mm).
-        converge_m: D-H error at which a local solve stops.
+        converge_m: Kernel error at which a local solve stops.
         max_iterations: Steps per local solve.
         max_restarts: Random restarts after the first start (a count, never a time).
 
     Returns:
-        An ``IkResult`` (solver ``lm``).  ``success`` is False with status
-        ``unreachable`` (target beyond the arm's reach: the closest
-        configuration found is returned) or ``not_solved``.
+        An ``IkResult`` (solver ``lm``, ``q`` in plant positions).  ``success``
+        is False with status ``unreachable`` (target beyond the arm's reach:
+        the closest configuration found is returned) or ``not_solved``.
     """
     t0 = time.perf_counter()
     p, x, y, z = _checked_target(p_W)
-    solver = _solver_for(model)
-    arm = model.arm
-    # arm.distance_to_workspace_m, in scalars; the shoulder is (0, 0, link 1).
-    outside = math.sqrt(x * x + y * y + (z - arm.link_lengths_m[0]) ** 2) - solver.reach_m
-    rng, start = _first_start(solver, arm, seed, q_seed)
+    solver = fast_solver(model)
+    outside = solver.outside_m(x, y, z)
+    rng, start = solver.first_start(seed, q_seed)
     # Beyond reach every local solve ends at the same stretched-out pose: a few suffice.
     budget = 1 + (min(max_restarts, 2) if outside > 0 else max_restarts)
     best_q, best_err, steps, attempts = _restarts(
-        solver, (x, y, z), start, rng, seed=seed, q_seed=q_seed, budget=budget,
+        solver, p, start, rng, seed=seed, q_seed=q_seed, budget=budget,
         tolerance_m=tolerance_m, converge_m=converge_m, max_iterations=max_iterations)
+    best_q = solver.to_plant(best_q)
     # The one independent check: Drake forward kinematics from the returned joints.
     ee = model.ee_position(best_q)
     ex, ey, ez = ee.tolist()
@@ -176,7 +270,7 @@ def solve_ik_fast(
                       iterations=steps, attempts=attempts, solve_time_s=time.perf_counter() - t0,
                       seed=seed, error_before_polish_m=best_err)
     if not success:
-        _explain_failure(result, arm, p, outside=outside, attempts=attempts, steps=steps, error=error)
+        _explain_failure(result, model.arm, p, outside=outside, attempts=attempts, steps=steps, error=error)
     return result
 
 
@@ -192,36 +286,20 @@ def _checked_target(p_W) -> tuple[np.ndarray, float, float, float]:
     return p, x, y, z
 
 
-def _first_start(solver: FastSolver, arm, seed: int, q_seed):
-    """The first start and the generator drawn for it (None when ``q_seed`` is given)."""
-    rng = None
-    if q_seed is None:
-        rng = solver.generator(seed)
-        start = solver.random_start(rng)
-    elif len(q_seed) != solver.n:
-        raise InputError("q_seed", q_seed, f"needs {solver.n} finite joint angles")
-    elif solver.limited:
-        start = np.clip(np.asarray(q_seed, dtype=float), arm.q_lower, arm.q_upper)
-    else:
-        start = q_seed
-    return rng, start
-
-
-def _restarts(solver: FastSolver, xyz, start, rng, *, seed: int, q_seed, budget: int,
+def _restarts(solver: FastSolver, p: np.ndarray, start, rng, *, seed: int, q_seed, budget: int,
               tolerance_m: float, converge_m: float, max_iterations: int):
-    """Local solves from ``start`` then seeded random starts: ``(best q, best error, steps, attempts)``."""
-    x, y, z = xyz
+    """Local solves from ``start`` then seeded random starts: ``(best chain q, best error, steps, attempts)``."""
     best_q, best_err, steps, attempts = None, math.inf, 0, 0
     while attempts < budget:
         attempts += 1
         try:
-            q, err, it = solver.local(x, y, z, start, max_iterations=max_iterations, converge_m=converge_m)
+            q, err, _, it = solver.local(p, start, max_iterations=max_iterations, converge_m=converge_m)
         except ValueError:  # math.cos(inf) in the plain-Python kernel
             err = math.nan
         # A non-finite start is found here, not before: checking every angle first
         # would cost more than the solve.  (Random starts are always finite.)
         if math.isnan(err):
-            raise InputError("q_seed", q_seed, f"needs {solver.n} finite joint angles")
+            raise InputError("q_seed", q_seed, f"needs {solver.nq} finite joint angles")
         steps += it
         if best_q is None or err < best_err:
             best_q, best_err = q, err
@@ -247,24 +325,50 @@ def _explain_failure(result: IkResult, arm, p: np.ndarray, *, outside: float, at
                          f"best error {error * M_TO_MM:.3g} mm")
 
 
+_DH_MODELS: dict = {}
+
+
+def _model_of(arm_or_model):
+    """The Drake model of ``arm_or_model``: itself if it has a plant, else one built for the
+    ``ArmSpec`` once per process."""
+    if hasattr(arm_or_model, "plant"):
+        return arm_or_model
+    model = _DH_MODELS.get(arm_or_model)
+    if model is None:
+        model = _DH_MODELS[arm_or_model] = build_model(arm_or_model)
+    return model
+
+
 def lm_solve_many(arm, P: np.ndarray, q0: np.ndarray, *, max_iterations: int = 100,
                   converge_m: float = 1e-13) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Levenberg-Marquardt for many targets, each from its own start (a drop-in for ``lm_batch``).
+    """Levenberg-Marquardt for many position targets, each from its own start (a drop-in for ``lm_batch``).
 
     Compiled (numba), this is one loop over targets, each stopping as soon as
-    it converges; without numba it is the vectorised ``ik.batch.lm_batch``.
+    it converges; without numba a D-H ``ArmSpec`` runs the vectorised
+    ``ik.lm_numpy.lm_batch``, any other model the plain-Python kernel.
+
+    Args:
+        arm: A model (``build_model``, ``build_model_from_file``) or an
+            ``ArmSpec`` (its Drake model is built once and kept).
+        P: Targets (N, 3), metres.
+        q0: Starts (N, nq), plant positions (clamped to the limits).
 
     Returns:
-        ``(q, err, iterations)``: joints (N, n), D-H errors (N,) in metres,
-        and steps per target.
+        ``(q, err, iterations)``: joints (N, nq) in plant positions, the
+        kernel's position errors (N,) in metres, and steps per target.
     """
     P = np.ascontiguousarray(P, dtype=float).reshape(-1, 3)
-    Q = np.array(q0, dtype=float, order="C").reshape(len(P), arm.num_joints)
-    if lm_kernel.BACKEND != "numba":
+    if chain_kernel.BACKEND != "numba" and isinstance(arm, ArmSpec):
+        Q = np.array(q0, dtype=float).reshape(len(P), arm.num_joints)
         return lm_batch(arm, P, Q, max_iterations=max_iterations, converge_m=converge_m)
-    tables, lam2 = kernel_tables(arm)
-    err2 = np.empty(len(P))
-    iters = np.empty(len(P), dtype=np.int64)
-    lm_kernel.lm_many(arm.num_joints, tables, bool(arm.has_limits), P, Q, err2, iters,
-                      np.empty((13, arm.num_joints)), int(max_iterations), converge_m * converge_m, *lam2)
-    return Q, np.sqrt(err2), iters
+    solver = fast_solver(_model_of(arm))
+    Q = np.array(q0, dtype=float).reshape(len(P), solver.nq)
+    Qc = np.ascontiguousarray(Q[:, solver.columns])
+    if solver.limited:
+        np.clip(Qc, solver.limits[0], solver.limits[1], out=Qc)
+    out = np.empty((len(P), 3))
+    chain_kernel.lm_many(solver.geom, solver.limits, 3, P, solver.orientation_weight_m, Qc, out, solver.work,
+                         int(max_iterations), converge_m * converge_m, 0.0, *solver.lam2)
+    Q[:] = solver.q_fixed
+    Q[:, solver.columns] = Qc
+    return Q, np.sqrt(out[:, 0]), out[:, 2].astype(np.int64)
