@@ -18,7 +18,7 @@ import pytest
 from drake_hyperik.arm.kinematics import PAPER_ARM, ArmSpec, ee_position
 from drake_hyperik.arm.plant import build_model
 from drake_hyperik.errors import InputError
-from drake_hyperik.ik import lm_kernel
+from drake_hyperik.ik import chain_kernel
 from drake_hyperik.ik.batch_fast import solve_ik_batch_fast, verify_positions
 from drake_hyperik.ik.fast import lm_solve_many, solve_ik_fast
 from drake_hyperik.ik.lm_numpy import lm_batch
@@ -104,7 +104,7 @@ def test_bad_inputs_raise_input_error(paper_model):
 
 
 def test_lm_solve_many_matches_the_batch_contract():
-    """lm_solve_many returns (q, D-H error, steps) like lm_batch, and converges on random targets."""
+    """lm_solve_many returns (q, chain error, steps) like lm_batch, and converges on random targets."""
     rng = np.random.default_rng(7)
     P = _targets(PAPER_ARM, 7, 100)
     Q0 = random_configurations(PAPER_ARM, rng, 100)
@@ -138,7 +138,7 @@ def test_batch_fast_reports_unconverged_targets():
     assert all(np.all(np.abs(r.q) <= lim) for r in results)
 
 
-@pytest.mark.skipif(lm_kernel.BACKEND != "numba", reason="numba not installed: the fallback is what ran above")
+@pytest.mark.skipif(chain_kernel.BACKEND != "numba", reason="numba not installed: the fallback is what ran above")
 def test_plain_python_fallback_gives_the_compiled_answers(paper_model, tmp_path):
     """With numba disabled, the same kernel source runs as plain Python and returns the compiled joints (to 1e-12 rad)."""
     out = tmp_path / "q.npy"
@@ -146,10 +146,10 @@ def test_plain_python_fallback_gives_the_compiled_answers(paper_model, tmp_path)
         "import sys, numpy as np\n"
         "from drake_hyperik.arm.kinematics import PAPER_ARM, ee_position\n"
         "from drake_hyperik.arm.plant import build_model\n"
-        "from drake_hyperik.ik import lm_kernel\n"
+        "from drake_hyperik.ik import chain_kernel, lm_kernel\n"
         "from drake_hyperik.ik.fast import solve_ik_fast\n"
         "from drake_hyperik.ik.solve import random_configurations\n"
-        "assert lm_kernel.BACKEND == 'python'\n"
+        "assert lm_kernel.BACKEND == 'python' and chain_kernel.BACKEND == 'python'\n"
         "m = build_model(PAPER_ARM)\n"
         "P = ee_position(PAPER_ARM, random_configurations(PAPER_ARM, np.random.default_rng(1), 30))\n"
         "np.save(sys.argv[1], np.array([solve_ik_fast(m, p, seed=i).q for i, p in enumerate(P)]))\n"
