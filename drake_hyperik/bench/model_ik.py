@@ -1,9 +1,10 @@
 """``hyperik bench ik --model FILE --tip-frame NAME``: IK of a user's arm beside the peers, same accuracy.
 
 On N seeded random reachable targets of the model (forward kinematics of
-uniform random configurations within its limits), our solvers (SNOPT on the
-position constraint; SNOPT on position + orientation constraints for poses)
-and every installed peer on the same URDF, targets and starts; success is
+uniform random configurations within its limits), our solvers (Levenberg-
+Marquardt on the chain kernel, ``solve_ik_fast`` and ``solve_pose_ik_fast``;
+SNOPT on the position constraint; SNOPT on position + orientation constraints
+for poses) and every installed peer on the same URDF, targets and starts; success is
 recomputed by Drake FK for everyone: position error <= 1e-6 mm and, for poses,
 orientation error <= 0.01 degree.  Times are per target, restarts included.
 A missed speed target is printed, never fails the command; a claimed success
@@ -23,6 +24,8 @@ from drake_hyperik.arm.model_file import ModelFileSpec
 from drake_hyperik.bench.peer_models import ROT_TOL_DEG, TOL_M, UrdfModel
 from drake_hyperik.bench.peers import PEERS, run_peer
 from drake_hyperik.errors import InputError
+from drake_hyperik.ik.fast import solve_ik_fast
+from drake_hyperik.ik.fast_pose import solve_pose_ik_fast
 from drake_hyperik.ik.pose import PoseTarget, orientation_error_rad, solve_pose_ik
 from drake_hyperik.ik.program import IkOptions, build_ik
 from drake_hyperik.ik.solve import solve_ik
@@ -59,6 +62,16 @@ def _row(name, pos_err, rot_err, times, note="") -> str:
             f"{np.percentile(t, 95):9.4f} {np.max(pos_err) * 1e3:11.2e} {math.degrees(np.max(rot_err)):10.2e}  {note}")
 
 
+def _ours_lm(model, P, R, starts, seed: int):
+    """The chain-kernel LM on positions and poses, from the shared starts (numba warmed up first)."""
+    solve_ik_fast(model, P[0], q_seed=starts[0])
+    solve_pose_ik_fast(model, PoseTarget(P[0], R[0], math.radians(ROT_TOL_DEG)), q_seed=starts[0])
+    pos = [solve_ik_fast(model, P[i], seed=seed + i, q_seed=starts[i], tolerance_m=TOL_M) for i in range(len(P))]
+    poses = [solve_pose_ik_fast(model, PoseTarget(P[i], R[i], math.radians(ROT_TOL_DEG)), seed=seed + i,
+                                q_seed=starts[i], tolerance_m=TOL_M) for i in range(len(P))]
+    return pos, poses
+
+
 def _ours(model, P, R, starts, seed: int):
     options = IkOptions(solver="snopt")
     program = build_ik(model, options)
@@ -87,23 +100,41 @@ def bench_model_ik(model_file: str | Path, tip_frame: str, *, base_frame: str | 
     print("success = Drake FK from the returned joints: position <= 1e-6 mm (and orientation <= 0.01 deg for poses)")
     print(f"\n{'method':<32} {'solved':>11} {'success':>8} {'median ms':>10} {'p95 ms':>9} {'max err mm':>11} "
           f"{'max err deg':>10}")
-    pos, poses = _ours(model, P, R, starts, seed)
-    e_pos, _ = _errors(model, [r.q for r in pos], P)
-    print(_row("drake snopt, positions", e_pos, np.zeros(targets), [r.solve_time_s for r in pos]))
-    e_p, e_r = _errors(model, [r.q for r in poses], P, R)
-    print(_row("drake snopt, poses", e_p, e_r, [r.solve_time_s for r in poses]))
-    bad = sum(r.success and e > TOL_M for r, e in zip(pos, e_pos))
-    bad += sum(r.success and (p > TOL_M or o > math.radians(ROT_TOL_DEG) + 1e-12) for r, p, o in zip(poses, e_p, e_r))
+    bad, medians = 0, {}
+    for solver, run in (("lm", _ours_lm), ("snopt", _ours)):
+        pos, poses = run(model, P, R, starts, seed)
+        e_pos, _ = _errors(model, [r.q for r in pos], P)
+        print(_row(f"drake {solver}, positions", e_pos, np.zeros(targets), [r.solve_time_s for r in pos]))
+        e_p, e_r = _errors(model, [r.q for r in poses], P, R)
+        print(_row(f"drake {solver}, poses", e_p, e_r, [r.solve_time_s for r in poses]))
+        medians[solver] = (float(np.median([r.solve_time_s for r in pos])),
+                           float(np.median([r.solve_time_s for r in poses])))
+        bad += sum(r.success and e > TOL_M for r, e in zip(pos, e_pos))
+        bad += sum(r.success and (p > TOL_M or o > math.radians(ROT_TOL_DEG) + 1e-12)
+                   for r, p, o in zip(poses, e_p, e_r))
     if peer:
-        _peers(model, spec, P, R, starts, seed, chain_only)
+        peer_medians = _peers(model, spec, P, R, starts, seed, chain_only)
+        _print_ratios(medians, peer_medians)
     print(f"\nverification: {'every claimed success of ours verifies' if not bad else f'{bad} claimed successes FAIL'}")
     return 0 if not bad else 1
 
 
-def _peers(model, spec, P, R, starts, seed: int, chain_only: bool) -> None:
+def _print_ratios(ours: dict, peers: dict) -> None:
+    """Median time ratios ours / peer, positions and poses (< 1: ours faster)."""
+    if not peers:
+        return
+    print("\nratio ours / peer of the median time per target, positions | poses (< 1: ours faster):")
+    print(f"  {'peer':<22}" + "".join(f"{'drake ' + s:>22}" for s in ours))
+    for name, (tp, tr) in peers.items():
+        print(f"  {name:<22}" + "".join(f"{ours[s][0] / tp:>10.2f} | {ours[s][1] / tr:<9.2f}" for s in ours))
+
+
+def _peers(model, spec, P, R, starts, seed: int, chain_only: bool) -> dict:
+    """Run the installed peers and print their rows; their median times ``{name: (positions, poses)}``."""
+    medians: dict = {}
     if spec.path.suffix.lower() != ".urdf" or not chain_only:
         print(f"{'peers':<32} skipped: they take a URDF whose every joint lies on the chain")
-        return
+        return medians
     urdf = UrdfModel(str(spec.path), spec.tip_frame, spec.base_frame)
     T = np.zeros((len(P), 4, 4))
     T[:, :3, :3] = [r.matrix() for r in R]
@@ -121,8 +152,10 @@ def _peers(model, spec, P, R, starts, seed: int, chain_only: bool) -> None:
             e_p, e_r = _errors(model, r.q, P, rot)
             print(_row(f"{r.name}, {label} (peer)", e_p, e_r if rot is not None else np.zeros(len(P)), r.times_s,
                        f"(claims {int(np.sum(r.reported_success))})"))
+            medians.setdefault(r.name, []).append(float(np.median(r.times_s)))
             if label == "poses":
                 configs.append(f"  {r.name}: {r.config}")
     if configs:
         print("\npeer configurations (each stopping rule at 0.9 x our accuracy):")
         print("\n".join(configs))
+    return {name: tuple(t) for name, t in medians.items() if len(t) == 2}
