@@ -3,8 +3,10 @@
 On N seeded random reachable targets (forward kinematics of uniform random
 configurations) and N seeded random starts, in one run:
 
-* ours -- ``solve_ik`` with SNOPT (every target), IPOPT and Nelder-Mead (a
-  share of them), each from the shared start then seeded restarts, and the
+* ours -- ``solve_ik`` with the chain-kernel LM and SNOPT (every target),
+  IPOPT and Nelder-Mead (a share of them), each from the shared start then
+  seeded restarts, ``solve_ik_fast`` alone (the LM without ``solve_ik``'s
+  constraint checks), and the
   batched solver (``solve_ik_batch``, timed as its wall time divided by the
   number of targets: a throughput figure beside the others' latency);
 * every peer of :mod:`drake_hyperik.bench.peers` that is installed (Robotics
@@ -33,6 +35,7 @@ from drake_hyperik.bench.peers import PEERS, run_peer
 from drake_hyperik.bench.targets import Check, Target, print_checks, print_targets
 from drake_hyperik.errors import InputError
 from drake_hyperik.ik.batch import solve_ik_batch
+from drake_hyperik.ik.fast import solve_ik_fast
 from drake_hyperik.ik.multistart import MultiStartOptions, multistart
 from drake_hyperik.ik.program import IkOptions, build_ik
 from drake_hyperik.ik.solve import random_configurations, solve_ik
@@ -122,6 +125,10 @@ def run_ours(model: ArmModel, P: np.ndarray, starts: np.ndarray, *, seed: int) -
                         np.array([r.error_m for r in results]), np.array([r.solve_time_s for r in results]),
                         np.array([r.attempts for r in results])))
         checks.append(_recheck(f"drake {solver}", results, P[:n]))
+    fast = [solve_ik_fast(model, P[i], seed=seed + i, q_seed=starts[i], tolerance_m=TOL_M) for i in range(N)]
+    rows.append(Row("drake_hyperik solve_ik_fast", np.array([r.error_m for r in fast]),
+                    np.array([r.solve_time_s for r in fast]), np.array([r.attempts for r in fast])))
+    checks.append(_recheck("solve_ik_fast", fast, P))
     t0 = time.perf_counter()
     batch = solve_ik_batch(model, P, seed=seed, q_starts=starts)
     wall = time.perf_counter() - t0
@@ -216,6 +223,14 @@ def _speed_goals(ours: dict, peer_rows: list[Row], ms: dict) -> list[Target]:
     else:
         goals.append(Target("W1: our one IK (drake lm, median) <= the fastest peer's median", False,
                             "no peer ran"))
+    rtb = [r for r in peer_rows if r.name.startswith("rtb ik_LM")]
+    fast = ours["drake_hyperik solve_ik_fast"]
+    if rtb:
+        goals.append(Target("W1c: solve_ik_fast (median) <= 0.5 x rtb ik_LM's median",
+                            fast.median_s <= 0.5 * rtb[0].median_s,
+                            f"{fast.median_s * 1e3:.4f} ms vs {rtb[0].median_s * 1e3:.4f} ms "
+                            f"(ratio {fast.median_s / rtb[0].median_s:.2f}; drake lm via solve_ik "
+                            f"{lm.median_s / rtb[0].median_s:.2f})"))
     batch = ours["drake_hyperik batch LM"]
     goals.append(Target("W1b: batch LM <= 10 us per target", batch.median_s <= 10e-6,
                         f"{batch.median_s * 1e6:.2f} us per target"))

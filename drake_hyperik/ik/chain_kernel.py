@@ -43,12 +43,12 @@ from math import atan2, cos, sin, sqrt
 
 import numpy as np
 
-__all__ = ["BACKEND", "GEOM_COLUMNS", "pack_chain", "length_scale_m", "damping", "work_buffer",
-           "fk_jacobian", "lm_solve", "lm_many"]
+__all__ = ["BACKEND", "GEOM_COLUMNS", "pack_chain", "length_scale_m", "damping", "settings", "work_buffer",
+           "fk_jacobian", "rotation_log", "lm_solve", "lm_run", "lm_many"]
 
-GEOM_COLUMNS = 18
+GEOM_COLUMNS = 19
 """Columns of a packed chain row: kind, column, axis (3), R_before (9, row-major), p_before (3),
-R_before-is-identity flag."""
+R_before-is-identity flag, axis code (1, 2, 3 for +x, +y, +z; 0 any other axis)."""
 
 _BIG = 1e300  # "no limit" inside the kernel (finite, so the clamps stay branch-free)
 
@@ -62,9 +62,9 @@ def pack_chain(chain, q_lower, q_upper) -> tuple[np.ndarray, np.ndarray]:
         q_upper: Upper limit per chain column, +inf where none.
 
     Returns:
-        ``(geom, limits)``: ``geom`` (m + 1, 18), one row per axis (kind 0
+        ``(geom, limits)``: ``geom`` (m + 1, 19), one row per axis (kind 0
         revolute / 1 prismatic, column, axis, R_before, p_before, identity
-        flag) and a last row with R_tip in the R slot and p_tip in the p slot;
+        flag, axis code) and a last row with R_tip in the R slot and p_tip in the p slot;
         ``limits`` (2, n) lower and upper, +-1e300 where there is none.
     """
     rows = []
@@ -77,6 +77,9 @@ def pack_chain(chain, q_lower, q_upper) -> tuple[np.ndarray, np.ndarray]:
             row[0] = 0.0 if ax.kind == "revolute" else 1.0
             row[1] = ax.column
             row[2:5] = ax.axis
+            for code, unit in ((1.0, (1, 0, 0)), (2.0, (0, 1, 0)), (3.0, (0, 0, 1))):
+                if np.array_equal(np.asarray(ax.axis, float), unit):
+                    row[18] = code
         row[5:14] = R.reshape(9)
         row[14:17] = p
         row[17] = 1.0 if np.array_equal(R, np.eye(3)) else 0.0
@@ -103,6 +106,12 @@ def damping(scale_m: float) -> tuple[float, float, float]:
     """lambda^2 initial, smallest and largest (m^2) for a chain of length ``scale_m`` (|J J^T| ~ scale^2)."""
     s2 = scale_m * scale_m
     return 1e-4 * s2, 1e-24 * s2, 1e4 * s2
+
+
+def settings(mode: int, w: float, max_iterations: int, converge_m: float, converge_rad: float,
+             lam2: tuple[float, float, float]) -> np.ndarray:
+    """The packed scalars of :func:`lm_run`."""
+    return np.array([mode, w, max_iterations, converge_m * converge_m, converge_rad * converge_rad, *lam2])
 
 
 def work_buffer(n: int, m: int) -> np.ndarray:
@@ -156,7 +165,24 @@ def fk_jacobian(geom, q, mode, w, J, aw, ow, pose):
         ow[1, k] = p1
         ow[2, k] = p2
         t = q[int(g[1])]
-        if g[0] == 0.0:
+        code = g[18]
+        if g[0] == 0.0 and code != 0.0:
+            # About a unit axis of the frame: two columns of R turn.
+            c = cos(t)
+            s = sin(t)
+            if code == 3.0:
+                r00, r01 = c * r00 + s * r01, c * r01 - s * r00
+                r10, r11 = c * r10 + s * r11, c * r11 - s * r10
+                r20, r21 = c * r20 + s * r21, c * r21 - s * r20
+            elif code == 1.0:
+                r01, r02 = c * r01 + s * r02, c * r02 - s * r01
+                r11, r12 = c * r11 + s * r12, c * r12 - s * r11
+                r21, r22 = c * r21 + s * r22, c * r22 - s * r21
+            else:
+                r00, r02 = c * r00 - s * r02, c * r02 + s * r00
+                r10, r12 = c * r10 - s * r12, c * r12 + s * r10
+                r20, r22 = c * r20 - s * r22, c * r22 + s * r20
+        elif g[0] == 0.0:
             # Row i of R Rot(a, t) = c r_i + s (r_i x a) + (1 - c) (r_i . a) a.
             c = cos(t)
             s = sin(t)
@@ -289,6 +315,38 @@ def damped_step(J, e, mode, lam2, free, A, y, dq):
     for c in range(n):
         if free[c] != 0.0:
             nf += 1
+    if mode == 3 and nf >= 3:
+        # One pass for J_F J_F^T, then the closed-form symmetric 3x3 inverse.
+        m00 = m01 = m02 = m11 = m12 = m22 = 0.0
+        for c in range(n):
+            if free[c] != 0.0:
+                j0, j1, j2 = J[0, c], J[1, c], J[2, c]
+                m00 += j0 * j0
+                m01 += j0 * j1
+                m02 += j0 * j2
+                m11 += j1 * j1
+                m12 += j1 * j2
+                m22 += j2 * j2
+        m00 += lam2
+        m11 += lam2
+        m22 += lam2
+        c00 = m11 * m22 - m12 * m12
+        c01 = m02 * m12 - m01 * m22
+        c02 = m01 * m12 - m02 * m11
+        c11 = m00 * m22 - m02 * m02
+        c12 = m01 * m02 - m00 * m12
+        c22 = m00 * m11 - m01 * m01
+        det = m00 * c00 + m01 * c01 + m02 * c02
+        if not det > 0.0:
+            return False
+        inv = 1.0 / det
+        e0, e1, e2 = e[0], e[1], e[2]
+        y0 = (c00 * e0 + c01 * e1 + c02 * e2) * inv
+        y1 = (c01 * e0 + c11 * e1 + c12 * e2) * inv
+        y2 = (c02 * e0 + c12 * e1 + c22 * e2) * inv
+        for c in range(n):
+            dq[c] = (J[0, c] * y0 + J[1, c] * y1 + J[2, c] * y2) if free[c] != 0.0 else 0.0
+        return True
     if nf >= mode:
         # dq = J_F^T (J_F J_F^T + lam2 I)^-1 e
         for i in range(mode):
@@ -429,6 +487,16 @@ def lm_solve(geom, limits, mode, target, w, q, work, max_iterations, converge_p2
     return ep2, er2, it
 
 
+def lm_run(geom, limits, target, q, work, settings):
+    """``lm_solve`` with its scalars packed, so a compiled call has few arguments to dispatch.
+
+    ``settings``: mode, w, max_iterations, converge_p2, converge_r2, lam2,
+    lam2_min, lam2_max (:func:`settings`).
+    """
+    return lm_solve(geom, limits, int(settings[0]), target, settings[1], q, work, int(settings[2]),
+                    settings[3], settings[4], settings[5], settings[6], settings[7])
+
+
 def lm_many(geom, limits, mode, targets, w, Q, out, work, max_iterations, converge_p2, converge_r2,
             lam2, lam2_min, lam2_max):
     """``lm_solve`` for every row: ``targets`` (N, 3 or 12), starts/answers ``Q`` (N, n) in place.
@@ -461,5 +529,6 @@ if not os.environ.get("DRAKE_HYPERIK_NO_NUMBA"):
         damped_step = _jit(damped_step)
         box_step = _jit(box_step)
         lm_solve = _jit(lm_solve)
+        lm_run = _jit(lm_run)
         lm_many = _jit(lm_many)
         BACKEND = "numba"

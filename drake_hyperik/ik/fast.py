@@ -132,6 +132,7 @@ class FastSolver:
         self._bits = np.random.PCG64(0)
         self._rng = np.random.Generator(self._bits)
         self.work = chain_kernel.work_buffer(n, len(chain.axes))
+        self._settings: dict = {}  # packed kernel scalars per (mode, weight, iterations, tolerances)
 
     def local(self, target: np.ndarray, q0, *, max_iterations: int, converge_m: float,
               converge_rad: float = 1e-12) -> tuple[np.ndarray, float, float, int]:
@@ -153,10 +154,13 @@ class FastSolver:
             raise ValueError(f"expected {self.n} chain positions, got {q.shape}")
         if self.limited:
             np.clip(q, self.limits[0], self.limits[1], out=q)
-        mode = 3 if len(target) == 3 else 6
-        ep2, er2, it = chain_kernel.lm_solve(
-            self.geom, self.limits, mode, target, self.orientation_weight_m, q, self.work,
-            max_iterations, converge_m * converge_m, converge_rad * converge_rad, *self.lam2)
+        key = (len(target), self.orientation_weight_m, max_iterations, converge_m, converge_rad)
+        packed = self._settings.get(key)
+        if packed is None:
+            packed = self._settings[key] = chain_kernel.settings(
+                3 if len(target) == 3 else 6, self.orientation_weight_m, max_iterations, converge_m,
+                converge_rad, self.lam2)
+        ep2, er2, it = chain_kernel.lm_run(self.geom, self.limits, target, q, self.work, packed)
         return q, math.sqrt(ep2), math.sqrt(er2), it
 
     def to_plant(self, q_chain: np.ndarray) -> np.ndarray:
