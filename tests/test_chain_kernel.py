@@ -20,7 +20,7 @@ from drake_hyperik.arm.plant import build_model
 from drake_hyperik.errors import InputError
 from drake_hyperik.ik import chain_kernel
 from drake_hyperik.ik.batch_fast import solve_ik_batch_fast
-from drake_hyperik.ik.fast import chain_of, fast_solver, lm_solve_many, solve_ik_fast
+from drake_hyperik.ik.fast import chain_of, fast_solver, lm_solve_many, pack_chain, solve_ik_fast
 from drake_hyperik.ik.fast_pose import solve_pose_ik_fast
 from drake_hyperik.ik.pose import PoseTarget, orientation_error_rad
 from drake_hyperik.ik.solve import random_configurations
@@ -59,7 +59,7 @@ def test_kernel_fk_and_jacobian_equal_the_chain(models, name):
     """On 50 random configurations the kernel's tool pose and 6 x n Jacobian equal KinematicChain's to 1e-12."""
     chain = chain_of(models[name])
     n, m = chain.num_positions, len(chain.axes)
-    geom, _ = chain_kernel.pack_chain(chain, np.full(n, -np.inf), np.full(n, np.inf))
+    geom, _ = pack_chain(chain, np.full(n, -np.inf), np.full(n, np.inf))
     J, aw, ow, pose = np.zeros((6, n)), np.zeros((3, m)), np.zeros((3, m)), np.zeros(12)
     for q in np.random.default_rng(0).uniform(-3.0, 3.0, (50, n)):
         chain_kernel.fk_jacobian(geom, q, 6, 1.0, J, aw, ow, pose)

@@ -1,7 +1,7 @@
 """Levenberg-Marquardt over any serial chain: forward kinematics, Jacobian and a box-constrained step.
 
 The chain is a :class:`~drake_hyperik.arm.chain.KinematicChain` packed into
-flat arrays (:func:`pack_chain`): per axis its kind, q column, unit axis and
+flat arrays (``ik.fast.pack_chain``): per axis its kind, q column, unit axis and
 the fixed transform (R_before, p_before) from the previous axis frame; a last
 row holds the tool transform (R_tip, p_tip).  One pass base -> tip
 accumulates the world rotation R and position p,
@@ -37,94 +37,18 @@ arrays (slow: ~1 ms per solve; ``DRAKE_HYPERIK_NO_NUMBA=1`` forces it).
 
 from __future__ import annotations
 
-import math
 import os
 from math import atan2, cos, sin, sqrt
 
-import numpy as np
+__all__ = ["BACKEND", "fk_jacobian", "rotation_log", "lm_solve", "lm_run", "lm_many"]
 
-__all__ = ["BACKEND", "GEOM_COLUMNS", "pack_chain", "length_scale_m", "damping", "settings", "work_buffer",
-           "fk_jacobian", "rotation_log", "lm_solve", "lm_run", "lm_many"]
-
-GEOM_COLUMNS = 19
-"""Columns of a packed chain row: kind, column, axis (3), R_before (9, row-major), p_before (3),
-R_before-is-identity flag, axis code (1, 2, 3 for +x, +y, +z; 0 any other axis)."""
-
-_BIG = 1e300  # "no limit" inside the kernel (finite, so the clamps stay branch-free)
-
-
-def pack_chain(chain, q_lower, q_upper) -> tuple[np.ndarray, np.ndarray]:
-    """A chain in the kernel's layout.
-
-    Args:
-        chain: A :class:`~drake_hyperik.arm.chain.KinematicChain`.
-        q_lower: Lower limit per chain column (rad or m), -inf where none.
-        q_upper: Upper limit per chain column, +inf where none.
-
-    Returns:
-        ``(geom, limits)``: ``geom`` (m + 1, 19), one row per axis (kind 0
-        revolute / 1 prismatic, column, axis, R_before, p_before, identity
-        flag, axis code) and a last row with R_tip in the R slot and p_tip in the p slot;
-        ``limits`` (2, n) lower and upper, +-1e300 where there is none.
-    """
-    rows = []
-    for ax in list(chain.axes) + [None]:
-        row = np.zeros(GEOM_COLUMNS)
-        if ax is None:
-            R, p = np.asarray(chain.R_tip, float), np.asarray(chain.p_tip, float)
-        else:
-            R, p = np.asarray(ax.R_before, float), np.asarray(ax.p_before, float)
-            row[0] = 0.0 if ax.kind == "revolute" else 1.0
-            row[1] = ax.column
-            row[2:5] = ax.axis
-            for code, unit in ((1.0, (1, 0, 0)), (2.0, (0, 1, 0)), (3.0, (0, 0, 1))):
-                if np.array_equal(np.asarray(ax.axis, float), unit):
-                    row[18] = code
-        row[5:14] = R.reshape(9)
-        row[14:17] = p
-        row[17] = 1.0 if np.array_equal(R, np.eye(3)) else 0.0
-        rows.append(row)
-    lo = np.where(np.isfinite(q_lower), q_lower, -_BIG).astype(float)
-    hi = np.where(np.isfinite(q_upper), q_upper, _BIG).astype(float)
-    if lo.shape != (chain.num_positions,) or hi.shape != lo.shape:
-        raise ValueError(f"limits need {chain.num_positions} values per side")
-    return np.ascontiguousarray(np.vstack(rows)), np.ascontiguousarray(np.vstack([lo, hi]))
-
-
-def length_scale_m(chain, q_lower, q_upper) -> float:
-    """The chain's length (m): its fixed offsets plus the finite ranges of its prismatic axes."""
-    total = sum(float(np.linalg.norm(ax.p_before)) for ax in chain.axes)
-    total += float(np.linalg.norm(chain.p_tip))
-    for ax in chain.axes:
-        if ax.kind == "prismatic":
-            span = max(abs(float(q_lower[ax.column])), abs(float(q_upper[ax.column])))
-            total += span if math.isfinite(span) else 0.0
-    return max(total, 1e-3)
-
-
-def damping(scale_m: float) -> tuple[float, float, float]:
-    """lambda^2 initial, smallest and largest (m^2) for a chain of length ``scale_m`` (|J J^T| ~ scale^2)."""
-    s2 = scale_m * scale_m
-    return 1e-4 * s2, 1e-24 * s2, 1e4 * s2
-
-
-def settings(mode: int, w: float, max_iterations: int, converge_m: float, converge_rad: float,
-             lam2: tuple[float, float, float]) -> np.ndarray:
-    """The packed scalars of :func:`lm_run`."""
-    return np.array([mode, w, max_iterations, converge_m * converge_m, converge_rad * converge_rad, *lam2])
-
-
-def work_buffer(n: int, m: int) -> np.ndarray:
-    """The kernel's work buffer for ``n`` columns and ``m`` axes."""
-    k = max(6, n)
-    return np.zeros(15 * n + 6 * m + k * k + k + 24)
 
 
 def fk_jacobian(geom, q, mode, w, J, aw, ow, pose):
     """Tool pose and Jacobian of the packed chain at ``q``.
 
     Args:
-        geom: The packed chain (:func:`pack_chain`).
+        geom: The packed chain (``ik.fast.pack_chain``).
         q: Chain positions (n,).
         mode: 3 (position rows only) or 6 (also the rotational rows, times ``w``).
         w: Orientation weight (m/rad) of the rotational rows.
@@ -158,12 +82,8 @@ def fk_jacobian(geom, q, mode, w, J, aw, ow, pose):
         w0 = r00 * a0 + r01 * a1 + r02 * a2
         w1 = r10 * a0 + r11 * a1 + r12 * a2
         w2 = r20 * a0 + r21 * a1 + r22 * a2
-        aw[0, k] = w0
-        aw[1, k] = w1
-        aw[2, k] = w2
-        ow[0, k] = p0
-        ow[1, k] = p1
-        ow[2, k] = p2
+        aw[0, k], aw[1, k], aw[2, k] = w0, w1, w2
+        ow[0, k], ow[1, k], ow[2, k] = p0, p1, p2
         t = q[int(g[1])]
         code = g[18]
         if g[0] == 0.0 and code != 0.0:
@@ -209,17 +129,11 @@ def fk_jacobian(geom, q, mode, w, J, aw, ow, pose):
             J[1, c] = w2 * d0 - w0 * d2
             J[2, c] = w0 * d1 - w1 * d0
             if mode == 6:
-                J[3, c] = w * w0
-                J[4, c] = w * w1
-                J[5, c] = w * w2
+                J[3, c], J[4, c], J[5, c] = w * w0, w * w1, w * w2
         else:
-            J[0, c] = w0
-            J[1, c] = w1
-            J[2, c] = w2
+            J[0, c], J[1, c], J[2, c] = w0, w1, w2
             if mode == 6:
-                J[3, c] = 0.0
-                J[4, c] = 0.0
-                J[5, c] = 0.0
+                J[3, c], J[4, c], J[5, c] = 0.0, 0.0, 0.0
 
 
 def rotation_log(m00, m01, m02, m10, m11, m12, m20, m21, m22):
@@ -327,9 +241,7 @@ def damped_step(J, e, mode, lam2, free, A, y, dq):
                 m11 += j1 * j1
                 m12 += j1 * j2
                 m22 += j2 * j2
-        m00 += lam2
-        m11 += lam2
-        m22 += lam2
+        m00, m11, m22 = m00 + lam2, m11 + lam2, m22 + lam2
         c00 = m11 * m22 - m12 * m12
         c01 = m02 * m12 - m01 * m22
         c02 = m01 * m12 - m02 * m11
@@ -415,12 +327,12 @@ def lm_solve(geom, limits, mode, target, w, q, work, max_iterations, converge_p2
     """Levenberg-Marquardt from ``q`` (in the box) towards ``target``; the answer is left in ``q``.
 
     Args:
-        geom, limits: The packed chain (:func:`pack_chain`).
+        geom, limits: The packed chain (``ik.fast.pack_chain``).
         mode: 3 for a position target, 6 for a pose.
         target: (3,) position P, or (12,) P then R_WT row-major for a pose.
         w: Orientation weight (m/rad), mode 6.
         q: Chain start (n,), overwritten with the answer.
-        work: :func:`work_buffer` of this chain.
+        work: ``ik.fast.work_buffer`` of this chain.
         max_iterations: Steps tried (accepted or rejected).
         converge_p2, converge_r2: Stop when |e_p|^2 <= converge_p2 (m^2) and
             |e_R|^2 <= converge_r2 (rad^2).
@@ -491,7 +403,7 @@ def lm_run(geom, limits, target, q, work, settings):
     """``lm_solve`` with its scalars packed, so a compiled call has few arguments to dispatch.
 
     ``settings``: mode, w, max_iterations, converge_p2, converge_r2, lam2,
-    lam2_min, lam2_max (:func:`settings`).
+    lam2_min, lam2_max (``ik.fast.kernel_settings``).
     """
     return lm_solve(geom, limits, int(settings[0]), target, settings[1], q, work, int(settings[2]),
                     settings[3], settings[4], settings[5], settings[6], settings[7])
@@ -505,11 +417,8 @@ def lm_many(geom, limits, mode, targets, w, Q, out, work, max_iterations, conver
     target stops as soon as it converges.
     """
     for k in range(targets.shape[0]):
-        ep2, er2, it = lm_solve(geom, limits, mode, targets[k], w, Q[k], work, max_iterations,
-                                converge_p2, converge_r2, lam2, lam2_min, lam2_max)
-        out[k, 0] = ep2
-        out[k, 1] = er2
-        out[k, 2] = it
+        out[k, 0], out[k, 1], out[k, 2] = lm_solve(geom, limits, mode, targets[k], w, Q[k], work, max_iterations,
+                                                   converge_p2, converge_r2, lam2, lam2_min, lam2_max)
 
 
 BACKEND = "python"

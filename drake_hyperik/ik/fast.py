@@ -36,7 +36,7 @@ from drake_hyperik.ik.lm_numpy import lm_batch
 from drake_hyperik.ik.result import IkResult
 from drake_hyperik.units import M_TO_MM
 
-__all__ = ["FastSolver", "chain_of", "fast_solver", "kernel_tables", "solve_ik_fast", "lm_solve_many"]
+__all__ = ["FastSolver", "chain_of", "fast_solver", "pack_chain", "kernel_tables", "solve_ik_fast", "lm_solve_many"]
 
 SOLVER = "lm"
 _MASK64 = (1 << 64) - 1
@@ -67,15 +67,85 @@ def kernel_tables(arm) -> tuple[np.ndarray, tuple[float, float, float]]:
     return np.vstack([a, d, ca, sa, lo, hi]), (1e-4 * scale2, 1e-24 * scale2, 1e4 * scale2)
 
 
+GEOM_COLUMNS = 19
+"""Columns of a packed chain row: kind, column, axis (3), R_before (9, row-major), p_before (3),
+R_before-is-identity flag, axis code (1, 2, 3 for +x, +y, +z; 0 any other axis)."""
+
+_BIG = 1e300  # "no limit" inside the kernel (finite, so the clamps stay branch-free)
+
+
+def pack_chain(chain, q_lower, q_upper) -> tuple[np.ndarray, np.ndarray]:
+    """A chain in the kernel's layout.
+
+    Args:
+        chain: A :class:`~drake_hyperik.arm.chain.KinematicChain`.
+        q_lower: Lower limit per chain column (rad or m), -inf where none.
+        q_upper: Upper limit per chain column, +inf where none.
+
+    Returns:
+        ``(geom, limits)``: ``geom`` (m + 1, 19), one row per axis (kind 0
+        revolute / 1 prismatic, column, axis, R_before, p_before, identity
+        flag, axis code) and a last row with R_tip in the R slot and p_tip in the p slot;
+        ``limits`` (2, n) lower and upper, +-1e300 where there is none.
+    """
+    rows = []
+    for ax in list(chain.axes) + [None]:
+        row = np.zeros(GEOM_COLUMNS)
+        if ax is None:
+            R, p = np.asarray(chain.R_tip, float), np.asarray(chain.p_tip, float)
+        else:
+            R, p = np.asarray(ax.R_before, float), np.asarray(ax.p_before, float)
+            row[0] = 0.0 if ax.kind == "revolute" else 1.0
+            row[1] = ax.column
+            row[2:5] = ax.axis
+            for code, unit in ((1.0, (1, 0, 0)), (2.0, (0, 1, 0)), (3.0, (0, 0, 1))):
+                if np.array_equal(np.asarray(ax.axis, float), unit):
+                    row[18] = code
+        row[5:14] = R.reshape(9)
+        row[14:17] = p
+        row[17] = 1.0 if np.array_equal(R, np.eye(3)) else 0.0
+        rows.append(row)
+    lo = np.where(np.isfinite(q_lower), q_lower, -_BIG).astype(float)
+    hi = np.where(np.isfinite(q_upper), q_upper, _BIG).astype(float)
+    if lo.shape != (chain.num_positions,) or hi.shape != lo.shape:
+        raise ValueError(f"limits need {chain.num_positions} values per side")
+    return np.ascontiguousarray(np.vstack(rows)), np.ascontiguousarray(np.vstack([lo, hi]))
+
+
+def length_scale_m(chain, q_lower, q_upper) -> float:
+    """The chain's length (m): its fixed offsets plus the finite ranges of its prismatic axes."""
+    total = sum(float(np.linalg.norm(ax.p_before)) for ax in chain.axes)
+    total += float(np.linalg.norm(chain.p_tip))
+    for ax in chain.axes:
+        if ax.kind == "prismatic":
+            span = max(abs(float(q_lower[ax.column])), abs(float(q_upper[ax.column])))
+            total += span if math.isfinite(span) else 0.0
+    return max(total, 1e-3)
+
+
+def damping(scale_m: float) -> tuple[float, float, float]:
+    """lambda^2 initial, smallest and largest (m^2) for a chain of length ``scale_m`` (|J J^T| ~ scale^2)."""
+    s2 = scale_m * scale_m
+    return 1e-4 * s2, 1e-24 * s2, 1e4 * s2
+
+
+def kernel_settings(mode: int, w: float, max_iterations: int, converge_m: float, converge_rad: float,
+             lam2: tuple[float, float, float]) -> np.ndarray:
+    """The packed scalars of ``chain_kernel.lm_run``."""
+    return np.array([mode, w, max_iterations, converge_m * converge_m, converge_rad * converge_rad, *lam2])
+
+
+def work_buffer(n: int, m: int) -> np.ndarray:
+    """The kernel's work buffer for ``n`` columns and ``m`` axes."""
+    k = max(6, n)
+    return np.zeros(15 * n + 6 * m + k * k + k + 24)
+
+
 _CHAINS: "weakref.WeakKeyDictionary[object, KinematicChain]" = weakref.WeakKeyDictionary()
 
 
 def chain_of(model) -> KinematicChain:
-    """The serial chain from the world to ``model.ee``.
-
-    ``model.chain`` if the model has one, else read from ``model.plant``
-    (cached per model).
-    """
+    """The chain from the world to ``model.ee``: ``model.chain``, else read from the plant (cached)."""
     chain = getattr(model, "chain", None)
     if chain is not None:
         return chain
@@ -119,9 +189,9 @@ class FastSolver:
         default = np.asarray(model.plant.GetPositions(model.plant.CreateDefaultContext()), float)
         self.q_fixed = np.where(lower == upper, lower, default)
         lo, hi = lower[self.columns], upper[self.columns]
-        self.geom, self.limits = chain_kernel.pack_chain(chain, lo, hi)
-        self.scale_m = chain_kernel.length_scale_m(chain, lo, hi)
-        self.lam2 = chain_kernel.damping(self.scale_m)
+        self.geom, self.limits = pack_chain(chain, lo, hi)
+        self.scale_m = length_scale_m(chain, lo, hi)
+        self.lam2 = damping(self.scale_m)
         self.orientation_weight_m = self.scale_m / math.pi
         self.reach_m = float(arm.reach_m)
         self.shoulder = tuple(float(v) for v in arm.shoulder_m)
@@ -131,7 +201,7 @@ class FastSolver:
         self.start_span = np.where(np.isfinite(upper), upper, math.pi) - self.start_lo
         self._bits = np.random.PCG64(0)
         self._rng = np.random.Generator(self._bits)
-        self.work = chain_kernel.work_buffer(n, len(chain.axes))
+        self.work = work_buffer(n, len(chain.axes))
         self._settings: dict = {}  # packed kernel scalars per (mode, weight, iterations, tolerances)
 
     def local(self, target: np.ndarray, q0, *, max_iterations: int, converge_m: float,
@@ -157,7 +227,7 @@ class FastSolver:
         key = (len(target), self.orientation_weight_m, max_iterations, converge_m, converge_rad)
         packed = self._settings.get(key)
         if packed is None:
-            packed = self._settings[key] = chain_kernel.settings(
+            packed = self._settings[key] = kernel_settings(
                 3 if len(target) == 3 else 6, self.orientation_weight_m, max_iterations, converge_m,
                 converge_rad, self.lam2)
         ep2, er2, it = chain_kernel.lm_run(self.geom, self.limits, target, q, self.work, packed)
@@ -182,10 +252,8 @@ class FastSolver:
     def generator(self, seed: int) -> np.random.Generator:
         """This solver's generator, reset to a state that depends only on ``seed``.
 
-        ``np.random.default_rng(seed)`` hashes the seed through a
-        ``SeedSequence`` (~7 us, as long as a whole solve); setting a PCG64
-        state from two splitmix64 mixes of the seed costs ~1 us and is as
-        reproducible.
+        ``default_rng(seed)`` hashes through a ``SeedSequence`` (~7 us, a whole solve);
+        a PCG64 state from two splitmix64 mixes costs ~1 us and is as reproducible.
         """
         s = _splitmix64(seed & _MASK64)
         self._bits.state = {"bit_generator": "PCG64", "has_uint32": 0, "uinteger": 0,
@@ -333,8 +401,7 @@ _DH_MODELS: dict = {}
 
 
 def _model_of(arm_or_model):
-    """The Drake model of ``arm_or_model``: itself if it has a plant, else one built for the
-    ``ArmSpec`` once per process."""
+    """``arm_or_model`` if it has a plant, else the ``ArmSpec``'s Drake model (built once)."""
     if hasattr(arm_or_model, "plant"):
         return arm_or_model
     model = _DH_MODELS.get(arm_or_model)
