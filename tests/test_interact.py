@@ -38,12 +38,19 @@ def test_unreachable_slider_target_leaves_the_arm_and_says_why():
     assert r.q_rad == before
 
 
-def test_interact_refuses_a_model_file_arm():
-    """A model-file scenario is refused (not silently replaced by the generated arm)."""
-    import pytest
-
-    from drake_hyperik.errors import InputError
-
-    sc = load_scenario(bundled_scenario("snake_pose"))
-    with pytest.raises(InputError, match="arm.model"):
-        InteractiveSession(sc, meshcat=Meshcat())
+def test_interact_moves_a_model_file_arm_among_obstacles(tmp_path):
+    """A model-file arm (the 13-DOF snake) follows the sliders too, verified by FK and exact clearance."""
+    src = bundled_scenario("snake_clutter").read_text()
+    text = src[:src.index("poses:")].replace("../urdf/", str(bundled_scenario("snake_clutter").parent.parent / "urdf") + "/")
+    (tmp_path / "s.yaml").write_text(text + "seed: 3\n")
+    sc = load_scenario(tmp_path / "s.yaml")
+    session = InteractiveSession(sc, meshcat=Meshcat())
+    tip = session.ps.model.ee_position(session.q) * 1000
+    towards = session.ps.arm.shoulder_m * 1000 - tip
+    p = tip + 3.0 * towards / np.linalg.norm(towards)  # 3 mm towards the shoulder: within reach
+    for name, value in zip(("x (mm)", "y (mm)", "z (mm)"), p):
+        session.meshcat.SetSliderValue(name, float(value))
+    r = session.step()
+    assert r is not None and r.moved, r
+    assert np.linalg.norm(session.ps.model.ee_position(np.array(r.q_rad)) * 1000 - r.target_mm) <= 1e-6
+    assert r.clearance_mm is not None and r.clearance_mm >= 0.5 - 1e-6

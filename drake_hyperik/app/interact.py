@@ -23,6 +23,7 @@ import numpy as np
 from pydrake.geometry import Meshcat
 
 from drake_hyperik.errors import InputError
+from drake_hyperik.ik.solve import random_configurations
 from drake_hyperik.paths.redundancy import solve_path
 from drake_hyperik.paths.tasks import line_path
 from drake_hyperik.report.views import (
@@ -83,8 +84,17 @@ class InteractiveSession:
         for cfg in self.sc.paths:
             if cfg.home_deg:
                 return np.radians(cfg.home_deg)
-        q = np.full(self.ps.arm.num_joints, 0.3)  # a bent, non-singular pose
-        return np.clip(q, self.ps.arm.q_lower, self.ps.arm.q_upper)
+        arm = self.ps.arm
+        q = arm.clip(np.full(arm.num_joints, 0.3))  # a bent, non-singular pose
+        if self.ps.check is None or not self.ps.check.has_obstacles:
+            return q
+        # Among obstacles: the first collision-free of the bent pose and seeded random ones.
+        rng = np.random.default_rng(self.sc.seed)
+        candidates = [q] + list(random_configurations(arm, rng, 200))
+        for c in candidates:
+            if self.ps.check.clearance_m(c) > 0:
+                return c
+        return q
 
     def _draw_static(self):
         if self.ps.scene is not None:

@@ -156,6 +156,7 @@ def _solve_one(sc: Scenario, s: _Setup, i: int, p: np.ndarray, q_seed):
     except Exception as e:  # noqa: BLE001 -- a bug in one target must not lose the others
         return None, {"target_mm": _mm(p), "success": False, "status": "error", "seed": sc.seed + i,
                       "reason": f"internal error: {type(e).__name__}: {e}"}
+    r.joint_names = r.joint_names or tuple(s.arm.joint_names)
     return r, r.to_json()
 
 
@@ -199,6 +200,7 @@ def _solve_poses(sc: Scenario, s: _Setup, results: dict) -> list:
                                        "reason": str(e), "seed": seed})
             _log(f"  pose {label}: error: {e}")
             continue
+        r.joint_names = r.joint_names or tuple(s.arm.joint_names)
         results["targets"].append(r.to_json())
         solved.append((len(results["targets"]) - 1, r))
         _log(f"  pose {label}: {'ok' if r.success else r.status}, error {r.error_m * M_TO_MM:.2e} mm "
@@ -403,7 +405,7 @@ def warm_up_kernels() -> None:
     """Load the compiled kernels once per process (numba's cache), so no scenario's time carries it."""
     from drake_hyperik.arm.kinematics import PAPER_ARM
     from drake_hyperik.arm.plant import build_model
-    from drake_hyperik.ik import lm_kernel
+    from drake_hyperik.ik import chain_kernel
     from drake_hyperik.ik.fast import solve_ik_fast
     from drake_hyperik.paths.redundancy import solve_path
     from drake_hyperik.paths.tasks import line_path
@@ -414,7 +416,7 @@ def warm_up_kernels() -> None:
     p = model.ee_position(q)
     solve_ik_fast(model, p, seed=0)
     solve_path(model, line_path(p, p + 1e-3, 2), q_home=q)
-    _log(f"(kernels ready: {lm_kernel.BACKEND}, {time.perf_counter() - t0:.2f} s, once per process)")
+    _log(f"(kernels ready: {chain_kernel.BACKEND}, {time.perf_counter() - t0:.2f} s, once per process)")
 
 
 def run_scenarios(paths: list[Path], *, out_dir: Path, html: bool = True, quick: bool = False,

@@ -33,7 +33,7 @@ from drake_hyperik.arm.arm import Arm
 from drake_hyperik.arm.plant import ArmModel, build_model
 from drake_hyperik.errors import InputError
 from drake_hyperik.ik.acceptance import Task, accept, clearance_figures
-from drake_hyperik.ik.clutter_lm import LM_BATCH, LM_ROUNDS, lm_candidates, lm_candidates_support
+from drake_hyperik.ik.clutter_lm import LM_BATCH, LM_ROUNDS, lm_candidates
 from drake_hyperik.ik.penalty_program import PenaltyProgram
 from drake_hyperik.ik.program import IkOptions, build_ik
 from drake_hyperik.ik.result import IkResult
@@ -230,8 +230,7 @@ class ClutterProblem:
         self._base_blocked = bool(scene.parts) and bool(scene.infeasibility(arm, far))
         # The position task by LM first (first mode, no approach or self-collision constraint).
         self._lm_first = (options.method == "constraint" and options.solve_type == "first"
-                          and options.approach_axis is None and not options.self_collision
-                          and lm_candidates_support(arm))
+                          and options.approach_axis is None and not options.self_collision)
 
     def screened_start(self, p_W_target: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """The best of ``screen_samples`` random configurations by Eq. (6)."""

@@ -44,13 +44,6 @@ def eq6_values_mm2(arm: Arm, Q: np.ndarray, p_W_target: np.ndarray, boxes: BoxIn
     return f
 
 
-def lm_candidates_support(arm) -> bool:
-    """Whether :func:`lm_candidates` runs on ``arm`` (the compiled kernel's chains)."""
-    from drake_hyperik.ik import fast
-
-    return getattr(fast, "CHAIN_KERNEL", False) or arm.spec is not None
-
-
 def lm_candidates(arm: Arm, p_W_target: np.ndarray, rng: np.random.Generator, *, count: int,
                   boxes: BoxIndex, point_model: LinkPointModel,
                   box_penalty: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -179,8 +179,6 @@ def _hit_cap(result) -> bool:
 
 def _solve_lm(model, p, options, seed, q_first, accept, t0):
     """``lm``: ``ik.fast`` first; its verified answer, an out-of-reach result, or None (fall back)."""
-    if model.arm.spec is None:
-        raise InputError("solver", "lm", "needs the generated D-H arm; use snopt or ipopt for a model file")
     r = solve_ik_fast(model, p, seed=seed, q_seed=q_first, tolerance_m=options.tolerance_m,
                       max_restarts=max(0, min(options.max_attempts, 1000) - 1))
     if r.success and accept is not None:

@@ -13,8 +13,7 @@ part of r outside range(J^T).  At a fixed point c = 0 and r lies in range(J^T):
 exactly the KKT conditions of Eqs. (7)-(8).  The neglected curvature term
 lambda^T d^2E/dq^2 is of the order of the step, so near q_prev the iteration
 contracts fast (a few steps for the paper's 0.4-degree steps).  E and J come
-from the arm's chain (``Arm.tip_jacobian``; on the paper's arm family the
-compiled D-H kernel ``ik.lm_kernel.fk_jacobian``, which is faster).
+from the compiled chain kernel (``ik.chain_kernel.fk_jacobian``), for any arm.
 
 Nothing here decides success: the caller verifies the answer (Drake FK, joint
 limits, exact clearance with obstacles) as it verifies an SQP answer, and runs
@@ -27,8 +26,8 @@ import numpy as np
 
 from drake_hyperik.arm.plant import as_arm
 from drake_hyperik.arm.arm import Arm
-from drake_hyperik.ik import lm_kernel
-from drake_hyperik.ik.fast import kernel_tables
+from drake_hyperik.ik import chain_kernel
+from drake_hyperik.ik.fast import pack_chain
 
 __all__ = ["WaypointNewton"]
 
@@ -48,25 +47,25 @@ class WaypointNewton:
         arm = as_arm(arm)
         self.arm = arm
         self.n = arm.num_joints
-        self._dh = arm.spec is not None
-        if self._dh:
-            tables, _ = kernel_tables(arm)
-            self.a, self.d, self.ca, self.sa = (np.ascontiguousarray(tables[i]) for i in range(4))
+        chain = arm.chain
+        self.cols = np.array(chain.position_indices, dtype=np.int64)
+        self.geom, _ = pack_chain(chain, arm.q_lower[self.cols], arm.q_upper[self.cols])
         self.lo, self.hi = arm.q_lower, arm.q_upper
         self.max_iterations = max_iterations
         self.step_tol = step_tolerance_rad
         self.err_tol = error_tolerance_m
-        self._scratch = np.empty((6, self.n))
-        self._J = np.empty((3, self.n))
+        m = len(chain.axes)
+        self._Jc = np.zeros((6, chain.num_positions))
+        self._aw, self._ow = np.zeros((3, m)), np.zeros((3, m))
+        self._pose = np.zeros(12)
+        self._J = np.zeros((3, self.n))
 
     def _residual(self, q: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        if not self._dh:
-            e, J = self.arm.tip_jacobian(q)
-            return e - p, J, J @ J.T
-        out = lm_kernel.fk_jacobian(self.n, self.a, self.d, self.ca, self.sa, q, self._scratch, self._J)
-        m00, m01, m02, m11, m12, m22 = out[3:]
-        A = np.array([[m00, m01, m02], [m01, m11, m12], [m02, m12, m22]])
-        return np.array(out[:3]) - p, np.array(self._J), A
+        qc = np.ascontiguousarray(q[self.cols])
+        chain_kernel.fk_jacobian(self.geom, qc, 3, 1.0, self._Jc, self._aw, self._ow, self._pose)
+        J = self._J
+        J[:, self.cols] = self._Jc[:3]
+        return self._pose[:3] - p, J.copy(), J @ J.T
 
     def solve(self, p_W: np.ndarray, q_prev: np.ndarray) -> tuple[np.ndarray | None, int]:
         """``(q, steps)``: the KKT point near ``q_prev`` for target ``p_W``, or ``(None, steps)``.
