@@ -27,11 +27,11 @@ import numpy as np
 from drake_hyperik.errors import HyperIkError, InputError
 from drake_hyperik.ik.clutter import build_clutter
 from drake_hyperik.ik.multistart import global_search, multistart, starts_sweep
+from drake_hyperik.ik.pose import solve_pose_ik
 from drake_hyperik.ik.program import build_ik
 from drake_hyperik.ik.solve import solve_ik
 from drake_hyperik.report.page import write_index
 from drake_hyperik.scenario.load import load_scenario
-from drake_hyperik.ik.pose import solve_pose_ik
 from drake_hyperik.scenario.model import build_scenario_model, pose_targets
 from drake_hyperik.scenario.options import clutter_options, multistart_options
 from drake_hyperik.scenario.schema import Scenario
@@ -219,8 +219,10 @@ def _solve_multistart(sc: Scenario, s: _Setup, results: dict, *, quick: bool):
     for i, p in enumerate(sc.targets_m()):
         if s.arm.distance_to_workspace_m(p) > 0:
             continue
+        # Among obstacles: starts screened by Eq. (6), every kept solution through the one acceptance.
+        hooks = dict(zip(("score", "accept"), s.clutter.multistart_hooks(p))) if s.clutter is not None else {}
         try:
-            ms = fn(s.model, p, options=mopt, seed=sc.seed + i, ik_options=s.options)
+            ms = fn(s.model, p, options=mopt, seed=sc.seed + i, ik_options=s.options, **hooks)
         except Exception as e:  # noqa: BLE001 -- one target's search must not lose the others
             reason = str(e) if isinstance(e, HyperIkError) else f"internal error: {type(e).__name__}: {e}"
             results["multistart"].append({"kind": sc.multistart.kind, "target_mm": _mm(p), "seed": sc.seed + i,

@@ -61,6 +61,11 @@ class Arm:
             geometry (and of the paper's cylinder link points).
         base_frame: Name of the chain's base frame.
         tip_frame: Name of the chain's tip frame.
+        skeleton_joints: Chain joints that start a skeleton segment.
+        tool_axis: Unit axis of the tool in the tool frame (approach
+            constraints): the paper's arm its last link (the last D-H frame's
+            x axis); any other arm the tip frame's z axis (the ROS convention),
+            unless the model's spec names another.
         spec: The ``ArmSpec`` when the arm was generated from one, else None.
     """
 
@@ -77,15 +82,7 @@ class Arm:
     base_frame: str
     tip_frame: str
     skeleton_joints: tuple[int, ...]
-
-    @property
-    def tool_axis(self) -> np.ndarray:
-        """The tool's axis in the tool frame: the approach axis of ``approach_axis`` constraints.
-
-        The paper's arm: its last link (the last D-H frame's x axis); any other
-        arm: the tip frame's z axis (the ROS convention for a tool frame).
-        """
-        return np.array([1.0, 0.0, 0.0]) if self.spec is not None else np.array([0.0, 0.0, 1.0])
+    tool_axis: np.ndarray
 
     @property
     def spec(self):
@@ -260,7 +257,7 @@ def _shoulder_and_reach(chain, q0, skeleton, lower, upper, rng) -> tuple[np.ndar
 
 
 def arm_from_plant(plant, base_frame, tip_frame, *, tip_offset_m=(0.0, 0.0, 0.0), name: str = "arm",
-                   source=None, link_radius_m: float = 0.002) -> Arm:
+                   source=None, link_radius_m: float = 0.002, tool_axis=(0.0, 0.0, 1.0)) -> Arm:
     """Read the :class:`Arm` between two frames of a finalised ``plant``.
 
     Args:
@@ -272,6 +269,7 @@ def arm_from_plant(plant, base_frame, tip_frame, *, tip_offset_m=(0.0, 0.0, 0.0)
         name: A short name for reports.
         source: How to rebuild the plant (``ArmSpec`` or ``ModelFileSpec``), or None.
         link_radius_m: Capsule radius for links without collision geometry.
+        tool_axis: The tool's axis in the tool frame (normalised here).
     """
     chain = KinematicChain(plant, base_frame, tip_frame, tip_offset_m)
     lower = np.array(plant.GetPositionLowerLimits(), dtype=float)
@@ -286,4 +284,5 @@ def arm_from_plant(plant, base_frame, tip_frame, *, tip_offset_m=(0.0, 0.0, 0.0)
     names = tuple(plant.GetPositionNames(add_model_instance_prefix=False, always_add_suffix=False))
     return Arm(name=name, source=source, joint_names=names, chain=chain, q_lower=lower, q_upper=upper,
                q_default=default, shoulder_m=shoulder, reach_m=reach, link_radius_m=float(link_radius_m),
-               base_frame=base_frame.name(), tip_frame=tip_frame.name(), skeleton_joints=skeleton)
+               base_frame=base_frame.name(), tip_frame=tip_frame.name(), skeleton_joints=skeleton,
+               tool_axis=np.asarray(tool_axis, dtype=float) / np.linalg.norm(tool_axis))

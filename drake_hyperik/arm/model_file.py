@@ -66,6 +66,8 @@ class ModelFileSpec:
             collision geometry, metres.
         mesh_cache_dir: Folder for meshes converted to OBJ; None means
             ``~/.cache/drake_hyperik/meshes``.
+        tool_axis: The tool's axis in the tool frame (approach constraints
+            and capability maps); None means the tip frame's z axis.
     """
 
     path: Path
@@ -75,9 +77,15 @@ class ModelFileSpec:
     tip_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     link_radius_m: float = 0.002
     mesh_cache_dir: Path | None = None
+    tool_axis: tuple[float, float, float] | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "path", Path(self.path))
+        if self.tool_axis is not None:
+            axis = tuple(float(x) for x in self.tool_axis)
+            if len(axis) != 3 or not all(math.isfinite(x) for x in axis) or not any(axis):
+                raise InputError("tool_axis", self.tool_axis, "must be a non-zero [x, y, z]", file=str(self.path))
+            object.__setattr__(self, "tool_axis", axis)
         offset = tuple(float(x) for x in self.tip_offset_m)
         if len(offset) != 3 or not all(math.isfinite(x) for x in offset):
             raise InputError("tip_offset_m", self.tip_offset_m, "must be three finite numbers",

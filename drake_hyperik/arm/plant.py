@@ -85,8 +85,9 @@ class ArmModel:
         self.plant_context = plant.GetMyContextFromRoot(self.context)
         base = _frame(plant, self.loaded, self.loaded.base_frame)
         name = f"hyper{source.num_joints}" if isinstance(source, ArmSpec) else Path(str(spec.path)).stem
+        tool_axis = (1.0, 0.0, 0.0) if isinstance(source, ArmSpec) else (spec.tool_axis or (0.0, 0.0, 1.0))
         self.arm = arm_from_plant(plant, base, tip, tip_offset_m=self.loaded.tip_offset_m, name=name,
-                                  source=source, link_radius_m=spec.link_radius_m)
+                                  source=source, link_radius_m=spec.link_radius_m, tool_axis=tool_axis)
         self.chain = self.arm.chain
         self.link_bodies = _moving_bodies(plant, self.loaded)
         self.joint_names = self.arm.joint_names
@@ -123,7 +124,7 @@ class ArmModel:
 TIP_FRAME = "hyperik_tip"
 
 
-def generated_model_spec(arm) -> "ModelFileSpec":
+def generated_model_spec(arm):
     """The ``ModelFileSpec`` of an ``ArmSpec``: its URDF text written once to a cache file.
 
     The file is named by the text's hash, under ``$XDG_CACHE_HOME/drake_hyperik/arms``

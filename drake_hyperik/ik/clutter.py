@@ -28,9 +28,8 @@ import time
 
 import numpy as np
 
-from drake_hyperik.arm.plant import as_arm
 from drake_hyperik.arm.arm import Arm
-from drake_hyperik.arm.plant import ArmModel, build_model
+from drake_hyperik.arm.plant import ArmModel, as_arm, build_model
 from drake_hyperik.errors import InputError
 from drake_hyperik.ik.acceptance import Task, accept, clearance_figures
 from drake_hyperik.ik.clutter_lm import LM_BATCH, LM_ROUNDS, lm_candidates
@@ -312,6 +311,25 @@ class ClutterProblem:
         # Success only if every figure recomputed here from the returned joints holds.
         result.success = bool(result.success and ok)
         return result
+
+    def multistart_hooks(self, p_W_target: np.ndarray):
+        """``(score, accept)`` for ``ik.multistart`` among these obstacles (Table 3 / 7 in clutter).
+
+        ``score`` screens start points by Eq. (6) (the boxes' penalty included);
+        ``accept`` is the one acceptance with this problem's clearance, so every
+        distinct solution kept is verified collision free.
+        """
+        p = np.asarray(p_W_target, dtype=float)
+        o, task = self.options, self.task(p)
+
+        def score(q):
+            return penalty_objective_mm2(self.arm, q, p, self._lower, self._upper, model=o.point_model,
+                                         penalty=o.box_penalty)
+
+        def accept_q(q):
+            return accept(self.verifier.model, q, task, self.verifier)
+
+        return score, accept_q
 
     def task(self, p: np.ndarray, *, R_WT=None, orientation_tolerance_rad: float = 0.0) -> Task:
         """What an answer for target ``p`` must achieve (``ik.acceptance``)."""

@@ -38,7 +38,7 @@ import numpy as np
 from pydrake.autodiffutils import AutoDiffXd
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 
-from drake_hyperik.arm.arm import Arm, wrap_angle
+from drake_hyperik.arm.arm import wrap_angle
 from drake_hyperik.arm.plant import ArmModel
 from drake_hyperik.ik.solve import polish, random_configurations
 from drake_hyperik.paths.baseline import free_start

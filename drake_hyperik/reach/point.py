@@ -39,7 +39,6 @@ from drake_hyperik.ik.solve import solve_ik
 from drake_hyperik.reach.grid import Grid, ReachSettings, ScenarioSource, point_seeds
 from drake_hyperik.scenario.options import clutter_options, multistart_options
 from drake_hyperik.scene.obstacles import build_scene
-from drake_hyperik.scene.points import penalty_objective_mm2
 from drake_hyperik.units import M_TO_MM, mm_to_m
 
 __all__ = ["STATUSES", "MAP_SCHEMA", "MapTask", "PointSolver", "point_solver",
@@ -117,15 +116,6 @@ class PointSolver:
                                               time_budget_s=_NO_TIME_LIMIT_S)
         self._lower, self._upper = self.scene.box_bounds_m()
 
-    def _score(self, p: np.ndarray):
-        o = self.clutter.options
-
-        def score(q):
-            return penalty_objective_mm2(self.arm, q, p, self._lower, self._upper, model=o.point_model,
-                                         penalty=o.box_penalty)
-
-        return score
-
     def solve(self, p_mm: np.ndarray, seed_solve: int, seed_multi: int | None) -> dict:
         """The map's row of point ``p_mm`` (without ``point`` and ``time_s``)."""
         p = mm_to_m(np.asarray(p_mm, dtype=float))
@@ -141,9 +131,9 @@ class PointSolver:
         candidates = [r.q] if r.success else []
         task = Task(p, tolerance_m=self.tolerance_m, clearance_m=self.clutter.options.required_clearance_m)
         if self.starts and r.status != "infeasible":
-            ms = multistart(self.free, p, options=self.ms_options, seed=seed_multi, score=self._score(p),
-                            accept=lambda q: accept(self.free, q, task, self.verifier),
-                            ik_options=self.free_options)
+            score, accept_q = self.clutter.multistart_hooks(p)
+            ms = multistart(self.free, p, options=self.ms_options, seed=seed_multi, score=score,
+                            accept=accept_q, ik_options=self.free_options)
             candidates += [s.q for s in ms.solutions]
         verified = []  # (q, error, distance), each through the one acceptance
         for q in candidates:

@@ -46,6 +46,7 @@ def model_file_spec(sc) -> ModelFileSpec | None:
         base_frame=a.base_frame or None,
         tip_offset_m=tuple(mm_to_m(a.tip_offset_mm).tolist()),
         link_radius_m=mm_to_m(a.link_radius_mm),
+        tool_axis=tuple(a.tool_axis) if a.tool_axis else None,
     )
 
 
@@ -109,6 +110,11 @@ def validate_model_arm(sc) -> None:
             raise InputError("arm.package_paths", a.package_paths, "needs arm.model (a model file)")
         if any(a.tip_offset_mm):
             raise InputError("arm.tip_offset_mm", a.tip_offset_mm, "needs arm.model (a model file)")
+        if a.tool_axis:
+            raise InputError("arm.tool_axis", a.tool_axis, "needs arm.model (the built-in arm's tool axis is "
+                             "its last link)")
+    elif a.tool_axis and (len(a.tool_axis) != 3 or not any(a.tool_axis)):
+        raise InputError("arm.tool_axis", a.tool_axis, "must be a non-zero [x, y, z]")
     if sc.poses and sc.solver.approach_axis:
         _refuse("solver.approach_axis", sc.solver.approach_axis,
                 "cannot be combined with poses: a pose fixes the orientation")

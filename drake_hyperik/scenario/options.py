@@ -319,10 +319,8 @@ def _check_combinations(sc) -> None:
     if not sc.obstacles:
         return
     # The clutter solvers honour solve_type, q_seed_deg and (constraint formulation) the
-    # approach constraint; they run no multi-start, and lm knows no obstacles.
-    if m.kind != "none":
-        raise InputError("multistart.kind", m.kind, "is not supported with obstacles (the clutter solvers run no "
-                         "multi-start): remove it or the obstacles")
+    # approach constraint; a multi-start among obstacles keeps the distinct solutions that the
+    # one acceptance verifies collision free; lm alone knows no obstacles.
     if s.method == "lm":
         raise InputError("solver.method", s.method, "knows no obstacles; use snopt or ipopt (distance constraints) "
                          "or nelder-mead (the paper's penalty method)")

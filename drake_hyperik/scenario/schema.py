@@ -49,6 +49,9 @@ class ArmConfig:
     tip_frame: str = ""
     # Tool point in tip_frame coordinates (mm): the point targets_mm and poses place.
     tip_offset_mm: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 0.0])
+    # The tool's axis in the tool frame (approach_axis constraints); empty: the tip frame's z
+    # axis for a model, the last link for the built-in arm.  A direction (unitless).
+    tool_axis: list[float] = dataclasses.field(default_factory=list)
 
 
 @dataclasses.dataclass
