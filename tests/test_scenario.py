@@ -109,8 +109,6 @@ def test_limits_are_refused_up_front_naming_the_limit():
 @pytest.mark.parametrize("text,field", [
     ("multistart: {starts_sweep: [10, 20]}", "multistart.starts_sweep"),
     ("multistart: {kind: multistart, starts_sweep: [" + ", ".join(["2"] * 21) + "]}", "multistart.starts_sweep"),
-    ("obstacles: [{name: s, kind: sphere, radius_mm: 3, position_mm: [100, 0, 0]}]\nmultistart: {kind: global}",
-     "multistart.kind"),
     ("obstacles: [{name: s, kind: sphere, radius_mm: 3, position_mm: [100, 0, 0]}]\nsolver: {method: lm}",
      "solver.method"),
     ("obstacles: [{name: s, kind: sphere, radius_mm: 3, position_mm: [100, 0, 0]}]\n"
@@ -121,6 +119,20 @@ def test_options_the_solvers_would_not_honour_are_refused(text, field):
     with pytest.raises(InputError) as e:
         load_scenario_text(text, file="x.yaml")
     assert f"'{field}'" in str(e.value)
+
+
+def test_multistart_among_obstacles_keeps_verified_collision_free_solutions(tmp_path):
+    """A global search among obstacles keeps distinct solutions, each collision free by exact distance >= the clearance."""
+    from drake_hyperik.app.run import run_scenario
+
+    sc = load_scenario_text("obstacles: [{name: s, kind: sphere, radius_mm: 8, position_mm: [30, 0, 40]}]\n"
+                            "targets_mm: [[18, 18, 20]]\nmultistart: {kind: global, starts: 10}\n", file="x.yaml")
+    res = run_scenario(sc, name="x", out_dir=tmp_path, html=False, quick=True)
+    sols = res["multistart"][0]["solutions"]
+    assert len(sols) >= 2
+    for s in sols:
+        assert s["error_mm"] <= 1e-6 and s["collision_free"] and s["clearance_holds"]
+        assert s["min_distance_mm"] >= res["clutter"]["clearance_mm"] - 1e-6
 
 
 def test_path_option_errors_name_the_section_the_user_wrote():

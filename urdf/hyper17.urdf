@@ -44,6 +44,10 @@
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
     </collision>
+    <collision name="link2_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
+    </collision>
   </link>
   <drake:joint name="ujoint1" type="universal">
     <parent link="link1"/>
@@ -64,6 +68,10 @@
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
+    </collision>
+    <collision name="link3_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint2" type="universal">
@@ -86,6 +94,10 @@
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
     </collision>
+    <collision name="link4_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
+    </collision>
   </link>
   <drake:joint name="ujoint3" type="universal">
     <parent link="link3"/>
@@ -106,6 +118,10 @@
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
+    </collision>
+    <collision name="link5_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint4" type="universal">
@@ -128,6 +144,10 @@
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
     </collision>
+    <collision name="link6_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
+    </collision>
   </link>
   <drake:joint name="ujoint5" type="universal">
     <parent link="link5"/>
@@ -148,6 +168,10 @@
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
+    </collision>
+    <collision name="link7_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint6" type="universal">
@@ -170,6 +194,10 @@
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
     </collision>
+    <collision name="link8_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
+    </collision>
   </link>
   <drake:joint name="ujoint7" type="universal">
     <parent link="link7"/>
@@ -190,6 +218,10 @@
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
+    </collision>
+    <collision name="link9_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint8" type="universal">

@@ -44,6 +44,10 @@
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
     </collision>
+    <collision name="link2_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
+    </collision>
   </link>
   <drake:joint name="ujoint1" type="universal">
     <parent link="link1"/>
@@ -64,6 +68,10 @@
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
+    </collision>
+    <collision name="link3_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint2" type="universal">
@@ -86,6 +94,10 @@
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
     </collision>
+    <collision name="link4_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
+    </collision>
   </link>
   <drake:joint name="ujoint3" type="universal">
     <parent link="link3"/>
@@ -106,6 +118,10 @@
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
+    </collision>
+    <collision name="link5_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint4" type="universal">
@@ -128,6 +144,10 @@
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
     </collision>
+    <collision name="link6_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
+    </collision>
   </link>
   <drake:joint name="ujoint5" type="universal">
     <parent link="link5"/>
@@ -148,6 +168,10 @@
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
+    </collision>
+    <collision name="link7_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint6" type="universal">
@@ -170,6 +194,10 @@
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
     </collision>
+    <collision name="link8_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
+    </collision>
   </link>
   <drake:joint name="ujoint7" type="universal">
     <parent link="link7"/>
@@ -190,6 +218,10 @@
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
+    </collision>
+    <collision name="link9_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint8" type="universal">
@@ -212,6 +244,10 @@
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
     </collision>
+    <collision name="link10_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
+    </collision>
   </link>
   <drake:joint name="ujoint9" type="universal">
     <parent link="link9"/>
@@ -232,6 +268,10 @@
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
+    </collision>
+    <collision name="link11_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint10" type="universal">
@@ -254,6 +294,10 @@
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
     </collision>
+    <collision name="link12_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
+    </collision>
   </link>
   <drake:joint name="ujoint11" type="universal">
     <parent link="link11"/>
@@ -274,6 +318,10 @@
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
+    </collision>
+    <collision name="link13_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint12" type="universal">
@@ -296,6 +344,10 @@
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
     </collision>
+    <collision name="link14_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
+    </collision>
   </link>
   <drake:joint name="ujoint13" type="universal">
     <parent link="link13"/>
@@ -316,6 +368,10 @@
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
+    </collision>
+    <collision name="link15_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint14" type="universal">
@@ -338,6 +394,10 @@
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
     </collision>
+    <collision name="link16_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
+    </collision>
   </link>
   <drake:joint name="ujoint15" type="universal">
     <parent link="link15"/>
@@ -358,6 +418,10 @@
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
+    </collision>
+    <collision name="link17_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint16" type="universal">

@@ -44,6 +44,10 @@
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
     </collision>
+    <collision name="link2_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
+    </collision>
   </link>
   <drake:joint name="ujoint1" type="universal">
     <parent link="link1"/>
@@ -64,6 +68,10 @@
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
+    </collision>
+    <collision name="link3_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint2" type="universal">
@@ -86,6 +94,10 @@
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
     </collision>
+    <collision name="link4_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
+    </collision>
   </link>
   <drake:joint name="ujoint3" type="universal">
     <parent link="link3"/>
@@ -106,6 +118,10 @@
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
+    </collision>
+    <collision name="link5_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint4" type="universal">
@@ -128,6 +144,10 @@
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
     </collision>
+    <collision name="link6_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
+    </collision>
   </link>
   <drake:joint name="ujoint5" type="universal">
     <parent link="link5"/>
@@ -148,6 +168,10 @@
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
+    </collision>
+    <collision name="link7_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint6" type="universal">
@@ -170,6 +194,10 @@
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
     </collision>
+    <collision name="link8_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
+    </collision>
   </link>
   <drake:joint name="ujoint7" type="universal">
     <parent link="link7"/>
@@ -190,6 +218,10 @@
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
+    </collision>
+    <collision name="link9_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint8" type="universal">
@@ -212,6 +244,10 @@
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
     </collision>
+    <collision name="link10_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
+    </collision>
   </link>
   <drake:joint name="ujoint9" type="universal">
     <parent link="link9"/>
@@ -232,6 +268,10 @@
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
+    </collision>
+    <collision name="link11_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint10" type="universal">
@@ -254,6 +294,10 @@
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
     </collision>
+    <collision name="link12_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
+    </collision>
   </link>
   <drake:joint name="ujoint11" type="universal">
     <parent link="link11"/>
@@ -274,6 +318,10 @@
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
+    </collision>
+    <collision name="link13_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint12" type="universal">
@@ -296,6 +344,10 @@
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
     </collision>
+    <collision name="link14_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
+    </collision>
   </link>
   <drake:joint name="ujoint13" type="universal">
     <parent link="link13"/>
@@ -316,6 +368,10 @@
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
+    </collision>
+    <collision name="link15_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint14" type="universal">
@@ -338,6 +394,10 @@
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
     </collision>
+    <collision name="link16_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
+    </collision>
   </link>
   <drake:joint name="ujoint15" type="universal">
     <parent link="link15"/>
@@ -358,6 +418,10 @@
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
+    </collision>
+    <collision name="link17_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint16" type="universal">
@@ -380,6 +444,10 @@
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
     </collision>
+    <collision name="link18_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
+    </collision>
   </link>
   <drake:joint name="ujoint17" type="universal">
     <parent link="link17"/>
@@ -400,6 +468,10 @@
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
+    </collision>
+    <collision name="link19_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint18" type="universal">
@@ -422,6 +494,10 @@
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
     </collision>
+    <collision name="link20_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
+    </collision>
   </link>
   <drake:joint name="ujoint19" type="universal">
     <parent link="link19"/>
@@ -442,6 +518,10 @@
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
+    </collision>
+    <collision name="link21_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint20" type="universal">
@@ -464,6 +544,10 @@
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
     </collision>
+    <collision name="link22_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
+    </collision>
   </link>
   <drake:joint name="ujoint21" type="universal">
     <parent link="link21"/>
@@ -484,6 +568,10 @@
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
+    </collision>
+    <collision name="link23_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint22" type="universal">
@@ -506,6 +594,10 @@
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
     </collision>
+    <collision name="link24_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
+    </collision>
   </link>
   <drake:joint name="ujoint23" type="universal">
     <parent link="link23"/>
@@ -526,6 +618,10 @@
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
+    </collision>
+    <collision name="link25_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint24" type="universal">
@@ -548,6 +644,10 @@
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
     </collision>
+    <collision name="link26_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
+    </collision>
   </link>
   <drake:joint name="ujoint25" type="universal">
     <parent link="link25"/>
@@ -568,6 +668,10 @@
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
+    </collision>
+    <collision name="link27_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint26" type="universal">
@@ -590,6 +694,10 @@
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
     </collision>
+    <collision name="link28_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
+    </collision>
   </link>
   <drake:joint name="ujoint27" type="universal">
     <parent link="link27"/>
@@ -610,6 +718,10 @@
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
+    </collision>
+    <collision name="link29_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint28" type="universal">
@@ -632,6 +744,10 @@
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
     </collision>
+    <collision name="link30_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
+    </collision>
   </link>
   <drake:joint name="ujoint29" type="universal">
     <parent link="link29"/>
@@ -652,6 +768,10 @@
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
+    </collision>
+    <collision name="link31_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint30" type="universal">
@@ -674,6 +794,10 @@
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
     </collision>
+    <collision name="link32_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
+    </collision>
   </link>
   <drake:joint name="ujoint31" type="universal">
     <parent link="link31"/>
@@ -694,6 +818,10 @@
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
+    </collision>
+    <collision name="link33_joint">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.002"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint32" type="universal">

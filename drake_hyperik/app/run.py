@@ -33,7 +33,7 @@ from drake_hyperik.ik.solve import solve_ik
 from drake_hyperik.report.page import write_index
 from drake_hyperik.scenario.load import load_scenario
 from drake_hyperik.scenario.model import build_scenario_model, pose_targets
-from drake_hyperik.scenario.options import clutter_options, multistart_options
+from drake_hyperik.scenario.options import clutter_options, multistart_options, self_collision_on
 from drake_hyperik.scenario.schema import Scenario
 from drake_hyperik.scene.obstacles import build_scene
 from drake_hyperik.units import M_TO_MM, rad_to_deg
@@ -91,10 +91,10 @@ def _build(sc: Scenario) -> _Setup:
     model = build_scenario_model(sc)
     options = sc.ik_options()
     setup = _Setup(arm, model, options, build_ik(model, options))
-    # With obstacles, targets are solved by drake_hyperik.ik.clutter (the constraint
-    # formulation, or the paper's penalty method when solver.method is nelder-mead)
-    # and verified by exact distances to the true shapes.
-    if sc.obstacles:
+    # With obstacles (or self-collision, on by default for a model file's arm), targets are
+    # solved by drake_hyperik.ik.clutter (the constraint formulation, or the paper's penalty
+    # method when solver.method is nelder-mead) and verified by exact distances to the true shapes.
+    if sc.obstacles or self_collision_on(sc):
         setup.scene = build_scene(sc.obstacles)
         method = "penalty" if sc.solver.method == "nelder-mead" else "constraint"
         setup.clutter = build_clutter(arm, setup.scene, clutter_options(sc, method=method))
@@ -139,7 +139,9 @@ def _header(sc: Scenario, name: str, s: _Setup) -> dict:
         o = s.clutter.options
         results["clutter"] = {"method": o.method, "solver": o.solver, "geometry": o.geometry,
                               "clearance_mm": o.clearance_m * M_TO_MM, "link_model": o.point_model.link_model,
-                              "arm_geometry": s.model.loaded.collision_mode}
+                              "arm_geometry": s.model.loaded.collision_mode,
+                              "self_collision": o.self_collision,
+                              "self_collision_filtered_pairs": [list(p) for p in s.clutter.verifier.filtered_pairs]}
     return results
 
 

@@ -95,8 +95,15 @@ def _dh(a, alpha, d):
     return _tr(z=d) @ _tr(x=a) @ _rx(alpha)
 
 
-def _link_xml(name: str, tip: np.ndarray, radius: float, length: float) -> str:
-    """A link whose body frame is at one end and whose cylinder reaches ``tip``."""
+def _link_xml(name: str, tip: np.ndarray, radius: float, length: float, joint_ball: bool = False) -> str:
+    """A link whose body frame is at one end and whose cylinder reaches ``tip``.
+
+    With ``joint_ball``, a ball of the link's radius at the body origin (the
+    universal joint's centre) is part of its collision geometry: a joint has
+    volume, so an obstacle cannot pass through the outside of a bent joint,
+    which two cylinders meeting there would leave uncovered.  The base and the
+    tip keep flat ends (the paper's link points end there too).
+    """
     u = tip / np.linalg.norm(tip)
     # Rotation taking z to u (cylinders are along z).
     z = np.array([0.0, 0.0, 1.0])
@@ -112,6 +119,8 @@ def _link_xml(name: str, tip: np.ndarray, radius: float, length: float) -> str:
     ixx = mass * (3 * radius**2 + length**2) / 12
     izz = mass * radius**2 / 2
     geom = f'<geometry><cylinder radius="{_fmt(radius)}" length="{_fmt(length)}"/></geometry>'
+    ball = (f'    <collision name="{name}_joint">\n      <origin xyz="0 0 0" rpy="0 0 0"/>\n'
+            f'      <geometry><sphere radius="{_fmt(radius)}"/></geometry>\n    </collision>\n') if joint_ball else ""
     return f"""  <link name="{name}">
     <inertial>
       {_origin(T)}
@@ -127,7 +136,7 @@ def _link_xml(name: str, tip: np.ndarray, radius: float, length: float) -> str:
       {_origin(T)}
       {geom}
     </collision>
-  </link>
+{ball}  </link>
 """
 
 
@@ -172,7 +181,7 @@ def arm_urdf(arm: ArmSpec) -> str:
         # Child body frame is M; M -> next D-H frame (2k+3 in 1-based D-H numbering).
         after = Ct @ _dh(a[i_pitch], alpha[i_pitch], d[i_pitch]) @ _dh(a[i_yaw], alpha[i_yaw], d[i_yaw])
         child = link_name(k + 2)
-        parts.append(_link_xml(child, after[:3, 3], r, arm.link_lengths_m[k + 1]))
+        parts.append(_link_xml(child, after[:3, 3], r, arm.link_lengths_m[k + 1], joint_ball=True))
         parts.append(
             f'  <drake:joint name="ujoint{k + 1}" type="universal">\n'
             f'    <parent link="{parent}"/>\n'

@@ -9,7 +9,8 @@ configuration a success, so the rules cannot drift between them:
 - joint limits (to ``LIMIT_SLACK_RAD``);
 - approach angle between the arm's tool axis and the asked axis, when asked;
 - exact SceneGraph distance to the true shapes >= the clearance asked
-  (``CLEARANCE_SLACK_M`` below it is numerical noise), when there are obstacles.
+  (``CLEARANCE_SLACK_M`` below it is numerical noise), when there are obstacles;
+- no overlap between the arm's own links, when the verifier checks self-collision.
 
 The figures returned use the names ``results.json`` records (mm, degrees).
 """
@@ -96,5 +97,6 @@ def accept(model, q, task: Task, verifier=None) -> tuple[bool, dict]:
         report = verifier.check(q)
         figures.update(report.to_json())
         figures.update(clearance_figures(report.min_distance_m, required_m=task.clearance_m))
-        ok = ok and report.min_distance_m >= 0 and figures["clearance_holds"]
+        # collision_free: no overlap with a true shape, nor (self-collision on) between the arm's own links.
+        ok = ok and report.collision_free and report.min_distance_m >= 0 and figures["clearance_holds"]
     return bool(ok), figures

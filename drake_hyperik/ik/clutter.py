@@ -48,7 +48,7 @@ from drake_hyperik.ik.solvers import (
 from drake_hyperik.scene.box_count import BoxIndex
 from drake_hyperik.scene.obstacles import Scene
 from drake_hyperik.scene.points import LinkPointModel, penalty_objective_mm2
-from drake_hyperik.scene.verify import CollisionVerifier, filter_self_collisions
+from drake_hyperik.scene.verify import CollisionVerifier, filter_pairs_touching_at_default, filter_self_collisions
 from drake_hyperik.units import M_TO_MM
 
 __all__ = [
@@ -195,7 +195,8 @@ class ClutterProblem:
         self.arm = arm
         self.scene = scene
         self.options = options
-        self.verifier = CollisionVerifier(arm, scene, point_model=options.point_model)
+        self.verifier = CollisionVerifier(arm, scene, point_model=options.point_model,
+                                          self_collision=options.self_collision)
         self.model: ArmModel | None = None
         self.program = None
         self.distance_binding = None
@@ -203,7 +204,9 @@ class ClutterProblem:
         if options.method == "constraint":
             geometry = scene.box_geometry() if options.geometry == "boxes" else scene.exact_geometry()
             self.model = build_model(arm, geometry)
-            if not options.self_collision:
+            if options.self_collision:
+                filter_pairs_touching_at_default(self.model)
+            else:
                 filter_self_collisions(self.model)
             self.ik_options = IkOptions(
                 solver=options.solver,
@@ -229,7 +232,7 @@ class ClutterProblem:
         self._base_blocked = bool(scene.parts) and bool(scene.infeasibility(arm, far))
         # The position task by LM first (first mode, no approach or self-collision constraint).
         self._lm_first = (options.method == "constraint" and options.solve_type == "first"
-                          and options.approach_axis is None and not options.self_collision)
+                          and options.approach_axis is None)
 
     def screened_start(self, p_W_target: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """The best of ``screen_samples`` random configurations by Eq. (6)."""

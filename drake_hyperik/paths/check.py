@@ -41,27 +41,38 @@ class ObstacleCheck:
     point, bounding box) pairs of Table 2 (``collision.colliding_points``), the
     count Eq. (9) penalises.
 
+    With ``self_collision`` the arm's own link pairs count as well (those joined
+    by a joint, or touching at the default configuration, filtered): the
+    clearance is then the least distance to a solid or to another link, held to
+    the same clearance asked (as Drake's minimum-distance constraint holds it).
+
     Args:
         arm: The arm.
-        scene: The obstacles (``obstacles.build_scene``).
+        scene: The obstacles (``obstacles.build_scene``; may be empty with ``self_collision``).
         point_model: The paper's link points (default: 20 on a 20 mm link).
+        self_collision: Also check the arm's own links.
     """
 
-    def __init__(self, arm: Arm, scene: Scene, point_model: LinkPointModel = LinkPointModel()):
+    def __init__(self, arm: Arm, scene: Scene, point_model: LinkPointModel = LinkPointModel(), *,
+                 self_collision: bool = False):
         arm = as_arm(arm)
         self.arm = arm
         self.scene = scene
         self.point_model = point_model
-        self.verifier = CollisionVerifier(arm, scene, point_model=point_model)
+        self.self_collision = bool(self_collision)
+        self.verifier = CollisionVerifier(arm, scene, point_model=point_model, self_collision=self_collision)
         self.lower_m, self.upper_m = scene.box_bounds_m()
 
     @property
     def has_obstacles(self) -> bool:
-        return bool(self.scene.parts)
+        """Whether there is anything to collide with (obstacles, or the arm itself with self-collision)."""
+        return bool(self.scene.parts) or self.self_collision
 
     def clearance_m(self, q: np.ndarray) -> float:
-        """Least exact distance (m) from a link to a true solid at ``q`` (inf: none)."""
+        """Least exact distance (m) from a link to a true solid (or another link) at ``q`` (inf: none)."""
         d = [t[2] for t in self.verifier.distances(np.asarray(q, dtype=float))]
+        if self.self_collision:
+            d += [t[2] for t in self.verifier.self_distances(np.asarray(q, dtype=float))]
         return min(d) if d else math.inf
 
     def colliding_points(self, q: np.ndarray) -> np.ndarray:
@@ -119,6 +130,8 @@ def accept_waypoint(model, check, options, formulation, q, p):
             count = int(check.colliding_points(q))
             if count:
                 return False, err, f"{count} link points inside bounding boxes"
+            if check.self_collision and check.clearance_m(q) < 0:
+                return False, err, "two links of the arm overlap"
         else:
             c = check.clearance_m(q)
             need = required_clearance_m(options, formulation)

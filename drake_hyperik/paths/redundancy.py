@@ -91,7 +91,8 @@ class RedundancyProgram:
         self.cost_binding = self.prog.AddQuadraticErrorCost(np.eye(n), np.zeros(n), self.q)
         self.distance_binding = None
         self.penalty_binding = None
-        if options.formulation == "constraint" and model.obstacle_geometry_ids:
+        own = check is not None and check.self_collision
+        if options.formulation == "constraint" and (model.obstacle_geometry_ids or own):
             self.distance_binding = self.ik.AddMinimumDistanceLowerBoundConstraint(
                 options.min_clearance_m, options.influence_m
             )

@@ -196,7 +196,7 @@ def clutter_options(sc, *, method: str = "constraint", solver: str | None = None
             solver=solver,
             geometry=c.geometry,
             clearance_m=mm_to_m(c.clearance_mm),
-            self_collision=c.self_collision,
+            self_collision=self_collision_on(sc),
             point_model=link_point_model(c),
             box_penalty=c.box_penalty,
             **solver_fields,
@@ -324,6 +324,12 @@ def _check_combinations(sc) -> None:
     if s.method == "lm":
         raise InputError("solver.method", s.method, "knows no obstacles; use snopt or ipopt (distance constraints) "
                          "or nelder-mead (the paper's penalty method)")
+
+
+def self_collision_on(sc) -> bool:
+    """Whether the scenario checks self-collision: as asked, else on for a model file's arm."""
+    c = sc.collision.self_collision
+    return bool(sc.arm.model) if c is None else bool(c)
 
 
 def validate(sc) -> None:

@@ -22,9 +22,9 @@ from drake_hyperik.paths.solution import PathSolution
 from drake_hyperik.paths.tasks import TaskPath, path_from_config
 from drake_hyperik.paths.verify import verify_path
 from drake_hyperik.paths.whole_path import solve_whole_path
-from drake_hyperik.scenario.options import link_point_model, path_options
+from drake_hyperik.scenario.options import link_point_model, path_options, self_collision_on
 from drake_hyperik.scene.obstacles import Scene, build_scene
-from drake_hyperik.scene.verify import filter_self_collisions
+from drake_hyperik.scene.verify import filter_pairs_touching_at_default, filter_self_collisions
 from drake_hyperik.units import MM
 
 __all__ = ["PathScene", "build_path_scene", "solve_path_config"]
@@ -46,14 +46,18 @@ class PathScene:
     def __init__(self, sc):
         self.scenario = sc
         self.arm: Arm = sc.load_arm()
-        self.scene: Scene | None = build_scene(sc.obstacles) if sc.obstacles else None
+        own = self_collision_on(sc)
+        self.scene: Scene | None = build_scene(sc.obstacles) if sc.obstacles or own else None
         geometry = []
         if self.scene is not None:
             geometry = self.scene.box_geometry() if sc.collision.geometry == "boxes" else self.scene.exact_geometry()
         self.model: ArmModel = build_model(self.arm, geometry)
-        if self.scene is not None and not sc.collision.self_collision:
+        if own:
+            filter_pairs_touching_at_default(self.model)
+        elif self.scene is not None:
             filter_self_collisions(self.model)
-        self.check = ObstacleCheck(self.arm, self.scene, link_point_model(sc.collision)) if self.scene else None
+        self.check = (ObstacleCheck(self.arm, self.scene, link_point_model(sc.collision), self_collision=own)
+                      if self.scene is not None else None)
         self.clearance_m = sc.collision.clearance_mm * MM
         self.tolerance_m = sc.solver.tolerance_mm * MM
 

@@ -144,8 +144,10 @@ class CollisionConfig:
     clearance_mm: float = 0.5
     # Constraint formulation's obstacles: boxes (the paper's bounding boxes) or exact shapes.
     geometry: str = "boxes"
-    # Also keep non-adjacent links apart (off in the paper); a flag.
-    self_collision: bool = False
+    # Also keep the arm's own links apart (links joined by a joint, and pairs touching at the
+    # default configuration, are filtered and listed in the results); a flag.  Empty: on for a
+    # model file's arm, off for the built-in arm (the paper has no self-collision).
+    self_collision: bool | None = None
 
 
 @dataclasses.dataclass

@@ -63,11 +63,14 @@ class CollisionReport:
     colliding_pairs: list[tuple[str, str, float]]
     closest_pair: tuple[str, str] | None
     box_points: int
+    self_checked: bool = False
+    self_min_distance_m: float = math.inf
+    self_colliding_pairs: list = dataclasses.field(default_factory=list)
 
     def to_json(self) -> dict:
         """The figures ``results.json`` records per solution (mm)."""
         d = self.min_distance_m
-        return {
+        out = {
             "min_distance_mm": d * M_TO_MM if math.isfinite(d) else None,
             "collision_free": bool(self.collision_free),
             "colliding_pairs": [
@@ -76,6 +79,12 @@ class CollisionReport:
             "closest_pair": list(self.closest_pair) if self.closest_pair else None,
             "points_in_boxes": int(self.box_points),
         }
+        if self.self_checked:
+            sd = self.self_min_distance_m
+            out["self_min_distance_mm"] = sd * M_TO_MM if math.isfinite(sd) else None
+            out["self_colliding_pairs"] = [{"link": a, "other": b, "distance_mm": dist * M_TO_MM}
+                                           for a, b, dist in self.self_colliding_pairs]
+        return out
 
 
 def link_geometry_ids(model: ArmModel) -> list:
@@ -101,26 +110,66 @@ def filter_self_collisions(model: ArmModel) -> None:
     manager.Apply(CollisionFilterDeclaration().ExcludeWithin(GeometrySet(arm_geometry_ids(model))))
 
 
+def filter_pairs_touching_at_default(model: ArmModel, margin_m: float = 1e-4) -> list[tuple[str, str]]:
+    """Exclude the arm's body pairs closer than ``margin_m`` at its default configuration; their names.
+
+    MultibodyPlant already filters the pairs of bodies joined by a joint; what
+    remains touching at the default configuration (a model's links that
+    overlap by design) is excluded here, so self-collision checks only pairs
+    that the motion brings together.  Returns the pairs filtered here, sorted.
+    """
+    plant = model.plant
+    ids = set(arm_geometry_ids(model))
+    body_of = {gid: plant.GetBodyFromFrameId(model.scene_graph.model_inspector().GetFrameId(gid))
+               for gid in ids}
+    query = model.query_object(model.arm.q_default)
+    pairs = {}
+    for pair in query.ComputeSignedDistancePairwiseClosestPoints(margin_m):
+        if pair.id_A in ids and pair.id_B in ids and pair.distance < margin_m:
+            a, b = body_of[pair.id_A], body_of[pair.id_B]
+            if a.index() != b.index():
+                key = tuple(sorted((a.name(), b.name())))
+                pairs[key] = (a, b)
+    sg_context = model.scene_graph.GetMyMutableContextFromRoot(model.context)
+    manager = model.scene_graph.collision_filter_manager(sg_context)
+    for a, b in pairs.values():
+        manager.Apply(CollisionFilterDeclaration().ExcludeBetween(
+            GeometrySet(plant.GetCollisionGeometriesForBody(a)), GeometrySet(plant.GetCollisionGeometriesForBody(b))))
+    return sorted(pairs)
+
+
 class CollisionVerifier:
-    """Exact distances between the arm's links and a scene's true solids.
+    """Exact distances between the arm's links and a scene's true solids (and between its links).
 
     Args:
         arm: The arm.
         scene: The obstacles.
         clearance_m: Least distance counted as collision free (default 0).
         point_model: The paper's link points for the box count.
+        self_collision: Also check the arm's own body pairs (those joined by a
+            joint, and those touching at the default configuration, filtered:
+            ``filtered_pairs``): an overlap is a collision.
     """
 
     def __init__(self, arm: Arm, scene: Scene, *, clearance_m: float = 0.0,
-                 point_model: LinkPointModel = LinkPointModel()):
+                 point_model: LinkPointModel = LinkPointModel(), self_collision: bool = False):
         arm = as_arm(arm)
         self.arm = arm
         self.scene = scene
         self.clearance_m = float(clearance_m)
         self.point_model = point_model
+        self.self_collision = bool(self_collision)
         self.model = build_model(arm, scene.exact_geometry())
-        filter_self_collisions(self.model)
+        self.filtered_pairs: list[tuple[str, str]] = []
+        if self.self_collision:
+            self.filtered_pairs = filter_pairs_touching_at_default(self.model)
+        else:
+            filter_self_collisions(self.model)
         plant = self.model.plant
+        self._arm_of = {}
+        for gid in arm_geometry_ids(self.model):
+            self._arm_of[gid] = plant.GetBodyFromFrameId(
+                self.model.scene_graph.model_inspector().GetFrameId(gid)).name()
         self._link_of = {}
         for body in self.model.link_bodies:
             for gid in plant.GetCollisionGeometriesForBody(body):
@@ -142,8 +191,16 @@ class CollisionVerifier:
         """
         return self._pairs(self.model.query_object(q), max_distance_m)
 
+    def self_distances(self, q: np.ndarray, max_distance_m: float = NEAR_M) -> list[tuple[str, str, float]]:
+        """Signed distance (m) of the arm's own unfiltered body pairs within ``max_distance_m`` (self-collision on)."""
+        return self._all_pairs(self.model.query_object(q), max_distance_m)[1]
+
     def _pairs(self, query, max_distance_m: float) -> list[tuple[str, str, float]]:
-        out = []
+        return self._all_pairs(query, max_distance_m)[0]
+
+    def _all_pairs(self, query, max_distance_m: float):
+        """``(link-obstacle pairs, arm self pairs)`` within ``max_distance_m``, each ``(a, b, distance m)``."""
+        out, own = [], []
         pairs = (query.ComputeSignedDistancePairwiseClosestPoints() if math.isinf(max_distance_m)
                  else query.ComputeSignedDistancePairwiseClosestPoints(max_distance_m))
         for pair in pairs:
@@ -152,7 +209,9 @@ class CollisionVerifier:
                 a, b = b, a
             if a in self._link_of and b in self._obstacle_of:
                 out.append((self._link_of[a], self._obstacle_of[b], float(pair.distance)))
-        return out
+            elif self.self_collision and a in self._arm_of and b in self._arm_of:
+                own.append((self._arm_of[a], self._arm_of[b], float(pair.distance)))
+        return out, own
 
     def check(self, q: np.ndarray, *, count_points: bool = True) -> CollisionReport:
         """The verified figures of configuration ``q``.
@@ -188,6 +247,12 @@ class CollisionVerifier:
         colliding = [p for p in pairs if p[2] < self.clearance_m]
         count = self._box_points(q) if count_points else -1
         report = CollisionReport(min_d, not colliding, colliding, closest, count)
+        if self.self_collision:  # the arm's own pairs: any overlap is a collision
+            own = sorted(self._all_pairs(query, NEAR_M)[1], key=lambda t: t[2])
+            report.self_checked = True
+            report.self_min_distance_m = own[0][2] if own else math.inf
+            report.self_colliding_pairs = [p for p in own if p[2] < 0]
+            report.collision_free = report.collision_free and not report.self_colliding_pairs
         self._last = (key, report)
         return report
 
