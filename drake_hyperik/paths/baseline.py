@@ -16,7 +16,7 @@ from drake_hyperik.paths.check import (
     accept_waypoint,
     required_clearance_m,
 )
-from drake_hyperik.paths.options import PathOptions
+from drake_hyperik.paths.options import PathOptions, refuse_held_tool
 from drake_hyperik.paths.solution import PathSolution, failure_reason
 from drake_hyperik.paths.tasks import TaskPath
 from drake_hyperik.units import MM
@@ -57,8 +57,13 @@ def solve_path_baseline(
     restarts), and its answer is wrapped to (-180, 180] deg (the same
     configuration, since the joints turn freely).  The first failure ends the
     solve, as in ``solve_path``.
+
+    Raises:
+        InputError: ``options`` hold the tool's orientation or an approach axis
+            (plain IK holds the position only: refused, never dropped).
     """
     options = options or PathOptions()
+    refuse_held_tool(options, "the baseline (plain IK, Eq. 5)")
     t0 = time.perf_counter()
     has_obs = check is not None and check.has_obstacles
     ik_options = IkOptions(solver=options.baseline_solver, tolerance_m=options.tolerance_m, history=False,

@@ -13,6 +13,7 @@ import numpy as np
 from drake_hyperik.arm.arm import Arm, wrap_angle
 from drake_hyperik.arm.plant import ArmModel, as_arm
 from drake_hyperik.ik.acceptance import CLEARANCE_SLACK_M, clearance_figures
+from drake_hyperik.paths.held_tool import HeldTool, tool_angles_rad
 from drake_hyperik.scene.obstacles import Scene
 from drake_hyperik.scene.points import LinkPointModel, colliding_points
 from drake_hyperik.scene.verify import CollisionVerifier
@@ -27,6 +28,7 @@ __all__ = [
     "within_limits",
     "unreachable_reason",
     "move_is_clear",
+    "move_keeps_tool",
 ]
 
 
@@ -107,13 +109,20 @@ def accept_waypoint(model, check, options, formulation, q, p):
     The position error by Drake FK within ``options.tolerance_m``, the joint
     limits, and with obstacles: for ``penalty`` no link point in a bounding box,
     otherwise (``constraint``, ``collision-check``) an exact clearance of at
-    least ``options.min_clearance_m`` (``required_clearance_m``).
+    least ``options.min_clearance_m`` (``required_clearance_m``); when the
+    options hold the tool (``options.held_tool``), the orientation error and
+    the approach angle by Drake FK within their limits.
     """
     err = model.position_error_m(q, p)
     if not np.all(np.isfinite(q)) or err > options.tolerance_m:
         return False, err, f"position error {err / MM:.3g} mm"
     if not within_limits(model.arm, q):
         return False, err, "outside the joint limits"
+    held = getattr(options, "held_tool", None)
+    if held is not None:
+        bad = held.violations(*tool_angles_rad(model, q, held), "at the waypoint")
+        if bad:
+            return False, err, bad[0]
     if check is not None and check.has_obstacles:
         if formulation == "penalty":
             count = int(check.colliding_points(q))
@@ -135,4 +144,16 @@ def move_is_clear(check: ObstacleCheck, q_a: np.ndarray, q_b: np.ndarray, resolu
         c = check.clearance_m(q_a + t * delta)
         if c <= 0:
             return False, f"the move from the previous configuration collides (clearance {c / MM:.3g} mm)"
+    return True, ""
+
+
+def move_keeps_tool(model: ArmModel, held: HeldTool, q_a: np.ndarray, q_b: np.ndarray, resolution_rad: float):
+    """Whether the move q_a -> q_b keeps the held tool orientation at ``verify_path``'s samples: ``(ok, why)``."""
+    delta = wrap_angle(q_b - q_a)
+    m = max(2, int(math.ceil(float(np.abs(delta).max()) / resolution_rad)))
+    for t in np.arange(1, m) / m:
+        bad = held.violations(*tool_angles_rad(model, q_a + t * delta, held),
+                              "on the move from the previous configuration")
+        if bad:
+            return False, bad[0]
     return True, ""

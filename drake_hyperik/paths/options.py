@@ -6,10 +6,14 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import numpy as np
+
 from drake_hyperik.errors import InputError
 from drake_hyperik.ik.solvers import SOLVERS, make_gradient_solver
+from drake_hyperik.paths.held_tool import HeldTool
 
-__all__ = ["PATH_SOLVERS", "WHOLE_PATH_SOLVERS", "FORMULATIONS", "PAPER_POINT_PENALTY", "PathOptions", "make_path_solver"]
+__all__ = ["PATH_SOLVERS", "WHOLE_PATH_SOLVERS", "FORMULATIONS", "PAPER_POINT_PENALTY", "PathOptions", "make_path_solver",
+           "refuse_held_tool"]
 
 
 PATH_SOLVERS = ("snopt", "ipopt")
@@ -52,6 +56,18 @@ class PathOptions:
             or ``snopt`` (on 900 variables their quasi-Newton Hessians need
             thousands of iterations: seconds to minutes).
         whole_path_max_iterations: Iteration cap of the whole-path solve.
+        orientation_rpy_rad: Orientation of the tool frame held along the path,
+            roll-pitch-yaw about the world's x, y, z (rad); None: free.
+        orientation_tolerance_rad: Largest angle (rad) between the tool frame
+            and ``orientation_rpy_rad``, at and between waypoints.
+        approach_axis: World direction (unitless, non-zero) the arm's tool axis
+            (``Arm.tool_axis``) keeps along the path; None: free.
+        approach_angle_rad: Largest angle (rad) between the tool axis and
+            ``approach_axis``, at and between waypoints.
+
+    Only redundancy resolution in the constraint formulation honours a held
+    orientation or approach axis; ``formulation="penalty"`` with either is
+    refused here, and the baseline and the whole-path program refuse it too.
     """
 
     solver: str = "snopt"
@@ -67,6 +83,10 @@ class PathOptions:
     baseline_time_budget_s: float = 1.0
     whole_path_solver: str = "newton"
     whole_path_max_iterations: int = 3000
+    orientation_rpy_rad: tuple[float, float, float] | None = None
+    orientation_tolerance_rad: float = math.radians(1.0)
+    approach_axis: tuple[float, float, float] | None = None
+    approach_angle_rad: float = math.pi
 
     def __post_init__(self):
         if self.solver not in PATH_SOLVERS:
@@ -84,6 +104,53 @@ class PathOptions:
             raise InputError("baseline_solver", self.baseline_solver, f"is not one of {list(SOLVERS)}")
         if self.retries < 0:
             raise InputError("retries", self.retries, "must be >= 0")
+        self._check_held_tool()
+
+    def _check_held_tool(self):
+        if self.orientation_rpy_rad is not None:
+            rpy = np.asarray(self.orientation_rpy_rad, dtype=float)
+            if rpy.shape != (3,) or not np.all(np.isfinite(rpy)):
+                raise InputError("orientation_rpy_rad", list(np.ravel(self.orientation_rpy_rad)),
+                                 "must be three finite numbers [roll, pitch, yaw]")
+        tol = self.orientation_tolerance_rad
+        if not (math.isfinite(tol) and 0 < tol <= math.pi):
+            raise InputError("orientation_tolerance_rad", tol, "must be in (0, pi]")
+        if self.approach_axis is not None:
+            axis = np.asarray(self.approach_axis, dtype=float)
+            if axis.shape != (3,) or not np.all(np.isfinite(axis)) or not np.linalg.norm(axis) > 0:
+                raise InputError("approach_axis", list(np.ravel(self.approach_axis)),
+                                 "must be a non-zero [x, y, z]")
+        angle = self.approach_angle_rad
+        if not (math.isfinite(angle) and 0 < angle <= math.pi):
+            raise InputError("approach_angle_rad", angle, "must be in (0, pi]")
+        if self.formulation == "penalty":
+            for name in ("orientation_rpy_rad", "approach_axis"):
+                if getattr(self, name) is not None:
+                    raise InputError(name, list(getattr(self, name)), "cannot be combined with formulation "
+                                     "penalty: the paper's Eq. (9) program holds the position only (use the "
+                                     "constraint formulation)")
+
+    @property
+    def held_tool(self) -> HeldTool | None:
+        """The tool orientation held along the path (``HeldTool``), or None when neither is asked."""
+        if self.orientation_rpy_rad is None and self.approach_axis is None:
+            return None
+        axis = None
+        if self.approach_axis is not None:
+            a = np.asarray(self.approach_axis, dtype=float)
+            axis = tuple((a / np.linalg.norm(a)).tolist())
+        rpy = None if self.orientation_rpy_rad is None else tuple(float(x) for x in self.orientation_rpy_rad)
+        return HeldTool(orientation_rpy_rad=rpy, orientation_tolerance_rad=self.orientation_tolerance_rad,
+                        approach_axis=axis, approach_angle_rad=self.approach_angle_rad)
+
+
+def refuse_held_tool(options: "PathOptions", method: str) -> None:
+    """Raise ``InputError`` naming the field when ``options`` hold the tool and ``method`` cannot."""
+    for name in ("orientation_rpy_rad", "approach_axis"):
+        value = getattr(options, name)
+        if value is not None:
+            raise InputError(name, list(value), f"cannot be combined with {method}: it holds the position "
+                             "only (only redundancy resolution in the constraint formulation holds the tool)")
 
 
 def make_path_solver(name: str, max_iterations: int | None = None):

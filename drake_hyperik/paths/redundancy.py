@@ -8,7 +8,9 @@ At waypoint k the arm moves as little as it can from the previous waypoint:
 ``theta_prev`` is the previous waypoint's answer (the home configuration for the
 first).  The program is one ``InverseKinematics`` with a position constraint
 E(theta) = P_k (Eq. 8 as three equalities, which SQP handles better than the
-squared norm) and the quadratic cost of Eq. 7; it is built once per path and
+squared norm) and the quadratic cost of Eq. 7 (beyond the paper: when the path
+holds the tool, an ``OrientationConstraint`` and/or ``AngleBetweenVectorsConstraint``
+too, at ``held_tool.PROGRAM_MARGIN`` of the tolerances); it is built once per path and
 re-targeted per waypoint, then solved by SQP (SNOPT, the paper's Sect. 2.4.3) or
 IPOPT, warm-started from ``theta_prev``.
 
@@ -36,6 +38,7 @@ import time
 
 import numpy as np
 from pydrake.autodiffutils import AutoDiffXd
+from pydrake.math import RotationMatrix
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 
 from drake_hyperik.arm.arm import Arm, wrap_angle
@@ -46,10 +49,12 @@ from drake_hyperik.paths.check import (
     ObstacleCheck,
     accept_waypoint,
     move_is_clear,
+    move_keeps_tool,
     required_clearance_m,
     unreachable_reason,
     within_limits,
 )
+from drake_hyperik.paths.held_tool import PROGRAM_MARGIN
 from drake_hyperik.paths.options import PathOptions, make_path_solver
 from drake_hyperik.paths.solution import PathSolution
 from drake_hyperik.paths.tasks import TaskPath
@@ -74,7 +79,10 @@ class RedundancyProgram:
     E(q) = P (Eq. 8), ``cost_binding`` the cost sum_j (q_prev_j - q_j)^2 (Eq. 7),
     ``distance_binding`` the minimum-distance constraint (constraint formulation
     with obstacles) and ``penalty_binding`` the Eq. (9) penalty (penalty
-    formulation with obstacles).
+    formulation with obstacles).  When ``options.held_tool`` is set,
+    ``orientation_binding`` bounds angle(R_WT, R_WE) and ``approach_binding`` the
+    angle between the tool axis and the approach axis (each at ``PROGRAM_MARGIN``
+    of its tolerance), and the waypoint Newton steps (position only) are off.
     """
 
     def __init__(self, model: ArmModel, options: PathOptions, check: ObstacleCheck | None = None):
@@ -97,11 +105,26 @@ class RedundancyProgram:
             )
         if options.formulation == "penalty" and check is not None and check.has_obstacles:
             self.penalty_binding = self.prog.AddCost(self._penalty, self.q)
+        self.held = options.held_tool
+        self.orientation_binding = self.approach_binding = None
+        if self.held is not None:
+            self._add_held_tool(model, self.held)
         self.solver, self.solver_options = make_path_solver(options.solver)
-        # Eqs. (7)-(8) by Newton steps before SQP (see paths.waypoint_newton).
-        self.newton = WaypointNewton(model.arm)
+        # Eqs. (7)-(8) by Newton steps before SQP (see paths.waypoint_newton); they solve the
+        # position only, so a held tool goes straight to SQP.
+        self.newton = WaypointNewton(model.arm) if self.held is None else None
         self.target_m = np.zeros(3)
         self.q_prev = np.zeros(n)
+
+    def _add_held_tool(self, model, held):
+        world = model.plant.world_frame()
+        if held.orientation_rpy_rad is not None:
+            self.orientation_binding = self.ik.AddOrientationConstraint(
+                world, held.R_WT, model.ee, RotationMatrix(), PROGRAM_MARGIN * held.orientation_tolerance_rad)
+        if held.approach_axis is not None:
+            self.approach_binding = self.ik.AddAngleBetweenVectorsConstraint(
+                world, np.asarray(held.approach_axis, dtype=float), model.ee, model.arm.tool_axis,
+                0.0, PROGRAM_MARGIN * held.approach_angle_rad)
 
     def _penalty(self, q):
         """Eq. (9): ``penalty`` per link point in a bounding box (piecewise constant)."""
@@ -160,7 +183,10 @@ def solve_path(
     the point test with obstacles).  A waypoint whose warm start fails is
     retried from ``options.retries`` seeded random starts, keeping the verified
     answer of least cost.  Without ``q_home`` the first waypoint is plain IK
-    from a seeded random start.  The first waypoint that still fails ends the
+    from a seeded random start (with a held tool: this program from the
+    arm's default configuration, then from seeded random starts).  With a held
+    tool (``options.held_tool``) every answer keeps it, by Drake FK, at the
+    waypoint and on the move from the previous one.  The first waypoint that still fails ends the
     solve: the solved part is kept and ``failed_waypoint``/``reason`` say why.
 
     Args:
@@ -202,6 +228,7 @@ def solve_path(
         requested_clearance_m=options.min_clearance_m if has_obs else None,
         q_lower=model.arm.q_lower,
         q_upper=model.arm.q_upper,
+        held_tool=options.held_tool,
     )
 
 
@@ -210,7 +237,9 @@ def _solve_waypoints(model, prog, path, q_prev, options, check, formulation, rng
     qs, attempts = [], []
     failed, reason = None, ""
     for k, p in enumerate(path.waypoints_m):
-        if q_prev is None:
+        if q_prev is None and prog.held is not None:
+            q, n_try, why = _free_start_held(model, prog, p, options, check, formulation, rng)
+        elif q_prev is None:
             q, n_try, why = free_start(model, p, options, check, formulation, seed)
         else:
             q, n_try, why = _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng)
@@ -222,6 +251,26 @@ def _solve_waypoints(model, prog, path, q_prev, options, check, formulation, rng
         qs.append(q)
         q_prev = q
     return qs, attempts, failed, reason
+
+
+def _free_start_held(model, prog, p, options, check, formulation, rng):
+    """First waypoint without a home and with a held tool: ``(q or None, attempts, why-not)``.
+
+    The program (its cost pulls toward the start itself) from the arm's default
+    configuration, then from ``options.retries`` seeded uniform starts; the first
+    answer that verifies (``accept_waypoint``: position, limits, clearance, tool) wins.
+    """
+    starts = [model.arm.clip(model.arm.q_default)] + list(random_configurations(model.arm, rng, options.retries))
+    first_why = ""
+    for i, start in enumerate(starts, 1):
+        prog.set_waypoint(p, start)
+        q = polish(model, prog.solve_once(start)[0], p)
+        ok, _, why = accept_waypoint(model, check, options, formulation, q, p)
+        if ok:
+            return q, i, ""
+        first_why = first_why or why
+    return None, len(starts), unreachable_reason(model, p) or (
+        f"no verified solution from {len(starts)} starts ({first_why})")
 
 
 def _restart_points(model, q_prev, rng, count):
@@ -313,6 +362,8 @@ def _verify_answer(model, p, q_prev, q, options, check, formulation):
         count = 0
         if ok and check is not None and check.has_obstacles:
             ok, why = move_is_clear(check, q_prev, q, options.sample_resolution_rad)
+        if ok and options.held_tool is not None:
+            ok, why = move_keeps_tool(model, options.held_tool, q_prev, q, options.sample_resolution_rad)
     return ok, why, count
 
 

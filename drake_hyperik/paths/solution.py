@@ -10,6 +10,7 @@ import numpy as np
 
 from drake_hyperik.arm.arm import wrap_angle
 from drake_hyperik.paths.check import clearance_holds
+from drake_hyperik.paths.held_tool import HeldTool
 from drake_hyperik.paths.tasks import TaskPath
 from drake_hyperik.units import MM
 
@@ -51,6 +52,11 @@ class PathSolution:
         requested_clearance_m: The clearance the options asked (None: no obstacles).
         q_lower: Lower joint limits the answer must respect (rad; None: unchecked).
         q_upper: Upper joint limits (rad; None: unchecked).
+        held_tool: The tool orientation the path holds (``HeldTool``), or None.
+        orientation_error_rad: Per solved waypoint, the angle between the tool
+            frame and the held orientation by Drake FK (None: not held or not verified).
+        approach_angle_rad: Per solved waypoint, the angle between the tool axis
+            and the held approach axis by Drake FK (None: not held or not verified).
     """
 
     method: str
@@ -75,6 +81,9 @@ class PathSolution:
     requested_clearance_m: float | None = None
     q_lower: np.ndarray | None = None
     q_upper: np.ndarray | None = None
+    held_tool: HeldTool | None = None
+    orientation_error_rad: np.ndarray | None = None
+    approach_angle_rad: np.ndarray | None = None
 
     @property
     def num_solved(self) -> int:
@@ -118,6 +127,22 @@ class PathSolution:
         between = self.between.get("min_clearance_m", math.inf)
         if self.clearance_m is not None and not between > 0:
             out.append(f"collision between waypoints (clearance {between / MM:.4g} mm)")
+        if self.held_tool is not None:
+            out.extend(self._held_tool_failures())
+        return out
+
+    def _held_tool_failures(self) -> list[str]:
+        """The held orientation / approach checks at and between waypoints that do not hold."""
+        held = self.held_tool
+        o_rad, a_rad = self.orientation_error_rad, self.approach_angle_rad
+        if (held.orientation_rpy_rad is not None and o_rad is None) or (
+                held.approach_axis is not None and a_rad is None):
+            return ["the held tool orientation was not verified"]
+        worst_o = float(o_rad.max()) if o_rad is not None and len(o_rad) else None
+        worst_a = float(a_rad.max()) if a_rad is not None and len(a_rad) else None
+        out = held.violations(worst_o, worst_a, "at a waypoint")
+        out += held.violations(self.between.get("max_orientation_error_rad"),
+                               self.between.get("max_approach_angle_rad"), "between waypoints")
         return out
 
     @property
@@ -182,13 +207,40 @@ class PathSolution:
             out["clearance_holds"] = bool(
                 clearance_holds(float(self.clearance_m.min()), self.required_clearance_m)
             ) if len(self.clearance_m) else None
+        if self.held_tool is not None:
+            out.update(self._held_tool_json())
         for key, value in self.between.items():
             if key.endswith("_m"):  # inf (nothing sampled) is not JSON: None
                 ok = value is not None and math.isfinite(value)
                 out[key[:-2] + "_mm_between"] = value / MM if ok else None
+            elif key.endswith("_rad"):
+                ok = value is not None and math.isfinite(value)
+                out[key[:-4] + "_deg_between"] = math.degrees(value) if ok else None
             else:
                 out[key] = value
         out.update(self.extra)
+        return out
+
+
+    def _held_tool_json(self) -> dict:
+        """What the path holds of the tool, and what the waypoints achieve (degrees)."""
+        held, out = self.held_tool, {}
+        if held.orientation_rpy_rad is not None:
+            o = self.orientation_error_rad
+            out.update({
+                "orientation_rpy_deg": np.degrees(held.orientation_rpy_rad).tolist(),
+                "orientation_tolerance_deg": math.degrees(held.orientation_tolerance_rad),
+                "orientation_error_deg": None if o is None else np.degrees(o).tolist(),
+                "max_orientation_error_deg": None if o is None or not len(o) else math.degrees(float(o.max())),
+            })
+        if held.approach_axis is not None:
+            a = self.approach_angle_rad
+            out.update({
+                "approach_axis": list(held.approach_axis),
+                "approach_angle_limit_deg": math.degrees(held.approach_angle_rad),
+                "approach_angle_deg": None if a is None else np.degrees(a).tolist(),
+                "max_approach_angle_deg": None if a is None or not len(a) else math.degrees(float(a.max())),
+            })
         return out
 
 

@@ -11,6 +11,7 @@ import numpy as np
 from drake_hyperik.arm.arm import wrap_angle
 from drake_hyperik.arm.plant import ArmModel
 from drake_hyperik.paths.check import ObstacleCheck
+from drake_hyperik.paths.held_tool import tool_angles_rad
 from drake_hyperik.paths.solution import PathSolution
 
 __all__ = ["verify_path"]
@@ -26,23 +27,13 @@ def _sample_segments(model: ArmModel, solution: PathSolution, check: ObstacleChe
         worst_clearance_segment)``; the clearance figures only with ``check``
         (else ``inf`` and None).
     """
-    path, q = solution.path, solution.q
+    path = solution.path
     has_obs = check is not None
-    seq = q if solution.q_home is None else np.vstack([solution.q_home[None], q])
-    offset = 0 if solution.q_home is None else 1  # seq index of waypoint 0
     min_clear, worst_clear_seg = math.inf, None
     max_dev, worst_dev_seg = 0.0, None
     samples = 0
-    for i in range(len(seq) - 1):
-        delta = wrap_angle(seq[i + 1] - seq[i])
-        # At least the midpoint, where a segment strays farthest from the path.
-        m = max(2, int(math.ceil(float(np.abs(delta).max()) / res)))
-        t = np.arange(1, m) / m
-        if not len(t):
-            continue
-        qs = seq[i] + t[:, None] * delta
-        samples += len(t)
-        k = i - offset  # waypoint index of the segment's start (-1: from home)
+    for k, qs in _samples(solution, res):  # k: waypoint index of the segment's start (-1: from home)
+        samples += len(qs)
         if k >= 0:
             dev = path.piece_distance_m(k, model.arm.tip_position(qs))
             if dev.max() > max_dev:
@@ -52,6 +43,43 @@ def _sample_segments(model: ArmModel, solution: PathSolution, check: ObstacleChe
             if c < min_clear:
                 min_clear, worst_clear_seg = c, k
     return samples, max_dev, worst_dev_seg, min_clear, worst_clear_seg
+
+
+def _verify_held_tool(model: ArmModel, solution: PathSolution, res: float) -> None:
+    """The held tool's angles by Drake FK at every waypoint and at every sample between (``_samples``).
+
+    Fills ``orientation_error_rad`` / ``approach_angle_rad`` per waypoint and, in
+    ``between``, ``max_orientation_error_rad`` / ``max_approach_angle_rad`` with the
+    segment where each is worst (-1: the move from home).
+    """
+    held = solution.held_tool
+    at = [tool_angles_rad(model, x, held) for x in solution.q]
+    if held.orientation_rpy_rad is not None:
+        solution.orientation_error_rad = np.array([o for o, _ in at], dtype=float)
+    if held.approach_axis is not None:
+        solution.approach_angle_rad = np.array([a for _, a in at], dtype=float)
+    worst = {"orientation_error": (0.0, None), "approach_angle": (0.0, None)}
+    for k, qs in _samples(solution, res):
+        for x in qs:
+            for name, value in zip(worst, tool_angles_rad(model, x, held)):
+                if value is not None and value > worst[name][0]:
+                    worst[name] = (value, k)
+    for name, asked in (("orientation_error", held.orientation_rpy_rad), ("approach_angle", held.approach_axis)):
+        if asked is not None:
+            solution.between[f"max_{name}_rad"] = worst[name][0]
+            solution.between[f"worst_{name}_segment"] = worst[name][1]
+
+
+def _samples(solution: PathSolution, res: float):
+    """``(segment, configurations)`` of every joint-space segment, sampled as ``_sample_segments`` does."""
+    q = solution.q
+    seq = q if solution.q_home is None else np.vstack([solution.q_home[None], q])
+    offset = 0 if solution.q_home is None else 1
+    for i in range(len(seq) - 1):
+        delta = wrap_angle(seq[i + 1] - seq[i])
+        m = max(2, int(math.ceil(float(np.abs(delta).max()) / res)))
+        t = np.arange(1, m) / m
+        yield i - offset, seq[i] + t[:, None] * delta
 
 
 def verify_path(
@@ -77,7 +105,11 @@ def verify_path(
         and ``between`` filled: ``samples_between``, ``resolution_deg``,
         ``max_deviation_m``, ``worst_deviation_segment`` and, with obstacles,
         ``min_clearance_m`` and ``worst_clearance_segment`` (a segment is named
-        by the waypoint it starts from; -1 is the move from home).
+        by the waypoint it starts from; -1 is the move from home).  When the
+        path holds the tool (``solution.held_tool``), ``orientation_error_rad``
+        and/or ``approach_angle_rad`` per waypoint and, between,
+        ``max_orientation_error_rad`` / ``max_approach_angle_rad`` with their worst
+        segments, all by Drake FK at the same samples.
     """
     t0 = time.perf_counter()
     res = resolution_rad or math.radians(1.0)
@@ -100,5 +132,7 @@ def verify_path(
     if has_obs:
         solution.between["min_clearance_m"] = min_clear
         solution.between["worst_clearance_segment"] = worst_clear_seg
+    if solution.held_tool is not None:
+        _verify_held_tool(model, solution, res)
     solution.verify_time_s = time.perf_counter() - t0
     return solution

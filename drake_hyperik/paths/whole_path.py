@@ -45,9 +45,10 @@ from pydrake.multibody.inverse_kinematics import (
 from pydrake.solvers import MathematicalProgram
 
 from drake_hyperik.arm.plant import ArmModel
+from drake_hyperik.errors import InputError
 from drake_hyperik.ik.solve import polish
 from drake_hyperik.paths.check import ObstacleCheck, accept_waypoint
-from drake_hyperik.paths.options import PathOptions, make_path_solver
+from drake_hyperik.paths.options import PathOptions, make_path_solver, refuse_held_tool
 from drake_hyperik.paths.solution import PathSolution, joint_motion
 from drake_hyperik.paths.tasks import TaskPath
 from drake_hyperik.paths.verify import verify_path
@@ -134,8 +135,16 @@ def solve_whole_path(
     is not below the sequential one, the sequential answer is kept and
     ``extra['whole_path_kept_sequential']`` says why.  ``extra`` records the
     joint motion saved against the sequential answer.
+
+    Raises:
+        InputError: ``options`` hold the tool's orientation or an approach axis,
+            which this program does not model (refused, never dropped).
     """
     options = options or PathOptions()
+    refuse_held_tool(options, "the whole-path program")
+    if sequential.held_tool is not None:
+        raise InputError("held_tool", sequential.held_tool, "cannot be combined with the whole-path program: "
+                         "it holds the position only")
     t0 = time.perf_counter()
     path, count = sequential.path, sequential.num_solved
     q_home = sequential.q_home

@@ -59,6 +59,8 @@ _SI_TO_EDGE = {
     "q_upper_rad": ("q_upper_deg", math.degrees(1.0)),
     "tolerance_m": ("tolerance_mm", M_TO_MM),
     "approach_angle_rad": ("approach_angle_deg", math.degrees(1.0)),
+    "orientation_tolerance_rad": ("tolerance_deg", math.degrees(1.0)),
+    "orientation_rpy_rad": ("rpy_deg", math.degrees(1.0)),
     "critical_distance_rad": ("critical_distance_deg", math.degrees(1.0)),
     "distinct_rad": ("distinct_deg", math.degrees(1.0)),
     "clearance_m": ("clearance_mm", M_TO_MM),
@@ -210,7 +212,12 @@ def path_options(sc, cfg, formulation: str = "constraint", *, quick: bool = Fals
     i = next((k for k, p in enumerate(sc.paths) if p is cfg), 0)
     # Each PathOptions field comes from the section the user wrote it in.
     renames = {"tolerance_m": "solver.tolerance_mm", "min_clearance_m": "collision.clearance_mm",
-               "sample_resolution_rad": f"paths[{i}].sample_resolution_deg", "solver": f"paths[{i}].solver"}
+               "sample_resolution_rad": f"paths[{i}].sample_resolution_deg", "solver": f"paths[{i}].solver",
+               "orientation_rpy_rad": f"paths[{i}].orientation.rpy_deg",
+               "orientation_tolerance_rad": f"paths[{i}].orientation.tolerance_deg",
+               "approach_axis": f"paths[{i}].approach_axis",
+               "approach_angle_rad": f"paths[{i}].approach_angle_deg"}
+    o = cfg.orientation
     with _in_section("", renames):
         return PathOptions(
             solver=cfg.solver,
@@ -219,7 +226,40 @@ def path_options(sc, cfg, formulation: str = "constraint", *, quick: bool = Fals
             min_clearance_m=mm_to_m(sc.collision.clearance_mm),
             sample_resolution_rad=deg_to_rad(cfg.sample_resolution_deg),
             whole_path_max_iterations=300 if quick else 3000,
+            orientation_rpy_rad=tuple(deg_to_rad(o.rpy_deg).tolist()) if o.rpy_deg else None,
+            orientation_tolerance_rad=deg_to_rad(o.tolerance_deg),
+            approach_axis=tuple(float(x) for x in cfg.approach_axis) if cfg.approach_axis else None,
+            approach_angle_rad=deg_to_rad(cfg.approach_angle_deg),
         )
+
+
+def _check_path_tool(sc, p, i: int) -> None:
+    """A path's held orientation / approach axis: well formed, and only where a method honours it."""
+    o = p.orientation
+    if o.rpy_deg and len(o.rpy_deg) != 3:
+        raise InputError(f"paths[{i}].orientation.rpy_deg", o.rpy_deg, "must be [roll, pitch, yaw] in deg")
+    if not o.rpy_deg and o.tolerance_deg != 1.0:
+        raise InputError(f"paths[{i}].orientation.tolerance_deg", o.tolerance_deg,
+                         f"needs paths[{i}].orientation.rpy_deg (the orientation to hold)")
+    if p.approach_axis and len(p.approach_axis) != 3:
+        raise InputError(f"paths[{i}].approach_axis", p.approach_axis, "must be a non-zero [x, y, z]")
+    if not p.approach_axis and p.approach_angle_deg != 180.0:
+        raise InputError(f"paths[{i}].approach_angle_deg", p.approach_angle_deg,
+                         f"needs paths[{i}].approach_axis (the axis to hold)")
+    held = [(f"paths[{i}].orientation", {"rpy_deg": list(o.rpy_deg), "tolerance_deg": o.tolerance_deg})
+            if o.rpy_deg else None,
+            (f"paths[{i}].approach_axis", list(p.approach_axis)) if p.approach_axis else None]
+    for field, value in filter(None, held):
+        # Refused, never dropped: only redundancy resolution (constraint formulation) holds the tool.
+        if sc.obstacles and p.penalty_method:
+            raise InputError(field, value, "cannot be combined with formulation penalty: the paper's Eq. (9) "
+                             f"program holds the position only; set paths[{i}].penalty_method: false")
+        if p.baseline:
+            raise InputError(field, value, "cannot be combined with the baseline (plain IK, Eq. 5 from a "
+                             f"fresh start), which holds the position only; set paths[{i}].baseline: false")
+        if p.whole_path:
+            raise InputError(field, value, "cannot be combined with the whole-path program, which holds the "
+                             f"position only; set paths[{i}].whole_path: false")
 
 
 def _check_sizes(sc) -> None:
@@ -368,6 +408,7 @@ def validate(sc) -> None:
         if p.sample_resolution_deg < MIN_SAMPLE_RESOLUTION_DEG:
             raise InputError(f"paths[{i}].sample_resolution_deg", p.sample_resolution_deg,
                              f"must be >= {MIN_SAMPLE_RESOLUTION_DEG:g} (finer would check millions of configurations per step)")
+        _check_path_tool(sc, p, i)
         path_options(sc, p)
     if sc.obstacles:
         _check_obstacle_sizes(sc)

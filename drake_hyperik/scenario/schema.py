@@ -16,6 +16,7 @@ __all__ = [
     "ObstacleConfig",
     "CollisionConfig",
     "PathConfig",
+    "PathOrientationConfig",
     "PoseConfig",
     "Scenario",
     "MULTISTART_KINDS",
@@ -146,6 +147,16 @@ class CollisionConfig:
 
 
 @dataclasses.dataclass
+class PathOrientationConfig:
+    # Orientation of the tool frame held along the path: roll, pitch, yaw (deg) about the
+    # world's x, y, z axes, as poses' rpy_deg; empty: the orientation is free.
+    rpy_deg: list[float] = dataclasses.field(default_factory=list)
+    # Largest angle (deg) between the tool frame and rpy_deg, at every waypoint and every
+    # sample between waypoints (> 0).
+    tolerance_deg: float = 1.0
+
+
+@dataclasses.dataclass
 class PathConfig:
     # Unique name of the path (names its files in the report).
     name: str = ""
@@ -179,6 +190,16 @@ class PathConfig:
     penalty_method: bool = True
     # Joint-space resolution (deg) of the collision/deviation samples between waypoints.
     sample_resolution_deg: float = 1.0
+    # Hold the tool frame's orientation along the path (PathOrientationConfig); honoured by
+    # redundancy resolution in the constraint formulation only, so it needs baseline,
+    # whole_path and (with obstacles) penalty_method false.
+    orientation: PathOrientationConfig = dataclasses.field(default_factory=PathOrientationConfig)
+    # Hold an approach axis along the path: the arm's tool axis (the tip frame's z; the
+    # paper's arm: its last link) within approach_angle_deg of this world direction
+    # (unitless; its length does not matter); empty: free.  Same restrictions as orientation.
+    approach_axis: list[float] = dataclasses.field(default_factory=list)
+    # Largest angle (deg) between the tool axis and approach_axis, at and between waypoints.
+    approach_angle_deg: float = 180.0
 
 
 @dataclasses.dataclass
