@@ -278,9 +278,25 @@ def summary_line(name: str, method: str, s: PathSolution) -> str:
             f"{s.solve_time_s * 1000:>9.1f} {m['total_deg']:>10.1f} {m['largest_step_deg']:>8.2f} "
             f"{fmt_mm(clear_at):>9} {fmt_mm(clear_between):>9} "
             f"{fmt_mm(s.between.get('max_deviation_m')):>8}")
+    line += _held_tool_note(s)
     if s.reason:
         line += f"  ({s.reason})"
     return line
+
+
+def _held_tool_note(s: PathSolution) -> str:
+    """The held tool's worst angles at / between waypoints against the tolerance (empty: not held or not verified)."""
+    held, out = s.held_tool, ""
+    if held is None:
+        return out
+    for label, at, between, limit in (
+            ("orientation", s.orientation_error_rad, s.between.get("max_orientation_error_rad"),
+             held.orientation_tolerance_rad),
+            ("approach", s.approach_angle_rad, s.between.get("max_approach_angle_rad"), held.approach_angle_rad)):
+        if at is not None and len(at) and between is not None:
+            out += (f"  {label} {math.degrees(float(at.max())):.3g}/{math.degrees(between):.3g} deg "
+                    f"(at/between; <= {math.degrees(limit):g})")
+    return out
 
 
 SUMMARY_HEADER = (f"{'path':<22} {'method':<11} {'solved':>7} {'status':<7} {'time (ms)':>9} "
