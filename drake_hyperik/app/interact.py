@@ -134,7 +134,10 @@ class InteractiveSession:
         if np.linalg.norm(p_to - p_from) < 1e-9:
             return self._result(target, method, False, "")
         formulation = "penalty" if method == "penalty" and self.ps.scene is not None else "constraint"
-        options = path_options(self.sc, self._path_config(), formulation)
+        try:  # a path holding the tool refuses the penalty formulation: say so, do not move
+            options = path_options(self.sc, self._path_config(), formulation)
+        except InputError as e:
+            return self._result(target, method, False, str(e))
         path = line_path(p_from, p_to, self.waypoints, name="interactive")
         sol = solve_path(self.ps.model, path, q_home=self.q, options=options, check=self.ps.check, seed=self.seed)
         moved = sol.complete
