@@ -51,6 +51,7 @@ def test_every_paper_scenario_gives_the_same_answers_with_the_arm_as_a_model_fil
     """Each bundled scenario of the paper's arm, run again with arm.model = urdf/hyper9.urdf, gives the same answers."""
     raw = yaml.safe_load(path.read_text())
     raw["arm"] = {"model": str(urdf_dir() / "hyper9.urdf"), "tip_frame": "ee", "tool_axis": [1, 0, 0]}
+    raw.setdefault("collision", {})["self_collision"] = False  # as the built-in arm (the paper has none)
     model_file = tmp_path / path.name
     model_file.write_text(yaml.safe_dump(raw))
     built = run_scenario(load_scenario(path), name="built", out_dir=tmp_path / "built", html=False, quick=True)

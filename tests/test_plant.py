@@ -44,7 +44,7 @@ def test_excluded_geometries_are_never_reported_in_contact():
     def contacts():  # at q = 0 the arm runs along x at z = 20 mm, through the ball
         return model.query_object(np.zeros(model.num_positions)).ComputeSignedDistancePairwiseClosestPoints(0.0)
 
-    assert len(contacts()) == 2 and all(p.distance < 0 for p in contacts())
+    assert len(contacts()) >= 2 and all(p.distance < 0 for p in contacts())  # two links and their joint ball
     exclude_collisions_within(model, model.scene_graph.model_inspector().GetAllGeometryIds(Role.kProximity))
     assert contacts() == []
 

@@ -84,7 +84,7 @@ def solve_path_config(ps: PathScene, cfg, *, index: int = 0, seed: int = 0, quic
     """
     path = path_from_config(cfg, prefix=f"paths[{index}]", num_joints=ps.arm.num_joints)
     q_home = np.radians(cfg.home_deg) if cfg.home_deg else None
-    has_obs = ps.check is not None and ps.check.has_obstacles
+    has_obs = ps.scene is not None and bool(ps.scene.parts)  # the penalty method (Eq. 9) is about obstacles
     wanted = set(methods) if methods is not None else {"redundancy", "penalty", "baseline", "whole_path"}
     out: dict[str, PathSolution] = {}
     res = math.radians(cfg.sample_resolution_deg)

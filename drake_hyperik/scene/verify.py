@@ -200,7 +200,7 @@ class CollisionVerifier:
 
     def _all_pairs(self, query, max_distance_m: float):
         """``(link-obstacle pairs, arm self pairs)`` within ``max_distance_m``, each ``(a, b, distance m)``."""
-        out, own = [], []
+        out, own = {}, {}  # (a, b) -> least distance: a link's several shapes give one pair
         pairs = (query.ComputeSignedDistancePairwiseClosestPoints() if math.isinf(max_distance_m)
                  else query.ComputeSignedDistancePairwiseClosestPoints(max_distance_m))
         for pair in pairs:
@@ -208,10 +208,15 @@ class CollisionVerifier:
             if a in self._obstacle_of:
                 a, b = b, a
             if a in self._link_of and b in self._obstacle_of:
-                out.append((self._link_of[a], self._obstacle_of[b], float(pair.distance)))
+                key, into = (self._link_of[a], self._obstacle_of[b]), out
             elif self.self_collision and a in self._arm_of and b in self._arm_of:
-                own.append((self._arm_of[a], self._arm_of[b], float(pair.distance)))
-        return out, own
+                key, into = tuple(sorted((self._arm_of[a], self._arm_of[b]))), own
+            else:
+                continue
+            d = float(pair.distance)
+            if key not in into or d < into[key]:
+                into[key] = d
+        return [(*k, d) for k, d in out.items()], [(*k, d) for k, d in own.items()]
 
     def check(self, q: np.ndarray, *, count_points: bool = True) -> CollisionReport:
         """The verified figures of configuration ``q``.
