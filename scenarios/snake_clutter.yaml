@@ -5,7 +5,7 @@ description: >
   an orientation constraint) and a least distance of collision.clearance_mm between the arm
   and the obstacles, solved by SNOPT, then verified from the returned joints by Drake FK and by
   exact SceneGraph signed distances on a separately built plant.  The last target lies inside
-  the sphere: reported infeasible, and the run goes on.
+  the sphere: reported infeasible, declared so in `expect`, and the run goes on (exit 0).
 arm:
   model: ../urdf/snake_revolute_pairs.urdf
   tip_frame: tool0
@@ -25,3 +25,5 @@ solver:
   method: snopt
   history: false
 seed: 3
+expect:
+  - {target: 2, outcome: infeasible, why: inside the ball on purpose}

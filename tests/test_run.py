@@ -127,6 +127,27 @@ def test_bundled_clutter_scenario_runs_verified(tmp_path):
     assert res["clutter"]["geometry"] == "exact"
 
 
+def test_declared_outcomes_decide_the_exit_code_and_the_last_lines_say_why(tmp_path, capsys):
+    """A target ending as its scenario declares counts "as declared" (exit 0); a declared one that is solved,
+    or an undeclared one not solved, is named in the run's last lines (exit 1); a refused file has a row."""
+    from drake_hyperik.app.run import run_scenarios
+
+    far = "targets_mm: [[18, 18, 20], [500, 0, 0]]\nsolver: {method: lm, history: false}\n"
+    (tmp_path / "declared.yaml").write_text(far + "expect: [{target: 1, outcome: unreachable}]\n")
+    assert run_scenarios([tmp_path / "declared.yaml"], out_dir=tmp_path / "a", html=False) == 0
+    row = next(line for line in capsys.readouterr().out.splitlines() if line.startswith("declared "))
+    assert row.split()[1:4] == ["2", "1", "1"]  # targets, solved, as declared
+
+    (tmp_path / "wrong.yaml").write_text(far + "expect: [{target: 0, outcome: infeasible, why: on purpose}]\n")
+    (tmp_path / "refused.yaml").write_text("targets_mm: [[18, 18]]\n")
+    code = run_scenarios([tmp_path / "wrong.yaml", tmp_path / "refused.yaml"], out_dir=tmp_path / "b", html=False)
+    assert code == 2
+    out = capsys.readouterr().out.splitlines()
+    assert any(line.startswith("refused ") and "targets_mm[0]" in line for line in out)
+    assert out[-2].startswith("  wrong: target 0 [18.0, 18.0, 20.0] mm: solved (declared infeasible: on purpose")
+    assert out[-1].startswith("  wrong: target 1 [500.0, 0.0, 0.0] mm: unreachable (")
+
+
 def _without_times(value):
     """A results.json tree with every wall-time field removed (the only thing allowed to differ)."""
     if isinstance(value, dict):

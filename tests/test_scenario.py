@@ -53,6 +53,36 @@ def test_bad_input_names_file_field_and_value(text, field, value):
     assert value in msg
 
 
+@pytest.mark.parametrize(
+    "text,field",
+    [
+        ("expect: [{target: 1, outcome: infeasible}]", "expect[0].target"),
+        ("expect: [{target: 0, outcome: solved}]", "expect[0].outcome"),
+        ("expect: [{outcome: infeasible}]", "expect[0]"),
+        ("expect: [{target: 0, pose: 0, outcome: infeasible}]", "expect[0]"),
+        ("expect: [{pose: 0, outcome: infeasible}]", "expect[0].pose"),
+        ("expect: [{path: nowhere, outcome: not_solved}]", "expect[0].path"),
+        ("expect: [{target: 0, outcome: infeasible}, {target: 0, outcome: unreachable}]", "expect[1]"),
+        ("expect: [{target: 0, outcome: infeasible, note: x}]", "expect[0].note"),
+    ],
+)
+def test_bad_expectations_name_the_field(text, field):
+    """An expect entry naming nothing, a missing target, pose or path, an unknown outcome or a repeat is refused by field."""
+    with pytest.raises(InputError) as e:
+        load_scenario_text("targets_mm: [[18, 18, 20]]\n" + text, file="bad.yaml")
+    assert f"'{field}'" in str(e.value)
+
+
+def test_expectations_load_beside_existing_fields():
+    """A scenario without expect loads as before; expect names a target, a pose or a path with its outcome."""
+    assert load_scenario_text("targets_mm: [[18, 18, 20]]").expect == []
+    sc = load_scenario_text("targets_mm: [[18, 18, 20]]\n"
+                            "paths: [{name: up, kind: line, points_mm: [[40, 0, 40], [40, 0, 50]]}]\n"
+                            "expect: [{target: 0, outcome: unreachable, why: far}, {path: up, outcome: not_solved}]")
+    assert [(e.target, e.path, e.outcome, e.why) for e in sc.expect] == [(0, "", "unreachable", "far"),
+                                                                         (None, "up", "not_solved", "")]
+
+
 def test_missing_file_is_an_input_error(tmp_path):
     """A scenario path that does not exist is an InputError naming it."""
     with pytest.raises(InputError) as e:

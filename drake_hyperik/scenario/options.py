@@ -39,7 +39,7 @@ __all__ = [
     "validate",
 ]
 
-# Documented size limits (README, "Limits"): refused up front, with the limit named.
+# Documented size limits (docs/user-guide.md#limits): refused up front, with the limit named.
 MAX_MODULES = 100  # 201 DOF
 MAX_TARGETS = 100_000
 MAX_WAYPOINTS = 100_000
@@ -328,6 +328,38 @@ def _check_combinations(sc) -> None:
                          "or nelder-mead (the paper's penalty method)")
 
 
+def _check_expect(sc) -> None:
+    """Each ``expect[i]`` names one existing target, pose or path once, with an outcome it can have."""
+    from drake_hyperik.scenario.schema import EXPECTED_OUTCOMES
+
+    names = [p.name for p in sc.paths]
+    seen: dict[tuple, int] = {}
+    for i, e in enumerate(sc.expect):
+        given = [k for k, v in (("target", e.target), ("pose", e.pose), ("path", e.path or None)) if v is not None]
+        if len(given) != 1:
+            raise InputError(f"expect[{i}]", {k: getattr(e, k) for k in given} or {},
+                             "must name exactly one of target (index into targets_mm), pose (index into poses) "
+                             "or path (a path's name)")
+        (key,) = given
+        if key == "path":
+            if e.path not in names:
+                raise InputError(f"expect[{i}].path", e.path, f"is not the name of a path (paths: {names})")
+            allowed = ("not_solved",)
+        else:
+            index, count = getattr(e, key), len(sc.targets_mm if key == "target" else sc.poses)
+            if not 0 <= index < count:
+                where = "targets_mm" if key == "target" else "poses"
+                raise InputError(f"expect[{i}].{key}", index, f"is not an index into {where} (0 to {count - 1})"
+                                 if count else f"names a {key}, and the scenario has no {where}")
+            allowed = EXPECTED_OUTCOMES
+        if e.outcome not in allowed:
+            raise InputError(f"expect[{i}].outcome", e.outcome, f"is not one of {list(allowed)}")
+        item = (key, getattr(e, key))
+        if item in seen:
+            raise InputError(f"expect[{i}]", f"{key}: {item[1]}", f"is declared twice (first in expect[{seen[item]}])")
+        seen[item] = i
+
+
 def validate(sc) -> None:
     """Check a loaded scenario; errors name the field path as the user wrote it."""
     from drake_hyperik.scenario.model import (
@@ -369,6 +401,7 @@ def validate(sc) -> None:
             raise InputError(f"paths[{i}].sample_resolution_deg", p.sample_resolution_deg,
                              f"must be >= {MIN_SAMPLE_RESOLUTION_DEG:g} (finer would check millions of configurations per step)")
         path_options(sc, p)
+    _check_expect(sc)
     if sc.obstacles:
         _check_obstacle_sizes(sc)
         _check_link_points(sc)

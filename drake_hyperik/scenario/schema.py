@@ -8,6 +8,7 @@ to it.
 """
 
 import dataclasses
+import typing
 
 __all__ = [
     "ArmConfig",
@@ -17,11 +18,15 @@ __all__ = [
     "CollisionConfig",
     "PathConfig",
     "PoseConfig",
+    "ExpectConfig",
     "Scenario",
     "MULTISTART_KINDS",
+    "EXPECTED_OUTCOMES",
 ]
 
 MULTISTART_KINDS = ("none", "multistart", "global")
+# What a scenario may declare of a target (the target's ``status`` in results.json) or of a path.
+EXPECTED_OUTCOMES = ("infeasible", "unreachable", "not_solved")
 
 
 @dataclasses.dataclass
@@ -53,7 +58,8 @@ class ArmConfig:
 
 @dataclasses.dataclass
 class SolverConfig:
-    # snopt (constraint formulation, default), ipopt, or nelder-mead (the paper's Eq. 5).
+    # snopt (constraint formulation, default), ipopt, nelder-mead (the paper's Eq. 5) or lm
+    # (Levenberg-Marquardt on the chain's Jacobian; SNOPT its fallback).
     method: str = "snopt"
     # first: the first verified solution; nearest: the verified one closest to q_seed_deg.
     solve_type: str = "first"
@@ -87,7 +93,7 @@ class MultiStartConfig:
     critical_distance_deg: float = 30.0
     # Two solutions are distinct when their wrapped joint distance exceeds this (deg).
     distinct_deg: float = 5.0
-    # Local solver of each start: nelder-mead (the paper's), snopt or ipopt.
+    # Local solver of each start: nelder-mead (the paper's), snopt, ipopt or lm.
     local_solver: str = "nelder-mead"
     # Converged value against the number of starts (Fig. 8): the counts of starts to try;
     # empty: skip.
@@ -99,7 +105,7 @@ class ObstacleConfig:
     # Unique name of the obstacle (names its geometry in reports and distances).
     name: str = ""
     # sphere, cylinder, cone, box (primitives); duct, frame, chamber (composites of
-    # primitives).  Shapes and frames: see drake_hyperik/obstacles.py.
+    # primitives).  Shapes and frames: see drake_hyperik/scene/obstacles.py.
     kind: str = ""
     # Position of the obstacle's frame in the world (mm).
     # sphere/cylinder/box: the centre; cone: the centre of its base (apex along +z);
@@ -193,6 +199,23 @@ class PoseConfig:
 
 
 @dataclasses.dataclass
+class ExpectConfig:
+    # Exactly one of target, pose, path names what is declared.
+    # Index (count, from 0) into targets_mm.
+    target: typing.Optional[int] = None
+    # Index (count, from 0) into poses.
+    pose: typing.Optional[int] = None
+    # Name of a path in paths.
+    path: str = ""
+    # The outcome declared: for a target or a pose its status, one of infeasible (inside an
+    # obstacle), unreachable (out of the arm's reach) or not_solved; for a path only
+    # not_solved (its redundancy-resolution answer is not a verified success).
+    outcome: str = ""
+    # Why it is expected (free text, shown in the run's summary).
+    why: str = ""
+
+
+@dataclasses.dataclass
 class Scenario:
     # What the scenario shows (and where its numbers come from); free text.
     description: str = ""
@@ -214,6 +237,10 @@ class Scenario:
     paths: list[PathConfig] = dataclasses.field(default_factory=list)
     # Seed of every random choice (an integer; results record it).
     seed: int = 0
+    # Outcomes declared on purpose (ExpectConfig each): a target declared infeasible that ends
+    # infeasible counts "as declared" and the run still exits 0; a declared target that is
+    # solved is a surprise (exit 1).
+    expect: list[ExpectConfig] = dataclasses.field(default_factory=list)
 
     # --- conversions to SI (scenario.options does the work) -----------------
     def load_arm(self):
