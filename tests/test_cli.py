@@ -89,7 +89,7 @@ def test_every_option_in_help_has_a_description_and_its_default(capsys):
             _main(*command, "--help")
         assert e.value.code == 0
         text = capsys.readouterr().out
-        assert "exit codes:" in text and "2  bad input" in text
+        assert "exit codes:" in text and re.search(r"\n  2 +bad input", text) and "130  interrupted" in text
         options = text.split("options:")[1].split("exit codes:")[0]
         blocks = re.split(r"\n  (?=-)", options)[1:]
         assert blocks, command

@@ -15,11 +15,14 @@ __all__ = ["EPILOG", "MAX_MM", "MAX_SEED", "MAX_TIME_S", "MAX_SEEDS", "int_in", 
 
 EPILOG = """\
 exit codes:
-  0  every target and path solved (and verified)
-  1  some target or path not solved (each is reported; the others go on)
-  2  bad input: a scenario file, a field or an argument (one line each:
-     "hyperik: error: FILE: field 'PATH': VALUE PROBLEM"; the other files still run)
-  3  an internal error (a bug; its traceback is written beside the results)
+  0    every target and path solved (and verified), or ended as its scenario's
+       expect declares
+  1    some target or path not solved, or not as declared (each is named with its
+       reason in the run's last lines; the others go on)
+  2    bad input: a scenario file, a field or an argument (one line each:
+       "hyperik: error: FILE: field 'PATH': VALUE PROBLEM"; the other files still run)
+  3    an internal error (a bug; its traceback is written beside the results)
+  130  interrupted (Ctrl-C); hyperik run writes what was solved so far
 """
 
 
@@ -90,10 +93,25 @@ class Parser(argparse.ArgumentParser):
 
 
 class Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
-    """Every option with its default; the epilog's table kept as written."""
+    """Every option with its default; the epilog's table kept as written.
+
+    A help text that already says its default ("default: ...") keeps its own words (no second
+    "(default: None)"); a flag shows "(default: off)" and an option that is not given by default
+    "(default: none)".
+    """
 
     def __init__(self, prog):
         super().__init__(prog, max_help_position=32)
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if "default" in text or action.default is argparse.SUPPRESS or not action.option_strings:
+            return text
+        if action.default is False:
+            return f"{text} (default: off)"
+        if action.default is None or action.default == []:
+            return f"{text} (default: none)"
+        return super()._get_help_string(action)
 
 
 def add_command(sub, name: str, help: str, func):

@@ -291,7 +291,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--target-mm", nargs=3, type=float_in(-MAX_MM, MAX_MM), action="append", metavar=("X", "Y", "Z"),
                    help="a target (mm); repeat for more (at least one is required)")
     p.add_argument("--solver", choices=["lm", "snopt", "ipopt", "nelder-mead"], default="snopt",
-                   help="local solver (lm: Levenberg-Marquardt on the D-H Jacobian, the fastest; nelder-mead: "
+                   help="local solver (lm: Levenberg-Marquardt on the arm's Jacobian, the fastest; nelder-mead: "
                         "the paper's Eq. 5)")
     p.add_argument("--starts", type=int_in(1, MAX_STARTS), default=1,
                    help="multi-start: local solves per target (1: a single solve)")
@@ -305,11 +305,11 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--base-frame", help="model frame welded to the world (default: its root link)")
     p.add_argument("--tip-frame", help="model frame at the end of the chain (required with --model)")
     p.add_argument("--tip-offset-mm", nargs=3, type=float_in(-MAX_MM, MAX_MM), metavar=("X", "Y", "Z"),
-                   help="tool point in the tip frame (mm)")
+                   help="tool point in the tip frame, in mm (default: 0 0 0, the frame's origin)")
     p.add_argument("--rpy-deg", nargs=3, type=float_in(-MAX_MM, MAX_MM), action="append", metavar=("R", "P", "Y"),
                    help="6-D pose: tip frame roll-pitch-yaw (deg); once, or once per --target-mm")
     p.add_argument("--orientation-tolerance-deg", type=float_in(0, 180, open_low=True),
-                   help="with --rpy-deg (default 0.01)")
+                   help="with --rpy-deg: largest orientation error counted as success, in deg (default: 0.01)")
 
     p = add_command(sub, "urdf", "write the URDF of an arm with N universal joints", _cmd_urdf)
     add_arm(p, radius=True)
