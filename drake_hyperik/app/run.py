@@ -24,6 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
+from drake_hyperik.app.outcomes import (SUMMARY_HEADER, FileRun, declared_outcomes, summary_row, surprise_lines,
+                                        surprises)
 from drake_hyperik.errors import HyperIkError, InputError
 from drake_hyperik.ik.clutter import build_clutter
 from drake_hyperik.ik.multistart import global_search, multistart, starts_sweep
@@ -349,80 +351,20 @@ def run_scenario(sc: Scenario, *, name: str, out_dir: Path, html: bool = True, q
     return results
 
 
-def _declared(sc: Scenario) -> dict:
-    """The scenario's ``expect`` by what it names: ``("target", index into results' targets)`` (poses
-    come after ``targets_mm``) or ``("path", name)`` -> the declaration."""
-    out = {}
-    for e in sc.expect:
-        if e.path:
-            out["path", e.path] = e
-        else:
-            out["target", e.target if e.target is not None else len(sc.targets_mm) + e.pose] = e
-    return out
-
-
-def _unsolved(res: dict, declared: dict | None = None) -> tuple[list[dict], int]:
-    """``(surprises, as_declared)`` of ``res``: each target or path whose outcome is not as declared
-    (not solved and not declared, or declared and ended otherwise, solved included) as
-    ``{"what", "status", "reason"}``; and how many ended as declared."""
-    declared = declared or {}
-    surprises, as_declared = [], 0
-    for i, t in enumerate(res["targets"]):
-        e = declared.get(("target", i))
-        status = t.get("status", "solved" if t.get("success") else "not_solved")
-        what = f"target {i} {np.round(t.get('target_mm', []), 3).tolist()} mm"
-        if e is None and t.get("success"):
-            continue
-        if e is not None and status == e.outcome:
-            as_declared += 1
-            continue
-        reason = t.get("reason") or ""
-        if e is not None:
-            reason = f"declared {e.outcome}" + (f": {e.why}" if e.why else "") + (f"; {reason}" if reason else "")
-        surprises.append({"what": what, "status": status, "reason": reason})
-    for p in res.get("paths", []):
-        e = declared.get(("path", p.get("name")))
-        rr = p.get("methods", {}).get("redundancy", {})
-        ok = bool(rr.get("success", False))
-        if e is None and ok:
-            continue
-        if e is not None and not ok:
-            as_declared += 1
-            continue
-        status = "error" if "error" in p else rr.get("status", "not_solved")
-        reason = p.get("error") or rr.get("reason") or ""
-        if e is not None:
-            reason = f"declared {e.outcome}" + (f": {e.why}" if e.why else "") + (f"; {reason}" if reason else "")
-        surprises.append({"what": f"path {p.get('name')!r}", "status": status, "reason": reason})
-    return surprises, as_declared
-
-
-@dataclasses.dataclass
-class _FileRun:
-    """One scenario file's run: its exit code, results (None if refused or failed), error line,
-    the targets and paths not as declared and how many ended as declared."""
-
-    code: int
-    results: dict | None = None
-    line: str = ""
-    surprises: list = dataclasses.field(default_factory=list)
-    as_declared: int = 0
-
-
-def _run_file(path: Path, out_dir: Path, *, html: bool, quick: bool) -> _FileRun:
-    """One scenario file's ``_FileRun``; every error is one line, never a raise."""
+def _run_file(path: Path, out_dir: Path, *, html: bool, quick: bool) -> FileRun:
+    """One scenario file's ``FileRun``; every error is one line, never a raise."""
     try:
         sc = load_scenario(path)
         res = run_scenario(sc, name=path.stem, out_dir=out_dir / path.stem, html=html, quick=quick)
     except InputError as e:
         line = error_line(e if e.file else e.in_file(str(path)))
         print(line, file=sys.stderr, flush=True)
-        return _FileRun(EXIT_BAD_INPUT, line=line)
+        return FileRun(EXIT_BAD_INPUT, line=line)
     except OSError as e:  # the output folder: a file in the way, no space, no permission
         where = e.filename or out_dir / path.stem
         line = f"hyperik: error: {path}: cannot write {where} ({e.strerror or e})"
         print(line, file=sys.stderr, flush=True)
-        return _FileRun(EXIT_BAD_INPUT, line=line)
+        return FileRun(EXIT_BAD_INPUT, line=line)
     except Exception as e:  # noqa: BLE001 -- a bug in one file must not stop the others
         note = ""
         try:
@@ -434,35 +376,9 @@ def _run_file(path: Path, out_dir: Path, *, html: bool, quick: bool) -> _FileRun
         line = (f"hyperik: error: {path}: internal error {type(e).__name__}: {' '.join(str(e).split())[:200]} "
                 f"(a bug, please report it{note})")
         print(line, file=sys.stderr, flush=True)
-        return _FileRun(EXIT_INTERNAL, line=line)
-    surprises, as_declared = _unsolved(res, _declared(sc))
-    return _FileRun(EXIT_UNSOLVED if surprises else EXIT_OK, res, "", surprises, as_declared)
-
-
-_SUMMARY_HEADER = (f"{'scenario':<28} {'targets':>7} {'solved':>6} {'as declared':>11} {'max err (mm)':>12} "
-                   f"{'median (ms)':>11}  {'time (s)':>8}  multi")
-
-
-def _summary_row(name: str, run: _FileRun) -> str:
-    """The scenario's line of the run's summary; a refused or failed file gets its reason."""
-    res = run.results
-    if res is None:
-        state = "refused" if run.code == EXIT_BAD_INPUT else "failed"
-        return f"{name:<28} {state}: {run.line.removeprefix('hyperik: error: ')}"
-    targets = res["targets"]
-    n_ok = sum(t["success"] for t in targets)
-    errs = [t["error_mm"] for t in targets if t.get("success")]
-    times = [t["solve_time_s"] for t in targets if "solve_time_s" in t]
-    extra = ""
-    if "paths" in res:
-        ok_paths = sum(p.get("methods", {}).get("redundancy", {}).get("success", False) for p in res["paths"])
-        extra = f"{ok_paths}/{len(res['paths'])} paths "
-    if "multistart" in res:
-        extra = ", ".join(f"{m['distinct_solutions']} sol." for m in res["multistart"][:SHOWN])
-    err = f"{max(errs):.2e}" if errs else "-"
-    med = f"{float(np.median(times)) * 1000:.2f}" if times else "-"
-    return (f"{name:<28} {len(targets):>7} {n_ok:>6} {run.as_declared:>11} {err:>12} {med:>11}  "
-            f"{res['elapsed_s']:>8.2f}  {extra}")
+        return FileRun(EXIT_INTERNAL, line=line)
+    found, as_declared = surprises(res, declared_outcomes(sc))
+    return FileRun(EXIT_UNSOLVED if found else EXIT_OK, res, "", found, as_declared)
 
 
 def warm_up_kernels() -> None:
@@ -489,7 +405,7 @@ def run_scenarios(paths: list[Path], *, out_dir: Path, html: bool = True, quick:
 
     Returns the worst exit code over the files.
     """
-    rows, code, entries, surprises = [], EXIT_OK, [], []
+    rows, code, entries, found = [], EXIT_OK, [], []
     warm_up_kernels()
     for path in paths:
         _log(f"[{path.name}]")
@@ -498,21 +414,14 @@ def run_scenarios(paths: list[Path], *, out_dir: Path, html: bool = True, quick:
         state = {EXIT_OK: "ok", EXIT_UNSOLVED: "not all solved", EXIT_BAD_INPUT: "refused"}.get(run.code, "failed")
         entries.append({"name": path.stem, "status": state,
                         "reason": run.line.removeprefix("hyperik: error: ") if run.line else ""})
-        rows.append(_summary_row(path.stem, run))
-        surprises += [dict(s, scenario=path.stem) for s in run.surprises]
+        rows.append(summary_row(path.stem, run))
+        found += [dict(s, scenario=path.stem) for s in run.surprises]
         if run.results is not None:
             _log(f"  -> {out_dir / path.stem}")
         # The page after each scenario: a stopped run still has one for what it finished.
         write_index(out_dir, entries, title=title)
     # The summary; "as declared": targets and paths that ended as the scenario's `expect` says.
     _log("")
-    _log(_SUMMARY_HEADER)
-    for row in rows:
-        _log(row)
-    _log(f"\nthe run's page: {out_dir / 'index.html'}")
-    # Last, what makes the exit code 1: every target and path not solved (or not as declared), and why.
-    if surprises:
-        _log(f"\nnot solved, or not as declared ({len(surprises)}; exit code {EXIT_UNSOLVED} at least):")
-        for s in surprises:
-            _log(f"  {s['scenario']}: {s['what']}: {s['status']}" + (f" ({s['reason']})" if s["reason"] else ""))
+    for line in [SUMMARY_HEADER, *rows, f"\nthe run's page: {out_dir / 'index.html'}", *surprise_lines(found)]:
+        _log(line)  # last, what makes the exit code 1: each target and path not as declared, and why
     return code

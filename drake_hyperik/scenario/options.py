@@ -37,6 +37,7 @@ __all__ = [
     "clutter_options",
     "path_options",
     "validate",
+    "EXPECTED_OUTCOMES",
 ]
 
 # Documented size limits (docs/user-guide.md#limits): refused up front, with the limit named.
@@ -50,6 +51,10 @@ MAX_LINK_POINTS = 100_000
 # Every obstacle dimension (a diameter, a height, an edge, an opening, a wall): its
 # boundary is sampled every millimetre to find its bounding boxes (Sect. 2.2).
 MAX_OBSTACLE_MM = 1000.0
+
+# What a scenario's `expect` may declare of a target or a pose (its results.json `status`);
+# a path takes not_solved only.
+EXPECTED_OUTCOMES = ("infeasible", "unreachable", "not_solved")
 
 # SI field of an option class -> (the scenario's field, factor from SI to the edge unit).
 _SI_TO_EDGE = {
@@ -330,8 +335,6 @@ def _check_combinations(sc) -> None:
 
 def _check_expect(sc) -> None:
     """Each ``expect[i]`` names one existing target, pose or path once, with an outcome it can have."""
-    from drake_hyperik.scenario.schema import EXPECTED_OUTCOMES
-
     names = [p.name for p in sc.paths]
     seen: dict[tuple, int] = {}
     for i, e in enumerate(sc.expect):

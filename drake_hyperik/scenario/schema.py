@@ -21,12 +21,9 @@ __all__ = [
     "ExpectConfig",
     "Scenario",
     "MULTISTART_KINDS",
-    "EXPECTED_OUTCOMES",
 ]
 
 MULTISTART_KINDS = ("none", "multistart", "global")
-# What a scenario may declare of a target (the target's ``status`` in results.json) or of a path.
-EXPECTED_OUTCOMES = ("infeasible", "unreachable", "not_solved")
 
 
 @dataclasses.dataclass
