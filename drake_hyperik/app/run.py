@@ -24,6 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
+from drake_hyperik.app.outcomes import (SUMMARY_HEADER, FileRun, declared_outcomes, summary_row, surprise_lines,
+                                        surprises)
 from drake_hyperik.errors import HyperIkError, InputError
 from drake_hyperik.ik.clutter import build_clutter
 from drake_hyperik.ik.multistart import global_search, multistart, starts_sweep
@@ -353,27 +355,20 @@ def run_scenario(sc: Scenario, *, name: str, out_dir: Path, html: bool = True, q
     return results
 
 
-def _unsolved(res: dict) -> bool:
-    """True if a target or a path of ``res`` was not solved (and verified)."""
-    if any(not t.get("success") for t in res["targets"]):
-        return True
-    return any(not p.get("methods", {}).get("redundancy", {}).get("success", False) for p in res.get("paths", []))
-
-
-def _run_file(path: Path, out_dir: Path, *, html: bool, quick: bool) -> tuple[int, dict | None, str]:
-    """``(exit code, results, error line)`` of one scenario file; every error is one line, never a raise."""
+def _run_file(path: Path, out_dir: Path, *, html: bool, quick: bool) -> FileRun:
+    """One scenario file's ``FileRun``; every error is one line, never a raise."""
     try:
         sc = load_scenario(path)
         res = run_scenario(sc, name=path.stem, out_dir=out_dir / path.stem, html=html, quick=quick)
     except InputError as e:
         line = error_line(e if e.file else e.in_file(str(path)))
         print(line, file=sys.stderr, flush=True)
-        return EXIT_BAD_INPUT, None, line
+        return FileRun(EXIT_BAD_INPUT, line=line)
     except OSError as e:  # the output folder: a file in the way, no space, no permission
         where = e.filename or out_dir / path.stem
         line = f"hyperik: error: {path}: cannot write {where} ({e.strerror or e})"
         print(line, file=sys.stderr, flush=True)
-        return EXIT_BAD_INPUT, None, line
+        return FileRun(EXIT_BAD_INPUT, line=line)
     except Exception as e:  # noqa: BLE001 -- a bug in one file must not stop the others
         note = ""
         try:
@@ -385,24 +380,9 @@ def _run_file(path: Path, out_dir: Path, *, html: bool, quick: bool) -> tuple[in
         line = (f"hyperik: error: {path}: internal error {type(e).__name__}: {' '.join(str(e).split())[:200]} "
                 f"(a bug, please report it{note})")
         print(line, file=sys.stderr, flush=True)
-        return EXIT_INTERNAL, None, line
-    return (EXIT_UNSOLVED if _unsolved(res) else EXIT_OK), res, ""
-
-
-def _summary_row(name: str, res: dict) -> str:
-    targets = res["targets"]
-    n_ok = sum(t["success"] for t in targets)
-    errs = [t["error_mm"] for t in targets if t.get("success")]
-    times = [t["solve_time_s"] for t in targets if "solve_time_s" in t]
-    extra = ""
-    if "paths" in res:
-        ok_paths = sum(p.get("methods", {}).get("redundancy", {}).get("success", False) for p in res["paths"])
-        extra = f"{ok_paths}/{len(res['paths'])} paths "
-    if "multistart" in res:
-        extra = ", ".join(f"{m['distinct_solutions']} sol." for m in res["multistart"][:SHOWN])
-    err = f"{max(errs):.2e}" if errs else "-"
-    med = f"{float(np.median(times)) * 1000:.2f}" if times else "-"
-    return f"{name:<28} {len(targets):>7} {n_ok:>6} {err:>12} {med:>11}  {res['elapsed_s']:>8.2f}  {extra}"
+        return FileRun(EXIT_INTERNAL, line=line)
+    found, as_declared = surprises(res, declared_outcomes(sc))
+    return FileRun(EXIT_UNSOLVED if found else EXIT_OK, res, "", found, as_declared)
 
 
 def warm_up_kernels() -> None:
@@ -429,23 +409,23 @@ def run_scenarios(paths: list[Path], *, out_dir: Path, html: bool = True, quick:
 
     Returns the worst exit code over the files.
     """
-    rows, code, entries = [], EXIT_OK, []
+    rows, code, entries, found = [], EXIT_OK, [], []
     warm_up_kernels()
     for path in paths:
         _log(f"[{path.name}]")
-        status, res, line = _run_file(path, out_dir, html=html, quick=quick)
-        code = max(code, status)
-        state = {EXIT_OK: "ok", EXIT_UNSOLVED: "not all solved", EXIT_BAD_INPUT: "refused"}.get(status, "failed")
+        run = _run_file(path, out_dir, html=html, quick=quick)
+        code = max(code, run.code)
+        state = {EXIT_OK: "ok", EXIT_UNSOLVED: "not all solved", EXIT_BAD_INPUT: "refused"}.get(run.code, "failed")
         entries.append({"name": path.stem, "status": state,
-                        "reason": line.removeprefix("hyperik: error: ") if line else ""})
-        if res is not None:
-            rows.append(_summary_row(path.stem, res))
+                        "reason": run.line.removeprefix("hyperik: error: ") if run.line else ""})
+        rows.append(summary_row(path.stem, run))
+        found += [dict(s, scenario=path.stem) for s in run.surprises]
+        if run.results is not None:
             _log(f"  -> {out_dir / path.stem}")
         # The page after each scenario: a stopped run still has one for what it finished.
         write_index(out_dir, entries, title=title)
+    # The summary; "as declared": targets and paths that ended as the scenario's `expect` says.
     _log("")
-    _log(f"{'scenario':<28} {'targets':>7} {'solved':>6} {'max err (mm)':>12} {'median (ms)':>11}  {'time (s)':>8}  multi")
-    for row in rows:
-        _log(row)
-    _log(f"\nthe run's page: {out_dir / 'index.html'}")
+    for line in [SUMMARY_HEADER, *rows, f"\nthe run's page: {out_dir / 'index.html'}", *surprise_lines(found)]:
+        _log(line)  # last, what makes the exit code 1: each target and path not as declared, and why
     return code
