@@ -32,9 +32,10 @@ def test_solvers_reach_random_targets_to_paper_precision(paper_model, solver, co
 
 def test_result_json_has_the_documented_fields(paper_model):
     """A result reports joints (rad and wrapped deg), ee (mm), error (mm), solver, time and seed."""
-    r = solve_ik(paper_model, [0.018, 0.018, 0.02], options=IkOptions(history=True), seed=5)
+    r = solve_ik(paper_model, [0.018, 0.018, 0.02], options=IkOptions(solver="snopt", history=True), seed=5)
     j = r.to_json()
-    for key in ("target_mm", "success", "q_rad", "q_deg", "ee_mm", "error_mm", "solve_time_s", "solver", "seed"):
+    for key in ("target_mm", "success", "q_rad", "q_deg", "ee_mm", "error_mm", "solve_time_s", "solver",
+                "solver_requested", "seed"):
         assert key in j
     assert j["seed"] == 5
     assert all(-180 < v <= 180 for v in j["q_deg"])

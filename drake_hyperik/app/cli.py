@@ -132,7 +132,7 @@ def _cmd_ik(args) -> int:
 
     if wants_model_ik(args):  # your own arm or 6-D poses (or one of their flags: checked there)
         return run_model_ik(args)
-    if args.solver == "lm" and not args.json:
+    if args.solver in ("auto", "lm") and not args.json:
         from drake_hyperik.app.run import warm_up_kernels
 
         warm_up_kernels()  # the compiled kernel loads once (~0.3 s); the times below are per target
@@ -275,6 +275,7 @@ def _parser() -> argparse.ArgumentParser:
     prints; the shared pieces are already helpers (``add_command``, ``add_arm``,
     ``add_engine_args``), and splitting the blocks would scatter it.
     """
+    from drake_hyperik.ik.solvers import SOLVERS
     from drake_hyperik.scenario.options import MAX_STARTS, MAX_TARGETS
 
     seed = dict(type=int_in(0, MAX_SEED), default=0, help="seed of every random choice (recorded in the results)")
@@ -290,9 +291,10 @@ def _parser() -> argparse.ArgumentParser:
     p = add_command(sub, "ik", "solve IK for targets given on the command line", _cmd_ik)
     p.add_argument("--target-mm", nargs=3, type=float_in(-MAX_MM, MAX_MM), action="append", metavar=("X", "Y", "Z"),
                    help="a target (mm); repeat for more (at least one is required)")
-    p.add_argument("--solver", choices=["lm", "snopt", "ipopt", "nelder-mead"], default="snopt",
-                   help="local solver (lm: Levenberg-Marquardt on the D-H Jacobian, the fastest; nelder-mead: "
-                        "the paper's Eq. 5)")
+    p.add_argument("--solver", choices=list(SOLVERS), default="auto",
+                   help="auto: the fastest verified method (Levenberg-Marquardt on the chain kernel, then SNOPT, "
+                        "then IPOPT; each answer names its solver); lm: the kernel alone (SNOPT fallback); "
+                        "nelder-mead: the paper's Eq. 5")
     p.add_argument("--starts", type=int_in(1, MAX_STARTS), default=1,
                    help="multi-start: local solves per target (1: a single solve)")
     p.add_argument("--seed", **seed)

@@ -96,6 +96,10 @@ def run_model_ik(args) -> int:
     if args.orientation_tolerance_deg is not None and not rpys:
         raise InputError("--orientation-tolerance-deg", args.orientation_tolerance_deg, "needs --rpy-deg")
     model = _build(args)
+    if args.solver in ("auto", "lm") and not args.json:
+        from drake_hyperik.app.run import warm_up_kernels
+
+        warm_up_kernels()  # the compiled kernel loads once (~0.3 s); the times below are per target
     options = IkOptions(solver=args.solver, time_budget_s=args.time_budget_s)
     program = None if rpys else build_ik(model, options)
     tolerance = 0.01 if args.orientation_tolerance_deg is None else args.orientation_tolerance_deg

@@ -21,7 +21,7 @@ from pydrake.math import RollPitchYaw
 
 from drake_hyperik.errors import InputError
 from drake_hyperik.ik.fast import SOLVER, FastSolver, fast_solver
-from drake_hyperik.ik.pose import PoseResult, PoseTarget, orientation_error_rad
+from drake_hyperik.ik.pose_target import PoseResult, PoseTarget, orientation_error_rad
 from drake_hyperik.units import M_TO_MM, rad_to_deg
 
 __all__ = ["solve_pose_ik_fast", "pose_target_vector"]

@@ -33,76 +33,27 @@ import math
 import time
 
 import numpy as np
-from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from drake_hyperik.errors import InputError
+from drake_hyperik.ik.fast_pose import solve_pose_ik_fast
+from drake_hyperik.ik.pose_target import (
+    DEFAULT_ORIENTATION_TOLERANCE_DEG,
+    PoseResult,
+    PoseTarget,
+    orientation_error_rad,
+)
 from drake_hyperik.ik.program import IkOptions
-from drake_hyperik.ik.result import IkResult
+from drake_hyperik.ik.checks import constraint_checks
 from drake_hyperik.ik.solve import random_configurations
-from drake_hyperik.ik.solvers import make_solver
-from drake_hyperik.units import M_TO_MM, deg_to_rad, mm_to_m, rad_to_deg
+from drake_hyperik.ik.solvers import FALLBACK_SOLVERS, make_solver, program_solver
+from drake_hyperik.units import M_TO_MM, rad_to_deg
 
 __all__ = ["PoseTarget", "PoseResult", "PoseProgram", "build_pose_ik", "solve_pose_ik",
            "polish_pose", "orientation_error_rad", "default_orientation_weight_mm2",
            "DEFAULT_ORIENTATION_TOLERANCE_DEG"]
-
-DEFAULT_ORIENTATION_TOLERANCE_DEG = 0.01
-
-
-@dataclasses.dataclass(frozen=True)
-class PoseTarget:
-    """A 6-D target of the tool point (SI).
-
-    Attributes:
-        p_W_m: Position P of the tool point in the world (m).
-        R_WT: Orientation of the tip frame in the world.
-        orientation_tolerance_rad: Largest angle between R_WE and R_WT that
-            counts as success (> 0); also the orientation constraint's bound.
-    """
-
-    p_W_m: np.ndarray
-    R_WT: RotationMatrix
-    orientation_tolerance_rad: float = math.radians(DEFAULT_ORIENTATION_TOLERANCE_DEG)
-
-    def __post_init__(self):
-        p = np.asarray(self.p_W_m, dtype=float)
-        if p.shape != (3,) or not np.all(np.isfinite(p)):
-            raise InputError("position", self.p_W_m, "must be three finite numbers")
-        object.__setattr__(self, "p_W_m", p)
-        if not isinstance(self.R_WT, RotationMatrix):
-            object.__setattr__(self, "R_WT", RotationMatrix(np.asarray(self.R_WT, dtype=float)))
-        tol = self.orientation_tolerance_rad
-        if not (math.isfinite(tol) and 0 < tol <= math.pi):
-            raise InputError("orientation_tolerance_rad", tol, "must be in (0, pi]")
-
-    @classmethod
-    def from_mm_deg(cls, position_mm, rpy_deg, orientation_tolerance_deg: float =
-                    DEFAULT_ORIENTATION_TOLERANCE_DEG) -> "PoseTarget":
-        """A target from edge units: position (mm), roll-pitch-yaw (deg), tolerance (deg)."""
-        rpy = np.asarray(rpy_deg, dtype=float)
-        if rpy.shape != (3,) or not np.all(np.isfinite(rpy)):
-            raise InputError("rpy_deg", list(np.ravel(rpy_deg)), "must be three finite numbers")
-        tol = float(orientation_tolerance_deg)
-        if not (math.isfinite(tol) and 0 < tol <= 180):
-            raise InputError("orientation_tolerance_deg", tol, "must be in (0, 180]")
-        return cls(mm_to_m(np.asarray(position_mm, dtype=float)),
-                   RotationMatrix(RollPitchYaw(deg_to_rad(rpy))), deg_to_rad(tol))
-
-    @property
-    def X_WT(self) -> RigidTransform:
-        return RigidTransform(self.R_WT, self.p_W_m)
-
-    @property
-    def rpy_deg(self) -> np.ndarray:
-        return rad_to_deg(RollPitchYaw(self.R_WT).vector())
-
-
-def orientation_error_rad(R_WE: RotationMatrix, R_WT: RotationMatrix) -> float:
-    """The angle (rad) of R_WT^T R_WE, accurate near zero (2 atan2(|v|, |w|) of its quaternion)."""
-    quat = (R_WT.inverse() @ R_WE).ToQuaternion()
-    return 2.0 * math.atan2(float(np.linalg.norm(quat.xyz())), abs(quat.w()))
 
 
 def _rotation_error_W(R_WE: RotationMatrix, R_WT: RotationMatrix) -> np.ndarray:
@@ -121,35 +72,6 @@ def default_orientation_weight_mm2(arm) -> float:
     """Nelder-Mead's w (mm^2 per rad^2): (reach_mm / pi)^2, or (1000 / pi)^2 if the reach is unbounded."""
     reach_mm = arm.reach_m * M_TO_MM if math.isfinite(arm.reach_m) else 1000.0
     return (reach_mm / math.pi) ** 2
-
-
-@dataclasses.dataclass
-class PoseResult(IkResult):
-    """One pose target's answer, verified in position and orientation.
-
-    Attributes (besides ``IkResult``'s, whose ``error_m`` is the position error and
-    ``history_mm2`` the pose error f = |dp|_mm^2 + w angle_rad^2 per evaluation, with
-    Nelder-Mead's w or, for the constraint solvers, the default w):
-        pose: The target.
-        orientation_error_rad: Angle between R_WE and R_WT by Drake FK (rad).
-        ee_rpy_rad: Roll-pitch-yaw of the tip frame at ``q`` (rad).
-        orientation_weight_mm2: Nelder-Mead's w, when it was used.
-    """
-
-    pose: PoseTarget | None = None
-    orientation_error_rad: float = math.nan
-    ee_rpy_rad: np.ndarray | None = None
-    orientation_weight_mm2: float | None = None
-
-    def to_json(self) -> dict:
-        out = super().to_json()
-        out["rpy_deg"] = self.pose.rpy_deg.tolist()
-        out["orientation_tolerance_deg"] = rad_to_deg(self.pose.orientation_tolerance_rad)
-        out["orientation_error_deg"] = rad_to_deg(self.orientation_error_rad)
-        out["ee_rpy_deg"] = rad_to_deg(self.ee_rpy_rad).tolist()
-        if self.orientation_weight_mm2 is not None:
-            out["orientation_weight_mm2_per_rad2"] = self.orientation_weight_mm2
-        return out
 
 
 class PoseProgram:
@@ -354,6 +276,10 @@ def solve_pose_ik(model, target: PoseTarget, *, options: IkOptions | None = None
         model: The arm model (``build_model`` or ``build_model_from_file``).
         target: The pose.
         options: Solver settings (``tolerance_m`` bounds the position error).
+            ``auto`` (the default) and ``lm`` run the chain kernel
+            (``ik.fast_pose.solve_pose_ik_fast``) first when no ``program`` is
+            given in ``first`` mode; when its answer does not verify, SNOPT
+            (``auto``: then IPOPT).  ``result.solver`` names the one that solved it.
         seed: Seed of the random restarts (recorded in the result).
         q_seed: First start, and the reference of ``nearest`` mode.
         orientation_weight_mm2: Nelder-Mead's w (mm^2/rad^2); default
@@ -372,6 +298,59 @@ def solve_pose_ik(model, target: PoseTarget, *, options: IkOptions | None = None
     options = options or IkOptions()
     _check_weight(options, orientation_weight_mm2)
     t0 = time.perf_counter()
+    requested = options.solver
+    # 1. The chain kernel first (auto, lm), when the task is one it takes: no program of
+    #    the caller's (its added constraints are the program's), first mode.
+    if (requested in ("auto", "lm") and program is None and options.solve_type == "first"
+            and options.approach_axis is None):
+        fast = _solve_pose_lm(model, target, options, seed, q_seed, accept, t0)
+        if fast is not None:
+            fast.solver_requested = requested
+            return fast
+    # 2. The MathematicalProgram formulation: the one asked, or auto's SNOPT then IPOPT.
+    methods = FALLBACK_SOLVERS if requested == "auto" else (program_solver(requested),)
+    result = None
+    for k, method in enumerate(methods):
+        opts = options if method == options.solver else dataclasses.replace(options, solver=method)
+        try:
+            r = _solve_pose_program(model, target, opts, seed=seed, q_seed=q_seed, accept=accept, t0=t0,
+                                    orientation_weight_mm2=orientation_weight_mm2,
+                                    program=program if k == 0 else None)
+        except InputError as e:
+            if e.field == "solver" and k + 1 < len(methods):  # this Drake build lacks it: the next one
+                continue
+            raise
+        r.solver_requested = requested
+        if result is None or r.success or r.error_m < result.error_m:
+            result = r
+        if r.success or r.status == "unreachable":
+            break
+    result.solve_time_s = time.perf_counter() - t0
+    return result
+
+
+def _solve_pose_lm(model, target: PoseTarget, options: IkOptions, seed, q_seed, accept, t0):
+    """The kernel (``ik.fast_pose``): its verified answer, an out-of-reach result, or None (fall back)."""
+    r = solve_pose_ik_fast(model, target, seed=seed, q_seed=q_seed, tolerance_m=options.tolerance_m,
+                           max_restarts=max(0, min(options.max_attempts, 1000) - 1))
+    if r.success:
+        holds, figures = constraint_checks(model, r.q)
+        r.checks.update(figures)
+        if holds and accept is not None:
+            holds, figures = accept(r.q)
+            r.checks.update(figures)
+        if not holds:
+            return None
+    elif r.status != "unreachable":
+        return None
+    r.checks["stopped_by"] = "first_verified" if r.success else "unreachable"
+    r.solve_time_s = time.perf_counter() - t0
+    return r
+
+
+def _solve_pose_program(model, target: PoseTarget, options: IkOptions, *, seed, q_seed, accept, t0,
+                        orientation_weight_mm2, program) -> PoseResult:
+    """Restarts of one ``MathematicalProgram`` formulation (``options.solver``), verified."""
     arm = model.arm
     # 1. The reference configuration and the program (built here unless given).
     rng = np.random.default_rng(seed)

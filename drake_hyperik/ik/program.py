@@ -46,9 +46,12 @@ class IkOptions:
     """Settings of one IK solve (SI units).
 
     Attributes:
-        solver: ``snopt`` (default), ``ipopt``, ``nelder-mead`` (the paper's), or
-            ``lm`` (Levenberg-Marquardt on the D-H Jacobian, ``ik.fast``: the
-            fastest; position targets in ``first`` mode; SNOPT is its fallback).
+        solver: ``auto`` (default: the fastest verified method -- the chain
+            kernel's Levenberg-Marquardt where the task allows it, else or when
+            its answer does not verify SNOPT, then IPOPT; the result's
+            ``solver`` says which one solved it), ``snopt``, ``ipopt``,
+            ``nelder-mead`` (the paper's), or ``lm`` (the kernel, ``ik.fast``;
+            ``first`` mode without an approach axis; SNOPT is its fallback).
         solve_type: ``first`` returns the first verified solution; ``nearest``
             makes ``nearest_attempts`` local solves and returns the verified
             solution closest to the seed configuration (as TRAC-IK, but by
@@ -63,7 +66,9 @@ class IkOptions:
             1e-6 mm).
         polish: Refine each answer with Gauss-Newton steps.
         history: Record the objective value f = D^2 (mm^2) at every evaluation
-            (the convergence plot of Fig. 5); slows the solve.
+            (the convergence plot of Fig. 5); slows the solve.  Only the
+            ``MathematicalProgram`` formulations record it: an answer of the
+            kernel (``auto``, ``lm``) has none.
         approach_axis: Optional world direction the last link must point along.
         approach_angle_rad: Largest angle between the last link and
             ``approach_axis``.
@@ -71,7 +76,7 @@ class IkOptions:
         nm_xtol_rel: Nelder-Mead relative step tolerance.
     """
 
-    solver: str = "snopt"
+    solver: str = "auto"
     solve_type: str = "first"
     time_budget_s: float = 30.0
     max_attempts: int = 200
@@ -148,9 +153,9 @@ class IkProgram:
         self._history: list[float] | None = None
         if options.history:
             self.prog.AddVisualizationCallback(self._record, self.q)
-        # ``lm`` runs outside Drake (ik.fast); its program is SNOPT's, the fallback.
+        # ``auto`` and ``lm`` run outside Drake first (ik.fast); their program is SNOPT's, the fallback.
         self.solver, self.solver_options = make_solver(
-            "snopt" if options.solver == "lm" else options.solver, max_iterations=max_solver_iterations, nm_max_evals=options.nm_max_evals,
+            options.solver, max_iterations=max_solver_iterations, nm_max_evals=options.nm_max_evals,
             nm_xtol_rel=options.nm_xtol_rel)
 
     def _record(self, q):

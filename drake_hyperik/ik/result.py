@@ -23,7 +23,10 @@ class IkResult:
         success: Verified: error within tolerance (and every other check).
         error_m: ||E(q) - P|| recomputed by Drake forward kinematics (m).
         ee_m: E(q) by Drake forward kinematics (m).
-        solver: Solver name.
+        solver: The method that produced the answer (``lm``, ``snopt``,
+            ``ipopt``, ``nelder-mead``).
+        solver_requested: The method asked for (``auto``: the fastest verified
+            one), when it differs from the name of a single method; else None.
         iterations: Objective/constraint evaluations of the successful local
             solve when ``history`` is on (the solvers report no iteration count
             through Drake), else None.
@@ -59,6 +62,7 @@ class IkResult:
     error_before_polish_m: float | None = None
     checks: dict = dataclasses.field(default_factory=dict)
     joint_names: tuple[str, ...] = ()  # one per entry of q, Drake's position order
+    solver_requested: str | None = None
 
     @property
     def q_deg_wrapped(self) -> np.ndarray:
@@ -76,6 +80,7 @@ class IkResult:
             "error_mm": self.error_m * M_TO_MM,
             "solve_time_s": self.solve_time_s,
             "solver": self.solver,
+            "solver_requested": self.solver_requested or self.solver,
             "iterations": self.iterations,
             "attempts": self.attempts,
             "seed": self.seed,

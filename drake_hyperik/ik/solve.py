@@ -33,9 +33,11 @@ from pydrake.solvers import SolutionResult
 
 from drake_hyperik.arm.plant import ArmModel
 from drake_hyperik.errors import InputError
-from drake_hyperik.ik.fast import solve_ik_fast
+from drake_hyperik.ik.checks import approach_angle_rad, constraint_checks  # re-exported
+from drake_hyperik.ik.fast import fast_solver, solve_ik_fast
 from drake_hyperik.ik.program import IkOptions, IkProgram, build_ik
 from drake_hyperik.ik.result import IkResult
+from drake_hyperik.ik.solvers import FALLBACK_SOLVERS, program_solver
 from drake_hyperik.units import M_TO_MM
 
 __all__ = [
@@ -95,51 +97,6 @@ def polish(model: ArmModel, q: np.ndarray, p_W_target: np.ndarray, *, steps: int
     return q
 
 
-# Numerical slack of the checks made from the returned joints: the solvers meet
-# constraints to ~1e-6 and polishing moves the joints by ~1e-7 rad; an answer
-# short by more than the slack is rejected and the solve goes on.
-APPROACH_SLACK_RAD = 1e-8
-LIMIT_SLACK_RAD = 1e-12
-
-
-def approach_angle_rad(model: ArmModel, q, axis) -> float:
-    """Angle between the tool axis (``Arm.tool_axis`` in the tool frame) and ``axis`` at ``q``, by Drake FK."""
-    model.plant.SetPositions(model.plant_context, np.asarray(q, dtype=float))
-    x_W = model.ee.CalcPoseInWorld(model.plant_context).rotation().matrix() @ model.arm.tool_axis
-    axis = np.asarray(axis, dtype=float)
-    return math.acos(max(-1.0, min(1.0, float(x_W @ axis) / np.linalg.norm(axis))))
-
-
-def constraint_checks(model: ArmModel, q, *, approach_axis=None, approach_angle_rad_max: float = math.pi,
-                      q_ref: np.ndarray | None = None) -> tuple[bool, dict]:
-    """What ``q`` achieves for each constraint asked, recomputed from the joints.
-
-    Returns ``(all hold, figures)``; the figures are ``joint_limits_respected``
-    (with ``joint_limit_violation_deg``), with an approach constraint
-    ``approach_angle_deg`` / ``approach_angle_limit_deg`` / ``approach_holds``,
-    and with a reference ``q_ref`` (nearest mode) ``seed_distance_deg``
-    (||q - q_ref||, unwrapped, the quantity ``nearest`` minimises).
-    """
-    q = np.asarray(q, dtype=float)
-    arm = model.arm
-    over = np.maximum(arm.q_lower - q, q - arm.q_upper)
-    violation = float(np.max(over)) if np.all(np.isfinite(q)) else math.inf
-    limits_ok = violation <= LIMIT_SLACK_RAD
-    figures = {"joint_limits_respected": bool(limits_ok),
-               "joint_limit_violation_deg": max(0.0, math.degrees(violation)) if math.isfinite(violation) else None}
-    ok = limits_ok
-    if approach_axis is not None:
-        angle = approach_angle_rad(model, q, approach_axis) if np.all(np.isfinite(q)) else math.inf
-        holds = angle <= approach_angle_rad_max + APPROACH_SLACK_RAD
-        figures.update({"approach_angle_deg": math.degrees(angle) if math.isfinite(angle) else None,
-                        "approach_angle_limit_deg": math.degrees(approach_angle_rad_max),
-                        "approach_holds": bool(holds)})
-        ok = ok and holds
-    if q_ref is not None:
-        figures["seed_distance_deg"] = math.degrees(float(np.linalg.norm(q - q_ref)))
-    return bool(ok), figures
-
-
 def stretched_toward(model: ArmModel, p_W_target: np.ndarray) -> np.ndarray | None:
     """The closest configuration to an out-of-reach target: the arm stretched from the shoulder at it.
 
@@ -178,22 +135,42 @@ def _hit_cap(result) -> bool:
 
 
 def _solve_lm(model, p, options, seed, q_first, accept, t0):
-    """``lm``: ``ik.fast`` first; its verified answer, an out-of-reach result, or None (fall back)."""
+    """The chain kernel (``ik.fast``): its verified answer, an out-of-reach result, or None (fall back).
+
+    The latency path: the kernel's answer was checked by Drake FK in
+    ``solve_ik_fast``; here only the joint limits (recomputed from the joints,
+    when the arm has any) and ``accept`` are added.
+    """
     r = solve_ik_fast(model, p, seed=seed, q_seed=q_first, tolerance_m=options.tolerance_m,
                       max_restarts=max(0, min(options.max_attempts, 1000) - 1))
-    if r.success and accept is not None:
-        ok, figures = accept(r.q)
-        r.checks.update(figures)
-        if not ok:
+    if r.success:
+        holds, figures = _kernel_checks(model, r.q)
+        if holds and accept is not None:
+            holds, extra = accept(r.q)
+            figures.update(extra)
+        if not holds:
             return None
-    if r.success or r.status == "unreachable":
-        holds, figures = constraint_checks(model, r.q)
-        r.checks.update(figures)
-        if r.success and not holds:
-            return None
-        r.solve_time_s = time.perf_counter() - t0
-        return r
-    return None
+        figures["stopped_by"] = "first_verified"
+    elif r.status == "unreachable":
+        figures = constraint_checks(model, r.q)[1]
+        figures["stopped_by"] = "unreachable"
+    else:
+        return None
+    r.checks = figures
+    r.solve_time_s = time.perf_counter() - t0
+    return r
+
+
+def _kernel_checks(model, q) -> tuple[bool, dict]:
+    """``constraint_checks`` of a verified kernel answer: on an arm without limits only finite joints
+    count, and a verified answer's are (its Drake FK error is finite), so nothing is left to compute."""
+    if fast_solver(model).limited:
+        return constraint_checks(model, q)
+    return True, {"joint_limits_respected": True, "joint_limit_violation_deg": None}
+
+
+_KERNEL_FIRST = ("auto", "lm")
+_DEFAULT_OPTIONS = IkOptions()  # read only: solve_ik never changes the options it is given
 
 
 def _first_start(arm, rng, q_ref, q_seed, q_start) -> np.ndarray:
@@ -365,23 +342,54 @@ def solve_ik(
         The verified ``IkResult``; ``success`` is False (with ``status`` and
         ``reason``) when nothing verified was found.
 
-    Over 60 lines because of this contract and the signature; the body is five
-    numbered steps, each a named helper (``_restart``, ``_ik_result``, ...).
+    ``auto`` (the default) and ``lm`` run the chain kernel (``ik.fast``) first
+    when the task is one it takes (``first`` mode, no approach axis); when its
+    answer does not verify, the constraint formulation: SNOPT (``auto``: then
+    IPOPT).  ``result.solver`` names the method that solved it,
+    ``result.solver_requested`` the one asked.
+
+    Over 60 lines because of this contract and the signature; the body is two
+    numbered steps, each a named helper (``_solve_lm``, ``_solve_program``).
     """
-    options = options or (program.options if program else IkOptions())
     t0 = time.perf_counter()
-    arm = model.arm
+    options = options or (program.options if program else _DEFAULT_OPTIONS)
+    requested = options.solver
+    # 1. auto and lm: the chain kernel first, when the task is one it takes; its verified answer.
+    if requested in _KERNEL_FIRST and options.approach_axis is None and options.solve_type == "first":
+        fast = _solve_lm(model, p_W_target, options, seed, q_start if q_start is not None else q_seed, accept,
+                         t0)
+        if fast is not None:
+            fast.solver_requested = requested
+            return fast
     p = np.asarray(p_W_target, dtype=float)
     if p.shape != (3,) or not np.all(np.isfinite(p)):
         raise InputError("target", p_W_target, "must be three finite numbers")
-    # 1. The lm solver first (ik.fast); SNOPT when it finds nothing verified.
-    if options.solver == "lm":
-        fast = _solve_lm(model, p, options, seed, q_start if q_start is not None else q_seed, accept, t0)
-        if fast is not None:
-            return fast
-        options = dataclasses.replace(options, solver="snopt")  # the fallback
-        program = None
-    # 2. The reference configuration and the verification of a candidate.
+    # 2. The MathematicalProgram formulation: the one asked, or auto's SNOPT then IPOPT.
+    methods = FALLBACK_SOLVERS if requested == "auto" else (program_solver(requested),)
+    result = None
+    for method in methods:
+        opts = options if method == options.solver else dataclasses.replace(options, solver=method)
+        reuse = program if program is not None and program_solver(program.options.solver) == method else None
+        try:
+            r = _solve_program(model, p, opts, seed=seed, q_seed=q_seed, q_start=q_start, program=reuse,
+                               accept=accept, t0=t0)
+        except InputError as e:
+            if e.field == "solver" and method != methods[-1]:  # this Drake build lacks it: the next one
+                continue
+            raise
+        r.solver_requested = requested
+        if result is None or r.success or r.error_m < result.error_m:
+            result = r
+        if r.success or r.status == "unreachable":
+            break
+    result.solve_time_s = time.perf_counter() - t0
+    return result
+
+
+def _solve_program(model, p, options, *, seed, q_seed, q_start, program, accept, t0) -> IkResult:
+    """Restarts of one ``MathematicalProgram`` formulation (``options.solver``), verified."""
+    arm = model.arm
+    # 1. The reference configuration and the verification of a candidate.
     rng = np.random.default_rng(seed)
     q_ref = np.zeros(arm.num_joints) if q_seed is None else np.asarray(q_seed, dtype=float)
     q_ref = np.clip(q_ref, arm.q_lower, arm.q_upper)
@@ -390,7 +398,7 @@ def solve_ik(
 
     checks_of = functools.partial(constraint_checks, model, approach_axis=options.approach_axis,
                                   approach_angle_rad_max=options.approach_angle_rad, q_ref=ref_for_checks)
-    # 3. The program, re-targeted, and the restarts.
+    # 2. The program, re-targeted, and the restarts.
     outside = arm.distance_to_workspace_m(p)
     prog = program or build_ik(model, options)
     prog.set_target(p, q_ref)
@@ -398,11 +406,11 @@ def solve_ik(
     best, best_any, attempts, stopped_by = _restart(
         model, prog, p, options, rng=rng, start=start, q_ref=q_ref, nearest=nearest,
         checks_of=checks_of, accept=accept, outside=outside, t0=t0)
-    # 4. Out of reach: the constructed closest configuration if it is closer.
+    # 3. Out of reach: the constructed closest configuration if it is closer.
     if best is None and outside > 0:
         best_any = _closest_of(model, p, best_any, checks_of)
     elapsed = time.perf_counter() - t0
 
-    # 5. The result, its figures recomputed from the chosen joints.
+    # 4. The result, its figures recomputed from the chosen joints.
     return _ik_result(model, p, options, best=best, best_any=best_any, attempts=attempts, elapsed=elapsed,
                       seed=seed, stopped_by=stopped_by, outside=outside, nearest=nearest)

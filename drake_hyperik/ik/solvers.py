@@ -11,13 +11,19 @@ from pydrake.solvers import IpoptSolver, NloptSolver, SnoptSolver, SolverOptions
 
 from drake_hyperik.errors import InputError
 
-__all__ = ["SOLVERS", "GRADIENT_SOLVERS", "SOLVE_TYPES", "make_gradient_solver", "make_nelder_mead_solver",
+__all__ = ["SOLVERS", "GRADIENT_SOLVERS", "FALLBACK_SOLVERS", "program_solver", "SOLVE_TYPES", "make_gradient_solver", "make_nelder_mead_solver",
            "make_solver"]
 
-SOLVERS = ("snopt", "ipopt", "nelder-mead", "lm")
-# ``lm``: Levenberg-Marquardt on the D-H arm's own Jacobian (ik.fast), compiled with
-# numba; position targets in ``first`` mode only, SNOPT as its fallback.
+SOLVERS = ("auto", "snopt", "ipopt", "nelder-mead", "lm")
+# ``auto`` (the default): the fastest verified method -- the chain kernel's
+# Levenberg-Marquardt (``lm``) when the task is one it takes (``KERNEL_TASKS``),
+# then the constraint formulation, SNOPT then IPOPT, when its answer does not
+# verify or the task asks what it cannot take (an approach axis, nearest mode).
+# ``lm``: the kernel (ik.fast), compiled with numba; position and pose targets in
+# ``first`` mode only, SNOPT as its fallback.
 GRADIENT_SOLVERS = ("snopt", "ipopt")
+FALLBACK_SOLVERS = ("snopt", "ipopt")
+"""What ``auto`` runs, in order, after the kernel (or instead of it)."""
 SOLVE_TYPES = ("first", "nearest")
 
 
@@ -65,9 +71,16 @@ def make_nelder_mead_solver(*, max_evals: int, xtol_rel: float):
     return solver, opts
 
 
+def program_solver(name: str) -> str:
+    """The solver of the ``MathematicalProgram`` behind ``name``: ``auto`` and ``lm`` run outside
+    Drake first and fall back to SNOPT's program."""
+    return "snopt" if name in ("auto", "lm") else name
+
+
 def make_solver(name: str, *, max_iterations: int | None = None, nm_max_evals: int = 20000,
                 nm_xtol_rel: float = 1e-10):
     """Any of ``SOLVERS`` with the project's options: ``(solver, SolverOptions)``."""
+    name = program_solver(name)
     if name == "nelder-mead":
         return make_nelder_mead_solver(max_evals=nm_max_evals, xtol_rel=nm_xtol_rel)
     return make_gradient_solver(name, max_iterations=max_iterations)

@@ -176,7 +176,9 @@ def clutter_options(sc, *, method: str = "constraint", solver: str | None = None
 
     c, s = sc.collision, sc.solver
     if solver is None:
-        solver = "nelder-mead" if method == "penalty" else (s.method if s.method != "nelder-mead" else "snopt")
+        # The constraint formulation's solver; auto's kernel first stage is the clutter
+        # solver's own (ik.clutter: LM first in first mode), its program SNOPT's.
+        solver = "nelder-mead" if method == "penalty" else (s.method if s.method in ("snopt", "ipopt") else "snopt")
     if s.approach_axis and method == "penalty":
         raise InputError("solver.approach_axis", list(s.approach_axis),
                          "nelder-mead/penalty cannot take an approach constraint; use snopt or ipopt")

@@ -53,8 +53,10 @@ class ArmConfig:
 
 @dataclasses.dataclass
 class SolverConfig:
-    # snopt (constraint formulation, default), ipopt, or nelder-mead (the paper's Eq. 5).
-    method: str = "snopt"
+    # auto (default: the fastest verified method -- Levenberg-Marquardt on the chain kernel,
+    # then SNOPT, then IPOPT; each result's solver says which), lm (the kernel), snopt
+    # (constraint formulation), ipopt, or nelder-mead (the paper's Eq. 5).
+    method: str = "auto"
     # first: the first verified solution; nearest: the verified one closest to q_seed_deg.
     solve_type: str = "first"
     # Wall-time safety net per target (s): counts (max_attempts...) decide the answer;
