@@ -45,7 +45,7 @@ __all__ = ["Row", "bench_ik", "run_ours", "run_peers", "run_multistart"]
 TOL_M = IkOptions().tolerance_m
 """Our success bar, 1e-9 m = 1e-6 mm: every row is judged by it."""
 
-SHARES = (("lm", 1.0), ("snopt", 1.0), ("ipopt", 0.2), ("nelder-mead", 0.2))
+SHARES = (("auto", 1.0), ("lm", 1.0), ("snopt", 1.0), ("ipopt", 0.2), ("nelder-mead", 0.2))
 """Our single-target solvers and the share of the targets each solves."""
 
 MULTISTART_TARGET_M = np.array([0.018, 0.018, 0.020])
@@ -113,7 +113,7 @@ def run_ours(model: ArmModel, P: np.ndarray, starts: np.ndarray, *, seed: int) -
     rows, checks = [], []
     N = len(P)
     # Warm-up: numba loads (or compiles) the LM kernel once per process, not per target.
-    solve_ik(model, P[0], options=IkOptions(solver="lm"), seed=seed)
+    solve_ik(model, P[0], seed=seed)
     solve_ik_batch(model, P[:4], seed=seed, q_starts=starts[:4])
     for solver, share in SHARES:
         n = max(1, int(N * share))
@@ -121,9 +121,14 @@ def run_ours(model: ArmModel, P: np.ndarray, starts: np.ndarray, *, seed: int) -
         program = build_ik(model, options)
         results = [solve_ik(model, P[i], options=options, program=program, seed=seed + i, q_seed=starts[i])
                    for i in range(n)]
+        used = {}
+        for r in results:
+            used[r.solver] = used.get(r.solver, 0) + 1
         rows.append(Row(f"drake {solver}" + ("" if n == N else f" ({n})"),
                         np.array([r.error_m for r in results]), np.array([r.solve_time_s for r in results]),
-                        np.array([r.attempts for r in results])))
+                        np.array([r.attempts for r in results]),
+                        note=("(default; " + ", ".join(f"{k} {v}" for k, v in used.items()) + ")")
+                        if solver == "auto" else ""))
         checks.append(_recheck(f"drake {solver}", results, P[:n]))
     fast = [solve_ik_fast(model, P[i], seed=seed + i, q_seed=starts[i], tolerance_m=TOL_M) for i in range(N)]
     rows.append(Row("drake_hyperik solve_ik_fast", np.array([r.error_m for r in fast]),
@@ -144,10 +149,13 @@ def run_peers(model: ArmModel, P: np.ndarray, starts: np.ndarray, *, seed: int) 
     """Every peer of ``PEERS`` on the same targets and starts: ``(name, row or None, config or reason)``."""
     out = []
     for key in PEERS:
-        options = {"tol_m": TOL_M}
+        options = {"tol_m": TOL_M, "joint_limits": bool(model.arm.has_limits)}
         if key in ("rtb", "pinocchio"):  # TRAC-IK's restarts take no seed
             options["seed"] = seed
         r = run_peer(key, dh_table(PAPER_ARM), P, starts, **options)
+        if len(P) == 0:  # the header's configuration line only
+            out.append((r.name, None, r.config if r.available else r.reason))
+            continue
         if not r.available:
             out.append((r.name, None, r.reason))
             continue
@@ -198,10 +206,7 @@ def _print_peers(model, P, starts, *, seed: int, ours: dict) -> list[Row]:
         print(row.line())
         peer_rows.append(row)
         configs.append((name, text))
-    if configs:
-        print("\npeer configurations (each stopping rule set to 0.9 x our 1e-6 mm):")
-        for name, text in configs:
-            print(f"  {name}: {text}")
+    if configs:  # the configurations are in the header
         print("\nratio ours / peer of the median time per target (< 1: ours faster):")
         names = list(ours)
         w = max(len(n) for n in names) + 2
@@ -214,15 +219,17 @@ def _print_peers(model, P, starts, *, seed: int, ours: dict) -> list[Row]:
 def _speed_goals(ours: dict, peer_rows: list[Row], ms: dict) -> list[Target]:
     """The speed targets W1 (one IK vs the fastest peer), W1b (batch) and W2 (multi-start)."""
     lm = ours["drake lm"]
+    auto = ours["drake auto"]
     goals = []
     if peer_rows:
         fastest = min(peer_rows, key=lambda r: r.median_s)
-        goals.append(Target("W1: our one IK (drake lm, median) <= the fastest peer's median",
-                            lm.median_s <= fastest.median_s,
-                            f"{lm.median_s * 1e3:.4f} ms vs {fastest.name} {fastest.median_s * 1e3:.4f} ms"))
+        goals.append(Target("W1: our one IK (solve_ik, default solver auto, median) <= 0.5 x the fastest peer's",
+                            auto.median_s <= 0.5 * fastest.median_s,
+                            f"{auto.median_s * 1e3:.4f} ms vs {fastest.name} {fastest.median_s * 1e3:.4f} ms "
+                            f"(ratio {auto.median_s / fastest.median_s:.2f})"))
     else:
-        goals.append(Target("W1: our one IK (drake lm, median) <= the fastest peer's median", False,
-                            "no peer ran"))
+        goals.append(Target("W1: our one IK (solve_ik, default solver auto, median) <= 0.5 x the fastest peer's",
+                            False, "no peer ran"))
     rtb = [r for r in peer_rows if r.name.startswith("rtb ik_LM")]
     fast = ours["drake_hyperik solve_ik_fast"]
     if rtb:
@@ -230,7 +237,7 @@ def _speed_goals(ours: dict, peer_rows: list[Row], ms: dict) -> list[Target]:
                             fast.median_s <= 0.5 * rtb[0].median_s,
                             f"{fast.median_s * 1e3:.4f} ms vs {rtb[0].median_s * 1e3:.4f} ms "
                             f"(ratio {fast.median_s / rtb[0].median_s:.2f}; drake lm via solve_ik "
-                            f"{lm.median_s / rtb[0].median_s:.2f})"))
+                            f"{lm.median_s / rtb[0].median_s:.2f}, drake auto {auto.median_s / rtb[0].median_s:.2f})"))
     batch = ours["drake_hyperik batch LM"]
     goals.append(Target("W1b: batch LM <= 10 us per target", batch.median_s <= 10e-6,
                         f"{batch.median_s * 1e6:.2f} us per target"))
@@ -269,6 +276,13 @@ def bench_ik(*, targets: int = 1000, seed: int = 0, peer: bool = True, multistar
           f"(our restarts on target i: seed {seed} + i)")
     print("success = error <= 1e-6 mm recomputed by Drake FK from the returned joints, for every row; "
           "times per target, restarts included; att = starts used\n")
+    print("ours: drake auto = solve_ik with the default solver (the chain kernel's LM, then SNOPT, then IPOPT); "
+          "the paper's arm has no joint limits")
+    if peer:
+        print("peers (each stopping rule at 0.9 x our 1e-6 mm; joint limits as ours):")
+        for name, _, text in run_peers(model, P[:0], starts[:0], seed=seed):
+            print(f"  {name}: {text}")
+        print()
     print(HEADER)
     # 2. Our solvers, then the peers beside them.
     rows, checks = run_ours(model, P, starts, seed=seed)

@@ -55,31 +55,49 @@ def _errors(model, Q, P, R=None) -> tuple[np.ndarray, np.ndarray]:
     return np.array(pos), np.array(rot)
 
 
-def _row(name, pos_err, rot_err, times, note="") -> str:
+def _row(name, pos_err, rot_err, times, note="", inside=None) -> str:
     ok = (pos_err <= TOL_M) & (rot_err <= math.radians(ROT_TOL_DEG) + 1e-12)
+    if inside is not None:
+        ok &= inside
     t = np.asarray(times) * 1e3
     return (f"{name:<32} {int(ok.sum()):>5}/{len(ok):<5} {100 * ok.mean():7.2f}% {np.median(t):10.4f} "
             f"{np.percentile(t, 95):9.4f} {np.max(pos_err) * 1e3:11.2e} {math.degrees(np.max(rot_err)):10.2e}  {note}")
 
 
 def _ours_lm(model, P, R, starts, seed: int):
-    """The chain-kernel LM on positions and poses, from the shared starts (numba warmed up first)."""
-    solve_ik_fast(model, P[0], q_seed=starts[0])
-    solve_pose_ik_fast(model, PoseTarget(P[0], R[0], math.radians(ROT_TOL_DEG)), q_seed=starts[0])
+    """The chain-kernel LM on positions and poses, from the shared starts."""
     pos = [solve_ik_fast(model, P[i], seed=seed + i, q_seed=starts[i], tolerance_m=TOL_M) for i in range(len(P))]
     poses = [solve_pose_ik_fast(model, PoseTarget(P[i], R[i], math.radians(ROT_TOL_DEG)), seed=seed + i,
                                 q_seed=starts[i], tolerance_m=TOL_M) for i in range(len(P))]
     return pos, poses
 
 
-def _ours(model, P, R, starts, seed: int):
-    options = IkOptions(solver="snopt")
+def _warm_up(model, P, R, starts) -> None:
+    """Load the compiled kernel (numba) once, so no row's times carry it."""
+    solve_ik_fast(model, P[0], q_seed=starts[0])
+    solve_pose_ik_fast(model, PoseTarget(P[0], R[0], math.radians(ROT_TOL_DEG)), q_seed=starts[0])
+    solve_ik(model, P[0], q_seed=starts[0])
+
+
+def _ours(model, P, R, starts, seed: int, solver: str = "snopt"):
+    """``solve_ik`` and ``solve_pose_ik`` with ``solver`` (``auto``: the default), from the shared starts."""
+    options = IkOptions(solver=solver)
     program = build_ik(model, options)
     pos = [solve_ik(model, P[i], options=options, program=program, seed=seed + i, q_seed=starts[i])
            for i in range(len(P))]
     poses = [solve_pose_ik(model, PoseTarget(P[i], R[i], math.radians(ROT_TOL_DEG)), options=options,
                            seed=seed + i, q_seed=starts[i]) for i in range(len(P))]
     return pos, poses
+
+
+def _ours_auto(model, P, R, starts, seed: int):
+    return _ours(model, P, R, starts, seed, "auto")
+
+
+def _within_limits(model, Q) -> np.ndarray:
+    """Per row of Q: inside the arm's joint limits (slack 1e-12 rad)."""
+    Q = np.asarray(Q, dtype=float)
+    return np.all((Q >= model.arm.q_lower - 1e-12) & (Q <= model.arm.q_upper + 1e-12), axis=1)
 
 
 def bench_model_ik(model_file: str | Path, tip_frame: str, *, base_frame: str | None = None,
@@ -97,16 +115,26 @@ def bench_model_ik(model_file: str | Path, tip_frame: str, *, base_frame: str | 
     chain_only = model.arm.chain_indices == tuple(range(model.num_positions))
     print(f"hyperik bench ik --model {Path(model_file).name} --tip-frame {tip_frame}: {targets} random reachable "
           f"targets and poses, {model.num_positions} positions, seed {seed}")
-    print("success = Drake FK from the returned joints: position <= 1e-6 mm (and orientation <= 0.01 deg for poses)")
+    print("success = Drake FK from the returned joints: position <= 1e-6 mm (and orientation <= 0.01 deg for poses)"
+          ", inside the joint limits")
+    print(f"ours: drake auto = solve_ik / solve_pose_ik with the default solver (kernel LM, then SNOPT, then IPOPT); "
+          f"joint limits {'on' if model.arm.has_limits else 'none'}")
+    if peer and spec.path.suffix.lower() == ".urdf" and chain_only:
+        _print_peer_configs(model, spec, seed)
     print(f"\n{'method':<32} {'solved':>11} {'success':>8} {'median ms':>10} {'p95 ms':>9} {'max err mm':>11} "
           f"{'max err deg':>10}")
     bad, medians = 0, {}
-    for solver, run in (("lm", _ours_lm), ("snopt", _ours)):
+    _warm_up(model, P, R, starts)
+    for solver, run in (("auto", _ours_auto), ("lm", _ours_lm), ("snopt", _ours)):
+        label = {"auto": "auto (default)", "lm": "lm (solve_ik_fast)"}.get(solver, solver)
         pos, poses = run(model, P, R, starts, seed)
         e_pos, _ = _errors(model, [r.q for r in pos], P)
-        print(_row(f"drake {solver}, positions", e_pos, np.zeros(targets), [r.solve_time_s for r in pos]))
+        used = _used(pos)
+        print(_row(f"drake {label}, positions", e_pos, np.zeros(targets), [r.solve_time_s for r in pos], used,
+                   inside=_within_limits(model, [r.q for r in pos])))
         e_p, e_r = _errors(model, [r.q for r in poses], P, R)
-        print(_row(f"drake {solver}, poses", e_p, e_r, [r.solve_time_s for r in poses]))
+        print(_row(f"drake {label}, poses", e_p, e_r, [r.solve_time_s for r in poses], _used(poses),
+                   inside=_within_limits(model, [r.q for r in poses])))
         medians[solver] = (float(np.median([r.solve_time_s for r in pos])),
                            float(np.median([r.solve_time_s for r in poses])))
         bad += sum(r.success and e > TOL_M for r, e in zip(pos, e_pos))
@@ -115,8 +143,28 @@ def bench_model_ik(model_file: str | Path, tip_frame: str, *, base_frame: str | 
     if peer:
         peer_medians = _peers(model, spec, P, R, starts, seed, chain_only)
         _print_ratios(medians, peer_medians)
+        _print_goals(medians, peer_medians)
     print(f"\nverification: {'every claimed success of ours verifies' if not bad else f'{bad} claimed successes FAIL'}")
     return 0 if not bad else 1
+
+
+def _used(results) -> str:
+    """Which method answered, when more than one did (auto: its fallbacks), e.g. ``(lm 198, snopt 2)``."""
+    counts: dict = {}
+    for r in results:
+        counts[r.solver] = counts.get(r.solver, 0) + 1
+    return "(" + ", ".join(f"{k} {v}" for k, v in counts.items()) + ")" if len(counts) > 1 else ""
+
+
+def _print_goals(ours: dict, peers: dict) -> None:
+    """The speed target: our default (auto) at or below rtb ik_LM (limits as ours), positions and poses."""
+    rtb = next((t for name, t in peers.items() if name.startswith("rtb")), None)
+    if rtb is None:
+        return
+    for k, task in enumerate(("positions", "poses")):
+        t, tr = ours["auto"][k], rtb[k]
+        print(f"[{'met' if t <= tr else 'missed'}] default (auto) {task} median <= rtb ik_LM's: "
+              f"{t * 1e3:.4f} ms vs {tr * 1e3:.4f} ms (ratio {t / tr:.2f})")
 
 
 def _print_ratios(ours: dict, peers: dict) -> None:
@@ -140,22 +188,36 @@ def _peers(model, spec, P, R, starts, seed: int, chain_only: bool) -> dict:
     T[:, :3, :3] = [r.matrix() for r in R]
     T[:, :3, 3] = P
     T[:, 3, 3] = 1.0
-    configs = []
+    limits = bool(model.arm.has_limits)
     for key in PEERS:
         for label, goal, rot in (("positions", P, None), ("poses", T, R)):
-            # TRAC-IK stops on wall time: 50 ms per call so a 7-DOF pose is not cut short.
-            extra = {"seed": seed} if key in ("rtb", "pinocchio") else {"timeout_s": 0.05}
-            r = run_peer(key, urdf, goal, starts, tol_m=TOL_M, rot_tol_deg=ROT_TOL_DEG, **extra)
+            r = run_peer(key, urdf, goal, starts, **_peer_options(key, seed, limits))
             if not r.available:
                 print(f"{r.name + ' (peer)':<32} not installed: pip install -e '.[bench]' ({r.reason})")
                 break
             e_p, e_r = _errors(model, r.q, P, rot)
             print(_row(f"{r.name}, {label} (peer)", e_p, e_r if rot is not None else np.zeros(len(P)), r.times_s,
-                       f"(claims {int(np.sum(r.reported_success))})"))
+                       f"(claims {int(np.sum(r.reported_success))})", inside=_within_limits(model, r.q)))
             medians.setdefault(r.name, []).append(float(np.median(r.times_s)))
-            if label == "poses":
-                configs.append(f"  {r.name}: {r.config}")
-    if configs:
-        print("\npeer configurations (each stopping rule at 0.9 x our accuracy):")
-        print("\n".join(configs))
     return {name: tuple(t) for name, t in medians.items() if len(t) == 2}
+
+
+def _peer_options(key: str, seed: int, limits: bool) -> dict:
+    """Each peer at our accuracy, with joint limits on when our arm has them."""
+    # TRAC-IK stops on wall time: 50 ms per call so a 7-DOF pose is not cut short.
+    extra = {"seed": seed} if key in ("rtb", "pinocchio") else {"timeout_s": 0.05}
+    return {"tol_m": TOL_M, "rot_tol_deg": ROT_TOL_DEG, "joint_limits": limits, **extra}
+
+
+def _print_peer_configs(model, spec, seed: int) -> None:
+    """The header's peer lines: each peer's configuration (from a call on no targets), positions and poses."""
+    urdf = UrdfModel(str(spec.path), spec.tip_frame, spec.base_frame)
+    n = model.num_positions
+    print("peers (each stopping rule at 0.9 x our accuracy; joint limits on when ours are; "
+          "success for every row also needs the answer inside our limits):")
+    for key in PEERS:
+        for label, goal in (("positions", np.zeros((0, 3))), ("poses", np.zeros((0, 4, 4)))):
+            r = run_peer(key, urdf, goal, np.zeros((0, n)), **_peer_options(key, seed, bool(model.arm.has_limits)))
+            print(f"  {r.name}, {label}: {r.config if r.available else 'not installed (' + r.reason + ')'}")
+            if not r.available:
+                break

@@ -11,15 +11,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["MARGIN", "TOL_M", "ROT_TOL_DEG", "UrdfModel", "PeerResult", "rtb_tol_from_accuracy", "split_targets", "dh_fixed", "unavailable", "seed_c_rand", "dh_to_urdf", "write_temp_urdf", "urdf_with_wrist", "urdf_root_link", "quat_wxyz"]
+__all__ = ["MARGIN", "TOL_M", "ROT_TOL_DEG", "UrdfModel", "PeerResult", "rtb_tol_from_accuracy", "split_targets", "dh_fixed", "unavailable", "seed_c_rand", "dh_to_urdf", "write_temp_urdf", "urdf_with_wrist", "urdf_root_link", "quat_wxyz",
+           "urdf_without_drake_joints"]
 
 MARGIN = 0.9
 """Each peer's stopping rule is set to MARGIN * our tolerance."""
-
-
-
-MARGIN = 0.9
-
 
 TOL_M = 1e-9
 
@@ -184,3 +180,45 @@ def quat_wxyz(Rm: np.ndarray) -> tuple[float, float, float, float]:
         s = 2.0 * math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
         w, x, y, z = (m[1, 0] - m[0, 1]) / s, (m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s
     return w, x, y, z
+
+
+DRAKE_NS = "http://drake.mit.edu"
+
+
+def urdf_without_drake_joints(path: str, *, unlimited: float = math.pi) -> tuple[str, int] | None:
+    """The URDF text of ``path`` with each ``<drake:joint type="universal">`` as two revolute joints.
+
+    Drake's universal joint is R_FM = Rx(q0) Ry(q1): a revolute joint about x at the
+    joint's origin, then one about y at the same point (an added massless link
+    between), in the same position order.  Drake reads no ``<limit>`` on a
+    ``drake:joint``, so each gets [-``unlimited``, ``unlimited``] (the peers need
+    finite limits for their restarts; the box ours restart in).  Returns
+    ``(text, joints converted)``, or None when the file has no ``drake:joint``.
+    """
+    import xml.etree.ElementTree as ET
+
+    ET.register_namespace("drake", DRAKE_NS)
+    root = ET.parse(path).getroot()
+    found = root.findall(f"{{{DRAKE_NS}}}joint")
+    if not found:
+        return None
+    for j in found:
+        if j.get("type") != "universal":
+            raise ValueError(f"{path}: drake:joint {j.get('name')!r} of type {j.get('type')!r} has no URDF peer")
+        name, parent, child = j.get("name"), j.find("parent").get("link"), j.find("child").get("link")
+        origin = j.find("origin")
+        mid = f"{name}_peer_x_link"
+        root.remove(j)
+        ET.SubElement(root, "link", name=mid)
+        for k, (axis, a, b) in enumerate((("1 0 0", parent, mid), ("0 1 0", mid, child))):
+            r = ET.SubElement(root, "joint", name=f"{name}_{'xy'[k]}", type="revolute")
+            ET.SubElement(r, "parent", link=a)
+            ET.SubElement(r, "child", link=b)
+            if k == 0 and origin is not None:
+                ET.SubElement(r, "origin", xyz=origin.get("xyz", "0 0 0"), rpy=origin.get("rpy", "0 0 0"))
+            else:
+                ET.SubElement(r, "origin", xyz="0 0 0", rpy="0 0 0")
+            ET.SubElement(r, "axis", xyz=axis)
+            ET.SubElement(r, "limit", lower=repr(-unlimited), upper=repr(unlimited), effort="1", velocity="1")
+    # Serial order: a joint element after its parent's (the parsers sort by the tree, but keep it plain).
+    return ET.tostring(root, encoding="unicode"), len(found)

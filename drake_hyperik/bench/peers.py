@@ -70,6 +70,7 @@ from drake_hyperik.bench.peer_models import (
     unavailable,
     urdf_root_link,
     urdf_with_wrist,
+    urdf_without_drake_joints,
     write_temp_urdf,
 )
 
@@ -91,7 +92,7 @@ __all__ = [
 
 def rtb_ik_lm(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: float = ROT_TOL_DEG,
               ilimit: int = 30, slimit: int = 100, method: str = "wampler", k: float = 1e-6,
-              seed: int = 0, _ets=None, _label: str = "D-H") -> PeerResult:
+              seed: int = 0, joint_limits: bool = False, _ets=None, _label: str = "D-H") -> PeerResult:
     """Robotics Toolbox C++ ``ETS.ik_LM`` on a ``DHRobot`` of the D-H table.
 
     Position targets: mask [1,1,1,0,0,0], so E = 0.5*|e_p|^2.  Pose targets:
@@ -99,8 +100,10 @@ def rtb_ik_lm(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: float =
     ``tol_m`` and the rotation tolerance in rad bounds both.  ``tol =
     0.5*(MARGIN*min)^2``.  Restarts: up to ``slimit`` searches in total, each
     of ``ilimit`` iterations, the first from the given start; ``attempts`` is
-    RTB's ``searches``.  ``joint_limits=False`` (the arm has none); ``qlim`` =
-    [-pi, pi] only bounds the random restarts.
+    RTB's ``searches``.  ``joint_limits``: reject an answer outside ``qlim``
+    (RTB's default; then the next search) -- on when our arm has limits, so both
+    solve the same problem; off on the paper's D-H arm, which has none, where
+    ``qlim`` = [-pi, pi] only bounds the random restarts.
     """
     name = "rtb ik_LM"
     try:
@@ -136,7 +139,7 @@ def rtb_ik_lm(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: float =
             T[:3, :3] = R[i]
         t0 = time.perf_counter()
         sol = ets.ik_LM(T, q0=starts[i], ilimit=ilimit, slimit=slimit, tol=tol, mask=mask,
-                        joint_limits=False, k=k, method=method)
+                        joint_limits=joint_limits, k=k, method=method)
         times[i] = time.perf_counter() - t0
         qs[i] = np.asarray(sol.q, dtype=float)
         ok[i] = bool(sol.success)
@@ -146,7 +149,8 @@ def rtb_ik_lm(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: float =
     config = (f"rtb {rtb.__version__} C++ ETS.ik_LM on {_label}, {task}, method={method}, k={k}, "
               f"tol={tol:.3g} (0.5*({MARGIN}*{bound:.3g})^2; stop 0.5*e'We e < tol), "
               f"ilimit={ilimit}, slimit={slimit} searches (random restarts in qlim, srand({seed})), "
-              f"joint_limits=False")
+              f"joint_limits={joint_limits}" + (" (answers outside qlim rejected)" if joint_limits else
+                                                 " (the arm has no limits)"))
     return PeerResult(name, True, config=config, q=qs, reported_success=ok, times_s=times,
                       attempts=att, iterations=its)
 
@@ -219,8 +223,11 @@ def _dls_target(err, jacobian, start, *, rng, lo, hi, max_restarts, **step):
     return q, done, attempts, steps
 
 
-def _dls_start(err, jacobian, q, *, tol_p, tol_r, max_iter, damping, adaptive, m):
-    """One start of ``pinocchio_dls``: at most ``max_iter`` damped steps; ``(q, done, steps)``."""
+def _dls_start(err, jacobian, q, *, tol_p, tol_r, max_iter, damping, adaptive, m, box=None):
+    """One start of ``pinocchio_dls``: at most ``max_iter`` damped steps; ``(q, done, steps)``.
+
+    ``box``: ``(lower, upper)`` joint limits that every step is projected into, or None.
+    """
     I = np.eye(m)
     e, _, np_, nr = err(q)
     steps = 0
@@ -234,7 +241,7 @@ def _dls_start(err, jacobian, q, *, tol_p, tol_r, max_iter, damping, adaptive, m
         JJt = J @ J.T
         for _ in range(8):
             dq = J.T @ np.linalg.solve(JJt + lam * I, e)
-            qn = q + dq
+            qn = q + dq if box is None else np.clip(q + dq, box[0], box[1])
             en, _, npn, nrn = err(qn)
             if float(en @ en) < ee:
                 break
@@ -245,8 +252,8 @@ def _dls_start(err, jacobian, q, *, tol_p, tol_r, max_iter, damping, adaptive, m
 
 def pinocchio_dls(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: float = ROT_TOL_DEG,
                   max_iter: int = 50, max_restarts: int = 20, damping: float = 1e-6,
-                  adaptive: bool = False, seed: int = 0, _model=None, _label: str = "D-H"
-                  ) -> PeerResult:
+                  adaptive: bool = False, seed: int = 0, joint_limits: bool = False, _model=None,
+                  _label: str = "D-H") -> PeerResult:
     """Damped least squares (Levenberg-Marquardt) on a Pinocchio model, restarts in [-pi, pi]^n.
 
     Step ``dq = J^T (J J^T + lam I)^-1 e`` on the 3xn (pose: 6xn, error
@@ -257,7 +264,8 @@ def pinocchio_dls(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: flo
     otherwise lam *= 10 and retry.  Stop when |e_p| <= MARGIN*tol_m (and
     |e_r| <= MARGIN*tol_rad).  After ``max_iter`` iterations without success,
     restart from a uniform random q (``np.random.default_rng(seed)``), at most
-    ``max_restarts`` more starts.
+    ``max_restarts`` more starts.  ``joint_limits``: every step is projected
+    into the model's limits (where finite), so answers respect them as ours do.
     """
     name = "pinocchio DLS"
     try:
@@ -279,6 +287,10 @@ def pinocchio_dls(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: flo
     starts = np.asarray(starts, dtype=float)
     N, n = len(P), model.nv
     err, jacobian = _pin_task(pin, model, fid, P, R)
+    box = None
+    if joint_limits:
+        box = (np.where(np.isfinite(model.lowerPositionLimit), model.lowerPositionLimit, -np.inf),
+               np.where(np.isfinite(model.upperPositionLimit), model.upperPositionLimit, np.inf))
     qs = np.empty((N, n))
     ok = np.zeros(N, bool)
     times = np.empty(N)
@@ -288,7 +300,8 @@ def pinocchio_dls(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: flo
         t0 = time.perf_counter()
         qs[i], ok[i], att[i], its[i] = _dls_target(
             lambda x, i=i: err(x, i), jacobian, starts[i], rng=rng, lo=lo, hi=hi, max_restarts=max_restarts,
-            tol_p=tol_p, tol_r=tol_r, max_iter=max_iter, damping=damping, adaptive=adaptive, m=6 if pose else 3)
+            tol_p=tol_p, tol_r=tol_r, max_iter=max_iter, damping=damping, adaptive=adaptive, m=6 if pose else 3,
+            box=box)
         times[i] = time.perf_counter() - t0
     task = "position 3xn" if not pose else "pose 6xn (log3 orientation error)"
     config = (f"pinocchio {pin.__version__} model of {_label}, Python DLS/LM on {task} "
@@ -296,7 +309,8 @@ def pinocchio_dls(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: flo
               f"{' + |e|^2 (adaptive)' if adaptive else ''}, x10 until |e| decreases (<= 8 tries), "
               f"stop |e_p| <= {tol_p:.3g} m" + (f", |e_r| <= {tol_r:.3g} rad" if pose else "")
               + f", max_iter={max_iter} per start, up to {max_restarts} random restarts "
-              f"(uniform in [-pi, pi], default_rng({seed}))")
+              f"(uniform in [-pi, pi], default_rng({seed})), joint limits "
+              + ("on (each step projected into them)" if joint_limits else "off (the arm has none)"))
     return PeerResult(name, True, config=config, q=qs, reported_success=ok, times_s=times,
                       attempts=att, iterations=its)
 
@@ -336,7 +350,7 @@ def _tracik_solver(pytracik, dh, _urdf, *, pose, limit, timeout_s, eps, solve_ty
 
 def tracik(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: float = ROT_TOL_DEG,
            timeout_s: float = 0.005, solve_type: str = "Speed", limit: float = math.pi,
-           _urdf: UrdfModel | None = None, _label: str = "D-H") -> PeerResult:
+           joint_limits: bool = True, _urdf: UrdfModel | None = None, _label: str = "D-H") -> PeerResult:
     """TRAC-IK (``pytracik``): KDL Newton with random restarts || NLopt SQP, first success wins.
 
     ``pytracik.ik(solver, seed, x, y, z, qx, qy, qz, qw)`` exposes no
@@ -356,7 +370,8 @@ def tracik(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: float = RO
     sample has a solution inside; 2 pi measured no better).  Measured on the
     paper arm: ``solve_type="Distance"`` always spends the whole timeout, so
     ``Speed`` (first solution) is the fair setting.  ``timeout_s`` is TRAC-IK's own time budget per call; its
-    restart count is not exposed.
+    restart count is not exposed.  ``joint_limits`` is accepted for the common
+    interface: TRAC-IK always keeps the URDF's limits.
     """
     name = "TRAC-IK"
     try:
@@ -390,7 +405,7 @@ def tracik(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: float = RO
     config = (f"pytracik TRAC-IK on {_label} ({n} joints, {task}), solve_type={solve_type}, "
               f"eps={eps:.3g} per twist component ({MARGIN}*{min(tol_m, math.radians(rot_tol_deg)):.3g}"
               f"/sqrt 3), timeout={timeout_s * 1e3:g} ms per call, no bounds (not exposed), "
-              f"joint limits +-{limit:.4g}")
+              + (f"joint limits +-{limit:.4g}" if _urdf is None else "joint limits from the URDF (always on)"))
     return PeerResult(name, True, config=config, q=qs, reported_success=ok, times_s=times)
 
 
@@ -419,6 +434,21 @@ def run_peer(name: str, model, targets, starts, **options) -> PeerResult:
     if not isinstance(model, UrdfModel):
         return PEERS[name](model, targets, starts, **options)
     label = f"URDF {os.path.basename(model.path)} -> {model.tip}"
+    converted = urdf_without_drake_joints(model.path)
+    if converted is None:
+        return _run_urdf_peer(name, model, label, targets, starts, **options)
+    # Drake's universal joints, which the peers' parsers do not read, as revolute x-y pairs.
+    tmp = write_temp_urdf(converted[0])
+    try:
+        return _run_urdf_peer(name, UrdfModel(tmp, model.tip, model.base),
+                              f"{label} ({converted[1]} drake:joint universal as revolute x-y pairs, +-pi)",
+                              targets, starts, **options)
+    finally:
+        os.unlink(tmp)
+
+
+def _run_urdf_peer(name: str, model: UrdfModel, label: str, targets, starts, **options) -> PeerResult:
+    """``run_peer`` on a URDF every peer can parse."""
     if name == "rtb":
         try:
             import roboticstoolbox as rtb

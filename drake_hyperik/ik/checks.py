@@ -12,8 +12,9 @@ import math
 import numpy as np
 
 from drake_hyperik.arm.plant import ArmModel
+from drake_hyperik.ik.fast import fast_solver
 
-__all__ = ["APPROACH_SLACK_RAD", "LIMIT_SLACK_RAD", "approach_angle_rad", "constraint_checks"]
+__all__ = ["APPROACH_SLACK_RAD", "LIMIT_SLACK_RAD", "approach_angle_rad", "constraint_checks", "kernel_limit_checks"]
 
 # Numerical slack of the checks made from the returned joints: the solvers meet
 # constraints to ~1e-6 and polishing moves the joints by ~1e-7 rad; an answer
@@ -58,3 +59,23 @@ def constraint_checks(model: ArmModel, q, *, approach_axis=None, approach_angle_
     if q_ref is not None:
         figures["seed_distance_deg"] = math.degrees(float(np.linalg.norm(q - q_ref)))
     return bool(ok), figures
+
+
+def kernel_limit_checks(model, q) -> tuple[bool, dict]:
+    """``constraint_checks`` of a verified kernel answer (no approach axis, no reference), in plain floats.
+
+    The limits are recomputed from the joints; on an arm without limits only
+    finite joints count, and a verified answer's are (its Drake FK error is finite).
+    """
+    solver = fast_solver(model)
+    if not solver.limited:
+        return True, {"joint_limits_respected": True, "joint_limit_violation_deg": None}
+    violation = -math.inf
+    for v, (lo, hi) in zip(q.tolist(), solver.limit_pairs):  # plain floats: ~1 us for 7 joints
+        if lo - v > violation:
+            violation = lo - v
+        if v - hi > violation:
+            violation = v - hi
+    ok = violation <= LIMIT_SLACK_RAD
+    return ok, {"joint_limits_respected": ok,
+                "joint_limit_violation_deg": max(0.0, math.degrees(violation)) if math.isfinite(violation) else None}

@@ -186,6 +186,7 @@ class FastSolver:
         lower, upper = np.asarray(arm.q_lower, float), np.asarray(arm.q_upper, float)
         self.q_lower, self.q_upper = lower, upper
         self.limited = bool(arm.has_limits)
+        self.limit_pairs = tuple(zip(lower.tolist(), upper.tolist()))  # plain floats, for cheap checks
         default = np.asarray(model.plant.GetPositions(model.plant.CreateDefaultContext()), float)
         self.q_fixed = np.where(lower == upper, lower, default)
         lo, hi = lower[self.columns], upper[self.columns]
@@ -194,6 +195,7 @@ class FastSolver:
         self.lam2 = damping(self.scale_m)
         self.orientation_weight_m = self.scale_m / math.pi
         self.reach_m = float(arm.reach_m)
+        self.joint_names = tuple(getattr(model, "joint_names", ()))
         self.shoulder = tuple(float(v) for v in arm.shoulder_m)
         # Random restarts: uniform within the limits, or [-pi, pi] where there are none (every
         # plant position is drawn, so the stream matches ``random_configurations``'s box).
@@ -340,7 +342,7 @@ def solve_ik_fast(
     success = error <= tolerance_m
     result = IkResult(target_m=p, q=best_q, success=success, error_m=error, ee_m=ee, solver=SOLVER,
                       iterations=steps, attempts=attempts, solve_time_s=time.perf_counter() - t0,
-                      seed=seed, error_before_polish_m=best_err)
+                      seed=seed, error_before_polish_m=best_err, joint_names=solver.joint_names)
     if not success:
         _explain_failure(result, model.arm, p, outside=outside, attempts=attempts, steps=steps, error=error)
     return result

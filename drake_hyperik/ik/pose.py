@@ -46,7 +46,7 @@ from drake_hyperik.ik.pose_target import (
     orientation_error_rad,
 )
 from drake_hyperik.ik.program import IkOptions
-from drake_hyperik.ik.checks import constraint_checks
+from drake_hyperik.ik.checks import kernel_limit_checks
 from drake_hyperik.ik.solve import random_configurations
 from drake_hyperik.ik.solvers import FALLBACK_SOLVERS, make_solver, program_solver
 from drake_hyperik.units import M_TO_MM, rad_to_deg
@@ -295,9 +295,9 @@ def solve_pose_ik(model, target: PoseTarget, *, options: IkOptions | None = None
         and the orientation error, recomputed by Drake FK from the returned
         joints, are within tolerance (and ``accept`` agrees).
     """
-    options = options or IkOptions()
-    _check_weight(options, orientation_weight_mm2)
     t0 = time.perf_counter()
+    options = options or _DEFAULT_OPTIONS
+    _check_weight(options, orientation_weight_mm2)
     requested = options.solver
     # 1. The chain kernel first (auto, lm), when the task is one it takes: no program of
     #    the caller's (its added constraints are the program's), first mode.
@@ -329,12 +329,15 @@ def solve_pose_ik(model, target: PoseTarget, *, options: IkOptions | None = None
     return result
 
 
+_DEFAULT_OPTIONS = IkOptions()  # read only
+
+
 def _solve_pose_lm(model, target: PoseTarget, options: IkOptions, seed, q_seed, accept, t0):
     """The kernel (``ik.fast_pose``): its verified answer, an out-of-reach result, or None (fall back)."""
     r = solve_pose_ik_fast(model, target, seed=seed, q_seed=q_seed, tolerance_m=options.tolerance_m,
                            max_restarts=max(0, min(options.max_attempts, 1000) - 1))
     if r.success:
-        holds, figures = constraint_checks(model, r.q)
+        holds, figures = kernel_limit_checks(model, r.q)
         r.checks.update(figures)
         if holds and accept is not None:
             holds, figures = accept(r.q)

@@ -33,8 +33,8 @@ from pydrake.solvers import SolutionResult
 
 from drake_hyperik.arm.plant import ArmModel
 from drake_hyperik.errors import InputError
-from drake_hyperik.ik.checks import approach_angle_rad, constraint_checks  # re-exported
-from drake_hyperik.ik.fast import fast_solver, solve_ik_fast
+from drake_hyperik.ik.checks import approach_angle_rad, constraint_checks, kernel_limit_checks
+from drake_hyperik.ik.fast import solve_ik_fast
 from drake_hyperik.ik.program import IkOptions, IkProgram, build_ik
 from drake_hyperik.ik.result import IkResult
 from drake_hyperik.ik.solvers import FALLBACK_SOLVERS, program_solver
@@ -144,7 +144,7 @@ def _solve_lm(model, p, options, seed, q_first, accept, t0):
     r = solve_ik_fast(model, p, seed=seed, q_seed=q_first, tolerance_m=options.tolerance_m,
                       max_restarts=max(0, min(options.max_attempts, 1000) - 1))
     if r.success:
-        holds, figures = _kernel_checks(model, r.q)
+        holds, figures = kernel_limit_checks(model, r.q)
         if holds and accept is not None:
             holds, extra = accept(r.q)
             figures.update(extra)
@@ -159,14 +159,6 @@ def _solve_lm(model, p, options, seed, q_first, accept, t0):
     r.checks = figures
     r.solve_time_s = time.perf_counter() - t0
     return r
-
-
-def _kernel_checks(model, q) -> tuple[bool, dict]:
-    """``constraint_checks`` of a verified kernel answer: on an arm without limits only finite joints
-    count, and a verified answer's are (its Drake FK error is finite), so nothing is left to compute."""
-    if fast_solver(model).limited:
-        return constraint_checks(model, q)
-    return True, {"joint_limits_respected": True, "joint_limit_violation_deg": None}
 
 
 _KERNEL_FIRST = ("auto", "lm")
