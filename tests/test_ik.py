@@ -139,3 +139,46 @@ def test_lm_solver_answers_are_verified_and_refuse_what_they_cannot_honour(paper
         IkOptions(solver="lm", solve_type="nearest")
     with pytest.raises(InputError):
         IkOptions(solver="lm", approach_axis=(0, 0, -1), approach_angle_rad=0.3)
+
+
+def test_auto_is_the_default_and_names_the_method_that_solved(paper_model):
+    """The default solver is auto: the chain kernel answers a plain position target and the result says so."""
+    assert IkOptions().solver == "auto"
+    r = solve_ik(paper_model, [0.018, 0.018, 0.02], seed=2)
+    j = r.to_json()
+    assert r.success and j["solver"] == "lm" and j["solver_requested"] == "auto"
+    assert j["joint_limits_respected"] and j["stopped_by"] == "first_verified"
+
+
+def test_auto_takes_what_the_kernel_cannot_to_the_program(paper_model):
+    """auto with an approach axis or nearest mode is solved by the constraint formulation (SNOPT), verified."""
+    p = [0.018, 0.018, 0.02]
+    r = solve_ik(paper_model, p, options=IkOptions(approach_axis=(0, 0, -1), approach_angle_rad=0.5), seed=1)
+    assert r.success and r.solver == "snopt" and r.solver_requested == "auto" and r.checks["approach_holds"]
+    r = solve_ik(paper_model, p, options=IkOptions(solve_type="nearest", nearest_attempts=3), seed=1)
+    assert r.success and r.solver == "snopt" and r.solver_requested == "auto"
+
+
+def test_auto_falls_back_when_the_kernel_answer_is_refused(paper_model):
+    """An answer the caller's accept refuses sends auto to SNOPT (and the refusal is honoured there too)."""
+    calls = []
+
+    def accept(q):
+        calls.append(q)
+        return len(calls) > 1, {"accepted": len(calls) > 1}
+
+    r = solve_ik(paper_model, [0.018, 0.018, 0.02], seed=3, accept=accept)
+    assert r.success and r.solver == "snopt" and r.checks["accepted"]
+
+
+def test_auto_pose_runs_the_kernel_first(paper_model):
+    """solve_pose_ik with the default solver answers by the kernel (solver lm), verified in both errors."""
+    from drake_hyperik.ik.pose import PoseTarget, solve_pose_ik
+
+    q = np.full(paper_model.num_positions, 0.2)
+    paper_model.plant.SetPositions(paper_model.plant_context, q)
+    X = paper_model.ee.CalcPoseInWorld(paper_model.plant_context)
+    r = solve_pose_ik(paper_model, PoseTarget(X.translation(), X.rotation()), seed=0)
+    assert r.success and r.solver == "lm" and r.solver_requested == "auto"
+    r = solve_pose_ik(paper_model, PoseTarget(X.translation(), X.rotation()), options=IkOptions(solver="snopt"))
+    assert r.success and r.solver == "snopt"

@@ -163,3 +163,37 @@ def _report(n: int = 200) -> None:
 
 if __name__ == "__main__":
     _report()
+
+
+def test_universal_joints_become_revolute_pairs_for_the_peers(tmp_path):
+    """The peers' copy of a URDF with drake:joint universal has the same forward kinematics in Drake."""
+    from pathlib import Path
+
+    from drake_hyperik.arm.model_arm import build_model_from_file
+    from drake_hyperik.arm.model_file import ModelFileSpec
+    from drake_hyperik.bench.peer_models import urdf_without_drake_joints
+
+    src = Path(__file__).resolve().parent.parent / "urdf" / "snake_universal.urdf"
+    text, count = urdf_without_drake_joints(str(src))
+    (tmp_path / "pairs.urdf").write_text(text)
+    a = build_model_from_file(ModelFileSpec(src, "tool0"))
+    b = build_model_from_file(ModelFileSpec(tmp_path / "pairs.urdf", "tool0"))
+    assert count == 6 and a.num_positions == b.num_positions == 13
+    for q in np.random.default_rng(0).uniform(-1, 1, (5, 13)):
+        assert np.linalg.norm(a.ee_position(q) - b.ee_position(q)) < 1e-15
+    assert urdf_without_drake_joints(str(src.parent / "arm7_tool.urdf")) is None
+
+
+def test_rtb_with_joint_limits_keeps_its_answers_inside_them():
+    """rtb ik_LM with joint_limits on (as ours on a limited arm) returns only answers within qlim."""
+    pytest.importorskip("roboticstoolbox")
+    lim = 1.0
+    rng = np.random.default_rng(4)
+    Q = rng.uniform(-lim, lim, (10, len(A)))
+    T = fk(Q)
+    import roboticstoolbox as rtb
+
+    ets = rtb.DHRobot([rtb.RevoluteDH(a=A[i], alpha=ALPHA[i], d=D[i], qlim=[-lim, lim]) for i in range(len(A))]).ets()
+    r = peers.rtb_ik_lm(None, T[:, :3, 3], rng.uniform(-lim, lim, (10, len(A))), _ets=ets, joint_limits=True)
+    assert "joint_limits=True" in r.config
+    assert np.all(np.abs(r.q[r.reported_success]) <= lim + 1e-12)

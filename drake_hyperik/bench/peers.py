@@ -55,6 +55,7 @@ from typing import Callable
 
 import numpy as np
 
+from drake_hyperik.bench.peer_dls import dls_target, pin_task, restart_box
 from drake_hyperik.bench.peer_models import (
     MARGIN,
     ROT_TOL_DEG,
@@ -173,83 +174,6 @@ def pin_model_from_dh(dh):
     return model, fid
 
 
-def _restart_box(model) -> tuple[np.ndarray, np.ndarray]:
-    """The box of ``pinocchio_dls``'s random restarts: the joint limits within [-pi, pi]."""
-    lo = np.where(np.isfinite(model.lowerPositionLimit), model.lowerPositionLimit, -math.pi)
-    hi = np.where(np.isfinite(model.upperPositionLimit), model.upperPositionLimit, math.pi)
-    return np.maximum(lo, -math.pi), np.minimum(hi, math.pi)
-
-
-def _pin_task(pin, model, fid, P, R):
-    """``(err, jacobian)`` of ``pinocchio_dls``'s task: position (R None) or pose of frame ``fid``.
-
-    ``err(q, i)`` returns ``(e, e_p, |e_p|, |e_r|)`` with ``e = [p* - p, log3(R* R^T)]``
-    (position only: ``e = e_p``); ``jacobian(q)`` the 3xn or 6xn
-    ``LOCAL_WORLD_ALIGNED`` frame Jacobian.
-    """
-    data = model.createData()
-    pose = R is not None
-
-    def err(q, i):
-        pin.framesForwardKinematics(model, data, q)
-        M = data.oMf[fid]
-        ep = P[i] - M.translation
-        if not pose:
-            return ep, ep, float(np.linalg.norm(ep)), 0.0
-        er = pin.log3(R[i] @ M.rotation.T)
-        return np.concatenate([ep, er]), ep, float(np.linalg.norm(ep)), float(np.linalg.norm(er))
-
-    def jacobian(q):
-        pin.computeJointJacobians(model, data, q)
-        J = pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-        return J[:3] if not pose else J
-
-    return err, jacobian
-
-
-def _dls_target(err, jacobian, start, *, rng, lo, hi, max_restarts, **step):
-    """One target of ``pinocchio_dls``: ``start``, then uniform restarts; ``(q, done, attempts, steps)``."""
-    q = start.copy()
-    done = False
-    attempts = steps = 0
-    for attempt in range(1 + max_restarts):
-        if attempt:
-            q = rng.uniform(lo, hi)
-        attempts = attempt + 1
-        q, done, k = _dls_start(err, jacobian, q, **step)
-        steps += k
-        if done:
-            break
-    return q, done, attempts, steps
-
-
-def _dls_start(err, jacobian, q, *, tol_p, tol_r, max_iter, damping, adaptive, m, box=None):
-    """One start of ``pinocchio_dls``: at most ``max_iter`` damped steps; ``(q, done, steps)``.
-
-    ``box``: ``(lower, upper)`` joint limits that every step is projected into, or None.
-    """
-    I = np.eye(m)
-    e, _, np_, nr = err(q)
-    steps = 0
-    for _ in range(max_iter):
-        if np_ <= tol_p and nr <= tol_r:
-            return q, True, steps
-        steps += 1
-        J = jacobian(q)
-        ee = float(e @ e)
-        lam = damping + (ee if adaptive else 0.0)
-        JJt = J @ J.T
-        for _ in range(8):
-            dq = J.T @ np.linalg.solve(JJt + lam * I, e)
-            qn = q + dq if box is None else np.clip(q + dq, box[0], box[1])
-            en, _, npn, nrn = err(qn)
-            if float(en @ en) < ee:
-                break
-            lam *= 10.0
-        q, e, np_, nr = qn, en, npn, nrn
-    return q, bool(np_ <= tol_p and nr <= tol_r), steps
-
-
 def pinocchio_dls(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: float = ROT_TOL_DEG,
                   max_iter: int = 50, max_restarts: int = 20, damping: float = 1e-6,
                   adaptive: bool = False, seed: int = 0, joint_limits: bool = False, _model=None,
@@ -282,11 +206,11 @@ def pinocchio_dls(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: flo
     pose = R is not None
     tol_p = MARGIN * tol_m
     tol_r = MARGIN * math.radians(rot_tol_deg)
-    lo, hi = _restart_box(model)
+    lo, hi = restart_box(model)
     rng = np.random.default_rng(seed)
     starts = np.asarray(starts, dtype=float)
     N, n = len(P), model.nv
-    err, jacobian = _pin_task(pin, model, fid, P, R)
+    err, jacobian = pin_task(pin, model, fid, P, R)
     box = None
     if joint_limits:
         box = (np.where(np.isfinite(model.lowerPositionLimit), model.lowerPositionLimit, -np.inf),
@@ -298,7 +222,7 @@ def pinocchio_dls(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: flo
     its = np.zeros(N, int)
     for i in range(N):
         t0 = time.perf_counter()
-        qs[i], ok[i], att[i], its[i] = _dls_target(
+        qs[i], ok[i], att[i], its[i] = dls_target(
             lambda x, i=i: err(x, i), jacobian, starts[i], rng=rng, lo=lo, hi=hi, max_restarts=max_restarts,
             tol_p=tol_p, tol_r=tol_r, max_iter=max_iter, damping=damping, adaptive=adaptive, m=6 if pose else 3,
             box=box)
