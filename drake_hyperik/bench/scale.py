@@ -58,6 +58,8 @@ def _ours(model, P, S, seed, method, program=None):
         t0 = time.perf_counter()
         if method == "lm":
             r = solve_ik_fast(model, P[i], q_seed=S[i], seed=seed + i)
+        elif method == "auto":
+            r = solve_ik(model, P[i], q_seed=S[i], seed=seed + i)
         else:
             r = solve_ik(model, P[i], q_seed=S[i], seed=seed + i, program=program)
         times[i] = time.perf_counter() - t0
@@ -84,13 +86,20 @@ def _case(arm, n_targets, seed, peers, snopt_share):
     Q, t = _ours(model, P, S, seed, "lm")
     med["lm"] = float(np.median(t))
     print(_line(f"solve_ik_fast ({lm_kernel.BACKEND})", _verified(model, Q, P), t))
+    Q, t = _ours(model, P, S, seed, "auto")
+    med["auto"] = float(np.median(t))
+    print(_line("solve_ik (default auto)", _verified(model, Q, P), t))
     k = max(10, int(n_targets * snopt_share))
     program = build_ik(model, IkOptions(solver="snopt"))
     Q, t = _ours(model, P[:k], S[:k], seed, "snopt", program)
     med["snopt"] = float(np.median(t))
     print(_line(f"solve_ik snopt ({k})", _verified(model, Q, P[:k]), t))
     for name in peers:
-        res = run_peer(name, dh_table(arm), P, S, **({} if name == "tracik" else {"seed": seed}))
+        options = {"joint_limits": bool(model.arm.has_limits), **({} if name == "tracik" else {"seed": seed})}
+        print(f"  peer {PEER_LABELS[name]}: {run_peer(name, dh_table(arm), P[:0], S[:0], **options).config}")
+    for name in peers:
+        options = {"joint_limits": bool(model.arm.has_limits), **({} if name == "tracik" else {"seed": seed})}
+        res = run_peer(name, dh_table(arm), P, S, **options)
         if not res.available:
             print(f"  {PEER_LABELS[name]:<24} not available: {res.reason}")
             continue
@@ -175,6 +184,10 @@ def bench_scale(*, targets: int = 200, seed: int = 0, batch_targets: int = 2000)
     peers = {k: v for k, v in w1.items() if k in PEER_LABELS}
     if peers:
         fastest = min(peers, key=peers.get)
+        verdicts.append(_verdict(w1["auto"] <= 0.5 * peers[fastest],
+                                 f"W1 9 DOF: solve_ik (default auto) {w1['auto'] * 1e3:.4f} ms <= 0.5 x fastest peer "
+                                 f"{PEER_LABELS[fastest]} {peers[fastest] * 1e3:.4f} ms "
+                                 f"(ratio {w1['auto'] / peers[fastest]:.2f})"))
         verdicts.append(_verdict(w1["lm"] <= peers[fastest],
                                  f"W1 9 DOF: solve_ik_fast {w1['lm'] * 1e3:.4f} ms vs fastest peer "
                                  f"{PEER_LABELS[fastest]} {peers[fastest] * 1e3:.4f} ms "
@@ -187,11 +200,15 @@ def bench_scale(*, targets: int = 200, seed: int = 0, batch_targets: int = 2000)
     for modules in (8, 16, 32):
         arm = ArmSpec.uniform(modules)
         med = _case(arm, max(20, targets // 4), seed, ("rtb",), 0.5)
-        text = (f"W6 {arm.num_joints} DOF: solve_ik_fast {med['lm'] * 1e3:.4f} ms; "
+        text = (f"W6 {arm.num_joints} DOF: solve_ik_fast {med['lm'] * 1e3:.4f} ms, solve_ik (auto) "
+                f"{med['auto'] * 1e3:.4f} ms; "
                 f"snopt {med['snopt'] * 1e3:.3f} ms (ratio {med['snopt'] / med['lm']:.0f}x)")
         if "rtb" in med:
             text += f"; rtb {med['rtb'] * 1e3:.4f} ms (ratio fast/rtb {med['lm'] / med['rtb']:.2f})"
         verdicts.append(_verdict(med["lm"] <= 2e-3, text + " (target <= 2 ms)"))
+        if arm.num_joints == 65:
+            verdicts.append(_verdict(med["auto"] <= 0.2e-3, f"65 DOF one IK (solve_ik, default auto): "
+                                                             f"{med['auto'] * 1e3:.4f} ms (target <= 0.2 ms)"))
     verdicts.append(obstacle_sweep(targets=max(5, targets // 20), seed=seed)[1])
     verdicts.append(_path_scale(seed))
     print("\nverdicts")
