@@ -186,7 +186,7 @@ def test_out_of_reach_gives_the_true_closest_configuration(paper_model, target_m
 
 def test_an_iteration_capped_failure_is_not_converged(paper_model):
     """A solve that only stops at its iteration cap is labelled not_converged, with the reason."""
-    opts = IkOptions(max_attempts=2, polish=False)
+    opts = IkOptions(solver="snopt", max_attempts=2, polish=False)
     prog = build_ik(paper_model, opts, max_solver_iterations=1)
     r = solve_ik(paper_model, np.array([0.03, 0.02, 0.05]), options=opts, program=prog, seed=0)
     assert not r.success and r.status == "not_converged" and "iteration cap" in r.reason

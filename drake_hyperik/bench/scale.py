@@ -207,7 +207,7 @@ def bench_scale(*, targets: int = 200, seed: int = 0, batch_targets: int = 2000)
             text += f"; rtb {med['rtb'] * 1e3:.4f} ms (ratio fast/rtb {med['lm'] / med['rtb']:.2f})"
         verdicts.append(_verdict(med["lm"] <= 2e-3, text + " (target <= 2 ms)"))
         if arm.num_joints == 65:
-            verdicts.append(_verdict(med["auto"] <= 0.2e-3, f"65 DOF one IK (solve_ik, default auto): "
+            verdicts.append(_verdict(med["auto"] <= 0.2e-3, f"W6 65 DOF one IK (solve_ik, default auto): "
                                                              f"{med['auto'] * 1e3:.4f} ms (target <= 0.2 ms)"))
     verdicts.append(obstacle_sweep(targets=max(5, targets // 20), seed=seed)[1])
     verdicts.append(_path_scale(seed))

@@ -152,6 +152,13 @@ def _solve_lm(model, p, options, seed, q_first, accept, t0):
             return None
         figures["stopped_by"] = "first_verified"
     elif r.status == "unreachable":
+        # The true closest configuration when it can be constructed (the kernel's may stop short of it).
+        q_far = stretched_toward(model, p)
+        if q_far is not None:
+            ee = model.ee_position(q_far)
+            err = float(np.linalg.norm(ee - r.target_m))
+            if err <= r.error_m:
+                r.q, r.ee_m, r.error_m = q_far, ee, err
         figures = constraint_checks(model, r.q)[1]
         figures["stopped_by"] = "unreachable"
     else:
