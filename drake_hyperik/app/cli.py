@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import json
 import sys
 import warnings
 from pathlib import Path
@@ -71,92 +70,17 @@ def _cmd_run(args) -> int:
     return run_scenarios(paths, out_dir=out, html=not args.no_html, quick=args.quick)
 
 
-def _arm(args, radius_mm: float = 2.0):
-    """The uniform ``ArmSpec`` of ``--modules`` and ``--link-length-mm``; its errors name the arguments (mm)."""
-    from drake_hyperik.arm.kinematics import ArmSpec
-
-    names = {"modules": ("--modules", 1.0), "link_radius_m": ("--link-radius-mm", 1000.0)}
-    try:
-        return ArmSpec.uniform(args.modules, args.link_length_mm / 1000, radius_mm / 1000)
-    except InputError as e:
-        field = (e.field or "").partition("[")[0]
-        name, factor = names.get(field, ("--link-length-mm", 1000.0))
-        value = e.value * factor if isinstance(e.value, (int, float)) else e.value
-        raise InputError(name, value, e.problem) from None
-
-
-def _ik_entry(model, t, i: int, args, options, program) -> dict:
-    """The JSON entry of target ``t`` (mm); an error becomes an entry, never a raise."""
-    import numpy as np
-
-    from drake_hyperik.ik.multistart import MultiStartOptions, multistart
-    from drake_hyperik.ik.solve import solve_ik
-
-    p = np.asarray(t) / 1000
-    try:
-        if args.starts > 1:
-            ms = multistart(model, p, options=MultiStartOptions(starts=args.starts, local_solver=args.solver),
-                            seed=args.seed + i, ik_options=options)
-            entry = ms.best.to_json() if ms.best is not None else {"target_mm": list(t), "success": False,
-                                                                     "status": "not solved"}
-            entry["solutions"] = [s.to_json() for s in ms.solutions]
-            return entry
-        return solve_ik(model, p, options=options, program=program, seed=args.seed + i).to_json()
-    except Exception as e:  # noqa: BLE001 -- one target (even a bug in it) must not lose the others
-        reason = str(e) if isinstance(e, HyperIkError) else f"internal error: {type(e).__name__}: {e}"
-        return {"target_mm": list(t), "success": False, "status": "error", "reason": reason, "seed": args.seed + i}
-
-
-def _print_ik(t, entry: dict, starts: int) -> None:
-    status = "ok" if entry["success"] else entry.get("status", "failed")
-    q = " ".join(f"{v:8.3f}" for v in entry.get("q_deg", []))
-    print(f"target {t} mm: {status}  error {entry.get('error_mm', float('nan')):.3g} mm  "
-          f"time {entry.get('solve_time_s', 0) * 1e3:.2f} ms\n  q_deg: {q}")
-    if entry.get("reason"):
-        print(f"  {entry['reason']}")
-    if starts > 1:
-        solutions = entry.get("solutions", [])
-        print(f"  {len(solutions)} distinct solutions (q in degrees, wrapped to (-180, 180]; error by Drake FK)")
-        if solutions:
-            n = len(solutions[0].get("q_deg", []))
-            print("  " + f"{'#':>3} " + " ".join(f"{'q' + str(j + 1):>8}" for j in range(n)) + f" {'error mm':>10}")
-            for k, s in enumerate(solutions, 1):
-                print("  " + f"{k:>3} " + " ".join(f"{v:8.2f}" for v in s.get("q_deg", []))
-                      + f" {s.get('error_mm', float('nan')):10.2e}")
-
-
 def _cmd_ik(args) -> int:
-    from drake_hyperik.app.model_ik import run_model_ik, wants_model_ik
-    from drake_hyperik.arm.plant import build_model
-    from drake_hyperik.ik.program import IkOptions, build_ik
+    from drake_hyperik.app.ik_command import run_ik
 
-    if wants_model_ik(args):  # your own arm or 6-D poses (or one of their flags: checked there)
-        return run_model_ik(args)
-    if args.solver in ("auto", "lm") and not args.json:
-        from drake_hyperik.app.run import warm_up_kernels
-
-        warm_up_kernels()  # the compiled kernel loads once (~0.3 s); the times below are per target
-    targets = args.target_mm or []
-    if not targets:
-        raise InputError("--target-mm", None, "is required (X Y Z in mm, repeatable)")
-    model = build_model(_arm(args))
-    options = IkOptions(solver=args.solver, time_budget_s=args.time_budget_s)
-    program = build_ik(model, options)
-    entries = []
-    for i, t in enumerate(targets):
-        entries.append(_ik_entry(model, t, i, args, options, program))
-        if not args.json:
-            _print_ik(t, entries[-1], args.starts)
-    if args.json:
-        json.dump({"results": entries}, sys.stdout, indent=2)
-        print()
-    return 0 if all(e["success"] for e in entries) else 1
+    return run_ik(args)
 
 
 def _cmd_urdf(args) -> int:
+    from drake_hyperik.app.ik_command import generated_arm
     from drake_hyperik.arm.urdf import arm_urdf, write_urdf
 
-    arm = _arm(args, args.link_radius_mm)
+    arm = generated_arm(args, args.link_radius_mm)
     if args.out == "-":
         sys.stdout.write(arm_urdf(arm))
         return 0
@@ -226,12 +150,9 @@ def _bench_model(args) -> int:
     if not (args.model and args.tip_frame):
         raise InputError("--model" if not args.model else "--tip-frame", args.model or args.tip_frame,
                          "needs --model FILE and --tip-frame NAME together")
-    paths = {}
-    for item in args.package_path or []:
-        name, sep, folder = item.partition("=")
-        if not sep or not name or not folder:
-            raise InputError("--package-path", item, "must be NAME=DIR")
-        paths[name] = folder
+    from drake_hyperik.app.ik_command import parse_package_paths
+
+    paths = parse_package_paths(args.package_path)
     return bench_model_ik(args.model, args.tip_frame, base_frame=args.base_frame, package_paths=paths,
                           targets=min(args.targets, 1000), seed=args.seed, peer=not args.no_peer)
 

@@ -24,8 +24,14 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_hyperik.app.outcomes import (SUMMARY_HEADER, FileRun, declared_outcomes, summary_row, surprise_lines,
-                                        surprises)
+from drake_hyperik.app.outcomes import (
+    SUMMARY_HEADER,
+    FileRun,
+    declared_outcomes,
+    summary_row,
+    surprise_lines,
+    surprises,
+)
 from drake_hyperik.errors import HyperIkError, InputError
 from drake_hyperik.ik.clutter import build_clutter
 from drake_hyperik.ik.multistart import global_search, multistart, starts_sweep
@@ -35,7 +41,11 @@ from drake_hyperik.ik.solve import solve_ik
 from drake_hyperik.report.page import write_index
 from drake_hyperik.scenario.load import load_scenario
 from drake_hyperik.scenario.model import build_scenario_model, pose_targets
-from drake_hyperik.scenario.options import clutter_options, multistart_options, self_collision_on
+from drake_hyperik.scenario.options import (
+    clutter_options,
+    multistart_options,
+    self_collision_on,
+)
 from drake_hyperik.scenario.schema import Scenario
 from drake_hyperik.scene.obstacles import build_scene
 from drake_hyperik.units import M_TO_MM, rad_to_deg
