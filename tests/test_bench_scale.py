@@ -8,7 +8,9 @@ def test_bench_scale_prints_a_verdict_per_workload(capsys):
     assert bench_scale(targets=20, batch_targets=250) == 0
     out = capsys.readouterr().out
     verdicts = [line for line in out.splitlines() if line.lstrip().startswith(("[met]", "[missed]", "[n/a]"))]
-    assert [v.split("]")[1].split()[0] for v in verdicts] == ["W1", "W1", "W1b", "W6", "W6", "W6", "W6", "W7", "W6"]
+    labels = [v.split("]")[1].split()[0] for v in verdicts]
+    w1 = ["W1", "W1"] if "[n/a] W1" not in out else ["W1"]  # two verdicts beside the peers, one line without
+    assert labels == w1 + ["W1b", "W6", "W6", "W6", "W6", "W7", "W6"], labels
     fast_rows = [line for line in out.splitlines() if line.lstrip().startswith("solve_ik_fast (")]
     assert len(fast_rows) == 4 and all("100.0%" in row for row in fast_rows)
     sweep = out.split("W7 obstacles:")[1].splitlines()[2:7]

@@ -11,7 +11,7 @@ jsonschema = pytest.importorskip("jsonschema")
 ROOT = Path(__file__).resolve().parent.parent
 # Built-in and model-file arms; plain IK, multi-start, global search, clutter, paths, poses.
 NAMES = ["table4_ik", "table6_multistart", "table7_global", "fig12_three_spheres", "fig09_line", "snake_clutter",
-         "arm7_pose"]
+         "arm7_pose", "snake_cell"]
 
 
 @pytest.fixture(scope="module")

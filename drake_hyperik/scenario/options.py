@@ -17,6 +17,7 @@ import math
 import numpy as np
 
 from drake_hyperik.errors import InputError
+from drake_hyperik.scenario.expect import EXPECTED_OUTCOMES  # noqa: F401 -- re-exported
 from drake_hyperik.units import M_TO_MM, deg_to_rad, mm_to_m
 
 __all__ = [
@@ -52,9 +53,7 @@ MAX_LINK_POINTS = 100_000
 # boundary is sampled every millimetre to find its bounding boxes (Sect. 2.2).
 MAX_OBSTACLE_MM = 1000.0
 
-# What a scenario's `expect` may declare of a target or a pose (its results.json `status`);
-# a path takes not_solved only.
-EXPECTED_OUTCOMES = ("infeasible", "unreachable", "not_solved")
+
 
 # SI field of an option class -> (the scenario's field, factor from SI to the edge unit).
 _SI_TO_EDGE = {
@@ -379,38 +378,9 @@ def self_collision_on(sc) -> bool:
     return bool(sc.arm.model) if c is None else bool(c)
 
 
-def _check_expect(sc) -> None:
-    """Each ``expect[i]`` names one existing target, pose or path once, with an outcome it can have."""
-    names = [p.name for p in sc.paths]
-    seen: dict[tuple, int] = {}
-    for i, e in enumerate(sc.expect):
-        given = [k for k, v in (("target", e.target), ("pose", e.pose), ("path", e.path or None)) if v is not None]
-        if len(given) != 1:
-            raise InputError(f"expect[{i}]", {k: getattr(e, k) for k in given} or {},
-                             "must name exactly one of target (index into targets_mm), pose (index into poses) "
-                             "or path (a path's name)")
-        (key,) = given
-        if key == "path":
-            if e.path not in names:
-                raise InputError(f"expect[{i}].path", e.path, f"is not the name of a path (paths: {names})")
-            allowed = ("not_solved",)
-        else:
-            index, count = getattr(e, key), len(sc.targets_mm if key == "target" else sc.poses)
-            if not 0 <= index < count:
-                where = "targets_mm" if key == "target" else "poses"
-                raise InputError(f"expect[{i}].{key}", index, f"is not an index into {where} (0 to {count - 1})"
-                                 if count else f"names a {key}, and the scenario has no {where}")
-            allowed = EXPECTED_OUTCOMES
-        if e.outcome not in allowed:
-            raise InputError(f"expect[{i}].outcome", e.outcome, f"is not one of {list(allowed)}")
-        item = (key, getattr(e, key))
-        if item in seen:
-            raise InputError(f"expect[{i}]", f"{key}: {item[1]}", f"is declared twice (first in expect[{seen[item]}])")
-        seen[item] = i
-
-
 def validate(sc) -> None:
     """Check a loaded scenario; errors name the field path as the user wrote it."""
+    from drake_hyperik.scenario.expect import check_expect
     from drake_hyperik.scenario.model import (
         validate_model_arm,  # arm.model, tip frame, poses
     )
@@ -451,7 +421,7 @@ def validate(sc) -> None:
                              f"must be >= {MIN_SAMPLE_RESOLUTION_DEG:g} (finer would check millions of configurations per step)")
         _check_path_tool(sc, p, i)
         path_options(sc, p)
-    _check_expect(sc)
+    check_expect(sc)
     if sc.obstacles:
         _check_obstacle_sizes(sc)
         _check_link_points(sc)

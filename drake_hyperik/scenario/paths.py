@@ -22,9 +22,16 @@ from drake_hyperik.paths.solution import PathSolution
 from drake_hyperik.paths.tasks import TaskPath, path_from_config
 from drake_hyperik.paths.verify import verify_path
 from drake_hyperik.paths.whole_path import solve_whole_path
-from drake_hyperik.scenario.options import link_point_model, path_options, self_collision_on
+from drake_hyperik.scenario.options import (
+    link_point_model,
+    path_options,
+    self_collision_on,
+)
 from drake_hyperik.scene.obstacles import Scene, build_scene
-from drake_hyperik.scene.verify import filter_pairs_touching_at_default, filter_self_collisions
+from drake_hyperik.scene.verify import (
+    filter_pairs_touching_at_default,
+    filter_self_collisions,
+)
 from drake_hyperik.units import MM
 
 __all__ = ["PathScene", "build_path_scene", "solve_path_config"]
