@@ -191,19 +191,25 @@ class ClutterProblem:
     """
 
     def __init__(self, arm: Arm, scene: Scene, options: ClutterOptions):
-        arm = as_arm(arm)
+        own = arm if isinstance(arm, ArmModel) else None  # a user's own diagram: its geometry is the scene
+        if own is not None and options.geometry == "boxes" and options.method == "constraint":
+            raise InputError("geometry", "boxes", "does not apply to a model made from your own plant: its "
+                             "obstacles are its own shapes; use geometry exact")
+        arm = own.arm if own is not None else as_arm(arm)
+        scene = scene if scene is not None else Scene()
         self.arm = arm
         self.scene = scene
         self.options = options
         self.verifier = CollisionVerifier(arm, scene, point_model=options.point_model,
-                                          self_collision=options.self_collision)
+                                          self_collision=options.self_collision, model=own)
         self.model: ArmModel | None = None
         self.program = None
         self.distance_binding = None
         self.penalty_program: PenaltyProgram | None = None
         if options.method == "constraint":
             geometry = scene.box_geometry() if options.geometry == "boxes" else scene.exact_geometry()
-            self.model = build_model(arm, geometry)
+            self.model = own if own is not None else build_model(arm, geometry)
+            geometry = geometry or (own.obstacle_geometry_ids if own is not None else [])
             if options.self_collision:
                 filter_pairs_touching_at_default(self.model)
             else:
@@ -353,7 +359,7 @@ class ClutterProblem:
         best, checked = None, 0
         for rounds in range(1, LM_ROUNDS + 1):
             Q, f, _ = lm_candidates(self.arm, p, rng, count=LM_BATCH, boxes=self._boxes,
-                                    point_model=o.point_model, box_penalty=o.box_penalty)
+                                    point_model=o.point_model, box_penalty=o.box_penalty, model=model)
             if best is None or f[0] < best[1]:
                 best = (Q[0], f[0])
             for q in Q[f < o.box_penalty / 2]:
@@ -418,7 +424,15 @@ class ClutterProblem:
         return solve_pose(self, target, seed=seed, q_seed=q_seed)
 
 
-def build_clutter(arm: Arm, scene: Scene, options: ClutterOptions | None = None) -> ClutterProblem:
-    """Build one scene's IK problem (models, programs, verifier); not yet solved."""
-    arm = as_arm(arm)
+def build_clutter(arm, scene: Scene | None, options: ClutterOptions | None = None) -> ClutterProblem:
+    """Build one scene's IK problem (models, programs, verifier); not yet solved.
+
+    Args:
+        arm: An ``Arm`` (or ``ArmSpec`` / ``ModelFileSpec``), built again with the
+            scene's shapes; or an ``ArmModel`` of a user's own diagram
+            (``arm.own_plant.model_from_plant``), solved in place with its own
+            geometry as the obstacles (``scene`` None).
+        scene: The obstacles (None: none beyond a user's own geometry).
+        options: The formulation and its settings.
+    """
     return ClutterProblem(arm, scene, options or ClutterOptions())

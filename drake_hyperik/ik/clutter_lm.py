@@ -46,8 +46,11 @@ def eq6_values_mm2(arm: Arm, Q: np.ndarray, p_W_target: np.ndarray, boxes: BoxIn
 
 def lm_candidates(arm: Arm, p_W_target: np.ndarray, rng: np.random.Generator, *, count: int,
                   boxes: BoxIndex, point_model: LinkPointModel,
-                  box_penalty: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                  box_penalty: float, model=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Position-only LM answers from ``count`` seeded random starts, best Eq. (6) value first.
+
+    ``model`` (the arm's ``ArmModel``, e.g. the verifier's) runs the kernel on that plant;
+    default: the arm's own model, built once.
 
     Returns:
         ``(Q, f, err)``: joints ``(count, n)``, their Eq. (6) values (mm^2, the
@@ -57,7 +60,7 @@ def lm_candidates(arm: Arm, p_W_target: np.ndarray, rng: np.random.Generator, *,
     arm = as_arm(arm)
     p = np.asarray(p_W_target, dtype=float)
     starts = random_configurations(arm, rng, count)
-    Q, err, _ = lm_solve_many(arm, np.tile(p, (count, 1)), starts)
+    Q, err, _ = lm_solve_many(model if model is not None else arm, np.tile(p, (count, 1)), starts)
     f = eq6_values_mm2(arm, Q, p, boxes, point_model=point_model, box_penalty=box_penalty)
     order = np.argsort(f, kind="stable")
     return Q[order], f[order], err[order]

@@ -149,17 +149,20 @@ class CollisionVerifier:
         self_collision: Also check the arm's own body pairs (those joined by a
             joint, and those touching at the default configuration, filtered:
             ``filtered_pairs``): an overlap is a collision.
+        model: Verify on this model as it is (a user's own diagram,
+            ``arm.own_plant.model_from_plant``: its other geometry is the
+            obstacles) instead of building the arm with the scene's exact shapes.
     """
 
     def __init__(self, arm: Arm, scene: Scene, *, clearance_m: float = 0.0,
-                 point_model: LinkPointModel = LinkPointModel(), self_collision: bool = False):
+                 point_model: LinkPointModel = LinkPointModel(), self_collision: bool = False, model=None):
         arm = as_arm(arm)
         self.arm = arm
         self.scene = scene
         self.clearance_m = float(clearance_m)
         self.point_model = point_model
         self.self_collision = bool(self_collision)
-        self.model = build_model(arm, scene.exact_geometry())
+        self.model = model if model is not None else build_model(arm, scene.exact_geometry())
         self.filtered_pairs: list[tuple[str, str]] = []
         if self.self_collision:
             self.filtered_pairs = filter_pairs_touching_at_default(self.model)
