@@ -16,7 +16,7 @@ from drake_hyperik.arm.kinematics import PAPER_ARM, ArmSpec
 from drake_hyperik.arm.model_arm import build_model_from_file
 from drake_hyperik.arm.model_file import ModelFileSpec
 from drake_hyperik.arm.plant import ArmModel, build_model
-from drake_hyperik.errors import HyperIkError, InputError, NoSolutionFound
+from drake_hyperik.errors import HyperIkError, InputError, Unsupported
 from drake_hyperik.ik.batch import solve_ik_batch
 from drake_hyperik.ik.clutter import ClutterOptions, build_clutter
 from drake_hyperik.ik.multistart import MultiStartOptions, global_search, multistart
@@ -58,7 +58,7 @@ __all__ = [
     "load_scenario",
     "HyperIkError",
     "InputError",
-    "NoSolutionFound",
+    "Unsupported",
     "__version__",
 ]
 __version__ = "0.1.0"

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["HyperIkError", "InputError", "NoSolutionFound"]
+__all__ = ["HyperIkError", "InputError", "Unsupported"]
 
 
 class HyperIkError(Exception):
@@ -32,13 +32,18 @@ class InputError(HyperIkError, ValueError):
     def in_file(self, file: str, prefix: str = "") -> "InputError":
         """The same error, located in ``file`` with ``prefix`` before the field."""
         field = f"{prefix}.{self.field}" if prefix and self.field else (self.field or prefix or None)
-        return InputError(field, self.value, self.problem, file=file)
+        return type(self)(field, self.value, self.problem, file=file)
 
 
-class NoSolutionFound(HyperIkError):
-    """A solve that returned nothing verified; carries the program and result."""
+class Unsupported(InputError):
+    """What a method cannot do: an option or a combination no chosen method can honour.
 
-    def __init__(self, message: str, *, program=None, result=None):
-        super().__init__(message)
-        self.program = program
-        self.result = result
+    Refused, never dropped (a result that ignores an asked constraint is not a
+    success).  Distinct from bad input, though the command line treats it alike
+    (one line, exit code 2): its message says "not supported: ...".
+    """
+
+    def __init__(self, field: str | None, value, problem: str, *, file: str | None = None):
+        if not problem.startswith("not supported: "):
+            problem = "not supported: " + problem
+        super().__init__(field, value, problem, file=file)

@@ -282,3 +282,17 @@ def test_model_file_warnings_are_one_line_each(tmp_path, capsys):
         "transmission types will be ignored.",
         f"hyperik: warning: {path}: link 'l1': collision mesh broken.stl: trimesh finds no "
         "triangles in it; capsules of radius 2 mm stand in for it"], err
+
+
+def test_what_a_method_cannot_do_is_a_separate_not_supported_error(tmp_path):
+    """A combination no method can honour raises Unsupported (an InputError, exit 2) whose line says "not supported"."""
+    from drake_hyperik.app.cli import main
+    from drake_hyperik.errors import Unsupported
+    from drake_hyperik.scenario.load import load_scenario
+
+    path = tmp_path / "s.yaml"
+    path.write_text("obstacles: [{name: s, kind: sphere, radius_mm: 3, position_mm: [100, 0, 0]}]\n"
+                    "targets_mm: [[18, 18, 20]]\nsolver: {method: lm}\n")
+    with pytest.raises(Unsupported, match="not supported: "):
+        load_scenario(path)
+    assert main(["run", str(path), "--out", str(tmp_path / "out"), "--no-html"]) == 2

@@ -22,7 +22,7 @@ import time
 import numpy as np
 from pydrake.geometry import Meshcat
 
-from drake_hyperik.errors import InputError
+from drake_hyperik.errors import InputError, Unsupported
 from drake_hyperik.ik.solve import random_configurations
 from drake_hyperik.paths.redundancy import solve_path
 from drake_hyperik.paths.tasks import line_path
@@ -66,7 +66,7 @@ class InteractiveSession:
 
     def __init__(self, sc, *, meshcat: Meshcat | None = None, waypoints: int = 5):
         if getattr(sc, "poses", None):
-            raise InputError("poses", f"<{len(sc.poses)} poses>", "are not supported by hyperik interact yet "
+            raise Unsupported("poses", f"<{len(sc.poses)} poses>", "are not supported by hyperik interact yet "
                              "(position sliders only); use targets_mm")
         self.sc = sc
         self.ps = build_path_scene(sc)

@@ -30,7 +30,7 @@ import numpy as np
 
 from drake_hyperik.arm.arm import Arm
 from drake_hyperik.arm.plant import ArmModel, as_arm, build_model
-from drake_hyperik.errors import InputError
+from drake_hyperik.errors import InputError, Unsupported
 from drake_hyperik.ik.acceptance import Task, accept, clearance_figures
 from drake_hyperik.ik.clutter_lm import LM_BATCH, LM_ROUNDS, lm_candidates
 from drake_hyperik.ik.penalty_program import PenaltyProgram
@@ -48,7 +48,11 @@ from drake_hyperik.ik.solvers import (
 from drake_hyperik.scene.box_count import BoxIndex
 from drake_hyperik.scene.obstacles import Scene
 from drake_hyperik.scene.points import LinkPointModel, penalty_objective_mm2
-from drake_hyperik.scene.verify import CollisionVerifier, filter_pairs_touching_at_default, filter_self_collisions
+from drake_hyperik.scene.verify import (
+    CollisionVerifier,
+    filter_pairs_touching_at_default,
+    filter_self_collisions,
+)
 from drake_hyperik.units import M_TO_MM
 
 __all__ = [
@@ -156,7 +160,7 @@ class ClutterOptions:
             if not (0 <= self.approach_angle_rad <= math.pi):
                 raise InputError("approach_angle_rad", self.approach_angle_rad, "must be in [0, pi]")
             if self.method == "penalty":
-                raise InputError("approach_axis", list(self.approach_axis),
+                raise Unsupported("approach_axis", list(self.approach_axis),
                                  "nelder-mead/penalty cannot take an approach constraint; use snopt or ipopt")
 
     @property
@@ -193,7 +197,7 @@ class ClutterProblem:
     def __init__(self, arm: Arm, scene: Scene, options: ClutterOptions):
         own = arm if isinstance(arm, ArmModel) else None  # a user's own diagram: its geometry is the scene
         if own is not None and options.geometry == "boxes" and options.method == "constraint":
-            raise InputError("geometry", "boxes", "does not apply to a model made from your own plant: its "
+            raise Unsupported("geometry", "boxes", "does not apply to a model made from your own plant: its "
                              "obstacles are its own shapes; use geometry exact")
         arm = own.arm if own is not None else as_arm(arm)
         scene = scene if scene is not None else Scene()

@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from drake_hyperik.arm.plant import as_arm
 from drake_hyperik.arm.arm import Arm
+from drake_hyperik.arm.plant import as_arm
 from drake_hyperik.ik.fast import lm_solve_many
 from drake_hyperik.ik.solve import random_configurations
 from drake_hyperik.scene.box_count import BoxIndex

@@ -11,7 +11,7 @@ import time
 
 import numpy as np
 
-from drake_hyperik.errors import InputError
+from drake_hyperik.errors import Unsupported
 from drake_hyperik.ik.acceptance import accept
 from drake_hyperik.ik.pose import build_pose_ik, solve_pose_ik
 from drake_hyperik.ik.program import IkOptions
@@ -98,7 +98,7 @@ def solve_pose(problem, target, *, seed: int = 0, q_seed: np.ndarray | None = No
     """
     o = problem.options
     if o.method != "constraint":
-        raise InputError("solver.method", "nelder-mead", "cannot solve poses among obstacles: the paper's "
+        raise Unsupported("solver.method", "nelder-mead", "cannot solve poses among obstacles: the paper's "
                          "penalty method (Eq. 6) has no orientation term; use snopt or ipopt")
     t0 = time.perf_counter()
     p = np.asarray(target.p_W_m, dtype=float)

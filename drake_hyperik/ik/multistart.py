@@ -31,9 +31,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from drake_hyperik.arm.plant import as_arm
 from drake_hyperik.arm.arm import wrap_angle
-from drake_hyperik.arm.plant import ArmModel
+from drake_hyperik.arm.plant import ArmModel, as_arm
 from drake_hyperik.errors import InputError
 from drake_hyperik.ik.program import IkOptions, build_ik
 from drake_hyperik.ik.result import IkResult

@@ -11,8 +11,8 @@ import numpy as np
 from pydrake.autodiffutils import AutoDiffXd, ExtractValue
 from pydrake.solvers import MathematicalProgram, SolutionResult
 
-from drake_hyperik.arm.plant import as_arm
 from drake_hyperik.arm.arm import Arm
+from drake_hyperik.arm.plant import as_arm
 from drake_hyperik.ik.solvers import make_nelder_mead_solver
 from drake_hyperik.scene.obstacles import Scene
 from drake_hyperik.scene.points import penalty_objective_mm2

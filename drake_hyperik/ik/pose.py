@@ -37,7 +37,8 @@ from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from drake_hyperik.errors import InputError
+from drake_hyperik.errors import InputError, Unsupported
+from drake_hyperik.ik.checks import kernel_limit_checks
 from drake_hyperik.ik.fast_pose import solve_pose_ik_fast
 from drake_hyperik.ik.pose_target import (
     DEFAULT_ORIENTATION_TOLERANCE_DEG,
@@ -46,7 +47,6 @@ from drake_hyperik.ik.pose_target import (
     orientation_error_rad,
 )
 from drake_hyperik.ik.program import IkOptions
-from drake_hyperik.ik.checks import kernel_limit_checks
 from drake_hyperik.ik.solve import random_configurations
 from drake_hyperik.ik.solvers import FALLBACK_SOLVERS, make_solver, program_solver
 from drake_hyperik.units import M_TO_MM, rad_to_deg
@@ -86,7 +86,7 @@ class PoseProgram:
                  q_reference: np.ndarray | None = None, orientation_weight_mm2: float | None = None,
                  max_solver_iterations: int | None = None):
         if options.approach_axis is not None:
-            raise InputError("approach_axis", options.approach_axis,
+            raise Unsupported("approach_axis", options.approach_axis,
                              "cannot be combined with a pose target: the pose fixes the orientation")
         self.model, self.target, self.options = model, target, options
         plant, world = model.plant, model.plant.world_frame()

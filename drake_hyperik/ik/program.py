@@ -21,7 +21,7 @@ import numpy as np
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 
 from drake_hyperik.arm.plant import ArmModel
-from drake_hyperik.errors import InputError
+from drake_hyperik.errors import InputError, Unsupported
 from drake_hyperik.ik.solvers import SOLVE_TYPES, SOLVERS, make_solver
 from drake_hyperik.units import M_TO_MM
 
@@ -104,7 +104,7 @@ class IkOptions:
         if self.approach_axis is not None:
             check_approach(self.approach_axis, self.approach_angle_rad)
             if self.solver in ("nelder-mead", "lm"):
-                raise InputError(
+                raise Unsupported(
                     "solver",
                     self.solver,
                     "is unconstrained and cannot take an approach constraint; use snopt or ipopt",

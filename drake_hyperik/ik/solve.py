@@ -33,7 +33,11 @@ from pydrake.solvers import SolutionResult
 
 from drake_hyperik.arm.plant import ArmModel
 from drake_hyperik.errors import InputError
-from drake_hyperik.ik.checks import approach_angle_rad, constraint_checks, kernel_limit_checks
+from drake_hyperik.ik.checks import (
+    approach_angle_rad,
+    constraint_checks,
+    kernel_limit_checks,
+)
 from drake_hyperik.ik.fast import solve_ik_fast
 from drake_hyperik.ik.program import IkOptions, IkProgram, build_ik
 from drake_hyperik.ik.result import IkResult

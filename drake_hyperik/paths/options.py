@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from drake_hyperik.errors import InputError
+from drake_hyperik.errors import InputError, Unsupported
 from drake_hyperik.ik.solvers import SOLVERS, make_gradient_solver
 from drake_hyperik.paths.held_tool import HeldTool
 
@@ -126,7 +126,7 @@ class PathOptions:
         if self.formulation == "penalty":
             for name in ("orientation_rpy_rad", "approach_axis"):
                 if getattr(self, name) is not None:
-                    raise InputError(name, list(getattr(self, name)), "cannot be combined with formulation "
+                    raise Unsupported(name, list(getattr(self, name)), "cannot be combined with formulation "
                                      "penalty: the paper's Eq. (9) program holds the position only (use the "
                                      "constraint formulation)")
 
@@ -149,7 +149,7 @@ def refuse_held_tool(options: "PathOptions", method: str) -> None:
     for name in ("orientation_rpy_rad", "approach_axis"):
         value = getattr(options, name)
         if value is not None:
-            raise InputError(name, list(value), f"cannot be combined with {method}: it holds the position "
+            raise Unsupported(name, list(value), f"cannot be combined with {method}: it holds the position "
                              "only (only redundancy resolution in the constraint formulation holds the tool)")
 
 

@@ -24,8 +24,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from drake_hyperik.arm.plant import as_arm
 from drake_hyperik.arm.arm import Arm
+from drake_hyperik.arm.plant import as_arm
 from drake_hyperik.ik import chain_kernel
 from drake_hyperik.ik.fast import pack_chain
 

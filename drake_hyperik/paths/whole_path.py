@@ -45,7 +45,7 @@ from pydrake.multibody.inverse_kinematics import (
 from pydrake.solvers import MathematicalProgram
 
 from drake_hyperik.arm.plant import ArmModel
-from drake_hyperik.errors import InputError
+from drake_hyperik.errors import Unsupported
 from drake_hyperik.ik.solve import polish
 from drake_hyperik.paths.check import ObstacleCheck, accept_waypoint
 from drake_hyperik.paths.options import PathOptions, make_path_solver, refuse_held_tool
@@ -143,7 +143,7 @@ def solve_whole_path(
     options = options or PathOptions()
     refuse_held_tool(options, "the whole-path program")
     if sequential.held_tool is not None:
-        raise InputError("held_tool", sequential.held_tool, "cannot be combined with the whole-path program: "
+        raise Unsupported("held_tool", sequential.held_tool, "cannot be combined with the whole-path program: "
                          "it holds the position only")
     t0 = time.perf_counter()
     path, count = sequential.path, sequential.num_solved

@@ -35,8 +35,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from drake_hyperik.arm.plant import as_arm
 from drake_hyperik.arm.arm import Arm
+from drake_hyperik.arm.plant import as_arm
 
 __all__ = ["newton_whole_path", "path_cost", "path_cost_gradient", "block_tridiagonal_solve"]
 

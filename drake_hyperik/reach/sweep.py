@@ -35,10 +35,10 @@ import yaml
 
 from drake_hyperik.arm.plant import build_model
 from drake_hyperik.errors import InputError
+from drake_hyperik.ik.acceptance import Task, accept
 from drake_hyperik.ik.clutter import build_clutter
 from drake_hyperik.reach.engine import Chunk, RunSummary, read_chunks, run_chunks
 from drake_hyperik.reach.grid import ScenarioSource, scenario_source
-from drake_hyperik.ik.acceptance import Task, accept
 from drake_hyperik.scenario.options import clutter_options
 from drake_hyperik.scene.obstacles import build_scene
 from drake_hyperik.units import M_TO_MM

@@ -29,8 +29,8 @@ import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
 
-from drake_hyperik.arm.plant import as_arm
 from drake_hyperik.arm.arm import Arm
+from drake_hyperik.arm.plant import as_arm
 from drake_hyperik.paths.solution import PathSolution
 from drake_hyperik.report.plots import subplots
 from drake_hyperik.report.views import segment_pose

@@ -20,8 +20,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from drake_hyperik.arm.plant import as_arm
 from drake_hyperik.arm.arm import Arm, wrap_angle
+from drake_hyperik.arm.plant import as_arm
 from drake_hyperik.ik.multistart import converged_f_mm2
 
 __all__ = ["clip_segment", "clip_to_axes", "subplots", "save_figure", "equal_axes", "plot_configurations", "plot_convergence", "plot_basins", "plot_starts_sweep", "draw_arm_3d", "draw_scene_3d"]

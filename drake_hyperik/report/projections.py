@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from drake_hyperik.arm.plant import as_arm
 from drake_hyperik.arm.arm import Arm
+from drake_hyperik.arm.plant import as_arm
 from drake_hyperik.report.plots import (
     clip_to_axes,
     draw_arm_3d,

@@ -23,8 +23,8 @@ import numpy as np
 from pydrake.geometry import Cylinder, Meshcat, Rgba, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 
-from drake_hyperik.arm.plant import as_arm
 from drake_hyperik.arm.arm import Arm
+from drake_hyperik.arm.plant import as_arm
 from drake_hyperik.report.plots import clip_segment
 
 __all__ = ["camera_for", "draw_obstacles_and_camera", "geometry_aabb", "segment_pose", "with_legend", "get_meshcat", "draw_arm", "draw_obstacles", "draw_point", "frame_camera", "solutions_html", "PALETTE"]

@@ -19,7 +19,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from drake_hyperik.arm.model_file import ModelFileSpec
-from drake_hyperik.errors import InputError
+from drake_hyperik.errors import InputError, Unsupported
 from drake_hyperik.units import mm_to_m
 
 __all__ = ["model_file_spec", "arm_source", "scenario_arm", "build_scenario_model", "pose_targets", "validate_model_arm",
@@ -84,7 +84,7 @@ def pose_targets(sc) -> list:
 
 
 def _refuse(field: str, value, why: str):
-    raise InputError(field, value, why)
+    raise Unsupported(field, value, why)
 
 
 def validate_model_arm(sc) -> None:

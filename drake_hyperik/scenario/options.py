@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from drake_hyperik.errors import InputError
+from drake_hyperik.errors import InputError, Unsupported
 from drake_hyperik.scenario.expect import EXPECTED_OUTCOMES  # noqa: F401 -- re-exported
 from drake_hyperik.units import M_TO_MM, deg_to_rad, mm_to_m
 
@@ -186,7 +186,7 @@ def clutter_options(sc, *, method: str = "constraint", solver: str | None = None
         # solver's own (ik.clutter: LM first in first mode), its program SNOPT's.
         solver = "nelder-mead" if method == "penalty" else (s.method if s.method in ("snopt", "ipopt") else "snopt")
     if s.approach_axis and method == "penalty":
-        raise InputError("solver.approach_axis", list(s.approach_axis),
+        raise Unsupported("solver.approach_axis", list(s.approach_axis),
                          "nelder-mead/penalty cannot take an approach constraint; use snopt or ipopt")
     with _in_section("solver"):
         solver_fields = dict(
@@ -258,13 +258,13 @@ def _check_path_tool(sc, p, i: int) -> None:
     for field, value in filter(None, held):
         # Refused, never dropped: only redundancy resolution (constraint formulation) holds the tool.
         if sc.obstacles and p.penalty_method:
-            raise InputError(field, value, "cannot be combined with formulation penalty: the paper's Eq. (9) "
+            raise Unsupported(field, value, "cannot be combined with formulation penalty: the paper's Eq. (9) "
                              f"program holds the position only; set paths[{i}].penalty_method: false")
         if p.baseline:
-            raise InputError(field, value, "cannot be combined with the baseline (plain IK, Eq. 5 from a "
+            raise Unsupported(field, value, "cannot be combined with the baseline (plain IK, Eq. 5 from a "
                              f"fresh start), which holds the position only; set paths[{i}].baseline: false")
         if p.whole_path:
-            raise InputError(field, value, "cannot be combined with the whole-path program, which holds the "
+            raise Unsupported(field, value, "cannot be combined with the whole-path program, which holds the "
                              f"position only; set paths[{i}].whole_path: false")
 
 
@@ -368,7 +368,7 @@ def _check_combinations(sc) -> None:
     # approach constraint; a multi-start among obstacles keeps the distinct solutions that the
     # one acceptance verifies collision free; lm alone knows no obstacles.
     if s.method == "lm":
-        raise InputError("solver.method", s.method, "knows no obstacles; use snopt or ipopt (distance constraints) "
+        raise Unsupported("solver.method", s.method, "knows no obstacles; use snopt or ipopt (distance constraints) "
                          "or nelder-mead (the paper's penalty method)")
 
 

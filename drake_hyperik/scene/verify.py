@@ -26,9 +26,8 @@ import math
 import numpy as np
 from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
 
-from drake_hyperik.arm.plant import as_arm
 from drake_hyperik.arm.arm import Arm
-from drake_hyperik.arm.plant import ArmModel, build_model
+from drake_hyperik.arm.plant import ArmModel, as_arm, build_model
 from drake_hyperik.scene.box_count import BoxIndex
 from drake_hyperik.scene.obstacles import Scene
 from drake_hyperik.scene.points import LinkPointModel, link_points
