@@ -37,7 +37,7 @@ SCENARIO_CASES = [
     ("huge target", "targets_mm: [[1.0e+308, 0, 0]]", ["field 'targets_mm[0][0]'", "1e+308", "out of range"]),
     ("huge link length", "arm: {link_lengths_mm: [1.0e+308]}", ["field 'arm.link_lengths_mm[0]'", "1e+308"]),
     ("huge link radius", "arm: {link_radius_mm: 1.0e+308}", ["field 'arm.link_radius_mm'", "1e+308"]),
-    ("huge obstacle position", f"obstacles: [{{name: s, kind: sphere, radius_mm: 3, position_mm: [1.0e+308, 0, 0]}}]",
+    ("huge obstacle position", "obstacles: [{name: s, kind: sphere, radius_mm: 3, position_mm: [1.0e+308, 0, 0]}]",
      ["field 'obstacles[0].position_mm[0]'", "1e+308"]),
     ("huge obstacle radius", "obstacles: [{name: s, kind: sphere, radius_mm: 1.0e+308}]",
      ["field 'obstacles[0].radius_mm'", "1e+308"]),
@@ -175,8 +175,8 @@ def test_readme_scenario_example_loads():
 
 
 @pytest.mark.parametrize("text,old,new", [
-    (f"obstacles: [{{name: s, type: sphere, radius_mm: 3, position_mm: [100, 0, 0]}}]", "obstacles[0].type", "kind"),
-    (f"paths: [{{name: l, type: line, points_mm: [[18, 18, 20], [20, 18, 20]]}}]", "paths[0].type", "kind"),
+    ("obstacles: [{name: s, type: sphere, radius_mm: 3, position_mm: [100, 0, 0]}]", "obstacles[0].type", "kind"),
+    ("paths: [{name: l, type: line, points_mm: [[18, 18, 20], [20, 18, 20]]}]", "paths[0].type", "kind"),
     ("collision: {penalty: 100}", "collision.penalty", "box_penalty"),
     (f"paths: [{{name: l, {LINE}, penalty: false}}]", "paths[0].penalty", "penalty_method"),
 ])

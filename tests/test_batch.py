@@ -7,7 +7,7 @@ import numpy as np
 from drake_hyperik.arm.kinematics import PAPER_ARM, ArmSpec, ee_position
 from drake_hyperik.arm.plant import build_model
 from drake_hyperik.ik.batch import BatchOptions, solve_ik_batch
-from drake_hyperik.ik.lm_numpy import lm_batch
+from drake_hyperik.ik.fast import lm_solve_many
 
 
 def test_batch_solves_every_random_target_to_paper_precision(paper_model):
@@ -31,13 +31,13 @@ def test_unconverged_targets_are_not_called_success(paper_model):
 
 
 def test_joint_limits_are_kept_by_projection():
-    """With joint limits, the batch answers stay within them."""
+    """With joint limits, the kernel's and the batch's answers stay within them."""
     lim = math.radians(50)
     arm = ArmSpec(q_lower_rad=(-lim,) * 9, q_upper_rad=(lim,) * 9)
     rng = np.random.default_rng(2)
     P = ee_position(arm, rng.uniform(-lim, lim, (50, 9)))
     q0 = rng.uniform(-lim, lim, (50, 9))
-    q, err, _ = lm_batch(arm, P, q0, max_iterations=60)
+    q, err, _ = lm_solve_many(arm, P, q0, max_iterations=60)
     assert np.all(np.abs(q) <= lim + 1e-12)
     assert np.mean(err < 1e-12) > 0.8
     model = build_model(arm)

@@ -21,7 +21,6 @@ from drake_hyperik.errors import InputError
 from drake_hyperik.ik import chain_kernel
 from drake_hyperik.ik.batch_fast import solve_ik_batch_fast, verify_positions
 from drake_hyperik.ik.fast import lm_solve_many, solve_ik_fast
-from drake_hyperik.ik.lm_numpy import lm_batch
 from drake_hyperik.ik.solve import random_configurations
 
 TOL_M = 1e-9
@@ -104,13 +103,12 @@ def test_bad_inputs_raise_input_error(paper_model):
 
 
 def test_lm_solve_many_matches_the_batch_contract():
-    """lm_solve_many returns (q, chain error, steps) like lm_batch, and converges on random targets."""
+    """lm_solve_many returns (q, chain error, steps) per target, and its errors are those of the D-H reference FK."""
     rng = np.random.default_rng(7)
     P = _targets(PAPER_ARM, 7, 100)
     Q0 = random_configurations(PAPER_ARM, rng, 100)
     q, err, it = lm_solve_many(PAPER_ARM, P, Q0)
-    q_ref, err_ref, it_ref = lm_batch(PAPER_ARM, P, Q0)
-    assert q.shape == q_ref.shape and err.shape == err_ref.shape and it.shape == it_ref.shape
+    assert q.shape == Q0.shape and err.shape == (100,) and it.shape == (100,)
     assert np.mean(err <= TOL_M) >= 0.95
     assert np.allclose(np.linalg.norm(ee_position(PAPER_ARM, q) - P, axis=1), err, atol=1e-15)
 
@@ -146,10 +144,10 @@ def test_plain_python_fallback_gives_the_compiled_answers(paper_model, tmp_path)
         "import sys, numpy as np\n"
         "from drake_hyperik.arm.kinematics import PAPER_ARM, ee_position\n"
         "from drake_hyperik.arm.plant import build_model\n"
-        "from drake_hyperik.ik import chain_kernel, lm_kernel\n"
+        "from drake_hyperik.ik import chain_kernel\n"
         "from drake_hyperik.ik.fast import solve_ik_fast\n"
         "from drake_hyperik.ik.solve import random_configurations\n"
-        "assert lm_kernel.BACKEND == 'python' and chain_kernel.BACKEND == 'python'\n"
+        "assert chain_kernel.BACKEND == 'python'\n"
         "m = build_model(PAPER_ARM)\n"
         "P = ee_position(PAPER_ARM, random_configurations(PAPER_ARM, np.random.default_rng(1), 30))\n"
         "np.save(sys.argv[1], np.array([solve_ik_fast(m, p, seed=i).q for i, p in enumerate(P)]))\n"

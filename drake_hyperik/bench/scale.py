@@ -31,7 +31,7 @@ from drake_hyperik.arm.kinematics import PAPER_ARM, ArmSpec, dh_table, ee_positi
 from drake_hyperik.arm.plant import build_model
 from drake_hyperik.bench.obstacles import obstacle_sweep
 from drake_hyperik.bench.peers import run_peer
-from drake_hyperik.ik import lm_kernel
+from drake_hyperik.ik import chain_kernel
 from drake_hyperik.ik.batch import solve_ik_batch
 from drake_hyperik.ik.batch_fast import solve_ik_batch_fast
 from drake_hyperik.ik.fast import solve_ik_fast
@@ -85,7 +85,7 @@ def _case(arm, n_targets, seed, peers, snopt_share):
     med = {}
     Q, t = _ours(model, P, S, seed, "lm")
     med["lm"] = float(np.median(t))
-    print(_line(f"solve_ik_fast ({lm_kernel.BACKEND})", _verified(model, Q, P), t))
+    print(_line(f"solve_ik_fast ({chain_kernel.BACKEND})", _verified(model, Q, P), t))
     Q, t = _ours(model, P, S, seed, "auto")
     med["auto"] = float(np.median(t))
     print(_line("solve_ik (default auto)", _verified(model, Q, P), t))
@@ -141,7 +141,7 @@ def _batch(n_targets, seed, size=250, rounds=5):
           f"median and min over {rounds} passes)")
     out = []
     for label, solve, r in (("solve_ik_batch_fast", solve_ik_batch_fast, rounds),
-                            ("solve_ik_batch (lm_batch)", solve_ik_batch, max(1, rounds // 2))):
+                            ("solve_ik_batch", solve_ik_batch, max(1, rounds // 2))):
         walls, results = _batch_walls(solve, model, P, S, seed, size, r)
         ok = np.mean(_verified(model, [x.q for x in results], P) <= TOL_M) * 100
         out.append(float(np.median(walls)))
@@ -178,7 +178,7 @@ def _path_scale(seed: int) -> str:
 def bench_scale(*, targets: int = 200, seed: int = 0, batch_targets: int = 2000) -> int:
     """Print W1, W1b, W6 and W7 medians, success rates and ratios with [met]/[missed]; returns 0."""
     print("bench_scale: one-IK latency vs DOF and batch throughput; success = Drake-FK error <= 1e-6 mm")
-    print(f"kernel backend: {lm_kernel.BACKEND}; times: ours around the whole call, peers' per call")
+    print(f"kernel backend: {chain_kernel.BACKEND}; times: ours around the whole call, peers' per call")
     verdicts = []
     w1 = _case(PAPER_ARM, targets, seed, ("rtb", "tracik", "pinocchio"), 0.5)
     peers = {k: v for k, v in w1.items() if k in PEER_LABELS}

@@ -1,10 +1,9 @@
-"""Many targets at once: a vectorised Levenberg-Marquardt on the D-H model, then Drake verification.
+"""Many targets at once: Levenberg-Marquardt on the arm's chain per target, then Drake verification.
 
 For throughput (workspace sweeps, thousands of targets), ``solve_ik_batch``
-runs damped least squares on every target together: one batched forward
-kinematics and Jacobian per iteration (the D-H chain in structure-of-arrays
-layout), the step ``dq = J^T (J J^T + lambda^2 I)^-1 e`` with a per-target
-adaptive damping, joint limits by projection.  Targets still unsolved after
+runs the chain kernel (``ik.fast.lm_solve_many``: damped least squares with
+an adaptive damping, joint limits inside the step) on every target in one
+compiled loop.  Targets still unsolved after
 ``max_iterations`` are restarted from new seeded random points.  Every answer
 is then verified by Drake forward kinematics like any other; a target that
 fails verification falls back to ``solve_ik`` (SNOPT with restarts), so the

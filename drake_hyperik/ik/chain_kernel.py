@@ -27,10 +27,10 @@ the step is then projected onto the box.  Limits are thus kept inside the
 iteration; columns without limits are free, columns with equal limits never
 move.  A step is accepted when it lowers the cost (lambda^2 shrinks tenfold),
 otherwise rejected (lambda^2 grows tenfold, and the solve gives up past
-``lam2_max``): the damping of ``ik.lm_kernel``, relative to the chain's
+``lam2_max``): the damping scheme of the former D-H kernel, relative to the chain's
 length squared (:func:`damping`).
 
-One source, two backends, as ``ik.lm_kernel``: compiled by ``numba.njit``
+One source, two backends: compiled by ``numba.njit``
 when numba is installed, else the same functions run as plain Python on numpy
 arrays (slow: ~1 ms per solve; ``DRAKE_HYPERIK_NO_NUMBA=1`` forces it).
 """

@@ -28,15 +28,13 @@ import weakref
 import numpy as np
 
 from drake_hyperik.arm.chain import KinematicChain
-from drake_hyperik.arm.kinematics import ArmSpec, dh_table
 from drake_hyperik.arm.plant import ArmModel, build_model
 from drake_hyperik.errors import InputError
 from drake_hyperik.ik import chain_kernel
-from drake_hyperik.ik.lm_numpy import lm_batch
 from drake_hyperik.ik.result import IkResult
 from drake_hyperik.units import M_TO_MM
 
-__all__ = ["FastSolver", "chain_of", "fast_solver", "pack_chain", "kernel_tables", "solve_ik_fast", "lm_solve_many"]
+__all__ = ["FastSolver", "chain_of", "fast_solver", "pack_chain", "solve_ik_fast", "lm_solve_many"]
 
 SOLVER = "lm"
 _MASK64 = (1 << 64) - 1
@@ -49,22 +47,6 @@ def _splitmix64(x: int) -> int:
     x = ((x ^ (x >> 30)) * 0xBF58476D1CE4E5B9) & _MASK64
     x = ((x ^ (x >> 27)) * 0x94D049BB133111EB) & _MASK64
     return x ^ (x >> 31)
-
-
-def kernel_tables(arm) -> tuple[np.ndarray, tuple[float, float, float]]:
-    """The D-H kernel's rows (a, d, cos alpha, sin alpha, lower, upper; 6 x n) and damping.
-
-    For ``ik.lm_kernel`` users on the generated D-H arm (``paths.waypoint_newton``);
-    the solvers here run on the chain kernel.  The damping triple is lambda^2
-    initial, smallest and largest (m^2), relative to |J J^T| ~ (the arm's length)^2.
-    """
-    a, alpha, d = dh_table(arm)
-    ca, sa = np.cos(alpha), np.sin(alpha)
-    ca[np.abs(ca) < 1e-15] = 0.0  # exact zeros for the right angles
-    lo = np.where(np.isfinite(arm.q_lower), arm.q_lower, -1e300)
-    hi = np.where(np.isfinite(arm.q_upper), arm.q_upper, 1e300)
-    scale2 = max(arm.reach_m + arm.link_lengths_m[0], 1e-3) ** 2
-    return np.vstack([a, d, ca, sa, lo, hi]), (1e-4 * scale2, 1e-24 * scale2, 1e4 * scale2)
 
 
 GEOM_COLUMNS = 19
@@ -414,11 +396,10 @@ def _model_of(arm_or_model):
 
 def lm_solve_many(arm, P: np.ndarray, q0: np.ndarray, *, max_iterations: int = 100,
                   converge_m: float = 1e-13) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Levenberg-Marquardt for many position targets, each from its own start (a drop-in for ``lm_batch``).
+    """Levenberg-Marquardt for many position targets, each from its own start .
 
     Compiled (numba), this is one loop over targets, each stopping as soon as
-    it converges; without numba a D-H ``ArmSpec`` runs the vectorised
-    ``ik.lm_numpy.lm_batch``, any other model the plain-Python kernel.
+    it converges; without numba the same kernel runs as plain Python.
 
     Args:
         arm: A model (``build_model``, ``build_model_from_file``) or an
@@ -431,9 +412,6 @@ def lm_solve_many(arm, P: np.ndarray, q0: np.ndarray, *, max_iterations: int = 1
         kernel's position errors (N,) in metres, and steps per target.
     """
     P = np.ascontiguousarray(P, dtype=float).reshape(-1, 3)
-    if chain_kernel.BACKEND != "numba" and isinstance(arm, ArmSpec):
-        Q = np.array(q0, dtype=float).reshape(len(P), arm.num_joints)
-        return lm_batch(arm, P, Q, max_iterations=max_iterations, converge_m=converge_m)
     solver = fast_solver(_model_of(arm))
     Q = np.array(q0, dtype=float).reshape(len(P), solver.nq)
     Qc = np.ascontiguousarray(Q[:, solver.columns])
