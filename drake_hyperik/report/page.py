@@ -167,6 +167,23 @@ def _figures(folder: Path) -> str:
     return "".join(out)
 
 
+def _arm_line(arm: dict, clutter: dict | None) -> str:
+    """The arm in one line, with what stands in for its collision geometry (capsules) said plainly."""
+    if not arm:
+        return ""
+    text = (f"Arm {_e(arm.get('name', ''))}: {arm.get('dof', '?')} DOF"
+            + (f", model {_e(arm['model'])}" if arm.get("model") else "")
+            + f", collision geometry: {_e(arm.get('collision', ''))}")
+    if clutter and clutter.get("self_collision"):
+        pairs = clutter.get("self_collision_filtered_pairs") or []
+        text += f"; self-collision on ({len(pairs)} pairs touching at the default configuration filtered)"
+    cls = " class=bad" if arm.get("collision") == "capsules" or arm.get("notes") else ""
+    notes = "".join(f"<br>{_e(n)}" for n in arm.get("notes", []))
+    if arm.get("collision") == "capsules":
+        notes += "<br>Links without usable collision geometry are capsules of the link radius."
+    return f"<p{cls}>{text}{notes}</p>"
+
+
 def _scenario_section(out_dir: Path, entry, res: dict | None) -> str:
     name = entry["name"]
     folder = out_dir / name
@@ -175,6 +192,7 @@ def _scenario_section(out_dir: Path, entry, res: dict | None) -> str:
         parts.append(f"<p class=bad>{_e(entry.get('status', 'failed'))}: {_e(entry.get('reason', ''))}</p></section>")
         return "".join(parts)
     parts.append(f"<p>{_e(res.get('description', ''))}</p>")
+    parts.append(_arm_line(res.get("arm", {}), res.get("clutter")))
     links = [f"<a href='{_e(name)}/{_e(f.name)}'>{_e(f.name)}</a>" for f in sorted(folder.iterdir())
              if f.suffix in (".html", ".json", ".csv", ".md")] if folder.is_dir() else []
     if links:
