@@ -68,7 +68,7 @@ def dls_start(err, jacobian, q, *, tol_p, tol_r, max_iter, damping, adaptive, m,
 
     ``box``: ``(lower, upper)`` joint limits that every step is projected into, or None.
     """
-    I = np.eye(m)
+    eye = np.eye(m)
     e, _, np_, nr = err(q)
     steps = 0
     for _ in range(max_iter):
@@ -80,7 +80,7 @@ def dls_start(err, jacobian, q, *, tol_p, tol_r, max_iter, damping, adaptive, m,
         lam = damping + (ee if adaptive else 0.0)
         JJt = J @ J.T
         for _ in range(8):
-            dq = J.T @ np.linalg.solve(JJt + lam * I, e)
+            dq = J.T @ np.linalg.solve(JJt + lam * eye, e)
             qn = q + dq if box is None else np.clip(q + dq, box[0], box[1])
             en, _, npn, nrn = err(qn)
             if float(en @ en) < ee:
