@@ -36,7 +36,7 @@ def test_urdf_parses_with_universal_joints(modules):
     assert types.count("weld") == 1
     assert plant.num_positions() == 2 * modules + 1
     assert plant.HasFrameNamed("ee")
-    assert plant.num_collision_geometries() == (modules + 1) + modules  # a cylinder per link, a ball per joint
+    assert plant.num_collision_geometries() == modules + 1 + (modules == 1)  # one shape per link (+ a joint ball)
 
 
 def test_plain_urdf_universal_joint_is_refused():

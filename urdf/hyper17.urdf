@@ -42,11 +42,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link2_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint1" type="universal">
@@ -67,11 +63,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link3_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint2" type="universal">
@@ -92,11 +84,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link4_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint3" type="universal">
@@ -117,11 +105,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link5_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint4" type="universal">
@@ -142,11 +126,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link6_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint5" type="universal">
@@ -167,11 +147,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link7_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint6" type="universal">
@@ -192,11 +168,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link8_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint7" type="universal">
@@ -218,10 +190,6 @@
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link9_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint8" type="universal">

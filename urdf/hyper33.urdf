@@ -42,11 +42,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link2_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint1" type="universal">
@@ -67,11 +63,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link3_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint2" type="universal">
@@ -92,11 +84,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link4_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint3" type="universal">
@@ -117,11 +105,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link5_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint4" type="universal">
@@ -142,11 +126,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link6_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint5" type="universal">
@@ -167,11 +147,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link7_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint6" type="universal">
@@ -192,11 +168,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link8_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint7" type="universal">
@@ -217,11 +189,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link9_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint8" type="universal">
@@ -242,11 +210,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link10_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint9" type="universal">
@@ -267,11 +231,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link11_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint10" type="universal">
@@ -292,11 +252,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link12_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint11" type="universal">
@@ -317,11 +273,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link13_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint12" type="universal">
@@ -342,11 +294,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link14_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint13" type="universal">
@@ -367,11 +315,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link15_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint14" type="universal">
@@ -392,11 +336,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link16_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint15" type="universal">
@@ -418,10 +358,6 @@
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link17_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint16" type="universal">

@@ -42,11 +42,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link2_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint1" type="universal">
@@ -67,11 +63,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link3_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint2" type="universal">
@@ -92,11 +84,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link4_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint3" type="universal">
@@ -117,11 +105,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link5_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint4" type="universal">
@@ -142,11 +126,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link6_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint5" type="universal">
@@ -167,11 +147,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link7_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint6" type="universal">
@@ -192,11 +168,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link8_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint7" type="universal">
@@ -217,11 +189,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link9_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint8" type="universal">
@@ -242,11 +210,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link10_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint9" type="universal">
@@ -267,11 +231,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link11_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint10" type="universal">
@@ -292,11 +252,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link12_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint11" type="universal">
@@ -317,11 +273,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link13_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint12" type="universal">
@@ -342,11 +294,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link14_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint13" type="universal">
@@ -367,11 +315,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link15_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint14" type="universal">
@@ -392,11 +336,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link16_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint15" type="universal">
@@ -417,11 +357,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link17_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint16" type="universal">
@@ -442,11 +378,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link18_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint17" type="universal">
@@ -467,11 +399,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link19_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint18" type="universal">
@@ -492,11 +420,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link20_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint19" type="universal">
@@ -517,11 +441,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link21_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint20" type="universal">
@@ -542,11 +462,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link22_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint21" type="universal">
@@ -567,11 +483,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link23_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint22" type="universal">
@@ -592,11 +504,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link24_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint23" type="universal">
@@ -617,11 +525,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link25_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint24" type="universal">
@@ -642,11 +546,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link26_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint25" type="universal">
@@ -667,11 +567,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link27_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint26" type="universal">
@@ -692,11 +588,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link28_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint27" type="universal">
@@ -717,11 +609,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link29_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint28" type="universal">
@@ -742,11 +630,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link30_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint29" type="universal">
@@ -767,11 +651,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link31_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint30" type="universal">
@@ -792,11 +672,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link32_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint31" type="universal">
@@ -818,10 +694,6 @@
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link33_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint32" type="universal">

@@ -42,11 +42,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link2_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint1" type="universal">
@@ -67,11 +63,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link3_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint2" type="universal">
@@ -92,11 +84,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link4_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
+      <geometry><capsule radius="0.002" length="0.02"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint3" type="universal">
@@ -118,10 +106,6 @@
     <collision>
       <origin xyz="0 0 -0.01" rpy="3.1415926535897931 0 0"/>
       <geometry><cylinder radius="0.002" length="0.02"/></geometry>
-    </collision>
-    <collision name="link5_joint">
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.002"/></geometry>
     </collision>
   </link>
   <drake:joint name="ujoint4" type="universal">

@@ -95,14 +95,18 @@ def _dh(a, alpha, d):
     return _tr(z=d) @ _tr(x=a) @ _rx(alpha)
 
 
-def _link_xml(name: str, tip: np.ndarray, radius: float, length: float, joint_ball: bool = False) -> str:
+def _link_xml(name: str, tip: np.ndarray, radius: float, length: float, joint_ball: bool = False,
+              capsule: bool = False) -> str:
     """A link whose body frame is at one end and whose cylinder reaches ``tip``.
 
-    With ``joint_ball``, a ball of the link's radius at the body origin (the
-    universal joint's centre) is part of its collision geometry: a joint has
-    volume, so an obstacle cannot pass through the outside of a bent joint,
-    which two cylinders meeting there would leave uncovered.  The base and the
-    tip keep flat ends (the paper's link points end there too).
+    A joint has volume: two cylinders meeting at a bent joint would leave the
+    outside of the bend uncovered, and an obstacle could pass through it.  So a
+    link between two universal joints collides as a ``capsule`` (its cylinder
+    and a ball of its radius at each joint centre), and, on an arm with one
+    universal joint only, the last link gets a ``joint_ball`` at its origin.
+    The base and the tip keep flat ends (the paper's link points end there too).
+    One shape per link (a capsule costs Drake's distance queries no more than a
+    cylinder), so the joints' volume adds no geometry to check.
     """
     u = tip / np.linalg.norm(tip)
     # Rotation taking z to u (cylinders are along z).
@@ -119,6 +123,7 @@ def _link_xml(name: str, tip: np.ndarray, radius: float, length: float, joint_ba
     ixx = mass * (3 * radius**2 + length**2) / 12
     izz = mass * radius**2 / 2
     geom = f'<geometry><cylinder radius="{_fmt(radius)}" length="{_fmt(length)}"/></geometry>'
+    shape = f'<geometry><capsule radius="{_fmt(radius)}" length="{_fmt(length)}"/></geometry>' if capsule else geom
     ball = (f'    <collision name="{name}_joint">\n      <origin xyz="0 0 0" rpy="0 0 0"/>\n'
             f'      <geometry><sphere radius="{_fmt(radius)}"/></geometry>\n    </collision>\n') if joint_ball else ""
     return f"""  <link name="{name}">
@@ -134,7 +139,7 @@ def _link_xml(name: str, tip: np.ndarray, radius: float, length: float, joint_ba
     </visual>
     <collision>
       {_origin(T)}
-      {geom}
+      {shape}
     </collision>
 {ball}  </link>
 """
@@ -181,7 +186,9 @@ def arm_urdf(arm: ArmSpec) -> str:
         # Child body frame is M; M -> next D-H frame (2k+3 in 1-based D-H numbering).
         after = Ct @ _dh(a[i_pitch], alpha[i_pitch], d[i_pitch]) @ _dh(a[i_yaw], alpha[i_yaw], d[i_yaw])
         child = link_name(k + 2)
-        parts.append(_link_xml(child, after[:3, 3], r, arm.link_lengths_m[k + 1], joint_ball=True))
+        interior = k < arm.modules - 1  # between two universal joints
+        parts.append(_link_xml(child, after[:3, 3], r, arm.link_lengths_m[k + 1], capsule=interior,
+                               joint_ball=arm.modules == 1))
         parts.append(
             f'  <drake:joint name="ujoint{k + 1}" type="universal">\n'
             f'    <parent link="{parent}"/>\n'
