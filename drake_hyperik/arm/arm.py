@@ -23,6 +23,7 @@ joint, tip), so the paper's link points (Table 2) are spread along it.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -134,9 +135,9 @@ class Arm:
         """Number of skeleton segments (links)."""
         return len(self.skeleton_joints)
 
-    @property
+    @functools.cached_property
     def link_lengths_m(self) -> tuple[float, ...]:
-        """Length of each skeleton segment at the default configuration (m)."""
+        """Length of each skeleton segment at the default configuration (m; computed once)."""
         c = self.joint_centres(self.q_default)
         return tuple(float(x) for x in np.linalg.norm(np.diff(c, axis=0), axis=1))
 

@@ -14,6 +14,7 @@ works on all points and all boxes at once; SI units.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import numpy as np
@@ -67,10 +68,17 @@ class LinkPointModel:
 def _axis_weights(arm: Arm, model: LinkPointModel) -> list[np.ndarray]:
     """Per link, the fractions t in [0, 1] of its axis points (both ends included)."""
     arm = as_arm(arm)
+    return _weights(arm.link_lengths_m, model.points_per_m)
+
+
+@functools.lru_cache(maxsize=64)
+def _weights(lengths_m: tuple[float, ...], points_per_m: float) -> list[np.ndarray]:
     out = []
-    for length in arm.link_lengths_m:
-        n = max(2, int(round(length * model.points_per_m)))
-        out.append(np.linspace(0.0, 1.0, n))
+    for length in lengths_m:
+        n = max(2, int(round(length * points_per_m)))
+        w = np.linspace(0.0, 1.0, n)
+        w.setflags(write=False)
+        out.append(w)
     return out
 
 
