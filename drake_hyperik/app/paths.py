@@ -26,7 +26,7 @@ from drake_hyperik.report.paths import (
     summary_line,
     write_joints_csv,
 )
-from drake_hyperik.scenario.paths import build_path_scene, solve_path_config
+from drake_hyperik.scenario.paths import PathScene, build_path_scene, solve_path_config
 from drake_hyperik.units import MM
 
 __all__ = ["SolvedPaths", "solve_paths", "write_path_files", "run_paths"]
@@ -42,7 +42,7 @@ class SolvedPaths:
         solved: ``(entry, path, {method: PathSolution})`` of each path that was built.
     """
 
-    scene: object
+    scene: PathScene
     entries: list[dict]
     solved: list[tuple[dict, TaskPath, dict[str, PathSolution]]]
 

@@ -32,11 +32,13 @@ from drake_hyperik.app.outcomes import (
     surprise_lines,
     surprises,
 )
+from drake_hyperik.arm.arm import Arm
+from drake_hyperik.arm.plant import ArmModel
 from drake_hyperik.errors import HyperIkError, InputError
-from drake_hyperik.ik.clutter import build_clutter
+from drake_hyperik.ik.clutter import ClutterProblem, build_clutter
 from drake_hyperik.ik.multistart import global_search, multistart, starts_sweep
 from drake_hyperik.ik.pose import solve_pose_ik
-from drake_hyperik.ik.program import build_ik
+from drake_hyperik.ik.program import IkOptions, IkProgram, build_ik
 from drake_hyperik.ik.solve import solve_ik
 from drake_hyperik.report.page import write_index
 from drake_hyperik.scenario.load import load_scenario
@@ -47,7 +49,7 @@ from drake_hyperik.scenario.options import (
     self_collision_on,
 )
 from drake_hyperik.scenario.schema import Scenario
-from drake_hyperik.scene.obstacles import build_scene
+from drake_hyperik.scene.obstacles import Scene, build_scene
 from drake_hyperik.units import M_TO_MM, rad_to_deg
 
 __all__ = ["run_scenario", "run_scenarios", "write_results", "error_line", "EXIT_OK", "EXIT_UNSOLVED",
@@ -90,12 +92,12 @@ def _mm(p) -> list:
 class _Setup:
     """A scenario's arm, plant, IK program and (with obstacles) scene and clutter solver."""
 
-    arm: object
-    model: object
-    options: object
-    program: object
-    scene: object = None
-    clutter: object = None
+    arm: Arm
+    model: ArmModel
+    options: IkOptions
+    program: IkProgram
+    scene: Scene | None = None
+    clutter: ClutterProblem | None = None
 
 
 def _build(sc: Scenario) -> _Setup:
@@ -148,6 +150,7 @@ def _header(sc: Scenario, name: str, s: _Setup) -> dict:
                            "upper_mm": (b.upper_m * M_TO_MM).tolist()} for b in ob.boxes]}
             for ob in s.scene.obstacles
         ]
+        assert s.clutter is not None  # _build sets the scene and the clutter problem together
         o = s.clutter.options
         results["clutter"] = {"method": o.method, "solver": o.solver, "geometry": o.geometry,
                               "clearance_mm": o.clearance_m * M_TO_MM, "link_model": o.point_model.link_model,
