@@ -134,6 +134,7 @@ class PathSolution:
     def _held_tool_failures(self) -> list[str]:
         """The held orientation / approach checks at and between waypoints that do not hold."""
         held = self.held_tool
+        assert held is not None  # called only for a path that holds a tool
         o_rad, a_rad = self.orientation_error_rad, self.approach_angle_rad
         if (held.orientation_rpy_rad is not None and o_rad is None) or (
                 held.approach_axis is not None and a_rad is None):
@@ -200,6 +201,7 @@ class PathSolution:
             out["min_clearance_mm_at_waypoints"] = (
                 float(self.clearance_m.min() / MM) if len(self.clearance_m) else None
             )
+            assert self.colliding_points is not None  # verify_path sets it with clearance_m
             out["points_in_boxes"] = self.colliding_points.tolist()
             out["clearance_requested_mm"] = (None if self.requested_clearance_m is None
                                              else self.requested_clearance_m / MM)
@@ -225,6 +227,7 @@ class PathSolution:
     def _held_tool_json(self) -> dict:
         """What the path holds of the tool, and what the waypoints achieve (degrees)."""
         held, out = self.held_tool, {}
+        assert held is not None  # called only for a path that holds a tool
         if held.orientation_rpy_rad is not None:
             o = self.orientation_error_rad
             out.update({

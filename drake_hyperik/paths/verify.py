@@ -39,6 +39,7 @@ def _sample_segments(model: ArmModel, solution: PathSolution, check: ObstacleChe
             if dev.max() > max_dev:
                 max_dev, worst_dev_seg = float(dev.max()), k
         if has_obs:
+            assert check is not None
             c = min(check.clearance_m(x) for x in qs)
             if c < min_clear:
                 min_clear, worst_clear_seg = c, k
@@ -53,6 +54,7 @@ def _verify_held_tool(model: ArmModel, solution: PathSolution, res: float) -> No
     segment where each is worst (-1: the move from home).
     """
     held = solution.held_tool
+    assert held is not None  # called only for a path that holds a tool
     at = [tool_angles_rad(model, x, held) for x in solution.q]
     if held.orientation_rpy_rad is not None:
         solution.orientation_error_rad = np.array([o for o, _ in at], dtype=float)
@@ -119,6 +121,7 @@ def verify_path(
         [model.position_error_m(q[k], path.waypoints_m[k]) for k in range(len(q))], dtype=float
     )
     if has_obs:
+        assert check is not None
         solution.clearance_m = np.array([check.clearance_m(x) for x in q], dtype=float)
         solution.colliding_points = np.asarray(check.colliding_points(q), dtype=int).reshape(-1)
     samples, max_dev, worst_dev_seg, min_clear, worst_clear_seg = _sample_segments(
