@@ -33,6 +33,8 @@ hold to that order).
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from drake_hyperik.arm.arm import Arm
@@ -79,6 +81,9 @@ def block_tridiagonal_solve(D: list[np.ndarray], B: list[np.ndarray], r: list[np
     """
     N = len(D)
     # The blocks are small (n - 3 unknowns): L_k^{-1} once per block is cheaper than three solves.
+    Linv: list[np.ndarray]
+    z: list[np.ndarray]
+    X: list[Any]  # X[0] stays None: the first block has none above it
     Linv, z, X = [], [], [None] * N
     for k in range(N):
         M = D[k]
@@ -89,7 +94,7 @@ def block_tridiagonal_solve(D: list[np.ndarray], B: list[np.ndarray], r: list[np
             rk = rk - X[k].T @ z[k - 1]
         Linv.append(np.linalg.inv(np.linalg.cholesky(M)))
         z.append(Linv[k] @ rk)
-    y = [None] * N
+    y: list[Any] = [None] * N  # every block filled, last to first
     for k in range(N - 1, -1, -1):
         rhs = z[k]
         if k < N - 1:
@@ -201,7 +206,7 @@ def _multipliers(pb: _Problem, Wd, A, g, dq, active):
     """Step 6: least-squares multipliers of W dq + g + A^T lambda = 0; those of the active margins."""
     Wdq = pb.w_times(Wd, dq)
     v = g + Wdq
-    lam_ext = [None] * pb.N
+    lam_ext: list[Any] = [None] * pb.N  # every waypoint filled by its row count's batch
     for rows in {len(a) for a in A}:  # least squares, batched: lambda = -(A A^T)^-1 A v (A has full row rank)
         ks = [k for k in range(pb.N) if len(A[k]) == rows]
         Ak = np.array([A[k] for k in ks])
