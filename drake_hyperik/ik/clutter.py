@@ -194,7 +194,7 @@ class ClutterProblem:
     in ``distance_binding``).
     """
 
-    def __init__(self, arm: Arm, scene: Scene, options: ClutterOptions):
+    def __init__(self, arm: Arm, scene: Scene | None, options: ClutterOptions):
         own = arm if isinstance(arm, ArmModel) else None  # a user's own diagram: its geometry is the scene
         if own is not None and options.geometry == "boxes" and options.method == "constraint":
             raise Unsupported("geometry", "boxes", "does not apply to a model made from your own plant: its "
@@ -308,6 +308,7 @@ class ClutterProblem:
         if o.method == "constraint":
             result, q_start = self._solve_lm_first(p, rng, seed) if self._lm_first else (None, None)
             if result is None:  # SNOPT/IPOPT with the distance constraint, warm-started from LM's best
+                assert self.model is not None  # built for the constraint method
                 result = solve_ik(self.model, p, options=self.ik_options, seed=seed, q_seed=q_seed,
                                   q_start=self.screened_start(p, rng) if q_start is None else q_start,
                                   program=self.program, accept=self._accept_constraint)
@@ -382,6 +383,7 @@ class ClutterProblem:
                     ee = model.ee_position(q)
                     return IkResult(target_m=p, q=q, success=True, error_m=float(np.linalg.norm(ee - p)), ee_m=ee,
                                     solver="lm", attempts=rounds, seed=seed, checks=figures), q
+        assert best is not None  # set in the first round
         return None, best[0]
 
     def _clearance_figures(self, min_distance_m: float) -> dict:

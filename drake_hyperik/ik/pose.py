@@ -325,6 +325,7 @@ def solve_pose_ik(model, target: PoseTarget, *, options: IkOptions | None = None
             result = r
         if r.success or r.status == "unreachable":
             break
+    assert result is not None  # the last method raises rather than be skipped
     result.solve_time_s = time.perf_counter() - t0
     return result
 
