@@ -29,7 +29,7 @@ class InputError(HyperIkError, ValueError):
             return f"{where}{self.problem}"
         return f"{where}field '{self.field}': {self.value!r} {self.problem}"
 
-    def in_file(self, file: str, prefix: str = "") -> "InputError":
+    def in_file(self, file: str | None, prefix: str = "") -> "InputError":
         """The same error, located in ``file`` with ``prefix`` before the field."""
         field = f"{prefix}.{self.field}" if prefix and self.field else (self.field or prefix or None)
         return type(self)(field, self.value, self.problem, file=file)

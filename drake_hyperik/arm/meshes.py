@@ -22,6 +22,7 @@ import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 from urllib.parse import unquote, urlparse
 
 from drake_hyperik.errors import HyperIkError, InputError
@@ -183,7 +184,7 @@ def rewrite_model(root: ET.Element, namespaces: dict[str, str], *, path: Path, p
     """
     path = Path(path)
     is_sdf = root.tag == "sdf"
-    ctx = {"dir": path.parent.resolve(), "packages": dict(package_paths), "file": str(path),
+    ctx: dict[str, Any] = {"dir": path.parent.resolve(), "packages": dict(package_paths), "file": str(path),
            "cache": Path(cache_dir) if cache_dir else default_cache_dir(), "notes": [],
            "dropped": {}}
     link_collision: dict[str, str] = {}

@@ -272,8 +272,8 @@ def _parse(parser, model, file: str) -> tuple:
         else:
             logging.getLogger("drake").handle(record)
     for kind, count in kinds.items():
-        said = "a Drake parser warning" if count == 1 else f"{count} Drake parser warnings"
-        warnings.warn(f"{file}: {said} of this kind: {kind}", UserWarning, stacklevel=4)
+        told = "a Drake parser warning" if count == 1 else f"{count} Drake parser warnings"
+        warnings.warn(f"{file}: {told} of this kind: {kind}", UserWarning, stacklevel=4)
     return instances
 
 

@@ -14,13 +14,14 @@ import os
 import tempfile
 from collections.abc import Sequence
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import CoulombFriction
 from pydrake.multibody.tree import FixedOffsetFrame
-from pydrake.planning import RobotDiagramBuilder
+from pydrake.planning import RobotDiagram, RobotDiagramBuilder
 
 from drake_hyperik.arm.arm import arm_from_plant
 from drake_hyperik.arm.urdf import EE_FRAME, arm_urdf, urdf_filename
@@ -67,7 +68,7 @@ class ArmModel:
         plant = builder.plant()
         loaded = add_model_file(spec, plant, builder.parser())
         tip = _frame(plant, loaded, loaded.tip_frame)
-        self.ee = plant.AddFrame(FixedOffsetFrame(TIP_FRAME, tip, RigidTransform(loaded.tip_offset_m)))
+        self.ee = plant.AddFrame(FixedOffsetFrame(TIP_FRAME, tip, RigidTransform(loaded.tip_offset_m)))  # type: ignore[call-overload]  # pydrake stub: p takes any 3-sequence
         for name in loaded.held_joint_names:
             joint = _joint(plant, loaded, name)
             default = joint.default_positions()
@@ -77,7 +78,7 @@ class ArmModel:
         self.obstacle_geometry_ids = register_obstacles(plant, self.obstacles)
         plant.Finalize()
         self.loaded = loaded.finalized(plant)
-        self.diagram = builder.Build()
+        self.diagram = cast(RobotDiagram, builder.Build())  # pydrake's stub says object
         self.plant = plant
         self.scene_graph = self.diagram.scene_graph()
         self.tip_frame = tip

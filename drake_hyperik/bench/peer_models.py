@@ -8,6 +8,7 @@ import math
 import os
 import tempfile
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 
@@ -156,8 +157,8 @@ def urdf_root_link(path: str) -> str:
 
     root = ET.parse(path).getroot()
     links = {ln.get("name") for ln in root.findall("link")}
-    children = {j.find("child").get("link") for j in root.findall("joint")}
-    roots = sorted(links - children)
+    children = {j.find("child").get("link") for j in root.findall("joint")}  # type: ignore[union-attr]  # a URDF joint has a child
+    roots = sorted(cast("set[str]", links - children))  # a URDF link has a name
     if len(roots) != 1:
         raise ValueError(f"{path}: cannot tell the root link among {roots}")
     return roots[0]
@@ -205,7 +206,8 @@ def urdf_without_drake_joints(path: str, *, unlimited: float = math.pi) -> tuple
     for j in found:
         if j.get("type") != "universal":
             raise ValueError(f"{path}: drake:joint {j.get('name')!r} of type {j.get('type')!r} has no URDF peer")
-        name, parent, child = j.get("name"), j.find("parent").get("link"), j.find("child").get("link")
+        name = j.get("name")
+        parent, child = cast(str, j.find("parent").get("link")), cast(str, j.find("child").get("link"))  # type: ignore[union-attr]  # a URDF joint has both
         origin = j.find("origin")
         mid = f"{name}_peer_x_link"
         root.remove(j)

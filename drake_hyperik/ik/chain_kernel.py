@@ -428,7 +428,7 @@ if not os.environ.get("DRAKE_HYPERIK_NO_NUMBA"):
     try:
         import numba
     except ImportError:  # the plain-Python fallback stays in place
-        numba = None
+        numba = None  # type: ignore[assignment]  # the optional module's absence
     if numba is not None:
         _jit = numba.njit(cache=True, nogil=True)
         fk_jacobian = _jit(fk_jacobian)

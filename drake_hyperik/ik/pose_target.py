@@ -95,6 +95,7 @@ class PoseResult(IkResult):
 
     def to_json(self) -> dict:
         out = super().to_json()
+        assert self.pose is not None  # every producer sets it
         out["rpy_deg"] = self.pose.rpy_deg.tolist()
         out["orientation_tolerance_deg"] = rad_to_deg(self.pose.orientation_tolerance_rad)
         out["orientation_error_deg"] = rad_to_deg(self.orientation_error_rad)

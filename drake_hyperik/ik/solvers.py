@@ -36,6 +36,7 @@ def make_gradient_solver(name: str, *, max_iterations: int | None = None, ipopt_
         ipopt_tol: IPOPT's convergence tolerance.
     """
     opts = SolverOptions()
+    solver: SnoptSolver | IpoptSolver
     if name == "snopt":
         solver = SnoptSolver()
         if max_iterations:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import cast
 
 import numpy as np
 
@@ -139,7 +140,7 @@ class PathOptions:
         if self.approach_axis is not None:
             a = np.asarray(self.approach_axis, dtype=float)
             axis = tuple((a / np.linalg.norm(a)).tolist())
-        rpy = None if self.orientation_rpy_rad is None else tuple(float(x) for x in self.orientation_rpy_rad)
+        rpy = None if self.orientation_rpy_rad is None else cast("tuple[float, float, float]", tuple(float(x) for x in self.orientation_rpy_rad))
         return HeldTool(orientation_rpy_rad=rpy, orientation_tolerance_rad=self.orientation_tolerance_rad,
                         approach_axis=axis, approach_angle_rad=self.approach_angle_rad)
 

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -66,7 +66,7 @@ class TaskPath:
     waypoints_m: np.ndarray
     params: np.ndarray
     length_m: float
-    _point: object = dataclasses.field(repr=False, default=None)
+    _point: Callable[[np.ndarray], np.ndarray] | None = dataclasses.field(repr=False, default=None)
 
     @property
     def num_waypoints(self) -> int:
@@ -74,6 +74,7 @@ class TaskPath:
 
     def point(self, s: np.ndarray) -> np.ndarray:
         """Points of the curve at parameters ``s`` in [0, 1], shape ``(..., 3)`` (m)."""
+        assert self._point is not None  # every path builder gives its curve
         return self._point(np.asarray(s, dtype=float))
 
     def piece_distance_m(self, k: int, p_W: np.ndarray) -> np.ndarray:
@@ -185,10 +186,10 @@ def polyline_path(vertices_m: Sequence, count: int, *, name: str = "polyline") -
     share = np.floor(quota).astype(int)
     for i in np.argsort(-(quota - share))[: extra - share.sum()]:
         share[i] += 1
-    params = [0.0]
+    s_list = [0.0]
     for i, m in enumerate(share):
-        params.extend(np.linspace(cum[i], cum[i + 1], m + 2)[1:])
-    params = np.asarray(params)
+        s_list.extend(np.linspace(cum[i], cum[i + 1], m + 2)[1:])
+    params = np.asarray(s_list)
 
     def point(s):
         s = np.asarray(s, dtype=float)

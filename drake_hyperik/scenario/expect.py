@@ -25,7 +25,7 @@ def check_expect(sc) -> None:
         if key == "path":
             if e.path not in names:
                 raise InputError(f"expect[{i}].path", e.path, f"is not the name of a path (paths: {names})")
-            allowed = ("not_solved",)
+            allowed: tuple[str, ...] = ("not_solved",)
         else:
             index, count = getattr(e, key), len(sc.targets_mm if key == "target" else sc.poses)
             if not 0 <= index < count:

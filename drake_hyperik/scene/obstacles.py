@@ -40,6 +40,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Sequence
+from typing import cast
 
 import numpy as np
 from pydrake.math import RigidTransform, RollPitchYaw
@@ -227,7 +228,7 @@ def validate_obstacles(configs: Sequence) -> None:
     set that the type does not use (a typo would pass silently), and that a
     composite's parts leave its passage open.
     """
-    seen = {}
+    seen: dict[str, int] = {}
     for i, cfg in enumerate(configs):
         where = f"obstacles[{i}]"
         if not cfg.name:
@@ -247,7 +248,7 @@ def _pose(cfg) -> RigidTransform:
 
 def _box_part(name: str, X_WO: RigidTransform, centre_m, size_m) -> Primitive:
     return Primitive(name, "box", X_WO @ RigidTransform(np.asarray(centre_m, dtype=float)),
-                     size_m=tuple(float(s) for s in size_m))
+                     size_m=cast("tuple[float, float, float]", tuple(float(s) for s in size_m)))
 
 
 def _parts(cfg) -> list[Primitive]:
