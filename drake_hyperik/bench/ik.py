@@ -121,7 +121,7 @@ def run_ours(model: ArmModel, P: np.ndarray, starts: np.ndarray, *, seed: int) -
         program = build_ik(model, options)
         results = [solve_ik(model, P[i], options=options, program=program, seed=seed + i, q_seed=starts[i])
                    for i in range(n)]
-        used = {}
+        used: dict[str, int] = {}
         for r in results:
             used[r.solver] = used.get(r.solver, 0) + 1
         rows.append(Row(f"drake {solver}" + ("" if n == N else f" ({n})"),
@@ -147,7 +147,7 @@ def run_ours(model: ArmModel, P: np.ndarray, starts: np.ndarray, *, seed: int) -
 
 def run_peers(model: ArmModel, P: np.ndarray, starts: np.ndarray, *, seed: int) -> list[tuple[str, Row | None, str]]:
     """Every peer of ``PEERS`` on the same targets and starts: ``(name, row or None, config or reason)``."""
-    out = []
+    out: list[tuple[str, Row | None, str]] = []
     for key in PEERS:
         options = {"tol_m": TOL_M, "joint_limits": bool(model.arm.has_limits)}
         if key in ("rtb", "pinocchio"):  # TRAC-IK's restarts take no seed
@@ -159,6 +159,7 @@ def run_peers(model: ArmModel, P: np.ndarray, starts: np.ndarray, *, seed: int) 
         if not r.available:
             out.append((r.name, None, r.reason))
             continue
+        assert r.q is not None and r.reported_success is not None  # an available peer's answers
         claimed = int(np.sum(r.reported_success))
         config = r.config if "seed" in options else r.config + "; its random restarts take no seed (not repeatable)"
         out.append((r.name, Row(f"{r.name} (peer)", _drake_errors(model, r.q, P), np.asarray(r.times_s),

@@ -195,6 +195,7 @@ def _peers(model, spec, P, R, starts, seed: int, chain_only: bool) -> dict:
             if not r.available:
                 print(f"{r.name + ' (peer)':<32} not installed: pip install -e '.[bench]' ({r.reason})")
                 break
+            assert r.times_s is not None and r.reported_success is not None  # an available peer's answers
             e_p, e_r = _errors(model, r.q, P, rot)
             print(_row(f"{r.name}, {label} (peer)", e_p, e_r if rot is not None else np.zeros(len(P)), r.times_s,
                        f"(claims {int(np.sum(r.reported_success))})", inside=_within_limits(model, r.q)))

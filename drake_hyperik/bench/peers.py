@@ -316,6 +316,7 @@ def tracik(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: float = RO
         seed_q = np.zeros(n)
         seed_q[:n_arm] = starts[i]
         if pose:
+            assert R is not None
             qw, qx, qy, qz = quat_wxyz(R[i])
         else:
             qw, qx, qy, qz = 1.0, 0.0, 0.0, 0.0

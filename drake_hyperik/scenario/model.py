@@ -130,6 +130,7 @@ def validate_model_arm(sc) -> None:
     if not a.tip_frame:
         raise InputError("arm.tip_frame", a.tip_frame, "is required with arm.model (the chain's last frame)")
     spec = model_file_spec(sc)
+    assert spec is not None  # arm.model is set
     if not spec.path.is_file():
         raise InputError("arm.model", a.model, f"does not exist (looked for {spec.path})")
     try:

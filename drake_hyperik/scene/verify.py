@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import cast
 
 import numpy as np
 from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
@@ -127,7 +128,7 @@ def filter_pairs_touching_at_default(model: ArmModel, margin_m: float = 1e-4) ->
         if pair.id_A in ids and pair.id_B in ids and pair.distance < margin_m:
             a, b = body_of[pair.id_A], body_of[pair.id_B]
             if a.index() != b.index():
-                key = tuple(sorted((a.name(), b.name())))
+                key = cast("tuple[str, str]", tuple(sorted((a.name(), b.name()))))
                 pairs[key] = (a, b)
     sg_context = model.scene_graph.GetMyMutableContextFromRoot(model.context)
     manager = model.scene_graph.collision_filter_manager(sg_context)
@@ -181,7 +182,7 @@ class CollisionVerifier:
         for gid in self.model.obstacle_geometry_ids:
             self._obstacle_of[gid] = inspector.GetName(gid)
         self._lower, self._upper = scene.box_bounds_m()
-        self._last = None  # (joints as bytes, their CollisionReport)
+        self._last: tuple[bytes, CollisionReport] | None = None  # (joints as bytes, their CollisionReport)
         self._boxes = BoxIndex(self._lower, self._upper)
 
     def distances(self, q: np.ndarray, max_distance_m: float = math.inf) -> list[tuple[str, str, float]]:
@@ -202,6 +203,9 @@ class CollisionVerifier:
 
     def _all_pairs(self, query, max_distance_m: float):
         """``(link-obstacle pairs, arm self pairs)`` within ``max_distance_m``, each ``(a, b, distance m)``."""
+        out: dict[tuple[str, ...], float]
+        own: dict[tuple[str, ...], float]
+        key: tuple[str, ...]
         out, own = {}, {}  # (a, b) -> least distance: a link's several shapes give one pair
         pairs = (query.ComputeSignedDistancePairwiseClosestPoints() if math.isinf(max_distance_m)
                  else query.ComputeSignedDistancePairwiseClosestPoints(max_distance_m))
