@@ -35,7 +35,7 @@ def sphere_centres_m(count: int, seed: int = 0) -> np.ndarray:
     """``count`` seeded sphere centres (m), 25-75 mm from the shoulder, z >= 5 mm, off the base axis."""
     rng = np.random.default_rng(seed)
     shoulder = PAPER_ARM.shoulder_m
-    out = []
+    out: list[np.ndarray] = []
     while len(out) < count:
         c = shoulder + rng.uniform(-0.075, 0.075, 3)
         r = float(np.linalg.norm(c - shoulder))
@@ -55,7 +55,7 @@ def sweep_targets_m(count: int, seed: int = 0, clear_m: float = 6e-3) -> np.ndar
     """``count`` reachable targets (m) at least ``clear_m`` from every sphere centre's surface."""
     rng = np.random.default_rng(seed + 1)
     centres = sphere_centres_m(SWEEP[-1], seed)
-    out = []
+    out: list[np.ndarray] = []
     while len(out) < count:
         p = ee_position(PAPER_ARM, random_configurations(PAPER_ARM, rng, 1))[0]
         if np.min(np.linalg.norm(centres - p, axis=1)) >= RADIUS_M + clear_m and p[2] > 0.005:
@@ -77,8 +77,8 @@ def obstacle_sweep(*, targets: int = 10, seeds: int = 3, seed: int = 0) -> tuple
           f"{options.clearance_m * M_TO_MM:g} mm")
     print(f"  {'spheres':>7} {'verified':>9} {'median ms':>10} {'min clr mm':>11}")
     problems = {n: build_clutter(PAPER_ARM, sphere_scene(n, seed), options) for n in SWEEP}
-    times = {n: [] for n in SWEEP}
-    clear = {n: [] for n in SWEEP}
+    times: dict[int, list[float]] = {n: [] for n in SWEEP}
+    clear: dict[int, list[float]] = {n: [] for n in SWEEP}
     for problem in problems.values():
         problem.solve(P[0], seed=10**6)  # warm-up (numba cache, first queries)
     # Interleaved (every count solves a target before the next target), so the shared

@@ -166,6 +166,7 @@ def _path_scale(seed: int) -> str:
             t0 = time.perf_counter()
             sol = solve_path(model, path, q_home=q0, seed=seed + s)
             times.append(time.perf_counter() - t0)
+        assert sol is not None
         errs = [model.position_error_m(q, w) for q, w in zip(sol.q, path.waypoints_m)]
         ok = sol.complete and max(errs) <= TOL_M
         med[arm.num_joints] = (float(np.median(times)), ok)
@@ -183,7 +184,7 @@ def bench_scale(*, targets: int = 200, seed: int = 0, batch_targets: int = 2000)
     w1 = _case(PAPER_ARM, targets, seed, ("rtb", "tracik", "pinocchio"), 0.5)
     peers = {k: v for k, v in w1.items() if k in PEER_LABELS}
     if peers:
-        fastest = min(peers, key=peers.get)
+        fastest = min(peers, key=peers.__getitem__)
         verdicts.append(_verdict(w1["auto"] <= 0.5 * peers[fastest],
                                  f"W1 9 DOF: solve_ik (default auto) {w1['auto'] * 1e3:.4f} ms <= 0.5 x fastest peer "
                                  f"{PEER_LABELS[fastest]} {peers[fastest] * 1e3:.4f} ms "

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import cast
 
 import numpy as np
 from pydrake.math import RollPitchYaw, RotationMatrix
@@ -78,7 +79,8 @@ def tool_angles_rad(model, q, held: HeldTool) -> tuple[float | None, float | Non
         return (math.inf if held.orientation_rpy_rad is not None else None,
                 math.inf if held.approach_axis is not None else None)
     R_WE = model.ee_pose(q).rotation()
-    orientation = None if held.orientation_rpy_rad is None else orientation_error_rad(R_WE, held.R_WT)
+    orientation = (None if held.orientation_rpy_rad is None
+                   else orientation_error_rad(R_WE, cast(RotationMatrix, held.R_WT)))  # set with the rpy
     approach = None
     if held.approach_axis is not None:
         t_W = R_WE.matrix() @ np.asarray(model.arm.tool_axis, dtype=float)

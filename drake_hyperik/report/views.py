@@ -65,7 +65,8 @@ def segment_pose(a: np.ndarray, b: np.ndarray) -> tuple[RigidTransform, float]:
     return RigidTransform(R, (a + b) / 2), length
 
 
-def draw_arm(meshcat: Meshcat, path: str, arm: Arm, q: np.ndarray, rgb=(0.9, 0.4, 0.1), alpha=1.0):
+def draw_arm(meshcat: Meshcat, path: str, arm: Arm, q: np.ndarray, rgb: tuple[float, float, float] = (0.9, 0.4, 0.1),
+             alpha: float = 1.0):
     """Draw the arm at ``q`` under ``path`` (links as cylinders, joints as spheres)."""
     arm = as_arm(arm)
     c = arm.joint_centres(q)
@@ -143,6 +144,7 @@ def camera_for(points_m: np.ndarray, obstacles: Sequence = ()) -> tuple[np.ndarr
             best = (eye, centre, blocking)
         if not blocking:
             break
+    assert best is not None  # _VIEW_DIRECTIONS is not empty
     return best
 
 
@@ -215,7 +217,7 @@ def solutions_html(
     meshcat.SetProperty("/Background", "top_color", [0.95, 0.95, 0.97])
     meshcat.SetProperty("/Background", "bottom_color", [0.75, 0.78, 0.82])
     meshcat.SetObject("base", Cylinder(arm.link_radius_m * 3, arm.link_radius_m), Rgba(0.3, 0.3, 0.3, 1))
-    framed = [np.zeros(3)]
+    framed: list[np.ndarray] = [np.zeros(3)]
     legend = []
     for i, (label, q) in enumerate(solutions):
         safe = "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in label)

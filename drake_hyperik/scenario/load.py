@@ -39,7 +39,7 @@ MAX_NODES = 2_000_000
 MAX_ABS_NUMBER = 1e6
 
 
-class _Yaml12Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
+class _Yaml12Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # type: ignore[misc]  # a base chosen at run time
     """SafeLoader (libyaml's parser when there is one) with YAML 1.2 core-schema scalars.
 
     PyYAML follows YAML 1.1, where ``1e-6`` is a string, ``on``/``no`` are
@@ -97,7 +97,7 @@ def _yaml_error(e: Exception, file: str, text: str | None = None) -> InputError:
 
 def _duplicate_key(n: "yaml.MappingNode", file: str) -> None:
     """Refuse a mapping that gives one key twice (YAML forbids it; PyYAML keeps the last)."""
-    seen: dict[str, object] = {}
+    seen: dict[str, yaml.Mark] = {}
     for k, _ in n.value:
         if isinstance(k, yaml.ScalarNode) and k.value != "<<":
             if k.value in seen:

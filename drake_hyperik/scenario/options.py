@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+from typing import cast
 
 import numpy as np
 
@@ -234,7 +235,8 @@ def path_options(sc, cfg, formulation: str = "constraint", *, quick: bool = Fals
             whole_path_max_iterations=300 if quick else 3000,
             orientation_rpy_rad=tuple(deg_to_rad(o.rpy_deg).tolist()) if o.rpy_deg else None,
             orientation_tolerance_rad=deg_to_rad(o.tolerance_deg),
-            approach_axis=tuple(float(x) for x in cfg.approach_axis) if cfg.approach_axis else None,
+            approach_axis=cast("tuple[float, float, float]", tuple(float(x) for x in cfg.approach_axis))
+            if cfg.approach_axis else None,
             approach_angle_rad=deg_to_rad(cfg.approach_angle_deg),
         )
 
