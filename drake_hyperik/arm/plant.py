@@ -99,12 +99,12 @@ class ArmModel:
 
     def ee_position(self, q: np.ndarray) -> np.ndarray:
         """End-effector position p_WE (m) by Drake forward kinematics."""
-        self.plant.SetPositions(self.plant_context, np.asarray(q, dtype=float))
+        self.plant.SetPositions(self.plant_context, np.asarray(q, dtype=float))  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
         return self.ee.CalcPoseInWorld(self.plant_context).translation().copy()
 
     def ee_pose(self, q: np.ndarray) -> RigidTransform:
         """The tool frame's pose X_WE by Drake forward kinematics."""
-        self.plant.SetPositions(self.plant_context, np.asarray(q, dtype=float))
+        self.plant.SetPositions(self.plant_context, np.asarray(q, dtype=float))  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
         return self.ee.CalcPoseInWorld(self.plant_context)
 
     def position_error_m(self, q: np.ndarray, p_W_target: np.ndarray) -> float:
@@ -113,12 +113,12 @@ class ArmModel:
 
     def link_poses(self, q: np.ndarray) -> list[RigidTransform]:
         """World poses of the link bodies at ``q``."""
-        self.plant.SetPositions(self.plant_context, np.asarray(q, dtype=float))
+        self.plant.SetPositions(self.plant_context, np.asarray(q, dtype=float))  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
         return [self.plant.EvalBodyPoseInWorld(self.plant_context, b) for b in self.link_bodies]
 
     def query_object(self, q: np.ndarray):
         """The SceneGraph query object at ``q`` (for exact distance queries)."""
-        self.plant.SetPositions(self.plant_context, np.asarray(q, dtype=float))
+        self.plant.SetPositions(self.plant_context, np.asarray(q, dtype=float))  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
         return self.plant.get_geometry_query_input_port().Eval(self.plant_context)
 
 

@@ -25,7 +25,7 @@ LIMIT_SLACK_RAD = 1e-12
 
 def approach_angle_rad(model: ArmModel, q, axis) -> float:
     """Angle between the tool axis (``Arm.tool_axis`` in the tool frame) and ``axis`` at ``q``, by Drake FK."""
-    model.plant.SetPositions(model.plant_context, np.asarray(q, dtype=float))
+    model.plant.SetPositions(model.plant_context, np.asarray(q, dtype=float))  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
     x_W = model.ee.CalcPoseInWorld(model.plant_context).rotation().matrix() @ model.arm.tool_axis
     axis = np.asarray(axis, dtype=float)
     return math.acos(max(-1.0, min(1.0, float(x_W @ axis) / np.linalg.norm(axis))))

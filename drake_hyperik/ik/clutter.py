@@ -395,7 +395,7 @@ class ClutterProblem:
         if self.distance_binding is None:
             return True
         ev = self.distance_binding.evaluator()
-        return bool(np.all(ev.Eval(np.asarray(q, dtype=float)) <= ev.upper_bound() + 1e-6))
+        return bool(np.all(ev.Eval(np.asarray(q, dtype=float)) <= ev.upper_bound() + 1e-6))  # type: ignore[operator]  # pydrake stub: shape-less ndarray
 
     def _accept_constraint(self, q: np.ndarray) -> tuple[bool, dict]:
         # Verified = its own constraint holds (clearance to the boxes or shapes it was

@@ -97,7 +97,7 @@ def solve_pose_ik_fast(
         target_m=target.p_W_m, q=q, success=success, error_m=err, ee_m=X.translation().copy(),
         solver=SOLVER, iterations=steps, attempts=attempts, solve_time_s=time.perf_counter() - t0,
         seed=seed, error_before_polish_m=best_raw, joint_names=tuple(getattr(model, "joint_names", ())),
-        pose=target, orientation_error_rad=ang, ee_rpy_rad=RollPitchYaw(X.rotation()).vector())
+        pose=target, orientation_error_rad=ang, ee_rpy_rad=RollPitchYaw(X.rotation()).vector())  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
     if not success:
         if outside > 0:
             result.status = "unreachable"

@@ -33,7 +33,7 @@ class PenaltyProgram:
         self.q = self.prog.NewContinuousVariables(arm.num_joints, "q")
         self.prog.AddCost(self._cost, self.q)
         if arm.has_limits:
-            self.prog.AddBoundingBoxConstraint(arm.q_lower, arm.q_upper, self.q)
+            self.prog.AddBoundingBoxConstraint(arm.q_lower, arm.q_upper, self.q)  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
         self.solver, self.solver_options = make_nelder_mead_solver(
             max_evals=options.nm_max_evals, xtol_rel=options.nm_xtol_rel)
         self._zero = np.zeros(arm.num_joints)

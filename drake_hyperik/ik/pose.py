@@ -98,18 +98,18 @@ class PoseProgram:
         if options.solver == "nelder-mead":
             w = orientation_weight_mm2 or default_orientation_weight_mm2(model.arm)
             self.orientation_weight_mm2 = float(w)
-            self.position_binding = self.ik.AddPositionCost(model.ee, np.zeros(3), world, p,
-                                                            np.eye(3) * M_TO_MM**2)
+            self.position_binding = self.ik.AddPositionCost(model.ee, np.zeros(3), world, p,  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
+                                                            np.eye(3) * M_TO_MM**2)  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
             self.orientation_binding = self.ik.AddOrientationCost(world, R, model.ee,
                                                                   RotationMatrix(), 2.0 * w)
         else:
-            self.position_binding = self.ik.AddPositionConstraint(model.ee, np.zeros(3), world, p, p)
-            self.orientation_binding = self.ik.AddOrientationConstraint(
+            self.position_binding = self.ik.AddPositionConstraint(model.ee, np.zeros(3), world, p, p)  # type: ignore[assignment, arg-type]  # a cost or a constraint; pydrake stub: shape-less ndarray
+            self.orientation_binding = self.ik.AddOrientationConstraint(  # type: ignore[assignment]  # a cost or a constraint
                 world, R, model.ee, RotationMatrix(), target.orientation_tolerance_rad)
             if options.solve_type == "nearest":
                 n = plant.num_positions()
                 ref = np.zeros(n) if q_reference is None else np.asarray(q_reference, dtype=float)
-                self.prog.AddQuadraticErrorCost(np.eye(n), ref, self.q)
+                self.prog.AddQuadraticErrorCost(np.eye(n), ref, self.q)  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
         self._history: list[float] | None = None
         self.history_weight_mm2 = self.orientation_weight_mm2 or default_orientation_weight_mm2(model.arm)
         if options.history:
@@ -252,7 +252,7 @@ def _pose_result(model, target: PoseTarget, options: IkOptions, prog, *, chosen,
         error_before_polish_m=raw, checks=dict(figures), history_mm2=history,
         iterations=len(history) if history is not None else None,
         joint_names=tuple(getattr(model, "joint_names", ())), pose=target,
-        orientation_error_rad=ang, ee_rpy_rad=RollPitchYaw(X.rotation()).vector(),
+        orientation_error_rad=ang, ee_rpy_rad=RollPitchYaw(X.rotation()).vector(),  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
         orientation_weight_mm2=prog.orientation_weight_mm2)
     if not success:
         if outside > 0:

@@ -62,7 +62,7 @@ class PoseTarget:
 
     @property
     def X_WT(self) -> RigidTransform:
-        return RigidTransform(self.R_WT, self.p_W_m)
+        return RigidTransform(self.R_WT, self.p_W_m)  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
 
     @property
     def rpy_deg(self) -> np.ndarray:

@@ -134,20 +134,20 @@ class IkProgram:
         if options.solver == "nelder-mead":
             # Eq. (5), in mm^2 so the simplex tolerances act on the paper's scale.
             self.position_binding = self.ik.AddPositionCost(
-                model.ee, np.zeros(3), world, self.target_m, np.eye(3) * M_TO_MM**2
+                model.ee, np.zeros(3), world, self.target_m, np.eye(3) * M_TO_MM**2  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
             )
         else:
-            self.position_binding = self.ik.AddPositionConstraint(
-                model.ee, np.zeros(3), world, self.target_m, self.target_m
+            self.position_binding = self.ik.AddPositionConstraint(  # type: ignore[assignment]  # a cost or a constraint
+                model.ee, np.zeros(3), world, self.target_m, self.target_m  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
             )
         self.seed_cost = None
         if options.solve_type == "nearest" and options.solver != "nelder-mead":
             n = plant.num_positions()
-            self.seed_cost = self.prog.AddQuadraticErrorCost(np.eye(n), np.zeros(n), self.q)
+            self.seed_cost = self.prog.AddQuadraticErrorCost(np.eye(n), np.zeros(n), self.q)  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
         if options.approach_axis is not None:
             axis = np.asarray(options.approach_axis, dtype=float)
             self.ik.AddAngleBetweenVectorsConstraint(
-                world, axis / np.linalg.norm(axis), model.ee, model.arm.tool_axis,
+                world, axis / np.linalg.norm(axis), model.ee, model.arm.tool_axis,  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
                 0.0, options.approach_angle_rad,
             )
         self._history: list[float] | None = None
@@ -171,15 +171,15 @@ class IkProgram:
             # A PositionCost cannot be re-targeted: replace it.
             self.prog.RemoveCost(self.position_binding)
             self.position_binding = self.ik.AddPositionCost(
-                self.model.ee, np.zeros(3), self.model.plant.world_frame(), self.target_m,
-                np.eye(3) * M_TO_MM**2,
+                self.model.ee, np.zeros(3), self.model.plant.world_frame(), self.target_m,  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
+                np.eye(3) * M_TO_MM**2,  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
             )
         else:
-            ev.set_bounds(self.target_m, self.target_m)
+            ev.set_bounds(self.target_m, self.target_m)  # type: ignore[attr-defined]  # this binding's evaluator has bounds
         if self.seed_cost is not None and q_seed is not None:
             q_seed = np.asarray(q_seed, dtype=float)
             self.seed_cost.evaluator().UpdateCoefficients(
-                2 * np.eye(len(q_seed)), -2 * q_seed, float(q_seed @ q_seed)
+                2 * np.eye(len(q_seed)), -2 * q_seed, float(q_seed @ q_seed)  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
             )
 
     def solve_once(self, q_start: np.ndarray):

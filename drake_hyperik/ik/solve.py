@@ -75,14 +75,14 @@ def polish(model: ArmModel, q: np.ndarray, p_W_target: np.ndarray, *, steps: int
     plant, ctx, ee, world = model.plant, model.plant_context, model.ee, model.plant.world_frame()
     lo, hi = model.arm.q_lower, model.arm.q_upper
     q = np.array(q, dtype=float)
-    plant.SetPositions(ctx, q)
+    plant.SetPositions(ctx, q)  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
     err = ee.CalcPoseInWorld(ctx).translation() - p_W_target
     e = float(np.linalg.norm(err))
     for _ in range(steps):
         if e <= tolerance_m:
             break
         J = plant.CalcJacobianTranslationalVelocity(
-            ctx, JacobianWrtVariable.kQDot, ee, np.zeros(3), world, world
+            ctx, JacobianWrtVariable.kQDot, ee, np.zeros(3), world, world  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
         )
         J[:, lo == hi] = 0.0  # held joints (a model file's joints off the chain) stay put
         # Minimum-norm step J^T (J J^T)^-1 e, lightly damped against singularity.

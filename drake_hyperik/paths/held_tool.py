@@ -52,7 +52,7 @@ class HeldTool:
         """The held orientation as a rotation matrix, or None."""
         if self.orientation_rpy_rad is None:
             return None
-        return RotationMatrix(RollPitchYaw(np.asarray(self.orientation_rpy_rad, dtype=float)))
+        return RotationMatrix(RollPitchYaw(np.asarray(self.orientation_rpy_rad, dtype=float)))  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
 
     def violations(self, orientation_rad: float | None, approach_rad: float | None, where: str) -> list[str]:
         """One sentence per angle above its limit (``where``: "at waypoint 3", "between waypoints")."""

@@ -95,8 +95,8 @@ class RedundancyProgram:
         self.q = self.ik.q()
         n = plant.num_positions()
         zero = np.zeros(3)
-        self.position_binding = self.ik.AddPositionConstraint(model.ee, zero, plant.world_frame(), zero, zero)
-        self.cost_binding = self.prog.AddQuadraticErrorCost(np.eye(n), np.zeros(n), self.q)
+        self.position_binding = self.ik.AddPositionConstraint(model.ee, zero, plant.world_frame(), zero, zero)  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
+        self.cost_binding = self.prog.AddQuadraticErrorCost(np.eye(n), np.zeros(n), self.q)  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
         self.distance_binding = None
         self.penalty_binding = None
         own = check is not None and check.self_collision
@@ -140,10 +140,10 @@ class RedundancyProgram:
         """Re-target to waypoint P (Eq. 8) and the cost to ``q_prev`` (Eq. 7)."""
         self.target_m = np.asarray(p_W, dtype=float)
         self.q_prev = np.asarray(q_prev, dtype=float)
-        self.position_binding.evaluator().set_bounds(self.target_m, self.target_m)
+        self.position_binding.evaluator().set_bounds(self.target_m, self.target_m)  # type: ignore[attr-defined]  # this binding's evaluator has bounds
         n = len(self.q_prev)
         self.cost_binding.evaluator().UpdateCoefficients(
-            2 * np.eye(n), -2 * self.q_prev, float(self.q_prev @ self.q_prev)
+            2 * np.eye(n), -2 * self.q_prev, float(self.q_prev @ self.q_prev)  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
         )
 
     def solve_once(self, q_start: np.ndarray) -> tuple[np.ndarray, object]:

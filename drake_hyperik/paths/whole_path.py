@@ -74,18 +74,18 @@ class WholePathProgram:
         self.Q = self.prog.NewContinuousVariables(count, n, "q")
         step = np.block([[np.eye(n), -np.eye(n)], [-np.eye(n), np.eye(n)]]) * 2
         for k in range(count - 1):
-            self.prog.AddQuadraticCost(step, np.zeros(2 * n), np.concatenate([self.Q[k], self.Q[k + 1]]),
+            self.prog.AddQuadraticCost(step, np.zeros(2 * n), np.concatenate([self.Q[k], self.Q[k + 1]]),  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
                                        is_convex=True)
         if q_home is not None:
-            self.prog.AddQuadraticErrorCost(np.eye(n), np.asarray(q_home, dtype=float), self.Q[0])
+            self.prog.AddQuadraticErrorCost(np.eye(n), np.asarray(q_home, dtype=float), self.Q[0])  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
         world = plant.world_frame()
         self.position_bindings = []
         for k in range(count):
             p = path.waypoints_m[k]
-            c = PositionConstraint(plant, world, p, p, model.ee, np.zeros(3), ctx)
+            c = PositionConstraint(plant, world, p, p, model.ee, np.zeros(3), ctx)  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
             self.position_bindings.append(self.prog.AddConstraint(c, self.Q[k]))
             if model.arm.has_limits:
-                self.prog.AddBoundingBoxConstraint(model.arm.q_lower, model.arm.q_upper, self.Q[k])
+                self.prog.AddBoundingBoxConstraint(model.arm.q_lower, model.arm.q_upper, self.Q[k])  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
             if model.obstacle_geometry_ids:
                 d = MinimumDistanceLowerBoundConstraint(plant, options.min_clearance_m, ctx,
                                                         influence_distance_offset=options.influence_m)

@@ -82,7 +82,7 @@ def draw_arm(meshcat: Meshcat, path: str, arm: Arm, q: np.ndarray, rgb: tuple[fl
 
 def draw_point(meshcat: Meshcat, path: str, p: np.ndarray, radius=0.0012, rgba=(0.9, 0.1, 0.1, 1.0)):
     meshcat.SetObject(path, Sphere(radius), Rgba(*rgba))
-    meshcat.SetTransform(path, RigidTransform(np.asarray(p, dtype=float)))
+    meshcat.SetTransform(path, RigidTransform(np.asarray(p, dtype=float)))  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
 
 
 def frame_camera(meshcat: Meshcat, points_m: np.ndarray):
@@ -165,7 +165,7 @@ def draw_obstacles_and_camera(meshcat: Meshcat, framed_m: np.ndarray, obstacles:
     if before_camera is not None:
         before_camera()
     frame_camera(meshcat, framed_m)  # grid and axes off
-    meshcat.SetCameraPose(eye, centre)
+    meshcat.SetCameraPose(eye, centre)  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
     if in_way:
         meshcat.SetProperty("obstacles/between_camera_and_arm", "visible", False)
     return in_way

@@ -243,11 +243,11 @@ def validate_obstacles(configs: Sequence) -> None:
 
 def _pose(cfg) -> RigidTransform:
     rpy = RollPitchYaw(*np.radians(cfg.rpy_deg))
-    return RigidTransform(rpy, np.asarray(cfg.position_mm, dtype=float) * MM)
+    return RigidTransform(rpy, np.asarray(cfg.position_mm, dtype=float) * MM)  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
 
 
 def _box_part(name: str, X_WO: RigidTransform, centre_m, size_m) -> Primitive:
-    return Primitive(name, "box", X_WO @ RigidTransform(np.asarray(centre_m, dtype=float)),
+    return Primitive(name, "box", X_WO @ RigidTransform(np.asarray(centre_m, dtype=float)),  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
                      size_m=cast("tuple[float, float, float]", tuple(float(s) for s in size_m)))
 
 
@@ -292,8 +292,8 @@ def _parts(cfg) -> list[Primitive]:
         _box_part(f"{n}/wall_y+", X, [0, (b + w) / 2, c / 2], [a, w, c]),
         _box_part(f"{n}/wall_y-", X, [0, -(b + w) / 2, c / 2], [a, w, c]),
         _box_part(f"{n}/roof", X, [0, 0, c + w / 2], [a + 2 * w, b + 2 * w, w]),
-        Primitive(f"{n}/sphere", "sphere", X @ RigidTransform(off), radius_m=r),
-        Primitive(f"{n}/column", "cylinder", X @ RigidTransform(np.array([off[0], off[1], col_h / 2])),
+        Primitive(f"{n}/sphere", "sphere", X @ RigidTransform(off), radius_m=r),  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
+        Primitive(f"{n}/column", "cylinder", X @ RigidTransform(np.array([off[0], off[1], col_h / 2])),  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
                   radius_m=cfg.column_radius_mm * MM, height_m=col_h),
     ]
 

@@ -96,7 +96,7 @@ class Primitive:
 
     @property
     def R_WG(self) -> np.ndarray:
-        return self.X_WG.rotation().matrix()
+        return self.X_WG.rotation().matrix()  # type: ignore[return-value]  # pydrake stub: shape-less ndarray
 
     def to_local(self, p_W: np.ndarray) -> np.ndarray:
         """Points (..., 3) in the world expressed in the solid's frame."""
@@ -267,7 +267,7 @@ class BoundingBox:
         return Box(*self.size_m)
 
     def pose(self) -> RigidTransform:
-        return RigidTransform(self.centre_m)
+        return RigidTransform(self.centre_m)  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
 
 
 def bounding_box(name: str, points_W: np.ndarray) -> BoundingBox:
