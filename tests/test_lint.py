@@ -1,4 +1,4 @@
-"""The code passes the linter configured in pyproject.toml (ruff: pycodestyle, pyflakes, import order)."""
+"""The code passes the linter and the type checker configured in pyproject.toml (ruff; mypy, basic mode)."""
 
 import shutil
 import subprocess
@@ -16,4 +16,10 @@ def test_ruff_finds_nothing():
     if not Path(ruff).exists():
         pytest.fail("ruff is not installed: it is in the test extra (pip install -e '.[test]')")
     result = subprocess.run([ruff, "check", "drake_hyperik", "tests"], cwd=ROOT, capture_output=True, text=True)
+    assert result.returncode == 0, result.stdout + result.stderr
+
+
+def test_mypy_finds_nothing():
+    """`mypy` on the package, with the settings of pyproject.toml, reports no error."""
+    result = subprocess.run([sys.executable, "-m", "mypy", "drake_hyperik"], cwd=ROOT, capture_output=True, text=True)
     assert result.returncode == 0, result.stdout + result.stderr
