@@ -14,13 +14,14 @@ import os
 import tempfile
 from collections.abc import Sequence
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import CoulombFriction
 from pydrake.multibody.tree import FixedOffsetFrame
-from pydrake.planning import RobotDiagramBuilder
+from pydrake.planning import RobotDiagram, RobotDiagramBuilder
 
 from drake_hyperik.arm.arm import arm_from_plant
 from drake_hyperik.arm.urdf import EE_FRAME, arm_urdf, urdf_filename
@@ -67,7 +68,7 @@ class ArmModel:
         plant = builder.plant()
         loaded = add_model_file(spec, plant, builder.parser())
         tip = _frame(plant, loaded, loaded.tip_frame)
-        self.ee = plant.AddFrame(FixedOffsetFrame(TIP_FRAME, tip, RigidTransform(loaded.tip_offset_m)))
+        self.ee = plant.AddFrame(FixedOffsetFrame(TIP_FRAME, tip, RigidTransform(loaded.tip_offset_m)))  # type: ignore[call-overload]  # pydrake stub: p takes any 3-sequence
         for name in loaded.held_joint_names:
             joint = _joint(plant, loaded, name)
             default = joint.default_positions()
@@ -77,7 +78,7 @@ class ArmModel:
         self.obstacle_geometry_ids = register_obstacles(plant, self.obstacles)
         plant.Finalize()
         self.loaded = loaded.finalized(plant)
-        self.diagram = builder.Build()
+        self.diagram = cast(RobotDiagram, builder.Build())  # pydrake's stub says object
         self.plant = plant
         self.scene_graph = self.diagram.scene_graph()
         self.tip_frame = tip
@@ -98,12 +99,12 @@ class ArmModel:
 
     def ee_position(self, q: np.ndarray) -> np.ndarray:
         """End-effector position p_WE (m) by Drake forward kinematics."""
-        self.plant.SetPositions(self.plant_context, np.asarray(q, dtype=float))
+        self.plant.SetPositions(self.plant_context, np.asarray(q, dtype=float))  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
         return self.ee.CalcPoseInWorld(self.plant_context).translation().copy()
 
     def ee_pose(self, q: np.ndarray) -> RigidTransform:
         """The tool frame's pose X_WE by Drake forward kinematics."""
-        self.plant.SetPositions(self.plant_context, np.asarray(q, dtype=float))
+        self.plant.SetPositions(self.plant_context, np.asarray(q, dtype=float))  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
         return self.ee.CalcPoseInWorld(self.plant_context)
 
     def position_error_m(self, q: np.ndarray, p_W_target: np.ndarray) -> float:
@@ -112,12 +113,12 @@ class ArmModel:
 
     def link_poses(self, q: np.ndarray) -> list[RigidTransform]:
         """World poses of the link bodies at ``q``."""
-        self.plant.SetPositions(self.plant_context, np.asarray(q, dtype=float))
+        self.plant.SetPositions(self.plant_context, np.asarray(q, dtype=float))  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
         return [self.plant.EvalBodyPoseInWorld(self.plant_context, b) for b in self.link_bodies]
 
     def query_object(self, q: np.ndarray):
         """The SceneGraph query object at ``q`` (for exact distance queries)."""
-        self.plant.SetPositions(self.plant_context, np.asarray(q, dtype=float))
+        self.plant.SetPositions(self.plant_context, np.asarray(q, dtype=float))  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
         return self.plant.get_geometry_query_input_port().Eval(self.plant_context)
 
 

@@ -62,7 +62,7 @@ class PoseTarget:
 
     @property
     def X_WT(self) -> RigidTransform:
-        return RigidTransform(self.R_WT, self.p_W_m)
+        return RigidTransform(self.R_WT, self.p_W_m)  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
 
     @property
     def rpy_deg(self) -> np.ndarray:
@@ -95,6 +95,7 @@ class PoseResult(IkResult):
 
     def to_json(self) -> dict:
         out = super().to_json()
+        assert self.pose is not None  # every producer sets it
         out["rpy_deg"] = self.pose.rpy_deg.tolist()
         out["orientation_tolerance_deg"] = rad_to_deg(self.pose.orientation_tolerance_rad)
         out["orientation_error_deg"] = rad_to_deg(self.orientation_error_rad)

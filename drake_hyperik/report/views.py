@@ -65,7 +65,8 @@ def segment_pose(a: np.ndarray, b: np.ndarray) -> tuple[RigidTransform, float]:
     return RigidTransform(R, (a + b) / 2), length
 
 
-def draw_arm(meshcat: Meshcat, path: str, arm: Arm, q: np.ndarray, rgb=(0.9, 0.4, 0.1), alpha=1.0):
+def draw_arm(meshcat: Meshcat, path: str, arm: Arm, q: np.ndarray, rgb: tuple[float, float, float] = (0.9, 0.4, 0.1),
+             alpha: float = 1.0):
     """Draw the arm at ``q`` under ``path`` (links as cylinders, joints as spheres)."""
     arm = as_arm(arm)
     c = arm.joint_centres(q)
@@ -81,7 +82,7 @@ def draw_arm(meshcat: Meshcat, path: str, arm: Arm, q: np.ndarray, rgb=(0.9, 0.4
 
 def draw_point(meshcat: Meshcat, path: str, p: np.ndarray, radius=0.0012, rgba=(0.9, 0.1, 0.1, 1.0)):
     meshcat.SetObject(path, Sphere(radius), Rgba(*rgba))
-    meshcat.SetTransform(path, RigidTransform(np.asarray(p, dtype=float)))
+    meshcat.SetTransform(path, RigidTransform(np.asarray(p, dtype=float)))  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
 
 
 def frame_camera(meshcat: Meshcat, points_m: np.ndarray):
@@ -143,6 +144,7 @@ def camera_for(points_m: np.ndarray, obstacles: Sequence = ()) -> tuple[np.ndarr
             best = (eye, centre, blocking)
         if not blocking:
             break
+    assert best is not None  # _VIEW_DIRECTIONS is not empty
     return best
 
 
@@ -163,7 +165,7 @@ def draw_obstacles_and_camera(meshcat: Meshcat, framed_m: np.ndarray, obstacles:
     if before_camera is not None:
         before_camera()
     frame_camera(meshcat, framed_m)  # grid and axes off
-    meshcat.SetCameraPose(eye, centre)
+    meshcat.SetCameraPose(eye, centre)  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
     if in_way:
         meshcat.SetProperty("obstacles/between_camera_and_arm", "visible", False)
     return in_way
@@ -215,7 +217,7 @@ def solutions_html(
     meshcat.SetProperty("/Background", "top_color", [0.95, 0.95, 0.97])
     meshcat.SetProperty("/Background", "bottom_color", [0.75, 0.78, 0.82])
     meshcat.SetObject("base", Cylinder(arm.link_radius_m * 3, arm.link_radius_m), Rgba(0.3, 0.3, 0.3, 1))
-    framed = [np.zeros(3)]
+    framed: list[np.ndarray] = [np.zeros(3)]
     legend = []
     for i, (label, q) in enumerate(solutions):
         safe = "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in label)
