@@ -51,7 +51,7 @@ from __future__ import annotations
 import math
 import os
 import time
-from typing import Callable
+from typing import Any, Callable, cast
 
 import numpy as np
 
@@ -140,7 +140,7 @@ def rtb_ik_lm(dh, targets, starts, *, tol_m: float = TOL_M, rot_tol_deg: float =
             T[:3, :3] = R[i]
         t0 = time.perf_counter()
         sol = ets.ik_LM(T, q0=starts[i], ilimit=ilimit, slimit=slimit, tol=tol, mask=mask,
-                        joint_limits=joint_limits, k=k, method=method)
+                        joint_limits=joint_limits, k=k, method=cast(Any, method))  # rtb types it as a Literal
         times[i] = time.perf_counter() - t0
         qs[i] = np.asarray(sol.q, dtype=float)
         ok[i] = bool(sol.success)
