@@ -254,9 +254,24 @@ def _cmd_compare(args) -> int:
 def _cmd_reach(args) -> int:
     from drake_hyperik.reach.commands import reach_main
 
+    capability = None
+    if args.directions is not None:
+        from drake_hyperik.reach.capmap import CapabilitySettings
+        from drake_hyperik.reach.directions import DirectionSettings
+
+        cone = args.cone or [None, None, None, 180.0]
+        directions = DirectionSettings(args.directions, args.direction_tolerance_deg,
+                                       tuple(cone[:3]) if args.cone else None, cone[3],
+                                       tuple(args.tool_axis) if args.tool_axis else None)
+        capability = CapabilitySettings(directions, args.snopt_attempts, args.lm_starts, args.rolls)
+    else:
+        for flag in ("cone", "tool_axis", "needles_at_mm"):
+            if getattr(args, flag) is not None:
+                raise InputError(f"--{flag.replace('_', '-')}", getattr(args, flag), "needs --directions N")
     return reach_main(args.scenario, step_mm=args.step_mm, region_mm=args.region_mm, starts=args.starts,
                       attempts=args.attempts, chunk_points=args.chunk_points, seed=args.seed, workers=args.workers,
-                      scheduler=args.scheduler, out=args.out, max_chunks=args.max_chunks, html=not args.no_html)
+                      scheduler=args.scheduler, out=args.out, max_chunks=args.max_chunks, html=not args.no_html,
+                      capability=capability, needles_at_mm=args.needles_at_mm)
 
 
 def _cmd_sweep(args) -> int:
@@ -353,6 +368,20 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int_in(0, MAX_SEED), default=None, help="seed (default: the scenario's)")
     p.add_argument("--out", default=None, help="output folder (default: out/reach/<scenario>)")
     p.add_argument("--no-html", action="store_true", help="skip the Meshcat HTML view")
+    p.add_argument("--directions", type=int_in(1, 1000), default=None, metavar="N",
+                   help="capability map: N approach directions per point (a Fibonacci sphere)")
+    p.add_argument("--direction-tolerance-deg", type=float_in(0, 180, open_low=True), default=10.0, metavar="T",
+                   help="with --directions: largest tool-axis angle to a direction (deg)")
+    p.add_argument("--cone", type=float_in(-MAX_MM, MAX_MM), nargs=4, default=None,
+                   metavar=("AX", "AY", "AZ", "HALF_ANGLE_DEG"), help="with --directions: only directions in this cone")
+    p.add_argument("--tool-axis", type=float_in(-MAX_MM, MAX_MM), nargs=3, default=None, metavar=("X", "Y", "Z"),
+                   help="with --directions: the tool axis in the tool frame (a model arm; default the arm's)")
+    p.add_argument("--snopt-attempts", type=int_in(0, 1000), default=1,
+                   help="with --directions: SNOPT solves per pair when the cheap LM stage fails (0: LM only)")
+    p.add_argument("--lm-starts", type=int_in(1, 1000), default=2, help="with --directions: LM starts per pair")
+    p.add_argument("--rolls", type=int_in(1, 64), default=2, help="with --directions: tool rolls per LM start")
+    p.add_argument("--needles-at-mm", type=float_in(-MAX_MM, MAX_MM), nargs=3, default=None,
+                   metavar=("X", "Y", "Z"), help="with --directions: draw the reached directions at this point")
     add_engine_args(p)
 
     p = add_command(sub, "sweep", "scenarios x methods x seeds from a spec file (Parquet chunks, resumable)", _cmd_sweep)

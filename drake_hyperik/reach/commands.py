@@ -15,7 +15,7 @@ from pathlib import Path
 from drake_hyperik.reach.engine import RunSummary
 from drake_hyperik.reach.grid import ReachSettings, scenario_source
 
-__all__ = ["reach_main", "sweep_main"]
+__all__ = ["reach_main", "capability_main", "sweep_main"]
 
 
 def _report_run(s: RunSummary, out_dir: Path, command: str) -> None:
@@ -30,8 +30,16 @@ def _report_run(s: RunSummary, out_dir: Path, command: str) -> None:
 def reach_main(scenario: str, *, step_mm: float = 10.0, region_mm=None, starts: int = 4, attempts: int = 10,
                chunk_points: int = 64, seed: int | None = None, workers: int | None = None,
                scheduler: str | None = None, out: str | None = None, max_chunks: int | None = None,
-               html: bool = True) -> int:
-    """``hyperik reach``: returns 0 when the map is complete, 1 when stopped early (resumable)."""
+               html: bool = True, capability=None, needles_at_mm=None) -> int:
+    """``hyperik reach``: returns 0 when the map is complete, 1 when stopped early (resumable).
+
+    With ``capability`` (a ``reach.capmap.CapabilitySettings``, from ``--directions``)
+    the map is a capability map (``capability_main``).
+    """
+    if capability is not None:
+        return capability_main(scenario, capability, step_mm=step_mm, region_mm=region_mm, chunk_points=chunk_points,
+                               seed=seed, workers=workers, scheduler=scheduler, out=out, max_chunks=max_chunks,
+                               html=html, needles_at_mm=needles_at_mm)
     from drake_hyperik.reach.map import map_reach, read_map, summarize
     from drake_hyperik.reach.pictures import map_html, plot_slices
     from drake_hyperik.scene.obstacles import build_scene
@@ -58,6 +66,49 @@ def reach_main(scenario: str, *, step_mm: float = 10.0, region_mm=None, starts: 
         print(f"wrote {png}")
     if html:
         print(f"wrote {map_html(table, out_dir / 'map.html', arm=arm, scene=scene, step_mm=g.step_mm)}")
+    return 0
+
+
+def capability_main(scenario: str, capability, *, step_mm: float = 10.0, region_mm=None, chunk_points: int = 64,
+                    seed: int | None = None, workers: int | None = None, scheduler: str | None = None,
+                    out: str | None = None, max_chunks: int | None = None, html: bool = True,
+                    needles_at_mm=None) -> int:
+    """``hyperik reach --directions N``: the capability map; 0 when complete, 1 when stopped early."""
+    from drake_hyperik.reach.capmap import map_capability, read_capability, summarize_capability
+    from drake_hyperik.reach.directions import read_directions
+    from drake_hyperik.reach.pictures import capability_html, plot_index_slices
+    from drake_hyperik.scene.obstacles import build_scene
+
+    src = scenario_source(scenario)
+    settings = ReachSettings(step_mm=step_mm, region_mm=tuple(region_mm) if region_mm else None, seed=seed,
+                             chunk_points=chunk_points)
+    out_dir = Path(out) if out else Path("out") / "reach" / f"{src.name}-capability"
+    job, s = map_capability(src, settings, capability, out_dir=out_dir, workers=workers, scheduler=scheduler,
+                            max_chunks=max_chunks)
+    g, d = job.grid, capability.directions
+    cone = f" within {d.cone_half_angle_deg:g} deg of {list(d.cone_axis)}" if d.cone_axis else ""
+    print(f"hyperik reach {src.name}: capability map, {g.size} points ({' x '.join(map(str, g.shape))}) x "
+          f"{d.count} directions{cone} (tolerance {d.tolerance_deg:g} deg) = {g.size * d.count} pairs, "
+          f"region {list(job.settings.region_mm)} mm, seed {job.settings.seed}, SNOPT attempts per pair "
+          f"{capability.snopt_attempts}, {len(job.chunks)} chunk(s) -> {out_dir / 'chunks'}")
+    _report_run(s, out_dir, "the same command")
+    if s.rows_computed:
+        print(f"  = {s.rows_computed * d.count / s.elapsed_s:.1f} (point, direction) pairs/s")
+    if not s.complete:
+        return 1
+    table = read_capability(out_dir)
+    print(summarize_capability(table))
+    print(f"directions table: {out_dir / 'directions.json'}")
+    sc = job.source.load()
+    arm, scene = sc.load_arm(), build_scene(sc.obstacles)
+    for axis in ("z", "y"):
+        png = plot_index_slices(table, out_dir / f"index_{axis}.png", arm=arm, scene=scene, axis=axis,
+                                title=f"{src.name}: reachability index ({d.count} directions)")
+        print(f"wrote {png}")
+    if html:
+        html_file = capability_html(table, out_dir / "map.html", arm=arm, scene=scene, step_mm=g.step_mm,
+                                    directions=read_directions(out_dir), needles_at_mm=needles_at_mm)
+        print(f"wrote {html_file}")
     return 0
 
 

@@ -8,6 +8,9 @@
 * ``map_html`` -- the grid points in Meshcat, one point cloud per status
   (toggled in the viewer's controls; ``unreachable`` hidden at first), the
   obstacles' true shapes and the arm at the solution of largest clearance.
+* ``plot_index_slices`` / ``capability_html`` -- the same of a capability
+  map, coloured by the reachability index; on demand, the reached
+  directions at one point as short needles.
 
 Matplotlib through ``matplotlib.figure.Figure`` (no GUI backend).
 """
@@ -27,7 +30,8 @@ from drake_hyperik.arm.plant import as_arm
 from drake_hyperik.report.plots import save_figure, subplots
 from drake_hyperik.units import M_TO_MM, mm_to_m
 
-__all__ = ["STATUS_RGBA", "slice_levels", "slice_arrays", "plot_slices", "map_html"]
+__all__ = ["STATUS_RGBA", "slice_levels", "slice_arrays", "plot_slices", "map_html", "index_slice",
+           "plot_index_slices", "capability_html"]
 
 STATUS_RGBA = {
     "solved": (0.20, 0.65, 0.30, 1.0),
@@ -199,6 +203,150 @@ def map_html(table: pa.Table, out_file: str | Path, *, arm, scene=None, step_mm:
         best = max(solved, key=lambda i: (np.nan_to_num(clearance[i], nan=np.inf), -i))
         draw_arm(meshcat, "best_clearance_arm", arm, np.asarray(q_col[best]))
     shown = xyz[status != "unreachable"]
+    frame_camera(meshcat, shown if len(shown) else xyz)
+    out_file = Path(out_file)
+    out_file.parent.mkdir(parents=True, exist_ok=True)
+    out_file.write_text(meshcat.StaticHtml())
+    return out_file
+
+
+# Capability maps (``reach.capmap``): the reachability index as colour.
+
+def index_slice(table: pa.Table, level_mm: float, *, axis: str = "z"):
+    """The plane ``axis = level_mm`` of a capability map: ``(u_mm, v_mm, index, infeasible)`` 2-D arrays.
+
+    ``index`` is the reachability index (NaN outside the reach ball, in a
+    solid or off the grid); ``infeasible`` marks the points in a solid.
+    """
+    xyz = _coords(table)
+    k = _AXES.index(axis)
+    others = [i for i in range(3) if i != k]
+    sel = np.isclose(xyz[:, k], level_mm, atol=1e-9)
+    if not sel.any():
+        raise ValueError(f"no grid points at {axis} = {level_mm} mm")
+    u, v = (np.unique(xyz[sel, i]) for i in others)
+    iu, iv = np.searchsorted(u, xyz[sel, others[0]]), np.searchsorted(v, xyz[sel, others[1]])
+    status = np.array(table.column("status").to_pylist(), dtype=object)[sel]
+    vals = np.where(np.isin(status, ["solved", "not_reached"]), table.column("reachability_index").to_numpy()[sel],
+                    np.nan)
+    index, infeasible = np.full((len(u), len(v)), np.nan), np.zeros((len(u), len(v)), bool)
+    index[iu, iv] = vals
+    infeasible[iu, iv] = status == "infeasible"
+    return u, v, index, infeasible
+
+
+def _index_levels(table: pa.Table, axis: str, count: int = 3) -> list[float]:
+    xyz = _coords(table)
+    k = _AXES.index(axis)
+    ok = np.isin(np.array(table.column("status").to_pylist(), dtype=object), ["solved", "not_reached"])
+    levels = np.unique(xyz[ok, k]) if ok.any() else np.unique(xyz[:, k])
+    pick = np.unique(np.round(np.linspace(0, len(levels) - 1, min(count, len(levels)))).astype(int))
+    return [float(levels[i]) for i in pick]
+
+
+def plot_index_slices(table: pa.Table, out_file: str | Path, *, arm=None, scene=None, axis: str = "z",
+                      levels_mm: Sequence[float] | None = None, title: str = "") -> Path:
+    """Heat maps of the reachability index (reached directions / N) on planes of a capability map.
+
+    Points in a solid are dark grey, outside the reach ball light grey; the
+    dashed circle is the reach ball's section, red the bounding boxes'.
+    """
+    arm = as_arm(arm) if arm is not None else None
+    levels = list(levels_mm) if levels_mm is not None else _index_levels(table, axis)
+    k = _AXES.index(axis)
+    names = [a for a in _AXES if a != axis]
+    fig, axes = subplots(Figure(figsize=(3.9 * len(levels), 3.6)), 1, len(levels), squeeze=False)
+    for ax, level in zip(axes[0], levels):
+        u, v, index, infeasible = index_slice(table, level, axis=axis)
+        step = float(np.min(np.diff(u))) if len(u) > 1 else (float(np.min(np.diff(v))) if len(v) > 1 else 1.0)
+        extent = [u[0] - step / 2, u[-1] + step / 2, v[0] - step / 2, v[-1] + step / 2]
+        ax.set_facecolor("0.88")
+        ax.imshow(np.ma.masked_where(~infeasible.T, infeasible.T.astype(float)), origin="lower", extent=extent,
+                  cmap=ListedColormap(["0.25"]), vmin=0, vmax=1, interpolation="nearest")
+        im = ax.imshow(np.ma.masked_invalid(index.T), origin="lower", extent=extent, cmap="viridis", vmin=0,
+                       vmax=1, interpolation="nearest")
+        fig.colorbar(im, ax=ax, shrink=0.8, label="reachability index")
+        if arm is not None:
+            s = arm.shoulder_m * M_TO_MM
+            r2 = (arm.reach_m * M_TO_MM) ** 2 - (level - s[k]) ** 2
+            if r2 > 0:
+                ax.add_patch(Circle([s[i] for i in range(3) if i != k], np.sqrt(r2), fill=False, ls="--", lw=0.8,
+                                    color="k"))
+        for box in scene.boxes if scene is not None else ():
+            lo, hi = box.lower_m * M_TO_MM, box.upper_m * M_TO_MM
+            if lo[k] <= level <= hi[k]:
+                a, b = (i for i in range(3) if i != k)
+                ax.add_patch(Rectangle((lo[a], lo[b]), hi[a] - lo[a], hi[b] - lo[b], fill=False, lw=0.8,
+                                       color="tab:red"))
+        ax.set_title(f"{axis} = {level:g} mm", fontsize=9)
+        ax.set_xlabel(f"{names[0]} (mm)")
+        ax.set_ylabel(f"{names[1]} (mm)")
+        ax.set_aspect("equal")
+    if title:
+        fig.suptitle(title)
+    return save_figure(fig, out_file)
+
+
+def capability_html(table: pa.Table, out_file: str | Path, *, arm, directions: np.ndarray, scene=None,
+                    step_mm: float | None = None, needles_at_mm: Sequence[float] | None = None,
+                    needle_mm: float | None = None) -> Path:
+    """A Meshcat view of a capability map: points coloured by the reachability index (viridis).
+
+    Args:
+        table: The capability map; ``directions``: its (N, 3) table.
+        needles_at_mm: A grid point (mm): its reached directions drawn as short
+            needles ending at it (the tool's approach), and the arm at the first.
+        needle_mm: The needles' length (default: two grid steps).
+    """
+    from matplotlib import colormaps
+    from pydrake.geometry import Cylinder, Rgba
+    from pydrake.perception import BaseField, Fields, PointCloud
+
+    from drake_hyperik.report.views import draw_arm, draw_obstacles, frame_camera, get_meshcat
+
+    arm = as_arm(arm)
+    xyz = mm_to_m(_coords(table))
+    status = np.array(table.column("status").to_pylist(), dtype=object)
+    index = table.column("reachability_index").to_numpy()
+    if step_mm is None:
+        gaps = np.diff(np.unique(xyz[:, 0])) * M_TO_MM
+        step_mm = float(gaps.min()) if len(gaps) else 5.0
+    meshcat = get_meshcat()
+    meshcat.Delete()
+    meshcat.SetProperty("/Background", "top_color", [0.95, 0.95, 0.97])
+    meshcat.SetProperty("/Background", "bottom_color", [0.75, 0.78, 0.82])
+    meshcat.SetObject("base", Cylinder(arm.link_radius_m * 3, arm.link_radius_m), Rgba(0.3, 0.3, 0.3, 1))
+    solvable = np.isin(status, ["solved", "not_reached"])
+    if solvable.any():
+        pts = xyz[solvable]
+        cloud = PointCloud(len(pts), Fields(BaseField.kXYZs | BaseField.kRGBs))
+        cloud.mutable_xyzs()[:] = pts.T
+        rgb = colormaps["viridis"](index[solvable])[:, :3]
+        cloud.mutable_rgbs()[:] = np.round(rgb.T * 255).astype(np.uint8)
+        meshcat.SetObject("map/reachability_index", cloud, point_size=mm_to_m(step_mm) * 0.35)
+    for name in ("infeasible", "unreachable"):
+        pts = xyz[status == name]
+        if len(pts):
+            cloud = PointCloud(len(pts))
+            cloud.mutable_xyzs()[:] = pts.T
+            meshcat.SetObject(f"map/{name}", cloud, point_size=mm_to_m(step_mm) * 0.35, rgba=Rgba(*STATUS_RGBA[name]))
+            if name == "unreachable":
+                meshcat.SetProperty(f"map/{name}", "visible", False)
+    if scene is not None:
+        draw_obstacles(meshcat, scene.drawing_geometry())
+    if needles_at_mm is not None:
+        at = np.asarray(needles_at_mm, float)
+        i = int(np.argmin(np.linalg.norm(_coords(table) - at, axis=1)))
+        reached = table.column("directions_reached")[i].as_py()
+        p = xyz[i]
+        length = mm_to_m(needle_mm if needle_mm is not None else 2 * step_mm)
+        if reached:
+            d = np.asarray(directions, float)[reached]
+            starts = (p - length * d).T  # the tool comes in along d and ends at p
+            meshcat.SetLineSegments("needles", starts, np.repeat(p[:, None], len(reached), axis=1), 2.0,
+                                    Rgba(0.85, 0.1, 0.1, 1))
+            draw_arm(meshcat, "arm_at_needles", arm, np.asarray(table.column("q_rad")[i].as_py()[0]))
+    shown = xyz[solvable]
     frame_camera(meshcat, shown if len(shown) else xyz)
     out_file = Path(out_file)
     out_file.parent.mkdir(parents=True, exist_ok=True)
