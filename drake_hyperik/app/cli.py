@@ -6,7 +6,9 @@ Subcommands:
     urdf     Write the URDF of an arm with N universal joints.
     bench    Benchmarks that print figures: ik, clutter, paths, scale, reach.
     compare  Penalty vs constraint formulations over seeds, per scene.
-    reach    Reachability map of a scenario's workspace (Dask, Parquet chunks, resumable).
+    reach    Reachability map of a scenario's workspace (Dask, Parquet chunks, resumable);
+             with --directions N a capability map (N approach directions per point).
+    place    Base placement: candidate base poses ranked by the tasks they reach.
     sweep    Scenarios x methods x seeds from a spec file (Dask, Parquet chunks, resumable).
     reproduce  The paper's scenarios and the paper-fidelity page (index.html).
     interact   A live Meshcat session: the arm follows the target sliders.
@@ -274,6 +276,15 @@ def _cmd_reach(args) -> int:
                       capability=capability, needles_at_mm=args.needles_at_mm)
 
 
+def _cmd_place(args) -> int:
+    from drake_hyperik.reach.commands import place_main
+
+    return place_main(args.scenario, tasks=args.tasks, base_region_mm=args.base_region_mm, step_mm=args.step_mm,
+                      yaw_deg=args.yaw_deg, seed=args.seed, attempts=args.attempts,
+                      chunk_candidates=args.chunk_candidates, workers=args.workers, scheduler=args.scheduler,
+                      out=args.out, max_chunks=args.max_chunks)
+
+
 def _cmd_sweep(args) -> int:
     from drake_hyperik.reach.commands import sweep_main
 
@@ -382,6 +393,21 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--rolls", type=int_in(1, 64), default=2, help="with --directions: tool rolls per LM start")
     p.add_argument("--needles-at-mm", type=float_in(-MAX_MM, MAX_MM), nargs=3, default=None,
                    metavar=("X", "Y", "Z"), help="with --directions: draw the reached directions at this point")
+    add_engine_args(p)
+
+    p = add_command(sub, "place", "rank base placements by the tasks they reach (Parquet chunks, resumable)",
+                    _cmd_place)
+    p.add_argument("scenario", help="scenario YAML file or bundled name (its obstacles and arm)")
+    p.add_argument("--tasks", required=True, help="tasks YAML: points (and approach axes) in the world (mm)")
+    p.add_argument("--base-region-mm", type=float_in(-MAX_MM, MAX_MM), nargs=6, required=True,
+                   metavar=("X0", "X1", "Y0", "Y1", "Z0", "Z1"), help="base positions to try (mm)")
+    p.add_argument("--step-mm", type=float_in(0, MAX_MM, open_low=True), required=True, help="their spacing (mm)")
+    p.add_argument("--yaw-deg", type=float_in(-360, 360), nargs="+", default=None,
+                   help="base yaws about z to try at every position (deg; default 0)")
+    p.add_argument("--attempts", type=int_in(0, 1000), default=2, help="SNOPT solves per task after the cheap stage")
+    p.add_argument("--chunk-candidates", type=int_in(1, 100_000), default=4, help="candidates per chunk")
+    p.add_argument("--seed", type=int_in(0, MAX_SEED), default=None, help="seed (default: the scenario's)")
+    p.add_argument("--out", default=None, help="output folder (default: out/place/<scenario>)")
     add_engine_args(p)
 
     p = add_command(sub, "sweep", "scenarios x methods x seeds from a spec file (Parquet chunks, resumable)", _cmd_sweep)

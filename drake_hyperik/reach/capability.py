@@ -128,7 +128,7 @@ class PairSolver:
         directions: (N, 3) unit directions; ``tolerance_rad`` the approach angle allowed.
     """
 
-    def __init__(self, source: ScenarioSource, directions: DirectionSettings, *, attempts: int):
+    def __init__(self, source: ScenarioSource, directions: np.ndarray, tolerance_rad: float, *, attempts: int):
         sc = source.load()
         self.scenario = sc
         self.arm = sc.load_arm()
@@ -138,13 +138,13 @@ class PairSolver:
         self.attempts = attempts
         self.free = build_model(self.arm)
         self.fast = fast_solver(self.free)
-        base = build_clutter(self.arm, self.scene, dataclasses.replace(self.options, max_attempts=1))
-        self.verifier = base.verifier
+        self.base = build_clutter(self.arm, self.scene, self.options)  # position only (LM first, then SNOPT)
+        self.verifier = self.base.verifier
         self._distances = _Distances(self.verifier)
         self.clearance_m = self.options.required_clearance_m
         self.tolerance_m = self.options.tolerance_m
-        self.directions = directions.vectors()
-        self.tolerance_rad = directions.tolerance_rad
+        self.directions = np.asarray(directions, float).reshape(-1, 3)
+        self.tolerance_rad = float(tolerance_rad)
         self.tool_axis = np.asarray(self.arm.tool_axis, float)
         self._frames: dict[tuple[int, int], list[np.ndarray]] = {}
         self._problems: dict[int, object] = {}
@@ -154,6 +154,15 @@ class PairSolver:
         # Warm-start order: the earlier directions nearest to each direction.
         cos = self.directions @ self.directions.T
         self._nearer = [list(np.argsort(-cos[j, :j], kind="stable")) for j in range(len(self.directions))]
+
+    def solve_position(self, p: np.ndarray, seed: int) -> tuple[np.ndarray | None, dict | None, int]:
+        """A position-only task (no approach axis): ``ik.clutter`` (LM first, then SNOPT), then ``accept``."""
+        r = self.base.solve(p, seed=seed)
+        if not r.success:
+            return None, None, r.attempts
+        task = Task(p, tolerance_m=self.tolerance_m, clearance_m=self.clearance_m)
+        ok, figures = accept(self.free, r.q, task, self._distances if self.scene.parts else None)
+        return (np.asarray(r.q, float), figures, r.attempts) if ok else (None, None, r.attempts)
 
     def infeasibility(self, p: np.ndarray) -> str:
         """Why no collision-free answer at ``p`` can exist ("" when none is known), as ``ClutterProblem``."""
@@ -286,7 +295,7 @@ def pair_solver(source: ScenarioSource, directions: DirectionSettings, *, attemp
     if key not in _CACHE:
         if len(_CACHE) >= _CACHE_SIZE:
             _CACHE.pop(next(iter(_CACHE)))
-        _CACHE[key] = PairSolver(source, directions, attempts=attempts)
+        _CACHE[key] = PairSolver(source, directions.vectors(), directions.tolerance_rad, attempts=attempts)
     return _CACHE[key]
 
 

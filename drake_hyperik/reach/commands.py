@@ -15,7 +15,7 @@ from pathlib import Path
 from drake_hyperik.reach.engine import RunSummary
 from drake_hyperik.reach.grid import ReachSettings, scenario_source
 
-__all__ = ["reach_main", "capability_main", "sweep_main"]
+__all__ = ["reach_main", "capability_main", "place_main", "sweep_main"]
 
 
 def _report_run(s: RunSummary, out_dir: Path, command: str) -> None:
@@ -109,6 +109,49 @@ def capability_main(scenario: str, capability, *, step_mm: float = 10.0, region_
         html_file = capability_html(table, out_dir / "map.html", arm=arm, scene=scene, step_mm=g.step_mm,
                                     directions=read_directions(out_dir), needles_at_mm=needles_at_mm)
         print(f"wrote {html_file}")
+    return 0
+
+
+def place_main(scenario: str, *, tasks: str, base_region_mm, step_mm: float, yaw_deg=None,
+               seed: int | None = None, attempts: int = 2, chunk_candidates: int = 4, workers: int | None = None,
+               scheduler: str | None = None, out: str | None = None, max_chunks: int | None = None,
+               top: int = 10) -> int:
+    """``hyperik place``: rank base placements; 0 when complete, 1 when stopped early (resumable)."""
+    from drake_hyperik.reach.place import (
+        PlaceSettings,
+        load_tasks,
+        plot_place,
+        ranked,
+        ranking_table,
+        read_place,
+        run_place,
+        write_best,
+    )
+
+    src = scenario_source(scenario)
+    task_set = load_tasks(tasks)
+    settings = PlaceSettings(tuple(base_region_mm), step_mm, tuple(yaw_deg) if yaw_deg else (0.0,), seed, attempts,
+                             chunk_candidates)
+    out_dir = Path(out) if out else Path("out") / "place" / src.name
+    manifest, s = run_place(src, task_set, settings, out_dir=out_dir, workers=workers, scheduler=scheduler,
+                            max_chunks=max_chunks)
+    n_axes = sum(a is not None for a in task_set.axes)
+    print(f"hyperik place {src.name}: {manifest['candidates']} candidate base pose(s) over "
+          f"{list(settings.base_region_mm)} mm at {step_mm:g} mm, yaw {list(settings.yaw_deg)} deg; "
+          f"{len(task_set.points_m)} task(s) ({n_axes} with an approach axis, "
+          f"{manifest['tasks']['approach_angle_deg']:g} deg), seed {manifest['seed']} -> {out_dir / 'chunks'}")
+    _report_run(s, out_dir, "the same command")
+    if not s.complete:
+        return 1
+    table = read_place(out_dir)
+    rows = ranked(table)
+    print(ranking_table(rows, top))
+    best = rows[0]
+    scenario_file = write_best(src, task_set, best, out_dir / "best_placement.yaml")
+    print(f"best: candidate {best['candidate']}, base at ({best['base_x_mm']:g}, {best['base_y_mm']:g}, "
+          f"{best['base_z_mm']:g}) mm, yaw {best['yaw_deg']:g} deg: {best['reached']}/{best['tasks']} task(s)")
+    print(f"wrote {scenario_file} (run it: hyperik run {scenario_file})")
+    print(f"wrote {plot_place(table, out_dir / 'place.png', best=best, title=f'{src.name}: base placement')}")
     return 0
 
 
