@@ -148,6 +148,8 @@ class PairSolver:
         self.tool_axis = np.asarray(self.arm.tool_axis, float)
         self._frames: dict[tuple[int, int], list[np.ndarray]] = {}
         self._problems: dict[int, object] = {}
+        # Where this process's time went (s), by stage: read by ``hyperik bench reach``, not recorded in rows.
+        self.seconds = {"lm": 0.0, "screen": 0.0, "accept": 0.0, "snopt_build": 0.0, "snopt": 0.0}
         self._lower, self._upper = self.scene.box_bounds_m()
         far = np.full(3, 1e3)
         self._base_blocked = bool(self.scene.parts) and bool(self.scene.infeasibility(self.arm, far))
@@ -184,13 +186,19 @@ class PairSolver:
 
     def _claim(self, q: np.ndarray, task: Task) -> dict | None:
         """The figures of ``q`` when it answers ``task`` (screened by exact distances, then ``accept``)."""
+        t0 = time.perf_counter()
         if self.scene.parts:
             if self.verifier.model.query_object(q).HasCollisions():
+                self.seconds["screen"] += time.perf_counter() - t0
                 return None  # an overlap (a true shape or the arm's own unfiltered pairs): accept would refuse
             report = self.verifier.check(q, count_points=False)
             if not report.collision_free or report.min_distance_m < self.clearance_m:
+                self.seconds["screen"] += time.perf_counter() - t0
                 return None  # accept would refuse it; the cheap screen spares its FK
+        t1 = time.perf_counter()
+        self.seconds["screen"] += t1 - t0
         ok, figures = accept(self.free, q, task, self._distances if self.scene.parts else None)
+        self.seconds["accept"] += time.perf_counter() - t1
         return figures if ok else None
 
     def cheap(self, p: np.ndarray, j: int, warm: list[np.ndarray], seed: int, *, starts: int,
@@ -209,7 +217,9 @@ class PairSolver:
                 q0 = fs.random_start(rng)
             for goal in goals:
                 solves += 1
+                t0 = time.perf_counter()
                 q, ep, er, _ = fs.local(goal, q0, max_iterations=40, converge_m=1e-13, converge_rad=1e-12)
+                self.seconds["lm"] += time.perf_counter() - t0
                 if not (ep <= self.tolerance_m and er <= self.tolerance_rad):
                     continue
                 q = fs.to_plant(q).copy()
@@ -218,17 +228,27 @@ class PairSolver:
                     return q, figures, solves
         return None, None, solves
 
+    @property
+    def problems_built(self) -> int:
+        """Per-direction SNOPT problems built so far."""
+        return len(self._problems)
+
     def problem(self, j: int):
         """The constraint formulation with the approach constraint along direction j (built on first use)."""
         if j not in self._problems:
+            t0 = time.perf_counter()
             o = dataclasses.replace(self.options, approach_axis=tuple(float(v) for v in self.directions[j]),
                                     approach_angle_rad=self.tolerance_rad, max_attempts=max(self.attempts, 1))
             self._problems[j] = build_clutter(self.arm, self.scene, o)
+            self.seconds["snopt_build"] += time.perf_counter() - t0
         return self._problems[j]
 
     def snopt(self, p: np.ndarray, j: int, seed: int) -> tuple[np.ndarray | None, dict | None, int]:
         """SNOPT with the approach constraint: ``(q, figures, local solves)``; q None when nothing verified."""
-        r = self.problem(j).solve(p, seed=seed)
+        problem = self.problem(j)
+        t0 = time.perf_counter()
+        r = problem.solve(p, seed=seed)
+        self.seconds["snopt"] += time.perf_counter() - t0
         if not r.success:
             return None, None, r.attempts
         ok, figures = accept(self.free, r.q, self.task(p, j), self._distances if self.scene.parts else None)
