@@ -265,7 +265,8 @@ def _cmd_reach(args) -> int:
         directions = DirectionSettings(args.directions, args.direction_tolerance_deg,
                                        tuple(cone[:3]) if args.cone else None, cone[3],
                                        tuple(args.tool_axis) if args.tool_axis else None)
-        capability = CapabilitySettings(directions, args.snopt_attempts, args.lm_starts, args.rolls)
+        capability = CapabilitySettings(directions, args.snopt_attempts, args.lm_starts, args.rolls,
+                                        args.snopt_iterations)
     else:
         for flag in ("cone", "tool_axis", "needles_at_mm"):
             if getattr(args, flag) is not None:
@@ -389,7 +390,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="with --directions: the tool axis in the tool frame (a model arm; default the arm's)")
     p.add_argument("--snopt-attempts", type=int_in(0, 1000), default=1,
                    help="with --directions: SNOPT solves per pair when the cheap LM stage fails (0: LM only)")
-    p.add_argument("--lm-starts", type=int_in(1, 1000), default=2, help="with --directions: LM starts per pair")
+    p.add_argument("--snopt-iterations", type=int_in(1, 100_000), default=100,
+                   help="with --directions: major-iteration cap of each SNOPT solve")
+    p.add_argument("--lm-starts", type=int_in(1, 1000), default=4, help="with --directions: LM starts per pair")
     p.add_argument("--rolls", type=int_in(1, 64), default=2, help="with --directions: tool rolls per LM start")
     p.add_argument("--needles-at-mm", type=float_in(-MAX_MM, MAX_MM), nargs=3, default=None,
                    metavar=("X", "Y", "Z"), help="with --directions: draw the reached directions at this point")

@@ -145,7 +145,7 @@ def bench_capability(*, seed: int = 0, repeats: int = 2, snopt_points: int = 49)
         out = Path(tmp) / "snopt"
         job2, s2 = map_capability(src, plane, full, out_dir=out, workers=0, progress=False)
         t2 = read_capability(out)
-        solver2 = pair_solver(job2.source, directions, attempts=1)
+        solver2 = pair_solver(job2.source, directions, attempts=1, snopt_iterations=full.snopt_iterations)
         pairs2 = s2.rows_computed * directions.count
         stages = [st for row in t2.column("stage").to_pylist() for st in row]
         busy2 = pairs2 / float(np.sum(t2.column("time_s").to_numpy()))
@@ -163,10 +163,12 @@ def bench_capability(*, seed: int = 0, repeats: int = 2, snopt_points: int = 49)
     if total > 0:
         print("where the serial LM-stage run's time went (s, this process): "
               + ", ".join(f"{k} {v:.2f}" for k, v in seconds.items() if v) + " -- screen = HasCollisions + exact "
-              "distances of converged LM answers, accept = the one acceptance (Drake FK, approach, limits)")
+              "distances of converged LM answers, accept = the one acceptance (Drake FK, approach, limits); the rest "
+              "Python bookkeeping")
     sn = solver2.seconds
     print(f"with the SNOPT fallback (z = 30 mm plane, {pairs2} pairs): {stages.count('snopt')} pairs reached by "
-          f"SNOPT, {stages.count('lm')} by LM; SNOPT {sn['snopt']:.2f} s in "
+          f"SNOPT, {stages.count('lm')} by LM; SNOPT (at most {full.snopt_iterations} major iterations) "
+          f"{sn['snopt']:.2f} s in "
           f"{int(sum(t2.column('snopt_solves').to_numpy()))} solves, building its {solver2.problems_built} "
           f"per-direction problems {sn['snopt_build']:.2f} s, LM {sn['lm']:.2f} s")
     same = all(t.equals(tables[0]) for t in tables[1:])

@@ -87,6 +87,7 @@ class CapabilityTask:
         directions: The directions' settings.
         seed: The map's seed.
         attempts: SNOPT local solves per pair when the cheap stage fails (0: none).
+        snopt_iterations: Major-iteration cap of each of those solves.
         lm_starts: Starts of the cheap stage per pair (warm ones included).
         rolls: Rolls about the direction per start.
         grid, start, stop: The points.
@@ -101,6 +102,7 @@ class CapabilityTask:
     grid: Grid
     start: int
     stop: int
+    snopt_iterations: int = 100
 
 
 def pair_seeds(seed: int, index: int, count: int) -> list[int]:
@@ -128,13 +130,15 @@ class PairSolver:
         directions: (N, 3) unit directions; ``tolerance_rad`` the approach angle allowed.
     """
 
-    def __init__(self, source: ScenarioSource, directions: np.ndarray, tolerance_rad: float, *, attempts: int):
+    def __init__(self, source: ScenarioSource, directions: np.ndarray, tolerance_rad: float, *, attempts: int,
+                 snopt_iterations: int = 300):
         sc = source.load()
         self.scenario = sc
         self.arm = sc.load_arm()
         self.scene = build_scene(sc.obstacles)
         self.options = dataclasses.replace(clutter_options(sc, method="constraint"), time_budget_s=_NO_TIME_LIMIT_S,
-                                           max_attempts=max(attempts, 1), approach_axis=None)
+                                           max_attempts=max(attempts, 1), approach_axis=None,
+                                           max_solver_iterations=snopt_iterations)
         self.attempts = attempts
         self.free = build_model(self.arm)
         self.fast = fast_solver(self.free)
@@ -309,13 +313,15 @@ _CACHE: dict[tuple, PairSolver] = {}
 _CACHE_SIZE = 8
 
 
-def pair_solver(source: ScenarioSource, directions: DirectionSettings, *, attempts: int) -> PairSolver:
+def pair_solver(source: ScenarioSource, directions: DirectionSettings, *, attempts: int,
+                snopt_iterations: int = 100) -> PairSolver:
     """This process's ``PairSolver`` of ``source`` (built on first use, then reused)."""
-    key = (source.path, source.sha256, directions, attempts)
+    key = (source.path, source.sha256, directions, attempts, snopt_iterations)
     if key not in _CACHE:
         if len(_CACHE) >= _CACHE_SIZE:
             _CACHE.pop(next(iter(_CACHE)))
-        _CACHE[key] = PairSolver(source, directions.vectors(), directions.tolerance_rad, attempts=attempts)
+        _CACHE[key] = PairSolver(source, directions.vectors(), directions.tolerance_rad, attempts=attempts,
+                                 snopt_iterations=snopt_iterations)
     return _CACHE[key]
 
 
@@ -326,7 +332,8 @@ def clear_pair_cache() -> None:
 
 def solve_capability_chunk(task: CapabilityTask) -> list[dict]:
     """The rows of one chunk (the function Dask runs); a failing point is a row with status ``error``."""
-    solver = pair_solver(task.source, task.directions, attempts=task.attempts)
+    solver = pair_solver(task.source, task.directions, attempts=task.attempts,
+                         snopt_iterations=task.snopt_iterations)
     n = task.directions.count
     rows, previous = [], {}
     for index, p_mm in zip(range(task.start, task.stop), task.grid.points_mm(task.start, task.stop)):

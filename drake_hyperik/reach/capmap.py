@@ -48,16 +48,20 @@ class CapabilitySettings:
             pair when the cheap stage fails (``--snopt-attempts``; 0: the cheap stage only).
         lm_starts: Starts of the cheap LM stage per pair, warm ones first (``--lm-starts``).
         rolls: Rolls of the tool about the direction per start (``--rolls``).
+        snopt_iterations: Major-iteration cap of each SNOPT solve
+            (``--snopt-iterations``): a start that leads nowhere is dropped early.
     """
 
     directions: DirectionSettings
     snopt_attempts: int = 1
-    lm_starts: int = 2
+    lm_starts: int = 4
     rolls: int = 2
+    snopt_iterations: int = 100
 
     def __post_init__(self):
         for flag, name, low, high in (("--snopt-attempts", "snopt_attempts", 0, 1000),
-                                      ("--lm-starts", "lm_starts", 1, 1000), ("--rolls", "rolls", 1, 64)):
+                                      ("--lm-starts", "lm_starts", 1, 1000), ("--rolls", "rolls", 1, 64),
+                                      ("--snopt-iterations", "snopt_iterations", 1, 100_000)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or not low <= v <= high:
                 raise InputError(flag, v, f"must be an integer in [{low}, {high}]")
@@ -102,7 +106,8 @@ class CapabilityJob:
         return {"format": CAPABILITY_FORMAT, "scenario": self.source.name, "scenario_sha256": self.source.sha256,
                 "region_mm": list(s.region_mm), "step_mm": s.step_mm, "seed": s.seed,
                 "chunk_points": s.chunk_points, "directions": c.directions.manifest(),
-                "snopt_attempts": c.snopt_attempts, "lm_starts": c.lm_starts, "rolls": c.rolls,
+                "snopt_attempts": c.snopt_attempts, "snopt_iterations": c.snopt_iterations,
+                "lm_starts": c.lm_starts, "rolls": c.rolls,
                 "grid_shape": list(self.grid.shape), "points": self.grid.size}
 
 
@@ -119,7 +124,7 @@ def plan_capability(source: ScenarioSource, settings: ReachSettings, capability:
     for k, start in enumerate(range(0, grid.size, n)):
         stop = min(start + n, grid.size)
         task = CapabilityTask(source, capability.directions, seed, capability.snopt_attempts, capability.lm_starts,
-                              capability.rolls, grid, start, stop)
+                              capability.rolls, grid, start, stop, capability.snopt_iterations)
         chunks.append(Chunk(k, stop - start, task))
     return CapabilityJob(source, settings, capability, grid, chunks)
 
