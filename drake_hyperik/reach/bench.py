@@ -156,9 +156,10 @@ def bench_capability(*, seed: int = 0, repeats: int = 2, snopt_points: int = 49)
     b0, b1, b2 = busies
     print(f"LM stage: serial {r0:.0f}, 1 worker {r1:.0f}, 2 workers {r2:.0f} pairs/s over the wall time "
           f"({r2 / 2:.0f} per worker); busy per worker: serial {b0:.0f}, 1 worker {b1:.0f}, 2 workers {b2:.0f}.")
-    print(f"target >= 2000 verified pairs/s per worker: serial {'met' if r0 >= 2000 else 'missed'}, "
-          f"2 workers {'met' if r2 / 2 >= 2000 else 'missed'} over the wall time, "
-          f"{'met' if b2 >= 2000 else 'missed'} busy; with the SNOPT fallback missed ({pairs2 / s2.elapsed_s:.0f}/s).")
+    verdict = lambda r: "met" if r >= 2000 else "missed"  # noqa: E731
+    print(f"target >= 2000 verified pairs/s per worker (LM stage): serial {verdict(r0)} ({r0:.0f}), 1 worker "
+          f"{verdict(r1)} ({r1:.0f}), 2 workers {verdict(r2 / 2)} ({r2 / 2:.0f} per worker over the wall time, "
+          f"{b2:.0f} busy); with the SNOPT fallback {verdict(pairs2 / s2.elapsed_s)} ({pairs2 / s2.elapsed_s:.0f}).")
     total = sum(seconds.values())
     if total > 0:
         print("where the serial LM-stage run's time went (s, this process): "
