@@ -28,7 +28,6 @@ for both its random starts and its SNOPT solve; rows record all N.
 from __future__ import annotations
 
 import dataclasses
-import math
 import time
 
 import numpy as np
