@@ -146,3 +146,29 @@ def test_cli_place_prints_the_ranking_and_resumes(tasks_file, tmp_path, capsys):
     assert (out / "best_placement.yaml").is_file() and (out / "place.png").is_file()
     best = yaml.safe_load((out / "best_placement.yaml").read_text())
     assert len(best["targets_mm"]) == 3
+
+
+def test_a_model_arm_is_placed_and_its_best_scenario_loads_from_elsewhere(tmp_path):
+    """The URDF snake among its ball and post: claims verified in the placed frame; the best loads anywhere."""
+    tasks_file = tmp_path / "snake_tasks.yaml"
+    tasks_file.write_text("tasks:\n  - position_mm: [90, 20, 10]\n  - position_mm: [60, -40, 30]\n"
+                          "    approach_axis: [0, 0, -1]\napproach_angle_deg: 30\n")
+    src, tasks = scenario_source("snake_clutter"), load_tasks(tasks_file)
+    settings = PlaceSettings((0, 10, 0, 0, 0, 0), 10, (0.0,), attempts=1, chunk_candidates=1)
+    out = tmp_path / "place"
+    run_place(src, tasks, settings, out_dir=out, workers=0, progress=False)
+    table = read_place(out)
+    checked = 0
+    for row in table.to_pylist():
+        sc = load_scenario_text(placed_scenario_text(src, tasks, (row["base_x_mm"], 0, 0), 0.0), file="placed")
+        arm = sc.load_arm()
+        free, verifier = build_model(arm), CollisionVerifier(arm, build_scene(sc.obstacles), self_collision=True)
+        for i, q in zip(row["tasks_reached"], row["q_rad"]):
+            q = np.asarray(q)
+            assert np.linalg.norm(free.ee_position(q) - sc.targets_m()[i]) <= 1e-9 + 1e-12
+            assert min(d for _, _, d in verifier.distances(q)) >= 0.5e-3 - 1e-9
+            assert all(d >= 0 for _, _, d in verifier.self_distances(q))
+            checked += 1
+    assert checked > 0
+    best = write_best(src, tasks, ranked(table)[0], tmp_path / "elsewhere" / "best.yaml")
+    assert load_scenario_text(best.read_text(), file=str(best), base_dir=best.parent).load_arm().dof == 13
