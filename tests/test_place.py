@@ -1,6 +1,7 @@
 """Base placement: candidates re-express the world in the base frame, scores verified, the best is runnable."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -172,3 +173,9 @@ def test_a_model_arm_is_placed_and_its_best_scenario_loads_from_elsewhere(tmp_pa
     assert checked > 0
     best = write_best(src, tasks, ranked(table)[0], tmp_path / "elsewhere" / "best.yaml")
     assert load_scenario_text(best.read_text(), file=str(best), base_dir=best.parent).load_arm().dof == 13
+
+
+def test_the_example_tasks_file_loads():
+    """tasks/reach_shelf.yaml is a valid tasks file: three tasks, one with an approach axis."""
+    tasks = load_tasks(Path(__file__).resolve().parent.parent / "tasks" / "reach_shelf.yaml")
+    assert len(tasks.points_m) == 3 and sum(a is not None for a in tasks.axes) == 1
