@@ -6,7 +6,9 @@ Subcommands:
     urdf     Write the URDF of an arm with N universal joints.
     bench    Benchmarks that print figures: ik, clutter, paths, scale, reach.
     compare  Penalty vs constraint formulations over seeds, per scene.
-    reach    Reachability map of a scenario's workspace (Dask, Parquet chunks, resumable).
+    reach    Reachability map of a scenario's workspace (Dask, Parquet chunks, resumable);
+             with --directions N a capability map (N approach directions per point).
+    place    Base placement: candidate base poses ranked by the tasks they reach.
     sweep    Scenarios x methods x seeds from a spec file (Dask, Parquet chunks, resumable).
     reproduce  The paper's scenarios and the paper-fidelity page (index.html).
     interact   A live Meshcat session: the arm follows the target sliders.
@@ -37,6 +39,7 @@ from drake_hyperik.app.args import (
     int_in,
     out_dir,
 )
+from drake_hyperik.app.capability_args import add_capability_args, add_place_command, capability_settings
 from drake_hyperik.errors import HyperIkError, InputError
 
 __all__ = ["main"]
@@ -175,9 +178,11 @@ def _cmd_compare(args) -> int:
 def _cmd_reach(args) -> int:
     from drake_hyperik.reach.commands import reach_main
 
+    capability = capability_settings(args)
     return reach_main(args.scenario, step_mm=args.step_mm, region_mm=args.region_mm, starts=args.starts,
                       attempts=args.attempts, chunk_points=args.chunk_points, seed=args.seed, workers=args.workers,
-                      scheduler=args.scheduler, out=args.out, max_chunks=args.max_chunks, html=not args.no_html)
+                      scheduler=args.scheduler, out=args.out, max_chunks=args.max_chunks, html=not args.no_html,
+                      capability=capability, needles_at_mm=args.needles_at_mm)
 
 
 def _cmd_sweep(args) -> int:
@@ -276,7 +281,10 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int_in(0, MAX_SEED), default=None, help="seed (default: the scenario's)")
     p.add_argument("--out", default=None, help="output folder (default: out/reach/<scenario>)")
     p.add_argument("--no-html", action="store_true", help="skip the Meshcat HTML view")
+    add_capability_args(p)
     add_engine_args(p)
+
+    add_place_command(sub)
 
     p = add_command(sub, "sweep", "scenarios x methods x seeds from a spec file (Parquet chunks, resumable)", _cmd_sweep)
     p.add_argument("spec", help="sweep spec YAML (see drake_hyperik/reach/sweep.py)")
