@@ -273,8 +273,18 @@ def _parse(parser, model, file: str) -> tuple:
             logging.getLogger("drake").handle(record)
     for kind, count in kinds.items():
         told = "a Drake parser warning" if count == 1 else f"{count} Drake parser warnings"
-        warnings.warn(f"{file}: {told} of this kind: {kind}", UserWarning, stacklevel=4)
+        _warn_once(f"{file}: {told} of this kind: {kind}")
     return instances
+
+
+_SAID: set[str] = set()
+
+
+def _warn_once(message: str) -> None:
+    """Say ``message`` once per process (a scenario builds its arm's plant several times)."""
+    if message not in _SAID:
+        _SAID.add(message)
+        warnings.warn(message, UserWarning, stacklevel=5)
 
 
 def _say_dropped_meshes(dropped: dict[str, str], link_collision: dict[str, str], radius: float,
@@ -283,8 +293,7 @@ def _say_dropped_meshes(dropped: dict[str, str], link_collision: dict[str, str],
     for link, why in dropped.items():
         instead = (f"capsules of radius {radius * 1e3:g} mm stand in for it"
                    if link_collision.get(link) == CAPSULES else "it has no collision geometry")
-        warnings.warn(f"{file}: link '{link}': collision mesh {why}; {instead}", UserWarning,
-                      stacklevel=4)
+        _warn_once(f"{file}: link '{link}': collision mesh {why}; {instead}")
 
 
 def _register_packages(parser, package_paths, file):

@@ -50,6 +50,7 @@ from drake_hyperik.scene.obstacles import Scene
 from drake_hyperik.scene.points import LinkPointModel, penalty_objective_mm2
 from drake_hyperik.scene.verify import (
     CollisionVerifier,
+    filter_fixed_links_from_obstacles,
     filter_pairs_touching_at_default,
     filter_self_collisions,
 )
@@ -218,6 +219,7 @@ class ClutterProblem:
                 filter_pairs_touching_at_default(self.model)
             else:
                 filter_self_collisions(self.model)
+            filter_fixed_links_from_obstacles(self.model)
             self.ik_options = IkOptions(
                 solver=options.solver,
                 solve_type=options.solve_type,

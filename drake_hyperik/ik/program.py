@@ -131,6 +131,23 @@ class IkProgram:
         self.q = self.ik.q()
         self.target_m = np.zeros(3)
         world = plant.world_frame()
+        self._held = model.arm.q_lower == model.arm.q_upper  # joints off the chain, held at their value
+        if options.solver == "nelder-mead" and np.any(self._held):
+            # NLopt refuses equal bounds ("invalid algorithm for constraints"): give the held
+            # positions a sliver of room here and put them back on their value after each solve.
+            held_vars = {self.q[i].get_id() for i in np.flatnonzero(self._held)}
+            for binding in list(self.prog.linear_equality_constraints()):
+                # A coupler between held joints (a gripper's mimic finger) holds anyway.
+                if all(v.get_id() in held_vars for v in binding.variables()):
+                    self.prog.RemoveConstraint(binding)
+            for binding in self.prog.bounding_box_constraints():
+                ev = binding.evaluator()
+                lo, hi = ev.lower_bound().copy(), ev.upper_bound().copy()
+                equal = lo == hi
+                if np.any(equal):
+                    lo[equal] -= 1e-9
+                    hi[equal] += 1e-9
+                    ev.set_bounds(lo, hi)
         if options.solver == "nelder-mead":
             # Eq. (5), in mm^2 so the simplex tolerances act on the paper's scale.
             self.position_binding = self.ik.AddPositionCost(
@@ -188,7 +205,10 @@ class IkProgram:
             self._history = []
         result = self.solver.Solve(self.prog, np.asarray(q_start, dtype=float), self.solver_options)
         history, self._history = self._history, None
-        return result.GetSolution(self.q), result, history
+        q = result.GetSolution(self.q)
+        if np.any(self._held):
+            q = np.where(self._held, self.model.arm.q_lower, q)  # held joints exactly on their value
+        return q, result, history
 
 
 def build_ik(model: ArmModel, options: IkOptions | None = None, *,

@@ -29,6 +29,7 @@ from drake_hyperik.scenario.options import (
 )
 from drake_hyperik.scene.obstacles import Scene, build_scene
 from drake_hyperik.scene.verify import (
+    filter_fixed_links_from_obstacles,
     filter_pairs_touching_at_default,
     filter_self_collisions,
 )
@@ -63,6 +64,7 @@ class PathScene:
             filter_pairs_touching_at_default(self.model)
         elif self.scene is not None:
             filter_self_collisions(self.model)
+        filter_fixed_links_from_obstacles(self.model)
         self.check = (ObstacleCheck(self.arm, self.scene, link_point_model(sc.collision), self_collision=own)
                       if self.scene is not None else None)
         self.clearance_m = sc.collision.clearance_mm * MM

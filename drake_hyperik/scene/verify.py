@@ -34,7 +34,7 @@ from drake_hyperik.scene.obstacles import Scene
 from drake_hyperik.scene.points import LinkPointModel, link_points
 from drake_hyperik.units import M_TO_MM
 
-__all__ = ["CollisionReport", "CollisionVerifier", "link_geometry_ids", "arm_geometry_ids", "filter_self_collisions",
+__all__ = ["CollisionReport", "CollisionVerifier", "link_geometry_ids", "arm_geometry_ids", "filter_self_collisions", "filter_fixed_links_from_obstacles",
            "NEAR_M"]
 
 # Pairs farther apart than this (m) are culled by SceneGraph's broad phase in
@@ -108,6 +108,24 @@ def filter_self_collisions(model: ArmModel) -> None:
     sg_context = model.scene_graph.GetMyMutableContextFromRoot(model.context)
     manager = model.scene_graph.collision_filter_manager(sg_context)
     manager.Apply(CollisionFilterDeclaration().ExcludeWithin(GeometrySet(arm_geometry_ids(model))))
+
+
+def filter_fixed_links_from_obstacles(model: ArmModel) -> None:
+    """Exclude the pairs of the arm's fixed bodies (moved by no chain joint) and the obstacles.
+
+    No joint moves them, so no answer can change those distances (a table the
+    base stands on touches it whatever the joints); the verification checks
+    the moving links only, and the constraint formulation does the same.
+    """
+    plant = model.plant
+    moving = {b.index() for b in model.link_bodies}
+    fixed = [gid for instance in model.loaded.model_instances for index in plant.GetBodyIndices(instance)
+             if index not in moving for gid in plant.GetCollisionGeometriesForBody(plant.get_body(index))]
+    if fixed and model.obstacle_geometry_ids:
+        sg_context = model.scene_graph.GetMyMutableContextFromRoot(model.context)
+        manager = model.scene_graph.collision_filter_manager(sg_context)
+        manager.Apply(CollisionFilterDeclaration().ExcludeBetween(GeometrySet(fixed),
+                                                                  GeometrySet(list(model.obstacle_geometry_ids))))
 
 
 def filter_pairs_touching_at_default(model: ArmModel, margin_m: float = 1e-4) -> list[tuple[str, str]]:
