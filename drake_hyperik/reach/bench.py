@@ -38,6 +38,7 @@ def bench_reach(*, seed: int = 0, repeats: int = 2) -> int:
 
     src = scenario_source(BENCH_SCENE)
     settings = replace(BENCH_SETTINGS, seed=seed)
+    assert settings.region_mm is not None  # BENCH_SETTINGS sets it
     runs = []
     print(f"hyperik bench reach: {BENCH_SCENE}, region {list(settings.region_mm)} mm, step {settings.step_mm:g} mm, "
           f"{settings.starts} multi-start starts per point, {settings.chunk_points} points per chunk, seed {seed}; "
@@ -58,6 +59,7 @@ def bench_reach(*, seed: int = 0, repeats: int = 2) -> int:
                       f"{s.rows_per_s:>9.1f} {busy:>6.0%}")
                 if best is None or s.rows_per_s > best[2].rows_per_s:
                     best = (label, workers, s, table.drop_columns(["time_s"]))
+            assert best is not None  # repeats >= 1
             runs.append(best)
     print(f"load average after the runs: {os.getloadavg()[0]:.1f} (other processes share the CPUs)")
     n = runs[0][2].rows_computed
@@ -102,6 +104,7 @@ def bench_capability(*, seed: int = 0, repeats: int = 2, snopt_points: int = 49)
 
     src = scenario_source(BENCH_SCENE)
     settings = replace(CAPABILITY_SETTINGS, seed=seed)
+    assert settings.region_mm is not None  # CAPABILITY_SETTINGS sets it
     directions = DirectionSettings(CAPABILITY_DIRECTIONS, CAPABILITY_TOLERANCE_DEG)
     cheap = CapabilitySettings(directions, snopt_attempts=0)
     print()
@@ -135,6 +138,7 @@ def bench_capability(*, seed: int = 0, repeats: int = 2, snopt_points: int = 49)
                     seconds = dict(pair_solver(job.source, directions, attempts=0).seconds)
                 if best is None or rate > best[0]:
                     best = (rate, table.drop_columns(["time_s"]), busy)
+            assert best is not None  # repeats >= 1
             rates.append(best[0])
             busies.append(best[2])
             tables.append(best[1])

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from typing import Any
 
 import numpy as np
 import pyarrow as pa
@@ -267,6 +268,7 @@ class PairSolver:
         """
         p = mm_to_m(np.asarray(p_mm, dtype=float))
         n = len(self.directions)
+        row: dict[str, Any]
         row = {"x_mm": float(p_mm[0]), "y_mm": float(p_mm[1]), "z_mm": float(p_mm[2]), "directions": n,
                "reachability_index": 0.0, "directions_reached": [], "q_rad": [], "clearance_mm": [],
                "approach_angle_deg": [], "stage": [], "seeds": list(seeds), "lm_solves": 0, "snopt_solves": 0,
@@ -293,6 +295,7 @@ class PairSolver:
                 stage = "snopt"
             if q is None:
                 continue
+            assert figures is not None  # cheap and snopt return figures with every q
             reached[j] = q
             row["directions_reached"].append(j)
             row["q_rad"].append([float(v) for v in q])
@@ -334,7 +337,8 @@ def solve_capability_chunk(task: CapabilityTask) -> list[dict]:
     solver = pair_solver(task.source, task.directions, attempts=task.attempts,
                          snopt_iterations=task.snopt_iterations)
     n = task.directions.count
-    rows, previous = [], {}
+    rows: list[dict] = []
+    previous: dict[int, np.ndarray] = {}
     for index, p_mm in zip(range(task.start, task.stop), task.grid.points_mm(task.start, task.stop)):
         seeds = pair_seeds(task.seed, index, n)
         t0 = time.perf_counter()

@@ -103,6 +103,7 @@ class CapabilityJob:
     def manifest(self) -> dict:
         """The arguments the map depends on (see ``engine.check_manifest``)."""
         s, c = self.settings, self.capability
+        assert s.region_mm is not None  # resolved by plan_capability
         return {"format": CAPABILITY_FORMAT, "scenario": self.source.name, "scenario_sha256": self.source.sha256,
                 "region_mm": list(s.region_mm), "step_mm": s.step_mm, "seed": s.seed,
                 "chunk_points": s.chunk_points, "directions": c.directions.manifest(),

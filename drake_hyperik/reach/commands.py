@@ -50,6 +50,7 @@ def reach_main(scenario: str, *, step_mm: float = 10.0, region_mm=None, starts: 
     out_dir = Path(out) if out else Path("out") / "reach" / src.name
     job, s = map_reach(src, settings, out_dir=out_dir, workers=workers, scheduler=scheduler, max_chunks=max_chunks)
     g = job.grid
+    assert job.settings.region_mm is not None  # resolved by plan_map
     print(f"hyperik reach {src.name}: {g.size} points ({' x '.join(map(str, g.shape))}) at {g.origin_mm} mm + "
           f"{g.step_mm:g} mm steps, region {list(job.settings.region_mm)} mm, seed {job.settings.seed}, "
           f"{job.settings.starts} start(s), {len(job.chunks)} chunk(s) -> {out_dir / 'chunks'}")
@@ -86,6 +87,7 @@ def capability_main(scenario: str, capability, *, step_mm: float = 10.0, region_
     job, s = map_capability(src, settings, capability, out_dir=out_dir, workers=workers, scheduler=scheduler,
                             max_chunks=max_chunks)
     g, d = job.grid, capability.directions
+    assert job.settings.region_mm is not None  # resolved by plan_capability
     cone = f" within {d.cone_half_angle_deg:g} deg of {list(d.cone_axis)}" if d.cone_axis else ""
     print(f"hyperik reach {src.name}: capability map, {g.size} points ({' x '.join(map(str, g.shape))}) x "
           f"{d.count} directions{cone} (tolerance {d.tolerance_deg:g} deg) = {g.size * d.count} pairs, "

@@ -19,6 +19,7 @@ import dataclasses
 import json
 import math
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 
@@ -39,7 +40,7 @@ def _vector(flag: str, v) -> tuple[float, float, float]:
     if a.shape != (3,) or not np.all(np.isfinite(a)) or np.linalg.norm(a) == 0:
         raise InputError(flag, list(np.atleast_1d(v)), "must be a non-zero finite 3-vector")
     a = a / np.linalg.norm(a)
-    return tuple(float(x) for x in a)
+    return cast("tuple[float, float, float]", tuple(float(x) for x in a))
 
 
 @dataclasses.dataclass(frozen=True)

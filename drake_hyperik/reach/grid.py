@@ -19,6 +19,7 @@ import dataclasses
 import hashlib
 import math
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 
@@ -140,7 +141,7 @@ class ReachSettings:
             raise InputError("--seed", self.seed, "must be an integer >= 0")
 
 
-def default_region_mm(arm, step_mm: float) -> tuple[float, ...]:
+def default_region_mm(arm, step_mm: float) -> tuple[float, float, float, float, float, float]:
     """The arm's reach box about the shoulder, z >= 0, widened to multiples of ``step_mm``."""
     arm = as_arm(arm)
     s, r = arm.shoulder_m * M_TO_MM, arm.reach_m * M_TO_MM
@@ -148,7 +149,7 @@ def default_region_mm(arm, step_mm: float) -> tuple[float, ...]:
     hi = s + r
     lo = np.floor(lo / step_mm + 1e-9) * step_mm
     hi = np.ceil(hi / step_mm - 1e-9) * step_mm
-    return tuple(float(v) for pair in zip(lo, hi) for v in pair)
+    return cast("tuple[float, float, float, float, float, float]", tuple(float(v) for pair in zip(lo, hi) for v in pair))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -185,7 +186,8 @@ def build_grid(region_mm, step_mm: float) -> Grid:
     """The grid of ``region_mm`` = (x0, x1, y0, y1, z0, z1) at ``step_mm``; bounds included."""
     lo, hi = np.asarray(region_mm[0::2], dtype=float), np.asarray(region_mm[1::2], dtype=float)
     n = np.floor((hi - lo) / step_mm + 1e-9).astype(int) + 1
-    grid = Grid(tuple(float(v) for v in lo), float(step_mm), tuple(int(v) for v in n))
+    grid = Grid(cast("tuple[float, float, float]", tuple(float(v) for v in lo)), float(step_mm),
+                cast("tuple[int, int, int]", tuple(int(v) for v in n)))
     if grid.size > MAX_POINTS:
         raise InputError("--step-mm", step_mm, f"gives {grid.size:,} points over the region "
                          f"{list(region_mm)} mm, above the limit of {MAX_POINTS:,}: take a larger step "

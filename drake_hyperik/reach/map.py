@@ -49,6 +49,7 @@ class ReachJob:
         change the rows).
         """
         s = self.settings
+        assert s.region_mm is not None  # resolved by plan_map
         return {"format": FORMAT, "scenario": self.source.name, "scenario_sha256": self.source.sha256,
                 "region_mm": list(s.region_mm), "step_mm": s.step_mm, "starts": s.starts, "seed": s.seed,
                 "attempts": s.attempts, "chunk_points": s.chunk_points, "multistart_local_solver": "snopt",

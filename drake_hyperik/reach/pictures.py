@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 import pyarrow as pa
@@ -111,9 +112,10 @@ def plot_slices(table: pa.Table, out_file: str | Path, *, arm=None, scene=None, 
     levels = list(levels_mm) if levels_mm is not None else slice_levels(table, axis=axis)
     k = _AXES.index(axis)
     names = [a for a in _AXES if a != axis]
-    panels = [("reachable", ListedColormap(["0.88", "tab:blue"]), (0, 1), "reachable (no obstacles)"),
-              ("collision_free", ListedColormap(["0.88", "0.25", "tab:green"]), (0, 1), "collision-free reachable"),
-              ("n_solutions", "viridis", None, "distinct solutions")]
+    panels: list[tuple[str, str | ListedColormap, tuple[float, float] | None, str]] = [
+        ("reachable", ListedColormap(["0.88", "tab:blue"]), (0, 1), "reachable (no obstacles)"),
+        ("collision_free", ListedColormap(["0.88", "0.25", "tab:green"]), (0, 1), "collision-free reachable"),
+        ("n_solutions", "viridis", None, "distinct solutions")]
     if table.column("n_solutions").null_count == table.num_rows:  # not counted (starts = 0)
         panels.pop()
     fig, axes = subplots(Figure(figsize=(3.7 * len(panels), 3.3 * len(levels) + 0.4)), len(levels), len(panels),
@@ -136,7 +138,7 @@ def plot_slices(table: pa.Table, out_file: str | Path, *, arm=None, scene=None, 
                 s = arm.shoulder_m * M_TO_MM
                 r2 = (arm.reach_m * M_TO_MM) ** 2 - (level - s[k]) ** 2
                 if r2 > 0:
-                    centre = [s[i] for i in range(3) if i != k]
+                    centre = cast("tuple[float, float]", tuple(s[i] for i in range(3) if i != k))
                     ax.add_patch(Circle(centre, np.sqrt(r2), fill=False, ls="--", lw=0.8, color="k"))
             for box in scene.boxes if scene is not None else ():
                 lo, hi = box.lower_m * M_TO_MM, box.upper_m * M_TO_MM
@@ -270,8 +272,8 @@ def plot_index_slices(table: pa.Table, out_file: str | Path, *, arm=None, scene=
             s = arm.shoulder_m * M_TO_MM
             r2 = (arm.reach_m * M_TO_MM) ** 2 - (level - s[k]) ** 2
             if r2 > 0:
-                ax.add_patch(Circle([s[i] for i in range(3) if i != k], np.sqrt(r2), fill=False, ls="--", lw=0.8,
-                                    color="k"))
+                centre = cast("tuple[float, float]", tuple(s[i] for i in range(3) if i != k))
+                ax.add_patch(Circle(centre, np.sqrt(r2), fill=False, ls="--", lw=0.8, color="k"))
         for box in scene.boxes if scene is not None else ():
             lo, hi = box.lower_m * M_TO_MM, box.upper_m * M_TO_MM
             if lo[k] <= level <= hi[k]:
@@ -319,7 +321,7 @@ def capability_html(table: pa.Table, out_file: str | Path, *, arm, directions: n
     solvable = np.isin(status, ["solved", "not_reached"])
     if solvable.any():
         pts = xyz[solvable]
-        cloud = PointCloud(len(pts), Fields(BaseField.kXYZs | BaseField.kRGBs))
+        cloud = PointCloud(len(pts), Fields(BaseField.kXYZs | BaseField.kRGBs))  # type: ignore[arg-type]  # pydrake stub: BaseField.__or__ returns object
         cloud.mutable_xyzs()[:] = pts.T
         rgb = colormaps["viridis"](index[solvable])[:, :3]
         cloud.mutable_rgbs()[:] = np.round(rgb.T * 255).astype(np.uint8)
@@ -343,7 +345,7 @@ def capability_html(table: pa.Table, out_file: str | Path, *, arm, directions: n
         if reached:
             d = np.asarray(directions, float)[reached]
             starts = (p - length * d).T  # the tool comes in along d and ends at p
-            meshcat.SetLineSegments("needles", starts, np.repeat(p[:, None], len(reached), axis=1), 2.0,
+            meshcat.SetLineSegments("needles", starts, np.repeat(p[:, None], len(reached), axis=1), 2.0,  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
                                     Rgba(0.85, 0.1, 0.1, 1))
             draw_arm(meshcat, "arm_at_needles", arm, np.asarray(table.column("q_rad")[i].as_py()[0]))
     shown = xyz[solvable]

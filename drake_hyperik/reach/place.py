@@ -33,6 +33,7 @@ import hashlib
 import math
 import time
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 import pyarrow as pa
@@ -102,7 +103,7 @@ def _vec3(v, field: str, file: str, *, unit: bool = False) -> tuple[float, float
         raise InputError(field, v, "must be [x, y, z], finite" + (" and non-zero" if unit else ""), file=file)
     a = np.asarray(v, float)
     a = a / np.linalg.norm(a) if unit else a
-    return tuple(float(x) for x in a)
+    return cast("tuple[float, float, float]", tuple(float(x) for x in a))
 
 
 def load_tasks(path: str | Path) -> TaskSet:
@@ -264,6 +265,7 @@ def _solve_candidate(task: PlaceTask, index: int, pose) -> dict:
                 q, figures, _ = solver.snopt(p, j, seeds[i])
         if q is None:
             continue
+        assert figures is not None  # solve_position, cheap and snopt return figures with every q
         reached.append(i)
         qs.append([float(v) for v in q])
         d = figures.get("min_distance_mm")
@@ -299,7 +301,7 @@ def plan_place(source: ScenarioSource, tasks: TaskSet, settings: PlaceSettings) 
     """The chunks and the manifest of a placement search."""
     sc = source.load()
     seed = sc.seed if settings.seed is None else settings.seed
-    poses = [tuple(float(v) for v in c) for c in candidates(settings)]
+    poses = [cast("tuple[float, float, float, float]", tuple(float(v) for v in c)) for c in candidates(settings)]
     n = settings.chunk_candidates
     chunks = [Chunk(k, len(poses[s:s + n]), PlaceTask(source, tasks, tuple(poses[s:s + n]), s, seed, settings.attempts))
               for k, s in enumerate(range(0, len(poses), n))]

@@ -132,6 +132,7 @@ class PointSolver:
         task = Task(p, tolerance_m=self.tolerance_m, clearance_m=self.clutter.options.required_clearance_m)
         if self.starts and r.status != "infeasible":
             score, accept_q = self.clutter.multistart_hooks(p)
+            assert seed_multi is not None  # solve_chunk passes it whenever starts > 0
             ms = multistart(self.free, p, options=self.ms_options, seed=seed_multi, score=score,
                             accept=accept_q, ik_options=self.free_options)
             candidates += [s.q for s in ms.solutions]
@@ -190,6 +191,7 @@ def solve_chunk(task: MapTask) -> list[dict]:
     """The rows of one chunk (the function Dask runs); a failing point is a row with status ``error``."""
     s = task.settings
     solver = point_solver(task.source, attempts=s.attempts, starts=s.starts)
+    assert s.seed is not None  # resolved by plan_map
     rows = []
     for index, p_mm in zip(range(task.start, task.stop), task.grid.points_mm(task.start, task.stop)):
         seed_solve, seed_multi = point_seeds(s.seed, index)

@@ -198,7 +198,7 @@ class SweepTask:
 
 def plan_sweep(spec: SweepSpec, sources: list[ScenarioSource]) -> tuple[list[Chunk], dict]:
     """The chunks (scenario-major, then method, then seed) and the manifest of a sweep."""
-    chunks = []
+    chunks: list[Chunk] = []
     for src in sources:
         targets = len(src.load().targets_mm)
         for m in spec.methods:
