@@ -10,7 +10,7 @@ import pytest
 from drake_hyperik.app.cli import main
 from drake_hyperik.arm.plant import build_model
 from drake_hyperik.errors import InputError
-from drake_hyperik.ik.solve import APPROACH_SLACK_RAD
+from drake_hyperik.ik.checks import APPROACH_SLACK_RAD
 from drake_hyperik.reach.capability import pair_seeds
 from drake_hyperik.reach.capmap import CapabilitySettings, map_capability, plan_capability, read_capability
 from drake_hyperik.reach.directions import DirectionSettings, fibonacci_directions, read_directions, tool_frames

@@ -10,7 +10,7 @@ import yaml
 from drake_hyperik.app.cli import main
 from drake_hyperik.arm.plant import build_model
 from drake_hyperik.errors import InputError
-from drake_hyperik.ik.solve import APPROACH_SLACK_RAD
+from drake_hyperik.ik.checks import APPROACH_SLACK_RAD
 from drake_hyperik.reach.grid import scenario_source
 from drake_hyperik.reach.place import (
     PlaceSettings,
