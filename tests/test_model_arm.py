@@ -357,3 +357,27 @@ def test_model_flags_without_their_partner_are_refused(capsys, argv, flag):
     """A model or pose flag that cannot be honoured exits 2 naming the flag, never silently ignored."""
     code, _, err = _cli(["ik", "--target-mm", "20", "20", "40", *argv], capsys)
     assert code == 2 and flag in err and len(err.strip().splitlines()) == 1
+
+
+def test_nelder_mead_runs_on_an_arm_with_held_joints_and_a_mimic_coupler(tmp_path):
+    """Nelder-Mead solves an arm whose off-chain finger mimics another (a coupler) and keeps both held exactly."""
+    from drake_hyperik.arm.model_arm import build_model_from_file
+    from drake_hyperik.ik.program import IkOptions
+    from drake_hyperik.ik.solve import solve_ik
+
+    text = (URDF / "arm7_tool.urdf").read_text()
+    fingers = ('<link name="finger_a"><inertial><mass value="0.01"/><inertia ixx="1e-6" iyy="1e-6" izz="1e-6" '
+               'ixy="0" ixz="0" iyz="0"/></inertial></link><link name="finger_b"><inertial><mass value="0.01"/>'
+               '<inertia ixx="1e-6" iyy="1e-6" izz="1e-6" ixy="0" ixz="0" iyz="0"/></inertial></link>'
+               '<joint name="fa" type="prismatic"><parent link="tool0"/><child link="finger_a"/>'
+               '<axis xyz="0 1 0"/><limit lower="0" upper="0.04" effort="1" velocity="1"/></joint>'
+               '<joint name="fb" type="prismatic"><parent link="tool0"/><child link="finger_b"/>'
+               '<axis xyz="0 -1 0"/><limit lower="0" upper="0.04" effort="1" velocity="1"/>'
+               '<mimic joint="fa"/></joint></robot>')
+    (tmp_path / "arm.urdf").write_text(text.replace("</robot>", fingers))
+    model = build_model_from_file(ModelFileSpec(tmp_path / "arm.urdf", tip_frame="tool0"))
+    assert model.arm.dof == 7 and model.arm.num_positions == 9
+    p = np.array([0.4, 0.3, 0.6])
+    r = solve_ik(model, p, options=IkOptions(solver="nelder-mead"), seed=0)
+    assert r.success and model.position_error_m(r.q, p) <= 1e-9
+    assert np.all(r.q[model.arm.held] == model.arm.q_lower[model.arm.held])

@@ -136,12 +136,12 @@ class IkProgram:
             # NLopt refuses equal bounds ("invalid algorithm for constraints"): give the held
             # positions a sliver of room here and put them back on their value after each solve.
             held_vars = {self.q[i].get_id() for i in np.flatnonzero(self._held)}
-            for binding in list(self.prog.linear_equality_constraints()):
+            for coupler in list(self.prog.linear_equality_constraints()):
                 # A coupler between held joints (a gripper's mimic finger) holds anyway.
-                if all(v.get_id() in held_vars for v in binding.variables()):
-                    self.prog.RemoveConstraint(binding)
-            for binding in self.prog.bounding_box_constraints():
-                ev = binding.evaluator()
+                if all(v.get_id() in held_vars for v in coupler.variables()):
+                    self.prog.RemoveConstraint(coupler)  # type: ignore[arg-type]  # pydrake stub: a binding of a subclass
+            for box in self.prog.bounding_box_constraints():
+                ev = box.evaluator()
                 lo, hi = ev.lower_bound().copy(), ev.upper_bound().copy()
                 equal = lo == hi
                 if np.any(equal):

@@ -221,6 +221,7 @@ def placed_scenario_text(source: ScenarioSource, tasks: TaskSet, base_mm, yaw_de
                          for p in tasks.points_m]
     raw.pop("paths", None)
     raw.pop("poses", None)
+    raw.pop("expect", None)  # the declared outcomes were of the old targets
     raw["description"] = (f"{Path(source.path).stem} re-expressed in the frame B of the arm's base placed at "
                           f"{[float(v) for v in base_mm]} mm with yaw {float(yaw_deg):g} deg about the world's z "
                           f"(X_WB), by hyperik place with the tasks of {Path(tasks.file).name}: obstacles and "
