@@ -122,5 +122,10 @@ def solve_pose(problem, target, *, seed: int = 0, q_seed: np.ndarray | None = No
         result.success, result.status, result.reason = False, "infeasible", reason
     elif not result.success and result.status == "ok":
         result.status, result.reason = "not_solved", "no verified collision-free pose"
+    if not result.success and not reason and not figures.get("clearance_holds", True):
+        # Say what failed: the best pose reached the target but not the clearance asked.
+        d = figures.get("min_distance_mm")
+        result.reason += (f"; the best one keeps {d:.3g} mm from the obstacles, below the "
+                          f"{figures['clearance_required_mm']:g} mm asked" if d is not None else "")
     result.solve_time_s = time.perf_counter() - t0
     return result
