@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-__all__ = ["MM", "M_TO_MM", "mm_to_m", "m_to_mm", "deg_to_rad", "rad_to_deg"]
+__all__ = ["MM", "M_TO_MM", "mm_to_m", "deg_to_rad", "rad_to_deg"]
 
 MM = 1e-3  # one millimetre in metres
 M_TO_MM = 1000.0  # millimetres per metre
@@ -22,13 +22,6 @@ def mm_to_m(value):
     if isinstance(value, (int, float)):
         return float(value) * MM
     return np.asarray(value, dtype=float) * MM
-
-
-def m_to_mm(value):
-    """Metres to millimetres (scalars, sequences and arrays)."""
-    if isinstance(value, (int, float, np.floating)):
-        return float(value) * M_TO_MM
-    return np.asarray(value, dtype=float) * M_TO_MM
 
 
 def deg_to_rad(value):

@@ -26,7 +26,6 @@ __all__ = [
     "ArmSpec",
     "PAPER_ARM",
     "dh_table",
-    "dh_frames",
     "ee_position",
     "joint_centres",
     "ee_jacobian",
@@ -218,25 +217,6 @@ def _dh_chain(arm: ArmSpec, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         R_all[..., i + 1, :, 1] = y
         R_all[..., i + 1, :, 2] = z
     return p_all, R_all
-
-
-def dh_frames(arm: ArmSpec, q: np.ndarray) -> np.ndarray:
-    """All D-H frames X_0i (Eq. 1, Eq. 2) for a batch of configurations.
-
-    Args:
-        arm: The arm.
-        q: Joint angles, shape ``(..., n)`` in radians.
-
-    Returns:
-        Homogeneous transforms, shape ``(..., n + 1, 4, 4)``; entry 0 is the base
-        frame (identity) and entry ``n`` the end-effector frame.
-    """
-    p, R = _dh_chain(arm, q)
-    out = np.zeros(p.shape[:-1] + (4, 4))
-    out[..., :3, :3] = R
-    out[..., :3, 3] = p
-    out[..., 3, 3] = 1.0
-    return out
 
 
 def ee_position(arm: ArmSpec, q: np.ndarray) -> np.ndarray:

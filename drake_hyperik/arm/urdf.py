@@ -44,11 +44,6 @@ def urdf_filename(arm: ArmSpec) -> str:
     return f"hyper{arm.num_joints}.urdf"
 
 
-def _rz(t):
-    c, s = math.cos(t), math.sin(t)
-    return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
-
-
 def _rx(t):
     c, s = math.cos(t), math.sin(t)
     return np.array([[1, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1.0]])

@@ -179,11 +179,6 @@ class ClutterOptions:
         n = self.nearest_attempts if self.solve_type == "nearest" else self.max_attempts
         return min(n, self.penalty_attempts) if self.method == "penalty" else n
 
-    def with_method(self, method: str, solver: str | None = None) -> "ClutterOptions":
-        """The same settings for another method (and its default solver)."""
-        solver = solver or ("nelder-mead" if method == "penalty" else "snopt")
-        return dataclasses.replace(self, method=method, solver=solver)
-
 
 class ClutterProblem:
     """One scene's IK, built once, solved per target with either formulation.

@@ -10,7 +10,7 @@ import dataclasses
 import math
 
 import numpy as np
-from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.math import RollPitchYaw, RotationMatrix
 
 from drake_hyperik.errors import InputError
 from drake_hyperik.ik.result import IkResult
@@ -59,10 +59,6 @@ class PoseTarget:
             raise InputError("orientation_tolerance_deg", tol, "must be in (0, 180]")
         return cls(mm_to_m(np.asarray(position_mm, dtype=float)),
                    RotationMatrix(RollPitchYaw(deg_to_rad(rpy))), deg_to_rad(tol))
-
-    @property
-    def X_WT(self) -> RigidTransform:
-        return RigidTransform(self.R_WT, self.p_W_m)  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
 
     @property
     def rpy_deg(self) -> np.ndarray:

@@ -177,10 +177,6 @@ class Grid:
         ijk = np.stack([idx % nx, (idx // nx) % ny, idx // (nx * ny)], axis=1)
         return np.asarray(self.origin_mm) + ijk * self.step_mm
 
-    def axis_mm(self, axis: int) -> np.ndarray:
-        """The coordinates (mm) of the grid along axis 0, 1 or 2."""
-        return self.origin_mm[axis] + np.arange(self.shape[axis]) * self.step_mm
-
 
 def build_grid(region_mm, step_mm: float) -> Grid:
     """The grid of ``region_mm`` = (x0, x1, y0, y1, z0, z1) at ``step_mm``; bounds included."""

@@ -30,17 +30,13 @@ from drake_hyperik.report.paper import (
     check_row,
 )
 
-__all__ = ["ScenarioEntry", "write_index"]
+__all__ = ["write_index"]
 
 _CSS = """body{font-family:system-ui,sans-serif;margin:2em auto;max-width:1100px;color:#222}
 table{border-collapse:collapse;margin:.5em 0 1.5em}td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}
 th{background:#f3f3f3}td.l,th.l{text-align:left}.bad{color:#b00}.ok{color:#070}.flag{background:#fff3cd}
 img{max-width:48%;margin:4px;border:1px solid #ddd}section{border-top:2px solid #ddd;margin-top:2em}
 code{background:#f5f5f5;padding:0 3px}"""
-
-
-class ScenarioEntry(dict):
-    """One scenario of the run: ``name``, ``status`` (ok, failed, refused), ``reason``."""
 
 
 def _e(x) -> str:
