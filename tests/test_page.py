@@ -62,5 +62,6 @@ def test_a_run_writes_its_page_with_the_paper_tables_beside_ours(tmp_path):
     assert all((tmp_path / "out" / link).exists() for link in links)
     for row in (*TABLE4, *TABLE6, *TABLE7):
         assert f"{row.error_mm:.3g}" in text  # every printed error of Tables 4, 6 and 7
+        assert ", ".join(f"{x:g}" for x in row.q_deg) in text  # and its printed angles, beside ours
     assert "Table 4" in text and "Table 6" in text and "Table 7" in text
     assert "refused" in text and "bad.yaml" in text

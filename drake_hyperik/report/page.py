@@ -82,7 +82,8 @@ def _summary(entries, results) -> str:
 
 
 def _paper_table(title: str, table, ours: Sequence[dict | None], note: str) -> str:
-    head = ("<tr><th>#</th><th class=l>target (mm), paper</th><th class=l>paper's angles land at (mm, our FK)</th>"
+    head = ("<tr><th>#</th><th class=l>target (mm), paper</th><th class=l>paper's printed angles (deg)</th>"
+            "<th class=l>paper's angles land at (mm, our FK)</th>"
             "<th>paper error (mm)</th><th class=l>our angles (deg)</th><th>our error (mm)</th></tr>")
     rows = [head]
     for i, row in enumerate(table, 1):
@@ -92,7 +93,9 @@ def _paper_table(title: str, table, ours: Sequence[dict | None], note: str) -> s
         why = MISPRINTS.get((title, i), "" if check["lands"] else f"misses the printed target by {check['miss_mm']:.1f} mm")
         our_q = ", ".join(f"{x:.2f}" for x in mine["q_deg"]) if mine else "-"
         our_err = _fmt(mine["error_mm"], ".2e") if mine else "-"
-        rows.append(f"<tr{flag}><td>{i}</td><td class=l>{row.target_mm}</td><td class=l>{check['reaches_mm']}"
+        printed = ", ".join(f"{x:g}" for x in row.q_deg)
+        rows.append(f"<tr{flag}><td>{i}</td><td class=l>{row.target_mm}</td><td class=l><small>{printed}</small></td>"
+                    f"<td class=l>{check['reaches_mm']}"
                     f"{'<br><small>' + _e(why) + '</small>' if why else ''}</td><td>{row.error_mm:.3g}</td>"
                     f"<td class=l><small>{our_q}</small></td><td>{our_err}</td></tr>")
     return f"<h3>{_e(title)}</h3><p>{note}</p><table>" + "".join(rows) + "</table>"
