@@ -23,7 +23,7 @@ from pydrake.multibody.plant import CoulombFriction
 from pydrake.multibody.tree import FixedOffsetFrame
 from pydrake.planning import RobotDiagram, RobotDiagramBuilder
 
-from drake_hyperik.arm.arm import arm_from_plant
+from drake_hyperik.arm.arm import Arm, arm_from_plant
 from drake_hyperik.arm.urdf import EE_FRAME, arm_urdf, urdf_filename
 
 __all__ = ["ArmModel", "build_model", "register_obstacles", "position_names", "exclude_collisions_within",
@@ -218,8 +218,6 @@ def build_model(arm, obstacles: Sequence = ()) -> ArmModel:
     Raises:
         InputError: A mistake in the model file or the spec.
     """
-    from drake_hyperik.arm.arm import Arm
-
     if isinstance(arm, Arm):
         if arm.source is None:
             raise ValueError(f"arm '{arm.name}' was read from a user's plant and cannot be rebuilt")
@@ -251,6 +249,4 @@ def exclude_collisions_within(model, geometry_ids) -> None:
 
 def as_arm(arm):
     """The :class:`~drake_hyperik.arm.arm.Arm` of ``arm``: itself, or that of an ``ArmSpec`` / ``ModelFileSpec``."""
-    from drake_hyperik.arm.arm import Arm
-
     return arm if isinstance(arm, Arm) else load_arm(arm)

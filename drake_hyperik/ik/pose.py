@@ -28,7 +28,6 @@ orientation error (the angle of R_WT^T R_WE) within the target's tolerance.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 
@@ -48,7 +47,7 @@ from drake_hyperik.ik.pose_target import (
 )
 from drake_hyperik.ik.program import IkOptions
 from drake_hyperik.ik.solve import random_configurations
-from drake_hyperik.ik.solvers import FALLBACK_SOLVERS, make_solver, program_solver
+from drake_hyperik.ik.solvers import make_solver, solve_in_turn
 from drake_hyperik.units import M_TO_MM, rad_to_deg
 
 __all__ = ["PoseTarget", "PoseResult", "PoseProgram", "build_pose_ik", "solve_pose_ik",
@@ -308,24 +307,12 @@ def solve_pose_ik(model, target: PoseTarget, *, options: IkOptions | None = None
             fast.solver_requested = requested
             return fast
     # 2. The MathematicalProgram formulation: the one asked, or auto's SNOPT then IPOPT.
-    methods = FALLBACK_SOLVERS if requested == "auto" else (program_solver(requested),)
-    result = None
-    for k, method in enumerate(methods):
-        opts = options if method == options.solver else dataclasses.replace(options, solver=method)
-        try:
-            r = _solve_pose_program(model, target, opts, seed=seed, q_seed=q_seed, accept=accept, t0=t0,
-                                    orientation_weight_mm2=orientation_weight_mm2,
-                                    program=program if k == 0 else None)
-        except InputError as e:
-            if e.field == "solver" and k + 1 < len(methods):  # this Drake build lacks it: the next one
-                continue
-            raise
-        r.solver_requested = requested
-        if result is None or r.success or r.error_m < result.error_m:
-            result = r
-        if r.success or r.status == "unreachable":
-            break
-    assert result is not None  # the last method raises rather than be skipped
+    def solve(opts, k):
+        return _solve_pose_program(model, target, opts, seed=seed, q_seed=q_seed, accept=accept, t0=t0,
+                                   orientation_weight_mm2=orientation_weight_mm2,
+                                   program=program if k == 0 else None)
+
+    result = solve_in_turn(requested, options, solve)
     result.solve_time_s = time.perf_counter() - t0
     return result
 

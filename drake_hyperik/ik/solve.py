@@ -21,7 +21,6 @@ forward kinematics from the returned joints, and only an error within
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import math
 import time
@@ -41,7 +40,7 @@ from drake_hyperik.ik.checks import (
 from drake_hyperik.ik.fast import solve_ik_fast
 from drake_hyperik.ik.program import IkOptions, IkProgram, build_ik
 from drake_hyperik.ik.result import IkResult
-from drake_hyperik.ik.solvers import FALLBACK_SOLVERS, program_solver
+from drake_hyperik.ik.solvers import program_solver, solve_in_turn
 from drake_hyperik.units import M_TO_MM
 
 __all__ = [
@@ -368,24 +367,12 @@ def solve_ik(
     if p.shape != (3,) or not np.all(np.isfinite(p)):
         raise InputError("target", p_W_target, "must be three finite numbers")
     # 2. The MathematicalProgram formulation: the one asked, or auto's SNOPT then IPOPT.
-    methods = FALLBACK_SOLVERS if requested == "auto" else (program_solver(requested),)
-    result = None
-    for method in methods:
-        opts = options if method == options.solver else dataclasses.replace(options, solver=method)
-        reuse = program if program is not None and program_solver(program.options.solver) == method else None
-        try:
-            r = _solve_program(model, p, opts, seed=seed, q_seed=q_seed, q_start=q_start, program=reuse,
-                               accept=accept, t0=t0)
-        except InputError as e:
-            if e.field == "solver" and method != methods[-1]:  # this Drake build lacks it: the next one
-                continue
-            raise
-        r.solver_requested = requested
-        if result is None or r.success or r.error_m < result.error_m:
-            result = r
-        if r.success or r.status == "unreachable":
-            break
-    assert result is not None  # the last method raises rather than be skipped
+    def solve(opts, k):
+        reuse = program if program is not None and program_solver(program.options.solver) == opts.solver else None
+        return _solve_program(model, p, opts, seed=seed, q_seed=q_seed, q_start=q_start, program=reuse,
+                              accept=accept, t0=t0)
+
+    result = solve_in_turn(requested, options, solve)
     result.solve_time_s = time.perf_counter() - t0
     return result
 

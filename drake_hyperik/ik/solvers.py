@@ -7,11 +7,13 @@ written twice.
 
 from __future__ import annotations
 
+import dataclasses
+
 from pydrake.solvers import IpoptSolver, NloptSolver, SnoptSolver, SolverOptions
 
 from drake_hyperik.errors import InputError
 
-__all__ = ["SOLVERS", "GRADIENT_SOLVERS", "FALLBACK_SOLVERS", "program_solver", "SOLVE_TYPES", "make_gradient_solver", "make_nelder_mead_solver",
+__all__ = ["SOLVERS", "GRADIENT_SOLVERS", "FALLBACK_SOLVERS", "solve_in_turn", "program_solver", "SOLVE_TYPES", "make_gradient_solver", "make_nelder_mead_solver",
            "make_solver"]
 
 SOLVERS = ("auto", "snopt", "ipopt", "nelder-mead", "lm")
@@ -85,3 +87,30 @@ def make_solver(name: str, *, max_iterations: int | None = None, nm_max_evals: i
     if name == "nelder-mead":
         return make_nelder_mead_solver(max_evals=nm_max_evals, xtol_rel=nm_xtol_rel)
     return make_gradient_solver(name, max_iterations=max_iterations)
+
+
+def solve_in_turn(requested: str, options, solve):
+    """The program formulation's answer: the solver asked, or ``auto``'s SNOPT then IPOPT in turn.
+
+    ``solve(options, k)`` solves with the ``k``-th method's options.  A method
+    this Drake build lacks is skipped (while another remains); the first
+    success (or an ``unreachable`` answer) ends the turn, else the least error
+    is kept.  The result records ``solver_requested``.
+    """
+    methods = FALLBACK_SOLVERS if requested == "auto" else (program_solver(requested),)
+    result = None
+    for k, method in enumerate(methods):
+        opts = options if method == options.solver else dataclasses.replace(options, solver=method)
+        try:
+            r = solve(opts, k)
+        except InputError as e:
+            if e.field == "solver" and k + 1 < len(methods):  # this Drake build lacks it: the next one
+                continue
+            raise
+        r.solver_requested = requested
+        if result is None or r.success or r.error_m < result.error_m:
+            result = r
+        if r.success or r.status == "unreachable":
+            break
+    assert result is not None  # the last method raises rather than be skipped
+    return result

@@ -29,7 +29,7 @@ from drake_hyperik.reach.capability import (
     solve_capability_chunk,
 )
 from drake_hyperik.reach.directions import DirectionSettings, directions_json
-from drake_hyperik.reach.engine import Chunk, RunSummary, read_chunks, run_chunks
+from drake_hyperik.reach.engine import Chunk, RunSummary, read_points, run_chunks, status_lines
 from drake_hyperik.reach.grid import Grid, ReachSettings, ScenarioSource, build_grid, default_region_mm
 
 __all__ = ["CAPABILITY_FORMAT", "CapabilitySettings", "CapabilityJob", "with_tool_axis", "plan_capability",
@@ -144,18 +144,12 @@ def map_capability(source: ScenarioSource, settings: ReachSettings, capability: 
 
 def read_capability(out_dir: str | Path) -> pa.Table:
     """The finished rows of a capability map folder, in point order."""
-    table = read_chunks(out_dir, CAPABILITY_SCHEMA)
-    return table.take(np.argsort(table.column("point").to_numpy(), kind="stable"))
+    return read_points(out_dir, CAPABILITY_SCHEMA)
 
 
 def summarize_capability(table: pa.Table) -> str:
     """Counts by status, the reachability index, pairs reached and by which stage."""
-    n = table.num_rows
-    counts = Counter(table.column("status").to_pylist())
-    lines = [f"{n} points:"]
-    for status, meaning in CAPABILITY_STATUSES.items():
-        if counts.get(status):
-            lines.append(f"  {status:<11} {counts[status]:>7} ({100 * counts[status] / n:5.1f}%)  {meaning}")
+    lines = status_lines(table, CAPABILITY_STATUSES)
     index = table.column("reachability_index").to_numpy()
     inside = np.array([s in ("solved", "not_reached") for s in table.column("status").to_pylist()])
     if inside.any():

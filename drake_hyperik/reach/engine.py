@@ -33,17 +33,19 @@ import json
 import os
 import sys
 import time
+from collections import Counter
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
 from drake_hyperik.errors import HyperIkError, InputError
 
-__all__ = ["Chunk", "RunSummary", "SCHEDULER_ENV", "chunk_file", "read_chunks", "check_manifest", "resolve_where",
-           "run_chunks"]
+__all__ = ["Chunk", "RunSummary", "SCHEDULER_ENV", "chunk_file", "read_chunks", "read_points", "status_lines",
+           "check_manifest", "resolve_where", "run_chunks"]
 
 SCHEDULER_ENV = "DASK_SCHEDULER_ADDRESS"
 RETRIES = 2
@@ -117,6 +119,23 @@ def read_chunks(out_dir: str | Path, schema: pa.Schema | None = None) -> pa.Tabl
             raise InputError(None, None, "holds no finished chunks", file=str(out_dir))
         return schema.empty_table()
     return pa.concat_tables([pq.read_table(f, schema=schema) for f in files])
+
+
+def read_points(out_dir: str | Path, schema: pa.Schema) -> pa.Table:
+    """The finished rows of a map folder (reach or capability), in point order."""
+    table = read_chunks(out_dir, schema)
+    return table.take(np.argsort(table.column("point").to_numpy(), kind="stable"))
+
+
+def status_lines(table: pa.Table, meanings: dict[str, str]) -> list[str]:
+    """A map's first summary lines: its point count, then each status's count, share and meaning."""
+    n = table.num_rows
+    counts = Counter(table.column("status").to_pylist())
+    lines = [f"{n} points:"]
+    for status, meaning in meanings.items():
+        if counts.get(status):
+            lines.append(f"  {status:<11} {counts[status]:>7} ({100 * counts[status] / n:5.1f}%)  {meaning}")
+    return lines
 
 
 def check_manifest(out_dir: Path, manifest: dict) -> bool:

@@ -11,13 +11,12 @@ rows in point order; ``summarize`` counts them.  The pictures are
 from __future__ import annotations
 
 import dataclasses
-from collections import Counter
 from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
 
-from drake_hyperik.reach.engine import Chunk, RunSummary, read_chunks, run_chunks
+from drake_hyperik.reach.engine import Chunk, RunSummary, read_points, run_chunks, status_lines
 from drake_hyperik.reach.grid import (
     Grid,
     ReachSettings,
@@ -83,18 +82,12 @@ def map_reach(source: ScenarioSource, settings: ReachSettings | None = None, *, 
 
 def read_map(out_dir: str | Path) -> pa.Table:
     """The finished rows of a map folder, in point order."""
-    table = read_chunks(out_dir, MAP_SCHEMA)
-    return table.take(np.argsort(table.column("point").to_numpy(), kind="stable"))
+    return read_points(out_dir, MAP_SCHEMA)
 
 
 def summarize(table: pa.Table) -> str:
     """Counts of the rows by status, and the figures of the collision-free ones."""
-    n = table.num_rows
-    counts = Counter(table.column("status").to_pylist())
-    lines = [f"{n} points:"]
-    for status, meaning in STATUSES.items():
-        if counts.get(status):
-            lines.append(f"  {status:<11} {counts[status]:>7} ({100 * counts[status] / n:5.1f}%)  {meaning}")
+    lines = status_lines(table, STATUSES)
     reach = sum(table.column("reachable").to_pylist())
     free = sum(table.column("collision_free").to_pylist())
     lines.append(f"  reachable (ignoring obstacles) {reach}, collision-free reachable {free}")

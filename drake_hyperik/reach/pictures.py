@@ -95,6 +95,34 @@ def slice_arrays(table: pa.Table, level_mm: float, *, axis: str = "z"):
     return u, v, out
 
 
+def _extent(u: np.ndarray, v: np.ndarray) -> list[float]:
+    """The image extent of a slice's grid (mm): half a step beyond the outer points."""
+    step = float(np.min(np.diff(u))) if len(u) > 1 else (float(np.min(np.diff(v))) if len(v) > 1 else 1.0)
+    return [u[0] - step / 2, u[-1] + step / 2, v[0] - step / 2, v[-1] + step / 2]
+
+
+def _decorate_slice(ax, arm, scene, axis: str, level: float, title: str) -> None:
+    """A slice's reach circle (about the shoulder), the obstacles' boxes it cuts, its title and labels."""
+    k = _AXES.index(axis)
+    names = [a for a in _AXES if a != axis]
+    if arm is not None:
+        s = arm.shoulder_m * M_TO_MM
+        r2 = (arm.reach_m * M_TO_MM) ** 2 - (level - s[k]) ** 2
+        if r2 > 0:
+            centre = cast("tuple[float, float]", tuple(s[i] for i in range(3) if i != k))
+            ax.add_patch(Circle(centre, np.sqrt(r2), fill=False, ls="--", lw=0.8, color="k"))
+    for box in scene.boxes if scene is not None else ():
+        lo, hi = box.lower_m * M_TO_MM, box.upper_m * M_TO_MM
+        if lo[k] <= level <= hi[k]:
+            a, b = (i for i in range(3) if i != k)
+            ax.add_patch(Rectangle((lo[a], lo[b]), hi[a] - lo[a], hi[b] - lo[b], fill=False, lw=0.8,
+                                   color="tab:red"))
+    ax.set_title(title, fontsize=9)
+    ax.set_xlabel(f"{names[0]} (mm)")
+    ax.set_ylabel(f"{names[1]} (mm)")
+    ax.set_aspect("equal")
+
+
 def plot_slices(table: pa.Table, out_file: str | Path, *, arm=None, scene=None, axis: str = "z",
                 levels_mm: Sequence[float] | None = None, title: str = "") -> Path:
     """Heat maps of ``reachable``, ``collision_free`` and ``n_solutions`` (when counted) on planes of the grid.
@@ -110,8 +138,6 @@ def plot_slices(table: pa.Table, out_file: str | Path, *, arm=None, scene=None, 
     """
     arm = as_arm(arm)
     levels = list(levels_mm) if levels_mm is not None else slice_levels(table, axis=axis)
-    k = _AXES.index(axis)
-    names = [a for a in _AXES if a != axis]
     panels: list[tuple[str, str | ListedColormap, tuple[float, float] | None, str]] = [
         ("reachable", ListedColormap(["0.88", "tab:blue"]), (0, 1), "reachable (no obstacles)"),
         ("collision_free", ListedColormap(["0.88", "0.25", "tab:green"]), (0, 1), "collision-free reachable"),
@@ -122,8 +148,7 @@ def plot_slices(table: pa.Table, out_file: str | Path, *, arm=None, scene=None, 
                          squeeze=False)
     for row, level in zip(axes, levels):
         u, v, arrays = slice_arrays(table, level, axis=axis)
-        step = float(np.min(np.diff(u))) if len(u) > 1 else (float(np.min(np.diff(v))) if len(v) > 1 else 1.0)
-        extent = [u[0] - step / 2, u[-1] + step / 2, v[0] - step / 2, v[-1] + step / 2]
+        extent = _extent(u, v)
         for ax, (name, cmap, lim, label) in zip(row, panels):
             data = np.ma.masked_invalid(arrays[name].T)
             if lim is None:
@@ -134,22 +159,7 @@ def plot_slices(table: pa.Table, out_file: str | Path, *, arm=None, scene=None, 
                            interpolation="nearest")
             if name == "n_solutions":
                 fig.colorbar(im, ax=ax, shrink=0.8)
-            if arm is not None:
-                s = arm.shoulder_m * M_TO_MM
-                r2 = (arm.reach_m * M_TO_MM) ** 2 - (level - s[k]) ** 2
-                if r2 > 0:
-                    centre = cast("tuple[float, float]", tuple(s[i] for i in range(3) if i != k))
-                    ax.add_patch(Circle(centre, np.sqrt(r2), fill=False, ls="--", lw=0.8, color="k"))
-            for box in scene.boxes if scene is not None else ():
-                lo, hi = box.lower_m * M_TO_MM, box.upper_m * M_TO_MM
-                if lo[k] <= level <= hi[k]:
-                    a, b = (i for i in range(3) if i != k)
-                    ax.add_patch(Rectangle((lo[a], lo[b]), hi[a] - lo[a], hi[b] - lo[b], fill=False, lw=0.8,
-                                           color="tab:red"))
-            ax.set_title(f"{label}, {axis} = {level:g} mm", fontsize=9)
-            ax.set_xlabel(f"{names[0]} (mm)")
-            ax.set_ylabel(f"{names[1]} (mm)")
-            ax.set_aspect("equal")
+            _decorate_slice(ax, arm, scene, axis, level, f"{label}, {axis} = {level:g} mm")
     if title:
         fig.suptitle(title)
     return save_figure(fig, out_file)
@@ -255,35 +265,17 @@ def plot_index_slices(table: pa.Table, out_file: str | Path, *, arm=None, scene=
     """
     arm = as_arm(arm) if arm is not None else None
     levels = list(levels_mm) if levels_mm is not None else _index_levels(table, axis)
-    k = _AXES.index(axis)
-    names = [a for a in _AXES if a != axis]
     fig, axes = subplots(Figure(figsize=(3.9 * len(levels), 3.6)), 1, len(levels), squeeze=False)
     for ax, level in zip(axes[0], levels):
         u, v, index, infeasible = index_slice(table, level, axis=axis)
-        step = float(np.min(np.diff(u))) if len(u) > 1 else (float(np.min(np.diff(v))) if len(v) > 1 else 1.0)
-        extent = [u[0] - step / 2, u[-1] + step / 2, v[0] - step / 2, v[-1] + step / 2]
+        extent = _extent(u, v)
         ax.set_facecolor("0.88")
         ax.imshow(np.ma.masked_where(~infeasible.T, infeasible.T.astype(float)), origin="lower", extent=extent,
                   cmap=ListedColormap(["0.25"]), vmin=0, vmax=1, interpolation="nearest")
         im = ax.imshow(np.ma.masked_invalid(index.T), origin="lower", extent=extent, cmap="viridis", vmin=0,
                        vmax=1, interpolation="nearest")
         fig.colorbar(im, ax=ax, shrink=0.8, label="reachability index")
-        if arm is not None:
-            s = arm.shoulder_m * M_TO_MM
-            r2 = (arm.reach_m * M_TO_MM) ** 2 - (level - s[k]) ** 2
-            if r2 > 0:
-                centre = cast("tuple[float, float]", tuple(s[i] for i in range(3) if i != k))
-                ax.add_patch(Circle(centre, np.sqrt(r2), fill=False, ls="--", lw=0.8, color="k"))
-        for box in scene.boxes if scene is not None else ():
-            lo, hi = box.lower_m * M_TO_MM, box.upper_m * M_TO_MM
-            if lo[k] <= level <= hi[k]:
-                a, b = (i for i in range(3) if i != k)
-                ax.add_patch(Rectangle((lo[a], lo[b]), hi[a] - lo[a], hi[b] - lo[b], fill=False, lw=0.8,
-                                       color="tab:red"))
-        ax.set_title(f"{axis} = {level:g} mm", fontsize=9)
-        ax.set_xlabel(f"{names[0]} (mm)")
-        ax.set_ylabel(f"{names[1]} (mm)")
-        ax.set_aspect("equal")
+        _decorate_slice(ax, arm, scene, axis, level, f"{axis} = {level:g} mm")
     if title:
         fig.suptitle(title)
     return save_figure(fig, out_file)
