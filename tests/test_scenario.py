@@ -117,18 +117,18 @@ def test_scalars_follow_yaml_1_2():
 
 def test_limits_are_refused_up_front_naming_the_limit():
     """Module counts, waypoints, starts, obstacle sizes and link points beyond the documented limits are refused."""
-    from drake_hyperik.scenario import options
+    from drake_hyperik.scenario import validate as limits
 
     cases = [
-        (f"arm: {{modules: {options.MAX_MODULES + 1}}}", "arm.modules", str(options.MAX_MODULES)),
+        (f"arm: {{modules: {limits.MAX_MODULES + 1}}}", "arm.modules", str(limits.MAX_MODULES)),
         ("paths: [{name: l, kind: line, points_mm: [[18, 18, 20], [20, 18, 20]], waypoints: 100001}]",
-         "paths[0].waypoints", f"{options.MAX_WAYPOINTS:,}"),
-        ("multistart: {starts: 10001}", "multistart.starts", f"{options.MAX_STARTS:,}"),
+         "paths[0].waypoints", f"{limits.MAX_WAYPOINTS:,}"),
+        ("multistart: {starts: 10001}", "multistart.starts", f"{limits.MAX_STARTS:,}"),
         ("obstacles: [{name: b, kind: box, size_mm: [10, 2000, 10]}]", "obstacles[0].size_mm[1]",
-         f"{options.MAX_OBSTACLE_MM:g} mm"),
+         f"{limits.MAX_OBSTACLE_MM:g} mm"),
         ("collision: {link_model: cylinder, circle_points: 100000}\n"
          "obstacles: [{name: s, kind: sphere, radius_mm: 3, position_mm: [100, 0, 0]}]",
-         "collision.circle_points", f"{options.MAX_LINK_POINTS:,}"),
+         "collision.circle_points", f"{limits.MAX_LINK_POINTS:,}"),
     ]
     for text, field, limit in cases:
         with pytest.raises(InputError) as e:

@@ -26,7 +26,7 @@ exit codes:
 """
 
 
-# Bounds of the numeric arguments; the scenario limits are scenario.options.MAX_*.
+# Bounds of the numeric arguments; the scenario limits are scenario.validate.MAX_*.
 MAX_MM = 1e6
 
 
@@ -121,7 +121,7 @@ def add_command(sub, name: str, help: str, func):
 
 
 def add_arm(p, radius: bool = False) -> None:
-    from drake_hyperik.scenario.options import MAX_MODULES
+    from drake_hyperik.scenario.validate import MAX_MODULES
 
     p.add_argument("--modules", type=int_in(1, MAX_MODULES), default=4,
                    help=f"universal joints, DOF = 2N + 1 (4: the paper's 9 DOF; at most {MAX_MODULES})")

@@ -202,7 +202,7 @@ def _parser() -> argparse.ArgumentParser:
     ``add_engine_args``), and splitting the blocks would scatter it.
     """
     from drake_hyperik.ik.solvers import SOLVERS
-    from drake_hyperik.scenario.options import MAX_STARTS, MAX_TARGETS
+    from drake_hyperik.scenario.validate import MAX_STARTS, MAX_TARGETS
 
     seed = dict(type=int_in(0, MAX_SEED), default=0, help="seed of every random choice (recorded in the results)")
     ap = Parser(prog="hyperik", description=DESCRIPTION, epilog=EPILOG, formatter_class=Formatter)

@@ -11,7 +11,7 @@ mistake is reported as one error naming the file, the field path as the user
 wrote it and the bad value (``x.yaml: field 'arm.link_lengths_mm[2]': -3.0
 must be > 0``), and loaded with ``pydrake.common.yaml.yaml_load_typed``
 (unknown keys are errors).  Semantic checks, in the user's units, are
-``scenario.options.validate``.
+``scenario.validate.validate``.
 """
 
 import dataclasses
@@ -243,7 +243,7 @@ def load_scenario_text(text: str, *, file: str = "<text>", base_dir: str | Path 
         file: The name errors give for it.
         base_dir: The folder relative paths inside the scenario resolve against.
     """
-    from drake_hyperik.scenario.options import validate
+    from drake_hyperik.scenario.validate import validate
 
     if len(text) > MAX_FILE_BYTES:
         raise InputError(None, None, f"is larger than {MAX_FILE_BYTES:,} bytes", file=file)

@@ -8,7 +8,7 @@ scenario file, like ``arm.package_paths``) is loaded by
 ``poses`` section (mm, degrees) to ``ik.pose.PoseTarget`` (SI).
 
 ``validate_model_arm`` checks both sections in the user's words (called by
-``scenario.options.validate``): a model together with the built-in arm's
+``scenario.validate.validate``): a model together with the built-in arm's
 geometry or limits is an error naming ``arm.model``.  Every capability runs
 on either arm; what remains refused is what no method can honour (an
 approach axis beside a pose, a pose by the penalty method).
