@@ -26,11 +26,7 @@ collision mesh could not be converted and that gets capsules instead.
 
 from __future__ import annotations
 
-import contextlib
-import logging
 import math
-import re
-import warnings
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -40,6 +36,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import CoulombFriction
 
 from drake_hyperik.arm import meshes, model_xml
+from drake_hyperik.arm.model_parse import parse_model, register_packages, warn_once
 from drake_hyperik.errors import InputError
 
 __all__ = ["ModelFileSpec", "LoadedChain", "load_model_file", "add_model_file",
@@ -205,16 +202,16 @@ def add_model_file(spec: ModelFileSpec, plant, parser) -> LoadedChain:
     file = str(spec.path)
     root, namespaces = model_xml.read_model_xml(spec.path)
     model_xml.check_model_xml(root, file)
-    _register_packages(parser, spec.package_paths, file)
+    register_packages(parser, spec.package_paths, file)
     model = meshes.rewrite_model(root, namespaces, path=spec.path,
                                  package_paths=spec.package_paths, cache_dir=spec.mesh_cache_dir)
-    instances = _parse(parser, model, file)
+    instances = parse_model(parser, model, file)
     tree = _Tree(plant, instances, file)
     base, tip = tree.base_frame(spec.base_frame), tree.frame("tip_frame", spec.tip_frame)
     chain = tree.chain(base, tip, base_field="base_frame" if spec.base_frame else "tip_frame")
     welded = tree.weld_root(base)
     link_collision = _add_capsules(plant, tree, model.link_collision, spec.link_radius_m)
-    _say_dropped_meshes(model.dropped_collision, link_collision, spec.link_radius_m, file)
+    say_dropped_meshes(model.dropped_collision, link_collision, spec.link_radius_m, file)
     movable = [j for j in chain if j.type_name() != "weld"]
     held = [j.name() for j in tree.joints if j.type_name() != "weld" and j not in movable]
     return LoadedChain(
@@ -224,91 +221,13 @@ def add_model_file(spec: ModelFileSpec, plant, parser) -> LoadedChain:
         welded_to_world=welded, link_collision=link_collision, notes=tuple(model.notes))
 
 
-# Parsing with Drake ------------------------------------------------------------------------
-
-_DRAKE_PLACE = re.compile(r"(<literal-string>\.(urdf|sdf)|<data-string>)(:\d+)?:\s*"
-                          r"((error|warning):\s*)?")
-
-
-@contextlib.contextmanager
-def _drake_log():
-    """The records of the ``drake`` logger during the block, kept off the console."""
-    records: list[logging.LogRecord] = []
-
-    class Keep(logging.Handler):
-        def emit(self, record):
-            records.append(record)
-
-    logger = logging.getLogger("drake")
-    handlers, propagate = logger.handlers[:], logger.propagate
-    logger.handlers, logger.propagate = [Keep()], False
-    try:
-        yield records
-    finally:
-        logger.handlers, logger.propagate = handlers, propagate
-
-
-def _drake_text(message: str) -> str:
-    """A Drake message without its ``<literal-string>.urdf:1: warning:`` place."""
-    return " ".join(_DRAKE_PLACE.sub("", message).split())
-
-
-def _parse(parser, model, file: str) -> tuple:
-    """The model instances Drake adds; its warnings said once per kind, naming ``file``."""
-    with _drake_log() as records:
-        try:
-            instances = tuple(parser.AddModelsFromString(model.text, model.extension))
-        except (RuntimeError, ValueError, SystemExit) as error:
-            # SystemExit: a failed assertion inside Drake; the checks above should forestall it.
-            said = [_drake_text(r.getMessage()) for r in records if r.levelno >= logging.ERROR]
-            message = "; ".join(dict.fromkeys(said + [_drake_text(str(error))]))
-            raise InputError("path", file, f"is not a model Drake can parse: {message}",
-                             file=file) from None
-    kinds: dict[str, int] = {}
-    for record in records:
-        if record.levelno >= logging.WARNING:
-            kind = _drake_text(record.getMessage())
-            kinds[kind] = kinds.get(kind, 0) + 1
-        else:
-            logging.getLogger("drake").handle(record)
-    for kind, count in kinds.items():
-        told = "a Drake parser warning" if count == 1 else f"{count} Drake parser warnings"
-        _warn_once(f"{file}: {told} of this kind: {kind}")
-    return instances
-
-
-_SAID: set[str] = set()
-
-
-def _warn_once(message: str) -> None:
-    """Say ``message`` once per process (a scenario builds its arm's plant several times)."""
-    if message not in _SAID:
-        _SAID.add(message)
-        warnings.warn(message, UserWarning, stacklevel=5)
-
-
-def _say_dropped_meshes(dropped: dict[str, str], link_collision: dict[str, str], radius: float,
+def say_dropped_meshes(dropped: dict[str, str], link_collision: dict[str, str], radius: float,
                         file: str):
     """One console line per link whose collision meshes could not be converted."""
     for link, why in dropped.items():
         instead = (f"capsules of radius {radius * 1e3:g} mm stand in for it"
                    if link_collision.get(link) == CAPSULES else "it has no collision geometry")
-        _warn_once(f"{file}: link '{link}': collision mesh {why}; {instead}")
-
-
-def _register_packages(parser, package_paths, file):
-    package_map = parser.package_map()
-    for name, folder in package_paths.items():
-        if not Path(folder).is_dir():
-            raise InputError("package_paths", name, f"points to {folder}, which is not a folder",
-                             file=file)
-        folder = str(Path(folder).resolve())
-        if package_map.Contains(name):
-            if Path(package_map.GetPath(name)).resolve() != Path(folder):
-                raise InputError("package_paths", name, "is already registered with the parser "
-                                 f"at {package_map.GetPath(name)}", file=file)
-            continue
-        package_map.Add(name, folder)
+        warn_once(f"{file}: link '{link}': collision mesh {why}; {instead}")
 
 
 class _Tree:
