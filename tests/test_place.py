@@ -15,13 +15,13 @@ from drake_hyperik.reach.grid import scenario_source
 from drake_hyperik.reach.place import (
     PlaceSettings,
     candidates,
-    load_tasks,
     placed_scenario_text,
     ranked,
     read_place,
     run_place,
     write_best,
 )
+from drake_hyperik.reach.place_tasks import load_tasks
 from drake_hyperik.scenario.load import load_scenario_text
 from drake_hyperik.scene.obstacles import build_scene
 from drake_hyperik.scene.verify import CollisionVerifier

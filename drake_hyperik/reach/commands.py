@@ -121,7 +121,6 @@ def place_main(scenario: str, *, tasks: str, base_region_mm, step_mm: float, yaw
     """``hyperik place``: rank base placements; 0 when complete, 1 when stopped early (resumable)."""
     from drake_hyperik.reach.place import (
         PlaceSettings,
-        load_tasks,
         plot_place,
         ranked,
         ranking_table,
@@ -129,6 +128,7 @@ def place_main(scenario: str, *, tasks: str, base_region_mm, step_mm: float, yaw
         run_place,
         write_best,
     )
+    from drake_hyperik.reach.place_tasks import load_tasks
 
     src = scenario_source(scenario)
     task_set = load_tasks(tasks)
