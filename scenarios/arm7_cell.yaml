@@ -38,5 +38,5 @@ paths:
     penalty_method: false
     home_deg: [-20.34, 19.42, -2.04, -74.9, 0.68, 85.68, 7.68]
 solver:
-  method: snopt
+  name: snopt
 seed: 5

@@ -16,5 +16,5 @@ poses:
   - {position_mm: [70.3, -188.9, 1261.5], rpy_deg: [-28.4, 4.6, 56.8]}
   - {position_mm: [-473.2, -350.6, 1024.8], rpy_deg: [61.1, 15.5, -72.4]}
 solver:
-  method: snopt
+  name: snopt
 seed: 7

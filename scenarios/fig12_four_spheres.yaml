@@ -15,6 +15,6 @@ obstacles:
 targets_mm:
   - [14, 14, 14]
 solver:
-  method: snopt
+  name: snopt
   history: false
 seed: 12

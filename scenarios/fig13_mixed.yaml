@@ -19,6 +19,6 @@ targets_mm:
   - [10, 30, 30]
   - [24, 12, 25]
 solver:
-  method: snopt
+  name: snopt
   history: false
 seed: 13

@@ -19,6 +19,6 @@ targets_mm:
   - [50, 15, 20]
   - [46, 22, 30]
 solver:
-  method: snopt
+  name: snopt
   history: false
 seed: 14

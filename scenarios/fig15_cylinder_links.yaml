@@ -22,6 +22,6 @@ collision:
   points_per_mm: 1.0
   circle_points: 8
 solver:
-  method: snopt
+  name: snopt
   history: false
 seed: 15

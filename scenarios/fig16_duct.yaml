@@ -13,6 +13,6 @@ obstacles:
 targets_mm:
   - [52, 0, 30]
 solver:
-  method: snopt
+  name: snopt
   history: false
 seed: 16

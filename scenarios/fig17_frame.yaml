@@ -13,6 +13,6 @@ obstacles:
 targets_mm:
   - [20, 15, 13]
 solver:
-  method: snopt
+  name: snopt
   history: false
 seed: 17

@@ -16,6 +16,6 @@ targets_mm:
   - [40, 0, 60]
   - [30, 0, 30]
 solver:
-  method: snopt
+  name: snopt
   history: false
 seed: 5

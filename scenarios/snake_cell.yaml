@@ -37,5 +37,5 @@ paths:
     whole_path: false
     penalty_method: false
 solver:
-  method: snopt
+  name: snopt
 seed: 3

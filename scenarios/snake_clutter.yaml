@@ -22,7 +22,7 @@ targets_mm:
 poses:
   - {position_mm: [93.5, 37.7, -36.8], rpy_deg: [6.0, 20.6, -10.3]}
 solver:
-  method: snopt
+  name: snopt
   history: false
 seed: 3
 expect:

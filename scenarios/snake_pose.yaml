@@ -18,6 +18,6 @@ poses:
   - {position_mm: [105.5, -10.4, -4.1], rpy_deg: [-102.2, -50.4, 66.5]}
   - {position_mm: [59.8, 56.6, 23.3], rpy_deg: [-31.7, -11.4, 132.7], orientation_tolerance_deg: 0.1}
 solver:
-  method: snopt
+  name: snopt
   history: false
 seed: 11

@@ -15,6 +15,6 @@ targets_mm:
   - [-28, -28, 20]
   - [-38, -35, 25]
 solver:
-  method: nelder-mead
+  name: nelder-mead
   history: true
 seed: 4

@@ -1,6 +1,6 @@
 description: >
   The Table 4 targets with the constraint formulation: InverseKinematics with a
-  position constraint on the ee frame, solved by SNOPT (SQP), polished and verified.
+  position constraint on the tip frame, solved by SNOPT (SQP), polished and verified.
 arm:
   modules: 4
   link_lengths_mm: [20]
@@ -12,6 +12,6 @@ targets_mm:
   - [-28, -28, 20]
   - [-38, -35, 25]
 solver:
-  method: snopt
+  name: snopt
   history: true
 seed: 4

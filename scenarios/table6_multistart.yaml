@@ -8,7 +8,7 @@ arm:
 targets_mm:
   - [18, 18, 20]
 solver:
-  method: nelder-mead
+  name: nelder-mead
   history: true
 multistart:
   kind: multistart

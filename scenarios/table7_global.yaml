@@ -15,7 +15,7 @@ targets_mm:
   - [-28, -28, 20]
   - [-38, -35, 25]
 solver:
-  method: nelder-mead
+  name: nelder-mead
   history: false
 multistart:
   kind: global

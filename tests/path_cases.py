@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from drake_hyperik.paths.tasks import line_path
+from drake_hyperik.paths._tasks import line_path
 
 MM = 1e-3
 # Tip at (45, -25, 25) mm, the start of LINE (the fig09_line scenario's home).

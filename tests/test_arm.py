@@ -5,13 +5,13 @@ import math
 import numpy as np
 import pytest
 
-from drake_hyperik.arm.kinematics import (
+from drake_hyperik.arm._kinematics import (
     PAPER_ARM,
     ArmSpec,
     dh_table,
     ee_jacobian,
-    ee_position,
     joint_centres,
+    tip_position,
     wrap_angle,
 )
 from drake_hyperik.errors import InputError
@@ -61,7 +61,7 @@ def _rounding_bound_mm(q_deg):
 @pytest.mark.parametrize("target_mm,q_deg", TABLE4 + TABLE7)
 def test_paper_tables_reach_their_targets(target_mm, q_deg):
     """Every configuration of Tables 4 and 7 lands on its target within the rounding of its angles."""
-    p_mm = ee_position(PAPER_ARM, np.radians(q_deg)) * 1000
+    p_mm = tip_position(PAPER_ARM, np.radians(q_deg)) * 1000
     assert np.linalg.norm(p_mm - np.array(target_mm)) <= _rounding_bound_mm(q_deg)
 
 
@@ -69,7 +69,7 @@ def test_paper_tables_reach_their_targets(target_mm, q_deg):
 def test_misprinted_targets_are_not_reached(row, printed_mm):
     """Table 4 row 4 and Table 7 row 4 print the wrong z sign: their angles miss the printed target."""
     _, q_deg = row
-    p_mm = ee_position(PAPER_ARM, np.radians(q_deg)) * 1000
+    p_mm = tip_position(PAPER_ARM, np.radians(q_deg)) * 1000
     # The z sign flips a 40 mm difference, far beyond the printed precision.
     assert np.linalg.norm(p_mm - np.array(printed_mm)) > 39 > 100 * _rounding_bound_mm(q_deg)
 
@@ -88,8 +88,9 @@ def test_jacobian_matches_finite_differences():
     q = rng.uniform(-3, 3, 9)
     _, J = ee_jacobian(PAPER_ARM, q)
     h = 1e-6
-    Jn = np.stack([(ee_position(PAPER_ARM, q + h * e) - ee_position(PAPER_ARM, q - h * e)) / (2 * h)
-                   for e in np.eye(9)], axis=1)
+    Jn = np.stack(
+        [(tip_position(PAPER_ARM, q + h * e) - tip_position(PAPER_ARM, q - h * e)) / (2 * h) for e in np.eye(9)], axis=1
+    )
     assert np.allclose(J, Jn, atol=1e-8)
 
 

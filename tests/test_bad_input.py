@@ -1,6 +1,6 @@
 """Bad input, one row per case: exit 2, one "hyperik: error:" line naming file, field and value, no traceback.
 
-Every row runs ``drake_hyperik.app.cli.main`` in-process (no subprocess) on a
+Every row runs ``drake_hyperik.app._cli.main`` in-process (no subprocess) on a
 scenario text or on command-line arguments; none of them solves anything, so
 the table stays fast.
 """
@@ -10,12 +10,13 @@ import warnings
 
 import pytest
 
-from drake_hyperik.app.cli import main
-from drake_hyperik.scenario.load import load_scenario_text
+from drake_hyperik.app._cli import main
+from drake_hyperik.scenario._load import load_scenario_text
 
 # A 700-byte file whose aliases expand to 9**8 (43 million) values.
 ALIAS_BOMB = "a: &a [1,1,1,1,1,1,1,1,1]\n" + "".join(
-    f"{n}: &{n} [{', '.join(['*' + p] * 9)}]\n" for p, n in zip("abcdefg", "bcdefgh"))
+    f"{n}: &{n} [{', '.join(['*' + p] * 9)}]\n" for p, n in zip("abcdefg", "bcdefgh")
+)
 LINE = "kind: line, points_mm: [[18, 18, 20], [20, 18, 20]]"
 SPHERE = "{name: s, kind: sphere, radius_mm: 3, position_mm: [100, 0, 0]}"
 
@@ -37,34 +38,68 @@ SCENARIO_CASES = [
     ("huge target", "targets_mm: [[1.0e+308, 0, 0]]", ["field 'targets_mm[0][0]'", "1e+308", "out of range"]),
     ("huge link length", "arm: {link_lengths_mm: [1.0e+308]}", ["field 'arm.link_lengths_mm[0]'", "1e+308"]),
     ("huge link radius", "arm: {link_radius_mm: 1.0e+308}", ["field 'arm.link_radius_mm'", "1e+308"]),
-    ("huge obstacle position", "obstacles: [{name: s, kind: sphere, radius_mm: 3, position_mm: [1.0e+308, 0, 0]}]",
-     ["field 'obstacles[0].position_mm[0]'", "1e+308"]),
-    ("huge obstacle radius", "obstacles: [{name: s, kind: sphere, radius_mm: 1.0e+308}]",
-     ["field 'obstacles[0].radius_mm'", "1e+308"]),
-    ("obstacle over the size limit", "obstacles: [{name: s, kind: sphere, radius_mm: 100000, position_mm: [0, 0, 0]}]",
-     ["field 'obstacles[0].radius_mm'", "100000.0", "obstacle size limit"]),
-    ("huge path radius", "paths: [{name: c, kind: circle, centre_mm: [0, 0, 50], radius_mm: 1.0e+308}]",
-     ["field 'paths[0].radius_mm'", "1e+308"]),
-    ("huge home_deg", f"paths: [{{name: l, {LINE}, home_deg: [1.0e+308, 0, 0, 0, 0, 0, 0, 0, 0]}}]",
-     ["field 'paths[0].home_deg[0]'", "1e+308"]),
+    (
+        "huge obstacle position",
+        "obstacles: [{name: s, kind: sphere, radius_mm: 3, position_mm: [1.0e+308, 0, 0]}]",
+        ["field 'obstacles[0].position_mm[0]'", "1e+308"],
+    ),
+    (
+        "huge obstacle radius",
+        "obstacles: [{name: s, kind: sphere, radius_mm: 1.0e+308}]",
+        ["field 'obstacles[0].radius_mm'", "1e+308"],
+    ),
+    (
+        "obstacle over the size limit",
+        "obstacles: [{name: s, kind: sphere, radius_mm: 100000, position_mm: [0, 0, 0]}]",
+        ["field 'obstacles[0].radius_mm'", "100000.0", "obstacle size limit"],
+    ),
+    (
+        "huge path radius",
+        "paths: [{name: c, kind: circle, centre_mm: [0, 0, 50], radius_mm: 1.0e+308}]",
+        ["field 'paths[0].radius_mm'", "1e+308"],
+    ),
+    (
+        "huge home_deg",
+        f"paths: [{{name: l, {LINE}, home_deg: [1.0e+308, 0, 0, 0, 0, 0, 0, 0, 0]}}]",
+        ["field 'paths[0].home_deg[0]'", "1e+308"],
+    ),
     ("huge approach axis", "solver: {approach_axis: [1.0e+308, 0, 0]}", ["field 'solver.approach_axis[0]'", "1e+308"]),
     ("huge integer", "seed: 100000000000000000000000000", ["field 'seed'", "out of range"]),
     ("negative seed", "seed: -1", ["field 'seed'", "-1", ">= 0"]),
     ("10,000 modules", "arm: {modules: 10000}", ["field 'arm.modules'", "10000", "100"]),
-    ("10,000,000 waypoints", f"paths: [{{name: l, {LINE}, waypoints: 10000000}}]",
-     ["field 'paths[0].waypoints'", "10000000", "limit of 100,000"]),
+    (
+        "10,000,000 waypoints",
+        f"paths: [{{name: l, {LINE}, waypoints: 10000000}}]",
+        ["field 'paths[0].waypoints'", "10000000", "limit of 100,000"],
+    ),
     ("too many starts", "multistart: {kind: multistart, starts: 100000}", ["field 'multistart.starts'", "10,000"]),
-    ("lower limit above upper", "arm: {modules: 1, q_lower_deg: [10, 0, 0], q_upper_deg: [0, 10, 10]}",
-     ["field 'arm.q_lower_deg[0]'", "10.0", "above arm.q_upper_deg[0] = 0.0"]),
-    ("negative length", "arm: {link_lengths_mm: [20, -1, 20, 20, 20]}", ["field 'arm.link_lengths_mm[1]'", "-1.0", "> 0"]),
+    (
+        "lower limit above upper",
+        "arm: {modules: 1, q_lower_deg: [10, 0, 0], q_upper_deg: [0, 10, 10]}",
+        ["field 'arm.q_lower_deg[0]'", "10.0", "above arm.q_upper_deg[0] = 0.0"],
+    ),
+    (
+        "negative length",
+        "arm: {link_lengths_mm: [20, -1, 20, 20, 20]}",
+        ["field 'arm.link_lengths_mm[1]'", "-1.0", "> 0"],
+    ),
     ("zero tolerance (mm)", "solver: {tolerance_mm: 0}", ["field 'solver.tolerance_mm'", "0.0"]),
-    ("approach angle in degrees", "solver: {approach_axis: [0, 0, 1], approach_angle_deg: 400}",
-     ["field 'solver.approach_angle_deg'", "400.0", "[0, 180]"]),
-    ("polyline points in mm", "paths: [{name: p, kind: polyline, points_mm: [[1, 2, 3]]}]",
-     ["field 'paths[0].points_mm'", "[[1.0, 2.0, 3.0]]", "two vertices"]),
+    (
+        "approach angle in degrees",
+        "solver: {approach_axis: [0, 0, 1], approach_angle_deg: 400}",
+        ["field 'solver.approach_angle_deg'", "400.0", "[0, 180]"],
+    ),
+    (
+        "polyline points in mm",
+        "paths: [{name: p, kind: polyline, points_mm: [[1, 2, 3]]}]",
+        ["field 'paths[0].points_mm'", "[[1.0, 2.0, 3.0]]", "two vertices"],
+    ),
     ("unknown obstacle kind", "obstacles: [{name: s, kind: blob}]", ["field 'obstacles[0].kind'", "'blob'"]),
-    ("collision points over the limit", f"collision: {{points_per_mm: 100000}}\nobstacles: [{SPHERE}]",
-     ["field 'collision.points_per_mm'", "limit of 100,000"]),
+    (
+        "collision points over the limit",
+        f"collision: {{points_per_mm: 100000}}\nobstacles: [{SPHERE}]",
+        ["field 'collision.points_per_mm'", "limit of 100,000"],
+    ),
 ]
 
 
@@ -168,20 +203,26 @@ def test_readme_scenario_example_loads():
         "description: What this shows.\n"
         "arm: {modules: 4, link_lengths_mm: [20], link_radius_mm: 2}   # one length = all links\n"
         "targets_mm: [[18, 18, 20], [38, 35, 25]]\n"
-        "solver: {method: snopt, solve_type: first, time_budget_s: 2, tolerance_mm: 1e-6}\n"
+        "solver: {name: snopt, solve_type: first, time_budget_s: 2, tolerance_mm: 1e-6}\n"
         "multistart: {kind: multistart, starts: 10, local_solver: nelder-mead, starts_sweep: [10, 20, 30, 40]}\n"
-        "seed: 0\n", file="README.md")
-    assert sc.solver.tolerance_mm == 1e-6 and sc.arm_spec().num_joints == 9
+        "seed: 0\n",
+        file="README.md",
+    )
+    assert sc.solver.tolerance_mm == 1e-6 and sc.arm_spec().num_positions == 9
 
 
-@pytest.mark.parametrize("text,old,new", [
-    ("obstacles: [{name: s, type: sphere, radius_mm: 3, position_mm: [100, 0, 0]}]", "obstacles[0].type", "kind"),
-    ("paths: [{name: l, type: line, points_mm: [[18, 18, 20], [20, 18, 20]]}]", "paths[0].type", "kind"),
-    ("collision: {penalty: 100}", "collision.penalty", "box_penalty"),
-    (f"paths: [{{name: l, {LINE}, penalty: false}}]", "paths[0].penalty", "penalty_method"),
-])
+@pytest.mark.parametrize(
+    "text,old,new",
+    [
+        ("obstacles: [{name: s, type: sphere, radius_mm: 3, position_mm: [100, 0, 0]}]", "obstacles[0].type", "kind"),
+        ("paths: [{name: l, type: line, points_mm: [[18, 18, 20], [20, 18, 20]]}]", "paths[0].type", "kind"),
+        ("collision: {penalty: 100}", "collision.penalty", "box_penalty"),
+        (f"paths: [{{name: l, {LINE}, penalty: false}}]", "paths[0].penalty", "penalty_method"),
+        ("solver: {method: snopt}", "solver.method", "name"),
+    ],
+)
 def test_deprecated_keys_load_with_a_future_warning(text, old, new):
-    """An old key (`type:`, `penalty:`) still loads, with a FutureWarning naming the old and the new key."""
+    """An old key (`type:`, `penalty:`, `solver.method`) still loads, with a FutureWarning naming the old and the new key."""
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         load_scenario_text(text, file="old.yaml")
@@ -190,15 +231,16 @@ def test_deprecated_keys_load_with_a_future_warning(text, old, new):
 
 
 # Model files for `hyperik ik --model`: a two-link arm whose joint j1 moves link l1.
-INERTIA = ('<inertial><mass value="0.1"/><inertia ixx="1e-4" iyy="1e-4" izz="1e-4" ixy="0" '
-           'ixz="0" iyz="0"/></inertial>')
+INERTIA = '<inertial><mass value="0.1"/><inertia ixx="1e-4" iyy="1e-4" izz="1e-4" ixy="0" ixz="0" iyz="0"/></inertial>'
 
 
 def _arm_urdf(origin='xyz="0 0 0.1"', axis="0 0 1", limit='lower="-1" upper="1"', extra=""):
-    return ('<?xml version="1.0"?>\n<robot name="arm">\n'
-            f'<link name="base">{INERTIA}</link>\n<link name="l1">{INERTIA}</link>\n'
-            '<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>'
-            f'<origin {origin}/><axis xyz="{axis}"/><limit {limit}/></joint>\n{extra}</robot>\n')
+    return (
+        '<?xml version="1.0"?>\n<robot name="arm">\n'
+        f'<link name="base">{INERTIA}</link>\n<link name="l1">{INERTIA}</link>\n'
+        '<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>'
+        f'<origin {origin}/><axis xyz="{axis}"/><limit {limit}/></joint>\n{extra}</robot>\n'
+    )
 
 
 # (id, file name, contents, extra arguments, substrings of the one error line after the file)
@@ -206,35 +248,61 @@ MODEL_CASES = [
     ("binary file", "arm.urdf", bytes(range(256)) * 8, [], ["is not a text file"]),
     ("empty file", "arm.urdf", b"", [], ["is empty"]),
     ("not XML", "arm.urdf", b"name: arm\nlinks: []\n", [], ["is not XML"]),
-    ("no links", "arm.urdf", b'<?xml version="1.0"?><robot name="arm"/>', [],
-     ["has no <link> element"]),
-    ("xacro file", "arm.urdf.xacro", b'<robot name="arm"/>', [],
-     ["is a xacro file", "xacro arm.urdf.xacro > arm.urdf"]),
-    ("xacro macros in a urdf", "arm.urdf",
-     _arm_urdf(origin='xyz="0 0 ${l}"').replace('name="arm"', 'name="arm" xmlns:xacro='
-                                                 '"http://www.ros.org/wiki/xacro"'), [],
-     ["xacro macros", "run xacro first"]),
-    ("nan in origin xyz", "arm.urdf", _arm_urdf(origin='xyz="0 nan 0.1"'), [],
-     ["field 'joint 'j1' <origin> xyz'", "'0 nan 0.1'", "3 finite numbers"]),
-    ("inf in origin rpy", "arm.urdf", _arm_urdf(origin='xyz="0 0 0.1" rpy="0 inf 0"'), [],
-     ["field 'joint 'j1' <origin> rpy'", "'0 inf 0'"]),
-    ("nan in axis", "arm.urdf", _arm_urdf(axis="nan 0 1"), [],
-     ["field 'joint 'j1' <axis> xyz'", "'nan 0 1'"]),
-    ("lower above upper", "arm.urdf", _arm_urdf(limit='lower="1" upper="-1"'), [],
-     ["field 'joint 'j1' <limit>'", "'lower=1 upper=-1'", "lower limit above"]),
-    ("base frame is the tip", "arm.urdf", _arm_urdf(), ["--base-frame", "l1"],
-     ["field 'base_frame'", "the chain from 'l1' to 'l1' has no movable joints"]),
+    ("no links", "arm.urdf", b'<?xml version="1.0"?><robot name="arm"/>', [], ["has no <link> element"]),
+    (
+        "xacro file",
+        "arm.urdf.xacro",
+        b'<robot name="arm"/>',
+        [],
+        ["is a xacro file", "xacro arm.urdf.xacro > arm.urdf"],
+    ),
+    (
+        "xacro macros in a urdf",
+        "arm.urdf",
+        _arm_urdf(origin='xyz="0 0 ${l}"').replace(
+            'name="arm"', 'name="arm" xmlns:xacro="http://www.ros.org/wiki/xacro"'
+        ),
+        [],
+        ["xacro macros", "run xacro first"],
+    ),
+    (
+        "nan in origin xyz",
+        "arm.urdf",
+        _arm_urdf(origin='xyz="0 nan 0.1"'),
+        [],
+        ["field 'joint 'j1' <origin> xyz'", "'0 nan 0.1'", "3 finite numbers"],
+    ),
+    (
+        "inf in origin rpy",
+        "arm.urdf",
+        _arm_urdf(origin='xyz="0 0 0.1" rpy="0 inf 0"'),
+        [],
+        ["field 'joint 'j1' <origin> rpy'", "'0 inf 0'"],
+    ),
+    ("nan in axis", "arm.urdf", _arm_urdf(axis="nan 0 1"), [], ["field 'joint 'j1' <axis> xyz'", "'nan 0 1'"]),
+    (
+        "lower above upper",
+        "arm.urdf",
+        _arm_urdf(limit='lower="1" upper="-1"'),
+        [],
+        ["field 'joint 'j1' <limit>'", "'lower=1 upper=-1'", "lower limit above"],
+    ),
+    (
+        "base frame is the tip",
+        "arm.urdf",
+        _arm_urdf(),
+        ["--base-frame", "l1"],
+        ["field 'base_frame'", "the chain from 'l1' to 'l1' has no movable joints"],
+    ),
 ]
 
 
-@pytest.mark.parametrize("name,data,extra,expected", [c[1:] for c in MODEL_CASES],
-                         ids=[c[0] for c in MODEL_CASES])
+@pytest.mark.parametrize("name,data,extra,expected", [c[1:] for c in MODEL_CASES], ids=[c[0] for c in MODEL_CASES])
 def test_bad_model_file_is_one_line_and_exit_2(tmp_path, capsys, name, data, extra, expected):
     """A bad `--model` file exits 2 with one stderr line naming the file and the element, no traceback."""
     path = tmp_path / name
     path.write_bytes(data if isinstance(data, bytes) else data.encode())
-    code = main(["ik", "--model", str(path), "--tip-frame", "l1", "--target-mm", "0", "0", "100",
-                 *extra])
+    code = main(["ik", "--model", str(path), "--tip-frame", "l1", "--target-mm", "0", "0", "100", *extra])
     out = capsys.readouterr()
     assert code == 2 and out.out == ""
     assert out.err.count("\n") == 1, out.err
@@ -258,12 +326,30 @@ def test_lower_above_upper_exits_2_from_the_installed_command(tmp_path):
 
     path = tmp_path / "arm.urdf"
     path.write_text(_arm_urdf(limit='lower="1" upper="-1"'))
-    done = subprocess.run([sys.executable, "-m", "drake_hyperik.app.cli", "ik", "--model", str(path),
-                           "--tip-frame", "l1", "--target-mm", "0", "0", "100"],
-                          capture_output=True, text=True, timeout=120)
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "drake_hyperik.app._cli",
+            "ik",
+            "--model",
+            str(path),
+            "--tip-frame",
+            "l1",
+            "--target-mm",
+            "0",
+            "0",
+            "100",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert done.returncode == 2, done.stderr
-    assert done.stderr.splitlines() == [f"hyperik: error: {path}: field 'joint 'j1' <limit>': "
-                                        "'lower=1 upper=-1' has its lower limit above its upper one"]
+    assert done.stderr.splitlines() == [
+        f"hyperik: error: {path}: field 'joint 'j1' <limit>': "
+        "'lower=1 upper=-1' has its lower limit above its upper one"
+    ]
 
 
 def test_model_file_warnings_are_one_line_each(tmp_path, capsys):
@@ -281,18 +367,21 @@ def test_model_file_warnings_are_one_line_each(tmp_path, capsys):
         "type that isn't 'SimpleTransmission'. Drake only supports 'SimpleTransmission'; all other "
         "transmission types will be ignored.",
         f"hyperik: warning: {path}: link 'l1': collision mesh broken.stl: trimesh finds no "
-        "triangles in it; capsules of radius 2 mm stand in for it"], err
+        "triangles in it; capsules of radius 2 mm stand in for it",
+    ], err
 
 
 def test_what_a_method_cannot_do_is_a_separate_not_supported_error(tmp_path):
     """A combination no method can honour raises Unsupported (an InputError, exit 2) whose line says "not supported"."""
-    from drake_hyperik.app.cli import main
+    from drake_hyperik.app._cli import main
     from drake_hyperik.errors import Unsupported
-    from drake_hyperik.scenario.load import load_scenario
+    from drake_hyperik.scenario._load import load_scenario
 
     path = tmp_path / "s.yaml"
-    path.write_text("obstacles: [{name: s, kind: sphere, radius_mm: 3, position_mm: [100, 0, 0]}]\n"
-                    "targets_mm: [[18, 18, 20]]\nsolver: {method: lm}\n")
+    path.write_text(
+        "obstacles: [{name: s, kind: sphere, radius_mm: 3, position_mm: [100, 0, 0]}]\n"
+        "targets_mm: [[18, 18, 20]]\nsolver: {name: lm}\n"
+    )
     with pytest.raises(Unsupported, match="not supported: "):
         load_scenario(path)
     assert main(["run", str(path), "--out", str(tmp_path / "out"), "--no-html"]) == 2

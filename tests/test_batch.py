@@ -4,21 +4,21 @@ import math
 
 import numpy as np
 
-from drake_hyperik.arm.kinematics import PAPER_ARM, ArmSpec, ee_position
-from drake_hyperik.arm.plant import build_model
-from drake_hyperik.ik.batch import BatchOptions, solve_ik_batch
-from drake_hyperik.ik.fast import lm_solve_many
+from drake_hyperik.arm._kinematics import PAPER_ARM, ArmSpec, tip_position
+from drake_hyperik.arm._plant import build_model
+from drake_hyperik.ik._batch import BatchOptions, solve_ik_batch
+from drake_hyperik.ik._fast import lm_solve_many
 
 
 def test_batch_solves_every_random_target_to_paper_precision(paper_model):
     """300 random reachable targets in one batch: all verified with error <= 1e-6 mm."""
     rng = np.random.default_rng(4)
-    P = ee_position(PAPER_ARM, rng.uniform(-math.pi, math.pi, (300, 9)))
+    P = tip_position(PAPER_ARM, rng.uniform(-math.pi, math.pi, (300, 9)))
     results = solve_ik_batch(paper_model, P, seed=1)
     assert len(results) == 300
     for r, p in zip(results, P):
         assert r.success
-        assert np.linalg.norm(ee_position(PAPER_ARM, r.q) - p) <= 1e-9
+        assert np.linalg.norm(tip_position(PAPER_ARM, r.q) - p) <= 1e-9
         assert r.seed == 1
 
 
@@ -35,7 +35,7 @@ def test_joint_limits_are_kept_by_projection():
     lim = math.radians(50)
     arm = ArmSpec(q_lower_rad=(-lim,) * 9, q_upper_rad=(lim,) * 9)
     rng = np.random.default_rng(2)
-    P = ee_position(arm, rng.uniform(-lim, lim, (50, 9)))
+    P = tip_position(arm, rng.uniform(-lim, lim, (50, 9)))
     q0 = rng.uniform(-lim, lim, (50, 9))
     q, err, _ = lm_solve_many(arm, P, q0, max_iterations=60)
     assert np.all(np.abs(q) <= lim + 1e-12)

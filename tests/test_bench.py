@@ -8,11 +8,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from drake_hyperik.bench import ik as bench_ik_module
-from drake_hyperik.bench.ik import bench_ik
-from drake_hyperik.bench.peer_models import PeerResult
-from drake_hyperik.bench.peers import PEERS
-from drake_hyperik.bench.targets import Check, Target, print_checks, print_targets
+import drake_hyperik.bench._ik as bench_ik_module
+from drake_hyperik.bench._ik import bench_ik
+from drake_hyperik.bench._peer_models import PeerResult
+from drake_hyperik.bench._peers import PEERS
+from drake_hyperik.bench._targets import Check, Target, print_checks, print_targets
 from drake_hyperik.errors import InputError
 
 P = np.array([0.018, 0.018, 0.02])
@@ -41,8 +41,11 @@ def test_bench_ik_reports_every_peer_and_every_target(capsys):
 
 def test_a_missing_peer_prints_the_install_hint(monkeypatch, capsys):
     """A peer that is not installed prints 'not installed: pip install -e '.[bench]'' and the bench still exits 0."""
-    monkeypatch.setattr(bench_ik_module, "run_peer",
-                        lambda key, *a, **k: PeerResult(_PEER_NAMES[key], False, reason="ImportError: absent"))
+    monkeypatch.setattr(
+        bench_ik_module,
+        "run_peer",
+        lambda key, *a, **k: PeerResult(_PEER_NAMES[key], False, reason="ImportError: absent"),
+    )
     assert bench_ik(targets=2, multistart_seeds=1) == 0
     out = capsys.readouterr().out
     assert out.count("not installed: pip install -e '.[bench]'") == len(PEERS)

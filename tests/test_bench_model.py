@@ -1,13 +1,24 @@
 """bench ik --model: a user's arm benchmarked with every answer verified (no timing asserted)."""
 
-from drake_hyperik.app.cli import main
+from drake_hyperik.app._cli import main
 from drake_hyperik.resources import urdf_dir
 
 
 def test_bench_on_a_model_file_verifies_positions_and_poses(capsys):
     """`hyperik bench ik --model arm7_tool.urdf --tip-frame tool0` solves and verifies positions and poses."""
-    code = main(["bench", "ik", "--model", str(urdf_dir() / "arm7_tool.urdf"), "--tip-frame", "tool0",
-                 "--targets", "3", "--no-peer"])
+    code = main(
+        [
+            "bench",
+            "ik",
+            "--model",
+            str(urdf_dir() / "arm7_tool.urdf"),
+            "--tip-frame",
+            "tool0",
+            "--targets",
+            "3",
+            "--no-peer",
+        ]
+    )
     out = capsys.readouterr().out
     assert code == 0, out
     assert "drake snopt, positions" in out and "drake snopt, poses" in out

@@ -1,6 +1,6 @@
 """bench.scale runs end to end on a few targets and prints every workload's verdict (no timing asserted)."""
 
-from drake_hyperik.bench.scale import bench_scale
+from drake_hyperik.bench._scale import bench_scale
 
 
 def test_bench_scale_prints_a_verdict_per_workload(capsys):

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from drake_hyperik.scene import box_count
-from drake_hyperik.scene.box_count import count_points_in_boxes
-from drake_hyperik.scene.points import points_in_boxes
+import drake_hyperik.scene._box_count as box_count
+from drake_hyperik.scene._box_count import count_points_in_boxes
+from drake_hyperik.scene._points import points_in_boxes
 
 
 @pytest.mark.parametrize("boxes", [1, 7, 200])

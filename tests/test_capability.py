@@ -7,16 +7,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drake_hyperik.app.cli import main
-from drake_hyperik.arm.plant import build_model
+from drake_hyperik.app._cli import main
+from drake_hyperik.arm._plant import build_model
 from drake_hyperik.errors import InputError
-from drake_hyperik.ik.checks import APPROACH_SLACK_RAD
-from drake_hyperik.reach.capability import pair_seeds
-from drake_hyperik.reach.capmap import CapabilitySettings, map_capability, plan_capability, read_capability
-from drake_hyperik.reach.directions import DirectionSettings, fibonacci_directions, read_directions, tool_frames
-from drake_hyperik.reach.grid import ReachSettings, ScenarioSource, scenario_source
-from drake_hyperik.scene.obstacles import build_scene
-from drake_hyperik.scene.verify import CollisionVerifier
+from drake_hyperik.ik._checks import APPROACH_SLACK_RAD
+from drake_hyperik.reach._capability import pair_seeds
+from drake_hyperik.reach._capmap import CapabilitySettings, map_capability, plan_capability, read_capability
+from drake_hyperik.reach._directions import DirectionSettings, fibonacci_directions, read_directions, tool_frames
+from drake_hyperik.reach._grid import ReachSettings, ScenarioSource, scenario_source
+from drake_hyperik.scene._obstacles import build_scene
+from drake_hyperik.scene._verify import CollisionVerifier
 
 ROOT = Path(__file__).resolve().parent.parent
 # 12 points of fig13_mixed's clutter x 8 directions; the SNOPT fallback on (one attempt per pair).
@@ -24,7 +24,7 @@ SETTINGS = ReachSettings(region_mm=(0, 20, 10, 30, 20, 30), step_mm=10, chunk_po
 CAPABILITY = CapabilitySettings(DirectionSettings(8, 15.0), snopt_attempts=1)
 ARM7 = f"""
 arm:
-  model: {ROOT / 'urdf' / 'arm7_tool.urdf'}
+  model: {ROOT / "urdf" / "arm7_tool.urdf"}
   tip_frame: tool0
 obstacles:
   - {{name: ball, kind: sphere, position_mm: [500, 0, 500], radius_mm: 80}}
@@ -58,9 +58,13 @@ def _verify_claims(source: ScenarioSource, out: Path, table) -> int:
     arm = sc.load_arm()
     free = build_model(arm)
     scene = build_scene(sc.obstacles)
-    verifier = CollisionVerifier(arm, scene, self_collision=bool(sc.collision.self_collision
-                                                                 if sc.collision.self_collision is not None
-                                                                 else arm.spec is None))
+    verifier = CollisionVerifier(
+        arm,
+        scene,
+        self_collision=bool(
+            sc.collision.self_collision if sc.collision.self_collision is not None else arm.spec is None
+        ),
+    )
     clearance_m = sc.collision.clearance_mm * 1e-3
     directions = read_directions(out)
     settings = json.loads((out / "manifest.json").read_text())["directions"]
@@ -71,7 +75,7 @@ def _verify_claims(source: ScenarioSource, out: Path, table) -> int:
         p = np.array([row["x_mm"], row["y_mm"], row["z_mm"]]) * 1e-3
         for j, q in zip(row["directions_reached"], row["q_rad"]):
             q = np.asarray(q)
-            X = free.ee_pose(q)
+            X = free.tip_transform(q)
             assert np.linalg.norm(X.translation() - p) <= sc.solver.tolerance_mm * 1e-3 + 1e-12
             axis_W = X.rotation().matrix() @ arm.tool_axis
             angle = math.acos(np.clip(axis_W @ directions[j], -1.0, 1.0))
@@ -107,12 +111,15 @@ def test_cone_directions_stay_in_the_cone_and_tool_frames_point_the_tool_along_t
             assert np.allclose(R @ tool, d[3])
 
 
-@pytest.mark.parametrize("kwargs, flag", [
-    (dict(count=0), "--directions"),
-    (dict(count=4, tolerance_deg=0), "--direction-tolerance-deg"),
-    (dict(count=4, cone_axis=(0, 0, 0)), "--cone"),
-    (dict(count=4, tool_axis=(0, float("nan"), 1)), "--tool-axis"),
-])
+@pytest.mark.parametrize(
+    "kwargs, flag",
+    [
+        (dict(count=0), "--directions"),
+        (dict(count=4, tolerance_deg=0), "--direction-tolerance-deg"),
+        (dict(count=4, cone_axis=(0, 0, 0)), "--cone"),
+        (dict(count=4, tool_axis=(0, float("nan"), 1)), "--tool-axis"),
+    ],
+)
 def test_bad_direction_settings_are_refused_naming_the_flag(kwargs, flag):
     """A bad count, tolerance, cone or tool axis raises an InputError naming its flag."""
     with pytest.raises(InputError) as e:
@@ -178,13 +185,34 @@ def test_a_tool_axis_other_than_its_last_link_is_refused_for_the_papers_arm(fig1
 
 def test_cli_capability_map_writes_the_table_pictures_and_the_needles(tmp_path, capsys, monkeypatch):
     """``hyperik reach --directions`` prints the index, writes directions.json, index slices and the 3-D view."""
-    from drake_hyperik.report import views
+    import drake_hyperik.report._views as views
 
     made = []
     monkeypatch.setattr(views, "get_meshcat", lambda get=views.get_meshcat: made.append(get()) or made[-1])
     out = tmp_path / "cap"
-    argv = ["reach", "snake_clutter", "--directions", "6", "--region-mm", "70", "90", "-20", "20", "0", "20",
-            "--step-mm", "20", "--workers", "0", "--out", str(out), "--needles-at-mm", "90", "20", "20"]
+    argv = [
+        "reach",
+        "snake_clutter",
+        "--directions",
+        "6",
+        "--region-mm",
+        "70",
+        "90",
+        "-20",
+        "20",
+        "0",
+        "20",
+        "--step-mm",
+        "20",
+        "--workers",
+        "0",
+        "--out",
+        str(out),
+        "--needles-at-mm",
+        "90",
+        "20",
+        "20",
+    ]
     assert main(argv) == 0
     text = capsys.readouterr().out
     assert "reachability index" in text and "pairs/s" in text

@@ -7,8 +7,8 @@ import pytest
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.planning import RobotDiagramBuilder
 
-from drake_hyperik.arm.chain import KinematicChain
-from drake_hyperik.arm.model_file import ModelFileSpec, load_model_file
+from drake_hyperik.arm._chain import KinematicChain
+from drake_hyperik.arm._model_file import ModelFileSpec, load_model_file
 
 URDF = Path(__file__).resolve().parent.parent / "urdf"
 MODELS = ("snake_revolute_pairs", "snake_universal", "arm7_tool")
@@ -18,8 +18,7 @@ TOL = 1e-12
 
 def _chain(name, **spec):
     builder = RobotDiagramBuilder()
-    loaded = load_model_file(ModelFileSpec(URDF / f"{name}.urdf", tip_frame="tool0", **spec),
-                             builder)
+    loaded = load_model_file(ModelFileSpec(URDF / f"{name}.urdf", tip_frame="tool0", **spec), builder)
     plant = builder.plant()
     return plant, loaded, KinematicChain.from_loaded(plant, loaded)
 
@@ -55,9 +54,9 @@ def test_jacobian_equals_drake(name):
     for q in _random_q(chain, 5, seed=1):
         plant.SetPositions(context, q)
         world = plant.world_frame()
-        J = plant.CalcJacobianSpatialVelocity(context, JacobianWrtVariable.kQDot,
-                                              plant.GetFrameByName("tool0"), np.array(OFFSET),
-                                              world, world)
+        J = plant.CalcJacobianSpatialVelocity(
+            context, JacobianWrtVariable.kQDot, plant.GetFrameByName("tool0"), np.array(OFFSET), world, world
+        )
         np.testing.assert_allclose(chain.jacobian(q), np.vstack([J[3:], J[:3]]), atol=TOL)
 
 
@@ -73,8 +72,7 @@ def test_revolute_pair_snake_equals_universal_snake():
     assert np.abs(p1 - p2).max() < TOL and np.abs(R1 - R2).max() < TOL
     # Joint origins agree too (each pitch/yaw pair shares one origin).
     points = pairs.link_points(q)
-    np.testing.assert_allclose(points[:, [0] + list(range(2, 14, 2)) + [13]],
-                               universal.link_points(q), atol=TOL)
+    np.testing.assert_allclose(points[:, [0] + list(range(2, 14, 2)) + [13]], universal.link_points(q), atol=TOL)
 
 
 def test_link_points_are_drake_joint_origins():

@@ -13,17 +13,17 @@ import numpy as np
 import pytest
 from pydrake.math import RollPitchYaw, RotationMatrix
 
-from drake_hyperik.arm.kinematics import PAPER_ARM, ArmSpec
-from drake_hyperik.arm.model_arm import build_model_from_file
-from drake_hyperik.arm.model_file import ModelFileSpec
-from drake_hyperik.arm.plant import build_model
+import drake_hyperik.ik._chain_kernel as chain_kernel
+from drake_hyperik.arm._kinematics import PAPER_ARM, ArmSpec
+from drake_hyperik.arm._model_arm import build_model_from_file
+from drake_hyperik.arm._model_file import ModelFileSpec
+from drake_hyperik.arm._plant import build_model
 from drake_hyperik.errors import InputError
-from drake_hyperik.ik import chain_kernel
-from drake_hyperik.ik.batch_fast import solve_ik_batch_fast
-from drake_hyperik.ik.fast import chain_of, fast_solver, lm_solve_many, pack_chain, solve_ik_fast
-from drake_hyperik.ik.fast_pose import solve_pose_ik_fast
-from drake_hyperik.ik.pose import PoseTarget, orientation_error_rad
-from drake_hyperik.ik.solve import random_configurations
+from drake_hyperik.ik._batch_fast import solve_ik_batch_fast
+from drake_hyperik.ik._fast import chain_of, fast_solver, lm_solve_many, pack_chain, solve_ik_fast
+from drake_hyperik.ik._fast_pose import solve_pose_ik_fast
+from drake_hyperik.ik._pose import PoseTarget, orientation_error_rad
+from drake_hyperik.ik._solve import random_configurations
 
 URDF = Path(__file__).resolve().parent.parent / "urdf"
 TOL_M = 1e-9
@@ -32,9 +32,11 @@ ARMS = ("paper", "arm7", "snake")
 
 @pytest.fixture(scope="module")
 def models():
-    return {"paper": build_model(PAPER_ARM),
-            "arm7": build_model_from_file(ModelFileSpec(URDF / "arm7_tool.urdf", tip_frame="tool0")),
-            "snake": build_model_from_file(ModelFileSpec(URDF / "snake_universal.urdf", tip_frame="tool0"))}
+    return {
+        "paper": build_model(PAPER_ARM),
+        "arm7": build_model_from_file(ModelFileSpec(URDF / "arm7_tool.urdf", tip_frame="tool0")),
+        "snake": build_model_from_file(ModelFileSpec(URDF / "snake_universal.urdf", tip_frame="tool0")),
+    }
 
 
 def _poses(model, count, seed):
@@ -43,14 +45,14 @@ def _poses(model, count, seed):
     out = []
     for q in Q:
         model.plant.SetPositions(model.plant_context, q)
-        X = model.ee.CalcPoseInWorld(model.plant_context)
+        X = model.tip.CalcPoseInWorld(model.plant_context)
         out.append(PoseTarget(X.translation().copy(), X.rotation()))
     return out
 
 
 def _drake_pose_errors(model, q, target):
     model.plant.SetPositions(model.plant_context, q)
-    X = model.ee.CalcPoseInWorld(model.plant_context)
+    X = model.tip.CalcPoseInWorld(model.plant_context)
     return float(np.linalg.norm(X.translation() - target.p_W_m)), orientation_error_rad(X.rotation(), target.R_WT)
 
 
@@ -112,8 +114,10 @@ def test_limited_answers_stay_within_limits(models):
     lo, hi = model.arm.q_lower, model.arm.q_upper
     for i, target in enumerate(_poses(model, 20, seed=4)):
         start = lo if i % 2 else hi + 1.0  # at the lower limits, or beyond the upper ones (clamped)
-        for r in (solve_ik_fast(model, target.p_W_m, seed=i, q_seed=start),
-                  solve_pose_ik_fast(model, target, seed=i, q_seed=start)):
+        for r in (
+            solve_ik_fast(model, target.p_W_m, seed=i, q_seed=start),
+            solve_pose_ik_fast(model, target, seed=i, q_seed=start),
+        ):
             assert r.success and np.all(r.q >= lo) and np.all(r.q <= hi)
 
 
@@ -137,7 +141,10 @@ def test_same_seed_gives_identical_joints(models):
     """Position and pose solves with the same seed return bit-identical joints on the 7-DOF arm."""
     model = models["arm7"]
     target = _poses(model, 1, seed=6)[0]
-    for solve in (lambda s: solve_ik_fast(model, target.p_W_m, seed=s), lambda s: solve_pose_ik_fast(model, target, seed=s)):
+    for solve in (
+        lambda s: solve_ik_fast(model, target.p_W_m, seed=s),
+        lambda s: solve_pose_ik_fast(model, target, seed=s),
+    ):
         a, b, c = solve(5), solve(5), solve(6)
         assert a.success and b.success and c.success
         assert np.array_equal(a.q, b.q) and not np.array_equal(a.q, c.q)
@@ -150,7 +157,7 @@ def test_held_joints_keep_their_value():
     assert held.tolist() == [True] * 3 + [False] * 4
     q = np.array([0.0, 0.0, 0.0, 0.5, 0.4, -0.3, 0.8])
     model.plant.SetPositions(model.plant_context, q)
-    X = model.ee.CalcPoseInWorld(model.plant_context)
+    X = model.tip.CalcPoseInWorld(model.plant_context)
     target = PoseTarget(X.translation(), X.rotation())
     seed_q = np.array([0.3, -0.2, 0.1, 0.0, 0.0, 0.0, 0.0])  # wrong held values: replaced by the held ones
     results = [solve_ik_fast(model, target.p_W_m, seed=1, q_seed=seed_q), solve_pose_ik_fast(model, target, seed=1)]

@@ -10,7 +10,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def _hyperik(*args, cwd=ROOT):
     return subprocess.run(
-        [sys.executable, "-m", "drake_hyperik.app.cli", *args], cwd=cwd, capture_output=True, text=True, timeout=300
+        [sys.executable, "-m", "drake_hyperik.app._cli", *args], cwd=cwd, capture_output=True, text=True, timeout=300
     )
 
 
@@ -20,7 +20,7 @@ def test_ik_json_has_one_entry_per_target():
     assert r.returncode == 1  # the second target is out of reach
     out = json.loads(r.stdout)["results"]
     assert len(out) == 2
-    for key in ("target_mm", "success", "q_rad", "ee_mm", "error_mm", "solve_time_s", "solver"):
+    for key in ("target_mm", "success", "q_rad", "tip_mm", "error_mm", "solve_time_s", "solver"):
         assert key in out[0]
     assert out[0]["success"] and out[0]["error_mm"] <= 1e-6
     assert not out[1]["success"] and out[1]["status"] == "unreachable"
@@ -55,7 +55,7 @@ def test_run_writes_results_plots_and_html(tmp_path):
     sc.write_text(
         "description: two targets, one out of reach\n"
         "targets_mm: [[18, 18, 20], [0, 0, 150]]\n"
-        "solver: {method: snopt}\n"
+        "solver: {name: snopt}\n"
         "multistart: {kind: multistart, starts: 4, local_solver: snopt, starts_sweep: [2, 4]}\n"
     )
     r = _hyperik("run", str(sc), "--out", str(tmp_path / "out"))
@@ -73,7 +73,7 @@ def test_run_writes_results_plots_and_html(tmp_path):
 
 
 def _main(*args):
-    from drake_hyperik.app.cli import main
+    from drake_hyperik.app._cli import main
 
     return main([str(a) for a in args])
 
@@ -105,7 +105,7 @@ def test_many_targets_print_progress_and_cap_the_plots(tmp_path, capsys, monkeyp
     """With more than 50 targets the run prints progress lines, not one line each, and draws at most 12 panels."""
     import numpy as np
 
-    from drake_hyperik.report import plots
+    import drake_hyperik.report._plots as plots
 
     drawn = []
     real = plots.plot_configurations
@@ -130,7 +130,7 @@ def test_many_targets_print_progress_and_cap_the_plots(tmp_path, capsys, monkeyp
 
 def test_results_json_is_written_before_the_plots(tmp_path, capsys, monkeypatch):
     """A failure while plotting (exit 3, one line) leaves every target's result in results.json, and no temp file."""
-    from drake_hyperik.report import plots
+    import drake_hyperik.report._plots as plots
 
     def broken(*args, **kwargs):
         raise RuntimeError("plotting broke")

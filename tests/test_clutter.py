@@ -6,20 +6,20 @@ import json
 import numpy as np
 import pytest
 
-from drake_hyperik.arm.kinematics import PAPER_ARM
-from drake_hyperik.arm.plant import build_model
-from drake_hyperik.bench.clutter import paper_scene_files, solve_scene
-from drake_hyperik.bench.compare import compare_main
+from drake_hyperik.arm._kinematics import PAPER_ARM
+from drake_hyperik.arm._plant import build_model
+from drake_hyperik.bench._clutter import paper_scene_files, solve_scene
+from drake_hyperik.bench._compare import compare_main
 from drake_hyperik.errors import InputError
-from drake_hyperik.ik.clutter import ClutterOptions, build_clutter
-from drake_hyperik.ik.program import IkOptions, build_ik
-from drake_hyperik.ik.solve import solve_ik
-from drake_hyperik.scenario.load import load_scenario
-from drake_hyperik.scenario.options import clutter_options
-from drake_hyperik.scenario.schema import ObstacleConfig
-from drake_hyperik.scene.obstacles import build_scene
-from drake_hyperik.scene.points import penalty_objective_mm2
-from drake_hyperik.scene.verify import CollisionVerifier
+from drake_hyperik.ik._clutter import ClutterOptions, build_clutter
+from drake_hyperik.ik._program import IkOptions, build_ik
+from drake_hyperik.ik._solve import solve_ik
+from drake_hyperik.scenario._load import load_scenario
+from drake_hyperik.scenario._options import clutter_options
+from drake_hyperik.scenario._schema import ObstacleConfig
+from drake_hyperik.scene._obstacles import build_scene
+from drake_hyperik.scene._points import penalty_objective_mm2
+from drake_hyperik.scene._verify import CollisionVerifier
 
 SCENES = {p.stem: p for p in paper_scene_files()}
 
@@ -30,7 +30,7 @@ def paper_results():
     out = {}
     for name, path in SCENES.items():
         sc = load_scenario(path)
-        out[name] = {m: solve_scene(sc, method=m) for m in ("constraint", "penalty")}
+        out[name] = {m: solve_scene(sc, formulation=m) for m in ("constraint", "penalty")}
     return out
 
 
@@ -57,8 +57,9 @@ def test_constraint_solutions_are_verified_collision_free(paper_results):
 
 def test_constraint_solves_every_scene_the_penalty_method_solves(paper_results):
     """The scenes the penalty method solves (all targets verified) are a subset of the constraint's."""
-    solved = {m: {n for n, res in paper_results.items() if all(r.success for r in res[m])}
-              for m in ("constraint", "penalty")}
+    solved = {
+        m: {n for n, res in paper_results.items() if all(r.success for r in res[m])} for m in ("constraint", "penalty")
+    }
     assert solved["penalty"] <= solved["constraint"]
     assert solved["constraint"] == set(SCENES)
 
@@ -94,10 +95,10 @@ def test_each_paper_scene_is_a_real_test(name):
 def test_penalty_program_cost_is_eq6():
     """The Nelder-Mead program's cost is Eq. (6) with the scene's boxes and the paper's point model."""
     scene = build_scene([ObstacleConfig(name="ball", kind="sphere", position_mm=[30, 0, 22], radius_mm=4)])
-    problem = build_clutter(PAPER_ARM, scene, ClutterOptions(method="penalty", solver="nelder-mead"))
+    problem = build_clutter(PAPER_ARM, scene, ClutterOptions(formulation="penalty", solver="nelder-mead"))
     prog = problem.penalty_program
     prog.target_m = np.array([0.05, 0.01, 0.03])
-    q = np.zeros(PAPER_ARM.num_joints)
+    q = np.zeros(PAPER_ARM.num_positions)
     lo, hi = scene.box_bounds_m()
     want = penalty_objective_mm2(PAPER_ARM, q, prog.target_m, lo, hi)
     assert want > 100  # link 3 passes through the ball's box
@@ -132,7 +133,7 @@ def test_target_inside_an_obstacle_is_infeasible_and_the_scene_goes_on():
     sc = load_scenario(SCENES["fig12_three_spheres"])
     sc.targets_mm = [[14, 14, 27], [14, 14, 14]]  # the first is the centre of sphere 'above'
     for method in ("constraint", "penalty"):
-        first, second = solve_scene(sc, method=method)
+        first, second = solve_scene(sc, formulation=method)
         assert first.status == "infeasible" and "inside obstacle above" in first.reason
         assert not first.success and first.to_json()["status"] == "infeasible"
         if method == "constraint":
@@ -156,15 +157,15 @@ def test_self_collision_option_keeps_links_apart():
 
 
 def test_bad_clutter_options_are_input_errors():
-    """Unknown methods, mismatched solvers, and a clearance <= 0 raise InputError naming the field."""
-    with pytest.raises(InputError, match="method"):
-        ClutterOptions(method="magic")
+    """Unknown formulations, mismatched solvers, and a clearance <= 0 raise InputError naming the field."""
+    with pytest.raises(InputError, match="formulation"):
+        ClutterOptions(formulation="magic")
     with pytest.raises(InputError, match="solver"):
-        ClutterOptions(method="penalty", solver="snopt")
+        ClutterOptions(formulation="penalty", solver="snopt")
     with pytest.raises(InputError, match="clearance_m"):
         ClutterOptions(clearance_m=0.0)
     sc = load_scenario(SCENES["fig15_cylinder_links"])
-    assert clutter_options(sc, method="penalty").point_model.link_model == "cylinder"
+    assert clutter_options(sc, formulation="penalty").point_model.link_model == "cylinder"
     assert dataclasses.replace(clutter_options(sc), solver="ipopt").solver == "ipopt"
 
 
@@ -181,10 +182,13 @@ def test_compare_writes_a_markdown_table(tmp_path):
 
 def test_run_records_collision_figures_and_reports_infeasible_targets(tmp_path, capsys):
     """`hyperik run` on a scene writes min_distance_mm, collision_free and pairs per target; an infeasible one goes on."""
-    from drake_hyperik.app.cli import main
+    from drake_hyperik.app._cli import main
 
-    text = SCENES["fig12_three_spheres"].read_text().replace(
-        "targets_mm:\n  - [14, 14, 14]", "targets_mm:\n  - [27, 14, 14]\n  - [14, 14, 14]")
+    text = (
+        SCENES["fig12_three_spheres"]
+        .read_text()
+        .replace("targets_mm:\n  - [14, 14, 14]", "targets_mm:\n  - [27, 14, 14]\n  - [14, 14, 14]")
+    )
     assert "[27, 14, 14]" in text
     path = tmp_path / "scene.yaml"
     path.write_text(text)
@@ -200,11 +204,13 @@ def test_run_records_collision_figures_and_reports_infeasible_targets(tmp_path, 
 
 def test_bad_obstacle_file_exits_2_naming_file_obstacle_and_field(tmp_path, capsys):
     """A scenario with an unknown obstacle type makes `hyperik run` exit 2 with file, obstacle and field."""
-    from drake_hyperik.app.cli import main
+    from drake_hyperik.app._cli import main
 
     path = tmp_path / "bad.yaml"
-    path.write_text("obstacles:\n  - {name: a, kind: sphere, radius_mm: 2, position_mm: [30, 0, 30]}\n"
-                    "  - {name: b, kind: torus, radius_mm: 2}\ntargets_mm: [[40, 0, 20]]\n")
+    path.write_text(
+        "obstacles:\n  - {name: a, kind: sphere, radius_mm: 2, position_mm: [30, 0, 30]}\n"
+        "  - {name: b, kind: torus, radius_mm: 2}\ntargets_mm: [[40, 0, 20]]\n"
+    )
     assert main(["run", str(path), "--out", str(tmp_path / "out"), "--no-html"]) == 2
     out = capsys.readouterr()
     msg = out.out + out.err

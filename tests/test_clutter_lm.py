@@ -3,17 +3,17 @@
 import numpy as np
 import pytest
 
-from drake_hyperik.arm.kinematics import PAPER_ARM, ee_position
-from drake_hyperik.bench.clutter import paper_scene_files
-from drake_hyperik.ik.clutter import build_clutter
-from drake_hyperik.ik.clutter_lm import lm_candidates
-from drake_hyperik.scenario.load import load_scenario
-from drake_hyperik.scenario.options import clutter_options
-from drake_hyperik.scenario.schema import ObstacleConfig
-from drake_hyperik.scene.box_count import BoxIndex
-from drake_hyperik.scene.obstacles import build_scene
-from drake_hyperik.scene.points import LinkPointModel
-from drake_hyperik.scene.verify import CollisionVerifier
+from drake_hyperik.arm._kinematics import PAPER_ARM, tip_position
+from drake_hyperik.bench._clutter import paper_scene_files
+from drake_hyperik.ik._clutter import build_clutter
+from drake_hyperik.ik._clutter_lm import lm_candidates
+from drake_hyperik.scenario._load import load_scenario
+from drake_hyperik.scenario._options import clutter_options
+from drake_hyperik.scenario._schema import ObstacleConfig
+from drake_hyperik.scene._box_count import BoxIndex
+from drake_hyperik.scene._obstacles import build_scene
+from drake_hyperik.scene._points import LinkPointModel
+from drake_hyperik.scene._verify import CollisionVerifier
 
 SCENES = {p.stem: p for p in paper_scene_files()}
 
@@ -23,12 +23,19 @@ def test_lm_candidates_reach_the_target_and_come_best_eq6_first():
     sc = load_scenario(SCENES["fig13_mixed"])
     lo, hi = build_scene(sc.obstacles).box_bounds_m()
     p = sc.targets_m()[0]
-    Q, f, err = lm_candidates(PAPER_ARM, p, np.random.default_rng(0), count=16, boxes=BoxIndex(lo, hi),
-                              point_model=LinkPointModel(), box_penalty=100.0)
-    assert Q.shape == (16, PAPER_ARM.num_joints) and np.all(np.diff(f) >= 0)
+    Q, f, err = lm_candidates(
+        PAPER_ARM,
+        p,
+        np.random.default_rng(0),
+        count=16,
+        boxes=BoxIndex(lo, hi),
+        point_model=LinkPointModel(),
+        box_penalty=100.0,
+    )
+    assert Q.shape == (16, PAPER_ARM.num_positions) and np.all(np.diff(f) >= 0)
     reached = err <= 1e-9
     assert reached.any()
-    assert np.allclose(ee_position(PAPER_ARM, Q[reached]), p, atol=1e-9)
+    assert np.allclose(tip_position(PAPER_ARM, Q[reached]), p, atol=1e-9)
 
 
 @pytest.mark.parametrize("name", ["fig13_mixed", "fig16_duct"])
@@ -46,18 +53,19 @@ def test_lm_first_answers_keep_the_clearance_by_exact_distances(name):
             stages.add(r.solver)
             d = min(t[2] for t in fresh.distances(r.q))
             assert d >= problem.options.clearance_m - 1e-9
-            assert np.linalg.norm(fresh.model.ee_position(r.q) - p) <= problem.options.tolerance_m
+            assert np.linalg.norm(fresh.model.tip_position(r.q) - p) <= problem.options.tolerance_m
             assert r.checks["points_in_boxes"] >= 0
     assert "lm" in stages
 
 
 def test_pruned_check_gives_the_exact_least_distance():
     """The check's near-pair query gives the same least distance and pair as the all-pairs query, near or far."""
-    scene = build_scene([ObstacleConfig(name=f"s{k}", kind="sphere", position_mm=[20 + 15 * k, 0, 45], radius_mm=3)
-                         for k in range(4)])
+    scene = build_scene(
+        [ObstacleConfig(name=f"s{k}", kind="sphere", position_mm=[20 + 15 * k, 0, 45], radius_mm=3) for k in range(4)]
+    )
     verifier = CollisionVerifier(PAPER_ARM, scene)
     rng = np.random.default_rng(1)
-    for q in [np.zeros(PAPER_ARM.num_joints), *rng.uniform(-1, 1, (5, PAPER_ARM.num_joints))]:
+    for q in [np.zeros(PAPER_ARM.num_positions), *rng.uniform(-1, 1, (5, PAPER_ARM.num_positions))]:
         full = min(verifier.distances(q), key=lambda t: t[2])
         report = verifier.check(q)
         assert report.min_distance_m == pytest.approx(full[2], abs=1e-12)
@@ -68,7 +76,7 @@ def test_check_of_the_same_joints_is_not_recomputed():
     """Checking the same joints twice returns the stored report, with the box count added when asked."""
     scene = build_scene([ObstacleConfig(name="ball", kind="sphere", position_mm=[30, 0, 30], radius_mm=5)])
     verifier = CollisionVerifier(PAPER_ARM, scene)
-    q = np.zeros(PAPER_ARM.num_joints)
+    q = np.zeros(PAPER_ARM.num_positions)
     first = verifier.check(q, count_points=False)
     assert first.box_points == -1
     again = verifier.check(q)

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from drake_hyperik.arm.kinematics import PAPER_ARM, ArmSpec, joint_centres
+from drake_hyperik.arm._kinematics import PAPER_ARM, ArmSpec, joint_centres
 from drake_hyperik.errors import InputError
-from drake_hyperik.scene.points import (
+from drake_hyperik.scene._points import (
     LinkPointModel,
     colliding_points,
     link_points,
@@ -16,7 +16,7 @@ from drake_hyperik.scene.points import (
 
 def test_twenty_points_per_twenty_mm_link_from_end_to_end():
     """Each 20 mm link carries 20 axis points, the first and last at its joint centres."""
-    q = np.random.default_rng(0).uniform(-3, 3, PAPER_ARM.num_joints)
+    q = np.random.default_rng(0).uniform(-3, 3, PAPER_ARM.num_positions)
     pts, owner = link_points(PAPER_ARM, q)
     assert pts.shape == (100, 3)
     assert np.all(np.bincount(owner) == 20)
@@ -31,17 +31,17 @@ def test_twenty_points_per_twenty_mm_link_from_end_to_end():
 
 
 def test_link_points_follow_the_drake_links(paper_model):
-    """The numpy link segments start at the Drake link bodies' origins and end at the ee frame."""
-    q = np.random.default_rng(1).uniform(-3, 3, PAPER_ARM.num_joints)
+    """The numpy link segments start at the Drake link bodies' origins and end at the tip frame."""
+    q = np.random.default_rng(1).uniform(-3, 3, PAPER_ARM.num_positions)
     c = joint_centres(PAPER_ARM, q)
     for k, X in enumerate(paper_model.link_poses(q)):
         np.testing.assert_allclose(X.translation(), c[k], atol=1e-12)
-    np.testing.assert_allclose(paper_model.ee_position(q), c[-1], atol=1e-12)
+    np.testing.assert_allclose(paper_model.tip_position(q), c[-1], atol=1e-12)
 
 
 def test_cylinder_points_lie_on_the_link_surface():
     """Cylinder-model points are one link radius from their link's axis, circle_points per axis point."""
-    q = np.random.default_rng(2).uniform(-3, 3, PAPER_ARM.num_joints)
+    q = np.random.default_rng(2).uniform(-3, 3, PAPER_ARM.num_positions)
     model = LinkPointModel("cylinder", circle_points=6)
     pts, owner = link_points(PAPER_ARM, q, model)
     assert pts.shape == (600, 3)
@@ -65,15 +65,16 @@ def test_points_in_boxes_is_table_2():
         for p in range(40):
             for b in range(5):
                 P = pts[i, p]
-                want = (lo[b, 0] <= P[0] <= hi[b, 0]) and (lo[b, 1] <= P[1] <= hi[b, 1]) and (
-                    lo[b, 2] <= P[2] <= hi[b, 2])
+                want = (
+                    (lo[b, 0] <= P[0] <= hi[b, 0]) and (lo[b, 1] <= P[1] <= hi[b, 1]) and (lo[b, 2] <= P[2] <= hi[b, 2])
+                )
                 assert got[i, p, b] == want
 
 
 def test_batched_counts_equal_one_at_a_time():
     """colliding_points over a batch equals the counts of each configuration alone."""
     rng = np.random.default_rng(4)
-    q = rng.uniform(-3, 3, size=(7, PAPER_ARM.num_joints))
+    q = rng.uniform(-3, 3, size=(7, PAPER_ARM.num_positions))
     lo = np.array([[-0.02, -0.02, 0.03], [0.0, 0.0, 0.0]])
     hi = np.array([[0.02, 0.02, 0.06], [0.03, 0.03, 0.03]])
     for model in (LinkPointModel(), LinkPointModel("cylinder")):
@@ -84,7 +85,7 @@ def test_batched_counts_equal_one_at_a_time():
 
 def test_eq6_adds_the_penalty_per_colliding_point():
     """At zero (links 2-5 along +x at z = 20 mm), a box around link 3 adds 100 per point inside to D^2 (mm^2)."""
-    q = np.zeros(PAPER_ARM.num_joints)  # tip at (80, 0, 20) mm
+    q = np.zeros(PAPER_ARM.num_positions)  # tip at (80, 0, 20) mm
     lo, hi = np.array([[0.0205, -1e-3, 0.019]]), np.array([[0.0395, 1e-3, 0.021]])
     pts, owner = link_points(PAPER_ARM, q)
     n_in = int(colliding_points(PAPER_ARM, q, lo, hi))

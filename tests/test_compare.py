@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from drake_hyperik.bench.compare import (
+from drake_hyperik.bench._compare import (
     MethodStats,
     compare_main,
     format_table,
@@ -16,8 +16,19 @@ from drake_hyperik.resources import bundled_scenario
 
 
 def _row(**kw):
-    base = dict(scene="s", method="constraint", solver="snopt", runs=4, verified=3, infeasible=1, median_ms=1.5,
-                p95_ms=2.5, min_clearance_mm=0.5, median_displacement_deg=12.0, seeds=[0])
+    base = dict(
+        scene="s",
+        method="constraint",
+        solver="snopt",
+        runs=4,
+        verified=3,
+        infeasible=1,
+        median_ms=1.5,
+        p95_ms=2.5,
+        min_clearance_mm=0.5,
+        median_displacement_deg=12.0,
+        seeds=[0],
+    )
     base.update(kw)
     return MethodStats(**base)
 

@@ -9,12 +9,12 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import BodyIndex
 
-from drake_hyperik.app.run import run_scenario
-from drake_hyperik.reach.commands import reach_main
+from drake_hyperik.app._run import run_scenario
+from drake_hyperik.reach._commands import reach_main
 from drake_hyperik.resources import bundled_scenario
-from drake_hyperik.scenario.load import load_scenario
-from drake_hyperik.scene.obstacles import build_scene
-from drake_hyperik.scene.verify import CollisionVerifier
+from drake_hyperik.scenario._load import load_scenario
+from drake_hyperik.scene._obstacles import build_scene
+from drake_hyperik.scene._verify import CollisionVerifier
 
 CELLS = {"arm7_cell": ("arm7_tool.urdf", "tool0"), "snake_cell": ("snake_revolute_pairs.urdf", "tool0")}
 
@@ -36,8 +36,9 @@ class FreshPlant:
         if any(j.parent_body().index() == self.plant.world_body().index() for j in joints):
             return
         children = {j.child_body().index() for j in joints}
-        roots = [self.plant.get_body(BodyIndex(i)) for i in range(1, self.plant.num_bodies())
-                 if BodyIndex(i) not in children]
+        roots = [
+            self.plant.get_body(BodyIndex(i)) for i in range(1, self.plant.num_bodies()) if BodyIndex(i) not in children
+        ]
         self.plant.WeldFrames(self.plant.world_frame(), roots[0].body_frame(), RigidTransform())
 
     def pose(self, q):
@@ -86,7 +87,7 @@ def test_targets_and_poses_among_obstacles_verify_independently(cell):
     for entry, target in zip(entries, sc.targets_mm):
         assert entry["success"], entry.get("reason")
         _check_answer(entry, sc, fresh, verifier, target)
-    for entry, pose in zip(entries[len(sc.targets_mm):], sc.poses):
+    for entry, pose in zip(entries[len(sc.targets_mm) :], sc.poses):
         assert entry["success"], entry.get("reason")
         _check_answer(entry, sc, fresh, verifier, pose.position_mm, pose.rpy_deg, pose.orientation_tolerance_deg)
 
@@ -107,7 +108,7 @@ def test_the_path_holds_its_constraints_at_and_between_waypoints(cell, tmp_path)
     path = res["paths"][0]["methods"]["redundancy"]
     assert path["success"], path.get("reason")
     cfg = sc.paths[0]
-    from drake_hyperik.scenario.paths import build_path_scene, solve_path_config
+    from drake_hyperik.scenario._paths import build_path_scene, solve_path_config
 
     ps = build_path_scene(sc)
     task, sols = solve_path_config(ps, cfg, seed=sc.seed, quick=True, methods=["redundancy"])
@@ -131,12 +132,13 @@ def test_the_path_holds_its_constraints_at_and_between_waypoints(cell, tmp_path)
 
 def test_a_reach_map_of_the_cell_verifies_every_solved_point(cell, tmp_path):
     """A coarse reach map of the cell solves some points, and every solved row verifies from its joints."""
-    from drake_hyperik.reach.map import read_map
+    from drake_hyperik.reach._map import read_map
 
     name, sc, res, fresh, verifier = cell
     step = 200 if name == "arm7_cell" else 40
-    code = reach_main(str(bundled_scenario(name)), step_mm=step, starts=0, workers=0, out=str(tmp_path / "map"),
-                      html=False)
+    code = reach_main(
+        str(bundled_scenario(name)), step_mm=step, starts=0, workers=0, out=str(tmp_path / "map"), html=False
+    )
     assert code in (0, 1)
     table = read_map(tmp_path / "map").to_pylist()
     solved = [r for r in table if r["status"] == "solved"]

@@ -15,13 +15,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drake_hyperik.arm.kinematics import PAPER_ARM, ArmSpec, ee_position
-from drake_hyperik.arm.plant import build_model
+import drake_hyperik.ik._chain_kernel as chain_kernel
+from drake_hyperik.arm._kinematics import PAPER_ARM, ArmSpec, tip_position
+from drake_hyperik.arm._plant import build_model
 from drake_hyperik.errors import InputError
-from drake_hyperik.ik import chain_kernel
-from drake_hyperik.ik.batch_fast import solve_ik_batch_fast, verify_positions
-from drake_hyperik.ik.fast import lm_solve_many, solve_ik_fast
-from drake_hyperik.ik.solve import random_configurations
+from drake_hyperik.ik._batch_fast import solve_ik_batch_fast, verify_positions
+from drake_hyperik.ik._fast import lm_solve_many, solve_ik_fast
+from drake_hyperik.ik._solve import random_configurations
 
 TOL_M = 1e-9
 ROOT = Path(__file__).resolve().parent.parent
@@ -29,7 +29,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def _targets(arm, seed, count):
     rng = np.random.default_rng(seed)
-    return ee_position(arm, random_configurations(arm, rng, count))
+    return tip_position(arm, random_configurations(arm, rng, count))
 
 
 def _verified_rate(model, targets, seed):
@@ -110,7 +110,7 @@ def test_lm_solve_many_matches_the_batch_contract():
     q, err, it = lm_solve_many(PAPER_ARM, P, Q0)
     assert q.shape == Q0.shape and err.shape == (100,) and it.shape == (100,)
     assert np.mean(err <= TOL_M) >= 0.95
-    assert np.allclose(np.linalg.norm(ee_position(PAPER_ARM, q) - P, axis=1), err, atol=1e-15)
+    assert np.allclose(np.linalg.norm(tip_position(PAPER_ARM, q) - P, axis=1), err, atol=1e-15)
 
 
 def test_batch_fast_solves_every_random_target(paper_model):
@@ -142,20 +142,20 @@ def test_plain_python_fallback_gives_the_compiled_answers(paper_model, tmp_path)
     out = tmp_path / "q.npy"
     code = (
         "import sys, numpy as np\n"
-        "from drake_hyperik.arm.kinematics import PAPER_ARM, ee_position\n"
-        "from drake_hyperik.arm.plant import build_model\n"
-        "from drake_hyperik.ik import chain_kernel\n"
-        "from drake_hyperik.ik.fast import solve_ik_fast\n"
-        "from drake_hyperik.ik.solve import random_configurations\n"
+        "from drake_hyperik.arm._kinematics import PAPER_ARM, tip_position\n"
+        "from drake_hyperik.arm._plant import build_model\n"
+        "import drake_hyperik.ik._chain_kernel as chain_kernel\n"
+        "from drake_hyperik.ik._fast import solve_ik_fast\n"
+        "from drake_hyperik.ik._solve import random_configurations\n"
         "assert chain_kernel.BACKEND == 'python'\n"
         "m = build_model(PAPER_ARM)\n"
-        "P = ee_position(PAPER_ARM, random_configurations(PAPER_ARM, np.random.default_rng(1), 30))\n"
+        "P = tip_position(PAPER_ARM, random_configurations(PAPER_ARM, np.random.default_rng(1), 30))\n"
         "np.save(sys.argv[1], np.array([solve_ik_fast(m, p, seed=i).q for i, p in enumerate(P)]))\n"
     )
     env = dict(os.environ, DRAKE_HYPERIK_NO_NUMBA="1", PYTHONPATH=str(ROOT))
     subprocess.run([sys.executable, "-c", code, str(out)], env=env, check=True)
     q_python = np.load(out)
-    P = ee_position(PAPER_ARM, random_configurations(PAPER_ARM, np.random.default_rng(1), 30))
+    P = tip_position(PAPER_ARM, random_configurations(PAPER_ARM, np.random.default_rng(1), 30))
     q_numba = np.array([solve_ik_fast(paper_model, p, seed=i).q for i, p in enumerate(P)])
     assert np.max(np.abs(q_python - q_numba)) <= 1e-12
     assert all(paper_model.position_error_m(q, p) <= TOL_M for q, p in zip(q_python, P))

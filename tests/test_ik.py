@@ -5,16 +5,16 @@ import math
 import numpy as np
 import pytest
 
-from drake_hyperik.arm.kinematics import PAPER_ARM, ArmSpec, ee_position
-from drake_hyperik.arm.plant import build_model
+from drake_hyperik.arm._kinematics import PAPER_ARM, ArmSpec, tip_position
+from drake_hyperik.arm._plant import build_model
 from drake_hyperik.errors import InputError
-from drake_hyperik.ik.program import IkOptions, build_ik
-from drake_hyperik.ik.solve import solve_ik
+from drake_hyperik.ik._program import IkOptions, build_ik
+from drake_hyperik.ik._solve import solve_ik
 
 
 def _targets(n, seed):
     rng = np.random.default_rng(seed)
-    return ee_position(PAPER_ARM, rng.uniform(-math.pi, math.pi, (n, 9)))
+    return tip_position(PAPER_ARM, rng.uniform(-math.pi, math.pi, (n, 9)))
 
 
 @pytest.mark.parametrize("solver,count", [("snopt", 60), ("ipopt", 10), ("nelder-mead", 10)])
@@ -26,20 +26,30 @@ def test_solvers_reach_random_targets_to_paper_precision(paper_model, solver, co
         r = solve_ik(paper_model, p, options=options, program=program, seed=i)
         assert r.success, r.reason
         # Independent check with the D-H model, not the solver's own figure.
-        assert np.linalg.norm(ee_position(PAPER_ARM, r.q) - p) <= 1e-9
+        assert np.linalg.norm(tip_position(PAPER_ARM, r.q) - p) <= 1e-9
         assert r.error_m <= 1e-9
 
 
 def test_result_json_has_the_documented_fields(paper_model):
-    """A result reports joints (rad and wrapped deg), ee (mm), error (mm), solver, time and seed."""
+    """A result reports joints (rad and wrapped deg), tip (mm), error (mm), solver, time and seed."""
     r = solve_ik(paper_model, [0.018, 0.018, 0.02], options=IkOptions(solver="snopt", history=True), seed=5)
     j = r.to_json()
-    for key in ("target_mm", "success", "q_rad", "q_deg", "ee_mm", "error_mm", "solve_time_s", "solver",
-                "solver_requested", "seed"):
+    for key in (
+        "target_mm",
+        "success",
+        "q_rad",
+        "q_deg",
+        "tip_mm",
+        "error_mm",
+        "solve_time_s",
+        "solver",
+        "solver_requested",
+        "seed",
+    ):
         assert key in j
     assert j["seed"] == 5
     assert all(-180 < v <= 180 for v in j["q_deg"])
-    assert np.allclose(j["ee_mm"], [18, 18, 20], atol=1e-9)
+    assert np.allclose(j["tip_mm"], [18, 18, 20], atol=1e-9)
     assert j["iterations"] == len(j["history_mm2"]) > 0
 
 
@@ -83,7 +93,7 @@ def test_approach_constraint_holds(paper_model):
     o = IkOptions(approach_axis=(0.0, 0.0, -1.0), approach_angle_rad=math.radians(10))
     r = solve_ik(paper_model, [0.03, 0.02, 0.01], options=o, seed=0)
     assert r.success
-    frames_x = paper_model.plant.GetFrameByName("ee")
+    frames_x = paper_model.plant.GetFrameByName("tip")
     paper_model.plant.SetPositions(paper_model.plant_context, r.q)
     x_W = frames_x.CalcPoseInWorld(paper_model.plant_context).rotation().matrix()[:, 0]
     assert math.degrees(math.acos(-x_W[2])) <= 10 + 1e-6
@@ -106,7 +116,7 @@ def test_other_module_counts_solve(modules):
     arm = ArmSpec.uniform(modules)
     model = build_model(arm)
     rng = np.random.default_rng(modules)
-    p = ee_position(arm, rng.uniform(-1, 1, arm.num_joints))
+    p = tip_position(arm, rng.uniform(-1, 1, arm.num_positions))
     r = solve_ik(model, p, seed=0)
     assert r.success and r.error_m <= 1e-9
 
@@ -128,7 +138,7 @@ def test_lm_solver_answers_are_verified_and_refuse_what_they_cannot_honour(paper
     rng = np.random.default_rng(7)
     options = IkOptions(solver="lm")
     for i in range(20):
-        p = paper_model.ee_position(rng.uniform(-math.pi, math.pi, 9))
+        p = paper_model.tip_position(rng.uniform(-math.pi, math.pi, 9))
         r = solve_ik(paper_model, p, options=options, seed=i)
         assert r.success and r.solver == "lm"
         assert paper_model.position_error_m(r.q, p) <= 1e-9
@@ -173,11 +183,11 @@ def test_auto_falls_back_when_the_kernel_answer_is_refused(paper_model):
 
 def test_auto_pose_runs_the_kernel_first(paper_model):
     """solve_pose_ik with the default solver answers by the kernel (solver lm), verified in both errors."""
-    from drake_hyperik.ik.pose import PoseTarget, solve_pose_ik
+    from drake_hyperik.ik._pose import PoseTarget, solve_pose_ik
 
     q = np.full(paper_model.num_positions, 0.2)
     paper_model.plant.SetPositions(paper_model.plant_context, q)
-    X = paper_model.ee.CalcPoseInWorld(paper_model.plant_context)
+    X = paper_model.tip.CalcPoseInWorld(paper_model.plant_context)
     r = solve_pose_ik(paper_model, PoseTarget(X.translation(), X.rotation()), seed=0)
     assert r.success and r.solver == "lm" and r.solver_requested == "auto"
     r = solve_pose_ik(paper_model, PoseTarget(X.translation(), X.rotation()), options=IkOptions(solver="snopt"))

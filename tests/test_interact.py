@@ -3,9 +3,9 @@
 import numpy as np
 from pydrake.geometry import Meshcat
 
-from drake_hyperik.app.interact import InteractiveSession
+from drake_hyperik.app._interact import InteractiveSession
 from drake_hyperik.resources import bundled_scenario
-from drake_hyperik.scenario.load import load_scenario
+from drake_hyperik.scenario._load import load_scenario
 
 
 def test_slider_change_moves_the_arm_to_a_verified_configuration():
@@ -13,14 +13,14 @@ def test_slider_change_moves_the_arm_to_a_verified_configuration():
     sc = load_scenario(bundled_scenario("fig19_semicircle_sphere"))
     session = InteractiveSession(sc, meshcat=Meshcat())
     start = np.array(session.q)
-    p = session.ps.model.ee_position(session.q) * 1000 + np.array([3.0, -2.0, 1.5])
+    p = session.ps.model.tip_position(session.q) * 1000 + np.array([3.0, -2.0, 1.5])
     for name, value in zip(("x (mm)", "y (mm)", "z (mm)"), p):
         session.meshcat.SetSliderValue(name, float(value))
     r = session.step()
     assert r is not None and r.moved, r
     assert r.error_mm <= 1e-6
     assert np.allclose(r.target_mm, p, atol=0.01)  # the sliders' resolution
-    assert np.linalg.norm(session.ps.model.ee_position(np.array(r.q_rad)) * 1000 - r.target_mm) <= 1e-6
+    assert np.linalg.norm(session.ps.model.tip_position(np.array(r.q_rad)) * 1000 - r.target_mm) <= 1e-6
     assert r.clearance_mm is None or r.clearance_mm >= 0
     assert not np.allclose(start, r.q_rad)
     assert session.step() is None  # nothing changed: no solve
@@ -41,16 +41,18 @@ def test_unreachable_slider_target_leaves_the_arm_and_says_why():
 def test_interact_moves_a_model_file_arm_among_obstacles(tmp_path):
     """A model-file arm (the 13-DOF snake) follows the sliders too, verified by FK and exact clearance."""
     src = bundled_scenario("snake_clutter").read_text()
-    text = src[:src.index("poses:")].replace("../urdf/", str(bundled_scenario("snake_clutter").parent.parent / "urdf") + "/")
+    text = src[: src.index("poses:")].replace(
+        "../urdf/", str(bundled_scenario("snake_clutter").parent.parent / "urdf") + "/"
+    )
     (tmp_path / "s.yaml").write_text(text + "seed: 3\n")
     sc = load_scenario(tmp_path / "s.yaml")
     session = InteractiveSession(sc, meshcat=Meshcat())
-    tip = session.ps.model.ee_position(session.q) * 1000
+    tip = session.ps.model.tip_position(session.q) * 1000
     towards = session.ps.arm.shoulder_m * 1000 - tip
     p = tip + 3.0 * towards / np.linalg.norm(towards)  # 3 mm towards the shoulder: within reach
     for name, value in zip(("x (mm)", "y (mm)", "z (mm)"), p):
         session.meshcat.SetSliderValue(name, float(value))
     r = session.step()
     assert r is not None and r.moved, r
-    assert np.linalg.norm(session.ps.model.ee_position(np.array(r.q_rad)) * 1000 - r.target_mm) <= 1e-6
+    assert np.linalg.norm(session.ps.model.tip_position(np.array(r.q_rad)) * 1000 - r.target_mm) <= 1e-6
     assert r.clearance_mm is not None and r.clearance_mm >= 0.5 - 1e-6

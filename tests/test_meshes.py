@@ -5,7 +5,7 @@ import xml.etree.ElementTree as ET
 import pytest
 import trimesh
 
-from drake_hyperik.arm.meshes import MeshConversionError, convert_mesh, rewrite_model
+from drake_hyperik.arm._meshes import MeshConversionError, convert_mesh, rewrite_model
 
 
 def _box(**kwargs):
@@ -29,6 +29,7 @@ def test_stl_converts_to_an_obj_of_the_same_triangles(tmp_path):
 def test_dae_converts_with_the_regular_dependencies(tmp_path):
     """A COLLADA file of two boxes (read through pycollada) becomes one OBJ of 24 triangles."""
     import collada  # noqa: F401 - a regular dependency: missing, this test fails, never skips
+
     meshes = [_box(), _box().apply_translation((0.1, 0, 0))]
     (tmp_path / "two.dae").write_bytes(trimesh.exchange.dae.export_collada(meshes))
     out = convert_mesh(tmp_path / "two.dae", tmp_path / "cache")
@@ -46,10 +47,14 @@ def test_converted_mesh_is_reused_from_the_cache(tmp_path):
     assert first.read_text().endswith("# marker\n")
 
 
-@pytest.mark.parametrize("data, reason", [
-    (b"this is not an STL file", "finds no triangles"),
-    (b"<COLLADA><broken", "cannot read it"),
-], ids=["garbage stl", "broken dae"])
+@pytest.mark.parametrize(
+    "data, reason",
+    [
+        (b"this is not an STL file", "finds no triangles"),
+        (b"<COLLADA><broken", "cannot read it"),
+    ],
+    ids=["garbage stl", "broken dae"],
+)
 def test_unconvertible_mesh_says_why(tmp_path, data, reason):
     """A mesh trimesh cannot use raises MeshConversionError with a one-line reason."""
     name = "m.stl" if b"STL" in data else "m.dae"
@@ -67,9 +72,9 @@ def test_rewrite_model_keeps_the_reason_of_a_dropped_collision(tmp_path):
     root = ET.fromstring(
         '<robot name="a"><link name="l1"><collision><geometry><mesh filename="bad.stl"/>'
         '</geometry></collision></link><link name="l2"><collision><geometry>'
-        '<mesh filename="good.stl"/></geometry></collision></link></robot>')
-    model = rewrite_model(root, {}, path=tmp_path / "arm.urdf", package_paths={},
-                          cache_dir=tmp_path / "cache")
+        '<mesh filename="good.stl"/></geometry></collision></link></robot>'
+    )
+    model = rewrite_model(root, {}, path=tmp_path / "arm.urdf", package_paths={}, cache_dir=tmp_path / "cache")
     assert model.link_collision == {"l1": "dropped", "l2": "converted meshes"}
     assert list(model.dropped_collision) == ["l1"]
     assert model.dropped_collision["l1"].startswith("bad.stl: trimesh ")

@@ -4,8 +4,8 @@ import math
 
 import numpy as np
 
-from drake_hyperik.arm.kinematics import PAPER_ARM, ee_position
-from drake_hyperik.ik.multistart import (
+from drake_hyperik.arm._kinematics import PAPER_ARM, tip_position
+from drake_hyperik.ik._multistart import (
     MultiStartOptions,
     global_search,
     joint_distance,
@@ -21,7 +21,7 @@ def test_ten_starts_give_ten_distinct_verified_solutions(paper_model):
     assert len(r.starts) == 10 and len(r.solutions) == 10
     qs = np.array([s.q for s in r.solutions])
     for i in range(10):
-        assert np.linalg.norm(ee_position(PAPER_ARM, qs[i]) - P) <= 1e-9
+        assert np.linalg.norm(tip_position(PAPER_ARM, qs[i]) - P) <= 1e-9
         others = np.delete(qs, i, axis=0)
         assert np.all(joint_distance(PAPER_ARM, others, qs[i]) > math.radians(5))
 
@@ -61,8 +61,12 @@ def test_multistart_is_deterministic(paper_model):
 
 def test_global_search_reports_a_verified_global_minimum(paper_model):
     """Global search returns a best solution at the paper's precision, no worse than any it found."""
-    r = global_search(paper_model, np.array([0.038, 0.035, 0.025]),
-                      options=MultiStartOptions(starts=6, local_solver="nelder-mead"), seed=7)
+    r = global_search(
+        paper_model,
+        np.array([0.038, 0.035, 0.025]),
+        options=MultiStartOptions(starts=6, local_solver="nelder-mead"),
+        seed=7,
+    )
     assert r.best is not None and r.best.success
     assert r.best.error_m <= 1e-12
     assert r.best.error_m <= min(s.error_m for s in r.solutions) + 1e-15

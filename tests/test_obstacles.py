@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
-from drake_hyperik.arm.kinematics import PAPER_ARM
+from drake_hyperik.arm._kinematics import PAPER_ARM
 from drake_hyperik.errors import InputError
-from drake_hyperik.scenario.load import load_scenario_text
-from drake_hyperik.scenario.schema import ObstacleConfig
-from drake_hyperik.scene.obstacles import build_obstacle, build_scene
-from drake_hyperik.scene.shapes import bounding_box, cone_obj_text
+from drake_hyperik.scenario._load import load_scenario_text
+from drake_hyperik.scenario._schema import ObstacleConfig
+from drake_hyperik.scene._obstacles import build_obstacle, build_scene
+from drake_hyperik.scene._shapes import bounding_box, cone_obj_text
 
 
 def _ob(**kw) -> ObstacleConfig:
@@ -83,8 +83,16 @@ def test_frame_window_and_chamber_parts():
     window = np.array([[0.010, 0.015 + dy, 0.013 + dz] for dy in (-5.9e-3, 0, 5.9e-3) for dz in (-5.9e-3, 0, 5.9e-3)])
     assert not any(np.any(b.contains(window)) for b in frame.boxes)
     assert any(b.contains(np.array([0.010, 0.015, 0.013 + 7e-3])) for b in frame.boxes)
-    chamber = build_obstacle(_ob(kind="chamber", size_mm=[100, 100, 80], wall_mm=3, radius_mm=8,
-                                 sphere_offset_mm=[30, 20, 40], column_radius_mm=2))
+    chamber = build_obstacle(
+        _ob(
+            kind="chamber",
+            size_mm=[100, 100, 80],
+            wall_mm=3,
+            radius_mm=8,
+            sphere_offset_mm=[30, 20, 40],
+            column_radius_mm=2,
+        )
+    )
     kinds = sorted(p.kind for p in chamber.parts)
     assert kinds == ["box"] * 5 + ["cylinder", "sphere"]
     column = next(p for p in chamber.parts if p.kind == "cylinder")
@@ -121,8 +129,18 @@ def test_cone_mesh_circumscribes_the_cone():
         (dict(kind="sphere", radius_mm=3, height_mm=4), "obstacles[0].height_mm", "is not used by a sphere"),
         (dict(kind="duct", size_mm=[30, 8, 16], wall_mm=4), "obstacles[0].wall_mm", "leaves no opening"),
         (dict(kind="frame", size_mm=[2, 20, 20], opening_mm=[20, 5]), "obstacles[0].opening_mm[0]", "must be below"),
-        (dict(kind="chamber", size_mm=[50, 50, 50], wall_mm=2, radius_mm=5, sphere_offset_mm=[0, 0, 3],
-              column_radius_mm=1), "obstacles[0].sphere_offset_mm", "through its floor"),
+        (
+            dict(
+                kind="chamber",
+                size_mm=[50, 50, 50],
+                wall_mm=2,
+                radius_mm=5,
+                sphere_offset_mm=[0, 0, 3],
+                column_radius_mm=1,
+            ),
+            "obstacles[0].sphere_offset_mm",
+            "through its floor",
+        ),
     ],
 )
 def test_bad_obstacles_name_the_obstacle_and_field(kw, field, problem):

@@ -6,13 +6,13 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.plant import CoulombFriction
 from pydrake.planning import RobotDiagramBuilder
 
-from drake_hyperik.arm.own_plant import model_from_plant
-from drake_hyperik.ik.acceptance import Task, accept
-from drake_hyperik.ik.clutter import ClutterOptions, build_clutter
-from drake_hyperik.ik.multistart import MultiStartOptions, multistart
-from drake_hyperik.ik.solve import solve_ik
-from drake_hyperik.paths.redundancy import solve_path
-from drake_hyperik.paths.tasks import line_path
+from drake_hyperik.arm._own_plant import model_from_plant
+from drake_hyperik.ik._acceptance import Task, accept
+from drake_hyperik.ik._clutter import ClutterOptions, build_clutter
+from drake_hyperik.ik._multistart import MultiStartOptions, multistart
+from drake_hyperik.ik._solve import solve_ik
+from drake_hyperik.paths._redundancy import solve_path
+from drake_hyperik.paths._tasks import line_path
 from drake_hyperik.resources import urdf_dir
 
 BALL = np.array([0.3, -0.35, 0.7])
@@ -23,8 +23,9 @@ def _diagram():
     plant = builder.plant()
     (arm,) = builder.parser().AddModels(str(urdf_dir() / "arm7_tool.urdf"))
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base_link", arm), RigidTransform())
-    plant.RegisterCollisionGeometry(plant.world_body(), RigidTransform(BALL), Sphere(0.09), "ball",
-                                    CoulombFriction(1.0, 1.0))
+    plant.RegisterCollisionGeometry(
+        plant.world_body(), RigidTransform(BALL), Sphere(0.09), "ball", CoulombFriction(1.0, 1.0)
+    )
     plant.Finalize()
     diagram = builder.Build()
     return diagram, plant
@@ -63,4 +64,4 @@ def test_clutter_ik_in_the_users_scene_keeps_the_clearance_from_its_own_geometry
     ok, figures = accept(model, r.q, Task(p, clearance_m=0.01), clutter.verifier)
     assert ok and figures["min_distance_mm"] >= 10 - 1e-6
     # independent of the verifier: the sampled tool point keeps the ball's radius plus the clearance
-    assert np.linalg.norm(model.ee_position(r.q) - BALL) >= 0.09 + 0.01 - 1e-9
+    assert np.linalg.norm(model.tip_position(r.q) - BALL) >= 0.09 + 0.01 - 1e-9

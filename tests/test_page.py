@@ -6,8 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_hyperik.report.page import write_index
-from drake_hyperik.report.paper import TABLE4, TABLE6, TABLE7, check_row
+from drake_hyperik.report._page import write_index
+from drake_hyperik.report._paper import TABLE4, TABLE6, TABLE7, check_row
 
 
 def test_paper_rows_land_on_their_targets_except_the_known_misprints():
@@ -25,18 +25,26 @@ def test_table6_rows_reach_twice_the_printed_target():
 
 def _fake_run(out: Path):
     (out / "table4_ik").mkdir(parents=True)
-    targets = [{"target_mm": list(r.target_mm), "success": True, "q_deg": [1.5] * 9, "error_mm": 1e-13,
-                "solve_time_s": 0.002} for r in TABLE4]
-    (out / "table4_ik" / "results.json").write_text(json.dumps({"description": "Table 4", "targets": targets,
-                                                                "elapsed_s": 0.1}))
+    targets = [
+        {"target_mm": list(r.target_mm), "success": True, "q_deg": [1.5] * 9, "error_mm": 1e-13, "solve_time_s": 0.002}
+        for r in TABLE4
+    ]
+    (out / "table4_ik" / "results.json").write_text(
+        json.dumps({"description": "Table 4", "targets": targets, "elapsed_s": 0.1})
+    )
     (out / "table4_ik" / "view.html").write_text("<html></html>")
 
 
 def test_index_links_every_file_and_sets_the_paper_beside_ours(tmp_path):
     """index.html links each scenario's files (all exist), shows a refused one's reason and Table 4's values."""
     _fake_run(tmp_path)
-    page = write_index(tmp_path, [{"name": "table4_ik", "status": "ok"},
-                                  {"name": "bad", "status": "refused", "reason": "bad.yaml: field 'seed': -1"}])
+    page = write_index(
+        tmp_path,
+        [
+            {"name": "table4_ik", "status": "ok"},
+            {"name": "bad", "status": "refused", "reason": "bad.yaml: field 'seed': -1"},
+        ],
+    )
     text = page.read_text()
     links = re.findall(r"href='([^'#][^']*)'", text)
     assert "table4_ik/view.html" in links and "table4_ik/results.json" in links
@@ -48,7 +56,7 @@ def test_index_links_every_file_and_sets_the_paper_beside_ours(tmp_path):
 
 def test_a_run_writes_its_page_with_the_paper_tables_beside_ours(tmp_path):
     """A small `hyperik run` writes index.html linking every scenario's files, the paper's Tables 4, 6, 7 beside ours."""
-    from drake_hyperik.app.cli import main
+    from drake_hyperik.app._cli import main
     from drake_hyperik.resources import bundled_scenario
 
     bad = tmp_path / "bad.yaml"

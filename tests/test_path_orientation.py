@@ -10,13 +10,13 @@ from path_cases import HOME, LINE
 from pydrake.math import RollPitchYaw, RotationMatrix
 
 from drake_hyperik.errors import InputError
-from drake_hyperik.paths.baseline import solve_path_baseline
-from drake_hyperik.paths.options import PathOptions
-from drake_hyperik.paths.redundancy import solve_path
-from drake_hyperik.paths.verify import verify_path
+from drake_hyperik.paths._baseline import solve_path_baseline
+from drake_hyperik.paths._options import PathOptions
+from drake_hyperik.paths._redundancy import solve_path
+from drake_hyperik.paths._verify import verify_path
 from drake_hyperik.resources import bundled_scenario, urdf_dir
-from drake_hyperik.scenario.load import load_scenario, load_scenario_text
-from drake_hyperik.scenario.paths import build_path_scene, solve_path_config
+from drake_hyperik.scenario._load import load_scenario, load_scenario_text
+from drake_hyperik.scenario._paths import build_path_scene, solve_path_config
 
 ARM7 = f"""
 arm: {{model: {urdf_dir() / "arm7_tool.urdf"}, tip_frame: tool0}}
@@ -62,8 +62,10 @@ def test_arm7_line_holds_the_orientation_at_and_between_waypoints():
     tool0 = plant.GetFrameByName("tool0")
     R_WT = RotationMatrix(RollPitchYaw(np.radians([180, 0, 150]))).matrix()
     at = [_angle((np.trace(R_WT.T @ _tool_rotation(plant, context, tool0, x)) - 1) / 2) for x in rr.q]
-    between = [_angle((np.trace(R_WT.T @ _tool_rotation(plant, context, tool0, x)) - 1) / 2)
-               for x in _segments(rr.q_home, rr.q)]
+    between = [
+        _angle((np.trace(R_WT.T @ _tool_rotation(plant, context, tool0, x)) - 1) / 2)
+        for x in _segments(rr.q_home, rr.q)
+    ]
     assert max(at) <= 1.0 and max(between) <= 1.0
     assert np.abs(np.diff(np.vstack([rr.q_home, rr.q]), axis=0)).max() < math.pi  # no wrap in the interpolation
     out = rr.to_json()
@@ -82,8 +84,10 @@ def test_an_orientation_lost_only_between_waypoints_fails_verification():
     rr.held_tool = dataclasses.replace(rr.held_tool, orientation_tolerance_rad=(at + between) / 2)
     rr = verify_path(ps.model, rr, resolution_rad=math.radians(sc.paths[0].sample_resolution_deg))
     assert not rr.success and rr.status == "not_verified"
-    assert rr.failed_checks() == [f"orientation error {math.degrees(between):.4g} deg between waypoints, above the "
-                                  f"tolerance {math.degrees((at + between) / 2):g} deg"]
+    assert rr.failed_checks() == [
+        f"orientation error {math.degrees(between):.4g} deg between waypoints, above the "
+        f"tolerance {math.degrees((at + between) / 2):g} deg"
+    ]
 
 
 def test_paper_arm_line_holds_the_approach_axis(paper_model):
@@ -93,7 +97,7 @@ def test_paper_arm_line_holds_the_approach_axis(paper_model):
     assert rr.success
     plant = paper_model.plant
     context = plant.CreateDefaultContext()
-    tip = paper_model.ee  # the paper's tool frame: its last link's x is the tool axis
+    tip = paper_model.tip  # the paper's tool frame: its last link's x is the tool axis
     axis = np.array([1.0, 0.0, 0.0])
     angles = [_angle((_tool_rotation(plant, context, tip, x) @ axis)[2]) for x in rr.q]
     between = [_angle((_tool_rotation(plant, context, tip, x) @ axis)[2]) for x in _segments(HOME, rr.q)]
@@ -101,10 +105,13 @@ def test_paper_arm_line_holds_the_approach_axis(paper_model):
     assert rr.to_json()["max_approach_angle_deg"] == pytest.approx(max(angles), abs=1e-6)
 
 
-@pytest.mark.parametrize("extra, field, words", [
-    ("baseline: true", "paths[0].orientation", "baseline"),
-    ("whole_path: true", "paths[0].orientation", "whole-path"),
-])
+@pytest.mark.parametrize(
+    "extra, field, words",
+    [
+        ("baseline: true", "paths[0].orientation", "baseline"),
+        ("whole_path: true", "paths[0].orientation", "whole-path"),
+    ],
+)
 def test_a_held_orientation_with_a_method_that_cannot_hold_it_is_refused(extra, field, words):
     """A held orientation with the baseline or the whole-path program is an InputError naming the field."""
     text = ARM7.replace("TOL", "1.0").replace("    baseline: false\n    whole_path: false\n", f"    {extra}\n")
@@ -138,8 +145,12 @@ def test_bad_held_tool_values_name_the_field():
     with pytest.raises(InputError, match=r"paths\[0\]\.orientation\.tolerance_deg': 0\.0"):
         load_scenario_text(ARM7.replace("TOL", "0"), file="x.yaml")
     with pytest.raises(InputError, match=r"paths\[0\]\.approach_angle_deg"):
-        load_scenario_text(ARM7.replace("TOL", "1.0").replace("    baseline: false", "    approach_angle_deg: 10\n"
-                                                              "    baseline: false"), file="x.yaml")
+        load_scenario_text(
+            ARM7.replace("TOL", "1.0").replace(
+                "    baseline: false", "    approach_angle_deg: 10\n    baseline: false"
+            ),
+            file="x.yaml",
+        )
 
 
 def test_a_tolerance_too_tight_to_hold_is_not_solved():
@@ -155,7 +166,7 @@ def test_a_tolerance_too_tight_to_hold_is_not_solved():
 
 def test_bundled_orientation_scenario_runs_solved(tmp_path):
     """hyperik run on arm7_path_orientation exits 0 and its path is solved, orientation held at and between waypoints."""
-    from drake_hyperik.app.cli import main
+    from drake_hyperik.app._cli import main
 
     src = bundled_scenario("arm7_path_orientation")
     assert load_scenario(src).paths[0].orientation.rpy_deg

@@ -1,11 +1,10 @@
 """Path solutions (paths.solution): joint motion in wrapped joint space, status and JSON of a partial path."""
 
-
 import numpy as np
 import pytest
 from path_cases import LINE
 
-from drake_hyperik.paths.solution import PathSolution, joint_motion
+from drake_hyperik.paths._solution import PathSolution, joint_motion
 
 
 def test_joint_motion_counts_the_shorter_way_round():
@@ -16,8 +15,15 @@ def test_joint_motion_counts_the_shorter_way_round():
 
 
 def _solution(q, **kw):
-    return PathSolution(method="redundancy", path=LINE, q=np.asarray(q, dtype=float), q_home=None,
-                        solver="snopt", formulation="none", **kw)
+    return PathSolution(
+        method="redundancy",
+        path=LINE,
+        q=np.asarray(q, dtype=float),
+        q_home=None,
+        solver="snopt",
+        formulation="none",
+        **kw,
+    )
 
 
 def test_an_unverified_complete_path_is_not_a_success():

@@ -6,15 +6,15 @@ import numpy as np
 import pytest
 
 from drake_hyperik.errors import InputError
-from drake_hyperik.paths.tasks import (
+from drake_hyperik.paths._tasks import (
     circle_path,
     line_path,
     path_from_config,
     polyline_path,
     semicircle_path,
 )
-from drake_hyperik.scenario.load import load_scenario_text
-from drake_hyperik.scenario.schema import PathConfig
+from drake_hyperik.scenario._load import load_scenario_text
+from drake_hyperik.scenario._schema import PathConfig
 
 MM = 1e-3
 
@@ -95,8 +95,15 @@ def test_piece_distance_on_an_arc_is_the_radial_offset():
 
 def test_path_from_config_converts_millimetres():
     """A scenario's circle in mm becomes the same circle in metres."""
-    cfg = PathConfig(name="c", kind="circle", centre_mm=[40, 0, 40], radius_mm=15, waypoints=5,
-                     normal=[1, 0, 0], start_direction=[0, 1, 0])
+    cfg = PathConfig(
+        name="c",
+        kind="circle",
+        centre_mm=[40, 0, 40],
+        radius_mm=15,
+        waypoints=5,
+        normal=[1, 0, 0],
+        start_direction=[0, 1, 0],
+    )
     path = path_from_config(cfg)
     np.testing.assert_allclose(path.waypoints_m[0], [0.04, 0.015, 0.04], atol=1e-15)
     assert path.name == "c" and path.kind == "circle"
@@ -110,14 +117,12 @@ def test_path_from_config_converts_millimetres():
         ("{kind: line, points_mm: [[1, 2, 3]]}", "paths[0].points_mm"),
         ("{kind: line, points_mm: [[1, 2, 3], [1, 2]]}", "paths[0].points_mm[1]"),
         ("{kind: circle, centre_mm: [0, 0, 40], radius_mm: 5, normal: [0, 0, 0]}", "paths[0].normal"),
-        ("{kind: circle, centre_mm: [0, 0, 40], radius_mm: 5, start_direction: [0, 0, 2]}",
-         "paths[0].start_direction"),
+        ("{kind: circle, centre_mm: [0, 0, 40], radius_mm: 5, start_direction: [0, 0, 2]}", "paths[0].start_direction"),
         ("{kind: polyline, points_mm: [[1, 2, 3], [1, 2, 3]], waypoints: 5}", "paths[0].points_mm[1]"),
         ("{kind: polyline, points_mm: [[1, 2, 3], [4, 5, 6], [7, 8, 9]], waypoints: 2}", "paths[0].waypoints"),
         ("{kind: line, points_mm: [[1, 2, 3], [4, 5, 6]], home_deg: [1, 2]}", "paths[0].home_deg"),
         ("{kind: line, points_mm: [[1, 2, 3], [4, 5, 6]], solver: nelder-mead}", "paths[0].solver"),
-        ("{kind: line, points_mm: [[1, 2, 3], [4, 5, 6]], sample_resolution_deg: 0}",
-         "paths[0].sample_resolution_deg"),
+        ("{kind: line, points_mm: [[1, 2, 3], [4, 5, 6]], sample_resolution_deg: 0}", "paths[0].sample_resolution_deg"),
     ],
 )
 def test_bad_path_configs_name_file_field_and_value(path_yaml, field):

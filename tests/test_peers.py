@@ -11,11 +11,21 @@ import math
 import numpy as np
 import pytest
 
-from drake_hyperik.bench import peers
+import drake_hyperik.bench._peer_models as peer_models
+import drake_hyperik.bench._peers as peers
 
 # Table 1 of the paper: (a, alpha_deg, d) per link, all links 0.02 m.
-_TABLE = [(0, 90, 0.02), (0, -90, 0), (0.02, 90, 0), (0, -90, 0), (0.02, 90, 0),
-          (0, -90, 0), (0.02, 90, 0), (0, -90, 0), (0.02, 0, 0)]
+_TABLE = [
+    (0, 90, 0.02),
+    (0, -90, 0),
+    (0.02, 90, 0),
+    (0, -90, 0),
+    (0.02, 90, 0),
+    (0, -90, 0),
+    (0.02, 90, 0),
+    (0, -90, 0),
+    (0.02, 0, 0),
+]
 A = np.array([r[0] for r in _TABLE], float)
 ALPHA = np.radians([r[1] for r in _TABLE])
 D = np.array([r[2] for r in _TABLE], float)
@@ -95,7 +105,7 @@ def test_peer_on_urdf_of_the_same_chain(name, tmp_path):
     """The generic URDF entry point: same answers' accuracy, checked by the D-H FK."""
     pytest.importorskip(_MODULE[name])
     path = tmp_path / "arm.urdf"
-    path.write_text(peers.dh_to_urdf(DH))
+    path.write_text(peer_models.dh_to_urdf(DH))
     T, starts = _problem(seed=2, n=20)
     r = peers.run_peer(name, peers.UrdfModel(str(path), "tip"), T[:, :3, 3], starts, **_OPTS.get(name, {}))
     assert r.available, r.reason
@@ -142,8 +152,10 @@ def test_missing_peer_is_reported_not_raised(monkeypatch):
 def _report(n: int = 200) -> None:
     """``python tests/test_peers.py``: success and median ms per target on n targets."""
     T, starts = _problem(seed=0, n=n)
-    print(f"{n} seeded random reachable targets (FK of U[-pi,pi]^9), starts U[-pi,pi]^9, "
-          f"success = |e| <= 1e-9 m by the test's own numpy D-H FK")
+    print(
+        f"{n} seeded random reachable targets (FK of U[-pi,pi]^9), starts U[-pi,pi]^9, "
+        f"success = |e| <= 1e-9 m by the test's own numpy D-H FK"
+    )
     for name in sorted(_MODULE):
         r = peers.run_peer(name, DH, T[:, :3, 3], starts, **_OPTS.get(name, {}))
         if not r.available:
@@ -151,13 +163,14 @@ def _report(n: int = 200) -> None:
             continue
         err = np.linalg.norm(fk(r.q)[:, :3, 3] - T[:, :3, 3], axis=1)
         ok = err <= TOL_M
-        att = "" if r.attempts is None else (f", attempts mean {r.attempts.mean():.2f} "
-                                             f"max {r.attempts.max()}")
+        att = "" if r.attempts is None else (f", attempts mean {r.attempts.mean():.2f} max {r.attempts.max()}")
         its = "" if r.iterations is None else f", iterations median {np.median(r.iterations):.0f}"
-        print(f"{r.name:<14} success {100 * ok.mean():6.2f}% (claimed {100 * r.reported_success.mean():.2f}%, "
-              f"claimed but > 1e-9 m: {int(np.sum(r.reported_success & ~ok))}), "
-              f"median {1e3 * np.median(r.times_s):.3f} ms, p95 {1e3 * np.percentile(r.times_s, 95):.3f} ms, "
-              f"max err {err[ok].max():.2e} m{att}{its}")
+        print(
+            f"{r.name:<14} success {100 * ok.mean():6.2f}% (claimed {100 * r.reported_success.mean():.2f}%, "
+            f"claimed but > 1e-9 m: {int(np.sum(r.reported_success & ~ok))}), "
+            f"median {1e3 * np.median(r.times_s):.3f} ms, p95 {1e3 * np.percentile(r.times_s, 95):.3f} ms, "
+            f"max err {err[ok].max():.2e} m{att}{its}"
+        )
         print(f"    config: {r.config}")
 
 
@@ -169,9 +182,9 @@ def test_universal_joints_become_revolute_pairs_for_the_peers(tmp_path):
     """The peers' copy of a URDF with drake:joint universal has the same forward kinematics in Drake."""
     from pathlib import Path
 
-    from drake_hyperik.arm.model_arm import build_model_from_file
-    from drake_hyperik.arm.model_file import ModelFileSpec
-    from drake_hyperik.bench.peer_models import urdf_without_drake_joints
+    from drake_hyperik.arm._model_arm import build_model_from_file
+    from drake_hyperik.arm._model_file import ModelFileSpec
+    from drake_hyperik.bench._peer_models import urdf_without_drake_joints
 
     src = Path(__file__).resolve().parent.parent / "urdf" / "snake_universal.urdf"
     text, count = urdf_without_drake_joints(str(src))
@@ -180,7 +193,7 @@ def test_universal_joints_become_revolute_pairs_for_the_peers(tmp_path):
     b = build_model_from_file(ModelFileSpec(tmp_path / "pairs.urdf", "tool0"))
     assert count == 6 and a.num_positions == b.num_positions == 13
     for q in np.random.default_rng(0).uniform(-1, 1, (5, 13)):
-        assert np.linalg.norm(a.ee_position(q) - b.ee_position(q)) < 1e-15
+        assert np.linalg.norm(a.tip_position(q) - b.tip_position(q)) < 1e-15
     assert urdf_without_drake_joints(str(src.parent / "arm7_tool.urdf")) is None
 
 

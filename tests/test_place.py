@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 import yaml
 
-from drake_hyperik.app.cli import main
-from drake_hyperik.arm.plant import build_model
+from drake_hyperik.app._cli import main
+from drake_hyperik.arm._plant import build_model
 from drake_hyperik.errors import InputError
-from drake_hyperik.ik.checks import APPROACH_SLACK_RAD
-from drake_hyperik.reach.grid import scenario_source
-from drake_hyperik.reach.place import (
+from drake_hyperik.ik._checks import APPROACH_SLACK_RAD
+from drake_hyperik.reach._grid import scenario_source
+from drake_hyperik.reach._place import (
     PlaceSettings,
     candidates,
     placed_scenario_text,
@@ -21,10 +21,10 @@ from drake_hyperik.reach.place import (
     run_place,
     write_best,
 )
-from drake_hyperik.reach.place_tasks import load_tasks
-from drake_hyperik.scenario.load import load_scenario_text
-from drake_hyperik.scene.obstacles import build_scene
-from drake_hyperik.scene.verify import CollisionVerifier
+from drake_hyperik.reach._place_tasks import load_tasks
+from drake_hyperik.scenario._load import load_scenario_text
+from drake_hyperik.scene._obstacles import build_scene
+from drake_hyperik.scene._verify import CollisionVerifier
 
 TASKS = """
 approach_angle_deg: 20
@@ -52,14 +52,17 @@ def placed(tasks_file, tmp_path_factory):
     return src, load_tasks(tasks_file), read_place(out)
 
 
-@pytest.mark.parametrize("text, field", [
-    ("tasks: []", "tasks"),
-    ("tasks: [{position_mm: [1, 2]}]", "tasks[0].position_mm"),
-    ("tasks: [{position_mm: [1, 2, 3], axis: [0, 0, 1]}]", "tasks[0].axis"),
-    ("tasks: [{position_mm: [1, 2, 3], approach_axis: [0, 0, 0]}]", "tasks[0].approach_axis"),
-    ("tasks: [{position_mm: [1, 2, 3]}]\napproach_angle_deg: 0", "approach_angle_deg"),
-    ("tasks: [{position_mm: [1, 2, 3]}]\nextra: 1", "extra"),
-])
+@pytest.mark.parametrize(
+    "text, field",
+    [
+        ("tasks: []", "tasks"),
+        ("tasks: [{position_mm: [1, 2]}]", "tasks[0].position_mm"),
+        ("tasks: [{position_mm: [1, 2, 3], axis: [0, 0, 1]}]", "tasks[0].axis"),
+        ("tasks: [{position_mm: [1, 2, 3], approach_axis: [0, 0, 0]}]", "tasks[0].approach_axis"),
+        ("tasks: [{position_mm: [1, 2, 3]}]\napproach_angle_deg: 0", "approach_angle_deg"),
+        ("tasks: [{position_mm: [1, 2, 3]}]\nextra: 1", "extra"),
+    ],
+)
 def test_bad_tasks_files_name_the_file_and_field(tmp_path, text, field):
     """A mistake in the tasks file raises an InputError naming the file and the field."""
     path = tmp_path / "t.yaml"
@@ -100,8 +103,7 @@ def test_every_reached_task_is_verified_in_the_placed_frame(placed):
     src, tasks, table = placed
     checked = 0
     for row in table.to_pylist():
-        text = placed_scenario_text(src, tasks, (row["base_x_mm"], row["base_y_mm"], row["base_z_mm"]),
-                                    row["yaw_deg"])
+        text = placed_scenario_text(src, tasks, (row["base_x_mm"], row["base_y_mm"], row["base_z_mm"]), row["yaw_deg"])
         sc = load_scenario_text(text, file="placed")
         arm = sc.load_arm()
         free, verifier = build_model(arm), CollisionVerifier(arm, build_scene(sc.obstacles))
@@ -110,7 +112,7 @@ def test_every_reached_task_is_verified_in_the_placed_frame(placed):
         R_BW = np.array([[math.cos(psi), math.sin(psi), 0], [-math.sin(psi), math.cos(psi), 0], [0, 0, 1.0]])
         assert row["reached"] == len(row["tasks_reached"]) and math.isclose(row["score"], row["reached"] / 3)
         for i, q, clr in zip(row["tasks_reached"], row["q_rad"], row["clearance_mm"]):
-            X = free.ee_pose(np.asarray(q))
+            X = free.tip_transform(np.asarray(q))
             assert np.linalg.norm(X.translation() - targets[i]) <= 1e-9 + 1e-12
             if tasks.axes[i] is not None:
                 axis_B = X.rotation().matrix() @ arm.tool_axis
@@ -138,8 +140,27 @@ def test_ranking_and_the_best_placement_runs(placed, tmp_path):
 def test_cli_place_prints_the_ranking_and_resumes(tasks_file, tmp_path, capsys):
     """``hyperik place`` prints the ranked table, writes the best scenario and the picture; a re-run resumes."""
     out = tmp_path / "p"
-    argv = ["place", "reach_shelf", "--tasks", str(tasks_file), "--base-region-mm", "-20", "0", "0", "0", "0", "0",
-            "--step-mm", "20", "--workers", "0", "--out", str(out), "--attempts", "0"]
+    argv = [
+        "place",
+        "reach_shelf",
+        "--tasks",
+        str(tasks_file),
+        "--base-region-mm",
+        "-20",
+        "0",
+        "0",
+        "0",
+        "0",
+        "0",
+        "--step-mm",
+        "20",
+        "--workers",
+        "0",
+        "--out",
+        str(out),
+        "--attempts",
+        "0",
+    ]
     assert main(argv + ["--max-chunks", "1", "--chunk-candidates", "1"]) == 1
     assert main(argv + ["--chunk-candidates", "1"]) == 0
     text = capsys.readouterr().out
@@ -152,8 +173,10 @@ def test_cli_place_prints_the_ranking_and_resumes(tasks_file, tmp_path, capsys):
 def test_a_model_arm_is_placed_and_its_best_scenario_loads_from_elsewhere(tmp_path):
     """The URDF snake among its ball and post: claims verified in the placed frame; the best loads anywhere."""
     tasks_file = tmp_path / "snake_tasks.yaml"
-    tasks_file.write_text("tasks:\n  - position_mm: [90, 20, 10]\n  - position_mm: [60, -40, 30]\n"
-                          "    approach_axis: [0, 0, -1]\napproach_angle_deg: 30\n")
+    tasks_file.write_text(
+        "tasks:\n  - position_mm: [90, 20, 10]\n  - position_mm: [60, -40, 30]\n"
+        "    approach_axis: [0, 0, -1]\napproach_angle_deg: 30\n"
+    )
     src, tasks = scenario_source("snake_clutter"), load_tasks(tasks_file)
     settings = PlaceSettings((0, 10, 0, 0, 0, 0), 10, (0.0,), attempts=1, chunk_candidates=1)
     out = tmp_path / "place"
@@ -166,7 +189,7 @@ def test_a_model_arm_is_placed_and_its_best_scenario_loads_from_elsewhere(tmp_pa
         free, verifier = build_model(arm), CollisionVerifier(arm, build_scene(sc.obstacles), self_collision=True)
         for i, q in zip(row["tasks_reached"], row["q_rad"]):
             q = np.asarray(q)
-            assert np.linalg.norm(free.ee_position(q) - sc.targets_m()[i]) <= 1e-9 + 1e-12
+            assert np.linalg.norm(free.tip_position(q) - sc.targets_m()[i]) <= 1e-9 + 1e-12
             assert min(d for _, _, d in verifier.distances(q)) >= 0.5e-3 - 1e-9
             assert all(d >= 0 for _, _, d in verifier.self_distances(q))
             checked += 1

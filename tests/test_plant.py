@@ -5,28 +5,32 @@ import math
 import numpy as np
 import pytest
 
-from drake_hyperik.arm.kinematics import PAPER_ARM, ArmSpec, ee_position
-from drake_hyperik.arm.plant import (
+from drake_hyperik.arm._kinematics import PAPER_ARM, ArmSpec, tip_position
+from drake_hyperik.arm._plant import (
     build_model,
     exclude_collisions_within,
     position_names,
 )
-from drake_hyperik.scenario.schema import ObstacleConfig
-from drake_hyperik.scene.obstacles import build_scene
+from drake_hyperik.scenario._schema import ObstacleConfig
+from drake_hyperik.scene._obstacles import build_scene
 
 
 def test_universal_joints_give_two_positions_each_in_drakes_order(paper_model):
     """A universal joint contributes two named positions (``_qx``, ``_qy``) and the base revolute one."""
     names = position_names(paper_model.plant)
-    assert len(names) == paper_model.num_positions == PAPER_ARM.num_joints
+    assert len(names) == paper_model.num_positions == PAPER_ARM.num_positions
     assert names == paper_model.joint_names
     assert sum(n.endswith("_qx") for n in names) == sum(n.endswith("_qy") for n in names) == PAPER_ARM.modules
 
 
 def test_obstacles_are_welded_with_one_collision_geometry_each():
     """Every obstacle solid is registered on the world body with a collision geometry id of its own."""
-    scene = build_scene([ObstacleConfig(name="ball", kind="sphere", position_mm=[34, 0, 32], radius_mm=7),
-                         ObstacleConfig(name="block", kind="box", position_mm=[0, 40, 20], size_mm=[5, 5, 5])])
+    scene = build_scene(
+        [
+            ObstacleConfig(name="ball", kind="sphere", position_mm=[34, 0, 32], radius_mm=7),
+            ObstacleConfig(name="block", kind="box", position_mm=[0, 40, 20], size_mm=[5, 5, 5]),
+        ]
+    )
     model = build_model(PAPER_ARM, scene.exact_geometry())
     assert len(model.obstacle_geometry_ids) == len(set(model.obstacle_geometry_ids)) == 2
     inspector = model.scene_graph.model_inspector()
@@ -53,19 +57,19 @@ def test_drake_fk_matches_dh_reference(paper_model):
     """Drake forward kinematics equals the numpy D-H implementation on 1000 random configurations."""
     rng = np.random.default_rng(0)
     q = rng.uniform(-2 * math.pi, 2 * math.pi, (1000, 9))
-    p_dh = ee_position(PAPER_ARM, q)
-    worst = max(np.linalg.norm(paper_model.ee_position(qi) - pi) for qi, pi in zip(q, p_dh))
+    p_dh = tip_position(PAPER_ARM, q)
+    worst = max(np.linalg.norm(paper_model.tip_position(qi) - pi) for qi, pi in zip(q, p_dh))
     assert worst < 1e-12
 
 
 @pytest.mark.parametrize("modules", [1, 2, 8])
 def test_drake_fk_matches_dh_for_other_module_counts(modules):
     """The generated plant matches the D-H model for any number of universal joints."""
-    from drake_hyperik.arm.plant import build_model
+    from drake_hyperik.arm._plant import build_model
 
     arm = ArmSpec(modules=modules, link_lengths_m=tuple(0.01 + 0.005 * k for k in range(modules + 1)))
     model = build_model(arm)
     assert model.num_positions == 2 * modules + 1
     rng = np.random.default_rng(modules)
-    for q in rng.uniform(-4, 4, (50, arm.num_joints)):
-        assert np.linalg.norm(model.ee_position(q) - ee_position(arm, q)) < 1e-12
+    for q in rng.uniform(-4, 4, (50, arm.num_positions)):
+        assert np.linalg.norm(model.tip_position(q) - tip_position(arm, q)) < 1e-12

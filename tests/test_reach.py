@@ -7,15 +7,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drake_hyperik.arm.plant import build_model
+from drake_hyperik.arm._plant import build_model
 from drake_hyperik.errors import InputError
-from drake_hyperik.reach.engine import run_chunks
-from drake_hyperik.reach.grid import ReachSettings, build_grid, default_region_mm, point_seeds, scenario_source
-from drake_hyperik.reach.map import map_reach, plan_map, read_map
-from drake_hyperik.reach.point import MAP_SCHEMA, solve_chunk
-from drake_hyperik.reach.sweep import load_sweep_spec, read_sweep, run_sweep
-from drake_hyperik.scene.obstacles import build_scene
-from drake_hyperik.scene.verify import CollisionVerifier
+from drake_hyperik.reach._engine import run_chunks
+from drake_hyperik.reach._grid import ReachSettings, build_grid, default_region_mm, point_seeds, scenario_source
+from drake_hyperik.reach._map import map_reach, plan_map, read_map
+from drake_hyperik.reach._point import MAP_SCHEMA, solve_chunk
+from drake_hyperik.reach._sweep import load_sweep_spec, read_sweep, run_sweep
+from drake_hyperik.scene._obstacles import build_scene
+from drake_hyperik.scene._verify import CollisionVerifier
 
 # 27 points beside the shelf of scenarios/reach_shelf.yaml: solved, blocked, infeasible and unreachable ones.
 SETTINGS = ReachSettings(region_mm=(40, 60, -30, -10, 45, 65), step_mm=10, starts=2, attempts=4, chunk_points=9)
@@ -77,7 +77,7 @@ def solve_chunk_failing_once(payload):
 
 def test_default_region_is_the_reach_box_above_the_base():
     """The default region of the paper's arm is shoulder +- 80 mm on x and y and 0..100 mm on z, on the step."""
-    from drake_hyperik.arm.kinematics import PAPER_ARM
+    from drake_hyperik.arm._kinematics import PAPER_ARM
 
     assert default_region_mm(PAPER_ARM, 10.0) == (-80.0, 80.0, -80.0, 80.0, 0.0, 100.0)
     assert default_region_mm(PAPER_ARM, 30.0) == (-90.0, 90.0, -90.0, 90.0, 0.0, 120.0)
@@ -86,9 +86,16 @@ def test_default_region_is_the_reach_box_above_the_base():
     assert point_seeds(3, 7) == point_seeds(3, 7) != point_seeds(3, 8)
 
 
-@pytest.mark.parametrize("kwargs, flag", [({"step_mm": 0}, "--step-mm"), ({"starts": -1}, "--starts"),
-                                           ({"region_mm": (0, 1, 5, 2, 0, 1)}, "--region-mm"),
-                                           ({"seed": -3}, "--seed"), ({"attempts": 0}, "--attempts")])
+@pytest.mark.parametrize(
+    "kwargs, flag",
+    [
+        ({"step_mm": 0}, "--step-mm"),
+        ({"starts": -1}, "--starts"),
+        ({"region_mm": (0, 1, 5, 2, 0, 1)}, "--region-mm"),
+        ({"seed": -3}, "--seed"),
+        ({"attempts": 0}, "--attempts"),
+    ],
+)
 def test_bad_settings_are_refused_naming_the_flag(kwargs, flag):
     """Each bad map setting raises an InputError that names its command-line flag."""
     with pytest.raises(InputError) as e:
@@ -128,8 +135,15 @@ def test_a_killed_workers_chunk_is_recomputed(shelf, serial_map, cluster, tmp_pa
     job = plan_map(shelf, SETTINGS)
     marker = tmp_path / "killed"
     chunks = [dataclasses.replace(c, payload=(str(marker), c.payload)) for c in job.chunks]
-    s = run_chunks(chunks, solve_chunk_dying_once, out_dir=tmp_path / "map", manifest=job.manifest(),
-                   schema=MAP_SCHEMA, scheduler=cluster.scheduler_address, progress=False)
+    s = run_chunks(
+        chunks,
+        solve_chunk_dying_once,
+        out_dir=tmp_path / "map",
+        manifest=job.manifest(),
+        schema=MAP_SCHEMA,
+        scheduler=cluster.scheduler_address,
+        progress=False,
+    )
     assert marker.exists() and s.complete and s.where == cluster.scheduler_address
     assert _rows(read_map(tmp_path / "map")).equals(_rows(serial_map))
 
@@ -138,15 +152,22 @@ def test_a_chunk_that_raises_is_retried(shelf, serial_map, cluster, tmp_path):
     """A chunk whose first attempt raises is retried (retries=2) and the map equals the serial one."""
     job = plan_map(shelf, SETTINGS)
     chunks = [dataclasses.replace(c, payload=(str(tmp_path / "failed"), c.payload)) for c in job.chunks]
-    s = run_chunks(chunks, solve_chunk_failing_once, out_dir=tmp_path / "map", manifest=job.manifest(),
-                   schema=MAP_SCHEMA, scheduler=cluster.scheduler_address, progress=False)
+    s = run_chunks(
+        chunks,
+        solve_chunk_failing_once,
+        out_dir=tmp_path / "map",
+        manifest=job.manifest(),
+        schema=MAP_SCHEMA,
+        scheduler=cluster.scheduler_address,
+        progress=False,
+    )
     assert s.complete and len(list(tmp_path.glob("failed-*"))) == 3
     assert _rows(read_map(tmp_path / "map")).equals(_rows(serial_map))
 
 
 def test_the_scheduler_address_from_the_environment_is_used_unchanged(shelf, cluster, tmp_path, monkeypatch):
     """With DASK_SCHEDULER_ADDRESS set, a map runs on that cluster, and an explicit worker count is refused."""
-    from drake_hyperik.reach.engine import SCHEDULER_ENV
+    from drake_hyperik.reach._engine import SCHEDULER_ENV
 
     monkeypatch.setenv(SCHEDULER_ENV, cluster.scheduler_address)
     _, s = map_reach(shelf, SETTINGS, out_dir=tmp_path, max_chunks=1, progress=False)
@@ -174,8 +195,11 @@ def _spec(tmp_path, text):
 
 def test_a_sweep_stopped_part_way_then_rerun_equals_a_full_run(tmp_path):
     """A sweep interrupted after two chunks and run again gives the same rows as one uninterrupted run."""
-    spec = _spec(tmp_path, "scenarios: [fig12_three_spheres, reach_shelf]\nseeds: [0, 1]\nmethods: [constraint/snopt]\n"
-                           "max_attempts: 20\ntime_budget_s: 100\n")
+    spec = _spec(
+        tmp_path,
+        "scenarios: [fig12_three_spheres, reach_shelf]\nseeds: [0, 1]\nmethods: [constraint/snopt]\n"
+        "max_attempts: 20\ntime_budget_s: 100\n",
+    )
     _, part = run_sweep(spec, out_dir=tmp_path / "a", workers=0, max_chunks=2, progress=False)
     _, rest = run_sweep(spec, out_dir=tmp_path / "a", workers=0, progress=False)
     _, full = run_sweep(spec, out_dir=tmp_path / "b", workers=0, progress=False)
@@ -183,18 +207,21 @@ def test_a_sweep_stopped_part_way_then_rerun_equals_a_full_run(tmp_path):
     a, b = read_sweep(tmp_path / "a"), read_sweep(tmp_path / "b")
     assert a.num_rows == 1 * 2 + 2 * 2 and _rows(a).equals(_rows(b))
     assert all(a.column("success").to_pylist())
-    from drake_hyperik.app.cli import main
+    from drake_hyperik.app._cli import main
 
     assert main(["sweep", str(spec), "--workers", "0", "--out", str(tmp_path / "b")]) == 0  # all on disk: the table
 
 
-@pytest.mark.parametrize("text, field", [
-    ("scenarios: [fig12_three_spheres]\nseeds: [0]\nmethod: [constraint/snopt]\n", "method"),
-    ("scenarios: [fig12_three_spheres]\nseeds: [0]\nmethods: [constraint/nlopt]\n", "methods[0]"),
-    ("scenarios: [no_such_scene]\nseeds: [0]\n", "scenarios[0]"),
-    ("scenarios: [fig12_three_spheres]\nseeds: [0, -1]\n", "seeds[1]"),
-    ("scenarios: [fig12_three_spheres]\n", "seeds"),
-])
+@pytest.mark.parametrize(
+    "text, field",
+    [
+        ("scenarios: [fig12_three_spheres]\nseeds: [0]\nmethod: [constraint/snopt]\n", "method"),
+        ("scenarios: [fig12_three_spheres]\nseeds: [0]\nmethods: [constraint/nlopt]\n", "methods[0]"),
+        ("scenarios: [no_such_scene]\nseeds: [0]\n", "scenarios[0]"),
+        ("scenarios: [fig12_three_spheres]\nseeds: [0, -1]\n", "seeds[1]"),
+        ("scenarios: [fig12_three_spheres]\n", "seeds"),
+    ],
+)
 def test_bad_sweep_specs_name_the_file_and_field(tmp_path, text, field):
     """A mistake in a sweep spec raises an InputError naming the spec file and the field."""
     spec = _spec(tmp_path, text)
@@ -205,10 +232,29 @@ def test_bad_sweep_specs_name_the_file_and_field(tmp_path, text, field):
 
 def test_cli_reach_writes_chunks_pictures_and_resumes(tmp_path, capsys):
     """``hyperik reach`` writes Parquet chunks, a manifest, slice PNGs and the HTML view; a re-run skips every chunk."""
-    from drake_hyperik.app.cli import main
+    from drake_hyperik.app._cli import main
 
-    argv = ["reach", "reach_shelf", "--region-mm", "20", "40", "-10", "10", "45", "65", "--starts", "0",
-            "--attempts", "3", "--chunk-points", "9", "--workers", "0", "--out", str(tmp_path)]
+    argv = [
+        "reach",
+        "reach_shelf",
+        "--region-mm",
+        "20",
+        "40",
+        "-10",
+        "10",
+        "45",
+        "65",
+        "--starts",
+        "0",
+        "--attempts",
+        "3",
+        "--chunk-points",
+        "9",
+        "--workers",
+        "0",
+        "--out",
+        str(tmp_path),
+    ]
     assert main(argv) == 0
     assert len(list((tmp_path / "chunks").glob("chunk-*.parquet"))) == 3
     for name in ("manifest.json", "slices_z.png", "slices_y.png", "map.html"):

@@ -6,14 +6,14 @@ import numpy as np
 import pytest
 from path_cases import HOME, LINE, MM
 
-from drake_hyperik.arm.kinematics import PAPER_ARM, ee_jacobian
+from drake_hyperik.arm._kinematics import PAPER_ARM, ee_jacobian
 from drake_hyperik.errors import InputError
-from drake_hyperik.paths.baseline import solve_path_baseline
-from drake_hyperik.paths.options import PathOptions
-from drake_hyperik.paths.redundancy import build_redundancy, solve_path
-from drake_hyperik.paths.solution import joint_motion
-from drake_hyperik.paths.tasks import line_path, semicircle_path
-from drake_hyperik.paths.verify import verify_path
+from drake_hyperik.paths._baseline import solve_path_baseline
+from drake_hyperik.paths._options import PathOptions
+from drake_hyperik.paths._redundancy import build_redundancy, solve_path
+from drake_hyperik.paths._solution import joint_motion
+from drake_hyperik.paths._tasks import line_path, semicircle_path
+from drake_hyperik.paths._verify import verify_path
 
 
 def test_redundancy_resolution_moves_the_joints_less_than_the_baseline(line_solutions):
@@ -115,7 +115,7 @@ def test_without_a_home_the_first_waypoint_is_solved_freely(paper_model):
 
 def test_a_move_through_an_obstacle_does_not_verify(sphere_scene):
     """The constraint formulation's move check rejects a joint-space move that sweeps through the sphere, and passes one that does not."""
-    from drake_hyperik.paths.check import move_is_clear
+    from drake_hyperik.paths._check import move_is_clear
 
     _, check = sphere_scene
     qa = np.radians([-60, 19.44, 0, 0, 0, 0, 0, 0, 0])

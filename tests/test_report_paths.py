@@ -5,8 +5,8 @@ import re
 
 import numpy as np
 
-from drake_hyperik.arm.kinematics import PAPER_ARM
-from drake_hyperik.report.paths import motion_html, write_joints_csv
+from drake_hyperik.arm._kinematics import PAPER_ARM
+from drake_hyperik.report._paths import motion_html, write_joints_csv
 
 
 def _meshcat_messages(html: str) -> list[bytes]:

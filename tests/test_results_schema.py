@@ -10,8 +10,16 @@ jsonschema = pytest.importorskip("jsonschema")
 
 ROOT = Path(__file__).resolve().parent.parent
 # Built-in and model-file arms; plain IK, multi-start, global search, clutter, paths, poses.
-NAMES = ["table4_ik", "table6_multistart", "table7_global", "fig12_three_spheres", "fig09_line", "snake_clutter",
-         "arm7_pose", "snake_cell"]
+NAMES = [
+    "table4_ik",
+    "table6_multistart",
+    "table7_global",
+    "fig12_three_spheres",
+    "fig09_line",
+    "snake_clutter",
+    "arm7_pose",
+    "snake_cell",
+]
 
 
 @pytest.fixture(scope="module")
@@ -23,7 +31,7 @@ def validator():
 
 @pytest.fixture(scope="module")
 def results(tmp_path_factory):
-    from drake_hyperik.app.run import run_scenarios
+    from drake_hyperik.app._run import run_scenarios
 
     out = tmp_path_factory.mktemp("out")
     run_scenarios([ROOT / "scenarios" / f"{n}.yaml" for n in NAMES], out_dir=out, html=False, quick=True)
@@ -40,10 +48,12 @@ def test_bundled_results_validate(validator, results, name):
 def test_the_schema_refuses_unknown_keys_and_wrong_types(validator, results):
     """An unknown key in a target entry, a string where a number belongs, or a missing header key is refused."""
     res = results["snake_clutter"]
-    for change in (lambda r: r["targets"][0].update(checks={}),
-                   lambda r: r["targets"][0].update(error_mm="0"),
-                   lambda r: r["arm"].pop("joint_names"),
-                   lambda r: r["clutter"].update(extra=1)):
+    for change in (
+        lambda r: r["targets"][0].update(checks={}),
+        lambda r: r["targets"][0].update(error_mm="0"),
+        lambda r: r["arm"].pop("joint_names"),
+        lambda r: r["clutter"].update(extra=1),
+    ):
         bad = copy.deepcopy(res)
         change(bad)
         assert not validator.is_valid(bad)

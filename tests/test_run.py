@@ -5,14 +5,14 @@ from pathlib import Path
 
 import pytest
 
-from drake_hyperik.app.paths import run_paths
-from drake_hyperik.scenario.load import load_scenario_text
+from drake_hyperik.app._paths import run_paths
+from drake_hyperik.scenario._load import load_scenario_text
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 
 
 def _main(*args):
-    from drake_hyperik.app.cli import main
+    from drake_hyperik.app._cli import main
 
     return main([str(a) for a in args])
 
@@ -40,7 +40,7 @@ def test_run_paths_writes_results_of_a_partly_solved_path(tmp_path):
 
 def test_a_target_that_raises_never_loses_the_others(tmp_path, capsys, monkeypatch):
     """An unexpected error in one target is recorded as that target's error; the others are solved (exit 1)."""
-    from drake_hyperik.app import run
+    import drake_hyperik.app._run as run
 
     real = run.solve_ik
 
@@ -60,7 +60,7 @@ def test_a_target_that_raises_never_loses_the_others(tmp_path, capsys, monkeypat
 
 def test_ctrl_c_keeps_what_was_solved(tmp_path, capsys, monkeypatch):
     """Ctrl-C during a run exits 130 and leaves the targets solved so far in results.json, marked interrupted."""
-    from drake_hyperik.app import run
+    import drake_hyperik.app._run as run
 
     real = run.solve_ik
 
@@ -79,7 +79,7 @@ def test_ctrl_c_keeps_what_was_solved(tmp_path, capsys, monkeypatch):
 
 def test_a_path_that_raises_never_loses_the_others(tmp_path, capsys, monkeypatch):
     """An unexpected error in one path is recorded as that path's error; the other path is solved and written."""
-    from drake_hyperik.app import paths
+    import drake_hyperik.app._paths as paths
 
     real = paths.solve_path_config
 
@@ -102,11 +102,10 @@ def test_a_path_that_raises_never_loses_the_others(tmp_path, capsys, monkeypatch
 @pytest.mark.parametrize("name", ["snake_pose", "arm7_pose"])
 def test_bundled_pose_scenarios_run_verified(tmp_path, name):
     """hyperik run solves every target and pose of the bundled model-file scenarios, verified in both errors."""
-    from drake_hyperik.app.run import run_scenario
-    from drake_hyperik.scenario.load import load_scenario
+    from drake_hyperik.app._run import run_scenario
+    from drake_hyperik.scenario._load import load_scenario
 
-    res = run_scenario(load_scenario(SCENARIOS / f"{name}.yaml"), name=name, out_dir=tmp_path,
-                       html=False, quick=True)
+    res = run_scenario(load_scenario(SCENARIOS / f"{name}.yaml"), name=name, out_dir=tmp_path, html=False, quick=True)
     poses = [t for t in res["targets"] if "rpy_deg" in t]
     assert len(poses) == 4 and all(t["success"] for t in res["targets"])
     assert all(t["orientation_error_deg"] <= t["orientation_tolerance_deg"] for t in poses)
@@ -116,11 +115,12 @@ def test_bundled_pose_scenarios_run_verified(tmp_path, name):
 
 def test_bundled_clutter_scenario_runs_verified(tmp_path):
     """hyperik run on snake_clutter verifies every answer by exact distances and reports the target in the ball."""
-    from drake_hyperik.app.run import run_scenario
-    from drake_hyperik.scenario.load import load_scenario
+    from drake_hyperik.app._run import run_scenario
+    from drake_hyperik.scenario._load import load_scenario
 
-    res = run_scenario(load_scenario(SCENARIOS / "snake_clutter.yaml"), name="snake_clutter", out_dir=tmp_path,
-                       html=False, quick=True)
+    res = run_scenario(
+        load_scenario(SCENARIOS / "snake_clutter.yaml"), name="snake_clutter", out_dir=tmp_path, html=False, quick=True
+    )
     status = [t["status"] for t in res["targets"]]
     assert status == ["solved", "solved", "infeasible", "solved"]
     assert all(t["min_distance_mm"] >= 0 and t["clearance_constraint_holds"] for t in res["targets"] if t["success"])
@@ -130,9 +130,9 @@ def test_bundled_clutter_scenario_runs_verified(tmp_path):
 def test_declared_outcomes_decide_the_exit_code_and_the_last_lines_say_why(tmp_path, capsys):
     """A target ending as its scenario declares counts "as declared" (exit 0); a declared one that is solved,
     or an undeclared one not solved, is named in the run's last lines (exit 1); a refused file has a row."""
-    from drake_hyperik.app.run import run_scenarios
+    from drake_hyperik.app._run import run_scenarios
 
-    far = "targets_mm: [[18, 18, 20], [500, 0, 0]]\nsolver: {method: lm, history: false}\n"
+    far = "targets_mm: [[18, 18, 20], [500, 0, 0]]\nsolver: {name: lm, history: false}\n"
     (tmp_path / "declared.yaml").write_text(far + "expect: [{target: 1, outcome: unreachable}]\n")
     assert run_scenarios([tmp_path / "declared.yaml"], out_dir=tmp_path / "a", html=False) == 0
     row = next(line for line in capsys.readouterr().out.splitlines() if line.startswith("declared "))
@@ -151,8 +151,11 @@ def test_declared_outcomes_decide_the_exit_code_and_the_last_lines_say_why(tmp_p
 def _without_times(value):
     """A results.json tree with every wall-time field removed (the only thing allowed to differ)."""
     if isinstance(value, dict):
-        return {k: _without_times(v) for k, v in value.items()
-                if not (k.endswith("_s") or k in ("elapsed_s", "solve_time_s", "verify_time_s", "stopped_by"))}
+        return {
+            k: _without_times(v)
+            for k, v in value.items()
+            if not (k.endswith("_s") or k in ("elapsed_s", "solve_time_s", "verify_time_s", "stopped_by"))
+        }
     if isinstance(value, list):
         return [_without_times(v) for v in value]
     return value
@@ -164,7 +167,7 @@ def test_two_runs_at_the_same_seed_write_identical_results_even_under_load(tmp_p
     import multiprocessing
     import time as _time
 
-    from drake_hyperik.app.cli import main
+    from drake_hyperik.app._cli import main
     from drake_hyperik.resources import bundled_scenario
 
     files = [str(bundled_scenario(n)) for n in ("fig13_mixed", "table4_snopt", "fig19_semicircle_sphere")]

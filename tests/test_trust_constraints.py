@@ -8,23 +8,23 @@ import threading
 import numpy as np
 import pytest
 
-from drake_hyperik.arm.kinematics import PAPER_ARM, ArmSpec, ee_position
-from drake_hyperik.arm.plant import build_model
+from drake_hyperik.arm._kinematics import PAPER_ARM, ArmSpec, tip_position
+from drake_hyperik.arm._plant import build_model
 from drake_hyperik.errors import InputError
-from drake_hyperik.ik.clutter import ClutterOptions, build_clutter
-from drake_hyperik.ik.program import IkOptions, build_ik
-from drake_hyperik.ik.solve import solve_ik
-from drake_hyperik.paths.check import ObstacleCheck, accept_waypoint
-from drake_hyperik.paths.options import PathOptions
-from drake_hyperik.paths.redundancy import solve_path
-from drake_hyperik.paths.solution import PathSolution
-from drake_hyperik.paths.tasks import line_path, semicircle_path
-from drake_hyperik.paths.verify import verify_path
-from drake_hyperik.scenario.load import load_scenario_text
-from drake_hyperik.scenario.options import clutter_options
-from drake_hyperik.scenario.schema import ObstacleConfig
-from drake_hyperik.scene.obstacles import build_scene
-from drake_hyperik.scene.verify import CollisionVerifier, filter_self_collisions
+from drake_hyperik.ik._clutter import ClutterOptions, build_clutter
+from drake_hyperik.ik._program import IkOptions, build_ik
+from drake_hyperik.ik._solve import solve_ik
+from drake_hyperik.paths._check import ObstacleCheck, accept_waypoint
+from drake_hyperik.paths._options import PathOptions
+from drake_hyperik.paths._redundancy import solve_path
+from drake_hyperik.paths._solution import PathSolution
+from drake_hyperik.paths._tasks import line_path, semicircle_path
+from drake_hyperik.paths._verify import verify_path
+from drake_hyperik.scenario._load import load_scenario_text
+from drake_hyperik.scenario._options import clutter_options
+from drake_hyperik.scenario._schema import ObstacleConfig
+from drake_hyperik.scene._obstacles import build_scene
+from drake_hyperik.scene._verify import CollisionVerifier, filter_self_collisions
 
 MM = 1e-3
 DOWN = (0.0, 0.0, -1.0)
@@ -33,17 +33,20 @@ SEED_Q = np.radians([10, 20, -10, 30, 0, -20, 10, 5, 0])
 
 
 def last_link_angle_deg(model, q, axis):
-    """Angle (deg) between the ee frame's x axis and ``axis``, by Drake FK (recomputed here)."""
+    """Angle (deg) between the tip frame's x axis and ``axis``, by Drake FK (recomputed here)."""
     model.plant.SetPositions(model.plant_context, q)
-    x_W = model.ee.CalcPoseInWorld(model.plant_context).rotation().matrix()[:, 0]
+    x_W = model.tip.CalcPoseInWorld(model.plant_context).rotation().matrix()[:, 0]
     return math.degrees(math.acos(np.clip(x_W @ np.asarray(axis) / np.linalg.norm(axis), -1, 1)))
 
 
 @pytest.mark.parametrize("solver", ["snopt", "ipopt"])
 def test_clutter_approach_constraint_holds_from_the_returned_joints(paper_model, solver):
     """In clutter the last link of every success lies within 20 deg of the approach axis, by Drake FK."""
-    problem = build_clutter(PAPER_ARM, build_scene(FAR_BALL),
-                            ClutterOptions(solver=solver, approach_axis=DOWN, approach_angle_rad=math.radians(20)))
+    problem = build_clutter(
+        PAPER_ARM,
+        build_scene(FAR_BALL),
+        ClutterOptions(solver=solver, approach_axis=DOWN, approach_angle_rad=math.radians(20)),
+    )
     for target_mm in ([40, 0, 30], [30, -20, 15]):
         r = problem.solve(np.array(target_mm) * MM, seed=0)
         assert r.success, r.reason
@@ -56,12 +59,14 @@ def test_clutter_approach_constraint_holds_from_the_returned_joints(paper_model,
 def test_penalty_formulation_refuses_an_approach_constraint():
     """The penalty formulation (unconstrained Nelder-Mead) refuses an approach axis with an InputError naming it."""
     with pytest.raises(InputError, match="approach_axis.*nelder-mead/penalty cannot take an approach"):
-        ClutterOptions(method="penalty", solver="nelder-mead", approach_axis=DOWN, approach_angle_rad=0.3)
-    sc = load_scenario_text("solver: {approach_axis: [0, 0, -1], approach_angle_deg: 20}\n"
-                            "obstacles:\n  - {name: b, kind: sphere, position_mm: [-60, -60, 60], radius_mm: 5}\n"
-                            "targets_mm: [[40, 0, 30]]\n")
+        ClutterOptions(formulation="penalty", solver="nelder-mead", approach_axis=DOWN, approach_angle_rad=0.3)
+    sc = load_scenario_text(
+        "solver: {approach_axis: [0, 0, -1], approach_angle_deg: 20}\n"
+        "obstacles:\n  - {name: b, kind: sphere, position_mm: [-60, -60, 60], radius_mm: 5}\n"
+        "targets_mm: [[40, 0, 30]]\n"
+    )
     with pytest.raises(InputError, match="solver.approach_axis"):
-        clutter_options(sc, method="penalty")
+        clutter_options(sc, formulation="penalty")
     assert clutter_options(sc).approach_axis == DOWN  # the constraint formulation takes it
 
 
@@ -70,9 +75,10 @@ def test_clutter_nearest_returns_the_closest_verified_solution_to_the_seed(metho
     """Clutter's nearest mode returns a verified answer no farther from q_seed than first mode's, and records it."""
     scene = build_scene(FAR_BALL)
     target = np.array([0.04, 0.0, 0.03])
-    first = build_clutter(PAPER_ARM, scene, ClutterOptions(method=method, solver=solver)).solve(target, seed=1)
-    opts = ClutterOptions(method=method, solver=solver, solve_type="nearest", nearest_attempts=12,
-                          penalty_attempts=3)
+    first = build_clutter(PAPER_ARM, scene, ClutterOptions(formulation=method, solver=solver)).solve(target, seed=1)
+    opts = ClutterOptions(
+        formulation=method, solver=solver, solve_type="nearest", nearest_attempts=12, penalty_attempts=3
+    )
     near = build_clutter(PAPER_ARM, scene, opts).solve(target, seed=1, q_seed=SEED_Q)
     assert first.success and near.success
     d = math.degrees(float(np.linalg.norm(near.q - SEED_Q)))
@@ -116,9 +122,9 @@ def test_a_waypoint_closer_than_the_clearance_asked_does_not_verify():
     scene = near_miss_scene(0.15)
     model = build_model(PAPER_ARM, scene.exact_geometry())
     check = ObstacleCheck(PAPER_ARM, scene)
-    q = np.zeros(PAPER_ARM.num_joints)
+    q = np.zeros(PAPER_ARM.num_positions)
     assert check.clearance_m(q) == pytest.approx(0.15 * MM, abs=1e-9)
-    p = ee_position(PAPER_ARM, q)
+    p = tip_position(PAPER_ARM, q)
     ok, _, why = accept_waypoint(model, check, PathOptions(min_clearance_m=0.5 * MM), "constraint", q, p)
     assert not ok and "below the 0.5 mm asked" in why
     assert accept_waypoint(model, check, PathOptions(min_clearance_m=0.1 * MM), "constraint", q, p)[0]
@@ -129,12 +135,20 @@ def test_path_solution_below_the_clearance_is_not_solved():
     scene = near_miss_scene(0.15)
     model = build_model(PAPER_ARM, scene.exact_geometry())
     check = ObstacleCheck(PAPER_ARM, scene)
-    q0 = np.zeros(PAPER_ARM.num_joints)
+    q0 = np.zeros(PAPER_ARM.num_positions)
     q1 = q0.copy()
     q1[0] = 1e-3  # a hair's turn about the base: still ~0.15 mm from the ball
-    path = line_path(ee_position(PAPER_ARM, q0), ee_position(PAPER_ARM, q1), 2)
-    sol = PathSolution(method="redundancy", path=path, q=np.array([q0, q1]), q_home=None, solver="snopt",
-                       formulation="constraint", required_clearance_m=0.5 * MM, requested_clearance_m=0.5 * MM)
+    path = line_path(tip_position(PAPER_ARM, q0), tip_position(PAPER_ARM, q1), 2)
+    sol = PathSolution(
+        method="redundancy",
+        path=path,
+        q=np.array([q0, q1]),
+        q_home=None,
+        solver="snopt",
+        formulation="constraint",
+        required_clearance_m=0.5 * MM,
+        requested_clearance_m=0.5 * MM,
+    )
     verify_path(model, sol, check=check)
     js = sol.to_json()
     assert not sol.success and js["status"] == "not_verified" and "below the 0.5 mm required" in js["reason"]
@@ -150,8 +164,9 @@ def test_sequential_path_keeps_the_clearance_asked_at_every_waypoint():
     check = ObstacleCheck(PAPER_ARM, scene)
     path = semicircle_path(np.array([45, 0, 30]) * MM, 12 * MM, 8, normal=(1, 0, 0), start_direction=(0, 1, 0))
     home = np.radians([14.93, -48.97, 0, 26.47, 0, 62.09, 0, 51.69, 0])
-    s = verify_path(model, solve_path(model, path, q_home=home, check=check,
-                                      options=PathOptions(min_clearance_m=1e-3)), check=check)
+    s = verify_path(
+        model, solve_path(model, path, q_home=home, check=check, options=PathOptions(min_clearance_m=1e-3)), check=check
+    )
     assert s.success, s.failed_checks()
     assert min(check.clearance_m(q) for q in s.q) >= 1e-3 - 1e-9  # recomputed here
     js = s.to_json()
@@ -178,7 +193,7 @@ def test_out_of_reach_gives_the_true_closest_configuration(paper_model, target_m
     r = solve_ik(paper_model, p, seed=0)
     least = float(np.linalg.norm(p - PAPER_ARM.shoulder_m)) - PAPER_ARM.reach_m
     assert r.status == "unreachable" and not r.success
-    assert np.linalg.norm(ee_position(PAPER_ARM, r.q) - p) == pytest.approx(least, abs=1e-12)
+    assert np.linalg.norm(tip_position(PAPER_ARM, r.q) - p) == pytest.approx(least, abs=1e-12)
     assert r.error_m == pytest.approx(least, abs=1e-12)
     if target_mm == [500, 0, 0]:
         assert r.error_m / MM == pytest.approx(420.39984, abs=1e-5)
@@ -203,8 +218,9 @@ def test_nearest_mode_is_decided_by_a_count(paper_model):
 
 def test_a_solve_stopped_by_the_time_budget_says_so():
     """When the wall-time safety net ends a solve before its count, the result records stopped_by time_budget."""
-    opts = ClutterOptions(method="penalty", solver="nelder-mead", time_budget_s=1e-6, penalty_attempts=3,
-                          solve_type="nearest")
+    opts = ClutterOptions(
+        formulation="penalty", solver="nelder-mead", time_budget_s=1e-6, penalty_attempts=3, solve_type="nearest"
+    )
     r = build_clutter(PAPER_ARM, build_scene(FAR_BALL), opts).solve(np.array([0.04, 0.0, 0.03]), seed=0)
     assert r.attempts == 1 and r.checks["stopped_by"] == "time_budget"
 
@@ -213,8 +229,10 @@ def _clutter_figures():
     """Both formulations on a small scene: everything but timings, per target."""
     scene = build_scene([ObstacleConfig(name="ball", kind="sphere", position_mm=[30, 0, 35], radius_mm=6)])
     out = []
-    for opts in (ClutterOptions(method="penalty", solver="nelder-mead", penalty_attempts=2, nm_max_evals=3000),
-                 ClutterOptions(solve_type="nearest", nearest_attempts=5)):
+    for opts in (
+        ClutterOptions(formulation="penalty", solver="nelder-mead", penalty_attempts=2, nm_max_evals=3000),
+        ClutterOptions(solve_type="nearest", nearest_attempts=5),
+    ):
         problem = build_clutter(PAPER_ARM, scene, opts)
         for i, t in enumerate(([40, 0, 20], [30, -20, 15], [20, 25, 40])):
             js = problem.solve(np.array(t) * MM, seed=i, q_seed=SEED_Q).to_json()

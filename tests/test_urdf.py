@@ -8,8 +8,8 @@ from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
 from pydrake.multibody.tree import JointIndex
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_hyperik.arm.kinematics import ArmSpec
-from drake_hyperik.arm.urdf import arm_urdf, urdf_filename
+from drake_hyperik.arm._kinematics import ArmSpec
+from drake_hyperik.arm._urdf import arm_urdf, urdf_filename
 
 URDF_DIR = Path(__file__).resolve().parent.parent / "urdf"
 
@@ -24,7 +24,7 @@ def test_checked_in_urdf_is_regenerated_identically(modules):
 
 @pytest.mark.parametrize("modules", [1, 4, 32])
 def test_urdf_parses_with_universal_joints(modules):
-    """Drake parses the URDF into one revolute joint, N UniversalJoints and an ee frame, base welded."""
+    """Drake parses the URDF into one revolute joint, N UniversalJoints and a tip frame, base welded."""
     arm = ArmSpec.uniform(modules)
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlantSceneGraph(builder, 0.0)
@@ -35,7 +35,7 @@ def test_urdf_parses_with_universal_joints(modules):
     assert types.count("revolute") == 1
     assert types.count("weld") == 1
     assert plant.num_positions() == 2 * modules + 1
-    assert plant.HasFrameNamed("ee")
+    assert plant.HasFrameNamed("tip")
     assert plant.num_collision_geometries() == modules + 1 + (modules == 1)  # one shape per link (+ a joint ball)
 
 

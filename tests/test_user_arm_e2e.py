@@ -8,7 +8,7 @@ from pydrake.math import RollPitchYaw
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
-from drake_hyperik.app.cli import main
+from drake_hyperik.app._cli import main
 
 AXES = ("0 0 1", "0 1 0", "0 1 0", "0 0 1", "0 1 0", "0 0 1")
 
@@ -19,15 +19,20 @@ def _urdf(meshes: bool = True) -> str:
     for k, axis in enumerate(AXES, 1):
         mesh = '<geometry><mesh filename="package://my_arm_support/meshes/link.stl"/></geometry>'
         geometry = f"<visual>{mesh}</visual><collision>{mesh}</collision>" if meshes else ""
-        links.append(f'<link name="l{k}"><inertial><mass value="0.5"/><inertia ixx="1e-3" iyy="1e-3" izz="1e-3" '
-                     f'ixy="0" ixz="0" iyz="0"/></inertial>{geometry}</link>')
+        links.append(
+            f'<link name="l{k}"><inertial><mass value="0.5"/><inertia ixx="1e-3" iyy="1e-3" izz="1e-3" '
+            f'ixy="0" ixz="0" iyz="0"/></inertial>{geometry}</link>'
+        )
         parent = "base_link" if k == 1 else f"l{k - 1}"
         z = 0.0 if k == 1 else 0.1
-        joints.append(f'<joint name="j{k}" type="revolute"><parent link="{parent}"/><child link="l{k}"/>'
-                      f'<origin xyz="0 0 {z}"/><axis xyz="{axis}"/><limit lower="-3" upper="3"/></joint>')
+        joints.append(
+            f'<joint name="j{k}" type="revolute"><parent link="{parent}"/><child link="l{k}"/>'
+            f'<origin xyz="0 0 {z}"/><axis xyz="{axis}"/><limit lower="-3" upper="3"/></joint>'
+        )
     links.append('<link name="tool0"/>')
-    joints.append('<joint name="tool" type="fixed"><parent link="l6"/><child link="tool0"/>'
-                  '<origin xyz="0 0 0.05"/></joint>')
+    joints.append(
+        '<joint name="tool" type="fixed"><parent link="l6"/><child link="tool0"/><origin xyz="0 0 0.05"/></joint>'
+    )
     return '<?xml version="1.0"?>\n<robot name="my_arm">' + "".join(links + joints) + "</robot>\n"
 
 
@@ -70,7 +75,8 @@ def test_scenario_with_package_stl_meshes_runs_verified_free_and_in_clutter(work
         f"poses: [{{position_mm: {p_mm}, rpy_deg: {rpy}, orientation_tolerance_deg: 0.01}}]\n"
         f"targets_mm: [{p_mm}]\n"
         "obstacles: [{name: ball, kind: sphere, radius_mm: 20, position_mm: [-250, -250, 150]}]\n"
-        "seed: 3\n")
+        "seed: 3\n"
+    )
     out = workspace / "out"
     assert main(["run", str(scenario), "--out", str(out), "--no-html"]) == 0
     res = json.loads((out / "cell" / "results.json").read_text())
@@ -90,9 +96,22 @@ def test_hyperik_ik_solves_a_pose_of_the_package_arm(workspace, capsys):
     X = _pose_of(q)
     p_mm = [f"{v:.4f}" for v in X.translation() * 1000]
     rpy = [f"{v:.5f}" for v in np.degrees(RollPitchYaw(X.rotation()).vector())]
-    code = main(["ik", "--model", str(workspace / "my_arm_support" / "urdf" / "my_arm.urdf"),
-                 "--package-path", f"my_arm_support={workspace / 'my_arm_support'}", "--tip-frame", "tool0",
-                 "--target-mm", *p_mm, "--rpy-deg", *rpy, "--json"])
+    code = main(
+        [
+            "ik",
+            "--model",
+            str(workspace / "my_arm_support" / "urdf" / "my_arm.urdf"),
+            "--package-path",
+            f"my_arm_support={workspace / 'my_arm_support'}",
+            "--tip-frame",
+            "tool0",
+            "--target-mm",
+            *p_mm,
+            "--rpy-deg",
+            *rpy,
+            "--json",
+        ]
+    )
     out = capsys.readouterr().out
     assert code == 0, out
     (entry,) = json.loads(out)["results"]

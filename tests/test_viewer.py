@@ -7,9 +7,9 @@ import numpy as np
 from pydrake.geometry import Sphere
 from pydrake.math import RigidTransform
 
-from drake_hyperik.arm.kinematics import PAPER_ARM
-from drake_hyperik.report.views import draw_arm, get_meshcat, solutions_html
-from drake_hyperik.scene.shapes import ObstacleGeometry
+from drake_hyperik.arm._kinematics import PAPER_ARM
+from drake_hyperik.report._views import draw_arm, get_meshcat, solutions_html
+from drake_hyperik.scene._shapes import ObstacleGeometry
 
 
 def _scene_bytes(path) -> bytes:
@@ -20,8 +20,9 @@ def _scene_bytes(path) -> bytes:
 
 def _view(out_file):
     ob = ObstacleGeometry("ball", Sphere(0.005), RigidTransform([0.03, 0.0, 0.02]))
-    return solutions_html(PAPER_ARM, [("only", np.zeros(9))], out_file, targets=[np.array([0.05, 0, 0.02])],
-                          obstacles=[ob])
+    return solutions_html(
+        PAPER_ARM, [("only", np.zeros(9))], out_file, targets=[np.array([0.05, 0, 0.02])], obstacles=[ob]
+    )
 
 
 def _animated_view(out_file):
@@ -71,12 +72,13 @@ def test_views_do_not_print_the_meshcat_server_line(tmp_path, capsys, caplog):
 
 def test_views_carry_a_legend_naming_each_solution(tmp_path):
     """A solutions view has a legend box naming every solution, the target and the base."""
-    from drake_hyperik.arm.kinematics import PAPER_ARM
-    from drake_hyperik.report.views import solutions_html
+    from drake_hyperik.arm._kinematics import PAPER_ARM
+    from drake_hyperik.report._views import solutions_html
 
-    q = np.full(PAPER_ARM.num_joints, 0.2)
-    page = solutions_html(PAPER_ARM, [("solution 1", q), ("solution 2", -q)], tmp_path / "v.html",
-                          targets=[np.array([0.02, 0.0, 0.05])]).read_text()
+    q = np.full(PAPER_ARM.num_positions, 0.2)
+    page = solutions_html(
+        PAPER_ARM, [("solution 1", q), ("solution 2", -q)], tmp_path / "v.html", targets=[np.array([0.02, 0.0, 0.05])]
+    ).read_text()
     assert "hyperik-legend" in page
     assert all(name in page for name in ("solution 1", "solution 2", "target", "base"))
 
@@ -85,13 +87,13 @@ def test_front_and_side_views_clip_obstacles_to_the_axes(tmp_path):
     """The Figs. 16-17 style PNG draws nothing outside its axes' limits, even for a large wall."""
     import matplotlib
 
-    from drake_hyperik.arm.kinematics import PAPER_ARM
-    from drake_hyperik.report import projections
-    from drake_hyperik.scenario.schema import ObstacleConfig
-    from drake_hyperik.scene.obstacles import build_scene
+    import drake_hyperik.report._projections as projections
+    from drake_hyperik.arm._kinematics import PAPER_ARM
+    from drake_hyperik.scenario._schema import ObstacleConfig
+    from drake_hyperik.scene._obstacles import build_scene
 
     scene = build_scene([ObstacleConfig(name="wall", kind="box", position_mm=[30, 0, 20], size_mm=[2, 400, 400])])
-    q = np.full(PAPER_ARM.num_joints, 0.2)
+    q = np.full(PAPER_ARM.num_positions, 0.2)
     seen = []
     original = projections.clip_to_axes
 
@@ -104,8 +106,9 @@ def test_front_and_side_views_clip_obstacles_to_the_axes(tmp_path):
 
     projections.clip_to_axes = spy
     try:
-        out = projections.plot_front_side(PAPER_ARM, [("t", q, np.array([0.02, 0.0, 0.05]))], tmp_path / "fs.png",
-                                          scene=scene)
+        out = projections.plot_front_side(
+            PAPER_ARM, [("t", q, np.array([0.02, 0.0, 0.05]))], tmp_path / "fs.png", scene=scene
+        )
     finally:
         projections.clip_to_axes = original
     assert out.exists() and seen and all(seen)

@@ -5,12 +5,12 @@ from pathlib import Path
 import numpy as np
 from path_cases import HOME, LINE, MM
 
-from drake_hyperik.arm.kinematics import PAPER_ARM, ee_jacobian
-from drake_hyperik.paths.options import PathOptions
-from drake_hyperik.paths.redundancy import solve_path
-from drake_hyperik.paths.tasks import line_path
-from drake_hyperik.paths.verify import verify_path
-from drake_hyperik.paths.whole_path import newton_whole_path, solve_whole_path
+from drake_hyperik.arm._kinematics import PAPER_ARM, ee_jacobian
+from drake_hyperik.paths._options import PathOptions
+from drake_hyperik.paths._redundancy import solve_path
+from drake_hyperik.paths._tasks import line_path
+from drake_hyperik.paths._verify import verify_path
+from drake_hyperik.paths._whole_path import newton_whole_path, solve_whole_path
 
 
 def test_whole_path_never_reports_more_squared_motion_than_sequential(paper_model, line_solutions):
@@ -50,8 +50,8 @@ def test_newton_and_ipopt_reach_the_same_whole_path_optimum(paper_model):
 
 def test_whole_path_in_the_chamber_keeps_the_clearance_and_moves_less():
     """In the Fig. 20 chamber the whole-path answer keeps 0.5 mm clearance at every waypoint, collides nowhere between them, and beats the sequential motion."""
-    from drake_hyperik.scenario.load import load_scenario
-    from drake_hyperik.scenario.paths import build_path_scene, solve_path_config
+    from drake_hyperik.scenario._load import load_scenario
+    from drake_hyperik.scenario._paths import build_path_scene, solve_path_config
 
     sc = load_scenario(Path(__file__).resolve().parent.parent / "scenarios" / "fig20_chamber.yaml")
     sc.paths[0].waypoints = 20

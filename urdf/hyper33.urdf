@@ -365,5 +365,5 @@
     <child link="link17"/>
     <origin xyz="0 0 -0.02" rpy="0 0 0"/>
   </drake:joint>
-  <frame name="ee" link="link17" xyz="0 0 -0.02" rpy="0 1.5707963267948966 1.5707963267948966"/>
+  <frame name="tip" link="link17" xyz="0 0 -0.02" rpy="0 1.5707963267948966 1.5707963267948966"/>
 </robot>

@@ -701,5 +701,5 @@
     <child link="link33"/>
     <origin xyz="0 0 -0.02" rpy="0 0 0"/>
   </drake:joint>
-  <frame name="ee" link="link33" xyz="0 0 -0.02" rpy="0 1.5707963267948966 1.5707963267948966"/>
+  <frame name="tip" link="link33" xyz="0 0 -0.02" rpy="0 1.5707963267948966 1.5707963267948966"/>
 </robot>

@@ -113,5 +113,5 @@
     <child link="link5"/>
     <origin xyz="0 0 -0.02" rpy="0 0 0"/>
   </drake:joint>
-  <frame name="ee" link="link5" xyz="0 0 -0.02" rpy="0 1.5707963267948966 1.5707963267948966"/>
+  <frame name="tip" link="link5" xyz="0 0 -0.02" rpy="0 1.5707963267948966 1.5707963267948966"/>
 </robot>

@@ -1,0 +1,101 @@
+"""The one acceptance: do these joints answer this task?  Every figure recomputed from the joints.
+
+Every producer of an answer (single IK, clutter IK, poses, multi-start
+candidates, reach maps, path waypoints) asks :func:`accept` before it calls a
+configuration a success, so the rules cannot drift between them:
+
+- position error by Drake forward kinematics <= ``task.tolerance_m``;
+- orientation error (angle of R_WT^T R_WE) <= the pose's tolerance, when a pose;
+- joint limits (to ``LIMIT_SLACK_RAD``);
+- approach angle between the arm's tool axis and the asked axis, when asked;
+- exact SceneGraph distance to the true shapes >= the clearance asked
+  (``CLEARANCE_SLACK_M`` below it is numerical noise), when there are obstacles;
+- no overlap between the arm's own links, when the verifier checks self-collision.
+
+The figures returned use the names ``results.json`` records (mm, degrees).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from drake_hyperik.ik._solve import constraint_checks
+from drake_hyperik.units import M_TO_MM
+
+# Exact distances this far below the clearance asked still count (GJK/EPA noise).
+CLEARANCE_SLACK_M = 1e-9
+
+
+@dataclasses.dataclass(frozen=True)
+class Task:
+    """What an answer must achieve (SI units).
+
+    Attributes:
+        p_W_m: Target position of the tool point in the world (m).
+        tolerance_m: Largest position error (m).
+        R_WT: Target orientation of the tool frame (a 3x3 matrix), or None.
+        orientation_tolerance_rad: Largest orientation error with ``R_WT``.
+        approach_axis: World direction the tool axis must point along, or None.
+        approach_angle_rad: Largest angle between the tool axis and ``approach_axis``.
+        clearance_m: Least exact distance to every obstacle (m); 0 means no overlap.
+    """
+
+    p_W_m: np.ndarray
+    tolerance_m: float = 1e-9
+    R_WT: np.ndarray | None = None
+    orientation_tolerance_rad: float = 0.0
+    approach_axis: np.ndarray | None = None
+    approach_angle_rad: float = math.pi
+    clearance_m: float = 0.0
+
+
+def clearance_figures(min_distance_m: float, *, required_m: float, requested_m: float | None = None) -> dict:
+    """``clearance_mm`` beside what was asked, and whether it holds (>= required, or no overlap when 0)."""
+    requested_m = required_m if requested_m is None else requested_m
+    holds = min_distance_m >= required_m - CLEARANCE_SLACK_M if required_m > 0 else min_distance_m >= 0
+    return {
+        "clearance_mm": min_distance_m * M_TO_MM if math.isfinite(min_distance_m) else None,
+        "clearance_requested_mm": requested_m * M_TO_MM,
+        "clearance_required_mm": required_m * M_TO_MM,
+        "clearance_holds": bool(holds),
+    }
+
+
+def accept(model, q, task: Task, verifier=None) -> tuple[bool, dict]:
+    """Whether joints ``q`` answer ``task`` on ``model``; ``(holds, figures)``, all from ``q``.
+
+    Args:
+        model: The arm's model (``ArmModel``) for forward kinematics.
+        q: Joint positions (the arm's ``joint_names`` order).
+        task: What is asked.
+        verifier: A ``scene._verify.CollisionVerifier`` of the scene's true
+            shapes, or None without obstacles.
+    """
+    q = np.asarray(q, dtype=float)
+    if q.shape != (model.arm.num_positions,) or not np.all(np.isfinite(q)):
+        return False, {"error_mm": None, "joint_limits_respected": False}
+    X = model.tip_transform(q)
+    err = float(np.linalg.norm(X.translation() - np.asarray(task.p_W_m, dtype=float)))
+    ok = err <= task.tolerance_m
+    held, figures = constraint_checks(
+        model, q, approach_axis=task.approach_axis, approach_angle_rad_max=task.approach_angle_rad
+    )
+    figures["error_mm"] = err * M_TO_MM
+    ok = ok and held
+    if task.R_WT is not None:
+        R = X.rotation().matrix()
+        c = (np.trace(np.asarray(task.R_WT, dtype=float).T @ R) - 1.0) / 2.0
+        angle = math.acos(max(-1.0, min(1.0, c)))
+        holds = angle <= task.orientation_tolerance_rad + 1e-12
+        figures.update({"orientation_error_deg": math.degrees(angle), "orientation_holds": bool(holds)})
+        ok = ok and holds
+    if verifier is not None:
+        report = verifier.check(q)
+        figures.update(report.to_json())
+        figures.update(clearance_figures(report.min_distance_m, required_m=task.clearance_m))
+        # collision_free: no overlap with a true shape, nor (self-collision on) between the arm's own links.
+        ok = ok and report.collision_free and report.min_distance_m >= 0 and figures["clearance_holds"]
+    return bool(ok), figures

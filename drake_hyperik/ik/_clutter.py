@@ -1,0 +1,506 @@
+"""IK in a cluttered workspace: the paper's penalty method and Drake's distance constraints.
+
+Two formulations of one problem (Sect. 2.2, Sect. 3.3), built once per scene
+(``build_clutter``) and solved per target (``ClutterProblem.solve``):
+
+* ``penalty`` -- the paper's Eq. (6): minimise f = D^2 + sum_i C_i (D in mm, a
+  fixed C_i = 100 per link point inside a bounding box, Table 2), with NLopt's
+  Nelder-Mead (``LN_NELDERMEAD`` through Drake's ``NloptSolver``) restarted
+  from new start points until a verified solution is found.
+* ``constraint`` -- ``InverseKinematics`` on a plant whose obstacles are the
+  bounding boxes (or, optionally, the exact shapes) as SceneGraph collision
+  geometry: the position constraint E(theta) = P and a minimum-distance lower
+  bound (a clearance, 0.5 mm by default) between the links and the obstacles,
+  solved by SNOPT (default) or IPOPT, restarted until verified.
+
+Both start each local solve from the best of a batch of seeded random
+configurations scored by Eq. (6) with the vectorised point test, and both are
+verified the same way (``verify.CollisionVerifier``): the position error by
+Drake forward kinematics, and exact signed distances to the true shapes.
+Self-collision between non-adjacent links is off by default, as in the paper.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import numpy as np
+
+from drake_hyperik.arm._arm import Arm
+from drake_hyperik.arm._plant import ArmModel, as_arm, build_model
+from drake_hyperik.errors import InputError, Unsupported
+from drake_hyperik.ik._acceptance import Task, accept, clearance_figures
+from drake_hyperik.ik._clutter_lm import LM_BATCH, LM_ROUNDS, lm_candidates
+from drake_hyperik.ik._penalty_program import PenaltyProgram
+from drake_hyperik.ik._program import IkOptions, build_ik
+from drake_hyperik.ik._result import IkResult
+from drake_hyperik.ik._solve import (
+    constraint_checks,
+    random_configurations,
+    solve_ik,
+)
+from drake_hyperik.ik._solvers import (
+    GRADIENT_SOLVERS,
+    SOLVE_TYPES,
+)
+from drake_hyperik.scene._box_count import BoxIndex
+from drake_hyperik.scene._obstacles import Scene
+from drake_hyperik.scene._points import LinkPointModel, penalty_objective_mm2
+from drake_hyperik.scene._verify import (
+    CollisionVerifier,
+    filter_fixed_links_from_obstacles,
+    filter_pairs_touching_at_default,
+    filter_self_collisions,
+)
+from drake_hyperik.units import M_TO_MM
+
+FORMULATIONS = ("penalty", "constraint")
+
+# A verified constraint-formulation answer keeps the clearance asked, less this
+# numerical slack (1e-6 mm), by exact distances from the returned joints.
+# Most LM answers the LM-first stage verifies exactly before SNOPT takes over.
+LM_EXACT_CHECKS = 24
+
+
+@dataclasses.dataclass(frozen=True)
+class ClutterOptions:
+    """Settings of IK among obstacles (SI units).
+
+    Attributes:
+        method: ``penalty`` (Eq. 6 + Nelder-Mead) or ``constraint`` (distance
+            constraints + SNOPT/IPOPT).
+        solver: ``snopt`` or ``ipopt`` for ``constraint``; ``nelder-mead`` for
+            ``penalty``.
+        geometry: The constraint formulation's obstacles: ``boxes`` (the paper's
+            bounding boxes) or ``exact`` (the true shapes).
+        clearance_m: The constraint's least link-obstacle distance (m), > 0.
+        influence_m: Distance above ``clearance_m`` at which a pair starts to
+            count in the constraint (Drake's influence distance offset).
+        self_collision: Also keep non-adjacent links ``clearance_m`` apart
+            (constraint formulation only).
+        point_model: The paper's link points (Table 2) for Eq. (6) and the screen.
+        box_penalty: Eq. (6)'s C_i per link point inside a bounding box.
+        time_budget_s: Wall-time safety net per target: counts decide the
+            answer; a solve this stops says so (``checks["stopped_by"]``).
+        max_attempts: Most local solves per target.
+        penalty_attempts: Most Nelder-Mead solves per target of the penalty
+            formulation (each takes 0.1-0.5 s; with ``max_attempts`` the
+            smaller applies).
+        solve_type: ``first`` (the first verified solution) or ``nearest``
+            (the verified solution closest to the solve's ``q_seed`` after
+            ``nearest_attempts`` local solves; the constraint formulation
+            also minimises ||q - q_seed||^2 in each solve).
+        nearest_attempts: Local solves of ``nearest`` mode (capped by
+            ``max_attempts``, and by ``penalty_attempts`` for ``penalty``).
+        approach_axis: Optional world direction the last link must point
+            along (constraint formulation only: Nelder-Mead on Eq. 6 is
+            unconstrained and refuses it).
+        approach_angle_rad: Largest angle between the last link and
+            ``approach_axis``.
+        tolerance_m: Largest position error counted as success.
+        screen_samples: Random configurations scored by Eq. (6) per start; the
+            best one starts the local solve (1: plain random starts).
+        nm_max_evals: Nelder-Mead evaluations per local solve.
+        nm_xtol_rel: Nelder-Mead relative step tolerance.
+        max_solver_iterations: Major-iteration cap of one SNOPT/IPOPT solve: a
+            start that leads nowhere is abandoned early for a new one.
+    """
+
+    formulation: str = "constraint"
+    solver: str = "snopt"
+    geometry: str = "boxes"
+    clearance_m: float = 0.5e-3
+    influence_m: float = 5e-3
+    self_collision: bool = False
+    point_model: LinkPointModel = LinkPointModel()
+    box_penalty: float = 100.0
+    time_budget_s: float = 30.0
+    max_attempts: int = 200
+    penalty_attempts: int = 8
+    solve_type: str = "first"
+    nearest_attempts: int = 200
+    approach_axis: tuple[float, float, float] | None = None
+    approach_angle_rad: float = math.pi
+    tolerance_m: float = 1e-9
+    screen_samples: int = 64
+    nm_max_evals: int = 20000
+    nm_xtol_rel: float = 1e-10
+    max_solver_iterations: int = 300
+
+    def __post_init__(self):
+        if self.formulation not in FORMULATIONS:
+            raise InputError("formulation", self.formulation, f"is not one of {list(FORMULATIONS)}")
+        allowed = ("nelder-mead",) if self.formulation == "penalty" else GRADIENT_SOLVERS
+        if self.solver not in allowed:
+            raise InputError(
+                "solver", self.solver, f"is not one of {list(allowed)} for the {self.formulation} formulation"
+            )
+        if self.geometry not in ("boxes", "exact"):
+            raise InputError("geometry", self.geometry, "is not one of ['boxes', 'exact']")
+        for name in ("clearance_m", "influence_m", "box_penalty", "time_budget_s", "tolerance_m"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise InputError(name, v, "must be finite and > 0")
+        for name in (
+            "max_attempts",
+            "penalty_attempts",
+            "nearest_attempts",
+            "screen_samples",
+            "nm_max_evals",
+            "max_solver_iterations",
+        ):
+            if getattr(self, name) < 1:
+                raise InputError(name, getattr(self, name), "must be >= 1")
+        if self.solve_type not in SOLVE_TYPES:
+            raise InputError("solve_type", self.solve_type, f"is not one of {list(SOLVE_TYPES)}")
+        if self.approach_axis is not None:
+            axis = np.asarray(self.approach_axis, dtype=float)
+            if axis.shape != (3,) or not np.all(np.isfinite(axis)) or np.linalg.norm(axis) == 0:
+                raise InputError("approach_axis", self.approach_axis, "must be a non-zero 3-vector")
+            if not (0 <= self.approach_angle_rad <= math.pi):
+                raise InputError("approach_angle_rad", self.approach_angle_rad, "must be in [0, pi]")
+            if self.formulation == "penalty":
+                raise Unsupported(
+                    "approach_axis",
+                    list(self.approach_axis),
+                    "nelder-mead/penalty cannot take an approach constraint; use snopt or ipopt",
+                )
+
+    @property
+    def required_clearance_m(self) -> float:
+        """Least exact link-obstacle distance a verified answer must keep (0 for ``penalty``).
+
+        The penalty formulation (Eq. 6) has no clearance: its answers need only
+        be free of overlap with the true shapes.
+        """
+        return self.clearance_m if self.formulation == "constraint" else 0.0
+
+    @property
+    def attempt_limit(self) -> int:
+        """The local solves one target may take (by count, never by time)."""
+        n = self.nearest_attempts if self.solve_type == "nearest" else self.max_attempts
+        return min(n, self.penalty_attempts) if self.formulation == "penalty" else n
+
+
+class ClutterProblem:
+    """One scene's IK, built once, solved per target with either formulation.
+
+    Build it with ``build_clutter``.  Attributes: ``arm``, ``scene``,
+    ``options``, ``verifier`` (exact shapes), and for the constraint
+    formulation ``model`` (the plant whose obstacles are the boxes or shapes)
+    and ``program`` (its ``IkProgram``, with the minimum-distance constraint
+    in ``distance_binding``).
+    """
+
+    def __init__(self, arm: Arm, scene: Scene | None, options: ClutterOptions):
+        own = arm if isinstance(arm, ArmModel) else None  # a user's own diagram: its geometry is the scene
+        if own is not None and options.geometry == "boxes" and options.formulation == "constraint":
+            raise Unsupported(
+                "geometry",
+                "boxes",
+                "does not apply to a model made from your own plant: its "
+                "obstacles are its own shapes; use geometry exact",
+            )
+        arm = own.arm if own is not None else as_arm(arm)
+        scene = scene if scene is not None else Scene()
+        self.arm = arm
+        self.scene = scene
+        self.options = options
+        self.verifier = CollisionVerifier(
+            arm, scene, point_model=options.point_model, self_collision=options.self_collision, model=own
+        )
+        self.model: ArmModel | None = None
+        self.program = None
+        self.distance_binding = None
+        self.penalty_program: PenaltyProgram | None = None
+        if options.formulation == "constraint":
+            geometry = scene.box_geometry() if options.geometry == "boxes" else scene.exact_geometry()
+            self.model = own if own is not None else build_model(arm, geometry)
+            geometry = geometry or (own.obstacle_geometry_ids if own is not None else [])
+            if options.self_collision:
+                filter_pairs_touching_at_default(self.model)
+            else:
+                filter_self_collisions(self.model)
+            filter_fixed_links_from_obstacles(self.model)
+            self.ik_options = IkOptions(
+                solver=options.solver,
+                solve_type=options.solve_type,
+                time_budget_s=options.time_budget_s,
+                max_attempts=options.max_attempts,
+                nearest_attempts=min(options.nearest_attempts, options.max_attempts),
+                tolerance_m=options.tolerance_m,
+                approach_axis=options.approach_axis,
+                approach_angle_rad=options.approach_angle_rad,
+            )
+            self.program = build_ik(self.model, self.ik_options, max_solver_iterations=options.max_solver_iterations)
+            if geometry or options.self_collision:
+                self.distance_binding = self.program.ik.AddMinimumDistanceLowerBoundConstraint(
+                    options.clearance_m, options.influence_m
+                )
+        else:
+            self.penalty_program = PenaltyProgram(arm, scene, options)
+        self._lower, self._upper = scene.box_bounds_m()
+        self._boxes = BoxIndex(self._lower, self._upper)  # the LM stage's Eq. (6) count
+        far = np.full(3, 1e3)  # a point in no solid: only the base link's test can fire
+        self._base_blocked = bool(scene.parts) and bool(scene.infeasibility(arm, far))
+        # The position task by LM first (first mode, no approach or self-collision constraint).
+        self._lm_first = (
+            options.formulation == "constraint" and options.solve_type == "first" and options.approach_axis is None
+        )
+
+    def screened_start(self, p_W_target: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """The best of ``screen_samples`` random configurations by Eq. (6)."""
+        qs = random_configurations(self.arm, rng, self.options.screen_samples)
+        f = penalty_objective_mm2(
+            self.arm,
+            qs,
+            p_W_target,
+            self._lower,
+            self._upper,
+            model=self.options.point_model,
+            penalty=self.options.box_penalty,
+        )
+        return qs[int(np.argmin(f))]
+
+    def infeasible_result(self, p: np.ndarray, reason: str, seed: int) -> IkResult:
+        q = np.zeros(self.arm.num_positions)
+        ee = self.verifier.model.tip_position(q)
+        return IkResult(
+            target_m=p,
+            q=q,
+            success=False,
+            error_m=float(np.linalg.norm(ee - p)),
+            tip_m=ee,
+            solver=self.options.solver,
+            attempts=0,
+            seed=seed,
+            status="infeasible",
+            reason=reason,
+            checks={"formulation": self.options.formulation, "geometry": self.options.geometry},
+        )
+
+    def solve(self, p_W_target, *, seed: int = 0, q_seed: np.ndarray | None = None) -> IkResult:
+        """Solve one target; the answer is verified (``checks`` holds the figures).
+
+        Verified means, from the returned joints: the position error within
+        ``tolerance_m`` (Drake FK), exact distances to the true shapes of at
+        least ``options.required_clearance_m`` (the clearance asked, for the
+        constraint formulation; no overlap for the penalty one), the joint
+        limits, and the approach angle if asked.  ``checks`` records each
+        figure beside what was asked (``clearance_mm`` / ``clearance_required_mm``,
+        ``approach_angle_deg`` / ``approach_angle_limit_deg``,
+        ``seed_distance_deg`` in nearest mode, ``joint_limits_respected``) and
+        which limit ended the solve (``stopped_by``).
+
+        Args:
+            p_W_target: The target P (m).
+            seed: Seed of the random starts (recorded).
+            q_seed: The reference configuration of ``nearest`` mode (default:
+                the zero configuration); unused in ``first`` mode.  The first
+                start is always the screened random one (a seed may collide).
+
+        A target inside a true solid (or within the clearance of one, for the
+        constraint formulation), or a base link inside one, gives status
+        ``infeasible`` with the reason, without solving.
+        """
+        p = np.asarray(p_W_target, dtype=float)
+        if p.shape != (3,) or not np.all(np.isfinite(p)):
+            raise InputError("target", p_W_target, "must be three finite numbers")
+        o = self.options
+        if q_seed is not None:
+            q_seed = np.asarray(q_seed, dtype=float)
+            if q_seed.shape != (self.arm.num_positions,) or not np.all(np.isfinite(q_seed)):
+                raise InputError("q_seed", q_seed.tolist(), f"must be {self.arm.num_positions} finite angles")
+        margin = o.clearance_m if o.formulation == "constraint" else 0.0
+        # A solid can hold the target only if its bounding box grown by the margin does; the
+        # base link's test does not depend on the target (made once, in __init__).
+        boxed = (p >= self._lower - margin) & (p <= self._upper + margin)
+        near = bool(np.any(np.all(boxed, axis=1)))
+        reason = self.scene.infeasibility(self.arm, p, clearance_m=margin) if near or self._base_blocked else ""
+        if not reason and near and o.formulation == "constraint" and o.geometry == "boxes":
+            inside = self.scene.boxes_containing(p)
+            if inside:
+                reason = (
+                    f"target lies inside the bounding box of {', '.join(inside)} "
+                    "(not the shape itself: try geometry: exact)"
+                )
+        if reason:
+            return self.infeasible_result(p, reason, seed)
+        t0 = time.perf_counter()
+        rng = np.random.default_rng(seed)
+        if o.formulation == "constraint":
+            result, q_start = self._solve_lm_first(p, rng, seed) if self._lm_first else (None, None)
+            if result is None:  # SNOPT/IPOPT with the distance constraint, warm-started from LM's best
+                assert self.model is not None  # built for the constraint method
+                result = solve_ik(
+                    self.model,
+                    p,
+                    options=self.ik_options,
+                    seed=seed,
+                    q_seed=q_seed,
+                    q_start=self.screened_start(p, rng) if q_start is None else q_start,
+                    program=self.program,
+                    accept=self._accept_constraint,
+                )
+        else:
+            result = self._solve_penalty(p, rng, seed, q_seed)
+        result.solve_time_s = time.perf_counter() - t0
+        # The one acceptance, from the returned joints whatever was tried (ik.acceptance).
+        ok, figures = accept(self.verifier.model, result.q, self.task(p), self.verifier)
+        figures = {**result.checks, **figures}
+        figures.update(
+            self._clearance_figures(
+                figures.get("min_distance_mm", math.inf) / M_TO_MM
+                if figures.get("min_distance_mm") is not None
+                else math.inf
+            )
+        )
+        figures.update(
+            {"formulation": o.formulation, "geometry": o.geometry if o.formulation == "constraint" else "boxes"}
+        )
+        result.checks = figures
+        # Success only if every figure recomputed here from the returned joints holds.
+        result.success = bool(result.success and ok)
+        return result
+
+    def multistart_hooks(self, p_W_target: np.ndarray):
+        """``(score, accept)`` for ``ik._multistart`` among these obstacles (Table 3 / 7 in clutter).
+
+        ``score`` screens start points by Eq. (6) (the boxes' penalty included);
+        ``accept`` is the one acceptance with this problem's clearance, so every
+        distinct solution kept is verified collision free.
+        """
+        p = np.asarray(p_W_target, dtype=float)
+        o, task = self.options, self.task(p)
+
+        def score(q):
+            return penalty_objective_mm2(
+                self.arm, q, p, self._lower, self._upper, model=o.point_model, penalty=o.box_penalty
+            )
+
+        def accept_q(q):
+            return accept(self.verifier.model, q, task, self.verifier)
+
+        return score, accept_q
+
+    def task(self, p: np.ndarray, *, R_WT=None, orientation_tolerance_rad: float = 0.0) -> Task:
+        """What an answer for target ``p`` must achieve (``ik._acceptance``)."""
+        o = self.options
+        return Task(
+            np.asarray(p, dtype=float),
+            tolerance_m=o.tolerance_m,
+            R_WT=R_WT,
+            orientation_tolerance_rad=orientation_tolerance_rad,
+            approach_axis=None if o.approach_axis is None else np.asarray(o.approach_axis, dtype=float),
+            approach_angle_rad=o.approach_angle_rad,
+            clearance_m=o.required_clearance_m,
+        )
+
+    def _solve_lm_first(self, p: np.ndarray, rng: np.random.Generator, seed: int):
+        """The position task by LM first (``ik._clutter_lm``): ``(verified IkResult or None, best start)``.
+
+        Answers with no link point in a bounding box are verified as a SNOPT
+        answer is (``_accept_constraint``, joint limits, Drake FK error), at most
+        ``LM_EXACT_CHECKS`` of them; the best-ranked answer is SNOPT's start otherwise.
+        """
+        o, model = self.options, self.verifier.model
+        best, checked = None, 0
+        for rounds in range(1, LM_ROUNDS + 1):
+            Q, f, _ = lm_candidates(
+                self.arm,
+                p,
+                rng,
+                count=LM_BATCH,
+                boxes=self._boxes,
+                point_model=o.point_model,
+                box_penalty=o.box_penalty,
+                model=model,
+            )
+            if best is None or f[0] < best[1]:
+                best = (Q[0], f[0])
+            for q in Q[f < o.box_penalty / 2]:
+                if checked >= LM_EXACT_CHECKS:
+                    return None, best[0]
+                if model.position_error_m(q, p) > o.tolerance_m:
+                    continue
+                held, figures = constraint_checks(model, q)
+                if not held:
+                    continue
+                checked += 1
+                ok, extra = self._accept_constraint(q)
+                if ok:
+                    figures.update(extra)
+                    figures.update({"stopped_by": "first_verified", "stage": "lm"})
+                    ee = model.tip_position(q)
+                    return IkResult(
+                        target_m=p,
+                        q=q,
+                        success=True,
+                        error_m=float(np.linalg.norm(ee - p)),
+                        tip_m=ee,
+                        solver="lm",
+                        attempts=rounds,
+                        seed=seed,
+                        checks=figures,
+                    ), q
+        assert best is not None  # set in the first round
+        return None, best[0]
+
+    def _clearance_figures(self, min_distance_m: float) -> dict:
+        return clearance_figures(
+            min_distance_m, required_m=self.options.required_clearance_m, requested_m=self.options.clearance_m
+        )
+
+    def constraint_holds(self, q: np.ndarray) -> bool:
+        """Whether ``q`` keeps the formulation's own clearance (a solver may stop infeasible)."""
+        if self.distance_binding is None:
+            return True
+        ev = self.distance_binding.evaluator()
+        return bool(np.all(ev.Eval(np.asarray(q, dtype=float)) <= ev.upper_bound() + 1e-6))  # type: ignore[operator]  # pydrake stub: shape-less ndarray
+
+    def _accept_constraint(self, q: np.ndarray) -> tuple[bool, dict]:
+        # Verified = its own constraint holds (clearance to the boxes or shapes it was
+        # given) and, independently, exact distances to the true shapes keep the
+        # clearance asked (boxes enclose the shapes, so both agree for either geometry).
+        # The paper's box count waits for the answer's final check (the same joints).
+        report = self.verifier.check(q, count_points=False)
+        figures = report.to_json()
+        figures.pop("points_in_boxes")
+        clearance = self._clearance_figures(report.min_distance_m)
+        figures.update(clearance)
+        holds = self.constraint_holds(q)
+        figures["clearance_constraint_holds"] = holds
+        return report.collision_free and clearance["clearance_holds"] and holds, figures
+
+    def _solve_penalty(self, p: np.ndarray, rng: np.random.Generator, seed: int, q_seed: np.ndarray | None) -> IkResult:
+        """Eq. (6) by Nelder-Mead from screened starts (``ik._clutter_penalty``)."""
+        from drake_hyperik.ik._clutter_penalty import solve_penalty
+
+        return solve_penalty(self, p, rng, seed, q_seed)
+
+    def solve_pose(self, target, *, seed: int = 0, q_seed: np.ndarray | None = None):
+        """Solve one 6-D pose among the obstacles (the constraint formulation, SNOPT/IPOPT).
+
+        Verified as :meth:`solve`: position and orientation from the returned
+        joints by Drake FK, the joint limits, exact distances to the true
+        shapes of at least the clearance asked.
+        """
+        from drake_hyperik.ik._clutter_penalty import solve_pose
+
+        return solve_pose(self, target, seed=seed, q_seed=q_seed)
+
+
+def build_clutter(arm, scene: Scene | None, options: ClutterOptions | None = None) -> ClutterProblem:
+    """Build one scene's IK problem (models, programs, verifier); not yet solved.
+
+    Args:
+        arm: An ``Arm`` (or ``ArmSpec`` / ``ModelFileSpec``), built again with the
+            scene's shapes; or an ``ArmModel`` of a user's own diagram
+            (``arm._own_plant.model_from_plant``), solved in place with its own
+            geometry as the obstacles (``scene`` None).
+        scene: The obstacles (None: none beyond a user's own geometry).
+        options: The formulation and its settings.
+    """
+    return ClutterProblem(arm, scene, options or ClutterOptions())

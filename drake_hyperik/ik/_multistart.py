@@ -1,0 +1,437 @@
+"""Multiple IK solutions: the paper's multi-start and global search (Sect. 2.4.2).
+
+* ``multistart`` -- Table 3 with the start filters of Sect. 2.4.2: each round
+  samples uniformly distributed points, scores them all at once with the
+  vectorised D-H model, keeps the best, and starts a local solve from a kept
+  point only if no better sample lies within the critical distance and it is
+  not within the critical distance of a minimum already found or of a point
+  already started from.  Kept points carry over to the next round, where new
+  uniform points join them.
+* ``global_search`` -- the scatter-search variant (as MATLAB's GlobalSearch):
+  trial points from a stratified (Latin hypercube) set and scatter-search
+  combinations of the best ones, scored; the best stage-1 point is solved
+  first; later trial points are solved only if they pass the score filter
+  (below a threshold that rises after a run of rejections) and the distance
+  filter (outside every found solution's basin radius).
+
+Distances are in wrapped joint space (joints without limits are continuous).
+Solutions are distinct when their wrapped distance exceeds ``distinct_rad``;
+duplicates are merged and the basin of attraction records which start went to
+which solution (Fig. 7).  Local solves of a round are chosen before any of
+them runs and merged in a fixed order, so the result does not depend on how
+the solves are scheduled.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from drake_hyperik.arm._arm import wrap_angle
+from drake_hyperik.arm._plant import ArmModel, as_arm
+from drake_hyperik.errors import InputError
+from drake_hyperik.ik._program import IkOptions, build_ik
+from drake_hyperik.ik._result import IkResult
+from drake_hyperik.ik._solve import random_configurations, solve_ik
+from drake_hyperik.ik._solvers import SOLVERS
+
+
+@dataclasses.dataclass
+class MultiStartOptions:
+    """Settings of multi-start and global search.
+
+    Attributes:
+        starts: Local solves to run (the paper: 10).
+        samples_per_round: Uniform points sampled and scored per round.
+        keep_fraction: Fraction of a round's scored points kept as candidates.
+        critical_distance_rad: Critical distance of the start filters (wrapped).
+        distinct_rad: Solutions closer than this (wrapped) are the same one.
+        local_solver: ``nelder-mead`` (the paper's), ``snopt`` or ``ipopt``.
+        max_rounds: Most sampling rounds.
+        trial_points: Global search: number of scatter-search trial points.
+        stage1_points: Global search: trial points scored before the first solve.
+        max_wait: Global search: rejected points before the threshold rises.
+        threshold_factor: Global search: relative rise of the score threshold.
+        basin_factor: Global search: basin radius = factor x distance start-solution.
+        time_budget_s: Stop starting new local solves after this (s).
+    """
+
+    starts: int = 10
+    samples_per_round: int = 200
+    keep_fraction: float = 0.25
+    critical_distance_rad: float = math.radians(30)
+    distinct_rad: float = math.radians(5)
+    local_solver: str = "nelder-mead"
+    max_rounds: int = 50
+    trial_points: int = 1000
+    stage1_points: int = 200
+    max_wait: int = 20
+    threshold_factor: float = 0.2
+    basin_factor: float = 0.75
+    time_budget_s: float = 60.0
+
+    def __post_init__(self):
+        if self.local_solver not in SOLVERS:
+            raise InputError("local_solver", self.local_solver, f"is not one of {list(SOLVERS)}")
+        for name in ("starts", "samples_per_round", "max_rounds", "trial_points", "stage1_points"):
+            if getattr(self, name) < 1:
+                raise InputError(name, getattr(self, name), "must be >= 1")
+        for name in ("critical_distance_rad", "distinct_rad"):
+            if not getattr(self, name) > 0:
+                raise InputError(name, getattr(self, name), "must be > 0")
+
+
+@dataclasses.dataclass
+class StartRecord:
+    """One local solve: where it started and where it went.
+
+    Attributes:
+        q_start: Start point (rad).
+        f_start_mm2: Its score f = D^2 (+ penalties) in mm^2.
+        q_end: Where the local solve ended (rad).
+        f_end_mm2: f there, mm^2 (after the Gauss-Newton polish of ``solve_ik``).
+        solution: Index into ``MultiStartResult.solutions``, or -1 if not verified.
+        f_converged_mm2: f = D^2 (Eq. 5, mm^2) at the local solver's own answer,
+            before polishing: the converged objective the paper plots (Fig. 8).
+    """
+
+    q_start: np.ndarray
+    f_start_mm2: float
+    q_end: np.ndarray
+    f_end_mm2: float
+    solution: int
+    f_converged_mm2: float | None = None
+
+
+@dataclasses.dataclass
+class MultiStartResult:
+    """Distinct verified solutions of one target and the basins of attraction."""
+
+    target_m: np.ndarray
+    kind: str
+    solutions: list[IkResult]
+    starts: list[StartRecord]
+    seed: int
+    elapsed_s: float
+    best: IkResult | None
+    sampled: int = 0
+
+    def converged_f_mm2(self) -> list[float]:
+        """Per solution, f = D^2 (Eq. 5, mm^2) where its local solve converged, before polishing (Fig. 8)."""
+        return [converged_f_mm2(s) for s in self.solutions]
+
+    def to_json(self) -> dict:
+        return {
+            "kind": self.kind,
+            "target_mm": (self.target_m * 1000).tolist(),
+            "seed": self.seed,
+            "local_solves": len(self.starts),
+            "points_scored": self.sampled,
+            "distinct_solutions": len(self.solutions),
+            "elapsed_s": self.elapsed_s,
+            "best": self.best.to_json() if self.best is not None else None,
+            "solutions": [s.to_json() for s in self.solutions],
+            "converged_f_mm2": self.converged_f_mm2(),
+            "basins": [
+                {
+                    "q_start_rad": r.q_start.tolist(),
+                    "f_start_mm2": r.f_start_mm2,
+                    "f_converged_mm2": r.f_converged_mm2,
+                    "f_end_mm2": r.f_end_mm2,
+                    "solution": r.solution,
+                }
+                for r in self.starts
+            ],
+        }
+
+
+def converged_f_mm2(result: IkResult) -> float:
+    """f = D^2 (Eq. 5, mm^2) at the local solver's answer before polishing (after it, if not recorded)."""
+    e = result.error_before_polish_m if result.error_before_polish_m is not None else result.error_m
+    return float((e * 1000) ** 2)
+
+
+def joint_distance(arm, q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
+    """Joint-space distance, wrapped on joints without limits; broadcasts over batches."""
+    arm = as_arm(arm)
+    d = np.asarray(q1, dtype=float) - np.asarray(q2, dtype=float)
+    continuous = ~(np.isfinite(arm.q_lower) | np.isfinite(arm.q_upper))
+    d = np.where(continuous, wrap_angle(d), d)
+    return np.linalg.norm(d, axis=-1)
+
+
+def _default_score(arm, p: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+    arm = as_arm(arm)
+
+    def score(q: np.ndarray) -> np.ndarray:
+        e = (arm.tip_position(q) - p) * 1000
+        return np.sum(e * e, axis=-1)
+
+    return score
+
+
+class _Collector:
+    """Runs local solves and merges their answers into distinct solutions."""
+
+    def __init__(self, model, p, options, seed, score, accept, ik_options):
+        self.model, self.p, self.options, self.seed = model, p, options, seed
+        self.score, self.accept = score, accept
+        base = ik_options or IkOptions()
+        self.ik_options = dataclasses.replace(base, solver=options.local_solver, solve_type="first", max_attempts=1)
+        self.program = build_ik(model, self.ik_options)
+        self.solutions: list[IkResult] = []
+        self.records: list[StartRecord] = []
+
+    def solve(self, q_start: np.ndarray, f_start: float) -> StartRecord:
+        r = solve_ik(
+            self.model,
+            self.p,
+            options=self.ik_options,
+            program=self.program,
+            seed=self.seed,
+            q_seed=q_start,
+            accept=self.accept,
+        )
+        f_end = float(self.score(r.q[None, :])[0])
+        index = -1
+        if r.success:
+            arm = self.model.arm
+            if self.solutions:
+                d = joint_distance(arm, np.array([s.q for s in self.solutions]), r.q)
+                nearest = int(np.argmin(d))
+                if d[nearest] <= self.options.distinct_rad:
+                    index = nearest
+            if index < 0:
+                self.solutions.append(r)
+                index = len(self.solutions) - 1
+        rec = StartRecord(
+            q_start=np.array(q_start),
+            f_start_mm2=float(f_start),
+            q_end=r.q,
+            f_end_mm2=f_end,
+            solution=index,
+            f_converged_mm2=converged_f_mm2(r),
+        )
+        self.records.append(rec)
+        return rec
+
+    def found(self) -> np.ndarray:
+        return np.array([s.q for s in self.solutions]).reshape(-1, self.model.arm.num_positions)
+
+
+def multistart(
+    model: ArmModel,
+    p_W_target,
+    *,
+    options: MultiStartOptions | None = None,
+    seed: int = 0,
+    score: Callable[[np.ndarray], np.ndarray] | None = None,
+    accept: Callable | None = None,
+    ik_options: IkOptions | None = None,
+) -> MultiStartResult:
+    """Multi-start (Table 3) with the critical-distance start filters.
+
+    Args:
+        model: The arm model.
+        p_W_target: Target P (m).
+        options: Settings.
+        seed: Seed of the uniform samples (recorded).
+        score: Batch score f(q) in mm^2 (default Eq. 5 by the D-H model; the
+            obstacle work passes Eq. 6's penalised score).
+        accept: Extra verification of each local answer (see ``solve_ik``).
+        ik_options: Base settings of the local solves (tolerance, history...).
+    """
+    options = options or MultiStartOptions()
+    t0 = time.perf_counter()
+    arm = model.arm
+    p = np.asarray(p_W_target, dtype=float)
+    score = score or _default_score(arm, p)
+    rng = np.random.default_rng(seed)
+    col = _Collector(model, p, options, seed, score, accept, ik_options)
+    pool = np.empty((0, arm.num_positions))
+    pool_f = np.empty(0)
+    started = np.empty((0, arm.num_positions))
+    sampled = 0
+    rc = options.critical_distance_rad
+    for _ in range(options.max_rounds):
+        if len(col.records) >= options.starts or time.perf_counter() - t0 > options.time_budget_s:
+            break
+        new = random_configurations(arm, rng, options.samples_per_round)
+        sampled += len(new)
+        pool = np.vstack([pool, new])
+        pool_f = np.concatenate([pool_f, score(new)])
+        order = np.argsort(pool_f, kind="stable")
+        keep = order[: max(1, int(math.ceil(options.keep_fraction * len(order))))]
+        # Choose this round's starts before solving any of them.
+        chosen, started = _choose_starts(col, pool, pool_f, keep, started, rc)
+        for idx in chosen:
+            col.solve(pool[idx], pool_f[idx])
+        # Kept, unused points carry over to the next round.
+        rest = np.setdiff1d(keep, chosen)
+        pool, pool_f = pool[rest], pool_f[rest]
+    return _finish(col, p, "multistart", seed, t0, sampled, reference=None)
+
+
+def _choose_starts(col, pool, pool_f, keep, started, rc):
+    """A round's starts among ``keep`` by the critical-distance filters: ``(chosen, started)``."""
+    arm = col.model.arm
+    chosen = []
+    for idx in keep:
+        if len(col.records) + len(chosen) >= col.options.starts:
+            break
+        x = pool[idx]
+        better = pool_f < pool_f[idx]
+        if np.any(better) and np.any(joint_distance(arm, pool[better], x) < rc):
+            continue
+        if len(col.solutions) and np.any(joint_distance(arm, col.found(), x) < rc):
+            continue
+        if len(started) and np.any(joint_distance(arm, started, x) < rc):
+            continue
+        chosen.append(idx)
+        started = np.vstack([started, x])
+    return chosen, started
+
+
+def _finish(col, p, kind, seed, t0, sampled, reference):
+    best = None
+    if col.solutions:
+        errs = np.array([s.error_m for s in col.solutions])
+        # Verified solutions all sit at f ~ 0 (to the paper's precision); the
+        # global minimum is the smallest error, ties (within 1e-12 mm) broken
+        # by the smallest joint displacement from the reference start.
+        tied = np.flatnonzero(errs <= errs.min() + 1e-15)
+        if reference is not None and len(tied) > 1:
+            d = joint_distance(col.model.arm, np.array([col.solutions[i].q for i in tied]), reference)
+            best = col.solutions[int(tied[np.argmin(d)])]
+        else:
+            best = col.solutions[int(tied[0])]
+    return MultiStartResult(
+        target_m=p,
+        kind=kind,
+        solutions=col.solutions,
+        starts=col.records,
+        seed=seed,
+        elapsed_s=time.perf_counter() - t0,
+        best=best,
+        sampled=sampled,
+    )
+
+
+def _latin_hypercube(rng, count, lo, hi):
+    n = len(lo)
+    u = (rng.permuted(np.tile(np.arange(count), (n, 1)), axis=1).T + rng.random((count, n))) / count
+    return lo + u * (hi - lo)
+
+
+def global_search(
+    model: ArmModel,
+    p_W_target,
+    *,
+    options: MultiStartOptions | None = None,
+    seed: int = 0,
+    q0: np.ndarray | None = None,
+    score: Callable[[np.ndarray], np.ndarray] | None = None,
+    accept: Callable | None = None,
+    ik_options: IkOptions | None = None,
+) -> MultiStartResult:
+    """Global search with scatter-search trial points (Sect. 2.4.2, Table 7).
+
+    Args:
+        q0: The user's start point, solved first (default: the zero configuration).
+        Others: as ``multistart``.
+
+    Returns:
+        The result; ``best`` is the global minimum found.
+    """
+    options = options or MultiStartOptions()
+    t0 = time.perf_counter()
+    arm = model.arm
+    n = arm.num_positions
+    p = np.asarray(p_W_target, dtype=float)
+    score = score or _default_score(arm, p)
+    rng = np.random.default_rng(seed)
+    col = _Collector(model, p, options, seed, score, accept, ik_options)
+    lo = np.where(np.isfinite(arm.q_lower), arm.q_lower, -math.pi)
+    hi = np.where(np.isfinite(arm.q_upper), arm.q_upper, math.pi)
+    x0 = np.zeros(n) if q0 is None else np.clip(np.asarray(q0, dtype=float), lo, hi)
+
+    trial, trial_f = _scatter_trial_points(rng, options.trial_points, lo, hi, score)
+    sampled = len(trial)
+
+    basins: list[tuple[np.ndarray, float]] = []  # (solution q, radius)
+
+    def run(x, fx):
+        rec = col.solve(x, fx)
+        if rec.solution >= 0:
+            radius = options.basin_factor * float(joint_distance(arm, x, rec.q_end))
+            basins.append((rec.q_end, max(radius, options.distinct_rad)))
+
+    # Stage 1: the user's start point, then the best of the first stage-1 points.
+    run(x0, float(score(x0[None])[0]))
+    s1 = min(options.stage1_points, len(trial))
+    best1 = int(np.argmin(trial_f[:s1]))
+    threshold = float(trial_f[best1])
+    if options.starts > 1:
+        run(trial[best1], threshold)
+    # Stage 2: the remaining trial points through the score and distance filters.
+    _stage2(col, trial[s1:], trial_f[s1:], threshold, basins, run, t0)
+    return _finish(col, p, "global", seed, t0, sampled, reference=x0)
+
+
+def _scatter_trial_points(rng, count, lo, hi, score):
+    """Scatter-search trial points and their scores: a diverse set, then combinations of its elite."""
+    # Scatter search trial points: a diverse stratified set, then combinations
+    # (x + r (y - x), r in (-0.5, 1.5)) of pairs from its best tenth.
+    n_div = max(2, count // 2)
+    div = _latin_hypercube(rng, n_div, lo, hi)
+    f_div = score(div)
+    elite = div[np.argsort(f_div, kind="stable")[: max(2, n_div // 10)]]
+    n_comb = count - n_div
+    i = rng.integers(0, len(elite), n_comb)
+    j = (i + 1 + rng.integers(0, len(elite) - 1, n_comb)) % len(elite)
+    r = rng.uniform(-0.5, 1.5, (n_comb, 1))
+    comb = np.clip(elite[i] + r * (elite[j] - elite[i]), lo, hi)
+    return np.vstack([div, comb]), np.concatenate([f_div, score(comb)])
+
+
+def _stage2(col, trial, trial_f, threshold, basins, run, t0):
+    """Global search stage 2: solve each trial point below the threshold and outside every basin."""
+    options, arm = col.options, col.model.arm
+    wait = 0
+    for k in range(len(trial)):
+        if len(col.records) >= options.starts or time.perf_counter() - t0 > options.time_budget_s:
+            break
+        x, fx = trial[k], float(trial_f[k])
+        in_basin = any(joint_distance(arm, x, q) < rad for q, rad in basins)
+        if fx < threshold and not in_basin:
+            run(x, fx)
+            threshold = fx
+            wait = 0
+        else:
+            wait += 1
+            if wait >= options.max_wait:
+                threshold += options.threshold_factor * (1 + abs(threshold))
+                wait = 0
+
+
+def starts_sweep(
+    model: ArmModel,
+    p_W_target,
+    counts: list[int],
+    *,
+    options: MultiStartOptions | None = None,
+    seed: int = 0,
+    ik_options: IkOptions | None = None,
+) -> dict[int, MultiStartResult]:
+    """Multi-start with each number of starts in ``counts`` (Fig. 8)."""
+    options = options or MultiStartOptions()
+    return {
+        k: multistart(
+            model, p_W_target, options=dataclasses.replace(options, starts=k), seed=seed, ik_options=ik_options
+        )
+        for k in counts
+    }

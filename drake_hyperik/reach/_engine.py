@@ -1,0 +1,384 @@
+"""Chunks of work on Dask (or serially), streamed to Parquet files, resumable.
+
+The engine behind ``hyperik reach`` and ``hyperik sweep``.  A job is a list
+of ``Chunk`` s -- small picklable payloads (paths, text, numbers; never Drake
+objects) -- and a top-level function that turns one payload into rows.  The
+rows of chunk *k* are written to ``<out>/chunks/chunk-0000k.parquet`` as soon
+as the chunk finishes (atomically: a hidden temporary file, then a rename),
+so ``pandas.read_parquet("<out>/chunks")``, polars, DuckDB or Spark read a
+map while it grows.  ``<out>/manifest.json`` records the job's arguments:
+running the same job again skips the chunks already on disk (resume);
+running a different job into the same folder is refused.
+
+Where the chunks run:
+
+* ``workers=0``: in this process, one after another (no Dask);
+* ``scheduler`` (or the environment variable ``DASK_SCHEDULER_ADDRESS``): an
+  existing Dask cluster, used unchanged (its workers must import
+  ``drake_hyperik``);
+* otherwise a ``LocalCluster(n_workers=workers, threads_per_worker=1,
+  processes=True)`` started for the job (its workers import the job's
+  module before the clock starts) and closed after it.  Worker processes
+  inherit ``os.environ`` (so ``PYTHONPATH``).
+
+Every chunk is submitted with ``retries=2``: a chunk whose worker dies (or
+raises) is computed again, from the same payload, so gives the same rows.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import json
+import os
+import sys
+import time
+from collections import Counter
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from drake_hyperik.errors import HyperIkError, InputError
+
+SCHEDULER_ENV = "DASK_SCHEDULER_ADDRESS"
+RETRIES = 2
+CONNECT_TIMEOUT_S = 10
+
+
+@dataclasses.dataclass(frozen=True)
+class Chunk:
+    """One unit of work.
+
+    Attributes:
+        index: Its number (names its file ``chunk-<index>.parquet``).
+        size: Rows it will give (for the progress line).
+        payload: The picklable argument of the job's function.
+    """
+
+    index: int
+    size: int
+    payload: Any
+
+
+@dataclasses.dataclass
+class RunSummary:
+    """What a ``run_chunks`` call did.
+
+    Attributes:
+        chunks: Chunks of the job.
+        skipped: Chunks already on disk (resumed), not recomputed.
+        computed: Chunks computed by this call.
+        rows_computed: Rows of the computed chunks.
+        elapsed_s: Wall time of the computation (cluster start excluded).
+        cluster_start_s: Time to start (or connect to) the cluster -- for a local
+            cluster, its workers' import of the job's module included; 0 when serial.
+        where: ``serial``, ``local cluster of N workers`` or the scheduler address.
+    """
+
+    chunks: int
+    skipped: int
+    computed: int
+    rows_computed: int
+    elapsed_s: float
+    cluster_start_s: float
+    where: str
+
+    @property
+    def complete(self) -> bool:
+        return self.skipped + self.computed == self.chunks
+
+    @property
+    def rows_per_s(self) -> float:
+        return self.rows_computed / self.elapsed_s if self.elapsed_s > 0 else float("nan")
+
+
+def chunk_file(out_dir: Path, index: int) -> Path:
+    """The Parquet file of chunk ``index``."""
+    return Path(out_dir) / "chunks" / f"chunk-{index:05d}.parquet"
+
+
+def _write_chunk(out_dir: Path, index: int, rows: list[dict], schema: pa.Schema) -> None:
+    final = chunk_file(out_dir, index)
+    tmp = final.with_name(f".{final.name}.tmp")  # hidden: Parquet readers skip dot files
+    pq.write_table(pa.Table.from_pylist(rows, schema=schema), tmp)
+    os.replace(tmp, final)
+
+
+def read_chunks(out_dir: str | Path, schema: pa.Schema | None = None) -> pa.Table:
+    """Every finished chunk of ``out_dir``, concatenated in chunk order."""
+    files = sorted((Path(out_dir) / "chunks").glob("chunk-*.parquet"))
+    if not files:
+        if schema is None:
+            raise InputError(None, None, "holds no finished chunks", file=str(out_dir))
+        return schema.empty_table()
+    return pa.concat_tables([pq.read_table(f, schema=schema) for f in files])
+
+
+def read_points(out_dir: str | Path, schema: pa.Schema) -> pa.Table:
+    """The finished rows of a map folder (reach or capability), in point order."""
+    table = read_chunks(out_dir, schema)
+    return table.take(np.argsort(table.column("point").to_numpy(), kind="stable"))
+
+
+def status_lines(table: pa.Table, meanings: dict[str, str]) -> list[str]:
+    """A map's first summary lines: its point count, then each status's count, share and meaning."""
+    n = table.num_rows
+    counts = Counter(table.column("status").to_pylist())
+    lines = [f"{n} points:"]
+    for status, meaning in meanings.items():
+        if counts.get(status):
+            lines.append(f"  {status:<11} {counts[status]:>7} ({100 * counts[status] / n:5.1f}%)  {meaning}")
+    return lines
+
+
+def check_manifest(out_dir: Path, manifest: dict) -> bool:
+    """Write ``manifest`` into a new ``out_dir``, or check it against the one there.
+
+    Returns:
+        True when the folder already held this job (a resume).
+
+    Raises:
+        InputError: The folder holds another job's results (names the first
+            differing arguments), or an unreadable manifest.
+    """
+    path = Path(out_dir) / "manifest.json"
+    if path.exists():
+        try:
+            old = json.loads(path.read_text())
+        except (OSError, json.JSONDecodeError) as e:
+            raise InputError(
+                None,
+                None,
+                f"is not a readable manifest ({e}); delete the folder or choose another --out",
+                file=str(path),
+            ) from None
+        if old == manifest:
+            return True
+        keys = [k for k in list(manifest) + [k for k in old if k not in manifest] if old.get(k) != manifest.get(k)]
+        diff = "; ".join(f"{k}: {old.get(k)!r} there, {manifest.get(k)!r} now" for k in keys[:3])
+        raise InputError(
+            "--out",
+            str(out_dir),
+            f"holds results made with other arguments ({diff}); "
+            "re-run with the same arguments to resume, or choose another folder",
+        )
+    (Path(out_dir) / "chunks").mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(".manifest.json.tmp")
+    tmp.write_text(json.dumps(manifest, indent=2))
+    os.replace(tmp, path)
+    return False
+
+
+class _Progress:
+    """One line on stderr: a bar on a terminal, a line every few seconds otherwise."""
+
+    def __init__(self, label: str, chunks: int, rows: int, done_chunks: int, done_rows: int, enabled: bool):
+        self.label, self.chunks, self.rows = label, chunks, rows
+        self.done_chunks, self.done_rows, self.new_rows = done_chunks, done_rows, 0
+        self.enabled = enabled
+        self.tty = enabled and sys.stderr.isatty()
+        self.t0 = self.last = time.perf_counter()
+        self.show(force=True)
+
+    def step(self, rows: int):
+        self.done_chunks += 1
+        self.done_rows += rows
+        self.new_rows += rows
+        self.show(force=self.done_chunks == self.chunks)
+
+    def show(self, force: bool = False):
+        if not self.enabled:
+            return
+        now = time.perf_counter()
+        if not (self.tty or force or now - self.last >= 5.0):
+            return
+        self.last = now
+        dt = now - self.t0
+        rate = self.new_rows / dt if dt > 0 and self.new_rows else 0.0
+        left = self.rows - self.done_rows
+        eta = f", {left / rate:.0f} s left" if rate > 0 and left > 0 else ""
+        filled = int(30 * self.done_rows / self.rows) if self.rows else 30
+        bar = "#" * filled + "." * (30 - filled)
+        line = (
+            f"{self.label} [{bar}] {self.done_chunks}/{self.chunks} chunks, "
+            f"{self.done_rows}/{self.rows} rows, {rate:.1f} rows/s{eta}"
+        )
+        sys.stderr.write(("\r" + line) if self.tty else (line + "\n"))
+        sys.stderr.flush()
+
+    def close(self):
+        if self.tty:
+            sys.stderr.write("\n")
+            sys.stderr.flush()
+
+
+def import_module(name: str) -> None:
+    """Import ``name`` (run on every worker of a new local cluster, so its start includes the imports)."""
+    importlib.import_module(name)
+
+
+def _client(workers: int | None, scheduler: str | None):
+    """(client, cluster or None, description): the Dask client of the job."""
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        try:
+            return Client(scheduler, timeout=CONNECT_TIMEOUT_S), None, scheduler
+        except (OSError, TimeoutError, ValueError) as e:
+            raise InputError(
+                "--scheduler", scheduler, f"cannot be reached in {CONNECT_TIMEOUT_S} s ({type(e).__name__}: {e})"
+            ) from None
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0")
+    return Client(cluster), cluster, f"local cluster of {workers} worker(s)"
+
+
+def resolve_where(workers: int | None, scheduler: str | None) -> tuple[int | None, str | None]:
+    """The (workers, scheduler address) a job will use; refuses a contradictory pair.
+
+    ``scheduler`` falls back to ``$DASK_SCHEDULER_ADDRESS``; ``workers``
+    defaults to the number of CPUs for a local cluster; ``0`` means serial.
+    """
+    scheduler = scheduler or os.environ.get(SCHEDULER_ENV) or None
+    if scheduler and workers is not None:
+        src = "--scheduler" if not os.environ.get(SCHEDULER_ENV) else f"--scheduler or ${SCHEDULER_ENV}"
+        raise InputError(
+            "--workers",
+            workers,
+            f"cannot be combined with {src} (an existing cluster is used unchanged: its size is its own)",
+        )
+    if workers is not None and workers < 0:
+        raise InputError("--workers", workers, "must be >= 0 (0: serial, in this process, without Dask)")
+    if scheduler is None and workers is None:
+        workers = os.cpu_count() or 1
+    return workers, scheduler
+
+
+def _say_interrupted(out_dir: Path, chunks: Sequence[Chunk]) -> None:
+    on_disk = sum(chunk_file(out_dir, c.index).exists() for c in chunks)
+    sys.stderr.write(
+        f"\ninterrupted: {on_disk} of {len(chunks)} chunks are on disk in {out_dir}; "
+        "the same command resumes from them\n"
+    )
+
+
+def _run_serial(pending, solve, *, out_dir: Path, chunks, schema, bar) -> tuple[int, float]:
+    """The pending chunks in this process, one after another; ``(rows, elapsed_s)``."""
+    rows_done = 0
+    t0 = time.perf_counter()
+    try:
+        for c in pending:
+            rows = solve(c.payload)
+            _write_chunk(out_dir, c.index, rows, schema)
+            rows_done += len(rows)
+            bar.step(len(rows))
+    except KeyboardInterrupt:
+        _say_interrupted(out_dir, chunks)
+        raise
+    return rows_done, time.perf_counter() - t0
+
+
+def _run_dask(pending, solve, *, out_dir: Path, chunks, schema, bar, workers, scheduler):
+    """The pending chunks on Dask, each written as it finishes.
+
+    Returns:
+        ``(rows, elapsed_s, cluster_start_s, where)``.
+    """
+    from distributed import as_completed
+
+    rows_done = 0
+    t_start = time.perf_counter()
+    client, cluster, where = _client(workers, scheduler)
+    try:
+        if cluster is not None:  # a cluster of our own: started, and the job's module imported
+            client.wait_for_workers(workers)
+            client.run(import_module, solve.__module__)
+        start_s = time.perf_counter() - t_start
+        t0 = time.perf_counter()
+        futures = {client.submit(solve, c.payload, retries=RETRIES, pure=False): c for c in pending}
+        for fut in as_completed(futures):
+            c = futures[fut]
+            try:
+                rows = fut.result()
+            except Exception as e:  # a chunk that failed every retry (or whose workers all died)
+                raise HyperIkError(
+                    f"chunk {c.index} failed after {RETRIES} retries ({type(e).__name__}: "
+                    f"{e}); the finished chunks are on disk in {out_dir}, a re-run resumes "
+                    "from them"
+                ) from e
+            _write_chunk(out_dir, c.index, rows, schema)
+            rows_done += len(rows)
+            bar.step(len(rows))
+        elapsed = time.perf_counter() - t0
+    except KeyboardInterrupt:
+        _say_interrupted(out_dir, chunks)
+        raise
+    finally:
+        try:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+        except BaseException:  # noqa: BLE001 -- shutting down after an interrupt: the interrupt wins
+            pass
+    return rows_done, elapsed, start_s, where
+
+
+def run_chunks(
+    chunks: Sequence[Chunk],
+    solve: Callable[[Any], list[dict]],
+    *,
+    out_dir: str | Path,
+    manifest: dict,
+    schema: pa.Schema,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    max_chunks: int | None = None,
+    progress: bool = True,
+    label: str = "hyperik",
+) -> RunSummary:
+    """Compute the chunks not yet on disk; write each one as it finishes.
+
+    Args:
+        chunks: The job, in order.
+        solve: A module-level function (importable by the workers):
+            payload -> rows (dicts of ``schema``'s columns).
+        out_dir: The results folder (``manifest.json``, ``chunks/``).
+        manifest: The job's arguments (JSON-ready); see ``check_manifest``.
+        schema: The rows' Arrow schema.
+        workers: Local worker processes (default: CPUs); 0: serial, no Dask.
+        scheduler: Address of an existing Dask scheduler (``tcp://host:8786``).
+        max_chunks: Compute at most this many chunks now (the rest on a re-run).
+        progress: Print the progress line on stderr.
+        label: The progress line's prefix.
+    """
+    out_dir = Path(out_dir)
+    if max_chunks is not None and max_chunks < 0:
+        raise InputError("--max-chunks", max_chunks, "must be >= 0")
+    workers, scheduler = resolve_where(workers, scheduler)
+    check_manifest(out_dir, manifest)
+    pending = [c for c in chunks if not chunk_file(out_dir, c.index).exists()]
+    skipped = len(chunks) - len(pending)
+    if max_chunks is not None:
+        pending = pending[:max_chunks]
+    on_disk = sum(c.size for c in chunks if chunk_file(out_dir, c.index).exists())
+    bar = _Progress(label, len(chunks), sum(c.size for c in chunks), skipped, on_disk, progress)
+    rows_done, elapsed, start_s, where = 0, 0.0, 0.0, "serial"
+    if pending and workers == 0 and not scheduler:
+        rows_done, elapsed = _run_serial(pending, solve, out_dir=out_dir, chunks=chunks, schema=schema, bar=bar)
+    elif pending:
+        rows_done, elapsed, start_s, where = _run_dask(
+            pending, solve, out_dir=out_dir, chunks=chunks, schema=schema, bar=bar, workers=workers, scheduler=scheduler
+        )
+    bar.close()
+    return RunSummary(
+        chunks=len(chunks),
+        skipped=skipped,
+        computed=len(pending),
+        rows_computed=rows_done,
+        elapsed_s=elapsed,
+        cluster_start_s=start_s,
+        where=where,
+    )
