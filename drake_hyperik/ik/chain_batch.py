@@ -1,0 +1,109 @@
+"""The chain kernel over many configurations at once: tool positions, and LM solves off the main thread.
+
+* :func:`tip_positions` -- the tool point of the packed chain at every row of
+  a batch of plant positions, in one compiled loop (``chain_kernel.fk_jacobian``
+  per row): the multi-start's start score (Eq. 5) of hundreds of sampled
+  points costs a few microseconds instead of a numpy walk per call.
+* :func:`solve_in_background` -- ``lm_solve_many`` on consecutive chunks of a
+  batch in a worker thread (the compiled kernel releases the GIL), handing each
+  chunk back as it is done, so the caller verifies chunk k by Drake forward
+  kinematics while the kernel solves chunk k + 1.  The answers do not depend
+  on the chunking: every target is solved from its own start by the same kernel.
+
+Both run the same compiled source as ``ik.fast`` (plain Python without numba).
+"""
+
+from __future__ import annotations
+
+import queue
+import threading
+from collections.abc import Iterator
+
+import numpy as np
+
+from drake_hyperik.ik import chain_kernel
+from drake_hyperik.ik.fast import fast_solver, work_buffer
+
+__all__ = ["tip_positions", "solve_in_background"]
+
+
+def _tip_positions(geom, Q, out, J, aw, ow, pose):
+    """Fill ``out`` (N, 3) with the tool point at each row of chain positions ``Q`` (N, n)."""
+    for k in range(Q.shape[0]):
+        chain_kernel.fk_jacobian(geom, Q[k], 3, 1.0, J, aw, ow, pose)
+        out[k, 0], out[k, 1], out[k, 2] = pose[0], pose[1], pose[2]
+
+
+if chain_kernel.BACKEND == "numba":
+    import numba
+
+    _tip_positions = numba.njit(cache=True, nogil=True)(_tip_positions)
+
+
+def tip_positions(model, Q: np.ndarray) -> np.ndarray:
+    """Tool point positions (N, 3) in metres of plant positions ``Q`` (N, nq), by the compiled chain kernel.
+
+    A screening figure (the start score of the multi-start), not a verification:
+    answers are verified by Drake forward kinematics.
+    """
+    solver = fast_solver(model)
+    Q = np.asarray(Q, dtype=float).reshape(-1, solver.nq)
+    Qc = np.ascontiguousarray(Q if solver.identity else Q[:, solver.columns])
+    m = len(solver.chain.axes)
+    out = np.empty((len(Qc), 3))
+    _tip_positions(solver.geom, Qc, out, np.zeros((6, solver.n)), np.zeros((3, m)), np.zeros((3, m)),
+                   np.zeros(12))
+    return out
+
+
+def solve_in_background(model, P: np.ndarray, Q0: np.ndarray, *, chunk: int, max_iterations: int,
+                        converge_m: float) -> Iterator[tuple[int, np.ndarray, np.ndarray, np.ndarray]]:
+    """LM solves of targets ``P`` (N, 3) from plant starts ``Q0`` (N, nq), chunk by chunk in a worker thread.
+
+    Yields:
+        ``(start, q, err, iterations)`` per chunk of at most ``chunk`` targets
+        beginning at row ``start``, in order: plant positions, the kernel's own
+        position error (m) and its steps.  The worker has its own work buffer,
+        so the model's ``FastSolver`` stays free for the caller.
+    """
+    solver = fast_solver(model)
+    P = np.ascontiguousarray(P, dtype=float).reshape(-1, 3)
+    Q = np.array(Q0, dtype=float).reshape(len(P), solver.nq)
+    Qc = np.ascontiguousarray(Q if solver.identity else Q[:, solver.columns])
+    if solver.limited:
+        np.clip(Qc, solver.limits[0], solver.limits[1], out=Qc)
+    out = np.empty((len(P), 3))
+    work = work_buffer(solver.n, len(solver.chain.axes))
+    done: queue.Queue = queue.Queue()
+
+    def run():
+        try:
+            for s in range(0, len(P), chunk):
+                e = min(s + chunk, len(P))
+                chain_kernel.lm_many(solver.geom, solver.limits, 3, P[s:e], solver.orientation_weight_m, Qc[s:e],
+                                     out[s:e], work, int(max_iterations), converge_m * converge_m, 0.0, *solver.lam2)
+                done.put((s, e, None))
+        except BaseException as error:  # noqa: BLE001 -- handed to the caller's thread, raised there
+            done.put((0, 0, error))
+
+    worker = threading.Thread(target=run, name="hyperik-batch-lm", daemon=True)
+    worker.start()
+    try:
+        finished = 0
+        while finished < len(P):
+            s, e, error = done.get()
+            if error is not None:
+                raise error
+            q = Qc[s:e] if solver.identity else _to_plant(solver, Qc[s:e])
+            yield s, q, np.sqrt(out[s:e, 0]), out[s:e, 2].astype(np.int64)
+            finished = e
+    finally:
+        worker.join()
+
+
+def _to_plant(solver, Qc: np.ndarray) -> np.ndarray:
+    """Plant positions of chain rows: off-chain entries at their held or default values."""
+    Q = np.empty((len(Qc), solver.nq))
+    Q[:] = solver.q_fixed
+    Q[:, solver.columns] = Qc
+    return Q
