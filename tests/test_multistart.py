@@ -76,3 +76,36 @@ def test_multistart_records_the_objective_before_polishing(paper_model):
     assert r.converged_f_mm2() == [(s.error_before_polish_m * 1000) ** 2 for s in r.solutions]
     assert r.to_json()["converged_f_mm2"] == r.converged_f_mm2()
     assert max(r.converged_f_mm2()) > 1e-20  # Nelder-Mead stops well above the polished ~1e-25
+
+
+def test_a_kernel_round_matches_one_solve_ik_per_start(paper_model):
+    """The kernel round (one batched LM call, one Drake FK pass) keeps the same solutions, in order, as solve_ik per start."""
+    from drake_hyperik.ik.multistart import _default_score
+    from drake_hyperik.ik.multistart_solves import Collector
+    from drake_hyperik.ik.solve import random_configurations
+
+    o = MultiStartOptions(starts=12, local_solver="lm")
+    starts = random_configurations(PAPER_ARM, np.random.default_rng(5), 12)
+    cols = []
+    for kernel in (True, False):
+        col = Collector(paper_model, P, o, 5, _default_score(paper_model, P), None, None)
+        col.kernel = kernel
+        f = col.score(starts)
+        col.solve_round(starts[:6], f[:6])
+        col.solve_round(starts[6:], f[6:])
+        cols.append(col)
+    batched, single = cols
+    assert [r.solution for r in batched.records] == [r.solution for r in single.records]
+    assert np.allclose(batched.found(), single.found(), atol=1e-12)
+    assert all(s.checks["error_mm"] <= 1e-6 and s.checks["joint_limits_respected"] for s in batched.solutions)
+
+
+def test_an_answer_the_caller_rejects_is_never_kept(paper_model):
+    """With an accept hook refusing q[0] > 0, every kept solution of an lm multi-start has q[0] <= 0."""
+    def accept_q(q):
+        return bool(q[0] <= 0), {"hook": True}
+
+    r = multistart(paper_model, P, options=MultiStartOptions(starts=8, local_solver="lm"), seed=4, accept=accept_q)
+    assert len(r.starts) == 8
+    assert all(s.q[0] <= 0 and s.checks["hook"] for s in r.solutions)
+    assert all(rec.solution == -1 or r.solutions[rec.solution].q[0] <= 0 for rec in r.starts)

@@ -15,6 +15,7 @@ Both run the same compiled source as ``ik.fast`` (plain Python without numba).
 
 from __future__ import annotations
 
+import math
 import queue
 import threading
 from collections.abc import Iterator
@@ -24,7 +25,9 @@ import numpy as np
 from drake_hyperik.ik import chain_kernel
 from drake_hyperik.ik.fast import fast_solver, work_buffer
 
-__all__ = ["tip_positions", "solve_in_background"]
+__all__ = ["tip_positions", "joint_distances", "solve_in_background"]
+
+_TWO_PI = 2.0 * math.pi
 
 
 def _tip_positions(geom, Q, out, J, aw, ow, pose):
@@ -34,10 +37,25 @@ def _tip_positions(geom, Q, out, J, aw, ow, pose):
         out[k, 0], out[k, 1], out[k, 2] = pose[0], pose[1], pose[2]
 
 
+def _joint_distances(A, B, wrap, out):
+    """Fill ``out`` (len(A), len(B)) with distances between rows; columns with ``wrap`` 1.0 wrap to [-pi, pi]."""
+    n = A.shape[1]
+    for a in range(A.shape[0]):
+        for b in range(B.shape[0]):
+            s = 0.0
+            for k in range(n):
+                d = A[a, k] - B[b, k]
+                if wrap[k] != 0.0:
+                    d -= _TWO_PI * round(d / _TWO_PI)
+                s += d * d
+            out[a, b] = math.sqrt(s)
+
+
 if chain_kernel.BACKEND == "numba":
     import numba
 
     _tip_positions = numba.njit(cache=True, nogil=True)(_tip_positions)
+    _joint_distances = numba.njit(cache=True, nogil=True)(_joint_distances)
 
 
 def tip_positions(model, Q: np.ndarray) -> np.ndarray:
@@ -53,6 +71,19 @@ def tip_positions(model, Q: np.ndarray) -> np.ndarray:
     out = np.empty((len(Qc), 3))
     _tip_positions(solver.geom, Qc, out, np.zeros((6, solver.n)), np.zeros((3, m)), np.zeros((3, m)),
                    np.zeros(12))
+    return out
+
+
+def joint_distances(A: np.ndarray, B: np.ndarray, continuous: np.ndarray) -> np.ndarray:
+    """Joint-space distances (len(A), len(B)) between the rows of ``A`` and ``B``, compiled.
+
+    A ``continuous`` column (a joint without limits) has its difference wrapped
+    by d - 2 pi round(d / 2 pi), into [-pi, pi] (a distance has no sign).
+    """
+    A = np.ascontiguousarray(A, dtype=float).reshape(-1, len(continuous))
+    B = np.ascontiguousarray(B, dtype=float).reshape(-1, len(continuous))
+    out = np.empty((len(A), len(B)))
+    _joint_distances(A, B, np.asarray(continuous, dtype=float), out)
     return out
 
 

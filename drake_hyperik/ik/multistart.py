@@ -34,9 +34,16 @@ import numpy as np
 from drake_hyperik.arm.arm import wrap_angle
 from drake_hyperik.arm.plant import ArmModel, as_arm
 from drake_hyperik.errors import InputError
-from drake_hyperik.ik.program import IkOptions, build_ik
+from drake_hyperik.ik.chain_batch import joint_distances, tip_positions
+from drake_hyperik.ik.multistart_solves import (
+    Collector,
+    StartRecord,
+    continuous_mask,
+    converged_f_mm2,
+)
+from drake_hyperik.ik.program import IkOptions
 from drake_hyperik.ik.result import IkResult
-from drake_hyperik.ik.solve import random_configurations, solve_ik
+from drake_hyperik.ik.solve import random_configurations
 from drake_hyperik.ik.solvers import SOLVERS
 
 __all__ = [
@@ -97,28 +104,6 @@ class MultiStartOptions:
 
 
 @dataclasses.dataclass
-class StartRecord:
-    """One local solve: where it started and where it went.
-
-    Attributes:
-        q_start: Start point (rad).
-        f_start_mm2: Its score f = D^2 (+ penalties) in mm^2.
-        q_end: Where the local solve ended (rad).
-        f_end_mm2: f there, mm^2 (after the Gauss-Newton polish of ``solve_ik``).
-        solution: Index into ``MultiStartResult.solutions``, or -1 if not verified.
-        f_converged_mm2: f = D^2 (Eq. 5, mm^2) at the local solver's own answer,
-            before polishing: the converged objective the paper plots (Fig. 8).
-    """
-
-    q_start: np.ndarray
-    f_start_mm2: float
-    q_end: np.ndarray
-    f_end_mm2: float
-    solution: int
-    f_converged_mm2: float | None = None
-
-
-@dataclasses.dataclass
 class MultiStartResult:
     """Distinct verified solutions of one target and the basins of attraction."""
 
@@ -160,68 +145,21 @@ class MultiStartResult:
         }
 
 
-def converged_f_mm2(result: IkResult) -> float:
-    """f = D^2 (Eq. 5, mm^2) at the local solver's answer before polishing (after it, if not recorded)."""
-    e = result.error_before_polish_m if result.error_before_polish_m is not None else result.error_m
-    return float((e * 1000) ** 2)
-
-
 def joint_distance(arm, q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
     """Joint-space distance, wrapped on joints without limits; broadcasts over batches."""
     arm = as_arm(arm)
     d = np.asarray(q1, dtype=float) - np.asarray(q2, dtype=float)
-    continuous = ~(np.isfinite(arm.q_lower) | np.isfinite(arm.q_upper))
-    d = np.where(continuous, wrap_angle(d), d)
+    d = np.where(continuous_mask(arm), wrap_angle(d), d)
     return np.linalg.norm(d, axis=-1)
 
 
-def _default_score(arm, p: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
-    arm = as_arm(arm)
+def _default_score(model, p: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+    """Eq. 5, f = D^2 (mm^2), of a batch of joints, by the compiled chain kernel (a screening score)."""
     def score(q: np.ndarray) -> np.ndarray:
-        e = (arm.tip_position(q) - p) * 1000
+        e = (tip_positions(model, q) - p) * 1000
         return np.sum(e * e, axis=-1)
 
     return score
-
-
-class _Collector:
-    """Runs local solves and merges their answers into distinct solutions."""
-
-    def __init__(self, model, p, options, seed, score, accept, ik_options):
-        self.model, self.p, self.options, self.seed = model, p, options, seed
-        self.score, self.accept = score, accept
-        base = ik_options or IkOptions()
-        self.ik_options = dataclasses.replace(
-            base, solver=options.local_solver, solve_type="first", max_attempts=1
-        )
-        self.program = build_ik(model, self.ik_options)
-        self.solutions: list[IkResult] = []
-        self.records: list[StartRecord] = []
-
-    def solve(self, q_start: np.ndarray, f_start: float) -> StartRecord:
-        r = solve_ik(
-            self.model, self.p, options=self.ik_options, program=self.program,
-            seed=self.seed, q_seed=q_start, accept=self.accept,
-        )
-        f_end = float(self.score(r.q[None, :])[0])
-        index = -1
-        if r.success:
-            arm = self.model.arm
-            if self.solutions:
-                d = joint_distance(arm, np.array([s.q for s in self.solutions]), r.q)
-                nearest = int(np.argmin(d))
-                if d[nearest] <= self.options.distinct_rad:
-                    index = nearest
-            if index < 0:
-                self.solutions.append(r)
-                index = len(self.solutions) - 1
-        rec = StartRecord(q_start=np.array(q_start), f_start_mm2=float(f_start), q_end=r.q,
-                          f_end_mm2=f_end, solution=index, f_converged_mm2=converged_f_mm2(r))
-        self.records.append(rec)
-        return rec
-
-    def found(self) -> np.ndarray:
-        return np.array([s.q for s in self.solutions]).reshape(-1, self.model.arm.num_joints)
 
 
 def multistart(
@@ -250,9 +188,9 @@ def multistart(
     t0 = time.perf_counter()
     arm = model.arm
     p = np.asarray(p_W_target, dtype=float)
-    score = score or _default_score(arm, p)
+    score = score or _default_score(model, p)
     rng = np.random.default_rng(seed)
-    col = _Collector(model, p, options, seed, score, accept, ik_options)
+    col = Collector(model, p, options, seed, score, accept, ik_options)
     pool = np.empty((0, arm.num_joints))
     pool_f = np.empty(0)
     started = np.empty((0, arm.num_joints))
@@ -269,8 +207,8 @@ def multistart(
         keep = order[: max(1, int(math.ceil(options.keep_fraction * len(order))))]
         # Choose this round's starts before solving any of them.
         chosen, started = _choose_starts(col, pool, pool_f, keep, started, rc)
-        for idx in chosen:
-            col.solve(pool[idx], pool_f[idx])
+        if chosen:  # all of the round's local solves at once
+            col.solve_round(pool[chosen], pool_f[chosen])
         # Kept, unused points carry over to the next round.
         rest = np.setdiff1d(keep, chosen)
         pool, pool_f = pool[rest], pool_f[rest]
@@ -278,23 +216,34 @@ def multistart(
 
 
 def _choose_starts(col, pool, pool_f, keep, started, rc):
-    """A round's starts among ``keep`` by the critical-distance filters: ``(chosen, started)``."""
-    arm = col.model.arm
-    chosen = []
-    for idx in keep:
-        if len(col.records) + len(chosen) >= col.options.starts:
+    """A round's starts among ``keep`` by the critical-distance filters: ``(chosen, started)``.
+
+    In ``keep``'s order (best score first), a point is chosen unless a better
+    pool point, a solution found or a point already started from (this round's
+    chosen included) lies within ``rc``, until the round's starts are all chosen.
+    """
+    room = col.options.starts - len(col.records)
+    if room <= 0 or not len(keep):
+        return [], started
+    c = col.continuous
+    X, f = pool[keep], pool_f[keep]
+    # ``keep`` is a prefix of the pool sorted by score: every better pool point is in it.
+    near_kept = joint_distances(X, X, c) < rc
+    blocked = np.any(near_kept & (f[None, :] < f[:, None]), axis=1)
+    if col.solutions:
+        blocked |= np.any(joint_distances(X, col.found(), c) < rc, axis=1)
+    if len(started):
+        blocked |= np.any(joint_distances(X, started, c) < rc, axis=1)
+    free = np.flatnonzero(~blocked)
+    near = near_kept[np.ix_(free, free)].tolist()
+    picked: list[int] = []
+    for j in range(len(free)):
+        if len(picked) >= room:
             break
-        x = pool[idx]
-        better = pool_f < pool_f[idx]
-        if np.any(better) and np.any(joint_distance(arm, pool[better], x) < rc):
-            continue
-        if len(col.solutions) and np.any(joint_distance(arm, col.found(), x) < rc):
-            continue
-        if len(started) and np.any(joint_distance(arm, started, x) < rc):
-            continue
-        chosen.append(idx)
-        started = np.vstack([started, x])
-    return chosen, started
+        if not any(near[j][i] for i in picked):
+            picked.append(j)
+    chosen = [int(keep[free[j]]) for j in picked]
+    return chosen, np.vstack([started, pool[chosen]])
 
 
 def _finish(col, p, kind, seed, t0, sampled, reference):
@@ -347,9 +296,9 @@ def global_search(
     arm = model.arm
     n = arm.num_joints
     p = np.asarray(p_W_target, dtype=float)
-    score = score or _default_score(arm, p)
+    score = score or _default_score(model, p)
     rng = np.random.default_rng(seed)
-    col = _Collector(model, p, options, seed, score, accept, ik_options)
+    col = Collector(model, p, options, seed, score, accept, ik_options)
     lo = np.where(np.isfinite(arm.q_lower), arm.q_lower, -math.pi)
     hi = np.where(np.isfinite(arm.q_upper), arm.q_upper, math.pi)
     x0 = np.zeros(n) if q0 is None else np.clip(np.asarray(q0, dtype=float), lo, hi)

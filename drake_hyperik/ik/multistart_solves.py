@@ -1,0 +1,203 @@
+"""The local solves of a multi-start round and their merge into distinct solutions (``ik.multistart``).
+
+:class:`Collector` takes the starts of a round, all chosen before any of them
+runs, and merges their answers in start order:
+
+* with a kernel local solver (``lm``, ``auto``: ``solve_ik`` would run the
+  chain kernel first) the round's starts go to the compiled kernel in one call
+  (``ik.fast.lm_solve_many``, the same solve ``solve_ik`` makes from each
+  start), their answers are verified by Drake forward kinematics in one pass
+  (``ik.batch_fast.verify_positions``) and scored in one call;
+* any other local solver, and every start whose kernel answer does not verify,
+  goes through ``solve_ik`` one start at a time (SNOPT, IPOPT or Nelder-Mead,
+  and the kernel's fallbacks).
+
+An answer within ``distinct_rad`` of a solution already kept is merged into
+it; every solution kept passes the one acceptance (``ik.acceptance.accept``:
+Drake FK position, limits) and the caller's ``accept`` when given (the
+obstacle work's clearance), which a kernel answer must also pass before it
+is merged, as in ``solve_ik``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+
+from drake_hyperik.ik.acceptance import Task, accept
+from drake_hyperik.ik.batch_fast import verify_positions
+from drake_hyperik.ik.chain_batch import joint_distances
+from drake_hyperik.ik.fast import fast_solver, lm_solve_many
+from drake_hyperik.ik.program import IkOptions, build_ik
+from drake_hyperik.ik.result import IkResult
+from drake_hyperik.ik.solve import solve_ik
+
+__all__ = ["StartRecord", "Collector", "converged_f_mm2", "continuous_mask"]
+
+KERNEL_LOCAL = ("lm", "auto")
+"""Local solvers whose ``solve_ik`` runs the chain kernel first (in ``first`` mode, no approach axis)."""
+
+
+@dataclasses.dataclass
+class StartRecord:
+    """One local solve: where it started and where it went.
+
+    Attributes:
+        q_start: Start point (rad).
+        f_start_mm2: Its score f = D^2 (+ penalties) in mm^2.
+        q_end: Where the local solve ended (rad).
+        f_end_mm2: f there, mm^2 (after the Gauss-Newton polish of ``solve_ik``).
+        solution: Index into ``MultiStartResult.solutions``, or -1 if not verified.
+        f_converged_mm2: f = D^2 (Eq. 5, mm^2) at the local solver's own answer,
+            before polishing: the converged objective the paper plots (Fig. 8).
+    """
+
+    q_start: np.ndarray
+    f_start_mm2: float
+    q_end: np.ndarray
+    f_end_mm2: float
+    solution: int
+    f_converged_mm2: float | None = None
+
+
+def converged_f_mm2(result: IkResult) -> float:
+    """f = D^2 (Eq. 5, mm^2) at the local solver's answer before polishing (after it, if not recorded)."""
+    e = result.error_before_polish_m if result.error_before_polish_m is not None else result.error_m
+    return float((e * 1000) ** 2)
+
+
+def continuous_mask(arm) -> np.ndarray:
+    """Per joint: True where it has no limits (its distance wraps)."""
+    return ~(np.isfinite(arm.q_lower) | np.isfinite(arm.q_upper))
+
+
+class Collector:
+    """Runs local solves and merges their answers into distinct solutions.
+
+    Attributes:
+        solutions: The distinct verified solutions, in the order found.
+        records: One :class:`StartRecord` per local solve, in start order.
+    """
+
+    def __init__(self, model, p, options, seed, score, accept_q, ik_options):
+        self.model, self.p, self.options, self.seed = model, p, options, seed
+        self.score, self.accept_q = score, accept_q
+        base = ik_options or IkOptions()
+        self.ik_options = dataclasses.replace(
+            base, solver=options.local_solver, solve_type="first", max_attempts=1
+        )
+        self.task = Task(np.asarray(p, dtype=float), tolerance_m=self.ik_options.tolerance_m)
+        self.kernel = options.local_solver in KERNEL_LOCAL and self.ik_options.approach_axis is None
+        self.continuous = continuous_mask(model.arm)
+        self._program = None
+        self.solutions: list[IkResult] = []
+        self.records: list[StartRecord] = []
+
+    @property
+    def program(self):
+        """The local solver's program, built on first use (a kernel round may never need it)."""
+        if self._program is None:
+            self._program = build_ik(self.model, self.ik_options)
+        return self._program
+
+    def found(self) -> np.ndarray:
+        """The kept solutions' joints, (k, n)."""
+        return np.array([s.q for s in self.solutions]).reshape(-1, self.model.arm.num_joints)
+
+    def solve(self, q_start: np.ndarray, f_start: float) -> StartRecord:
+        """One local solve from ``q_start`` (score ``f_start``), merged."""
+        return self.solve_round(np.asarray(q_start, dtype=float)[None, :], np.array([f_start]))[0]
+
+    def solve_round(self, starts: np.ndarray, f_starts: np.ndarray) -> list[StartRecord]:
+        """Local solves from every row of ``starts``, merged in row order."""
+        if not self.kernel:
+            return [self._record(q, f, self._solve_ik(q)) for q, f in zip(starts, f_starts)]
+        t0 = time.perf_counter()
+        k = len(starts)
+        P = np.tile(self.p, (k, 1))
+        Q, raw, steps = lm_solve_many(self.model, P, starts, max_iterations=100, converge_m=1e-13)
+        ee, err = verify_positions(self.model, Q, P)  # Drake FK of every answer, one pass
+        f_end, share = self.score(Q), (time.perf_counter() - t0) / k
+        # Distances of every answer to every kept solution (a column each) and to each other.
+        columns = joint_distances(self.found(), Q, self.continuous).tolist()
+        among = joint_distances(Q, Q, self.continuous)
+        records = []
+        for i in range(k):
+            index = self._nearest_of(columns, i) if err[i] <= self.ik_options.tolerance_m else -2
+            if index == -1:  # a new solution: the one acceptance (and the caller's) before it is kept
+                r = self._kernel_result(Q[i], ee[i], float(err[i]), float(raw[i]), int(steps[i]), share)
+                if r is not None:
+                    index = self._keep(r, columns, among[i].tolist())
+            elif index >= 0 and self.accept_q is not None and not self.accept_q(Q[i])[0]:
+                index = -1
+            if index < 0:  # not verified: solve_ik from this start (the kernel's fallbacks)
+                r = self._solve_ik(starts[i])
+                records.append(self._record(starts[i], f_starts[i], r))
+                if len(columns) < len(self.solutions):  # it found a new solution
+                    columns.append(joint_distances(r.q, Q, self.continuous)[0].tolist())
+                continue
+            rec = StartRecord(q_start=np.array(starts[i]), f_start_mm2=float(f_starts[i]), q_end=Q[i],
+                              f_end_mm2=float(f_end[i]), solution=index, f_converged_mm2=float((raw[i] * 1000) ** 2))
+            self.records.append(rec)
+            records.append(rec)
+        return records
+
+    def _nearest_of(self, columns: list, i: int) -> int:
+        """The kept solution nearest to answer ``i`` (``columns[s][i]``: its distance to solution s) if within
+        ``distinct_rad``, else -1."""
+        if not columns:
+            return -1
+        d = [c[i] for c in columns]
+        nearest = d.index(min(d))
+        return nearest if d[nearest] <= self.options.distinct_rad else -1
+
+    def _keep(self, r: IkResult, columns: list, column: list) -> int:
+        """Keep ``r`` as a new solution (``column``: the round's answers' distances to it); its index."""
+        self.solutions.append(r)
+        columns.append(column)
+        return len(self.solutions) - 1
+
+    def _nearest(self, q: np.ndarray) -> int:
+        """The kept solution within ``distinct_rad`` of ``q`` (the nearest), else -1."""
+        return self._nearest_of(joint_distances(self.found(), q, self.continuous).tolist(), 0)
+
+    def _kernel_result(self, q, ee, err, raw, steps, share) -> IkResult | None:
+        """The ``IkResult`` of a verified kernel answer, if it passes the acceptance; else None."""
+        ok, figures = accept(self.model, q, self.task)
+        if ok and self.accept_q is not None:
+            ok, extra = self.accept_q(q)
+            figures.update(extra)
+        if not ok:
+            return None
+        figures.update({"stopped_by": "first_verified", "time_is_batch_share": True})
+        return IkResult(target_m=self.p, q=q, success=True, error_m=err, ee_m=ee, solver="lm", iterations=steps,
+                        attempts=1, solve_time_s=share, seed=self.seed, error_before_polish_m=raw, checks=figures,
+                        joint_names=fast_solver(self.model).joint_names, solver_requested=self.options.local_solver)
+
+    def _solve_ik(self, q_start: np.ndarray) -> IkResult:
+        """``solve_ik`` from ``q_start``; a success passes the one acceptance too."""
+        def accept_all(q):
+            ok, figures = accept(self.model, q, self.task)
+            if ok and self.accept_q is not None:
+                ok, extra = self.accept_q(q)
+                figures.update(extra)
+            return ok, figures
+
+        return solve_ik(self.model, self.p, options=self.ik_options, program=self.program, seed=self.seed,
+                        q_seed=q_start, accept=accept_all)
+
+    def _record(self, q_start, f_start, r: IkResult) -> StartRecord:
+        """Merge one ``solve_ik`` answer and record its start."""
+        index = -1
+        if r.success:
+            index = self._nearest(r.q)
+            if index < 0:
+                self.solutions.append(r)
+                index = len(self.solutions) - 1
+        f_end = float(self.score(r.q[None, :])[0])
+        rec = StartRecord(q_start=np.array(q_start), f_start_mm2=float(f_start), q_end=r.q,
+                          f_end_mm2=f_end, solution=index, f_converged_mm2=converged_f_mm2(r))
+        self.records.append(rec)
+        return rec
