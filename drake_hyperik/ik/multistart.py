@@ -1,8 +1,8 @@
 """Multiple IK solutions: the paper's multi-start and global search (Sect. 2.4.2).
 
 * ``multistart`` -- Table 3 with the start filters of Sect. 2.4.2: each round
-  samples uniformly distributed points, scores them all at once with the
-  vectorised D-H model, keeps the best, and starts a local solve from a kept
+  samples uniformly distributed points, scores them all at once (Eq. 5 by the
+  compiled chain kernel, ``ik.chain_batch.tip_positions``), keeps the best, and starts a local solve from a kept
   point only if no better sample lies within the critical distance and it is
   not within the critical distance of a minimum already found or of a point
   already started from.  Kept points carry over to the next round, where new
@@ -19,7 +19,10 @@ Solutions are distinct when their wrapped distance exceeds ``distinct_rad``;
 duplicates are merged and the basin of attraction records which start went to
 which solution (Fig. 7).  Local solves of a round are chosen before any of
 them runs and merged in a fixed order, so the result does not depend on how
-the solves are scheduled.
+the solves are scheduled; with a kernel local solver (``lm``, ``auto``) a
+round's solves are one compiled call and one Drake FK pass
+(``ik.multistart_solves.Collector``), every kept solution through
+``ik.acceptance.accept``.
 """
 
 from __future__ import annotations
@@ -179,7 +182,7 @@ def multistart(
         p_W_target: Target P (m).
         options: Settings.
         seed: Seed of the uniform samples (recorded).
-        score: Batch score f(q) in mm^2 (default Eq. 5 by the D-H model; the
+        score: Batch score f(q) in mm^2 (default Eq. 5 by the chain kernel; the
             obstacle work passes Eq. 6's penalised score).
         accept: Extra verification of each local answer (see ``solve_ik``).
         ik_options: Base settings of the local solves (tolerance, history...).
