@@ -1,13 +1,13 @@
 """Many targets at once: Levenberg-Marquardt on the arm's chain per target, then Drake verification.
 
 For throughput (workspace sweeps, thousands of targets), ``solve_ik_batch``
-runs the chain kernel (``ik.fast.lm_solve_many``: damped least squares with
+runs ``ik.batch_fast.solve_batch``: the chain kernel (damped least squares with
 an adaptive damping, joint limits inside the step) on every target in one
-compiled loop.  Targets still unsolved after
-``max_iterations`` are restarted from new seeded random points.  Every answer
-is then verified by Drake forward kinematics like any other; a target that
-fails verification falls back to ``solve_ik`` (SNOPT with restarts), so the
-batch is never less reliable than the single-target path.
+compiled call in a worker thread, while this thread verifies the finished
+targets by Drake forward kinematics; targets that do not verify are
+restarted from new seeded random points.  A target that still fails falls
+back to ``solve_ik`` (SNOPT with restarts), so the batch is never less
+reliable than the single-target path.
 
 The time reported per target is the batch's wall time divided by its size.
 """
@@ -15,15 +15,14 @@ The time reported per target is the batch's wall time divided by its size.
 from __future__ import annotations
 
 import dataclasses
-import time
 
 import numpy as np
 
 from drake_hyperik.arm.plant import ArmModel
-from drake_hyperik.ik.fast import lm_solve_many
+from drake_hyperik.ik.batch_fast import solve_batch
 from drake_hyperik.ik.program import IkOptions, build_ik
 from drake_hyperik.ik.result import IkResult
-from drake_hyperik.ik.solve import random_configurations, solve_ik
+from drake_hyperik.ik.solve import solve_ik
 
 __all__ = ["BatchOptions", "solve_ik_batch"]
 
@@ -48,12 +47,6 @@ class BatchOptions:
     fallback: bool = True
 
 
-
-
-
-
-
-
 def solve_ik_batch(
     model: ArmModel,
     targets_m: np.ndarray,
@@ -76,40 +69,16 @@ def solve_ik_batch(
         ``snopt`` where the fallback solved it).
     """
     options = options or BatchOptions()
-    t0 = time.perf_counter()
-    arm = model.arm
-    P = np.asarray(targets_m, dtype=float).reshape(-1, 3)
-    N = len(P)
-    rng = np.random.default_rng(seed)
-    q = random_configurations(arm, rng, N) if q_starts is None else np.array(q_starts, dtype=float)
-    q, err, iters = lm_solve_many(arm, P, q, max_iterations=options.max_iterations, converge_m=options.converge_m)
-    for _ in range(options.restarts):
-        todo = np.flatnonzero(err > options.tolerance_m)
-        if not len(todo):
-            break
-        q2, err2, it2 = lm_solve_many(arm, P[todo], random_configurations(arm, rng, len(todo)),
-                                 max_iterations=options.max_iterations, converge_m=options.converge_m)
-        q[todo], err[todo], iters[todo] = q2, err2, iters[todo] + it2
-    share = (time.perf_counter() - t0) / max(N, 1)
-    results = []
-    fallback_program = None
-    for i in range(N):
-        ee = model.ee_position(q[i])
-        e = float(np.linalg.norm(ee - P[i]))
-        if e <= options.tolerance_m:
-            results.append(IkResult(target_m=P[i], q=q[i], success=True, error_m=e, ee_m=ee, solver="batch-lm",
-                                    iterations=int(iters[i]), attempts=1, solve_time_s=share, seed=seed,
-                                    checks={"time_is_batch_share": True, "batch_size": N}))
-            continue
-        if options.fallback:
+    batch = solve_batch(model, targets_m, seed=seed, q_starts=q_starts, tolerance_m=options.tolerance_m,
+                        converge_m=options.converge_m, max_iterations=options.max_iterations,
+                        restarts=options.restarts)
+    results = batch.results()
+    if options.fallback:
+        fallback_program = None
+        for i in np.flatnonzero(~batch.success).tolist():
             if fallback_program is None:
                 fallback_program = build_ik(model, IkOptions())
-            r = solve_ik(model, P[i], program=fallback_program, seed=seed + i)
-            r.solve_time_s += share
-            results.append(r)
-        else:
-            results.append(IkResult(target_m=P[i], q=q[i], success=False, error_m=e, ee_m=ee, solver="batch-lm",
-                                    iterations=int(iters[i]), attempts=1 + options.restarts, solve_time_s=share,
-                                    seed=seed, status="not_solved",
-                                    reason=f"batch LM did not converge (error {e * 1000:.3g} mm)"))
+            r = solve_ik(model, batch.targets_m[i], program=fallback_program, seed=seed + i)
+            r.solve_time_s += results[i].solve_time_s
+            results[i] = r
     return results

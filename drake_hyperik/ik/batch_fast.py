@@ -3,65 +3,179 @@
 Any model: the paper's arm or a user's model file (the chain kernel of
 ``ik.fast``); starts and answers are plant positions, held joints keep their value.
 
-``solve_ik_batch_fast`` is the throughput twin of ``ik.batch.solve_ik_batch``
-(same arguments, same ``IkResult`` list, solver ``batch-lm``): every target
-runs the Levenberg-Marquardt kernel of ``ik.fast`` from its own start
-(``lm_solve_many``: each target stops as soon as it converges), targets not
-converged get seeded random restarts, and every answer is then verified by
-Drake forward kinematics in one tight loop (``verify_positions``).  A target
-that still fails falls back to ``solve_ik_fast`` with its full restart budget.
+:func:`solve_batch` is the throughput path and returns arrays
+(:class:`BatchSolution`): every target runs the Levenberg-Marquardt kernel
+from its own start, chunk by chunk in a worker thread
+(``ik.chain_batch.solve_in_background``), while this thread verifies each
+finished chunk by Drake forward kinematics (``verify_positions``: one plant
+context reused, ``CalcPointsPositions`` per target); targets that do not verify get rounds of
+seeded random restarts, each verified the same way.  ``success`` means the
+Drake-recomputed error is within ``tolerance_m``.  The answers do not depend
+on the chunking or the threads: each target's solve is its own.
 
-The time reported per target is the wall time of the solves and the verification divided by
-the batch size (result objects and any fallback come on top).
+``solve_ik_batch_fast`` is its list form (one ``IkResult`` per target, solver
+``batch-lm``): a target that still fails falls back to ``solve_ik_fast`` with
+its full restart budget.
+
+The time reported per target is the wall time of the solves and the
+verification divided by the batch size.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
+import weakref
 
 import numpy as np
 
 from drake_hyperik.arm.plant import ArmModel
+from drake_hyperik.ik.chain_batch import solve_in_background
 from drake_hyperik.ik.fast import lm_solve_many, solve_ik_fast
 from drake_hyperik.ik.result import IkResult
 from drake_hyperik.ik.solve import random_configurations
 from drake_hyperik.units import M_TO_MM
 
-__all__ = ["solve_ik_batch_fast", "verify_positions"]
+__all__ = ["BatchSolution", "solve_batch", "solve_ik_batch_fast", "verify_positions", "drake_fk_floor_s"]
+
+_CONTEXTS: "weakref.WeakKeyDictionary[object, object]" = weakref.WeakKeyDictionary()
+
+
+def _fk_context(model):
+    """A plant context of ``model`` kept for verification (a bare plant context: cheaper to update)."""
+    ctx = _CONTEXTS.get(model)
+    if ctx is None:
+        ctx = _CONTEXTS[model] = model.plant.CreateDefaultContext()
+    return ctx
 
 
 def verify_positions(model: ArmModel, Q: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Drake forward kinematics of every row of ``Q``: ``(ee (N, 3), |ee - P| (N,))`` in metres."""
-    plant, ctx, frame = model.plant, model.plant_context, model.ee
-    set_positions, pose = plant.SetPositions, frame.CalcPoseInWorld
-    ee = np.empty((len(Q), 3))
-    for i in range(len(Q)):
-        set_positions(ctx, Q[i])
-        ee[i] = pose(ctx).translation()
+    plant, ctx, frame, world = model.plant, _fk_context(model), model.ee, model.plant.world_frame()
+    set_positions, points = plant.SetPositions, plant.CalcPointsPositions
+    origin = np.zeros((3, 1))
+    out = []
+    for q in Q:
+        set_positions(ctx, q)
+        out.append(points(ctx, frame, origin, world))
+    ee = np.array(out).reshape(-1, 3)
     return ee, np.sqrt(np.sum((ee - P) ** 2, axis=1))
 
 
-def _solve_with_restarts(model, P, Q0, rng, *, tolerance_m, max_iterations, restarts):
-    """Batch LM from ``Q0``, then rounds of seeded random starts for the unconverged targets.
+def drake_fk_floor_s(model: ArmModel, Q: np.ndarray, *, repeats: int = 3) -> float:
+    """Least wall time (s) per configuration of ``verify_positions`` over ``repeats`` passes: the Drake FK floor."""
+    Q = np.asarray(Q, dtype=float)
+    P = np.zeros((len(Q), 3))
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        verify_positions(model, Q, P)
+        best = min(best, time.perf_counter() - t0)
+    return best / max(len(Q), 1)
 
-    Returns:
-        ``(Q, err, iterations, attempts)`` per target; ``err`` is LM's own
-        error (m), before the Drake check.
+
+@dataclasses.dataclass
+class BatchSolution:
+    """Every target's answer as arrays, in target order (SI units).
+
+    Attributes:
+        targets_m: The targets (N, 3).
+        q: Answers (N, nq), plant positions.
+        success: Verified: Drake-FK error within ``tolerance_m`` (N,).
+        error_m: ||E(q) - P|| by Drake forward kinematics (N,).
+        ee_m: E(q) by Drake forward kinematics (N, 3).
+        error_before_polish_m: The kernel's own error (N,).
+        iterations: LM steps over every start (N,).
+        attempts: Starts used (N,).
+        seed: Seed of the random starts and restarts.
+        tolerance_m: The success threshold.
+        wall_s: Wall time of the whole batch (solves, restarts, verification).
     """
+
+    targets_m: np.ndarray
+    q: np.ndarray
+    success: np.ndarray
+    error_m: np.ndarray
+    ee_m: np.ndarray
+    error_before_polish_m: np.ndarray
+    iterations: np.ndarray
+    attempts: np.ndarray
+    seed: int
+    tolerance_m: float
+    wall_s: float
+
+    def results(self) -> list[IkResult]:
+        """One ``IkResult`` per target (solver ``batch-lm``; time: the batch's share)."""
+        n = len(self.q)
+        share = self.wall_s / max(n, 1)
+        # Plain floats and ints once, not per target (this loop costs more than a Drake FK call per target).
+        errs, raw, its, atts = (self.error_m.tolist(), self.error_before_polish_m.tolist(), self.iterations.tolist(),
+                                self.attempts.tolist())
+        out = []
+        for i, ok in enumerate(self.success.tolist()):
+            r = IkResult(target_m=self.targets_m[i], q=self.q[i], success=ok, error_m=errs[i], ee_m=self.ee_m[i],
+                         solver="batch-lm", iterations=its[i], attempts=atts[i], solve_time_s=share, seed=self.seed,
+                         error_before_polish_m=raw[i], checks={"time_is_batch_share": True, "batch_size": n})
+            if not ok:
+                r.status = "not_solved"
+                r.reason = f"batch LM did not converge (error {errs[i] * M_TO_MM:.3g} mm)"
+            out.append(r)
+        return out
+
+
+def solve_batch(
+    model: ArmModel,
+    targets_m: np.ndarray,
+    *,
+    seed: int = 0,
+    q_starts: np.ndarray | None = None,
+    tolerance_m: float = 1e-9,
+    converge_m: float = 1e-13,
+    max_iterations: int = 30,
+    restarts: int = 5,
+) -> BatchSolution:
+    """Solve IK for many targets into arrays; every answer verified by Drake FK.
+
+    Args:
+        model: The arm model.
+        targets_m: Targets, shape (N, 3), metres.
+        seed: Seed of the random starts and restarts (recorded).
+        q_starts: Optional first starts, shape (N, nq) plant positions.
+        tolerance_m: Success threshold of the Drake-recomputed error.
+        converge_m: Kernel error at which a target stops iterating.
+        max_iterations: LM steps per start (a stalled start is cheaper to restart than to push on).
+        restarts: Rounds of fresh seeded random starts for targets that do not verify.
+    """
+    t0 = time.perf_counter()
     arm = model.arm
-    Q, err, iters = lm_solve_many(model, P, Q0, max_iterations=max_iterations)
-    attempts = np.ones(len(P), dtype=int)
+    P = np.ascontiguousarray(targets_m, dtype=float).reshape(-1, 3)
+    N = len(P)
+    rng = np.random.default_rng(seed)
+    Q0 = random_configurations(arm, rng, N) if q_starts is None else np.clip(q_starts, arm.q_lower, arm.q_upper)
+    Q, ee = np.empty((N, model.num_positions)), np.empty((N, 3))
+    err, raw, iters = np.empty(N), np.empty(N), np.empty(N, dtype=np.int64)
+    # 1. The kernel solves the next targets while this thread verifies those done by Drake FK.
+    for s, q, e_raw, it in solve_in_background(model, P, Q0, max_iterations=max_iterations, converge_m=converge_m):
+        e = s + len(q)
+        Q[s:e], raw[s:e], iters[s:e] = q, e_raw, it
+        ee[s:e], err[s:e] = verify_positions(model, q, P[s:e])
+    attempts = np.ones(N, dtype=np.int64)
+    # 2. Seeded random restarts for what did not verify (the set does not depend on the chunking).
     for _ in range(restarts):
-        todo = np.flatnonzero(err > tolerance_m)
+        todo = np.flatnonzero(~(err <= tolerance_m))
         if not len(todo):
             break
-        q2, err2, it2 = lm_solve_many(model, P[todo], random_configurations(arm, rng, len(todo)),
-                                      max_iterations=max_iterations)
-        better = err2 < err[todo]
-        Q[todo[better]], err[todo[better]] = q2[better], err2[better]
+        q2, raw2, it2 = lm_solve_many(model, P[todo], random_configurations(arm, rng, len(todo)),
+                                      max_iterations=max_iterations, converge_m=converge_m)
+        ee2, err2 = verify_positions(model, q2, P[todo])
+        better = ~(err2 >= err[todo])
+        k = todo[better]
+        Q[k], ee[k], err[k], raw[k] = q2[better], ee2[better], err2[better], raw2[better]
         iters[todo] += it2
         attempts[todo] += 1
-    return Q, err, iters, attempts
+    return BatchSolution(targets_m=P, q=Q, success=err <= tolerance_m, error_m=err, ee_m=ee,
+                         error_before_polish_m=raw, iterations=iters, attempts=attempts, seed=seed,
+                         tolerance_m=tolerance_m, wall_s=time.perf_counter() - t0)
 
 
 def solve_ik_batch_fast(
@@ -71,11 +185,11 @@ def solve_ik_batch_fast(
     seed: int = 0,
     q_starts: np.ndarray | None = None,
     tolerance_m: float = 1e-9,
-    max_iterations: int = 100,
-    restarts: int = 3,
+    max_iterations: int = 30,
+    restarts: int = 5,
     fallback: bool = True,
 ) -> list[IkResult]:
-    """Solve IK for many targets; every answer verified by Drake FK.
+    """Solve IK for many targets; every answer verified by Drake FK (``solve_batch``, one result per target).
 
     Args:
         model: The arm model.
@@ -84,43 +198,20 @@ def solve_ik_batch_fast(
         q_starts: Optional first starts, shape (N, nq) plant positions.
         tolerance_m: Success threshold of the Drake-recomputed error.
         max_iterations: LM steps per start.
-        restarts: Rounds of fresh seeded random starts for unconverged targets.
+        restarts: Rounds of fresh seeded random starts for targets that do not verify.
         fallback: Give a target that still fails ``solve_ik_fast``'s restarts.
 
     Returns:
         One ``IkResult`` per target, in order (``solver`` ``batch-lm``, or
         ``lm`` where the fallback answered).
     """
-    t0 = time.perf_counter()
-    arm = model.arm
-    P = np.ascontiguousarray(targets_m, dtype=float).reshape(-1, 3)
-    N = len(P)
-    rng = np.random.default_rng(seed)
-    Q0 = random_configurations(arm, rng, N) if q_starts is None else np.clip(q_starts, arm.q_lower, arm.q_upper)
-    Q, err, iters, attempts = _solve_with_restarts(model, P, Q0, rng, tolerance_m=tolerance_m,
-                                                   max_iterations=max_iterations, restarts=restarts)
-    ee, drake_err = verify_positions(model, Q, P)
-    share = (time.perf_counter() - t0) / max(N, 1)
-    results = []
-    # Plain floats and ints once, not per target (this loop is a third of the batch's cost).
-    errs, raw, its, atts = drake_err.tolist(), err.tolist(), iters.tolist(), attempts.tolist()
-    for i in range(N):
-        if errs[i] <= tolerance_m:
-            results.append(IkResult(target_m=P[i], q=Q[i], success=True, error_m=errs[i], ee_m=ee[i],
-                                    solver="batch-lm", iterations=its[i], attempts=atts[i],
-                                    solve_time_s=share, seed=seed, error_before_polish_m=raw[i],
-                                    checks={"time_is_batch_share": True, "batch_size": N}))
-        elif fallback:
-            r = solve_ik_fast(model, P[i], seed=seed + i, q_seed=Q[i], tolerance_m=tolerance_m,
-                              max_iterations=max_iterations)
-            r.solve_time_s += share
-            r.attempts += atts[i]
-            results.append(r)
-        else:
-            results.append(IkResult(target_m=P[i], q=Q[i], success=False, error_m=errs[i], ee_m=ee[i],
-                                    solver="batch-lm", iterations=its[i], attempts=atts[i],
-                                    solve_time_s=share, seed=seed, status="not_solved",
-                                    error_before_polish_m=raw[i],
-                                    reason=f"batch LM did not converge (error {errs[i] * M_TO_MM:.3g} mm)",
-                                    checks={"time_is_batch_share": True, "batch_size": N}))
+    batch = solve_batch(model, targets_m, seed=seed, q_starts=q_starts, tolerance_m=tolerance_m,
+                        max_iterations=max_iterations, restarts=restarts)
+    results = batch.results()
+    if fallback:
+        for i in np.flatnonzero(~batch.success).tolist():
+            r = solve_ik_fast(model, batch.targets_m[i], seed=seed + i, q_seed=batch.q[i], tolerance_m=tolerance_m)
+            r.solve_time_s += results[i].solve_time_s
+            r.attempts += results[i].attempts
+            results[i] = r
     return results

@@ -4,11 +4,14 @@
   a batch of plant positions, in one compiled loop (``chain_kernel.fk_jacobian``
   per row): the multi-start's start score (Eq. 5) of hundreds of sampled
   points costs a few microseconds instead of a numpy walk per call.
-* :func:`solve_in_background` -- ``lm_solve_many`` on consecutive chunks of a
-  batch in a worker thread (the compiled kernel releases the GIL), handing each
-  chunk back as it is done, so the caller verifies chunk k by Drake forward
-  kinematics while the kernel solves chunk k + 1.  The answers do not depend
-  on the chunking: every target is solved from its own start by the same kernel.
+* :func:`joint_distances` -- wrapped joint-space distances between two sets
+  of configurations (the multi-start's start filters and merge).
+* :func:`solve_in_background` -- the LM solves of a batch in one compiled call
+  in a worker thread (the kernel releases the GIL), the targets done handed
+  back as they finish, so the caller verifies them by Drake forward kinematics
+  while the kernel solves the next ones.  The answers do not depend on when
+  they are handed back: every target is solved from its own start, and what is
+  handed back is a copy taken after its solve ended.
 
 Both run the same compiled source as ``ik.fast`` (plain Python without numba).
 """
@@ -16,18 +19,19 @@ Both run the same compiled source as ``ik.fast`` (plain Python without numba).
 from __future__ import annotations
 
 import math
-import queue
 import threading
+import time
 from collections.abc import Iterator
 
 import numpy as np
 
 from drake_hyperik.ik import chain_kernel
-from drake_hyperik.ik.fast import fast_solver, work_buffer
+from drake_hyperik.ik.fast import fast_solver, kernel_settings, work_buffer
 
 __all__ = ["tip_positions", "joint_distances", "solve_in_background"]
 
 _TWO_PI = 2.0 * math.pi
+_POLL_S = 20e-6  # how long the verifying thread waits when no target is done yet
 
 
 def _tip_positions(geom, Q, out, J, aw, ow, pose):
@@ -35,6 +39,13 @@ def _tip_positions(geom, Q, out, J, aw, ow, pose):
     for k in range(Q.shape[0]):
         chain_kernel.fk_jacobian(geom, Q[k], 3, 1.0, J, aw, ow, pose)
         out[k, 0], out[k, 1], out[k, 2] = pose[0], pose[1], pose[2]
+
+
+def _lm_counted(geom, limits, P, Q, out, work, settings, progress):
+    """``chain_kernel.lm_run`` for every row (``out``: |e_p|^2, |e_R|^2, steps), ``progress[0]`` = rows done."""
+    for k in range(P.shape[0]):
+        out[k, 0], out[k, 1], out[k, 2] = chain_kernel.lm_run(geom, limits, P[k], Q[k], work, settings)
+        progress[0] = k + 1
 
 
 def _joint_distances(A, B, wrap, out):
@@ -56,6 +67,7 @@ if chain_kernel.BACKEND == "numba":
 
     _tip_positions = numba.njit(cache=True, nogil=True)(_tip_positions)
     _joint_distances = numba.njit(cache=True, nogil=True)(_joint_distances)
+    _lm_counted = numba.njit(cache=True, nogil=True)(_lm_counted)
 
 
 def tip_positions(model, Q: np.ndarray) -> np.ndarray:
@@ -87,15 +99,20 @@ def joint_distances(A: np.ndarray, B: np.ndarray, continuous: np.ndarray) -> np.
     return out
 
 
-def solve_in_background(model, P: np.ndarray, Q0: np.ndarray, *, chunk: int, max_iterations: int,
+def solve_in_background(model, P: np.ndarray, Q0: np.ndarray, *, max_iterations: int,
                         converge_m: float) -> Iterator[tuple[int, np.ndarray, np.ndarray, np.ndarray]]:
-    """LM solves of targets ``P`` (N, 3) from plant starts ``Q0`` (N, nq), chunk by chunk in a worker thread.
+    """LM solves of targets ``P`` (N, 3) from plant starts ``Q0`` (N, nq) in a worker thread, handed back as they finish.
+
+    The worker makes one compiled call over the whole batch (no GIL needed
+    until it returns) and counts the targets done; this generator hands over
+    every finished run of targets when the caller asks for the next one.
 
     Yields:
-        ``(start, q, err, iterations)`` per chunk of at most ``chunk`` targets
-        beginning at row ``start``, in order: plant positions, the kernel's own
-        position error (m) and its steps.  The worker has its own work buffer,
-        so the model's ``FastSolver`` stays free for the caller.
+        ``(start, q, err, iterations)``: targets ``start ... start + len(q) - 1``
+        done, in order, each once: plant positions (a copy, taken after the
+        target was done), the kernel's own position error (m) and its steps.
+        The worker has its own work buffer: the model's ``FastSolver`` stays
+        free for the caller.
     """
     solver = fast_solver(model)
     P = np.ascontiguousarray(P, dtype=float).reshape(-1, 3)
@@ -103,33 +120,37 @@ def solve_in_background(model, P: np.ndarray, Q0: np.ndarray, *, chunk: int, max
     Qc = np.ascontiguousarray(Q if solver.identity else Q[:, solver.columns])
     if solver.limited:
         np.clip(Qc, solver.limits[0], solver.limits[1], out=Qc)
-    out = np.empty((len(P), 3))
+    out = np.zeros((len(P), 3))
+    progress = np.zeros(1, dtype=np.int64)
     work = work_buffer(solver.n, len(solver.chain.axes))
-    done: queue.Queue = queue.Queue()
+    settings = kernel_settings(3, solver.orientation_weight_m, int(max_iterations), converge_m, 0.0, solver.lam2)
+    failed: list[BaseException] = []
 
     def run():
         try:
-            for s in range(0, len(P), chunk):
-                e = min(s + chunk, len(P))
-                chain_kernel.lm_many(solver.geom, solver.limits, 3, P[s:e], solver.orientation_weight_m, Qc[s:e],
-                                     out[s:e], work, int(max_iterations), converge_m * converge_m, 0.0, *solver.lam2)
-                done.put((s, e, None))
-        except BaseException as error:  # noqa: BLE001 -- handed to the caller's thread, raised there
-            done.put((0, 0, error))
+            _lm_counted(solver.geom, solver.limits, P, Qc, out, work, settings, progress)
+        except BaseException as error:  # noqa: BLE001 -- raised in the caller's thread
+            failed.append(error)
 
     worker = threading.Thread(target=run, name="hyperik-batch-lm", daemon=True)
     worker.start()
     try:
-        finished = 0
-        while finished < len(P):
-            s, e, error = done.get()
-            if error is not None:
-                raise error
-            q = Qc[s:e] if solver.identity else _to_plant(solver, Qc[s:e])
-            yield s, q, np.sqrt(out[s:e, 0]), out[s:e, 2].astype(np.int64)
-            finished = e
+        handed = 0
+        while handed < len(P):
+            done = int(progress[0])
+            if done == handed:
+                if not worker.is_alive() and int(progress[0]) == handed:
+                    break
+                time.sleep(_POLL_S)  # lets the worker run; it needs no GIL until it returns
+                continue
+            q = Qc[handed:done].copy()
+            yield handed, (q if solver.identity else _to_plant(solver, q)), np.sqrt(out[handed:done, 0]), \
+                out[handed:done, 2].astype(np.int64)
+            handed = done
     finally:
         worker.join()
+    if failed:
+        raise failed[0]
 
 
 def _to_plant(solver, Qc: np.ndarray) -> np.ndarray:
