@@ -170,3 +170,17 @@ def test_targets_at_the_shoulder_and_at_full_reach_are_solved(paper_model):
             p = PAPER_ARM.shoulder_m + frac * PAPER_ARM.reach_m * u / np.linalg.norm(u)
             r = solve_ik_fast(paper_model, p, seed=i)
             assert r.success and paper_model.position_error_m(r.q, p) <= TOL_M
+
+
+def test_solve_batch_arrays_are_verified_and_match_the_list_form(paper_model):
+    """solve_batch's arrays: success exactly where the Drake-FK error is <= 1e-6 mm, and the list form says the same."""
+    from drake_hyperik.ik.batch_fast import solve_batch
+
+    P = np.vstack([_targets(PAPER_ARM, 11, 60), [[0.5, 0.0, 0.0]]])
+    batch = solve_batch(paper_model, P, seed=4)
+    _, errs = verify_positions(paper_model, batch.q, P)
+    assert np.array_equal(batch.success, errs <= TOL_M) and np.allclose(batch.error_m, errs, rtol=0, atol=1e-18)
+    assert batch.success[:-1].all() and not batch.success[-1] and batch.attempts[-1] == 6
+    results = solve_ik_batch_fast(paper_model, P, seed=4, fallback=False)
+    assert [r.success for r in results] == batch.success.tolist()
+    assert results[-1].status == "not_solved" and all(r.seed == 4 for r in results)

@@ -1,0 +1,68 @@
+"""The chain kernel over many configurations (ik.chain_batch): tool positions, distances, background solves."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from drake_hyperik.arm.arm import wrap_angle
+from drake_hyperik.arm.model_arm import build_model_from_file
+from drake_hyperik.arm.model_file import ModelFileSpec
+from drake_hyperik.ik import chain_batch
+from drake_hyperik.ik.batch_fast import verify_positions
+from drake_hyperik.ik.chain_batch import joint_distances, solve_in_background, tip_positions
+from drake_hyperik.ik.fast import lm_solve_many
+from drake_hyperik.ik.solve import random_configurations
+
+URDF = Path(__file__).resolve().parent.parent / "urdf"
+
+
+@pytest.fixture(scope="module")
+def arm7():
+    return build_model_from_file(ModelFileSpec(URDF / "arm7_tool.urdf", tip_frame="tool0"))
+
+
+def test_tip_positions_are_drakes(paper_model, arm7):
+    """The compiled tool positions of 50 random configurations equal Drake FK's to 1e-15 m, paper arm and 7-DOF arm."""
+    for model in (paper_model, arm7):
+        Q = random_configurations(model.arm, np.random.default_rng(3), 50)
+        ee, _ = verify_positions(model, Q, np.zeros((50, 3)))
+        assert np.max(np.abs(tip_positions(model, Q) - ee)) <= 1e-15
+
+
+def test_joint_distances_wrap_only_continuous_joints():
+    """Distances wrap a joint without limits (2 pi - 0.1 apart is 0.1) and not one with limits."""
+    A = np.array([[0.0, 0.0], [1.0, -3.0]])
+    B = np.array([[2 * math.pi - 0.1, 2 * math.pi - 0.1]])
+    d = joint_distances(A, B, np.array([True, False]))
+    assert d.shape == (2, 1)
+    assert d[0, 0] == pytest.approx(math.hypot(0.1, 2 * math.pi - 0.1), abs=1e-12)
+    expected = math.hypot(float(wrap_angle(1.0 - B[0, 0])), -3.0 - B[0, 1])
+    assert d[1, 0] == pytest.approx(expected, abs=1e-12)
+
+
+def test_background_solves_hand_back_every_target_once_as_lm_solve_many(arm7):
+    """Every target is handed back once, in order, with the joints, errors and steps of lm_solve_many."""
+    rng = np.random.default_rng(8)
+    P = tip_positions(arm7, random_configurations(arm7.arm, rng, 300))
+    S = random_configurations(arm7.arm, rng, 300)
+    parts = list(solve_in_background(arm7, P, S, max_iterations=30, converge_m=1e-13))
+    assert [s for s, *_ in parts] == list(np.cumsum([0] + [len(q) for _, q, *_ in parts[:-1]]))
+    Q = np.vstack([q for _, q, *_ in parts])
+    err = np.concatenate([e for *_, e, _ in parts])
+    steps = np.concatenate([it for *_, it in parts])
+    Q_ref, err_ref, steps_ref = lm_solve_many(arm7, P, S, max_iterations=30, converge_m=1e-13)
+    assert np.array_equal(Q, Q_ref) and np.array_equal(err, err_ref) and np.array_equal(steps, steps_ref)
+
+
+def test_an_error_in_the_worker_is_raised_in_the_caller(paper_model, monkeypatch):
+    """An exception inside the worker thread's solve ends the generator by raising it in the caller's thread."""
+    def boom(*args):
+        raise FloatingPointError("kernel failed")
+
+    monkeypatch.setattr(chain_batch, "_lm_counted", boom)
+    with pytest.raises(FloatingPointError, match="kernel failed"):
+        list(solve_in_background(paper_model, np.zeros((2, 3)), np.zeros((2, 9)), max_iterations=5, converge_m=1e-13))
