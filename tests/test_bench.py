@@ -36,7 +36,7 @@ def test_bench_ik_reports_every_peer_and_every_target(capsys):
         line = next(ln for ln in out.splitlines() if goal in ln)
         assert line.lstrip().startswith(("[met]", "[missed]"))
     assert "[FAILED]" not in out
-    assert out.count("[verified]") == 10  # auto, lm, snopt, ipopt, nelder-mead, solve_ik_fast, batch; 3 multi-starts
+    assert out.count("[verified]") == 12  # auto, lm, snopt, ipopt, nelder-mead, solve_ik_fast, batch (arrays, list); 3 multi-starts; 7-DOF batch
 
 
 def test_a_missing_peer_prints_the_install_hint(monkeypatch, capsys):

@@ -184,3 +184,19 @@ def test_solve_batch_arrays_are_verified_and_match_the_list_form(paper_model):
     results = solve_ik_batch_fast(paper_model, P, seed=4, fallback=False)
     assert [r.success for r in results] == batch.success.tolist()
     assert results[-1].status == "not_solved" and all(r.seed == 4 for r in results)
+
+
+def test_solve_batch_answers_do_not_depend_on_the_worker_threads():
+    """solve_batch with 0, 1 and 3 worker threads returns identical joints, errors and attempts on the 7-DOF arm."""
+    from drake_hyperik.arm.model_arm import build_model_from_file
+    from drake_hyperik.arm.model_file import ModelFileSpec
+    from drake_hyperik.ik.batch_fast import solve_batch
+
+    model = build_model_from_file(ModelFileSpec(ROOT / "urdf" / "arm7_tool.urdf", tip_frame="tool0"))
+    rng = np.random.default_rng(12)
+    P = verify_positions(model, random_configurations(model.arm, rng, 120), np.zeros((120, 3)))[0]
+    runs = [solve_batch(model, P, seed=3, workers=w) for w in (0, 1, 3)]
+    for r in runs[1:]:
+        assert np.array_equal(r.q, runs[0].q) and np.array_equal(r.error_m, runs[0].error_m)
+        assert np.array_equal(r.attempts, runs[0].attempts) and np.array_equal(r.iterations, runs[0].iterations)
+    assert runs[0].success.all() and runs[0].attempts.max() > 1  # some targets needed a restart

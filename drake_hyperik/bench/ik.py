@@ -30,15 +30,20 @@ import time
 import numpy as np
 
 from drake_hyperik.arm.kinematics import PAPER_ARM, dh_table, ee_position
+from drake_hyperik.arm.model_arm import build_model_from_file
+from drake_hyperik.arm.model_file import ModelFileSpec
 from drake_hyperik.arm.plant import ArmModel, build_model
+from drake_hyperik.bench.batch import BATCH_TARGET_S, BatchFigures, measure_batch
 from drake_hyperik.bench.peers import PEERS, run_peer
 from drake_hyperik.bench.targets import Check, Target, print_checks, print_targets
 from drake_hyperik.errors import InputError
 from drake_hyperik.ik.batch import solve_ik_batch
+from drake_hyperik.ik.batch_fast import verify_positions
 from drake_hyperik.ik.fast import solve_ik_fast
 from drake_hyperik.ik.multistart import MultiStartOptions, multistart
 from drake_hyperik.ik.program import IkOptions, build_ik
 from drake_hyperik.ik.solve import random_configurations, solve_ik
+from drake_hyperik.resources import urdf_dir
 
 __all__ = ["Row", "bench_ik", "run_ours", "run_peers", "run_multistart"]
 
@@ -50,6 +55,9 @@ SHARES = (("auto", 1.0), ("lm", 1.0), ("snopt", 1.0), ("ipopt", 0.2), ("nelder-m
 
 MULTISTART_TARGET_M = np.array([0.018, 0.018, 0.020])
 """The paper's multi-start target (Table 6)."""
+
+MULTISTART_TARGET_S = 2e-3
+"""Issue 16's target: 10 distinct solutions of it in <= 2 ms (median)."""
 
 
 @dataclasses.dataclass
@@ -99,17 +107,26 @@ def _drake_errors(model: ArmModel, q: np.ndarray, P: np.ndarray) -> np.ndarray:
 def _recheck(name: str, results, P: np.ndarray) -> Check:
     """Our claimed successes, recomputed by the numpy D-H forward kinematics (independent of Drake)."""
     claimed = [i for i, r in enumerate(results) if r.success]
-    if not claimed:
+    return _recheck_joints(name, np.array([results[i].q for i in claimed]).reshape(-1, PAPER_ARM.num_joints),
+                           P[claimed])
+
+
+def _recheck_joints(name: str, q: np.ndarray, P: np.ndarray) -> Check:
+    """Claimed successes ``q`` (k, 9) of targets ``P`` (k, 3), recomputed by the numpy D-H forward kinematics."""
+    if not len(q):
         return Check(f"{name}: claimed successes, by D-H FK", True, "none claimed")
-    q = np.array([results[i].q for i in claimed])
-    e = np.linalg.norm(ee_position(PAPER_ARM, q) - P[claimed], axis=1)
+    e = np.linalg.norm(ee_position(PAPER_ARM, q) - P, axis=1)
     bad = int(np.sum(e > TOL_M))
     return Check(f"{name}: claimed successes, by D-H FK", bad == 0,
-                 f"{len(claimed) - bad}/{len(claimed)} within 1e-6 mm, worst {np.max(e) * 1e3:.2e} mm")
+                 f"{len(q) - bad}/{len(q)} within 1e-6 mm, worst {np.max(e) * 1e3:.2e} mm")
 
 
-def run_ours(model: ArmModel, P: np.ndarray, starts: np.ndarray, *, seed: int) -> tuple[list[Row], list[Check]]:
-    """Our solvers on targets ``P`` (N, 3) from ``starts`` (N, n); target i restarts with seed ``seed + i``."""
+def run_ours(model: ArmModel, P: np.ndarray, starts: np.ndarray, *,
+             seed: int) -> tuple[list[Row], list[Check], BatchFigures]:
+    """Our solvers on targets ``P`` (N, 3) from ``starts`` (N, n); target i restarts with seed ``seed + i``.
+
+    Returns the rows, the checks and the batch's figures (``bench.batch``).
+    """
     rows, checks = [], []
     N = len(P)
     # Warm-up: numba loads (or compiles) the LM kernel once per process, not per target.
@@ -134,15 +151,32 @@ def run_ours(model: ArmModel, P: np.ndarray, starts: np.ndarray, *, seed: int) -
     rows.append(Row("drake_hyperik solve_ik_fast", np.array([r.error_m for r in fast]),
                     np.array([r.solve_time_s for r in fast]), np.array([r.attempts for r in fast])))
     checks.append(_recheck("solve_ik_fast", fast, P))
+    batch = measure_batch("9-DOF paper arm", model, P, starts, seed=seed)
+    rows.append(Row("drake_hyperik batch LM", batch.recomputed_m, np.full(N, batch.per_target_s),
+                    batch.solution.attempts, note="(solve_batch, arrays: wall / targets, median of 5 passes)"))
+    claimed = batch.solution.success
+    checks.append(_recheck_joints("batch LM", batch.solution.q[claimed], P[claimed]))
     t0 = time.perf_counter()
-    batch = solve_ik_batch(model, P, seed=seed, q_starts=starts)
+    listed = solve_ik_batch(model, P, seed=seed, q_starts=starts)
     wall = time.perf_counter() - t0
-    fell_back = sum(r.solver != "batch-lm" for r in batch)
-    rows.append(Row("drake_hyperik batch LM", np.array([r.error_m for r in batch]), np.full(N, wall / N),
-                    np.array([r.attempts for r in batch]),
-                    note=f"(wall / targets; {fell_back} fell back to snopt)"))
-    checks.append(_recheck("batch LM", batch, P))
-    return rows, checks
+    fell_back = sum(r.solver != "batch-lm" for r in listed)
+    rows.append(Row("drake_hyperik batch (list)", np.array([r.error_m for r in listed]), np.full(N, wall / N),
+                    np.array([r.attempts for r in listed]),
+                    note=f"(solve_ik_batch, one IkResult each: wall / targets; {fell_back} fell back to snopt)"))
+    checks.append(_recheck("batch LM (list)", listed, P))
+    return rows, checks, batch
+
+
+def run_batch_model_arm(*, targets: int, seed: int) -> tuple[BatchFigures, Check]:
+    """The batch on the bundled 7-DOF model arm (``arm7_tool.urdf``, tip ``tool0``, joint limits on)."""
+    model = build_model_from_file(ModelFileSpec(urdf_dir() / "arm7_tool.urdf", "tool0"))
+    rng = np.random.default_rng(seed)
+    P = verify_positions(model, random_configurations(model.arm, rng, targets), np.zeros((targets, 3)))[0]
+    figures = measure_batch("7-DOF arm7_tool.urdf", model, P, random_configurations(model.arm, rng, targets),
+                            seed=seed)
+    n = int(figures.solution.success.sum())
+    return figures, Check("batch LM 7-DOF: claimed successes, by Drake FK on the model's context",
+                          figures.claimed_bad == 0, f"{n - figures.claimed_bad}/{n} within 1e-6 mm")
 
 
 def run_peers(model: ArmModel, P: np.ndarray, starts: np.ndarray, *, seed: int) -> list[tuple[str, Row | None, str]]:
@@ -217,8 +251,8 @@ def _print_peers(model, P, starts, *, seed: int, ours: dict) -> list[Row]:
     return peer_rows
 
 
-def _speed_goals(ours: dict, peer_rows: list[Row], ms: dict) -> list[Target]:
-    """The speed targets W1 (one IK vs the fastest peer), W1b (batch) and W2 (multi-start)."""
+def _speed_goals(ours: dict, peer_rows: list[Row], ms: dict, batches: list[BatchFigures]) -> list[Target]:
+    """The speed targets W1 (one IK vs the fastest peer), W1b (batch, 9 and 7 DOF) and W2 (multi-start)."""
     lm = ours["drake lm"]
     auto = ours["drake auto"]
     goals = []
@@ -239,12 +273,14 @@ def _speed_goals(ours: dict, peer_rows: list[Row], ms: dict) -> list[Target]:
                             f"{fast.median_s * 1e3:.4f} ms vs {rtb[0].median_s * 1e3:.4f} ms "
                             f"(ratio {fast.median_s / rtb[0].median_s:.2f}; drake lm via solve_ik "
                             f"{lm.median_s / rtb[0].median_s:.2f}, drake auto {auto.median_s / rtb[0].median_s:.2f})"))
-    batch = ours["drake_hyperik batch LM"]
-    goals.append(Target("W1b: batch LM <= 10 us per target", batch.median_s <= 10e-6,
-                        f"{batch.median_s * 1e6:.2f} us per target"))
+    goals.append(Target(f"W1b: batch <= {BATCH_TARGET_S * 1e6:.0f} us per target, verified (9 DOF and a 7-DOF model arm)",
+                        all(b.per_target_s <= BATCH_TARGET_S for b in batches),
+                        "; ".join(f"{b.label} {b.per_target_s * 1e6:.2f} us (Drake FK alone {b.floor_s * 1e6:.2f} us)"
+                                  for b in batches)))
     t_ms, fewest = ms["lm"]
-    goals.append(Target("W2: 10 distinct solutions of (18, 18, 20) mm in <= 5 ms (multi-start lm, median)",
-                        fewest >= 10 and t_ms <= 5e-3, f"{t_ms * 1e3:.1f} ms, fewest distinct {fewest}"))
+    goals.append(Target(f"W2: 10 distinct solutions of (18, 18, 20) mm in <= {MULTISTART_TARGET_S * 1e3:.0f} ms "
+                        "(multi-start lm, median)",
+                        fewest >= 10 and t_ms <= MULTISTART_TARGET_S, f"{t_ms * 1e3:.2f} ms, fewest distinct {fewest}"))
     return goals
 
 
@@ -286,7 +322,7 @@ def bench_ik(*, targets: int = 1000, seed: int = 0, peer: bool = True, multistar
         print()
     print(HEADER)
     # 2. Our solvers, then the peers beside them.
-    rows, checks = run_ours(model, P, starts, seed=seed)
+    rows, checks, batch = run_ours(model, P, starts, seed=seed)
     for row in rows:
         print(row.line())
     ours = {row.name.split(" (")[0]: row for row in rows}
@@ -303,7 +339,15 @@ def bench_ik(*, targets: int = 1000, seed: int = 0, peer: bool = True, multistar
     print("\n".join(lines))
     checks += ms_checks
 
-    # 4. The speed targets (reported) and the verification lines (the exit code).
+    # 4. The batch on the paper's arm and on a 7-DOF model arm, beside the cost of Drake FK alone.
+    print(f"\nbatch, {targets} targets (solve_batch: LM in a worker thread while Drake FK verifies each answer "
+          "here; arrays out; median of 5 passes):")
+    batch7, check7 = run_batch_model_arm(targets=targets, seed=seed)
+    print(batch.line())
+    print(batch7.line())
+    checks.append(check7)
+
+    # 5. The speed targets (reported) and the verification lines (the exit code).
     print()
-    print_targets(_speed_goals(ours, peer_rows, ms))
+    print_targets(_speed_goals(ours, peer_rows, ms, [batch, batch7]))
     return print_checks(checks)

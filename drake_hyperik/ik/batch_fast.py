@@ -5,13 +5,14 @@ Any model: the paper's arm or a user's model file (the chain kernel of
 
 :func:`solve_batch` is the throughput path and returns arrays
 (:class:`BatchSolution`): every target runs the Levenberg-Marquardt kernel
-from its own start, chunk by chunk in a worker thread
-(``ik.chain_batch.solve_in_background``), while this thread verifies each
-finished chunk by Drake forward kinematics (``verify_positions``: one plant
-context reused, ``CalcPointsPositions`` per target); targets that do not verify get rounds of
+from its own start in one compiled call, and every answer is then verified by
+Drake forward kinematics (``verify_positions``: one plant context reused,
+``CalcPointsPositions`` per target); with ``workers`` the kernel runs in
+worker threads (``ik.chain_batch.solve_in_background``) while this thread
+verifies the answers already done.  Targets that do not verify get rounds of
 seeded random restarts, each verified the same way.  ``success`` means the
 Drake-recomputed error is within ``tolerance_m``.  The answers do not depend
-on the chunking or the threads: each target's solve is its own.
+on the threads: each target's solve is its own.
 
 ``solve_ik_batch_fast`` is its list form (one ``IkResult`` per target, solver
 ``batch-lm``): a target that still fails falls back to ``solve_ik_fast`` with
@@ -133,6 +134,7 @@ def solve_batch(
     converge_m: float = 1e-13,
     max_iterations: int = 30,
     restarts: int = 5,
+    workers: int = 0,
 ) -> BatchSolution:
     """Solve IK for many targets into arrays; every answer verified by Drake FK.
 
@@ -145,6 +147,8 @@ def solve_batch(
         converge_m: Kernel error at which a target stops iterating.
         max_iterations: LM steps per start (a stalled start is cheaper to restart than to push on).
         restarts: Rounds of fresh seeded random starts for targets that do not verify.
+        workers: Threads solving while this one verifies the answers done (0, the default: solve
+            all here, then verify; on a machine with a free core, 1 hides the verification's time).
     """
     t0 = time.perf_counter()
     arm = model.arm
@@ -155,7 +159,12 @@ def solve_batch(
     Q, ee = np.empty((N, model.num_positions)), np.empty((N, 3))
     err, raw, iters = np.empty(N), np.empty(N), np.empty(N, dtype=np.int64)
     # 1. The kernel solves the next targets while this thread verifies those done by Drake FK.
-    for s, q, e_raw, it in solve_in_background(model, P, Q0, max_iterations=max_iterations, converge_m=converge_m):
+    if workers > 0:
+        parts = solve_in_background(model, P, Q0, max_iterations=max_iterations, converge_m=converge_m,
+                                    workers=workers)
+    else:
+        parts = iter([(0, *lm_solve_many(model, P, Q0, max_iterations=max_iterations, converge_m=converge_m))])
+    for s, q, e_raw, it in parts:
         e = s + len(q)
         Q[s:e], raw[s:e], iters[s:e] = q, e_raw, it
         ee[s:e], err[s:e] = verify_positions(model, q, P[s:e])

@@ -31,7 +31,7 @@ from drake_hyperik.ik.fast import fast_solver, kernel_settings, work_buffer
 __all__ = ["tip_positions", "joint_distances", "solve_in_background"]
 
 _TWO_PI = 2.0 * math.pi
-_POLL_S = 20e-6  # how long the verifying thread waits when no target is done yet
+_POLL_S = 100e-6  # how long the verifying thread waits when no target is done yet (~15 targets solved meanwhile)
 
 
 def _tip_positions(geom, Q, out, J, aw, ow, pose):
@@ -99,20 +99,22 @@ def joint_distances(A: np.ndarray, B: np.ndarray, continuous: np.ndarray) -> np.
     return out
 
 
-def solve_in_background(model, P: np.ndarray, Q0: np.ndarray, *, max_iterations: int,
-                        converge_m: float) -> Iterator[tuple[int, np.ndarray, np.ndarray, np.ndarray]]:
-    """LM solves of targets ``P`` (N, 3) from plant starts ``Q0`` (N, nq) in a worker thread, handed back as they finish.
+def solve_in_background(model, P: np.ndarray, Q0: np.ndarray, *, max_iterations: int, converge_m: float,
+                        workers: int = 1) -> Iterator[tuple[int, np.ndarray, np.ndarray, np.ndarray]]:
+    """LM solves of targets ``P`` (N, 3) from plant starts ``Q0`` (N, nq) in worker threads, handed back as they finish.
 
-    The worker makes one compiled call over the whole batch (no GIL needed
-    until it returns) and counts the targets done; this generator hands over
-    every finished run of targets when the caller asks for the next one.
+    Each of ``workers`` threads makes one compiled call over its own
+    contiguous block of targets (no GIL needed until it returns) and counts
+    the targets it has done; this generator hands over every finished run of
+    targets when the caller asks for the next one, so the caller's thread
+    verifies answers while the workers solve.
 
     Yields:
         ``(start, q, err, iterations)``: targets ``start ... start + len(q) - 1``
-        done, in order, each once: plant positions (a copy, taken after the
-        target was done), the kernel's own position error (m) and its steps.
-        The worker has its own work buffer: the model's ``FastSolver`` stays
-        free for the caller.
+        done, each target once (in order within a worker's block): plant
+        positions (a copy, taken after the target was done), the kernel's own
+        position error (m) and its steps.  Each worker has its own work
+        buffer: the model's ``FastSolver`` stays free for the caller.
     """
     solver = fast_solver(model)
     P = np.ascontiguousarray(P, dtype=float).reshape(-1, 3)
@@ -121,34 +123,43 @@ def solve_in_background(model, P: np.ndarray, Q0: np.ndarray, *, max_iterations:
     if solver.limited:
         np.clip(Qc, solver.limits[0], solver.limits[1], out=Qc)
     out = np.zeros((len(P), 3))
-    progress = np.zeros(1, dtype=np.int64)
-    work = work_buffer(solver.n, len(solver.chain.axes))
     settings = kernel_settings(3, solver.orientation_weight_m, int(max_iterations), converge_m, 0.0, solver.lam2)
+    bounds = np.linspace(0, len(P), max(1, min(int(workers), len(P))) + 1).astype(int).tolist()
+    blocks = list(zip(bounds[:-1], bounds[1:]))
+    progress = np.zeros(len(blocks), dtype=np.int64)  # targets done in each block
     failed: list[BaseException] = []
 
-    def run():
+    def run(b, lo, hi):
         try:
-            _lm_counted(solver.geom, solver.limits, P, Qc, out, work, settings, progress)
+            _lm_counted(solver.geom, solver.limits, P[lo:hi], Qc[lo:hi], out[lo:hi],
+                        work_buffer(solver.n, len(solver.chain.axes)), settings, progress[b:b + 1])
         except BaseException as error:  # noqa: BLE001 -- raised in the caller's thread
             failed.append(error)
 
-    worker = threading.Thread(target=run, name="hyperik-batch-lm", daemon=True)
-    worker.start()
+    threads = [threading.Thread(target=run, args=(b, lo, hi), name=f"hyperik-batch-lm-{b}", daemon=True)
+               for b, (lo, hi) in enumerate(blocks)]
+    for t in threads:
+        t.start()
     try:
-        handed = 0
-        while handed < len(P):
-            done = int(progress[0])
-            if done == handed:
-                if not worker.is_alive() and int(progress[0]) == handed:
+        handed = [0] * len(blocks)
+        while not failed and any(lo + h < hi for (lo, hi), h in zip(blocks, handed)):
+            fresh = False
+            for b, (lo, _) in enumerate(blocks):
+                done = int(progress[b])
+                if done > handed[b]:
+                    fresh = True
+                    s, e = lo + handed[b], lo + done
+                    q = Qc[s:e].copy()
+                    handed[b] = done
+                    yield s, (q if solver.identity else _to_plant(solver, q)), np.sqrt(out[s:e, 0]), \
+                        out[s:e, 2].astype(np.int64)
+            if not fresh:
+                if not any(t.is_alive() for t in threads) and list(progress) == handed:
                     break
-                time.sleep(_POLL_S)  # lets the worker run; it needs no GIL until it returns
-                continue
-            q = Qc[handed:done].copy()
-            yield handed, (q if solver.identity else _to_plant(solver, q)), np.sqrt(out[handed:done, 0]), \
-                out[handed:done, 2].astype(np.int64)
-            handed = done
+                time.sleep(_POLL_S)  # lets the workers run; they need no GIL until they return
     finally:
-        worker.join()
+        for t in threads:
+            t.join()
     if failed:
         raise failed[0]
 
