@@ -26,7 +26,8 @@ def test_bench_ik_refuses_fewer_than_one_target():
 
 
 def test_bench_ik_reports_every_peer_and_every_target(capsys):
-    """A small bench ik exits 0 and prints each peer (configuration or install hint) and W1, W1b, W2 as met/missed."""
+    """A small bench ik exits 0, prints each peer (configuration or install hint), the verified batch on the 9- and
+    7-DOF arms beside Drake FK's own cost, and W1, W1b (5 us), W2 (2 ms) as met/missed."""
     assert bench_ik(targets=3, multistart_seeds=1) == 0
     out = capsys.readouterr().out
     for key in PEERS:
@@ -36,7 +37,12 @@ def test_bench_ik_reports_every_peer_and_every_target(capsys):
         line = next(ln for ln in out.splitlines() if goal in ln)
         assert line.lstrip().startswith(("[met]", "[missed]"))
     assert "[FAILED]" not in out
-    assert out.count("[verified]") == 12  # auto, lm, snopt, ipopt, nelder-mead, solve_ik_fast, batch (arrays, list); 3 multi-starts; 7-DOF batch
+    batch = out.split("\nbatch, 3 targets")[1].split("\n\n")[0].splitlines()[1:]
+    assert [b.split()[0] for b in batch] == ["9-DOF", "9-DOF", "7-DOF", "7-DOF"]
+    assert all("3/3" in b and "Drake FK alone" in b for b in batch)
+    assert "W1b: batch <= 5 us per target" in out and "in <= 2 ms (multi-start lm" in out
+    # auto, lm, snopt, ipopt, nelder-mead, solve_ik_fast; batch (arrays twice, list); 3 multi-starts; 7-DOF batch (twice)
+    assert out.count("[verified]") == 14
 
 
 def test_a_missing_peer_prints_the_install_hint(monkeypatch, capsys):

@@ -17,9 +17,10 @@ import time
 
 import numpy as np
 
+from drake_hyperik.bench.targets import Check
 from drake_hyperik.ik.batch_fast import BatchSolution, drake_fk_floor_s, solve_batch
 
-__all__ = ["BATCH_TARGET_S", "BatchFigures", "measure_batch"]
+__all__ = ["BATCH_TARGET_S", "BatchFigures", "measure_batch", "batch_check", "best_of"]
 
 BATCH_TARGET_S = 5e-6
 """Issue 16's target: the batch at or below 5 us per target, every answer verified."""
@@ -52,21 +53,45 @@ class BatchFigures:
 
     def line(self) -> str:
         n = len(self.recomputed_m)
-        return (f"  {self.label:<26} {int(self.solution.success.sum()):>5}/{n:<5} {self.per_target_s * 1e6:8.2f} us/target"
+        return (f"  {self.label:<36} {int(self.solution.success.sum()):>5}/{n:<5} {self.per_target_s * 1e6:8.2f} us/target"
                 f"  (best pass {self.best_s * 1e6:.2f}; Drake FK alone {self.floor_s * 1e6:.2f} us per call, "
                 f"{100 * self.floor_s / self.per_target_s:.0f} % of it); max err {np.max(self.recomputed_m) * 1e3:.2e} mm")
 
 
 def measure_batch(label: str, model, P: np.ndarray, starts: np.ndarray, *, seed: int, passes: int = 5,
-                  tolerance_m: float = 1e-9) -> BatchFigures:
-    """``solve_batch`` on targets ``P`` from ``starts``, ``passes`` times after a warm-up, with the FK floor."""
-    solve_batch(model, P[:4], seed=seed, q_starts=starts[:4], tolerance_m=tolerance_m)  # numba loads once
-    walls, solution = [], None
+                  tolerance_m: float = 1e-9) -> list[BatchFigures]:
+    """``solve_batch`` on targets ``P`` from ``starts``, ``passes`` times after a warm-up, with the FK floor.
+
+    Two configurations, passes interleaved so that both see the same load:
+    the default (solve every target, then verify) and one worker thread
+    solving while this thread verifies (``workers=1``; faster only when a
+    core is free).  Returns one ``BatchFigures`` per configuration.
+    """
+    configs = (("", 0), (", 1 worker", 1))
+    solve_batch(model, P[:4], seed=seed, q_starts=starts[:4], tolerance_m=tolerance_m, workers=1)  # numba loads
+    walls: dict[int, list[float]] = {w: [] for _, w in configs}
+    solutions: dict[int, BatchSolution] = {}
     for _ in range(passes):
-        t0 = time.perf_counter()
-        solution = solve_batch(model, P, seed=seed, q_starts=starts, tolerance_m=tolerance_m)
-        walls.append((time.perf_counter() - t0) / len(P))
-    assert solution is not None  # passes >= 1
-    recomputed = np.array([model.position_error_m(q, p) for q, p in zip(solution.q, P)])
-    return BatchFigures(label, float(np.median(walls)), float(np.min(walls)), drake_fk_floor_s(model, solution.q),
-                        solution, recomputed)
+        for _, w in configs:
+            t0 = time.perf_counter()
+            solutions[w] = solve_batch(model, P, seed=seed, q_starts=starts, tolerance_m=tolerance_m, workers=w)
+            walls[w].append((time.perf_counter() - t0) / len(P))
+    floor = drake_fk_floor_s(model, solutions[0].q)
+    out = []
+    for name, w in configs:
+        recomputed = np.array([model.position_error_m(q, p) for q, p in zip(solutions[w].q, P)])
+        out.append(BatchFigures(label + name, float(np.median(walls[w])), float(np.min(walls[w])), floor,
+                                solutions[w], recomputed))
+    return out
+
+
+def batch_check(figures: BatchFigures) -> Check:
+    """The check of one configuration: every claimed success within tolerance by Drake FK on the model's context."""
+    n = int(figures.solution.success.sum())
+    return Check(f"batch LM {figures.label}: claimed successes, by Drake FK on the model's context",
+                 figures.claimed_bad == 0, f"{n - figures.claimed_bad}/{n} within 1e-6 mm")
+
+
+def best_of(figures: list[BatchFigures]) -> BatchFigures:
+    """The configuration with the least median time per target."""
+    return min(figures, key=lambda f: f.per_target_s)

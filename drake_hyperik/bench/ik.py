@@ -33,7 +33,7 @@ from drake_hyperik.arm.kinematics import PAPER_ARM, dh_table, ee_position
 from drake_hyperik.arm.model_arm import build_model_from_file
 from drake_hyperik.arm.model_file import ModelFileSpec
 from drake_hyperik.arm.plant import ArmModel, build_model
-from drake_hyperik.bench.batch import BATCH_TARGET_S, BatchFigures, measure_batch
+from drake_hyperik.bench.batch import BATCH_TARGET_S, BatchFigures, batch_check, best_of, measure_batch
 from drake_hyperik.bench.peers import PEERS, run_peer
 from drake_hyperik.bench.targets import Check, Target, print_checks, print_targets
 from drake_hyperik.errors import InputError
@@ -151,11 +151,14 @@ def run_ours(model: ArmModel, P: np.ndarray, starts: np.ndarray, *,
     rows.append(Row("drake_hyperik solve_ik_fast", np.array([r.error_m for r in fast]),
                     np.array([r.solve_time_s for r in fast]), np.array([r.attempts for r in fast])))
     checks.append(_recheck("solve_ik_fast", fast, P))
-    batch = measure_batch("9-DOF paper arm", model, P, starts, seed=seed)
+    batches = measure_batch("9-DOF paper arm", model, P, starts, seed=seed)
+    batch = best_of(batches)
     rows.append(Row("drake_hyperik batch LM", batch.recomputed_m, np.full(N, batch.per_target_s),
-                    batch.solution.attempts, note="(solve_batch, arrays: wall / targets, median of 5 passes)"))
-    claimed = batch.solution.success
-    checks.append(_recheck_joints("batch LM", batch.solution.q[claimed], P[claimed]))
+                    batch.solution.attempts, note=f"(solve_batch, arrays: wall / targets, median of 5 passes; "
+                                                  f"{batch.label})"))
+    for b in batches:
+        claimed = b.solution.success
+        checks.append(_recheck_joints(f"batch LM ({b.label})", b.solution.q[claimed], P[claimed]))
     t0 = time.perf_counter()
     listed = solve_ik_batch(model, P, seed=seed, q_starts=starts)
     wall = time.perf_counter() - t0
@@ -164,19 +167,17 @@ def run_ours(model: ArmModel, P: np.ndarray, starts: np.ndarray, *,
                     np.array([r.attempts for r in listed]),
                     note=f"(solve_ik_batch, one IkResult each: wall / targets; {fell_back} fell back to snopt)"))
     checks.append(_recheck("batch LM (list)", listed, P))
-    return rows, checks, batch
+    return rows, checks, batches
 
 
-def run_batch_model_arm(*, targets: int, seed: int) -> tuple[BatchFigures, Check]:
+def run_batch_model_arm(*, targets: int, seed: int) -> tuple[list[BatchFigures], list[Check]]:
     """The batch on the bundled 7-DOF model arm (``arm7_tool.urdf``, tip ``tool0``, joint limits on)."""
     model = build_model_from_file(ModelFileSpec(urdf_dir() / "arm7_tool.urdf", "tool0"))
     rng = np.random.default_rng(seed)
     P = verify_positions(model, random_configurations(model.arm, rng, targets), np.zeros((targets, 3)))[0]
     figures = measure_batch("7-DOF arm7_tool.urdf", model, P, random_configurations(model.arm, rng, targets),
                             seed=seed)
-    n = int(figures.solution.success.sum())
-    return figures, Check("batch LM 7-DOF: claimed successes, by Drake FK on the model's context",
-                          figures.claimed_bad == 0, f"{n - figures.claimed_bad}/{n} within 1e-6 mm")
+    return figures, [batch_check(f) for f in figures]
 
 
 def run_peers(model: ArmModel, P: np.ndarray, starts: np.ndarray, *, seed: int) -> list[tuple[str, Row | None, str]]:
@@ -212,9 +213,11 @@ def run_multistart(model: ArmModel, *, seed: int, seeds: int) -> tuple[list[str]
     lines = [f"{'local solver':<14} {'distinct':>8} {'all verified':>12} {'time ms':>9} {'vs paper':>10}"]
     checks, figures = [], {}
     for local in ("lm", "snopt", "nelder-mead"):
+        options = MultiStartOptions(starts=10, local_solver=local)
+        multistart(model, p, options=dataclasses.replace(options, starts=2), seed=seed)  # warm-up: numba loads once
         times, counts, worst = [], [], 0.0
         for k in range(seeds):
-            ms = multistart(model, p, options=MultiStartOptions(starts=10, local_solver=local), seed=seed + k)
+            ms = multistart(model, p, options=options, seed=seed + k)
             times.append(ms.elapsed_s)
             counts.append(len(ms.solutions))
             if ms.solutions:
@@ -322,7 +325,7 @@ def bench_ik(*, targets: int = 1000, seed: int = 0, peer: bool = True, multistar
         print()
     print(HEADER)
     # 2. Our solvers, then the peers beside them.
-    rows, checks, batch = run_ours(model, P, starts, seed=seed)
+    rows, checks, batches = run_ours(model, P, starts, seed=seed)
     for row in rows:
         print(row.line())
     ours = {row.name.split(" (")[0]: row for row in rows}
@@ -340,14 +343,14 @@ def bench_ik(*, targets: int = 1000, seed: int = 0, peer: bool = True, multistar
     checks += ms_checks
 
     # 4. The batch on the paper's arm and on a 7-DOF model arm, beside the cost of Drake FK alone.
-    print(f"\nbatch, {targets} targets (solve_batch: LM in a worker thread while Drake FK verifies each answer "
-          "here; arrays out; median of 5 passes):")
-    batch7, check7 = run_batch_model_arm(targets=targets, seed=seed)
-    print(batch.line())
-    print(batch7.line())
-    checks.append(check7)
+    print(f"\nbatch, {targets} targets (solve_batch: LM on every target, seeded restarts, Drake FK of every answer, "
+          "arrays out; median of 5 passes; with 1 worker the LM runs in a thread while this one verifies):")
+    batches7, checks7 = run_batch_model_arm(targets=targets, seed=seed)
+    for b in batches + batches7:
+        print(b.line())
+    checks += checks7
 
     # 5. The speed targets (reported) and the verification lines (the exit code).
     print()
-    print_targets(_speed_goals(ours, peer_rows, ms, [batch, batch7]))
+    print_targets(_speed_goals(ours, peer_rows, ms, [best_of(batches), best_of(batches7)]))
     return print_checks(checks)

@@ -21,6 +21,7 @@ from pydrake.math import RotationMatrix
 
 from drake_hyperik.arm.model_arm import build_model_from_file
 from drake_hyperik.arm.model_file import ModelFileSpec
+from drake_hyperik.bench.batch import BATCH_TARGET_S, best_of, measure_batch
 from drake_hyperik.bench.peer_models import ROT_TOL_DEG, TOL_M, UrdfModel
 from drake_hyperik.bench.peers import PEERS, run_peer
 from drake_hyperik.errors import InputError
@@ -140,12 +141,27 @@ def bench_model_ik(model_file: str | Path, tip_frame: str, *, base_frame: str | 
         bad += sum(r.success and e > TOL_M for r, e in zip(pos, e_pos))
         bad += sum(r.success and (p > TOL_M or o > math.radians(ROT_TOL_DEG) + 1e-12)
                    for r, p, o in zip(poses, e_p, e_r))
+    bad += _print_batch(model, Path(model_file).name, P, starts, seed)
     if peer:
         peer_medians = _peers(model, spec, P, R, starts, seed, chain_only)
         _print_ratios(medians, peer_medians)
         _print_goals(medians, peer_medians)
     print(f"\nverification: {'every claimed success of ours verifies' if not bad else f'{bad} claimed successes FAIL'}")
     return 0 if not bad else 1
+
+
+def _print_batch(model, name: str, P, starts, seed: int) -> int:
+    """The batch of position targets (``bench.batch``) with its target line; returns the claimed successes that fail."""
+    print(f"\nbatch of the {len(P)} position targets (solve_batch: LM, restarts, Drake FK of every answer, arrays; "
+          "median of 5 passes):")
+    figures = measure_batch(name, model, P, starts, seed=seed)
+    for b in figures:
+        print(b.line())
+    best = best_of(figures)
+    print(f"[{'met' if best.per_target_s <= BATCH_TARGET_S else 'missed'}] W1b batch <= "
+          f"{BATCH_TARGET_S * 1e6:.0f} us per target, verified: {best.label} {best.per_target_s * 1e6:.2f} us "
+          f"(Drake FK alone {best.floor_s * 1e6:.2f} us per call)")
+    return sum(b.claimed_bad for b in figures)
 
 
 def _used(results) -> str:

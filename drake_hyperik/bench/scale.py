@@ -4,8 +4,8 @@ Workloads (issue 10):
 
 * W1 -- one position IK of the paper's 9-DOF arm to 1e-6 mm; target: the
   fast solver at or below the fastest peer.
-* W1b -- many 9-DOF targets at once; target: <= 10 us per target, Drake
-  verification included.
+* W1b -- many 9-DOF targets at once; target: <= 5 us per target, Drake
+  verification included (beside it, Drake FK alone per call: ``bench.batch``).
 * W6 -- one IK of generated arms of 17, 33 and 65 DOF; target: <= 2 ms at 65 DOF.
 * W7 -- one IK among 1, 10, 50, 100 and 200 small spheres (``bench.obstacles``);
   target: 200 spheres <= 2 x the time of 1.
@@ -29,6 +29,7 @@ import numpy as np
 
 from drake_hyperik.arm.kinematics import PAPER_ARM, ArmSpec, dh_table, ee_position
 from drake_hyperik.arm.plant import build_model
+from drake_hyperik.bench.batch import BATCH_TARGET_S, best_of, measure_batch
 from drake_hyperik.bench.obstacles import obstacle_sweep
 from drake_hyperik.bench.peers import run_peer
 from drake_hyperik.ik import chain_kernel
@@ -125,20 +126,24 @@ def _batch_walls(solve, model, P, S, seed, size, rounds):
 
 
 def _batch(n_targets, seed, size=250, rounds=5):
-    """W1b: us per target of whole batches (LM, restarts, Drake verification of every answer, results).
+    """W1b: us per verified target of the arrays path (``bench.batch``), and of the two list forms.
 
-    The figure is the median over sub-batches of ``size`` targets (``rounds`` passes
-    over all targets): one long wall time is at the mercy of the shared machine's load.
+    The list forms' figure is the median over sub-batches of ``size`` targets
+    (``rounds`` passes over all targets): one long wall time is at the mercy of
+    the shared machine's load.
     """
     arm = PAPER_ARM
     model = build_model(arm)
     rng = np.random.default_rng(seed)
     P = ee_position(arm, random_configurations(arm, rng, n_targets))
     S = random_configurations(arm, rng, n_targets)
+    print(f"\nW1b batch, 9 DOF, {n_targets} targets, seed {seed}")
+    print("  solve_batch (arrays: LM, restarts, Drake FK of every answer; median of passes):")
+    arrays = measure_batch("solve_batch", model, P, S, seed=seed, passes=rounds)
+    for b in arrays:
+        print(b.line())
     solve_ik_batch_fast(model, P[:2], q_starts=S[:2])  # warm (numba cache)
-    print(f"\nW1b batch, 9 DOF, {n_targets} targets in batches of {size}, seed {seed}")
-    print("  (wall time / targets of each batch: LM, restarts, Drake verification, results; "
-          f"median and min over {rounds} passes)")
+    print(f"  list forms (one IkResult per target), in batches of {size}: median and min over {rounds} passes")
     out = []
     for label, solve, r in (("solve_ik_batch_fast", solve_ik_batch_fast, rounds),
                             ("solve_ik_batch", solve_ik_batch, max(1, rounds // 2))):
@@ -146,7 +151,7 @@ def _batch(n_targets, seed, size=250, rounds=5):
         ok = np.mean(_verified(model, [x.q for x in results], P) <= TOL_M) * 100
         out.append(float(np.median(walls)))
         print(f"  {label:<28} {ok:6.1f}%  {np.median(walls) * 1e6:8.2f} us/target  (min {walls.min() * 1e6:.2f})")
-    return out[0], out[1]
+    return best_of(arrays), out[0]
 
 
 def _path_scale(seed: int) -> str:
@@ -195,9 +200,11 @@ def bench_scale(*, targets: int = 200, seed: int = 0, batch_targets: int = 2000)
                                  f"(ratio {w1['lm'] / peers[fastest]:.2f}); vs snopt {w1['snopt'] / w1['lm']:.0f}x faster"))
     else:
         verdicts.append("  [n/a] W1 9 DOF: no peer installed (pip install -e '.[bench]')")
-    fast_s, old_s = _batch(batch_targets, seed)
-    verdicts.append(_verdict(fast_s <= 10e-6, f"W1b batch: {fast_s * 1e6:.2f} us/target <= 10 us "
-                                               f"(solve_ik_batch today {old_s * 1e6:.2f}; ratio {old_s / fast_s:.1f}x)"))
+    arrays, listed_s = _batch(batch_targets, seed)
+    verdicts.append(_verdict(arrays.per_target_s <= BATCH_TARGET_S and arrays.claimed_bad == 0,
+                             f"W1b batch: {arrays.label} {arrays.per_target_s * 1e6:.2f} us/target <= "
+                             f"{BATCH_TARGET_S * 1e6:.0f} us, verified (Drake FK alone {arrays.floor_s * 1e6:.2f} us "
+                             f"per call; as IkResult list {listed_s * 1e6:.2f} us)"))
     for modules in (8, 16, 32):
         arm = ArmSpec.uniform(modules)
         med = _case(arm, max(20, targets // 4), seed, ("rtb",), 0.5)
