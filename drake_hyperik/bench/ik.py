@@ -122,10 +122,10 @@ def _recheck_joints(name: str, q: np.ndarray, P: np.ndarray) -> Check:
 
 
 def run_ours(model: ArmModel, P: np.ndarray, starts: np.ndarray, *,
-             seed: int) -> tuple[list[Row], list[Check], BatchFigures]:
+             seed: int) -> tuple[list[Row], list[Check], list[BatchFigures]]:
     """Our solvers on targets ``P`` (N, 3) from ``starts`` (N, n); target i restarts with seed ``seed + i``.
 
-    Returns the rows, the checks and the batch's figures (``bench.batch``).
+    Returns the rows, the checks and the batch's figures per configuration (``bench.batch``).
     """
     rows, checks = [], []
     N = len(P)

@@ -58,7 +58,7 @@ def verify_positions(model: ArmModel, Q: np.ndarray, P: np.ndarray) -> tuple[np.
     out = []
     for q in Q:
         set_positions(ctx, q)
-        out.append(points(ctx, frame, origin, world))
+        out.append(points(ctx, frame, origin, world))  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
     ee = np.array(out).reshape(-1, 3)
     return ee, np.sqrt(np.sum((ee - P) ** 2, axis=1))
 
