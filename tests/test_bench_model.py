@@ -12,7 +12,7 @@ def test_bench_on_a_model_file_verifies_positions_and_poses(capsys):
     assert code == 0, out
     assert "drake snopt, positions" in out and "drake snopt, poses" in out
     assert "3/3" in out and "every claimed success of ours verifies" in out
-    assert "Drake FK alone" in out and next(ln for ln in out.splitlines() if "W1b batch" in ln).startswith(("[met]",
+    assert "alone: LM" in out and next(ln for ln in out.splitlines() if "W1b batch" in ln).startswith(("[met]",
                                                                                                           "[missed]"))
 
 

@@ -2,10 +2,10 @@
 
 :func:`measure_batch` times ``ik.batch_fast.solve_batch`` (LM on every target,
 seeded restarts, Drake FK verification of every answer, arrays out) over whole
-passes on the same targets and starts, and beside it the floor that
-verification alone costs: one Drake forward kinematics call per target
-(``verify_positions``: ``SetPositions`` and ``CalcPointsPositions`` on one
-reused plant context).  Every claimed success is recomputed again from the
+passes on the same targets and starts, and beside it what its two parts cost alone: the LM solves of
+the first pass (``lm_solve_many``) and verification, one Drake forward
+kinematics call per target (``verify_positions``: ``SetPositions`` and
+``CalcPointsPositions`` on one reused plant context).  Every claimed success is recomputed again from the
 returned joints by Drake FK on the model's own context (``position_error_m``),
 which is what the bench's check reports.
 """
@@ -18,7 +18,8 @@ import time
 import numpy as np
 
 from drake_hyperik.bench.targets import Check
-from drake_hyperik.ik.batch_fast import BatchSolution, drake_fk_floor_s, solve_batch
+from drake_hyperik.ik.batch_fast import BATCH_ITERATIONS, BatchSolution, drake_fk_floor_s, solve_batch
+from drake_hyperik.ik.fast import lm_solve_many
 
 __all__ = ["BATCH_TARGET_S", "BatchFigures", "measure_batch", "batch_check", "best_of"]
 
@@ -35,6 +36,7 @@ class BatchFigures:
         per_target_s: Median over the passes of wall time / targets (s).
         best_s: The fastest pass's wall time / targets (s).
         floor_s: Drake FK alone, least wall time per call (s).
+        kernel_s: The first pass's LM solves alone (no restarts, no verification), least wall time per target (s).
         solution: The last pass's answers.
         recomputed_m: Each answer's error recomputed by Drake FK on the model's context (m).
     """
@@ -43,6 +45,7 @@ class BatchFigures:
     per_target_s: float
     best_s: float
     floor_s: float
+    kernel_s: float
     solution: BatchSolution
     recomputed_m: np.ndarray
 
@@ -54,8 +57,8 @@ class BatchFigures:
     def line(self) -> str:
         n = len(self.recomputed_m)
         return (f"  {self.label:<36} {int(self.solution.success.sum()):>5}/{n:<5} {self.per_target_s * 1e6:8.2f} us/target"
-                f"  (best pass {self.best_s * 1e6:.2f}; Drake FK alone {self.floor_s * 1e6:.2f} us per call, "
-                f"{100 * self.floor_s / self.per_target_s:.0f} % of it); max err {np.max(self.recomputed_m) * 1e3:.2e} mm")
+                f"  (best pass {self.best_s * 1e6:.2f}; alone: LM {self.kernel_s * 1e6:.2f}, Drake FK "
+                f"{self.floor_s * 1e6:.2f} us per call); max err {np.max(self.recomputed_m) * 1e3:.2e} mm")
 
 
 def measure_batch(label: str, model, P: np.ndarray, starts: np.ndarray, *, seed: int, passes: int = 5,
@@ -77,10 +80,15 @@ def measure_batch(label: str, model, P: np.ndarray, starts: np.ndarray, *, seed:
             solutions[w] = solve_batch(model, P, seed=seed, q_starts=starts, tolerance_m=tolerance_m, workers=w)
             walls[w].append((time.perf_counter() - t0) / len(P))
     floor = drake_fk_floor_s(model, solutions[0].q)
+    kernel = np.inf
+    for _ in range(3):
+        t0 = time.perf_counter()
+        lm_solve_many(model, P, starts, max_iterations=BATCH_ITERATIONS)
+        kernel = min(kernel, (time.perf_counter() - t0) / len(P))
     out = []
     for name, w in configs:
         recomputed = np.array([model.position_error_m(q, p) for q, p in zip(solutions[w].q, P)])
-        out.append(BatchFigures(label + name, float(np.median(walls[w])), float(np.min(walls[w])), floor,
+        out.append(BatchFigures(label + name, float(np.median(walls[w])), float(np.min(walls[w])), floor, kernel,
                                 solutions[w], recomputed))
     return out
 

@@ -278,8 +278,8 @@ def _speed_goals(ours: dict, peer_rows: list[Row], ms: dict, batches: list[Batch
                             f"{lm.median_s / rtb[0].median_s:.2f}, drake auto {auto.median_s / rtb[0].median_s:.2f})"))
     goals.append(Target(f"W1b: batch <= {BATCH_TARGET_S * 1e6:.0f} us per target, verified (9 DOF and a 7-DOF model arm)",
                         all(b.per_target_s <= BATCH_TARGET_S for b in batches),
-                        "; ".join(f"{b.label} {b.per_target_s * 1e6:.2f} us (Drake FK alone {b.floor_s * 1e6:.2f} us)"
-                                  for b in batches)))
+                        "; ".join(f"{b.label} {b.per_target_s * 1e6:.2f} us (alone: LM {b.kernel_s * 1e6:.2f}, "
+                                  f"Drake FK {b.floor_s * 1e6:.2f} us per call)" for b in batches)))
     t_ms, fewest = ms["lm"]
     goals.append(Target(f"W2: 10 distinct solutions of (18, 18, 20) mm in <= {MULTISTART_TARGET_S * 1e3:.0f} ms "
                         "(multi-start lm, median)",

@@ -160,7 +160,7 @@ def _print_batch(model, name: str, P, starts, seed: int) -> int:
     best = best_of(figures)
     print(f"[{'met' if best.per_target_s <= BATCH_TARGET_S else 'missed'}] W1b batch <= "
           f"{BATCH_TARGET_S * 1e6:.0f} us per target, verified: {best.label} {best.per_target_s * 1e6:.2f} us "
-          f"(Drake FK alone {best.floor_s * 1e6:.2f} us per call)")
+          f"(alone: LM {best.kernel_s * 1e6:.2f}, Drake FK {best.floor_s * 1e6:.2f} us per call)")
     return sum(b.claimed_bad for b in figures)
 
 

@@ -203,8 +203,8 @@ def bench_scale(*, targets: int = 200, seed: int = 0, batch_targets: int = 2000)
     arrays, listed_s = _batch(batch_targets, seed)
     verdicts.append(_verdict(arrays.per_target_s <= BATCH_TARGET_S and arrays.claimed_bad == 0,
                              f"W1b batch: {arrays.label} {arrays.per_target_s * 1e6:.2f} us/target <= "
-                             f"{BATCH_TARGET_S * 1e6:.0f} us, verified (Drake FK alone {arrays.floor_s * 1e6:.2f} us "
-                             f"per call; as IkResult list {listed_s * 1e6:.2f} us)"))
+                             f"{BATCH_TARGET_S * 1e6:.0f} us, verified (alone: LM {arrays.kernel_s * 1e6:.2f}, Drake FK "
+                             f"{arrays.floor_s * 1e6:.2f} us per call; as IkResult list {listed_s * 1e6:.2f} us)"))
     for modules in (8, 16, 32):
         arm = ArmSpec.uniform(modules)
         med = _case(arm, max(20, targets // 4), seed, ("rtb",), 0.5)

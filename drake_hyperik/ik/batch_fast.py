@@ -37,7 +37,11 @@ from drake_hyperik.ik.result import IkResult
 from drake_hyperik.ik.solve import random_configurations
 from drake_hyperik.units import M_TO_MM
 
-__all__ = ["BatchSolution", "solve_batch", "solve_ik_batch_fast", "verify_positions", "drake_fk_floor_s"]
+__all__ = ["BatchSolution", "solve_batch", "solve_ik_batch_fast", "verify_positions", "drake_fk_floor_s",
+           "BATCH_ITERATIONS"]
+
+BATCH_ITERATIONS = 30
+"""LM steps per start of the batch: a start stalled longer is cheaper to restart than to push on."""
 
 _CONTEXTS: "weakref.WeakKeyDictionary[object, object]" = weakref.WeakKeyDictionary()
 
@@ -132,7 +136,7 @@ def solve_batch(
     q_starts: np.ndarray | None = None,
     tolerance_m: float = 1e-9,
     converge_m: float = 1e-13,
-    max_iterations: int = 30,
+    max_iterations: int = BATCH_ITERATIONS,
     restarts: int = 5,
     workers: int = 0,
 ) -> BatchSolution:
@@ -194,7 +198,7 @@ def solve_ik_batch_fast(
     seed: int = 0,
     q_starts: np.ndarray | None = None,
     tolerance_m: float = 1e-9,
-    max_iterations: int = 30,
+    max_iterations: int = BATCH_ITERATIONS,
     restarts: int = 5,
     fallback: bool = True,
 ) -> list[IkResult]:
