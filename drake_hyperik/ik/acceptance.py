@@ -77,7 +77,7 @@ def accept(model, q, task: Task, verifier=None) -> tuple[bool, dict]:
             shapes, or None without obstacles.
     """
     q = np.asarray(q, dtype=float)
-    if q.shape != (model.arm.num_positions,) or not np.all(np.isfinite(q)):
+    if q.shape != (model.arm.num_positions,) or not all(map(math.isfinite, q.tolist())):
         return False, {"error_mm": None, "joint_limits_respected": False}
     X = model.ee_pose(q)
     err = float(np.linalg.norm(X.translation() - np.asarray(task.p_W_m, dtype=float)))

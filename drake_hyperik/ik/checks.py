@@ -42,9 +42,13 @@ def constraint_checks(model: ArmModel, q, *, approach_axis=None, approach_angle_
     (||q - q_ref||, unwrapped, the quantity ``nearest`` minimises).
     """
     q = np.asarray(q, dtype=float)
-    arm = model.arm
-    over = np.maximum(arm.q_lower - q, q - arm.q_upper)
-    violation = float(np.max(over)) if np.all(np.isfinite(q)) else math.inf
+    values = q.tolist()
+    if len(values) == model.arm.num_positions and all(map(math.isfinite, values)):
+        # Plain floats: a few numpy calls on 9 joints cost more than the loop.
+        violation = max(max(lo - v, v - hi) for v, (lo, hi) in zip(values, fast_solver(model).limit_pairs))
+    else:
+        violation = float(np.max(np.maximum(model.arm.q_lower - q, q - model.arm.q_upper))) \
+            if np.all(np.isfinite(q)) else math.inf
     limits_ok = violation <= LIMIT_SLACK_RAD
     figures = {"joint_limits_respected": bool(limits_ok),
                "joint_limit_violation_deg": max(0.0, math.degrees(violation)) if math.isfinite(violation) else None}
