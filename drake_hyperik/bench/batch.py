@@ -35,6 +35,7 @@ class BatchFigures:
         label: The model, as printed.
         per_target_s: Median over the passes of wall time / targets (s).
         best_s: The fastest pass's wall time / targets (s).
+        cpu_s: Median over the passes of this process's CPU time / targets (s; every thread).
         floor_s: Drake FK alone, least wall time per call (s).
         kernel_s: The first pass's LM solves alone (no restarts, no verification), least wall time per target (s).
         solution: The last pass's answers.
@@ -44,6 +45,7 @@ class BatchFigures:
     label: str
     per_target_s: float
     best_s: float
+    cpu_s: float
     floor_s: float
     kernel_s: float
     solution: BatchSolution
@@ -57,7 +59,7 @@ class BatchFigures:
     def line(self) -> str:
         n = len(self.recomputed_m)
         return (f"  {self.label:<36} {int(self.solution.success.sum()):>5}/{n:<5} {self.per_target_s * 1e6:8.2f} us/target"
-                f"  (best pass {self.best_s * 1e6:.2f}; alone: LM {self.kernel_s * 1e6:.2f}, Drake FK "
+                f"  (best pass {self.best_s * 1e6:.2f}, cpu {self.cpu_s * 1e6:.2f}; alone: LM {self.kernel_s * 1e6:.2f}, Drake FK "
                 f"{self.floor_s * 1e6:.2f} us per call); max err {np.max(self.recomputed_m) * 1e3:.2e} mm")
 
 
@@ -73,12 +75,14 @@ def measure_batch(label: str, model, P: np.ndarray, starts: np.ndarray, *, seed:
     configs = (("", 0), (", 1 worker", 1))
     solve_batch(model, P[:4], seed=seed, q_starts=starts[:4], tolerance_m=tolerance_m, workers=1)  # numba loads
     walls: dict[int, list[float]] = {w: [] for _, w in configs}
+    cpu: dict[int, list[float]] = {w: [] for _, w in configs}
     solutions: dict[int, BatchSolution] = {}
     for _ in range(passes):
         for _, w in configs:
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             solutions[w] = solve_batch(model, P, seed=seed, q_starts=starts, tolerance_m=tolerance_m, workers=w)
             walls[w].append((time.perf_counter() - t0) / len(P))
+            cpu[w].append((time.process_time() - c0) / len(P))
     floor = drake_fk_floor_s(model, solutions[0].q)
     kernel = np.inf
     for _ in range(3):
@@ -88,8 +92,8 @@ def measure_batch(label: str, model, P: np.ndarray, starts: np.ndarray, *, seed:
     out = []
     for name, w in configs:
         recomputed = np.array([model.position_error_m(q, p) for q, p in zip(solutions[w].q, P)])
-        out.append(BatchFigures(label + name, float(np.median(walls[w])), float(np.min(walls[w])), floor, kernel,
-                                solutions[w], recomputed))
+        out.append(BatchFigures(label + name, float(np.median(walls[w])), float(np.min(walls[w])),
+                                float(np.median(cpu[w])), floor, kernel, solutions[w], recomputed))
     return out
 
 

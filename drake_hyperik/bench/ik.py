@@ -210,14 +210,16 @@ def run_multistart(model: ArmModel, *, seed: int, seeds: int) -> tuple[list[str]
         local solver ``(median elapsed s, fewest distinct solutions)``.
     """
     p = MULTISTART_TARGET_M
-    lines = [f"{'local solver':<14} {'distinct':>8} {'all verified':>12} {'time ms':>9} {'vs paper':>10}"]
+    lines = [f"{'local solver':<14} {'distinct':>8} {'all verified':>12} {'time ms':>9} {'cpu ms':>8} {'vs paper':>10}"]
     checks, figures = [], {}
     for local in ("lm", "snopt", "nelder-mead"):
         options = MultiStartOptions(starts=10, local_solver=local)
         multistart(model, p, options=dataclasses.replace(options, starts=2), seed=seed)  # warm-up: numba loads once
-        times, counts, worst = [], [], 0.0
+        times, cpu, counts, worst = [], [], [], 0.0
         for k in range(seeds):
+            c0 = time.process_time()
             ms = multistart(model, p, options=options, seed=seed + k)
+            cpu.append(time.process_time() - c0)
             times.append(ms.elapsed_s)
             counts.append(len(ms.solutions))
             if ms.solutions:
@@ -228,7 +230,8 @@ def run_multistart(model: ArmModel, *, seed: int, seeds: int) -> tuple[list[str]
         figures[local] = (t, min(counts))
         checks.append(Check(f"multi-start {local}: every solution, by D-H FK", verified,
                             f"worst {worst * 1e3:.2e} mm over {sum(counts)} solutions"))
-        lines.append(f"{local:<14} {min(counts):>8} {str(verified):>12} {t * 1e3:9.1f} {45.0 / t:9,.0f}x"
+        lines.append(f"{local:<14} {min(counts):>8} {str(verified):>12} {t * 1e3:9.2f} {np.median(cpu) * 1e3:8.2f} "
+                     f"{45.0 / t:9,.0f}x"
                      f"   (median of {seeds} seed(s) from {seed}; fewest distinct {min(counts)})")
     return lines, checks, figures
 
@@ -337,7 +340,8 @@ def bench_ik(*, targets: int = 1000, seed: int = 0, peer: bool = True, multistar
           f"of drake lm: {10.0 / lm.median_s:,.0f}x")
 
     # 3. Multi-start (Table 3's case).
-    print("\nmulti-start, (18, 18, 20) mm, 10 starts (paper: 10 distinct solutions in ~45 s)")
+    print("\nmulti-start, (18, 18, 20) mm, 10 starts (paper: 10 distinct solutions in ~45 s; "
+          "cpu: this process's CPU time, beside the wall time on a shared machine)")
     lines, ms_checks, ms = run_multistart(model, seed=seed, seeds=multistart_seeds)
     print("\n".join(lines))
     checks += ms_checks
