@@ -7,8 +7,9 @@ configurations) and N seeded random starts, in one run:
   IPOPT and Nelder-Mead (a share of them), each from the shared start then
   seeded restarts, ``solve_ik_fast`` alone (the LM without ``solve_ik``'s
   constraint checks), and the
-  batched solver (``solve_ik_batch``, timed as its wall time divided by the
-  number of targets: a throughput figure beside the others' latency);
+  batch (``solve_batch``, arrays, and ``solve_ik_batch``, one result each;
+  timed as wall time divided by the number of targets: a throughput figure
+  beside the others' latency);
 * every peer of :mod:`drake_hyperik.bench.peers` that is installed (Robotics
   Toolbox ``ik_LM``, Pinocchio DLS, TRAC-IK), from the same starts, each
   configured so that its own stopping rule implies 0.9 x our accuracy (its
@@ -18,8 +19,11 @@ Success is recomputed for every row from the returned joints by Drake forward
 kinematics: error <= 1e-6 mm.  Our claimed successes are checked again by the
 D-H forward kinematics (numpy, independent of Drake); that is the only check
 that can fail the command.  Then the paper's multi-start case: 10 distinct
-solutions of (18, 18, 20) mm.  Speed targets W1, W1b and W2 are printed as
-``[met]``/``[missed]`` and never fail the command (times on a shared machine).
+solutions of (18, 18, 20) mm; then the batch on the paper's arm and on the
+bundled 7-DOF arm (``arm7_tool.urdf``) beside what its LM and its Drake FK
+cost alone (``bench.batch``).  Speed targets W1, W1b (<= 5 us per verified
+target) and W2 (<= 2 ms) are printed as ``[met]``/``[missed]`` and never fail
+the command (times on a shared machine; CPU times are printed beside).
 """
 
 from __future__ import annotations
