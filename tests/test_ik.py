@@ -182,3 +182,16 @@ def test_auto_pose_runs_the_kernel_first(paper_model):
     assert r.success and r.solver == "lm" and r.solver_requested == "auto"
     r = solve_pose_ik(paper_model, PoseTarget(X.translation(), X.rotation()), options=IkOptions(solver="snopt"))
     assert r.success and r.solver == "snopt"
+
+
+def test_random_configurations_are_uniform_draws_within_the_limits():
+    """random_configurations draws exactly rng.uniform(lower, upper) per joint ([-pi, pi] where a joint has no limit)."""
+    from drake_hyperik.ik.solve import random_configurations
+
+    lim = math.radians(50)
+    arm = ArmSpec(q_lower_rad=(-lim,) * 8 + (-math.inf,), q_upper_rad=(lim,) * 8 + (math.inf,))
+    q = random_configurations(arm, np.random.default_rng(3), 500)
+    lo = np.array([-lim] * 8 + [-math.pi])
+    hi = np.array([lim] * 8 + [math.pi])
+    assert np.array_equal(q, np.random.default_rng(3).uniform(lo, hi, size=(500, 9)))
+    assert np.all(q >= lo) and np.all(q < hi)

@@ -61,7 +61,8 @@ def random_configurations(arm, rng: np.random.Generator, count: int) -> np.ndarr
     """Uniform start points: within the joint limits, or [-pi, pi] where a joint has none."""
     lo = np.where(np.isfinite(arm.q_lower), arm.q_lower, -math.pi)
     hi = np.where(np.isfinite(arm.q_upper), arm.q_upper, math.pi)
-    return rng.uniform(lo, hi, size=(count, arm.num_joints))
+    # rng.uniform(lo, hi, size) draws the same numbers (lo + (hi - lo) U) at twice the cost with array bounds.
+    return lo + (hi - lo) * rng.random((count, arm.num_joints))
 
 
 def polish(model: ArmModel, q: np.ndarray, p_W_target: np.ndarray, *, steps: int = 6,
