@@ -347,14 +347,18 @@ def _scatter_trial_points(rng, count, lo, hi, score):
 
 def _stage2(col, trial, trial_f, threshold, basins, run, t0):
     """Global search stage 2: solve each trial point below the threshold and outside every basin."""
-    options, arm = col.options, col.model.arm
+    options = col.options
     wait = 0
+    in_basin = np.zeros(len(trial), dtype=bool)  # inside a basin found so far, per trial point
+    marked = 0
     for k in range(len(trial)):
         if len(col.records) >= options.starts or time.perf_counter() - t0 > options.time_budget_s:
             break
+        for q, rad in basins[marked:]:  # every trial point against each new basin, at once
+            in_basin |= joint_distances(trial, q, col.continuous)[:, 0] < rad
+        marked = len(basins)
         x, fx = trial[k], float(trial_f[k])
-        in_basin = any(joint_distance(arm, x, q) < rad for q, rad in basins)
-        if fx < threshold and not in_basin:
+        if fx < threshold and not in_basin[k]:
             run(x, fx)
             threshold = fx
             wait = 0
