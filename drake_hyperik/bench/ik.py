@@ -218,7 +218,8 @@ def run_multistart(model: ArmModel, *, seed: int, seeds: int) -> tuple[list[str]
     checks, figures = [], {}
     for local in ("lm", "snopt", "nelder-mead"):
         options = MultiStartOptions(starts=10, local_solver=local)
-        multistart(model, p, options=dataclasses.replace(options, starts=2), seed=seed)  # warm-up: numba loads once
+        for _ in range(2):  # warm-up: numba loads its kernels, Python specialises the loops
+            multistart(model, p, options=options, seed=seed)
         times, cpu, counts, worst = [], [], [], 0.0
         for k in range(seeds):
             c0 = time.process_time()
