@@ -2,18 +2,18 @@
 
 * :func:`tip_positions` -- the tool point of the packed chain at every row of
   a batch of plant positions, in one compiled loop (``chain_kernel.fk_jacobian``
-  per row): the multi-start's start score (Eq. 5) of hundreds of sampled
-  points costs a few microseconds instead of a numpy walk per call.
+  per row): the multi-start's start score (Eq. 5) costs ~0.4 us a sampled
+  point instead of a numpy walk (~0.16 ms a call, ~3 us a point in batches).
 * :func:`joint_distances` -- wrapped joint-space distances between two sets
   of configurations (the multi-start's start filters and merge).
-* :func:`solve_in_background` -- the LM solves of a batch in one compiled call
-  in a worker thread (the kernel releases the GIL), the targets done handed
+* :func:`solve_in_background` -- the LM solves of a batch, one compiled call
+  per worker thread (the kernel releases the GIL), the targets done handed
   back as they finish, so the caller verifies them by Drake forward kinematics
   while the kernel solves the next ones.  The answers do not depend on when
   they are handed back: every target is solved from its own start, and what is
   handed back is a copy taken after its solve ended.
 
-Both run the same compiled source as ``ik.fast`` (plain Python without numba).
+All run the chain kernel's compiled source (plain Python without numba, as ``ik.fast``).
 """
 
 from __future__ import annotations

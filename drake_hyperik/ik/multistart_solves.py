@@ -165,10 +165,7 @@ class Collector:
 
     def _kernel_result(self, q, ee, err, raw, steps, share) -> IkResult | None:
         """The ``IkResult`` of a verified kernel answer, if it passes the acceptance; else None."""
-        ok, figures = accept(self.model, q, self.task)
-        if ok and self.accept_q is not None:
-            ok, extra = self.accept_q(q)
-            figures.update(extra)
+        ok, figures = self.accepts(q)
         if not ok:
             return None
         figures.update({"stopped_by": "first_verified", "time_is_batch_share": True})
@@ -178,15 +175,16 @@ class Collector:
 
     def _solve_ik(self, q_start: np.ndarray) -> IkResult:
         """``solve_ik`` from ``q_start``; a success passes the one acceptance too."""
-        def accept_all(q):
-            ok, figures = accept(self.model, q, self.task)
-            if ok and self.accept_q is not None:
-                ok, extra = self.accept_q(q)
-                figures.update(extra)
-            return ok, figures
-
         return solve_ik(self.model, self.p, options=self.ik_options, program=self.program, seed=self.seed,
-                        q_seed=q_start, accept=accept_all)
+                        q_seed=q_start, accept=self.accepts)
+
+    def accepts(self, q: np.ndarray) -> tuple[bool, dict]:
+        """The one acceptance (``ik.acceptance.accept``: Drake FK position, limits), then the caller's."""
+        ok, figures = accept(self.model, q, self.task)
+        if ok and self.accept_q is not None:
+            ok, extra = self.accept_q(q)
+            figures.update(extra)
+        return ok, figures
 
     def _record(self, q_start, f_start, r: IkResult) -> StartRecord:
         """Merge one ``solve_ik`` answer and record its start."""
