@@ -66,3 +66,17 @@ def test_an_error_in_the_worker_is_raised_in_the_caller(paper_model, monkeypatch
     monkeypatch.setattr(chain_batch, "_lm_counted", boom)
     with pytest.raises(FloatingPointError, match="kernel failed"):
         list(solve_in_background(paper_model, np.zeros((2, 3)), np.zeros((2, 9)), max_iterations=5, converge_m=1e-13))
+
+
+def test_background_solves_keep_held_joints_at_their_value():
+    """On an arm with held joints (arm7 from link3), two worker threads return lm_solve_many's plant joints, held ones fixed."""
+    model = build_model_from_file(ModelFileSpec(URDF / "arm7_tool.urdf", tip_frame="tool0", base_frame="link3"))
+    held = model.arm.held
+    rng = np.random.default_rng(2)
+    P = tip_positions(model, random_configurations(model.arm, rng, 40))
+    S = random_configurations(model.arm, rng, 40)
+    Q = np.empty_like(S)
+    for s, q, *_ in solve_in_background(model, P, S, max_iterations=30, converge_m=1e-13, workers=2):
+        Q[s:s + len(q)] = q
+    assert np.array_equal(Q, lm_solve_many(model, P, S, max_iterations=30, converge_m=1e-13)[0])
+    assert np.all(Q[:, held] == model.arm.q_lower[held])
