@@ -170,3 +170,33 @@ def test_targets_at_the_shoulder_and_at_full_reach_are_solved(paper_model):
             p = PAPER_ARM.shoulder_m + frac * PAPER_ARM.reach_m * u / np.linalg.norm(u)
             r = solve_ik_fast(paper_model, p, seed=i)
             assert r.success and paper_model.position_error_m(r.q, p) <= TOL_M
+
+
+def test_solve_batch_arrays_are_verified_and_match_the_list_form(paper_model):
+    """solve_batch's arrays: success exactly where the Drake-FK error is <= 1e-6 mm, and the list form says the same."""
+    from drake_hyperik.ik._batch_fast import solve_batch
+
+    P = np.vstack([_targets(PAPER_ARM, 11, 60), [[0.5, 0.0, 0.0]]])
+    batch = solve_batch(paper_model, P, seed=4)
+    _, errs = verify_positions(paper_model, batch.q, P)
+    assert np.array_equal(batch.success, errs <= TOL_M) and np.allclose(batch.error_m, errs, rtol=0, atol=1e-18)
+    assert batch.success[:-1].all() and not batch.success[-1] and batch.attempts[-1] == 6
+    results = solve_ik_batch_fast(paper_model, P, seed=4, fallback=False)
+    assert [r.success for r in results] == batch.success.tolist()
+    assert results[-1].status == "not_solved" and all(r.seed == 4 for r in results)
+
+
+def test_solve_batch_answers_do_not_depend_on_the_worker_threads():
+    """solve_batch with 0, 1 and 3 worker threads returns identical joints, errors and attempts on the 7-DOF arm."""
+    from drake_hyperik.arm._model_arm import build_model_from_file
+    from drake_hyperik.arm._model_file import ModelFileSpec
+    from drake_hyperik.ik._batch_fast import solve_batch
+
+    model = build_model_from_file(ModelFileSpec(ROOT / "urdf" / "arm7_tool.urdf", tip_frame="tool0"))
+    rng = np.random.default_rng(12)
+    P = verify_positions(model, random_configurations(model.arm, rng, 120), np.zeros((120, 3)))[0]
+    runs = [solve_batch(model, P, seed=3, workers=w) for w in (0, 1, 3)]
+    for r in runs[1:]:
+        assert np.array_equal(r.q, runs[0].q) and np.array_equal(r.error_m, runs[0].error_m)
+        assert np.array_equal(r.attempts, runs[0].attempts) and np.array_equal(r.iterations, runs[0].iterations)
+    assert runs[0].success.all() and runs[0].attempts.max() > 1  # some targets needed a restart

@@ -7,8 +7,9 @@ configurations) and N seeded random starts, in one run:
   IPOPT and Nelder-Mead (a share of them), each from the shared start then
   seeded restarts, ``solve_ik_fast`` alone (the LM without ``solve_ik``'s
   constraint checks), and the
-  batched solver (``solve_ik_batch``, timed as its wall time divided by the
-  number of targets: a throughput figure beside the others' latency);
+  batch (``solve_batch``, arrays, and ``solve_ik_batch``, one result each;
+  timed as wall time divided by the number of targets: a throughput figure
+  beside the others' latency);
 * every peer of :mod:`drake_hyperik.bench._peers` that is installed (Robotics
   Toolbox ``ik_LM``, Pinocchio DLS, TRAC-IK), from the same starts, each
   configured so that its own stopping rule implies 0.9 x our accuracy (its
@@ -18,8 +19,11 @@ Success is recomputed for every row from the returned joints by Drake forward
 kinematics: error <= 1e-6 mm.  Our claimed successes are checked again by the
 D-H forward kinematics (numpy, independent of Drake); that is the only check
 that can fail the command.  Then the paper's multi-start case: 10 distinct
-solutions of (18, 18, 20) mm.  Speed targets W1, W1b and W2 are printed as
-``[met]``/``[missed]`` and never fail the command (times on a shared machine).
+solutions of (18, 18, 20) mm; then the batch on the paper's arm and on the
+bundled 7-DOF arm (``arm7_tool.urdf``) beside what its LM and its Drake FK
+cost alone (``bench._batch``).  Speed targets W1, W1b (<= 5 us per verified
+target) and W2 (<= 2 ms) are printed as ``[met]``/``[missed]`` and never fail
+the command (times on a shared machine; CPU times are printed beside).
 """
 
 from __future__ import annotations
@@ -30,15 +34,20 @@ import time
 import numpy as np
 
 from drake_hyperik.arm._kinematics import PAPER_ARM, dh_table, tip_position
+from drake_hyperik.arm._model_arm import build_model_from_file
+from drake_hyperik.arm._model_file import ModelFileSpec
 from drake_hyperik.arm._plant import ArmModel, build_model
+from drake_hyperik.bench._batch import BATCH_TARGET_S, BatchFigures, batch_check, best_of, measure_batch
 from drake_hyperik.bench._peers import PEERS, run_peer
 from drake_hyperik.bench._targets import Check, Target, print_checks, print_targets
 from drake_hyperik.errors import InputError
 from drake_hyperik.ik._batch import solve_ik_batch
+from drake_hyperik.ik._batch_fast import verify_positions
 from drake_hyperik.ik._fast import solve_ik_fast
 from drake_hyperik.ik._multistart import MultiStartOptions, multistart
 from drake_hyperik.ik._program import IkOptions, build_ik
 from drake_hyperik.ik._solve import random_configurations, solve_ik
+from drake_hyperik.resources import urdf_dir
 
 TOL_M = IkOptions().tolerance_m
 """Our success bar, 1e-9 m = 1e-6 mm: every row is judged by it."""
@@ -48,6 +57,9 @@ SHARES = (("auto", 1.0), ("lm", 1.0), ("snopt", 1.0), ("ipopt", 0.2), ("nelder-m
 
 MULTISTART_TARGET_M = np.array([0.018, 0.018, 0.020])
 """The paper's multi-start target (Table 6)."""
+
+MULTISTART_TARGET_S = 2e-3
+"""Issue 16's target: 10 distinct solutions of it in <= 2 ms (median)."""
 
 
 @dataclasses.dataclass
@@ -101,20 +113,31 @@ def _drake_errors(model: ArmModel, q: np.ndarray, P: np.ndarray) -> np.ndarray:
 def _recheck(name: str, results, P: np.ndarray) -> Check:
     """Our claimed successes, recomputed by the numpy D-H forward kinematics (independent of Drake)."""
     claimed = [i for i, r in enumerate(results) if r.success]
-    if not claimed:
+    return _recheck_joints(
+        name, np.array([results[i].q for i in claimed]).reshape(-1, PAPER_ARM.num_positions), P[claimed]
+    )
+
+
+def _recheck_joints(name: str, q: np.ndarray, P: np.ndarray) -> Check:
+    """Claimed successes ``q`` (k, 9) of targets ``P`` (k, 3), recomputed by the numpy D-H forward kinematics."""
+    if not len(q):
         return Check(f"{name}: claimed successes, by D-H FK", True, "none claimed")
-    q = np.array([results[i].q for i in claimed])
-    e = np.linalg.norm(tip_position(PAPER_ARM, q) - P[claimed], axis=1)
+    e = np.linalg.norm(tip_position(PAPER_ARM, q) - P, axis=1)
     bad = int(np.sum(e > TOL_M))
     return Check(
         f"{name}: claimed successes, by D-H FK",
         bad == 0,
-        f"{len(claimed) - bad}/{len(claimed)} within 1e-6 mm, worst {np.max(e) * 1e3:.2e} mm",
+        f"{len(q) - bad}/{len(q)} within 1e-6 mm, worst {np.max(e) * 1e3:.2e} mm",
     )
 
 
-def run_ours(model: ArmModel, P: np.ndarray, starts: np.ndarray, *, seed: int) -> tuple[list[Row], list[Check]]:
-    """Our solvers on targets ``P`` (N, 3) from ``starts`` (N, n); target i restarts with seed ``seed + i``."""
+def run_ours(
+    model: ArmModel, P: np.ndarray, starts: np.ndarray, *, seed: int
+) -> tuple[list[Row], list[Check], list[BatchFigures]]:
+    """Our solvers on targets ``P`` (N, 3) from ``starts`` (N, n); target i restarts with seed ``seed + i``.
+
+    Returns the rows, the checks and the batch's figures per configuration (``bench._batch``).
+    """
     rows, checks = [], []
     N = len(P)
     # Warm-up: numba loads (or compiles) the LM kernel once per process, not per target.
@@ -150,21 +173,44 @@ def run_ours(model: ArmModel, P: np.ndarray, starts: np.ndarray, *, seed: int) -
         )
     )
     checks.append(_recheck("solve_ik_fast", fast, P))
-    t0 = time.perf_counter()
-    batch = solve_ik_batch(model, P, seed=seed, q_starts=starts)
-    wall = time.perf_counter() - t0
-    fell_back = sum(r.solver != "batch-lm" for r in batch)
+    batches = measure_batch("9-DOF paper arm", model, P, starts, seed=seed)
+    batch = best_of(batches)
     rows.append(
         Row(
             "drake_hyperik batch LM",
-            np.array([r.error_m for r in batch]),
-            np.full(N, wall / N),
-            np.array([r.attempts for r in batch]),
-            note=f"(wall / targets; {fell_back} fell back to snopt)",
+            batch.recomputed_m,
+            np.full(N, batch.per_target_s),
+            batch.solution.attempts,
+            note=f"(solve_batch, arrays: wall / targets, median of 5 passes; {batch.label})",
         )
     )
-    checks.append(_recheck("batch LM", batch, P))
-    return rows, checks
+    for b in batches:
+        claimed = b.solution.success
+        checks.append(_recheck_joints(f"batch LM ({b.label})", b.solution.q[claimed], P[claimed]))
+    t0 = time.perf_counter()
+    listed = solve_ik_batch(model, P, seed=seed, q_starts=starts)
+    wall = time.perf_counter() - t0
+    fell_back = sum(r.solver != "batch-lm" for r in listed)
+    rows.append(
+        Row(
+            "drake_hyperik batch (list)",
+            np.array([r.error_m for r in listed]),
+            np.full(N, wall / N),
+            np.array([r.attempts for r in listed]),
+            note=f"(solve_ik_batch, one IkResult each: wall / targets; {fell_back} fell back to snopt)",
+        )
+    )
+    checks.append(_recheck("batch LM (list)", listed, P))
+    return rows, checks, batches
+
+
+def run_batch_model_arm(*, targets: int, seed: int) -> tuple[list[BatchFigures], list[Check]]:
+    """The batch on the bundled 7-DOF model arm (``arm7_tool.urdf``, tip ``tool0``, joint limits on)."""
+    model = build_model_from_file(ModelFileSpec(urdf_dir() / "arm7_tool.urdf", "tool0"))
+    rng = np.random.default_rng(seed)
+    P = verify_positions(model, random_configurations(model.arm, rng, targets), np.zeros((targets, 3)))[0]
+    figures = measure_batch("7-DOF arm7_tool.urdf", model, P, random_configurations(model.arm, rng, targets), seed=seed)
+    return figures, [batch_check(f) for f in figures]
 
 
 def run_peers(model: ArmModel, P: np.ndarray, starts: np.ndarray, *, seed: int) -> list[tuple[str, Row | None, str]]:
@@ -208,12 +254,17 @@ def run_multistart(model: ArmModel, *, seed: int, seeds: int) -> tuple[list[str]
         local solver ``(median elapsed s, fewest distinct solutions)``.
     """
     p = MULTISTART_TARGET_M
-    lines = [f"{'local solver':<14} {'distinct':>8} {'all verified':>12} {'time ms':>9} {'vs paper':>10}"]
+    lines = [f"{'local solver':<14} {'distinct':>8} {'all verified':>12} {'time ms':>9} {'cpu ms':>8} {'vs paper':>10}"]
     checks, figures = [], {}
     for local in ("lm", "snopt", "nelder-mead"):
-        times, counts, worst = [], [], 0.0
+        options = MultiStartOptions(starts=10, local_solver=local)
+        for _ in range(2):  # warm-up: numba loads its kernels, Python specialises the loops
+            multistart(model, p, options=options, seed=seed)
+        times, cpu, counts, worst = [], [], [], 0.0
         for k in range(seeds):
-            ms = multistart(model, p, options=MultiStartOptions(starts=10, local_solver=local), seed=seed + k)
+            c0 = time.process_time()
+            ms = multistart(model, p, options=options, seed=seed + k)
+            cpu.append(time.process_time() - c0)
             times.append(ms.elapsed_s)
             counts.append(len(ms.solutions))
             if ms.solutions:
@@ -230,7 +281,8 @@ def run_multistart(model: ArmModel, *, seed: int, seeds: int) -> tuple[list[str]
             )
         )
         lines.append(
-            f"{local:<14} {min(counts):>8} {str(verified):>12} {t * 1e3:9.1f} {45.0 / t:9,.0f}x"
+            f"{local:<14} {min(counts):>8} {str(verified):>12} {t * 1e3:9.2f} {np.median(cpu) * 1e3:8.2f} "
+            f"{45.0 / t:9,.0f}x"
             f"   (median of {seeds} seed(s) from {seed}; fewest distinct {min(counts)})"
         )
     return lines, checks, figures
@@ -257,8 +309,8 @@ def _print_peers(model, P, starts, *, seed: int, ours: dict) -> list[Row]:
     return peer_rows
 
 
-def _speed_goals(ours: dict, peer_rows: list[Row], ms: dict) -> list[Target]:
-    """The speed targets W1 (one IK vs the fastest peer), W1b (batch) and W2 (multi-start)."""
+def _speed_goals(ours: dict, peer_rows: list[Row], ms: dict, batches: list[BatchFigures]) -> list[Target]:
+    """The speed targets W1 (one IK vs the fastest peer), W1b (batch, 9 and 7 DOF) and W2 (multi-start)."""
     lm = ours["drake lm"]
     auto = ours["drake auto"]
     goals = []
@@ -292,18 +344,24 @@ def _speed_goals(ours: dict, peer_rows: list[Row], ms: dict) -> list[Target]:
                 f"{lm.median_s / rtb[0].median_s:.2f}, drake auto {auto.median_s / rtb[0].median_s:.2f})",
             )
         )
-    batch = ours["drake_hyperik batch LM"]
     goals.append(
         Target(
-            "W1b: batch LM <= 10 us per target", batch.median_s <= 10e-6, f"{batch.median_s * 1e6:.2f} us per target"
+            f"W1b: batch <= {BATCH_TARGET_S * 1e6:.0f} us per target, verified (9 DOF and a 7-DOF model arm)",
+            all(b.per_target_s <= BATCH_TARGET_S for b in batches),
+            "; ".join(
+                f"{b.label} {b.per_target_s * 1e6:.2f} us (alone: LM {b.kernel_s * 1e6:.2f}, "
+                f"Drake FK {b.floor_s * 1e6:.2f} us per call)"
+                for b in batches
+            ),
         )
     )
     t_ms, fewest = ms["lm"]
     goals.append(
         Target(
-            "W2: 10 distinct solutions of (18, 18, 20) mm in <= 5 ms (multi-start lm, median)",
-            fewest >= 10 and t_ms <= 5e-3,
-            f"{t_ms * 1e3:.1f} ms, fewest distinct {fewest}",
+            f"W2: 10 distinct solutions of (18, 18, 20) mm in <= {MULTISTART_TARGET_S * 1e3:.0f} ms "
+            "(multi-start lm, median)",
+            fewest >= 10 and t_ms <= MULTISTART_TARGET_S,
+            f"{t_ms * 1e3:.2f} ms, fewest distinct {fewest}",
         )
     )
     return goals
@@ -353,7 +411,7 @@ def bench_ik(*, targets: int = 1000, seed: int = 0, peer: bool = True, multistar
         print()
     print(HEADER)
     # 2. Our solvers, then the peers beside them.
-    rows, checks = run_ours(model, P, starts, seed=seed)
+    rows, checks, batches = run_ours(model, P, starts, seed=seed)
     for row in rows:
         print(row.line())
     ours = {row.name.split(" (")[0]: row for row in rows}
@@ -367,12 +425,25 @@ def bench_ik(*, targets: int = 1000, seed: int = 0, peer: bool = True, multistar
     )
 
     # 3. Multi-start (Table 3's case).
-    print("\nmulti-start, (18, 18, 20) mm, 10 starts (paper: 10 distinct solutions in ~45 s)")
+    print(
+        "\nmulti-start, (18, 18, 20) mm, 10 starts (paper: 10 distinct solutions in ~45 s; "
+        "cpu: this process's CPU time, beside the wall time on a shared machine)"
+    )
     lines, ms_checks, ms = run_multistart(model, seed=seed, seeds=multistart_seeds)
     print("\n".join(lines))
     checks += ms_checks
 
-    # 4. The speed targets (reported) and the verification lines (the exit code).
+    # 4. The batch on the paper's arm and on a 7-DOF model arm, beside the cost of Drake FK alone.
+    print(
+        f"\nbatch, {targets} targets (solve_batch: LM on every target, seeded restarts, Drake FK of every answer, "
+        "arrays out; median of 5 passes; with 1 worker the LM runs in a thread while this one verifies):"
+    )
+    batches7, checks7 = run_batch_model_arm(targets=targets, seed=seed)
+    for b in batches + batches7:
+        print(b.line())
+    checks += checks7
+
+    # 5. The speed targets (reported) and the verification lines (the exit code).
     print()
-    print_targets(_speed_goals(ours, peer_rows, ms))
+    print_targets(_speed_goals(ours, peer_rows, ms, [best_of(batches), best_of(batches7)]))
     return print_checks(checks)
