@@ -60,7 +60,8 @@ class MultiStartOptions:
         keep_fraction: Fraction of a round's scored points kept as candidates.
         critical_distance_rad: Critical distance of the start filters (wrapped).
         distinct_rad: Solutions closer than this (wrapped) are the same one.
-        local_solver: ``nelder-mead`` (the paper's), ``snopt`` or ``ipopt``.
+        local_solver: ``auto`` (default: the kernel, SNOPT and IPOPT its fallbacks), ``lm``,
+            ``nelder-mead`` (the paper's), ``snopt`` or ``ipopt``.
         max_rounds: Most sampling rounds.
         trial_points: Global search: number of scatter-search trial points.
         stage1_points: Global search: trial points scored before the first solve.
@@ -75,7 +76,7 @@ class MultiStartOptions:
     keep_fraction: float = 0.25
     critical_distance_rad: float = math.radians(30)
     distinct_rad: float = math.radians(5)
-    local_solver: str = "nelder-mead"
+    local_solver: str = "auto"
     max_rounds: int = 50
     trial_points: int = 1000
     stage1_points: int = 200

@@ -81,8 +81,9 @@ class MultiStartConfig:
     critical_distance_deg: float = 30.0
     # Two solutions are distinct when their wrapped joint distance exceeds this (deg).
     distinct_deg: float = 5.0
-    # Local solver of each start: nelder-mead (the paper's), snopt, ipopt or lm.
-    local_solver: str = "nelder-mead"
+    # Local solver of each start: auto (the fastest verified: the kernel, then SNOPT, then
+    # IPOPT), lm, nelder-mead (the paper's: Tables 6-7 name it), snopt or ipopt.
+    local_solver: str = "auto"
     # Converged value against the number of starts (Fig. 8): the counts of starts to try;
     # empty: skip.
     starts_sweep: list[int] = dataclasses.field(default_factory=list)
