@@ -20,8 +20,9 @@ from drake_hyperik.arm._model_file import ModelFileSpec
 from drake_hyperik.arm._plant import build_model
 from drake_hyperik.errors import InputError
 from drake_hyperik.ik._batch_fast import solve_ik_batch_fast
-from drake_hyperik.ik._fast import chain_of, fast_solver, lm_solve_many, pack_chain, solve_ik_fast
+from drake_hyperik.ik._fast import fast_solver, lm_solve_many, solve_ik_fast
 from drake_hyperik.ik._fast_pose import solve_pose_ik_fast
+from drake_hyperik.ik._packed_chain import chain_of, pack_chain
 from drake_hyperik.ik._pose import PoseTarget, orientation_error_rad
 from drake_hyperik.ik._solve import random_configurations
 

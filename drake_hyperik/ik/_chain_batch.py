@@ -26,7 +26,8 @@ from collections.abc import Iterator
 import numpy as np
 
 import drake_hyperik.ik._chain_kernel as chain_kernel
-from drake_hyperik.ik._fast import fast_solver, kernel_settings, work_buffer
+from drake_hyperik.ik._fast import fast_solver
+from drake_hyperik.ik._packed_chain import kernel_settings, work_buffer
 
 _TWO_PI = 2.0 * math.pi
 _POLL_S = 100e-6  # how long the verifying thread waits when no target is done yet (~15 targets solved meanwhile)

@@ -13,7 +13,7 @@ part of r outside range(J^T).  At a fixed point c = 0 and r lies in range(J^T):
 exactly the KKT conditions of Eqs. (7)-(8).  The neglected curvature term
 lambda^T d^2E/dq^2 is of the order of the step, so near q_prev the iteration
 contracts fast (a few steps for the paper's 0.4-degree steps).  E and J come
-from the compiled chain kernel (``ik._chain_kernel.fk_jacobian``), for any arm.
+from the compiled chain kernel (``ik._chain_fk.fk_jacobian``), for any arm.
 
 Nothing here decides success: the caller verifies the answer (Drake FK, joint
 limits, exact clearance with obstacles) as it verifies an SQP answer, and runs
@@ -27,7 +27,7 @@ import numpy as np
 import drake_hyperik.ik._chain_kernel as chain_kernel
 from drake_hyperik.arm._arm import Arm
 from drake_hyperik.arm._plant import as_arm
-from drake_hyperik.ik._fast import pack_chain
+from drake_hyperik.ik._packed_chain import pack_chain
 
 
 class WaypointNewton:
