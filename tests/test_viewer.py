@@ -110,3 +110,78 @@ def test_front_and_side_views_clip_obstacles_to_the_axes(tmp_path):
         projections.clip_to_axes = original
     assert out.exists() and seen and all(seen)
     assert matplotlib.image.imread(out).shape[1] >= 1000  # large enough to read the arm
+
+
+def _obstacle_scenarios():
+    from drake_hyperik.resources import bundled_scenarios
+    from drake_hyperik.scenario.load import load_scenario
+
+    out = []
+    for path in bundled_scenarios():
+        sc = load_scenario(path)
+        if sc.obstacles:
+            out.append((path.stem, sc))
+    return out
+
+
+def _check_every_obstacle_drawn(scene, drawn, where):
+    for part in scene.parts:
+        path = f"/drake/obstacles/{part.name}"
+        assert drawn.shown(path), f"{where}: obstacle {part.name} is not drawn visible"
+    for box in scene.boxes:
+        assert drawn.shown(f"/drake/obstacles/{box.name}#box"), f"{where}: bounding box of {box.name} not drawn"
+
+
+def test_every_obstacle_of_every_scenario_is_drawn_visible(tmp_path):
+    """In the view of each shipped scenario with obstacles, every obstacle and its box is drawn with opacity > 0 and never hidden."""
+    from drake_hyperik.scene.obstacles import build_scene
+    from tests.meshcat_scene import read_scene
+
+    cases = _obstacle_scenarios()
+    assert any(name == "fig20_chamber" for name, _ in cases)
+    for name, sc in cases:
+        scene = build_scene(sc.obstacles)
+        arm = sc.load_arm()
+        q = np.radians(sc.paths[0].home_deg) if sc.paths and sc.paths[0].home_deg else np.zeros(arm.num_joints)
+        targets = list(sc.targets_m()[:3])
+        out = solutions_html(arm, [("q", q)], tmp_path / f"{name}.html", targets=targets,
+                             obstacles=scene.drawing_geometry())
+        _check_every_obstacle_drawn(scene, read_scene(out.read_text()), name)
+
+
+def test_the_chamber_sphere_is_opaque_in_view_and_in_front_of_no_wall(tmp_path, line_solutions):
+    """In fig20_chamber's static and motion views the sphere and its column are opaque and in the camera's field of view, and no opaque solid stands between the sphere and the camera."""
+    from drake_hyperik.report.paths import motion_html
+    from drake_hyperik.report.plots import clip_segment
+    from drake_hyperik.report.views import geometry_aabb
+    from drake_hyperik.resources import bundled_scenario
+    from drake_hyperik.scenario.load import load_scenario
+    from drake_hyperik.scene.obstacles import build_scene
+    from tests.meshcat_scene import read_scene
+
+    sc = load_scenario(bundled_scenario("fig20_chamber"))
+    scene = build_scene(sc.obstacles)
+    geometry = scene.drawing_geometry()
+    q = np.radians(sc.paths[0].home_deg)
+    rr, _ = line_solutions
+    pages = {"view": solutions_html(sc.load_arm(), [("home", q)], tmp_path / "v.html", obstacles=geometry,
+                                    targets=[np.array([0.054, 0.0, 0.025]), np.array([0.026, 0.0, 0.025])]),
+             "motion": motion_html(PAPER_ARM, {"redundancy": rr}, tmp_path / "m.html", obstacles=geometry)}
+    solids = [ob for ob in geometry if not ob.name.endswith("#box")]
+    radius = next(p.radius_m for p in scene.parts if p.name == "chamber/sphere")
+    for kind, page in pages.items():
+        drawn = read_scene(page.read_text())
+        _check_every_obstacle_drawn(scene, drawn, kind)
+        view = (drawn.target_m - drawn.eye_m) / np.linalg.norm(drawn.target_m - drawn.eye_m)
+        for name in ("chamber/sphere", "chamber/column"):
+            path = f"/drake/obstacles/{name}"
+            assert drawn.opacity[path] == 1.0, (kind, name)
+            centre = drawn.position_m[path]
+            to = (centre - drawn.eye_m) / np.linalg.norm(centre - drawn.eye_m)
+            assert np.degrees(np.arccos(np.clip(to @ view, -1, 1))) < 37.5, (kind, name)  # Meshcat's fov is 75 deg
+            if name != "chamber/sphere":
+                continue
+            near = centre - 0.9 * radius * to  # the sphere's side facing the camera
+            for ob in solids:
+                if ob.name != name and drawn.opacity[f"/drake/obstacles/{ob.name}"] == 1.0:
+                    assert clip_segment(drawn.eye_m, near, *geometry_aabb(ob)) is None, (kind, ob.name)

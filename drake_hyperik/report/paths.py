@@ -197,15 +197,13 @@ def _record_motions(meshcat, arm: Arm, solutions: dict[str, PathSolution], colou
 def _motion_legend(solutions: dict[str, PathSolution], colours: dict, obstacles: Sequence,
                    occluding: list) -> list:
     """The legend of the motion page: each solved method (hidden ones said so), path, base, obstacles."""
-    from drake_hyperik.report.views import PALETTE
+    from drake_hyperik.report.views import PALETTE, obstacle_legend
 
     legend = [(_METHOD_NAMES.get(m, m)
                + ("" if m == "redundancy" or "redundancy" not in solutions else " (hidden: controls)"),
                colours.get(m, PALETTE[4])) for m, s in solutions.items() if s.num_solved]
     legend += [("task path and waypoints", (0.9, 0.1, 0.1)), ("base", (0.3, 0.3, 0.3))]
-    if len(obstacles):
-        legend.append(("obstacles" + (" (walls in front hidden: controls)" if occluding else ""), (0.25, 0.45, 0.85)))
-    return legend
+    return legend + obstacle_legend(obstacles, occluding)
 
 
 def motion_html(arm: Arm, solutions: dict[str, PathSolution], out_file: str | Path, *,
@@ -218,8 +216,9 @@ def motion_html(arm: Arm, solutions: dict[str, PathSolution], out_file: str | Pa
     ``StaticHtml`` writes the page.  The path is a line (``SetLine``), the
     waypoints small spheres; each method is its own arm under ``/motion/<method>``
     (only redundancy resolution's is visible at first; toggle the others in the
-    controls).  Obstacles between the camera and the arm (a chamber's near wall)
-    are drawn under ``obstacles/between_camera_and_arm``, hidden at first.
+    controls).  Every obstacle is drawn (``draw_obstacles_and_camera``): solids
+    opaque, bounding boxes as outlines, a wall between the camera and the arm (a
+    chamber's near wall) see-through.
     """
     arm = as_arm(arm)
     from pydrake.geometry import Cylinder, Rgba
@@ -243,7 +242,7 @@ def motion_html(arm: Arm, solutions: dict[str, PathSolution], out_file: str | Pa
     if lead is not None:
         seq = lead.q if lead.q_home is None else np.vstack([lead.q_home[None], lead.q])
         framed += [arm.joint_centres(q) for q in seq]
-    # 3. Obstacles (walls between camera and arm in a group hidden at first), the base, and
+    # 3. Obstacles (walls between camera and arm see-through), the base, and
     # 4. each method's motion, recorded; one arm at a time by default (the others a click away).
     colours = {"redundancy": PALETTE[1], "penalty": PALETTE[3], "baseline": PALETTE[0], "whole_path": PALETTE[2]}
 

@@ -4,7 +4,9 @@ The arm is drawn from the returned joints (links as cylinders between the
 D-H joint centres), one coloured copy per solution under
 ``solutions/<label>`` (relative paths live under Meshcat's ``/drake``) so each can be toggled in the viewer's controls; the
 targets are small spheres and the obstacles are drawn from the model's
-geometry.  No browser is needed to write the file.
+geometry: every solid opaque in its colour, every bounding box as an outline,
+and an enclosing wall between the camera and the arm see-through (never
+hidden).  No browser is needed to write the file.
 
 Every view starts from a clean Meshcat: ``get_meshcat`` makes a new instance
 (about 40 ms) after releasing the previous one, because ``Meshcat.Delete()``
@@ -27,7 +29,9 @@ from drake_hyperik.arm.arm import Arm
 from drake_hyperik.arm.plant import as_arm
 from drake_hyperik.report.plots import clip_segment
 
-__all__ = ["camera_for", "draw_obstacles_and_camera", "geometry_aabb", "segment_pose", "with_legend", "get_meshcat", "draw_arm", "draw_obstacles", "draw_point", "frame_camera", "solutions_html", "PALETTE"]
+__all__ = ["camera_for", "draw_obstacles_and_camera", "geometry_aabb", "segment_pose", "with_legend", "get_meshcat",
+           "draw_arm", "draw_obstacles", "draw_point", "frame_camera", "obstacle_legend", "solutions_html", "PALETTE",
+           "SEE_THROUGH_ALPHA"]
 
 PALETTE = [
     (0.90, 0.40, 0.10), (0.15, 0.45, 0.80), (0.20, 0.65, 0.30), (0.75, 0.20, 0.60),
@@ -122,19 +126,26 @@ _VIEW_DIRECTIONS = [np.array(d, dtype=float) for d in (
     (0.3, -0.4, 0.85), (-0.3, 0.4, 0.85), (0.0, 0.0, 1.0))]
 
 
+def _is_outline(ob) -> bool:
+    """Whether ``ob`` is a bounding box drawn as an outline (``Scene.box_geometry``'s ``<part>#box``)."""
+    from pydrake.geometry import Box
+
+    return isinstance(ob.shape, Box) and ob.name.endswith("#box")
+
+
 def camera_for(points_m: np.ndarray, obstacles: Sequence = ()) -> tuple[np.ndarray, np.ndarray, list]:
     """Eye and target framing ``points_m`` (the arm and its targets) from a side where little is in the way.
 
     Each direction of ``_VIEW_DIRECTIONS`` is scored by how many of ``obstacles``
-    cross the sight lines from the eye to the framed points' centre and corners; the
-    first with the fewest wins.  Returns ``(eye, target, obstacles still in the way)``:
-    the caller draws those in a group that starts hidden.
+    (solids only: bounding boxes are outlines and hide nothing) cross the sight
+    lines from the eye to the framed points' centre and corners; the first with the
+    fewest wins.  Returns ``(eye, target, obstacles still in the way)``.
     """
     pts = np.asarray(points_m, dtype=float).reshape(-1, 3)
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     centre = (lo + hi) / 2
     size = max(float(np.linalg.norm(hi - lo)), 0.02)
-    boxes = [(ob, *geometry_aabb(ob)) for ob in obstacles]
+    boxes = [(ob, *geometry_aabb(ob)) for ob in obstacles if not _is_outline(ob)]
     aims = [centre, *pts[:: max(1, len(pts) // 8)]]
     best = None
     for k, d in enumerate(_VIEW_DIRECTIONS):
@@ -148,34 +159,86 @@ def camera_for(points_m: np.ndarray, obstacles: Sequence = ()) -> tuple[np.ndarr
     return best
 
 
+# Opacity of an enclosing solid (a chamber's wall, a duct's side) that stands between the camera and
+# the arm: still drawn, faint enough to see the arm through it.
+SEE_THROUGH_ALPHA = 0.2
+
+
+def _encloses(ob, framed_m: np.ndarray) -> bool:
+    """Whether ``ob`` is a wall rather than a thing in the workspace: its box spans half the framed size or more."""
+    lo, hi = geometry_aabb(ob)
+    pts = np.asarray(framed_m, dtype=float).reshape(-1, 3)
+    framed = max(float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))), 0.02)
+    return bool(np.all(np.isfinite(hi - lo))) and float(np.max(hi - lo)) >= 0.5 * framed
+
+
 def draw_obstacles_and_camera(meshcat: Meshcat, framed_m: np.ndarray, obstacles: Sequence,
                               *, before_camera=None) -> list:
     """Draw ``obstacles`` and point the camera at ``framed_m`` from a side where little is in the way.
 
-    What still stands between the camera and the arm is drawn under
-    ``obstacles/between_camera_and_arm``, a group that starts hidden (toggle it in
-    the controls).  ``before_camera`` runs after the obstacles are drawn and before
-    the camera is set (a motion view records its animation there).  Returns the
-    hidden obstacles.
+    Every obstacle is drawn and visible: the solids opaque, their bounding boxes
+    as outlines.  An enclosing solid still between the camera and the arm (a
+    chamber's near wall) is drawn see-through (``SEE_THROUGH_ALPHA``), never
+    hidden; a small one (the sphere a path goes over) stays opaque, since it is
+    what the task is about.  ``before_camera`` runs after the obstacles are drawn
+    and before the camera is set (a motion view records its animation there).
+    Returns the see-through obstacles.
     """
     eye, centre, in_way = camera_for(framed_m, obstacles)
-    draw_obstacles(meshcat, [ob for ob in obstacles if ob not in in_way])
-    if in_way:
-        draw_obstacles(meshcat, in_way, path="obstacles/between_camera_and_arm")
+    see_through = [ob for ob in in_way if _encloses(ob, framed_m)]
+    draw_obstacles(meshcat, obstacles, see_through=see_through)
     if before_camera is not None:
         before_camera()
     frame_camera(meshcat, framed_m)  # grid and axes off
     meshcat.SetCameraPose(eye, centre)  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
-    if in_way:
-        meshcat.SetProperty("obstacles/between_camera_and_arm", "visible", False)
-    return in_way
+    return see_through
 
 
-def draw_obstacles(meshcat: Meshcat, obstacles: Sequence, path: str = "obstacles"):
-    """Draw ``ObstacleGeometry`` items (their shapes, poses and colours)."""
+# The twelve edges of a box as pairs of corner indices (corner i: bit 0 -> +x, bit 1 -> +y, bit 2 -> +z).
+_BOX_EDGES = [(a, a | bit) for bit in (1, 2, 4) for a in range(8) if not a & bit]
+
+
+def _draw_outline(meshcat: Meshcat, path: str, ob) -> None:
+    """A box's twelve edges as line segments (an outline hides nothing behind or inside it)."""
+    half = 0.5 * np.array([ob.shape.width(), ob.shape.depth(), ob.shape.height()])
+    corners = np.array([[half[0] * (1 if i & 1 else -1), half[1] * (1 if i & 2 else -1),
+                         half[2] * (1 if i & 4 else -1)] for i in range(8)])
+    start = np.asfortranarray(corners[[a for a, _ in _BOX_EDGES]].T)
+    end = np.asfortranarray(corners[[b for _, b in _BOX_EDGES]].T)
+    r, g, b = ob.rgba[:3]
+    meshcat.SetLineSegments(path, start, end, 1.5, Rgba(r, g, b, 1.0))  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
+    meshcat.SetTransform(path, ob.X_WG)
+
+
+def draw_obstacles(meshcat: Meshcat, obstacles: Sequence, path: str = "obstacles", *, see_through: Sequence = ()):
+    """Draw ``ObstacleGeometry`` items: solids opaque in their colour, bounding boxes as outlines.
+
+    Solids in ``see_through`` are drawn faint (``SEE_THROUGH_ALPHA``).  Nothing is
+    drawn transparent-but-solid around another object, so no box hides the shape
+    inside it (three.js draws transparent faces into the depth buffer).
+    """
     for ob in obstacles:
-        meshcat.SetObject(f"{path}/{ob.name}", ob.shape, Rgba(*ob.rgba))
-        meshcat.SetTransform(f"{path}/{ob.name}", ob.X_WG)
+        where = f"{path}/{ob.name}"
+        if _is_outline(ob):
+            _draw_outline(meshcat, where, ob)
+            continue
+        alpha = SEE_THROUGH_ALPHA if any(ob is o for o in see_through) else 1.0
+        r, g, b = ob.rgba[:3]
+        meshcat.SetObject(where, ob.shape, Rgba(r, g, b, alpha))
+        meshcat.SetTransform(where, ob.X_WG)
+
+
+def obstacle_legend(obstacles: Sequence, see_through: Sequence = ()) -> list:
+    """The legend rows of drawn obstacles: solids (blue), bounding boxes (red outlines), walls made see-through."""
+    rows = []
+    solids = [ob for ob in obstacles if not _is_outline(ob)]
+    if solids:
+        rows.append(("obstacles" + (" (walls in front of the arm see-through)" if see_through else ""),
+                     tuple(solids[0].rgba[:3])))
+    outlines = [ob for ob in obstacles if _is_outline(ob)]
+    if outlines:
+        rows.append(("bounding boxes (outlines)", tuple(outlines[0].rgba[:3])))
+    return rows
 
 
 def with_legend(page: str, entries: Sequence[tuple[str, tuple[float, float, float]]], *, title: str = "") -> str:
@@ -233,8 +296,7 @@ def solutions_html(
     if len(targets):
         legend.append(("target" + ("s" if len(targets) > 1 else ""), (0.9, 0.1, 0.1)))
     if len(obstacles):
-        legend.append(("obstacles (bounding boxes red, true shapes blue)"
-                       + ("; those in front of the arm hidden: Open Controls" if in_way else ""), (0.25, 0.45, 0.85)))
+        legend += obstacle_legend(obstacles, in_way)
     legend.append(("base", (0.3, 0.3, 0.3)))
     out_file.write_text(with_legend(meshcat.StaticHtml(), legend, title="drake_hyperik"))
     return out_file
