@@ -187,3 +187,49 @@ def _burn(until: float) -> None:
     x = 0
     while _time.time() < until:
         x += 1
+
+
+def _count_builds(monkeypatch) -> list[int]:
+    """Record the obstacle count of every arm plant built from now on (the arm cache emptied first)."""
+    from drake_hyperik.arm import plant
+
+    builds: list[int] = []
+    real = plant.ArmModel.__init__
+
+    def counting(self, source, obstacles=()):
+        builds.append(len(tuple(obstacles)))
+        real(self, source, obstacles)
+
+    monkeypatch.setattr(plant.ArmModel, "__init__", counting)
+    monkeypatch.setattr(plant, "_ARMS", {})
+    return builds
+
+
+def test_a_position_scenario_builds_one_plant(tmp_path, monkeypatch):
+    """A position scenario without obstacles builds exactly one plant, the arm read from it (the minimum)."""
+    from drake_hyperik.app.run import run_scenario
+
+    builds = _count_builds(monkeypatch)
+    sc = load_scenario_text("arm: {modules: 3}\ntargets_mm: [[18, 18, 20], [20, 10, 30]]\nsolver: {history: false}\n",
+                            file="one.yaml")
+    res = run_scenario(sc, name="one", out_dir=tmp_path, html=False, quick=True)
+    assert all(t["success"] for t in res["targets"])
+    assert builds == [0]
+
+
+def test_a_path_scenario_among_obstacles_builds_each_plant_once(tmp_path, monkeypatch):
+    """A path scenario among obstacles builds three plants: the arm's own (read once per process) and the two
+    it uses, the constraint's and the exact verifier's (the paths reuse the clutter solver's; six before)."""
+    from drake_hyperik.app.run import run_scenario
+
+    builds = _count_builds(monkeypatch)
+    sc = load_scenario_text(
+        "arm: {modules: 3}\n"
+        "obstacles: [{name: ball, kind: sphere, position_mm: [30, 0, 60], radius_mm: 5}]\n"
+        "paths:\n"
+        "  - {name: under, kind: line, points_mm: [[30, -10, 45], [30, 10, 45]], waypoints: 5,"
+        " baseline: false, whole_path: false, penalty_method: false}\n"
+        "seed: 3\n", file="ball.yaml")
+    res = run_scenario(sc, name="ball", out_dir=tmp_path, html=True, quick=True)
+    assert res["paths"][0]["methods"]["redundancy"]["solved_waypoints"] == 5
+    assert sorted(builds) == [0, 1, 1]

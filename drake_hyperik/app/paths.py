@@ -75,7 +75,8 @@ def _file_names(stem: str, sols: dict[str, PathSolution], html: bool) -> dict[st
     return files
 
 
-def solve_paths(scenario, *, quick: bool = False, html: bool = True, log=print) -> SolvedPaths:
+def solve_paths(scenario, *, quick: bool = False, html: bool = True, log=print,
+                scene: PathScene | None = None) -> SolvedPaths:
     """Solve and verify every path of a loaded scenario; no file is written.
 
     Args:
@@ -83,13 +84,14 @@ def solve_paths(scenario, *, quick: bool = False, html: bool = True, log=print) 
         quick: Cap the whole-path optimisation (see ``solve_path_config``).
         html: Name the Meshcat motion view among each entry's files.
         log: Progress printer.
+        scene: The scenario's ``PathScene`` if the caller built it (its plants reused).
 
     Returns:
         The ``SolvedPaths``.  A path whose waypoint cannot be solved keeps its
         solved part, and its entry names the waypoint and the reason; a path
         that cannot even be built (bad config) gets an ``error`` entry.
     """
-    ps = build_path_scene(scenario)
+    ps = scene if scene is not None else build_path_scene(scenario)
     entries, solved = [], []
     log("  " + SUMMARY_HEADER)
     for i, cfg in enumerate(scenario.paths):

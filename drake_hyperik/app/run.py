@@ -13,7 +13,6 @@ traceback is written beside the results).
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import os
 import reprlib
@@ -32,24 +31,16 @@ from drake_hyperik.app.outcomes import (
     surprise_lines,
     surprises,
 )
-from drake_hyperik.arm.arm import Arm
-from drake_hyperik.arm.plant import ArmModel
+from drake_hyperik.app.setup import Setup, build_setup
 from drake_hyperik.errors import HyperIkError, InputError
-from drake_hyperik.ik.clutter import ClutterProblem, build_clutter
 from drake_hyperik.ik.multistart import global_search, multistart, starts_sweep
 from drake_hyperik.ik.pose import solve_pose_ik
-from drake_hyperik.ik.program import IkOptions, IkProgram, build_ik
 from drake_hyperik.ik.solve import solve_ik
 from drake_hyperik.report.page import write_index
 from drake_hyperik.scenario.load import load_scenario
-from drake_hyperik.scenario.model import build_scenario_model, pose_targets
-from drake_hyperik.scenario.options import (
-    clutter_options,
-    multistart_options,
-    self_collision_on,
-)
+from drake_hyperik.scenario.model import pose_targets
+from drake_hyperik.scenario.options import multistart_options
 from drake_hyperik.scenario.schema import Scenario
-from drake_hyperik.scene.obstacles import Scene, build_scene
 from drake_hyperik.units import M_TO_MM, rad_to_deg
 
 __all__ = ["run_scenario", "run_scenarios", "write_results", "error_line", "EXIT_OK", "EXIT_UNSOLVED",
@@ -88,33 +79,6 @@ def _mm(p) -> list:
     return np.round(np.asarray(p) * M_TO_MM, 3).tolist()
 
 
-@dataclasses.dataclass
-class _Setup:
-    """A scenario's arm, plant, IK program and (with obstacles) scene and clutter solver."""
-
-    arm: Arm
-    model: ArmModel
-    options: IkOptions
-    program: IkProgram
-    scene: Scene | None = None
-    clutter: ClutterProblem | None = None
-
-
-def _build(sc: Scenario) -> _Setup:
-    arm = sc.load_arm()
-    model = build_scenario_model(sc)
-    options = sc.ik_options()
-    setup = _Setup(arm, model, options, build_ik(model, options))
-    # With obstacles (or self-collision, on by default for a model file's arm), targets are
-    # solved by drake_hyperik.ik.clutter (the constraint formulation, or the paper's penalty
-    # method when solver.method is nelder-mead) and verified by exact distances to the true shapes.
-    if sc.obstacles or self_collision_on(sc):
-        setup.scene = build_scene(sc.obstacles)
-        method = "penalty" if sc.solver.method == "nelder-mead" else "constraint"
-        setup.clutter = build_clutter(arm, setup.scene, clutter_options(sc, method=method))
-    return setup
-
-
 def _arm_summary(arm, model) -> dict:
     """The results header's ``arm``: the same fields for every arm (``modules`` for the paper's family)."""
     loaded = model.loaded
@@ -134,12 +98,12 @@ def _arm_summary(arm, model) -> dict:
     return out
 
 
-def _header(sc: Scenario, name: str, s: _Setup) -> dict:
+def _header(sc: Scenario, name: str, s: Setup) -> dict:
     results: dict = {
         "scenario": name,
         "description": sc.description,
         "seed": sc.seed,
-        "arm": _arm_summary(s.arm, s.model),
+        "arm": _arm_summary(s.arm, s.built_model()),
         "solver": sc.solver.method,
         "targets": [],
     }
@@ -150,17 +114,17 @@ def _header(sc: Scenario, name: str, s: _Setup) -> dict:
                            "upper_mm": (b.upper_m * M_TO_MM).tolist()} for b in ob.boxes]}
             for ob in s.scene.obstacles
         ]
-        assert s.clutter is not None  # _build sets the scene and the clutter problem together
+        assert s.clutter is not None  # build_setup sets the scene and the clutter problem together
         o = s.clutter.options
         results["clutter"] = {"method": o.method, "solver": o.solver, "geometry": o.geometry,
                               "clearance_mm": o.clearance_m * M_TO_MM, "link_model": o.point_model.link_model,
-                              "arm_geometry": s.model.loaded.collision_mode,
+                              "arm_geometry": s.built_model().loaded.collision_mode,
                               "self_collision": o.self_collision,
                               "self_collision_filtered_pairs": [list(p) for p in s.clutter.verifier.filtered_pairs]}
     return results
 
 
-def _solve_one(sc: Scenario, s: _Setup, i: int, p: np.ndarray, q_seed):
+def _solve_one(sc: Scenario, s: Setup, i: int, p: np.ndarray, q_seed):
     """``(IkResult or None, JSON entry)`` of target ``i``; an error becomes an entry, never a raise."""
     try:
         if s.clutter is not None:
@@ -177,7 +141,7 @@ def _solve_one(sc: Scenario, s: _Setup, i: int, p: np.ndarray, q_seed):
     return r, r.to_json()
 
 
-def _solve_targets(sc: Scenario, s: _Setup, results: dict) -> list:
+def _solve_targets(sc: Scenario, s: Setup, results: dict) -> list:
     """IK per target, each verified; returns ``(index, IkResult)`` of those that returned one."""
     targets = sc.targets_m()
     n, q_seed, t0 = len(targets), sc.q_seed(), time.perf_counter()
@@ -199,7 +163,7 @@ def _solve_targets(sc: Scenario, s: _Setup, results: dict) -> list:
     return solved
 
 
-def _solve_poses(sc: Scenario, s: _Setup, results: dict) -> list:
+def _solve_poses(sc: Scenario, s: Setup, results: dict) -> list:
     """6-D poses, each verified in position and orientation (and clearance among obstacles)."""
     solved = []
     q_seed = sc.q_seed()
@@ -226,7 +190,7 @@ def _solve_poses(sc: Scenario, s: _Setup, results: dict) -> list:
     return solved
 
 
-def _solve_multistart(sc: Scenario, s: _Setup, results: dict, *, quick: bool):
+def _solve_multistart(sc: Scenario, s: Setup, results: dict, *, quick: bool):
     """Multiple solutions per reachable target and the starts sweep (Fig. 8), if asked."""
     if sc.multistart.kind == "none":
         return [], None
@@ -276,7 +240,7 @@ def write_results(results: dict, out_file: Path) -> Path:
     return out_file
 
 
-def _plot(sc: Scenario, s: _Setup, solved: list, multi: list, sweep, out_dir: Path) -> None:
+def _plot(sc: Scenario, s: Setup, solved: list, multi: list, sweep, out_dir: Path) -> None:
     """PNG plots: configurations (Figs. 4/6), convergence (Fig. 5), basins (Fig. 7), sweep (Fig. 8)."""
     from drake_hyperik.report import plots as report
 
@@ -310,7 +274,7 @@ def _plot(sc: Scenario, s: _Setup, solved: list, multi: list, sweep, out_dir: Pa
         _log(f"  plots (and the view) show the first {SHOWN} of {len(ok):,} solved targets")
 
 
-def _view(sc: Scenario, s: _Setup, solved: list, multi: list, out_dir: Path, paths=None) -> None:
+def _view(sc: Scenario, s: Setup, solved: list, multi: list, out_dir: Path, paths=None) -> None:
     """The self-contained Meshcat HTML view: the first ``SHOWN`` targets and multi-start solutions,
     and for a path the arm at its first and last waypoint (the motion is in ``<path>_motion.html``)."""
     from drake_hyperik.report.views import solutions_html
@@ -340,7 +304,7 @@ def run_scenario(sc: Scenario, *, name: str, out_dir: Path, html: bool = True, q
     t_start = time.perf_counter()
     out_dir.mkdir(parents=True, exist_ok=True)
     # 1. Model: the arm, the scene and the IK program.
-    setup = _build(sc)
+    setup = build_setup(sc)
     results = _header(sc, name, setup)
     try:
         # 2. IK per target, each verified; one failure never stops the others.
@@ -349,7 +313,7 @@ def run_scenario(sc: Scenario, *, name: str, out_dir: Path, html: bool = True, q
         # 3. Multiple solutions (Tables 3, 6, 7; Fig. 8).
         multi, sweep = _solve_multistart(sc, setup, results, quick=quick)
         # 4. Paths: redundancy resolution, baseline and whole-path, each verified.
-        paths = solve_paths(sc, quick=quick, html=html, log=_log) if sc.paths else None
+        paths = solve_paths(sc, quick=quick, html=html, log=_log, scene=setup.path_scene()) if sc.paths else None
     except KeyboardInterrupt:  # Ctrl-C keeps what was solved
         results.update(interrupted=True, elapsed_s=time.perf_counter() - t_start)
         write_results(results, out_dir / "results.json")

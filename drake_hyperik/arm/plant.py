@@ -222,14 +222,20 @@ def build_model(arm, obstacles: Sequence = ()) -> ArmModel:
         if arm.source is None:
             raise ValueError(f"arm '{arm.name}' was read from a user's plant and cannot be rebuilt")
         arm = arm.source
-    return ArmModel(arm, obstacles)
+    model = ArmModel(arm, obstacles)
+    _ARMS.setdefault(repr(arm), model.arm)  # obstacles add no body: the same Arm, read once
+    return model
 
 
 _ARMS: dict = {}
 
 
 def load_arm(source):
-    """The :class:`~drake_hyperik.arm.arm.Arm` of an ``ArmSpec`` or ``ModelFileSpec`` (built once, cached)."""
+    """The :class:`~drake_hyperik.arm.arm.Arm` of an ``ArmSpec`` or ``ModelFileSpec`` (built once, cached).
+
+    A ``build_model`` of the same source fills the cache too, so a runner that
+    builds its model first reads the arm from it instead of building another plant.
+    """
     key = repr(source)
     arm = _ARMS.get(key)
     if arm is None:

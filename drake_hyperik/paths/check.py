@@ -53,16 +53,19 @@ class ObstacleCheck:
         scene: The obstacles (``obstacles.build_scene``; may be empty with ``self_collision``).
         point_model: The paper's link points (default: 20 on a 20 mm link).
         self_collision: Also check the arm's own links.
+        verifier: A ``CollisionVerifier`` of the same arm, scene, point model and
+            self-collision setting to check with (default: one is built).
     """
 
     def __init__(self, arm: Arm, scene: Scene, point_model: LinkPointModel = LinkPointModel(), *,
-                 self_collision: bool = False):
+                 self_collision: bool = False, verifier: CollisionVerifier | None = None):
         arm = as_arm(arm)
         self.arm = arm
         self.scene = scene
         self.point_model = point_model
         self.self_collision = bool(self_collision)
-        self.verifier = CollisionVerifier(arm, scene, point_model=point_model, self_collision=self_collision)
+        self.verifier = verifier if verifier is not None else CollisionVerifier(
+            arm, scene, point_model=point_model, self_collision=self_collision)
         self.lower_m, self.upper_m = scene.box_bounds_m()
 
     @property

@@ -134,6 +134,6 @@ def validate_model_arm(sc) -> None:
     if not spec.path.is_file():
         raise InputError("arm.model", a.model, f"does not exist (looked for {spec.path})")
     try:
-        build_scenario_model(sc)
+        scenario_arm(sc)  # builds the plant once per model file and process (the runner reuses it)
     except InputError as e:
         raise InputError("arm.model", a.model, f"cannot be used: {e}") from None

@@ -49,31 +49,42 @@ class PathScene:
             link-link pairs filtered unless ``collision.self_collision``.
         check: Exact clearance and the paper's point test (None without obstacles).
         clearance_m: The constraint formulation's least clearance.
+
+    A runner that has built these already passes them (each plant once per
+    scenario): ``model`` a plant of the scenario's arm with the obstacles of
+    ``collision.geometry`` (a ``ClutterProblem``'s, or the free one without
+    obstacles), ``verifier`` a ``CollisionVerifier`` of its exact shapes, and
+    ``scene`` the obstacles they hold.
     """
 
-    def __init__(self, sc):
+    def __init__(self, sc, *, model: ArmModel | None = None, verifier=None, scene: Scene | None = None):
         self.scenario = sc
-        self.arm: Arm = sc.load_arm()
+        self.arm: Arm = model.arm if model is not None else sc.load_arm()
         own = self_collision_on(sc)
-        self.scene: Scene | None = build_scene(sc.obstacles) if sc.obstacles or own else None
-        geometry = []
-        if self.scene is not None:
-            geometry = self.scene.box_geometry() if sc.collision.geometry == "boxes" else self.scene.exact_geometry()
-        self.model: ArmModel = build_model(self.arm, geometry)
+        self.scene: Scene | None = None
+        if sc.obstacles or own:
+            self.scene = scene if scene is not None else build_scene(sc.obstacles)
+        if model is None:
+            geometry = []
+            if self.scene is not None:
+                geometry = (self.scene.box_geometry() if sc.collision.geometry == "boxes"
+                            else self.scene.exact_geometry())
+            model = build_model(self.arm, geometry)
+        self.model: ArmModel = model
         if own:
             filter_pairs_touching_at_default(self.model)
         elif self.scene is not None:
             filter_self_collisions(self.model)
         filter_fixed_links_from_obstacles(self.model)
-        self.check = (ObstacleCheck(self.arm, self.scene, link_point_model(sc.collision), self_collision=own)
-                      if self.scene is not None else None)
+        self.check = (ObstacleCheck(self.arm, self.scene, link_point_model(sc.collision), self_collision=own,
+                                    verifier=verifier) if self.scene is not None else None)
         self.clearance_m = sc.collision.clearance_mm * MM
         self.tolerance_m = sc.solver.tolerance_mm * MM
 
 
-def build_path_scene(sc) -> PathScene:
-    """The ``PathScene`` of a loaded ``Scenario``."""
-    return PathScene(sc)
+def build_path_scene(sc, *, model: ArmModel | None = None, verifier=None, scene: Scene | None = None) -> PathScene:
+    """The ``PathScene`` of a loaded ``Scenario`` (reusing ``model``, ``verifier``, ``scene`` if given)."""
+    return PathScene(sc, model=model, verifier=verifier, scene=scene)
 
 
 def solve_path_config(ps: PathScene, cfg, *, index: int = 0, seed: int = 0, quick: bool = False,
