@@ -54,3 +54,52 @@ def test_interact_moves_a_model_file_arm_among_obstacles(tmp_path):
     assert r is not None and r.moved, r
     assert np.linalg.norm(session.ps.model.ee_position(np.array(r.q_rad)) * 1000 - r.target_mm) <= 1e-6
     assert r.clearance_mm is not None and r.clearance_mm >= 0.5 - 1e-6
+
+
+def test_the_view_opens_framed_on_the_workspace_with_every_obstacle_drawn():
+    """The live view looks at the centre of the arm's workspace box from where the box fills the field of view, and draws every obstacle visible."""
+    from drake_hyperik.report.views import FOV_DEG
+    from tests.meshcat_scene import read_scene
+
+    sc = load_scenario(bundled_scenario("fig20_chamber"))
+    session = InteractiveSession(sc, meshcat=Meshcat())
+    lo, hi = session.workspace_box_m()
+    drawn = read_scene(session.meshcat.StaticHtml())
+    np.testing.assert_allclose(drawn.target_m, (lo + hi) / 2, atol=1e-9)
+    radius = np.linalg.norm(hi - lo) / 2
+    distance = np.linalg.norm(drawn.eye_m - drawn.target_m)
+    half_fov = np.radians(FOV_DEG) / 2
+    assert radius <= distance * np.sin(half_fov) <= 1.2 * radius  # all of it in view, and filling it
+    for part in session.ps.scene.parts:
+        assert drawn.shown(f"/drake/obstacles/{part.name}"), part.name
+    assert drawn.shown("/drake/arm/link1") and drawn.shown("/drake/target")
+
+
+def test_the_page_opens_the_controls_connects_to_the_session_and_has_a_legend(tmp_path):
+    """The written page unfolds the controls after making the viewer, loads the session's script and socket, and names each colour."""
+    import urllib.request
+
+    sc = load_scenario(bundled_scenario("fig19_semicircle_sphere"))
+    session = InteractiveSession(sc, meshcat=Meshcat())
+    page = session.write_page(tmp_path / "interact.html")
+    assert page is not None
+    text = page.read_text()
+    made = text.index("new MeshCat.Viewer(")
+    assert text.index("viewer.gui.open()") > made
+    url = session.meshcat.web_url()
+    src = text[text.index(f'src="{url}/cas-v1/') + 5:].split('"')[0]
+    with urllib.request.urlopen(src, timeout=10) as r:
+        assert b"MeshCat" in r.read()
+    assert f'url = "{session.meshcat.ws_url()}";' in text
+    legend = text[text.index("hyperik-legend"):]
+    assert all(word in legend for word in ("arm", "target", "obstacles", "bounding boxes"))
+
+
+def test_run_stops_by_itself_when_guarded(tmp_path):
+    """``run`` with ``max_polls`` returns without a person pressing Stop, having told where the page is."""
+    sc = load_scenario(bundled_scenario("fig09_line"))
+    session = InteractiveSession(sc, meshcat=Meshcat())
+    lines: list[str] = []
+    session.run(max_polls=3, period_s=0.0, page=tmp_path / "p.html", log=lines.append)
+    assert str(tmp_path / "p.html") in lines[0] and (tmp_path / "p.html").exists()
+    assert "arm" in lines[1]

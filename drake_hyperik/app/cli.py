@@ -143,7 +143,7 @@ def _cmd_interact(args) -> int:
     from drake_hyperik.app.interact import InteractiveSession
     from drake_hyperik.scenario.load import load_scenario
 
-    InteractiveSession(load_scenario(_scenario_path(args.scenario))).run(max_steps=args.max_steps)
+    InteractiveSession(load_scenario(_scenario_path(args.scenario))).run(max_steps=args.max_steps, page=args.page)
     return 0
 
 
@@ -299,6 +299,8 @@ def _parser() -> argparse.ArgumentParser:
     p = add_command(sub, "interact", "a live Meshcat session: the arm follows the target sliders", _cmd_interact)
     p.add_argument("scenario", help="scenario YAML file or bundled name")
     p.add_argument("--max-steps", type=int_in(1, 10**9), default=None, help="stop after this many moves")
+    p.add_argument("--page", default="out/interact.html",
+                   help="write the session's page here: controls open (the sliders show), with a legend")
     return ap
 
 

@@ -9,15 +9,23 @@ constraint formulation, exact clearance) or the paper's penalty method
 distances); a target it cannot reach leaves the arm where it was and says
 why.  Error and clearance are printed live and shown in the browser.
 
+The view opens framed on the arm's workspace (its bounding box fills the
+camera's field of view, from a side where no wall is in the way; a wall that
+still is, is see-through), every obstacle drawn (solids opaque, bounding boxes
+as outlines).  ``write_page`` writes the session's page with the controls panel
+open (the sliders show) and a legend of the colours (``report.live``).
+
 ``InteractiveSession.step()`` does one read-solve-draw cycle, so a test drives
 the session through Drake's Meshcat API (``SetSliderValue``) without a person;
-``run`` loops until the Stop button is pressed or ``max_steps`` is reached.
+``run`` loops until the Stop button is pressed, ``max_steps`` moves were made or
+``max_polls`` slider reads were done (the guards that let a test stop it).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import time
+from pathlib import Path
 
 import numpy as np
 from pydrake.geometry import Meshcat
@@ -26,11 +34,12 @@ from drake_hyperik.errors import InputError, Unsupported
 from drake_hyperik.ik.solve import random_configurations
 from drake_hyperik.paths.redundancy import solve_path
 from drake_hyperik.paths.tasks import line_path
+from drake_hyperik.report.live import live_page
 from drake_hyperik.report.views import (
     draw_arm,
-    draw_obstacles,
+    draw_obstacles_and_camera,
     draw_point,
-    frame_camera,
+    obstacle_legend,
 )
 from drake_hyperik.scenario.options import path_options
 from drake_hyperik.scenario.paths import build_path_scene
@@ -40,6 +49,7 @@ __all__ = ["InteractiveSession", "StepResult", "METHODS"]
 
 METHODS = ("redundancy", "penalty")
 _SLIDERS = ("x (mm)", "y (mm)", "z (mm)")
+ARM_RGB, TARGET_RGB = (0.9, 0.4, 0.1), (0.9, 0.1, 0.1)
 
 
 @dataclasses.dataclass
@@ -96,11 +106,27 @@ class InteractiveSession:
                 return c
         return q
 
-    def _draw_static(self):
-        if self.ps.scene is not None:
-            draw_obstacles(self.meshcat, self.ps.scene.drawing_geometry())
+    def workspace_box_m(self) -> np.ndarray:
+        """Corners (2, 3) of the arm's workspace bounding box: the shoulder +- the reach, and the base."""
         reach, c = self.ps.arm.reach_m, self.ps.arm.shoulder_m
-        frame_camera(self.meshcat, c + np.array([[-reach, -reach, -reach], [reach, reach, reach]]))
+        box = c + np.array([[-reach] * 3, [reach] * 3])
+        return np.array([np.minimum(box[0], 0.0), np.maximum(box[1], 0.0)])
+
+    def _draw_static(self):
+        """Obstacles and the camera: framed on the workspace box, walls in the way see-through."""
+        lo, hi = self.workspace_box_m()
+        corners = np.array([[(lo, hi)[i & 1][0], (lo, hi)[(i >> 1) & 1][1], (lo, hi)[i >> 2][2]] for i in range(8)])
+        self._geometry = self.ps.scene.drawing_geometry() if self.ps.scene is not None else []
+        self._see_through = draw_obstacles_and_camera(self.meshcat, corners, self._geometry)
+
+    def legend(self) -> list[tuple[str, tuple[float, float, float]]]:
+        """What the colours mean: the arm, the target, the obstacles and their bounding boxes."""
+        return [("arm", ARM_RGB), ("target (the x, y, z sliders)", TARGET_RGB),
+                *obstacle_legend(self._geometry, self._see_through)]
+
+    def write_page(self, out_file) -> Path | None:
+        """The session's page with the controls open and the legend (``report.live.live_page``)."""
+        return live_page(self.meshcat, out_file, self.legend(), title="hyperik interact")
 
     def _add_controls(self):
         p = self.ps.model.ee_position(self.q) * M_TO_MM
@@ -112,8 +138,8 @@ class InteractiveSession:
         self.meshcat.AddButton("Stop")
 
     def _draw(self):
-        draw_arm(self.meshcat, "arm", self.ps.arm, self.q)
-        draw_point(self.meshcat, "target", self.target_mm() * MM)
+        draw_arm(self.meshcat, "arm", self.ps.arm, self.q, ARM_RGB)
+        draw_point(self.meshcat, "target", self.target_mm() * MM, rgba=(*TARGET_RGB, 1.0))
 
     def target_mm(self) -> np.ndarray:
         """The target the sliders set (mm)."""
@@ -161,11 +187,21 @@ class InteractiveSession:
     def stop_requested(self) -> bool:
         return self.meshcat.GetButtonClicks("Stop") > self._stop_clicks
 
-    def run(self, *, max_steps: int | None = None, period_s: float = 0.05, log=print) -> None:
-        """Follow the sliders until Stop is pressed (or ``max_steps`` changes were handled)."""
-        log(f"hyperik interact: open {self.meshcat.web_url()} ; press Stop in the browser to end")
-        handled = 0
-        while not self.stop_requested() and (max_steps is None or handled < max_steps):
+    def run(self, *, max_steps: int | None = None, max_polls: int | None = None, period_s: float = 0.05,
+            page=None, log=print) -> None:
+        """Follow the sliders until Stop is pressed, ``max_steps`` changes were handled or ``max_polls`` reads done.
+
+        ``page``: where to write the page with the controls open (``write_page``), or None.
+        """
+        written = self.write_page(page) if page is not None else None
+        where = (f"open {written} (controls open, legend) or {self.meshcat.web_url()}" if written is not None
+                 else f"open {self.meshcat.web_url()} (the sliders are under Open Controls)")
+        log(f"hyperik interact: {where}; press Stop in the browser to end")
+        log("  colours: " + ", ".join(label for label, _ in self.legend()))
+        handled = polls = 0
+        while not self.stop_requested() and (max_steps is None or handled < max_steps) and (
+                max_polls is None or polls < max_polls):
+            polls += 1
             r = self.step()
             if r is None:
                 time.sleep(period_s)

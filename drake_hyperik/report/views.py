@@ -18,6 +18,7 @@ file.  The constructor's "listening on localhost:7000" log line is silenced.
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -31,7 +32,7 @@ from drake_hyperik.report.plots import clip_segment
 
 __all__ = ["camera_for", "draw_obstacles_and_camera", "geometry_aabb", "segment_pose", "with_legend", "get_meshcat",
            "draw_arm", "draw_obstacles", "draw_point", "frame_camera", "obstacle_legend", "solutions_html", "PALETTE",
-           "SEE_THROUGH_ALPHA"]
+           "SEE_THROUGH_ALPHA", "FOV_DEG", "fill_distance"]
 
 PALETTE = [
     (0.90, 0.40, 0.10), (0.15, 0.45, 0.80), (0.20, 0.65, 0.30), (0.75, 0.20, 0.60),
@@ -133,10 +134,24 @@ def _is_outline(ob) -> bool:
     return isinstance(ob.shape, Box) and ob.name.endswith("#box")
 
 
+# Meshcat's default camera: a three.js perspective camera of this vertical field of view.
+FOV_DEG = 75.0
+
+
+def fill_distance(lo_m: np.ndarray, hi_m: np.ndarray, *, margin: float = 1.1) -> float:
+    """How far from the centre of the box ``[lo_m, hi_m]`` the camera sees all of it, filling the view.
+
+    The box's bounding sphere (radius half its diagonal, at least 1 cm) spans the
+    vertical field of view ``FOV_DEG`` at ``radius / sin(fov / 2)``; ``margin`` keeps an edge.
+    """
+    radius = max(0.5 * float(np.linalg.norm(np.asarray(hi_m) - np.asarray(lo_m))), 0.01)
+    return margin * radius / math.sin(math.radians(FOV_DEG) / 2)
+
+
 def camera_for(points_m: np.ndarray, obstacles: Sequence = ()) -> tuple[np.ndarray, np.ndarray, list]:
     """Eye and target framing ``points_m`` (the arm and its targets) from a side where little is in the way.
 
-    Each direction of ``_VIEW_DIRECTIONS`` is scored by how many of ``obstacles``
+    The eye is ``fill_distance`` from the framed box's centre.  Each direction of ``_VIEW_DIRECTIONS`` is scored by how many of ``obstacles``
     (solids only: bounding boxes are outlines and hide nothing) cross the sight
     lines from the eye to the framed points' centre and corners; the first with the
     fewest wins.  Returns ``(eye, target, obstacles still in the way)``.
@@ -144,12 +159,12 @@ def camera_for(points_m: np.ndarray, obstacles: Sequence = ()) -> tuple[np.ndarr
     pts = np.asarray(points_m, dtype=float).reshape(-1, 3)
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     centre = (lo + hi) / 2
-    size = max(float(np.linalg.norm(hi - lo)), 0.02)
+    distance = fill_distance(lo, hi)
     boxes = [(ob, *geometry_aabb(ob)) for ob in obstacles if not _is_outline(ob)]
     aims = [centre, *pts[:: max(1, len(pts) // 8)]]
     best = None
     for k, d in enumerate(_VIEW_DIRECTIONS):
-        eye = centre + size * d / np.linalg.norm(d) * 1.05
+        eye = centre + distance * d / np.linalg.norm(d)
         blocking = [ob for ob, b_lo, b_hi in boxes if any(clip_segment(eye, a, b_lo, b_hi) is not None for a in aims)]
         if best is None or len(blocking) < len(best[2]):
             best = (eye, centre, blocking)
