@@ -145,3 +145,30 @@ def test_results_json_is_written_before_the_plots(tmp_path, capsys, monkeypatch)
     assert [t["success"] for t in json.loads((d / "results.json").read_text())["targets"]] == [True, True]
     assert "Traceback" in (d / "traceback.txt").read_text()
     assert sorted(p.name for p in d.iterdir()) == ["results.json", "traceback.txt"]
+
+
+def test_ik_on_a_model_arm_goes_through_the_runners_self_collision_acceptance(tmp_path, capsys):
+    """``hyperik ik --model`` gives the entries ``hyperik run`` gives for the same targets (self-collision on, 0.5 mm between links); ``--no-self-collision`` leaves it out."""
+    from drake_hyperik.app.run import run_scenario
+    from drake_hyperik.scenario.load import load_scenario
+
+    urdf = ROOT / "urdf" / "snake_revolute_pairs.urdf"
+    targets = [[80, 30, 20], [40, -60, -30]]
+    (tmp_path / "s.yaml").write_text(f"arm: {{model: {urdf}, tip_frame: tool0}}\ntargets_mm: {targets}\n"
+                                     "solver: {history: false, time_budget_s: 1.0}\nseed: 0\n")
+    ran = run_scenario(load_scenario(tmp_path / "s.yaml"), name="s", out_dir=tmp_path / "out", html=False)["targets"]
+    capsys.readouterr()
+
+    def ik(*flags):
+        args = ["ik", "--model", urdf, "--tip-frame", "tool0", "--json", *flags]
+        for t in targets:
+            args += ["--target-mm", *t]
+        assert _main(*args) == 0
+        return json.loads(capsys.readouterr().out)["results"]
+
+    def untimed(entry):
+        return {k: v for k, v in entry.items() if "time" not in k}
+
+    assert [untimed(e) for e in ik()] == [untimed(e) for e in ran]
+    assert all(e["clearance_requested_mm"] == 0.5 and e["self_colliding_pairs"] == [] for e in ran)
+    assert all("self_colliding_pairs" not in e for e in ik("--no-self-collision"))

@@ -232,6 +232,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--package-path", action="append", metavar="NAME=DIR", help="package:// folder (repeatable)")
     p.add_argument("--base-frame", help="model frame welded to the world (default: its root link)")
     p.add_argument("--tip-frame", help="model frame at the end of the chain (required with --model)")
+    p.add_argument("--self-collision", action=argparse.BooleanOptionalAction, default=None,
+                   help="keep the arm's own links apart (collision.clearance_mm, 0.5 mm), as hyperik run does "
+                        "(default: on with --model, off for the built-in arm)")
     p.add_argument("--tip-offset-mm", nargs=3, type=float_in(-MAX_MM, MAX_MM), metavar=("X", "Y", "Z"),
                    help="tool point in the tip frame, in mm (default: 0 0 0, the frame's origin)")
     p.add_argument("--rpy-deg", nargs=3, type=float_in(-MAX_MM, MAX_MM), action="append", metavar=("R", "P", "Y"),

@@ -6,8 +6,12 @@ The arm is the model file's chain from ``--base-frame`` to ``--tip-frame``
 and one code path for both.  Each ``--target-mm`` is solved as a position
 target (``--starts N`` > 1: a multi-start keeping the distinct solutions), or,
 with ``--rpy-deg``, as a pose (``ik.pose.solve_pose_ik``); every answer is
-verified from the returned joints.  Mistakes in the model file are one-line
-errors naming the file and the element (the CLI exits 2).
+verified from the returned joints.  With self-collision (on for a model arm,
+as ``hyperik run`` has it; ``--no-self-collision`` turns it off,
+``--self-collision`` on for the built-in arm) each target goes through the
+runner's solver and acceptance (``ik.clutter``: the arm's own link pairs kept
+``collision.clearance_mm`` apart, 0.5 mm by default).  Mistakes in the model
+file are one-line errors naming the file and the element (the CLI exits 2).
 """
 
 from __future__ import annotations
@@ -22,7 +26,7 @@ import numpy as np
 from drake_hyperik.errors import HyperIkError, InputError
 from drake_hyperik.units import mm_to_m
 
-__all__ = ["run_ik", "model_from_args", "generated_arm", "parse_package_paths"]
+__all__ = ["run_ik", "model_from_args", "generated_arm", "parse_package_paths", "self_collision_clutter"]
 
 def parse_package_paths(items) -> dict[str, str]:
     """``NAME=DIR`` strings -> ``{name: dir}``; InputError on a malformed one."""
@@ -80,19 +84,50 @@ def model_from_args(args):
         raise _one_line(e) from None
 
 
-def _position_entry(model, t, i: int, args, options, program) -> dict:
+def self_collision_clutter(model, args):
+    """The runner's clutter problem for the arm's own links if self-collision is on, else None.
+
+    On by default for ``--model`` (as ``collision.self_collision`` in a scenario),
+    off for the built-in arm; ``--self-collision`` / ``--no-self-collision`` decide.
+    The options are a scenario's defaults (``scenario.options.clutter_options``).
+    """
+    from drake_hyperik.ik.clutter import build_clutter
+    from drake_hyperik.scenario.options import clutter_options
+    from drake_hyperik.scenario.schema import ArmConfig, CollisionConfig, Scenario, SolverConfig
+    from drake_hyperik.scene.obstacles import Scene
+
+    on = args.self_collision if args.self_collision is not None else bool(args.model)
+    if not on:
+        return None
+    sc = Scenario(arm=ArmConfig(model=args.model or ""), collision=CollisionConfig(self_collision=True),
+                  solver=SolverConfig(method=args.solver, time_budget_s=args.time_budget_s))
+    method = "penalty" if args.solver == "nelder-mead" else "constraint"
+    return build_clutter(model.arm, Scene(), clutter_options(sc, method=method))
+
+
+def _named(result, model) -> dict:
+    """``result``'s JSON entry with the arm's joint names (as the runner writes it)."""
+    result.joint_names = result.joint_names or tuple(model.arm.joint_names)
+    return result.to_json()
+
+
+def _position_entry(model, t, i: int, args, options, program, clutter=None) -> dict:
     """The JSON entry of position target ``t`` (mm): one solve, or a multi-start with ``--starts``."""
     from drake_hyperik.ik.multistart import MultiStartOptions, multistart
     from drake_hyperik.ik.solve import solve_ik
 
     p = mm_to_m(np.asarray(t))
     if args.starts > 1:
+        # With self-collision: starts screened and every kept solution accepted as the runner does.
+        hooks = dict(zip(("score", "accept"), clutter.multistart_hooks(p))) if clutter is not None else {}
         ms = multistart(model, p, options=MultiStartOptions(starts=args.starts, local_solver=args.solver),
-                        seed=args.seed + i, ik_options=options)
+                        seed=args.seed + i, ik_options=options, **hooks)
         entry = ms.best.to_json() if ms.best is not None else {"target_mm": list(t), "success": False,
                                                                  "status": "not_solved"}
         entry["solutions"] = [s.to_json() for s in ms.solutions]
         return entry
+    if clutter is not None:
+        return _named(clutter.solve(p, seed=args.seed + i), model)
     return solve_ik(model, p, options=options, program=program, seed=args.seed + i).to_json()
 
 
@@ -143,7 +178,8 @@ def run_ik(args) -> int:
 
         warm_up_kernels()  # the compiled kernel loads once (~0.3 s); the times below are per target
     options = IkOptions(solver=args.solver, time_budget_s=args.time_budget_s)
-    program = None if rpys else build_ik(model, options)
+    clutter = self_collision_clutter(model, args)
+    program = None if rpys or clutter is not None else build_ik(model, options)
     tolerance = 0.01 if args.orientation_tolerance_deg is None else args.orientation_tolerance_deg
     entries = []
     for i, t in enumerate(targets):
@@ -151,9 +187,10 @@ def run_ik(args) -> int:
         try:
             if rpy is not None:
                 pose = PoseTarget.from_mm_deg(t, rpy, tolerance)
-                entry = solve_pose_ik(model, pose, options=options, seed=args.seed + i).to_json()
+                entry = (_named(clutter.solve_pose(pose, seed=args.seed + i), model) if clutter is not None
+                         else solve_pose_ik(model, pose, options=options, seed=args.seed + i).to_json())
             else:
-                entry = _position_entry(model, t, i, args, options, program)
+                entry = _position_entry(model, t, i, args, options, program, clutter)
         except Exception as e:  # noqa: BLE001 -- one target (even a bug in it) must not lose the others
             reason = str(e) if isinstance(e, HyperIkError) else f"internal error: {type(e).__name__}: {e}"
             entry = {"target_mm": list(t), "success": False, "status": "error", "reason": reason,
