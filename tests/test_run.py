@@ -233,3 +233,33 @@ def test_a_path_scenario_among_obstacles_builds_each_plant_once(tmp_path, monkey
     res = run_scenario(sc, name="ball", out_dir=tmp_path, html=True, quick=True)
     assert res["paths"][0]["methods"]["redundancy"]["solved_waypoints"] == 5
     assert sorted(builds) == [0, 1, 1]
+
+
+def test_a_refused_scenario_among_several_has_its_row_and_reason(tmp_path, capsys, monkeypatch):
+    """A scenario refused as not supported (at load or while it runs) gets a "refused" row with its field and reason in
+    the summary and on the run's page; the others run and keep their rows."""
+    from drake_hyperik.app import run
+    from drake_hyperik.errors import Unsupported
+
+    ok = "targets_mm: [[18, 18, 20]]\nsolver: {method: lm, history: false}\n"
+    (tmp_path / "a_ok.yaml").write_text(ok)
+    (tmp_path / "b_refused_at_load.yaml").write_text(
+        "targets_mm: [[18, 18, 20]]\nposes: [{position_mm: [18, 18, 20]}]\nsolver: {approach_axis: [0, 0, 1]}\n")
+    (tmp_path / "c_refused_running.yaml").write_text(ok + "seed: 77\n")
+    real = run.build_setup
+
+    def refusing(sc):
+        if sc.seed == 77:
+            raise Unsupported("solver.method", "lm", "cannot do this scenario (a refusal while it runs)")
+        return real(sc)
+
+    monkeypatch.setattr(run, "build_setup", refusing)
+    code = run.run_scenarios(sorted(tmp_path.glob("*.yaml")), out_dir=tmp_path / "out", html=False)
+    assert code == run.EXIT_BAD_INPUT
+    rows = {line.split()[0]: line for line in capsys.readouterr().out.splitlines() if line[:2] in ("a_", "b_", "c_")}
+    assert rows["a_ok"].split()[1:3] == ["1", "1"]  # targets, solved
+    assert "refused:" in rows["b_refused_at_load"] and "solver.approach_axis" in rows["b_refused_at_load"]
+    assert "not supported" in rows["b_refused_at_load"]
+    assert "refused:" in rows["c_refused_running"] and "a refusal while it runs" in rows["c_refused_running"]
+    page = (tmp_path / "out" / "index.html").read_text()
+    assert "solver.approach_axis" in page and "a refusal while it runs" in page
