@@ -151,10 +151,11 @@ def fill_distance(lo_m: np.ndarray, hi_m: np.ndarray, *, margin: float = 1.1) ->
 def camera_for(points_m: np.ndarray, obstacles: Sequence = ()) -> tuple[np.ndarray, np.ndarray, list]:
     """Eye and target framing ``points_m`` (the arm and its targets) from a side where little is in the way.
 
-    The eye is ``fill_distance`` from the framed box's centre.  Each direction of ``_VIEW_DIRECTIONS`` is scored by how many of ``obstacles``
-    (solids only: bounding boxes are outlines and hide nothing) cross the sight
-    lines from the eye to the framed points' centre and corners; the first with the
-    fewest wins.  Returns ``(eye, target, obstacles still in the way)``.
+    The eye is ``fill_distance`` from the framed box's centre.  Each direction of
+    ``_VIEW_DIRECTIONS`` is scored by how many of ``obstacles`` (solids only:
+    bounding boxes are outlines and hide nothing) cross the sight lines from the
+    eye to the framed points' centre and corners; the first with the fewest wins.
+    Returns ``(eye, target, obstacles still in the way)``.
     """
     pts = np.asarray(points_m, dtype=float).reshape(-1, 3)
     lo, hi = pts.min(axis=0), pts.max(axis=0)
