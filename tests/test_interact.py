@@ -57,7 +57,7 @@ def test_interact_moves_a_model_file_arm_among_obstacles(tmp_path):
 
 
 def test_the_view_opens_framed_on_the_workspace_with_every_obstacle_drawn():
-    """The live view looks at the centre of the arm's workspace box from where the box fills the field of view, and draws every obstacle visible."""
+    """The live view looks at the centre of the arm's workspace box from where the box fills the field of view, draws every obstacle visible, and no opaque solid hides the arm."""
     from drake_hyperik.report.views import FOV_DEG
     from tests.meshcat_scene import read_scene
 
@@ -73,6 +73,14 @@ def test_the_view_opens_framed_on_the_workspace_with_every_obstacle_drawn():
     for part in session.ps.scene.parts:
         assert drawn.shown(f"/drake/obstacles/{part.name}"), part.name
     assert drawn.shown("/drake/arm/link1") and drawn.shown("/drake/target")
+    # The arm inside the chamber is seen: no opaque solid between the camera and a joint centre.
+    from drake_hyperik.report.plots import clip_segment
+    from drake_hyperik.report.views import geometry_aabb
+
+    for c in session.ps.arm.joint_centres(session.q)[1:]:
+        for ob in session.ps.scene.exact_geometry():
+            if drawn.opacity[f"/drake/obstacles/{ob.name}"] == 1.0:
+                assert clip_segment(drawn.eye_m, c, *geometry_aabb(ob)) is None, ob.name
 
 
 def test_the_page_opens_the_controls_connects_to_the_session_and_has_a_legend(tmp_path):

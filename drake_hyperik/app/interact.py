@@ -117,7 +117,8 @@ class InteractiveSession:
         lo, hi = self.workspace_box_m()
         corners = np.array([[(lo, hi)[i & 1][0], (lo, hi)[(i >> 1) & 1][1], (lo, hi)[i >> 2][2]] for i in range(8)])
         self._geometry = self.ps.scene.drawing_geometry() if self.ps.scene is not None else []
-        self._see_through = draw_obstacles_and_camera(self.meshcat, corners, self._geometry)
+        arm = self.ps.arm.joint_centres(self.q)  # the arm where it starts: what must be seen
+        self._see_through = draw_obstacles_and_camera(self.meshcat, corners, self._geometry, seen_m=arm)
 
     def legend(self) -> list[tuple[str, tuple[float, float, float]]]:
         """What the colours mean: the arm, the target, the obstacles and their bounding boxes."""

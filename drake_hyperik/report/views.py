@@ -148,21 +148,25 @@ def fill_distance(lo_m: np.ndarray, hi_m: np.ndarray, *, margin: float = 1.1) ->
     return margin * radius / math.sin(math.radians(FOV_DEG) / 2)
 
 
-def camera_for(points_m: np.ndarray, obstacles: Sequence = ()) -> tuple[np.ndarray, np.ndarray, list]:
+def camera_for(points_m: np.ndarray, obstacles: Sequence = (), *,
+               seen_m: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, list]:
     """Eye and target framing ``points_m`` (the arm and its targets) from a side where little is in the way.
 
     The eye is ``fill_distance`` from the framed box's centre.  Each direction of
     ``_VIEW_DIRECTIONS`` is scored by how many of ``obstacles`` (solids only:
     bounding boxes are outlines and hide nothing) cross the sight lines from the
-    eye to the framed points' centre and corners; the first with the fewest wins.
-    Returns ``(eye, target, obstacles still in the way)``.
+    eye to the framed points' centre and corners (or to ``seen_m``, the points that
+    must be seen, when the framed box is larger: a live view frames the workspace
+    and must see the arm); the first with the fewest wins.  Returns ``(eye,
+    target, obstacles still in the way)``.
     """
     pts = np.asarray(points_m, dtype=float).reshape(-1, 3)
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     centre = (lo + hi) / 2
     distance = fill_distance(lo, hi)
     boxes = [(ob, *geometry_aabb(ob)) for ob in obstacles if not _is_outline(ob)]
-    aims = [centre, *pts[:: max(1, len(pts) // 8)]]
+    seen = pts if seen_m is None else np.asarray(seen_m, dtype=float).reshape(-1, 3)
+    aims = [centre if seen_m is None else seen.mean(axis=0), *seen[:: max(1, len(seen) // 8)]]
     best = None
     for k, d in enumerate(_VIEW_DIRECTIONS):
         eye = centre + distance * d / np.linalg.norm(d)
@@ -181,15 +185,16 @@ SEE_THROUGH_ALPHA = 0.2
 
 
 def _encloses(ob, framed_m: np.ndarray) -> bool:
-    """Whether ``ob`` is a wall rather than a thing in the workspace: its box spans half the framed size or more."""
+    """Whether ``ob`` is a wall rather than a thing in the workspace: its box's longest edge is half the
+    framed box's longest edge or more (a chamber's wall is; the sphere a path goes over is not)."""
     lo, hi = geometry_aabb(ob)
     pts = np.asarray(framed_m, dtype=float).reshape(-1, 3)
-    framed = max(float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))), 0.02)
+    framed = max(float(np.max(pts.max(axis=0) - pts.min(axis=0))), 0.01)
     return bool(np.all(np.isfinite(hi - lo))) and float(np.max(hi - lo)) >= 0.5 * framed
 
 
 def draw_obstacles_and_camera(meshcat: Meshcat, framed_m: np.ndarray, obstacles: Sequence,
-                              *, before_camera=None) -> list:
+                              *, before_camera=None, seen_m: np.ndarray | None = None) -> list:
     """Draw ``obstacles`` and point the camera at ``framed_m`` from a side where little is in the way.
 
     Every obstacle is drawn and visible: the solids opaque, their bounding boxes
@@ -198,9 +203,10 @@ def draw_obstacles_and_camera(meshcat: Meshcat, framed_m: np.ndarray, obstacles:
     hidden; a small one (the sphere a path goes over) stays opaque, since it is
     what the task is about.  ``before_camera`` runs after the obstacles are drawn
     and before the camera is set (a motion view records its animation there).
+    ``seen_m``: the points that must be seen, if not all of ``framed_m`` (``camera_for``).
     Returns the see-through obstacles.
     """
-    eye, centre, in_way = camera_for(framed_m, obstacles)
+    eye, centre, in_way = camera_for(framed_m, obstacles, seen_m=seen_m)
     see_through = [ob for ob in in_way if _encloses(ob, framed_m)]
     draw_obstacles(meshcat, obstacles, see_through=see_through)
     if before_camera is not None:
