@@ -22,6 +22,7 @@ from drake_hyperik.paths.solution import PathSolution
 from drake_hyperik.paths.tasks import TaskPath, path_from_config
 from drake_hyperik.paths.verify import verify_path
 from drake_hyperik.paths.whole_path import solve_whole_path
+from drake_hyperik.scenario.model import arm_source
 from drake_hyperik.scenario.options import (
     link_point_model,
     path_options,
@@ -59,7 +60,6 @@ class PathScene:
 
     def __init__(self, sc, *, model: ArmModel | None = None, verifier=None, scene: Scene | None = None):
         self.scenario = sc
-        self.arm: Arm = model.arm if model is not None else sc.load_arm()
         own = self_collision_on(sc)
         self.scene: Scene | None = None
         if sc.obstacles or own:
@@ -69,8 +69,9 @@ class PathScene:
             if self.scene is not None:
                 geometry = (self.scene.box_geometry() if sc.collision.geometry == "boxes"
                             else self.scene.exact_geometry())
-            model = build_model(self.arm, geometry)
+            model = build_model(arm_source(sc), geometry)  # the arm is read from it (no other plant)
         self.model: ArmModel = model
+        self.arm: Arm = model.arm
         if own:
             filter_pairs_touching_at_default(self.model)
         elif self.scene is not None:
