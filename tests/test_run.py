@@ -190,3 +190,83 @@ def _burn(until: float) -> None:
     x = 0
     while _time.time() < until:
         x += 1
+
+
+def _count_builds(monkeypatch) -> list[int]:
+    """Record the obstacle count of every arm plant built from now on (the arm cache emptied first)."""
+    import drake_hyperik.arm._plant as plant
+
+    builds: list[int] = []
+    real = plant.ArmModel.__init__
+
+    def counting(self, source, obstacles=()):
+        builds.append(len(tuple(obstacles)))
+        real(self, source, obstacles)
+
+    monkeypatch.setattr(plant.ArmModel, "__init__", counting)
+    monkeypatch.setattr(plant, "_ARMS", {})
+    return builds
+
+
+def test_a_position_scenario_builds_one_plant(tmp_path, monkeypatch):
+    """A position scenario without obstacles builds exactly one plant, the arm read from it (the minimum)."""
+    from drake_hyperik.app._run import run_scenario
+
+    builds = _count_builds(monkeypatch)
+    sc = load_scenario_text(
+        "arm: {modules: 3}\ntargets_mm: [[18, 18, 20], [20, 10, 30]]\nsolver: {history: false}\n", file="one.yaml"
+    )
+    res = run_scenario(sc, name="one", out_dir=tmp_path, html=False, quick=True)
+    assert all(t["success"] for t in res["targets"])
+    assert builds == [0]
+
+
+def test_a_path_scenario_among_obstacles_builds_each_plant_once(tmp_path, monkeypatch):
+    """A path scenario among obstacles builds three plants: the arm's own (read once per process) and the two
+    it uses, the constraint's and the exact verifier's (the paths reuse the clutter solver's; six before)."""
+    from drake_hyperik.app._run import run_scenario
+
+    builds = _count_builds(monkeypatch)
+    sc = load_scenario_text(
+        "arm: {modules: 3}\n"
+        "obstacles: [{name: ball, kind: sphere, position_mm: [30, 0, 60], radius_mm: 5}]\n"
+        "paths:\n"
+        "  - {name: under, kind: line, points_mm: [[30, -10, 45], [30, 10, 45]], waypoints: 5,"
+        " baseline: false, whole_path: false, penalty_method: false}\n"
+        "seed: 3\n",
+        file="ball.yaml",
+    )
+    res = run_scenario(sc, name="ball", out_dir=tmp_path, html=True, quick=True)
+    assert res["paths"][0]["methods"]["redundancy"]["solved_waypoints"] == 5
+    assert sorted(builds) == [0, 1, 1]
+
+
+def test_a_refused_scenario_among_several_has_its_row_and_reason(tmp_path, capsys, monkeypatch):
+    """A scenario refused as not supported (at load or while it runs) gets a "refused" row with its field and reason in
+    the summary and on the run's page; the others run and keep their rows."""
+    import drake_hyperik.app._run as run
+    from drake_hyperik.errors import Unsupported
+
+    ok = "targets_mm: [[18, 18, 20]]\nsolver: {name: lm, history: false}\n"
+    (tmp_path / "a_ok.yaml").write_text(ok)
+    (tmp_path / "b_refused_at_load.yaml").write_text(
+        "targets_mm: [[18, 18, 20]]\nposes: [{position_mm: [18, 18, 20]}]\nsolver: {approach_axis: [0, 0, 1]}\n"
+    )
+    (tmp_path / "c_refused_running.yaml").write_text(ok + "seed: 77\n")
+    real = run.build_setup
+
+    def refusing(sc):
+        if sc.seed == 77:
+            raise Unsupported("solver.name", "lm", "cannot do this scenario (a refusal while it runs)")
+        return real(sc)
+
+    monkeypatch.setattr(run, "build_setup", refusing)
+    code = run.run_scenarios(sorted(tmp_path.glob("*.yaml")), out_dir=tmp_path / "out", html=False)
+    assert code == run.EXIT_BAD_INPUT
+    rows = {line.split()[0]: line for line in capsys.readouterr().out.splitlines() if line[:2] in ("a_", "b_", "c_")}
+    assert rows["a_ok"].split()[1:3] == ["1", "1"]  # targets, solved
+    assert "refused:" in rows["b_refused_at_load"] and "solver.approach_axis" in rows["b_refused_at_load"]
+    assert "not supported" in rows["b_refused_at_load"]
+    assert "refused:" in rows["c_refused_running"] and "a refusal while it runs" in rows["c_refused_running"]
+    page = (tmp_path / "out" / "index.html").read_text()
+    assert "solver.approach_axis" in page and "a refusal while it runs" in page

@@ -141,7 +141,7 @@ def _cmd_interact(args) -> int:
     from drake_hyperik.app._interact import InteractiveSession
     from drake_hyperik.scenario._load import load_scenario
 
-    InteractiveSession(load_scenario(_scenario_path(args.scenario))).run(max_steps=args.max_steps)
+    InteractiveSession(load_scenario(_scenario_path(args.scenario))).run(max_steps=args.max_steps, page=args.page)
     return 0
 
 
@@ -262,6 +262,13 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--base-frame", help="model frame welded to the world (default: its root link)")
     p.add_argument("--tip-frame", help="model frame at the end of the chain (required with --model)")
     p.add_argument(
+        "--self-collision",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="keep the arm's own links apart (collision.clearance_mm, 0.5 mm), as hyperik run does "
+        "(default: on with --model, off for the built-in arm)",
+    )
+    p.add_argument(
         "--tip-offset-mm",
         nargs=3,
         type=float_in(-MAX_MM, MAX_MM),
@@ -352,6 +359,11 @@ def _parser() -> argparse.ArgumentParser:
     p = add_command(sub, "interact", "a live Meshcat session: the arm follows the target sliders", _cmd_interact)
     p.add_argument("scenario", help="scenario YAML file or bundled name")
     p.add_argument("--max-steps", type=int_in(1, 10**9), default=None, help="stop after this many moves")
+    p.add_argument(
+        "--page",
+        default="out/interact.html",
+        help="write the session's page here: controls open (the sliders show), with a legend",
+    )
     return ap
 
 

@@ -13,7 +13,6 @@ traceback is written beside the results).
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import os
 import reprlib
@@ -24,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from drake_hyperik.app._figures import plot_scenario, view_scenario
 from drake_hyperik.app._outcomes import (
     SUMMARY_HEADER,
     FileRun,
@@ -32,31 +32,19 @@ from drake_hyperik.app._outcomes import (
     surprise_lines,
     surprises,
 )
-from drake_hyperik.arm._arm import Arm
-from drake_hyperik.arm._plant import ArmModel
+from drake_hyperik.app._setup import Setup, build_setup
 from drake_hyperik.errors import HyperIkError, InputError
-from drake_hyperik.ik._clutter import ClutterProblem, build_clutter
 from drake_hyperik.ik._multistart import global_search, multistart, starts_sweep
 from drake_hyperik.ik._pose import solve_pose_ik
-from drake_hyperik.ik._program import IkOptions, IkProgram, build_ik
 from drake_hyperik.ik._solve import solve_ik
 from drake_hyperik.report._page import write_index
 from drake_hyperik.scenario._load import load_scenario
-from drake_hyperik.scenario._model import build_scenario_model, pose_targets
-from drake_hyperik.scenario._options import (
-    clutter_options,
-    multistart_options,
-    self_collision_on,
-)
+from drake_hyperik.scenario._model import pose_targets
+from drake_hyperik.scenario._options import multistart_options
 from drake_hyperik.scenario._schema import Scenario
-from drake_hyperik.scene._obstacles import Scene, build_scene
 from drake_hyperik.units import M_TO_MM, rad_to_deg
 
 EXIT_OK, EXIT_UNSOLVED, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
-# Configurations drawn in the plots and the 3-D view ("first 12 of N" beyond).
-SHOWN = 12
-# Obstacle parts drawn as wireframes in the configuration plots (beyond: bounding boxes only).
-SHAPES_DRAWN = 100
 # Up to this many targets every target gets a line; beyond, a progress line every N targets.
 VERBOSE_TARGETS = 50
 
@@ -83,33 +71,6 @@ def _log(msg: str):
 
 def _mm(p) -> list:
     return np.round(np.asarray(p) * M_TO_MM, 3).tolist()
-
-
-@dataclasses.dataclass
-class _Setup:
-    """A scenario's arm, plant, IK program and (with obstacles) scene and clutter solver."""
-
-    arm: Arm
-    model: ArmModel
-    options: IkOptions
-    program: IkProgram
-    scene: Scene | None = None
-    clutter: ClutterProblem | None = None
-
-
-def _build(sc: Scenario) -> _Setup:
-    arm = sc.load_arm()
-    model = build_scenario_model(sc)
-    options = sc.ik_options()
-    setup = _Setup(arm, model, options, build_ik(model, options))
-    # With obstacles (or self-collision, on by default for a model file's arm), targets are
-    # solved by drake_hyperik.ik._clutter (the constraint formulation, or the paper's penalty
-    # method when solver.name is nelder-mead) and verified by exact distances to the true shapes.
-    if sc.obstacles or self_collision_on(sc):
-        setup.scene = build_scene(sc.obstacles)
-        method = "penalty" if sc.solver.name == "nelder-mead" else "constraint"
-        setup.clutter = build_clutter(arm, setup.scene, clutter_options(sc, formulation=method))
-    return setup
 
 
 def _arm_summary(arm, model) -> dict:
@@ -139,12 +100,12 @@ def _arm_summary(arm, model) -> dict:
     return out
 
 
-def _header(sc: Scenario, name: str, s: _Setup) -> dict:
+def _header(sc: Scenario, name: str, s: Setup) -> dict:
     results: dict = {
         "scenario": name,
         "description": sc.description,
         "seed": sc.seed,
-        "arm": _arm_summary(s.arm, s.model),
+        "arm": _arm_summary(s.arm, s.built_model()),
         "solver": sc.solver.name,
         "targets": [],
     }
@@ -164,7 +125,7 @@ def _header(sc: Scenario, name: str, s: _Setup) -> dict:
             }
             for ob in s.scene.obstacles
         ]
-        assert s.clutter is not None  # _build sets the scene and the clutter problem together
+        assert s.clutter is not None  # build_setup sets the scene and the clutter problem together
         o = s.clutter.options
         results["clutter"] = {
             "formulation": o.formulation,
@@ -172,14 +133,14 @@ def _header(sc: Scenario, name: str, s: _Setup) -> dict:
             "geometry": o.geometry,
             "clearance_mm": o.clearance_m * M_TO_MM,
             "link_model": o.point_model.link_model,
-            "arm_geometry": s.model.loaded.collision_mode,
+            "arm_geometry": s.built_model().loaded.collision_mode,
             "self_collision": o.self_collision,
             "self_collision_filtered_pairs": [list(p) for p in s.clutter.verifier.filtered_pairs],
         }
     return results
 
 
-def _solve_one(sc: Scenario, s: _Setup, i: int, p: np.ndarray, q_seed):
+def _solve_one(sc: Scenario, s: Setup, i: int, p: np.ndarray, q_seed):
     """``(IkResult or None, JSON entry)`` of target ``i``; an error becomes an entry, never a raise."""
     try:
         if s.clutter is not None:
@@ -200,7 +161,7 @@ def _solve_one(sc: Scenario, s: _Setup, i: int, p: np.ndarray, q_seed):
     return r, r.to_json()
 
 
-def _solve_targets(sc: Scenario, s: _Setup, results: dict) -> list:
+def _solve_targets(sc: Scenario, s: Setup, results: dict) -> list:
     """IK per target, each verified; returns ``(index, IkResult)`` of those that returned one."""
     targets = sc.targets_m()
     n, q_seed, t0 = len(targets), sc.q_seed(), time.perf_counter()
@@ -222,7 +183,7 @@ def _solve_targets(sc: Scenario, s: _Setup, results: dict) -> list:
     return solved
 
 
-def _solve_poses(sc: Scenario, s: _Setup, results: dict) -> list:
+def _solve_poses(sc: Scenario, s: Setup, results: dict) -> list:
     """6-D poses, each verified in position and orientation (and clearance among obstacles)."""
     solved = []
     q_seed = sc.q_seed()
@@ -251,7 +212,7 @@ def _solve_poses(sc: Scenario, s: _Setup, results: dict) -> list:
     return solved
 
 
-def _solve_multistart(sc: Scenario, s: _Setup, results: dict, *, quick: bool):
+def _solve_multistart(sc: Scenario, s: Setup, results: dict, *, quick: bool):
     """Multiple solutions per reachable target and the starts sweep (Fig. 8), if asked."""
     if sc.multistart.kind == "none":
         return [], None
@@ -312,71 +273,6 @@ def write_results(results: dict, out_file: Path) -> Path:
     return out_file
 
 
-def _plot(sc: Scenario, s: _Setup, solved: list, multi: list, sweep, out_dir: Path) -> None:
-    """PNG plots: configurations (Figs. 4/6), convergence (Fig. 5), basins (Fig. 7), sweep (Fig. 8)."""
-    import drake_hyperik.report._plots as report
-
-    ok = [r for _, r in solved if r.success]
-    # The true shapes as wireframes up to SHAPES_DRAWN parts; beyond, their bounding boxes only.
-    shapes = s.scene is not None and len(s.scene.parts) <= SHAPES_DRAWN
-    if ok:
-        report.plot_configurations(
-            s.arm,
-            [(f"({', '.join(f'{v:g}' for v in _mm(r.target_m))}) mm", r.q, r.target_m) for r in ok[:SHOWN]],
-            out_dir / "configurations.png",
-            total=len(ok),
-            max_panels=SHOWN,
-            boxes_mm=[np.array([b.lower_m, b.upper_m]) * M_TO_MM for b in s.scene.boxes] if s.scene else (),
-            draw_scene=(lambda ax: report.draw_scene_3d(ax, s.scene)) if shapes else None,
-        )
-    if ok and s.scene is not None:  # the paper's Figs. 16-17: a front and a side view
-        from drake_hyperik.report._projections import plot_front_side
-
-        plot_front_side(
-            s.arm,
-            [(f"({', '.join(f'{v:g}' for v in _mm(r.target_m))}) mm", r.q, r.target_m) for r in ok],
-            out_dir / "front_side.png",
-            scene=s.scene if shapes else None,
-        )
-    hist = [(f"{np.round(r.target_m * M_TO_MM, 2).tolist()}", r.history_mm2) for r in ok if r.history_mm2]
-    if hist:
-        report.plot_convergence(hist[:SHOWN], out_dir / "convergence.png", total=len(hist))
-    for k, ms in enumerate(multi[:SHOWN]):
-        if ms.solutions:
-            report.plot_configurations(
-                s.arm,
-                [(f"solution {j + 1}", x.q, ms.target_m) for j, x in enumerate(ms.solutions[:SHOWN])],
-                out_dir / f"{ms.kind}_{k}_solutions.png",
-                total=len(ms.solutions),
-                max_panels=SHOWN,
-            )
-            report.plot_basins(ms, out_dir / f"{ms.kind}_{k}_basins.png")
-    if sweep:
-        report.plot_starts_sweep(sweep, out_dir / "converged_vs_starts.png")
-    if len(ok) > SHOWN or len(multi) > SHOWN:
-        _log(f"  plots (and the view) show the first {SHOWN} of {len(ok):,} solved targets")
-
-
-def _view(sc: Scenario, s: _Setup, solved: list, multi: list, out_dir: Path, paths=None) -> None:
-    """The self-contained Meshcat HTML view: the first ``SHOWN`` targets and multi-start solutions,
-    and for a path the arm at its first and last waypoint (the motion is in ``<path>_motion.html``)."""
-    from drake_hyperik.report._views import solutions_html
-
-    shown = [(f"target{i}", r.q) for i, r in solved[:SHOWN]]
-    for k, ms in enumerate(multi[:SHOWN]):
-        shown += [(f"{ms.kind}{k}_solution{j + 1}", x.q) for j, x in enumerate(ms.solutions[:SHOWN])]
-    points = list(sc.targets_m()[:SHOWN])
-    for entry, path, sols in (paths.solved if paths is not None else [])[:SHOWN]:
-        rr = sols.get("redundancy")
-        if rr is not None and rr.num_solved:
-            shown += [(f"{path.name} first waypoint", rr.q[0]), (f"{path.name} last waypoint", rr.q[-1])]
-            points += [path.waypoints_m[0], path.waypoints_m[rr.num_solved - 1]]
-    if shown:
-        solutions_html(
-            s.arm, shown, out_dir / "view.html", targets=points, obstacles=s.scene.drawing_geometry() if s.scene else ()
-        )
-
-
 def run_scenario(sc: Scenario, *, name: str, out_dir: Path, html: bool = True, quick: bool = False) -> dict:
     """Run one loaded scenario; write its results into ``out_dir``.
 
@@ -388,7 +284,7 @@ def run_scenario(sc: Scenario, *, name: str, out_dir: Path, html: bool = True, q
     t_start = time.perf_counter()
     out_dir.mkdir(parents=True, exist_ok=True)
     # 1. Model: the arm, the scene and the IK program.
-    setup = _build(sc)
+    setup = build_setup(sc)
     results = _header(sc, name, setup)
     try:
         # 2. IK per target, each verified; one failure never stops the others.
@@ -397,7 +293,7 @@ def run_scenario(sc: Scenario, *, name: str, out_dir: Path, html: bool = True, q
         # 3. Multiple solutions (Tables 3, 6, 7; Fig. 8).
         multi, sweep = _solve_multistart(sc, setup, results, quick=quick)
         # 4. Paths: redundancy resolution, baseline and whole-path, each verified.
-        paths = solve_paths(sc, quick=quick, html=html, log=_log) if sc.paths else None
+        paths = solve_paths(sc, quick=quick, html=html, log=_log, scene=setup.path_scene()) if sc.paths else None
     except KeyboardInterrupt:  # Ctrl-C keeps what was solved
         results.update(interrupted=True, elapsed_s=time.perf_counter() - t_start)
         write_results(results, out_dir / "results.json")
@@ -408,11 +304,11 @@ def run_scenario(sc: Scenario, *, name: str, out_dir: Path, html: bool = True, q
     # 5. results.json first: the plots come after and cannot lose it.
     write_results(results, out_dir / "results.json")
     # 6. Plots, the paths' CSV/PNG/HTML files, and the 3-D view.
-    _plot(sc, setup, solved, multi, sweep, out_dir)
+    plot_scenario(setup, solved, multi, sweep, out_dir)
     if paths is not None:
         write_path_files(paths, out_dir, html=html)
     if html:
-        _view(sc, setup, solved, multi, out_dir, paths)
+        view_scenario(sc, setup, solved, multi, out_dir, paths)
     return results
 
 
