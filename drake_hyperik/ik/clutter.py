@@ -32,7 +32,7 @@ from drake_hyperik.arm.arm import Arm
 from drake_hyperik.arm.plant import ArmModel, as_arm, build_model
 from drake_hyperik.errors import InputError, Unsupported
 from drake_hyperik.ik.acceptance import Task, accept, clearance_figures
-from drake_hyperik.ik.clutter_lm import LM_BATCH, LM_ROUNDS, lm_candidates
+from drake_hyperik.ik.clutter_lm import LmScreen, eq6_values_mm2, solve_lm_first
 from drake_hyperik.ik.penalty_program import PenaltyProgram
 from drake_hyperik.ik.program import IkOptions, build_ik
 from drake_hyperik.ik.result import IkResult
@@ -45,9 +45,9 @@ from drake_hyperik.ik.solvers import (
     GRADIENT_SOLVERS,
     SOLVE_TYPES,
 )
-from drake_hyperik.scene.box_count import BoxIndex
 from drake_hyperik.scene.obstacles import Scene
-from drake_hyperik.scene.points import LinkPointModel, penalty_objective_mm2
+from drake_hyperik.scene.point_kernel import PointCounter
+from drake_hyperik.scene.points import LinkPointModel
 from drake_hyperik.scene.verify import (
     CollisionVerifier,
     filter_fixed_links_from_obstacles,
@@ -64,11 +64,6 @@ __all__ = [
 ]
 
 METHODS = ("penalty", "constraint")
-
-# A verified constraint-formulation answer keeps the clearance asked, less this
-# numerical slack (1e-6 mm), by exact distances from the returned joints.
-# Most LM answers the LM-first stage verifies exactly before SNOPT takes over.
-LM_EXACT_CHECKS = 24
 
 
 @dataclasses.dataclass(frozen=True)
@@ -234,18 +229,20 @@ class ClutterProblem:
         else:
             self.penalty_program = PenaltyProgram(arm, scene, options)
         self._lower, self._upper = scene.box_bounds_m()
-        self._boxes = BoxIndex(self._lower, self._upper)  # the LM stage's Eq. (6) count
+        self._counter = PointCounter(arm, self._lower, self._upper, options.point_model)  # Eq. (6)'s m, compiled
         far = np.full(3, 1e3)  # a point in no solid: only the base link's test can fire
         self._base_blocked = bool(scene.parts) and bool(scene.infeasibility(arm, far))
         # The position task by LM first (first mode, no approach or self-collision constraint).
         self._lm_first = (options.method == "constraint" and options.solve_type == "first"
                           and options.approach_axis is None)
+        self._screen = (LmScreen(arm, self.verifier.model, self._lower, self._upper, point_model=options.point_model,
+                                 margin_m=arm.link_radius_m + options.clearance_m, tolerance_m=options.tolerance_m)
+                        if self._lm_first else None)
 
     def screened_start(self, p_W_target: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """The best of ``screen_samples`` random configurations by Eq. (6)."""
         qs = random_configurations(self.arm, rng, self.options.screen_samples)
-        f = penalty_objective_mm2(self.arm, qs, p_W_target, self._lower, self._upper,
-                                  model=self.options.point_model, penalty=self.options.box_penalty)
+        f = eq6_values_mm2(self.arm, qs, p_W_target, self._counter, box_penalty=self.options.box_penalty)
         return qs[int(np.argmin(f))]
 
     def infeasible_result(self, p: np.ndarray, reason: str, seed: int) -> IkResult:
@@ -334,8 +331,7 @@ class ClutterProblem:
         o, task = self.options, self.task(p)
 
         def score(q):
-            return penalty_objective_mm2(self.arm, q, p, self._lower, self._upper, model=o.point_model,
-                                         penalty=o.box_penalty)
+            return eq6_values_mm2(self.arm, q, p, self._counter, box_penalty=o.box_penalty)
 
         def accept_q(q):
             return accept(self.verifier.model, q, task, self.verifier)
@@ -351,37 +347,8 @@ class ClutterProblem:
                     approach_angle_rad=o.approach_angle_rad, clearance_m=o.required_clearance_m)
 
     def _solve_lm_first(self, p: np.ndarray, rng: np.random.Generator, seed: int):
-        """The position task by LM first (``ik.clutter_lm``): ``(verified IkResult or None, best start)``.
-
-        Answers with no link point in a bounding box are verified as a SNOPT
-        answer is (``_accept_constraint``, joint limits, Drake FK error), at most
-        ``LM_EXACT_CHECKS`` of them; the best-ranked answer is SNOPT's start otherwise.
-        """
-        o, model = self.options, self.verifier.model
-        best, checked = None, 0
-        for rounds in range(1, LM_ROUNDS + 1):
-            Q, f, _ = lm_candidates(self.arm, p, rng, count=LM_BATCH, boxes=self._boxes,
-                                    point_model=o.point_model, box_penalty=o.box_penalty, model=model)
-            if best is None or f[0] < best[1]:
-                best = (Q[0], f[0])
-            for q in Q[f < o.box_penalty / 2]:
-                if checked >= LM_EXACT_CHECKS:
-                    return None, best[0]
-                if model.position_error_m(q, p) > o.tolerance_m:
-                    continue
-                held, figures = constraint_checks(model, q)
-                if not held:
-                    continue
-                checked += 1
-                ok, extra = self._accept_constraint(q)
-                if ok:
-                    figures.update(extra)
-                    figures.update({"stopped_by": "first_verified", "stage": "lm"})
-                    ee = model.ee_position(q)
-                    return IkResult(target_m=p, q=q, success=True, error_m=float(np.linalg.norm(ee - p)), ee_m=ee,
-                                    solver="lm", attempts=rounds, seed=seed, checks=figures), q
-        assert best is not None  # set in the first round
-        return None, best[0]
+        """The position task by LM first (``ik.clutter_lm.solve_lm_first``): ``(verified IkResult or None, start)``."""
+        return solve_lm_first(self, p, rng, seed)
 
     def _clearance_figures(self, min_distance_m: float) -> dict:
         return clearance_figures(min_distance_m, required_m=self.options.required_clearance_m,

@@ -1,66 +1,192 @@
-"""The latency stage of the constraint formulation among obstacles: the position task first, by LM.
+"""The latency stage of the constraint formulation among obstacles: the position task first, by compiled LM.
 
 Most targets of the paper's scenes have collision-free solutions all around, so
 the constraint formulation's SNOPT solve (position constraint + minimum-distance
-constraint, Sect. 3.3) is usually more than is needed.  ``lm_candidates`` solves
-the position task alone, E(theta) = P, by Levenberg-Marquardt on the D-H Jacobian
-(``ik.fast.lm_solve_many``, compiled) from a batch of seeded random starts, and
-ranks the answers by the paper's Eq. (6) (points in bounding boxes, Table 2):
-answers with no link point in a box come first.  The caller verifies those exactly
-as it verifies a SNOPT answer (Drake FK, exact SceneGraph distances >= the
-clearance asked, the formulation's own clearance, the joint limits) and falls back
-to SNOPT with the distance constraint, warm-started from the best-ranked answer,
-when none passes.  Nothing here decides success.
+constraint, Sect. 3.3) is usually more than is needed.  ``LmScreen.run`` solves
+the position task alone, E(theta) = P, by Levenberg-Marquardt on the chain's
+analytic Jacobian (``ik.chain_kernel.lm_solve``) from seeded random starts, one
+after the other in one compiled loop, and scores each answer as it comes:
+
+* m, the paper's Eq. (6) count (link points in bounding boxes, Table 2), and
+* g, the same count of the axis points against the boxes grown by the link
+  radius plus the clearance asked (the link's own surface kept that far off).
+
+The loop stops at the first answer that reaches the target with g = 0 (the
+likeliest to keep the clearance), so a target with free solutions all around
+costs one or two LM solves and no point array.  The caller verifies that answer
+exactly, as it verifies a SNOPT answer (Drake FK, exact SceneGraph distances >=
+the clearance asked, the formulation's own clearance, the joint limits), goes on
+from the next start if it fails, then tries the answers with m = 0, and falls
+back to SNOPT with the distance constraint, warm-started from the best Eq. (6)
+answer, when none passes.  Nothing here decides success.
 """
 
 from __future__ import annotations
+
+import os
 
 import numpy as np
 
 from drake_hyperik.arm.arm import Arm
 from drake_hyperik.arm.plant import as_arm
-from drake_hyperik.ik.fast import lm_solve_many
-from drake_hyperik.ik.solve import random_configurations
-from drake_hyperik.scene.box_count import BoxIndex
-from drake_hyperik.scene.points import LinkPointModel, link_points_from_centres
+from drake_hyperik.ik import chain_kernel
+from drake_hyperik.ik.fast import fast_solver
+from drake_hyperik.ik.result import IkResult
+from drake_hyperik.ik.solve import constraint_checks, random_configurations
+from drake_hyperik.scene import point_kernel
+from drake_hyperik.scene.point_kernel import PointCounter
+from drake_hyperik.scene.points import LinkPointModel
+from drake_hyperik.units import M_TO_MM
 
-__all__ = ["LM_BATCH", "LM_ROUNDS", "eq6_values_mm2", "lm_candidates"]
+__all__ = ["LM_EXACT_CHECKS", "LM_STARTS", "LmScreen", "eq6_values_mm2", "solve_lm_first"]
 
-# Starts per batch, and batches before SNOPT takes over (a count, never a time).
-LM_BATCH = 16
-LM_ROUNDS = 8
+# Seeded starts the LM stage may solve before SNOPT takes over (a count, never a time).
+LM_STARTS = 128
+# Most LM answers the stage verifies exactly before SNOPT takes over.
+LM_EXACT_CHECKS = 24
 
-
-def eq6_values_mm2(arm: Arm, Q: np.ndarray, p_W_target: np.ndarray, boxes: BoxIndex, *,
-                   point_model: LinkPointModel, box_penalty: float) -> np.ndarray:
-    """Eq. (6), f = D^2 (mm^2) + C m, as ``scene.points.penalty_objective_mm2``, m counted near pairs only."""
-    arm = as_arm(arm)
-    centres = arm.joint_centres(Q)  # the last one is the tip E
-    e = (centres[..., -1, :] - np.asarray(p_W_target, dtype=float)) * 1000.0
-    f = np.sum(e * e, axis=-1)
-    if len(boxes.lower):
-        pts, _ = link_points_from_centres(arm, centres, point_model)
-        f = f + box_penalty * boxes.count(pts)
-    return f
+_lm_solve = chain_kernel.lm_solve
+_walk = point_kernel.skeleton_walk
+_count = point_kernel.count_in_boxes
 
 
-def lm_candidates(arm: Arm, p_W_target: np.ndarray, rng: np.random.Generator, *, count: int,
-                  boxes: BoxIndex, point_model: LinkPointModel,
-                  box_penalty: float, model=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Position-only LM answers from ``count`` seeded random starts, best Eq. (6) value first.
+def lm_screen(geom, limits, target, Q, first, out, work, max_iterations, converge_p2, lam2, lam2_min, lam2_max,
+              sgeom, skel, C, wts, wstart, lfirst, radius, cosv, sinv, lo, hi, gfirst, glo, ghi, tol2):
+    """LM from rows ``first``, ``first + 1``, ... of ``Q`` (chain positions, in place) until one is clear.
 
-    ``model`` (the arm's ``ArmModel``, e.g. the verifier's) runs the kernel on that plant;
-    default: the arm's own model, built once.
-
-    Returns:
-        ``(Q, f, err)``: joints ``(count, n)``, their Eq. (6) values (mm^2, the
-        points-in-boxes penalty included) and D-H position errors (m), sorted by
-        ``f`` (ties in start order).
+    Fills ``out[k]`` with |e_p|^2 (m^2), m and g of each row solved, and returns
+    the next row: one past the first row with |e_p|^2 <= ``tol2`` and g = 0, or
+    ``len(Q)`` when there is none.
     """
+    for k in range(first, Q.shape[0]):
+        ep2, er2, it = _lm_solve(geom, limits, 3, target, 0.0, Q[k], work, max_iterations, converge_p2, 0.0,
+                                 lam2, lam2_min, lam2_max)
+        _walk(sgeom, skel, Q[k], C)
+        out[k, 0] = ep2
+        out[k, 1] = _count(C, wts, wstart, lfirst, radius, cosv, sinv, lo, hi)
+        out[k, 2] = _count(C, wts, wstart, gfirst, 0.0, cosv, sinv, glo, ghi)
+        if ep2 <= tol2 and out[k, 2] == 0:
+            return k + 1
+    return Q.shape[0]
+
+
+if not os.environ.get("DRAKE_HYPERIK_NO_NUMBA") and chain_kernel.BACKEND == "numba":
+    import numba
+
+    lm_screen = numba.njit(cache=True, nogil=True)(lm_screen)
+
+
+def _static_links(arm: Arm, first: int) -> int:
+    """Leading links that no joint moves (a base link: its grown count is the scene's, not the answer's)."""
+    rng = np.random.default_rng(0)
+    lo = np.where(np.isfinite(arm.q_lower), arm.q_lower, -np.pi)
+    hi = np.where(np.isfinite(arm.q_upper), arm.q_upper, np.pi)
+    C = arm.joint_centres(rng.uniform(lo, hi, (4, arm.num_positions)))
+    k = first
+    while k < C.shape[1] - 1 and np.all(np.ptp(C[:, k:k + 2, :], axis=0) < 1e-12):
+        k += 1
+    return k
+
+
+class LmScreen:
+    """The LM stage of one scene, built once: the packed chain, the boxes, the grown boxes, work buffers.
+
+    Args:
+        arm: The arm.
+        model: The arm's ``ArmModel`` whose chain the LM runs on (the verifier's).
+        lower_m, upper_m: The bounding boxes (B, 3).
+        point_model: The paper's link points (Table 2).
+        margin_m: Growth of the boxes for g: the link radius plus the clearance asked.
+        tolerance_m: Position error counted as reached.
+    """
+
+    def __init__(self, arm: Arm, model, lower_m: np.ndarray, upper_m: np.ndarray, *, point_model: LinkPointModel,
+                 margin_m: float, tolerance_m: float):
+        self.arm = arm = as_arm(arm)
+        self.solver = fast_solver(model)
+        self.counter = PointCounter(arm, lower_m, upper_m, point_model)
+        self.grown = PointCounter(arm, lower_m, upper_m, point_model, grow_m=margin_m, axis_only=True)
+        if list(self.solver.columns) != self.counter.columns:
+            raise ValueError("the model's chain and the arm's chain have different columns")
+        self.gfirst = _static_links(arm, self.counter.first)
+        self.tol2 = float(tolerance_m) ** 2
+        s = self.solver
+        self._lm = (s.geom, s.limits)
+        self._tail = (s.work, 100, 1e-26, *s.lam2)
+
+    def starts(self, Q_plant: np.ndarray) -> np.ndarray:
+        """Chain starts (N, n), clamped into the limits, of plant positions."""
+        Qc = self.counter.chain_q(Q_plant)
+        if self.solver.limited:
+            np.clip(Qc, self.solver.limits[0], self.solver.limits[1], out=Qc)
+        return Qc
+
+    def run(self, p: np.ndarray, Qc: np.ndarray, first: int, out: np.ndarray) -> int:
+        """``lm_screen`` from row ``first``; the next row to go on from (one past a clear answer)."""
+        c, g = self.counter, self.grown
+        return int(lm_screen(*self._lm, p, Qc, first, out, *self._tail, c.geom, c.skel, c.C, c.wts, c.wstart, c.first,
+                             c.radius, c.cosv, c.sinv, c.lower, c.upper, self.gfirst, g.lower, g.upper, self.tol2))
+
+    def to_plant(self, q_chain: np.ndarray) -> np.ndarray:
+        """Plant positions of one chain answer."""
+        return self.solver.to_plant(np.array(q_chain, dtype=float))
+
+
+def eq6_values_mm2(arm: Arm, Q: np.ndarray, p_W_target: np.ndarray, counter: PointCounter, *,
+                   box_penalty: float) -> np.ndarray:
+    """Eq. (6), f = D^2 (mm^2) + C m, as ``scene.points.penalty_objective_mm2``, m counted by ``counter``."""
     arm = as_arm(arm)
-    p = np.asarray(p_W_target, dtype=float)
-    starts = random_configurations(arm, rng, count)
-    Q, err, _ = lm_solve_many(model if model is not None else arm, np.tile(p, (count, 1)), starts)
-    f = eq6_values_mm2(arm, Q, p, boxes, point_model=point_model, box_penalty=box_penalty)
-    order = np.argsort(f, kind="stable")
-    return Q[order], f[order], err[order]
+    e = (arm.tip_position(Q) - np.asarray(p_W_target, dtype=float)) * 1000.0
+    return np.sum(e * e, axis=-1) + box_penalty * counter.counts(Q)
+
+
+def solve_lm_first(problem, p: np.ndarray, rng: np.random.Generator, seed: int):
+    """The LM stage of ``problem`` (a ``ClutterProblem``) for target ``p``: ``(verified IkResult or None, start)``.
+
+    The compiled screen stops at each answer clear of the grown boxes; each is
+    verified as a SNOPT answer is (``problem._accept_constraint``, joint limits,
+    Drake FK error), then the answers with no link point in a box (fewest
+    grown-box points first), ``LM_EXACT_CHECKS`` exact checks in all; the best
+    Eq. (6) answer (plant positions) is SNOPT's start when none passes.
+    """
+    screen = problem._screen
+    Qc = screen.starts(random_configurations(problem.arm, rng, LM_STARTS))
+    out = np.zeros((LM_STARTS, 3))
+    tried: set[int] = set()
+    k = 0
+    while k < LM_STARTS and len(tried) < LM_EXACT_CHECKS:
+        k = screen.run(p, Qc, k, out)
+        if out[k - 1, 0] <= screen.tol2 and out[k - 1, 2] == 0:
+            tried.add(k - 1)
+            result = _verified(problem, p, screen.to_plant(Qc[k - 1]), seed, k)
+            if result is not None:
+                return result, result.q
+    reached = np.flatnonzero((out[:k, 0] <= screen.tol2) & (out[:k, 1] == 0))
+    for j in reached[np.argsort(out[reached, 2], kind="stable")]:
+        if len(tried) >= LM_EXACT_CHECKS:
+            break
+        if int(j) not in tried:
+            tried.add(int(j))
+            result = _verified(problem, p, screen.to_plant(Qc[j]), seed, k)
+            if result is not None:
+                return result, result.q
+    f = out[:k, 0] * (M_TO_MM * M_TO_MM) + problem.options.box_penalty * out[:k, 1]  # Eq. (6), mm^2
+    return None, screen.to_plant(Qc[int(np.argmin(f))])
+
+
+def _verified(problem, p: np.ndarray, q: np.ndarray, seed: int, attempts: int) -> IkResult | None:
+    """An LM answer verified as a SNOPT answer is, as an ``IkResult``; None if it fails."""
+    model = problem.verifier.model
+    if model.position_error_m(q, p) > problem.options.tolerance_m:
+        return None
+    held, figures = constraint_checks(model, q)
+    if not held:
+        return None
+    ok, extra = problem._accept_constraint(q)
+    if not ok:
+        return None
+    figures.update(extra)
+    figures.update({"stopped_by": "first_verified", "stage": "lm"})
+    ee = model.ee_position(q)
+    return IkResult(target_m=p, q=q, success=True, error_m=float(np.linalg.norm(ee - p)), ee_m=ee,
+                    solver="lm", attempts=attempts, seed=seed, checks=figures)

@@ -26,6 +26,7 @@ from drake_hyperik.errors import InputError
 __all__ = [
     "LINK_MODELS",
     "LinkPointModel",
+    "axis_weights",
     "link_points",
     "link_points_from_centres",
     "points_in_boxes",
@@ -65,7 +66,7 @@ class LinkPointModel:
             raise InputError("circle_points", self.circle_points, "must be >= 3")
 
 
-def _axis_weights(arm: Arm, model: LinkPointModel) -> list[np.ndarray]:
+def axis_weights(arm: Arm, model: LinkPointModel) -> list[np.ndarray]:
     """Per link, the fractions t in [0, 1] of its axis points (both ends included)."""
     arm = as_arm(arm)
     return _weights(arm.link_lengths_m, model.points_per_m)
@@ -104,7 +105,7 @@ def link_points_from_centres(arm: Arm, centres: np.ndarray, model: LinkPointMode
     a, b = centres[..., :-1, :], centres[..., 1:, :]
     pts, owner = [], []
     first = 1 if model.skip_base_link else 0
-    for k, t in enumerate(_axis_weights(arm, model)):
+    for k, t in enumerate(axis_weights(arm, model)):
         if k < first:
             continue
         t = t[:, None]
