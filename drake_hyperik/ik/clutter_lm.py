@@ -42,6 +42,10 @@ __all__ = ["LM_EXACT_CHECKS", "LM_STARTS", "LmScreen", "eq6_values_mm2", "solve_
 
 # Seeded starts the LM stage may solve before SNOPT takes over (a count, never a time).
 LM_STARTS = 128
+# Starts screened against the grown boxes before the answers with no point in a box and at
+# most LM_NEAR_G points in the grown boxes are tried.
+LM_GROWN_STARTS = 16
+LM_NEAR_G = 2
 # Most LM answers the stage verifies exactly before SNOPT takes over.
 LM_EXACT_CHECKS = 24
 
@@ -50,15 +54,15 @@ _walk = point_kernel.skeleton_walk
 _count = point_kernel.count_in_boxes
 
 
-def lm_screen(geom, limits, target, Q, first, out, work, max_iterations, converge_p2, lam2, lam2_min, lam2_max,
+def lm_screen(geom, limits, target, Q, first, last, out, work, max_iterations, converge_p2, lam2, lam2_min, lam2_max,
               sgeom, skel, C, wts, wstart, lfirst, radius, cosv, sinv, lo, hi, gfirst, glo, ghi, tol2):
-    """LM from rows ``first``, ``first + 1``, ... of ``Q`` (chain positions, in place) until one is clear.
+    """LM from rows ``first`` ... ``last - 1`` of ``Q`` (chain positions, in place) until one is clear.
 
     Fills ``out[k]`` with |e_p|^2 (m^2), m and g of each row solved, and returns
     the next row: one past the first row with |e_p|^2 <= ``tol2`` and g = 0, or
-    ``len(Q)`` when there is none.
+    ``last`` when there is none.
     """
-    for k in range(first, Q.shape[0]):
+    for k in range(first, last):
         ep2, er2, it = _lm_solve(geom, limits, 3, target, 0.0, Q[k], work, max_iterations, converge_p2, 0.0,
                                  lam2, lam2_min, lam2_max)
         _walk(sgeom, skel, Q[k], C)
@@ -67,7 +71,7 @@ def lm_screen(geom, limits, target, Q, first, out, work, max_iterations, converg
         out[k, 2] = _count(C, wts, wstart, gfirst, 0.0, cosv, sinv, glo, ghi)
         if ep2 <= tol2 and out[k, 2] == 0:
             return k + 1
-    return Q.shape[0]
+    return last
 
 
 if not os.environ.get("DRAKE_HYPERIK_NO_NUMBA") and chain_kernel.BACKEND == "numba":
@@ -121,11 +125,12 @@ class LmScreen:
             np.clip(Qc, self.solver.limits[0], self.solver.limits[1], out=Qc)
         return Qc
 
-    def run(self, p: np.ndarray, Qc: np.ndarray, first: int, out: np.ndarray) -> int:
-        """``lm_screen`` from row ``first``; the next row to go on from (one past a clear answer)."""
+    def run(self, p: np.ndarray, Qc: np.ndarray, first: int, last: int, out: np.ndarray) -> int:
+        """``lm_screen`` of rows ``first`` to ``last - 1``, stopping at g = 0; the next row."""
         c, g = self.counter, self.grown
-        return int(lm_screen(*self._lm, p, Qc, first, out, *self._tail, c.geom, c.skel, c.C, c.wts, c.wstart, c.first,
-                             c.radius, c.cosv, c.sinv, c.lower, c.upper, self.gfirst, g.lower, g.upper, self.tol2))
+        return int(lm_screen(*self._lm, p, Qc, first, last, out, *self._tail, c.geom, c.skel, c.C, c.wts, c.wstart,
+                             c.first, c.radius, c.cosv, c.sinv, c.lower, c.upper, self.gfirst, g.lower, g.upper,
+                             self.tol2))
 
     def to_plant(self, q_chain: np.ndarray) -> np.ndarray:
         """Plant positions of one chain answer."""
@@ -143,33 +148,43 @@ def eq6_values_mm2(arm: Arm, Q: np.ndarray, p_W_target: np.ndarray, counter: Poi
 def solve_lm_first(problem, p: np.ndarray, rng: np.random.Generator, seed: int):
     """The LM stage of ``problem`` (a ``ClutterProblem``) for target ``p``: ``(verified IkResult or None, start)``.
 
-    The compiled screen stops at each answer clear of the grown boxes; each is
-    verified as a SNOPT answer is (``problem._accept_constraint``, joint limits,
-    Drake FK error), then the answers with no link point in a box (fewest
-    grown-box points first), ``LM_EXACT_CHECKS`` exact checks in all; the best
-    Eq. (6) answer (plant positions) is SNOPT's start when none passes.
+    The compiled screen stops at each answer clear of the grown boxes (g = 0);
+    after the first ``LM_GROWN_STARTS`` starts, the answers so far with no link
+    point in a box (m = 0) and at most ``LM_NEAR_G`` grown-box points are tried,
+    fewest first (a target near an obstacle may have no g = 0 answer); after all
+    ``LM_STARTS``, every remaining m = 0 answer.  Each is verified as a SNOPT
+    answer is (``problem._accept_constraint``, joint limits, Drake FK error), at
+    most ``LM_EXACT_CHECKS`` of them.  The best Eq. (6) answer (plant positions)
+    is SNOPT's start when none passes.
     """
     screen = problem._screen
     Qc = screen.starts(random_configurations(problem.arm, rng, LM_STARTS))
     out = np.zeros((LM_STARTS, 3))
     tried: set[int] = set()
+
+    def verify(j: int, attempts: int) -> IkResult | None:
+        tried.add(j)
+        return _verified(problem, p, screen.to_plant(Qc[j]), seed, attempts)
+
     k = 0
-    while k < LM_STARTS and len(tried) < LM_EXACT_CHECKS:
-        k = screen.run(p, Qc, k, out)
-        if out[k - 1, 0] <= screen.tol2 and out[k - 1, 2] == 0:
-            tried.add(k - 1)
-            result = _verified(problem, p, screen.to_plant(Qc[k - 1]), seed, k)
-            if result is not None:
-                return result, result.q
-    reached = np.flatnonzero((out[:k, 0] <= screen.tol2) & (out[:k, 1] == 0))
-    for j in reached[np.argsort(out[reached, 2], kind="stable")]:
-        if len(tried) >= LM_EXACT_CHECKS:
-            break
-        if int(j) not in tried:
-            tried.add(int(j))
-            result = _verified(problem, p, screen.to_plant(Qc[j]), seed, k)
-            if result is not None:
-                return result, result.q
+    for last, g_most in ((LM_GROWN_STARTS, LM_NEAR_G), (LM_STARTS, None)):
+        while k < last and len(tried) < LM_EXACT_CHECKS:
+            k = screen.run(p, Qc, k, last, out)
+            if out[k - 1, 0] <= screen.tol2 and out[k - 1, 2] == 0:
+                result = verify(k - 1, k)
+                if result is not None:
+                    return result, result.q
+        near = (out[:k, 0] <= screen.tol2) & (out[:k, 1] == 0)
+        if g_most is not None:
+            near &= out[:k, 2] <= g_most
+        rows = np.flatnonzero(near)
+        for j in rows[np.argsort(out[rows, 2], kind="stable")]:
+            if len(tried) >= LM_EXACT_CHECKS:
+                break
+            if int(j) not in tried:
+                result = verify(int(j), k)
+                if result is not None:
+                    return result, result.q
     f = out[:k, 0] * (M_TO_MM * M_TO_MM) + problem.options.box_penalty * out[:k, 1]  # Eq. (6), mm^2
     return None, screen.to_plant(Qc[int(np.argmin(f))])
 

@@ -29,9 +29,9 @@ from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
 
 from drake_hyperik.arm.arm import Arm
 from drake_hyperik.arm.plant import ArmModel, as_arm, build_model
-from drake_hyperik.scene.box_count import BoxIndex
 from drake_hyperik.scene.obstacles import Scene
-from drake_hyperik.scene.points import LinkPointModel, link_points
+from drake_hyperik.scene.point_kernel import PointCounter
+from drake_hyperik.scene.points import LinkPointModel
 from drake_hyperik.units import M_TO_MM
 
 __all__ = ["CollisionReport", "CollisionVerifier", "link_geometry_ids", "arm_geometry_ids", "filter_self_collisions", "filter_fixed_links_from_obstacles",
@@ -201,7 +201,7 @@ class CollisionVerifier:
             self._obstacle_of[gid] = inspector.GetName(gid)
         self._lower, self._upper = scene.box_bounds_m()
         self._last: tuple[bytes, CollisionReport] | None = None  # (joints as bytes, their CollisionReport)
-        self._boxes = BoxIndex(self._lower, self._upper)
+        self._counter = PointCounter(arm, self._lower, self._upper, point_model)  # Table 2's count, compiled
 
     def distances(self, q: np.ndarray, max_distance_m: float = math.inf) -> list[tuple[str, str, float]]:
         """Signed distance (m) of every (link, obstacle part) pair at ``q`` (those within ``max_distance_m``).
@@ -288,7 +288,7 @@ class CollisionVerifier:
     def _box_points(self, q: np.ndarray) -> int:
         if len(self._lower) == 0:
             return 0
-        return int(self._boxes.count(link_points(self.arm, q, self.point_model)[0]))
+        return int(self._counter.counts(q))
 
     def accept(self, q: np.ndarray) -> tuple[bool, dict]:
         """``solve_ik``'s hook: ``(collision free, figures for results.json)``."""
