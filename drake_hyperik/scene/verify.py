@@ -38,8 +38,10 @@ __all__ = ["CollisionReport", "CollisionVerifier", "link_geometry_ids", "arm_geo
            "NEAR_M"]
 
 # Pairs farther apart than this (m) are culled by SceneGraph's broad phase in
-# ``CollisionVerifier.check`` (if none is nearer: 4x, 16x, then all pairs).
+# ``CollisionVerifier.check`` (if none is nearer: 2x, 4x, 8x, 16x, then all pairs).
 NEAR_M = 0.005
+# Widenings of the near radius before every pair is queried.
+_WIDENINGS = 4
 
 
 @dataclasses.dataclass
@@ -227,19 +229,23 @@ class CollisionVerifier:
         out, own = {}, {}  # (a, b) -> least distance: a link's several shapes give one pair
         pairs = (query.ComputeSignedDistancePairwiseClosestPoints() if math.isinf(max_distance_m)
                  else query.ComputeSignedDistancePairwiseClosestPoints(max_distance_m))
+        link_of, obstacle_of, arm_of = self._link_of, self._obstacle_of, self._arm_of
         for pair in pairs:
             a, b = pair.id_A, pair.id_B
-            if a in self._obstacle_of:
-                a, b = b, a
-            if a in self._link_of and b in self._obstacle_of:
-                key, into = (self._link_of[a], self._obstacle_of[b]), out
-            elif self.self_collision and a in self._arm_of and b in self._arm_of:
-                key, into = tuple(sorted((self._arm_of[a], self._arm_of[b]))), own
+            ob = obstacle_of.get(b)
+            if ob is None:
+                ob = obstacle_of.get(a)
+                a = b
+            link = link_of.get(a) if ob is not None else None
+            if link is not None:
+                key, into = (link, ob), out
+            elif self.self_collision and pair.id_A in arm_of and pair.id_B in arm_of:
+                key, into = tuple(sorted((arm_of[pair.id_A], arm_of[pair.id_B]))), own
             else:
                 continue
-            d = float(pair.distance)
-            if key not in into or d < into[key]:
-                into[key] = d
+            d = pair.distance
+            if d < into.get(key, math.inf):
+                into[key] = float(d)
         return [(*k, d) for k, d in out.items()], [(*k, d) for k, d in own.items()]
 
     def check(self, q: np.ndarray, *, count_points: bool = True) -> CollisionReport:
@@ -247,8 +253,10 @@ class CollisionVerifier:
 
         Exact distances are computed only for the pairs within ``NEAR_M`` (the
         least distance and every pair below the clearance are among them); when
-        no pair is that close, within 4 and then 16 times ``NEAR_M``, and then
-        every pair, so ``min_distance_m`` is always the exact least distance.  The report of the last configuration
+        no pair is that close, within 2, 4, 8 and then 16 times ``NEAR_M``, and
+        then every pair, so ``min_distance_m`` is always the exact least distance
+        (doubling, the radius that decides holds few pairs even among hundreds of
+        obstacles: each pair is an exact distance and a Python record).  The report of the last configuration
         is kept: checking the same joints again costs nothing.  Without
         ``count_points`` the paper's box count is left for later (``box_points``
         -1; a later ``check`` of the same joints adds it).
@@ -262,11 +270,11 @@ class CollisionVerifier:
             return report
         near, pairs = max(NEAR_M, 2 * self.clearance_m), []
         query = self.model.query_object(q)
-        for _ in range(3):  # 5, 20, 80 mm: the first radius holding a pair decides the least distance
+        for _ in range(_WIDENINGS + 1):  # 5, 10, 20, 40, 80 mm: the first radius holding a pair decides
             pairs = self._pairs(query, near)
             if pairs:
                 break
-            near *= 4
+            near *= 2
         pairs = sorted(pairs or self._pairs(query, math.inf), key=lambda t: t[2])
         if pairs:
             min_d = pairs[0][2]
