@@ -6,29 +6,35 @@ import pytest
 from drake_hyperik.arm.kinematics import PAPER_ARM, ee_position
 from drake_hyperik.bench.clutter import paper_scene_files
 from drake_hyperik.ik.clutter import build_clutter
-from drake_hyperik.ik.clutter_lm import lm_candidates
+from drake_hyperik.ik.solve import random_configurations
 from drake_hyperik.scenario.load import load_scenario
 from drake_hyperik.scenario.options import clutter_options
 from drake_hyperik.scenario.schema import ObstacleConfig
-from drake_hyperik.scene.box_count import BoxIndex
 from drake_hyperik.scene.obstacles import build_scene
-from drake_hyperik.scene.points import LinkPointModel
+from drake_hyperik.scene.points import LinkPointModel, colliding_points
 from drake_hyperik.scene.verify import CollisionVerifier
 
 SCENES = {p.stem: p for p in paper_scene_files()}
 
 
-def test_lm_candidates_reach_the_target_and_come_best_eq6_first():
-    """Every LM answer reaches the target by D-H FK and the answers are sorted by their Eq. (6) value."""
+def test_lm_screen_reaches_the_target_and_stops_at_the_first_clear_answer():
+    """Each row the screen solves reaches the target by D-H FK, its m and g equal numpy's counts, and it stops at g = 0."""
     sc = load_scenario(SCENES["fig13_mixed"])
     lo, hi = build_scene(sc.obstacles).box_bounds_m()
-    p = sc.targets_m()[0]
-    Q, f, err = lm_candidates(PAPER_ARM, p, np.random.default_rng(0), count=16, boxes=BoxIndex(lo, hi),
-                              point_model=LinkPointModel(), box_penalty=100.0)
-    assert Q.shape == (16, PAPER_ARM.num_joints) and np.all(np.diff(f) >= 0)
-    reached = err <= 1e-9
-    assert reached.any()
-    assert np.allclose(ee_position(PAPER_ARM, Q[reached]), p, atol=1e-9)
+    problem = build_clutter(sc.arm_spec(), build_scene(sc.obstacles), clutter_options(sc))
+    screen, p = problem._screen, sc.targets_m()[0]
+    margin = PAPER_ARM.link_radius_m + problem.options.clearance_m
+    Qc = screen.starts(random_configurations(PAPER_ARM, np.random.default_rng(0), 64))
+    out = np.zeros((64, 3))
+    k = screen.run(p, Qc, 0, 64, out)
+    Q = np.array([screen.to_plant(q) for q in Qc[:k]])
+    assert np.allclose(ee_position(PAPER_ARM, Q), p, atol=1e-9)
+    assert np.array_equal(out[:k, 1], colliding_points(PAPER_ARM, Q, lo, hi, LinkPointModel()))
+    grown = colliding_points(PAPER_ARM, Q, lo - margin, hi + margin, LinkPointModel())
+    moving = screen.gfirst
+    assert moving >= 1  # the paper's base link never moves
+    assert np.all(out[:k, 2] <= grown)
+    assert np.all(out[:k - 1, 2] > 0) and (k == 64 or out[k - 1, 2] == 0)
 
 
 @pytest.mark.parametrize("name", ["fig13_mixed", "fig16_duct"])

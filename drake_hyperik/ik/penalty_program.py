@@ -15,7 +15,7 @@ from drake_hyperik.arm.arm import Arm
 from drake_hyperik.arm.plant import as_arm
 from drake_hyperik.ik.solvers import make_nelder_mead_solver
 from drake_hyperik.scene.obstacles import Scene
-from drake_hyperik.scene.points import penalty_objective_mm2
+from drake_hyperik.scene.point_kernel import PointCounter
 
 __all__ = ["PenaltyProgram"]
 
@@ -37,10 +37,11 @@ class PenaltyProgram:
         self.solver, self.solver_options = make_nelder_mead_solver(
             max_evals=options.nm_max_evals, xtol_rel=options.nm_xtol_rel)
         self._zero = np.zeros(arm.num_joints)
+        self._counter = PointCounter(arm, self.lower, self.upper, options.point_model)  # compiled, one pass
 
     def value(self, q: np.ndarray) -> float:
-        return float(penalty_objective_mm2(self.arm, q, self.target_m, self.lower, self.upper,
-                                           model=self.options.point_model, penalty=self.options.box_penalty))
+        """Eq. (6) at ``q`` (mm^2): ``scene.points.penalty_objective_mm2``, compiled."""
+        return self._counter.eq6_mm2(q, self.target_m, self.options.box_penalty)
 
     def _cost(self, q):
         # NLopt evaluates costs with AutoDiffXd; Nelder-Mead needs no gradient.

@@ -137,6 +137,15 @@ def count_many(geom, skel, Q, C, wts, wstart, first, radius, cosv, sinv, lo, hi,
         out[k] = count_in_boxes(C, wts, wstart, first, radius, cosv, sinv, lo, hi)
 
 
+def eq6_one(geom, skel, q, C, target, penalty, wts, wstart, first, radius, cosv, sinv, lo, hi):
+    """Eq. (6) of one configuration: |E - P|^2 (mm^2) + ``penalty`` m."""
+    skeleton_walk(geom, skel, q, C)
+    s = C.shape[0] - 1
+    ex, ey, ez = (C[s, 0] - target[0]) * 1000.0, (C[s, 1] - target[1]) * 1000.0, (C[s, 2] - target[2]) * 1000.0
+    m = count_in_boxes(C, wts, wstart, first, radius, cosv, sinv, lo, hi) if lo.shape[0] else 0
+    return ex * ex + ey * ey + ez * ez + penalty * m
+
+
 if not os.environ.get("DRAKE_HYPERIK_NO_NUMBA"):
     try:
         import numba
@@ -147,6 +156,7 @@ if not os.environ.get("DRAKE_HYPERIK_NO_NUMBA"):
         skeleton_walk = _jit(skeleton_walk)
         count_in_boxes = _jit(count_in_boxes)
         count_many = _jit(count_many)
+        eq6_one = _jit(eq6_one)
 
 
 def pack_skeleton(arm: Arm) -> tuple[np.ndarray, np.ndarray]:
@@ -215,6 +225,11 @@ class PointCounter:
         count_many(self.geom, self.skel, Q, self.C, self.wts, self.wstart, self.first, self.radius, self.cosv,
                    self.sinv, self.lower, self.upper, out)
         return out.reshape(lead)
+
+    def eq6_mm2(self, q, p_W_target: np.ndarray, penalty: float) -> float:
+        """Eq. (6) of one configuration of plant positions: |E - P|^2 (mm^2) + ``penalty`` m."""
+        return float(eq6_one(self.geom, self.skel, self.chain_q(q), self.C, np.asarray(p_W_target, dtype=float),
+                             float(penalty), *self.kernel_args()))
 
     def kernel_args(self) -> tuple:
         """The arguments after ``C`` of ``count_in_boxes`` (for a compiled caller)."""

@@ -1,0 +1,69 @@
+"""The compiled Eq. (6) count (scene.point_kernel) against the numpy points of scene.points."""
+
+import numpy as np
+import pytest
+
+from drake_hyperik.arm.kinematics import PAPER_ARM, ArmSpec
+from drake_hyperik.ik.solve import random_configurations
+from drake_hyperik.scene.point_kernel import PointCounter
+from drake_hyperik.scene.points import LinkPointModel, colliding_points, link_points
+
+
+def _boxes(rng, count):
+    centres = PAPER_ARM.shoulder_m + rng.uniform(-0.08, 0.08, (count, 3))
+    centres[0] = PAPER_ARM.shoulder_m  # one box every configuration's first links cross
+    half = rng.uniform(0.002, 0.02, (count, 3))
+    return centres - half, centres + half
+
+
+@pytest.mark.parametrize("model", [LinkPointModel(), LinkPointModel(link_model="cylinder"),
+                                   LinkPointModel(points_per_m=300.0, skip_base_link=True),
+                                   LinkPointModel(link_model="cylinder", circle_points=5, skip_base_link=True)])
+@pytest.mark.parametrize("count", [1, 7, 60])
+def test_counts_equal_the_numpy_points_in_boxes(model, count):
+    """The compiled count of every configuration equals the numpy (point, box) count of the same points."""
+    rng = np.random.default_rng(count)
+    lo, hi = _boxes(rng, count)
+    Q = random_configurations(PAPER_ARM, rng, 300)
+    counts = PointCounter(PAPER_ARM, lo, hi, model).counts(Q)
+    assert np.array_equal(counts, colliding_points(PAPER_ARM, Q, lo, hi, model))
+    assert counts.sum() > 0
+
+
+def test_grown_axis_only_count_is_the_axis_points_in_grown_boxes():
+    """With grow_m and axis_only the count is that of the axis points in boxes grown by grow_m."""
+    rng = np.random.default_rng(3)
+    lo, hi = _boxes(rng, 20)
+    Q = random_configurations(PAPER_ARM, rng, 200)
+    model = LinkPointModel(link_model="cylinder")
+    got = PointCounter(PAPER_ARM, lo, hi, model, grow_m=0.003, axis_only=True).counts(Q)
+    assert np.array_equal(got, colliding_points(PAPER_ARM, Q, lo - 0.003, hi + 0.003, LinkPointModel()))
+
+
+def test_skeleton_of_a_longer_arm_is_that_of_joint_centres():
+    """On a 17-DOF arm the count of boxes around each link point is one per point, as numpy places them."""
+    arm = ArmSpec.uniform(8)
+    q = random_configurations(arm, np.random.default_rng(1), 1)[0]
+    pts = link_points(arm, q)[0]
+    counter = PointCounter(arm, pts - 1e-7, pts + 1e-7)
+    assert counter.counts(q) >= len(pts)
+    assert counter.counts(q[None, :]).shape == (1,)
+
+
+def test_no_boxes_count_zero():
+    """Without boxes every configuration counts zero, in the batch's shape."""
+    counts = PointCounter(PAPER_ARM, np.zeros((0, 3)), np.zeros((0, 3))).counts(np.zeros((2, 3, PAPER_ARM.num_joints)))
+    assert counts.shape == (2, 3) and not counts.any()
+
+
+def test_eq6_of_one_configuration_is_the_numpy_objective():
+    """``eq6_mm2`` equals scene.points.penalty_objective_mm2 (squared mm distance plus the penalty per point)."""
+    from drake_hyperik.scene.points import penalty_objective_mm2
+
+    rng = np.random.default_rng(5)
+    lo, hi = _boxes(rng, 12)
+    counter = PointCounter(PAPER_ARM, lo, hi)
+    target = PAPER_ARM.shoulder_m + np.array([0.03, 0.01, 0.02])
+    for q in random_configurations(PAPER_ARM, rng, 50):
+        want = float(penalty_objective_mm2(PAPER_ARM, q, target, lo, hi, penalty=100.0))
+        assert counter.eq6_mm2(q, target, 100.0) == pytest.approx(want, rel=1e-12, abs=1e-9)
