@@ -25,7 +25,7 @@ import numpy as np
 from drake_hyperik.ik.solve import constraint_checks
 from drake_hyperik.units import M_TO_MM
 
-__all__ = ["Task", "accept", "clearance_figures", "CLEARANCE_SLACK_M"]
+__all__ = ["Task", "accept", "clearance_figures", "clearance_shortfall", "CLEARANCE_SLACK_M"]
 
 # Exact distances this far below the clearance asked still count (GJK/EPA noise).
 CLEARANCE_SLACK_M = 1e-9
@@ -64,6 +64,23 @@ def clearance_figures(min_distance_m: float, *, required_m: float, requested_m: 
         "clearance_required_mm": required_m * M_TO_MM,
         "clearance_holds": bool(holds),
     }
+
+
+def clearance_shortfall(figures: dict) -> str:
+    """Why an answer failed on clearance ("" when it did not): the distance kept, the pair, the clearance asked.
+
+    ``figures`` are :func:`accept`'s (with ``clearance_figures``): the text names
+    the least exact distance kept, the closest (link, obstacle) pair and the
+    clearance asked, e.g. ``"; it keeps 0.2 mm from the obstacles (link_3 to
+    ball), below the 0.5 mm clearance asked"``.
+    """
+    if figures.get("clearance_holds", True):
+        return ""
+    kept, pair = figures.get("clearance_mm"), figures.get("closest_pair")
+    where = f" ({pair[0]} to {pair[1]})" if pair else ""
+    kept_text = f"{kept:.3g} mm" if kept is not None else "no distance"
+    return (f"; it keeps {kept_text} from the obstacles{where}, below the "
+            f"{figures['clearance_required_mm']:g} mm clearance asked")
 
 
 def accept(model, q, task: Task, verifier=None) -> tuple[bool, dict]:

@@ -31,7 +31,7 @@ import numpy as np
 from drake_hyperik.arm.arm import Arm
 from drake_hyperik.arm.plant import ArmModel, as_arm, build_model
 from drake_hyperik.errors import InputError, Unsupported
-from drake_hyperik.ik.acceptance import Task, accept, clearance_figures
+from drake_hyperik.ik.acceptance import Task, accept, clearance_figures, clearance_shortfall
 from drake_hyperik.ik.clutter_lm import LmScreen, eq6_values_mm2, solve_lm_first
 from drake_hyperik.ik.penalty_program import PenaltyProgram
 from drake_hyperik.ik.program import IkOptions, build_ik
@@ -108,6 +108,9 @@ class ClutterOptions:
         nm_xtol_rel: Nelder-Mead relative step tolerance.
         max_solver_iterations: Major-iteration cap of one SNOPT/IPOPT solve: a
             start that leads nowhere is abandoned early for a new one.
+        stall_attempts: SNOPT/IPOPT restarts in a row that bring neither a
+            verified answer nor progress (``ik.stall``: a lower error, or at the
+            target less clearance missing) before a ``first`` solve gives up.
     """
 
     method: str = "constraint"
@@ -130,6 +133,7 @@ class ClutterOptions:
     nm_max_evals: int = 20000
     nm_xtol_rel: float = 1e-10
     max_solver_iterations: int = 300
+    stall_attempts: int = 20
 
     def __post_init__(self):
         if self.method not in METHODS:
@@ -144,7 +148,7 @@ class ClutterOptions:
             if not (math.isfinite(v) and v > 0):
                 raise InputError(name, v, "must be finite and > 0")
         for name in ("max_attempts", "penalty_attempts", "nearest_attempts", "screen_samples", "nm_max_evals",
-                     "max_solver_iterations"):
+                     "max_solver_iterations", "stall_attempts"):
             if getattr(self, name) < 1:
                 raise InputError(name, getattr(self, name), "must be >= 1")
         if self.solve_type not in SOLVE_TYPES:
@@ -219,6 +223,7 @@ class ClutterProblem:
                 tolerance_m=options.tolerance_m,
                 approach_axis=options.approach_axis,
                 approach_angle_rad=options.approach_angle_rad,
+                stall_attempts=options.stall_attempts,
             )
             self.program = build_ik(self.model, self.ik_options,
                                     max_solver_iterations=options.max_solver_iterations)
@@ -318,6 +323,9 @@ class ClutterProblem:
         result.checks = figures
         # Success only if every figure recomputed here from the returned joints holds.
         result.success = bool(result.success and ok)
+        err_mm = figures.get("error_mm")
+        if not result.success and result.reason and err_mm is not None and err_mm <= o.tolerance_m * M_TO_MM:
+            result.reason += clearance_shortfall(figures)  # at the target, but not clear: say which clearance
         return result
 
     def multistart_hooks(self, p_W_target: np.ndarray):

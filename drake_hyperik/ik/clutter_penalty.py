@@ -12,7 +12,7 @@ import time
 import numpy as np
 
 from drake_hyperik.errors import Unsupported
-from drake_hyperik.ik.acceptance import accept
+from drake_hyperik.ik.acceptance import accept, clearance_shortfall
 from drake_hyperik.ik.pose import build_pose_ik, solve_pose_ik
 from drake_hyperik.ik.program import IkOptions
 from drake_hyperik.ik.result import IkResult
@@ -122,10 +122,9 @@ def solve_pose(problem, target, *, seed: int = 0, q_seed: np.ndarray | None = No
         result.success, result.status, result.reason = False, "infeasible", reason
     elif not result.success and result.status == "ok":
         result.status, result.reason = "not_solved", "no verified collision-free pose"
-    if not result.success and not reason and not figures.get("clearance_holds", True):
+    reached = figures.get("orientation_holds", False) and figures["error_mm"] <= o.tolerance_m * M_TO_MM
+    if not result.success and not reason and reached:
         # Say what failed: the best pose reached the target but not the clearance asked.
-        d = figures.get("min_distance_mm")
-        result.reason += (f"; the best one keeps {d:.3g} mm from the obstacles, below the "
-                          f"{figures['clearance_required_mm']:g} mm asked" if d is not None else "")
+        result.reason += clearance_shortfall(figures)
     result.solve_time_s = time.perf_counter() - t0
     return result

@@ -48,6 +48,7 @@ from drake_hyperik.ik.pose_target import (
 from drake_hyperik.ik.program import IkOptions
 from drake_hyperik.ik.solve import random_configurations
 from drake_hyperik.ik.solvers import make_solver, solve_in_turn
+from drake_hyperik.ik.stall import Stall, shortfall
 from drake_hyperik.units import M_TO_MM, rad_to_deg
 
 __all__ = ["PoseTarget", "PoseResult", "PoseProgram", "build_pose_ik", "solve_pose_ik",
@@ -197,13 +198,16 @@ def _pose_restarts(model, prog, target: PoseTarget, options: IkOptions, *, rng, 
     """Local solves from ``start`` then seeded random starts, each polished and verified.
 
     Returns:
-        ``(best, best_any, attempts)``: ``best`` the verified candidate closest
+        ``(best, best_any, attempts, stalled)``: ``best`` the verified candidate closest
         to ``q_ref`` as ``(score, q, raw_error, figures, history)`` or None;
         ``best_any`` the closest candidate by the error in units of the
-        tolerances.
+        tolerances (at the pose: the one missing the least clearance).  In
+        ``first`` mode ``options.stall_attempts`` attempts in a row without
+        progress (``ik.stall``) end the restarts (``stalled``).
     """
     arm = model.arm
     best, best_any, attempts = None, None, 0
+    stall = Stall(options.stall_attempts if options.solve_type == "first" else 0)
     while attempts < options.max_attempts:
         attempts += 1
         q, _, history = prog.solve_once(start)
@@ -215,13 +219,17 @@ def _pose_restarts(model, prog, target: PoseTarget, options: IkOptions, *, rng, 
         err, ang = float(np.linalg.norm(dp)), orientation_error_rad(R_WE, target.R_WT)
         ok = bool(np.all(np.isfinite(q))) and err <= options.tolerance_m
         ok = ok and ang <= target.orientation_tolerance_rad
+        reached = ok
         figures = {}
         if ok and accept is not None:
             ok, figures = accept(q)
-        # Closest so far, by the error in units of the tolerances.
+        # Closest so far, by the error in units of the tolerances; at the pose, by the clearance missing.
         score_any = err / options.tolerance_m + ang / target.orientation_tolerance_rad
-        if best_any is None or score_any < best_any[0]:
+        short = shortfall(reached, score_any, figures)
+        if best_any is None or stall.better(short):
             best_any = (score_any, q, raw, figures, history)
+        if not ok and stall.update(short):
+            return best, best_any, attempts, True
         if ok:
             score = float(np.linalg.norm(q - q_ref))
             if best is None or score < best[0]:
@@ -233,11 +241,11 @@ def _pose_restarts(model, prog, target: PoseTarget, options: IkOptions, *, rng, 
         if outside > 0 and attempts >= 3:
             break
         start = random_configurations(arm, rng, 1)[0]
-    return best, best_any, attempts
+    return best, best_any, attempts, False
 
 
 def _pose_result(model, target: PoseTarget, options: IkOptions, prog, *, chosen, success: bool, attempts,
-                 elapsed, seed, outside) -> PoseResult:
+                 elapsed, seed, outside, stalled: bool = False) -> PoseResult:
     """The ``PoseResult`` of ``chosen``, both errors recomputed by Drake FK from its joints."""
     arm = model.arm
     _, q, raw, figures, history = chosen
@@ -260,7 +268,9 @@ def _pose_result(model, target: PoseTarget, options: IkOptions, prog, *, chosen,
                              f"{arm.reach_m * M_TO_MM:.3f} mm; closest configuration reported")
         else:
             result.status = "not_solved"
-            result.reason = (f"no verified pose in {attempts} attempts ({elapsed:.3f} s); best "
+            note = f" (the last {options.stall_attempts} made no progress)" if stalled else ""
+            result.checks["stopped_by"] = "stalled" if stalled else "attempts"
+            result.reason = (f"no verified pose in {attempts} attempts{note} ({elapsed:.3f} s); best "
                              f"position error {err * M_TO_MM:.3g} mm, orientation error "
                              f"{rad_to_deg(ang):.3g} deg")
     return result
@@ -352,10 +362,10 @@ def _solve_pose_program(model, target: PoseTarget, options: IkOptions, *, seed, 
     # 2. The restarts.
     outside = arm.distance_to_workspace_m(target.p_W_m)
     start = q_ref if q_seed is not None else random_configurations(arm, rng, 1)[0]
-    best, best_any, attempts = _pose_restarts(model, prog, target, options, rng=rng, start=start, q_ref=q_ref,
-                                              accept=accept, outside=outside, t0=t0)
+    best, best_any, attempts, stalled = _pose_restarts(model, prog, target, options, rng=rng, start=start,
+                                                       q_ref=q_ref, accept=accept, outside=outside, t0=t0)
     elapsed = time.perf_counter() - t0
     # 3. Verification from the returned joints, by Drake forward kinematics.
     return _pose_result(model, target, options, prog, chosen=best if best is not None else best_any,
                         success=best is not None, attempts=attempts, elapsed=elapsed, seed=seed,
-                        outside=outside)
+                        outside=outside, stalled=stalled)

@@ -74,6 +74,10 @@ class IkOptions:
             ``approach_axis``.
         nm_max_evals: Nelder-Mead evaluation cap per local solve.
         nm_xtol_rel: Nelder-Mead relative step tolerance.
+        stall_attempts: Stop ``first`` mode's restarts after this many attempts in
+            a row bring neither a verified answer nor progress towards one
+            (``ik.stall``: a lower position error, or, at the target, less
+            clearance missing); ``checks["stopped_by"] == "stalled"``.  0: never.
     """
 
     solver: str = "auto"
@@ -88,6 +92,7 @@ class IkOptions:
     approach_angle_rad: float = math.pi
     nm_max_evals: int = 20000
     nm_xtol_rel: float = 1e-10
+    stall_attempts: int = 0
 
     def __post_init__(self):
         if self.solver not in SOLVERS:
@@ -101,6 +106,8 @@ class IkOptions:
         for name in ("max_attempts", "nearest_attempts"):
             if getattr(self, name) < 1:
                 raise InputError(name, getattr(self, name), "must be >= 1")
+        if self.stall_attempts < 0:
+            raise InputError("stall_attempts", self.stall_attempts, "must be >= 0 (0: never stop for it)")
         if self.approach_axis is not None:
             check_approach(self.approach_axis, self.approach_angle_rad)
             if self.solver in ("nelder-mead", "lm"):

@@ -40,6 +40,7 @@ from drake_hyperik.ik.checks import (
 from drake_hyperik.ik.fast import solve_ik_fast
 from drake_hyperik.ik.program import IkOptions, IkProgram, build_ik
 from drake_hyperik.ik.result import IkResult
+from drake_hyperik.ik.stall import Stall, shortfall
 from drake_hyperik.ik.solvers import program_solver, solve_in_turn
 from drake_hyperik.units import M_TO_MM
 
@@ -218,6 +219,7 @@ def _restart(model, prog, p, options, *, rng, start, q_ref, nearest, checks_of, 
     attempts = 0
     limit = options.nearest_attempts if nearest else options.max_attempts
     stopped_by = "attempts"
+    stall = Stall(0 if nearest else options.stall_attempts)
     while attempts < limit:
         attempts += 1
         q, solver_result, history = prog.solve_once(start)
@@ -225,8 +227,12 @@ def _restart(model, prog, p, options, *, rng, start, q_ref, nearest, checks_of, 
         if options.polish:
             q = polish(model, q, p)
         ok, err, figures = _verify(model, q, p, options, checks_of, accept)
-        if best_any is None or err < best_any[0]:
+        short = shortfall(err <= options.tolerance_m, err / options.tolerance_m, figures)
+        if best_any is None or stall.better(short):  # the closest, or at the target the least clearance missing
             best_any = (err, q, raw_err, history, figures, _hit_cap(solver_result))
+        if not ok and stall.update(short):
+            stopped_by = "stalled"
+            break
         if ok:
             score = float(np.linalg.norm(q - q_ref))
             if best is None or score < best[0]:
@@ -256,6 +262,8 @@ def _explain_failure(result: IkResult, arm, p, *, outside, capped, stopped_by, a
         return
     result.status = "not_converged" if capped else "not_solved"
     budget = "the time budget" if stopped_by == "time_budget" else f"{attempts} attempts"
+    if stopped_by == "stalled":
+        budget += " (the last ones made no progress)"
     result.reason = (
         f"no verified solution in {budget} ({elapsed:.3f} s); best error {result.error_m * M_TO_MM:.3g} mm"
         + ("; its solve stopped at the iteration cap unconverged" if capped else "")
