@@ -209,3 +209,20 @@ def test_bad_obstacle_file_exits_2_naming_file_obstacle_and_field(tmp_path, caps
     out = capsys.readouterr()
     msg = out.out + out.err
     assert "bad.yaml" in msg and "obstacles[1].kind" in msg and "torus" in msg and "Traceback" not in msg
+
+
+def test_unverifiable_pose_stops_when_its_attempts_stop_making_progress():
+    """A pose whose every solution cuts the ball ends stalled, well before max_attempts, its reason naming the clearance."""
+    from drake_hyperik.ik.pose_target import PoseTarget
+    from drake_hyperik.resources import bundled_scenario
+
+    sc = load_scenario(bundled_scenario("snake_cell"))
+    problem = build_clutter(sc.load_arm(), build_scene(sc.obstacles), clutter_options(sc))
+    target = PoseTarget.from_mm_deg([60, 20, 16.0], [0, 0, 0])  # the tool 1 mm above the ball, its link inside it
+    r = problem.solve_pose(target, seed=1)
+    assert not r.success and r.status == "not_solved"
+    assert r.checks["stopped_by"] == "stalled"
+    assert r.attempts < problem.options.max_attempts
+    assert "ball" in r.reason and "0.5 mm clearance asked" in r.reason
+    again = problem.solve_pose(target, seed=1)
+    assert again.attempts == r.attempts and again.reason.split("(")[0] == r.reason.split("(")[0]

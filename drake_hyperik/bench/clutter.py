@@ -1,8 +1,11 @@
 """``hyperik bench clutter``: verified success and time per paper scene and method.
 
-The exit code is 1 only when a target of the constraint formulation is not
-solved and verified; the time target is printed as ``[met]``/``[missed]`` and
-never fails the command (times on a shared machine).
+The paper's scenes (Figs. 12-17) and a user's arm among obstacles (the
+bundled ``arm7_cell`` and ``snake_cell`` scenarios: a 7-DOF arm and a 13-DOF
+snake read from their URDF files, exact shapes, self-collision on).  The exit
+code is 1 only when a target of the constraint formulation is not solved and
+verified; the time targets are printed as ``[met]``/``[missed]`` and never fail
+the command (times on a shared machine).
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ from drake_hyperik.scenario.load import load_scenario
 from drake_hyperik.scenario.options import clutter_options
 from drake_hyperik.scene.obstacles import build_scene
 
-__all__ = ["PAPER_SCENES", "paper_scene_files", "solve_scene", "bench_clutter"]
+__all__ = ["PAPER_SCENES", "USER_SCENES", "paper_scene_files", "user_scene_files", "solve_scene", "bench_clutter"]
 
 PAPER_SCENES = (
     "fig12_three_spheres",
@@ -31,6 +34,10 @@ PAPER_SCENES = (
     "fig16_duct",
     "fig17_frame",
 )
+# A user's arm among obstacles: arms read from their own URDF files, in cells of their own.
+USER_SCENES = ("arm7_cell", "snake_cell")
+# Median time per IK that every scene's constraint formulation aims at (s).
+TARGET_S = 1e-3
 
 
 def solve_scene(sc, *, method: str = "constraint", solver: str | None = None,
@@ -58,37 +65,48 @@ def paper_scene_files() -> list[Path]:
     return [bundled_scenario(name) for name in PAPER_SCENES]
 
 
+def user_scene_files() -> list[Path]:
+    """The scenario files of a user's arm among obstacles (``USER_SCENES``)."""
+    return [bundled_scenario(name) for name in USER_SCENES]
+
+
 def _median_ms(times: Sequence[float]) -> float:
     return statistics.median(times) * 1000 if times else math.nan
 
 
 def bench_clutter(*, seeds: int = 10, seed: int = 0) -> int:
-    """``hyperik bench clutter``: verified success and median time per paper scene and method.
+    """``hyperik bench clutter``: verified success and median time per scene and method.
 
-    Every target of every paper scene is solved ``seeds`` times (seeds
-    ``seed, seed + 1, ...``) by the constraint formulation (SNOPT, boxes) and
-    the paper's penalty method (Eq. 6, Nelder-Mead), each answer verified.
+    Every target of every paper scene and user's-arm scene is solved ``seeds``
+    times (seeds ``seed * 1000 + i, ...``) by the constraint formulation (SNOPT
+    after the compiled LM stage) and the paper's penalty method (Eq. 6,
+    Nelder-Mead), each answer verified.  One untimed solve per scene first
+    (numba's cache, the first SceneGraph queries).
 
     Returns:
         0 when the constraint formulation solved every target of every scene
-        with every seed, verified; 1 otherwise.  The time target (median < 10
-        ms per IK) is reported as ``[met]``/``[missed]`` and never fails it.
+        with every seed, verified; 1 otherwise.  The time targets (median <= 1
+        ms per IK on every paper scene, and on a user's arm among obstacles)
+        are reported as ``[met]``/``[missed]`` and never fail it.
     """
     checks: list[Check] = []
     constraint_times: list[float] = []
+    medians: dict[str, float] = {}
     print(f"hyperik bench clutter: {seeds} seed(s) from {seed}, per target; verified = exact SceneGraph "
           "distances to the true shapes >= the clearance asked (0 for the penalty method) and error <= tolerance")
     header = (f"{'scene':<24} {'targets':>7} | {'constraint ok':>13} {'median ms':>9} {'min clr mm':>10} | "
               f"{'penalty ok':>10} {'median ms':>9} {'min clr mm':>10} | {'time ratio':>10}")
     print(header)
     print("-" * len(header))
-    for path in paper_scene_files():
+    for path in paper_scene_files() + user_scene_files():
         sc = load_scenario(path)
         arm = sc.load_arm()
         scene = build_scene(sc.obstacles)
         figures = {}
         for method in METHODS:
             problem = build_clutter(arm, scene, clutter_options(sc, method=method))
+            if method == "constraint":
+                problem.solve(sc.targets_m()[0], seed=10**6)  # warm-up, untimed
             ok = n = 0
             times, clearances = [], []
             for s in range(seed, seed + seeds):
@@ -102,6 +120,7 @@ def bench_clutter(*, seeds: int = 10, seed: int = 0) -> int:
             figures[method] = (ok, n, _median_ms(times), min(clearances) if clearances else math.nan)
             if method == "constraint":
                 constraint_times.extend(times)
+                medians[path.stem] = figures[method][2]
                 checks.append(Check(f"{path.stem}: constraint formulation, every target solved and verified",
                                     ok == n, f"{ok}/{n}"))
         c, pn = figures["constraint"], figures["penalty"]
@@ -111,5 +130,10 @@ def bench_clutter(*, seeds: int = 10, seed: int = 0) -> int:
     med = _median_ms(constraint_times)
     print("-" * len(header))
     print("the paper: < 120 s per IK")
-    print_targets([Target("constraint formulation: median < 10 ms per IK", med < 10, f"{med:.2f} ms")])
+    targets = [Target("constraint formulation: median < 10 ms per IK", med < 10, f"{med:.2f} ms")]
+    for label, names in (("every paper scene", PAPER_SCENES), ("a user's arm among obstacles", USER_SCENES)):
+        worst = max(names, key=medians.__getitem__)
+        targets.append(Target(f"{label}: median <= {TARGET_S * 1e3:g} ms per IK (constraint formulation)",
+                              medians[worst] <= TARGET_S * 1e3, f"worst {worst} {medians[worst]:.2f} ms"))
+    print_targets(targets)
     return print_checks(checks)

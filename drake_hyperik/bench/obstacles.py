@@ -7,7 +7,7 @@ one.  The targets are the same for every scene: D-H forward kinematics of
 seeded random configurations, kept only when clear of all 200 spheres by
 6 mm.  Every answer is verified as ``bench clutter`` verifies it (Drake FK
 error <= tolerance; exact SceneGraph distances to the true spheres >= the
-clearance asked).  The time target (200 spheres <= 2 x the time of 1) is
+clearance asked).  The time target (200 spheres <= 1.5 x the time of 1) is
 printed as ``[met]``/``[missed]`` and never fails anything.
 """
 
@@ -29,6 +29,7 @@ __all__ = ["SWEEP", "sphere_centres_m", "sphere_scene", "sweep_targets_m", "obst
 
 SWEEP = (1, 10, 50, 100, 200)
 RADIUS_M = 2e-3
+RATIO_TARGET = 1.5  # 200 spheres against 1: median time ratio aimed at
 
 
 def sphere_centres_m(count: int, seed: int = 0) -> np.ndarray:
@@ -98,7 +99,7 @@ def obstacle_sweep(*, targets: int = 10, seeds: int = 3, seed: int = 0) -> tuple
         rows.append((n, len(clear[n]), len(times[n]), med, least))
         print(f"  {n:>7} {len(clear[n]):>4}/{len(times[n]):<4} {med * 1e3:>10.3f} {least * M_TO_MM:>11.3f}")
     ratio = rows[-1][3] / rows[0][3]
-    met = ratio <= 2.0
+    met = ratio <= RATIO_TARGET
     verdict = (f"  [{'met' if met else 'missed'}] W7 obstacles: {SWEEP[-1]} spheres {rows[-1][3] * 1e3:.3f} ms vs "
-               f"1 sphere {rows[0][3] * 1e3:.3f} ms (ratio {ratio:.2f}; target <= 2)")
+               f"1 sphere {rows[0][3] * 1e3:.3f} ms (ratio {ratio:.2f}; target <= {RATIO_TARGET:g})")
     return rows, verdict

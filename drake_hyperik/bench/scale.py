@@ -8,7 +8,7 @@ Workloads (issue 10):
   verification included.
 * W6 -- one IK of generated arms of 17, 33 and 65 DOF; target: <= 2 ms at 65 DOF.
 * W7 -- one IK among 1, 10, 50, 100 and 200 small spheres (``bench.obstacles``);
-  target: 200 spheres <= 2 x the time of 1.
+  target: 200 spheres <= 1.5 x the time of 1.
 
 Every method gets the same seeded random reachable targets (D-H forward
 kinematics of uniform random configurations) and the same starts, in the same
