@@ -57,13 +57,15 @@ def test_lm_first_answers_keep_the_clearance_by_exact_distances(name):
     assert "lm" in stages
 
 
-def test_pruned_check_gives_the_exact_least_distance():
+@pytest.mark.parametrize("count", [4, 40])
+def test_pruned_check_gives_the_exact_least_distance(count):
     """The check's near-pair query gives the same least distance and pair as the all-pairs query, near or far."""
-    scene = build_scene([ObstacleConfig(name=f"s{k}", kind="sphere", position_mm=[20 + 15 * k, 0, 45], radius_mm=3)
-                         for k in range(4)])
-    verifier = CollisionVerifier(PAPER_ARM, scene)
     rng = np.random.default_rng(1)
-    for q in [np.zeros(PAPER_ARM.num_joints), *rng.uniform(-1, 1, (5, PAPER_ARM.num_joints))]:
+    centres = [[20 + 15 * k, 0, 45] for k in range(4)] + rng.uniform(-80, 80, (count - 4, 3)).tolist()
+    scene = build_scene([ObstacleConfig(name=f"s{k}", kind="sphere", position_mm=c, radius_mm=3)
+                         for k, c in enumerate(centres)])
+    verifier = CollisionVerifier(PAPER_ARM, scene)
+    for q in [np.zeros(PAPER_ARM.num_joints), *rng.uniform(-1, 1, (12, PAPER_ARM.num_joints))]:
         full = min(verifier.distances(q), key=lambda t: t[2])
         report = verifier.check(q)
         assert report.min_distance_m == pytest.approx(full[2], abs=1e-12)

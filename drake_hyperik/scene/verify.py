@@ -42,6 +42,8 @@ __all__ = ["CollisionReport", "CollisionVerifier", "link_geometry_ids", "arm_geo
 NEAR_M = 0.005
 # Widenings of the near radius before every pair is queried.
 _WIDENINGS = 4
+# Up to this many obstacle shapes the last closest pair's distance is the query radius after the first.
+FEW_OBSTACLES = 16
 
 
 @dataclasses.dataclass
@@ -203,6 +205,9 @@ class CollisionVerifier:
             self._obstacle_of[gid] = inspector.GetName(gid)
         self._lower, self._upper = scene.box_bounds_m()
         self._last: tuple[bytes, CollisionReport] | None = None  # (joints as bytes, their CollisionReport)
+        self._hint = None  # geometry ids of the last check's closest link-obstacle pair
+        self._unmeasurable: set = set()  # pairs ComputeSignedDistancePairClosestPoints refused
+        self._solo = None  # (context, plant context) without the arm's own pairs (self-collision on)
         self._counter = PointCounter(arm, self._lower, self._upper, point_model)  # Table 2's count, compiled
 
     def distances(self, q: np.ndarray, max_distance_m: float = math.inf) -> list[tuple[str, str, float]]:
@@ -222,7 +227,10 @@ class CollisionVerifier:
         return self._all_pairs(query, max_distance_m)[0]
 
     def _all_pairs(self, query, max_distance_m: float):
-        """``(link-obstacle pairs, arm self pairs)`` within ``max_distance_m``, each ``(a, b, distance m)``."""
+        """``(link-obstacle pairs, arm self pairs, ids)`` within ``max_distance_m``, each pair ``(a, b, distance m)``.
+
+        ``ids`` are the geometry ids of the least link-obstacle distance (None without one).
+        """
         out: dict[tuple[str, ...], float]
         own: dict[tuple[str, ...], float]
         key: tuple[str, ...]
@@ -230,6 +238,7 @@ class CollisionVerifier:
         pairs = (query.ComputeSignedDistancePairwiseClosestPoints() if math.isinf(max_distance_m)
                  else query.ComputeSignedDistancePairwiseClosestPoints(max_distance_m))
         link_of, obstacle_of, arm_of = self._link_of, self._obstacle_of, self._arm_of
+        least, ids = math.inf, None
         for pair in pairs:
             a, b = pair.id_A, pair.id_B
             ob = obstacle_of.get(b)
@@ -237,16 +246,62 @@ class CollisionVerifier:
                 ob = obstacle_of.get(a)
                 a = b
             link = link_of.get(a) if ob is not None else None
+            d = pair.distance
             if link is not None:
                 key, into = (link, ob), out
+                if d < least:
+                    least, ids = d, (pair.id_A, pair.id_B)
             elif self.self_collision and pair.id_A in arm_of and pair.id_B in arm_of:
                 key, into = tuple(sorted((arm_of[pair.id_A], arm_of[pair.id_B]))), own
             else:
                 continue
-            d = pair.distance
             if d < into.get(key, math.inf):
                 into[key] = float(d)
-        return [(*k, d) for k, d in out.items()], [(*k, d) for k, d in own.items()]
+        return [(*k, d) for k, d in out.items()], [(*k, d) for k, d in own.items()], ids
+
+    def _obstacle_query(self, q: np.ndarray):
+        """The query object at ``q`` for link-obstacle pairs: with self-collision on, a context without arm pairs.
+
+        The widening radii would otherwise measure every pair of the arm's own
+        links within them; the clone is made at the first check, once every
+        filter of the model's context is in place, and then filters the arm's
+        pairs (the self-collision check queries the model's own context, near).
+        """
+        if not self.self_collision:
+            return self.model.query_object(q)
+        if self._solo is None:
+            context = self.model.context.Clone()
+            sg_context = self.model.scene_graph.GetMyMutableContextFromRoot(context)
+            self.model.scene_graph.collision_filter_manager(sg_context).Apply(
+                CollisionFilterDeclaration().ExcludeWithin(GeometrySet(arm_geometry_ids(self.model))))
+            self._solo = (context, self.model.plant.GetMyContextFromRoot(context))
+        plant, plant_context = self.model.plant, self._solo[1]
+        plant.SetPositions(plant_context, q)  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
+        return plant.get_geometry_query_input_port().Eval(plant_context)
+
+    def _radii(self, query, near: float) -> list[float]:
+        """The query radii of ``check``: doubling from ``near``, capped by the last closest pair's distance now.
+
+        The last configuration's closest pair, measured at this one (one exact
+        distance), bounds the least distance from above: the first radius past
+        it is replaced by it, so that query holds a pair; with few obstacles it
+        follows ``near`` at once.
+        """
+        radii = [near * 2 ** k for k in range(_WIDENINGS + 1)]
+        if self._hint is None:
+            return radii
+        try:
+            bound = float(query.ComputeSignedDistancePairClosestPoints(*self._hint).distance)
+        except RuntimeError:  # a pair the query cannot measure alone (a throw is slow: never again)
+            self._unmeasurable.add(self._hint)
+            self._hint = None
+            return radii
+        bound = bound * (1 + 1e-9) + 1e-12  # a pair at exactly the bound is within it
+        if bound <= near:
+            return [near]
+        if len(self._obstacle_of) <= FEW_OBSTACLES:
+            return [near, bound]
+        return [r for r in radii if r < bound] + [bound]
 
     def check(self, q: np.ndarray, *, count_points: bool = True) -> CollisionReport:
         """The verified figures of configuration ``q``.
@@ -256,10 +311,12 @@ class CollisionVerifier:
         no pair is that close, within 2, 4, 8 and then 16 times ``NEAR_M``, and
         then every pair, so ``min_distance_m`` is always the exact least distance
         (doubling, the radius that decides holds few pairs even among hundreds of
-        obstacles: each pair is an exact distance and a Python record).  The report of the last configuration
-        is kept: checking the same joints again costs nothing.  Without
-        ``count_points`` the paper's box count is left for later (``box_points``
-        -1; a later ``check`` of the same joints adds it).
+        obstacles: each pair is an exact distance and a Python record).  The
+        last check's closest pair, measured here, caps the radii (``_radii``):
+        a radius at least that distance holds the least one.  The report of the
+        last configuration is kept: checking the same joints again costs nothing.
+        Without ``count_points`` the paper's box count is left for later
+        (``box_points`` -1; a later ``check`` of the same joints adds it).
         """
         q = np.array(q, dtype=float)
         key = q.tobytes()
@@ -268,14 +325,17 @@ class CollisionVerifier:
             if count_points and report.box_points < 0:
                 report.box_points = self._box_points(q)
             return report
-        near, pairs = max(NEAR_M, 2 * self.clearance_m), []
-        query = self.model.query_object(q)
-        for _ in range(_WIDENINGS + 1):  # 5, 10, 20, 40, 80 mm: the first radius holding a pair decides
-            pairs = self._pairs(query, near)
+        near, pairs, ids = max(NEAR_M, 2 * self.clearance_m), [], None
+        query = self._obstacle_query(q)
+        for radius in self._radii(query, near):  # the first radius holding a pair decides
+            pairs, _, ids = self._all_pairs(query, radius)
             if pairs:
                 break
-            near *= 2
-        pairs = sorted(pairs or self._pairs(query, math.inf), key=lambda t: t[2])
+        if not pairs:
+            pairs, _, ids = self._all_pairs(query, math.inf)
+        if ids is not None and ids not in self._unmeasurable:
+            self._hint = ids
+        pairs = sorted(pairs, key=lambda t: t[2])
         if pairs:
             min_d = pairs[0][2]
             closest = (pairs[0][0], pairs[0][1])
@@ -285,7 +345,7 @@ class CollisionVerifier:
         count = self._box_points(q) if count_points else -1
         report = CollisionReport(min_d, not colliding, colliding, closest, count)
         if self.self_collision:  # the arm's own pairs: any overlap is a collision
-            own = sorted(self._all_pairs(query, NEAR_M)[1], key=lambda t: t[2])
+            own = sorted(self._all_pairs(self.model.query_object(q), NEAR_M)[1], key=lambda t: t[2])
             report.self_checked = True
             report.self_min_distance_m = own[0][2] if own else math.inf
             report.self_colliding_pairs = [p for p in own if p[2] < 0]
