@@ -30,6 +30,7 @@ import numpy as np
 from drake_hyperik.arm.arm import Arm
 from drake_hyperik.arm.plant import as_arm
 from drake_hyperik.ik import chain_kernel
+from drake_hyperik.ik.clutter_push import push_buffers, push_clear
 from drake_hyperik.ik.fast import fast_solver
 from drake_hyperik.ik.result import IkResult
 from drake_hyperik.ik.solve import constraint_checks, random_configurations
@@ -46,6 +47,9 @@ LM_STARTS = 128
 # most LM_NEAR_G points in the grown boxes are tried.
 LM_GROWN_STARTS = 16
 LM_NEAR_G = 2
+# Answers pushed out of the grown boxes (ik.clutter_push) per stage, fewest points first, and steps per push.
+LM_PUSHES = 4
+LM_PUSH_STEPS = 40
 # Most LM answers the stage verifies exactly before SNOPT takes over.
 LM_EXACT_CHECKS = 24
 
@@ -55,7 +59,7 @@ _count = point_kernel.count_in_boxes
 
 
 def lm_screen(geom, limits, target, Q, first, last, out, work, max_iterations, converge_p2, lam2, lam2_min, lam2_max,
-              sgeom, skel, C, wts, wstart, lfirst, radius, cosv, sinv, lo, hi, gfirst, glo, ghi, tol2):
+              sgeom, skel, C, aw, ow, wts, wstart, lfirst, radius, cosv, sinv, lo, hi, gfirst, glo, ghi, tol2):
     """LM from rows ``first`` ... ``last - 1`` of ``Q`` (chain positions, in place) until one is clear.
 
     Fills ``out[k]`` with |e_p|^2 (m^2), m and g of each row solved, and returns
@@ -65,7 +69,7 @@ def lm_screen(geom, limits, target, Q, first, last, out, work, max_iterations, c
     for k in range(first, last):
         ep2, er2, it = _lm_solve(geom, limits, 3, target, 0.0, Q[k], work, max_iterations, converge_p2, 0.0,
                                  lam2, lam2_min, lam2_max)
-        _walk(sgeom, skel, Q[k], C)
+        _walk(sgeom, skel, Q[k], C, aw, ow)
         out[k, 0] = ep2
         out[k, 1] = _count(C, wts, wstart, lfirst, radius, cosv, sinv, lo, hi)
         out[k, 2] = _count(C, wts, wstart, gfirst, 0.0, cosv, sinv, glo, ghi)
@@ -117,6 +121,7 @@ class LmScreen:
         s = self.solver
         self._lm = (s.geom, s.limits)
         self._tail = (s.work, 100, 1e-26, *s.lam2)
+        self._push = push_buffers(s.n)
 
     def starts(self, Q_plant: np.ndarray) -> np.ndarray:
         """Chain starts (N, n), clamped into the limits, of plant positions."""
@@ -128,9 +133,15 @@ class LmScreen:
     def run(self, p: np.ndarray, Qc: np.ndarray, first: int, last: int, out: np.ndarray) -> int:
         """``lm_screen`` of rows ``first`` to ``last - 1``, stopping at g = 0; the next row."""
         c, g = self.counter, self.grown
-        return int(lm_screen(*self._lm, p, Qc, first, last, out, *self._tail, c.geom, c.skel, c.C, c.wts, c.wstart,
+        return int(lm_screen(*self._lm, p, Qc, first, last, out, *self._tail, c.geom, c.skel, c.C, c.aw, c.ow, c.wts, c.wstart,
                              c.first, c.radius, c.cosv, c.sinv, c.lower, c.upper, self.gfirst, g.lower, g.upper,
                              self.tol2))
+
+    def push(self, p: np.ndarray, q: np.ndarray) -> int:
+        """``ik.clutter_push.push_clear`` of one chain answer ``q`` (in place); the grown-box points left."""
+        c, g, s = self.counter, self.grown, self.solver
+        return int(push_clear(s.geom, s.limits, p, q, s.work, *s.lam2, c.geom, c.skel, c.C, c.aw, c.ow, c.wts, c.wstart,
+                              self.gfirst, g.lower, g.upper, *self._push, self.tol2, LM_PUSH_STEPS))
 
     def to_plant(self, q_chain: np.ndarray) -> np.ndarray:
         """Plant positions of one chain answer."""
@@ -161,6 +172,7 @@ def solve_lm_first(problem, p: np.ndarray, rng: np.random.Generator, seed: int):
     Qc = screen.starts(random_configurations(problem.arm, rng, LM_STARTS))
     out = np.zeros((LM_STARTS, 3))
     tried: set[int] = set()
+    pushed: set[int] = set()
 
     def verify(j: int, attempts: int) -> IkResult | None:
         tried.add(j)
@@ -182,6 +194,16 @@ def solve_lm_first(problem, p: np.ndarray, rng: np.random.Generator, seed: int):
             if len(tried) >= LM_EXACT_CHECKS:
                 break
             if int(j) not in tried:
+                result = verify(int(j), k)
+                if result is not None:
+                    return result, result.q
+        # The answers on the target still in a grown box, fewest points first: pushed out, then verified.
+        rows = np.flatnonzero((out[:k, 0] <= screen.tol2) & (out[:k, 2] > 0) & ~np.isin(np.arange(k), list(pushed)))
+        for j in rows[np.argsort(out[rows, 2], kind="stable")][:LM_PUSHES]:
+            pushed.add(int(j))
+            out[j, 2] = screen.push(p, Qc[j])
+            if out[j, 2] == 0 and len(tried) < LM_EXACT_CHECKS:
+                tried.discard(int(j))
                 result = verify(int(j), k)
                 if result is not None:
                     return result, result.q

@@ -31,8 +31,12 @@ __all__ = ["PointCounter"]
 _SKEL_COLUMNS = 18  # kind, column, axis (3), R_before (9), p_before (3), revolute-about-unit flag
 
 
-def skeleton_walk(geom, skel, q, C):
-    """World skeleton points ``C`` (S + 1, 3) of chain positions ``q``: the points after axes ``skel``, then the tool."""
+def skeleton_walk(geom, skel, q, C, aw, ow):
+    """World skeleton points ``C`` (S + 1, 3) of chain positions ``q``: the points after axes ``skel``, then the tool.
+
+    Also fills each axis' world direction ``aw`` (m, 3) and origin ``ow`` (m, 3)
+    (a point's Jacobian column: a x (x - o) revolute, a prismatic).
+    """
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
     px, py, pz = 0.0, 0.0, 0.0
     m = geom.shape[0] - 1
@@ -55,6 +59,10 @@ def skeleton_walk(geom, skel, q, C):
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = a00, a01, a02, a10, a11, a12, a20, a21, a22
         ux, uy, uz = g[2], g[3], g[4]
         t = q[int(g[1])]
+        aw[i, 0] = r00 * ux + r01 * uy + r02 * uz
+        aw[i, 1] = r10 * ux + r11 * uy + r12 * uz
+        aw[i, 2] = r20 * ux + r21 * uy + r22 * uz
+        ow[i, 0], ow[i, 1], ow[i, 2] = px, py, pz
         if g[0] == 0.0:  # revolute: R <- R Rot(u, t), Rodrigues I + sin K + (1 - cos) K^2
             sn, cs = math.sin(t), math.cos(t)
             vc = 1.0 - cs
@@ -72,9 +80,9 @@ def skeleton_walk(geom, skel, q, C):
             a22 = r20 * m02 + r21 * m12 + r22 * m22
             r00, r01, r02, r10, r11, r12, r20, r21, r22 = a00, a01, a02, a10, a11, a12, a20, a21, a22
         else:  # prismatic: p <- p + (R u) t
-            px += (r00 * ux + r01 * uy + r02 * uz) * t
-            py += (r10 * ux + r11 * uy + r12 * uz) * t
-            pz += (r20 * ux + r21 * uy + r22 * uz) * t
+            px += aw[i, 0] * t
+            py += aw[i, 1] * t
+            pz += aw[i, 2] * t
         while s < skel.shape[0] and skel[s] == i:
             C[s, 0], C[s, 1], C[s, 2] = px, py, pz
             s += 1
@@ -130,16 +138,16 @@ def count_in_boxes(C, wts, wstart, first, radius, cosv, sinv, lo, hi):
     return total
 
 
-def count_many(geom, skel, Q, C, wts, wstart, first, radius, cosv, sinv, lo, hi, out):
+def count_many(geom, skel, Q, C, aw, ow, wts, wstart, first, radius, cosv, sinv, lo, hi, out):
     """``count_in_boxes`` of every row of chain positions ``Q`` into ``out``."""
     for k in range(Q.shape[0]):
-        skeleton_walk(geom, skel, Q[k], C)
+        skeleton_walk(geom, skel, Q[k], C, aw, ow)
         out[k] = count_in_boxes(C, wts, wstart, first, radius, cosv, sinv, lo, hi)
 
 
-def eq6_one(geom, skel, q, C, target, penalty, wts, wstart, first, radius, cosv, sinv, lo, hi):
+def eq6_one(geom, skel, q, C, aw, ow, target, penalty, wts, wstart, first, radius, cosv, sinv, lo, hi):
     """Eq. (6) of one configuration: |E - P|^2 (mm^2) + ``penalty`` m."""
-    skeleton_walk(geom, skel, q, C)
+    skeleton_walk(geom, skel, q, C, aw, ow)
     s = C.shape[0] - 1
     ex, ey, ez = (C[s, 0] - target[0]) * 1000.0, (C[s, 1] - target[1]) * 1000.0, (C[s, 2] - target[2]) * 1000.0
     m = count_in_boxes(C, wts, wstart, first, radius, cosv, sinv, lo, hi) if lo.shape[0] else 0
@@ -209,6 +217,8 @@ class PointCounter:
         self.lower = np.ascontiguousarray(np.asarray(lower_m, float).reshape(-1, 3) - grow_m)
         self.upper = np.ascontiguousarray(np.asarray(upper_m, float).reshape(-1, 3) + grow_m)
         self.C = np.zeros((len(self.skel) + 1, 3))
+        self.aw = np.zeros((len(self.geom) - 1, 3))  # per axis: world direction and origin (scratch)
+        self.ow = np.zeros((len(self.geom) - 1, 3))
 
     def chain_q(self, q) -> np.ndarray:
         """Chain positions (..., n) of plant positions (..., nq), C-contiguous."""
@@ -222,13 +232,14 @@ class PointCounter:
             return np.zeros(lead, dtype=np.int64)
         Q = self.chain_q(q.reshape(-1, q.shape[-1]))
         out = np.zeros(len(Q), dtype=np.int64)
-        count_many(self.geom, self.skel, Q, self.C, self.wts, self.wstart, self.first, self.radius, self.cosv,
+        count_many(self.geom, self.skel, Q, self.C, self.aw, self.ow, self.wts, self.wstart, self.first, self.radius, self.cosv,
                    self.sinv, self.lower, self.upper, out)
         return out.reshape(lead)
 
     def eq6_mm2(self, q, p_W_target: np.ndarray, penalty: float) -> float:
         """Eq. (6) of one configuration of plant positions: |E - P|^2 (mm^2) + ``penalty`` m."""
-        return float(eq6_one(self.geom, self.skel, self.chain_q(q), self.C, np.asarray(p_W_target, dtype=float),
+        return float(eq6_one(self.geom, self.skel, self.chain_q(q), self.C, self.aw, self.ow,
+                             np.asarray(p_W_target, dtype=float),
                              float(penalty), *self.kernel_args()))
 
     def kernel_args(self) -> tuple:

@@ -42,7 +42,7 @@ __all__ = ["CollisionReport", "CollisionVerifier", "link_geometry_ids", "arm_geo
 NEAR_M = 0.005
 # Widenings of the near radius before every pair is queried.
 _WIDENINGS = 4
-# Up to this many obstacle shapes the last closest pair's distance is the query radius after the first.
+# Up to this many obstacle shapes the last closest pair's distance is the query radius after the first two.
 FEW_OBSTACLES = 16
 
 
@@ -285,7 +285,7 @@ class CollisionVerifier:
         The last configuration's closest pair, measured at this one (one exact
         distance), bounds the least distance from above: the first radius past
         it is replaced by it, so that query holds a pair; with few obstacles it
-        follows ``near`` at once.
+        follows the first two radii at once.
         """
         radii = [near * 2 ** k for k in range(_WIDENINGS + 1)]
         if self._hint is None:
@@ -297,11 +297,9 @@ class CollisionVerifier:
             self._hint = None
             return radii
         bound = bound * (1 + 1e-9) + 1e-12  # a pair at exactly the bound is within it
-        if bound <= near:
-            return [near]
         if len(self._obstacle_of) <= FEW_OBSTACLES:
-            return [near, bound]
-        return [r for r in radii if r < bound] + [bound]
+            radii = radii[:2]  # few obstacles: every pair within the bound is cheap; jump to it
+        return [r for r in radii if r < bound] + [max(near, bound)]
 
     def check(self, q: np.ndarray, *, count_points: bool = True) -> CollisionReport:
         """The verified figures of configuration ``q``.
