@@ -37,7 +37,6 @@ from drake_hyperik.ik.penalty_program import PenaltyProgram
 from drake_hyperik.ik.program import IkOptions, build_ik
 from drake_hyperik.ik.result import IkResult
 from drake_hyperik.ik.solve import (
-    constraint_checks,
     random_configurations,
     solve_ik,
 )

@@ -118,10 +118,7 @@ class LmScreen:
             raise ValueError("the model's chain and the arm's chain have different columns")
         self.gfirst = _static_links(arm, self.counter.first)
         self.tol2 = float(tolerance_m) ** 2
-        s = self.solver
-        self._lm = (s.geom, s.limits)
-        self._tail = (s.work, 100, 1e-26, *s.lam2)
-        self._push = push_buffers(s.n)
+        self._push = push_buffers(self.solver.n)
 
     def starts(self, Q_plant: np.ndarray) -> np.ndarray:
         """Chain starts (N, n), clamped into the limits, of plant positions."""
@@ -132,16 +129,20 @@ class LmScreen:
 
     def run(self, p: np.ndarray, Qc: np.ndarray, first: int, last: int, out: np.ndarray) -> int:
         """``lm_screen`` of rows ``first`` to ``last - 1``, stopping at g = 0; the next row."""
-        c, g = self.counter, self.grown
-        return int(lm_screen(*self._lm, p, Qc, first, last, out, *self._tail, c.geom, c.skel, c.C, c.aw, c.ow, c.wts, c.wstart,
-                             c.first, c.radius, c.cosv, c.sinv, c.lower, c.upper, self.gfirst, g.lower, g.upper,
-                             self.tol2))
+        c, g, s = self.counter, self.grown, self.solver
+        lam2, lam2_min, lam2_max = s.lam2
+        return int(lm_screen(s.geom, s.limits, p, Qc, first, last, out, s.work, 100, 1e-26, lam2, lam2_min, lam2_max,
+                             c.geom, c.skel, c.C, c.aw, c.ow, c.wts, c.wstart, c.first, c.radius, c.cosv, c.sinv,
+                             c.lower, c.upper, self.gfirst, g.lower, g.upper, self.tol2))
 
     def push(self, p: np.ndarray, q: np.ndarray) -> int:
         """``ik.clutter_push.push_clear`` of one chain answer ``q`` (in place); the grown-box points left."""
         c, g, s = self.counter, self.grown, self.solver
-        return int(push_clear(s.geom, s.limits, p, q, s.work, *s.lam2, c.geom, c.skel, c.C, c.aw, c.ow, c.wts, c.wstart,
-                              self.gfirst, g.lower, g.upper, *self._push, self.tol2, LM_PUSH_STEPS))
+        lam2, lam2_min, lam2_max = s.lam2
+        grad, qn = self._push
+        return int(push_clear(s.geom, s.limits, p, q, s.work, lam2, lam2_min, lam2_max, c.geom, c.skel, c.C, c.aw,
+                              c.ow, c.wts, c.wstart, self.gfirst, g.lower, g.upper, grad, qn, self.tol2,
+                              LM_PUSH_STEPS))
 
     def to_plant(self, q_chain: np.ndarray) -> np.ndarray:
         """Plant positions of one chain answer."""

@@ -40,8 +40,8 @@ from drake_hyperik.ik.checks import (
 from drake_hyperik.ik.fast import solve_ik_fast
 from drake_hyperik.ik.program import IkOptions, IkProgram, build_ik
 from drake_hyperik.ik.result import IkResult
-from drake_hyperik.ik.stall import Stall, shortfall
 from drake_hyperik.ik.solvers import program_solver, solve_in_turn
+from drake_hyperik.ik.stall import Stall, shortfall
 from drake_hyperik.units import M_TO_MM
 
 __all__ = [

@@ -207,7 +207,7 @@ class CollisionVerifier:
         self._last: tuple[bytes, CollisionReport] | None = None  # (joints as bytes, their CollisionReport)
         self._hint = None  # geometry ids of the last check's closest link-obstacle pair
         self._unmeasurable: set = set()  # pairs ComputeSignedDistancePairClosestPoints refused
-        self._solo = None  # (context, plant context) without the arm's own pairs (self-collision on)
+        self._solo: tuple | None = None  # (context, plant context) without the arm's own pairs (self-collision on)
         self._counter = PointCounter(arm, self._lower, self._upper, point_model)  # Table 2's count, compiled
 
     def distances(self, q: np.ndarray, max_distance_m: float = math.inf) -> list[tuple[str, str, float]]:
@@ -233,7 +233,7 @@ class CollisionVerifier:
         """
         out: dict[tuple[str, ...], float]
         own: dict[tuple[str, ...], float]
-        key: tuple[str, ...]
+        key: tuple
         out, own = {}, {}  # (a, b) -> least distance: a link's several shapes give one pair
         pairs = (query.ComputeSignedDistancePairwiseClosestPoints() if math.isinf(max_distance_m)
                  else query.ComputeSignedDistancePairwiseClosestPoints(max_distance_m))
