@@ -215,7 +215,9 @@ def solve_lm_first(problem, p: np.ndarray, rng: np.random.Generator, seed: int):
 def _verified(problem, p: np.ndarray, q: np.ndarray, seed: int, attempts: int) -> IkResult | None:
     """An LM answer verified as a SNOPT answer is, as an ``IkResult``; None if it fails."""
     model = problem.verifier.model
-    if model.position_error_m(q, p) > problem.options.tolerance_m:
+    ee = model.ee_position(q)
+    err = float(np.linalg.norm(ee - p))
+    if err > problem.options.tolerance_m:
         return None
     held, figures = constraint_checks(model, q)
     if not held:
@@ -225,6 +227,5 @@ def _verified(problem, p: np.ndarray, q: np.ndarray, seed: int, attempts: int) -
         return None
     figures.update(extra)
     figures.update({"stopped_by": "first_verified", "stage": "lm"})
-    ee = model.ee_position(q)
-    return IkResult(target_m=p, q=q, success=True, error_m=float(np.linalg.norm(ee - p)), ee_m=ee,
-                    solver="lm", attempts=attempts, seed=seed, checks=figures)
+    return IkResult(target_m=p, q=q, success=True, error_m=err, ee_m=ee, solver="lm", attempts=attempts, seed=seed,
+                    checks=figures)
