@@ -67,3 +67,43 @@ def test_eq6_of_one_configuration_is_the_numpy_objective():
     for q in random_configurations(PAPER_ARM, rng, 50):
         want = float(penalty_objective_mm2(PAPER_ARM, q, target, lo, hi, penalty=100.0))
         assert counter.eq6_mm2(q, target, 100.0) == pytest.approx(want, rel=1e-12, abs=1e-9)
+
+
+def test_plain_python_backend_counts_and_solves_alike(tmp_path):
+    """Without numba (DRAKE_HYPERIK_NO_NUMBA=1) the count is the same and the LM stage of a paper scene still verifies."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    code = (
+        "import sys, numpy as np\n"
+        "from drake_hyperik.arm.kinematics import PAPER_ARM\n"
+        "from drake_hyperik.bench.clutter import paper_scene_files\n"
+        "from drake_hyperik.ik import chain_kernel\n"
+        "from drake_hyperik.ik.clutter import build_clutter\n"
+        "from drake_hyperik.ik.solve import random_configurations\n"
+        "from drake_hyperik.scenario.load import load_scenario\n"
+        "from drake_hyperik.scenario.options import clutter_options\n"
+        "from drake_hyperik.scene.obstacles import build_scene\n"
+        "from drake_hyperik.scene.point_kernel import PointCounter\n"
+        "assert chain_kernel.BACKEND == 'python'\n"
+        "sc = load_scenario(paper_scene_files()[2])\n"
+        "scene = build_scene(sc.obstacles)\n"
+        "lo, hi = scene.box_bounds_m()\n"
+        "Q = random_configurations(PAPER_ARM, np.random.default_rng(4), 100)\n"
+        "r = build_clutter(sc.arm_spec(), scene, clutter_options(sc)).solve(sc.targets_m()[0], seed=0)\n"
+        "assert r.success, r.reason\n"
+        "np.save(sys.argv[1], PointCounter(PAPER_ARM, lo, hi).counts(Q))\n"
+    )
+    out = tmp_path / "counts.npy"
+    root = Path(__file__).resolve().parents[1]
+    env = dict(os.environ, DRAKE_HYPERIK_NO_NUMBA="1", PYTHONPATH=str(root))
+    subprocess.run([sys.executable, "-c", code, str(out)], env=env, check=True)
+    from drake_hyperik.bench.clutter import paper_scene_files
+    from drake_hyperik.scenario.load import load_scenario
+    from drake_hyperik.scene.obstacles import build_scene
+
+    lo, hi = build_scene(load_scenario(paper_scene_files()[2]).obstacles).box_bounds_m()
+    Q = random_configurations(PAPER_ARM, np.random.default_rng(4), 100)
+    assert np.array_equal(np.load(out), PointCounter(PAPER_ARM, lo, hi).counts(Q))
