@@ -49,7 +49,7 @@ LM_GROWN_STARTS = 16
 LM_NEAR_G = 2
 # Answers pushed out of the grown boxes (ik.clutter_push) per stage, fewest points first, and steps per push.
 LM_PUSHES = 4
-LM_PUSH_STEPS = 40
+LM_PUSH_STEPS = 10
 # Most LM answers the stage verifies exactly before SNOPT takes over.
 LM_EXACT_CHECKS = 24
 
