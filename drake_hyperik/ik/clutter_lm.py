@@ -222,6 +222,9 @@ def _verified(problem, p: np.ndarray, q: np.ndarray, seed: int, attempts: int) -
     held, figures = constraint_checks(model, q)
     if not held:
         return None
+    report = problem.verifier.check(q, count_points=False)  # kept: _accept_constraint reads it again
+    if not (report.collision_free and problem._clearance_figures(report.min_distance_m)["clearance_holds"]):
+        return None  # the exact distances fail already: no need to evaluate the formulation's own constraint
     ok, extra = problem._accept_constraint(q)
     if not ok:
         return None
