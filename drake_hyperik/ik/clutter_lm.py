@@ -47,7 +47,8 @@ LM_STARTS = 128
 # most LM_NEAR_G points in the grown boxes are tried.
 LM_GROWN_STARTS = 16
 LM_NEAR_G = 2
-# Answers pushed out of the grown boxes (ik.clutter_push) per stage, fewest points first, and steps per push.
+# Answers pushed out of the grown boxes (ik.clutter_push) after all starts (one after the first
+# LM_GROWN_STARTS), fewest points first, and steps per push.
 LM_PUSHES = 4
 LM_PUSH_STEPS = 10
 # Most LM answers the stage verifies exactly before SNOPT takes over.
@@ -163,11 +164,13 @@ def solve_lm_first(problem, p: np.ndarray, rng: np.random.Generator, seed: int):
     The compiled screen stops at each answer clear of the grown boxes (g = 0);
     after the first ``LM_GROWN_STARTS`` starts, the answers so far with no link
     point in a box (m = 0) and at most ``LM_NEAR_G`` grown-box points are tried,
-    fewest first (a target near an obstacle may have no g = 0 answer); after all
-    ``LM_STARTS``, every remaining m = 0 answer.  Each is verified as a SNOPT
-    answer is (``problem._accept_constraint``, joint limits, Drake FK error), at
-    most ``LM_EXACT_CHECKS`` of them.  The best Eq. (6) answer (plant positions)
-    is SNOPT's start when none passes.
+    fewest first (a target near an obstacle may have no g = 0 answer), then the
+    one with the fewest grown-box points, pushed out (``ik.clutter_push``); after
+    all ``LM_STARTS``, the same with ``LM_PUSHES`` pushes, then every remaining
+    m = 0 answer.
+    Each is verified as a SNOPT answer is (``problem._accept_constraint``, joint
+    limits, Drake FK error), at most ``LM_EXACT_CHECKS`` of them.  The best
+    Eq. (6) answer (plant positions) is SNOPT's start when none passes.
     """
     screen = problem._screen
     Qc = screen.starts(random_configurations(problem.arm, rng, LM_STARTS))
@@ -180,34 +183,38 @@ def solve_lm_first(problem, p: np.ndarray, rng: np.random.Generator, seed: int):
         return _verified(problem, p, screen.to_plant(Qc[j]), seed, attempts)
 
     k = 0
-    for last, g_most in ((LM_GROWN_STARTS, LM_NEAR_G), (LM_STARTS, None)):
+    for last, g_most, pushes in ((LM_GROWN_STARTS, LM_NEAR_G, 1), (LM_STARTS, None, LM_PUSHES)):
         while k < last and len(tried) < LM_EXACT_CHECKS:
             k = screen.run(p, Qc, k, last, out)
             if out[k - 1, 0] <= screen.tol2 and out[k - 1, 2] == 0:
                 result = verify(k - 1, k)
                 if result is not None:
                     return result, result.q
-        near = (out[:k, 0] <= screen.tol2) & (out[:k, 1] == 0)
-        if g_most is not None:
-            near &= out[:k, 2] <= g_most
-        rows = np.flatnonzero(near)
-        for j in rows[np.argsort(out[rows, 2], kind="stable")]:
-            if len(tried) >= LM_EXACT_CHECKS:
-                break
-            if int(j) not in tried:
-                result = verify(int(j), k)
-                if result is not None:
-                    return result, result.q
-        # The answers on the target still in a grown box, fewest points first: pushed out, then verified.
-        rows = np.flatnonzero((out[:k, 0] <= screen.tol2) & (out[:k, 2] > 0) & ~np.isin(np.arange(k), list(pushed)))
-        for j in rows[np.argsort(out[rows, 2], kind="stable")][:LM_PUSHES]:
-            pushed.add(int(j))
-            out[j, 2] = screen.push(p, Qc[j])
-            if out[j, 2] == 0 and len(tried) < LM_EXACT_CHECKS:
-                tried.discard(int(j))
-                result = verify(int(j), k)
-                if result is not None:
-                    return result, result.q
+        reached = out[:k, 0] <= screen.tol2
+        near = reached & (out[:k, 1] == 0) & (out[:k, 2] <= (LM_NEAR_G if g_most is None else g_most))
+        # The answers on the target nearly clear (m = 0, few grown-box points), fewest first; then
+        # (a push costs ~20 LM starts) those still in a grown box pushed out; then the other m = 0 ones.
+        for stage in ("near", "push", "rest"):
+            if stage == "push":
+                rows = np.flatnonzero(reached & (out[:k, 2] > 0) & ~np.isin(np.arange(k), list(pushed)))
+                rows = rows[np.argsort(out[rows, 2], kind="stable")][:pushes]
+                for j in rows:
+                    pushed.add(int(j))
+                    out[j, 2] = screen.push(p, Qc[j])
+                    out[j, 1] = screen.counter.counts(screen.to_plant(Qc[j]))
+                    tried.discard(int(j))
+                rows = rows[out[rows, 2] == 0]
+            else:
+                pick = near if stage == "near" else (reached & (out[:k, 1] == 0) & (g_most is None))
+                rows = np.flatnonzero(pick)
+                rows = rows[np.argsort(out[rows, 2], kind="stable")]
+            for j in rows:
+                if len(tried) >= LM_EXACT_CHECKS:
+                    break
+                if int(j) not in tried:
+                    result = verify(int(j), k)
+                    if result is not None:
+                        return result, result.q
     f = out[:k, 0] * (M_TO_MM * M_TO_MM) + problem.options.box_penalty * out[:k, 1]  # Eq. (6), mm^2
     return None, screen.to_plant(Qc[int(np.argmin(f))])
 
