@@ -27,7 +27,8 @@ from drake_hyperik.errors import HyperIkError, InputError, Unsupported
 from drake_hyperik.ik._acceptance import Task, accept
 from drake_hyperik.ik._batch import solve_ik_batch
 from drake_hyperik.ik._checks import APPROACH_SLACK_RAD
-from drake_hyperik.ik._clutter import ClutterOptions, build_clutter
+from drake_hyperik.ik._clutter import build_clutter
+from drake_hyperik.ik._clutter_options import ClutterOptions
 from drake_hyperik.ik._multistart import MultiStartOptions, global_search, multistart
 from drake_hyperik.ik._pose import PoseTarget, orientation_error_rad, solve_pose_ik
 from drake_hyperik.ik._program import IkOptions, build_ik

@@ -15,7 +15,7 @@ from drake_hyperik.arm._model_file import ModelFileSpec
 from drake_hyperik.ik._batch_fast import verify_positions
 from drake_hyperik.ik._chain_batch import joint_distances, solve_in_background, tip_positions
 from drake_hyperik.ik._fast import lm_solve_many
-from drake_hyperik.ik._solve import random_configurations
+from drake_hyperik.ik._starts import random_configurations
 
 URDF = Path(__file__).resolve().parent.parent / "urdf"
 

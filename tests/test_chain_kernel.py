@@ -24,7 +24,7 @@ from drake_hyperik.ik._fast import fast_solver, lm_solve_many, solve_ik_fast
 from drake_hyperik.ik._fast_pose import solve_pose_ik_fast
 from drake_hyperik.ik._packed_chain import chain_of, pack_chain
 from drake_hyperik.ik._pose import PoseTarget, orientation_error_rad
-from drake_hyperik.ik._solve import random_configurations
+from drake_hyperik.ik._starts import random_configurations
 
 URDF = Path(__file__).resolve().parent.parent / "urdf"
 TOL_M = 1e-9

@@ -6,36 +6,35 @@ import pytest
 from drake_hyperik.arm._kinematics import PAPER_ARM, tip_position
 from drake_hyperik.bench._clutter import paper_scene_files
 from drake_hyperik.ik._clutter import build_clutter
-from drake_hyperik.ik._clutter_lm import lm_candidates
+from drake_hyperik.ik._starts import random_configurations
 from drake_hyperik.scenario._load import load_scenario
 from drake_hyperik.scenario._options import clutter_options
 from drake_hyperik.scenario._schema import ObstacleConfig
-from drake_hyperik.scene._box_count import BoxIndex
 from drake_hyperik.scene._obstacles import build_scene
-from drake_hyperik.scene._points import LinkPointModel
+from drake_hyperik.scene._points import LinkPointModel, colliding_points
 from drake_hyperik.scene._verify import CollisionVerifier
 
 SCENES = {p.stem: p for p in paper_scene_files()}
 
 
-def test_lm_candidates_reach_the_target_and_come_best_eq6_first():
-    """Every LM answer reaches the target by D-H FK and the answers are sorted by their Eq. (6) value."""
+def test_lm_screen_reaches_the_target_and_stops_at_the_first_clear_answer():
+    """Each row the screen solves reaches the target by D-H FK, its m and g equal numpy's counts, and it stops at g = 0."""
     sc = load_scenario(SCENES["fig13_mixed"])
     lo, hi = build_scene(sc.obstacles).box_bounds_m()
-    p = sc.targets_m()[0]
-    Q, f, err = lm_candidates(
-        PAPER_ARM,
-        p,
-        np.random.default_rng(0),
-        count=16,
-        boxes=BoxIndex(lo, hi),
-        point_model=LinkPointModel(),
-        box_penalty=100.0,
-    )
-    assert Q.shape == (16, PAPER_ARM.num_positions) and np.all(np.diff(f) >= 0)
-    reached = err <= 1e-9
-    assert reached.any()
-    assert np.allclose(tip_position(PAPER_ARM, Q[reached]), p, atol=1e-9)
+    problem = build_clutter(sc.arm_spec(), build_scene(sc.obstacles), clutter_options(sc))
+    screen, p = problem._screen, sc.targets_m()[0]
+    margin = PAPER_ARM.link_radius_m + problem.options.clearance_m
+    Qc = screen.starts(random_configurations(PAPER_ARM, np.random.default_rng(0), 64))
+    out = np.zeros((64, 3))
+    k = screen.run(p, Qc, 0, 64, out)
+    Q = np.array([screen.to_plant(q) for q in Qc[:k]])
+    assert np.allclose(tip_position(PAPER_ARM, Q), p, atol=1e-9)
+    assert np.array_equal(out[:k, 1], colliding_points(PAPER_ARM, Q, lo, hi, LinkPointModel()))
+    grown = colliding_points(PAPER_ARM, Q, lo - margin, hi + margin, LinkPointModel())
+    moving = screen.gfirst
+    assert moving >= 1  # the paper's base link never moves
+    assert np.all(out[:k, 2] <= grown)
+    assert np.all(out[: k - 1, 2] > 0) and (k == 64 or out[k - 1, 2] == 0)
 
 
 @pytest.mark.parametrize("name", ["fig13_mixed", "fig16_duct"])
@@ -58,14 +57,16 @@ def test_lm_first_answers_keep_the_clearance_by_exact_distances(name):
     assert "lm" in stages
 
 
-def test_pruned_check_gives_the_exact_least_distance():
+@pytest.mark.parametrize("count", [4, 40])
+def test_pruned_check_gives_the_exact_least_distance(count):
     """The check's near-pair query gives the same least distance and pair as the all-pairs query, near or far."""
+    rng = np.random.default_rng(1)
+    centres = [[20 + 15 * k, 0, 45] for k in range(4)] + rng.uniform(-80, 80, (count - 4, 3)).tolist()
     scene = build_scene(
-        [ObstacleConfig(name=f"s{k}", kind="sphere", position_mm=[20 + 15 * k, 0, 45], radius_mm=3) for k in range(4)]
+        [ObstacleConfig(name=f"s{k}", kind="sphere", position_mm=c, radius_mm=3) for k, c in enumerate(centres)]
     )
     verifier = CollisionVerifier(PAPER_ARM, scene)
-    rng = np.random.default_rng(1)
-    for q in [np.zeros(PAPER_ARM.num_positions), *rng.uniform(-1, 1, (5, PAPER_ARM.num_positions))]:
+    for q in [np.zeros(PAPER_ARM.num_positions), *rng.uniform(-1, 1, (12, PAPER_ARM.num_positions))]:
         full = min(verifier.distances(q), key=lambda t: t[2])
         report = verifier.check(q)
         assert report.min_distance_m == pytest.approx(full[2], abs=1e-12)

@@ -21,7 +21,7 @@ from drake_hyperik.arm._plant import build_model
 from drake_hyperik.errors import InputError
 from drake_hyperik.ik._batch_fast import solve_ik_batch_fast, verify_positions
 from drake_hyperik.ik._fast import lm_solve_many, solve_ik_fast
-from drake_hyperik.ik._solve import random_configurations
+from drake_hyperik.ik._starts import random_configurations
 
 TOL_M = 1e-9
 ROOT = Path(__file__).resolve().parent.parent
@@ -146,7 +146,7 @@ def test_plain_python_fallback_gives_the_compiled_answers(paper_model, tmp_path)
         "from drake_hyperik.arm._plant import build_model\n"
         "import drake_hyperik.ik._chain_kernel as chain_kernel\n"
         "from drake_hyperik.ik._fast import solve_ik_fast\n"
-        "from drake_hyperik.ik._solve import random_configurations\n"
+        "from drake_hyperik.ik._starts import random_configurations\n"
         "assert chain_kernel.BACKEND == 'python'\n"
         "m = build_model(PAPER_ARM)\n"
         "P = tip_position(PAPER_ARM, random_configurations(PAPER_ARM, np.random.default_rng(1), 30))\n"

@@ -196,7 +196,7 @@ def test_auto_pose_runs_the_kernel_first(paper_model):
 
 def test_random_configurations_are_uniform_draws_within_the_limits():
     """random_configurations draws exactly rng.uniform(lower, upper) per joint ([-pi, pi] where a joint has no limit)."""
-    from drake_hyperik.ik._solve import random_configurations
+    from drake_hyperik.ik._starts import random_configurations
 
     lim = math.radians(50)
     arm = ArmSpec(q_lower_rad=(-lim,) * 8 + (-math.inf,), q_upper_rad=(lim,) * 8 + (math.inf,))

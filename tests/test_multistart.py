@@ -86,7 +86,7 @@ def test_a_kernel_round_matches_one_solve_ik_per_start(paper_model):
     """The kernel round (one batched LM call, one Drake FK pass) keeps the same solutions, in order, as solve_ik per start."""
     from drake_hyperik.ik._multistart import _default_score
     from drake_hyperik.ik._multistart_solves import Collector
-    from drake_hyperik.ik._solve import random_configurations
+    from drake_hyperik.ik._starts import random_configurations
 
     o = MultiStartOptions(starts=12, local_solver="lm")
     starts = random_configurations(PAPER_ARM, np.random.default_rng(5), 12)

@@ -31,7 +31,7 @@ import numpy as np
 from pydrake.geometry import Meshcat
 
 from drake_hyperik.errors import InputError, Unsupported
-from drake_hyperik.ik._solve import random_configurations
+from drake_hyperik.ik._starts import random_configurations
 from drake_hyperik.paths._redundancy import solve_path
 from drake_hyperik.paths._tasks import line_path
 from drake_hyperik.report._live import live_page

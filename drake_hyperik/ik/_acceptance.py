@@ -64,6 +64,25 @@ def clearance_figures(min_distance_m: float, *, required_m: float, requested_m: 
     }
 
 
+def clearance_shortfall(figures: dict) -> str:
+    """Why an answer failed on clearance ("" when it did not): the distance kept, the pair, the clearance asked.
+
+    ``figures`` are :func:`accept`'s (with ``clearance_figures``): the text names
+    the least exact distance kept, the closest (link, obstacle) pair and the
+    clearance asked, e.g. ``"; it keeps 0.2 mm from the obstacles (link_3 to
+    ball), below the 0.5 mm clearance asked"``.
+    """
+    if figures.get("clearance_holds", True):
+        return ""
+    kept, pair = figures.get("clearance_mm"), figures.get("closest_pair")
+    where = f" ({pair[0]} to {pair[1]})" if pair else ""
+    kept_text = f"{kept:.3g} mm" if kept is not None else "no distance"
+    return (
+        f"; it keeps {kept_text} from the obstacles{where}, below the "
+        f"{figures['clearance_required_mm']:g} mm clearance asked"
+    )
+
+
 def accept(model, q, task: Task, verifier=None) -> tuple[bool, dict]:
     """Whether joints ``q`` answer ``task`` on ``model``; ``(holds, figures)``, all from ``q``.
 

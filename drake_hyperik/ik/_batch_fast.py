@@ -34,7 +34,7 @@ from drake_hyperik.arm._plant import ArmModel
 from drake_hyperik.ik._chain_batch import solve_in_background
 from drake_hyperik.ik._fast import lm_solve_many, solve_ik_fast
 from drake_hyperik.ik._result import IkResult
-from drake_hyperik.ik._solve import random_configurations
+from drake_hyperik.ik._starts import random_configurations
 from drake_hyperik.units import M_TO_MM
 
 BATCH_ITERATIONS = 30

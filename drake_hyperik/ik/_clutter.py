@@ -22,7 +22,6 @@ Self-collision between non-adjacent links is off by default, as in the paper.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 
@@ -31,23 +30,18 @@ import numpy as np
 from drake_hyperik.arm._arm import Arm
 from drake_hyperik.arm._plant import ArmModel, as_arm, build_model
 from drake_hyperik.errors import InputError, Unsupported
-from drake_hyperik.ik._acceptance import Task, accept, clearance_figures
-from drake_hyperik.ik._clutter_lm import LM_BATCH, LM_ROUNDS, lm_candidates
+from drake_hyperik.ik._acceptance import Task, accept, clearance_figures, clearance_shortfall
+from drake_hyperik.ik._clutter_lm import LmScreen, eq6_values_mm2, solve_lm_first
+from drake_hyperik.ik._clutter_options import FORMULATIONS, ClutterOptions  # noqa: F401 -- FORMULATIONS with the problem
 from drake_hyperik.ik._penalty_program import PenaltyProgram
 from drake_hyperik.ik._program import IkOptions, build_ik
 from drake_hyperik.ik._result import IkResult
 from drake_hyperik.ik._solve import (
-    constraint_checks,
     random_configurations,
     solve_ik,
 )
-from drake_hyperik.ik._solvers import (
-    GRADIENT_SOLVERS,
-    SOLVE_TYPES,
-)
-from drake_hyperik.scene._box_count import BoxIndex
 from drake_hyperik.scene._obstacles import Scene
-from drake_hyperik.scene._points import LinkPointModel, penalty_objective_mm2
+from drake_hyperik.scene._point_kernel import PointCounter
 from drake_hyperik.scene._verify import (
     CollisionVerifier,
     filter_fixed_links_from_obstacles,
@@ -55,133 +49,6 @@ from drake_hyperik.scene._verify import (
     filter_self_collisions,
 )
 from drake_hyperik.units import M_TO_MM
-
-FORMULATIONS = ("penalty", "constraint")
-
-# A verified constraint-formulation answer keeps the clearance asked, less this
-# numerical slack (1e-6 mm), by exact distances from the returned joints.
-# Most LM answers the LM-first stage verifies exactly before SNOPT takes over.
-LM_EXACT_CHECKS = 24
-
-
-@dataclasses.dataclass(frozen=True)
-class ClutterOptions:
-    """Settings of IK among obstacles (SI units).
-
-    Attributes:
-        method: ``penalty`` (Eq. 6 + Nelder-Mead) or ``constraint`` (distance
-            constraints + SNOPT/IPOPT).
-        solver: ``snopt`` or ``ipopt`` for ``constraint``; ``nelder-mead`` for
-            ``penalty``.
-        geometry: The constraint formulation's obstacles: ``boxes`` (the paper's
-            bounding boxes) or ``exact`` (the true shapes).
-        clearance_m: The constraint's least link-obstacle distance (m), > 0.
-        influence_m: Distance above ``clearance_m`` at which a pair starts to
-            count in the constraint (Drake's influence distance offset).
-        self_collision: Also keep non-adjacent links ``clearance_m`` apart
-            (constraint formulation only).
-        point_model: The paper's link points (Table 2) for Eq. (6) and the screen.
-        box_penalty: Eq. (6)'s C_i per link point inside a bounding box.
-        time_budget_s: Wall-time safety net per target: counts decide the
-            answer; a solve this stops says so (``checks["stopped_by"]``).
-        max_attempts: Most local solves per target.
-        penalty_attempts: Most Nelder-Mead solves per target of the penalty
-            formulation (each takes 0.1-0.5 s; with ``max_attempts`` the
-            smaller applies).
-        solve_type: ``first`` (the first verified solution) or ``nearest``
-            (the verified solution closest to the solve's ``q_seed`` after
-            ``nearest_attempts`` local solves; the constraint formulation
-            also minimises ||q - q_seed||^2 in each solve).
-        nearest_attempts: Local solves of ``nearest`` mode (capped by
-            ``max_attempts``, and by ``penalty_attempts`` for ``penalty``).
-        approach_axis: Optional world direction the last link must point
-            along (constraint formulation only: Nelder-Mead on Eq. 6 is
-            unconstrained and refuses it).
-        approach_angle_rad: Largest angle between the last link and
-            ``approach_axis``.
-        tolerance_m: Largest position error counted as success.
-        screen_samples: Random configurations scored by Eq. (6) per start; the
-            best one starts the local solve (1: plain random starts).
-        nm_max_evals: Nelder-Mead evaluations per local solve.
-        nm_xtol_rel: Nelder-Mead relative step tolerance.
-        max_solver_iterations: Major-iteration cap of one SNOPT/IPOPT solve: a
-            start that leads nowhere is abandoned early for a new one.
-    """
-
-    formulation: str = "constraint"
-    solver: str = "snopt"
-    geometry: str = "boxes"
-    clearance_m: float = 0.5e-3
-    influence_m: float = 5e-3
-    self_collision: bool = False
-    point_model: LinkPointModel = LinkPointModel()
-    box_penalty: float = 100.0
-    time_budget_s: float = 30.0
-    max_attempts: int = 200
-    penalty_attempts: int = 8
-    solve_type: str = "first"
-    nearest_attempts: int = 200
-    approach_axis: tuple[float, float, float] | None = None
-    approach_angle_rad: float = math.pi
-    tolerance_m: float = 1e-9
-    screen_samples: int = 64
-    nm_max_evals: int = 20000
-    nm_xtol_rel: float = 1e-10
-    max_solver_iterations: int = 300
-
-    def __post_init__(self):
-        if self.formulation not in FORMULATIONS:
-            raise InputError("formulation", self.formulation, f"is not one of {list(FORMULATIONS)}")
-        allowed = ("nelder-mead",) if self.formulation == "penalty" else GRADIENT_SOLVERS
-        if self.solver not in allowed:
-            raise InputError(
-                "solver", self.solver, f"is not one of {list(allowed)} for the {self.formulation} formulation"
-            )
-        if self.geometry not in ("boxes", "exact"):
-            raise InputError("geometry", self.geometry, "is not one of ['boxes', 'exact']")
-        for name in ("clearance_m", "influence_m", "box_penalty", "time_budget_s", "tolerance_m"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise InputError(name, v, "must be finite and > 0")
-        for name in (
-            "max_attempts",
-            "penalty_attempts",
-            "nearest_attempts",
-            "screen_samples",
-            "nm_max_evals",
-            "max_solver_iterations",
-        ):
-            if getattr(self, name) < 1:
-                raise InputError(name, getattr(self, name), "must be >= 1")
-        if self.solve_type not in SOLVE_TYPES:
-            raise InputError("solve_type", self.solve_type, f"is not one of {list(SOLVE_TYPES)}")
-        if self.approach_axis is not None:
-            axis = np.asarray(self.approach_axis, dtype=float)
-            if axis.shape != (3,) or not np.all(np.isfinite(axis)) or np.linalg.norm(axis) == 0:
-                raise InputError("approach_axis", self.approach_axis, "must be a non-zero 3-vector")
-            if not (0 <= self.approach_angle_rad <= math.pi):
-                raise InputError("approach_angle_rad", self.approach_angle_rad, "must be in [0, pi]")
-            if self.formulation == "penalty":
-                raise Unsupported(
-                    "approach_axis",
-                    list(self.approach_axis),
-                    "nelder-mead/penalty cannot take an approach constraint; use snopt or ipopt",
-                )
-
-    @property
-    def required_clearance_m(self) -> float:
-        """Least exact link-obstacle distance a verified answer must keep (0 for ``penalty``).
-
-        The penalty formulation (Eq. 6) has no clearance: its answers need only
-        be free of overlap with the true shapes.
-        """
-        return self.clearance_m if self.formulation == "constraint" else 0.0
-
-    @property
-    def attempt_limit(self) -> int:
-        """The local solves one target may take (by count, never by time)."""
-        n = self.nearest_attempts if self.solve_type == "nearest" else self.max_attempts
-        return min(n, self.penalty_attempts) if self.formulation == "penalty" else n
 
 
 class ClutterProblem:
@@ -233,6 +100,7 @@ class ClutterProblem:
                 tolerance_m=options.tolerance_m,
                 approach_axis=options.approach_axis,
                 approach_angle_rad=options.approach_angle_rad,
+                stall_attempts=options.stall_attempts,
             )
             self.program = build_ik(self.model, self.ik_options, max_solver_iterations=options.max_solver_iterations)
             if geometry or options.self_collision:
@@ -242,26 +110,31 @@ class ClutterProblem:
         else:
             self.penalty_program = PenaltyProgram(arm, scene, options)
         self._lower, self._upper = scene.box_bounds_m()
-        self._boxes = BoxIndex(self._lower, self._upper)  # the LM stage's Eq. (6) count
+        self._counter = PointCounter(arm, self._lower, self._upper, options.point_model)  # Eq. (6)'s m, compiled
         far = np.full(3, 1e3)  # a point in no solid: only the base link's test can fire
         self._base_blocked = bool(scene.parts) and bool(scene.infeasibility(arm, far))
         # The position task by LM first (first mode, no approach or self-collision constraint).
         self._lm_first = (
             options.formulation == "constraint" and options.solve_type == "first" and options.approach_axis is None
         )
+        self._screen = (
+            LmScreen(
+                arm,
+                self.verifier.model,
+                self._lower,
+                self._upper,
+                point_model=options.point_model,
+                margin_m=arm.link_radius_m + options.clearance_m,
+                tolerance_m=options.tolerance_m,
+            )
+            if self._lm_first
+            else None
+        )
 
     def screened_start(self, p_W_target: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """The best of ``screen_samples`` random configurations by Eq. (6)."""
         qs = random_configurations(self.arm, rng, self.options.screen_samples)
-        f = penalty_objective_mm2(
-            self.arm,
-            qs,
-            p_W_target,
-            self._lower,
-            self._upper,
-            model=self.options.point_model,
-            penalty=self.options.box_penalty,
-        )
+        f = eq6_values_mm2(self.arm, qs, p_W_target, self._counter, box_penalty=self.options.box_penalty)
         return qs[int(np.argmin(f))]
 
     def infeasible_result(self, p: np.ndarray, reason: str, seed: int) -> IkResult:
@@ -363,6 +236,9 @@ class ClutterProblem:
         result.checks = figures
         # Success only if every figure recomputed here from the returned joints holds.
         result.success = bool(result.success and ok)
+        err_mm = figures.get("error_mm")
+        if not result.success and result.reason and err_mm is not None and err_mm <= o.tolerance_m * M_TO_MM:
+            result.reason += clearance_shortfall(figures)  # at the target, but not clear: say which clearance
         return result
 
     def multistart_hooks(self, p_W_target: np.ndarray):
@@ -376,9 +252,7 @@ class ClutterProblem:
         o, task = self.options, self.task(p)
 
         def score(q):
-            return penalty_objective_mm2(
-                self.arm, q, p, self._lower, self._upper, model=o.point_model, penalty=o.box_penalty
-            )
+            return eq6_values_mm2(self.arm, q, p, self._counter, box_penalty=o.box_penalty)
 
         def accept_q(q):
             return accept(self.verifier.model, q, task, self.verifier)
@@ -399,54 +273,8 @@ class ClutterProblem:
         )
 
     def _solve_lm_first(self, p: np.ndarray, rng: np.random.Generator, seed: int):
-        """The position task by LM first (``ik._clutter_lm``): ``(verified IkResult or None, best start)``.
-
-        Answers with no link point in a bounding box are verified as a SNOPT
-        answer is (``_accept_constraint``, joint limits, Drake FK error), at most
-        ``LM_EXACT_CHECKS`` of them; the best-ranked answer is SNOPT's start otherwise.
-        """
-        o, model = self.options, self.verifier.model
-        best, checked = None, 0
-        for rounds in range(1, LM_ROUNDS + 1):
-            Q, f, _ = lm_candidates(
-                self.arm,
-                p,
-                rng,
-                count=LM_BATCH,
-                boxes=self._boxes,
-                point_model=o.point_model,
-                box_penalty=o.box_penalty,
-                model=model,
-            )
-            if best is None or f[0] < best[1]:
-                best = (Q[0], f[0])
-            for q in Q[f < o.box_penalty / 2]:
-                if checked >= LM_EXACT_CHECKS:
-                    return None, best[0]
-                if model.position_error_m(q, p) > o.tolerance_m:
-                    continue
-                held, figures = constraint_checks(model, q)
-                if not held:
-                    continue
-                checked += 1
-                ok, extra = self._accept_constraint(q)
-                if ok:
-                    figures.update(extra)
-                    figures.update({"stopped_by": "first_verified", "stage": "lm"})
-                    ee = model.tip_position(q)
-                    return IkResult(
-                        target_m=p,
-                        q=q,
-                        success=True,
-                        error_m=float(np.linalg.norm(ee - p)),
-                        tip_m=ee,
-                        solver="lm",
-                        attempts=rounds,
-                        seed=seed,
-                        checks=figures,
-                    ), q
-        assert best is not None  # set in the first round
-        return None, best[0]
+        """The position task by LM first (``ik._clutter_lm.solve_lm_first``): ``(verified IkResult or None, start)``."""
+        return solve_lm_first(self, p, rng, seed)
 
     def _clearance_figures(self, min_distance_m: float) -> dict:
         return clearance_figures(

@@ -46,8 +46,8 @@ from drake_hyperik.ik._multistart_solves import (
 )
 from drake_hyperik.ik._program import IkOptions
 from drake_hyperik.ik._result import IkResult
-from drake_hyperik.ik._solve import random_configurations
 from drake_hyperik.ik._solvers import SOLVERS
+from drake_hyperik.ik._starts import random_configurations
 
 
 @dataclasses.dataclass

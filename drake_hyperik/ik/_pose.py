@@ -34,32 +34,21 @@ import time
 import numpy as np
 from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.multibody.inverse_kinematics import InverseKinematics
-from pydrake.multibody.tree import JacobianWrtVariable
 
 from drake_hyperik.errors import InputError, Unsupported
 from drake_hyperik.ik._checks import kernel_limit_checks
 from drake_hyperik.ik._fast_pose import solve_pose_ik_fast
+from drake_hyperik.ik._pose_polish import polish_pose, pose_errors
 from drake_hyperik.ik._pose_target import (
     PoseResult,
     PoseTarget,
     orientation_error_rad,
 )
 from drake_hyperik.ik._program import IkOptions
-from drake_hyperik.ik._solve import random_configurations
 from drake_hyperik.ik._solvers import make_solver, solve_in_turn
+from drake_hyperik.ik._stall import Stall, shortfall
+from drake_hyperik.ik._starts import random_configurations
 from drake_hyperik.units import M_TO_MM, rad_to_deg
-
-
-def _rotation_error_W(R_WE: RotationMatrix, R_WT: RotationMatrix) -> np.ndarray:
-    """The world-frame rotation vector log(R_WE R_WT^T) (rad)."""
-    quat = (R_WE @ R_WT.inverse()).ToQuaternion()
-    v, w = quat.xyz(), quat.w()
-    if w < 0:
-        v, w = -v, -w
-    n = float(np.linalg.norm(v))
-    if n < 1e-12:
-        return 2.0 * v
-    return (2.0 * math.atan2(n, w) / n) * v
 
 
 def default_orientation_weight_mm2(arm) -> float:
@@ -132,7 +121,7 @@ class PoseProgram:
 
     def _record(self, q):
         if self._history is not None:
-            dp, _, R_WE = _pose_errors(self.model, q, self.target)
+            dp, _, R_WE = pose_errors(self.model, q, self.target)
             angle = orientation_error_rad(R_WE, self.target.R_WT)
             self._history.append(float(dp @ dp) * M_TO_MM**2 + self.history_weight_mm2 * angle**2)
 
@@ -155,45 +144,6 @@ def build_pose_ik(model, target: PoseTarget, options: IkOptions | None = None, *
     return PoseProgram(model, target, options or IkOptions(), **kwargs)
 
 
-def _pose_errors(model, q, target: PoseTarget):
-    """(position error vector (m), world rotation error vector (rad), R_WE) at ``q``."""
-    model.plant.SetPositions(model.plant_context, q)
-    X = model.tip.CalcPoseInWorld(model.plant_context)
-    return X.translation() - target.p_W_m, _rotation_error_W(X.rotation(), target.R_WT), X.rotation()
-
-
-def polish_pose(model, q: np.ndarray, target: PoseTarget, *, steps: int = 8) -> np.ndarray:
-    """Gauss-Newton refinement of the pose with minimum-norm least-squares steps on the 6 x N Jacobian.
-
-    Held joints (equal limits) keep their value; a step that leaves the joint
-    limits, or does not reduce the error |dp| + reach * |angle|, is not taken.
-    """
-    plant, ctx, world = model.plant, model.plant_context, model.plant.world_frame()
-    lo, hi = model.arm.q_lower, model.arm.q_upper
-    scale = model.arm.reach_m if math.isfinite(model.arm.reach_m) else 1.0
-    q = np.array(q, dtype=float)
-    dp, dw, _ = _pose_errors(model, q, target)
-    e = float(np.linalg.norm(dp) + scale * np.linalg.norm(dw))
-    for _ in range(steps):
-        if e <= 1e-15:
-            break
-        J = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kQDot, model.tip, np.zeros(3), world, world)
-        held = lo == hi
-        J[:, held] = 0.0
-        # Minimum-norm least-squares step (also for chains of fewer than 6 DOF).
-        step = -np.linalg.lstsq(J, np.concatenate([dw, dp]), rcond=None)[0]
-        step[held] = 0.0  # exactly: the SVD leaves ~1e-20 in zero columns
-        q_new = q + step
-        if np.any(q_new < lo) or np.any(q_new > hi):
-            break
-        dp_new, dw_new, _ = _pose_errors(model, q_new, target)
-        e_new = float(np.linalg.norm(dp_new) + scale * np.linalg.norm(dw_new))
-        if e_new >= e:
-            break
-        q, dp, dw, e = q_new, dp_new, dw_new, e_new
-    return q
-
-
 def _check_weight(options: IkOptions, orientation_weight_mm2: float | None) -> None:
     """Refuse an orientation weight with the gradient solvers, or one not finite and > 0."""
     if orientation_weight_mm2 is not None and options.solver != "nelder-mead":
@@ -212,31 +162,38 @@ def _pose_restarts(model, prog, target: PoseTarget, options: IkOptions, *, rng, 
     """Local solves from ``start`` then seeded random starts, each polished and verified.
 
     Returns:
-        ``(best, best_any, attempts)``: ``best`` the verified candidate closest
+        ``(best, best_any, attempts, stalled)``: ``best`` the verified candidate closest
         to ``q_ref`` as ``(score, q, raw_error, figures, history)`` or None;
         ``best_any`` the closest candidate by the error in units of the
-        tolerances.
+        tolerances (at the pose: the one missing the least clearance).  In
+        ``first`` mode ``options.stall_attempts`` attempts in a row without
+        progress (``ik._stall``) end the restarts (``stalled``).
     """
     arm = model.arm
     best, best_any, attempts = None, None, 0
+    stall = Stall(options.stall_attempts if options.solve_type == "first" else 0)
     while attempts < options.max_attempts:
         attempts += 1
         q, _, history = prog.solve_once(start)
-        dp, dw, _ = _pose_errors(model, q, target)
+        dp, dw, _ = pose_errors(model, q, target)
         raw = float(np.linalg.norm(dp))
         if options.polish and np.all(np.isfinite(q)):
             q = polish_pose(model, q, target)
-        dp, _, R_WE = _pose_errors(model, q, target)
+        dp, _, R_WE = pose_errors(model, q, target)
         err, ang = float(np.linalg.norm(dp)), orientation_error_rad(R_WE, target.R_WT)
         ok = bool(np.all(np.isfinite(q))) and err <= options.tolerance_m
         ok = ok and ang <= target.orientation_tolerance_rad
+        reached = ok
         figures = {}
         if ok and accept is not None:
             ok, figures = accept(q)
-        # Closest so far, by the error in units of the tolerances.
+        # Closest so far, by the error in units of the tolerances; at the pose, by the clearance missing.
         score_any = err / options.tolerance_m + ang / target.orientation_tolerance_rad
-        if best_any is None or score_any < best_any[0]:
+        short = shortfall(reached, score_any, figures)
+        if best_any is None or stall.better(short):
             best_any = (score_any, q, raw, figures, history)
+        if not ok and stall.update(short):
+            return best, best_any, attempts, True
         if ok:
             score = float(np.linalg.norm(q - q_ref))
             if best is None or score < best[0]:
@@ -248,11 +205,22 @@ def _pose_restarts(model, prog, target: PoseTarget, options: IkOptions, *, rng, 
         if outside > 0 and attempts >= 3:
             break
         start = random_configurations(arm, rng, 1)[0]
-    return best, best_any, attempts
+    return best, best_any, attempts, False
 
 
 def _pose_result(
-    model, target: PoseTarget, options: IkOptions, prog, *, chosen, success: bool, attempts, elapsed, seed, outside
+    model,
+    target: PoseTarget,
+    options: IkOptions,
+    prog,
+    *,
+    chosen,
+    success: bool,
+    attempts,
+    elapsed,
+    seed,
+    outside,
+    stalled: bool = False,
 ) -> PoseResult:
     """The ``PoseResult`` of ``chosen``, both errors recomputed by Drake FK from its joints."""
     arm = model.arm
@@ -290,8 +258,10 @@ def _pose_result(
             )
         else:
             result.status = "not_solved"
+            note = f" (the last {options.stall_attempts} made no progress)" if stalled else ""
+            result.checks["stopped_by"] = "stalled" if stalled else "attempts"
             result.reason = (
-                f"no verified pose in {attempts} attempts ({elapsed:.3f} s); best "
+                f"no verified pose in {attempts} attempts{note} ({elapsed:.3f} s); best "
                 f"position error {err * M_TO_MM:.3g} mm, orientation error "
                 f"{rad_to_deg(ang):.3g} deg"
             )
@@ -413,7 +383,7 @@ def _solve_pose_program(
     # 2. The restarts.
     outside = arm.distance_to_workspace_m(target.p_W_m)
     start = q_ref if q_seed is not None else random_configurations(arm, rng, 1)[0]
-    best, best_any, attempts = _pose_restarts(
+    best, best_any, attempts, stalled = _pose_restarts(
         model, prog, target, options, rng=rng, start=start, q_ref=q_ref, accept=accept, outside=outside, t0=t0
     )
     elapsed = time.perf_counter() - t0
@@ -429,4 +399,5 @@ def _solve_pose_program(
         elapsed=elapsed,
         seed=seed,
         outside=outside,
+        stalled=stalled,
     )

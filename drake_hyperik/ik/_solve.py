@@ -22,7 +22,6 @@ forward kinematics from the returned joints, and only an error within
 from __future__ import annotations
 
 import functools
-import math
 import time
 from collections.abc import Callable
 
@@ -40,15 +39,9 @@ from drake_hyperik.ik._fast import solve_ik_fast
 from drake_hyperik.ik._program import IkOptions, IkProgram, build_ik
 from drake_hyperik.ik._result import IkResult
 from drake_hyperik.ik._solvers import program_solver, solve_in_turn
+from drake_hyperik.ik._stall import Stall, shortfall
+from drake_hyperik.ik._starts import random_configurations, stretched_toward
 from drake_hyperik.units import M_TO_MM
-
-
-def random_configurations(arm, rng: np.random.Generator, count: int) -> np.ndarray:
-    """Uniform start points: within the joint limits, or [-pi, pi] where a joint has none."""
-    lo = np.where(np.isfinite(arm.q_lower), arm.q_lower, -math.pi)
-    hi = np.where(np.isfinite(arm.q_upper), arm.q_upper, math.pi)
-    # rng.uniform(lo, hi, size) draws the same numbers (lo + (hi - lo) U) at twice the cost with array bounds.
-    return lo + (hi - lo) * rng.random((count, arm.num_positions))
 
 
 def polish(
@@ -91,40 +84,6 @@ def polish(
             break
         q, err, e = q_new, err_new, e_new
     return q
-
-
-def stretched_toward(model: ArmModel, p_W_target: np.ndarray) -> np.ndarray | None:
-    """The closest configuration to an out-of-reach target: the arm stretched from the shoulder at it.
-
-    For the paper's arm (joint 1 about the base z axis, then pitch/yaw pairs,
-    straight and level at q = 0) theta_1 is the target's azimuth, the first
-    pitch its elevation seen from the shoulder, every other joint 0; the tip
-    is then ``reach`` from the shoulder on the line to the target, at the
-    least possible distance ``|P - shoulder| - reach``.  Returns None when the
-    construction does not give that distance by Drake FK (another geometry) or
-    leaves the joint limits.
-    """
-    arm = model.arm
-    d = np.asarray(p_W_target, dtype=float) - arm.shoulder_m
-    dist = float(np.linalg.norm(d))
-    if dist <= arm.reach_m or arm.num_positions < 2:
-        return None
-    azimuth, elevation = math.atan2(d[1], d[0]), math.atan2(d[2], math.hypot(d[0], d[1]))
-    best = None
-    for a, e in (
-        (azimuth, elevation),
-        (azimuth + math.pi, math.pi - elevation),
-        (azimuth - math.pi, math.pi - elevation),
-        (azimuth, -elevation),
-    ):
-        q = np.zeros(arm.num_positions)
-        q[0], q[1] = a, e
-        if np.any(q < arm.q_lower) or np.any(q > arm.q_upper):
-            continue
-        err = model.position_error_m(q, p_W_target)
-        if abs(err - (dist - arm.reach_m)) <= 1e-12 and (best is None or err < best[0]):
-            best = (err, q)
-    return None if best is None else best[1]
 
 
 def _hit_cap(result) -> bool:
@@ -221,6 +180,7 @@ def _restart(model, prog, p, options, *, rng, start, q_ref, nearest, checks_of, 
     attempts = 0
     limit = options.nearest_attempts if nearest else options.max_attempts
     stopped_by = "attempts"
+    stall = Stall(0 if nearest else options.stall_attempts)
     while attempts < limit:
         attempts += 1
         q, solver_result, history = prog.solve_once(start)
@@ -228,8 +188,12 @@ def _restart(model, prog, p, options, *, rng, start, q_ref, nearest, checks_of, 
         if options.polish:
             q = polish(model, q, p)
         ok, err, figures = _verify(model, q, p, options, checks_of, accept)
-        if best_any is None or err < best_any[0]:
+        short = shortfall(err <= options.tolerance_m, err / options.tolerance_m, figures)
+        if best_any is None or stall.better(short):  # the closest, or at the target the least clearance missing
             best_any = (err, q, raw_err, history, figures, _hit_cap(solver_result))
+        if not ok and stall.update(short):
+            stopped_by = "stalled"
+            break
         if ok:
             score = float(np.linalg.norm(q - q_ref))
             if best is None or score < best[0]:
@@ -259,6 +223,8 @@ def _explain_failure(result: IkResult, arm, p, *, outside, capped, stopped_by, a
         return
     result.status = "not_converged" if capped else "not_solved"
     budget = "the time budget" if stopped_by == "time_budget" else f"{attempts} attempts"
+    if stopped_by == "stalled":
+        budget += " (the last ones made no progress)"
     result.reason = (
         f"no verified solution in {budget} ({elapsed:.3f} s); best error {result.error_m * M_TO_MM:.3g} mm"
         + ("; its solve stopped at the iteration cap unconverged" if capped else "")
