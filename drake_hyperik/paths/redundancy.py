@@ -234,16 +234,37 @@ def solve_path(
 
 
 def _solve_waypoints(model, prog, path, q_prev, options, check, formulation, rng, seed):
-    """Waypoint after waypoint until one fails: ``(qs, attempts, failed waypoint, reason)``."""
+    """Waypoint after waypoint until one fails: ``(qs, attempts, failed waypoint, reason)``.
+
+    Where the waypoint Newton steps apply (no held tool, not the penalty
+    formulation), the rest of the path is first solved by them in one compiled
+    call (``WaypointNewton.solve_many``); their answers are verified one by one
+    in order, as ``_newton_answer`` verifies one, and the first that is not
+    (or the first waypoint they did not solve) goes the per-waypoint way
+    (``_solve_waypoint``: SQP, restarts) before the Newton steps resume from it.
+    """
     qs, attempts = [], []
     failed, reason = None, ""
-    for k, p in enumerate(path.waypoints_m):
+    waypoints = path.waypoints_m
+    newton = prog.newton is not None and formulation != "penalty"
+    k = 0
+    while k < len(waypoints):
+        if newton and q_prev is not None:
+            for q in _verified_newton_run(model, prog, waypoints[k:], q_prev, options, check, formulation):
+                qs.append(q)
+                attempts.append(1)
+                q_prev = q
+                k += 1
+            if k == len(waypoints):
+                break
+        p = waypoints[k]
         if q_prev is None and prog.held is not None:
             q, n_try, why = _free_start_held(model, prog, p, options, check, formulation, rng)
         elif q_prev is None:
             q, n_try, why = free_start(model, p, options, check, formulation, seed)
-        else:
-            q, n_try, why = _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng)
+        else:  # the Newton steps, if they apply, were tried from this q_prev above
+            q, n_try, why = _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng,
+                                            newton_tried=newton)
         attempts.append(n_try)
         if q is None:
             failed = k
@@ -251,7 +272,27 @@ def _solve_waypoints(model, prog, path, q_prev, options, check, formulation, rng
             break
         qs.append(q)
         q_prev = q
+        k += 1
     return qs, attempts, failed, reason
+
+
+def _verified_newton_run(model, prog, waypoints, q_prev, options, check, formulation):
+    """The leading Newton answers of ``waypoints`` from ``q_prev`` that verify, in order (a generator).
+
+    Each is verified as ``_newton_answer`` verifies one: ``accept_waypoint``
+    and, with obstacles, a clear move from the answer before.
+    """
+    Q, _, count = prog.newton.solve_many(waypoints, q_prev)
+    obstacles = check is not None and check.has_obstacles
+    for j in range(count):
+        q = Q[j]
+        ok, _, _ = accept_waypoint(model, check, options, formulation, q, waypoints[j])
+        if ok and obstacles:
+            ok, _ = move_is_clear(check, q_prev, q, options.sample_resolution_rad)
+        if not ok:
+            return
+        yield q
+        q_prev = q
 
 
 def _free_start_held(model, prog, p, options, check, formulation, rng):
@@ -286,7 +327,7 @@ def _restart_points(model, q_prev, rng, count):
 
 
 
-def _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng):
+def _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng, newton_tried=False):
     """One waypoint of ``solve_path``: ``(q or None, attempts, why-not)``.
 
     The warm start from ``q_prev`` is tried first; if its answer does not
@@ -297,7 +338,8 @@ def _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng):
     restart cannot jump through an obstacle.  In the penalty formulation
     an answer verifies when it reaches P; the kept one has the least Eq. (9)
     value, so a collision-free answer wins when one is found (collisions that
-    remain are reported, as the formulation allows them).
+    remain are reported, as the formulation allows them).  ``newton_tried``:
+    the caller already tried (and verified) the Newton steps from ``q_prev``.
     """
     prog.set_waypoint(p, q_prev)
     penalty = formulation == "penalty"
@@ -306,7 +348,7 @@ def _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng):
         retries = 0  # out of reach: no restart can help
     found = []
     first_why = ""
-    if prog.newton is not None and not penalty:
+    if prog.newton is not None and not penalty and not newton_tried:
         q = _newton_answer(model, prog, p, q_prev, options, check, formulation)
         if q is not None:
             return q, 1, ""

@@ -1,4 +1,4 @@
-"""Eqs. (7)-(8) at one waypoint by Newton steps on its KKT system (the D-H arm), before any SQP solve.
+"""Eqs. (7)-(8) at one waypoint by Newton steps on its KKT system (any arm), before any SQP solve.
 
     minimise ||q - q_prev||^2  subject to  E(q) = P
 
@@ -13,7 +13,8 @@ part of r outside range(J^T).  At a fixed point c = 0 and r lies in range(J^T):
 exactly the KKT conditions of Eqs. (7)-(8).  The neglected curvature term
 lambda^T d^2E/dq^2 is of the order of the step, so near q_prev the iteration
 contracts fast (a few steps for the paper's 0.4-degree steps).  E and J come
-from the compiled chain kernel (``ik.chain_kernel.fk_jacobian``), for any arm.
+from the compiled chain kernel, for any arm; ``solve_many`` runs a whole path of
+waypoints in one compiled call (``ik.chain_newton.kkt_newton_path``).
 
 Nothing here decides success: the caller verifies the answer (Drake FK, joint
 limits, exact clearance with obstacles) as it verifies an SQP answer, and runs
@@ -26,7 +27,7 @@ import numpy as np
 
 from drake_hyperik.arm.arm import Arm
 from drake_hyperik.arm.plant import as_arm
-from drake_hyperik.ik import chain_kernel
+from drake_hyperik.ik import chain_newton
 from drake_hyperik.ik.fast import pack_chain
 
 __all__ = ["WaypointNewton"]
@@ -50,22 +51,29 @@ class WaypointNewton:
         chain = arm.chain
         self.cols = np.array(chain.position_indices, dtype=np.int64)
         self.geom, _ = pack_chain(chain, arm.q_lower[self.cols], arm.q_upper[self.cols])
-        self.lo, self.hi = arm.q_lower, arm.q_upper
+        self.lo = np.ascontiguousarray(arm.q_lower, dtype=float)
+        self.hi = np.ascontiguousarray(arm.q_upper, dtype=float)
         self.max_iterations = max_iterations
         self.step_tol = step_tolerance_rad
         self.err_tol = error_tolerance_m
-        m = len(chain.axes)
-        self._Jc = np.zeros((6, chain.num_positions))
-        self._aw, self._ow = np.zeros((3, m)), np.zeros((3, m))
-        self._pose = np.zeros(12)
-        self._J = np.zeros((3, self.n))
 
-    def _residual(self, q: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        qc = np.ascontiguousarray(q[self.cols])
-        chain_kernel.fk_jacobian(self.geom, qc, 3, 1.0, self._Jc, self._aw, self._ow, self._pose)
-        J = self._J
-        J[:, self.cols] = self._Jc[:3]
-        return self._pose[:3] - p, J.copy(), J @ J.T
+    def solve_many(self, waypoints_m: np.ndarray, q_start: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+        """``(Q, steps, count)``: the KKT points waypoint after waypoint, each from the one before.
+
+        Row k of ``Q`` answers ``waypoints_m[k]`` from q_prev = row k - 1
+        (``q_start`` for the first), all in one compiled call
+        (``ik.chain_newton.kkt_newton_path``); ``count`` leading rows are
+        solved: the first row past them did not converge in ``max_iterations``
+        steps, left the joint limits or met a singular J J^T.  ``steps`` counts
+        the steps of every row tried.
+        """
+        P = np.ascontiguousarray(np.asarray(waypoints_m, dtype=float).reshape(-1, 3))
+        q0 = np.ascontiguousarray(np.asarray(q_start, dtype=float))
+        Q = np.zeros((len(P), self.n))
+        steps = np.zeros(len(P), dtype=np.int64)
+        count = chain_newton.kkt_newton_path(self.geom, self.cols, self.lo, self.hi, P, q0, Q, steps,
+                                             self.max_iterations, self.step_tol, self.err_tol)
+        return Q[:count], steps, int(count)
 
     def solve(self, p_W: np.ndarray, q_prev: np.ndarray) -> tuple[np.ndarray | None, int]:
         """``(q, steps)``: the KKT point near ``q_prev`` for target ``p_W``, or ``(None, steps)``.
@@ -73,20 +81,5 @@ class WaypointNewton:
         None when the steps do not converge in ``max_iterations``, leave the
         joint limits, or meet a singular J J^T.
         """
-        p = np.asarray(p_W, dtype=float)
-        q_prev = np.asarray(q_prev, dtype=float)
-        q = q_prev.copy()
-        for it in range(1, self.max_iterations + 1):
-            c, J, A = self._residual(q, p)
-            r = q - q_prev
-            try:
-                w = np.linalg.solve(A, J @ r - c)
-            except np.linalg.LinAlgError:
-                return None, it
-            dq = J.T @ w - r
-            if float(np.abs(dq).max()) <= self.step_tol and float(np.linalg.norm(c)) <= self.err_tol:
-                return q, it  # the KKT conditions hold at q to the tolerances
-            q = q + dq
-            if np.any(q < self.lo) or np.any(q > self.hi) or not np.all(np.isfinite(q)):
-                return None, it
-        return None, self.max_iterations
+        Q, steps, count = self.solve_many(np.asarray(p_W, dtype=float)[None], q_prev)
+        return (Q[0] if count else None), int(steps[0])
