@@ -71,11 +71,16 @@ class ObstacleCheck:
         return bool(self.scene.parts) or self.self_collision
 
     def clearance_m(self, q: np.ndarray) -> float:
-        """Least exact distance (m) from a link to a true solid (or another link) at ``q`` (inf: none)."""
-        d = [t[2] for t in self.verifier.distances(np.asarray(q, dtype=float))]
+        """Least exact distance (m) from a link to a true solid (or another link) at ``q`` (inf: none).
+
+        ``CollisionVerifier.check`` finds it exactly with SceneGraph's broad phase
+        limited to the nearest pairs (it widens the radius until a pair is in it,
+        then takes every pair), so far solids cost nothing; the box count is left out.
+        """
+        report = self.verifier.check(np.asarray(q, dtype=float), count_points=False)
         if self.self_collision:
-            d += [t[2] for t in self.verifier.self_distances(np.asarray(q, dtype=float))]
-        return min(d) if d else math.inf
+            return min(report.min_distance_m, report.self_min_distance_m)
+        return report.min_distance_m
 
     def colliding_points(self, q: np.ndarray) -> np.ndarray:
         """(link point, bounding box) pairs in collision (Table 2), per configuration."""

@@ -14,7 +14,7 @@ from drake_hyperik.paths.check import ObstacleCheck
 from drake_hyperik.paths.held_tool import tool_angles_rad
 from drake_hyperik.paths.solution import PathSolution
 
-__all__ = ["verify_path"]
+__all__ = ["verify_path", "clearance_between"]
 
 
 
@@ -44,6 +44,22 @@ def _sample_segments(model: ArmModel, solution: PathSolution, check: ObstacleChe
             if c < min_clear:
                 min_clear, worst_clear_seg = c, k
     return samples, max_dev, worst_dev_seg, min_clear, worst_clear_seg
+
+
+def clearance_between(solution: PathSolution, check: ObstacleCheck, resolution_rad: float):
+    """``(least exact clearance m, its segment)`` at ``verify_path``'s samples between the waypoints only.
+
+    The same samples and the same exact clearance as ``verify_path``'s
+    ``min_clearance_m`` / ``worst_clearance_segment`` (home to waypoint 0
+    included; ``inf`` and None when nothing is sampled), without the figures at
+    the waypoints or the path deviation.
+    """
+    least, worst = math.inf, None
+    for k, qs in _samples(solution, resolution_rad):
+        c = min(check.clearance_m(x) for x in qs)
+        if c < least:
+            least, worst = c, k
+    return least, worst
 
 
 def _verify_held_tool(model: ArmModel, solution: PathSolution, res: float) -> None:

@@ -33,7 +33,6 @@ one; otherwise the sequential answer stays and ``extra`` says why.
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
@@ -51,7 +50,7 @@ from drake_hyperik.paths.check import ObstacleCheck, accept_waypoint
 from drake_hyperik.paths.options import PathOptions, make_path_solver, refuse_held_tool
 from drake_hyperik.paths.solution import PathSolution, joint_motion
 from drake_hyperik.paths.tasks import TaskPath
-from drake_hyperik.paths.verify import verify_path
+from drake_hyperik.paths.verify import clearance_between
 from drake_hyperik.paths.whole_path_newton import newton_whole_path
 
 __all__ = ["WholePathProgram", "build_whole_path", "newton_whole_path", "solve_whole_path"]
@@ -223,11 +222,11 @@ def _kept_sequential_reason(model: ArmModel, check, options: PathOptions, sequen
     path, q_home = sequential.path, sequential.q_home
     before_sq = joint_motion(sequential.q, q_home)["sum_sq_deg2"]
     after_sq = joint_motion(Q, q_home)["sum_sq_deg2"]
-    if not bad and has_obs:
+    if not bad and has_obs:  # the waypoints were verified: the samples between them (as verify_path takes them)
         trial = PathSolution(method="whole_path", path=path, q=Q, q_home=q_home, solver="", formulation="")
-        verify_path(model, trial, check=check, resolution_rad=options.sample_resolution_rad)
-        if trial.between.get("min_clearance_m", math.inf) <= 0:
-            bad.append(f"collision between waypoints (segment {trial.between['worst_clearance_segment']})")
+        least, worst = clearance_between(trial, check, options.sample_resolution_rad)
+        if least <= 0:
+            bad.append(f"collision between waypoints (segment {worst})")
     if bad:
         return f"{len(bad)} checks failed ({bad[0]}); solver: {status}"
     if after_sq > before_sq:

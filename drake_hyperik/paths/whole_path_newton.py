@@ -39,6 +39,9 @@ import numpy as np
 
 from drake_hyperik.arm.arm import Arm
 from drake_hyperik.arm.plant import as_arm
+from drake_hyperik.ik import chain_newton
+from drake_hyperik.ik.fast import pack_chain
+from drake_hyperik.paths._block_kernel import block_cholesky_solve
 
 __all__ = ["newton_whole_path", "path_cost", "path_cost_gradient", "block_tridiagonal_solve"]
 
@@ -63,44 +66,25 @@ def path_cost_gradient(Q: np.ndarray, q_home: np.ndarray | None) -> np.ndarray:
     return g
 
 
-def _constraint_hessians(arm: Arm, Q: np.ndarray, lam: np.ndarray, eps: float = 1e-6) -> np.ndarray:
-    """sum_i lambda_ki d^2 E_i(q_k) / dq^2 per waypoint, by central differences of the D-H Jacobian."""
-    arm = as_arm(arm)
-    n = Q.shape[1]
-    E = np.eye(n) * eps
-    _, Jp = arm.tip_jacobian(Q[:, None, :] + E[None])  # (N, n, 3, n)
-    _, Jm = arm.tip_jacobian(Q[:, None, :] - E[None])
-    H = np.einsum("kjiq,ki->kjq", Jp - Jm, lam) / (2 * eps)
-    return 0.5 * (H + np.transpose(H, (0, 2, 1)))
-
-
 def block_tridiagonal_solve(D: list[np.ndarray], B: list[np.ndarray], r: list[np.ndarray]):
     """Solve the SPD block-tridiagonal system (diagonal D_k, super-diagonal B_k) by block Cholesky.
 
-    Raises ``np.linalg.LinAlgError`` when a pivot block is not positive definite.
+    The blocks may differ in size; the compiled kernel (``paths._block_kernel``)
+    does the work.  Raises ``np.linalg.LinAlgError`` when a pivot block is not
+    positive definite.
     """
-    N = len(D)
-    # The blocks are small (n - 3 unknowns): L_k^{-1} once per block is cheaper than three solves.
-    Linv: list[np.ndarray]
-    z: list[np.ndarray]
-    X: list[Any]  # X[0] stays None: the first block has none above it
-    Linv, z, X = [], [], [None] * N
+    sizes = np.array([len(d) for d in D], dtype=np.int64)
+    N, s = len(D), int(sizes.max())
+    Da, Ba, ra = np.zeros((N, s, s)), np.zeros((max(N - 1, 1), s, s)), np.zeros((N, s))
     for k in range(N):
-        M = D[k]
-        rk = r[k]
-        if k:
-            X[k] = Linv[k - 1] @ B[k - 1]  # L_{k-1}^{-1} M_{k-1,k}
-            M = M - X[k].T @ X[k]
-            rk = rk - X[k].T @ z[k - 1]
-        Linv.append(np.linalg.inv(np.linalg.cholesky(M)))
-        z.append(Linv[k] @ rk)
-    y: list[Any] = [None] * N  # every block filled, last to first
-    for k in range(N - 1, -1, -1):
-        rhs = z[k]
+        Da[k, :sizes[k], :sizes[k]] = D[k]
+        ra[k, :sizes[k]] = r[k]
         if k < N - 1:
-            rhs = rhs - X[k + 1] @ y[k + 1]
-        y[k] = Linv[k].T @ rhs
-    return y
+            Ba[k, :sizes[k], :sizes[k + 1]] = B[k]
+    y = np.zeros((N, s))
+    if not block_cholesky_solve(Da, Ba, ra, sizes, 0.0, y):
+        raise np.linalg.LinAlgError("a pivot block is not positive definite")
+    return [y[k, :sizes[k]] for k in range(N)]
 
 
 class _Problem:
@@ -109,6 +93,9 @@ class _Problem:
     def __init__(self, arm, P, home, margin, N):
         arm = as_arm(arm)
         self.arm, self.P, self.home, self.margin, self.N = arm, P, home, margin, N
+        chain = arm.chain
+        self.cols = np.array(chain.position_indices, dtype=np.int64)
+        self.geom, _ = pack_chain(chain, arm.q_lower[self.cols], arm.q_upper[self.cols])
         self.diag = np.full(N, 4.0)  # W's cost part: diagonal blocks diag_k I, off-diagonal -2 I
         self.diag[0] = 2.0 + (2.0 if home is not None else 0.0)
         self.diag[-1] = 2.0 if N > 1 else self.diag[-1]
@@ -116,8 +103,17 @@ class _Problem:
             self.diag[0] = 2.0 if home is not None else 0.0
 
     def residual(self, Qx):
-        p, J = self.arm.tip_jacobian(Qx)
+        """c_k = E(q_k) - P_k and J_k = dE/dq (N, 3, n), by the compiled chain kernel."""
+        Qx = np.ascontiguousarray(Qx)
+        p, J = np.zeros((len(Qx), 3)), np.zeros((len(Qx), 3, Qx.shape[1]))
+        chain_newton.positions_jacobians(self.geom, self.cols, Qx, p, J)
         return p - self.P, J
+
+    def hessians(self, Qx, lam):
+        """sum_i lambda_ki d^2 E_i(q_k) / dq^2 per waypoint (exact, ``ik.chain_newton``)."""
+        H = np.zeros((len(Qx), Qx.shape[1], Qx.shape[1]))
+        chain_newton.position_hessians(self.geom, self.cols, np.ascontiguousarray(Qx), np.ascontiguousarray(lam), H)
+        return H
 
     def margins(self, Qx):
         return np.array([self.margin(q, False) for q in Qx]) if self.margin is not None else np.zeros(self.N)
@@ -131,20 +127,27 @@ class _Problem:
         return out
 
     def merit(self, Qx, mu, active):
-        f = path_cost(Qx, self.home) + mu * float(np.abs(self.arm.tip_position(Qx) - self.P).sum())
+        f = path_cost(Qx, self.home) + mu * float(np.abs(self.residual(Qx)[0]).sum())
         if active:
             f += mu * float(sum(abs(self.margin(Qx[k], False)) for k in active))
         return f
 
-    def corrected(self, Qx, active):
-        """Second-order correction: one minimum-norm Gauss-Newton step back onto every waypoint and
-        active margin (avoids the Maratos effect that stalls l1-merit steps)."""
-        cx, Jx = self.residual(Qx)
-        out = Qx - np.einsum("kqi,ki->kq", np.linalg.pinv(Jx), cx)
-        for k in active:
-            m_k, dm_k = self.margin(Qx[k], True)
-            Ak = np.vstack([Jx[k], dm_k[None]])
-            out[k] = Qx[k] - np.linalg.pinv(Ak) @ np.append(cx[k], m_k)
+    def corrected(self, Qx, active, sweeps: int = 3):
+        """Second-order correction: minimum-norm Gauss-Newton steps back onto every waypoint and
+        active margin (avoids the Maratos effect that stalls l1-merit steps); up to ``sweeps`` of them,
+        fewer once the positions are back within 1e-13 m."""
+        out = Qx
+        for _ in range(sweeps):
+            cx, Jx = self.residual(out)
+            if not active and float(np.abs(cx).max()) < 1e-13:
+                break
+            w = np.linalg.solve(Jx @ np.transpose(Jx, (0, 2, 1)), cx[..., None])[..., 0]  # J^+ c = J^T (J J^T)^-1 c
+            new = out - np.einsum("kiq,ki->kq", Jx, w)
+            for k in active:
+                m_k, dm_k = self.margin(out[k], True)
+                Ak = np.vstack([Jx[k], dm_k[None]])
+                new[k] = out[k] - np.linalg.pinv(Ak) @ np.append(cx[k], m_k)
+            out = new
         return out
 
 
@@ -153,53 +156,62 @@ def _linearise(pb: _Problem, Q, lam, active, nu):
     c, J = pb.residual(Q)
     g = path_cost_gradient(Q, pb.home)
     n = Q.shape[1]
-    Wd = pb.diag[:, None, None] * np.eye(n) + _constraint_hessians(pb.arm, Q, lam)
+    Wd = pb.diag[:, None, None] * np.eye(n) + pb.hessians(Q, lam)
     A, ce = list(J), list(c)
     for k in active:
         m_k, dm_k = pb.margin(Q[k], True)
         A[k] = np.vstack([J[k], dm_k[None]])
         ce[k] = np.append(c[k], m_k)
-        if nu.get(k, 0.0) != 0.0:  # the margin's curvature, by central differences of its gradient
-            eps = 1e-4  # distance gradients are GJK-accurate to ~1e-6: a wider stencil
-            Hm = np.array([(pb.margin(Q[k] + eps * e, True)[1] - pb.margin(Q[k] - eps * e, True)[1]) / (2 * eps)
-                           for e in np.eye(n)])
+        if nu.get(k, 0.0) != 0.0:  # the margin's curvature, by forward differences of its gradient
+            eps = 1e-4  # distance gradients are GJK-accurate to ~1e-6: a wide stencil
+            Hm = np.array([(pb.margin(Q[k] + eps * e, True)[1] - dm_k) / eps for e in np.eye(n)])
             Wd[k] = Wd[k] + nu[k] * 0.5 * (Hm + Hm.T)
     return c, g, Wd, A, ce
 
 
 def _null_space_split(A, ce):
-    """Step 2: per waypoint the null-space basis Z_k of A_k and the minimum-norm dq_p = -A_k^+ c_k."""
-    Z, dqp = [None] * len(A), [None] * len(A)
+    """Step 2: per waypoint a null-space basis of A_k, padded with zero columns to n - 3 (``Z``, (N, n, n - 3);
+    ``sizes`` its columns that count), and the minimum-norm dq_p = -A_k^+ c_k."""
+    N, n = len(A), A[0].shape[1]
+    Z, dqp = np.zeros((N, n, n - 3)), np.zeros((N, n))
+    sizes = np.zeros(N, dtype=np.int64)
     for rows in {len(c) for c in ce}:  # one batched SVD per row count (3, or 4 with a margin)
-        ks = [k for k in range(len(A)) if len(ce[k]) == rows]
+        ks = [k for k in range(N) if len(ce[k]) == rows]
         U, S, Vt = np.linalg.svd(np.array([A[k] for k in ks]))
         C = np.array([ce[k] for k in ks])
-        step = -np.einsum("kji,kj->ki", Vt[:, :rows], np.einsum("kji,kj->ki", U, C) / S)
-        for i, k in enumerate(ks):
-            Z[k] = Vt[i, rows:].T
-            dqp[k] = step[i]
-    return Z, np.array(dqp)
+        dqp[ks] = -np.einsum("kji,kj->ki", Vt[:, :rows], np.einsum("kji,kj->ki", U, C) / S)
+        Z[ks, :, :n - rows] = np.transpose(Vt[:, rows:], (0, 2, 1))
+        sizes[ks] = n - rows
+    return Z, sizes, dqp
 
 
-def _reduced_step(pb: _Problem, Wd, Z, dqp, g, damping):
+def _reduced_step(pb: _Problem, Wd, Z, sizes, dqp, g, damping):
     """Step 3: dq = dq_p + Z y from the reduced Newton system, with the least Levenberg shift that
     factors (starting from half the last one).  Returns ``(dq, shift)`` or ``(None, shift)``."""
-    N = pb.N
     Wdqp = pb.w_times(Wd, dqp)
-    r = [-Z[k].T @ (g[k] + Wdqp[k]) for k in range(N)]
-    B = [-2 * Z[k].T @ Z[k + 1] for k in range(N - 1)]
-    ZWZ = [Z[k].T @ Wd[k] @ Z[k] for k in range(N)]
+    r = -np.einsum("kqi,kq->ki", Z, g + Wdqp)
+    B = -2 * np.einsum("kqi,kqj->kij", Z[:-1], Z[1:]) if pb.N > 1 else np.zeros((1,) + Z.shape[2:] * 2)
+    ZWZ = np.einsum("kqi,kqp,kpj->kij", Z, Wd, Z)
+    y = np.zeros(r.shape)
     shift = damping / 2 if damping > 0 else 0.0
-    while True:
-        D = [ZWZ[k] + shift * np.eye(len(ZWZ[k])) for k in range(N)] if shift else ZWZ
-        try:
-            y = block_tridiagonal_solve(D, B, r)
-            break
-        except np.linalg.LinAlgError:
-            shift = 1e-8 if shift == 0.0 else shift * 2
-            if shift > 1e6:
-                return None, shift
-    return dqp + np.array([Z[k] @ y[k] for k in range(N)]), shift
+    failed = -1.0  # the largest shift known not to factor
+    while not block_cholesky_solve(ZWZ, B, r, sizes, shift, y):
+        failed = shift
+        shift = 1e-8 if shift == 0.0 else shift * 2
+        if shift > 1e6:
+            return None, shift
+    if failed >= 0.0:  # narrow the shift down to within 2 % of the least that factors
+        ok = shift
+        while ok - failed > 0.02 * ok:
+            mid = 0.5 * (failed + ok)
+            if block_cholesky_solve(ZWZ, B, r, sizes, mid, y):
+                ok = mid
+            else:
+                failed = mid
+        if ok != shift:
+            shift = ok
+        block_cholesky_solve(ZWZ, B, r, sizes, shift, y)
+    return dqp + np.einsum("kqi,ki->kq", Z, y), shift
 
 
 def _multipliers(pb: _Problem, Wd, A, g, dq, active):
@@ -277,8 +289,8 @@ def newton_whole_path(arm: Arm, waypoints_m: np.ndarray, Q0: np.ndarray, q_home:
     while it < max_iterations:
         it += 1
         _, g, Wd, A, ce = _linearise(pb, Q, lam, active, nu)
-        Z, dqp = _null_space_split(A, ce)
-        dq, shift = _reduced_step(pb, Wd, Z, dqp, g, shift)
+        Z, sizes, dqp = _null_space_split(A, ce)
+        dq, shift = _reduced_step(pb, Wd, Z, sizes, dqp, g, shift)
         if dq is None:
             return done(False)
         big = float(np.abs(dq).max())
