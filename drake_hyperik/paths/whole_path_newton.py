@@ -115,8 +115,11 @@ class _Problem:
         chain_newton.position_hessians(self.geom, self.cols, np.ascontiguousarray(Qx), np.ascontiguousarray(lam), H)
         return H
 
-    def margins(self, Qx):
-        return np.array([self.margin(q, False) for q in Qx]) if self.margin is not None else np.zeros(self.N)
+    def margins(self, Qx, skip=()):
+        """m(q_k) per waypoint (0 where there is no margin, and for the waypoints in ``skip``)."""
+        if self.margin is None:
+            return np.zeros(self.N)
+        return np.array([0.0 if k in skip else self.margin(q, False) for k, q in enumerate(Qx)])
 
     @staticmethod
     def w_times(Wd, X):
@@ -146,7 +149,11 @@ class _Problem:
             for k in active:
                 m_k, dm_k = self.margin(out[k], True)
                 Ak = np.vstack([Jx[k], dm_k[None]])
-                new[k] = out[k] - np.linalg.pinv(Ak) @ np.append(cx[k], m_k)
+                rhs = np.append(cx[k], m_k)
+                try:
+                    new[k] = out[k] - Ak.T @ np.linalg.solve(Ak @ Ak.T, rhs)
+                except np.linalg.LinAlgError:  # the margin's gradient is zero or in the rows' span
+                    new[k] = out[k] - np.linalg.pinv(Ak) @ rhs
             out = new
         return out
 
@@ -236,11 +243,12 @@ def _line_search(pb: _Problem, Q, dq, mu, active):
     m0 = pb.merit(Q, mu, active)
     alpha, blocking = 1.0, set()
     while alpha > 1e-8:
-        for trial in (Q + alpha * dq, pb.corrected(Q + alpha * dq, active)):
+        for corrected in (False, True):  # the plain step, then (only if it fails) its correction
+            trial = pb.corrected(Q + alpha * dq, active) if corrected else Q + alpha * dq
             if not np.all(np.isfinite(trial)) or pb.merit(trial, mu, active) > m0 + 1e-15:
                 continue
             if pb.margin is not None:
-                mt = pb.margins(trial)
+                mt = pb.margins(trial, skip=active)
                 blocked = {k for k in range(pb.N) if k not in active and mt[k] < 0}
                 if blocked:
                     blocking |= blocked
@@ -281,7 +289,7 @@ def newton_whole_path(arm: Arm, waypoints_m: np.ndarray, Q0: np.ndarray, q_home:
     g = path_cost_gradient(Q, home)
     lam = np.array([-np.linalg.lstsq(J[k].T, g[k], rcond=None)[0] for k in range(N)])
     nu: dict[int, float] = {}  # multipliers of the active margins
-    converged, it, replans, shift, radius = False, 0, 0, 0.0, 0.2
+    converged, it, replans, shift, radius, step = False, 0, 0, 0.0, 0.2, np.inf
 
     def done(ok):
         return Q, {"iterations": it, "converged": ok, "cost": path_cost(Q, home), "active": sorted(active)}
@@ -290,7 +298,8 @@ def newton_whole_path(arm: Arm, waypoints_m: np.ndarray, Q0: np.ndarray, q_home:
         it += 1
         _, g, Wd, A, ce = _linearise(pb, Q, lam, active, nu)
         Z, sizes, dqp = _null_space_split(A, ce)
-        dq, shift = _reduced_step(pb, Wd, Z, sizes, dqp, g, shift)
+        # Near the solution (a step below 1e-2 rad) the remembered shift is dropped: Newton's own rate.
+        dq, shift = _reduced_step(pb, Wd, Z, sizes, dqp, g, shift if step >= 1e-2 else 0.0)
         if dq is None:
             return done(False)
         big = float(np.abs(dq).max())
