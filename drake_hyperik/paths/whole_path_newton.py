@@ -124,7 +124,7 @@ class _Problem:
     @staticmethod
     def w_times(Wd, X):
         """W X for the block-tridiagonal W (diagonal blocks ``Wd``, off-diagonal -2 I)."""
-        out = np.einsum("kij,kj->ki", Wd, X)
+        out = (Wd @ X[..., None])[..., 0]
         out[1:] -= 2 * X[:-1]
         out[:-1] -= 2 * X[1:]
         return out
@@ -145,7 +145,7 @@ class _Problem:
             if not active and float(np.abs(cx).max()) < 1e-13:
                 break
             w = np.linalg.solve(Jx @ np.transpose(Jx, (0, 2, 1)), cx[..., None])[..., 0]  # J^+ c = J^T (J J^T)^-1 c
-            new = out - np.einsum("kiq,ki->kq", Jx, w)
+            new = out - (w[:, None, :] @ Jx)[:, 0]
             for k in active:
                 m_k, dm_k = self.margin(out[k], True)
                 Ak = np.vstack([Jx[k], dm_k[None]])
@@ -196,9 +196,10 @@ def _reduced_step(pb: _Problem, Wd, Z, sizes, dqp, g, damping):
     """Step 3: dq = dq_p + Z y from the reduced Newton system, with the least Levenberg shift that
     factors (starting from half the last one).  Returns ``(dq, shift)`` or ``(None, shift)``."""
     Wdqp = pb.w_times(Wd, dqp)
-    r = -np.einsum("kqi,kq->ki", Z, g + Wdqp)
-    B = -2 * np.einsum("kqi,kqj->kij", Z[:-1], Z[1:]) if pb.N > 1 else np.zeros((1,) + Z.shape[2:] * 2)
-    ZWZ = np.einsum("kqi,kqp,kpj->kij", Z, Wd, Z)
+    Zt = np.transpose(Z, (0, 2, 1))
+    r = -(Zt @ (g + Wdqp)[..., None])[..., 0]
+    B = -2 * (Zt[:-1] @ Z[1:]) if pb.N > 1 else np.zeros((1,) + Z.shape[2:] * 2)
+    ZWZ = Zt @ Wd @ Z
     y = np.zeros(r.shape)
     shift = damping / 2 if damping > 0 else 0.0
     failed = -1.0  # the largest shift known not to factor
@@ -218,7 +219,7 @@ def _reduced_step(pb: _Problem, Wd, Z, sizes, dqp, g, damping):
         if ok != shift:
             shift = ok
         block_cholesky_solve(ZWZ, B, r, sizes, shift, y)
-    return dqp + np.einsum("kqi,ki->kq", Z, y), shift
+    return dqp + (Z @ y[..., None])[..., 0], shift
 
 
 def _multipliers(pb: _Problem, Wd, A, g, dq, active):
