@@ -242,11 +242,14 @@ def _multipliers(pb: _Problem, Wd, A, g, dq, active):
 def _line_search(pb: _Problem, Q, dq, mu, active):
     """Step 5: ``(accepted Q or None, alpha, waypoints whose inactive margin the step would cross)``."""
     m0 = pb.merit(Q, mu, active)
+    # A step below 1e-6 rad is in Newton's quadratic range, where the merit's change is below the
+    # rounding of the distances it holds: such a step may raise it by 1e-10 of itself.
+    slack = 1e-10 * (1.0 + abs(m0)) if float(np.abs(dq).max()) < 1e-6 else 1e-15
     alpha, blocking = 1.0, set()
     while alpha > 1e-8:
         for corrected in (False, True):  # the plain step, then (only if it fails) its correction
             trial = pb.corrected(Q + alpha * dq, active) if corrected else Q + alpha * dq
-            if not np.all(np.isfinite(trial)) or pb.merit(trial, mu, active) > m0 + 1e-15:
+            if not np.all(np.isfinite(trial)) or pb.merit(trial, mu, active) > m0 + slack:
                 continue
             if pb.margin is not None:
                 mt = pb.margins(trial, skip=active)
