@@ -17,9 +17,8 @@ import numpy as np
 
 from drake_hyperik import resources
 from drake_hyperik.bench.targets import Check, Target, print_checks, print_targets
-from drake_hyperik.paths.redundancy import (
-    solve_path,
-)
+from drake_hyperik.paths.redundancy import solve_path
+from drake_hyperik.paths.whole_path import solve_whole_path
 from drake_hyperik.report.paths import SUMMARY_HEADER, summary_line
 from drake_hyperik.scenario.options import path_options
 from drake_hyperik.scenario.paths import build_path_scene, solve_path_config
@@ -41,13 +40,20 @@ PAPER_PATH_SCENARIOS = (
 
 
 def _timed_path(ps, cfg, *, index: int, seed: int) -> tuple:
-    """Solve one path by every method; redundancy resolution's time is the median of three runs."""
+    """Solve one path by every method; our methods' times are the median of three runs each."""
     path, sols = solve_path_config(ps, cfg, index=index, seed=seed)
+    options = path_options(ps.scenario, cfg)
     times = [sols["redundancy"].solve_time_s]
     for _ in range(2):
         again = solve_path(ps.model, path, q_home=np.radians(cfg.home_deg) if cfg.home_deg else None,
-                           options=path_options(ps.scenario, cfg), check=ps.check, seed=seed)
+                           options=options, check=ps.check, seed=seed)
         times.append(again.solve_time_s)
+    if "whole_path" in sols:  # from the same sequential answer (the first run's, as solve_path_config's)
+        whole = [sols["whole_path"].solve_time_s]
+        for _ in range(2):
+            whole.append(solve_whole_path(ps.model, sols["redundancy"], options=options,
+                                          check=ps.check).solve_time_s)
+        sols["whole_path"].solve_time_s = statistics.median(whole)
     sols["redundancy"].solve_time_s = statistics.median(times)
     return path, sols
 
@@ -76,20 +82,28 @@ def _print_ratios(sols: dict) -> float | None:
     return ratio
 
 
-def _path_targets(stem: str, sc, path, rr, ratio: float | None) -> list[Target]:
-    """The targets of one path: motion <= half the baseline's; the 100-waypoint line; Fig. 20."""
+def _path_targets(stem: str, sc, path, sols: dict, ratio: float | None) -> list[Target]:
+    """The targets of one path: motion <= half the baseline's; 100 waypoints in 10 ms; Fig. 20 (and its whole path)."""
     targets = []
+    rr = sols["redundancy"]
     if ratio is not None:
         targets.append(Target(f"{stem}: motion <= 0.5 x baseline", ratio <= 0.5, f"{ratio:.3f}"))
     if path.num_waypoints >= 100 and not sc.obstacles:
-        targets.append(Target(f"{stem}: {path.num_waypoints} waypoints under 100 ms",
-                              rr.solve_time_s < 0.1 and rr.success, f"{rr.solve_time_s * 1000:.1f} ms"))
+        targets.append(Target(f"{stem}: {path.num_waypoints} waypoints with redundancy resolution <= 10 ms",
+                              rr.solve_time_s <= 0.01 and rr.success, f"{rr.solve_time_s * 1000:.1f} ms"))
     if stem == "fig20_chamber":
         ok = rr.success and rr.solve_time_s < 1.0
         clear = min(float(rr.clearance_m.min()), rr.between.get("min_clearance_m", math.inf)) \
             if rr.clearance_m is not None and len(rr.clearance_m) else math.nan
         targets.append(Target("fig20_chamber: under 1 s, collision-free at and between waypoints", ok,
                               f"{rr.solve_time_s * 1000:.1f} ms, least clearance {clear / MM:.3f} mm"))
+        w = sols.get("whole_path")
+        if w is not None:
+            targets.append(Target("fig20_chamber: whole path converged, verified, <= 100 ms",
+                                  w.success and w.converged and w.solve_time_s <= 0.1
+                                  and "whole_path_kept_sequential" not in w.extra,
+                                  f"{w.solve_time_s * 1000:.1f} ms, {w.extra.get('whole_path_iterations', '-')} "
+                                  f"iterations, {w.extra.get('whole_path_solver_result')}"))
     return targets
 
 
@@ -98,10 +112,15 @@ def bench_main(*, seed: int = 0, scenario_dir: str | Path | None = None) -> int:
 
     Redundancy-resolution times are the median of three runs of ``solve_path``
     (program build, every waypoint's solve, polish and acceptance check; the
-    segment verification afterwards is not included); other methods run once.
-    Targets: the 100-waypoint line under 100 ms; the Fig. 20 path under 1 s and
-    collision-free at and between waypoints; redundancy resolution's total joint
-    motion at most half the baseline's on every path.
+    segment verification afterwards is not included), whole-path times the median
+    of three runs of ``solve_whole_path`` from the same sequential answer; other
+    methods run once.
+    Targets: redundancy resolution of a 100-waypoint path without obstacles in
+    at most 10 ms; the Fig. 20 path under 1 s and collision-free at and between
+    waypoints, and its whole path converged and verified in at most 100 ms (the
+    whole path's time: its solve, polish and the checks that decide whether it
+    replaces the sequential answer); redundancy resolution's total joint motion
+    at most half the baseline's on every path.
 
     Returns:
         0, or 1 when a path of redundancy resolution or of the whole-path
@@ -128,7 +147,7 @@ def bench_main(*, seed: int = 0, scenario_dir: str | Path | None = None) -> int:
                                         s.success, f"{s.num_solved}/{path.num_waypoints} waypoints"
                                         + (f" ({s.reason})" if s.reason else "")))
             ratio = _print_ratios(sols)
-            targets += _path_targets(stem, sc, path, sols["redundancy"], ratio)
+            targets += _path_targets(stem, sc, path, sols, ratio)
     print()
     print_targets(targets)
     return print_checks(checks)

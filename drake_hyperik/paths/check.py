@@ -116,7 +116,7 @@ def clearance_holds(clearance_m: float, required_m: float) -> bool:
 def within_limits(arm, q) -> bool:
     """Whether every configuration of ``q`` (one or a batch) is within the joint limits."""
     q = np.asarray(q, dtype=float)
-    return bool(np.all(q >= arm.q_lower) and np.all(q <= arm.q_upper))
+    return bool((q >= arm.q_lower).all() and (q <= arm.q_upper).all())
 
 
 def accept_waypoint(model, check, options, formulation, q, p):
@@ -130,7 +130,7 @@ def accept_waypoint(model, check, options, formulation, q, p):
     the approach angle by Drake FK within their limits.
     """
     err = model.position_error_m(q, p)
-    if not np.all(np.isfinite(q)) or err > options.tolerance_m:
+    if not np.isfinite(q).all() or err > options.tolerance_m:
         return False, err, f"position error {err / MM:.3g} mm"
     if not within_limits(model.arm, q):
         return False, err, "outside the joint limits"

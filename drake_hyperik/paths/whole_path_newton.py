@@ -33,15 +33,13 @@ hold to that order).
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
 from drake_hyperik.arm.arm import Arm
 from drake_hyperik.arm.plant import as_arm
 from drake_hyperik.ik import chain_newton
 from drake_hyperik.ik.fast import pack_chain
-from drake_hyperik.paths._block_kernel import block_cholesky_solve
+from drake_hyperik.paths._newton_kernel import block_cholesky_solve, null_space_qr, qr_multipliers
 
 __all__ = ["newton_whole_path", "path_cost", "path_cost_gradient", "block_tridiagonal_solve"]
 
@@ -69,7 +67,7 @@ def path_cost_gradient(Q: np.ndarray, q_home: np.ndarray | None) -> np.ndarray:
 def block_tridiagonal_solve(D: list[np.ndarray], B: list[np.ndarray], r: list[np.ndarray]):
     """Solve the SPD block-tridiagonal system (diagonal D_k, super-diagonal B_k) by block Cholesky.
 
-    The blocks may differ in size; the compiled kernel (``paths._block_kernel``)
+    The blocks may differ in size; the compiled kernel (``paths._newton_kernel``)
     does the work.  Raises ``np.linalg.LinAlgError`` when a pivot block is not
     positive definite.
     """
@@ -159,37 +157,37 @@ class _Problem:
 
 
 def _linearise(pb: _Problem, Q, lam, active, nu):
-    """Step 1: residuals, gradient, W's diagonal blocks, and the constraint rows (A_k, c_k) per waypoint."""
+    """Step 1: residuals, gradient, W's diagonal blocks, and the constraint rows per waypoint.
+
+    Returns ``(c, g, Wd, A, ce, rows)``: ``A`` (N, 4, n) holds J_k and, for an active
+    margin, dm/dq as a fourth row; ``ce`` (N, 4) the constraint values; ``rows`` how many count."""
     c, J = pb.residual(Q)
     g = path_cost_gradient(Q, pb.home)
-    n = Q.shape[1]
+    N, n = Q.shape
     Wd = pb.diag[:, None, None] * np.eye(n) + pb.hessians(Q, lam)
-    A, ce = list(J), list(c)
+    A, ce = np.zeros((N, 4, n)), np.zeros((N, 4))
+    A[:, :3], ce[:, :3] = J, c
+    rows = np.full(N, 3, dtype=np.int64)
     for k in active:
         m_k, dm_k = pb.margin(Q[k], True)
-        A[k] = np.vstack([J[k], dm_k[None]])
-        ce[k] = np.append(c[k], m_k)
+        A[k, 3], ce[k, 3], rows[k] = dm_k, m_k, 4
         if nu.get(k, 0.0) != 0.0:  # the margin's curvature, by forward differences of its gradient
             eps = 1e-4  # distance gradients are GJK-accurate to ~1e-6: a wide stencil
             Hm = np.array([(pb.margin(Q[k] + eps * e, True)[1] - dm_k) / eps for e in np.eye(n)])
             Wd[k] = Wd[k] + nu[k] * 0.5 * (Hm + Hm.T)
-    return c, g, Wd, A, ce
+    return c, g, Wd, A, ce, rows
 
 
-def _null_space_split(A, ce):
-    """Step 2: per waypoint a null-space basis of A_k, padded with zero columns to n - 3 (``Z``, (N, n, n - 3);
-    ``sizes`` its columns that count), and the minimum-norm dq_p = -A_k^+ c_k."""
-    N, n = len(A), A[0].shape[1]
-    Z, dqp = np.zeros((N, n, n - 3)), np.zeros((N, n))
-    sizes = np.zeros(N, dtype=np.int64)
-    for rows in {len(c) for c in ce}:  # one batched SVD per row count (3, or 4 with a margin)
-        ks = [k for k in range(N) if len(ce[k]) == rows]
-        U, S, Vt = np.linalg.svd(np.array([A[k] for k in ks]))
-        C = np.array([ce[k] for k in ks])
-        dqp[ks] = -np.einsum("kji,kj->ki", Vt[:, :rows], np.einsum("kji,kj->ki", U, C) / S)
-        Z[ks, :, :n - rows] = np.transpose(Vt[:, rows:], (0, 2, 1))
-        sizes[ks] = n - rows
-    return Z, sizes, dqp
+def _null_space_split(A, ce, rows):
+    """Step 2: per waypoint an orthonormal null-space basis of A_k, padded with zero columns to n - 3
+    (``Z``, (N, n, n - 3); ``sizes`` its columns that count), and the minimum-norm dq_p = -A_k^+ c_k,
+    by Householder QR (``paths._newton_kernel.null_space_qr``).  Returns ``(Z, sizes, dqp, (Q, R))``
+    or None when some A_k is rank deficient."""
+    N, _, n = A.shape
+    Qf, R, Z, dqp = np.zeros((N, n, n)), np.zeros((N, 4, 4)), np.zeros((N, n, n - 3)), np.zeros((N, n))
+    if not null_space_qr(A, rows, ce, Qf, R, Z, dqp):
+        return None
+    return Z, n - rows, dqp, (Qf, R)
 
 
 def _reduced_step(pb: _Problem, Wd, Z, sizes, dqp, g, damping):
@@ -222,21 +220,15 @@ def _reduced_step(pb: _Problem, Wd, Z, sizes, dqp, g, damping):
     return dqp + (Z @ y[..., None])[..., 0], shift
 
 
-def _multipliers(pb: _Problem, Wd, A, g, dq, active):
-    """Step 6: least-squares multipliers of W dq + g + A^T lambda = 0; those of the active margins."""
-    Wdq = pb.w_times(Wd, dq)
-    v = g + Wdq
-    lam_ext: list[Any] = [None] * pb.N  # every waypoint filled by its row count's batch
-    for rows in {len(a) for a in A}:  # least squares, batched: lambda = -(A A^T)^-1 A v (A has full row rank)
-        ks = [k for k in range(pb.N) if len(A[k]) == rows]
-        Ak = np.array([A[k] for k in ks])
-        sol = -np.linalg.solve(Ak @ np.transpose(Ak, (0, 2, 1)), np.einsum("kij,kj->ki", Ak, v[ks])[..., None])
-        for i, k in enumerate(ks):
-            lam_ext[k] = sol[i, :, 0]
-    lam_new = np.array([v[:3] for v in lam_ext])
-    nu_new = {k: float(lam_ext[k][3]) for k in active}
-    mu = 2.0 * float(max(np.abs(v).max() for v in lam_ext)) + 1e-9
-    return lam_new, nu_new, mu
+def _multipliers(pb: _Problem, Wd, factors, rows, g, dq, active):
+    """Step 6: least-squares multipliers of W dq + g + A^T lambda = 0 (from step 2's QR factors);
+    those of the active margins; the merit's weight mu = 2 max |multiplier|."""
+    v = g + pb.w_times(Wd, dq)
+    lam = np.zeros((pb.N, 4))
+    qr_multipliers(factors[0], factors[1], rows, v, lam)
+    nu_new = {k: float(lam[k, 3]) for k in active}
+    mu = 2.0 * float(np.abs(lam).max()) + 1e-9
+    return lam[:, :3].copy(), nu_new, mu
 
 
 def _line_search(pb: _Problem, Q, dq, mu, active):
@@ -300,8 +292,11 @@ def newton_whole_path(arm: Arm, waypoints_m: np.ndarray, Q0: np.ndarray, q_home:
 
     while it < max_iterations:
         it += 1
-        _, g, Wd, A, ce = _linearise(pb, Q, lam, active, nu)
-        Z, sizes, dqp = _null_space_split(A, ce)
+        _, g, Wd, A, ce, rows = _linearise(pb, Q, lam, active, nu)
+        split = _null_space_split(A, ce, rows)
+        if split is None:
+            return done(False)
+        Z, sizes, dqp, factors = split
         # Near the solution (a step below 1e-2 rad) the remembered shift is dropped: Newton's own rate.
         dq, shift = _reduced_step(pb, Wd, Z, sizes, dqp, g, shift if step >= 1e-2 else 0.0)
         if dq is None:
@@ -309,7 +304,7 @@ def newton_whole_path(arm: Arm, waypoints_m: np.ndarray, Q0: np.ndarray, q_home:
         big = float(np.abs(dq).max())
         if big > radius:  # step 4: the trust region
             dq *= radius / big
-        lam_new, nu_new, mu = _multipliers(pb, Wd, A, g, dq, active)
+        lam_new, nu_new, mu = _multipliers(pb, Wd, factors, rows, g, dq, active)
         release = {k for k in active if nu_new[k] > 1e-12}  # m >= 0 needs a multiplier <= 0
         accepted, alpha, blocking = _line_search(pb, Q, dq, mu, active)
         if accepted is None and blocking and replans < 10 * N:
