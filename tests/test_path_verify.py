@@ -9,7 +9,7 @@ from path_cases import LINE
 from drake_hyperik.arm.kinematics import PAPER_ARM, ee_position
 from drake_hyperik.paths.solution import PathSolution
 from drake_hyperik.paths.tasks import line_path
-from drake_hyperik.paths.verify import verify_path
+from drake_hyperik.paths.verify import clearance_between, verify_path
 
 
 def test_every_waypoint_is_verified_by_forward_kinematics(line_solutions, paper_model):
@@ -39,3 +39,43 @@ def test_segment_check_finds_a_collision_between_collision_free_waypoints(sphere
     # The tip swings on a circle about the z axis: at the middle it is r (1 - cos 60 deg) off the chord.
     r = np.linalg.norm(pa[:2])
     assert sol.between["max_deviation_m"] == pytest.approx(r * (1 - math.cos(math.radians(60))), rel=1e-9)
+
+
+def test_clearance_between_is_verify_paths_figure_between_waypoints(sphere_scene):
+    """clearance_between gives the least clearance and its segment that verify_path finds between the waypoints."""
+    model, check = sphere_scene
+    qa = np.radians([-60, 19.44, 0, 0, 0, 0, 0, 0, 0])
+    qb = np.radians([60, 19.44, 0, 0, 0, 0, 0, 0, 0])
+    qc = np.radians([80, 30, 0, 10, 0, 0, 0, 0, 0])
+    pts = [ee_position(PAPER_ARM, q) for q in (qa, qb, qc)]
+    sol = PathSolution(method="redundancy", path=line_path(pts[0], pts[2], 3), q=np.array([qa, qb, qc]),
+                       q_home=np.radians([-70, 10, 0, 0, 0, 0, 0, 0, 0]), solver="snopt", formulation="constraint")
+    least, worst = clearance_between(sol, check, math.radians(1))
+    verify_path(model, sol, check=check, resolution_rad=math.radians(1))
+    assert least == sol.between["min_clearance_m"] and worst == sol.between["worst_clearance_segment"]
+    assert least < 0 and worst == 0
+
+
+def test_clearance_is_the_least_exact_distance_over_every_pair(sphere_scene):
+    """ObstacleCheck.clearance_m equals the least SceneGraph distance over every (link, solid) pair, at 20 configurations."""
+    _, check = sphere_scene
+    rng = np.random.default_rng(6)
+    for q in rng.uniform(-1.5, 1.5, (20, PAPER_ARM.num_joints)):
+        every = [d for _, _, d in check.verifier.distances(q)]
+        assert check.clearance_m(q) == min(every)
+
+
+def test_clearance_in_the_chamber_with_self_collision_is_the_least_over_every_pair():
+    """In Fig. 20's chamber, with the arm's own links checked too, clearance_m is the least of every obstacle pair
+    and every near link pair, at 20 configurations."""
+    from drake_hyperik import resources
+    from drake_hyperik.paths.check import ObstacleCheck
+    from drake_hyperik.scenario.load import load_scenario
+    from drake_hyperik.scene.obstacles import build_scene
+
+    sc = load_scenario(resources.scenario_dir() / "fig20_chamber.yaml")
+    check = ObstacleCheck(PAPER_ARM, build_scene(sc.obstacles), self_collision=True)
+    rng = np.random.default_rng(7)
+    for q in rng.uniform(-1.0, 1.0, (20, PAPER_ARM.num_joints)):
+        every = [d for _, _, d in check.verifier.distances(q)] + [d for _, _, d in check.verifier.self_distances(q)]
+        assert check.clearance_m(q) == min(every)

@@ -1,6 +1,7 @@
 """Redundancy resolution per waypoint (paths.redundancy, baseline, check, options; Eqs. 7-9): less motion, honest failures."""
 
 import math
+import types
 
 import numpy as np
 import pytest
@@ -123,3 +124,40 @@ def test_a_move_through_an_obstacle_does_not_verify(sphere_scene):
     ok, why = move_is_clear(check, qa, qb, math.radians(1))
     assert not ok and "collides" in why
     assert move_is_clear(check, qa, np.radians([-50, 19.44, 0, 0, 0, 0, 0, 0, 0]), math.radians(1))[0]
+
+
+def test_newton_steps_in_one_call_give_the_waypoint_by_waypoint_answer():
+    """Around Fig. 18's sphere (where Newton answers fail the clearance and SQP takes over), the path is the same
+    whether the Newton steps of many waypoints run in one compiled call or one call per waypoint."""
+    from drake_hyperik import resources
+    from drake_hyperik.paths.tasks import path_from_config
+    from drake_hyperik.scenario.load import load_scenario
+    from drake_hyperik.scenario.options import path_options
+    from drake_hyperik.scenario.paths import build_path_scene
+
+    sc = load_scenario(resources.scenario_dir() / "fig18_circle_sphere.yaml")
+    ps = build_path_scene(sc)
+    cfg = sc.paths[0]
+    path = path_from_config(cfg, num_joints=ps.arm.num_joints)
+    options, home = path_options(sc, cfg), np.radians(cfg.home_deg)
+    batched = solve_path(ps.model, path, q_home=home, options=options, check=ps.check)
+    program = build_redundancy(ps.model, options, ps.check)
+    newton, calls = program.newton, []
+
+    def one_call_per_waypoint(P, q0):
+        calls.append(len(P))
+        rows, steps = [], []
+        for p in P:
+            q, n = newton.solve(p, q0)
+            steps.append(n)
+            if q is None:
+                break
+            rows.append(q)
+            q0 = q
+        return np.array(rows).reshape(-1, len(q0)), np.array(steps), len(rows)
+
+    program.newton = types.SimpleNamespace(solve_many=one_call_per_waypoint, solve=newton.solve)
+    single = solve_path(ps.model, path, q_home=home, options=options, check=ps.check, program=program)
+    assert batched.complete and single.complete
+    assert len(calls) > 1 and calls[0] == path.num_waypoints  # SQP solved some waypoints, the Newton steps resumed
+    np.testing.assert_array_equal(batched.q, single.q)

@@ -241,22 +241,30 @@ def _solve_waypoints(model, prog, path, q_prev, options, check, formulation, rng
     call (``WaypointNewton.solve_many``); their answers are verified one by one
     in order, as ``_newton_answer`` verifies one, and the first that is not
     (or the first waypoint they did not solve) goes the per-waypoint way
-    (``_solve_waypoint``: SQP, restarts) before the Newton steps resume from it.
+    (``_solve_waypoint``: SQP, restarts) before the Newton steps resume from it,
+    over one waypoint and then twice as many per call while they verify (so a
+    stretch that SQP solves waypoint by waypoint does not pay for the Newton
+    steps of the whole rest of the path each time).
     """
     qs, attempts = [], []
     failed, reason = None, ""
     waypoints = path.waypoints_m
     newton = prog.newton is not None and formulation != "penalty"
+    chunk = len(waypoints)  # waypoints per Newton call: all first; after a rejection 1, doubling
     k = 0
     while k < len(waypoints):
         if newton and q_prev is not None:
-            for q in _verified_newton_run(model, prog, waypoints[k:], q_prev, options, check, formulation):
+            size = min(chunk, len(waypoints) - k)
+            run = 0
+            for q in _verified_newton_run(model, prog, waypoints[k:k + size], q_prev, options, check, formulation):
                 qs.append(q)
                 attempts.append(1)
                 q_prev = q
                 k += 1
-            if k == len(waypoints):
-                break
+                run += 1
+            chunk = 2 * size if run == size else 1
+            if run == size:
+                continue  # every answer verified: the Newton steps go on
         p = waypoints[k]
         if q_prev is None and prog.held is not None:
             q, n_try, why = _free_start_held(model, prog, p, options, check, formulation, rng)
