@@ -14,16 +14,16 @@ quasi-Newton Hessians need thousands of iterations (IPOPT ~10 s; SNOPT, whose
 reduced Hessian has ~600 superbasics, minutes).  The default solver,
 ``newton_whole_path``, is Newton's method on the same problem's KKT conditions
 with its structure used: the Hessian of the Lagrangian is exact (the cost's, plus
-each waypoint's sum_i lambda_i d^2 E_i / dq^2 by central differences of the D-H
-Jacobian), each waypoint's linearised constraint is eliminated in its null space,
-and the reduced system, block tridiagonal in the waypoints, is solved by block
-Cholesky in O(N); an l1 merit line search with a second-order correction
-globalises it.  Without obstacles it converges quadratically in about five
-iterations (~0.1 s for 100 waypoints).  With obstacles, the clearance is the
+each waypoint's sum_i lambda_i d^2 E_i / dq^2 from the chain's axes), each
+waypoint's linearised constraint is eliminated in its null space, and the reduced
+system, block tridiagonal in the waypoints, is solved by block Cholesky in O(N),
+all compiled; an l1 merit line search with a second-order correction globalises
+it.  Without obstacles it converges quadratically in about five iterations
+(tens of ms for 100 waypoints).  With obstacles, the clearance is the
 margin m = 1 - y >= 0 of Drake's ``MinimumDistanceLowerBoundConstraint`` (y <= 1),
 handled by an active set (waypoints on the boundary carry dm/dq as one more
 row); a remembered Levenberg shift where the reduced Hessian is indefinite and a
-trust region on the joint step make it converge there too (tens of iterations,
+trust region on the joint step make it converge there too (16 to 26 iterations on the paper's scenes,
 capped at 100, and reported).  The solver is ``paths.whole_path_newton``.  Joint limits are not modelled: an answer outside them is rejected.
 
 Every answer is polished with Drake's Jacobian and verified with Drake FK and

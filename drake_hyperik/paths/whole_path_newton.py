@@ -5,26 +5,33 @@
 
 One iteration is a sequence of named steps:
 
-1. ``_linearise``: c_k, J_k (D-H model), the cost gradient g, the exact Hessian of
-   the Lagrangian W (block tridiagonal: the cost's 2/4 I and -2 I, plus each
-   waypoint's sum_i lambda_i d^2 E_i/dq^2 by central differences of the Jacobian),
-   and the active margins' rows dm/dq (and their curvature).
+1. ``_linearise``: c_k, J_k (the chain kernel, compiled: ``ik.chain_newton``), the
+   cost gradient g, the exact Hessian of the Lagrangian W (block tridiagonal: the
+   cost's 2/4 I and -2 I, plus each waypoint's sum_i lambda_i d^2 E_i/dq^2, exact
+   from the axes and the Jacobian columns), and the active margins' rows dm/dq
+   (and their curvature, by forward differences of Drake's gradient).
 2. ``_null_space_split``: per waypoint, the minimum-norm step dq_p = -A_k^+ c_k onto
-   the linearised constraints and a basis Z_k of their null space.
+   the linearised constraints and an orthonormal basis Z_k of their null space, by
+   Householder QR (compiled: ``paths._newton_kernel``).
 3. ``_reduced_step``: y solves Z^T W Z y = -Z^T (g + W dq_p), block tridiagonal, by
-   block Cholesky in O(N).  Where it is not positive definite (a saddle, or far from
-   the solution) a Levenberg shift mu I is added; mu is remembered between
-   iterations (halved, then doubled until the factorisation succeeds), so a
-   shift that is no longer needed fades out and Newton's quadratic rate returns.
+   compiled block Cholesky in O(N).  Where it is not positive definite (a saddle,
+   or far from the solution) a Levenberg shift mu I is added: from half the last
+   one, doubled until the factorisation succeeds and then narrowed (bisection) to
+   within 2 % of the least shift that factors, so that at a saddle the step
+   follows the negative curvature instead of creeping.  The shift is remembered
+   between iterations and fades out; once the last step is below 1e-2 rad the
+   unshifted matrix is tried first (Newton's own quadratic rate).
 4. Trust region: the joint step dq = dq_p + Z y is scaled to at most ``radius``
    (infinity norm); the radius doubles after a full step and shrinks to the
    accepted fraction otherwise.
 5. ``_line_search``: backtracking on the l1 merit f + mu sum |c| (+ active
-   margins), each trial also with a second-order correction back onto the
-   waypoints; a trial that makes an inactive margin negative adds that waypoint to
-   the active set and the step is recomputed.
-6. Multipliers by least squares on W dq + g + A^T lambda = 0; an active margin whose
-   multiplier has the wrong sign leaves the set.
+   margins); a trial that fails it is tried again after a second-order
+   correction (up to three Gauss-Newton sweeps back onto the waypoints and active
+   margins); a trial that makes an inactive margin negative adds that waypoint to
+   the active set and the step is recomputed.  A step below 1e-6 rad may raise
+   the merit by 1e-10 of itself, the rounding of the distances in it.
+6. Multipliers by least squares on W dq + g + A^T lambda = 0 (step 2's QR); an
+   active margin whose multiplier has the wrong sign leaves the set.
 
 Converged: the largest joint step below ``tolerance_rad`` with no margin leaving
 the set (at a full Newton step near the solution this means the KKT conditions
