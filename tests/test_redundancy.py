@@ -161,3 +161,41 @@ def test_newton_steps_in_one_call_give_the_waypoint_by_waypoint_answer():
     assert batched.complete and single.complete
     assert len(calls) > 1 and calls[0] == path.num_waypoints  # SQP solved some waypoints, the Newton steps resumed
     np.testing.assert_array_equal(batched.q, single.q)
+
+
+def test_accept_waypoints_counts_the_leading_rows_accept_waypoint_accepts():
+    """On 7-DOF rows that reach their waypoints, one off target or one outside the joint limits stops the batched
+    count where accept_waypoint first says no; a NaN row is refused by both (before Drake FK, which would abort)."""
+    from pathlib import Path
+
+    from drake_hyperik.arm.model_arm import build_model_from_file
+    from drake_hyperik.arm.model_file import ModelFileSpec
+    from drake_hyperik.paths.check import accept_waypoint, accept_waypoints
+
+    model = build_model_from_file(ModelFileSpec(Path(__file__).resolve().parent.parent / "urdf" / "arm7_tool.urdf",
+                                                tip_frame="tool0"))
+    options, arm = PathOptions(), model.arm
+    Q = np.array([arm.clip(arm.q_default + 0.1 * k) for k in range(6)])
+    P = np.array([model.ee_position(q) for q in Q])
+    assert accept_waypoints(model, None, options, "none", Q, P) == 6
+    for k, change in ((3, "target"), (4, "limits")):
+        Qb, Pb = Q.copy(), P.copy()
+        if change == "target":
+            Pb[k] = Pb[k] + 1e-6
+        else:
+            Qb[k, 1] = arm.q_upper[1] + 1e-3
+        first_no = next(j for j in range(6) if not accept_waypoint(model, None, options, "none", Qb[j], Pb[j])[0])
+        assert accept_waypoints(model, None, options, "none", Qb, Pb) == first_no == k
+    Qn = Q.copy()
+    Qn[2, 0] = np.nan
+    assert accept_waypoints(model, None, options, "none", Qn, P) == 2
+    assert accept_waypoint(model, None, options, "none", Qn[2], P[2])[0] is False
+
+
+def test_a_path_the_newton_steps_solve_never_builds_the_sqp_program(paper_model):
+    """Along the obstacle-free line every waypoint is a verified Newton answer: the MathematicalProgram is not built
+    until something asks for it, and then it is there."""
+    program = build_redundancy(paper_model, PathOptions())
+    s = solve_path(paper_model, LINE, q_home=HOME, program=program)
+    assert s.complete and "_built" not in program.__dict__
+    assert program.prog.num_vars() == paper_model.num_positions and "_built" in program.__dict__

@@ -30,9 +30,24 @@ from math import sqrt
 
 import numpy as np
 
+from drake_hyperik.arm.plant import as_arm
 from drake_hyperik.ik import chain_kernel
+from drake_hyperik.ik.fast import fast_solver, pack_chain
 
-__all__ = ["kkt_newton_path", "positions_jacobians", "position_hessians"]
+__all__ = ["packed_chain", "kkt_newton_path", "positions_jacobians", "position_hessians"]
+
+
+def packed_chain(arm_or_model) -> tuple[np.ndarray, np.ndarray]:
+    """``(geom, cols)``: an arm's chain in the kernel's layout and the arm position of each column.
+
+    A model's (``ArmModel``) is the one ``ik.fast.fast_solver`` keeps for it, packed once.
+    """
+    if hasattr(arm_or_model, "plant"):
+        solver = fast_solver(arm_or_model)
+        return solver.geom, solver.columns
+    arm = as_arm(arm_or_model)
+    cols = np.array(arm.chain.position_indices, dtype=np.int64)
+    return pack_chain(arm.chain, arm.q_lower[cols], arm.q_upper[cols])[0], cols
 
 
 def _gather(q, cols, qc):

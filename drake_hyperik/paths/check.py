@@ -23,6 +23,7 @@ __all__ = [
     "CLEARANCE_SLACK_M",
     "ObstacleCheck",
     "accept_waypoint",
+    "accept_waypoints",
     "clearance_holds",
     "required_clearance_m",
     "within_limits",
@@ -129,8 +130,10 @@ def accept_waypoint(model, check, options, formulation, q, p):
     options hold the tool (``options.held_tool``), the orientation error and
     the approach angle by Drake FK within their limits.
     """
+    if not np.isfinite(q).all():  # before Drake FK, which aborts on non-finite joints
+        return False, math.inf, "joint angles not finite"
     err = model.position_error_m(q, p)
-    if not np.isfinite(q).all() or err > options.tolerance_m:
+    if err > options.tolerance_m:
         return False, err, f"position error {err / MM:.3g} mm"
     if not within_limits(model.arm, q):
         return False, err, "outside the joint limits"
@@ -152,6 +155,27 @@ def accept_waypoint(model, check, options, formulation, q, p):
             if not clearance_holds(c, need):
                 return False, err, f"clearance {c / MM:.3g} mm, below the {need / MM:g} mm asked"
     return True, err, ""
+
+
+def accept_waypoints(model, check, options, formulation, Q, P) -> int:
+    """How many leading rows of ``Q`` (answers to the waypoints ``P``) ``accept_waypoint`` accepts.
+
+    The same checks, row after row; without obstacles or a held tool (position
+    and limits only) the rows' Drake FK is taken in one loop and the rest
+    compared at once.
+    """
+    Q = np.asarray(Q, dtype=float)
+    if (check is not None and check.has_obstacles) or getattr(options, "held_tool", None) is not None:
+        for k in range(len(Q)):
+            if not accept_waypoint(model, check, options, formulation, Q[k], P[k])[0]:
+                return k
+        return len(Q)
+    finite = np.isfinite(Q).all(axis=1)
+    E = np.array([model.ee_position(q) if ok else np.full(3, np.nan) for q, ok in zip(Q, finite)]).reshape(-1, 3)
+    err = np.linalg.norm(E - np.asarray(P, dtype=float)[:len(Q)], axis=1)
+    ok = finite & (err <= options.tolerance_m)
+    ok &= (Q >= model.arm.q_lower).all(axis=1) & (Q <= model.arm.q_upper).all(axis=1)
+    return int(len(Q) if ok.all() else np.argmin(ok))
 
 
 def move_is_clear(check: ObstacleCheck, q_a: np.ndarray, q_b: np.ndarray, resolution_rad: float):

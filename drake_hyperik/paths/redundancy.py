@@ -48,6 +48,7 @@ from drake_hyperik.paths.baseline import free_start
 from drake_hyperik.paths.check import (
     ObstacleCheck,
     accept_waypoint,
+    accept_waypoints,
     move_is_clear,
     move_keeps_tool,
     required_clearance_m,
@@ -83,12 +84,35 @@ class RedundancyProgram:
     ``orientation_binding`` bounds angle(R_WT, R_WE) and ``approach_binding`` the
     angle between the tool axis and the approach axis (each at ``PROGRAM_MARGIN``
     of its tolerance), and the waypoint Newton steps (position only) are off.
+    The program is built on first use of any of these (or of ``solver``).
     """
+
+    _BUILT_ON_USE = ("ik", "prog", "q", "position_binding", "cost_binding", "distance_binding", "penalty_binding",
+                     "orientation_binding", "approach_binding", "solver", "solver_options")
 
     def __init__(self, model: ArmModel, options: PathOptions, check: ObstacleCheck | None = None):
         self.model = model
         self.options = options
         self.check = check
+        self.held = options.held_tool
+        # Eqs. (7)-(8) by Newton steps before SQP (see paths.waypoint_newton); they solve the
+        # position only, so a held tool goes straight to SQP.
+        self.newton = WaypointNewton(model) if self.held is None else None
+        self.target_m = np.zeros(3)
+        self.q_prev = np.zeros(model.plant.num_positions())
+
+    def __getattr__(self, name):
+        # The MathematicalProgram and its solver are built on first use (``_BUILT_ON_USE``):
+        # a path the Newton steps solve whole never needs them.
+        if name in RedundancyProgram._BUILT_ON_USE and "_built" not in self.__dict__:
+            self._build()
+            return getattr(self, name)
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
+    def _build(self) -> None:
+        """The program of Eqs. (7)-(8) (or (9)), its bindings (class docstring) and its solver."""
+        self._built = True
+        model, options, check = self.model, self.options, self.check
         plant = model.plant
         self.ik = InverseKinematics(plant, model.plant_context, with_joint_limits=model.arm.has_limits)
         self.prog = self.ik.get_mutable_prog()
@@ -106,16 +130,10 @@ class RedundancyProgram:
             )
         if options.formulation == "penalty" and check is not None and check.has_obstacles:
             self.penalty_binding = self.prog.AddCost(self._penalty, self.q)
-        self.held = options.held_tool
         self.orientation_binding = self.approach_binding = None
         if self.held is not None:
             self._add_held_tool(model, self.held)
         self.solver, self.solver_options = make_path_solver(options.solver)
-        # Eqs. (7)-(8) by Newton steps before SQP (see paths.waypoint_newton); they solve the
-        # position only, so a held tool goes straight to SQP.
-        self.newton = WaypointNewton(model.arm) if self.held is None else None
-        self.target_m = np.zeros(3)
-        self.q_prev = np.zeros(n)
 
     def _add_held_tool(self, model, held):
         world = model.plant.world_frame()
@@ -291,11 +309,13 @@ def _verified_newton_run(model, prog, waypoints, q_prev, options, check, formula
     and, with obstacles, a clear move from the answer before.
     """
     Q, _, count = prog.newton.solve_many(waypoints, q_prev)
-    obstacles = check is not None and check.has_obstacles
+    if check is None or not check.has_obstacles:  # position and limits only: the rows at once
+        yield from Q[:accept_waypoints(model, check, options, formulation, Q[:count], waypoints)]
+        return
     for j in range(count):
         q = Q[j]
         ok, _, _ = accept_waypoint(model, check, options, formulation, q, waypoints[j])
-        if ok and obstacles:
+        if ok:
             ok, _ = move_is_clear(check, q_prev, q, options.sample_resolution_rad)
         if not ok:
             return

@@ -26,9 +26,8 @@ from __future__ import annotations
 import numpy as np
 
 from drake_hyperik.arm.arm import Arm
-from drake_hyperik.arm.plant import as_arm
+from drake_hyperik.arm.plant import ArmModel, as_arm
 from drake_hyperik.ik import chain_newton
-from drake_hyperik.ik.fast import pack_chain
 
 __all__ = ["WaypointNewton"]
 
@@ -37,20 +36,18 @@ class WaypointNewton:
     """Newton's method on one waypoint's KKT system, for one arm (buffers reused; not thread-safe).
 
     Args:
-        arm: The arm.
+        arm: The arm, or its model (``ArmModel``: the chain's packed layout is then its cached one).
         max_iterations: Steps per waypoint before giving up (a count).
         step_tolerance_rad: Converged when the next step's largest joint move is below this ...
         error_tolerance_m: ... and the D-H position error is below this.
     """
 
-    def __init__(self, arm: Arm, *, max_iterations: int = 30, step_tolerance_rad: float = 1e-10,
+    def __init__(self, arm: Arm | ArmModel, *, max_iterations: int = 30, step_tolerance_rad: float = 1e-10,
                  error_tolerance_m: float = 1e-13):
-        arm = as_arm(arm)
+        self.geom, self.cols = chain_newton.packed_chain(arm)
+        arm = arm.arm if isinstance(arm, ArmModel) else as_arm(arm)
         self.arm = arm
         self.n = arm.num_joints
-        chain = arm.chain
-        self.cols = np.array(chain.position_indices, dtype=np.int64)
-        self.geom, _ = pack_chain(chain, arm.q_lower[self.cols], arm.q_upper[self.cols])
         self.lo = np.ascontiguousarray(arm.q_lower, dtype=float)
         self.hi = np.ascontiguousarray(arm.q_upper, dtype=float)
         self.max_iterations = max_iterations

@@ -188,7 +188,7 @@ def _run_solver(model: ArmModel, sequential: PathSolution, count: int, options: 
     path, q_home = sequential.path, sequential.q_home
     if options.whole_path_solver == "newton":
         margin = _clearance_margin(model, options) if model.obstacle_geometry_ids else None
-        Q, info = newton_whole_path(model.arm, path.waypoints_m[:count], sequential.q, q_home, margin=margin,
+        Q, info = newton_whole_path(model, path.waypoints_m[:count], sequential.q, q_home, margin=margin,
                                     max_iterations=min(options.whole_path_max_iterations, 100))
         extra["whole_path_iterations"] = info["iterations"]
         if margin is not None:

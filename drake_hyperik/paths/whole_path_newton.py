@@ -43,9 +43,8 @@ from __future__ import annotations
 import numpy as np
 
 from drake_hyperik.arm.arm import Arm
-from drake_hyperik.arm.plant import as_arm
+from drake_hyperik.arm.plant import ArmModel, as_arm
 from drake_hyperik.ik import chain_newton
-from drake_hyperik.ik.fast import pack_chain
 from drake_hyperik.paths._newton_kernel import block_cholesky_solve, null_space_qr, qr_multipliers
 
 __all__ = ["newton_whole_path", "path_cost", "path_cost_gradient", "block_tridiagonal_solve"]
@@ -96,11 +95,9 @@ class _Problem:
     """The data of one whole-path solve and its pieces (residuals, margins, W products)."""
 
     def __init__(self, arm, P, home, margin, N):
-        arm = as_arm(arm)
+        self.geom, self.cols = chain_newton.packed_chain(arm)
+        arm = arm.arm if isinstance(arm, ArmModel) else as_arm(arm)
         self.arm, self.P, self.home, self.margin, self.N = arm, P, home, margin, N
-        chain = arm.chain
-        self.cols = np.array(chain.position_indices, dtype=np.int64)
-        self.geom, _ = pack_chain(chain, arm.q_lower[self.cols], arm.q_upper[self.cols])
         self.diag = np.full(N, 4.0)  # W's cost part: diagonal blocks diag_k I, off-diagonal -2 I
         self.diag[0] = 2.0 + (2.0 if home is not None else 0.0)
         self.diag[-1] = 2.0 if N > 1 else self.diag[-1]
@@ -263,13 +260,13 @@ def _line_search(pb: _Problem, Q, dq, mu, active):
     return None, alpha, blocking
 
 
-def newton_whole_path(arm: Arm, waypoints_m: np.ndarray, Q0: np.ndarray, q_home: np.ndarray | None = None,
+def newton_whole_path(arm: Arm | ArmModel, waypoints_m: np.ndarray, Q0: np.ndarray, q_home: np.ndarray | None = None,
                       *, margin=None, max_iterations: int = 50,
                       tolerance_rad: float = 1e-11) -> tuple[np.ndarray, dict]:
     """Newton's method on the whole-path KKT conditions (the module's steps 1-6), from ``Q0``.
 
     Args:
-        arm: The arm.
+        arm: The arm, or its model (``ArmModel``: its cached kernel layout is used).
         waypoints_m: The waypoints P_k, shape ``(N, 3)``.
         Q0: Start configurations, shape ``(N, n)`` (the sequential answer,
             which must satisfy every margin).
@@ -282,7 +279,6 @@ def newton_whole_path(arm: Arm, waypoints_m: np.ndarray, Q0: np.ndarray, q_home:
         ``(Q, info)``; ``info`` has ``iterations``, ``converged``, ``cost`` and
         ``active`` (waypoints on their margin's boundary).
     """
-    arm = as_arm(arm)
     Q = np.array(Q0, dtype=float)
     N = Q.shape[0]
     home = None if q_home is None else np.asarray(q_home, dtype=float)
