@@ -257,7 +257,7 @@ def _solve_waypoints(model, prog, path, q_prev, options, check, formulation, rng
     Where the waypoint Newton steps apply (no held tool, not the penalty
     formulation), the rest of the path is first solved by them in one compiled
     call (``WaypointNewton.solve_many``); their answers are verified one by one
-    in order, as ``_newton_answer`` verifies one, and the first that is not
+    in order, as an SQP answer is (``_verified_newton_run``), and the first that is not
     (or the first waypoint they did not solve) goes the per-waypoint way
     (``_solve_waypoint``: SQP, restarts) before the Newton steps resume from it,
     over one waypoint and then twice as many per call while they verify (so a
@@ -289,8 +289,7 @@ def _solve_waypoints(model, prog, path, q_prev, options, check, formulation, rng
         elif q_prev is None:
             q, n_try, why = free_start(model, p, options, check, formulation, seed)
         else:  # the Newton steps, if they apply, were tried from this q_prev above
-            q, n_try, why = _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng,
-                                            newton_tried=newton)
+            q, n_try, why = _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng)
         attempts.append(n_try)
         if q is None:
             failed = k
@@ -305,8 +304,10 @@ def _solve_waypoints(model, prog, path, q_prev, options, check, formulation, rng
 def _verified_newton_run(model, prog, waypoints, q_prev, options, check, formulation):
     """The leading Newton answers of ``waypoints`` from ``q_prev`` that verify, in order (a generator).
 
-    Each is verified as ``_newton_answer`` verifies one: ``accept_waypoint``
-    and, with obstacles, a clear move from the answer before.
+    Each is verified as an SQP answer is: ``accept_waypoint`` (without obstacles
+    ``accept_waypoints``, the same checks for all rows at once) and, with
+    obstacles, a clear move from the answer before.  Such an answer is the SQP
+    warm start's optimum (the KKT point of Eqs. 7-8 nearest ``q_prev``).
     """
     Q, _, count = prog.newton.solve_many(waypoints, q_prev)
     if check is None or not check.has_obstacles:  # position and limits only: the rows at once
@@ -355,10 +356,11 @@ def _restart_points(model, q_prev, rng, count):
 
 
 
-def _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng, newton_tried=False):
-    """One waypoint of ``solve_path``: ``(q or None, attempts, why-not)``.
+def _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng):
+    """One waypoint of ``solve_path`` by SQP: ``(q or None, attempts, why-not)``.
 
-    The warm start from ``q_prev`` is tried first; if its answer does not
+    The caller has tried the Newton steps from ``q_prev`` where they apply
+    (``_verified_newton_run``).  The SQP warm start from ``q_prev`` is tried first; if its answer does not
     verify, restarts (``_restart_points``) run until three verified answers are
     found, and the one of least Eq. (7) cost is kept.  In the constraint
     formulation an answer verifies only if the joint-space move to it from
@@ -366,8 +368,7 @@ def _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng, ne
     restart cannot jump through an obstacle.  In the penalty formulation
     an answer verifies when it reaches P; the kept one has the least Eq. (9)
     value, so a collision-free answer wins when one is found (collisions that
-    remain are reported, as the formulation allows them).  ``newton_tried``:
-    the caller already tried (and verified) the Newton steps from ``q_prev``.
+    remain are reported, as the formulation allows them).
     """
     prog.set_waypoint(p, q_prev)
     penalty = formulation == "penalty"
@@ -376,10 +377,6 @@ def _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng, ne
         retries = 0  # out of reach: no restart can help
     found = []
     first_why = ""
-    if prog.newton is not None and not penalty and not newton_tried:
-        q = _newton_answer(model, prog, p, q_prev, options, check, formulation)
-        if q is not None:
-            return q, 1, ""
     starts = [q_prev]  # restarts are drawn only if the warm start fails
     i = 0
     while i < len(starts):
@@ -405,20 +402,6 @@ def _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng, ne
     if found:
         return min(found, key=lambda c: (c[0], c[1]))[2], attempts, ""
     return None, attempts, _failure_reason(model, p, first_why, attempts)
-
-
-def _newton_answer(model, prog, p, q_prev, options, check, formulation):
-    """The Newton answer of Eqs. (7)-(8) at ``p`` if it verifies, else None."""
-    # Newton steps on the KKT system first: its answer, verified as an SQP answer is
-    # (with obstacles: the exact clearance and a clear move), is the warm start's optimum.
-    q, _ = prog.newton.solve(p, q_prev)
-    if q is not None:
-        ok, _, why = accept_waypoint(model, check, options, formulation, q, p)
-        if ok and check is not None and check.has_obstacles:
-            ok, why = move_is_clear(check, q_prev, q, options.sample_resolution_rad)
-        if ok:
-            return q
-    return None
 
 
 def _verify_answer(model, p, q_prev, q, options, check, formulation):
