@@ -1,4 +1,4 @@
-"""The compiled Newton pieces of the path programs (ik.chain_newton) on any serial chain.
+"""The compiled Newton pieces of the path programs (ik._chain_newton) on any serial chain.
 
 Each is compared with an independent computation: the chain's own forward
 kinematics and Jacobian (``Arm.tip_jacobian``), differences of the Jacobian,
@@ -12,37 +12,46 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drake_hyperik.arm.kinematics import PAPER_ARM
-from drake_hyperik.arm.model_arm import build_model_from_file
-from drake_hyperik.arm.model_file import ModelFileSpec
-from drake_hyperik.arm.plant import build_model
-from drake_hyperik.ik import chain_newton
-from drake_hyperik.ik.fast import pack_chain
-from drake_hyperik.ik.solve import random_configurations
+import drake_hyperik.ik._chain_newton as chain_newton
+from drake_hyperik.arm._kinematics import PAPER_ARM
+from drake_hyperik.arm._model_arm import build_model_from_file
+from drake_hyperik.arm._model_file import ModelFileSpec
+from drake_hyperik.arm._plant import build_model
+from drake_hyperik.ik._fast import pack_chain
+from drake_hyperik.ik._solve import random_configurations
 
 URDF = Path(__file__).resolve().parent.parent / "urdf"
 
-_LINK = ('<link name="{0}"><inertial><mass value="0.5"/><inertia ixx="1e-3" iyy="1e-3" izz="1e-3" ixy="0" ixz="0" '
-         'iyz="0"/></inertial></link>')
-_JOINT = ('<joint name="{0}" type="{1}"><parent link="{2}"/><child link="{3}"/><origin xyz="{4}" rpy="{5}"/>'
-          '<axis xyz="{6}"/><limit lower="-2" upper="2" effort="1" velocity="1"/></joint>')
-_SLIDER_ARM = ("<robot name='slider'>" + "".join(_LINK.format(n) for n in ("base", "l1", "l2", "l3", "l4"))
-               + _JOINT.format("j1", "revolute", "base", "l1", "0 0 0.1", "0 0 0", "0 0 1")
-               + _JOINT.format("j2", "prismatic", "l1", "l2", "0.05 0 0.2", "0.3 0 0", "1 0 0")
-               + _JOINT.format("j3", "revolute", "l2", "l3", "0.2 0 0", "0 0.4 0", "0 1 0")
-               + _JOINT.format("j4", "revolute", "l3", "l4", "0 0.1 0.15", "0 0 0", "0.6 0 0.8")
-               + '<link name="tool0"/><joint name="t" type="fixed"><parent link="l4"/><child link="tool0"/>'
-               '<origin xyz="0.1 0.02 0" rpy="0 0 0"/></joint></robot>')
+_LINK = (
+    '<link name="{0}"><inertial><mass value="0.5"/><inertia ixx="1e-3" iyy="1e-3" izz="1e-3" ixy="0" ixz="0" '
+    'iyz="0"/></inertial></link>'
+)
+_JOINT = (
+    '<joint name="{0}" type="{1}"><parent link="{2}"/><child link="{3}"/><origin xyz="{4}" rpy="{5}"/>'
+    '<axis xyz="{6}"/><limit lower="-2" upper="2" effort="1" velocity="1"/></joint>'
+)
+_SLIDER_ARM = (
+    "<robot name='slider'>"
+    + "".join(_LINK.format(n) for n in ("base", "l1", "l2", "l3", "l4"))
+    + _JOINT.format("j1", "revolute", "base", "l1", "0 0 0.1", "0 0 0", "0 0 1")
+    + _JOINT.format("j2", "prismatic", "l1", "l2", "0.05 0 0.2", "0.3 0 0", "1 0 0")
+    + _JOINT.format("j3", "revolute", "l2", "l3", "0.2 0 0", "0 0.4 0", "0 1 0")
+    + _JOINT.format("j4", "revolute", "l3", "l4", "0 0.1 0.15", "0 0 0", "0.6 0 0.8")
+    + '<link name="tool0"/><joint name="t" type="fixed"><parent link="l4"/><child link="tool0"/>'
+    '<origin xyz="0.1 0.02 0" rpy="0 0 0"/></joint></robot>'
+)
 
 
 @pytest.fixture(scope="module")
 def models(tmp_path_factory):
     folder = tmp_path_factory.mktemp("slider")
     (folder / "slider.urdf").write_text(_SLIDER_ARM)
-    return {"paper": build_model(PAPER_ARM),
-            "arm7": build_model_from_file(ModelFileSpec(URDF / "arm7_tool.urdf", tip_frame="tool0")),
-            "snake": build_model_from_file(ModelFileSpec(URDF / "snake_universal.urdf", tip_frame="tool0")),
-            "slider": build_model_from_file(ModelFileSpec(folder / "slider.urdf", tip_frame="tool0"))}
+    return {
+        "paper": build_model(PAPER_ARM),
+        "arm7": build_model_from_file(ModelFileSpec(URDF / "arm7_tool.urdf", tip_frame="tool0")),
+        "snake": build_model_from_file(ModelFileSpec(URDF / "snake_universal.urdf", tip_frame="tool0")),
+        "slider": build_model_from_file(ModelFileSpec(folder / "slider.urdf", tip_frame="tool0")),
+    }
 
 
 def _packed(arm):
@@ -97,7 +106,7 @@ def test_position_hessians_equal_differences_of_the_jacobian(models, name):
 
 
 def _reference_newton(arm, P, q_start, max_iterations=30):
-    """The waypoint Newton iteration of paths.waypoint_newton written out in numpy (Arm.tip_jacobian)."""
+    """The waypoint Newton iteration of paths._waypoint_newton written out in numpy (Arm.tip_jacobian)."""
     rows, q_prev = [], np.array(q_start, dtype=float)
     for p in P:
         q = q_prev.copy()

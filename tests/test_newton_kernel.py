@@ -14,14 +14,14 @@ def _block_system(rng, sizes, s):
     for k in range(len(sizes)):
         for j in (k - 1, k, k + 1):
             if 0 <= j < len(sizes):
-                M[at[k]:at[k + 1], at[j]:at[j + 1]] = S[at[k]:at[k + 1], at[j]:at[j + 1]]
+                M[at[k] : at[k + 1], at[j] : at[j + 1]] = S[at[k] : at[k + 1], at[j] : at[j + 1]]
     M += np.eye(len(M)) * 10 * np.abs(M).sum(axis=1).max()
     N = len(sizes)
     D, B = np.zeros((N, s, s)), np.zeros((N - 1, s, s))
     for k in range(N):
-        D[k, :sizes[k], :sizes[k]] = M[at[k]:at[k + 1], at[k]:at[k + 1]]
+        D[k, : sizes[k], : sizes[k]] = M[at[k] : at[k + 1], at[k] : at[k + 1]]
         if k < N - 1:
-            B[k, :sizes[k], :sizes[k + 1]] = M[at[k]:at[k + 1], at[k + 1]:at[k + 2]]
+            B[k, : sizes[k], : sizes[k + 1]] = M[at[k] : at[k + 1], at[k + 1] : at[k + 2]]
     return D, B, M, at
 
 
@@ -34,8 +34,8 @@ def test_block_cholesky_with_mixed_sizes_and_a_shift_equals_the_dense_solve():
     r[sizes == 5, 5] = 0.0
     y = np.zeros_like(r)
     assert block_cholesky_solve(D, B, r, sizes, 0.25, y)
-    dense = np.linalg.solve(M + 0.25 * np.eye(len(M)), np.concatenate([r[k, :sizes[k]] for k in range(len(sizes))]))
-    assert np.allclose(np.concatenate([y[k, :sizes[k]] for k in range(len(sizes))]), dense, atol=1e-12)
+    dense = np.linalg.solve(M + 0.25 * np.eye(len(M)), np.concatenate([r[k, : sizes[k]] for k in range(len(sizes))]))
+    assert np.allclose(np.concatenate([y[k, : sizes[k]] for k in range(len(sizes))]), dense, atol=1e-12)
     assert np.all(y[sizes == 5, 5] == 0.0)
 
 
@@ -56,10 +56,10 @@ def test_null_space_qr_splits_each_waypoint_into_a_minimum_norm_step_and_its_nul
     assert null_space_qr(A, rows, c, Q, R, Z, dqp)
     for k in range(N):
         r = rows[k]
-        Zk = Z[k, :, :n - r]
+        Zk = Z[k, :, : n - r]
         assert np.abs(A[k, :r] @ Zk).max() <= 1e-12
         assert np.allclose(Zk.T @ Zk, np.eye(n - r), atol=1e-12)
-        assert np.all(Z[k, :, n - r:] == 0.0)
+        assert np.all(Z[k, :, n - r :] == 0.0)
         assert np.allclose(dqp[k], -np.linalg.pinv(A[k, :r]) @ c[k, :r], atol=1e-12)
 
 

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from path_cases import LINE
 
-from drake_hyperik.arm.kinematics import PAPER_ARM, ee_position
-from drake_hyperik.paths.solution import PathSolution
-from drake_hyperik.paths.tasks import line_path
-from drake_hyperik.paths.verify import clearance_between, verify_path
+from drake_hyperik.arm._kinematics import PAPER_ARM, tip_position
+from drake_hyperik.paths._solution import PathSolution
+from drake_hyperik.paths._tasks import line_path
+from drake_hyperik.paths._verify import clearance_between, verify_path
 
 
 def test_every_waypoint_is_verified_by_forward_kinematics(line_solutions, paper_model):
@@ -19,7 +19,7 @@ def test_every_waypoint_is_verified_by_forward_kinematics(line_solutions, paper_
         for k, q in enumerate(s.q):
             p = LINE.waypoints_m[k]
             assert s.errors_m[k] == pytest.approx(paper_model.position_error_m(q, p), abs=1e-15)
-            assert np.linalg.norm(ee_position(PAPER_ARM, q) - p) <= 1e-9
+            assert np.linalg.norm(tip_position(PAPER_ARM, q) - p) <= 1e-9
         assert s.errors_m.max() <= 1e-9
 
 
@@ -28,9 +28,15 @@ def test_segment_check_finds_a_collision_between_collision_free_waypoints(sphere
     model, check = sphere_scene
     qa = np.radians([-60, 19.44, 0, 0, 0, 0, 0, 0, 0])
     qb = np.radians([60, 19.44, 0, 0, 0, 0, 0, 0, 0])
-    pa, pb = ee_position(PAPER_ARM, qa), ee_position(PAPER_ARM, qb)
-    sol = PathSolution(method="redundancy", path=line_path(pa, pb, 2), q=np.array([qa, qb]), q_home=None,
-                       solver="snopt", formulation="constraint")
+    pa, pb = tip_position(PAPER_ARM, qa), tip_position(PAPER_ARM, qb)
+    sol = PathSolution(
+        method="redundancy",
+        path=line_path(pa, pb, 2),
+        q=np.array([qa, qb]),
+        q_home=None,
+        solver="snopt",
+        formulation="constraint",
+    )
     verify_path(model, sol, check=check, resolution_rad=math.radians(1))
     assert sol.clearance_m.min() > 0
     assert sol.between["min_clearance_m"] < 0
@@ -47,9 +53,15 @@ def test_clearance_between_is_verify_paths_figure_between_waypoints(sphere_scene
     qa = np.radians([-60, 19.44, 0, 0, 0, 0, 0, 0, 0])
     qb = np.radians([60, 19.44, 0, 0, 0, 0, 0, 0, 0])
     qc = np.radians([80, 30, 0, 10, 0, 0, 0, 0, 0])
-    pts = [ee_position(PAPER_ARM, q) for q in (qa, qb, qc)]
-    sol = PathSolution(method="redundancy", path=line_path(pts[0], pts[2], 3), q=np.array([qa, qb, qc]),
-                       q_home=np.radians([-70, 10, 0, 0, 0, 0, 0, 0, 0]), solver="snopt", formulation="constraint")
+    pts = [tip_position(PAPER_ARM, q) for q in (qa, qb, qc)]
+    sol = PathSolution(
+        method="redundancy",
+        path=line_path(pts[0], pts[2], 3),
+        q=np.array([qa, qb, qc]),
+        q_home=np.radians([-70, 10, 0, 0, 0, 0, 0, 0, 0]),
+        solver="snopt",
+        formulation="constraint",
+    )
     least, worst = clearance_between(sol, check, math.radians(1))
     verify_path(model, sol, check=check, resolution_rad=math.radians(1))
     assert least == sol.between["min_clearance_m"] and worst == sol.between["worst_clearance_segment"]
@@ -60,7 +72,7 @@ def test_clearance_is_the_least_exact_distance_over_every_pair(sphere_scene):
     """ObstacleCheck.clearance_m equals the least SceneGraph distance over every (link, solid) pair, at 20 configurations."""
     _, check = sphere_scene
     rng = np.random.default_rng(6)
-    for q in rng.uniform(-1.5, 1.5, (20, PAPER_ARM.num_joints)):
+    for q in rng.uniform(-1.5, 1.5, (20, PAPER_ARM.num_positions)):
         every = [d for _, _, d in check.verifier.distances(q)]
         assert check.clearance_m(q) == min(every)
 
@@ -69,13 +81,13 @@ def test_clearance_in_the_chamber_with_self_collision_is_the_least_over_every_pa
     """In Fig. 20's chamber, with the arm's own links checked too, clearance_m is the least of every obstacle pair
     and every near link pair, at 20 configurations."""
     from drake_hyperik import resources
-    from drake_hyperik.paths.check import ObstacleCheck
-    from drake_hyperik.scenario.load import load_scenario
-    from drake_hyperik.scene.obstacles import build_scene
+    from drake_hyperik.paths._check import ObstacleCheck
+    from drake_hyperik.scenario._load import load_scenario
+    from drake_hyperik.scene._obstacles import build_scene
 
     sc = load_scenario(resources.scenario_dir() / "fig20_chamber.yaml")
     check = ObstacleCheck(PAPER_ARM, build_scene(sc.obstacles), self_collision=True)
     rng = np.random.default_rng(7)
-    for q in rng.uniform(-1.0, 1.0, (20, PAPER_ARM.num_joints)):
+    for q in rng.uniform(-1.0, 1.0, (20, PAPER_ARM.num_positions)):
         every = [d for _, _, d in check.verifier.distances(q)] + [d for _, _, d in check.verifier.self_distances(q)]
         assert check.clearance_m(q) == min(every)

@@ -7,14 +7,14 @@ import numpy as np
 import pytest
 from path_cases import HOME, LINE, MM
 
-from drake_hyperik.arm.kinematics import PAPER_ARM, ee_jacobian
+from drake_hyperik.arm._kinematics import PAPER_ARM, ee_jacobian
 from drake_hyperik.errors import InputError
-from drake_hyperik.paths.baseline import solve_path_baseline
-from drake_hyperik.paths.options import PathOptions
-from drake_hyperik.paths.redundancy import build_redundancy, solve_path
-from drake_hyperik.paths.solution import joint_motion
-from drake_hyperik.paths.tasks import line_path, semicircle_path
-from drake_hyperik.paths.verify import verify_path
+from drake_hyperik.paths._baseline import solve_path_baseline
+from drake_hyperik.paths._options import PathOptions
+from drake_hyperik.paths._redundancy import build_redundancy, solve_path
+from drake_hyperik.paths._solution import joint_motion
+from drake_hyperik.paths._tasks import line_path, semicircle_path
+from drake_hyperik.paths._verify import verify_path
 
 
 def test_redundancy_resolution_moves_the_joints_less_than_the_baseline(line_solutions):
@@ -116,7 +116,7 @@ def test_without_a_home_the_first_waypoint_is_solved_freely(paper_model):
 
 def test_a_move_through_an_obstacle_does_not_verify(sphere_scene):
     """The constraint formulation's move check rejects a joint-space move that sweeps through the sphere, and passes one that does not."""
-    from drake_hyperik.paths.check import move_is_clear
+    from drake_hyperik.paths._check import move_is_clear
 
     _, check = sphere_scene
     qa = np.radians([-60, 19.44, 0, 0, 0, 0, 0, 0, 0])
@@ -130,15 +130,15 @@ def test_newton_steps_in_one_call_give_the_waypoint_by_waypoint_answer():
     """Around Fig. 18's sphere (where Newton answers fail the clearance and SQP takes over), the path is the same
     whether the Newton steps of many waypoints run in one compiled call or one call per waypoint."""
     from drake_hyperik import resources
-    from drake_hyperik.paths.tasks import path_from_config
-    from drake_hyperik.scenario.load import load_scenario
-    from drake_hyperik.scenario.options import path_options
-    from drake_hyperik.scenario.paths import build_path_scene
+    from drake_hyperik.paths._tasks import path_from_config
+    from drake_hyperik.scenario._load import load_scenario
+    from drake_hyperik.scenario._options import path_options
+    from drake_hyperik.scenario._paths import build_path_scene
 
     sc = load_scenario(resources.scenario_dir() / "fig18_circle_sphere.yaml")
     ps = build_path_scene(sc)
     cfg = sc.paths[0]
-    path = path_from_config(cfg, num_joints=ps.arm.num_joints)
+    path = path_from_config(cfg, num_positions=ps.arm.num_positions)
     options, home = path_options(sc, cfg), np.radians(cfg.home_deg)
     batched = solve_path(ps.model, path, q_home=home, options=options, check=ps.check)
     program = build_redundancy(ps.model, options, ps.check)
@@ -168,15 +168,16 @@ def test_accept_waypoints_counts_the_leading_rows_accept_waypoint_accepts():
     count where accept_waypoint first says no; a NaN row is refused by both (before Drake FK, which would abort)."""
     from pathlib import Path
 
-    from drake_hyperik.arm.model_arm import build_model_from_file
-    from drake_hyperik.arm.model_file import ModelFileSpec
-    from drake_hyperik.paths.check import accept_waypoint, accept_waypoints
+    from drake_hyperik.arm._model_arm import build_model_from_file
+    from drake_hyperik.arm._model_file import ModelFileSpec
+    from drake_hyperik.paths._check import accept_waypoint, accept_waypoints
 
-    model = build_model_from_file(ModelFileSpec(Path(__file__).resolve().parent.parent / "urdf" / "arm7_tool.urdf",
-                                                tip_frame="tool0"))
+    model = build_model_from_file(
+        ModelFileSpec(Path(__file__).resolve().parent.parent / "urdf" / "arm7_tool.urdf", tip_frame="tool0")
+    )
     options, arm = PathOptions(), model.arm
     Q = np.array([arm.clip(arm.q_default + 0.1 * k) for k in range(6)])
-    P = np.array([model.ee_position(q) for q in Q])
+    P = np.array([model.tip_position(q) for q in Q])
     assert accept_waypoints(model, None, options, "none", Q, P) == 6
     for k, change in ((3, "target"), (4, "limits")):
         Qb, Pb = Q.copy(), P.copy()

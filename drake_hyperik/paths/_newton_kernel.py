@@ -1,4 +1,4 @@
-"""Compiled linear algebra of the whole-path Newton steps (``paths.whole_path_newton``).
+"""Compiled linear algebra of the whole-path Newton steps (``paths._whole_path_newton``).
 
 * ``null_space_qr``: per waypoint, the constraint rows A_k (3, or 4 with an active
   margin) factored by Householder QR, A_k^T = Q_k R_k: the last n - rows columns
@@ -26,9 +26,7 @@ from math import sqrt
 
 import numpy as np
 
-from drake_hyperik.ik import chain_kernel
-
-__all__ = ["block_cholesky_solve", "null_space_qr", "qr_multipliers"]
+import drake_hyperik.ik._chain_kernel as chain_kernel
 
 
 def null_space_qr(A, rows, c, Q, R, Z, dqp):
