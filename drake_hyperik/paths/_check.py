@@ -70,11 +70,16 @@ class ObstacleCheck:
         return bool(self.scene.parts) or self.self_collision
 
     def clearance_m(self, q: np.ndarray) -> float:
-        """Least exact distance (m) from a link to a true solid (or another link) at ``q`` (inf: none)."""
-        d = [t[2] for t in self.verifier.distances(np.asarray(q, dtype=float))]
+        """Least exact distance (m) from a link to a true solid (or another link) at ``q`` (inf: none).
+
+        ``CollisionVerifier.check`` finds it exactly with SceneGraph's broad phase
+        limited to the nearest pairs (it widens the radius until a pair is in it,
+        then takes every pair), so far solids cost nothing; the box count is left out.
+        """
+        report = self.verifier.check(np.asarray(q, dtype=float), count_points=False)
         if self.self_collision:
-            d += [t[2] for t in self.verifier.self_distances(np.asarray(q, dtype=float))]
-        return min(d) if d else math.inf
+            return min(report.min_distance_m, report.self_min_distance_m)
+        return report.min_distance_m
 
     def colliding_points(self, q: np.ndarray) -> np.ndarray:
         """(link point, bounding box) pairs in collision (Table 2), per configuration."""
@@ -107,7 +112,7 @@ def clearance_holds(clearance_m: float, required_m: float) -> bool:
 def within_limits(arm, q) -> bool:
     """Whether every configuration of ``q`` (one or a batch) is within the joint limits."""
     q = np.asarray(q, dtype=float)
-    return bool(np.all(q >= arm.q_lower) and np.all(q <= arm.q_upper))
+    return bool((q >= arm.q_lower).all() and (q <= arm.q_upper).all())
 
 
 def accept_waypoint(model, check, options, formulation, q, p):
@@ -120,8 +125,10 @@ def accept_waypoint(model, check, options, formulation, q, p):
     options hold the tool (``options.held_tool``), the orientation error and
     the approach angle by Drake FK within their limits.
     """
+    if not np.isfinite(q).all():  # before Drake FK, which aborts on non-finite joints
+        return False, math.inf, "joint angles not finite"
     err = model.position_error_m(q, p)
-    if not np.all(np.isfinite(q)) or err > options.tolerance_m:
+    if err > options.tolerance_m:
         return False, err, f"position error {err / MM:.3g} mm"
     if not within_limits(model.arm, q):
         return False, err, "outside the joint limits"
@@ -143,6 +150,27 @@ def accept_waypoint(model, check, options, formulation, q, p):
             if not clearance_holds(c, need):
                 return False, err, f"clearance {c / MM:.3g} mm, below the {need / MM:g} mm asked"
     return True, err, ""
+
+
+def accept_waypoints(model, check, options, formulation, Q, P) -> int:
+    """How many leading rows of ``Q`` (answers to the waypoints ``P``) ``accept_waypoint`` accepts.
+
+    The same checks, row after row; without obstacles or a held tool (position
+    and limits only) the rows' Drake FK is taken in one loop and the rest
+    compared at once.
+    """
+    Q = np.asarray(Q, dtype=float)
+    if (check is not None and check.has_obstacles) or getattr(options, "held_tool", None) is not None:
+        for k in range(len(Q)):
+            if not accept_waypoint(model, check, options, formulation, Q[k], P[k])[0]:
+                return k
+        return len(Q)
+    finite = np.isfinite(Q).all(axis=1)
+    E = np.array([model.tip_position(q) if ok else np.full(3, np.nan) for q, ok in zip(Q, finite)]).reshape(-1, 3)
+    err = np.linalg.norm(E - np.asarray(P, dtype=float)[: len(Q)], axis=1)
+    ok = finite & (err <= options.tolerance_m)
+    ok &= (Q >= model.arm.q_lower).all(axis=1) & (Q <= model.arm.q_upper).all(axis=1)
+    return int(len(Q) if ok.all() else np.argmin(ok))
 
 
 def move_is_clear(check: ObstacleCheck, q_a: np.ndarray, q_b: np.ndarray, resolution_rad: float):

@@ -48,6 +48,7 @@ from drake_hyperik.paths._baseline import free_start
 from drake_hyperik.paths._check import (
     ObstacleCheck,
     accept_waypoint,
+    accept_waypoints,
     move_is_clear,
     move_keeps_tool,
     required_clearance_m,
@@ -74,12 +75,46 @@ class RedundancyProgram:
     ``orientation_binding`` bounds angle(R_WT, R_WE) and ``approach_binding`` the
     angle between the tool axis and the approach axis (each at ``PROGRAM_MARGIN``
     of its tolerance), and the waypoint Newton steps (position only) are off.
+    The program is built on first use of any of these (or of ``solver``).
     """
+
+    _BUILT_ON_USE = (
+        "ik",
+        "prog",
+        "q",
+        "position_binding",
+        "cost_binding",
+        "distance_binding",
+        "penalty_binding",
+        "orientation_binding",
+        "approach_binding",
+        "solver",
+        "solver_options",
+    )
 
     def __init__(self, model: ArmModel, options: PathOptions, check: ObstacleCheck | None = None):
         self.model = model
         self.options = options
         self.check = check
+        self.held = options.held_tool
+        # Eqs. (7)-(8) by Newton steps before SQP (see paths._waypoint_newton); they solve the
+        # position only, so a held tool goes straight to SQP.
+        self.newton = WaypointNewton(model) if self.held is None else None
+        self.target_m = np.zeros(3)
+        self.q_prev = np.zeros(model.plant.num_positions())
+
+    def __getattr__(self, name):
+        # The MathematicalProgram and its solver are built on first use (``_BUILT_ON_USE``):
+        # a path the Newton steps solve whole never needs them.
+        if name in RedundancyProgram._BUILT_ON_USE and "_built" not in self.__dict__:
+            self._build()
+            return getattr(self, name)
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
+    def _build(self) -> None:
+        """The program of Eqs. (7)-(8) (or (9)), its bindings (class docstring) and its solver."""
+        self._built = True
+        model, options, check = self.model, self.options, self.check
         plant = model.plant
         self.ik = InverseKinematics(plant, model.plant_context, with_joint_limits=model.arm.has_limits)
         self.prog = self.ik.get_mutable_prog()
@@ -97,16 +132,10 @@ class RedundancyProgram:
             )
         if options.formulation == "penalty" and check is not None and check.has_obstacles:
             self.penalty_binding = self.prog.AddCost(self._penalty, self.q)
-        self.held = options.held_tool
         self.orientation_binding = self.approach_binding = None
         if self.held is not None:
             self._add_held_tool(model, self.held)
         self.solver, self.solver_options = make_path_solver(options.solver)
-        # Eqs. (7)-(8) by Newton steps before SQP (see paths.waypoint_newton); they solve the
-        # position only, so a held tool goes straight to SQP.
-        self.newton = WaypointNewton(model.arm) if self.held is None else None
-        self.target_m = np.zeros(3)
-        self.q_prev = np.zeros(n)
 
     def _add_held_tool(self, model, held):
         world = model.plant.world_frame()
@@ -225,15 +254,43 @@ def solve_path(
 
 
 def _solve_waypoints(model, prog, path, q_prev, options, check, formulation, rng, seed):
-    """Waypoint after waypoint until one fails: ``(qs, attempts, failed waypoint, reason)``."""
+    """Waypoint after waypoint until one fails: ``(qs, attempts, failed waypoint, reason)``.
+
+    Where the waypoint Newton steps apply (no held tool, not the penalty
+    formulation), the rest of the path is first solved by them in one compiled
+    call (``WaypointNewton.solve_many``); their answers are verified one by one
+    in order, as an SQP answer is (``_verified_newton_run``), and the first that is not
+    (or the first waypoint they did not solve) goes the per-waypoint way
+    (``_solve_waypoint``: SQP, restarts) before the Newton steps resume from it,
+    over one waypoint and then twice as many per call while they verify (so a
+    stretch that SQP solves waypoint by waypoint does not pay for the Newton
+    steps of the whole rest of the path each time).
+    """
     qs, attempts = [], []
     failed, reason = None, ""
-    for k, p in enumerate(path.waypoints_m):
+    waypoints = path.waypoints_m
+    newton = prog.newton is not None and formulation != "penalty"
+    chunk = len(waypoints)  # waypoints per Newton call: all first; after a rejection 1, doubling
+    k = 0
+    while k < len(waypoints):
+        if newton and q_prev is not None:
+            size = min(chunk, len(waypoints) - k)
+            run = 0
+            for q in _verified_newton_run(model, prog, waypoints[k : k + size], q_prev, options, check, formulation):
+                qs.append(q)
+                attempts.append(1)
+                q_prev = q
+                k += 1
+                run += 1
+            chunk = 2 * size if run == size else 1
+            if run == size:
+                continue  # every answer verified: the Newton steps go on
+        p = waypoints[k]
         if q_prev is None and prog.held is not None:
             q, n_try, why = _free_start_held(model, prog, p, options, check, formulation, rng)
         elif q_prev is None:
             q, n_try, why = free_start(model, p, options, check, formulation, seed)
-        else:
+        else:  # the Newton steps, if they apply, were tried from this q_prev above
             q, n_try, why = _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng)
         attempts.append(n_try)
         if q is None:
@@ -242,7 +299,31 @@ def _solve_waypoints(model, prog, path, q_prev, options, check, formulation, rng
             break
         qs.append(q)
         q_prev = q
+        k += 1
     return qs, attempts, failed, reason
+
+
+def _verified_newton_run(model, prog, waypoints, q_prev, options, check, formulation):
+    """The leading Newton answers of ``waypoints`` from ``q_prev`` that verify, in order (a generator).
+
+    Each is verified as an SQP answer is: ``accept_waypoint`` (without obstacles
+    ``accept_waypoints``, the same checks for all rows at once) and, with
+    obstacles, a clear move from the answer before.  Such an answer is the SQP
+    warm start's optimum (the KKT point of Eqs. 7-8 nearest ``q_prev``).
+    """
+    Q, _, count = prog.newton.solve_many(waypoints, q_prev)
+    if check is None or not check.has_obstacles:  # position and limits only: the rows at once
+        yield from Q[: accept_waypoints(model, check, options, formulation, Q[:count], waypoints)]
+        return
+    for j in range(count):
+        q = Q[j]
+        ok, _, _ = accept_waypoint(model, check, options, formulation, q, waypoints[j])
+        if ok:
+            ok, _ = move_is_clear(check, q_prev, q, options.sample_resolution_rad)
+        if not ok:
+            return
+        yield q
+        q_prev = q
 
 
 def _free_start_held(model, prog, p, options, check, formulation, rng):
@@ -279,9 +360,10 @@ def _restart_points(model, q_prev, rng, count):
 
 
 def _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng):
-    """One waypoint of ``solve_path``: ``(q or None, attempts, why-not)``.
+    """One waypoint of ``solve_path`` by SQP: ``(q or None, attempts, why-not)``.
 
-    The warm start from ``q_prev`` is tried first; if its answer does not
+    The caller has tried the Newton steps from ``q_prev`` where they apply
+    (``_verified_newton_run``).  The SQP warm start from ``q_prev`` is tried first; if its answer does not
     verify, restarts (``_restart_points``) run until three verified answers are
     found, and the one of least Eq. (7) cost is kept.  In the constraint
     formulation an answer verifies only if the joint-space move to it from
@@ -298,10 +380,6 @@ def _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng):
         retries = 0  # out of reach: no restart can help
     found = []
     first_why = ""
-    if prog.newton is not None and not penalty:
-        q = _newton_answer(model, prog, p, q_prev, options, check, formulation)
-        if q is not None:
-            return q, 1, ""
     starts = [q_prev]  # restarts are drawn only if the warm start fails
     i = 0
     while i < len(starts):
@@ -327,20 +405,6 @@ def _solve_waypoint(model, prog, p, q_prev, options, check, formulation, rng):
     if found:
         return min(found, key=lambda c: (c[0], c[1]))[2], attempts, ""
     return None, attempts, _failure_reason(model, p, first_why, attempts)
-
-
-def _newton_answer(model, prog, p, q_prev, options, check, formulation):
-    """The Newton answer of Eqs. (7)-(8) at ``p`` if it verifies, else None."""
-    # Newton steps on the KKT system first: its answer, verified as an SQP answer is
-    # (with obstacles: the exact clearance and a clear move), is the warm start's optimum.
-    q, _ = prog.newton.solve(p, q_prev)
-    if q is not None:
-        ok, _, why = accept_waypoint(model, check, options, formulation, q, p)
-        if ok and check is not None and check.has_obstacles:
-            ok, why = move_is_clear(check, q_prev, q, options.sample_resolution_rad)
-        if ok:
-            return q
-    return None
 
 
 def _verify_answer(model, p, q_prev, q, options, check, formulation):

@@ -14,16 +14,16 @@ quasi-Newton Hessians need thousands of iterations (IPOPT ~10 s; SNOPT, whose
 reduced Hessian has ~600 superbasics, minutes).  The default solver,
 ``newton_whole_path``, is Newton's method on the same problem's KKT conditions
 with its structure used: the Hessian of the Lagrangian is exact (the cost's, plus
-each waypoint's sum_i lambda_i d^2 E_i / dq^2 by central differences of the D-H
-Jacobian), each waypoint's linearised constraint is eliminated in its null space,
-and the reduced system, block tridiagonal in the waypoints, is solved by block
-Cholesky in O(N); an l1 merit line search with a second-order correction
-globalises it.  Without obstacles it converges quadratically in about five
-iterations (~0.1 s for 100 waypoints).  With obstacles, the clearance is the
+each waypoint's sum_i lambda_i d^2 E_i / dq^2 from the chain's axes), each
+waypoint's linearised constraint is eliminated in its null space, and the reduced
+system, block tridiagonal in the waypoints, is solved by block Cholesky in O(N),
+all compiled; an l1 merit line search with a second-order correction globalises
+it.  Without obstacles it converges quadratically in about five iterations
+(tens of ms for 100 waypoints).  With obstacles, the clearance is the
 margin m = 1 - y >= 0 of Drake's ``MinimumDistanceLowerBoundConstraint`` (y <= 1),
 handled by an active set (waypoints on the boundary carry dm/dq as one more
 row); a remembered Levenberg shift where the reduced Hessian is indefinite and a
-trust region on the joint step make it converge there too (tens of iterations,
+trust region on the joint step make it converge there too (16 to 26 iterations on the paper's scenes,
 capped at 100, and reported).  The solver is ``paths._whole_path_newton``.  Joint limits are not modelled: an answer outside them is rejected.
 
 Every answer is polished with Drake's Jacobian and verified with Drake FK and
@@ -33,7 +33,6 @@ one; otherwise the sequential answer stays and ``extra`` says why.
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
@@ -51,7 +50,7 @@ from drake_hyperik.paths._check import ObstacleCheck, accept_waypoint
 from drake_hyperik.paths._options import PathOptions, make_path_solver, refuse_held_tool
 from drake_hyperik.paths._solution import PathSolution, joint_motion
 from drake_hyperik.paths._tasks import TaskPath
-from drake_hyperik.paths._verify import verify_path
+from drake_hyperik.paths._verify import clearance_between
 from drake_hyperik.paths._whole_path_newton import newton_whole_path
 
 
@@ -196,7 +195,7 @@ def _run_solver(model: ArmModel, sequential: PathSolution, count: int, options: 
     if options.whole_path_solver == "newton":
         margin = _clearance_margin(model, options) if model.obstacle_geometry_ids else None
         Q, info = newton_whole_path(
-            model.arm,
+            model,
             path.waypoints_m[:count],
             sequential.q,
             q_home,
@@ -247,11 +246,11 @@ def _kept_sequential_reason(
     path, q_home = sequential.path, sequential.q_home
     before_sq = joint_motion(sequential.q, q_home)["sum_sq_deg2"]
     after_sq = joint_motion(Q, q_home)["sum_sq_deg2"]
-    if not bad and has_obs:
+    if not bad and has_obs:  # the waypoints were verified: the samples between them (as verify_path takes them)
         trial = PathSolution(method="whole_path", path=path, q=Q, q_home=q_home, solver="", formulation="")
-        verify_path(model, trial, check=check, resolution_rad=options.sample_resolution_rad)
-        if trial.between.get("min_clearance_m", math.inf) <= 0:
-            bad.append(f"collision between waypoints (segment {trial.between['worst_clearance_segment']})")
+        least, worst = clearance_between(trial, check, options.sample_resolution_rad)
+        if least <= 0:
+            bad.append(f"collision between waypoints (segment {worst})")
     if bad:
         return f"{len(bad)} checks failed ({bad[0]}); solver: {status}"
     if after_sq > before_sq:

@@ -5,26 +5,33 @@
 
 One iteration is a sequence of named steps:
 
-1. ``_linearise``: c_k, J_k (D-H model), the cost gradient g, the exact Hessian of
-   the Lagrangian W (block tridiagonal: the cost's 2/4 I and -2 I, plus each
-   waypoint's sum_i lambda_i d^2 E_i/dq^2 by central differences of the Jacobian),
-   and the active margins' rows dm/dq (and their curvature).
+1. ``_linearise``: c_k, J_k (the chain kernel, compiled: ``ik._chain_newton``), the
+   cost gradient g, the exact Hessian of the Lagrangian W (block tridiagonal: the
+   cost's 2/4 I and -2 I, plus each waypoint's sum_i lambda_i d^2 E_i/dq^2, exact
+   from the axes and the Jacobian columns), and the active margins' rows dm/dq
+   (and their curvature, by forward differences of Drake's gradient).
 2. ``_null_space_split``: per waypoint, the minimum-norm step dq_p = -A_k^+ c_k onto
-   the linearised constraints and a basis Z_k of their null space.
+   the linearised constraints and an orthonormal basis Z_k of their null space, by
+   Householder QR (compiled: ``paths._newton_kernel``).
 3. ``_reduced_step``: y solves Z^T W Z y = -Z^T (g + W dq_p), block tridiagonal, by
-   block Cholesky in O(N).  Where it is not positive definite (a saddle, or far from
-   the solution) a Levenberg shift mu I is added; mu is remembered between
-   iterations (halved, then doubled until the factorisation succeeds), so a
-   shift that is no longer needed fades out and Newton's quadratic rate returns.
+   compiled block Cholesky in O(N).  Where it is not positive definite (a saddle,
+   or far from the solution) a Levenberg shift mu I is added: from half the last
+   one, doubled until the factorisation succeeds and then narrowed (bisection) to
+   within 2 % of the least shift that factors, so that at a saddle the step
+   follows the negative curvature instead of creeping.  The shift is remembered
+   between iterations and fades out; once the last step is below 1e-2 rad the
+   unshifted matrix is tried first (Newton's own quadratic rate).
 4. Trust region: the joint step dq = dq_p + Z y is scaled to at most ``radius``
    (infinity norm); the radius doubles after a full step and shrinks to the
    accepted fraction otherwise.
 5. ``_line_search``: backtracking on the l1 merit f + mu sum |c| (+ active
-   margins), each trial also with a second-order correction back onto the
-   waypoints; a trial that makes an inactive margin negative adds that waypoint to
-   the active set and the step is recomputed.
-6. Multipliers by least squares on W dq + g + A^T lambda = 0; an active margin whose
-   multiplier has the wrong sign leaves the set.
+   margins); a trial that fails it is tried again after a second-order
+   correction (up to three Gauss-Newton sweeps back onto the waypoints and active
+   margins); a trial that makes an inactive margin negative adds that waypoint to
+   the active set and the step is recomputed.  A step below 1e-6 rad may raise
+   the merit by 1e-10 of itself, the rounding of the distances in it.
+6. Multipliers by least squares on W dq + g + A^T lambda = 0 (step 2's QR); an
+   active margin whose multiplier has the wrong sign leaves the set.
 
 Converged: the largest joint step below ``tolerance_rad`` with no margin leaving
 the set (at a full Newton step near the solution this means the KKT conditions
@@ -33,12 +40,12 @@ hold to that order).
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
+import drake_hyperik.ik._chain_newton as chain_newton
 from drake_hyperik.arm._arm import Arm
-from drake_hyperik.arm._plant import as_arm
+from drake_hyperik.arm._plant import ArmModel, as_arm
+from drake_hyperik.paths._newton_kernel import block_cholesky_solve, null_space_qr, qr_multipliers
 
 
 def path_cost(Q: np.ndarray, q_home: np.ndarray | None) -> float:
@@ -61,51 +68,33 @@ def path_cost_gradient(Q: np.ndarray, q_home: np.ndarray | None) -> np.ndarray:
     return g
 
 
-def _constraint_hessians(arm: Arm, Q: np.ndarray, lam: np.ndarray, eps: float = 1e-6) -> np.ndarray:
-    """sum_i lambda_ki d^2 E_i(q_k) / dq^2 per waypoint, by central differences of the D-H Jacobian."""
-    arm = as_arm(arm)
-    n = Q.shape[1]
-    E = np.eye(n) * eps
-    _, Jp = arm.tip_jacobian(Q[:, None, :] + E[None])  # (N, n, 3, n)
-    _, Jm = arm.tip_jacobian(Q[:, None, :] - E[None])
-    H = np.einsum("kjiq,ki->kjq", Jp - Jm, lam) / (2 * eps)
-    return 0.5 * (H + np.transpose(H, (0, 2, 1)))
-
-
 def block_tridiagonal_solve(D: list[np.ndarray], B: list[np.ndarray], r: list[np.ndarray]):
     """Solve the SPD block-tridiagonal system (diagonal D_k, super-diagonal B_k) by block Cholesky.
 
-    Raises ``np.linalg.LinAlgError`` when a pivot block is not positive definite.
+    The blocks may differ in size; the compiled kernel (``paths._newton_kernel``)
+    does the work.  Raises ``np.linalg.LinAlgError`` when a pivot block is not
+    positive definite.
     """
-    N = len(D)
-    # The blocks are small (n - 3 unknowns): L_k^{-1} once per block is cheaper than three solves.
-    Linv: list[np.ndarray]
-    z: list[np.ndarray]
-    X: list[Any]  # X[0] stays None: the first block has none above it
-    Linv, z, X = [], [], [None] * N
+    sizes = np.array([len(d) for d in D], dtype=np.int64)
+    N, s = len(D), int(sizes.max())
+    Da, Ba, ra = np.zeros((N, s, s)), np.zeros((max(N - 1, 1), s, s)), np.zeros((N, s))
     for k in range(N):
-        M = D[k]
-        rk = r[k]
-        if k:
-            X[k] = Linv[k - 1] @ B[k - 1]  # L_{k-1}^{-1} M_{k-1,k}
-            M = M - X[k].T @ X[k]
-            rk = rk - X[k].T @ z[k - 1]
-        Linv.append(np.linalg.inv(np.linalg.cholesky(M)))
-        z.append(Linv[k] @ rk)
-    y: list[Any] = [None] * N  # every block filled, last to first
-    for k in range(N - 1, -1, -1):
-        rhs = z[k]
+        Da[k, : sizes[k], : sizes[k]] = D[k]
+        ra[k, : sizes[k]] = r[k]
         if k < N - 1:
-            rhs = rhs - X[k + 1] @ y[k + 1]
-        y[k] = Linv[k].T @ rhs
-    return y
+            Ba[k, : sizes[k], : sizes[k + 1]] = B[k]
+    y = np.zeros((N, s))
+    if not block_cholesky_solve(Da, Ba, ra, sizes, 0.0, y):
+        raise np.linalg.LinAlgError("a pivot block is not positive definite")
+    return [y[k, : sizes[k]] for k in range(N)]
 
 
 class _Problem:
     """The data of one whole-path solve and its pieces (residuals, margins, W products)."""
 
     def __init__(self, arm, P, home, margin, N):
-        arm = as_arm(arm)
+        self.geom, self.cols = chain_newton.packed_chain(arm)
+        arm = arm.arm if isinstance(arm, ArmModel) else as_arm(arm)
         self.arm, self.P, self.home, self.margin, self.N = arm, P, home, margin, N
         self.diag = np.full(N, 4.0)  # W's cost part: diagonal blocks diag_k I, off-diagonal -2 I
         self.diag[0] = 2.0 + (2.0 if home is not None else 0.0)
@@ -114,123 +103,150 @@ class _Problem:
             self.diag[0] = 2.0 if home is not None else 0.0
 
     def residual(self, Qx):
-        p, J = self.arm.tip_jacobian(Qx)
+        """c_k = E(q_k) - P_k and J_k = dE/dq (N, 3, n), by the compiled chain kernel."""
+        Qx = np.ascontiguousarray(Qx)
+        p, J = np.zeros((len(Qx), 3)), np.zeros((len(Qx), 3, Qx.shape[1]))
+        chain_newton.positions_jacobians(self.geom, self.cols, Qx, p, J)
         return p - self.P, J
 
-    def margins(self, Qx):
-        return np.array([self.margin(q, False) for q in Qx]) if self.margin is not None else np.zeros(self.N)
+    def hessians(self, Qx, lam):
+        """sum_i lambda_ki d^2 E_i(q_k) / dq^2 per waypoint (exact, ``ik._chain_newton``)."""
+        H = np.zeros((len(Qx), Qx.shape[1], Qx.shape[1]))
+        chain_newton.position_hessians(self.geom, self.cols, np.ascontiguousarray(Qx), np.ascontiguousarray(lam), H)
+        return H
+
+    def margins(self, Qx, skip=()):
+        """m(q_k) per waypoint (0 where there is no margin, and for the waypoints in ``skip``)."""
+        if self.margin is None:
+            return np.zeros(self.N)
+        return np.array([0.0 if k in skip else self.margin(q, False) for k, q in enumerate(Qx)])
 
     @staticmethod
     def w_times(Wd, X):
         """W X for the block-tridiagonal W (diagonal blocks ``Wd``, off-diagonal -2 I)."""
-        out = np.einsum("kij,kj->ki", Wd, X)
+        out = (Wd @ X[..., None])[..., 0]
         out[1:] -= 2 * X[:-1]
         out[:-1] -= 2 * X[1:]
         return out
 
     def merit(self, Qx, mu, active):
-        f = path_cost(Qx, self.home) + mu * float(np.abs(self.arm.tip_position(Qx) - self.P).sum())
+        f = path_cost(Qx, self.home) + mu * float(np.abs(self.residual(Qx)[0]).sum())
         if active:
             f += mu * float(sum(abs(self.margin(Qx[k], False)) for k in active))
         return f
 
-    def corrected(self, Qx, active):
-        """Second-order correction: one minimum-norm Gauss-Newton step back onto every waypoint and
-        active margin (avoids the Maratos effect that stalls l1-merit steps)."""
-        cx, Jx = self.residual(Qx)
-        out = Qx - np.einsum("kqi,ki->kq", np.linalg.pinv(Jx), cx)
-        for k in active:
-            m_k, dm_k = self.margin(Qx[k], True)
-            Ak = np.vstack([Jx[k], dm_k[None]])
-            out[k] = Qx[k] - np.linalg.pinv(Ak) @ np.append(cx[k], m_k)
+    def corrected(self, Qx, active, sweeps: int = 3):
+        """Second-order correction: minimum-norm Gauss-Newton steps back onto every waypoint and
+        active margin (avoids the Maratos effect that stalls l1-merit steps); up to ``sweeps`` of them,
+        fewer once the positions are back within 1e-13 m."""
+        out = Qx
+        for _ in range(sweeps):
+            cx, Jx = self.residual(out)
+            if not active and float(np.abs(cx).max()) < 1e-13:
+                break
+            w = np.linalg.solve(Jx @ np.transpose(Jx, (0, 2, 1)), cx[..., None])[..., 0]  # J^+ c = J^T (J J^T)^-1 c
+            new = out - (w[:, None, :] @ Jx)[:, 0]
+            for k in active:
+                m_k, dm_k = self.margin(out[k], True)
+                Ak = np.vstack([Jx[k], dm_k[None]])
+                rhs = np.append(cx[k], m_k)
+                try:
+                    new[k] = out[k] - Ak.T @ np.linalg.solve(Ak @ Ak.T, rhs)
+                except np.linalg.LinAlgError:  # the margin's gradient is zero or in the rows' span
+                    new[k] = out[k] - np.linalg.pinv(Ak) @ rhs
+            out = new
         return out
 
 
 def _linearise(pb: _Problem, Q, lam, active, nu):
-    """Step 1: residuals, gradient, W's diagonal blocks, and the constraint rows (A_k, c_k) per waypoint."""
+    """Step 1: residuals, gradient, W's diagonal blocks, and the constraint rows per waypoint.
+
+    Returns ``(c, g, Wd, A, ce, rows)``: ``A`` (N, 4, n) holds J_k and, for an active
+    margin, dm/dq as a fourth row; ``ce`` (N, 4) the constraint values; ``rows`` how many count."""
     c, J = pb.residual(Q)
     g = path_cost_gradient(Q, pb.home)
-    n = Q.shape[1]
-    Wd = pb.diag[:, None, None] * np.eye(n) + _constraint_hessians(pb.arm, Q, lam)
-    A, ce = list(J), list(c)
+    N, n = Q.shape
+    Wd = pb.diag[:, None, None] * np.eye(n) + pb.hessians(Q, lam)
+    A, ce = np.zeros((N, 4, n)), np.zeros((N, 4))
+    A[:, :3], ce[:, :3] = J, c
+    rows = np.full(N, 3, dtype=np.int64)
     for k in active:
         m_k, dm_k = pb.margin(Q[k], True)
-        A[k] = np.vstack([J[k], dm_k[None]])
-        ce[k] = np.append(c[k], m_k)
-        if nu.get(k, 0.0) != 0.0:  # the margin's curvature, by central differences of its gradient
-            eps = 1e-4  # distance gradients are GJK-accurate to ~1e-6: a wider stencil
-            Hm = np.array(
-                [
-                    (pb.margin(Q[k] + eps * e, True)[1] - pb.margin(Q[k] - eps * e, True)[1]) / (2 * eps)
-                    for e in np.eye(n)
-                ]
-            )
+        A[k, 3], ce[k, 3], rows[k] = dm_k, m_k, 4
+        if nu.get(k, 0.0) != 0.0:  # the margin's curvature, by forward differences of its gradient
+            eps = 1e-4  # distance gradients are GJK-accurate to ~1e-6: a wide stencil
+            Hm = np.array([(pb.margin(Q[k] + eps * e, True)[1] - dm_k) / eps for e in np.eye(n)])
             Wd[k] = Wd[k] + nu[k] * 0.5 * (Hm + Hm.T)
-    return c, g, Wd, A, ce
+    return c, g, Wd, A, ce, rows
 
 
-def _null_space_split(A, ce):
-    """Step 2: per waypoint the null-space basis Z_k of A_k and the minimum-norm dq_p = -A_k^+ c_k."""
-    Z, dqp = [None] * len(A), [None] * len(A)
-    for rows in {len(c) for c in ce}:  # one batched SVD per row count (3, or 4 with a margin)
-        ks = [k for k in range(len(A)) if len(ce[k]) == rows]
-        U, S, Vt = np.linalg.svd(np.array([A[k] for k in ks]))
-        C = np.array([ce[k] for k in ks])
-        step = -np.einsum("kji,kj->ki", Vt[:, :rows], np.einsum("kji,kj->ki", U, C) / S)
-        for i, k in enumerate(ks):
-            Z[k] = Vt[i, rows:].T
-            dqp[k] = step[i]
-    return Z, np.array(dqp)
+def _null_space_split(A, ce, rows):
+    """Step 2: per waypoint an orthonormal null-space basis of A_k, padded with zero columns to n - 3
+    (``Z``, (N, n, n - 3); ``sizes`` its columns that count), and the minimum-norm dq_p = -A_k^+ c_k,
+    by Householder QR (``paths._newton_kernel.null_space_qr``).  Returns ``(Z, sizes, dqp, (Q, R))``
+    or None when some A_k is rank deficient."""
+    N, _, n = A.shape
+    Qf, R, Z, dqp = np.zeros((N, n, n)), np.zeros((N, 4, 4)), np.zeros((N, n, n - 3)), np.zeros((N, n))
+    if not null_space_qr(A, rows, ce, Qf, R, Z, dqp):
+        return None
+    return Z, n - rows, dqp, (Qf, R)
 
 
-def _reduced_step(pb: _Problem, Wd, Z, dqp, g, damping):
+def _reduced_step(pb: _Problem, Wd, Z, sizes, dqp, g, damping):
     """Step 3: dq = dq_p + Z y from the reduced Newton system, with the least Levenberg shift that
     factors (starting from half the last one).  Returns ``(dq, shift)`` or ``(None, shift)``."""
-    N = pb.N
     Wdqp = pb.w_times(Wd, dqp)
-    r = [-Z[k].T @ (g[k] + Wdqp[k]) for k in range(N)]
-    B = [-2 * Z[k].T @ Z[k + 1] for k in range(N - 1)]
-    ZWZ = [Z[k].T @ Wd[k] @ Z[k] for k in range(N)]
+    Zt = np.transpose(Z, (0, 2, 1))
+    r = -(Zt @ (g + Wdqp)[..., None])[..., 0]
+    B = -2 * (Zt[:-1] @ Z[1:]) if pb.N > 1 else np.zeros((1,) + Z.shape[2:] * 2)
+    ZWZ = Zt @ Wd @ Z
+    y = np.zeros(r.shape)
     shift = damping / 2 if damping > 0 else 0.0
-    while True:
-        D = [ZWZ[k] + shift * np.eye(len(ZWZ[k])) for k in range(N)] if shift else ZWZ
-        try:
-            y = block_tridiagonal_solve(D, B, r)
-            break
-        except np.linalg.LinAlgError:
-            shift = 1e-8 if shift == 0.0 else shift * 2
-            if shift > 1e6:
-                return None, shift
-    return dqp + np.array([Z[k] @ y[k] for k in range(N)]), shift
+    failed = -1.0  # the largest shift known not to factor
+    while not block_cholesky_solve(ZWZ, B, r, sizes, shift, y):
+        failed = shift
+        shift = 1e-8 if shift == 0.0 else shift * 2
+        if shift > 1e6:
+            return None, shift
+    if failed >= 0.0:  # narrow the shift down to within 2 % of the least that factors
+        ok = shift
+        while ok - failed > 0.02 * ok:
+            mid = 0.5 * (failed + ok)
+            if block_cholesky_solve(ZWZ, B, r, sizes, mid, y):
+                ok = mid
+            else:
+                failed = mid
+        if ok != shift:
+            shift = ok
+        block_cholesky_solve(ZWZ, B, r, sizes, shift, y)
+    return dqp + (Z @ y[..., None])[..., 0], shift
 
 
-def _multipliers(pb: _Problem, Wd, A, g, dq, active):
-    """Step 6: least-squares multipliers of W dq + g + A^T lambda = 0; those of the active margins."""
-    Wdq = pb.w_times(Wd, dq)
-    v = g + Wdq
-    lam_ext: list[Any] = [None] * pb.N  # every waypoint filled by its row count's batch
-    for rows in {len(a) for a in A}:  # least squares, batched: lambda = -(A A^T)^-1 A v (A has full row rank)
-        ks = [k for k in range(pb.N) if len(A[k]) == rows]
-        Ak = np.array([A[k] for k in ks])
-        sol = -np.linalg.solve(Ak @ np.transpose(Ak, (0, 2, 1)), np.einsum("kij,kj->ki", Ak, v[ks])[..., None])
-        for i, k in enumerate(ks):
-            lam_ext[k] = sol[i, :, 0]
-    lam_new = np.array([v[:3] for v in lam_ext])
-    nu_new = {k: float(lam_ext[k][3]) for k in active}
-    mu = 2.0 * float(max(np.abs(v).max() for v in lam_ext)) + 1e-9
-    return lam_new, nu_new, mu
+def _multipliers(pb: _Problem, Wd, factors, rows, g, dq, active):
+    """Step 6: least-squares multipliers of W dq + g + A^T lambda = 0 (from step 2's QR factors);
+    those of the active margins; the merit's weight mu = 2 max |multiplier|."""
+    v = g + pb.w_times(Wd, dq)
+    lam = np.zeros((pb.N, 4))
+    qr_multipliers(factors[0], factors[1], rows, v, lam)
+    nu_new = {k: float(lam[k, 3]) for k in active}
+    mu = 2.0 * float(np.abs(lam).max()) + 1e-9
+    return lam[:, :3].copy(), nu_new, mu
 
 
 def _line_search(pb: _Problem, Q, dq, mu, active):
     """Step 5: ``(accepted Q or None, alpha, waypoints whose inactive margin the step would cross)``."""
     m0 = pb.merit(Q, mu, active)
+    # A step below 1e-6 rad is in Newton's quadratic range, where the merit's change is below the
+    # rounding of the distances it holds: such a step may raise it by 1e-10 of itself.
+    slack = 1e-10 * (1.0 + abs(m0)) if float(np.abs(dq).max()) < 1e-6 else 1e-15
     alpha, blocking = 1.0, set()
     while alpha > 1e-8:
-        for trial in (Q + alpha * dq, pb.corrected(Q + alpha * dq, active)):
-            if not np.all(np.isfinite(trial)) or pb.merit(trial, mu, active) > m0 + 1e-15:
+        for corrected in (False, True):  # the plain step, then (only if it fails) its correction
+            trial = pb.corrected(Q + alpha * dq, active) if corrected else Q + alpha * dq
+            if not np.all(np.isfinite(trial)) or pb.merit(trial, mu, active) > m0 + slack:
                 continue
             if pb.margin is not None:
-                mt = pb.margins(trial)
+                mt = pb.margins(trial, skip=active)
                 blocked = {k for k in range(pb.N) if k not in active and mt[k] < 0}
                 if blocked:
                     blocking |= blocked
@@ -243,7 +259,7 @@ def _line_search(pb: _Problem, Q, dq, mu, active):
 
 
 def newton_whole_path(
-    arm: Arm,
+    arm: Arm | ArmModel,
     waypoints_m: np.ndarray,
     Q0: np.ndarray,
     q_home: np.ndarray | None = None,
@@ -255,7 +271,7 @@ def newton_whole_path(
     """Newton's method on the whole-path KKT conditions (the module's steps 1-6), from ``Q0``.
 
     Args:
-        arm: The arm.
+        arm: The arm, or its model (``ArmModel``: its cached kernel layout is used).
         waypoints_m: The waypoints P_k, shape ``(N, 3)``.
         Q0: Start configurations, shape ``(N, n)`` (the sequential answer,
             which must satisfy every margin).
@@ -268,7 +284,6 @@ def newton_whole_path(
         ``(Q, info)``; ``info`` has ``iterations``, ``converged``, ``cost`` and
         ``active`` (waypoints on their margin's boundary).
     """
-    arm = as_arm(arm)
     Q = np.array(Q0, dtype=float)
     N = Q.shape[0]
     home = None if q_home is None else np.asarray(q_home, dtype=float)
@@ -278,22 +293,26 @@ def newton_whole_path(
     g = path_cost_gradient(Q, home)
     lam = np.array([-np.linalg.lstsq(J[k].T, g[k], rcond=None)[0] for k in range(N)])
     nu: dict[int, float] = {}  # multipliers of the active margins
-    converged, it, replans, shift, radius = False, 0, 0, 0.0, 0.2
+    converged, it, replans, shift, radius, step = False, 0, 0, 0.0, 0.2, np.inf
 
     def done(ok):
         return Q, {"iterations": it, "converged": ok, "cost": path_cost(Q, home), "active": sorted(active)}
 
     while it < max_iterations:
         it += 1
-        _, g, Wd, A, ce = _linearise(pb, Q, lam, active, nu)
-        Z, dqp = _null_space_split(A, ce)
-        dq, shift = _reduced_step(pb, Wd, Z, dqp, g, shift)
+        _, g, Wd, A, ce, rows = _linearise(pb, Q, lam, active, nu)
+        split = _null_space_split(A, ce, rows)
+        if split is None:
+            return done(False)
+        Z, sizes, dqp, factors = split
+        # Near the solution (a step below 1e-2 rad) the remembered shift is dropped: Newton's own rate.
+        dq, shift = _reduced_step(pb, Wd, Z, sizes, dqp, g, shift if step >= 1e-2 else 0.0)
         if dq is None:
             return done(False)
         big = float(np.abs(dq).max())
         if big > radius:  # step 4: the trust region
             dq *= radius / big
-        lam_new, nu_new, mu = _multipliers(pb, Wd, A, g, dq, active)
+        lam_new, nu_new, mu = _multipliers(pb, Wd, factors, rows, g, dq, active)
         release = {k for k in active if nu_new[k] > 1e-12}  # m >= 0 needs a multiplier <= 0
         accepted, alpha, blocking = _line_search(pb, Q, dq, mu, active)
         if accepted is None and blocking and replans < 10 * N:
