@@ -25,7 +25,7 @@ import numpy as np
 from drake_hyperik.ik.solve import constraint_checks
 from drake_hyperik.units import M_TO_MM
 
-__all__ = ["Task", "accept", "clearance_figures", "CLEARANCE_SLACK_M"]
+__all__ = ["Task", "accept", "clearance_figures", "DistancesOnly", "CLEARANCE_SLACK_M"]
 
 # Exact distances this far below the clearance asked still count (GJK/EPA noise).
 CLEARANCE_SLACK_M = 1e-9
@@ -64,6 +64,21 @@ def clearance_figures(min_distance_m: float, *, required_m: float, requested_m: 
         "clearance_required_mm": required_m * M_TO_MM,
         "clearance_holds": bool(holds),
     }
+
+
+class DistancesOnly:
+    """A verifier that leaves out the paper's box count (a figure, never a check): ``accept`` decides the same.
+
+    ``CollisionVerifier.check`` counts the link points inside bounding boxes (Table 2) by default,
+    a figure ``accept`` reports but never tests; producers that record no such figure (the maps)
+    pass this wrapper and spare its cost.
+    """
+
+    def __init__(self, verifier):
+        self.verifier = verifier
+
+    def check(self, q):
+        return self.verifier.check(q, count_points=False)
 
 
 def accept(model, q, task: Task, verifier=None) -> tuple[bool, dict]:

@@ -35,7 +35,7 @@ import numpy as np
 import pyarrow as pa
 
 from drake_hyperik.arm.plant import build_model
-from drake_hyperik.ik.acceptance import Task, accept
+from drake_hyperik.ik.acceptance import DistancesOnly, Task, accept
 from drake_hyperik.ik.clutter import build_clutter
 from drake_hyperik.ik.fast import fast_solver
 from drake_hyperik.reach.directions import DirectionSettings, tool_frames
@@ -110,16 +110,6 @@ def pair_seeds(seed: int, index: int, count: int) -> list[int]:
     return [int(v) for v in np.random.SeedSequence([seed, index]).generate_state(count, dtype=np.uint32)]
 
 
-class _Distances:
-    """The verifier without the paper's box count (a figure, never a check): ``accept`` decides the same."""
-
-    def __init__(self, verifier):
-        self.verifier = verifier
-
-    def check(self, q):
-        return self.verifier.check(q, count_points=False)
-
-
 class PairSolver:
     """A scenario's models, built once: solves and verifies (point, direction) pairs.
 
@@ -144,7 +134,7 @@ class PairSolver:
         self.fast = fast_solver(self.free)
         self.base = build_clutter(self.arm, self.scene, self.options)  # position only (LM first, then SNOPT)
         self.verifier = self.base.verifier
-        self._distances = _Distances(self.verifier)
+        self._distances = DistancesOnly(self.verifier)
         self.clearance_m = self.options.required_clearance_m
         self.tolerance_m = self.options.tolerance_m
         self.directions = np.asarray(directions, float).reshape(-1, 3)

@@ -21,6 +21,11 @@ Where the chunks run:
   module before the clock starts) and closed after it.  Worker processes
   inherit ``os.environ`` (so ``PYTHONPATH``).
 
+A job may give a ``prepare`` function (the first chunk's payload -> None):
+it builds a process's models once, on every worker (and in this process
+when serial), before the clock starts; its time is reported apart
+(``RunSummary.prepare_s``), as the cluster's start is.
+
 Every chunk is submitted with ``retries=2``: a chunk whose worker dies (or
 raises) is computed again, from the same payload, so gives the same rows.
 """
@@ -80,6 +85,8 @@ class RunSummary:
         cluster_start_s: Time to start (or connect to) the cluster -- for a local
             cluster, its workers' import of the job's module included; 0 when serial.
         where: ``serial``, ``local cluster of N workers`` or the scheduler address.
+        prepare_s: Time of the job's ``prepare`` (the models built once per
+            process, on every worker at once; 0 without one), apart from ``elapsed_s``.
     """
 
     chunks: int
@@ -89,6 +96,7 @@ class RunSummary:
     elapsed_s: float
     cluster_start_s: float
     where: str
+    prepare_s: float = 0.0
 
     @property
     def complete(self) -> bool:
@@ -253,9 +261,21 @@ def _say_interrupted(out_dir: Path, chunks: Sequence[Chunk]) -> None:
                      "the same command resumes from them\n")
 
 
-def _run_serial(pending, solve, *, out_dir: Path, chunks, schema, bar) -> tuple[int, float]:
-    """The pending chunks in this process, one after another; ``(rows, elapsed_s)``."""
+def _prepare(prepare: Callable[[Any], None], payload) -> None:
+    """``prepare(payload)``; one that raises is passed over (the chunks build their models and report)."""
+    try:
+        prepare(payload)
+    except Exception:  # noqa: BLE001 -- the first chunk meets the same error, retried and reported
+        pass
+
+
+def _run_serial(pending, solve, *, out_dir: Path, chunks, schema, bar, prepare) -> tuple[int, float, float]:
+    """The pending chunks in this process, one after another; ``(rows, elapsed_s, prepare_s)``."""
     rows_done = 0
+    t0 = time.perf_counter()
+    if prepare is not None:
+        _prepare(prepare, pending[0].payload)
+    prepare_s = time.perf_counter() - t0
     t0 = time.perf_counter()
     try:
         for c in pending:
@@ -266,14 +286,14 @@ def _run_serial(pending, solve, *, out_dir: Path, chunks, schema, bar) -> tuple[
     except KeyboardInterrupt:
         _say_interrupted(out_dir, chunks)
         raise
-    return rows_done, time.perf_counter() - t0
+    return rows_done, time.perf_counter() - t0, prepare_s
 
 
-def _run_dask(pending, solve, *, out_dir: Path, chunks, schema, bar, workers, scheduler):
+def _run_dask(pending, solve, *, out_dir: Path, chunks, schema, bar, workers, scheduler, prepare):
     """The pending chunks on Dask, each written as it finishes.
 
     Returns:
-        ``(rows, elapsed_s, cluster_start_s, where)``.
+        ``(rows, elapsed_s, cluster_start_s, where, prepare_s)``.
     """
     from distributed import as_completed
 
@@ -285,6 +305,10 @@ def _run_dask(pending, solve, *, out_dir: Path, chunks, schema, bar, workers, sc
             client.wait_for_workers(workers)
             client.run(import_module, solve.__module__)
         start_s = time.perf_counter() - t_start
+        t0 = time.perf_counter()
+        if prepare is not None:  # every worker builds its models at once, before the clock
+            client.run(_prepare, prepare, pending[0].payload)
+        prepare_s = time.perf_counter() - t0
         t0 = time.perf_counter()
         futures = {client.submit(solve, c.payload, retries=RETRIES, pure=False): c for c in pending}
         for fut in as_completed(futures):
@@ -309,7 +333,7 @@ def _run_dask(pending, solve, *, out_dir: Path, chunks, schema, bar, workers, sc
                 cluster.close()
         except BaseException:  # noqa: BLE001 -- shutting down after an interrupt: the interrupt wins
             pass
-    return rows_done, elapsed, start_s, where
+    return rows_done, elapsed, start_s, where, prepare_s
 
 
 def run_chunks(
@@ -319,6 +343,7 @@ def run_chunks(
     out_dir: str | Path,
     manifest: dict,
     schema: pa.Schema,
+    prepare: Callable[[Any], None] | None = None,
     workers: int | None = None,
     scheduler: str | None = None,
     max_chunks: int | None = None,
@@ -334,6 +359,10 @@ def run_chunks(
         out_dir: The results folder (``manifest.json``, ``chunks/``).
         manifest: The job's arguments (JSON-ready); see ``check_manifest``.
         schema: The rows' Arrow schema.
+        prepare: Optional module-level function of a payload, run once per
+            process (each worker, or this process when serial) before the clock
+            starts: builds the models the chunks share.  A chunk must not need
+            it (a worker that joins later builds them in its first chunk).
         workers: Local worker processes (default: CPUs); 0: serial, no Dask.
         scheduler: Address of an existing Dask scheduler (``tcp://host:8786``).
         max_chunks: Compute at most this many chunks now (the rest on a re-run).
@@ -351,13 +380,14 @@ def run_chunks(
         pending = pending[:max_chunks]
     on_disk = sum(c.size for c in chunks if chunk_file(out_dir, c.index).exists())
     bar = _Progress(label, len(chunks), sum(c.size for c in chunks), skipped, on_disk, progress)
-    rows_done, elapsed, start_s, where = 0, 0.0, 0.0, "serial"
+    rows_done, elapsed, start_s, where, prepare_s = 0, 0.0, 0.0, "serial", 0.0
     if pending and workers == 0 and not scheduler:
-        rows_done, elapsed = _run_serial(pending, solve, out_dir=out_dir, chunks=chunks, schema=schema, bar=bar)
+        rows_done, elapsed, prepare_s = _run_serial(pending, solve, out_dir=out_dir, chunks=chunks, schema=schema,
+                                                    bar=bar, prepare=prepare)
     elif pending:
-        rows_done, elapsed, start_s, where = _run_dask(pending, solve, out_dir=out_dir, chunks=chunks,
-                                                       schema=schema, bar=bar, workers=workers,
-                                                       scheduler=scheduler)
+        rows_done, elapsed, start_s, where, prepare_s = _run_dask(
+            pending, solve, out_dir=out_dir, chunks=chunks, schema=schema, bar=bar, workers=workers,
+            scheduler=scheduler, prepare=prepare)
     bar.close()
     return RunSummary(chunks=len(chunks), skipped=skipped, computed=len(pending), rows_computed=rows_done,
-                      elapsed_s=elapsed, cluster_start_s=start_s, where=where)
+                      elapsed_s=elapsed, cluster_start_s=start_s, where=where, prepare_s=prepare_s)

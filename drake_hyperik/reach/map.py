@@ -24,11 +24,11 @@ from drake_hyperik.reach.grid import (
     build_grid,
     default_region_mm,
 )
-from drake_hyperik.reach.point import MAP_SCHEMA, STATUSES, MapTask, solve_chunk
+from drake_hyperik.reach.point import LM_STARTS, MAP_SCHEMA, STATUSES, MapTask, prepare_chunk, solve_chunk
 
 __all__ = ["FORMAT", "ReachJob", "plan_map", "map_reach", "read_map", "summarize"]
 
-FORMAT = "hyperik reach map 1"  # bumped when the rows or their meaning change
+FORMAT = "hyperik reach map 2"  # bumped when the rows or their meaning change
 
 
 @dataclasses.dataclass(frozen=True)
@@ -51,7 +51,7 @@ class ReachJob:
         assert s.region_mm is not None  # resolved by plan_map
         return {"format": FORMAT, "scenario": self.source.name, "scenario_sha256": self.source.sha256,
                 "region_mm": list(s.region_mm), "step_mm": s.step_mm, "starts": s.starts, "seed": s.seed,
-                "attempts": s.attempts, "chunk_points": s.chunk_points, "multistart_local_solver": "snopt",
+                "attempts": s.attempts, "chunk_points": s.chunk_points, "lm_starts_per_solution": LM_STARTS,
                 "grid_shape": list(self.grid.shape), "points": self.grid.size}
 
 
@@ -75,7 +75,7 @@ def map_reach(source: ScenarioSource, settings: ReachSettings | None = None, *, 
     """Compute the map's missing chunks into ``out_dir`` (see ``engine.run_chunks`` for where)."""
     job = plan_map(source, settings)
     summary = run_chunks(job.chunks, solve_chunk, out_dir=out_dir, manifest=job.manifest(), schema=MAP_SCHEMA,
-                         workers=workers, scheduler=scheduler, max_chunks=max_chunks, progress=progress,
+                         prepare=prepare_chunk, workers=workers, scheduler=scheduler, max_chunks=max_chunks, progress=progress,
                          label=f"reach {source.name}")
     return job, summary
 

@@ -1,24 +1,35 @@
-"""One grid point of a reachability map, solved and verified (the workers' side).
+"""The grid points of a reachability map, solved a chunk at a time and verified (the workers' side).
 
-Per point p:
+Per point p of a chunk:
 
-1. outside the reach ball about the shoulder: ``unreachable``, no solve;
-2. the scenario's cluttered solve (``ik.clutter``: the constraint
-   formulation, or the paper's penalty method when ``solver.method`` is
-   ``nelder-mead``), capped by attempts, not by wall time; a target inside a
-   solid (or its clearance) is ``infeasible``;
-3. with ``starts`` > 0, a small multi-start (``ik.multistart``, SNOPT local
-   solves scored by Eq. (6), each answer checked by exact distances) for more
-   distinct collision-free solutions;
-4. every candidate is verified again here, independently: the position by
-   Drake forward kinematics (error <= the scenario's tolerance) and exact
-   SceneGraph distances to the true shapes (>= 0);
-5. when nothing verified was found, an obstacle-free IK decides whether p is
-   ``reachable`` at all (``blocked``) or not (``not_solved``).
+1. outside the reach ball about the shoulder (``Arm.reach_m``, a bound no
+   configuration exceeds): ``unreachable``, no solve; the target inside a
+   true solid (or within the scenario's clearance of one), or the base link
+   through one: ``infeasible``, no solve;
+2. the LM stage: ``LM_STARTS x (1 + starts)`` seeded random starts (the
+   first ``LM_STARTS`` from the single solve's seed, the rest from the
+   multi-start's), solved by Levenberg-Marquardt on the chain kernel for the
+   position task alone (``ik.fast.lm_solve_many``: one compiled call for
+   every unfinished point of the chunk, ``2 x (1 + starts)`` starts a point
+   per round); each answer the kernel claims converged that is not within
+   ``distinct_rad`` of one already kept is screened by SceneGraph's
+   ``HasCollisions`` (an overlap: the acceptance would refuse it) and then
+   put to the one acceptance (``ik.acceptance.accept``: Drake FK, joint
+   limits, exact SceneGraph distances >= the scenario's clearance), until
+   ``1 + starts`` distinct verified solutions are kept;
+3. when the LM stage kept none: the scenario's cluttered solve (``ik.clutter``:
+   the constraint formulation with SNOPT, or the paper's penalty method when
+   ``solver.method`` is ``nelder-mead``), capped by attempts, not by wall
+   time, its answer put to ``accept`` again here;
+4. when nothing verified was found, whether p is ``reachable`` at all
+   (``blocked``) or not (``not_solved``): an LM answer that passes ``accept``
+   without the obstacles (Drake FK, limits), else an obstacle-free SNOPT IK.
 
 The models are built once per worker process and scenario (a module-level
-cache keyed by the scenario's path, text hash and settings); tasks carry only
-the scenario's text and numbers.
+cache keyed by the scenario's path, text hash and settings; ``prepare_chunk``
+builds them before a map's clock starts); tasks carry only the scenario's
+text and numbers.  Rows do not depend on the chunking nor on the workers:
+each point's starts come from its own seeds.
 """
 
 from __future__ import annotations
@@ -31,24 +42,26 @@ import numpy as np
 import pyarrow as pa
 
 from drake_hyperik.arm.plant import build_model
-from drake_hyperik.ik.acceptance import Task, accept
+from drake_hyperik.ik.acceptance import DistancesOnly, Task, accept
 from drake_hyperik.ik.clutter import build_clutter
-from drake_hyperik.ik.multistart import joint_distance, multistart
+from drake_hyperik.ik.fast import fast_solver, lm_solve_many
 from drake_hyperik.ik.program import IkOptions, build_ik
 from drake_hyperik.ik.solve import solve_ik
+from drake_hyperik.reach.directions import fibonacci_directions, tool_frames
 from drake_hyperik.reach.grid import Grid, ReachSettings, ScenarioSource, point_seeds
 from drake_hyperik.scenario.options import clutter_options, multistart_options
 from drake_hyperik.scene.obstacles import build_scene
+from drake_hyperik.scene.verify import filter_fixed_links_from_obstacles
 from drake_hyperik.units import M_TO_MM, mm_to_m
 
-__all__ = ["STATUSES", "MAP_SCHEMA", "MapTask", "PointSolver", "point_solver",
-           "clear_cache", "solve_chunk"]
+__all__ = ["STATUSES", "MAP_SCHEMA", "LM_STARTS", "MapTask", "PointSolver", "point_solver",
+           "clear_cache", "prepare_chunk", "solve_chunk"]
 
 STATUSES = {
     "solved": "a verified collision-free solution",
     "blocked": "reachable without the obstacles, but no verified collision-free solution found",
-    "infeasible": "the target lies inside a solid (or within the formulation's clearance of one)",
-    "unreachable": "outside the reach ball about the shoulder",
+    "infeasible": "the target lies inside a solid (or within the scenario's clearance of one)",
+    "unreachable": "outside the reach ball about the shoulder (no configuration reaches farther)",
     "not_solved": "inside the reach ball, but no verified solution even without the obstacles",
     "error": "the solve raised an error (the reason column says which)",
 }
@@ -61,16 +74,21 @@ MAP_SCHEMA = pa.schema([
     ("status", pa.string()),  # one of STATUSES
     ("reachable", pa.bool_()),  # a verified solution ignoring the obstacles exists
     ("collision_free", pa.bool_()),  # a verified collision-free solution exists
-    ("n_solutions", pa.int32()),  # distinct verified collision-free solutions, single solve + multi-start
-    #                               (at most 1 + starts; null: starts = 0)
+    ("n_solutions", pa.int32()),  # distinct verified collision-free solutions kept (at most 1 + starts;
+    #                               null: starts = 0)
     ("clearance_mm", pa.float64()),  # least link-solid distance of the best solution (null: none/no obstacles)
     ("error_mm", pa.float64()),  # position error of the best solution by Drake FK (null: none)
     ("q_rad", pa.list_(pa.float64())),  # joints of the best solution (null: none)
+    ("stage", pa.string()),  # what found the best solution: lm, lm_directions or clutter (null: none)
     ("reason", pa.string()),  # why not solved ("" when solved)
-    ("seed_solve", pa.int64()),  # seed of the single solve (and of the obstacle-free one)
-    ("seed_multistart", pa.int64()),  # seed of the multi-start (null: starts = 0)
-    ("time_s", pa.float64()),  # wall time of the point (the only column that varies run to run)
+    ("seed_solve", pa.int64()),  # seed of the first LM_STARTS starts and of the fallback solves
+    ("seed_multistart", pa.int64()),  # seed of the other starts (null: starts = 0)
+    ("time_s", pa.float64()),  # wall time of the point: its share of the chunk's LM calls plus its own checks
+    #                            and fallback (the only column that varies run to run)
 ])
+
+LM_STARTS = 8  # LM starts per solution sought: 8 x (1 + starts) a point (a count, never a time)
+DIRECTIONS, ROLLS = 26, 2  # the second stage's approach directions and rolls about each
 
 _NO_TIME_LIMIT_S = 3600.0  # attempts bound the work instead (see ReachSettings.attempts)
 
@@ -86,14 +104,31 @@ class MapTask:
     stop: int
 
 
+@dataclasses.dataclass
+class _Point:
+    """A point of the chunk on its way through the LM stage."""
+
+    index: int
+    p: np.ndarray  # m
+    row: dict
+    task: Task
+    starts: np.ndarray  # (K, nq) plant positions
+    next_start: int = 0
+    solves: int = 0
+    kept: list = dataclasses.field(default_factory=list)  # (q, error m, clearance m), each accepted
+    reached: np.ndarray | None = None  # an LM answer the kernel claims converged (obstacle-free candidate)
+    seconds: float = 0.0
+
+
 class PointSolver:
-    """A scenario's models and programs, built once: solves and verifies points.
+    """A scenario's models and programs, built once: solves and verifies a chunk's points.
 
     Attributes:
-        scenario, arm, scene: The loaded scenario, its ``ArmSpec`` and ``Scene``.
-        clutter: The cluttered problem (``ik.clutter.ClutterProblem``).
-        free: The arm's model without obstacles (FK and the obstacle-free IK).
+        scenario, arm, scene: The loaded scenario, its ``Arm`` and ``Scene``.
+        clutter: The cluttered problem (``ik.clutter.ClutterProblem``), the fallback.
+        free: The arm's model without obstacles (FK, the LM kernel, the obstacle-free IK).
         verifier: Exact distances to the true shapes (the clutter problem's).
+        seconds: Where this process's time went (s), by stage (read by ``hyperik bench reach``).
     """
 
     def __init__(self, source: ScenarioSource, *, attempts: int, starts: int):
@@ -106,66 +141,224 @@ class PointSolver:
                                       max_attempts=attempts)
         self.clutter = build_clutter(self.arm, self.scene, options)
         self.verifier = self.clutter.verifier
+        # Pairs of fixed bodies and obstacles are outside the verification (no joint moves them): filtered
+        # here too, so that HasCollisions flags only overlaps the acceptance refuses.
+        filter_fixed_links_from_obstacles(self.verifier.model)
+        checked = bool(self.scene.parts) or self.verifier.self_collision
+        self._distances = DistancesOnly(self.verifier) if checked else None
         self.free = build_model(self.arm)
+        self.fast = fast_solver(self.free)
         self.tolerance_m = options.tolerance_m
+        self.clearance_m = options.required_clearance_m
+        self.attempts = attempts
         self.free_options = IkOptions(solver="snopt", time_budget_s=_NO_TIME_LIMIT_S, max_attempts=attempts,
                                       tolerance_m=self.tolerance_m)
-        self.free_program = build_ik(self.free, self.free_options)
+        self._free_program = None
         self.starts = starts
-        self.ms_options = dataclasses.replace(multistart_options(sc), starts=max(starts, 1), local_solver="snopt",
-                                              time_budget_s=_NO_TIME_LIMIT_S)
+        self.distinct_rad = multistart_options(sc).distinct_rad
+        self._continuous = ~(np.isfinite(self.arm.q_lower) | np.isfinite(self.arm.q_upper))
         self._lower, self._upper = self.scene.box_bounds_m()
+        far = np.full(3, 1e3)  # a point in no solid: only the base link's test can fire
+        self._base_blocked = bool(self.scene.parts) and bool(self.scene.infeasibility(self.arm, far))
+        self.seconds = {"lm": 0.0, "screen": 0.0, "accept": 0.0, "lm_directions": 0.0, "fallback": 0.0}
+        # The second stage's pose targets without their position: R_WT row-major after three zeros.
+        tool_axis = np.asarray(self.arm.tool_axis, float)
+        d = fibonacci_directions(DIRECTIONS)
+        self._directions = np.repeat(d, ROLLS, axis=0)
+        self._goals = np.array([np.concatenate([np.zeros(3), R.reshape(9)]) for v in d
+                                for R in tool_frames(v, tool_axis, ROLLS)])
 
-    def solve(self, p_mm: np.ndarray, seed_solve: int, seed_multi: int | None) -> dict:
-        """The map's row of point ``p_mm`` (without ``point`` and ``time_s``)."""
-        p = mm_to_m(np.asarray(p_mm, dtype=float))
-        row = {"x_mm": float(p_mm[0]), "y_mm": float(p_mm[1]), "z_mm": float(p_mm[2]),
-               "reachable": False, "collision_free": False, "n_solutions": 0 if self.starts else None,
-               "clearance_mm": None, "error_mm": None, "q_rad": None, "reason": "",
-               "seed_solve": seed_solve, "seed_multistart": seed_multi}
-        if self.arm.distance_to_workspace_m(p) > 0:
-            dist = float(np.linalg.norm(p - self.arm.shoulder_m)) * M_TO_MM
-            return row | {"status": "unreachable", "reason": f"{dist:.3f} mm from the shoulder, beyond the "
-                                                              f"reach of {self.arm.reach_m * M_TO_MM:.3f} mm"}
+    @property
+    def free_program(self):
+        """The obstacle-free SNOPT program (built on first use: most maps never need it)."""
+        if self._free_program is None:
+            self._free_program = build_ik(self.free, self.free_options)
+        return self._free_program
+
+    def warm_up(self) -> None:
+        """Run the compiled kernel once (loads numba's cache), so a map's first chunk does not pay it."""
+        p = self.arm.shoulder_m + np.array([0.0, 0.0, 0.5 * self.arm.reach_m])
+        lm_solve_many(self.free, p[None, :], self.arm.q_default[None, :])
+
+    def infeasibility(self, p: np.ndarray) -> str:
+        """Why no collision-free answer at ``p`` can exist ("" when none is known): true shapes, clearance."""
+        m = self.clearance_m
+        boxed = (p >= self._lower - m) & (p <= self._upper + m)
+        if self._base_blocked or bool(np.any(np.all(boxed, axis=1))):
+            return self.scene.infeasibility(self.arm, p, clearance_m=m)
+        return ""
+
+    def _starts(self, seed_solve: int, seed_multi: int | None) -> np.ndarray:
+        """The point's LM starts: ``LM_STARTS`` from ``seed_solve``, then ``LM_STARTS x starts`` from ``seed_multi``."""
+        fs = self.fast
+        first = fs.start_lo + fs.start_span * fs.generator(seed_solve).random((LM_STARTS, fs.nq))
+        if not self.starts:
+            return first
+        more = fs.start_lo + fs.start_span * fs.generator(seed_multi or 0).random((LM_STARTS * self.starts, fs.nq))
+        return np.vstack([first, more])
+
+    def _screen_and_accept(self, pt: _Point, q: np.ndarray) -> None:
+        """Keep ``q`` when it is new (beyond ``distinct_rad``) and passes the one acceptance."""
+        if pt.kept:
+            d = np.array([k[0] for k in pt.kept]) - q
+            d = np.where(self._continuous, np.mod(d + math.pi, 2 * math.pi) - math.pi, d)
+            if float(np.min(np.einsum("ij,ij->i", d, d))) <= self.distinct_rad ** 2:
+                return  # the same solution again
+        t0 = time.perf_counter()
+        if self._distances is not None and self.verifier.model.query_object(q).HasCollisions():
+            self.seconds["screen"] += time.perf_counter() - t0
+            return  # an overlap with a true shape (or, self-collision on, between links): accept would refuse
+        t1 = time.perf_counter()
+        self.seconds["screen"] += t1 - t0
+        ok, figures = accept(self.free, q, pt.task, self._distances)
+        self.seconds["accept"] += time.perf_counter() - t1
+        if ok:
+            d_mm = figures.get("min_distance_mm")
+            pt.kept.append((q, figures["error_mm"] / M_TO_MM, math.inf if d_mm is None else d_mm / M_TO_MM))
+
+    def _lm_stage(self, points: list[_Point]) -> None:
+        """Rounds of one kernel call over every unfinished point, each answer screened and accepted."""
+        want = 1 + self.starts
+        per_round = 2 * want
+        active = list(points)
+        while active:
+            t0 = time.perf_counter()
+            batch = [(pt, pt.starts[pt.next_start:pt.next_start + per_round]) for pt in active]
+            targets = np.repeat(np.array([pt.p for pt, _ in batch]), [len(s) for _, s in batch], axis=0)
+            Q, err, _ = lm_solve_many(self.free, targets, np.vstack([s for _, s in batch]))
+            dt = time.perf_counter() - t0
+            self.seconds["lm"] += dt
+            share = dt / len(batch)
+            k = 0
+            for pt, s in batch:
+                t1 = time.perf_counter()
+                pt.next_start += len(s)
+                pt.solves += len(s)
+                for j in range(k, k + len(s)):
+                    if err[j] <= self.tolerance_m and len(pt.kept) < want:
+                        if pt.reached is None:
+                            pt.reached = Q[j]
+                        self._screen_and_accept(pt, Q[j])
+                k += len(s)
+                pt.seconds += share + time.perf_counter() - t1
+            active = [pt for pt in active if len(pt.kept) < want and pt.next_start < len(pt.starts)]
+
+    def _directions_stage(self, pt: _Point, seed_solve: int) -> None:
+        """Pose LM along approach directions as starts, then position LM, for a point the first stage missed.
+
+        Where every position-only answer hits something (a target close to a face), the way in is
+        along few directions: LM towards the pose (p, R_WT) whose tool axis R_WT t is each of the
+        ``len(DIRECTIONS)`` Fibonacci directions (nearest the way to the closest bounding box first),
+        from one seeded random start each; each answer starts a position-only LM, whose converged
+        answers are screened and accepted as in the first stage.  The orientation is never asked:
+        the poses only spread the starts.
+        """
+        t0 = time.perf_counter()
+        fs, p = self.fast, pt.p
+        order = np.arange(len(self._directions))
+        if len(self._lower):
+            near = np.clip(p, self._lower, self._upper) - p  # to the closest point of each bounding box
+            dist = np.linalg.norm(near, axis=1)
+            k = int(np.argmin(dist))
+            if dist[k] > 0:
+                order = np.argsort(-(self._directions @ (near[k] / dist[k])), kind="stable")
+        rng = np.random.default_rng([seed_solve, 1])
+        starts = fs.start_lo + fs.start_span * rng.random((len(order), fs.nq))
+        Q0 = np.empty_like(starts)
+        for i, j in enumerate(order):
+            q, _, _, _ = fs.local(self._goals[j] + np.concatenate([p, np.zeros(9)]), fs.to_chain(starts[i]),
+                                  max_iterations=40, converge_m=1e-13, converge_rad=1e-12)
+            Q0[i] = fs.to_plant(q)
+        Q, err, _ = lm_solve_many(self.free, np.tile(p, (len(Q0), 1)), Q0)
+        pt.solves += 2 * len(Q0)
+        dt = time.perf_counter() - t0
+        self.seconds["lm_directions"] += dt
+        pt.seconds += dt
+        t1 = time.perf_counter()
+        for q, e in zip(Q, err):
+            if e <= self.tolerance_m and len(pt.kept) < 1 + self.starts:
+                if pt.reached is None:
+                    pt.reached = q
+                self._screen_and_accept(pt, q)
+        pt.seconds += time.perf_counter() - t1
+        if pt.kept:
+            pt.row["stage"] = "lm_directions"
+
+    def _fallback(self, pt: _Point, seed_solve: int) -> None:
+        """The scenario's cluttered solve, then obstacle-free reachability, for a point the LM stage missed."""
+        t0 = time.perf_counter()
+        p, row = pt.p, pt.row
         r = self.clutter.solve(p, seed=seed_solve)
-        candidates = [r.q] if r.success else []
-        task = Task(p, tolerance_m=self.tolerance_m, clearance_m=self.clutter.options.required_clearance_m)
-        if self.starts and r.status != "infeasible":
-            score, accept_q = self.clutter.multistart_hooks(p)
-            assert seed_multi is not None  # solve_chunk passes it whenever starts > 0
-            ms = multistart(self.free, p, options=self.ms_options, seed=seed_multi, score=score,
-                            accept=accept_q, ik_options=self.free_options)
-            candidates += [s.q for s in ms.solutions]
-        verified = []  # (q, error, distance), each through the one acceptance
-        for q in candidates:
-            ok, figures = accept(self.free, q, task, self.verifier)
+        if r.success:
+            ok, figures = accept(self.free, r.q, pt.task, self._distances)
             if ok:
-                verified.append((q, figures["error_mm"] / M_TO_MM, figures["min_distance_mm"] / M_TO_MM
-                                 if figures["min_distance_mm"] is not None else math.inf))
-        distinct: list[np.ndarray] = []
-        for q, _, _ in verified:
-            if not distinct or np.min(joint_distance(self.arm, np.array(distinct), q)) > self.ms_options.distinct_rad:
-                distinct.append(q)
-        if verified:
-            q, err, dist = max(verified, key=lambda t: t[2])  # the largest clearance (the first among ties)
-            return row | {"status": "solved", "reachable": True, "collision_free": True,
-                          "n_solutions": len(distinct) if self.starts else None,
-                          "clearance_mm": dist * M_TO_MM if np.isfinite(dist) else None,
-                          "error_mm": err * M_TO_MM, "q_rad": [float(v) for v in q]}
-        free = solve_ik(self.free, p, options=self.free_options, program=self.free_program, seed=seed_solve)
-        reachable = free.success and self.free.position_error_m(free.q, p) <= self.tolerance_m
-        # Reasons name counts, not times: rows do not depend on the machine (time_s apart).
-        tried = f"{r.attempts} attempt(s) of the {self.clutter.options.method} formulation" + (
-            f" and {self.starts} multi-start solve(s)" if self.starts else "")
-        if r.status == "infeasible":
-            status, reason = "infeasible", r.reason
-        elif reachable:
-            status = "blocked"
-            reason = f"reachable without the obstacles, but no verified collision-free solution in {tried}"
-        else:
-            status = "not_solved"
-            reason = f"no verified solution in {free.attempts} attempt(s) even without the obstacles"
-        return row | {"status": status, "reachable": bool(reachable), "reason": reason}
+                d_mm = figures.get("min_distance_mm")
+                pt.kept.append((np.asarray(r.q, float), figures["error_mm"] / M_TO_MM,
+                                math.inf if d_mm is None else d_mm / M_TO_MM))
+                pt.row["stage"] = "clutter"
+        if not pt.kept:
+            tried = (f"{pt.solves} LM solve(s) and {r.attempts} attempt(s) of the "
+                     f"{self.clutter.options.method} formulation")
+            reachable = pt.reached is not None and accept(self.free, pt.reached, Task(p, self.tolerance_m))[0]
+            free_attempts = 0
+            if not reachable and r.status != "infeasible":
+                free = solve_ik(self.free, p, options=self.free_options, program=self.free_program, seed=seed_solve)
+                reachable = free.success and accept(self.free, free.q, Task(p, self.tolerance_m))[0]
+                free_attempts = free.attempts
+            # Reasons name counts, not times: rows do not depend on the machine (time_s apart).
+            if r.status == "infeasible":
+                status, reason = "infeasible", r.reason
+            elif reachable:
+                status = "blocked"
+                reason = f"reachable without the obstacles, but no verified collision-free solution in {tried}"
+            else:
+                status = "not_solved"
+                reason = (f"no verified solution in {tried}, nor in {free_attempts} obstacle-free SNOPT "
+                          "attempt(s)")
+            row.update({"status": status, "reachable": bool(reachable), "reason": reason})
+        dt = time.perf_counter() - t0
+        self.seconds["fallback"] += dt
+        pt.seconds += dt
+
+    def _finish(self, pt: _Point) -> None:
+        """The row of a point with kept solutions: the one of largest clearance (the first among ties)."""
+        q, err, dist = max(pt.kept, key=lambda t: t[2])
+        pt.row.update({"status": "solved", "reachable": True, "collision_free": True, "stage": pt.row["stage"] or "lm",
+                       "n_solutions": len(pt.kept) if self.starts else None,
+                       "clearance_mm": dist * M_TO_MM if math.isfinite(dist) else None,
+                       "error_mm": err * M_TO_MM, "q_rad": [float(v) for v in q]})
+
+    def solve_points(self, indices, points_mm: np.ndarray, seeds: list[tuple[int, int | None]]) -> list[dict]:
+        """The map's rows of ``points_mm`` (grid ``indices``; ``seeds`` (single, multi-start) per point)."""
+        rows, todo = [], []
+        for index, p_mm, (seed_solve, seed_multi) in zip(indices, points_mm, seeds):
+            t0 = time.perf_counter()
+            p = mm_to_m(np.asarray(p_mm, dtype=float))
+            row = {"point": int(index), "x_mm": float(p_mm[0]), "y_mm": float(p_mm[1]), "z_mm": float(p_mm[2]),
+                   "status": "", "reachable": False, "collision_free": False,
+                   "n_solutions": 0 if self.starts else None, "clearance_mm": None, "error_mm": None,
+                   "q_rad": None, "stage": None, "reason": "", "seed_solve": seed_solve, "seed_multistart": seed_multi}
+            rows.append(row)
+            if self.arm.distance_to_workspace_m(p) > 0:
+                dist = float(np.linalg.norm(p - self.arm.shoulder_m)) * M_TO_MM
+                row |= {"status": "unreachable", "reason": f"{dist:.3f} mm from the shoulder, beyond the "
+                                                           f"reach of {self.arm.reach_m * M_TO_MM:.3f} mm"}
+            elif reason := self.infeasibility(p):
+                row |= {"status": "infeasible", "reason": reason}
+            else:
+                task = Task(p, tolerance_m=self.tolerance_m, clearance_m=self.clearance_m)
+                todo.append(_Point(int(index), p, row, task, self._starts(seed_solve, seed_multi)))
+            row["time_s"] = time.perf_counter() - t0
+        self._lm_stage(todo)
+        for pt in todo:
+            if not pt.kept:
+                self._directions_stage(pt, pt.row["seed_solve"])
+            if not pt.kept:
+                self._fallback(pt, pt.row["seed_solve"])
+            if pt.kept:
+                self._finish(pt)
+            pt.row["time_s"] += pt.seconds
+        return rows
 
 
 _CACHE: dict[tuple, PointSolver] = {}
@@ -187,23 +380,39 @@ def clear_cache() -> None:
     _CACHE.clear()
 
 
+def prepare_chunk(task: MapTask) -> None:
+    """Build this process's models for ``task``'s map and run the kernel once (before a map's clock starts)."""
+    point_solver(task.source, attempts=task.settings.attempts, starts=task.settings.starts).warm_up()
+
+
 def solve_chunk(task: MapTask) -> list[dict]:
-    """The rows of one chunk (the function Dask runs); a failing point is a row with status ``error``."""
+    """The rows of one chunk (the function Dask runs); a failing chunk gives its points rows with status ``error``.
+
+    The points are solved together (one kernel call a round); when that raises, each point is solved on
+    its own, so one bad point is one ``error`` row.
+    """
     s = task.settings
     solver = point_solver(task.source, attempts=s.attempts, starts=s.starts)
     assert s.seed is not None  # resolved by plan_map
-    rows = []
-    for index, p_mm in zip(range(task.start, task.stop), task.grid.points_mm(task.start, task.stop)):
+    indices = list(range(task.start, task.stop))
+    points = task.grid.points_mm(task.start, task.stop)
+    seeds = []
+    for index in indices:
         seed_solve, seed_multi = point_seeds(s.seed, index)
+        seeds.append((seed_solve, seed_multi if s.starts else None))
+    try:
+        return solver.solve_points(indices, points, seeds)
+    except Exception:  # noqa: BLE001 -- find the bad point: each alone
+        pass
+    rows = []
+    for index, p_mm, seed in zip(indices, points, seeds):
         t0 = time.perf_counter()
         try:
-            row = solver.solve(p_mm, seed_solve, seed_multi if s.starts else None)
+            rows.extend(solver.solve_points([index], p_mm[None, :], [seed]))
         except Exception as e:  # noqa: BLE001 -- a bad point is a row, not a failed map
-            row = {"x_mm": float(p_mm[0]), "y_mm": float(p_mm[1]), "z_mm": float(p_mm[2]), "status": "error",
-                   "reachable": False, "collision_free": False, "n_solutions": None, "clearance_mm": None,
-                   "error_mm": None, "q_rad": None, "reason": f"{type(e).__name__}: {e}",
-                   "seed_solve": seed_solve, "seed_multistart": seed_multi if s.starts else None}
-        row["point"] = index
-        row["time_s"] = time.perf_counter() - t0
-        rows.append(row)
+            rows.append({"point": index, "x_mm": float(p_mm[0]), "y_mm": float(p_mm[1]), "z_mm": float(p_mm[2]),
+                         "status": "error", "reachable": False, "collision_free": False, "n_solutions": None,
+                         "clearance_mm": None, "error_mm": None, "q_rad": None, "stage": None,
+                         "reason": f"{type(e).__name__}: {e}", "seed_solve": seed[0], "seed_multistart": seed[1],
+                         "time_s": time.perf_counter() - t0})
     return rows
