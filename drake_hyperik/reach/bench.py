@@ -1,35 +1,41 @@
 """``hyperik bench reach``: points per second of a map, serially and with 1 and 2 local Dask workers.
 
-The same small grid of a cluttered paper scene (245 points) is mapped into
-fresh folders, each run twice and the faster kept: in this process without
-Dask, then on a ``LocalCluster`` of 1 and of 2 worker processes.  Printed
-per run: the cluster's start time (apart; the workers' imports included),
-the map's wall time (first submission to last chunk on disk, the workers'
-model builds included), points per second, and the workers' busy fraction
-(the points' own solve times over wall time x workers).  Then a scaling
-estimate computed from those figures (Amdahl's law through the 2-worker
-speed-up), printed as the calculation, and whether the maps agree row for
-row (timings apart).  Then the capability map's (point, direction) pairs
-per second (``bench_capability``).
+The same small grid of a cluttered paper scene (245 points, all inside the
+reach ball) is mapped into fresh folders, each run twice and the faster
+kept: in this process without Dask, then on a ``LocalCluster`` of 1 and of 2
+worker processes.  Printed per run: the cluster's start time (the workers'
+imports included), the models' build (once per process, on every worker at
+once, before the clock: ``reach.point.prepare_chunk``), the map's wall time
+(first submission to last chunk on disk: the points, Dask and the Parquet
+writes), points per second over it and per worker, and the workers' busy
+fraction (the points' own solve times over wall time x workers).  Then the
+target line (>= 1000 points/s per worker), where the serial run's time went
+by stage, a scaling estimate computed from those figures (Amdahl's law
+through the 2-worker speed-up), printed as the calculation, and whether the
+maps agree row for row (timings apart).  Then the capability map's (point,
+direction) pairs per second (``bench_capability``).
 """
 
 from __future__ import annotations
 
 import os
 import tempfile
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
 
+from drake_hyperik.bench.targets import Target, print_targets
 from drake_hyperik.reach.grid import ReachSettings, scenario_source
 from drake_hyperik.reach.map import map_reach, read_map
-from drake_hyperik.reach.point import clear_cache
+from drake_hyperik.reach.point import LM_STARTS, clear_cache, point_solver
 
-__all__ = ["BENCH_SCENE", "BENCH_SETTINGS", "bench_reach", "bench_capability"]
+__all__ = ["BENCH_SCENE", "BENCH_SETTINGS", "POINTS_TARGET", "bench_reach", "bench_capability"]
 
 BENCH_SCENE = "fig13_mixed"
 BENCH_SETTINGS = ReachSettings(step_mm=10.0, region_mm=(-30.0, 30.0, -30.0, 30.0, 10.0, 50.0), starts=2,
-                               chunk_points=16)
+                               chunk_points=64)
+POINTS_TARGET = 1000.0  # points/s per worker (issue 16)
 
 
 def bench_reach(*, seed: int = 0, repeats: int = 2) -> int:
@@ -41,11 +47,14 @@ def bench_reach(*, seed: int = 0, repeats: int = 2) -> int:
     assert settings.region_mm is not None  # BENCH_SETTINGS sets it
     runs = []
     print(f"hyperik bench reach: {BENCH_SCENE}, region {list(settings.region_mm)} mm, step {settings.step_mm:g} mm, "
-          f"{settings.starts} multi-start starts per point, {settings.chunk_points} points per chunk, seed {seed}; "
-          f"{os.cpu_count()} CPU(s), load average {os.getloadavg()[0]:.1f} before the runs")
-    head = f"{'run':<22} {'cluster start s':>15} {'map wall s':>10} {'points/s':>9} {'busy':>6}"
+          f"{settings.starts} multi-start starts per point ({LM_STARTS * (1 + settings.starts)} LM starts), "
+          f"{settings.chunk_points} points per chunk, seed {seed}; {os.cpu_count()} CPU(s), load average "
+          f"{os.getloadavg()[0]:.1f} before the runs")
+    head = (f"{'run':<22} {'cluster start s':>15} {'model build s':>13} {'map wall s':>10} {'points/s':>9} "
+            f"{'per worker':>10} {'busy':>6}")
     print(head)
     print("-" * len(head))
+    seconds: dict[str, float] = {}
     with tempfile.TemporaryDirectory() as tmp:
         for label, workers in (("serial (no Dask)", 0), ("Dask, 1 worker", 1), ("Dask, 2 workers", 2)):
             best = None
@@ -55,8 +64,11 @@ def bench_reach(*, seed: int = 0, repeats: int = 2) -> int:
                 _, s = map_reach(src, settings, out_dir=out, workers=workers, progress=False)
                 table = read_map(out)
                 busy = float(np.sum(table.column("time_s").to_numpy())) / (s.elapsed_s * max(workers, 1))
-                print(f"{label + f' #{k + 1}':<22} {s.cluster_start_s:>15.2f} {s.elapsed_s:>10.2f} "
-                      f"{s.rows_per_s:>9.1f} {busy:>6.0%}")
+                print(f"{label + f' #{k + 1}':<22} {s.cluster_start_s:>15.2f} {s.prepare_s:>13.2f} "
+                      f"{s.elapsed_s:>10.2f} {s.rows_per_s:>9.1f} {s.rows_per_s / max(workers, 1):>10.1f} "
+                      f"{busy:>6.0%}")
+                if workers == 0 and (best is None or s.rows_per_s > best[2].rows_per_s):
+                    seconds = dict(point_solver(src, attempts=settings.attempts, starts=settings.starts).seconds)
                 if best is None or s.rows_per_s > best[2].rows_per_s:
                     best = (label, workers, s, table.drop_columns(["time_s"]))
             assert best is not None  # repeats >= 1
@@ -66,8 +78,29 @@ def bench_reach(*, seed: int = 0, repeats: int = 2) -> int:
     r0, r1, r2 = (r[2].rows_per_s for r in runs)
     s2 = r2 / r1
     print("-" * len(head))
-    print(f"fastest of {repeats} per run: serial {r0:.1f}, 1 worker {r1:.1f}, 2 workers {r2:.1f} points/s.")
-    print(f"{n} points per run.  Dask overhead with 1 worker: {r1:.1f} / {r0:.1f} = {r1 / r0:.2f} of the serial rate.")
+    print(f"fastest of {repeats} per run: serial {r0:.1f}, 1 worker {r1:.1f}, 2 workers {r2:.1f} points/s "
+          f"({r2 / 2:.1f} per worker), over the map's wall time; the models' build is apart (once per worker).")
+    table = runs[0][3]
+    print(f"the map: {n} points, " + ", ".join(f"{k} {v}" for k, v in sorted(Counter(
+        table.column("status").to_pylist()).items())) + "; distinct verified solutions per solved point: "
+        + ", ".join(f"{k}: {v}" for k, v in sorted(Counter(v for v, ok in zip(
+            table.column("n_solutions").to_pylist(), table.column("collision_free").to_pylist()) if ok).items()))
+        + "; found by " + ", ".join(f"{k} {v}" for k, v in sorted(Counter(
+            v for v in table.column("stage").to_pylist() if v).items())))
+    print_targets([
+        Target(f"reach map ({BENCH_SCENE}, {settings.step_mm:g} mm, {settings.starts} starts) >= "
+               f"{POINTS_TARGET:g} points/s per worker, 1 worker", r1 >= POINTS_TARGET,
+               f"{r1:.0f} points/s (serial, no Dask: {r0:.0f})"),
+        Target(f"the same, 2 workers on {os.cpu_count()} shared CPU(s)", r2 / 2 >= POINTS_TARGET,
+               f"{r2 / 2:.0f} points/s per worker ({r2:.0f} in all)"),
+    ])
+    total = sum(seconds.values())
+    if total > 0:
+        print("where the fastest serial run's time went (s): " + ", ".join(f"{k} {v:.3f}" for k, v in seconds.items())
+              + " -- lm = the compiled LM calls, screen = HasCollisions, accept = the one acceptance (Drake FK, "
+              "limits, exact SceneGraph distances), lm_directions = the pose-LM stage, fallback = the cluttered "
+              "solve (SNOPT); the rest of the map's wall time Python bookkeeping and the Parquet writes")
+    print(f"Dask overhead with 1 worker: {r1:.1f} / {r0:.1f} = {r1 / r0:.2f} of the serial rate.")
     print(f"speed-up of 2 workers over 1: S2 = {r2:.1f} / {r1:.1f} = {s2:.2f} (efficiency S2 / 2 = {s2 / 2:.0%}).")
     if s2 >= 2:
         print("S2 >= 2 is more than 2 workers can give: the 1-worker run was slowed by other load; f clipped to 0.")

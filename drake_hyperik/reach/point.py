@@ -157,6 +157,8 @@ class PointSolver:
         self.starts = starts
         self.distinct_rad = multistart_options(sc).distinct_rad
         self._continuous = ~(np.isfinite(self.arm.q_lower) | np.isfinite(self.arm.q_upper))
+        self._wrap = bool(np.any(self._continuous))
+        self._distinct2 = self.distinct_rad ** 2
         self._lower, self._upper = self.scene.box_bounds_m()
         far = np.full(3, 1e3)  # a point in no solid: only the base link's test can fire
         self._base_blocked = bool(self.scene.parts) and bool(self.scene.infeasibility(self.arm, far))
@@ -199,10 +201,11 @@ class PointSolver:
 
     def _screen_and_accept(self, pt: _Point, q: np.ndarray) -> None:
         """Keep ``q`` when it is new (beyond ``distinct_rad``) and passes the one acceptance."""
-        if pt.kept:
-            d = np.array([k[0] for k in pt.kept]) - q
-            d = np.where(self._continuous, np.mod(d + math.pi, 2 * math.pi) - math.pi, d)
-            if float(np.min(np.einsum("ij,ij->i", d, d))) <= self.distinct_rad ** 2:
+        for kept in pt.kept:  # wrapped joint distance, as ik.multistart.joint_distance
+            d = kept[0] - q
+            if self._wrap:
+                d = np.where(self._continuous, np.mod(d + math.pi, 2 * math.pi) - math.pi, d)
+            if float(d @ d) <= self._distinct2:
                 return  # the same solution again
         t0 = time.perf_counter()
         if self._distances is not None and self.verifier.model.query_object(q).HasCollisions():
