@@ -9,7 +9,8 @@ import pytest
 
 from drake_hyperik.arm.plant import build_model
 from drake_hyperik.errors import InputError
-from drake_hyperik.reach.engine import run_chunks
+from drake_hyperik.ik.acceptance import Task, accept
+from drake_hyperik.reach.engine import Chunk, read_chunks, run_chunks
 from drake_hyperik.reach.grid import ReachSettings, build_grid, default_region_mm, point_seeds, scenario_source
 from drake_hyperik.reach.map import map_reach, plan_map, read_map
 from drake_hyperik.reach.point import MAP_SCHEMA, solve_chunk
@@ -97,23 +98,63 @@ def test_bad_settings_are_refused_naming_the_flag(kwargs, flag):
 
 
 def test_every_reported_success_is_verified_by_fk_and_exact_distances(shelf, serial_map):
-    """Every collision-free row's joints reach the point by Drake FK and clear the true shapes (exact distances)."""
+    """Every collision-free row's joints reach the point by Drake FK and keep the scenario's clearance (exact distances)."""
     sc = shelf.load()
     arm = sc.arm_spec()
     model, verifier = build_model(arm), CollisionVerifier(arm, build_scene(sc.obstacles))
+    clearance_m = sc.collision.clearance_mm / 1000
     rows = serial_map.to_pylist()
     statuses = {r["status"] for r in rows}
     assert {"solved", "blocked", "infeasible", "unreachable"} <= statuses, statuses
     for r in rows:
         assert r["collision_free"] == (r["status"] == "solved")
         if not r["collision_free"]:
-            assert r["q_rad"] is None and (r["status"] != "blocked" or r["reachable"])
+            assert r["q_rad"] is None and r["stage"] is None and (r["status"] != "blocked" or r["reachable"])
             continue
         p = np.array([r["x_mm"], r["y_mm"], r["z_mm"]]) / 1000
         assert model.position_error_m(r["q_rad"], p) <= 1e-9
         report = verifier.check(r["q_rad"])
         assert report.collision_free and report.min_distance_m * 1000 == pytest.approx(r["clearance_mm"])
-        assert r["reachable"] and r["n_solutions"] >= 1
+        ok, _ = accept(model, r["q_rad"], Task(p, tolerance_m=1e-9, clearance_m=clearance_m), verifier)
+        assert ok and r["reachable"] and 1 <= r["n_solutions"] <= 1 + SETTINGS.starts
+        assert r["stage"] in ("lm", "lm_directions", "clutter")
+
+
+def test_rows_do_not_depend_on_the_chunking(shelf, serial_map, tmp_path):
+    """The same map cut into chunks of 4 points (so other neighbours share a kernel call) equals the 9-point one."""
+    map_reach(shelf, dataclasses.replace(SETTINGS, chunk_points=4), out_dir=tmp_path, workers=0, progress=False)
+    assert _rows(read_map(tmp_path)).equals(_rows(serial_map))
+
+
+_PREPARED: list = []
+
+
+def _prepare_recording(payload):
+    _PREPARED.append(payload)
+
+
+def _prepare_raising(payload):
+    raise RuntimeError("no models today")
+
+
+def _solve_rows(payload):
+    return [{"point": payload, "prepared": len(_PREPARED)}]
+
+
+def test_prepare_runs_once_before_the_clock_and_a_failing_one_is_passed_over(tmp_path):
+    """A job's prepare runs once, on the first chunk's payload, before any chunk; one that raises fails nothing."""
+    import pyarrow as pa
+
+    schema = pa.schema([("point", pa.int64()), ("prepared", pa.int64())])
+    chunks = [Chunk(k, 1, k) for k in range(3)]
+    _PREPARED.clear()
+    s = run_chunks(chunks, _solve_rows, out_dir=tmp_path / "a", manifest={"job": 1}, schema=schema,
+                   prepare=_prepare_recording, workers=0, progress=False)
+    assert _PREPARED == [0] and s.complete and s.prepare_s >= 0
+    assert read_chunks(tmp_path / "a", schema).column("prepared").to_pylist() == [1, 1, 1]
+    s = run_chunks(chunks, _solve_rows, out_dir=tmp_path / "b", manifest={"job": 1}, schema=schema,
+                   prepare=_prepare_raising, workers=0, progress=False)
+    assert s.complete and s.rows_computed == 3
 
 
 def test_two_worker_local_cluster_gives_exactly_the_serial_map(shelf, serial_map, tmp_path):

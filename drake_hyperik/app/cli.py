@@ -275,8 +275,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--region-mm", type=float_in(-MAX_MM, MAX_MM), nargs=6, metavar=("X0", "X1", "Y0", "Y1", "Z0", "Z1"),
                    help="grid bounds (mm; default: the arm's reach box about the shoulder, z >= 0)")
     p.add_argument("--starts", type=int_in(0, MAX_STARTS), default=4,
-                   help="multi-start solves per point for n_solutions (0: skip)")
-    p.add_argument("--attempts", type=int_in(1, 100_000), default=10, help="most local solves of a point's single solve")
+                   help="further distinct solutions sought per point for n_solutions (0: the first only)")
+    p.add_argument("--attempts", type=int_in(1, 100_000), default=10,
+                   help="most local solves of the cluttered fallback solve of a point the LM stages miss")
     p.add_argument("--chunk-points", type=int_in(1, 1_000_000), default=64, help="points per chunk (file, Dask task)")
     p.add_argument("--seed", type=int_in(0, MAX_SEED), default=None, help="seed (default: the scenario's)")
     p.add_argument("--out", default=None, help="output folder (default: out/reach/<scenario>)")

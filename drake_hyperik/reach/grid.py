@@ -98,16 +98,18 @@ class ReachSettings:
         step_mm: Grid spacing (mm), > 0.
         region_mm: ``(x0, x1, y0, y1, z0, z1)`` (mm), lower <= upper; None:
             the default region (module docstring).
-        starts: Local solves of the multi-start per point; ``n_solutions``
-            counts the distinct verified collision-free ones together with
-            the single solve's answer (so at most 1 + starts); 0 skips it.
+        starts: Further distinct solutions sought per point beyond the
+            first: the LM stage (``reach.point``) runs ``LM_STARTS x (1 +
+            starts)`` seeded starts, and ``n_solutions`` counts the distinct
+            verified collision-free answers kept (at most 1 + starts); 0:
+            the first verified solution only (``n_solutions`` null).
         seed: Seed of every random choice (default: the scenario's); point p
             uses the seeds ``SeedSequence([seed, p])`` generates, so results
             depend neither on the workers nor on the chunking.
-        attempts: Most local solves of the single solve per point (and of the
-            obstacle-free solve that decides ``reachable``).  Attempts, not
-            wall time, bound the work, so a map does not depend on the
-            machine's speed or load.
+        attempts: Most local solves of the fallback cluttered solve of a
+            point the LM stages miss (and of the obstacle-free solve that
+            decides ``reachable``).  Attempts, not wall time, bound the work,
+            so a map does not depend on the machine's speed or load.
         chunk_points: Points per chunk (one Parquet file, one Dask task).
     """
 

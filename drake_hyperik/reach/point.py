@@ -178,9 +178,11 @@ class PointSolver:
         return self._free_program
 
     def warm_up(self) -> None:
-        """Run the compiled kernel once (loads numba's cache), so a map's first chunk does not pay it."""
+        """Run the compiled kernels once (loads numba's cache), so a map's first chunk does not pay it."""
         p = self.arm.shoulder_m + np.array([0.0, 0.0, 0.5 * self.arm.reach_m])
         lm_solve_many(self.free, p[None, :], self.arm.q_default[None, :])
+        self.fast.local(self._goals[0] + np.concatenate([p, np.zeros(9)]), self.fast.to_chain(self.arm.q_default),
+                        max_iterations=1, converge_m=1e-13)
 
     def infeasibility(self, p: np.ndarray) -> str:
         """Why no collision-free answer at ``p`` can exist ("" when none is known): true shapes, clearance."""
