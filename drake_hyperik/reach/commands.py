@@ -21,7 +21,8 @@ __all__ = ["reach_main", "capability_main", "place_main", "sweep_main"]
 def _report_run(s: RunSummary, out_dir: Path, command: str) -> None:
     load = f", load average {os.getloadavg()[0]:.1f}" if hasattr(os, "getloadavg") else ""
     print(f"{s.computed} chunk(s) computed ({s.where}), {s.skipped} already on disk; {s.rows_computed} rows in "
-          f"{s.elapsed_s:.2f} s = {s.rows_per_s:.1f} rows/s (cluster start {s.cluster_start_s:.2f} s apart){load}")
+          f"{s.elapsed_s:.2f} s = {s.rows_per_s:.1f} rows/s (cluster start {s.cluster_start_s:.2f} s"
+          + (f" and model build {s.prepare_s:.2f} s" if s.prepare_s else "") + f" apart){load}")
     if not s.complete:
         print(f"stopped with {s.chunks - s.skipped - s.computed} of {s.chunks} chunks to go: run `{command}` "
               f"again to resume")

@@ -11,6 +11,7 @@ rows in point order; ``summarize`` counts them.  The pictures are
 from __future__ import annotations
 
 import dataclasses
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -91,6 +92,11 @@ def summarize(table: pa.Table) -> str:
     reach = sum(table.column("reachable").to_pylist())
     free = sum(table.column("collision_free").to_pylist())
     lines.append(f"  reachable (ignoring obstacles) {reach}, collision-free reachable {free}")
+    stages = Counter(v for v in table.column("stage").to_pylist() if v)
+    if stages:
+        lines.append("  best solution found by: " + ", ".join(f"{k} {v}" for k, v in sorted(stages.items()))
+                     + " (lm: the LM stage; lm_directions: pose LM along approach directions; clutter: the "
+                     "scenario's cluttered solve)")
     sols = [v for v, ok in zip(table.column("n_solutions").to_pylist(), table.column("collision_free").to_pylist())
             if ok and v is not None]
     if sols:
