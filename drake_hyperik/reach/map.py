@@ -25,7 +25,16 @@ from drake_hyperik.reach.grid import (
     build_grid,
     default_region_mm,
 )
-from drake_hyperik.reach.point import LM_STARTS, MAP_SCHEMA, STATUSES, MapTask, prepare_chunk, solve_chunk
+from drake_hyperik.reach.point import (
+    DIRECTIONS,
+    LM_STARTS,
+    MAP_SCHEMA,
+    ROLLS,
+    STATUSES,
+    MapTask,
+    prepare_chunk,
+    solve_chunk,
+)
 
 __all__ = ["FORMAT", "ReachJob", "plan_map", "map_reach", "read_map", "summarize"]
 
@@ -53,6 +62,7 @@ class ReachJob:
         return {"format": FORMAT, "scenario": self.source.name, "scenario_sha256": self.source.sha256,
                 "region_mm": list(s.region_mm), "step_mm": s.step_mm, "starts": s.starts, "seed": s.seed,
                 "attempts": s.attempts, "chunk_points": s.chunk_points, "lm_starts_per_solution": LM_STARTS,
+                "lm_directions": [DIRECTIONS, ROLLS],
                 "grid_shape": list(self.grid.shape), "points": self.grid.size}
 
 

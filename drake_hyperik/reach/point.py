@@ -54,7 +54,7 @@ from drake_hyperik.scene.obstacles import build_scene
 from drake_hyperik.scene.verify import filter_fixed_links_from_obstacles
 from drake_hyperik.units import M_TO_MM, mm_to_m
 
-__all__ = ["STATUSES", "MAP_SCHEMA", "LM_STARTS", "MapTask", "PointSolver", "point_solver",
+__all__ = ["STATUSES", "MAP_SCHEMA", "LM_STARTS", "DIRECTIONS", "ROLLS", "MapTask", "PointSolver", "point_solver",
            "clear_cache", "prepare_chunk", "solve_chunk"]
 
 STATUSES = {
