@@ -257,3 +257,16 @@ def test_cli_reach_writes_chunks_pictures_and_resumes(tmp_path, capsys):
     assert main(argv + ["--no-html"]) == 0
     assert "0 chunk(s) computed (serial), 3 already on disk" in capsys.readouterr().out
     assert main(argv[:-4] + ["--workers", "1", "--scheduler", "tcp://127.0.0.1:1", "--out", str(tmp_path)]) == 2
+
+
+def test_a_point_off_a_face_is_reached_along_an_approach_direction(tmp_path):
+    """Where every position-only LM answer hits the block (1 mm off its face), pose LM along a direction clears it."""
+    fig13 = scenario_source("fig13_mixed")
+    settings = ReachSettings(region_mm=(20, 20, 30, 30, 20, 20), step_mm=10, starts=0, seed=0)
+    map_reach(fig13, settings, out_dir=tmp_path, workers=0, progress=False)
+    (row,) = read_map(tmp_path).to_pylist()
+    assert (row["status"], row["stage"], row["n_solutions"]) == ("solved", "lm_directions", None)
+    sc = fig13.load()
+    model, verifier = build_model(sc.arm_spec()), CollisionVerifier(sc.arm_spec(), build_scene(sc.obstacles))
+    task = Task(np.array([0.02, 0.03, 0.02]), tolerance_m=1e-9, clearance_m=sc.collision.clearance_mm / 1000)
+    assert accept(model, row["q_rad"], task, verifier)[0]

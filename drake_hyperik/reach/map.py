@@ -27,6 +27,8 @@ from drake_hyperik.reach.grid import (
 )
 from drake_hyperik.reach.point import (
     DIRECTIONS,
+    FOCUS_GOALS,
+    FOCUS_STARTS,
     LM_STARTS,
     MAP_SCHEMA,
     ROLLS,
@@ -62,7 +64,7 @@ class ReachJob:
         return {"format": FORMAT, "scenario": self.source.name, "scenario_sha256": self.source.sha256,
                 "region_mm": list(s.region_mm), "step_mm": s.step_mm, "starts": s.starts, "seed": s.seed,
                 "attempts": s.attempts, "chunk_points": s.chunk_points, "lm_starts_per_solution": LM_STARTS,
-                "lm_directions": [DIRECTIONS, ROLLS],
+                "lm_directions": [DIRECTIONS, ROLLS, FOCUS_GOALS, FOCUS_STARTS],
                 "grid_shape": list(self.grid.shape), "points": self.grid.size}
 
 

@@ -54,7 +54,7 @@ from drake_hyperik.scene.obstacles import build_scene
 from drake_hyperik.scene.verify import filter_fixed_links_from_obstacles
 from drake_hyperik.units import M_TO_MM, mm_to_m
 
-__all__ = ["STATUSES", "MAP_SCHEMA", "LM_STARTS", "DIRECTIONS", "ROLLS", "MapTask", "PointSolver", "point_solver",
+__all__ = ["STATUSES", "MAP_SCHEMA", "LM_STARTS", "DIRECTIONS", "ROLLS", "FOCUS_GOALS", "FOCUS_STARTS", "MapTask", "PointSolver", "point_solver",
            "clear_cache", "prepare_chunk", "solve_chunk"]
 
 STATUSES = {
@@ -89,6 +89,7 @@ MAP_SCHEMA = pa.schema([
 
 LM_STARTS = 8  # LM starts per solution sought: 8 x (1 + starts) a point (a count, never a time)
 DIRECTIONS, ROLLS = 26, 2  # the second stage's approach directions and rolls about each
+FOCUS_GOALS, FOCUS_STARTS = 4, 4  # its first goals (the two directions nearest the way in) take 4 starts each
 
 _NO_TIME_LIMIT_S = 3600.0  # attempts bound the work instead (see ReachSettings.attempts)
 
@@ -108,7 +109,6 @@ class MapTask:
 class _Point:
     """A point of the chunk on its way through the LM stage."""
 
-    index: int
     p: np.ndarray  # m
     row: dict
     task: Task
@@ -252,9 +252,10 @@ class PointSolver:
         """Pose LM along approach directions as starts, then position LM, for a point the first stage missed.
 
         Where every position-only answer hits something (a target close to a face), the way in is
-        along few directions: LM towards the pose (p, R_WT) whose tool axis R_WT t is each of the
-        ``len(DIRECTIONS)`` Fibonacci directions (nearest the way to the closest bounding box first),
-        from one seeded random start each; each answer starts a position-only LM, whose converged
+        along few directions: LM towards the pose (p, R_WT) whose tool axis R_WT t is each of
+        ``DIRECTIONS`` Fibonacci directions at ``ROLLS`` rolls about it (the directions nearest the way
+        to the closest bounding box first), from one seeded random start each (``FOCUS_STARTS`` for the
+        first ``FOCUS_GOALS``); each answer starts a position-only LM, whose converged
         answers are screened and accepted as in the first stage.  The orientation is never asked:
         the poses only spread the starts.
         """
@@ -267,6 +268,7 @@ class PointSolver:
             k = int(np.argmin(dist))
             if dist[k] > 0:
                 order = np.argsort(-(self._directions @ (near[k] / dist[k])), kind="stable")
+        order = np.concatenate([np.repeat(order[:FOCUS_GOALS], FOCUS_STARTS), order[FOCUS_GOALS:]])
         rng = np.random.default_rng([seed_solve, 1])
         starts = fs.start_lo + fs.start_span * rng.random((len(order), fs.nq))
         Q0 = np.empty_like(starts)
@@ -352,7 +354,7 @@ class PointSolver:
                 row |= {"status": "infeasible", "reason": reason}
             else:
                 task = Task(p, tolerance_m=self.tolerance_m, clearance_m=self.clearance_m)
-                todo.append(_Point(int(index), p, row, task, self._starts(seed_solve, seed_multi)))
+                todo.append(_Point(p, row, task, self._starts(seed_solve, seed_multi)))
             row["time_s"] = time.perf_counter() - t0
         self._lm_stage(todo)
         for pt in todo:
