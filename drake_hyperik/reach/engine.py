@@ -187,6 +187,10 @@ class _Progress:
         self.t0 = self.last = time.perf_counter()
         self.show(force=True)
 
+    def start_clock(self):
+        """Rates from now on (the cluster's start and the models' build are not the rows')."""
+        self.t0 = time.perf_counter()
+
     def step(self, rows: int):
         self.done_chunks += 1
         self.done_rows += rows
@@ -276,6 +280,7 @@ def _run_serial(pending, solve, *, out_dir: Path, chunks, schema, bar, prepare) 
     if prepare is not None:
         _prepare(prepare, pending[0].payload)
     prepare_s = time.perf_counter() - t0
+    bar.start_clock()
     t0 = time.perf_counter()
     try:
         for c in pending:
@@ -309,6 +314,7 @@ def _run_dask(pending, solve, *, out_dir: Path, chunks, schema, bar, workers, sc
         if prepare is not None:  # every worker builds its models at once, before the clock
             client.run(_prepare, prepare, pending[0].payload)
         prepare_s = time.perf_counter() - t0
+        bar.start_clock()
         t0 = time.perf_counter()
         futures = {client.submit(solve, c.payload, retries=RETRIES, pure=False): c for c in pending}
         for fut in as_completed(futures):
