@@ -15,13 +15,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drake_hyperik.arm.kinematics import PAPER_ARM, ArmSpec, ee_position
-from drake_hyperik.arm.plant import build_model
+import drake_hyperik.ik._chain_kernel as chain_kernel
+from drake_hyperik.arm._kinematics import PAPER_ARM, ArmSpec, tip_position
+from drake_hyperik.arm._plant import build_model
 from drake_hyperik.errors import InputError
-from drake_hyperik.ik import chain_kernel
-from drake_hyperik.ik.batch_fast import solve_ik_batch_fast, verify_positions
-from drake_hyperik.ik.fast import lm_solve_many, solve_ik_fast
-from drake_hyperik.ik.solve import random_configurations
+from drake_hyperik.ik._batch_fast import solve_ik_batch_fast, verify_positions
+from drake_hyperik.ik._fast import lm_solve_many, solve_ik_fast
+from drake_hyperik.ik._solve import random_configurations
 
 TOL_M = 1e-9
 ROOT = Path(__file__).resolve().parent.parent
@@ -29,7 +29,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def _targets(arm, seed, count):
     rng = np.random.default_rng(seed)
-    return ee_position(arm, random_configurations(arm, rng, count))
+    return tip_position(arm, random_configurations(arm, rng, count))
 
 
 def _verified_rate(model, targets, seed):
@@ -110,7 +110,7 @@ def test_lm_solve_many_matches_the_batch_contract():
     q, err, it = lm_solve_many(PAPER_ARM, P, Q0)
     assert q.shape == Q0.shape and err.shape == (100,) and it.shape == (100,)
     assert np.mean(err <= TOL_M) >= 0.95
-    assert np.allclose(np.linalg.norm(ee_position(PAPER_ARM, q) - P, axis=1), err, atol=1e-15)
+    assert np.allclose(np.linalg.norm(tip_position(PAPER_ARM, q) - P, axis=1), err, atol=1e-15)
 
 
 def test_batch_fast_solves_every_random_target(paper_model):
@@ -142,20 +142,20 @@ def test_plain_python_fallback_gives_the_compiled_answers(paper_model, tmp_path)
     out = tmp_path / "q.npy"
     code = (
         "import sys, numpy as np\n"
-        "from drake_hyperik.arm.kinematics import PAPER_ARM, ee_position\n"
-        "from drake_hyperik.arm.plant import build_model\n"
-        "from drake_hyperik.ik import chain_kernel\n"
-        "from drake_hyperik.ik.fast import solve_ik_fast\n"
-        "from drake_hyperik.ik.solve import random_configurations\n"
+        "from drake_hyperik.arm._kinematics import PAPER_ARM, tip_position\n"
+        "from drake_hyperik.arm._plant import build_model\n"
+        "import drake_hyperik.ik._chain_kernel as chain_kernel\n"
+        "from drake_hyperik.ik._fast import solve_ik_fast\n"
+        "from drake_hyperik.ik._solve import random_configurations\n"
         "assert chain_kernel.BACKEND == 'python'\n"
         "m = build_model(PAPER_ARM)\n"
-        "P = ee_position(PAPER_ARM, random_configurations(PAPER_ARM, np.random.default_rng(1), 30))\n"
+        "P = tip_position(PAPER_ARM, random_configurations(PAPER_ARM, np.random.default_rng(1), 30))\n"
         "np.save(sys.argv[1], np.array([solve_ik_fast(m, p, seed=i).q for i, p in enumerate(P)]))\n"
     )
     env = dict(os.environ, DRAKE_HYPERIK_NO_NUMBA="1", PYTHONPATH=str(ROOT))
     subprocess.run([sys.executable, "-c", code, str(out)], env=env, check=True)
     q_python = np.load(out)
-    P = ee_position(PAPER_ARM, random_configurations(PAPER_ARM, np.random.default_rng(1), 30))
+    P = tip_position(PAPER_ARM, random_configurations(PAPER_ARM, np.random.default_rng(1), 30))
     q_numba = np.array([solve_ik_fast(paper_model, p, seed=i).q for i, p in enumerate(P)])
     assert np.max(np.abs(q_python - q_numba)) <= 1e-12
     assert all(paper_model.position_error_m(q, p) <= TOL_M for q, p in zip(q_python, P))
@@ -170,3 +170,33 @@ def test_targets_at_the_shoulder_and_at_full_reach_are_solved(paper_model):
             p = PAPER_ARM.shoulder_m + frac * PAPER_ARM.reach_m * u / np.linalg.norm(u)
             r = solve_ik_fast(paper_model, p, seed=i)
             assert r.success and paper_model.position_error_m(r.q, p) <= TOL_M
+
+
+def test_solve_batch_arrays_are_verified_and_match_the_list_form(paper_model):
+    """solve_batch's arrays: success exactly where the Drake-FK error is <= 1e-6 mm, and the list form says the same."""
+    from drake_hyperik.ik._batch_fast import solve_batch
+
+    P = np.vstack([_targets(PAPER_ARM, 11, 60), [[0.5, 0.0, 0.0]]])
+    batch = solve_batch(paper_model, P, seed=4)
+    _, errs = verify_positions(paper_model, batch.q, P)
+    assert np.array_equal(batch.success, errs <= TOL_M) and np.allclose(batch.error_m, errs, rtol=0, atol=1e-18)
+    assert batch.success[:-1].all() and not batch.success[-1] and batch.attempts[-1] == 6
+    results = solve_ik_batch_fast(paper_model, P, seed=4, fallback=False)
+    assert [r.success for r in results] == batch.success.tolist()
+    assert results[-1].status == "not_solved" and all(r.seed == 4 for r in results)
+
+
+def test_solve_batch_answers_do_not_depend_on_the_worker_threads():
+    """solve_batch with 0, 1 and 3 worker threads returns identical joints, errors and attempts on the 7-DOF arm."""
+    from drake_hyperik.arm._model_arm import build_model_from_file
+    from drake_hyperik.arm._model_file import ModelFileSpec
+    from drake_hyperik.ik._batch_fast import solve_batch
+
+    model = build_model_from_file(ModelFileSpec(ROOT / "urdf" / "arm7_tool.urdf", tip_frame="tool0"))
+    rng = np.random.default_rng(12)
+    P = verify_positions(model, random_configurations(model.arm, rng, 120), np.zeros((120, 3)))[0]
+    runs = [solve_batch(model, P, seed=3, workers=w) for w in (0, 1, 3)]
+    for r in runs[1:]:
+        assert np.array_equal(r.q, runs[0].q) and np.array_equal(r.error_m, runs[0].error_m)
+        assert np.array_equal(r.attempts, runs[0].attempts) and np.array_equal(r.iterations, runs[0].iterations)
+    assert runs[0].success.all() and runs[0].attempts.max() > 1  # some targets needed a restart

@@ -1,0 +1,185 @@
+"""The chain kernel over many configurations at once: tool positions, and LM solves off the main thread.
+
+* :func:`tip_positions` -- the tool point of the packed chain at every row of
+  a batch of plant positions, in one compiled loop (``chain_kernel.fk_jacobian``
+  per row): the multi-start's start score (Eq. 5) costs ~0.4 us a sampled
+  point instead of a numpy walk (~0.16 ms a call, ~3 us a point in batches).
+* :func:`joint_distances` -- wrapped joint-space distances between two sets
+  of configurations (the multi-start's start filters and merge).
+* :func:`solve_in_background` -- the LM solves of a batch, one compiled call
+  per worker thread (the kernel releases the GIL), the targets done handed
+  back as they finish, so the caller verifies them by Drake forward kinematics
+  while the kernel solves the next ones.  The answers do not depend on when
+  they are handed back: every target is solved from its own start, and what is
+  handed back is a copy taken after its solve ended.
+
+All run the chain kernel's compiled source (plain Python without numba, as ``ik._fast``).
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from collections.abc import Iterator
+
+import numpy as np
+
+import drake_hyperik.ik._chain_kernel as chain_kernel
+from drake_hyperik.ik._fast import fast_solver
+from drake_hyperik.ik._packed_chain import kernel_settings, work_buffer
+
+_TWO_PI = 2.0 * math.pi
+_POLL_S = 100e-6  # how long the verifying thread waits when no target is done yet (~15 targets solved meanwhile)
+
+
+def _tip_positions(geom, Q, out, J, aw, ow, pose):
+    """Fill ``out`` (N, 3) with the tool point at each row of chain positions ``Q`` (N, n)."""
+    for k in range(Q.shape[0]):
+        chain_kernel.fk_jacobian(geom, Q[k], 3, 1.0, J, aw, ow, pose)
+        out[k, 0], out[k, 1], out[k, 2] = pose[0], pose[1], pose[2]
+
+
+def _lm_counted(geom, limits, P, Q, out, work, settings, progress):
+    """``chain_kernel.lm_run`` for every row (``out``: |e_p|^2, |e_R|^2, steps), ``progress[0]`` = rows done."""
+    for k in range(P.shape[0]):
+        out[k, 0], out[k, 1], out[k, 2] = chain_kernel.lm_run(geom, limits, P[k], Q[k], work, settings)
+        progress[0] = k + 1
+
+
+def _joint_distances(A, B, wrap, out):
+    """Fill ``out`` (len(A), len(B)) with distances between rows; columns with ``wrap`` 1.0 wrap to [-pi, pi]."""
+    n = A.shape[1]
+    for a in range(A.shape[0]):
+        for b in range(B.shape[0]):
+            s = 0.0
+            for k in range(n):
+                d = A[a, k] - B[b, k]
+                if wrap[k] != 0.0:
+                    d -= _TWO_PI * round(d / _TWO_PI)
+                s += d * d
+            out[a, b] = math.sqrt(s)
+
+
+if chain_kernel.BACKEND == "numba":
+    import numba
+
+    _tip_positions = numba.njit(cache=True, nogil=True)(_tip_positions)
+    _joint_distances = numba.njit(cache=True, nogil=True)(_joint_distances)
+    _lm_counted = numba.njit(cache=True, nogil=True)(_lm_counted)
+
+
+def tip_positions(model, Q: np.ndarray) -> np.ndarray:
+    """Tool point positions (N, 3) in metres of plant positions ``Q`` (N, nq), by the compiled chain kernel.
+
+    A screening figure (the start score of the multi-start), not a verification:
+    answers are verified by Drake forward kinematics.
+    """
+    solver = fast_solver(model)
+    Q = np.asarray(Q, dtype=float).reshape(-1, solver.nq)
+    Qc = np.ascontiguousarray(Q if solver.identity else Q[:, solver.columns])
+    m = len(solver.chain.axes)
+    out = np.empty((len(Qc), 3))
+    _tip_positions(solver.geom, Qc, out, np.zeros((6, solver.n)), np.zeros((3, m)), np.zeros((3, m)), np.zeros(12))
+    return out
+
+
+def joint_distances(A: np.ndarray, B: np.ndarray, continuous: np.ndarray) -> np.ndarray:
+    """Joint-space distances (len(A), len(B)) between the rows of ``A`` and ``B``, compiled.
+
+    A ``continuous`` column (a joint without limits) has its difference wrapped
+    by d - 2 pi round(d / 2 pi), into [-pi, pi] (a distance has no sign).
+    """
+    A = np.ascontiguousarray(A, dtype=float).reshape(-1, len(continuous))
+    B = np.ascontiguousarray(B, dtype=float).reshape(-1, len(continuous))
+    out = np.empty((len(A), len(B)))
+    _joint_distances(A, B, np.asarray(continuous, dtype=float), out)
+    return out
+
+
+def solve_in_background(
+    model, P: np.ndarray, Q0: np.ndarray, *, max_iterations: int, converge_m: float, workers: int = 1
+) -> Iterator[tuple[int, np.ndarray, np.ndarray, np.ndarray]]:
+    """LM solves of targets ``P`` (N, 3) from plant starts ``Q0`` (N, nq) in worker threads, handed back as they finish.
+
+    Each of ``workers`` threads makes one compiled call over its own
+    contiguous block of targets (no GIL needed until it returns) and counts
+    the targets it has done; this generator hands over every finished run of
+    targets when the caller asks for the next one, so the caller's thread
+    verifies answers while the workers solve.
+
+    Yields:
+        ``(start, q, err, iterations)``: targets ``start ... start + len(q) - 1``
+        done, each target once (in order within a worker's block): plant
+        positions (a copy, taken after the target was done), the kernel's own
+        position error (m) and its steps.  Each worker has its own work
+        buffer: the model's ``FastSolver`` stays free for the caller.
+    """
+    solver = fast_solver(model)
+    P = np.ascontiguousarray(P, dtype=float).reshape(-1, 3)
+    Q = np.array(Q0, dtype=float).reshape(len(P), solver.nq)
+    Qc = np.ascontiguousarray(Q if solver.identity else Q[:, solver.columns])
+    if solver.limited:
+        np.clip(Qc, solver.limits[0], solver.limits[1], out=Qc)
+    out = np.zeros((len(P), 3))
+    settings = kernel_settings(3, solver.orientation_weight_m, int(max_iterations), converge_m, 0.0, solver.lam2)
+    bounds = np.linspace(0, len(P), max(1, min(int(workers), len(P))) + 1).astype(int).tolist()
+    blocks = list(zip(bounds[:-1], bounds[1:]))
+    progress = np.zeros(len(blocks), dtype=np.int64)  # targets done in each block
+    failed: list[BaseException] = []
+
+    def run(b, lo, hi):
+        try:
+            _lm_counted(
+                solver.geom,
+                solver.limits,
+                P[lo:hi],
+                Qc[lo:hi],
+                out[lo:hi],
+                work_buffer(solver.n, len(solver.chain.axes)),
+                settings,
+                progress[b : b + 1],
+            )
+        except BaseException as error:  # noqa: BLE001 -- raised in the caller's thread
+            failed.append(error)
+
+    threads = [
+        threading.Thread(target=run, args=(b, lo, hi), name=f"hyperik-batch-lm-{b}", daemon=True)
+        for b, (lo, hi) in enumerate(blocks)
+    ]
+    for t in threads:
+        t.start()
+    try:
+        handed = [0] * len(blocks)
+        while not failed and any(lo + h < hi for (lo, hi), h in zip(blocks, handed)):
+            fresh = False
+            for b, (lo, _) in enumerate(blocks):
+                done = int(progress[b])
+                if done > handed[b]:
+                    fresh = True
+                    s, e = lo + handed[b], lo + done
+                    q = Qc[s:e].copy()
+                    handed[b] = done
+                    yield (
+                        s,
+                        (q if solver.identity else _to_plant(solver, q)),
+                        np.sqrt(out[s:e, 0]),
+                        out[s:e, 2].astype(np.int64),
+                    )
+            if not fresh:
+                if not any(t.is_alive() for t in threads) and list(progress) == handed:
+                    break
+                time.sleep(_POLL_S)  # lets the workers run; they need no GIL until they return
+    finally:
+        for t in threads:
+            t.join()
+    if failed:
+        raise failed[0]
+
+
+def _to_plant(solver, Qc: np.ndarray) -> np.ndarray:
+    """Plant positions of chain rows: off-chain entries at their held or default values."""
+    Q = np.empty((len(Qc), solver.nq))
+    Q[:] = solver.q_fixed
+    Q[:, solver.columns] = Qc
+    return Q
