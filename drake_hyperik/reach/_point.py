@@ -19,7 +19,7 @@ Per point p of a chunk:
    ``1 + starts`` distinct verified solutions are kept;
 3. when the LM stage kept none: the scenario's cluttered solve (``ik.clutter``:
    the constraint formulation with SNOPT, or the paper's penalty method when
-   ``solver.method`` is ``nelder-mead``), capped by attempts, not by wall
+   ``solver.name`` is ``nelder-mead``), capped by attempts, not by wall
    time, its answer put to ``accept`` again here;
 4. when nothing verified was found, whether p is ``reachable`` at all
    (``blocked``) or not (``not_solved``): an LM answer that passes ``accept``
@@ -135,9 +135,9 @@ class PointSolver:
         self.scenario = sc
         self.arm = sc.load_arm()
         self.scene = build_scene(sc.obstacles)
-        method = "penalty" if sc.solver.method == "nelder-mead" else "constraint"
+        formulation = "penalty" if sc.solver.name == "nelder-mead" else "constraint"
         options = dataclasses.replace(
-            clutter_options(sc, method=method), time_budget_s=_NO_TIME_LIMIT_S, max_attempts=attempts
+            clutter_options(sc, formulation=formulation), time_budget_s=_NO_TIME_LIMIT_S, max_attempts=attempts
         )
         self.clutter = build_clutter(self.arm, self.scene, options)
         self.verifier = self.clutter.verifier
@@ -293,9 +293,7 @@ class PointSolver:
                 )
                 pt.row["stage"] = "clutter"
         if not pt.kept:
-            tried = (
-                f"{pt.solves} LM solve(s) and {r.attempts} attempt(s) of the {self.clutter.options.method} formulation"
-            )
+            tried = f"{pt.solves} LM solve(s) and {r.attempts} attempt(s) of the {self.clutter.options.formulation} formulation"
             reachable = pt.reached is not None and accept(self.free, pt.reached, Task(p, self.tolerance_m))[0]
             free_attempts = 0
             if not reachable and r.status != "infeasible":
