@@ -83,6 +83,21 @@ def clearance_shortfall(figures: dict) -> str:
     )
 
 
+class DistancesOnly:
+    """A verifier that leaves out the paper's box count (a figure, never a check): ``accept`` decides the same.
+
+    ``CollisionVerifier.check`` counts the link points inside bounding boxes (Table 2) by default,
+    a figure ``accept`` reports but never tests; producers that record no such figure (the maps)
+    pass this wrapper and spare its cost.
+    """
+
+    def __init__(self, verifier):
+        self.verifier = verifier
+
+    def check(self, q):
+        return self.verifier.check(q, count_points=False)
+
+
 def accept(model, q, task: Task, verifier=None) -> tuple[bool, dict]:
     """Whether joints ``q`` answer ``task`` on ``model``; ``(holds, figures)``, all from ``q``.
 

@@ -3,7 +3,7 @@
 Implementation modules (private by name):
 
 * ``_grid`` -- what a map covers (the scenario source, settings, grid, seeds);
-* ``_point`` -- one point solved and verified (what workers run);
+* ``_point`` -- a chunk's points solved and verified (what workers run);
 * ``_engine`` -- chunks on Dask or serially, streamed to Parquet, resumable;
 * ``_map`` -- plan, run and read a map; ``_sweep`` -- scenarios x seeds x methods;
 * ``_pictures`` -- heat-map slices (PNG) and a 3-D view (HTML);

@@ -20,7 +20,9 @@ def _report_run(s: RunSummary, out_dir: Path, command: str) -> None:
     load = f", load average {os.getloadavg()[0]:.1f}" if hasattr(os, "getloadavg") else ""
     print(
         f"{s.computed} chunk(s) computed ({s.where}), {s.skipped} already on disk; {s.rows_computed} rows in "
-        f"{s.elapsed_s:.2f} s = {s.rows_per_s:.1f} rows/s (cluster start {s.cluster_start_s:.2f} s apart){load}"
+        f"{s.elapsed_s:.2f} s = {s.rows_per_s:.1f} rows/s (cluster start {s.cluster_start_s:.2f} s"
+        + (f" and model build {s.prepare_s:.2f} s" if s.prepare_s else "")
+        + f" apart){load}"
     )
     if not s.complete:
         print(

@@ -154,3 +154,33 @@ def read_directions(out_dir: str | Path) -> np.ndarray:
     if not path.is_file():
         raise InputError(None, None, "is missing (not a capability map folder?)", file=str(path))
     return np.asarray(json.loads(path.read_text())["directions"], dtype=float)
+
+
+def pose_starts(fs, p, goals, axes, lower, upper, *, rng, focus: tuple[int, int]) -> np.ndarray:
+    """Pose-LM answers towards ``p`` along approach directions: starts for a position-only solve (plant positions).
+
+    Args:
+        fs: The arm's ``ik._fast.FastSolver``.
+        p: The target (m).
+        goals: (G, 12) pose targets without their position (three zeros, then R_WT row-major).
+        axes: (G, 3) the direction of each goal; the goals nearest the way from ``p`` to the closest
+            of the bounding boxes ``lower``/``upper`` (m) come first.
+        rng: Draws one uniform start per goal (``focus[1]`` for each of the first ``focus[0]``).
+    """
+    order = np.arange(len(axes))
+    if len(lower):
+        near = np.clip(p, lower, upper) - p  # to the closest point of each bounding box
+        dist = np.linalg.norm(near, axis=1)
+        k = int(np.argmin(dist))
+        if dist[k] > 0:
+            order = np.argsort(-(axes @ (near[k] / dist[k])), kind="stable")
+    order = np.concatenate([np.repeat(order[: focus[0]], focus[1]), order[focus[0] :]])
+    starts = fs.start_lo + fs.start_span * rng.random((len(order), fs.nq))
+    out = np.empty_like(starts)
+    offset = np.concatenate([p, np.zeros(9)])
+    for i, j in enumerate(order):
+        q, _, _, _ = fs.local(
+            goals[j] + offset, fs.to_chain(starts[i]), max_iterations=40, converge_m=1e-13, converge_rad=1e-12
+        )
+        out[i] = fs.to_plant(q)
+    return out

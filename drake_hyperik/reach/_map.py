@@ -11,6 +11,7 @@ rows in point order; ``summarize`` counts them.  The pictures are
 from __future__ import annotations
 
 import dataclasses
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -24,9 +25,20 @@ from drake_hyperik.reach._grid import (
     build_grid,
     default_region_mm,
 )
-from drake_hyperik.reach._point import MAP_SCHEMA, STATUSES, MapTask, solve_chunk
+from drake_hyperik.reach._point import (
+    DIRECTIONS,
+    FOCUS_GOALS,
+    FOCUS_STARTS,
+    LM_STARTS,
+    MAP_SCHEMA,
+    ROLLS,
+    STATUSES,
+    MapTask,
+    prepare_chunk,
+    solve_chunk,
+)
 
-FORMAT = "hyperik reach map 1"  # bumped when the rows or their meaning change
+FORMAT = "hyperik reach map 2"  # bumped when the rows or their meaning change
 
 
 @dataclasses.dataclass(frozen=True)
@@ -57,7 +69,8 @@ class ReachJob:
             "seed": s.seed,
             "attempts": s.attempts,
             "chunk_points": s.chunk_points,
-            "multistart_local_solver": "snopt",
+            "lm_starts_per_solution": LM_STARTS,
+            "lm_directions": [DIRECTIONS, ROLLS, FOCUS_GOALS, FOCUS_STARTS],
             "grid_shape": list(self.grid.shape),
             "points": self.grid.size,
         }
@@ -97,6 +110,7 @@ def map_reach(
         out_dir=out_dir,
         manifest=job.manifest(),
         schema=MAP_SCHEMA,
+        prepare=prepare_chunk,
         workers=workers,
         scheduler=scheduler,
         max_chunks=max_chunks,
@@ -117,6 +131,14 @@ def summarize(table: pa.Table) -> str:
     reach = sum(table.column("reachable").to_pylist())
     free = sum(table.column("collision_free").to_pylist())
     lines.append(f"  reachable (ignoring obstacles) {reach}, collision-free reachable {free}")
+    stages = Counter(v for v in table.column("stage").to_pylist() if v)
+    if stages:
+        lines.append(
+            "  best solution found by: "
+            + ", ".join(f"{k} {v}" for k, v in sorted(stages.items()))
+            + " (lm: the LM stage; lm_directions: pose LM along approach directions; clutter: the "
+            "scenario's cluttered solve)"
+        )
     sols = [
         v
         for v, ok in zip(table.column("n_solutions").to_pylist(), table.column("collision_free").to_pylist())
