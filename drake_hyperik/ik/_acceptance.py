@@ -108,11 +108,27 @@ def accept(model, q, task: Task, verifier=None) -> tuple[bool, dict]:
         verifier: A ``scene._verify.CollisionVerifier`` of the scene's true
             shapes, or None without obstacles.
     """
+    ok, figures, _, _ = accept_at(model, q, task, verifier)
+    return ok, figures
+
+
+def accept_at(model, q, task: Task, verifier=None) -> tuple[bool, dict, np.ndarray | None, float]:
+    """:func:`accept` with what its Drake FK found: ``(holds, figures, tip p_WE (m), position error (m))``.
+
+    The tip is None (and the error inf) when ``q`` is not one finite value per
+    position; producers that record the tip (``IkResult.tip_m``) take it from
+    here rather than run forward kinematics twice.
+    """
     q = np.asarray(q, dtype=float)
-    if q.shape != (model.arm.num_positions,) or not all(map(math.isfinite, q.tolist())):
-        return False, {"error_mm": None, "joint_limits_respected": False}
+    values = q.tolist() if q.ndim == 1 else []
+    if len(values) != model.arm.num_positions or not all(map(math.isfinite, values)):
+        return False, {"error_mm": None, "joint_limits_respected": False}, None, math.inf
     X = model.tip_transform(q)
-    err = float(np.linalg.norm(X.translation() - np.asarray(task.p_W_m, dtype=float)))
+    tip = X.translation()
+    x, y, z = tip.tolist()
+    px, py, pz = np.asarray(task.p_W_m, dtype=float).tolist()
+    # Plain floats: numpy's norm of three numbers costs more than the rest of the test.
+    err = math.sqrt((x - px) ** 2 + (y - py) ** 2 + (z - pz) ** 2)
     ok = err <= task.tolerance_m
     held, figures = constraint_checks(
         model, q, approach_axis=task.approach_axis, approach_angle_rad_max=task.approach_angle_rad
@@ -132,4 +148,4 @@ def accept(model, q, task: Task, verifier=None) -> tuple[bool, dict]:
         figures.update(clearance_figures(report.min_distance_m, required_m=task.clearance_m))
         # collision_free: no overlap with a true shape, nor (self-collision on) between the arm's own links.
         ok = ok and report.collision_free and report.min_distance_m >= 0 and figures["clearance_holds"]
-    return bool(ok), figures
+    return bool(ok), figures, tip, err

@@ -43,6 +43,7 @@ from drake_hyperik.ik._multistart_solves import (
     StartRecord,
     continuous_mask,
     converged_f_mm2,
+    pick_starts,
 )
 from drake_hyperik.ik._program import IkOptions
 from drake_hyperik.ik._result import IkResult
@@ -203,8 +204,12 @@ def multistart(
         chosen, started = _choose_starts(col, pool, pool_f, keep, started, rc)
         if chosen:  # all of the round's local solves at once
             col.solve_round(pool[chosen], pool_f[chosen])
-        # Kept, unused points carry over to the next round.
-        rest = np.setdiff1d(keep, chosen)
+        if len(col.records) >= options.starts:
+            break
+        # Kept, unused points carry over to the next round (in pool order).
+        rest = np.zeros(len(pool), dtype=bool)
+        rest[keep] = True
+        rest[chosen] = False
         pool, pool_f = pool[rest], pool_f[rest]
     return _finish(col, p, "multistart", seed, t0, sampled, reference=None)
 
@@ -214,29 +219,15 @@ def _choose_starts(col, pool, pool_f, keep, started, rc):
 
     In ``keep``'s order (best score first), a point is chosen unless a better
     pool point, a solution found or a point already started from (this round's
-    chosen included) lies within ``rc``, until the round's starts are all chosen.
+    chosen included) lies within ``rc``, until the round's starts are all chosen
+    (``ik._multistart_solves.pick_starts``, one compiled pass).
     """
     room = col.options.starts - len(col.records)
     if room <= 0 or not len(keep):
         return [], started
-    c = col.continuous
-    X, f = pool[keep], pool_f[keep]
     # ``keep`` is a prefix of the pool sorted by score: every better pool point is in it.
-    near_kept = joint_distances(X, X, c) < rc
-    blocked = np.any(near_kept & (f[None, :] < f[:, None]), axis=1)
-    if col.solutions:
-        blocked |= np.any(joint_distances(X, col.found(), c) < rc, axis=1)
-    if len(started):
-        blocked |= np.any(joint_distances(X, started, c) < rc, axis=1)
-    free = np.flatnonzero(~blocked)
-    near = near_kept[np.ix_(free, free)].tolist()
-    picked: list[int] = []
-    for j in range(len(free)):
-        if len(picked) >= room:
-            break
-        if not any(near[j][i] for i in picked):
-            picked.append(j)
-    chosen = [int(keep[free[j]]) for j in picked]
+    picked = pick_starts(pool[keep], pool_f[keep], col.found(), started, col.continuous, rc, room)
+    chosen = [int(keep[j]) for j in picked]
     return chosen, np.vstack([started, pool[chosen]])
 
 

@@ -6,28 +6,32 @@ runs, and merges their answers in start order:
 * with a kernel local solver (``lm``, ``auto``: ``solve_ik`` would run the
   chain kernel first) the round's starts go to the compiled kernel in one call
   (``ik._fast.lm_solve_many``, the same solve ``solve_ik`` makes from each
-  start), their answers are verified by Drake forward kinematics in one pass
-  (``ik._batch_fast.verify_positions``) and scored in one call;
+  start) and are scored in one call; every answer then passes the one
+  acceptance (``ik._acceptance.accept_at``: its Drake FK is the answer's
+  verification, one forward kinematics per answer) before it is merged or kept;
 * any other local solver, and every start whose kernel answer does not verify,
   goes through ``solve_ik`` one start at a time (SNOPT, IPOPT or Nelder-Mead,
   and the kernel's fallbacks).
 
 An answer within ``distinct_rad`` of a solution already kept is merged into
-it; every solution kept passes the one acceptance (``ik._acceptance.accept``:
+it; every answer merged or kept passes the one acceptance (``ik._acceptance.accept``:
 Drake FK position, limits) and the caller's ``accept`` when given (the
-obstacle work's clearance), which a kernel answer must also pass before it
-is merged, as in ``solve_ik``.
+obstacle work's clearance), as in ``solve_ik``.
+
+:func:`pick_starts` is the start filter of a multi-start round (Sect. 2.4.2),
+compiled with the chain kernel when numba is there.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 
 import numpy as np
 
-from drake_hyperik.ik._acceptance import Task, accept
-from drake_hyperik.ik._batch_fast import verify_positions
+import drake_hyperik.ik._chain_kernel as chain_kernel
+from drake_hyperik.ik._acceptance import Task, accept_at
 from drake_hyperik.ik._chain_batch import joint_distances
 from drake_hyperik.ik._fast import fast_solver, lm_solve_many
 from drake_hyperik.ik._program import IkOptions, build_ik
@@ -87,6 +91,7 @@ class Collector:
         self.task = Task(np.asarray(p, dtype=float), tolerance_m=self.ik_options.tolerance_m)
         self.kernel = options.local_solver in KERNEL_LOCAL and self.ik_options.approach_axis is None
         self.continuous = continuous_mask(model.arm)
+        self.joint_names = fast_solver(model).joint_names
         self._program = None
         self.solutions: list[IkResult] = []
         self.records: list[StartRecord] = []
@@ -112,22 +117,22 @@ class Collector:
             return [self._record(q, f, self._solve_ik(q)) for q, f in zip(starts, f_starts)]
         t0 = time.perf_counter()
         k = len(starts)
-        P = np.tile(self.p, (k, 1))
+        P = np.broadcast_to(self.p, (k, 3))
         Q, raw, steps = lm_solve_many(self.model, P, starts, max_iterations=100, converge_m=1e-13)
-        ee, err = verify_positions(self.model, Q, P)  # Drake FK of every answer, one pass
-        f_end, share = self.score(Q), (time.perf_counter() - t0) / k
+        f_end, share = self.score(Q).tolist(), (time.perf_counter() - t0) / k
         # Distances of every answer to every kept solution (a column each) and to each other.
         columns = joint_distances(self.found(), Q, self.continuous).tolist()
-        among = joint_distances(Q, Q, self.continuous)
+        among = joint_distances(Q, Q, self.continuous).tolist()
+        raw, steps, f_starts = raw.tolist(), steps.tolist(), np.asarray(f_starts, dtype=float).tolist()
         records = []
         for i in range(k):
-            index = self._nearest_of(columns, i) if err[i] <= self.ik_options.tolerance_m else -2
-            if index == -1:  # a new solution: the one acceptance (and the caller's) before it is kept
-                r = self._kernel_result(Q[i], ee[i], float(err[i]), float(raw[i]), int(steps[i]), share)
-                if r is not None:
-                    index = self._keep(r, columns, among[i].tolist())
-            elif index >= 0 and self.accept_q is not None and not self.accept_q(Q[i])[0]:
-                index = -1
+            q = Q[i]
+            # The one acceptance (Drake FK, limits; the caller's check) of every answer, merged or kept.
+            ok, figures, tip, err = self.accepts_at(q)
+            index = self._nearest_of(columns, i) if ok else -2
+            if index == -1:  # a new solution
+                r = self._kernel_result(q, tip, err, raw[i], steps[i], share, figures)
+                index = self._keep(r, columns, among[i])
             if index < 0:  # not verified: solve_ik from this start (the kernel's fallbacks)
                 r = self._solve_ik(starts[i])
                 records.append(self._record(starts[i], f_starts[i], r))
@@ -136,11 +141,11 @@ class Collector:
                 continue
             rec = StartRecord(
                 q_start=np.array(starts[i]),
-                f_start_mm2=float(f_starts[i]),
-                q_end=Q[i],
-                f_end_mm2=float(f_end[i]),
+                f_start_mm2=f_starts[i],
+                q_end=q,
+                f_end_mm2=f_end[i],
                 solution=index,
-                f_converged_mm2=float((raw[i] * 1000) ** 2),
+                f_converged_mm2=(raw[i] * 1000) ** 2,
             )
             self.records.append(rec)
             records.append(rec)
@@ -165,18 +170,15 @@ class Collector:
         """The kept solution within ``distinct_rad`` of ``q`` (the nearest), else -1."""
         return self._nearest_of(joint_distances(self.found(), q, self.continuous).tolist(), 0)
 
-    def _kernel_result(self, q, ee, err, raw, steps, share) -> IkResult | None:
-        """The ``IkResult`` of a verified kernel answer, if it passes the acceptance; else None."""
-        ok, figures = self.accepts(q)
-        if not ok:
-            return None
+    def _kernel_result(self, q, tip, err, raw, steps, share, figures) -> IkResult:
+        """The ``IkResult`` of a kernel answer that passed the acceptance (``figures``: its figures)."""
         figures.update({"stopped_by": "first_verified", "time_is_batch_share": True})
         return IkResult(
             target_m=self.p,
             q=q,
             success=True,
             error_m=err,
-            tip_m=ee,
+            tip_m=tip,
             solver="lm",
             iterations=steps,
             attempts=1,
@@ -184,7 +186,7 @@ class Collector:
             seed=self.seed,
             error_before_polish_m=raw,
             checks=figures,
-            joint_names=fast_solver(self.model).joint_names,
+            joint_names=self.joint_names,
             solver_requested=self.options.local_solver,
         )
 
@@ -202,11 +204,15 @@ class Collector:
 
     def accepts(self, q: np.ndarray) -> tuple[bool, dict]:
         """The one acceptance (``ik._acceptance.accept``: Drake FK position, limits), then the caller's."""
-        ok, figures = accept(self.model, q, self.task)
+        return self.accepts_at(q)[:2]
+
+    def accepts_at(self, q: np.ndarray) -> tuple[bool, dict, np.ndarray | None, float]:
+        """``accepts`` with the tip and position error of its Drake FK (``ik._acceptance.accept_at``)."""
+        ok, figures, tip, err = accept_at(self.model, q, self.task)
         if ok and self.accept_q is not None:
             ok, extra = self.accept_q(q)
             figures.update(extra)
-        return ok, figures
+        return ok, figures, tip, err
 
     def _record(self, q_start, f_start, r: IkResult) -> StartRecord:
         """Merge one ``solve_ik`` answer and record its start."""
@@ -227,3 +233,90 @@ class Collector:
         )
         self.records.append(rec)
         return rec
+
+
+_TWO_PI = 2.0 * math.pi
+
+
+def _within(X, i, Y, j, wrap, r, r2_out):
+    """Whether rows ``X[i]`` and ``Y[j]`` lie closer than ``r`` (wrapped distance, as ``joint_distances``).
+
+    The sum of squares stops as soon as it exceeds ``r2_out`` (a bound a little
+    above r^2): the distance is then certainly >= r, so the answer is the
+    full distance's ``< r`` without summing every joint.
+    """
+    s = 0.0
+    for k in range(X.shape[1]):
+        d = X[i, k] - Y[j, k]
+        if wrap[k] != 0.0:
+            d -= _TWO_PI * round(d / _TWO_PI)
+        s += d * d
+        if s > r2_out:
+            return False
+    return math.sqrt(s) < r
+
+
+def _pick(X, f, found, started, wrap, r, room, picked):
+    """Fill ``picked`` with the rows of ``X`` chosen as starts; their count (see :func:`pick_starts`)."""
+    r2_out = r * r * (1.0 + 1e-9)
+    count = 0
+    for i in range(X.shape[0]):
+        if count >= room:
+            break
+        free = True
+        for j in range(i):  # a better point within r (``X`` is in score order)
+            if f[j] < f[i] and _within(X, i, X, j, wrap, r, r2_out):
+                free = False
+                break
+        if free:
+            for j in range(found.shape[0]):
+                if _within(X, i, found, j, wrap, r, r2_out):
+                    free = False
+                    break
+        if free:
+            for j in range(started.shape[0]):
+                if _within(X, i, started, j, wrap, r, r2_out):
+                    free = False
+                    break
+        if free:
+            for c in range(count):
+                if _within(X, i, X, picked[c], wrap, r, r2_out):
+                    free = False
+                    break
+        if free:
+            picked[count] = i
+            count += 1
+    return count
+
+
+if chain_kernel.BACKEND == "numba":
+    import numba
+
+    _within = numba.njit(cache=True, nogil=True)(_within)
+    _pick = numba.njit(cache=True, nogil=True)(_pick)
+
+
+def pick_starts(
+    X: np.ndarray, f: np.ndarray, found: np.ndarray, started: np.ndarray, continuous: np.ndarray, r: float, room: int
+) -> list[int]:
+    """The start filter of a multi-start round: the rows of ``X`` to start local solves from.
+
+    ``X`` (m, n) are the round's kept points in score order (``f``, best
+    first; every better pool point is among them).  In that order a point is
+    chosen unless a better point of ``X``, a solution ``found``, a point
+    ``started`` from or a point already chosen lies within the critical
+    distance ``r`` (wrapped where ``continuous``), until ``room`` are chosen.
+    """
+    n = X.shape[1]
+    picked = np.empty(max(0, min(room, len(X))), dtype=np.int64)
+    count = _pick(
+        np.ascontiguousarray(X, dtype=float),
+        np.ascontiguousarray(f, dtype=float),
+        np.ascontiguousarray(found, dtype=float).reshape(-1, n),
+        np.ascontiguousarray(started, dtype=float).reshape(-1, n),
+        np.asarray(continuous, dtype=float),
+        float(r),
+        len(picked),
+        picked,
+    )
+    return picked[:count].tolist()
