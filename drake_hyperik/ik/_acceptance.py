@@ -22,7 +22,8 @@ import math
 
 import numpy as np
 
-from drake_hyperik.ik._solve import constraint_checks
+from drake_hyperik.ik._checks import constraint_checks, limit_checks
+from drake_hyperik.ik._fast import fast_solver
 from drake_hyperik.units import M_TO_MM
 
 # Exact distances this far below the clearance asked still count (GJK/EPA noise).
@@ -119,22 +120,41 @@ def accept_at(model, q, task: Task, verifier=None) -> tuple[bool, dict, np.ndarr
     position; producers that record the tip (``IkResult.tip_m``) take it from
     here rather than run forward kinematics twice.
     """
+    return _judge(model, q, task.p_W_m, task.tolerance_m, task, verifier)
+
+
+def accept_position(model, q, p_W_m: np.ndarray, tolerance_m: float) -> tuple[bool, dict, np.ndarray | None, float]:
+    """:func:`accept_at` of ``Task(p_W_m, tolerance_m)`` (a position and nothing else), without building the Task.
+
+    The latency path of one IK (``ik._solve``): the same rules, the same figures.
+    """
+    return _judge(model, q, p_W_m, tolerance_m, None, None)
+
+
+def _judge(model, q, p, tolerance_m, task: Task | None, verifier):
+    """The rules of :func:`accept`: ``task`` None is a position target ``p`` within ``tolerance_m`` alone."""
     q = np.asarray(q, dtype=float)
     values = q.tolist() if q.ndim == 1 else []
-    if len(values) != model.arm.num_positions or not all(map(math.isfinite, values)):
+    solver = fast_solver(model)
+    if len(values) != solver.nq or not all(map(math.isfinite, values)):
         return False, {"error_mm": None, "joint_limits_respected": False}, None, math.inf
-    X = model.tip_transform(q)
+    X = solver.tip_transform(q)  # Drake FK (on a bare plant context of the model's plant)
     tip = X.translation()
     x, y, z = tip.tolist()
-    px, py, pz = np.asarray(task.p_W_m, dtype=float).tolist()
+    px, py, pz = p.tolist() if type(p) is np.ndarray else np.asarray(p, dtype=float).tolist()
     # Plain floats: numpy's norm of three numbers costs more than the rest of the test.
     err = math.sqrt((x - px) ** 2 + (y - py) ** 2 + (z - pz) ** 2)
-    ok = err <= task.tolerance_m
-    held, figures = constraint_checks(
-        model, q, approach_axis=task.approach_axis, approach_angle_rad_max=task.approach_angle_rad
-    )
+    ok = err <= tolerance_m
+    if task is None or task.approach_axis is None:  # constraint_checks' limits, on the plain floats already here
+        held, figures = limit_checks(model, values, solver)
+    else:
+        held, figures = constraint_checks(
+            model, q, approach_axis=task.approach_axis, approach_angle_rad_max=task.approach_angle_rad
+        )
     figures["error_mm"] = err * M_TO_MM
     ok = ok and held
+    if task is None:
+        return bool(ok), figures, tip, err
     if task.R_WT is not None:
         R = X.rotation().matrix()
         c = (np.trace(np.asarray(task.R_WT, dtype=float).T @ R) - 1.0) / 2.0

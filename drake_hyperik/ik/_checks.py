@@ -43,20 +43,14 @@ def constraint_checks(
     q = np.asarray(q, dtype=float)
     values = q.tolist()
     if len(values) == model.arm.num_positions and all(map(math.isfinite, values)):
-        # Plain floats: a few numpy calls on 9 joints cost more than the loop.
-        violation = max(max(lo - v, v - hi) for v, (lo, hi) in zip(values, fast_solver(model).limit_pairs))
+        ok, figures = limit_checks(model, values)
     else:
         violation = (
             float(np.max(np.maximum(model.arm.q_lower - q, q - model.arm.q_upper)))
             if np.all(np.isfinite(q))
             else math.inf
         )
-    limits_ok = violation <= LIMIT_SLACK_RAD
-    figures = {
-        "joint_limits_respected": bool(limits_ok),
-        "joint_limit_violation_deg": max(0.0, math.degrees(violation)) if math.isfinite(violation) else None,
-    }
-    ok = limits_ok
+        ok, figures = _limit_figures(violation)
     if approach_axis is not None:
         angle = approach_angle_rad(model, q, approach_axis) if np.all(np.isfinite(q)) else math.inf
         holds = angle <= approach_angle_rad_max + APPROACH_SLACK_RAD
@@ -73,23 +67,37 @@ def constraint_checks(
     return bool(ok), figures
 
 
+def _limit_figures(violation: float) -> tuple[bool, dict]:
+    """Whether the largest limit excess ``violation`` is within the slack, and its figures."""
+    ok = violation <= LIMIT_SLACK_RAD
+    return ok, {
+        "joint_limits_respected": ok,
+        "joint_limit_violation_deg": max(0.0, math.degrees(violation)) if math.isfinite(violation) else None,
+    }
+
+
+def limit_checks(model, values: list[float], solver=None) -> tuple[bool, dict]:
+    """The joint-limit part of ``constraint_checks`` for finite joints ``values`` (one plain float per position).
+
+    The largest excess over the limits, in plain floats (a few numpy calls on
+    9 joints cost more than the loop); -inf on an arm without limits.
+    ``solver``: the model's ``fast_solver`` (its limits), when the caller has it.
+    """
+    solver = solver or fast_solver(model)
+    violation = -math.inf
+    if solver.limited:  # else every limit is infinite: each joint's excess is -inf
+        for v, (lo, hi) in zip(values, solver.limit_pairs):
+            if lo - v > violation:
+                violation = lo - v
+            if v - hi > violation:
+                violation = v - hi
+    return _limit_figures(violation)
+
+
 def kernel_limit_checks(model, q) -> tuple[bool, dict]:
     """``constraint_checks`` of a verified kernel answer (no approach axis, no reference), in plain floats.
 
     The limits are recomputed from the joints; on an arm without limits only
     finite joints count, and a verified answer's are (its Drake FK error is finite).
     """
-    solver = fast_solver(model)
-    if not solver.limited:
-        return True, {"joint_limits_respected": True, "joint_limit_violation_deg": None}
-    violation = -math.inf
-    for v, (lo, hi) in zip(q.tolist(), solver.limit_pairs):  # plain floats: ~1 us for 7 joints
-        if lo - v > violation:
-            violation = lo - v
-        if v - hi > violation:
-            violation = v - hi
-    ok = violation <= LIMIT_SLACK_RAD
-    return ok, {
-        "joint_limits_respected": ok,
-        "joint_limit_violation_deg": max(0.0, math.degrees(violation)) if math.isfinite(violation) else None,
-    }
+    return limit_checks(model, q.tolist())

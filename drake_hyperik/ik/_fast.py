@@ -79,7 +79,9 @@ class FastSolver:
         self.q_lower, self.q_upper = lower, upper
         self.limited = bool(arm.has_limits)
         self.limit_pairs = tuple(zip(lower.tolist(), upper.tolist()))  # plain floats, for cheap checks
-        default = np.asarray(model.plant.GetPositions(model.plant.CreateDefaultContext()), float)
+        # A bare plant context for the Drake FK that verifies answers (cheaper to update than the diagram's).
+        self.fk_context = model.plant.CreateDefaultContext()
+        default = np.asarray(model.plant.GetPositions(self.fk_context), float)
         self.q_fixed = np.where(lower == upper, lower, default)
         lo, hi = lower[self.columns], upper[self.columns]
         self.geom, self.limits = pack_chain(chain, lo, hi)
@@ -132,6 +134,11 @@ class FastSolver:
             )
         ep2, er2, it = chain_kernel.lm_run(self.geom, self.limits, target, q, self.work, packed)
         return q, math.sqrt(ep2), math.sqrt(er2), it
+
+    def tip_transform(self, q_plant: np.ndarray):
+        """The tool frame's pose X_WE at plant positions ``q_plant`` by Drake forward kinematics (``fk_context``)."""
+        self.model.plant.SetPositions(self.fk_context, q_plant)
+        return self.model.tip.CalcPoseInWorld(self.fk_context)
 
     def to_plant(self, q_chain: np.ndarray) -> np.ndarray:
         """Plant positions (nq,) of chain positions: off-chain entries at ``q_fixed``."""
@@ -227,6 +234,62 @@ def solve_ik_fast(
         the closest configuration found is returned) or ``not_solved``.
     """
     t0 = time.perf_counter()
+    p, best_q, best_err, steps, attempts, outside = kernel_answer(
+        model,
+        p_W,
+        seed=seed,
+        q_seed=q_seed,
+        tolerance_m=tolerance_m,
+        converge_m=converge_m,
+        max_iterations=max_iterations,
+        max_restarts=max_restarts,
+    )
+    solver = fast_solver(model)
+    # The one independent check: Drake forward kinematics from the returned joints.
+    ee = solver.tip_transform(best_q).translation()
+    ex, ey, ez = ee.tolist()
+    x, y, z = p.tolist()
+    error = math.sqrt((ex - x) ** 2 + (ey - y) ** 2 + (ez - z) ** 2)
+    success = error <= tolerance_m
+    result = IkResult(
+        target_m=p,
+        q=best_q,
+        success=success,
+        error_m=error,
+        tip_m=ee,
+        solver=SOLVER,
+        iterations=steps,
+        attempts=attempts,
+        solve_time_s=time.perf_counter() - t0,
+        seed=seed,
+        error_before_polish_m=best_err,
+        joint_names=solver.joint_names,
+    )
+    if not success:
+        explain_failure(result, model.arm, outside=outside, steps=steps)
+    return result
+
+
+def kernel_answer(
+    model: ArmModel,
+    p_W,
+    *,
+    seed: int,
+    q_seed: np.ndarray | None,
+    tolerance_m: float,
+    converge_m: float = 1e-13,
+    max_iterations: int = 100,
+    max_restarts: int = 20,
+) -> tuple[np.ndarray, np.ndarray, float, int, int, float]:
+    """The kernel's local solves of ``solve_ik_fast``, unverified: ``(P, q, kernel error, steps, attempts, outside)``.
+
+    ``P`` is the checked target (3,), ``q`` the best answer in plant positions,
+    its error by the kernel's own forward kinematics (m), the LM steps and the
+    starts used, and how far ``P`` lies beyond the reach ball (m; <= 0 inside).
+    The caller verifies ``q`` (``solve_ik_fast`` by Drake FK, ``solve_ik`` by
+    ``ik._acceptance.accept_at``).  ``tolerance_m`` stops the restarts (the
+    kernel's error within it); the arguments are ``solve_ik_fast``'s.
+    """
     p, x, y, z = _checked_target(p_W)
     solver = fast_solver(model)
     outside = solver.outside_m(x, y, z)
@@ -245,29 +308,7 @@ def solve_ik_fast(
         converge_m=converge_m,
         max_iterations=max_iterations,
     )
-    best_q = solver.to_plant(best_q)
-    # The one independent check: Drake forward kinematics from the returned joints.
-    ee = model.tip_position(best_q)
-    ex, ey, ez = ee.tolist()
-    error = math.sqrt((ex - x) ** 2 + (ey - y) ** 2 + (ez - z) ** 2)
-    success = error <= tolerance_m
-    result = IkResult(
-        target_m=p,
-        q=best_q,
-        success=success,
-        error_m=error,
-        tip_m=ee,
-        solver=SOLVER,
-        iterations=steps,
-        attempts=attempts,
-        solve_time_s=time.perf_counter() - t0,
-        seed=seed,
-        error_before_polish_m=best_err,
-        joint_names=solver.joint_names,
-    )
-    if not success:
-        _explain_failure(result, model.arm, p, outside=outside, attempts=attempts, steps=steps, error=error)
-    return result
+    return p, solver.to_plant(best_q), best_err, steps, attempts, outside
 
 
 def _checked_target(p_W) -> tuple[np.ndarray, float, float, float]:
@@ -318,13 +359,14 @@ def _restarts(
     return best_q, best_err, steps, attempts
 
 
-def _explain_failure(
-    result: IkResult, arm, p: np.ndarray, *, outside: float, attempts: int, steps: int, error: float
-) -> None:
-    """Set a failed result's status (``unreachable`` or ``not_solved``) and reason."""
+def explain_failure(result: IkResult, arm, *, outside: float, steps: int) -> None:
+    """Set a failed kernel result's status (``unreachable`` or ``not_solved``) and reason.
+
+    ``outside``: how far the target lies beyond the reach ball (m); ``steps``: LM steps made.
+    """
     if outside > 0:
         result.status = "unreachable"
-        dist = float(np.linalg.norm(p - arm.shoulder_m))
+        dist = float(np.linalg.norm(result.target_m - arm.shoulder_m))
         result.reason = (
             f"target is {dist * M_TO_MM:.3f} mm from the shoulder, beyond the arm's "
             f"reach of {arm.reach_m * M_TO_MM:.3f} mm; closest configuration reported"
@@ -332,7 +374,8 @@ def _explain_failure(
     else:
         result.status = "not_solved"
         result.reason = (
-            f"no verified solution in {attempts} starts ({steps} LM steps); best error {error * M_TO_MM:.3g} mm"
+            f"no verified solution in {result.attempts} starts ({steps} LM steps); "
+            f"best error {result.error_m * M_TO_MM:.3g} mm"
         )
 
 

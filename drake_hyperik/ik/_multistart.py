@@ -196,8 +196,10 @@ def multistart(
             break
         new = random_configurations(arm, rng, options.samples_per_round)
         sampled += len(new)
-        pool = np.vstack([pool, new])
-        pool_f = np.concatenate([pool_f, score(new)])
+        if len(pool):
+            pool, pool_f = np.vstack([pool, new]), np.concatenate([pool_f, score(new)])
+        else:
+            pool, pool_f = new, score(new)
         order = np.argsort(pool_f, kind="stable")
         keep = order[: max(1, int(math.ceil(options.keep_fraction * len(order))))]
         # Choose this round's starts before solving any of them.

@@ -117,7 +117,8 @@ class Collector:
             return [self._record(q, f, self._solve_ik(q)) for q, f in zip(starts, f_starts)]
         t0 = time.perf_counter()
         k = len(starts)
-        P = np.broadcast_to(self.p, (k, 3))
+        P = np.empty((k, 3))
+        P[:] = self.p
         Q, raw, steps = lm_solve_many(self.model, P, starts, max_iterations=100, converge_m=1e-13)
         f_end, share = self.score(Q).tolist(), (time.perf_counter() - t0) / k
         # Distances of every answer to every kept solution (a column each) and to each other.

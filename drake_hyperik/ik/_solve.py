@@ -31,11 +31,9 @@ from pydrake.solvers import SolutionResult
 
 from drake_hyperik.arm._plant import ArmModel
 from drake_hyperik.errors import InputError
-from drake_hyperik.ik._checks import (
-    constraint_checks,
-    kernel_limit_checks,
-)
-from drake_hyperik.ik._fast import solve_ik_fast
+from drake_hyperik.ik._acceptance import accept_position
+from drake_hyperik.ik._checks import constraint_checks
+from drake_hyperik.ik._fast import SOLVER, explain_failure, fast_solver, kernel_answer
 from drake_hyperik.ik._program import IkOptions, IkProgram, build_ik
 from drake_hyperik.ik._result import IkResult
 from drake_hyperik.ik._solvers import program_solver, solve_in_turn
@@ -96,41 +94,49 @@ def _hit_cap(result) -> bool:
 def _solve_lm(model, p, options, seed, q_first, accept, t0):
     """The chain kernel (``ik._fast``): its verified answer, an out-of-reach result, or None (fall back).
 
-    The latency path: the kernel's answer was checked by Drake FK in
-    ``solve_ik_fast``; here only the joint limits (recomputed from the joints,
-    when the arm has any) and ``accept`` are added.
+    The latency path: the kernel's best answer (``kernel_answer``) passes the
+    one acceptance (``ik._acceptance.accept_position``, ``accept``'s rules for a
+    position: Drake FK within the tolerance, finite joints, limits) and ``accept``
+    when given.
     """
-    r = solve_ik_fast(
-        model,
-        p,
-        seed=seed,
-        q_seed=q_first,
-        tolerance_m=options.tolerance_m,
-        max_restarts=max(0, min(options.max_attempts, 1000) - 1),
+    tol = options.tolerance_m
+    p, q, raw, steps, attempts, outside = kernel_answer(
+        model, p, seed=seed, q_seed=q_first, tolerance_m=tol, max_restarts=max(0, min(options.max_attempts, 1000) - 1)
     )
-    if r.success:
-        holds, figures = kernel_limit_checks(model, r.q)
-        if holds and accept is not None:
-            holds, extra = accept(r.q)
-            figures.update(extra)
-        if not holds:
-            return None
+    ok, figures, tip, err = accept_position(model, q, p, tol)
+    if ok and accept is not None:
+        ok, extra = accept(q)
+        figures.update(extra)
+    if not ok and (err <= tol or outside <= 0 or tip is None):
+        return None  # not verified (or a check the kernel cannot take failed): the program formulation
+    result = IkResult(
+        target_m=p,
+        q=q,
+        success=ok,
+        error_m=err,
+        tip_m=tip,
+        solver=SOLVER,
+        iterations=steps,
+        attempts=attempts,
+        seed=seed,
+        error_before_polish_m=raw,
+        checks=figures,
+        joint_names=fast_solver(model).joint_names,
+    )
+    if ok:
         figures["stopped_by"] = "first_verified"
-    elif r.status == "unreachable":
-        # The true closest configuration when it can be constructed (the kernel's may stop short of it).
+    else:  # out of reach: the true closest configuration when it can be constructed (the kernel's may stop short)
+        explain_failure(result, model.arm, outside=outside, steps=steps)
         q_far = stretched_toward(model, p)
         if q_far is not None:
             ee = model.tip_position(q_far)
-            err = float(np.linalg.norm(ee - r.target_m))
-            if err <= r.error_m:
-                r.q, r.tip_m, r.error_m = q_far, ee, err
-        figures = constraint_checks(model, r.q)[1]
-        figures["stopped_by"] = "unreachable"
-    else:
-        return None
-    r.checks = figures
-    r.solve_time_s = time.perf_counter() - t0
-    return r
+            err_far = float(np.linalg.norm(ee - p))
+            if err_far <= result.error_m:
+                result.q, result.tip_m, result.error_m = q_far, ee, err_far
+        result.checks = constraint_checks(model, result.q)[1]
+        result.checks["stopped_by"] = "unreachable"
+    result.solve_time_s = time.perf_counter() - t0
+    return result
 
 
 _KERNEL_FIRST = ("auto", "lm")
