@@ -38,6 +38,7 @@ from drake_hyperik.arm._model_arm import build_model_from_file
 from drake_hyperik.arm._model_file import ModelFileSpec
 from drake_hyperik.arm._plant import ArmModel, build_model
 from drake_hyperik.bench._batch import BATCH_TARGET_S, BatchFigures, batch_check, best_of, measure_batch
+from drake_hyperik.bench._paired import PairedRatio, paired_w1, peer_options
 from drake_hyperik.bench._peers import PEERS, run_peer
 from drake_hyperik.bench._targets import Check, Target, print_checks, print_targets
 from drake_hyperik.errors import InputError
@@ -217,15 +218,10 @@ def run_peers(model: ArmModel, P: np.ndarray, starts: np.ndarray, *, seed: int) 
     """Every peer of ``PEERS`` on the same targets and starts: ``(name, row or None, config or reason)``."""
     out: list[tuple[str, Row | None, str]] = []
     for key in PEERS:
-        options = {"tol_m": TOL_M, "joint_limits": bool(model.arm.has_limits)}
-        if key in ("rtb", "pinocchio"):  # TRAC-IK's restarts take no seed
-            options["seed"] = seed
+        options = peer_options(model, key, seed)
         r = run_peer(key, dh_table(PAPER_ARM), P, starts, **options)
-        if len(P) == 0:  # the header's configuration line only
-            out.append((r.name, None, r.config if r.available else r.reason))
-            continue
-        if not r.available:
-            out.append((r.name, None, r.reason))
+        if len(P) == 0 or not r.available:  # the header's configuration line only, or why it did not run
+            out.append((r.name, None, (r.config if r.available else r.reason) if len(P) == 0 else r.reason))
             continue
         assert r.q is not None and r.reported_success is not None  # an available peer's answers
         claimed = int(np.sum(r.reported_success))
@@ -309,19 +305,23 @@ def _print_peers(model, P, starts, *, seed: int, ours: dict) -> list[Row]:
     return peer_rows
 
 
-def _speed_goals(ours: dict, peer_rows: list[Row], ms: dict, batches: list[BatchFigures]) -> list[Target]:
-    """The speed targets W1 (one IK vs the fastest peer), W1b (batch, 9 and 7 DOF) and W2 (multi-start)."""
+def _speed_goals(
+    ours: dict, peer_rows: list[Row], ms: dict, batches: list[BatchFigures], paired: PairedRatio | None = None
+) -> list[Target]:
+    """The speed targets W1 (one IK vs the fastest peer; met by the ``paired`` ratio when measured),
+    W1b (batch, 9 and 7 DOF) and W2 (multi-start)."""
     lm = ours["drake lm"]
     auto = ours["drake auto"]
     goals = []
     if peer_rows:
         fastest = min(peer_rows, key=lambda r: r.median_s)
+        ratio = paired.median if paired is not None else auto.median_s / fastest.median_s
         goals.append(
             Target(
                 "W1: our one IK (solve_ik, default solver auto, median) <= 0.5 x the fastest peer's",
-                auto.median_s <= 0.5 * fastest.median_s,
+                ratio <= 0.5,
                 f"{auto.median_s * 1e3:.4f} ms vs {fastest.name} {fastest.median_s * 1e3:.4f} ms "
-                f"(ratio {auto.median_s / fastest.median_s:.2f})",
+                f"(ratio {auto.median_s / fastest.median_s:.2f}" + (f"; {paired.text()})" if paired else ")"),
             )
         )
     else:
@@ -445,5 +445,6 @@ def bench_ik(*, targets: int = 1000, seed: int = 0, peer: bool = True, multistar
 
     # 5. The speed targets (reported) and the verification lines (the exit code).
     print()
-    print_targets(_speed_goals(ours, peer_rows, ms, [best_of(batches), best_of(batches7)]))
+    paired = paired_w1(model, P, starts, [(r.name, r.median_s) for r in peer_rows], seed=seed) if peer_rows else None
+    print_targets(_speed_goals(ours, peer_rows, ms, [best_of(batches), best_of(batches7)], paired))
     return print_checks(checks)

@@ -58,6 +58,7 @@ class FastSolver:
         backend: ``numba`` or ``python`` (see ``ik._chain_kernel``).
         n: Chain columns; ``nq``: plant positions.
         columns: Plant index of each chain column.
+        continuous: Per plant position, True where it has no limits (its distances wrap); read only.
         q_fixed: Plant positions with every off-chain entry at its held
             value (equal limits) or its default.
         scale_m: The chain's length (m); the damping is relative to its square.
@@ -78,6 +79,8 @@ class FastSolver:
         lower, upper = np.asarray(arm.q_lower, float), np.asarray(arm.q_upper, float)
         self.q_lower, self.q_upper = lower, upper
         self.limited = bool(arm.has_limits)
+        self.continuous = ~(np.isfinite(lower) | np.isfinite(upper))
+        self.continuous.setflags(write=False)
         self.limit_pairs = tuple(zip(lower.tolist(), upper.tolist()))  # plain floats, for cheap checks
         # A bare plant context for the Drake FK that verifies answers (cheaper to update than the diagram's).
         self.fk_context = model.plant.CreateDefaultContext()

@@ -236,16 +236,17 @@ def _choose_starts(col, pool, pool_f, keep, started, rc):
 def _finish(col, p, kind, seed, t0, sampled, reference):
     best = None
     if col.solutions:
-        errs = np.array([s.error_m for s in col.solutions])
+        errs = [s.error_m for s in col.solutions]
         # Verified solutions all sit at f ~ 0 (to the paper's precision); the
         # global minimum is the smallest error, ties (within 1e-12 mm) broken
         # by the smallest joint displacement from the reference start.
-        tied = np.flatnonzero(errs <= errs.min() + 1e-15)
+        least = min(errs) + 1e-15
+        tied = [i for i, e in enumerate(errs) if e <= least]
         if reference is not None and len(tied) > 1:
             d = joint_distance(col.model.arm, np.array([col.solutions[i].q for i in tied]), reference)
-            best = col.solutions[int(tied[np.argmin(d)])]
+            best = col.solutions[tied[int(np.argmin(d))]]
         else:
-            best = col.solutions[int(tied[0])]
+            best = col.solutions[tied[0]]
     return MultiStartResult(
         target_m=p,
         kind=kind,

@@ -75,6 +75,19 @@ def continuous_mask(arm) -> np.ndarray:
     return ~(np.isfinite(arm.q_lower) | np.isfinite(arm.q_upper))
 
 
+_LOCAL_OPTIONS: dict[str, IkOptions] = {}  # read only, as solve_ik's default options
+
+
+def _local_options(ik_options: IkOptions | None, local_solver: str) -> IkOptions:
+    """The options of one local solve: ``ik_options`` (default ``IkOptions()``) with the local solver, one start."""
+    if ik_options is None:
+        cached = _LOCAL_OPTIONS.get(local_solver)
+        if cached is None:
+            cached = _LOCAL_OPTIONS[local_solver] = _local_options(IkOptions(), local_solver)
+        return cached
+    return dataclasses.replace(ik_options, solver=local_solver, solve_type="first", max_attempts=1)
+
+
 class Collector:
     """Runs local solves and merges their answers into distinct solutions.
 
@@ -86,12 +99,11 @@ class Collector:
     def __init__(self, model, p, options, seed, score, accept_q, ik_options):
         self.model, self.p, self.options, self.seed = model, p, options, seed
         self.score, self.accept_q = score, accept_q
-        base = ik_options or IkOptions()
-        self.ik_options = dataclasses.replace(base, solver=options.local_solver, solve_type="first", max_attempts=1)
+        self.ik_options = _local_options(ik_options, options.local_solver)
         self.task = Task(np.asarray(p, dtype=float), tolerance_m=self.ik_options.tolerance_m)
         self.kernel = options.local_solver in KERNEL_LOCAL and self.ik_options.approach_axis is None
-        self.continuous = continuous_mask(model.arm)
-        self.joint_names = fast_solver(model).joint_names
+        solver = fast_solver(model)
+        self.continuous, self.joint_names = solver.continuous, solver.joint_names
         self._program = None
         self.solutions: list[IkResult] = []
         self.records: list[StartRecord] = []
