@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import math
 import time
-import weakref
 
 import numpy as np
 
@@ -194,14 +193,16 @@ class FastSolver:
         return math.sqrt((x - sx) ** 2 + (y - sy) ** 2 + (z - sz) ** 2) - self.reach_m
 
 
-_SOLVERS: "weakref.WeakKeyDictionary[object, FastSolver]" = weakref.WeakKeyDictionary()
+_SOLVERS: dict[int, FastSolver] = {}
+"""Per model (by ``id``): its solver.  A solver holds its model, so a model with a solver is never freed
+(as with a weak-keyed map, whose value would hold its key) and its ``id`` is never reused."""
 
 
 def fast_solver(model) -> FastSolver:
     """The cached :class:`FastSolver` of ``model``."""
-    s = _SOLVERS.get(model)
-    if s is None:
-        s = _SOLVERS[model] = FastSolver(model)
+    s = _SOLVERS.get(id(model))
+    if s is None or s.model is not model:
+        s = _SOLVERS[id(model)] = FastSolver(model)
     return s
 
 
