@@ -65,3 +65,25 @@ def test_missed_targets_never_fail_and_failed_checks_do(capsys):
     assert print_checks([Check("a", True, "1/1"), Check("b", False, "0/1")]) == 1
     out = capsys.readouterr().out
     assert "[missed] fast: 9 ms" in out and "[met] small: 1" in out and "[FAILED] b: 0/1" in out
+
+
+def test_paired_ratio_times_ours_and_the_peer_in_turn_on_every_chunk(monkeypatch, paper_model):
+    """paired_ratio alternates ours and the peer chunk by chunk, pass after pass, one ratio per pair; None without
+    the peer."""
+    import drake_hyperik.bench._paired as paired
+
+    calls = []
+
+    def fake_peer(key, dh, P, starts, **options):
+        calls.append(len(P))
+        return PeerResult("fake peer", True, times_s=np.full(len(P), 1.0))
+
+    monkeypatch.setattr(paired, "run_peer", fake_peer)
+    Q = np.random.default_rng(0).uniform(-1, 1, (5, 9))
+    targets = np.array([paper_model.tip_position(q) for q in Q])
+    r = paired.paired_ratio(paper_model, None, targets, Q, seed=0, peer="rtb", peer_options={}, chunk=2, passes=2)
+    assert calls == [2, 2, 1, 2, 2, 1] and len(r.ratios) == 6 and r.peer == "fake peer"
+    assert all(0 < x < 1e-2 for x in r.ratios)  # ours: microseconds against the fake peer's second
+    assert "median" in r.text() and "6 chunk ratios" in r.text()
+    monkeypatch.setattr(paired, "run_peer", lambda *a, **k: PeerResult("fake peer", False, reason="absent"))
+    assert paired.paired_ratio(paper_model, None, targets, Q, seed=0, peer="rtb", peer_options={}) is None

@@ -114,3 +114,28 @@ def test_an_answer_the_caller_rejects_is_never_kept(paper_model):
     assert len(r.starts) == 8
     assert all(s.q[0] <= 0 and s.checks["hook"] for s in r.solutions)
     assert all(rec.solution == -1 or r.solutions[rec.solution].q[0] <= 0 for rec in r.starts)
+
+
+def test_the_compiled_start_filter_follows_the_critical_distance_rule():
+    """pick_starts chooses, in score order, exactly the points no better point, solution, earlier start or chosen
+    point lies within the critical distance of (the rule computed from full distance matrices)."""
+    from drake_hyperik.ik._chain_batch import joint_distances
+    from drake_hyperik.ik._multistart_solves import pick_starts
+
+    rng = np.random.default_rng(11)
+    wrap = np.array([True, False, True, True, False, True])
+    for trial in range(40):
+        X = rng.uniform(-1.0, 1.0, (40, 6)) * (1 + trial % 3)
+        f = np.sort(rng.integers(0, 30, 40).astype(float))  # ties included
+        found, started = rng.uniform(-2, 2, (trial % 3, 6)), rng.uniform(-2, 2, (trial % 2, 6))
+        r, room = 1.2 + 0.3 * (trial % 5), 1 + trial % 12
+        near = joint_distances(X, X, wrap) < r
+        blocked = np.any(near & (f[None, :] < f[:, None]), axis=1)
+        for other in (found, started):
+            if len(other):
+                blocked |= np.any(joint_distances(X, other, wrap) < r, axis=1)
+        expected: list[int] = []
+        for i in np.flatnonzero(~blocked):
+            if len(expected) < room and not any(near[i, j] for j in expected):
+                expected.append(int(i))
+        assert pick_starts(X, f, found, started, wrap, r, room) == expected

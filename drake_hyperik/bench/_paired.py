@@ -74,6 +74,7 @@ def paired_ratio(
     """
     options = IkOptions()
     program = build_ik(model, options)
+    solve_ik(model, P[0], options=options, program=program, seed=seed)  # warm-up: numba loads the kernel once
     ratios = []
     name = peer
     for _ in range(passes):
