@@ -84,13 +84,14 @@ def limit_checks(model, values: list[float], solver=None) -> tuple[bool, dict]:
     ``solver``: the model's ``fast_solver`` (its limits), when the caller has it.
     """
     solver = solver or fast_solver(model)
+    if not solver.limited:  # every limit infinite: each joint's excess is -inf (_limit_figures(-inf))
+        return True, {"joint_limits_respected": True, "joint_limit_violation_deg": None}
     violation = -math.inf
-    if solver.limited:  # else every limit is infinite: each joint's excess is -inf
-        for v, (lo, hi) in zip(values, solver.limit_pairs):
-            if lo - v > violation:
-                violation = lo - v
-            if v - hi > violation:
-                violation = v - hi
+    for v, (lo, hi) in zip(values, solver.limit_pairs):
+        if lo - v > violation:
+            violation = lo - v
+        if v - hi > violation:
+            violation = v - hi
     return _limit_figures(violation)
 
 
