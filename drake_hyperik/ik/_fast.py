@@ -291,7 +291,7 @@ def kernel_answer(
     its error by the kernel's own forward kinematics (m), the LM steps and the
     starts used, and how far ``P`` lies beyond the reach ball (m; <= 0 inside).
     The caller verifies ``q`` (``solve_ik_fast`` by Drake FK, ``solve_ik`` by
-    ``ik._acceptance.accept_at``).  ``tolerance_m`` stops the restarts (the
+    ``ik._acceptance.accept_position``).  ``tolerance_m`` stops the restarts (the
     kernel's error within it); the arguments are ``solve_ik_fast``'s.
     """
     p, x, y, z = _checked_target(p_W)
