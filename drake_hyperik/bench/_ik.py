@@ -1,19 +1,15 @@
 """``hyperik bench ik``: verified success and solve time of our solvers and of every installed peer.
 
 On N seeded random reachable targets (forward kinematics of uniform random
-configurations) and N seeded random starts, in one run:
-
-* ours -- ``solve_ik`` with the chain-kernel LM and SNOPT (every target),
-  IPOPT and Nelder-Mead (a share of them), each from the shared start then
-  seeded restarts, ``solve_ik_fast`` alone (the LM without ``solve_ik``'s
-  constraint checks), and the
-  batch (``solve_batch``, arrays, and ``solve_ik_batch``, one result each;
-  timed as wall time divided by the number of targets: a throughput figure
-  beside the others' latency);
-* every peer of :mod:`drake_hyperik.bench._peers` that is installed (Robotics
-  Toolbox ``ik_LM``, Pinocchio DLS, TRAC-IK), from the same starts, each
-  configured so that its own stopping rule implies 0.9 x our accuracy (its
-  configuration line is printed).
+configurations) and N seeded random starts, in one run: ours -- ``solve_ik``
+with the chain-kernel LM and SNOPT (every target), IPOPT and Nelder-Mead (a
+share of them), each from the shared start then seeded restarts,
+``solve_ik_fast`` alone (the LM without ``solve_ik``'s constraint checks), and
+the batch (``solve_batch``, arrays, and ``solve_ik_batch``, one result each;
+wall time / targets: a throughput beside the others' latency); every installed
+peer of :mod:`drake_hyperik.bench._peers` (Robotics Toolbox ``ik_LM``,
+Pinocchio DLS, TRAC-IK) from the same starts, each stopped at 0.9 x our
+accuracy (its configuration line is printed).
 
 Success is recomputed for every row from the returned joints by Drake forward
 kinematics: error <= 1e-6 mm.  Our claimed successes are checked again by the
@@ -21,7 +17,8 @@ D-H forward kinematics (numpy, independent of Drake); that is the only check
 that can fail the command.  Then the paper's multi-start case: 10 distinct
 solutions of (18, 18, 20) mm; then the batch on the paper's arm and on the
 bundled 7-DOF arm (``arm7_tool.urdf``) beside what its LM and its Drake FK
-cost alone (``bench._batch``).  Speed targets W1, W1b (<= 5 us per verified
+cost alone (``bench._batch``).  Speed targets W1 (judged by the ratio timed in
+pairs with the fastest peer, ``bench._paired``), W1b (<= 5 us per verified
 target) and W2 (<= 2 ms) are printed as ``[met]``/``[missed]`` and never fail
 the command (times on a shared machine; CPU times are printed beside).
 """
@@ -61,6 +58,8 @@ MULTISTART_TARGET_M = np.array([0.018, 0.018, 0.020])
 
 MULTISTART_TARGET_S = 2e-3
 """Issue 16's target: 10 distinct solutions of it in <= 2 ms (median)."""
+
+MULTISTART_RUNS = 3  # runs of each seed: the median of a few more runs is steadier on a shared machine
 
 
 @dataclasses.dataclass
@@ -257,13 +256,14 @@ def run_multistart(model: ArmModel, *, seed: int, seeds: int) -> tuple[list[str]
         for _ in range(2):  # warm-up: numba loads its kernels, Python specialises the loops
             multistart(model, p, options=options, seed=seed)
         times, cpu, counts, worst = [], [], [], 0.0
-        for k in range(seeds):
+        for k in range(seeds * MULTISTART_RUNS):  # each seed MULTISTART_RUNS times in turn (the same answers)
             c0 = time.process_time()
-            ms = multistart(model, p, options=options, seed=seed + k)
+            ms = multistart(model, p, options=options, seed=seed + k % seeds)
             cpu.append(time.process_time() - c0)
             times.append(ms.elapsed_s)
-            counts.append(len(ms.solutions))
-            if ms.solutions:
+            if k < seeds:
+                counts.append(len(ms.solutions))
+            if ms.solutions and k < seeds:
                 e = np.linalg.norm(tip_position(PAPER_ARM, np.array([s.q for s in ms.solutions])) - p, axis=1)
                 worst = max(worst, float(np.max(e)))
         t = float(np.median(times))
@@ -279,7 +279,7 @@ def run_multistart(model: ArmModel, *, seed: int, seeds: int) -> tuple[list[str]
         lines.append(
             f"{local:<14} {min(counts):>8} {str(verified):>12} {t * 1e3:9.2f} {np.median(cpu) * 1e3:8.2f} "
             f"{45.0 / t:9,.0f}x"
-            f"   (median of {seeds} seed(s) from {seed}; fewest distinct {min(counts)})"
+            f"   (median of {seeds} seed(s) from {seed} x {MULTISTART_RUNS} runs; fewest distinct {min(counts)})"
         )
     return lines, checks, figures
 
