@@ -200,3 +200,15 @@ def test_solve_batch_answers_do_not_depend_on_the_worker_threads():
         assert np.array_equal(r.q, runs[0].q) and np.array_equal(r.error_m, runs[0].error_m)
         assert np.array_equal(r.attempts, runs[0].attempts) and np.array_equal(r.iterations, runs[0].iterations)
     assert runs[0].success.all() and runs[0].attempts.max() > 1  # some targets needed a restart
+
+
+def test_the_solvers_random_configurations_are_the_starts_module_draws(paper_model):
+    """FastSolver.random_configurations draws exactly ik._starts.random_configurations' numbers (limits and none)."""
+    from drake_hyperik.ik._fast import fast_solver
+    from drake_hyperik.ik._starts import random_configurations
+
+    lim = math.radians(50)
+    for model in (paper_model, build_model(ArmSpec(q_lower_rad=(-lim,) * 9, q_upper_rad=(lim,) * 9))):
+        a = fast_solver(model).random_configurations(np.random.default_rng(4), 30)
+        b = random_configurations(model.arm, np.random.default_rng(4), 30)
+        assert np.array_equal(a, b)

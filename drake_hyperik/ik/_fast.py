@@ -158,6 +158,10 @@ class FastSolver:
         """Seeded uniform chain start within the limits ([-pi, pi] where there are none)."""
         return self.to_chain(self.start_lo + self.start_span * rng.random(self.nq))
 
+    def random_configurations(self, rng: np.random.Generator, count: int) -> np.ndarray:
+        """``ik._starts.random_configurations`` of the model's arm (the same draws), its box computed once."""
+        return self.start_lo + self.start_span * rng.random((count, self.nq))
+
     def generator(self, seed: int) -> np.random.Generator:
         """This solver's generator, reset to a state that depends only on ``seed``.
 

@@ -38,6 +38,7 @@ from drake_hyperik.arm._arm import wrap_angle
 from drake_hyperik.arm._plant import ArmModel, as_arm
 from drake_hyperik.errors import InputError
 from drake_hyperik.ik._chain_batch import joint_distances, tip_positions
+from drake_hyperik.ik._fast import fast_solver
 from drake_hyperik.ik._multistart_solves import (
     Collector,
     StartRecord,
@@ -48,7 +49,6 @@ from drake_hyperik.ik._multistart_solves import (
 from drake_hyperik.ik._program import IkOptions
 from drake_hyperik.ik._result import IkResult
 from drake_hyperik.ik._solvers import SOLVERS
-from drake_hyperik.ik._starts import random_configurations
 
 
 @dataclasses.dataclass
@@ -186,6 +186,7 @@ def multistart(
     score = score or _default_score(model, p)
     rng = np.random.default_rng(seed)
     col = Collector(model, p, options, seed, score, accept, ik_options)
+    draw = fast_solver(model).random_configurations  # random_configurations(arm, ...), the same draws
     pool = np.empty((0, arm.num_positions))
     pool_f = np.empty(0)
     started = np.empty((0, arm.num_positions))
@@ -194,7 +195,7 @@ def multistart(
     for _ in range(options.max_rounds):
         if len(col.records) >= options.starts or time.perf_counter() - t0 > options.time_budget_s:
             break
-        new = random_configurations(arm, rng, options.samples_per_round)
+        new = draw(rng, options.samples_per_round)
         sampled += len(new)
         if len(pool):
             pool, pool_f = np.vstack([pool, new]), np.concatenate([pool_f, score(new)])
@@ -230,7 +231,7 @@ def _choose_starts(col, pool, pool_f, keep, started, rc):
     # ``keep`` is a prefix of the pool sorted by score: every better pool point is in it.
     picked = pick_starts(pool[keep], pool_f[keep], col.found(), started, col.continuous, rc, room)
     chosen = [int(keep[j]) for j in picked]
-    return chosen, np.vstack([started, pool[chosen]])
+    return chosen, np.vstack([started, pool[chosen]]) if len(started) else pool[chosen]
 
 
 def _finish(col, p, kind, seed, t0, sampled, reference):

@@ -117,7 +117,9 @@ class Collector:
 
     def found(self) -> np.ndarray:
         """The kept solutions' joints, (k, n)."""
-        return np.array([s.q for s in self.solutions]).reshape(-1, self.model.arm.num_positions)
+        if not self.solutions:
+            return np.empty((0, len(self.continuous)))
+        return np.array([s.q for s in self.solutions])
 
     def solve(self, q_start: np.ndarray, f_start: float) -> StartRecord:
         """One local solve from ``q_start`` (score ``f_start``), merged."""
