@@ -230,7 +230,7 @@ def _choose_starts(col, pool, pool_f, keep, started, rc):
         return [], started
     # ``keep`` is a prefix of the pool sorted by score: every better pool point is in it.
     picked = pick_starts(pool[keep], pool_f[keep], col.found(), started, col.continuous, rc, room)
-    chosen = [int(keep[j]) for j in picked]
+    chosen = keep[picked].tolist()
     return chosen, np.vstack([started, pool[chosen]]) if len(started) else pool[chosen]
 
 
