@@ -1,19 +1,15 @@
 """``hyperik bench ik``: verified success and solve time of our solvers and of every installed peer.
 
 On N seeded random reachable targets (forward kinematics of uniform random
-configurations) and N seeded random starts, in one run:
-
-* ours -- ``solve_ik`` with the chain-kernel LM and SNOPT (every target),
-  IPOPT and Nelder-Mead (a share of them), each from the shared start then
-  seeded restarts, ``solve_ik_fast`` alone (the LM without ``solve_ik``'s
-  constraint checks), and the
-  batch (``solve_batch``, arrays, and ``solve_ik_batch``, one result each;
-  timed as wall time divided by the number of targets: a throughput figure
-  beside the others' latency);
-* every peer of :mod:`drake_hyperik.bench._peers` that is installed (Robotics
-  Toolbox ``ik_LM``, Pinocchio DLS, TRAC-IK), from the same starts, each
-  configured so that its own stopping rule implies 0.9 x our accuracy (its
-  configuration line is printed).
+configurations) and N seeded random starts, in one run: ours -- ``solve_ik``
+with the chain-kernel LM and SNOPT (every target), IPOPT and Nelder-Mead (a
+share of them), each from the shared start then seeded restarts,
+``solve_ik_fast`` alone (the LM without ``solve_ik``'s constraint checks), and
+the batch (``solve_batch``, arrays, and ``solve_ik_batch``, one result each;
+wall time / targets: a throughput beside the others' latency); every installed
+peer of :mod:`drake_hyperik.bench._peers` (Robotics Toolbox ``ik_LM``,
+Pinocchio DLS, TRAC-IK) from the same starts, each stopped at 0.9 x our
+accuracy (its configuration line is printed).
 
 Success is recomputed for every row from the returned joints by Drake forward
 kinematics: error <= 1e-6 mm.  Our claimed successes are checked again by the
@@ -21,7 +17,8 @@ D-H forward kinematics (numpy, independent of Drake); that is the only check
 that can fail the command.  Then the paper's multi-start case: 10 distinct
 solutions of (18, 18, 20) mm; then the batch on the paper's arm and on the
 bundled 7-DOF arm (``arm7_tool.urdf``) beside what its LM and its Drake FK
-cost alone (``bench._batch``).  Speed targets W1, W1b (<= 5 us per verified
+cost alone (``bench._batch``).  Speed targets W1 (judged by the ratio timed in
+pairs with the fastest peer, ``bench._paired``), W1b (<= 5 us per verified
 target) and W2 (<= 2 ms) are printed as ``[met]``/``[missed]`` and never fail
 the command (times on a shared machine; CPU times are printed beside).
 """
@@ -38,6 +35,7 @@ from drake_hyperik.arm._model_arm import build_model_from_file
 from drake_hyperik.arm._model_file import ModelFileSpec
 from drake_hyperik.arm._plant import ArmModel, build_model
 from drake_hyperik.bench._batch import BATCH_TARGET_S, BatchFigures, batch_check, best_of, measure_batch
+from drake_hyperik.bench._paired import PairedRatio, paired_w1, peer_options
 from drake_hyperik.bench._peers import PEERS, run_peer
 from drake_hyperik.bench._targets import Check, Target, print_checks, print_targets
 from drake_hyperik.errors import InputError
@@ -60,6 +58,8 @@ MULTISTART_TARGET_M = np.array([0.018, 0.018, 0.020])
 
 MULTISTART_TARGET_S = 2e-3
 """Issue 16's target: 10 distinct solutions of it in <= 2 ms (median)."""
+
+MULTISTART_RUNS = 3  # runs of each seed: the median of a few more runs is steadier on a shared machine
 
 
 @dataclasses.dataclass
@@ -217,15 +217,10 @@ def run_peers(model: ArmModel, P: np.ndarray, starts: np.ndarray, *, seed: int) 
     """Every peer of ``PEERS`` on the same targets and starts: ``(name, row or None, config or reason)``."""
     out: list[tuple[str, Row | None, str]] = []
     for key in PEERS:
-        options = {"tol_m": TOL_M, "joint_limits": bool(model.arm.has_limits)}
-        if key in ("rtb", "pinocchio"):  # TRAC-IK's restarts take no seed
-            options["seed"] = seed
+        options = peer_options(model, key, seed)
         r = run_peer(key, dh_table(PAPER_ARM), P, starts, **options)
-        if len(P) == 0:  # the header's configuration line only
-            out.append((r.name, None, r.config if r.available else r.reason))
-            continue
-        if not r.available:
-            out.append((r.name, None, r.reason))
+        if len(P) == 0 or not r.available:  # the header's configuration line only, or why it did not run
+            out.append((r.name, None, (r.config if r.available else r.reason) if len(P) == 0 else r.reason))
             continue
         assert r.q is not None and r.reported_success is not None  # an available peer's answers
         claimed = int(np.sum(r.reported_success))
@@ -261,13 +256,14 @@ def run_multistart(model: ArmModel, *, seed: int, seeds: int) -> tuple[list[str]
         for _ in range(2):  # warm-up: numba loads its kernels, Python specialises the loops
             multistart(model, p, options=options, seed=seed)
         times, cpu, counts, worst = [], [], [], 0.0
-        for k in range(seeds):
+        for k in range(seeds * MULTISTART_RUNS):  # each seed MULTISTART_RUNS times in turn (the same answers)
             c0 = time.process_time()
-            ms = multistart(model, p, options=options, seed=seed + k)
+            ms = multistart(model, p, options=options, seed=seed + k % seeds)
             cpu.append(time.process_time() - c0)
             times.append(ms.elapsed_s)
-            counts.append(len(ms.solutions))
-            if ms.solutions:
+            if k < seeds:
+                counts.append(len(ms.solutions))
+            if ms.solutions and k < seeds:
                 e = np.linalg.norm(tip_position(PAPER_ARM, np.array([s.q for s in ms.solutions])) - p, axis=1)
                 worst = max(worst, float(np.max(e)))
         t = float(np.median(times))
@@ -283,7 +279,7 @@ def run_multistart(model: ArmModel, *, seed: int, seeds: int) -> tuple[list[str]
         lines.append(
             f"{local:<14} {min(counts):>8} {str(verified):>12} {t * 1e3:9.2f} {np.median(cpu) * 1e3:8.2f} "
             f"{45.0 / t:9,.0f}x"
-            f"   (median of {seeds} seed(s) from {seed}; fewest distinct {min(counts)})"
+            f"   (median of {seeds} seed(s) from {seed} x {MULTISTART_RUNS} runs; fewest distinct {min(counts)})"
         )
     return lines, checks, figures
 
@@ -309,19 +305,23 @@ def _print_peers(model, P, starts, *, seed: int, ours: dict) -> list[Row]:
     return peer_rows
 
 
-def _speed_goals(ours: dict, peer_rows: list[Row], ms: dict, batches: list[BatchFigures]) -> list[Target]:
-    """The speed targets W1 (one IK vs the fastest peer), W1b (batch, 9 and 7 DOF) and W2 (multi-start)."""
+def _speed_goals(
+    ours: dict, peer_rows: list[Row], ms: dict, batches: list[BatchFigures], paired: PairedRatio | None = None
+) -> list[Target]:
+    """The speed targets W1 (one IK vs the fastest peer; met by the ``paired`` ratio when measured),
+    W1b (batch, 9 and 7 DOF) and W2 (multi-start)."""
     lm = ours["drake lm"]
     auto = ours["drake auto"]
     goals = []
     if peer_rows:
         fastest = min(peer_rows, key=lambda r: r.median_s)
+        ratio = paired.median if paired is not None else auto.median_s / fastest.median_s
         goals.append(
             Target(
                 "W1: our one IK (solve_ik, default solver auto, median) <= 0.5 x the fastest peer's",
-                auto.median_s <= 0.5 * fastest.median_s,
+                ratio <= 0.5,
                 f"{auto.median_s * 1e3:.4f} ms vs {fastest.name} {fastest.median_s * 1e3:.4f} ms "
-                f"(ratio {auto.median_s / fastest.median_s:.2f})",
+                f"(ratio {auto.median_s / fastest.median_s:.2f}" + (f"; {paired.text()})" if paired else ")"),
             )
         )
     else:
@@ -445,5 +445,6 @@ def bench_ik(*, targets: int = 1000, seed: int = 0, peer: bool = True, multistar
 
     # 5. The speed targets (reported) and the verification lines (the exit code).
     print()
-    print_targets(_speed_goals(ours, peer_rows, ms, [best_of(batches), best_of(batches7)]))
+    paired = paired_w1(model, P, starts, [(r.name, r.median_s) for r in peer_rows], seed=seed) if peer_rows else None
+    print_targets(_speed_goals(ours, peer_rows, ms, [best_of(batches), best_of(batches7)], paired))
     return print_checks(checks)

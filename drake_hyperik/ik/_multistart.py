@@ -38,16 +38,17 @@ from drake_hyperik.arm._arm import wrap_angle
 from drake_hyperik.arm._plant import ArmModel, as_arm
 from drake_hyperik.errors import InputError
 from drake_hyperik.ik._chain_batch import joint_distances, tip_positions
+from drake_hyperik.ik._fast import fast_solver
 from drake_hyperik.ik._multistart_solves import (
     Collector,
     StartRecord,
     continuous_mask,
     converged_f_mm2,
+    pick_starts,
 )
 from drake_hyperik.ik._program import IkOptions
 from drake_hyperik.ik._result import IkResult
 from drake_hyperik.ik._solvers import SOLVERS
-from drake_hyperik.ik._starts import random_configurations
 
 
 @dataclasses.dataclass
@@ -185,6 +186,7 @@ def multistart(
     score = score or _default_score(model, p)
     rng = np.random.default_rng(seed)
     col = Collector(model, p, options, seed, score, accept, ik_options)
+    draw = fast_solver(model).random_configurations  # random_configurations(arm, ...), the same draws
     pool = np.empty((0, arm.num_positions))
     pool_f = np.empty(0)
     started = np.empty((0, arm.num_positions))
@@ -193,18 +195,24 @@ def multistart(
     for _ in range(options.max_rounds):
         if len(col.records) >= options.starts or time.perf_counter() - t0 > options.time_budget_s:
             break
-        new = random_configurations(arm, rng, options.samples_per_round)
+        new = draw(rng, options.samples_per_round)
         sampled += len(new)
-        pool = np.vstack([pool, new])
-        pool_f = np.concatenate([pool_f, score(new)])
+        if len(pool):
+            pool, pool_f = np.vstack([pool, new]), np.concatenate([pool_f, score(new)])
+        else:
+            pool, pool_f = new, score(new)
         order = np.argsort(pool_f, kind="stable")
         keep = order[: max(1, int(math.ceil(options.keep_fraction * len(order))))]
         # Choose this round's starts before solving any of them.
         chosen, started = _choose_starts(col, pool, pool_f, keep, started, rc)
         if chosen:  # all of the round's local solves at once
             col.solve_round(pool[chosen], pool_f[chosen])
-        # Kept, unused points carry over to the next round.
-        rest = np.setdiff1d(keep, chosen)
+        if len(col.records) >= options.starts:
+            break
+        # Kept, unused points carry over to the next round (in pool order).
+        rest = np.zeros(len(pool), dtype=bool)
+        rest[keep] = True
+        rest[chosen] = False
         pool, pool_f = pool[rest], pool_f[rest]
     return _finish(col, p, "multistart", seed, t0, sampled, reference=None)
 
@@ -214,45 +222,32 @@ def _choose_starts(col, pool, pool_f, keep, started, rc):
 
     In ``keep``'s order (best score first), a point is chosen unless a better
     pool point, a solution found or a point already started from (this round's
-    chosen included) lies within ``rc``, until the round's starts are all chosen.
+    chosen included) lies within ``rc``, until the round's starts are all chosen
+    (``ik._multistart_solves.pick_starts``, one compiled pass).
     """
     room = col.options.starts - len(col.records)
     if room <= 0 or not len(keep):
         return [], started
-    c = col.continuous
-    X, f = pool[keep], pool_f[keep]
     # ``keep`` is a prefix of the pool sorted by score: every better pool point is in it.
-    near_kept = joint_distances(X, X, c) < rc
-    blocked = np.any(near_kept & (f[None, :] < f[:, None]), axis=1)
-    if col.solutions:
-        blocked |= np.any(joint_distances(X, col.found(), c) < rc, axis=1)
-    if len(started):
-        blocked |= np.any(joint_distances(X, started, c) < rc, axis=1)
-    free = np.flatnonzero(~blocked)
-    near = near_kept[np.ix_(free, free)].tolist()
-    picked: list[int] = []
-    for j in range(len(free)):
-        if len(picked) >= room:
-            break
-        if not any(near[j][i] for i in picked):
-            picked.append(j)
-    chosen = [int(keep[free[j]]) for j in picked]
-    return chosen, np.vstack([started, pool[chosen]])
+    picked = pick_starts(pool[keep], pool_f[keep], col.found(), started, col.continuous, rc, room)
+    chosen = keep[picked].tolist()
+    return chosen, np.vstack([started, pool[chosen]]) if len(started) else pool[chosen]
 
 
 def _finish(col, p, kind, seed, t0, sampled, reference):
     best = None
     if col.solutions:
-        errs = np.array([s.error_m for s in col.solutions])
+        errs = [s.error_m for s in col.solutions]
         # Verified solutions all sit at f ~ 0 (to the paper's precision); the
         # global minimum is the smallest error, ties (within 1e-12 mm) broken
         # by the smallest joint displacement from the reference start.
-        tied = np.flatnonzero(errs <= errs.min() + 1e-15)
+        least = min(errs) + 1e-15
+        tied = [i for i, e in enumerate(errs) if e <= least]
         if reference is not None and len(tied) > 1:
             d = joint_distance(col.model.arm, np.array([col.solutions[i].q for i in tied]), reference)
-            best = col.solutions[int(tied[np.argmin(d)])]
+            best = col.solutions[tied[int(np.argmin(d))]]
         else:
-            best = col.solutions[int(tied[0])]
+            best = col.solutions[tied[0]]
     return MultiStartResult(
         target_m=p,
         kind=kind,
