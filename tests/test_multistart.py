@@ -139,3 +139,34 @@ def test_the_compiled_start_filter_follows_the_critical_distance_rule():
             if len(expected) < room and not any(near[i, j] for j in expected):
                 expected.append(int(i))
         assert pick_starts(X, f, found, started, wrap, r, room) == expected
+
+
+def test_among_obstacles_a_colliding_answer_is_solved_again_clear_of_them(paper_model):
+    """Among three spheres round (14, 14, 14) mm (Fig. 12), an obstacle-blind local answer that collides is solved
+    again from its start by the clutter problem's own local solve, and every kept solution keeps the clearance."""
+    from drake_hyperik.ik._clutter import build_clutter
+    from drake_hyperik.ik._clutter_options import ClutterOptions
+    from drake_hyperik.scenario._schema import ObstacleConfig
+    from drake_hyperik.scene._obstacles import build_scene
+
+    spheres = [
+        ObstacleConfig(name=n, kind="sphere", position_mm=c, radius_mm=7.5)
+        for n, c in (("above", (14, 14, 27)), ("beyond_x", (27, 14, 14)), ("beyond_y", (14, 27, 14)))
+    ]
+    problem = build_clutter(PAPER_ARM, build_scene(spheres), ClutterOptions(geometry="exact", clearance_m=1e-3))
+    p = np.array([0.014, 0.014, 0.014])
+    score, accept, local = problem.multistart_hooks(p)
+    calls = []
+
+    def counted(q_start, seed):
+        calls.append(seed)
+        return local(q_start, seed)
+
+    r = multistart(
+        paper_model, p, options=MultiStartOptions(starts=10), seed=1, score=score, accept=accept, local=counted
+    )
+    assert calls, "some obstacle-blind answer collided: the local solve among the obstacles ran"
+    assert len(r.solutions) >= 8  # 9 measured; without the local hook 4, in nine times the time
+    for s in r.solutions:
+        ok, figures = accept(s.q)
+        assert ok and figures["min_distance_mm"] >= 1.0 - 1e-6

@@ -129,7 +129,7 @@ def _position_entry(model, t, i: int, args, options, program, clutter=None) -> d
     p = mm_to_m(np.asarray(t))
     if args.starts > 1:
         # With self-collision: starts screened and every kept solution accepted as the runner does.
-        hooks = dict(zip(("score", "accept"), clutter.multistart_hooks(p))) if clutter is not None else {}
+        hooks = dict(zip(("score", "accept", "local"), clutter.multistart_hooks(p))) if clutter is not None else {}
         ms = multistart(
             model,
             p,

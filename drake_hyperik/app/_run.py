@@ -223,7 +223,7 @@ def _solve_multistart(sc: Scenario, s: Setup, results: dict, *, quick: bool):
         if s.arm.distance_to_workspace_m(p) > 0:
             continue
         # Among obstacles: starts screened by Eq. (6), every kept solution through the one acceptance.
-        hooks = dict(zip(("score", "accept"), s.clutter.multistart_hooks(p))) if s.clutter is not None else {}
+        hooks = dict(zip(("score", "accept", "local"), s.clutter.multistart_hooks(p))) if s.clutter is not None else {}
         try:
             ms = fn(s.model, p, options=mopt, seed=sc.seed + i, ik_options=s.options, **hooks)
         except Exception as e:  # noqa: BLE001 -- one target's search must not lose the others
@@ -248,7 +248,9 @@ def _solve_multistart(sc: Scenario, s: Setup, results: dict, *, quick: bool):
     sweep = None
     if sc.multistart.starts_sweep and multi:
         counts = sc.multistart.starts_sweep[:2] if quick else sc.multistart.starts_sweep
-        sweep = starts_sweep(s.model, multi[0].target_m, counts, options=mopt, seed=sc.seed, ik_options=s.options)
+        p0 = multi[0].target_m  # among obstacles, its starts screened and solutions accepted as above
+        hooks = dict(zip(("score", "accept", "local"), s.clutter.multistart_hooks(p0))) if s.clutter is not None else {}
+        sweep = starts_sweep(s.model, p0, counts, options=mopt, seed=sc.seed, ik_options=s.options, **hooks)
         results["starts_sweep"] = {
             str(k): {
                 "distinct_solutions": len(v.solutions),

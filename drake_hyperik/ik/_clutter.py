@@ -22,6 +22,7 @@ Self-collision between non-adjacent links is off by default, as in the paper.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 
@@ -102,6 +103,9 @@ class ClutterProblem:
                 approach_angle_rad=options.approach_angle_rad,
                 stall_attempts=options.stall_attempts,
             )
+            self._local_ik_options = dataclasses.replace(
+                self.ik_options, solve_type="first", max_attempts=1, nearest_attempts=1
+            )
             self.program = build_ik(self.model, self.ik_options, max_solver_iterations=options.max_solver_iterations)
             if geometry or options.self_collision:
                 self.distance_binding = self.program.ik.AddMinimumDistanceLowerBoundConstraint(
@@ -154,7 +158,9 @@ class ClutterProblem:
             checks={"formulation": self.options.formulation, "geometry": self.options.geometry},
         )
 
-    def solve(self, p_W_target, *, seed: int = 0, q_seed: np.ndarray | None = None) -> IkResult:
+    def solve(
+        self, p_W_target, *, seed: int = 0, q_seed: np.ndarray | None = None, q_start: np.ndarray | None = None
+    ) -> IkResult:
         """Solve one target; the answer is verified (``checks`` holds the figures).
 
         Verified means, from the returned joints: the position error within
@@ -173,6 +179,9 @@ class ClutterProblem:
             q_seed: The reference configuration of ``nearest`` mode (default:
                 the zero configuration); unused in ``first`` mode.  The first
                 start is always the screened random one (a seed may collide).
+            q_start: One local solve from this start instead (a multi-start's
+                local solve among the obstacles: the constraint program, or
+                Eq. 6 by Nelder-Mead, from ``q_start`` alone, no restarts).
 
         A target inside a true solid (or within the clearance of one, for the
         constraint formulation), or a base link inside one, gives status
@@ -182,10 +191,10 @@ class ClutterProblem:
         if p.shape != (3,) or not np.all(np.isfinite(p)):
             raise InputError("target", p_W_target, "must be three finite numbers")
         o = self.options
-        if q_seed is not None:
-            q_seed = np.asarray(q_seed, dtype=float)
-            if q_seed.shape != (self.arm.num_positions,) or not np.all(np.isfinite(q_seed)):
-                raise InputError("q_seed", q_seed.tolist(), f"must be {self.arm.num_positions} finite angles")
+        for name, q in (("q_seed", q_seed), ("q_start", q_start)):
+            q = None if q is None else np.asarray(q, dtype=float)
+            if q is not None and (q.shape != (self.arm.num_positions,) or not np.all(np.isfinite(q))):
+                raise InputError(name, q.tolist(), f"must be {self.arm.num_positions} finite angles")
         margin = o.clearance_m if o.formulation == "constraint" else 0.0
         # A solid can hold the target only if its bounding box grown by the margin does; the
         # base link's test does not depend on the target (made once, in __init__).
@@ -204,21 +213,22 @@ class ClutterProblem:
         t0 = time.perf_counter()
         rng = np.random.default_rng(seed)
         if o.formulation == "constraint":
-            result, q_start = self._solve_lm_first(p, rng, seed) if self._lm_first else (None, None)
+            local = q_start is not None  # one local solve from the caller's start: no LM stage, no restarts
+            result, q_lm = self._solve_lm_first(p, rng, seed) if self._lm_first and not local else (None, None)
             if result is None:  # SNOPT/IPOPT with the distance constraint, warm-started from LM's best
                 assert self.model is not None  # built for the constraint method
                 result = solve_ik(
                     self.model,
                     p,
-                    options=self.ik_options,
+                    options=self._local_ik_options if local else self.ik_options,
                     seed=seed,
                     q_seed=q_seed,
-                    q_start=self.screened_start(p, rng) if q_start is None else q_start,
+                    q_start=q_start if local else self.screened_start(p, rng) if q_lm is None else q_lm,
                     program=self.program,
                     accept=self._accept_constraint,
                 )
         else:
-            result = self._solve_penalty(p, rng, seed, q_seed)
+            result = self._solve_penalty(p, rng, seed, q_seed, q_start)
         result.solve_time_s = time.perf_counter() - t0
         # The one acceptance, from the returned joints whatever was tried (ik.acceptance).
         ok, figures = accept(self.verifier.model, result.q, self.task(p), self.verifier)
@@ -242,11 +252,13 @@ class ClutterProblem:
         return result
 
     def multistart_hooks(self, p_W_target: np.ndarray):
-        """``(score, accept)`` for ``ik._multistart`` among these obstacles (Table 3 / 7 in clutter).
+        """``(score, accept, local)`` for ``ik._multistart`` among these obstacles (Table 3 / 7 in clutter).
 
         ``score`` screens start points by Eq. (6) (the boxes' penalty included);
         ``accept`` is the one acceptance with this problem's clearance, so every
-        distinct solution kept is verified collision free.
+        distinct solution kept is verified collision free; ``local(q_start)``
+        is a local solve that keeps clear of the obstacles (:meth:`solve` from
+        that start), run where an obstacle-blind answer collides.
         """
         p = np.asarray(p_W_target, dtype=float)
         o, task = self.options, self.task(p)
@@ -257,7 +269,10 @@ class ClutterProblem:
         def accept_q(q):
             return accept(self.verifier.model, q, task, self.verifier)
 
-        return score, accept_q
+        def local(q_start, seed):
+            return self.solve(p, seed=seed, q_start=q_start)
+
+        return score, accept_q, local
 
     def task(self, p: np.ndarray, *, R_WT=None, orientation_tolerance_rad: float = 0.0) -> Task:
         """What an answer for target ``p`` must achieve (``ik._acceptance``)."""
@@ -302,11 +317,11 @@ class ClutterProblem:
         figures["clearance_constraint_holds"] = holds
         return report.collision_free and clearance["clearance_holds"] and holds, figures
 
-    def _solve_penalty(self, p: np.ndarray, rng: np.random.Generator, seed: int, q_seed: np.ndarray | None) -> IkResult:
-        """Eq. (6) by Nelder-Mead from screened starts (``ik._clutter_penalty``)."""
+    def _solve_penalty(self, p: np.ndarray, rng: np.random.Generator, seed: int, q_seed, q_start) -> IkResult:
+        """Eq. (6) by Nelder-Mead from screened starts, or from ``q_start`` alone (``ik._clutter_penalty``)."""
         from drake_hyperik.ik._clutter_penalty import solve_penalty
 
-        return solve_penalty(self, p, rng, seed, q_seed)
+        return solve_penalty(self, p, rng, seed, q_seed, q_start=q_start)
 
     def solve_pose(self, target, *, seed: int = 0, q_seed: np.ndarray | None = None):
         """Solve one 6-D pose among the obstacles (the constraint formulation, SNOPT/IPOPT).

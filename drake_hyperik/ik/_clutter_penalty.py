@@ -20,11 +20,14 @@ from drake_hyperik.ik._solve import constraint_checks, polish
 from drake_hyperik.units import M_TO_MM
 
 
-def solve_penalty(problem, p: np.ndarray, rng: np.random.Generator, seed: int, q_seed: np.ndarray | None) -> IkResult:
+def solve_penalty(
+    problem, p: np.ndarray, rng: np.random.Generator, seed: int, q_seed: np.ndarray | None, *, q_start=None
+) -> IkResult:
     """Eq. (6) by Nelder-Mead from screened starts, ``options.attempt_limit`` solves at most.
 
     ``first`` mode stops at the first verified answer; ``nearest`` makes
     every solve and keeps the verified answer closest to ``q_seed``.
+    ``q_start``: one solve from this start alone (a multi-start's local solve).
     """
     o = problem.options
     prog = problem.penalty_program
@@ -39,11 +42,11 @@ def solve_penalty(problem, p: np.ndarray, rng: np.random.Generator, seed: int, q
     best_any = None  # (Eq. 6 value, q, capped)
     found = None  # (seed distance, q, figures)
     attempts = 0
-    limit = o.attempt_limit
+    limit = o.attempt_limit if q_start is None else 1
     stopped_by = "attempts"
     while attempts < limit:
         attempts += 1
-        q, capped = prog.solve_once(problem.screened_start(p, rng))
+        q, capped = prog.solve_once(problem.screened_start(p, rng) if q_start is None else np.asarray(q_start, float))
         if np.all(np.isfinite(q)):
             q_p = polish(model, q, p)
             # Polishing moves only along the position error; keep it if Eq. (6) agrees.

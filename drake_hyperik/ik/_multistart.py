@@ -166,6 +166,7 @@ def multistart(
     score: Callable[[np.ndarray], np.ndarray] | None = None,
     accept: Callable | None = None,
     ik_options: IkOptions | None = None,
+    local: Callable | None = None,
 ) -> MultiStartResult:
     """Multi-start (Table 3) with the critical-distance start filters.
 
@@ -178,6 +179,9 @@ def multistart(
             obstacle work passes Eq. 6's penalised score).
         accept: Extra verification of each local answer (see ``solve_ik``).
         ik_options: Base settings of the local solves (tolerance, history...).
+        local: ``local(q_start, seed) -> IkResult``, the local solve where an
+            answer fails ``accept`` (default ``solve_ik`` from the start; the
+            obstacle work passes its solve that keeps clear of the obstacles).
     """
     options = options or MultiStartOptions()
     t0 = time.perf_counter()
@@ -185,7 +189,7 @@ def multistart(
     p = np.asarray(p_W_target, dtype=float)
     score = score or _default_score(model, p)
     rng = np.random.default_rng(seed)
-    col = Collector(model, p, options, seed, score, accept, ik_options)
+    col = Collector(model, p, options, seed, score, accept, ik_options, local)
     draw = fast_solver(model).random_configurations  # random_configurations(arm, ...), the same draws
     pool = np.empty((0, arm.num_positions))
     pool_f = np.empty(0)
@@ -276,6 +280,7 @@ def global_search(
     score: Callable[[np.ndarray], np.ndarray] | None = None,
     accept: Callable | None = None,
     ik_options: IkOptions | None = None,
+    local: Callable | None = None,
 ) -> MultiStartResult:
     """Global search with scatter-search trial points (Sect. 2.4.2, Table 7).
 
@@ -293,7 +298,7 @@ def global_search(
     p = np.asarray(p_W_target, dtype=float)
     score = score or _default_score(model, p)
     rng = np.random.default_rng(seed)
-    col = Collector(model, p, options, seed, score, accept, ik_options)
+    col = Collector(model, p, options, seed, score, accept, ik_options, local)
     lo = np.where(np.isfinite(arm.q_lower), arm.q_lower, -math.pi)
     hi = np.where(np.isfinite(arm.q_upper), arm.q_upper, math.pi)
     x0 = np.zeros(n) if q0 is None else np.clip(np.asarray(q0, dtype=float), lo, hi)
@@ -369,12 +374,19 @@ def starts_sweep(
     options: MultiStartOptions | None = None,
     seed: int = 0,
     ik_options: IkOptions | None = None,
+    **hooks,
 ) -> dict[int, MultiStartResult]:
-    """Multi-start with each number of starts in ``counts`` (Fig. 8)."""
+    """Multi-start with each number of starts in ``counts`` (Fig. 8); ``hooks``: ``score``, ``accept``, ``local``
+    of :func:`multistart` (among obstacles)."""
     options = options or MultiStartOptions()
     return {
         k: multistart(
-            model, p_W_target, options=dataclasses.replace(options, starts=k), seed=seed, ik_options=ik_options
+            model,
+            p_W_target,
+            options=dataclasses.replace(options, starts=k),
+            seed=seed,
+            ik_options=ik_options,
+            **hooks,
         )
         for k in counts
     }

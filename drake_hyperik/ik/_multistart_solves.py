@@ -96,9 +96,9 @@ class Collector:
         records: One :class:`StartRecord` per local solve, in start order.
     """
 
-    def __init__(self, model, p, options, seed, score, accept_q, ik_options):
+    def __init__(self, model, p, options, seed, score, accept_q, ik_options, local=None):
         self.model, self.p, self.options, self.seed = model, p, options, seed
-        self.score, self.accept_q = score, accept_q
+        self.score, self.accept_q, self.local = score, accept_q, local
         self.ik_options = _local_options(ik_options, options.local_solver)
         self.task = Task(np.asarray(p, dtype=float), tolerance_m=self.ik_options.tolerance_m)
         self.kernel = options.local_solver in KERNEL_LOCAL and self.ik_options.approach_axis is None
@@ -206,7 +206,14 @@ class Collector:
         )
 
     def _solve_ik(self, q_start: np.ndarray) -> IkResult:
-        """``solve_ik`` from ``q_start``; a success passes the one acceptance too."""
+        """``solve_ik`` (or the caller's ``local``) from ``q_start``; a success passes the one acceptance too."""
+        if self.local is not None:  # among obstacles: a local solve that keeps clear of them
+            r = self.local(q_start, self.seed)
+            if r.success:  # the caller's solve went through its acceptance; the position's too
+                ok, figures = self.accepts(r.q)
+                r.success = ok
+                r.checks = {**figures, **r.checks}
+            return r
         return solve_ik(
             self.model,
             self.p,
