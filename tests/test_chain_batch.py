@@ -52,10 +52,11 @@ def test_background_solves_hand_back_every_target_once_as_lm_solve_many(arm7):
     parts = list(solve_in_background(arm7, P, S, max_iterations=30, converge_m=1e-13))
     assert [s for s, *_ in parts] == list(np.cumsum([0] + [len(q) for _, q, *_ in parts[:-1]]))
     Q = np.vstack([q for _, q, *_ in parts])
-    err = np.concatenate([e for *_, e, _ in parts])
-    steps = np.concatenate([it for *_, it in parts])
+    err = np.concatenate([e for _, _, e, _, _ in parts])
+    steps = np.concatenate([it for _, _, _, it, _ in parts])
     Q_ref, err_ref, steps_ref = lm_solve_many(arm7, P, S, max_iterations=30, converge_m=1e-13)
     assert np.array_equal(Q, Q_ref) and np.array_equal(err, err_ref) and np.array_equal(steps, steps_ref)
+    assert all((starts == 1).all() for *_, starts in parts)
 
 
 def test_an_error_in_the_worker_is_raised_in_the_caller(paper_model, monkeypatch):
@@ -81,3 +82,39 @@ def test_background_solves_keep_held_joints_at_their_value():
         Q[s : s + len(q)] = q
     assert np.array_equal(Q, lm_solve_many(model, P, S, max_iterations=30, converge_m=1e-13)[0])
     assert np.all(Q[:, held] == model.arm.q_lower[held])
+
+
+def test_space_filling_order_is_a_permutation_that_keeps_neighbours_near():
+    """space_filling_order returns a permutation whose consecutive points are nearer, on average, than the given order's."""
+    P = np.random.default_rng(3).uniform(-1.0, 1.0, (400, 3))
+    order = chain_batch.space_filling_order(P)
+    assert sorted(order.tolist()) == list(range(400))
+    step = np.linalg.norm(np.diff(P[order], axis=0), axis=1).mean()
+    assert step < 0.5 * np.linalg.norm(np.diff(P, axis=0), axis=1).mean()
+    assert np.array_equal(order, chain_batch.space_filling_order(P))  # deterministic
+
+
+def test_chained_solves_start_from_the_last_converged_answer_in_their_segment(arm7):
+    """With segments of 8, each segment's first target is lm_solve_many's from its own start; every later
+    target is lm_solve_many's from the previous converged answer, or from its own start (2 starts) if that failed."""
+    rng = np.random.default_rng(5)
+    P = tip_positions(arm7, random_configurations(arm7.arm, rng, 40))
+    P = P[chain_batch.space_filling_order(P)]
+    S = random_configurations(arm7.arm, rng, 40)
+    Q, err, steps, starts = chain_batch.solve_chained(arm7, P, S, max_iterations=30, converge_m=1e-13, segment=8)
+    last = None
+    for k in range(40):
+        if k % 8 == 0:
+            last = None
+        start = S[k] if last is None else Q[last]
+        q1, e1, it1 = lm_solve_many(arm7, P[k : k + 1], start[None], max_iterations=30, converge_m=1e-13)
+        if last is not None and not e1[0] <= 1e-13:
+            assert starts[k] == 2
+            q1, e1, it2 = lm_solve_many(arm7, P[k : k + 1], S[k : k + 1], max_iterations=30, converge_m=1e-13)
+            it1 = it1 + it2
+        else:
+            assert starts[k] == 1
+        assert np.array_equal(Q[k], q1[0]) and err[k] == e1[0] and steps[k] == it1[0]
+        if e1[0] <= 1e-13:
+            last = k
+    assert np.sum(steps) < np.sum(lm_solve_many(arm7, P, S, max_iterations=30, converge_m=1e-13)[2])

@@ -180,7 +180,8 @@ def test_solve_batch_arrays_are_verified_and_match_the_list_form(paper_model):
     batch = solve_batch(paper_model, P, seed=4)
     _, errs = verify_positions(paper_model, batch.q, P)
     assert np.array_equal(batch.success, errs <= TOL_M) and np.allclose(batch.error_m, errs, rtol=0, atol=1e-18)
-    assert batch.success[:-1].all() and not batch.success[-1] and batch.attempts[-1] == 6
+    # The unreachable target: a warm start, its own start, then 5 restarts.
+    assert batch.success[:-1].all() and not batch.success[-1] and batch.attempts[-1] == 7
     results = solve_ik_batch_fast(paper_model, P, seed=4, fallback=False)
     assert [r.success for r in results] == batch.success.tolist()
     assert results[-1].status == "not_solved" and all(r.seed == 4 for r in results)

@@ -31,7 +31,7 @@ import weakref
 import numpy as np
 
 from drake_hyperik.arm._plant import ArmModel
-from drake_hyperik.ik._chain_batch import solve_in_background
+from drake_hyperik.ik._chain_batch import solve_chained, solve_in_background, space_filling_order
 from drake_hyperik.ik._fast import lm_solve_many, solve_ik_fast
 from drake_hyperik.ik._result import IkResult
 from drake_hyperik.ik._starts import random_configurations
@@ -39,6 +39,9 @@ from drake_hyperik.units import M_TO_MM
 
 BATCH_ITERATIONS = 30
 """LM steps per start of the batch: a start stalled longer is cheaper to restart than to push on."""
+
+CHAIN_SEGMENT = 32
+"""Targets per warm-start segment of the batch (``solve_batch``'s ``segment``)."""
 
 _CONTEXTS: "weakref.WeakKeyDictionary[object, object]" = weakref.WeakKeyDictionary()
 
@@ -151,6 +154,7 @@ def solve_batch(
     max_iterations: int = BATCH_ITERATIONS,
     restarts: int = 5,
     workers: int = 0,
+    segment: int = CHAIN_SEGMENT,
 ) -> BatchSolution:
     """Solve IK for many targets into arrays; every answer verified by Drake FK.
 
@@ -158,32 +162,42 @@ def solve_batch(
         model: The arm model.
         targets_m: Targets, shape (N, 3), metres.
         seed: Seed of the random starts and restarts (recorded).
-        q_starts: Optional first starts, shape (N, nq) plant positions.
+        q_starts: Optional own starts, shape (N, nq) plant positions.
         tolerance_m: Success threshold of the Drake-recomputed error.
         converge_m: Kernel error at which a target stops iterating.
         max_iterations: LM steps per start (a stalled start is cheaper to restart than to push on).
         restarts: Rounds of fresh seeded random starts for targets that do not verify.
         workers: Threads solving while this one verifies the answers done (0, the default: solve
             all here, then verify; on a machine with a free core, 1 hides the verification's time).
+        segment: Warm starts: the targets are taken in a space-filling order
+            (``space_filling_order``) cut into segments of this many; in a
+            segment each target starts from the answer of the last converged
+            target before it, and from its own start if that does not converge
+            (the first of a segment from its own start).  1: every target from
+            its own start only.
     """
     t0 = time.perf_counter()
     arm = model.arm
-    P = np.ascontiguousarray(targets_m, dtype=float).reshape(-1, 3)
-    N = len(P)
+    P0 = np.ascontiguousarray(targets_m, dtype=float).reshape(-1, 3)
+    N = len(P0)
     rng = np.random.default_rng(seed)
-    Q0 = random_configurations(arm, rng, N) if q_starts is None else np.clip(q_starts, arm.q_lower, arm.q_upper)
+    S = random_configurations(arm, rng, N) if q_starts is None else np.clip(q_starts, arm.q_lower, arm.q_upper)
+    # Everything below runs in the space-filling order; the answers are put back in target order at the end.
+    order = space_filling_order(P0) if segment > 1 else np.arange(N)
+    P, Q0 = P0[order], S[order]
     Q, ee = np.empty((N, model.num_positions)), np.empty((N, 3))
-    err, raw, iters = np.empty(N), np.empty(N), np.empty(N, dtype=np.int64)
+    err, raw = np.empty(N), np.empty(N)
+    iters, attempts = np.empty(N, dtype=np.int64), np.empty(N, dtype=np.int64)
     # 1. The kernel solves the next targets while this thread verifies those done by Drake FK.
+    solve = dict(max_iterations=max_iterations, converge_m=converge_m, segment=segment)
     if workers > 0:
-        parts = solve_in_background(model, P, Q0, max_iterations=max_iterations, converge_m=converge_m, workers=workers)
+        parts = solve_in_background(model, P, Q0, workers=workers, **solve)
     else:
-        parts = iter([(0, *lm_solve_many(model, P, Q0, max_iterations=max_iterations, converge_m=converge_m))])
-    for s, q, e_raw, it in parts:
+        parts = iter([(0, *solve_chained(model, P, Q0, **solve))])
+    for s, q, e_raw, it, starts in parts:
         e = s + len(q)
-        Q[s:e], raw[s:e], iters[s:e] = q, e_raw, it
+        Q[s:e], raw[s:e], iters[s:e], attempts[s:e] = q, e_raw, it, starts
         ee[s:e], err[s:e] = verify_positions(model, q, P[s:e])
-    attempts = np.ones(N, dtype=np.int64)
     # 2. Seeded random restarts for what did not verify (the set does not depend on the chunking).
     for _ in range(restarts):
         todo = np.flatnonzero(~(err <= tolerance_m))
@@ -202,15 +216,17 @@ def solve_batch(
         Q[k], ee[k], err[k], raw[k] = q2[better], ee2[better], err2[better], raw2[better]
         iters[todo] += it2
         attempts[todo] += 1
+    back = np.empty(N, dtype=np.int64)
+    back[order] = np.arange(N)
     return BatchSolution(
-        targets_m=P,
-        q=Q,
-        success=err <= tolerance_m,
-        error_m=err,
-        tip_m=ee,
-        error_before_polish_m=raw,
-        iterations=iters,
-        attempts=attempts,
+        targets_m=P0,
+        q=Q[back],
+        success=err[back] <= tolerance_m,
+        error_m=err[back],
+        tip_m=ee[back],
+        error_before_polish_m=raw[back],
+        iterations=iters[back],
+        attempts=attempts[back],
         seed=seed,
         tolerance_m=tolerance_m,
         wall_s=time.perf_counter() - t0,

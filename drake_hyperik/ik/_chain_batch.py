@@ -40,11 +40,61 @@ def _tip_positions(geom, Q, out, J, aw, ow, pose):
         out[k, 0], out[k, 1], out[k, 2] = pose[0], pose[1], pose[2]
 
 
-def _lm_counted(geom, limits, P, Q, out, work, settings, progress):
-    """``chain_kernel.lm_run`` for every row (``out``: |e_p|^2, |e_R|^2, steps), ``progress[0]`` = rows done."""
+def _lm_counted(geom, limits, P, Q0, Q, out, work, settings, segment, progress):
+    """``chain_kernel.lm_run`` for every row into ``Q``, chained within segments; ``progress[0]`` = rows done.
+
+    Rows are cut into segments of ``segment`` rows (from row 0 of these arrays).
+    The first row of a segment starts from its own start ``Q0[k]``; a later row
+    starts from the answer of the last row before it in the segment that
+    converged (|e_p|^2 <= ``settings[3]``), and if that warm start does not
+    converge, again from its own start.  ``segment`` 1: every row from its own
+    start.  ``out`` (rows, 4): |e_p|^2, |e_R|^2, steps, starts used.
+    """
+    n = Q.shape[1]
+    converged2 = settings[3]
+    last = -1
     for k in range(P.shape[0]):
-        out[k, 0], out[k, 1], out[k, 2] = chain_kernel.lm_run(geom, limits, P[k], Q[k], work, settings)
+        if k % segment == 0:
+            last = -1
+        steps = 0
+        starts = 1
+        if last >= 0:
+            for c in range(n):
+                Q[k, c] = Q[last, c]
+            ep2, er2, steps = chain_kernel.lm_run(geom, limits, P[k], Q[k], work, settings)
+            if not ep2 <= converged2:
+                starts = 2
+                for c in range(n):
+                    Q[k, c] = Q0[k, c]
+                ep2, er2, more = chain_kernel.lm_run(geom, limits, P[k], Q[k], work, settings)
+                steps += more
+        else:
+            for c in range(n):
+                Q[k, c] = Q0[k, c]
+            ep2, er2, steps = chain_kernel.lm_run(geom, limits, P[k], Q[k], work, settings)
+        out[k, 0], out[k, 1], out[k, 2], out[k, 3] = ep2, er2, steps, starts
+        if ep2 <= converged2:
+            last = k
         progress[0] = k + 1
+
+
+def space_filling_order(P: np.ndarray, bits: int = 10) -> np.ndarray:
+    """A deterministic order of the points ``P`` (N, 3) in which neighbours in the order are near in space.
+
+    The Morton (Z-order) code of each point on a 2^bits grid over the points'
+    bounding box, sorted stably; ties keep index order.
+    """
+    P = np.asarray(P, dtype=float).reshape(-1, 3)
+    if not len(P):
+        return np.zeros(0, dtype=np.int64)
+    lo, span = P.min(axis=0), np.ptp(P, axis=0)
+    top = (1 << bits) - 1
+    cell = np.clip((P - lo) / np.where(span > 0, span, 1.0) * top, 0, top).astype(np.int64)
+    code = np.zeros(len(P), dtype=np.int64)
+    for b in range(bits):
+        for a in range(3):
+            code |= ((cell[:, a] >> b) & 1) << (3 * b + a)
+    return np.argsort(code, kind="stable")
 
 
 def _joint_distances(A, B, wrap, out):
@@ -97,33 +147,82 @@ def joint_distances(A: np.ndarray, B: np.ndarray, continuous: np.ndarray) -> np.
     return out
 
 
-def solve_in_background(
-    model, P: np.ndarray, Q0: np.ndarray, *, max_iterations: int, converge_m: float, workers: int = 1
-) -> Iterator[tuple[int, np.ndarray, np.ndarray, np.ndarray]]:
-    """LM solves of targets ``P`` (N, 3) from plant starts ``Q0`` (N, nq) in worker threads, handed back as they finish.
-
-    Each of ``workers`` threads makes one compiled call over its own
-    contiguous block of targets (no GIL needed until it returns) and counts
-    the targets it has done; this generator hands over every finished run of
-    targets when the caller asks for the next one, so the caller's thread
-    verifies answers while the workers solve.
-
-    Yields:
-        ``(start, q, err, iterations)``: targets ``start ... start + len(q) - 1``
-        done, each target once (in order within a worker's block): plant
-        positions (a copy, taken after the target was done), the kernel's own
-        position error (m) and its steps.  Each worker has its own work
-        buffer: the model's ``FastSolver`` stays free for the caller.
-    """
+def _prepared(model, P, Q0, max_iterations, converge_m):
+    """The solver, contiguous targets, chain starts (clamped to the limits) and the kernel's settings."""
     solver = fast_solver(model)
     P = np.ascontiguousarray(P, dtype=float).reshape(-1, 3)
     Q = np.array(Q0, dtype=float).reshape(len(P), solver.nq)
     Qc = np.ascontiguousarray(Q if solver.identity else Q[:, solver.columns])
     if solver.limited:
         np.clip(Qc, solver.limits[0], solver.limits[1], out=Qc)
-    out = np.zeros((len(P), 3))
     settings = kernel_settings(3, solver.orientation_weight_m, int(max_iterations), converge_m, 0.0, solver.lam2)
-    bounds = np.linspace(0, len(P), max(1, min(int(workers), len(P))) + 1).astype(int).tolist()
+    return solver, P, Qc, settings
+
+
+def solve_chained(
+    model, P: np.ndarray, Q0: np.ndarray, *, max_iterations: int, converge_m: float, segment: int = 1
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """LM solves of targets ``P`` (N, 3) in this thread, chained within segments (``_lm_counted``).
+
+    Returns ``(q, err, iterations, starts)``: plant positions (N, nq), the
+    kernel's position errors (m), steps and starts used per target.
+    """
+    solver, P, Qc, settings = _prepared(model, P, Q0, max_iterations, converge_m)
+    Q, out = np.empty_like(Qc), np.zeros((len(P), 4))
+    m = len(solver.chain.axes)
+    _lm_counted(
+        solver.geom,
+        solver.limits,
+        P,
+        Qc,
+        Q,
+        out,
+        work_buffer(solver.n, m),
+        settings,
+        max(1, int(segment)),
+        np.zeros(1, dtype=np.int64),
+    )
+    return (
+        (Q if solver.identity else _to_plant(solver, Q)),
+        np.sqrt(out[:, 0]),
+        out[:, 2].astype(np.int64),
+        out[:, 3].astype(np.int64),
+    )
+
+
+def solve_in_background(
+    model,
+    P: np.ndarray,
+    Q0: np.ndarray,
+    *,
+    max_iterations: int,
+    converge_m: float,
+    workers: int = 1,
+    segment: int = 1,
+) -> Iterator[tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+    """LM solves of targets ``P`` (N, 3) from plant starts ``Q0`` (N, nq) in worker threads, handed back as they finish.
+
+    Each of ``workers`` threads makes one compiled call over its own
+    contiguous block of targets (no GIL needed until it returns; blocks are
+    whole segments of ``segment`` targets, chained as ``_lm_counted`` says, so the
+    answers do not depend on the number of workers) and counts the targets it
+    has done; this generator hands over every finished run of targets when the
+    caller asks for the next one, so the caller's thread verifies answers while
+    the workers solve.
+
+    Yields:
+        ``(start, q, err, iterations, starts)``: targets ``start ... start + len(q) - 1``
+        done, each target once (in order within a worker's block): plant
+        positions (a copy, taken after the target was done), the kernel's own
+        position error (m), its steps and the starts it used.  Each worker has its own work
+        buffer: the model's ``FastSolver`` stays free for the caller.
+    """
+    solver, P, Qc, settings = _prepared(model, P, Q0, max_iterations, converge_m)
+    segment = max(1, int(segment))
+    Q, out = np.empty_like(Qc), np.zeros((len(P), 4))
+    segments = -(-len(P) // segment)
+    cuts = np.linspace(0, segments, max(1, min(int(workers), segments)) + 1).astype(int) * segment
+    bounds = np.minimum(cuts, len(P)).tolist()
     blocks = list(zip(bounds[:-1], bounds[1:]))
     progress = np.zeros(len(blocks), dtype=np.int64)  # targets done in each block
     failed: list[BaseException] = []
@@ -135,9 +234,11 @@ def solve_in_background(
                 solver.limits,
                 P[lo:hi],
                 Qc[lo:hi],
+                Q[lo:hi],
                 out[lo:hi],
                 work_buffer(solver.n, len(solver.chain.axes)),
                 settings,
+                segment,
                 progress[b : b + 1],
             )
         except BaseException as error:  # noqa: BLE001 -- raised in the caller's thread
@@ -158,13 +259,14 @@ def solve_in_background(
                 if done > handed[b]:
                     fresh = True
                     s, e = lo + handed[b], lo + done
-                    q = Qc[s:e].copy()
+                    q = Q[s:e].copy()
                     handed[b] = done
                     yield (
                         s,
                         (q if solver.identity else _to_plant(solver, q)),
                         np.sqrt(out[s:e, 0]),
                         out[s:e, 2].astype(np.int64),
+                        out[s:e, 3].astype(np.int64),
                     )
             if not fresh:
                 if not any(t.is_alive() for t in threads) and list(progress) == handed:

@@ -35,10 +35,20 @@ def fk_jacobian(geom, q, mode, w, J, aw, ow, pose):
     accumulated in 12 locals), which helpers would pass back and forth per axis.
     """
     m = geom.shape[0] - 1
+    # Every axis' cosine and sine first, parked in aw[0] and ow[0] (read back below before the slot is
+    # overwritten): independent of the rotation's chain of products, so they overlap instead of waiting.
+    for k in range(m):
+        t = q[int(geom[k, 1])]
+        aw[0, k] = cos(t)
+        ow[0, k] = sin(t)
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
     p0 = p1 = p2 = 0.0
+    c = s = 0.0
     for k in range(m + 1):
         g = geom[k]
+        if k < m:
+            c = aw[0, k]
+            s = ow[0, k]
         b0, b1, b2 = g[14], g[15], g[16]
         p0 += r00 * b0 + r01 * b1 + r02 * b2
         p1 += r10 * b0 + r11 * b1 + r12 * b2
@@ -72,8 +82,6 @@ def fk_jacobian(geom, q, mode, w, J, aw, ow, pose):
         code = g[18]
         if g[0] == 0.0 and code != 0.0:
             # About a unit axis of the frame: two columns of R turn.
-            c = cos(t)
-            s = sin(t)
             if code == 3.0:
                 r00, r01 = c * r00 + s * r01, c * r01 - s * r00
                 r10, r11 = c * r10 + s * r11, c * r11 - s * r10
@@ -88,8 +96,6 @@ def fk_jacobian(geom, q, mode, w, J, aw, ow, pose):
                 r20, r22 = c * r20 - s * r22, c * r22 + s * r20
         elif g[0] == 0.0:
             # Row i of R Rot(a, t) = c r_i + s (r_i x a) + (1 - c) (r_i . a) a.
-            c = cos(t)
-            s = sin(t)
             v = 1.0 - c
             x0, x1, x2 = r01 * a2 - r02 * a1, r02 * a0 - r00 * a2, r00 * a1 - r01 * a0
             r00, r01, r02 = (
