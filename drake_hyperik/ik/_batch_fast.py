@@ -4,15 +4,20 @@ Any model: the paper's arm or a user's model file (the chain kernel of
 ``ik._fast``); starts and answers are plant positions, held joints keep their value.
 
 :func:`solve_batch` is the throughput path and returns arrays
-(:class:`BatchSolution`): every target runs the Levenberg-Marquardt kernel
-from its own start in one compiled call, and every answer is then verified by
-Drake forward kinematics (``verify_positions``: one plant context reused,
-``CalcPointsPositions`` per target); with ``workers`` the kernel runs in
-worker threads (``ik._chain_batch.solve_in_background``) while this thread
-verifies the answers already done.  Targets that do not verify get rounds of
-seeded random restarts, each verified the same way.  ``success`` means the
-Drake-recomputed error is within ``tolerance_m``.  The answers do not depend
-on the threads: each target's solve is its own.
+(:class:`BatchSolution`): the targets are taken in a space-filling order and
+every target runs the Levenberg-Marquardt kernel in one compiled call, warm
+started from the answer of its predecessor in that order (within segments of
+``CHAIN_SEGMENT``; its own start when that does not converge:
+``ik._chain_batch.solve_chained``), and every answer is then verified by
+Drake forward kinematics (``verify_positions``: from ``COPIES_FROM`` targets
+on the model's plant of K arm copies, ``ik._fk_copies``, K answers per
+``SetPositions`` and one ``CalcPointsPositions`` each; else on the model's
+own plant); with ``workers`` the kernel runs in worker threads
+(``ik._chain_batch.solve_in_background``) while this thread verifies the
+answers already done.  Targets that do not verify get rounds of seeded random
+restarts, each verified the same way.  ``success`` means the Drake-recomputed
+error is within ``tolerance_m``.  The answers do not depend on the threads:
+the segments are fixed by the targets alone.
 
 ``solve_ik_batch_fast`` is its list form (one ``IkResult`` per target, solver
 ``batch-lm``): a target that still fails falls back to ``solve_ik_fast`` with
@@ -33,6 +38,7 @@ import numpy as np
 from drake_hyperik.arm._plant import ArmModel
 from drake_hyperik.ik._chain_batch import solve_chained, solve_in_background, space_filling_order
 from drake_hyperik.ik._fast import lm_solve_many, solve_ik_fast
+from drake_hyperik.ik._fk_copies import FkCopies, fk_copies
 from drake_hyperik.ik._result import IkResult
 from drake_hyperik.ik._starts import random_configurations
 from drake_hyperik.units import M_TO_MM
@@ -42,6 +48,10 @@ BATCH_ITERATIONS = 30
 
 CHAIN_SEGMENT = 32
 """Targets per warm-start segment of the batch (``solve_batch``'s ``segment``)."""
+
+COPIES_FROM = 64
+"""Batches of at least this many targets are verified on the model's plant of K arm copies
+(``ik._fk_copies``, built once per model: ~0.1-0.3 s), smaller ones on its own plant."""
 
 _CONTEXTS: "weakref.WeakKeyDictionary[object, object]" = weakref.WeakKeyDictionary()
 
@@ -54,27 +64,43 @@ def _fk_context(model):
     return ctx
 
 
-def verify_positions(model: ArmModel, Q: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Drake forward kinematics of every row of ``Q``: ``(ee (N, 3), |ee - P| (N,))`` in metres."""
-    plant, ctx, frame, world = model.plant, _fk_context(model), model.tip, model.plant.world_frame()
-    set_positions, points = plant.SetPositions, plant.CalcPointsPositions
-    origin = np.zeros((3, 1))
-    out = []
-    for q in Q:
-        set_positions(ctx, q)
-        out.append(points(ctx, frame, origin, world))  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
-    ee = np.array(out).reshape(-1, 3)
+def verify_positions(
+    model: ArmModel, Q: np.ndarray, P: np.ndarray, *, copies: FkCopies | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Drake forward kinematics of every row of ``Q``: ``(ee (N, 3), |ee - P| (N,))`` in metres.
+
+    On the model's own plant (one context reused: ``SetPositions`` and
+    ``CalcPointsPositions`` per row), or, given ``copies`` (``ik._fk_copies``),
+    on its plant of K copies of the arm, K rows per ``SetPositions``.
+    """
+    Q = np.asarray(Q, dtype=float)
+    if copies is not None:
+        ee = copies.tip_positions(Q)
+    else:
+        plant, ctx, frame, world = model.plant, _fk_context(model), model.tip, model.plant.world_frame()
+        set_positions, points = plant.SetPositions, plant.CalcPointsPositions
+        origin = np.zeros((3, 1))
+        out = []
+        for q in Q:
+            set_positions(ctx, q)
+            out.append(points(ctx, frame, origin, world))  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
+        ee = np.array(out).reshape(-1, 3)
     return ee, np.sqrt(np.sum((ee - P) ** 2, axis=1))
 
 
-def drake_fk_floor_s(model: ArmModel, Q: np.ndarray, *, repeats: int = 3) -> float:
+def batch_copies(model: ArmModel, n: int) -> FkCopies | None:
+    """The verification plant ``solve_batch`` uses for ``n`` targets: K copies from ``COPIES_FROM`` targets, else None."""
+    return fk_copies(model) if n >= COPIES_FROM else None
+
+
+def drake_fk_floor_s(model: ArmModel, Q: np.ndarray, *, repeats: int = 3, copies: FkCopies | None = None) -> float:
     """Least wall time (s) per configuration of ``verify_positions`` over ``repeats`` passes: the Drake FK floor."""
     Q = np.asarray(Q, dtype=float)
     P = np.zeros((len(Q), 3))
     best = np.inf
     for _ in range(repeats):
         t0 = time.perf_counter()
-        verify_positions(model, Q, P)
+        verify_positions(model, Q, P, copies=copies)
         best = min(best, time.perf_counter() - t0)
     return best / max(len(Q), 1)
 
@@ -189,15 +215,16 @@ def solve_batch(
     err, raw = np.empty(N), np.empty(N)
     iters, attempts = np.empty(N, dtype=np.int64), np.empty(N, dtype=np.int64)
     # 1. The kernel solves the next targets while this thread verifies those done by Drake FK.
-    solve = dict(max_iterations=max_iterations, converge_m=converge_m, segment=segment)
+    its, conv = max_iterations, converge_m
     if workers > 0:
-        parts = solve_in_background(model, P, Q0, workers=workers, **solve)
+        parts = solve_in_background(model, P, Q0, max_iterations=its, converge_m=conv, workers=workers, segment=segment)
     else:
-        parts = iter([(0, *solve_chained(model, P, Q0, **solve))])
+        parts = iter([(0, *solve_chained(model, P, Q0, max_iterations=its, converge_m=conv, segment=segment))])
+    copies = batch_copies(model, N)
     for s, q, e_raw, it, starts in parts:
         e = s + len(q)
         Q[s:e], raw[s:e], iters[s:e], attempts[s:e] = q, e_raw, it, starts
-        ee[s:e], err[s:e] = verify_positions(model, q, P[s:e])
+        ee[s:e], err[s:e] = verify_positions(model, q, P[s:e], copies=copies)
     # 2. Seeded random restarts for what did not verify (the set does not depend on the chunking).
     for _ in range(restarts):
         todo = np.flatnonzero(~(err <= tolerance_m))
@@ -210,7 +237,7 @@ def solve_batch(
             max_iterations=max_iterations,
             converge_m=converge_m,
         )
-        ee2, err2 = verify_positions(model, q2, P[todo])
+        ee2, err2 = verify_positions(model, q2, P[todo], copies=copies)
         better = ~(err2 >= err[todo])
         k = todo[better]
         Q[k], ee[k], err[k], raw[k] = q2[better], ee2[better], err2[better], raw2[better]

@@ -78,22 +78,39 @@ def _lm_counted(geom, limits, P, Q0, Q, out, work, settings, segment, progress):
         progress[0] = k + 1
 
 
+def _morton_codes(P, bits, out):
+    """Fill ``out`` (N,) with each point's Morton code on a 2^bits grid over the bounding box of ``P`` (N, 3)."""
+    top = (1 << bits) - 1
+    lo = np.empty(3)
+    scale = np.empty(3)
+    for a in range(3):
+        a_min = a_max = P[0, a]
+        for i in range(P.shape[0]):
+            a_min = min(a_min, P[i, a])
+            a_max = max(a_max, P[i, a])
+        lo[a] = a_min
+        scale[a] = top / (a_max - a_min) if a_max > a_min else 0.0
+    for i in range(P.shape[0]):
+        code = 0
+        for a in range(3):
+            v = (P[i, a] - lo[a]) * scale[a]
+            cell = 0 if not v > 0.0 else (top if v >= top else int(v))
+            for b in range(bits):
+                code |= ((cell >> b) & 1) << (3 * b + a)
+        out[i] = code
+
+
 def space_filling_order(P: np.ndarray, bits: int = 10) -> np.ndarray:
     """A deterministic order of the points ``P`` (N, 3) in which neighbours in the order are near in space.
 
     The Morton (Z-order) code of each point on a 2^bits grid over the points'
     bounding box, sorted stably; ties keep index order.
     """
-    P = np.asarray(P, dtype=float).reshape(-1, 3)
+    P = np.ascontiguousarray(P, dtype=float).reshape(-1, 3)
     if not len(P):
         return np.zeros(0, dtype=np.int64)
-    lo, span = P.min(axis=0), np.ptp(P, axis=0)
-    top = (1 << bits) - 1
-    cell = np.clip((P - lo) / np.where(span > 0, span, 1.0) * top, 0, top).astype(np.int64)
-    code = np.zeros(len(P), dtype=np.int64)
-    for b in range(bits):
-        for a in range(3):
-            code |= ((cell[:, a] >> b) & 1) << (3 * b + a)
+    code = np.empty(len(P), dtype=np.int64)
+    _morton_codes(P, bits, code)
     return np.argsort(code, kind="stable")
 
 
@@ -117,6 +134,7 @@ if chain_kernel.BACKEND == "numba":
     _tip_positions = numba.njit(cache=True, nogil=True)(_tip_positions)
     _joint_distances = numba.njit(cache=True, nogil=True)(_joint_distances)
     _lm_counted = numba.njit(cache=True, nogil=True)(_lm_counted)
+    _morton_codes = numba.njit(cache=True, nogil=True)(_morton_codes)
 
 
 def tip_positions(model, Q: np.ndarray) -> np.ndarray:
