@@ -1,13 +1,22 @@
 """The batch throughput figure (W1b) of ``bench ik`` and ``bench scale``: microseconds per verified target.
 
 :func:`measure_batch` times ``ik._batch_fast.solve_batch`` (LM on every target,
-seeded restarts, Drake FK verification of every answer, arrays out) over whole
-passes on the same targets and starts, and beside it what its two parts cost alone: the LM solves of
-the first pass (``lm_solve_many``) and verification, one Drake forward
-kinematics call per target (``verify_positions``: ``SetPositions`` and
-``CalcPointsPositions`` on one reused plant context).  Every claimed success is recomputed again from the
-returned joints by Drake FK on the model's own context (``position_error_m``),
-which is what the bench's check reports.
+warm started along a space-filling order, seeded restarts, Drake FK
+verification of every answer, arrays out) over whole passes on the same
+targets and starts: per target = the pass's wall time / targets (and its
+CPU time, every thread, beside it: the machine is shared).  Beside it, what
+its parts cost alone, each the least wall time of 3 passes per target: the LM
+solves of the first pass as ``solve_batch`` makes them (warm started;
+``ik._chain_batch.solve_chained``) and, for comparison, from each target's own
+start (``lm_solve_many``); and verification, one Drake forward kinematics per
+answer, on the model's plant of K arm copies as ``solve_batch`` does it
+(``ik._fk_copies``: K answers per ``SetPositions``, one
+``CalcPointsPositions`` each) and on the model's own plant (``SetPositions``
+and ``CalcPointsPositions`` per answer).  The copies' plant is built before
+the clock (once per model, like the model; its build time is printed).
+Every claimed success is recomputed again from the returned joints by Drake
+FK on the model's own context (``position_error_m``), which is what the
+bench's check reports.
 """
 
 from __future__ import annotations
@@ -18,7 +27,15 @@ import time
 import numpy as np
 
 from drake_hyperik.bench._targets import Check
-from drake_hyperik.ik._batch_fast import BATCH_ITERATIONS, BatchSolution, drake_fk_floor_s, solve_batch
+from drake_hyperik.ik._batch_fast import (
+    BATCH_ITERATIONS,
+    CHAIN_SEGMENT,
+    BatchSolution,
+    batch_copies,
+    drake_fk_floor_s,
+    solve_batch,
+)
+from drake_hyperik.ik._chain_batch import solve_chained, space_filling_order
 from drake_hyperik.ik._fast import lm_solve_many
 
 BATCH_TARGET_S = 5e-6
@@ -27,20 +44,26 @@ BATCH_TARGET_S = 5e-6
 
 @dataclasses.dataclass
 class BatchFigures:
-    """One model's batch figures.
+    """One model's batch figures, for one configuration.
 
     Attributes:
-        label: The model, as printed.
+        label: The model and configuration, as printed.
+        threads: Threads the configuration runs (1: this one; 2: an LM worker and this one verifying).
         per_target_s: Median over the passes of wall time / targets (s).
         best_s: The fastest pass's wall time / targets (s).
         cpu_s: Median over the passes of this process's CPU time / targets (s; every thread).
-        floor_s: Drake FK alone, least wall time per call (s).
-        kernel_s: The first pass's LM solves alone (no restarts, no verification), least wall time per target (s).
+        floor_s: Drake FK alone as ``solve_batch`` verifies (on the copies when it uses them), least wall time per answer (s).
+        kernel_s: The first pass's LM solves alone as ``solve_batch`` makes them (warm started), least wall time per target (s).
         solution: The last pass's answers.
         recomputed_m: Each answer's error recomputed by Drake FK on the model's context (m).
+        own_floor_s: Drake FK alone on the model's own plant, per answer (s).
+        cold_kernel_s: The LM solves from each target's own start (no warm starts), per target (s).
+        copies: Arms in the verification plant (0: the model's own plant).
+        build_s: Wall time of building and checking that plant (s; once per model, before the clock).
     """
 
     label: str
+    threads: int
     per_target_s: float
     best_s: float
     cpu_s: float
@@ -48,6 +71,10 @@ class BatchFigures:
     kernel_s: float
     solution: BatchSolution
     recomputed_m: np.ndarray
+    own_floor_s: float = float("nan")
+    cold_kernel_s: float = float("nan")
+    copies: int = 0
+    build_s: float = 0.0
 
     @property
     def claimed_bad(self) -> int:
@@ -56,24 +83,43 @@ class BatchFigures:
 
     def line(self) -> str:
         n = len(self.recomputed_m)
+        fk = f"Drake FK {self.floor_s * 1e6:.2f}" + (
+            f" on {self.copies} copies ({self.own_floor_s * 1e6:.2f} on the model's plant)" if self.copies else ""
+        )
         return (
             f"  {self.label:<36} {int(self.solution.success.sum()):>5}/{n:<5} {self.per_target_s * 1e6:8.2f} us/target"
-            f"  (best pass {self.best_s * 1e6:.2f}, cpu {self.cpu_s * 1e6:.2f}; alone: LM {self.kernel_s * 1e6:.2f}, Drake FK "
-            f"{self.floor_s * 1e6:.2f} us per call); max err {np.max(self.recomputed_m) * 1e3:.2e} mm"
+            f"  ({self.threads} thread{'s' if self.threads > 1 else ''}; best pass {self.best_s * 1e6:.2f}, "
+            f"cpu {self.cpu_s * 1e6:.2f}; alone: LM {self.kernel_s * 1e6:.2f} warm-started "
+            f"({self.cold_kernel_s * 1e6:.2f} from own starts), {fk} us per answer); "
+            f"max err {np.max(self.recomputed_m) * 1e3:.2e} mm"
+            + (f"; the copies' plant built once in {self.build_s:.2f} s" if self.copies else "")
         )
+
+
+def _least_per_target(run, n: int, repeats: int = 3) -> float:
+    """Least wall time (s) of ``run()`` over ``repeats`` calls, divided by ``n``."""
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        run()
+        best = min(best, time.perf_counter() - t0)
+    return best / max(n, 1)
 
 
 def measure_batch(
     label: str, model, P: np.ndarray, starts: np.ndarray, *, seed: int, passes: int = 5, tolerance_m: float = 1e-9
 ) -> list[BatchFigures]:
-    """``solve_batch`` on targets ``P`` from ``starts``, ``passes`` times after a warm-up, with the FK floor.
+    """``solve_batch`` on targets ``P`` from ``starts``, ``passes`` times after a warm-up, with its parts alone.
 
     Two configurations, passes interleaved so that both see the same load:
-    the default (solve every target, then verify) and one worker thread
-    solving while this thread verifies (``workers=1``; faster only when a
-    core is free).  Returns one ``BatchFigures`` per configuration.
+    the default (1 thread: solve every target, then verify) and one worker
+    thread solving while this thread verifies (``workers=1``, 2 threads;
+    faster only when a core is free).  Returns one ``BatchFigures`` per configuration.
     """
     configs = (("", 0), (", 1 worker", 1))
+    t0 = time.perf_counter()
+    copies = batch_copies(model, len(P))  # the verification plant, built once per model
+    build_s = time.perf_counter() - t0
     solve_batch(model, P[:4], seed=seed, q_starts=starts[:4], tolerance_m=tolerance_m, workers=1)  # numba loads
     walls: dict[int, list[float]] = {w: [] for _, w in configs}
     cpu: dict[int, list[float]] = {w: [] for _, w in configs}
@@ -84,18 +130,22 @@ def measure_batch(
             solutions[w] = solve_batch(model, P, seed=seed, q_starts=starts, tolerance_m=tolerance_m, workers=w)
             walls[w].append((time.perf_counter() - t0) / len(P))
             cpu[w].append((time.process_time() - c0) / len(P))
-    floor = drake_fk_floor_s(model, solutions[0].q)
-    kernel = np.inf
-    for _ in range(3):
-        t0 = time.perf_counter()
-        lm_solve_many(model, P, starts, max_iterations=BATCH_ITERATIONS)
-        kernel = min(kernel, (time.perf_counter() - t0) / len(P))
+    floor = drake_fk_floor_s(model, solutions[0].q, copies=copies)
+    own_floor = drake_fk_floor_s(model, solutions[0].q) if copies is not None else floor
+    order = space_filling_order(P)
+    Po, So = P[order], np.asarray(starts, dtype=float)[order]
+    kernel = _least_per_target(
+        lambda: solve_chained(model, Po, So, max_iterations=BATCH_ITERATIONS, converge_m=1e-13, segment=CHAIN_SEGMENT),
+        len(P),
+    )
+    cold = _least_per_target(lambda: lm_solve_many(model, P, starts, max_iterations=BATCH_ITERATIONS), len(P))
     out = []
     for name, w in configs:
         recomputed = np.array([model.position_error_m(q, p) for q, p in zip(solutions[w].q, P)])
         out.append(
             BatchFigures(
                 label + name,
+                1 + w,
                 float(np.median(walls[w])),
                 float(np.min(walls[w])),
                 float(np.median(cpu[w])),
@@ -103,6 +153,10 @@ def measure_batch(
                 kernel,
                 solutions[w],
                 recomputed,
+                own_floor_s=own_floor,
+                cold_kernel_s=cold,
+                copies=copies.copies if copies is not None else 0,
+                build_s=build_s,
             )
         )
     return out

@@ -33,6 +33,8 @@ def fk_jacobian(geom, q, mode, w, J, aw, ow, pose):
 
     Long on purpose: one compiled pass on scalars (the rotation and position
     accumulated in 12 locals), which helpers would pass back and forth per axis.
+    ``geom`` is read by two indices, never by row: a row view costs numba two
+    atomic reference counts, more than the arithmetic of an axis.
     """
     m = geom.shape[0] - 1
     # Every axis' cosine and sine first, parked in aw[0] and ow[0] (read back below before the slot is
@@ -45,16 +47,25 @@ def fk_jacobian(geom, q, mode, w, J, aw, ow, pose):
     p0 = p1 = p2 = 0.0
     c = s = 0.0
     for k in range(m + 1):
-        g = geom[k]
         if k < m:
             c = aw[0, k]
             s = ow[0, k]
-        b0, b1, b2 = g[14], g[15], g[16]
+        b0, b1, b2 = geom[k, 14], geom[k, 15], geom[k, 16]
         p0 += r00 * b0 + r01 * b1 + r02 * b2
         p1 += r10 * b0 + r11 * b1 + r12 * b2
         p2 += r20 * b0 + r21 * b1 + r22 * b2
-        if g[17] == 0.0:  # R <- R R_before
-            s00, s01, s02, s10, s11, s12, s20, s21, s22 = g[5], g[6], g[7], g[8], g[9], g[10], g[11], g[12], g[13]
+        if geom[k, 17] == 0.0:  # R <- R R_before
+            s00, s01, s02, s10, s11, s12, s20, s21, s22 = (
+                geom[k, 5],
+                geom[k, 6],
+                geom[k, 7],
+                geom[k, 8],
+                geom[k, 9],
+                geom[k, 10],
+                geom[k, 11],
+                geom[k, 12],
+                geom[k, 13],
+            )
             r00, r01, r02 = (
                 r00 * s00 + r01 * s10 + r02 * s20,
                 r00 * s01 + r01 * s11 + r02 * s21,
@@ -72,15 +83,15 @@ def fk_jacobian(geom, q, mode, w, J, aw, ow, pose):
             )
         if k == m:
             break
-        a0, a1, a2 = g[2], g[3], g[4]
+        a0, a1, a2 = geom[k, 2], geom[k, 3], geom[k, 4]
         w0 = r00 * a0 + r01 * a1 + r02 * a2
         w1 = r10 * a0 + r11 * a1 + r12 * a2
         w2 = r20 * a0 + r21 * a1 + r22 * a2
         aw[0, k], aw[1, k], aw[2, k] = w0, w1, w2
         ow[0, k], ow[1, k], ow[2, k] = p0, p1, p2
-        t = q[int(g[1])]
-        code = g[18]
-        if g[0] == 0.0 and code != 0.0:
+        t = q[int(geom[k, 1])]
+        code = geom[k, 18]
+        if geom[k, 0] == 0.0 and code != 0.0:
             # About a unit axis of the frame: two columns of R turn.
             if code == 3.0:
                 r00, r01 = c * r00 + s * r01, c * r01 - s * r00
@@ -94,7 +105,7 @@ def fk_jacobian(geom, q, mode, w, J, aw, ow, pose):
                 r00, r02 = c * r00 - s * r02, c * r02 + s * r00
                 r10, r12 = c * r10 - s * r12, c * r12 + s * r10
                 r20, r22 = c * r20 - s * r22, c * r22 + s * r20
-        elif g[0] == 0.0:
+        elif geom[k, 0] == 0.0:
             # Row i of R Rot(a, t) = c r_i + s (r_i x a) + (1 - c) (r_i . a) a.
             v = 1.0 - c
             x0, x1, x2 = r01 * a2 - r02 * a1, r02 * a0 - r00 * a2, r00 * a1 - r01 * a0

@@ -149,6 +149,65 @@ def damped_step(J, e, mode, lam2, free, A, y, dq):
     return True
 
 
+def _box_step_position(J, e, lam2, q, lo, hi, free, A, y, dq):
+    """``box_step`` for a position target, fused: ``damped_step``'s closed-form 3x3 and the drop test in one pass.
+
+    The same arithmetic in the same order as ``damped_step`` (bit-identical
+    steps); fewer than 3 free columns go to ``damped_step``'s general branch.
+    """
+    n = q.shape[0]
+    for _ in range(n + 1):
+        nf = 0
+        m00 = m01 = m02 = m11 = m12 = m22 = 0.0
+        for c in range(n):
+            if free[c] != 0.0:
+                nf += 1
+                j0, j1, j2 = J[0, c], J[1, c], J[2, c]
+                m00 += j0 * j0
+                m01 += j0 * j1
+                m02 += j0 * j2
+                m11 += j1 * j1
+                m12 += j1 * j2
+                m22 += j2 * j2
+        dropped = False
+        if nf < 3:
+            if not damped_step(J, e, 3, lam2, free, A, y, dq):
+                return False
+            for c in range(n):
+                if free[c] != 0.0 and ((q[c] <= lo[c] and dq[c] < 0.0) or (q[c] >= hi[c] and dq[c] > 0.0)):
+                    free[c] = 0.0
+                    dq[c] = 0.0
+                    dropped = True
+        else:
+            m00, m11, m22 = m00 + lam2, m11 + lam2, m22 + lam2
+            c00 = m11 * m22 - m12 * m12
+            c01 = m02 * m12 - m01 * m22
+            c02 = m01 * m12 - m02 * m11
+            c11 = m00 * m22 - m02 * m02
+            c12 = m01 * m02 - m00 * m12
+            c22 = m00 * m11 - m01 * m01
+            det = m00 * c00 + m01 * c01 + m02 * c02
+            if not det > 0.0:
+                return False
+            inv = 1.0 / det
+            e0, e1, e2 = e[0], e[1], e[2]
+            y0 = (c00 * e0 + c01 * e1 + c02 * e2) * inv
+            y1 = (c01 * e0 + c11 * e1 + c12 * e2) * inv
+            y2 = (c02 * e0 + c12 * e1 + c22 * e2) * inv
+            for c in range(n):
+                d = 0.0
+                if free[c] != 0.0:
+                    d = J[0, c] * y0 + J[1, c] * y1 + J[2, c] * y2
+                    if (q[c] <= lo[c] and d < 0.0) or (q[c] >= hi[c] and d > 0.0):
+                        free[c] = 0.0
+                        d = 0.0
+                        dropped = True
+                dq[c] = d
+        if not dropped:
+            break
+    return True
+
+
 def box_step(J, e, mode, lam2, q, lo, hi, free, A, y, dq):
     """The projected LM step: columns at a limit whose step leaves the box are dropped, then recomputed.
 
@@ -157,6 +216,8 @@ def box_step(J, e, mode, lam2, q, lo, hi, free, A, y, dq):
     n = q.shape[0]
     for c in range(n):
         free[c] = 1.0 if lo[c] < hi[c] else 0.0
+    if mode == 3:
+        return _box_step_position(J, e, lam2, q, lo, hi, free, A, y, dq)
     for _ in range(n + 1):
         if not damped_step(J, e, mode, lam2, free, A, y, dq):
             return False
@@ -310,6 +371,7 @@ if not os.environ.get("DRAKE_HYPERIK_NO_NUMBA"):
         _jit = numba.njit(cache=True, nogil=True)
         cholesky_solve = _jit(cholesky_solve)
         damped_step = _jit(damped_step)
+        _box_step_position = _jit(_box_step_position)
         box_step = _jit(box_step)
         lm_solve = _jit(lm_solve)
         lm_run = _jit(lm_run)
