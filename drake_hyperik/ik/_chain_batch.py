@@ -52,6 +52,8 @@ def _lm_counted(geom, limits, P, Q0, Q, out, work, settings, segment, progress):
     """
     n = Q.shape[1]
     converged2 = settings[3]
+    views = chain_kernel.work_views(work, n, geom.shape[0] - 1)
+    lo, hi = limits[0], limits[1]
     last = -1
     for k in range(P.shape[0]):
         if k % segment == 0:
@@ -61,17 +63,17 @@ def _lm_counted(geom, limits, P, Q0, Q, out, work, settings, segment, progress):
         if last >= 0:
             for c in range(n):
                 Q[k, c] = Q[last, c]
-            ep2, er2, steps = chain_kernel.lm_run(geom, limits, P[k], Q[k], work, settings)
+            ep2, er2, steps = chain_kernel.lm_run_views(geom, lo, hi, P[k], Q[k], views, settings)
             if not ep2 <= converged2:
                 starts = 2
                 for c in range(n):
                     Q[k, c] = Q0[k, c]
-                ep2, er2, more = chain_kernel.lm_run(geom, limits, P[k], Q[k], work, settings)
+                ep2, er2, more = chain_kernel.lm_run_views(geom, lo, hi, P[k], Q[k], views, settings)
                 steps += more
         else:
             for c in range(n):
                 Q[k, c] = Q0[k, c]
-            ep2, er2, steps = chain_kernel.lm_run(geom, limits, P[k], Q[k], work, settings)
+            ep2, er2, steps = chain_kernel.lm_run_views(geom, lo, hi, P[k], Q[k], views, settings)
         out[k, 0], out[k, 1], out[k, 2], out[k, 3] = ep2, er2, steps, starts
         if ep2 <= converged2:
             last = k

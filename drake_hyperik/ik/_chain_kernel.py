@@ -232,30 +232,13 @@ def box_step(J, e, mode, lam2, q, lo, hi, free, A, y, dq):
     return True
 
 
-def lm_solve(
-    geom, limits, mode, target, w, q, work, max_iterations, converge_p2, converge_r2, lam2, lam2_min, lam2_max
-):
-    """Levenberg-Marquardt from ``q`` (in the box) towards ``target``; the answer is left in ``q``.
+def work_views(work, n, m):
+    """``lm_solve``'s scratch arrays in ``work`` (``ik._packed_chain.work_buffer`` of n columns, m axes).
 
-    Args:
-        geom, limits: The packed chain (``ik._packed_chain.pack_chain``).
-        mode: 3 for a position target, 6 for a pose.
-        target: (3,) position P, or (12,) P then R_WT row-major for a pose.
-        w: Orientation weight (m/rad), mode 6.
-        q: Chain start (n,), overwritten with the answer.
-        work: ``ik._packed_chain.work_buffer`` of this chain.
-        max_iterations: Steps tried (accepted or rejected).
-        converge_p2, converge_r2: Stop when |e_p|^2 <= converge_p2 (m^2) and
-            |e_R|^2 <= converge_r2 (rad^2).
-        lam2, lam2_min, lam2_max: Initial, smallest and largest damping (m^2).
-
-    Returns:
-        ``(|e_p|^2, |e_R|^2, steps)`` at the answer (|e_R|^2 = 0 in mode 3).
+    Returns ``(qn, Ja, Jb, aw, ow, A, y, dq, free, e, f, pose)``.  Made once
+    per batch, not per solve: each view costs numba two atomic reference counts.
     """
-    n = q.shape[0]
-    m = geom.shape[0] - 1
     k = max(6, n)
-    lo, hi = limits[0], limits[1]
     o = 0
     qn = work[o : o + n]
     o += n
@@ -278,6 +261,15 @@ def lm_solve(
     e = work[o : o + 6]
     f = work[o + 6 : o + 12]
     pose = work[o + 12 : o + 24]
+    return qn, Ja, Jb, aw, ow, A, y, dq, free, e, f, pose
+
+
+def lm_core(
+    geom, lo, hi, mode, target, w, q, views, max_iterations, converge_p2, converge_r2, lam2, lam2_min, lam2_max
+):
+    """``lm_solve`` on the limits ``lo``, ``hi`` and the scratch arrays ``views`` (``work_views``)."""
+    n = q.shape[0]
+    qn, Ja, Jb, aw, ow, A, y, dq, free, e, f, pose = views
     fk_jacobian(geom, q, mode, w, Ja, aw, ow, pose)
     cost, ep2, er2 = residual(pose, target, mode, w, e)
     it = 0
@@ -310,6 +302,44 @@ def lm_solve(
     return ep2, er2, it
 
 
+def lm_solve(
+    geom, limits, mode, target, w, q, work, max_iterations, converge_p2, converge_r2, lam2, lam2_min, lam2_max
+):
+    """Levenberg-Marquardt from ``q`` (in the box) towards ``target``; the answer is left in ``q``.
+
+    Args:
+        geom, limits: The packed chain (``ik._packed_chain.pack_chain``).
+        mode: 3 for a position target, 6 for a pose.
+        target: (3,) position P, or (12,) P then R_WT row-major for a pose.
+        w: Orientation weight (m/rad), mode 6.
+        q: Chain start (n,), overwritten with the answer.
+        work: ``ik._packed_chain.work_buffer`` of this chain.
+        max_iterations: Steps tried (accepted or rejected).
+        converge_p2, converge_r2: Stop when |e_p|^2 <= converge_p2 (m^2) and
+            |e_R|^2 <= converge_r2 (rad^2).
+        lam2, lam2_min, lam2_max: Initial, smallest and largest damping (m^2).
+
+    Returns:
+        ``(|e_p|^2, |e_R|^2, steps)`` at the answer (|e_R|^2 = 0 in mode 3).
+    """
+    return lm_core(
+        geom,
+        limits[0],
+        limits[1],
+        mode,
+        target,
+        w,
+        q,
+        work_views(work, q.shape[0], geom.shape[0] - 1),
+        max_iterations,
+        converge_p2,
+        converge_r2,
+        lam2,
+        lam2_min,
+        lam2_max,
+    )
+
+
 def lm_run(geom, limits, target, q, work, settings):
     """``lm_solve`` with its scalars packed, so a compiled call has few arguments to dispatch.
 
@@ -333,6 +363,26 @@ def lm_run(geom, limits, target, q, work, settings):
     )
 
 
+def lm_run_views(geom, lo, hi, target, q, views, settings):
+    """``lm_run`` on the scratch arrays ``views`` of ``work_views`` (many solves, the views made once)."""
+    return lm_core(
+        geom,
+        lo,
+        hi,
+        int(settings[0]),
+        target,
+        settings[1],
+        q,
+        views,
+        int(settings[2]),
+        settings[3],
+        settings[4],
+        settings[5],
+        settings[6],
+        settings[7],
+    )
+
+
 def lm_many(
     geom, limits, mode, targets, w, Q, out, work, max_iterations, converge_p2, converge_r2, lam2, lam2_min, lam2_max
 ):
@@ -341,15 +391,18 @@ def lm_many(
     Fills ``out`` (N, 3) with |e_p|^2, |e_R|^2 and steps per target; each
     target stops as soon as it converges.
     """
+    views = work_views(work, Q.shape[1], geom.shape[0] - 1)
+    lo, hi = limits[0], limits[1]
     for k in range(targets.shape[0]):
-        out[k, 0], out[k, 1], out[k, 2] = lm_solve(
+        out[k, 0], out[k, 1], out[k, 2] = lm_core(
             geom,
-            limits,
+            lo,
+            hi,
             mode,
             targets[k],
             w,
             Q[k],
-            work,
+            views,
             max_iterations,
             converge_p2,
             converge_r2,
@@ -373,7 +426,10 @@ if not os.environ.get("DRAKE_HYPERIK_NO_NUMBA"):
         damped_step = _jit(damped_step)
         _box_step_position = _jit(_box_step_position)
         box_step = _jit(box_step)
+        work_views = _jit(work_views)
+        lm_core = _jit(lm_core)
         lm_solve = _jit(lm_solve)
+        lm_run_views = _jit(lm_run_views)
         lm_run = _jit(lm_run)
         lm_many = _jit(lm_many)
         BACKEND = "numba"
