@@ -213,7 +213,9 @@ if not os.environ.get("DRAKE_HYPERIK_NO_NUMBA"):
     except ImportError:  # the plain-Python fallback stays in place
         numba = None  # type: ignore[assignment]  # the optional module's absence
     if numba is not None:
-        _jit = numba.njit(cache=True, nogil=True)
-        fk_jacobian = _jit(fk_jacobian)
-        rotation_log = _jit(rotation_log)
-        residual = _jit(residual)
+        # Inlined into the kernel's callers (``ik._chain_kernel``): a call not inlined costs an atomic
+        # reference count on entry and exit per array argument, more than a short chain's arithmetic.
+        _inline = numba.njit(cache=True, nogil=True, inline="always")
+        fk_jacobian = _inline(fk_jacobian)
+        rotation_log = _inline(rotation_log)
+        residual = _inline(residual)

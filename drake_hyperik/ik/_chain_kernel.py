@@ -421,15 +421,20 @@ if not os.environ.get("DRAKE_HYPERIK_NO_NUMBA"):
     except ImportError:  # the plain-Python fallback stays in place
         numba = None  # type: ignore[assignment]  # the optional module's absence
     if numba is not None:
+        # The helpers are inlined into their callers (numba IR inlining): a compiled call that is not
+        # inlined increfs every array argument on entry and decrefs it on exit, each an atomic
+        # NRT_incref/NRT_decref call (~10 ns): box_step's 18 array arguments cost ~0.4 us a step, more
+        # than its arithmetic (~30 ns).  Inlined, the reference counts are pruned.
         _jit = numba.njit(cache=True, nogil=True)
-        cholesky_solve = _jit(cholesky_solve)
-        damped_step = _jit(damped_step)
-        _box_step_position = _jit(_box_step_position)
-        box_step = _jit(box_step)
+        _inline = numba.njit(cache=True, nogil=True, inline="always")
+        cholesky_solve = _inline(cholesky_solve)
+        damped_step = _inline(damped_step)
+        _box_step_position = _inline(_box_step_position)
+        box_step = _inline(box_step)
         work_views = _jit(work_views)
-        lm_core = _jit(lm_core)
+        lm_core = _inline(lm_core)
         lm_solve = _jit(lm_solve)
-        lm_run_views = _jit(lm_run_views)
+        lm_run_views = _inline(lm_run_views)
         lm_run = _jit(lm_run)
         lm_many = _jit(lm_many)
         BACKEND = "numba"
