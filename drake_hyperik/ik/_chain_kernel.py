@@ -421,20 +421,23 @@ if not os.environ.get("DRAKE_HYPERIK_NO_NUMBA"):
     except ImportError:  # the plain-Python fallback stays in place
         numba = None  # type: ignore[assignment]  # the optional module's absence
     if numba is not None:
-        # The helpers are inlined into their callers (numba IR inlining): a compiled call that is not
-        # inlined increfs every array argument on entry and decrefs it on exit, each an atomic
-        # NRT_incref/NRT_decref call (~10 ns): box_step's 18 array arguments cost ~0.4 us a step, more
-        # than its arithmetic (~30 ns).  Inlined, the reference counts are pruned.
-        _jit = numba.njit(cache=True, nogil=True)
+        # Why a step once cost ~1.6 us, not ~0.3: a compiled call that is not inlined increfs every
+        # array argument on entry and decrefs it on exit, each an atomic NRT_incref/NRT_decref call
+        # (~10 ns; box_step's 18 array arguments ~0.4 us a step against ~30 ns of arithmetic), and
+        # even inlined, each array variable still costs such counts per step.  So the helpers are
+        # inlined (numba IR inlining) into the solve entry points, which run without reference
+        # counting (``_nrt=False``): they allocate nothing, and every array they see (arguments,
+        # views of ``work``) lives as long as the call.  The same arithmetic: bit-identical answers.
+        _entry = numba.njit(cache=True, nogil=True, _nrt=False)
         _inline = numba.njit(cache=True, nogil=True, inline="always")
         cholesky_solve = _inline(cholesky_solve)
         damped_step = _inline(damped_step)
         _box_step_position = _inline(_box_step_position)
         box_step = _inline(box_step)
-        work_views = _jit(work_views)
+        work_views = _inline(work_views)
         lm_core = _inline(lm_core)
-        lm_solve = _jit(lm_solve)
+        lm_solve = _entry(lm_solve)
         lm_run_views = _inline(lm_run_views)
-        lm_run = _jit(lm_run)
-        lm_many = _jit(lm_many)
+        lm_run = _entry(lm_run)
+        lm_many = _entry(lm_many)
         BACKEND = "numba"
