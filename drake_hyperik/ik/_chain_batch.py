@@ -133,9 +133,9 @@ def _joint_distances(A, B, wrap, out):
 if chain_kernel.BACKEND == "numba":
     import numba
 
-    _tip_positions = numba.njit(cache=True, nogil=True, _nrt=False)(_tip_positions)
+    _tip_positions = numba.njit(**chain_kernel.NO_REFCOUNTS)(_tip_positions)
     _joint_distances = numba.njit(cache=True, nogil=True)(_joint_distances)
-    _lm_counted = numba.njit(cache=True, nogil=True, _nrt=False)(_lm_counted)  # no reference counts: as lm_run
+    _lm_counted = numba.njit(**chain_kernel.NO_REFCOUNTS)(_lm_counted)  # no reference counts: as lm_run
     _morton_codes = numba.njit(cache=True, nogil=True)(_morton_codes)
 
 

@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import os
 from math import sqrt
+from typing import Any
 
 from drake_hyperik.ik._chain_fk import fk_jacobian, residual, rotation_log  # noqa: F401 -- the kernel's FK, as chain_kernel.fk_jacobian
 
@@ -412,6 +413,9 @@ def lm_many(
         )
 
 
+NO_REFCOUNTS: dict[str, Any] = {"cache": True, "nogil": True, "_nrt": False}
+"""``numba.njit`` options of the solve entry points: compiled without reference counting (see below)."""
+
 BACKEND = "python"
 """``numba`` when the kernel is compiled, else ``python``."""
 
@@ -428,7 +432,7 @@ if not os.environ.get("DRAKE_HYPERIK_NO_NUMBA"):
         # inlined (numba IR inlining) into the solve entry points, which run without reference
         # counting (``_nrt=False``): they allocate nothing, and every array they see (arguments,
         # views of ``work``) lives as long as the call.  The same arithmetic: bit-identical answers.
-        _entry = numba.njit(cache=True, nogil=True, _nrt=False)
+        _entry = numba.njit(**NO_REFCOUNTS)
         _inline = numba.njit(cache=True, nogil=True, inline="always")
         cholesky_solve = _inline(cholesky_solve)
         damped_step = _inline(damped_step)
