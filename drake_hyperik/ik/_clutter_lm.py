@@ -32,6 +32,7 @@ import drake_hyperik.scene._point_kernel as point_kernel
 from drake_hyperik.arm._arm import Arm
 from drake_hyperik.arm._plant import as_arm
 from drake_hyperik.ik._clutter_push import push_buffers, push_clear
+from drake_hyperik.ik._clutter_thread import FreeSpace
 from drake_hyperik.ik._fast import fast_solver
 from drake_hyperik.ik._result import IkResult
 from drake_hyperik.ik._solve import constraint_checks, random_configurations
@@ -49,12 +50,17 @@ LM_NEAR_G = 2
 # LM_GROWN_STARTS), fewest points first, and steps per push.
 LM_PUSHES = 4
 LM_PUSH_STEPS = 10
+# Random starts solved before LM_THREADED starts fitted to a skeleton laid through the free space
+# (ik.clutter_thread).
+LM_RANDOM_FIRST = int(os.environ.get("HK_RF", "4"))
+LM_THREADED = int(os.environ.get("HK_THREADED", "2"))
 # Most LM answers the stage verifies exactly before SNOPT takes over.
 LM_EXACT_CHECKS = 24
 
 _lm_solve = chain_kernel.lm_solve
 _walk = point_kernel.skeleton_walk
 _count = point_kernel.count_in_boxes
+_count_away = point_kernel.count_axis_away
 
 
 def lm_screen(
@@ -88,6 +94,8 @@ def lm_screen(
     glo,
     ghi,
     tol2,
+    rho2,
+    link_radius,
 ):
     """LM from rows ``first`` ... ``last - 1`` of ``Q`` (chain positions, in place) until one is clear.
 
@@ -102,7 +110,7 @@ def lm_screen(
         _walk(sgeom, skel, Q[k], C, aw, ow)
         out[k, 0] = ep2
         out[k, 1] = _count(C, wts, wstart, lfirst, radius, cosv, sinv, lo, hi)
-        out[k, 2] = _count(C, wts, wstart, gfirst, 0.0, cosv, sinv, glo, ghi)
+        out[k, 2] = _count_away(C, wts, wstart, gfirst, glo, ghi, target, rho2, link_radius, cosv, sinv)
         if ep2 <= tol2 and out[k, 2] == 0:
             return k + 1
     return last
@@ -157,7 +165,20 @@ class LmScreen:
             raise ValueError("the model's chain and the arm's chain have different columns")
         self.gfirst = _static_links(arm, self.counter.first)
         self.tol2 = float(tolerance_m) ** 2
+        self.margin_m = float(margin_m)
         self._push = push_buffers(self.solver.n)
+        s0 = _static_links(arm, 0)
+        self.free = FreeSpace(
+            self.counter, self.solver.limits, self.solver.n, arm.shoulder_m, s0, arm.reach_m, self.grown.lower, self.grown.upper
+        )
+        self.free.grids()  # built with the problem, not in a timed solve
+
+    def thread(self, p: np.ndarray, Qc: np.ndarray, first: int, last: int) -> None:
+        """Rows ``first`` ... ``last - 1`` of ``Qc`` fitted to the skeleton laid through the free space to ``p``.
+
+        ``ik._clutter_thread``; the rows stay random when nothing is laid (``p`` in free sight of the shoulder).
+        """
+        self.free.thread(p, Qc, first, last)
 
     def starts(self, Q_plant: np.ndarray) -> np.ndarray:
         """Chain starts (N, n), clamped into the limits, of plant positions."""
@@ -202,8 +223,25 @@ class LmScreen:
                 g.lower,
                 g.upper,
                 self.tol2,
+                self.rho2(p),
+                self.arm.link_radius_m,
             )
         )
+
+    def rho2(self, p: np.ndarray) -> float:
+        """The squared radius around target ``p`` whose axis points g leaves out (0 unless ``p`` is in a grown box).
+
+        An axis point within ``margin - d`` of a target at distance d from a bounding
+        box lies in that grown box whatever the configuration, so g = 0 could never
+        happen; g counts the points beyond that radius (their direction decides), and
+        the exact check decides the tool's end.
+        """
+        c = self.counter
+        if not len(c.lower):
+            return 0.0
+        d = np.linalg.norm(np.maximum(np.maximum(c.lower - p, p - c.upper), 0.0), axis=1)
+        rho = float(np.max(self.margin_m - d))
+        return 0.0 if rho <= 0.0 else (rho * (1.0 + 1e-6)) ** 2
 
     def push(self, p: np.ndarray, q: np.ndarray) -> int:
         """``ik._clutter_push.push_clear`` of one chain answer ``q`` (in place); the grown-box points left."""
@@ -276,9 +314,13 @@ def solve_lm_first(problem, p: np.ndarray, rng: np.random.Generator, seed: int):
         return _verified(problem, p, screen.to_plant(Qc[j]), seed, attempts)
 
     k = 0
+    threaded = False
     for last, g_most, pushes in ((LM_GROWN_STARTS, LM_NEAR_G, 1), (LM_STARTS, None, LM_PUSHES)):
         while k < last and len(tried) < LM_EXACT_CHECKS:
-            k = screen.run(p, Qc, k, last, out)
+            if not threaded and k >= LM_RANDOM_FIRST:
+                screen.thread(p, Qc, k, k + LM_THREADED)
+                threaded = True
+            k = screen.run(p, Qc, k, min(last, LM_RANDOM_FIRST) if not threaded else last, out)
             if out[k - 1, 0] <= screen.tol2 and out[k - 1, 2] == 0:
                 result = verify(k - 1, k)
                 if result is not None:

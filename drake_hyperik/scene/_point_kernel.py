@@ -142,6 +142,67 @@ def count_in_boxes(C, wts, wstart, first, radius, cosv, sinv, lo, hi):
     return total
 
 
+def count_axis_away(C, wts, wstart, first, lo, hi, target, rho2, radius, cosv, sinv):
+    """Axis points in boxes grown by the link radius (and more); near ``target``, surface points instead.
+
+    The axis points farther than sqrt(``rho2``) from ``target`` are tested against
+    the boxes ``lo``/``hi`` as they are; each nearer one is replaced by its circle of
+    ``len(cosv)`` points at ``radius`` (the link's surface, as ``count_in_boxes``
+    places them) tested against the boxes shrunk by ``radius``.  With ``rho2`` 0 it
+    is the axis-point count itself.  A target within a grown box holds the tool's
+    axis points near it in that box whatever the configuration; its surface points
+    say whether the link's end keeps clear.
+    """
+    total = 0
+    nb = lo.shape[0]
+    tx, ty, tz = target[0], target[1], target[2]
+    for k in range(first, C.shape[0] - 1):
+        ax, ay, az = C[k, 0], C[k, 1], C[k, 2]
+        dx, dy, dz = C[k + 1, 0] - ax, C[k + 1, 1] - ay, C[k + 1, 2] - az
+        bx, by, bz = ax + dx, ay + dy, az + dz  # as count_in_boxes rounds them
+        e1x = e1y = e1z = e2x = e2y = e2z = 0.0
+        if rho2 > 0.0:
+            nrm = math.sqrt(dx * dx + dy * dy + dz * dz)
+            if nrm > 0.0:
+                ux, uy, uz = dx / nrm, dy / nrm, dz / nrm
+                hx, hy, hz = (0.0, 0.0, 1.0) if abs(uz) < 0.9 else (1.0, 0.0, 0.0)
+                e1x, e1y, e1z = uy * hz - uz * hy, uz * hx - ux * hz, ux * hy - uy * hx
+                n1 = math.sqrt(e1x * e1x + e1y * e1y + e1z * e1z)
+                e1x, e1y, e1z = e1x / n1, e1y / n1, e1z / n1
+                e2x, e2y, e2z = uy * e1z - uz * e1y, uz * e1x - ux * e1z, ux * e1y - uy * e1x
+        for b in range(nb):
+            if (
+                max(ax, bx) < lo[b, 0]
+                or min(ax, bx) > hi[b, 0]
+                or max(ay, by) < lo[b, 1]
+                or min(ay, by) > hi[b, 1]
+                or max(az, bz) < lo[b, 2]
+                or min(az, bz) > hi[b, 2]
+            ):
+                continue
+            for j in range(wstart[k], wstart[k + 1]):
+                t = wts[j]
+                x = ax * (1 - t) + bx * t
+                y = ay * (1 - t) + by * t
+                z = az * (1 - t) + bz * t
+                if not (lo[b, 0] <= x <= hi[b, 0] and lo[b, 1] <= y <= hi[b, 1] and lo[b, 2] <= z <= hi[b, 2]):
+                    continue
+                if rho2 > 0.0 and (x - tx) ** 2 + (y - ty) ** 2 + (z - tz) ** 2 < rho2:
+                    for c in range(cosv.shape[0]):
+                        sx = x + radius * (cosv[c] * e1x + sinv[c] * e2x)
+                        sy = y + radius * (cosv[c] * e1y + sinv[c] * e2y)
+                        sz = z + radius * (cosv[c] * e1z + sinv[c] * e2z)
+                        if (
+                            lo[b, 0] + radius <= sx <= hi[b, 0] - radius
+                            and lo[b, 1] + radius <= sy <= hi[b, 1] - radius
+                            and lo[b, 2] + radius <= sz <= hi[b, 2] - radius
+                        ):
+                            total += 1
+                else:
+                    total += 1
+    return total
+
+
 def count_many(geom, skel, Q, C, aw, ow, wts, wstart, first, radius, cosv, sinv, lo, hi, out):
     """``count_in_boxes`` of every row of chain positions ``Q`` into ``out``."""
     for k in range(Q.shape[0]):
@@ -167,6 +228,7 @@ if not os.environ.get("DRAKE_HYPERIK_NO_NUMBA"):
         _jit = numba.njit(cache=True, nogil=True)
         skeleton_walk = _jit(skeleton_walk)
         count_in_boxes = _jit(count_in_boxes)
+        count_axis_away = _jit(count_axis_away)
         count_many = _jit(count_many)
         eq6_one = _jit(eq6_one)
 

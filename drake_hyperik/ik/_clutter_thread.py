@@ -1,0 +1,456 @@
+"""Starts threaded through the free space: the chain laid along a collision-free corridor to the target.
+
+A target deep in a duct or behind a window is reached by few random starts:
+LM pulls the tool onto the target through the walls.  Here the free space
+decides the start's shape instead, for any scene and any arm:
+
+1. Once per scene (``FreeSpace``, at the first threaded start): a voxel grid
+   around the shoulder (``GRID_CELLS`` per side over the arm's reach), a cell
+   blocked when its centre lies in a bounding box grown by the link radius plus
+   the clearance (the screen's grown boxes), and a breadth-first distance (6
+   neighbours) from the shoulder's cell through the free cells.
+2. Per target: the corridor, a descent of that distance from the target's cell
+   (or the nearest reached cell within ``TARGET_CELLS``) back to the shoulder,
+   pulled taut (each corner cut while the segment stays in free cells).
+3. Per target: the chain's skeleton points laid along the corridor from the tip
+   back, each at its link's length from the next, as long as the corridor and
+   the links left can still join the shoulder; and per threaded start, a
+   damped least-squares fit of those points (``fit_points``) from one of the
+   solve's seeded random starts (the links before them free, the limits kept).
+
+The fitted configurations replace the first random starts of the LM stage
+(``ik._clutter_lm``), which takes the tool onto the target exactly; every
+answer is still verified exactly.  Deterministic: the grid and corridor depend
+on the scene and target only, the fit on the seeded start.
+
+One source, two backends, as ``ik._chain_kernel``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+import drake_hyperik.ik._chain_kernel as chain_kernel
+import drake_hyperik.scene._point_kernel as point_kernel
+
+# Cells per side of the grid (the cube of the arm's reach around the shoulder).
+GRID_CELLS = 80
+# Directions tried for each laid link (a shuffled Fibonacci sphere).
+DIRECTIONS = 256
+# Points tried on the circle of the link next to the shoulder.
+CIRCLE_POINTS = 48
+# Grids, the boxes grown by this many more cells at each: the first that reaches the target gives its corridor.
+EROSIONS = (2, 1, 0)
+# Iterations of one threaded fit, and the damping raises of one before it stops.
+FIT_ITERATIONS = 20
+FIT_RAISES = 4
+# A fit stops after FIT_SLOW iterations in a row that each leave more than FIT_GAIN of the residual.
+FIT_SLOW = 2
+FIT_GAIN = 0.8
+# A fit this close to the laid points (m, root of the summed squares) is done: LM takes the tool onto the target.
+FIT_TOLERANCE_M = 5e-4
+
+_walk = point_kernel.skeleton_walk
+_cholesky_solve = chain_kernel.cholesky_solve
+
+
+def mark_blocked(occ, n, origin, h, lo, hi):
+    """Mark (1) every cell of the n^3 grid whose centre lies in a box [lo, hi] (grown already)."""
+    for b in range(lo.shape[0]):
+        i0 = max(0, int(math.ceil((lo[b, 0] - origin[0]) / h - 0.5)))
+        i1 = min(n - 1, int(math.floor((hi[b, 0] - origin[0]) / h - 0.5)))
+        j0 = max(0, int(math.ceil((lo[b, 1] - origin[1]) / h - 0.5)))
+        j1 = min(n - 1, int(math.floor((hi[b, 1] - origin[1]) / h - 0.5)))
+        k0 = max(0, int(math.ceil((lo[b, 2] - origin[2]) / h - 0.5)))
+        k1 = min(n - 1, int(math.floor((hi[b, 2] - origin[2]) / h - 0.5)))
+        for i in range(i0, i1 + 1):
+            for j in range(j0, j1 + 1):
+                for k in range(k0, k1 + 1):
+                    occ[(i * n + j) * n + k] = 1
+
+
+def mark_border(occ, n):
+    """Block the grid's outer layer of cells (so that the search needs no bounds test)."""
+    for i in range(n):
+        for j in range(n):
+            for k in range(n):
+                if i == 0 or j == 0 or k == 0 or i == n - 1 or j == n - 1 or k == n - 1:
+                    occ[(i * n + j) * n + k] = 1
+
+
+def clearance(occ, n, clear, queue):
+    """Face steps from every cell to the nearest blocked one into ``clear`` (0 blocked, at most 255)."""
+    tail = 0
+    for c in range(occ.shape[0]):
+        if occ[c] != 0:
+            clear[c] = 0
+            queue[tail] = c
+            tail += 1
+        else:
+            clear[c] = 255
+    head = 0
+    nn = n * n
+    while head < tail:
+        c = queue[head]
+        head += 1
+        v = clear[c] + 1
+        if v >= 255:
+            continue
+        i, j, k = c // nn, (c // n) % n, c % n
+        for axis in range(6):
+            if axis == 0:
+                d, ok = c - nn, i > 0
+            elif axis == 1:
+                d, ok = c + nn, i < n - 1
+            elif axis == 2:
+                d, ok = c - n, j > 0
+            elif axis == 3:
+                d, ok = c + n, j < n - 1
+            elif axis == 4:
+                d, ok = c - 1, k > 0
+            else:
+                d, ok = c + 1, k < n - 1
+            if ok and clear[d] > v:
+                clear[d] = v
+                queue[tail] = d
+                tail += 1
+
+
+def bfs(occ, n, start, dist, queue):
+    """Breadth-first steps (6 face neighbours) from cell ``start`` through free cells into ``dist`` (-1: unreached).
+
+    The outer layer must be blocked (``mark_border``).
+    """
+    for c in range(dist.shape[0]):
+        dist[c] = -1
+    if occ[start] != 0:
+        return
+    dist[start] = 0
+    head, tail = 0, 1
+    queue[0] = start
+    nn = n * n
+    while head < tail:
+        c = queue[head]
+        head += 1
+        dc = dist[c] + 1
+        for d in (c - nn, c + nn, c - n, c + n, c - 1, c + 1):
+            if dist[d] < 0 and occ[d] == 0:
+                dist[d] = dc
+                queue[tail] = d
+                tail += 1
+
+
+def _free_segment(occ, n, origin, h, ax, ay, az, bx, by, bz, skip):
+    """Whether the segment a-b stays in free cells (samples every h/2; those within ``skip`` of a not tested)."""
+    dx, dy, dz = bx - ax, by - ay, bz - az
+    length = math.sqrt(dx * dx + dy * dy + dz * dz)
+    steps = int(length / (0.5 * h)) + 1
+    for s in range(steps + 1):
+        t = s / steps
+        if t * length < skip:
+            continue
+        i = int(math.floor((ax + dx * t - origin[0]) / h))
+        j = int(math.floor((ay + dy * t - origin[1]) / h))
+        k = int(math.floor((az + dz * t - origin[2]) / h))
+        if i < 0 or j < 0 or k < 0 or i >= n or j >= n or k >= n or occ[(i * n + j) * n + k] != 0:
+            return False
+    return True
+
+
+def _cell(origin, h, n, x, y, z):
+    """The grid cell holding point (x, y, z), or -1 outside the grid."""
+    i = int(math.floor((x - origin[0]) / h))
+    j = int(math.floor((y - origin[1]) / h))
+    k = int(math.floor((z - origin[2]) / h))
+    if i < 0 or j < 0 or k < 0 or i >= n or j >= n or k >= n:
+        return -1
+    return (i * n + j) * n + k
+
+
+def lay(occ, dist, n, origin, h, target, shoulder, lengths, s0, dirs, skip, points):
+    """Skeleton points laid back from the tip at ``target`` through the free cells; the lowest index laid.
+
+    ``lengths[s]`` is the distance between skeleton points s - 1 and s.  Point S is
+    the target; each earlier point s - 1 is a point at ``lengths[s]`` from point s
+    in a reached cell, the segment to it in free cells (from the target, the part
+    within ``skip`` of it not tested), with the least distance to the shoulder's
+    cell, such that the links left can still join the shoulder (point ``s0``):
+    along one of ``dirs`` while two or more links are left, on the circle of points
+    one link from the shoulder (its segment to the shoulder free too) for the last.
+    """
+    S = lengths.shape[0] - 1
+    points[S, 0], points[S, 1], points[S, 2] = target[0], target[1], target[2]
+    low = S
+    for s in range(S, s0 + 1, -1):
+        xx, xy, xz = points[s, 0], points[s, 1], points[s, 2]
+        sk = skip if s == S else 0.0
+        d = lengths[s]
+        best, bx, by, bz = 2**31, 0.0, 0.0, 0.0
+        if s - 1 > s0 + 1:
+            total, most = 0.0, 0.0
+            for r in range(s0 + 1, s):
+                total += lengths[r]
+                most = max(most, lengths[r])
+            for u in range(dirs.shape[0]):
+                yx, yy, yz = xx + d * dirs[u, 0], xy + d * dirs[u, 1], xz + d * dirs[u, 2]
+                c = _cell(origin, h, n, yx, yy, yz)
+                if c < 0 or dist[c] < 0 or dist[c] >= best:
+                    continue
+                px, py, pz = yx - shoulder[0], yy - shoulder[1], yz - shoulder[2]
+                D = math.sqrt(px * px + py * py + pz * pz)
+                if D > total or D < 2.0 * most - total:
+                    continue  # the links left could not join the shoulder to it
+                if _free_segment(occ, n, origin, h, xx, xy, xz, yx, yy, yz, sk):
+                    best, bx, by, bz = dist[c], yx, yy, yz
+        else:  # the circle at d from point s and lengths[s0 + 1] from the shoulder
+            l1 = lengths[s0 + 1]
+            wx, wy, wz = shoulder[0] - xx, shoulder[1] - xy, shoulder[2] - xz
+            D = math.sqrt(wx * wx + wy * wy + wz * wz)
+            if D == 0.0 or D > d + l1 or D < abs(d - l1):
+                return low
+            wx, wy, wz = wx / D, wy / D, wz / D
+            a = (d * d - l1 * l1 + D * D) / (2.0 * D)  # along w from point s
+            rad = math.sqrt(max(d * d - a * a, 0.0))
+            hx, hy, hz = (0.0, 0.0, 1.0) if abs(wz) < 0.9 else (1.0, 0.0, 0.0)
+            e1x, e1y, e1z = wy * hz - wz * hy, wz * hx - wx * hz, wx * hy - wy * hx
+            n1 = math.sqrt(e1x * e1x + e1y * e1y + e1z * e1z)
+            e1x, e1y, e1z = e1x / n1, e1y / n1, e1z / n1
+            e2x, e2y, e2z = wy * e1z - wz * e1y, wz * e1x - wx * e1z, wx * e1y - wy * e1x
+            for u in range(CIRCLE_POINTS):
+                ang = 2.0 * math.pi * u / CIRCLE_POINTS
+                cs, sn = rad * math.cos(ang), rad * math.sin(ang)
+                yx = xx + a * wx + cs * e1x + sn * e2x
+                yy = xy + a * wy + cs * e1y + sn * e2y
+                yz = xz + a * wz + cs * e1z + sn * e2z
+                c = _cell(origin, h, n, yx, yy, yz)
+                if c < 0 or dist[c] < 0 or dist[c] >= best:
+                    continue
+                if _free_segment(occ, n, origin, h, xx, xy, xz, yx, yy, yz, sk) and _free_segment(
+                    occ, n, origin, h, yx, yy, yz, shoulder[0], shoulder[1], shoulder[2], 0.0
+                ):
+                    best, bx, by, bz = dist[c], yx, yy, yz
+        if best == 2**31:
+            return low
+        points[s - 1, 0], points[s - 1, 1], points[s - 1, 2] = bx, by, bz
+        low = s - 1
+    return low
+
+
+def fit_points(geom, skel, limits, q, C, aw, ow, points, low, J, A, y, iterations, raises, tol2):
+    """Damped least squares of skeleton points ``low``...S of chain positions ``q`` (in place) onto ``points``.
+
+    The limits are kept by clamping each step; the residual |C - points|^2 (m^2) left is returned.
+    """
+    S = C.shape[0] - 1
+    rows = 3 * (S - low + 1)
+    n = q.shape[0]
+    m = aw.shape[0]
+    qn = np.empty(n)
+    _walk(geom, skel, q, C, aw, ow)
+    cost = 0.0
+    for s in range(low, S + 1):
+        for d in range(3):
+            cost += (C[s, d] - points[s, d]) ** 2
+    mu = 1e-3
+    slow = 0
+    for _ in range(iterations):
+        if cost <= tol2 or slow >= FIT_SLOW:
+            break
+        before = cost
+        for r in range(rows):
+            for c in range(n):
+                J[r, c] = 0.0
+        trace = 0.0
+        for s in range(low, S + 1):
+            r0 = 3 * (s - low)
+            y[r0], y[r0 + 1], y[r0 + 2] = points[s, 0] - C[s, 0], points[s, 1] - C[s, 1], points[s, 2] - C[s, 2]
+            last = m - 1 if s == S else skel[s]
+            for i in range(last + 1):
+                col = int(geom[i, 1])
+                if geom[i, 0] == 0.0:
+                    rx, ry, rz = C[s, 0] - ow[i, 0], C[s, 1] - ow[i, 1], C[s, 2] - ow[i, 2]
+                    jx = aw[i, 1] * rz - aw[i, 2] * ry
+                    jy = aw[i, 2] * rx - aw[i, 0] * rz
+                    jz = aw[i, 0] * ry - aw[i, 1] * rx
+                else:
+                    jx, jy, jz = aw[i, 0], aw[i, 1], aw[i, 2]
+                J[r0, col] += jx
+                J[r0 + 1, col] += jy
+                J[r0 + 2, col] += jz
+                trace += jx * jx + jy * jy + jz * jz
+        e = y[:rows].copy()
+        improved = False
+        for _ in range(raises):
+            lam = mu * trace / rows + 1e-300
+            for a in range(rows):
+                for b in range(a + 1):
+                    v = 0.0
+                    for c in range(n):
+                        v += J[a, c] * J[b, c]
+                    A[a, b] = v
+                    A[b, a] = v
+                A[a, a] += lam
+                y[a] = e[a]
+            if not _cholesky_solve(A, y, rows):
+                mu *= 10.0
+                continue
+            for c in range(n):
+                v = 0.0
+                for r in range(rows):
+                    v += J[r, c] * y[r]
+                qn[c] = min(max(q[c] + v, limits[0, c]), limits[1, c])
+            _walk(geom, skel, qn, C, aw, ow)
+            cost_n = 0.0
+            for s in range(low, S + 1):
+                for d in range(3):
+                    cost_n += (C[s, d] - points[s, d]) ** 2
+            if cost_n < cost:
+                for c in range(n):
+                    q[c] = qn[c]
+                cost = cost_n
+                mu = max(mu / 10.0, 1e-9)
+                improved = True
+                break
+            mu *= 10.0
+        if not improved:
+            break
+        slow = slow + 1 if cost > FIT_GAIN * before else 0
+    _walk(geom, skel, q, C, aw, ow)
+    return cost
+
+
+def thread_rows(
+    occs, dists, n, origin, h, skips, target, shoulder, lengths, s0, dirs, scratch, points,
+    geom, skel, limits, Q, first, last, C, aw, ow, J, A, y, iterations, raises, tol2,
+):
+    """Lay the skeleton to ``target`` and fit rows ``first`` ... ``last - 1`` of ``Q`` to it; the lowest point laid.
+
+    ``occs``/``dists`` hold one grid per erosion level, most eroded first: the
+    first level that lays every point (down to ``s0 + 1``) decides, else the one
+    that laid most.  Nothing is laid or fitted (S returned) when the target is in
+    free sight of the shoulder in the last grid (random starts do as well there).
+    """
+    S = lengths.shape[0] - 1
+    L = occs.shape[0]
+    if _free_segment(
+        occs[L - 1], n, origin, h, target[0], target[1], target[2], shoulder[0], shoulder[1], shoulder[2], skips[L - 1]
+    ):
+        return S
+    best = S
+    for v in range(L):
+        low = lay(occs[v], dists[v], n, origin, h, target, shoulder, lengths, s0, dirs, skips[v], scratch)
+        if low < best:
+            best = low
+            for s in range(S + 1):
+                for d in range(3):
+                    points[s, d] = scratch[s, d]
+        if low == s0 + 1:
+            break
+    if best < S:
+        for r in range(first, last):
+            fit_points(geom, skel, limits, Q[r], C, aw, ow, points, best, J, A, y, iterations, raises, tol2)
+    return best
+
+
+if not os.environ.get("DRAKE_HYPERIK_NO_NUMBA") and chain_kernel.BACKEND == "numba":
+    import numba
+
+    _jit = numba.njit(cache=True, nogil=True)
+    mark_blocked = _jit(mark_blocked)
+    mark_border = _jit(mark_border)
+    clearance = _jit(clearance)
+    bfs = _jit(bfs)
+    _free_segment = _jit(_free_segment)
+    _cell = _jit(_cell)
+    lay = _jit(lay)
+    fit_points = _jit(fit_points)
+    thread_rows = _jit(thread_rows)
+
+
+class FreeSpace:
+    """The free-space grid of one scene and arm, and its threaded starts (built at the first use).
+
+    Args:
+        counter: The screen's ``PointCounter`` (the chain's skeleton; its ``C``, ``aw``, ``ow`` scratch).
+        limits: The chain's limits (2, n), as the LM kernel has them.
+        shoulder_m: The shoulder (the last static skeleton point).
+        s0: The shoulder's skeleton index.
+        reach_m: The arm's reach from the shoulder.
+        lower_m, upper_m: The grown boxes (B, 3).
+    """
+
+    def __init__(self, counter, limits, n: int, shoulder_m, s0: int, reach_m: float, lower_m, upper_m):
+        self.counter = counter
+        self.limits = np.ascontiguousarray(limits, dtype=float)
+        self.shoulder = np.asarray(shoulder_m, dtype=float).copy()
+        self.s0 = int(s0)
+        self.n = GRID_CELLS + 2  # and a blocked outer layer
+        self.h = 2.0 * float(reach_m) * (1.0 + 1e-6) / GRID_CELLS
+        self.origin = self.shoulder - 0.5 * self.n * self.h
+        self.lower, self.upper = np.ascontiguousarray(lower_m, float), np.ascontiguousarray(upper_m, float)
+        C = counter.arm.joint_centres(counter.arm.q_default)  # consecutive skeleton points: fixed distances
+        self.lengths = np.concatenate([[0.0], np.linalg.norm(np.diff(C, axis=0), axis=1)])
+        S = len(self.lengths) - 1
+        self.points = np.zeros((S + 1, 3))
+        self.J = np.zeros((3 * (S + 1), int(n)))
+        self.A = np.zeros((3 * (S + 1), 3 * (S + 1)))
+        self.y = np.zeros(3 * (S + 1))
+        self._levels: tuple[np.ndarray, np.ndarray] | None = None
+        # A target within the margin of a wall: the part of its first link within this of it is not tested.
+        self._skips = (np.asarray(EROSIONS, dtype=float) + 1.5) * self.h
+        self._scratch = np.zeros_like(self.points)
+        self._dirs = sphere_directions(DIRECTIONS)
+
+    def grids(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(blocked, distance)``, one row per ``EROSIONS`` level (built once).
+
+        Level e blocks the cells within e face steps of a cell of the grown boxes;
+        its distance is the breadth-first steps from the shoulder's cell (-1 unreached).
+        """
+        if self._levels is None:
+            n = self.n
+            start = np.floor((self.shoulder - self.origin) / self.h).astype(np.int64)
+            c = int((start[0] * n + start[1]) * n + start[2])
+            queue = np.zeros(n**3, dtype=np.int32)
+            occ = np.zeros(n**3, dtype=np.uint8)
+            mark_blocked(occ, n, self.origin, self.h, self.lower, self.upper)
+            mark_border(occ, n)
+            clear = np.zeros(n**3, dtype=np.uint8)
+            clearance(occ, n, clear, queue)
+            occs = np.zeros((len(EROSIONS), n**3), dtype=np.uint8)
+            dists = np.zeros((len(EROSIONS), n**3), dtype=np.int32)
+            for v, cells in enumerate(EROSIONS):
+                occs[v] = clear <= cells
+                occs[v, c] = 0  # the shoulder's own cell (a base within a margin of a box still starts)
+                bfs(occs[v], n, c, dists[v], queue)
+            self._levels = (occs, dists)
+        return self._levels
+
+    def thread(self, p: np.ndarray, Q: np.ndarray, first: int, last: int) -> int:
+        """Fit rows ``first`` ... ``last - 1`` of chain starts ``Q`` (in place) to the skeleton laid to ``p``.
+
+        Returns the lowest skeleton point laid (S, the tip: nothing laid, the rows unchanged).
+        """
+        occs, dists = self.grids()
+        c = self.counter
+        return int(
+            thread_rows(
+                occs, dists, self.n, self.origin, self.h, self._skips, np.asarray(p, dtype=float), self.shoulder,
+                self.lengths, self.s0, self._dirs, self._scratch, self.points,
+                c.geom, c.skel, self.limits, Q, first, last, c.C, c.aw, c.ow, self.J, self.A, self.y,
+                FIT_ITERATIONS, FIT_RAISES, FIT_TOLERANCE_M**2,
+            )
+        )
+
+
+def sphere_directions(count: int) -> np.ndarray:
+    """``count`` unit vectors spread over the sphere (Fibonacci), in a fixed shuffled order (seed 0)."""
+    k = np.arange(count) + 0.5
+    z = 1.0 - 2.0 * k / count
+    r = np.sqrt(1.0 - z * z)
+    phi = math.pi * (3.0 - math.sqrt(5.0)) * k
+    d = np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
+    return np.ascontiguousarray(d[np.random.default_rng(0).permutation(count)])
