@@ -169,7 +169,7 @@ class LmScreen:
         self._push = push_buffers(self.solver.n)
         s0 = _static_links(arm, 0)
         self.free = FreeSpace(
-            self.counter, self.solver.limits, self.solver.n, arm.shoulder_m, s0, arm.reach_m, self.grown.lower, self.grown.upper
+            self.counter, self.solver.limits, self.solver.n, arm.shoulder_m, s0, arm.reach_m, self.grown.lower, self.grown.upper, margin_m
         )
         self.free.grids()  # built with the problem, not in a timed solve
 

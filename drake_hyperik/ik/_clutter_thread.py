@@ -170,7 +170,7 @@ def _cell(origin, h, n, x, y, z):
     return (i * n + j) * n + k
 
 
-def lay(occ, dist, n, origin, h, target, shoulder, lengths, s0, dirs, skip, points):
+def lay(occ, dist, n, origin, h, target, shoulder, lengths, s0, dirs, skip, normal, occ0, dist0, points):
     """Skeleton points laid back from the tip at ``target`` through the free cells; the lowest index laid.
 
     ``lengths[s]`` is the distance between skeleton points s - 1 and s.  Point S is
@@ -180,13 +180,18 @@ def lay(occ, dist, n, origin, h, target, shoulder, lengths, s0, dirs, skip, poin
     cell, such that the links left can still join the shoulder (point ``s0``):
     along one of ``dirs`` while two or more links are left, on the circle of points
     one link from the shoulder (its segment to the shoulder free too) for the last.
+    A non-zero ``normal`` (a target near a box: the way out of it) is the tool
+    link's direction when that point qualifies, its segment tested in ``occ0`` (the
+    grid without erosion, ``dist0`` its distances: the target sits in the eroded
+    cells), and the next link's segment from it is tested beyond ``skip`` too.
     """
     S = lengths.shape[0] - 1
     points[S, 0], points[S, 1], points[S, 2] = target[0], target[1], target[2]
     low = S
+    along = False  # the tool link laid along ``normal``
     for s in range(S, s0 + 1, -1):
         xx, xy, xz = points[s, 0], points[s, 1], points[s, 2]
-        sk = skip if s == S else 0.0
+        sk = skip if s == S or (s == S - 1 and along) else 0.0
         d = lengths[s]
         best, bx, by, bz = 2**31, 0.0, 0.0, 0.0
         if s - 1 > s0 + 1:
@@ -194,17 +199,27 @@ def lay(occ, dist, n, origin, h, target, shoulder, lengths, s0, dirs, skip, poin
             for r in range(s0 + 1, s):
                 total += lengths[r]
                 most = max(most, lengths[r])
-            for u in range(dirs.shape[0]):
-                yx, yy, yz = xx + d * dirs[u, 0], xy + d * dirs[u, 1], xz + d * dirs[u, 2]
+            for u in range(-1, dirs.shape[0]):
+                grid, steps = occ, dist
+                if u < 0:  # the way out of a box near the target first: taken if it qualifies
+                    if s != S or normal[0] == 0.0 and normal[1] == 0.0 and normal[2] == 0.0:
+                        continue
+                    yx, yy, yz = xx + d * normal[0], xy + d * normal[1], xz + d * normal[2]
+                    grid, steps = occ0, dist0
+                elif best < 2**31 and s == S and (normal[0] != 0.0 or normal[1] != 0.0 or normal[2] != 0.0):
+                    break
+                else:
+                    yx, yy, yz = xx + d * dirs[u, 0], xy + d * dirs[u, 1], xz + d * dirs[u, 2]
                 c = _cell(origin, h, n, yx, yy, yz)
-                if c < 0 or dist[c] < 0 or dist[c] >= best:
+                if c < 0 or steps[c] < 0 or steps[c] >= best:
                     continue
                 px, py, pz = yx - shoulder[0], yy - shoulder[1], yz - shoulder[2]
                 D = math.sqrt(px * px + py * py + pz * pz)
                 if D > total or D < 2.0 * most - total:
                     continue  # the links left could not join the shoulder to it
-                if _free_segment(occ, n, origin, h, xx, xy, xz, yx, yy, yz, sk):
-                    best, bx, by, bz = dist[c], yx, yy, yz
+                if _free_segment(grid, n, origin, h, xx, xy, xz, yx, yy, yz, sk):
+                    best, bx, by, bz = steps[c], yx, yy, yz
+                    along = u < 0
         else:  # the circle at d from point s and lengths[s0 + 1] from the shoulder
             l1 = lengths[s0 + 1]
             wx, wy, wz = shoulder[0] - xx, shoulder[1] - xy, shoulder[2] - xz
@@ -323,7 +338,7 @@ def fit_points(geom, skel, limits, q, C, aw, ow, points, low, J, A, y, iteration
 
 
 def thread_rows(
-    occs, dists, n, origin, h, skips, target, shoulder, lengths, s0, dirs, scratch, points,
+    occs, dists, n, origin, h, skips, target, normal, shoulder, lengths, s0, dirs, scratch, points,
     geom, skel, limits, Q, first, last, C, aw, ow, J, A, y, iterations, raises, tol2,
 ):
     """Lay the skeleton to ``target`` and fit rows ``first`` ... ``last - 1`` of ``Q`` to it; the lowest point laid.
@@ -341,7 +356,10 @@ def thread_rows(
         return S
     best = S
     for v in range(L):
-        low = lay(occs[v], dists[v], n, origin, h, target, shoulder, lengths, s0, dirs, skips[v], scratch)
+        low = lay(
+            occs[v], dists[v], n, origin, h, target, shoulder, lengths, s0, dirs, skips[v], normal, occs[L - 1], dists[L - 1],
+            scratch,
+        )
         if low < best:
             best = low
             for s in range(S + 1):
@@ -380,10 +398,13 @@ class FreeSpace:
         s0: The shoulder's skeleton index.
         reach_m: The arm's reach from the shoulder.
         lower_m, upper_m: The grown boxes (B, 3).
+        margin_m: Their growth (the link radius plus the clearance).
     """
 
-    def __init__(self, counter, limits, n: int, shoulder_m, s0: int, reach_m: float, lower_m, upper_m):
+    def __init__(self, counter, limits, n: int, shoulder_m, s0: int, reach_m: float, lower_m, upper_m, margin_m: float):
         self.counter = counter
+        self.boxes = (np.asarray(counter.lower, float), np.asarray(counter.upper, float))  # the true bounding boxes
+        self.margin_m = float(margin_m)
         self.limits = np.ascontiguousarray(limits, dtype=float)
         self.shoulder = np.asarray(shoulder_m, dtype=float).copy()
         self.s0 = int(s0)
@@ -429,6 +450,28 @@ class FreeSpace:
             self._levels = (occs, dists)
         return self._levels
 
+    def normal(self, p: np.ndarray) -> np.ndarray:
+        """The way out of the nearest true bounding box from a target within the margin of one (else zero).
+
+        The unit vector from the box's nearest point to ``p``, or the outward normal of
+        the nearest face when ``p`` is inside the box.
+        """
+        lo, hi = self.boxes
+        out = np.zeros(3)
+        if not len(lo):
+            return out
+        gap = np.maximum(np.maximum(lo - p, p - hi), 0.0)
+        d = np.linalg.norm(gap, axis=1)
+        b = int(np.argmin(d))
+        if d[b] >= self.margin_m:
+            return out
+        if d[b] > 0.0:
+            return (p - np.clip(p, lo[b], hi[b])) / d[b]
+        depth = np.concatenate([p - lo[b], hi[b] - p])  # inside: the nearest face
+        f = int(np.argmin(depth))
+        out[f % 3] = -1.0 if f < 3 else 1.0
+        return out
+
     def thread(self, p: np.ndarray, Q: np.ndarray, first: int, last: int) -> int:
         """Fit rows ``first`` ... ``last - 1`` of chain starts ``Q`` (in place) to the skeleton laid to ``p``.
 
@@ -436,9 +479,10 @@ class FreeSpace:
         """
         occs, dists = self.grids()
         c = self.counter
+        p = np.asarray(p, dtype=float)
         return int(
             thread_rows(
-                occs, dists, self.n, self.origin, self.h, self._skips, np.asarray(p, dtype=float), self.shoulder,
+                occs, dists, self.n, self.origin, self.h, self._skips, p, self.normal(p), self.shoulder,
                 self.lengths, self.s0, self._dirs, self._scratch, self.points,
                 c.geom, c.skel, self.limits, Q, first, last, c.C, c.aw, c.ow, self.J, self.A, self.y,
                 FIT_ITERATIONS, FIT_RAISES, FIT_TOLERANCE_M**2,
