@@ -110,6 +110,15 @@ class ClutterProblem:
         else:
             self.penalty_program = PenaltyProgram(arm, scene, options)
         self._lower, self._upper = scene.box_bounds_m()
+        # The formulation's own obstacles are the exact shapes, with the exact check's pairs: its
+        # constraint then holds whenever the exact distances keep the clearance (they are the same
+        # SceneGraph distances, and the exact check's slack is the tighter).
+        self._constraint_is_exact = (
+            options.formulation == "constraint"
+            and not options.self_collision
+            and own is None
+            and (options.geometry == "exact" or _boxes_are_exact(scene))
+        )
         self._counter = PointCounter(arm, self._lower, self._upper, options.point_model)  # Eq. (6)'s m, compiled
         far = np.full(3, 1e3)  # a point in no solid: only the base link's test can fire
         self._base_blocked = bool(scene.parts) and bool(scene.infeasibility(arm, far))
@@ -202,7 +211,8 @@ class ClutterProblem:
         if reason:
             return self.infeasible_result(p, reason, seed)
         t0 = time.perf_counter()
-        rng = np.random.default_rng(seed)
+        # The LM stage's generator is reset from the seed alone (``FastSolver.generator``: no SeedSequence).
+        rng = self._screen.solver.generator(seed) if self._lm_first else np.random.default_rng(seed)
         if o.formulation == "constraint":
             result, q_start = self._solve_lm_first(p, rng, seed) if self._lm_first else (None, None)
             if result is None:  # SNOPT/IPOPT with the distance constraint, warm-started from LM's best
@@ -283,7 +293,7 @@ class ClutterProblem:
 
     def constraint_holds(self, q: np.ndarray) -> bool:
         """Whether ``q`` keeps the formulation's own clearance (a solver may stop infeasible)."""
-        if self.distance_binding is None:
+        if self.distance_binding is None or self._constraint_is_exact:
             return True
         ev = self.distance_binding.evaluator()
         return bool(np.all(ev.Eval(np.asarray(q, dtype=float)) <= ev.upper_bound() + 1e-6))  # type: ignore[operator]  # pydrake stub: shape-less ndarray
@@ -318,6 +328,19 @@ class ClutterProblem:
         from drake_hyperik.ik._clutter_penalty import solve_pose
 
         return solve_pose(self, target, seed=seed, q_seed=q_seed)
+
+
+def _boxes_are_exact(scene: Scene) -> bool:
+    """Whether every solid of ``scene`` is its own bounding box (an axis-aligned box): boxes geometry = exact."""
+    for ob in scene.obstacles:
+        for part, box in zip(ob.parts, ob.boxes):
+            if part.kind != "box" or not np.array_equal(part.R_WG, np.eye(3)):
+                return False
+            half = np.asarray(part.size_m, dtype=float) / 2
+            c = part.centre_m
+            if not (np.allclose(box.lower_m, c - half, rtol=0, atol=1e-15) and np.allclose(box.upper_m, c + half, rtol=0, atol=1e-15)):
+                return False
+    return True
 
 
 def build_clutter(arm, scene: Scene | None, options: ClutterOptions | None = None) -> ClutterProblem:

@@ -35,7 +35,7 @@ from drake_hyperik.ik._clutter_push import push_buffers, push_clear
 from drake_hyperik.ik._clutter_thread import FreeSpace
 from drake_hyperik.ik._fast import fast_solver
 from drake_hyperik.ik._result import IkResult
-from drake_hyperik.ik._solve import constraint_checks, random_configurations
+from drake_hyperik.ik._solve import constraint_checks
 from drake_hyperik.scene._point_kernel import PointCounter
 from drake_hyperik.scene._points import LinkPointModel
 from drake_hyperik.units import M_TO_MM
@@ -52,8 +52,8 @@ LM_PUSHES = 4
 LM_PUSH_STEPS = 10
 # Random starts solved before LM_THREADED starts fitted to a skeleton laid through the free space
 # (ik.clutter_thread).
-LM_RANDOM_FIRST = int(os.environ.get("HK_RF", "4"))
-LM_THREADED = int(os.environ.get("HK_THREADED", "2"))
+LM_RANDOM_FIRST = 4
+LM_THREADED = 2
 # Most LM answers the stage verifies exactly before SNOPT takes over.
 LM_EXACT_CHECKS = 24
 
@@ -167,11 +167,33 @@ class LmScreen:
         self.tol2 = float(tolerance_m) ** 2
         self.margin_m = float(margin_m)
         self._push = push_buffers(self.solver.n)
-        s0 = _static_links(arm, 0)
         self.free = FreeSpace(
-            self.counter, self.solver.limits, self.solver.n, arm.shoulder_m, s0, arm.reach_m, self.grown.lower, self.grown.upper, margin_m
+            self.counter,
+            self.solver.limits,
+            self.solver.n,
+            arm.shoulder_m,
+            _static_links(arm, 0),
+            arm.reach_m,
+            self.grown.lower,
+            self.grown.upper,
+            margin_m,
         )
-        self.free.grids()  # built with the problem, not in a timed solve
+        # Built with the problem, not in a timed solve: the grids, and each compiled function loaded once.
+        self.free.grids()
+        Q = self.random_starts(self.solver.generator(0), 2)
+        self.free.thread(arm.shoulder_m + np.array([arm.reach_m, 0.0, 0.0]) * 0.5, Q, 0, 1)
+        self._rho2 = 0.0
+        self.run(arm.shoulder_m, Q, 0, 1, np.zeros((2, 3)))
+
+    def random_starts(self, rng: np.random.Generator, count: int) -> np.ndarray:
+        """``count`` chain starts drawn as ``ik._starts.random_configurations`` draws plant positions."""
+        s = self.solver
+        Q = s.start_lo + s.start_span * rng.random((count, s.nq))
+        return np.ascontiguousarray(Q[:, s.columns])
+
+    def prepare(self, p: np.ndarray) -> None:
+        """Per-target state of the screen (``rho2``), set once before ``run``."""
+        self._rho2 = self.rho2(p)
 
     def thread(self, p: np.ndarray, Qc: np.ndarray, first: int, last: int) -> None:
         """Rows ``first`` ... ``last - 1`` of ``Qc`` fitted to the skeleton laid through the free space to ``p``.
@@ -179,13 +201,6 @@ class LmScreen:
         ``ik._clutter_thread``; the rows stay random when nothing is laid (``p`` in free sight of the shoulder).
         """
         self.free.thread(p, Qc, first, last)
-
-    def starts(self, Q_plant: np.ndarray) -> np.ndarray:
-        """Chain starts (N, n), clamped into the limits, of plant positions."""
-        Qc = self.counter.chain_q(Q_plant)
-        if self.solver.limited:
-            np.clip(Qc, self.solver.limits[0], self.solver.limits[1], out=Qc)
-        return Qc
 
     def run(self, p: np.ndarray, Qc: np.ndarray, first: int, last: int, out: np.ndarray) -> int:
         """``lm_screen`` of rows ``first`` to ``last - 1``, stopping at g = 0; the next row."""
@@ -223,7 +238,7 @@ class LmScreen:
                 g.lower,
                 g.upper,
                 self.tol2,
-                self.rho2(p),
+                self._rho2,
                 self.arm.link_radius_m,
             )
         )
@@ -304,7 +319,8 @@ def solve_lm_first(problem, p: np.ndarray, rng: np.random.Generator, seed: int):
     Eq. (6) answer (plant positions) is SNOPT's start when none passes.
     """
     screen = problem._screen
-    Qc = screen.starts(random_configurations(problem.arm, rng, LM_STARTS))
+    Qc = screen.random_starts(rng, LM_STARTS)
+    screen.prepare(p)
     out = np.zeros((LM_STARTS, 3))
     tried: set[int] = set()
     pushed: set[int] = set()
