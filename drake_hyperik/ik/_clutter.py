@@ -338,7 +338,10 @@ def _boxes_are_exact(scene: Scene) -> bool:
                 return False
             half = np.asarray(part.size_m, dtype=float) / 2
             c = part.centre_m
-            if not (np.allclose(box.lower_m, c - half, rtol=0, atol=1e-15) and np.allclose(box.upper_m, c + half, rtol=0, atol=1e-15)):
+            if not (
+                np.allclose(box.lower_m, c - half, rtol=0, atol=1e-15)
+                and np.allclose(box.upper_m, c + half, rtol=0, atol=1e-15)
+            ):
                 return False
     return True
 

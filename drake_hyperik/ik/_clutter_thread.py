@@ -1,27 +1,32 @@
-"""Starts threaded through the free space: the chain laid along a collision-free corridor to the target.
+"""Starts threaded through the free space: the chain's skeleton laid from the target back to the shoulder.
 
 A target deep in a duct or behind a window is reached by few random starts:
 LM pulls the tool onto the target through the walls.  Here the free space
-decides the start's shape instead, for any scene and any arm:
+decides a start's shape instead, for any scene and any arm:
 
-1. Once per scene (``FreeSpace``, at the first threaded start): a voxel grid
-   around the shoulder (``GRID_CELLS`` per side over the arm's reach), a cell
-   blocked when its centre lies in a bounding box grown by the link radius plus
-   the clearance (the screen's grown boxes), and a breadth-first distance (6
-   neighbours) from the shoulder's cell through the free cells.
-2. Per target: the corridor, a descent of that distance from the target's cell
-   (or the nearest reached cell within ``TARGET_CELLS``) back to the shoulder,
-   pulled taut (each corner cut while the segment stays in free cells).
-3. Per target: the chain's skeleton points laid along the corridor from the tip
-   back, each at its link's length from the next, as long as the corridor and
-   the links left can still join the shoulder; and per threaded start, a
-   damped least-squares fit of those points (``fit_points``) from one of the
-   solve's seeded random starts (the links before them free, the limits kept).
+1. Once per scene (``scene._free_grid.FreeGrid``, built with the problem): a
+   voxel grid of the cube of the arm's reach around its shoulder
+   (``GRID_CELLS`` per side), a cell blocked when its centre lies in a bounding
+   box grown by the link radius plus the clearance (the screen's grown boxes),
+   at ``EROSIONS`` levels (cells near the boxes blocked too), each with the
+   breadth-first steps from the shoulder's cell through its free cells.
+2. Per target (``lay``): the skeleton points from the tip back, the tip at the
+   target, each earlier point at its link's length from the next such that the
+   segment between them crosses free cells only, the links left can still join
+   the shoulder, and, among those, with the fewest steps to the shoulder; the
+   link next to the shoulder from the circle of points one link from it.  A
+   target within the margin of a box first tries the way out of that box for
+   the tool link (its end clear of the box).  The most eroded level that lays
+   every point decides, else the one that laid most.  Nothing is laid when the
+   target is in free sight of the shoulder: random starts do as well there.
+3. Per threaded start (``fit_points``): a damped least-squares fit of the
+   skeleton to the laid points from one of the solve's seeded random starts
+   (the limits kept by clamping).
 
-The fitted configurations replace the first random starts of the LM stage
-(``ik._clutter_lm``), which takes the tool onto the target exactly; every
-answer is still verified exactly.  Deterministic: the grid and corridor depend
-on the scene and target only, the fit on the seeded start.
+The fitted configurations are LM starts (``ik._clutter_lm``), which takes the
+tool onto the target exactly; nothing here decides success, every answer is
+verified exactly.  Deterministic: the grid and the laid points depend on the
+scene and the target only, the fit on the seeded start.
 
 One source, two backends, as ``ik._chain_kernel``.
 """
@@ -34,7 +39,9 @@ import os
 import numpy as np
 
 import drake_hyperik.ik._chain_kernel as chain_kernel
+import drake_hyperik.scene._free_grid as free_grid
 import drake_hyperik.scene._point_kernel as point_kernel
+from drake_hyperik.scene._free_grid import FreeGrid
 
 # Cells per side of the grid (the cube of the arm's reach around the shoulder).
 GRID_CELLS = 80
@@ -55,119 +62,8 @@ FIT_TOLERANCE_M = 5e-4
 
 _walk = point_kernel.skeleton_walk
 _cholesky_solve = chain_kernel.cholesky_solve
-
-
-def mark_blocked(occ, n, origin, h, lo, hi):
-    """Mark (1) every cell of the n^3 grid whose centre lies in a box [lo, hi] (grown already)."""
-    for b in range(lo.shape[0]):
-        i0 = max(0, int(math.ceil((lo[b, 0] - origin[0]) / h - 0.5)))
-        i1 = min(n - 1, int(math.floor((hi[b, 0] - origin[0]) / h - 0.5)))
-        j0 = max(0, int(math.ceil((lo[b, 1] - origin[1]) / h - 0.5)))
-        j1 = min(n - 1, int(math.floor((hi[b, 1] - origin[1]) / h - 0.5)))
-        k0 = max(0, int(math.ceil((lo[b, 2] - origin[2]) / h - 0.5)))
-        k1 = min(n - 1, int(math.floor((hi[b, 2] - origin[2]) / h - 0.5)))
-        for i in range(i0, i1 + 1):
-            for j in range(j0, j1 + 1):
-                for k in range(k0, k1 + 1):
-                    occ[(i * n + j) * n + k] = 1
-
-
-def mark_border(occ, n):
-    """Block the grid's outer layer of cells (so that the search needs no bounds test)."""
-    for i in range(n):
-        for j in range(n):
-            for k in range(n):
-                if i == 0 or j == 0 or k == 0 or i == n - 1 or j == n - 1 or k == n - 1:
-                    occ[(i * n + j) * n + k] = 1
-
-
-def clearance(occ, n, clear, queue):
-    """Face steps from every cell to the nearest blocked one into ``clear`` (0 blocked, at most 255)."""
-    tail = 0
-    for c in range(occ.shape[0]):
-        if occ[c] != 0:
-            clear[c] = 0
-            queue[tail] = c
-            tail += 1
-        else:
-            clear[c] = 255
-    head = 0
-    nn = n * n
-    while head < tail:
-        c = queue[head]
-        head += 1
-        v = clear[c] + 1
-        if v >= 255:
-            continue
-        i, j, k = c // nn, (c // n) % n, c % n
-        for axis in range(6):
-            if axis == 0:
-                d, ok = c - nn, i > 0
-            elif axis == 1:
-                d, ok = c + nn, i < n - 1
-            elif axis == 2:
-                d, ok = c - n, j > 0
-            elif axis == 3:
-                d, ok = c + n, j < n - 1
-            elif axis == 4:
-                d, ok = c - 1, k > 0
-            else:
-                d, ok = c + 1, k < n - 1
-            if ok and clear[d] > v:
-                clear[d] = v
-                queue[tail] = d
-                tail += 1
-
-
-def bfs(occ, n, start, dist, queue):
-    """Breadth-first steps (6 face neighbours) from cell ``start`` through free cells into ``dist`` (-1: unreached).
-
-    The outer layer must be blocked (``mark_border``).
-    """
-    for c in range(dist.shape[0]):
-        dist[c] = -1
-    if occ[start] != 0:
-        return
-    dist[start] = 0
-    head, tail = 0, 1
-    queue[0] = start
-    nn = n * n
-    while head < tail:
-        c = queue[head]
-        head += 1
-        dc = dist[c] + 1
-        for d in (c - nn, c + nn, c - n, c + n, c - 1, c + 1):
-            if dist[d] < 0 and occ[d] == 0:
-                dist[d] = dc
-                queue[tail] = d
-                tail += 1
-
-
-def _free_segment(occ, n, origin, h, ax, ay, az, bx, by, bz, skip):
-    """Whether the segment a-b stays in free cells (samples every h/2; those within ``skip`` of a not tested)."""
-    dx, dy, dz = bx - ax, by - ay, bz - az
-    length = math.sqrt(dx * dx + dy * dy + dz * dz)
-    steps = int(length / (0.5 * h)) + 1
-    for s in range(steps + 1):
-        t = s / steps
-        if t * length < skip:
-            continue
-        i = int(math.floor((ax + dx * t - origin[0]) / h))
-        j = int(math.floor((ay + dy * t - origin[1]) / h))
-        k = int(math.floor((az + dz * t - origin[2]) / h))
-        if i < 0 or j < 0 or k < 0 or i >= n or j >= n or k >= n or occ[(i * n + j) * n + k] != 0:
-            return False
-    return True
-
-
-def _cell(origin, h, n, x, y, z):
-    """The grid cell holding point (x, y, z), or -1 outside the grid."""
-    i = int(math.floor((x - origin[0]) / h))
-    j = int(math.floor((y - origin[1]) / h))
-    k = int(math.floor((z - origin[2]) / h))
-    if i < 0 or j < 0 or k < 0 or i >= n or j >= n or k >= n:
-        return -1
-    return (i * n + j) * n + k
+_free_segment = free_grid.free_segment
+_cell = free_grid.cell
 
 
 def lay(occ, dist, n, origin, h, target, shoulder, lengths, s0, dirs, skip, normal, occ0, dist0, points):
@@ -338,8 +234,35 @@ def fit_points(geom, skel, limits, q, C, aw, ow, points, low, J, A, y, iteration
 
 
 def thread_rows(
-    occs, dists, n, origin, h, skips, target, normal, shoulder, lengths, s0, dirs, scratch, points,
-    geom, skel, limits, Q, first, last, C, aw, ow, J, A, y, iterations, raises, tol2,
+    occs,
+    dists,
+    n,
+    origin,
+    h,
+    skips,
+    target,
+    normal,
+    shoulder,
+    lengths,
+    s0,
+    dirs,
+    scratch,
+    points,
+    geom,
+    skel,
+    limits,
+    Q,
+    first,
+    last,
+    C,
+    aw,
+    ow,
+    J,
+    A,
+    y,
+    iterations,
+    raises,
+    tol2,
 ):
     """Lay the skeleton to ``target`` and fit rows ``first`` ... ``last - 1`` of ``Q`` to it; the lowest point laid.
 
@@ -357,7 +280,20 @@ def thread_rows(
     best = S
     for v in range(L):
         low = lay(
-            occs[v], dists[v], n, origin, h, target, shoulder, lengths, s0, dirs, skips[v], normal, occs[L - 1], dists[L - 1],
+            occs[v],
+            dists[v],
+            n,
+            origin,
+            h,
+            target,
+            shoulder,
+            lengths,
+            s0,
+            dirs,
+            skips[v],
+            normal,
+            occs[L - 1],
+            dists[L - 1],
             scratch,
         )
         if low < best:
@@ -377,12 +313,6 @@ if not os.environ.get("DRAKE_HYPERIK_NO_NUMBA") and chain_kernel.BACKEND == "num
     import numba
 
     _jit = numba.njit(cache=True, nogil=True)
-    mark_blocked = _jit(mark_blocked)
-    mark_border = _jit(mark_border)
-    clearance = _jit(clearance)
-    bfs = _jit(bfs)
-    _free_segment = _jit(_free_segment)
-    _cell = _jit(_cell)
     lay = _jit(lay)
     fit_points = _jit(fit_points)
     thread_rows = _jit(thread_rows)
@@ -408,8 +338,9 @@ class FreeSpace:
         self.limits = np.ascontiguousarray(limits, dtype=float)
         self.shoulder = np.asarray(shoulder_m, dtype=float).copy()
         self.s0 = int(s0)
-        self.n = GRID_CELLS + 2  # and a blocked outer layer
-        self.h = 2.0 * float(reach_m) * (1.0 + 1e-6) / GRID_CELLS
+        self.reach_m = float(reach_m)
+        self.n = GRID_CELLS + 2  # as ``FreeGrid`` lays it out
+        self.h = 2.0 * self.reach_m * (1.0 + 1e-6) / GRID_CELLS
         self.origin = self.shoulder - 0.5 * self.n * self.h
         self.lower, self.upper = np.ascontiguousarray(lower_m, float), np.ascontiguousarray(upper_m, float)
         C = counter.arm.joint_centres(counter.arm.q_default)  # consecutive skeleton points: fixed distances
@@ -419,36 +350,19 @@ class FreeSpace:
         self.J = np.zeros((3 * (S + 1), int(n)))
         self.A = np.zeros((3 * (S + 1), 3 * (S + 1)))
         self.y = np.zeros(3 * (S + 1))
-        self._levels: tuple[np.ndarray, np.ndarray] | None = None
+        self._grid: FreeGrid | None = None
         # A target within the margin of a wall: the part of its first link within this of it is not tested.
         self._skips = (np.asarray(EROSIONS, dtype=float) + 1.5) * self.h
         self._scratch = np.zeros_like(self.points)
         self._dirs = sphere_directions(DIRECTIONS)
 
     def grids(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(blocked, distance)``, one row per ``EROSIONS`` level (built once).
-
-        Level e blocks the cells within e face steps of a cell of the grown boxes;
-        its distance is the breadth-first steps from the shoulder's cell (-1 unreached).
-        """
-        if self._levels is None:
-            n = self.n
-            start = np.floor((self.shoulder - self.origin) / self.h).astype(np.int64)
-            c = int((start[0] * n + start[1]) * n + start[2])
-            queue = np.zeros(n**3, dtype=np.int32)
-            occ = np.zeros(n**3, dtype=np.uint8)
-            mark_blocked(occ, n, self.origin, self.h, self.lower, self.upper)
-            mark_border(occ, n)
-            clear = np.zeros(n**3, dtype=np.uint8)
-            clearance(occ, n, clear, queue)
-            occs = np.zeros((len(EROSIONS), n**3), dtype=np.uint8)
-            dists = np.zeros((len(EROSIONS), n**3), dtype=np.int32)
-            for v, cells in enumerate(EROSIONS):
-                occs[v] = clear <= cells
-                occs[v, c] = 0  # the shoulder's own cell (a base within a margin of a box still starts)
-                bfs(occs[v], n, c, dists[v], queue)
-            self._levels = (occs, dists)
-        return self._levels
+        """``(blocked, distance)`` of the grid, one row per ``EROSIONS`` level (``scene._free_grid``), built once."""
+        if self._grid is None:
+            self._grid = FreeGrid(
+                self.shoulder, self.reach_m, self.lower, self.upper, cells=GRID_CELLS, erosions=EROSIONS
+            )
+        return self._grid.occs, self._grid.dists
 
     def normal(self, p: np.ndarray) -> np.ndarray:
         """The way out of the nearest true bounding box from a target within the margin of one (else zero).
@@ -482,10 +396,35 @@ class FreeSpace:
         p = np.asarray(p, dtype=float)
         return int(
             thread_rows(
-                occs, dists, self.n, self.origin, self.h, self._skips, p, self.normal(p), self.shoulder,
-                self.lengths, self.s0, self._dirs, self._scratch, self.points,
-                c.geom, c.skel, self.limits, Q, first, last, c.C, c.aw, c.ow, self.J, self.A, self.y,
-                FIT_ITERATIONS, FIT_RAISES, FIT_TOLERANCE_M**2,
+                occs,
+                dists,
+                self.n,
+                self.origin,
+                self.h,
+                self._skips,
+                p,
+                self.normal(p),
+                self.shoulder,
+                self.lengths,
+                self.s0,
+                self._dirs,
+                self._scratch,
+                self.points,
+                c.geom,
+                c.skel,
+                self.limits,
+                Q,
+                first,
+                last,
+                c.C,
+                c.aw,
+                c.ow,
+                self.J,
+                self.A,
+                self.y,
+                FIT_ITERATIONS,
+                FIT_RAISES,
+                FIT_TOLERANCE_M**2,
             )
         )
 
