@@ -6,6 +6,7 @@ import pytest
 from drake_hyperik.arm._kinematics import PAPER_ARM, tip_position
 from drake_hyperik.bench._clutter import paper_scene_files
 from drake_hyperik.ik._clutter import build_clutter
+from drake_hyperik.ik._clutter_lm import LmScreen
 from drake_hyperik.ik._starts import random_configurations
 from drake_hyperik.scenario._load import load_scenario
 from drake_hyperik.scenario._options import clutter_options
@@ -22,9 +23,10 @@ def test_lm_screen_reaches_the_target_and_stops_at_the_first_clear_answer():
     sc = load_scenario(SCENES["fig13_mixed"])
     lo, hi = build_scene(sc.obstacles).box_bounds_m()
     problem = build_clutter(sc.arm_spec(), build_scene(sc.obstacles), clutter_options(sc))
-    screen, p = problem._screen, sc.targets_m()[0]
+    screen, p = problem._screen, sc.targets_m()[1]
+    assert screen.rho2(p) == 0.0  # a target outside every grown box: g counts every axis point
     margin = PAPER_ARM.link_radius_m + problem.options.clearance_m
-    Qc = screen.starts(random_configurations(PAPER_ARM, np.random.default_rng(0), 64))
+    Qc = screen.random_starts(np.random.default_rng(0), 64)
     out = np.zeros((64, 3))
     k = screen.run(p, Qc, 0, 64, out)
     Q = np.array([screen.to_plant(q) for q in Qc[:k]])
@@ -82,3 +84,44 @@ def test_check_of_the_same_joints_is_not_recomputed():
     assert first.box_points == -1
     again = verifier.check(q)
     assert again is first and again.box_points >= 0
+
+
+def test_random_starts_are_random_configurations_in_chain_order():
+    """The screen's starts are ``random_configurations``'s draws from the same generator state, in chain columns."""
+    sc = load_scenario(SCENES["fig12_three_spheres"])
+    problem = build_clutter(sc.arm_spec(), build_scene(sc.obstacles), clutter_options(sc))
+    screen: LmScreen = problem._screen
+    Qc = screen.random_starts(np.random.default_rng(5), 16)
+    Q = random_configurations(problem.arm, np.random.default_rng(5), 16)
+    assert np.array_equal(Qc, screen.counter.chain_q(Q))
+
+
+def test_a_target_near_a_box_leaves_out_the_points_any_answer_has_in_its_grown_box():
+    """``rho2`` is the margin less the target's distance to the nearest box (squared), and 0 away from every box."""
+    sc = load_scenario(SCENES["fig13_mixed"])
+    problem = build_clutter(sc.arm_spec(), build_scene(sc.obstacles), clutter_options(sc))
+    screen = problem._screen
+    lo, hi = screen.counter.lower, screen.counter.upper
+    for p in sc.targets_m():
+        d = np.min(np.linalg.norm(np.maximum(np.maximum(lo - p, p - hi), 0.0), axis=1))
+        expected = max(screen.margin_m - d, 0.0)
+        assert np.sqrt(screen.rho2(p)) == pytest.approx(expected, rel=1e-5, abs=1e-12)
+    assert screen.rho2(np.array([1.0, 1.0, 1.0])) == 0.0
+
+
+@pytest.mark.parametrize("name", ["fig16_duct", "fig17_frame"])
+def test_box_constraint_is_implied_where_the_boxes_are_the_shapes(name):
+    """In a scene of axis-aligned boxes, every configuration whose exact distances keep the clearance meets the box constraint."""
+    sc = load_scenario(SCENES[name])
+    scene = build_scene(sc.obstacles)
+    problem = build_clutter(sc.arm_spec(), scene, clutter_options(sc))
+    assert problem._constraint_is_exact
+    ev = problem.distance_binding.evaluator()
+    rng = np.random.default_rng(3)
+    kept = 0
+    for q in random_configurations(problem.arm, rng, 200):
+        report = problem.verifier.check(q, count_points=False)
+        if report.min_distance_m >= problem.options.clearance_m:
+            kept += 1
+            assert np.all(ev.Eval(q) <= ev.upper_bound() + 1e-6)
+    assert kept > 0

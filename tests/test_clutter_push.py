@@ -39,7 +39,7 @@ def test_push_keeps_the_target_and_never_adds_grown_box_points():
     """Every pushed answer still reaches the target by D-H FK, with no more grown-box points than before; some clear."""
     problem, p = _duct()
     screen = problem._screen
-    Qc = screen.starts(random_configurations(PAPER_ARM, np.random.default_rng(7), 48))
+    Qc = screen.random_starts(np.random.default_rng(7), 48)
     out = np.zeros((48, 3))
     k = 0
     while k < 48:

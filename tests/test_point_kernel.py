@@ -115,3 +115,50 @@ def test_plain_python_backend_counts_and_solves_alike(tmp_path):
     lo, hi = build_scene(load_scenario(paper_scene_files()[2]).obstacles).box_bounds_m()
     Q = random_configurations(PAPER_ARM, np.random.default_rng(4), 100)
     assert np.array_equal(np.load(out), PointCounter(PAPER_ARM, lo, hi).counts(Q))
+
+
+@pytest.mark.parametrize("rho_mm", [0.0, 4.0, 30.0])
+def test_count_away_from_a_target_is_axis_points_far_off_and_surface_points_near(rho_mm):
+    """``count_axis_away`` counts the axis points in a box beyond rho of the target, and near it their circles in the box shrunk by the radius."""
+    from drake_hyperik.scene._point_kernel import count_axis_away, skeleton_walk
+
+    rng = np.random.default_rng(11)
+    lo, hi = _boxes(rng, 12)
+    counter = PointCounter(PAPER_ARM, lo, hi, LinkPointModel())
+    radius = PAPER_ARM.link_radius_m
+    Q = random_configurations(PAPER_ARM, rng, 200)
+    axis, owner = link_points(PAPER_ARM, Q, LinkPointModel())
+    ring, _ = link_points(PAPER_ARM, Q, LinkPointModel(link_model="cylinder"))
+    c = len(counter.cosv)
+    total = 0
+    for q, pts, surf in zip(Q, axis, ring):
+        skeleton_walk(counter.geom, counter.skel, counter.chain_q(q), counter.C, counter.aw, counter.ow)
+        target = counter.C[-1].copy()  # the tool point: the last link's points are near it
+        got = count_axis_away(
+            counter.C,
+            counter.wts,
+            counter.wstart,
+            1,
+            lo,
+            hi,
+            target,
+            (rho_mm * 1e-3) ** 2,
+            radius,
+            counter.cosv,
+            counter.sinv,
+        )
+        want = 0
+        for j in np.flatnonzero(owner >= 1):
+            inside = np.all((pts[j] >= lo) & (pts[j] <= hi), axis=1)
+            if np.linalg.norm(pts[j] - target) < rho_mm * 1e-3:
+                circle = surf[j * c : (j + 1) * c]
+                want += int(
+                    np.sum(
+                        np.all((circle[:, None] >= lo + radius) & (circle[:, None] <= hi - radius), axis=2)[:, inside]
+                    )
+                )
+            else:
+                want += int(np.sum(inside))
+        assert got == want
+        total += got
+    assert total > 0

@@ -212,7 +212,7 @@ class ClutterProblem:
             return self.infeasible_result(p, reason, seed)
         t0 = time.perf_counter()
         # The LM stage's generator is reset from the seed alone (``FastSolver.generator``: no SeedSequence).
-        rng = self._screen.solver.generator(seed) if self._lm_first else np.random.default_rng(seed)
+        rng = self._screen.solver.generator(seed) if self._screen is not None else np.random.default_rng(seed)
         if o.formulation == "constraint":
             result, q_start = self._solve_lm_first(p, rng, seed) if self._lm_first else (None, None)
             if result is None:  # SNOPT/IPOPT with the distance constraint, warm-started from LM's best

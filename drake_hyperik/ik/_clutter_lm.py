@@ -182,7 +182,6 @@ class LmScreen:
         self.free.grids()
         Q = self.random_starts(self.solver.generator(0), 2)
         self.free.thread(arm.shoulder_m + np.array([arm.reach_m, 0.0, 0.0]) * 0.5, Q, 0, 1)
-        self._rho2 = 0.0
         self.run(arm.shoulder_m, Q, 0, 1, np.zeros((2, 3)))
 
     def random_starts(self, rng: np.random.Generator, count: int) -> np.ndarray:
@@ -191,10 +190,6 @@ class LmScreen:
         Q = s.start_lo + s.start_span * rng.random((count, s.nq))
         return np.ascontiguousarray(Q[:, s.columns])
 
-    def prepare(self, p: np.ndarray) -> None:
-        """Per-target state of the screen (``rho2``), set once before ``run``."""
-        self._rho2 = self.rho2(p)
-
     def thread(self, p: np.ndarray, Qc: np.ndarray, first: int, last: int) -> None:
         """Rows ``first`` ... ``last - 1`` of ``Qc`` fitted to the skeleton laid through the free space to ``p``.
 
@@ -202,8 +197,13 @@ class LmScreen:
         """
         self.free.thread(p, Qc, first, last)
 
-    def run(self, p: np.ndarray, Qc: np.ndarray, first: int, last: int, out: np.ndarray) -> int:
-        """``lm_screen`` of rows ``first`` to ``last - 1``, stopping at g = 0; the next row."""
+    def run(
+        self, p: np.ndarray, Qc: np.ndarray, first: int, last: int, out: np.ndarray, rho2: float | None = None
+    ) -> int:
+        """``lm_screen`` of rows ``first`` to ``last - 1``, stopping at g = 0; the next row.
+
+        ``rho2``: :meth:`rho2` of ``p`` (computed when None; a caller running many calls passes it once).
+        """
         c, g, s = self.counter, self.grown, self.solver
         lam2, lam2_min, lam2_max = s.lam2
         return int(
@@ -238,7 +238,7 @@ class LmScreen:
                 g.lower,
                 g.upper,
                 self.tol2,
-                self._rho2,
+                self.rho2(p) if rho2 is None else rho2,
                 self.arm.link_radius_m,
             )
         )
@@ -320,7 +320,7 @@ def solve_lm_first(problem, p: np.ndarray, rng: np.random.Generator, seed: int):
     """
     screen = problem._screen
     Qc = screen.random_starts(rng, LM_STARTS)
-    screen.prepare(p)
+    rho2 = screen.rho2(p)
     out = np.zeros((LM_STARTS, 3))
     tried: set[int] = set()
     pushed: set[int] = set()
@@ -336,7 +336,7 @@ def solve_lm_first(problem, p: np.ndarray, rng: np.random.Generator, seed: int):
             if not threaded and k >= LM_RANDOM_FIRST:
                 screen.thread(p, Qc, k, k + LM_THREADED)
                 threaded = True
-            k = screen.run(p, Qc, k, min(last, LM_RANDOM_FIRST) if not threaded else last, out)
+            k = screen.run(p, Qc, k, min(last, LM_RANDOM_FIRST) if not threaded else last, out, rho2)
             if out[k - 1, 0] <= screen.tol2 and out[k - 1, 2] == 0:
                 result = verify(k - 1, k)
                 if result is not None:

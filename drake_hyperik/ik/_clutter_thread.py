@@ -40,7 +40,7 @@ import numpy as np
 
 import drake_hyperik.ik._chain_kernel as chain_kernel
 import drake_hyperik.scene._free_grid as free_grid
-import drake_hyperik.scene._point_kernel as point_kernel
+from drake_hyperik.ik._skeleton_fit import FIT_ITERATIONS, FIT_RAISES, FIT_TOLERANCE_M, bend_limits, fit_points
 from drake_hyperik.scene._free_grid import FreeGrid
 
 # Cells per side of the grid (the cube of the arm's reach around the shoulder).
@@ -51,22 +51,27 @@ DIRECTIONS = 256
 CIRCLE_POINTS = 48
 # Grids, the boxes grown by this many more cells at each: the first that reaches the target gives its corridor.
 EROSIONS = (2, 1, 0)
-# Iterations of one threaded fit, and the damping raises of one before it stops.
-FIT_ITERATIONS = 20
-FIT_RAISES = 4
-# A fit stops after FIT_SLOW iterations in a row that each leave more than FIT_GAIN of the residual.
-FIT_SLOW = 2
-FIT_GAIN = 0.8
-# A fit this close to the laid points (m, root of the summed squares) is done: LM takes the tool onto the target.
-FIT_TOLERANCE_M = 5e-4
 
-_walk = point_kernel.skeleton_walk
-_cholesky_solve = chain_kernel.cholesky_solve
 _free_segment = free_grid.free_segment
 _cell = free_grid.cell
 
 
-def lay(occ, dist, n, origin, h, target, shoulder, lengths, s0, dirs, skip, normal, occ0, dist0, points):
+def _bend(points, lengths, s, yx, yy, yz):
+    """Cosine of the bend at skeleton point ``s`` with point s - 1 at y (1 at the tip: no bend there)."""
+    S = lengths.shape[0] - 1
+    if s == S:
+        return 1.0
+    d, e = lengths[s], lengths[s + 1]
+    ax, ay, az = (points[s, 0] - yx) / d, (points[s, 1] - yy) / d, (points[s, 2] - yz) / d
+    bx, by, bz = (
+        (points[s + 1, 0] - points[s, 0]) / e,
+        (points[s + 1, 1] - points[s, 1]) / e,
+        (points[s + 1, 2] - points[s, 2]) / e,
+    )
+    return ax * bx + ay * by + az * bz
+
+
+def lay(occ, dist, n, origin, h, target, shoulder, lengths, s0, dirs, skip, normal, occ0, dist0, cosmin, base, points):
     """Skeleton points laid back from the tip at ``target`` through the free cells; the lowest index laid.
 
     ``lengths[s]`` is the distance between skeleton points s - 1 and s.  Point S is
@@ -80,6 +85,10 @@ def lay(occ, dist, n, origin, h, target, shoulder, lengths, s0, dirs, skip, norm
     link's direction when that point qualifies, its segment tested in ``occ0`` (the
     grid without erosion, ``dist0`` its distances: the target sits in the eroded
     cells), and the next link's segment from it is tested beyond ``skip`` too.
+    Each laid point keeps the bends the joints allow: the cosine of the angle
+    between consecutive links at point s at least ``cosmin[s]`` (and at the
+    shoulder, between the fixed ``base`` direction, when non-zero, and the first
+    moving link).
     """
     S = lengths.shape[0] - 1
     points[S, 0], points[S, 1], points[S, 2] = target[0], target[1], target[2]
@@ -95,6 +104,8 @@ def lay(occ, dist, n, origin, h, target, shoulder, lengths, s0, dirs, skip, norm
             for r in range(s0 + 1, s):
                 total += lengths[r]
                 most = max(most, lengths[r])
+            l1, l2 = lengths[s0 + 1], lengths[s0 + 2]
+            near2 = l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * cosmin[s0 + 1]  # the nearest two links reach, squared
             for u in range(-1, dirs.shape[0]):
                 grid, steps = occ, dist
                 if u < 0:  # the way out of a box near the target first: taken if it qualifies
@@ -113,6 +124,10 @@ def lay(occ, dist, n, origin, h, target, shoulder, lengths, s0, dirs, skip, norm
                 D = math.sqrt(px * px + py * py + pz * pz)
                 if D > total or D < 2.0 * most - total:
                     continue  # the links left could not join the shoulder to it
+                if s - 1 == s0 + 2 and D * D < near2:
+                    continue  # nor the two links left, bent no more than their joint allows
+                if _bend(points, lengths, s, yx, yy, yz) < cosmin[s]:
+                    continue
                 if _free_segment(grid, n, origin, h, xx, xy, xz, yx, yy, yz, sk):
                     best, bx, by, bz = steps[c], yx, yy, yz
                     along = u < 0
@@ -139,6 +154,15 @@ def lay(occ, dist, n, origin, h, target, shoulder, lengths, s0, dirs, skip, norm
                 c = _cell(origin, h, n, yx, yy, yz)
                 if c < 0 or dist[c] < 0 or dist[c] >= best:
                     continue
+                if _bend(points, lengths, s, yx, yy, yz) < cosmin[s]:
+                    continue
+                fx, fy, fz = (yx - shoulder[0]) / l1, (yy - shoulder[1]) / l1, (yz - shoulder[2]) / l1
+                if fx * (xx - yx) / d + fy * (xy - yy) / d + fz * (xz - yz) / d < cosmin[s - 1]:
+                    continue  # the bend at the point laid
+                if (base[0] != 0.0 or base[1] != 0.0 or base[2] != 0.0) and (
+                    fx * base[0] + fy * base[1] + fz * base[2] < cosmin[s0]
+                ):
+                    continue  # the bend at the shoulder
                 if _free_segment(occ, n, origin, h, xx, xy, xz, yx, yy, yz, sk) and _free_segment(
                     occ, n, origin, h, yx, yy, yz, shoulder[0], shoulder[1], shoulder[2], 0.0
                 ):
@@ -148,89 +172,6 @@ def lay(occ, dist, n, origin, h, target, shoulder, lengths, s0, dirs, skip, norm
         points[s - 1, 0], points[s - 1, 1], points[s - 1, 2] = bx, by, bz
         low = s - 1
     return low
-
-
-def fit_points(geom, skel, limits, q, C, aw, ow, points, low, J, A, y, iterations, raises, tol2):
-    """Damped least squares of skeleton points ``low``...S of chain positions ``q`` (in place) onto ``points``.
-
-    The limits are kept by clamping each step; the residual |C - points|^2 (m^2) left is returned.
-    """
-    S = C.shape[0] - 1
-    rows = 3 * (S - low + 1)
-    n = q.shape[0]
-    m = aw.shape[0]
-    qn = np.empty(n)
-    _walk(geom, skel, q, C, aw, ow)
-    cost = 0.0
-    for s in range(low, S + 1):
-        for d in range(3):
-            cost += (C[s, d] - points[s, d]) ** 2
-    mu = 1e-3
-    slow = 0
-    for _ in range(iterations):
-        if cost <= tol2 or slow >= FIT_SLOW:
-            break
-        before = cost
-        for r in range(rows):
-            for c in range(n):
-                J[r, c] = 0.0
-        trace = 0.0
-        for s in range(low, S + 1):
-            r0 = 3 * (s - low)
-            y[r0], y[r0 + 1], y[r0 + 2] = points[s, 0] - C[s, 0], points[s, 1] - C[s, 1], points[s, 2] - C[s, 2]
-            last = m - 1 if s == S else skel[s]
-            for i in range(last + 1):
-                col = int(geom[i, 1])
-                if geom[i, 0] == 0.0:
-                    rx, ry, rz = C[s, 0] - ow[i, 0], C[s, 1] - ow[i, 1], C[s, 2] - ow[i, 2]
-                    jx = aw[i, 1] * rz - aw[i, 2] * ry
-                    jy = aw[i, 2] * rx - aw[i, 0] * rz
-                    jz = aw[i, 0] * ry - aw[i, 1] * rx
-                else:
-                    jx, jy, jz = aw[i, 0], aw[i, 1], aw[i, 2]
-                J[r0, col] += jx
-                J[r0 + 1, col] += jy
-                J[r0 + 2, col] += jz
-                trace += jx * jx + jy * jy + jz * jz
-        e = y[:rows].copy()
-        improved = False
-        for _ in range(raises):
-            lam = mu * trace / rows + 1e-300
-            for a in range(rows):
-                for b in range(a + 1):
-                    v = 0.0
-                    for c in range(n):
-                        v += J[a, c] * J[b, c]
-                    A[a, b] = v
-                    A[b, a] = v
-                A[a, a] += lam
-                y[a] = e[a]
-            if not _cholesky_solve(A, y, rows):
-                mu *= 10.0
-                continue
-            for c in range(n):
-                v = 0.0
-                for r in range(rows):
-                    v += J[r, c] * y[r]
-                qn[c] = min(max(q[c] + v, limits[0, c]), limits[1, c])
-            _walk(geom, skel, qn, C, aw, ow)
-            cost_n = 0.0
-            for s in range(low, S + 1):
-                for d in range(3):
-                    cost_n += (C[s, d] - points[s, d]) ** 2
-            if cost_n < cost:
-                for c in range(n):
-                    q[c] = qn[c]
-                cost = cost_n
-                mu = max(mu / 10.0, 1e-9)
-                improved = True
-                break
-            mu *= 10.0
-        if not improved:
-            break
-        slow = slow + 1 if cost > FIT_GAIN * before else 0
-    _walk(geom, skel, q, C, aw, ow)
-    return cost
 
 
 def thread_rows(
@@ -246,6 +187,8 @@ def thread_rows(
     lengths,
     s0,
     dirs,
+    cosmin,
+    base,
     scratch,
     points,
     geom,
@@ -294,6 +237,8 @@ def thread_rows(
             normal,
             occs[L - 1],
             dists[L - 1],
+            cosmin,
+            base,
             scratch,
         )
         if low < best:
@@ -313,8 +258,8 @@ if not os.environ.get("DRAKE_HYPERIK_NO_NUMBA") and chain_kernel.BACKEND == "num
     import numba
 
     _jit = numba.njit(cache=True, nogil=True)
+    _bend = _jit(_bend)
     lay = _jit(lay)
-    fit_points = _jit(fit_points)
     thread_rows = _jit(thread_rows)
 
 
@@ -343,8 +288,10 @@ class FreeSpace:
         self.h = 2.0 * self.reach_m * (1.0 + 1e-6) / GRID_CELLS
         self.origin = self.shoulder - 0.5 * self.n * self.h
         self.lower, self.upper = np.ascontiguousarray(lower_m, float), np.ascontiguousarray(upper_m, float)
-        C = counter.arm.joint_centres(counter.arm.q_default)  # consecutive skeleton points: fixed distances
+        arm = counter.arm
+        C = arm.joint_centres(arm.q_default)  # consecutive skeleton points: fixed distances
         self.lengths = np.concatenate([[0.0], np.linalg.norm(np.diff(C, axis=0), axis=1)])
+        self.cosmin, self.base = bend_limits(arm, self.s0)
         S = len(self.lengths) - 1
         self.points = np.zeros((S + 1, 3))
         self.J = np.zeros((3 * (S + 1), int(n)))
@@ -408,6 +355,8 @@ class FreeSpace:
                 self.lengths,
                 self.s0,
                 self._dirs,
+                self.cosmin,
+                self.base,
                 self._scratch,
                 self.points,
                 c.geom,
