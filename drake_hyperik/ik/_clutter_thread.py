@@ -221,7 +221,25 @@ def thread_rows(
     ):
         return S
     best = S
+    span = 0.0  # the moving links' length
+    for r in range(s0 + 1, S + 1):
+        span += lengths[r]
+    ti = int(math.floor((target[0] - origin[0]) / h))
+    tj = int(math.floor((target[1] - origin[1]) / h))
+    tk = int(math.floor((target[2] - origin[2]) / h))
     for v in range(L):
+        # The fewest steps from the shoulder to a cell near the target: a level whose way there
+        # is longer than the chain (face steps over-count a length by at most sqrt(3)) is skipped.
+        w = int(skips[v] / h) + 1
+        fewest = 2**31
+        for i in range(max(ti - w, 0), min(ti + w, n - 1) + 1):
+            for j in range(max(tj - w, 0), min(tj + w, n - 1) + 1):
+                for k in range(max(tk - w, 0), min(tk + w, n - 1) + 1):
+                    steps = dists[v, (i * n + j) * n + k]
+                    if 0 <= steps < fewest:
+                        fewest = steps
+        if fewest == 2**31 or fewest * h > math.sqrt(3.0) * span + 2.0 * w * h:
+            continue
         low = lay(
             occs[v],
             dists[v],
