@@ -13,7 +13,13 @@ after the other in one compiled loop, and scores each answer as it comes:
 
 The loop stops at the first answer that reaches the target with g = 0 (the
 likeliest to keep the clearance), so a target with free solutions all around
-costs one or two LM solves and no point array.  The caller verifies that answer
+costs one or two LM solves and no point array.  A target inside a grown box
+holds the tool's own axis points near it in that box whatever the joints: g
+counts those by the link's surface points against the box shrunk back
+(``scene._point_kernel.count_axis_away``, ``LmScreen.rho2``).  The starts:
+``LM_RANDOM_FIRST`` seeded random ones, then ``LM_THREADED`` threaded through
+the free space to the target (``ik._clutter_thread``: a duct's or a window's
+way in, which few random starts find), then random ones again.  The caller verifies that answer
 exactly, as it verifies a SNOPT answer (Drake FK, exact SceneGraph distances >=
 the clearance asked, the formulation's own clearance, the joint limits), goes on
 from the next start if it fails, then tries the answers with m = 0, and falls
@@ -307,8 +313,9 @@ def eq6_values_mm2(
 def solve_lm_first(problem, p: np.ndarray, rng: np.random.Generator, seed: int):
     """The LM stage of ``problem`` (a ``ClutterProblem``) for target ``p``: ``(verified IkResult or None, start)``.
 
-    The compiled screen stops at each answer clear of the grown boxes (g = 0);
-    after the first ``LM_GROWN_STARTS`` starts, the answers so far with no link
+    The compiled screen stops at each answer clear of the grown boxes (g = 0),
+    from ``LM_RANDOM_FIRST`` random starts, then ``LM_THREADED`` threaded ones
+    (``LmScreen.thread``), then random ones; after the first ``LM_GROWN_STARTS`` starts, the answers so far with no link
     point in a box (m = 0) and at most ``LM_NEAR_G`` grown-box points are tried,
     fewest first (a target near an obstacle may have no g = 0 answer), then the
     one with the fewest grown-box points, pushed out (``ik._clutter_push``); after
