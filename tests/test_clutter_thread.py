@@ -118,3 +118,14 @@ def test_laid_bends_stay_within_what_the_joints_allow(name):
         for s in range(low + 1, S):  # the bends between laid points
             a, b = P[s] - P[s - 1], P[s + 1] - P[s]
             assert a @ b / np.linalg.norm(a) / np.linalg.norm(b) >= free.cosmin[s] - 1e-9
+
+
+def test_no_grid_without_boxes_and_the_solve_stays_verified():
+    """Without obstacles no free-space grid is built (every target is in free sight) and a solve is still verified."""
+    from drake_hyperik.scene._obstacles import Scene
+
+    sc = load_scenario(SCENES["fig16_duct"])
+    problem = build_clutter(sc.load_arm(), Scene(), clutter_options(sc))
+    assert problem._screen.free is None
+    r = problem.solve(sc.targets_m()[0], seed=3)
+    assert r.success and r.checks["error_mm"] <= problem.options.tolerance_m * 1e3

@@ -29,6 +29,7 @@ answer, when none passes.  Nothing here decides success.
 
 from __future__ import annotations
 
+import math
 import os
 
 import numpy as np
@@ -173,21 +174,26 @@ class LmScreen:
         self.tol2 = float(tolerance_m) ** 2
         self.margin_m = float(margin_m)
         self._push = push_buffers(self.solver.n)
-        self.free = FreeSpace(
-            self.counter,
-            self.solver.limits,
-            self.solver.n,
-            arm.shoulder_m,
-            _static_links(arm, 0),
-            arm.reach_m,
-            self.grown.lower,
-            self.grown.upper,
-            margin_m,
-        )
+        # The free-space grid of the threaded starts: only among boxes, for a finite reach (a
+        # prismatic joint without limits has none: its starts stay random).
+        self.free: FreeSpace | None = None
+        if len(self.grown.lower) and math.isfinite(arm.reach_m) and arm.reach_m > 0:
+            self.free = FreeSpace(
+                self.counter,
+                self.solver.limits,
+                self.solver.n,
+                arm.shoulder_m,
+                _static_links(arm, 0),
+                arm.reach_m,
+                self.grown.lower,
+                self.grown.upper,
+                margin_m,
+            )
         # Built with the problem, not in a timed solve: the grids, and each compiled function loaded once.
-        self.free.grids()
         Q = self.random_starts(self.solver.generator(0), 2)
-        self.free.thread(arm.shoulder_m + np.array([arm.reach_m, 0.0, 0.0]) * 0.5, Q, 0, 1)
+        if self.free is not None:
+            self.free.grids()
+            self.free.thread(arm.shoulder_m + np.array([arm.reach_m, 0.0, 0.0]) * 0.5, Q, 0, 1)
         self.run(arm.shoulder_m, Q, 0, 1, np.zeros((2, 3)))
 
     def random_starts(self, rng: np.random.Generator, count: int) -> np.ndarray:
@@ -199,9 +205,11 @@ class LmScreen:
     def thread(self, p: np.ndarray, Qc: np.ndarray, first: int, last: int) -> None:
         """Rows ``first`` ... ``last - 1`` of ``Qc`` fitted to the skeleton laid through the free space to ``p``.
 
-        ``ik._clutter_thread``; the rows stay random when nothing is laid (``p`` in free sight of the shoulder).
+        ``ik._clutter_thread``; the rows stay random when nothing is laid (``p`` in free sight of the
+        shoulder, or no grid: no boxes, or no finite reach).
         """
-        self.free.thread(p, Qc, first, last)
+        if self.free is not None:
+            self.free.thread(p, Qc, first, last)
 
     def run(
         self, p: np.ndarray, Qc: np.ndarray, first: int, last: int, out: np.ndarray, rho2: float | None = None
