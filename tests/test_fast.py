@@ -180,7 +180,8 @@ def test_solve_batch_arrays_are_verified_and_match_the_list_form(paper_model):
     batch = solve_batch(paper_model, P, seed=4)
     _, errs = verify_positions(paper_model, batch.q, P)
     assert np.array_equal(batch.success, errs <= TOL_M) and np.allclose(batch.error_m, errs, rtol=0, atol=1e-18)
-    assert batch.success[:-1].all() and not batch.success[-1] and batch.attempts[-1] == 6
+    # The unreachable target: a warm start, its own start, then 5 restarts.
+    assert batch.success[:-1].all() and not batch.success[-1] and batch.attempts[-1] == 7
     results = solve_ik_batch_fast(paper_model, P, seed=4, fallback=False)
     assert [r.success for r in results] == batch.success.tolist()
     assert results[-1].status == "not_solved" and all(r.seed == 4 for r in results)
@@ -200,3 +201,15 @@ def test_solve_batch_answers_do_not_depend_on_the_worker_threads():
         assert np.array_equal(r.q, runs[0].q) and np.array_equal(r.error_m, runs[0].error_m)
         assert np.array_equal(r.attempts, runs[0].attempts) and np.array_equal(r.iterations, runs[0].iterations)
     assert runs[0].success.all() and runs[0].attempts.max() > 1  # some targets needed a restart
+
+
+def test_the_solvers_random_configurations_are_the_starts_module_draws(paper_model):
+    """FastSolver.random_configurations draws exactly ik._starts.random_configurations' numbers (limits and none)."""
+    from drake_hyperik.ik._fast import fast_solver
+    from drake_hyperik.ik._starts import random_configurations
+
+    lim = math.radians(50)
+    for model in (paper_model, build_model(ArmSpec(q_lower_rad=(-lim,) * 9, q_upper_rad=(lim,) * 9))):
+        a = fast_solver(model).random_configurations(np.random.default_rng(4), 30)
+        b = random_configurations(model.arm, np.random.default_rng(4), 30)
+        assert np.array_equal(a, b)

@@ -4,15 +4,20 @@ Any model: the paper's arm or a user's model file (the chain kernel of
 ``ik._fast``); starts and answers are plant positions, held joints keep their value.
 
 :func:`solve_batch` is the throughput path and returns arrays
-(:class:`BatchSolution`): every target runs the Levenberg-Marquardt kernel
-from its own start in one compiled call, and every answer is then verified by
-Drake forward kinematics (``verify_positions``: one plant context reused,
-``CalcPointsPositions`` per target); with ``workers`` the kernel runs in
-worker threads (``ik._chain_batch.solve_in_background``) while this thread
-verifies the answers already done.  Targets that do not verify get rounds of
-seeded random restarts, each verified the same way.  ``success`` means the
-Drake-recomputed error is within ``tolerance_m``.  The answers do not depend
-on the threads: each target's solve is its own.
+(:class:`BatchSolution`): the targets are taken in a space-filling order and
+every target runs the Levenberg-Marquardt kernel in one compiled call, warm
+started from the answer of its predecessor in that order (within segments of
+``CHAIN_SEGMENT``; its own start when that does not converge:
+``ik._chain_batch.solve_chained``), and every answer is then verified by
+Drake forward kinematics (``verify_positions``: from ``COPIES_FROM`` targets
+on the model's plant of K arm copies, ``ik._fk_copies``, K answers per
+``SetPositions`` and one ``CalcPointsPositions`` each; else on the model's
+own plant); with ``workers`` the kernel runs in worker threads
+(``ik._chain_batch.solve_in_background``) while this thread verifies the
+answers already done.  Targets that do not verify get rounds of seeded random
+restarts, each verified the same way.  ``success`` means the Drake-recomputed
+error is within ``tolerance_m``.  The answers do not depend on the threads:
+the segments are fixed by the targets alone.
 
 ``solve_ik_batch_fast`` is its list form (one ``IkResult`` per target, solver
 ``batch-lm``): a target that still fails falls back to ``solve_ik_fast`` with
@@ -31,14 +36,22 @@ import weakref
 import numpy as np
 
 from drake_hyperik.arm._plant import ArmModel
-from drake_hyperik.ik._chain_batch import solve_in_background
+from drake_hyperik.ik._chain_batch import solve_chained, solve_in_background, space_filling_order
 from drake_hyperik.ik._fast import lm_solve_many, solve_ik_fast
+from drake_hyperik.ik._fk_copies import FkCopies, fk_copies
 from drake_hyperik.ik._result import IkResult
 from drake_hyperik.ik._starts import random_configurations
 from drake_hyperik.units import M_TO_MM
 
 BATCH_ITERATIONS = 30
 """LM steps per start of the batch: a start stalled longer is cheaper to restart than to push on."""
+
+CHAIN_SEGMENT = 32
+"""Targets per warm-start segment of the batch (``solve_batch``'s ``segment``)."""
+
+COPIES_FROM = 64
+"""Batches of at least this many targets are verified on the model's plant of K arm copies
+(``ik._fk_copies``, built once per model: ~0.1-0.3 s), smaller ones on its own plant."""
 
 _CONTEXTS: "weakref.WeakKeyDictionary[object, object]" = weakref.WeakKeyDictionary()
 
@@ -51,27 +64,43 @@ def _fk_context(model):
     return ctx
 
 
-def verify_positions(model: ArmModel, Q: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Drake forward kinematics of every row of ``Q``: ``(ee (N, 3), |ee - P| (N,))`` in metres."""
-    plant, ctx, frame, world = model.plant, _fk_context(model), model.tip, model.plant.world_frame()
-    set_positions, points = plant.SetPositions, plant.CalcPointsPositions
-    origin = np.zeros((3, 1))
-    out = []
-    for q in Q:
-        set_positions(ctx, q)
-        out.append(points(ctx, frame, origin, world))  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
-    ee = np.array(out).reshape(-1, 3)
+def verify_positions(
+    model: ArmModel, Q: np.ndarray, P: np.ndarray, *, copies: FkCopies | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Drake forward kinematics of every row of ``Q``: ``(ee (N, 3), |ee - P| (N,))`` in metres.
+
+    On the model's own plant (one context reused: ``SetPositions`` and
+    ``CalcPointsPositions`` per row), or, given ``copies`` (``ik._fk_copies``),
+    on its plant of K copies of the arm, K rows per ``SetPositions``.
+    """
+    Q = np.asarray(Q, dtype=float)
+    if copies is not None:
+        ee = copies.tip_positions(Q)
+    else:
+        plant, ctx, frame, world = model.plant, _fk_context(model), model.tip, model.plant.world_frame()
+        set_positions, points = plant.SetPositions, plant.CalcPointsPositions
+        origin = np.zeros((3, 1))
+        out = []
+        for q in Q:
+            set_positions(ctx, q)
+            out.append(points(ctx, frame, origin, world))  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
+        ee = np.array(out).reshape(-1, 3)
     return ee, np.sqrt(np.sum((ee - P) ** 2, axis=1))
 
 
-def drake_fk_floor_s(model: ArmModel, Q: np.ndarray, *, repeats: int = 3) -> float:
+def batch_copies(model: ArmModel, n: int) -> FkCopies | None:
+    """The verification plant ``solve_batch`` uses for ``n`` targets: K copies from ``COPIES_FROM`` targets, else None."""
+    return fk_copies(model) if n >= COPIES_FROM else None
+
+
+def drake_fk_floor_s(model: ArmModel, Q: np.ndarray, *, repeats: int = 3, copies: FkCopies | None = None) -> float:
     """Least wall time (s) per configuration of ``verify_positions`` over ``repeats`` passes: the Drake FK floor."""
     Q = np.asarray(Q, dtype=float)
     P = np.zeros((len(Q), 3))
     best = np.inf
     for _ in range(repeats):
         t0 = time.perf_counter()
-        verify_positions(model, Q, P)
+        verify_positions(model, Q, P, copies=copies)
         best = min(best, time.perf_counter() - t0)
     return best / max(len(Q), 1)
 
@@ -151,6 +180,7 @@ def solve_batch(
     max_iterations: int = BATCH_ITERATIONS,
     restarts: int = 5,
     workers: int = 0,
+    segment: int = CHAIN_SEGMENT,
 ) -> BatchSolution:
     """Solve IK for many targets into arrays; every answer verified by Drake FK.
 
@@ -158,32 +188,43 @@ def solve_batch(
         model: The arm model.
         targets_m: Targets, shape (N, 3), metres.
         seed: Seed of the random starts and restarts (recorded).
-        q_starts: Optional first starts, shape (N, nq) plant positions.
+        q_starts: Optional own starts, shape (N, nq) plant positions.
         tolerance_m: Success threshold of the Drake-recomputed error.
         converge_m: Kernel error at which a target stops iterating.
         max_iterations: LM steps per start (a stalled start is cheaper to restart than to push on).
         restarts: Rounds of fresh seeded random starts for targets that do not verify.
         workers: Threads solving while this one verifies the answers done (0, the default: solve
             all here, then verify; on a machine with a free core, 1 hides the verification's time).
+        segment: Warm starts: the targets are taken in a space-filling order
+            (``space_filling_order``) cut into segments of this many; in a
+            segment each target starts from the answer of the last converged
+            target before it, and from its own start if that does not converge
+            (the first of a segment from its own start).  1: every target from
+            its own start only.
     """
     t0 = time.perf_counter()
     arm = model.arm
-    P = np.ascontiguousarray(targets_m, dtype=float).reshape(-1, 3)
-    N = len(P)
+    P0 = np.ascontiguousarray(targets_m, dtype=float).reshape(-1, 3)
+    N = len(P0)
     rng = np.random.default_rng(seed)
-    Q0 = random_configurations(arm, rng, N) if q_starts is None else np.clip(q_starts, arm.q_lower, arm.q_upper)
+    S = random_configurations(arm, rng, N) if q_starts is None else np.clip(q_starts, arm.q_lower, arm.q_upper)
+    # Everything below runs in the space-filling order; the answers are put back in target order at the end.
+    order = space_filling_order(P0) if segment > 1 else np.arange(N)
+    P, Q0 = P0[order], S[order]
     Q, ee = np.empty((N, model.num_positions)), np.empty((N, 3))
-    err, raw, iters = np.empty(N), np.empty(N), np.empty(N, dtype=np.int64)
+    err, raw = np.empty(N), np.empty(N)
+    iters, attempts = np.empty(N, dtype=np.int64), np.empty(N, dtype=np.int64)
     # 1. The kernel solves the next targets while this thread verifies those done by Drake FK.
+    its, conv = max_iterations, converge_m
     if workers > 0:
-        parts = solve_in_background(model, P, Q0, max_iterations=max_iterations, converge_m=converge_m, workers=workers)
+        parts = solve_in_background(model, P, Q0, max_iterations=its, converge_m=conv, workers=workers, segment=segment)
     else:
-        parts = iter([(0, *lm_solve_many(model, P, Q0, max_iterations=max_iterations, converge_m=converge_m))])
-    for s, q, e_raw, it in parts:
+        parts = iter([(0, *solve_chained(model, P, Q0, max_iterations=its, converge_m=conv, segment=segment))])
+    copies = batch_copies(model, N)
+    for s, q, e_raw, it, starts in parts:
         e = s + len(q)
-        Q[s:e], raw[s:e], iters[s:e] = q, e_raw, it
-        ee[s:e], err[s:e] = verify_positions(model, q, P[s:e])
-    attempts = np.ones(N, dtype=np.int64)
+        Q[s:e], raw[s:e], iters[s:e], attempts[s:e] = q, e_raw, it, starts
+        ee[s:e], err[s:e] = verify_positions(model, q, P[s:e], copies=copies)
     # 2. Seeded random restarts for what did not verify (the set does not depend on the chunking).
     for _ in range(restarts):
         todo = np.flatnonzero(~(err <= tolerance_m))
@@ -196,21 +237,23 @@ def solve_batch(
             max_iterations=max_iterations,
             converge_m=converge_m,
         )
-        ee2, err2 = verify_positions(model, q2, P[todo])
+        ee2, err2 = verify_positions(model, q2, P[todo], copies=copies)
         better = ~(err2 >= err[todo])
         k = todo[better]
         Q[k], ee[k], err[k], raw[k] = q2[better], ee2[better], err2[better], raw2[better]
         iters[todo] += it2
         attempts[todo] += 1
+    back = np.empty(N, dtype=np.int64)
+    back[order] = np.arange(N)
     return BatchSolution(
-        targets_m=P,
-        q=Q,
-        success=err <= tolerance_m,
-        error_m=err,
-        tip_m=ee,
-        error_before_polish_m=raw,
-        iterations=iters,
-        attempts=attempts,
+        targets_m=P0,
+        q=Q[back],
+        success=err[back] <= tolerance_m,
+        error_m=err[back],
+        tip_m=ee[back],
+        error_before_polish_m=raw[back],
+        iterations=iters[back],
+        attempts=attempts[back],
         seed=seed,
         tolerance_m=tolerance_m,
         wall_s=time.perf_counter() - t0,
