@@ -13,7 +13,13 @@ after the other in one compiled loop, and scores each answer as it comes:
 
 The loop stops at the first answer that reaches the target with g = 0 (the
 likeliest to keep the clearance), so a target with free solutions all around
-costs one or two LM solves and no point array.  The caller verifies that answer
+costs one or two LM solves and no point array.  A target inside a grown box
+holds the tool's own axis points near it in that box whatever the joints: g
+counts those by the link's surface points against the box shrunk back
+(``scene._point_kernel.count_axis_away``, ``LmScreen.rho2``).  The starts:
+``LM_RANDOM_FIRST`` seeded random ones, then ``LM_THREADED`` threaded through
+the free space to the target (``ik._clutter_thread``: a duct's or a window's
+way in, which few random starts find), then random ones again.  The caller verifies that answer
 exactly, as it verifies a SNOPT answer (Drake FK, exact SceneGraph distances >=
 the clearance asked, the formulation's own clearance, the joint limits), goes on
 from the next start if it fails, then tries the answers with m = 0, and falls
@@ -23,6 +29,7 @@ answer, when none passes.  Nothing here decides success.
 
 from __future__ import annotations
 
+import math
 import os
 
 import numpy as np
@@ -32,9 +39,10 @@ import drake_hyperik.scene._point_kernel as point_kernel
 from drake_hyperik.arm._arm import Arm
 from drake_hyperik.arm._plant import as_arm
 from drake_hyperik.ik._clutter_push import push_buffers, push_clear
+from drake_hyperik.ik._clutter_thread import FreeSpace
 from drake_hyperik.ik._fast import fast_solver
 from drake_hyperik.ik._result import IkResult
-from drake_hyperik.ik._solve import constraint_checks, random_configurations
+from drake_hyperik.ik._solve import constraint_checks
 from drake_hyperik.scene._point_kernel import PointCounter
 from drake_hyperik.scene._points import LinkPointModel
 from drake_hyperik.units import M_TO_MM
@@ -49,12 +57,17 @@ LM_NEAR_G = 2
 # LM_GROWN_STARTS), fewest points first, and steps per push.
 LM_PUSHES = 4
 LM_PUSH_STEPS = 10
+# Random starts solved before LM_THREADED starts fitted to a skeleton laid through the free space
+# (ik.clutter_thread).
+LM_RANDOM_FIRST = 4
+LM_THREADED = 2
 # Most LM answers the stage verifies exactly before SNOPT takes over.
 LM_EXACT_CHECKS = 24
 
 _lm_solve = chain_kernel.lm_solve
 _walk = point_kernel.skeleton_walk
 _count = point_kernel.count_in_boxes
+_count_away = point_kernel.count_axis_away
 
 
 def lm_screen(
@@ -88,6 +101,8 @@ def lm_screen(
     glo,
     ghi,
     tol2,
+    rho2,
+    link_radius,
 ):
     """LM from rows ``first`` ... ``last - 1`` of ``Q`` (chain positions, in place) until one is clear.
 
@@ -102,7 +117,7 @@ def lm_screen(
         _walk(sgeom, skel, Q[k], C, aw, ow)
         out[k, 0] = ep2
         out[k, 1] = _count(C, wts, wstart, lfirst, radius, cosv, sinv, lo, hi)
-        out[k, 2] = _count(C, wts, wstart, gfirst, 0.0, cosv, sinv, glo, ghi)
+        out[k, 2] = _count_away(C, wts, wstart, gfirst, glo, ghi, target, rho2, link_radius, cosv, sinv)
         if ep2 <= tol2 and out[k, 2] == 0:
             return k + 1
     return last
@@ -157,17 +172,52 @@ class LmScreen:
             raise ValueError("the model's chain and the arm's chain have different columns")
         self.gfirst = _static_links(arm, self.counter.first)
         self.tol2 = float(tolerance_m) ** 2
+        self.margin_m = float(margin_m)
         self._push = push_buffers(self.solver.n)
+        # The free-space grid of the threaded starts: only among boxes, for a finite reach (a
+        # prismatic joint without limits has none: its starts stay random).
+        self.free: FreeSpace | None = None
+        if len(self.grown.lower) and math.isfinite(arm.reach_m) and arm.reach_m > 0:
+            self.free = FreeSpace(
+                self.counter,
+                self.solver.limits,
+                self.solver.n,
+                arm.shoulder_m,
+                _static_links(arm, 0),
+                arm.reach_m,
+                self.grown.lower,
+                self.grown.upper,
+                margin_m,
+            )
+        # Built with the problem, not in a timed solve: the grids, and each compiled function loaded once.
+        Q = self.random_starts(self.solver.generator(0), 2)
+        if self.free is not None:
+            self.free.grids()
+            self.free.thread(arm.shoulder_m + np.array([arm.reach_m, 0.0, 0.0]) * 0.5, Q, 0, 1)
+        self.run(arm.shoulder_m, Q, 0, 1, np.zeros((2, 3)))
 
-    def starts(self, Q_plant: np.ndarray) -> np.ndarray:
-        """Chain starts (N, n), clamped into the limits, of plant positions."""
-        Qc = self.counter.chain_q(Q_plant)
-        if self.solver.limited:
-            np.clip(Qc, self.solver.limits[0], self.solver.limits[1], out=Qc)
-        return Qc
+    def random_starts(self, rng: np.random.Generator, count: int) -> np.ndarray:
+        """``count`` chain starts drawn as ``ik._starts.random_configurations`` draws plant positions."""
+        s = self.solver
+        Q = s.start_lo + s.start_span * rng.random((count, s.nq))
+        return np.ascontiguousarray(Q[:, s.columns])
 
-    def run(self, p: np.ndarray, Qc: np.ndarray, first: int, last: int, out: np.ndarray) -> int:
-        """``lm_screen`` of rows ``first`` to ``last - 1``, stopping at g = 0; the next row."""
+    def thread(self, p: np.ndarray, Qc: np.ndarray, first: int, last: int) -> None:
+        """Rows ``first`` ... ``last - 1`` of ``Qc`` fitted to the skeleton laid through the free space to ``p``.
+
+        ``ik._clutter_thread``; the rows stay random when nothing is laid (``p`` in free sight of the
+        shoulder, or no grid: no boxes, or no finite reach).
+        """
+        if self.free is not None:
+            self.free.thread(p, Qc, first, last)
+
+    def run(
+        self, p: np.ndarray, Qc: np.ndarray, first: int, last: int, out: np.ndarray, rho2: float | None = None
+    ) -> int:
+        """``lm_screen`` of rows ``first`` to ``last - 1``, stopping at g = 0; the next row.
+
+        ``rho2``: :meth:`rho2` of ``p`` (computed when None; a caller running many calls passes it once).
+        """
         c, g, s = self.counter, self.grown, self.solver
         lam2, lam2_min, lam2_max = s.lam2
         return int(
@@ -202,8 +252,25 @@ class LmScreen:
                 g.lower,
                 g.upper,
                 self.tol2,
+                self.rho2(p) if rho2 is None else rho2,
+                self.arm.link_radius_m,
             )
         )
+
+    def rho2(self, p: np.ndarray) -> float:
+        """The squared radius around target ``p`` whose axis points g leaves out (0 unless ``p`` is in a grown box).
+
+        An axis point within ``margin - d`` of a target at distance d from a bounding
+        box lies in that grown box whatever the configuration, so g = 0 could never
+        happen; g counts the points beyond that radius (their direction decides), and
+        the exact check decides the tool's end.
+        """
+        c = self.counter
+        if not len(c.lower):
+            return 0.0
+        d = np.linalg.norm(np.maximum(np.maximum(c.lower - p, p - c.upper), 0.0), axis=1)
+        rho = float(np.max(self.margin_m - d))
+        return 0.0 if rho <= 0.0 else (rho * (1.0 + 1e-6)) ** 2
 
     def push(self, p: np.ndarray, q: np.ndarray) -> int:
         """``ik._clutter_push.push_clear`` of one chain answer ``q`` (in place); the grown-box points left."""
@@ -254,8 +321,9 @@ def eq6_values_mm2(
 def solve_lm_first(problem, p: np.ndarray, rng: np.random.Generator, seed: int):
     """The LM stage of ``problem`` (a ``ClutterProblem``) for target ``p``: ``(verified IkResult or None, start)``.
 
-    The compiled screen stops at each answer clear of the grown boxes (g = 0);
-    after the first ``LM_GROWN_STARTS`` starts, the answers so far with no link
+    The compiled screen stops at each answer clear of the grown boxes (g = 0),
+    from ``LM_RANDOM_FIRST`` random starts, then ``LM_THREADED`` threaded ones
+    (``LmScreen.thread``), then random ones; after the first ``LM_GROWN_STARTS`` starts, the answers so far with no link
     point in a box (m = 0) and at most ``LM_NEAR_G`` grown-box points are tried,
     fewest first (a target near an obstacle may have no g = 0 answer), then the
     one with the fewest grown-box points, pushed out (``ik._clutter_push``); after
@@ -266,7 +334,8 @@ def solve_lm_first(problem, p: np.ndarray, rng: np.random.Generator, seed: int):
     Eq. (6) answer (plant positions) is SNOPT's start when none passes.
     """
     screen = problem._screen
-    Qc = screen.starts(random_configurations(problem.arm, rng, LM_STARTS))
+    Qc = screen.random_starts(rng, LM_STARTS)
+    rho2 = screen.rho2(p)
     out = np.zeros((LM_STARTS, 3))
     tried: set[int] = set()
     pushed: set[int] = set()
@@ -276,9 +345,13 @@ def solve_lm_first(problem, p: np.ndarray, rng: np.random.Generator, seed: int):
         return _verified(problem, p, screen.to_plant(Qc[j]), seed, attempts)
 
     k = 0
+    threaded = False
     for last, g_most, pushes in ((LM_GROWN_STARTS, LM_NEAR_G, 1), (LM_STARTS, None, LM_PUSHES)):
         while k < last and len(tried) < LM_EXACT_CHECKS:
-            k = screen.run(p, Qc, k, last, out)
+            if not threaded and k >= LM_RANDOM_FIRST:
+                screen.thread(p, Qc, k, k + LM_THREADED)
+                threaded = True
+            k = screen.run(p, Qc, k, min(last, LM_RANDOM_FIRST) if not threaded else last, out, rho2)
             if out[k - 1, 0] <= screen.tol2 and out[k - 1, 2] == 0:
                 result = verify(k - 1, k)
                 if result is not None:
