@@ -252,15 +252,20 @@ class CollisionVerifier:
 
         ``ids`` are the geometry ids of the least link-obstacle distance (None without one).
         """
+        return self._sorted_out(self._query_pairs(query, max_distance_m))
+
+    @staticmethod
+    def _query_pairs(query, max_distance_m: float) -> list:
+        if math.isinf(max_distance_m):
+            return query.ComputeSignedDistancePairwiseClosestPoints()
+        return query.ComputeSignedDistancePairwiseClosestPoints(max_distance_m)
+
+    def _sorted_out(self, pairs):
+        """``_all_pairs`` of SceneGraph's ``pairs``: one Python record per pair."""
         out: dict[tuple[str, ...], float]
         own: dict[tuple[str, ...], float]
         key: tuple
         out, own = {}, {}  # (a, b) -> least distance: a link's several shapes give one pair
-        pairs = (
-            query.ComputeSignedDistancePairwiseClosestPoints()
-            if math.isinf(max_distance_m)
-            else query.ComputeSignedDistancePairwiseClosestPoints(max_distance_m)
-        )
         link_of, obstacle_of, arm_of = self._link_of, self._obstacle_of, self._arm_of
         least, ids = math.inf, None
         for pair in pairs:
@@ -283,6 +288,40 @@ class CollisionVerifier:
                 into[key] = float(d)
         return [(*k, d) for k, d in out.items()], [(*k, d) for k, d in own.items()], ids
 
+    def _least(self, pairs):
+        """``(least distance, closest pair, colliding pairs worst first, ids)`` of SceneGraph's ``pairs``.
+
+        None when no pair is a link against an obstacle.  The distances are
+        read first (one float per pair); only the least pair is named, unless
+        it lies below the clearance or ties another pair's distance, when
+        every pair is (``_sorted_out``): the figures are the same either way.
+        """
+        ds = [pair.distance for pair in pairs]
+        if not any(d != d for d in ds):  # no NaN: the order is total
+            link_of, obstacle_of = self._link_of, self._obstacle_of
+            order = sorted(range(len(ds)), key=ds.__getitem__)
+            for k, i in enumerate(order):
+                pair = pairs[i]
+                a, b = pair.id_A, pair.id_B
+                ob = obstacle_of.get(b)
+                if ob is None:
+                    ob = obstacle_of.get(a)
+                    b, a = a, b
+                link = link_of.get(a) if ob is not None else None
+                if link is None:
+                    continue  # a pair the verification leaves out (a fixed link, another body)
+                d = ds[i]
+                if d >= self.clearance_m and (k + 1 == len(order) or ds[order[k + 1]] != d):
+                    return float(d), (link, ob), [], (pair.id_A, pair.id_B)
+                break  # below the clearance, or a tie: every pair is named
+            else:
+                return None
+        out, _, ids = self._sorted_out(pairs)
+        if not out:
+            return None
+        out.sort(key=lambda t: t[2])
+        return out[0][2], (out[0][0], out[0][1]), [p for p in out if p[2] < self.clearance_m], ids
+
     def _obstacle_query(self, q: np.ndarray):
         """The query object at ``q`` for link-obstacle pairs: with self-collision on, a context without arm pairs.
 
@@ -291,17 +330,25 @@ class CollisionVerifier:
         filter of the model's context is in place, and then filters the arm's
         pairs (the self-collision check queries the model's own context, near).
         """
+        plant = self.model.plant
         if not self.self_collision:
-            return self.model.query_object(q)
-        if self._solo is None:
-            context = self.model.context.Clone()
-            sg_context = self.model.scene_graph.GetMyMutableContextFromRoot(context)
-            self.model.scene_graph.collision_filter_manager(sg_context).Apply(
-                CollisionFilterDeclaration().ExcludeWithin(GeometrySet(arm_geometry_ids(self.model)))
-            )
-            self._solo = (context, self.model.plant.GetMyContextFromRoot(context))
-        plant, plant_context = self.model.plant, self._solo[1]
-        plant.SetPositions(plant_context, q)  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
+            plant_context = self.model.plant_context
+        else:
+            if self._solo is None:
+                context = self.model.context.Clone()
+                sg_context = self.model.scene_graph.GetMyMutableContextFromRoot(context)
+                self.model.scene_graph.collision_filter_manager(sg_context).Apply(
+                    CollisionFilterDeclaration().ExcludeWithin(GeometrySet(arm_geometry_ids(self.model)))
+                )
+                self._solo = (context, plant.GetMyContextFromRoot(context))
+            plant_context = self._solo[1]
+        return self._query_at(plant_context, q)
+
+    def _query_at(self, plant_context, q: np.ndarray):
+        """The query object of ``plant_context`` at ``q``; set only when its joints differ (the poses are kept)."""
+        plant = self.model.plant
+        if plant.GetPositions(plant_context).tobytes() != q.tobytes():
+            plant.SetPositions(plant_context, q)  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
         return plant.get_geometry_query_input_port().Eval(plant_context)
 
     def _radii(self, query, near: float) -> list[float]:
@@ -348,27 +395,21 @@ class CollisionVerifier:
             if count_points and report.box_points < 0:
                 report.box_points = self._box_points(q)
             return report
-        near, pairs, ids = max(NEAR_M, 2 * self.clearance_m), [], None
+        near, least = max(NEAR_M, 2 * self.clearance_m), None
         query = self._obstacle_query(q)
         for radius in self._radii(query, near):  # the first radius holding a pair decides
-            pairs, _, ids = self._all_pairs(query, radius)
-            if pairs:
+            least = self._least(self._query_pairs(query, radius))
+            if least is not None:
                 break
-        if not pairs:
-            pairs, _, ids = self._all_pairs(query, math.inf)
+        if least is None:
+            least = self._least(self._query_pairs(query, math.inf))
+        min_d, closest, colliding, ids = least if least is not None else (math.inf, None, [], None)
         if ids is not None and ids not in self._unmeasurable:
             self._hint = ids
-        pairs = sorted(pairs, key=lambda t: t[2])
-        if pairs:
-            min_d = pairs[0][2]
-            closest = (pairs[0][0], pairs[0][1])
-        else:
-            min_d, closest = math.inf, None
-        colliding = [p for p in pairs if p[2] < self.clearance_m]
         count = self._box_points(q) if count_points else -1
         report = CollisionReport(min_d, not colliding, colliding, closest, count)
         if self.self_collision:  # the arm's own pairs: any overlap is a collision
-            own = sorted(self._all_pairs(self.model.query_object(q), NEAR_M)[1], key=lambda t: t[2])
+            own = sorted(self._all_pairs(self._query_at(self.model.plant_context, q), NEAR_M)[1], key=lambda t: t[2])
             report.self_checked = True
             report.self_min_distance_m = own[0][2] if own else math.inf
             report.self_colliding_pairs = [p for p in own if p[2] < 0]
