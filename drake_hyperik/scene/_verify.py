@@ -39,7 +39,7 @@ from drake_hyperik.units import M_TO_MM
 NEAR_M = 0.005
 # Widenings of the near radius before every pair is queried.
 _WIDENINGS = 4
-# Up to this many obstacle shapes the last closest pair's distance is the query radius after the first two.
+# Up to this many obstacle shapes the last closest pair's distance (or NEAR_M) is the one query radius.
 FEW_OBSTACLES = 16
 
 
@@ -356,8 +356,9 @@ class CollisionVerifier:
 
         The last configuration's closest pair, measured at this one (one exact
         distance), bounds the least distance from above: the first radius past
-        it is replaced by it, so that query holds a pair; with few obstacles it
-        follows the first two radii at once.
+        it is replaced by it, so that query holds a pair; with few obstacles
+        (``FEW_OBSTACLES``) it is the only radius (one query, measured cheaper
+        than a near one first).
         """
         radii = [near * 2**k for k in range(_WIDENINGS + 1)]
         if self._hint is None:
@@ -370,7 +371,7 @@ class CollisionVerifier:
             return radii
         bound = bound * (1 + 1e-9) + 1e-12  # a pair at exactly the bound is within it
         if len(self._obstacle_of) <= FEW_OBSTACLES:
-            radii = radii[:2]  # few obstacles: every pair within the bound is cheap; jump to it
+            return [max(near, bound)]  # few obstacles: every pair within the bound is cheap; one query
         return [r for r in radii if r < bound] + [max(near, bound)]
 
     def check(self, q: np.ndarray, *, count_points: bool = True) -> CollisionReport:
