@@ -212,3 +212,49 @@ def point_seeds(seed: int, index: int) -> tuple[int, int]:
     """The seeds of point ``index``: (single solve, multi-start), from ``SeedSequence([seed, index])``."""
     a, b = np.random.SeedSequence([seed, index]).generate_state(2, dtype=np.uint32)
     return int(a), int(b)
+
+
+# numpy's SeedSequence (O'Neill's seed_seq_fe, pool of 4 words), for entropy [seed, index] of one word each.
+_INIT_A, _MULT_A, _INIT_B, _MULT_B = 0x43B0D7E5, 0x931E8875, 0x8B51F9DD, 0x58F38DED
+_MIX_L, _MIX_R = 0xCA01F9DD, 0x4973F715
+
+
+def chunk_seeds(seed: int, start: int, stop: int) -> list[tuple[int, int]]:
+    """``point_seeds(seed, index)`` of every index in ``start .. stop - 1``, all at once (uint32 arrays).
+
+    The same mixing as ``SeedSequence([seed, index]).generate_state(2)`` on
+    arrays of indices (uint32 arithmetic wraps as the sequence's does); a seed
+    or an index beyond one 32-bit word goes through ``point_seeds`` itself.
+    """
+    if not (0 <= seed <= 0xFFFFFFFF and 0 <= start <= stop <= 0xFFFFFFFF):
+        return [point_seeds(seed, i) for i in range(start, stop)]
+    u = np.uint32
+    with np.errstate(over="ignore"):
+        h = u(_INIT_A)
+
+        def hashmix(v):
+            nonlocal h
+            v = v ^ h
+            h = h * u(_MULT_A)
+            v = v * h
+            return v ^ (v >> u(16))
+
+        n = stop - start
+        pool = [
+            hashmix(np.full(n, seed, dtype=u)),
+            hashmix(np.arange(start, stop, dtype=u)),
+            hashmix(np.zeros(n, dtype=u)),
+            hashmix(np.zeros(n, dtype=u)),
+        ]
+        for s in range(4):
+            for d in range(4):
+                if s != d:
+                    r = u(_MIX_L) * pool[d] - u(_MIX_R) * hashmix(pool[s])
+                    pool[d] = r ^ (r >> u(16))
+        out, h = [], u(_INIT_B)
+        for v in pool[:2]:
+            v = v ^ h
+            h = h * u(_MULT_B)
+            v = v * h
+            out.append(v ^ (v >> u(16)))
+    return list(zip(out[0].tolist(), out[1].tolist()))

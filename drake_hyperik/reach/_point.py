@@ -48,7 +48,7 @@ from drake_hyperik.ik._fast import fast_solver, lm_solve_many
 from drake_hyperik.ik._program import IkOptions, build_ik
 from drake_hyperik.ik._solve import solve_ik
 from drake_hyperik.reach._directions import fibonacci_directions, pose_starts, tool_frames
-from drake_hyperik.reach._grid import Grid, ReachSettings, ScenarioSource, point_seeds
+from drake_hyperik.reach._grid import Grid, ReachSettings, ScenarioSource, chunk_seeds
 from drake_hyperik.scenario._options import clutter_options, multistart_options
 from drake_hyperik.scene._obstacles import build_scene
 from drake_hyperik.scene._verify import filter_fixed_links_from_obstacles
@@ -111,7 +111,8 @@ class _Point:
     p: np.ndarray  # m
     row: dict
     task: Task
-    starts: np.ndarray  # (K, nq) plant positions
+    starts: np.ndarray  # (K, nq) plant positions: the first LM_STARTS, then the multi-start's when drawn
+    more: int | None = None  # seed of the multi-start's starts, drawn when a round first needs them
     next_start: int = 0
     solves: int = 0
     kept: list = dataclasses.field(default_factory=list)  # (q, error m, clearance m), each accepted
@@ -161,6 +162,7 @@ class PointSolver:
         self._wrap = bool(np.any(self._continuous))
         self._distinct2 = self.distinct_rad**2
         self._lower, self._upper = self.scene.box_bounds_m()
+        self._boxes_lo, self._boxes_hi = self._lower - self.clearance_m, self._upper + self.clearance_m
         far = np.full(3, 1e3)  # a point in no solid: only the base link's test can fire
         self._base_blocked = bool(self.scene.parts) and bool(self.scene.infeasibility(self.arm, far))
         self.seconds = {"lm": 0.0, "screen": 0.0, "accept": 0.0, "lm_directions": 0.0, "fallback": 0.0}
@@ -187,20 +189,19 @@ class PointSolver:
 
     def infeasibility(self, p: np.ndarray) -> str:
         """Why no collision-free answer at ``p`` can exist ("" when none is known): true shapes, clearance."""
-        m = self.clearance_m
-        boxed = (p >= self._lower - m) & (p <= self._upper + m)
-        if self._base_blocked or bool(np.any(np.all(boxed, axis=1))):
-            return self.scene.infeasibility(self.arm, p, clearance_m=m)
+        if self._base_blocked or bool(((p >= self._boxes_lo) & (p <= self._boxes_hi)).all(axis=1).any()):
+            return self.scene.infeasibility(self.arm, p, clearance_m=self.clearance_m)
         return ""
 
-    def _starts(self, seed_solve: int, seed_multi: int | None) -> np.ndarray:
-        """The point's LM starts: ``LM_STARTS`` from ``seed_solve``, then ``LM_STARTS x starts`` from ``seed_multi``."""
+    def _starts(self, seed_solve: int) -> np.ndarray:
+        """The point's first ``LM_STARTS`` LM starts, from ``seed_solve``."""
         fs = self.fast
-        first = fs.start_lo + fs.start_span * fs.generator(seed_solve).random((LM_STARTS, fs.nq))
-        if not self.starts:
-            return first
-        more = fs.start_lo + fs.start_span * fs.generator(seed_multi or 0).random((LM_STARTS * self.starts, fs.nq))
-        return np.vstack([first, more])
+        return fs.start_lo + fs.start_span * fs.generator(seed_solve).random((LM_STARTS, fs.nq))
+
+    def _more_starts(self, seed_multi: int) -> np.ndarray:
+        """The point's other ``LM_STARTS x starts`` LM starts, from ``seed_multi`` (drawn when first needed)."""
+        fs = self.fast
+        return fs.start_lo + fs.start_span * fs.generator(seed_multi).random((LM_STARTS * self.starts, fs.nq))
 
     def _screen_and_accept(self, pt: _Point, q: np.ndarray) -> None:
         """Keep ``q`` when it is new (beyond ``distinct_rad``) and passes the one acceptance."""
@@ -229,6 +230,10 @@ class PointSolver:
         active = list(points)
         while active:
             t0 = time.perf_counter()
+            for pt in active:
+                if pt.more is not None and pt.next_start + per_round > len(pt.starts):
+                    pt.starts = np.vstack([pt.starts, self._more_starts(pt.more)])
+                    pt.more = None
             batch = [(pt, pt.starts[pt.next_start : pt.next_start + per_round]) for pt in active]
             targets = np.repeat(np.array([pt.p for pt, _ in batch]), [len(s) for _, s in batch], axis=0)
             Q, err, _ = lm_solve_many(self.free, targets, np.vstack([s for _, s in batch]))
@@ -247,7 +252,9 @@ class PointSolver:
                         self._screen_and_accept(pt, Q[j])
                 k += len(s)
                 pt.seconds += share + time.perf_counter() - t1
-            active = [pt for pt in active if len(pt.kept) < want and pt.next_start < len(pt.starts)]
+            active = [
+                pt for pt in active if len(pt.kept) < want and (pt.next_start < len(pt.starts) or pt.more is not None)
+            ]
 
     def _directions_stage(self, pt: _Point, seed_solve: int) -> None:
         """Pose LM along approach directions as starts, then position LM, for a point the first stage missed.
@@ -365,7 +372,7 @@ class PointSolver:
                 row |= {"status": "infeasible", "reason": reason}
             else:
                 task = Task(p, tolerance_m=self.tolerance_m, clearance_m=self.clearance_m)
-                todo.append(_Point(p, row, task, self._starts(seed_solve, seed_multi)))
+                todo.append(_Point(p, row, task, self._starts(seed_solve), (seed_multi or 0) if self.starts else None))
             row["time_s"] = time.perf_counter() - t0
         self._lm_stage(todo)
         for pt in todo:
@@ -414,10 +421,7 @@ def solve_chunk(task: MapTask) -> list[dict]:
     assert s.seed is not None  # resolved by plan_map
     indices = list(range(task.start, task.stop))
     points = task.grid.points_mm(task.start, task.stop)
-    seeds = []
-    for index in indices:
-        seed_solve, seed_multi = point_seeds(s.seed, index)
-        seeds.append((seed_solve, seed_multi if s.starts else None))
+    seeds = [(a, b if s.starts else None) for a, b in chunk_seeds(s.seed, task.start, task.stop)]
     try:
         return solver.solve_points(indices, points, seeds)
     except Exception:  # noqa: BLE001 -- find the bad point: each alone
