@@ -11,7 +11,14 @@ from drake_hyperik.arm._plant import build_model
 from drake_hyperik.errors import InputError
 from drake_hyperik.ik._acceptance import Task, accept
 from drake_hyperik.reach._engine import Chunk, read_chunks, run_chunks
-from drake_hyperik.reach._grid import ReachSettings, build_grid, default_region_mm, point_seeds, scenario_source
+from drake_hyperik.reach._grid import (
+    ReachSettings,
+    build_grid,
+    chunk_seeds,
+    default_region_mm,
+    point_seeds,
+    scenario_source,
+)
 from drake_hyperik.reach._map import map_reach, plan_map, read_map
 from drake_hyperik.reach._point import MAP_SCHEMA, solve_chunk
 from drake_hyperik.reach._sweep import load_sweep_spec, read_sweep, run_sweep
@@ -85,6 +92,14 @@ def test_default_region_is_the_reach_box_above_the_base():
     g = build_grid((0, 20, 0, 0, -5, 5), 10.0)
     assert g.shape == (3, 1, 2) and g.points_mm()[4].tolist() == [10.0, 0.0, 5.0]
     assert point_seeds(3, 7) == point_seeds(3, 7) != point_seeds(3, 8)
+
+
+@pytest.mark.parametrize(
+    "seed, start, stop", [(0, 0, 64), (13, 64, 130), (2**32 - 1, 2**32 - 40, 2**32), (2**32 + 5, 3, 9), (7, 5, 5)]
+)
+def test_a_chunks_seeds_are_its_points_seeds(seed, start, stop):
+    """The seeds of a chunk computed at once are each point's ``SeedSequence([seed, index])`` ones, wide seeds too."""
+    assert chunk_seeds(seed, start, stop) == [point_seeds(seed, i) for i in range(start, stop)]
 
 
 @pytest.mark.parametrize(
