@@ -18,8 +18,8 @@ Where the chunks run:
   ``drake_hyperik``);
 * otherwise a ``LocalCluster(n_workers=workers, threads_per_worker=1,
   processes=True)`` started for the job (its workers import the job's
-  module before the clock starts) and closed after it.  Worker processes
-  inherit ``os.environ`` (so ``PYTHONPATH``).
+  module before the clock starts; their statistical profiler is off) and
+  closed after it.  Worker processes inherit ``os.environ`` (so ``PYTHONPATH``).
 
 A job may give a ``prepare`` function (the first chunk's payload -> None):
 it builds a process's models once, on every worker (and in this process
@@ -244,7 +244,12 @@ def _client(workers: int | None, scheduler: str | None):
             raise InputError(
                 "--scheduler", scheduler, f"cannot be reached in {CONNECT_TIMEOUT_S} s ({type(e).__name__}: {e})"
             ) from None
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0")
+    import dask
+
+    # The workers' statistical profiler (a thread sampling the task's stack every 10 ms, for the
+    # dashboard's profile page) is off: it takes the GIL from the points it would describe.
+    with dask.config.set({"distributed.worker.profile.enabled": False}):
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0")
     return Client(cluster), cluster, f"local cluster of {workers} worker(s)"
 
 
@@ -328,7 +333,8 @@ def _run_dask(pending, solve, *, out_dir: Path, chunks, schema, bar, workers, sc
         prepare_s = time.perf_counter() - t0
         bar.start_clock()
         t0 = time.perf_counter()
-        futures = {client.submit(solve, c.payload, retries=RETRIES, pure=False): c for c in pending}
+        # One message for every chunk (``map``), each task retried alone.
+        futures = dict(zip(client.map(solve, [c.payload for c in pending], retries=RETRIES, pure=False), pending))
         for fut in as_completed(futures):
             c = futures[fut]
             try:

@@ -384,7 +384,12 @@ class CollisionVerifier:
         (doubling, the radius that decides holds few pairs even among hundreds of
         obstacles: each pair is an exact distance and a Python record).  The
         last check's closest pair, measured here, caps the radii (``_radii``):
-        a radius at least that distance holds the least one.  The report of the
+        a radius at least that distance holds the least one (with few obstacles
+        it is the only radius).  Of the pairs a query returns, the distances are
+        read and only the least pair is named (``_least``), every pair when
+        one lies below the clearance.  The joints are set only when the
+        context's differ, so a ``HasCollisions`` screen of the same joints just
+        before leaves its poses for the distances.  The report of the
         last configuration is kept: checking the same joints again costs nothing.
         Without ``count_points`` the paper's box count is left for later
         (``box_points`` -1; a later ``check`` of the same joints adds it).
