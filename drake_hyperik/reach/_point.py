@@ -240,13 +240,14 @@ class PointSolver:
             dt = time.perf_counter() - t0
             self.seconds["lm"] += dt
             share = dt / len(batch)
+            errs, tol = err.tolist(), self.tolerance_m  # plain floats: 24 comparisons a point
             k = 0
             for pt, s in batch:
                 t1 = time.perf_counter()
                 pt.next_start += len(s)
                 pt.solves += len(s)
                 for j in range(k, k + len(s)):
-                    if err[j] <= self.tolerance_m and len(pt.kept) < want:
+                    if errs[j] <= tol and len(pt.kept) < want:
                         if pt.reached is None:
                             pt.reached = Q[j]
                         self._screen_and_accept(pt, Q[j])

@@ -230,6 +230,7 @@ class CollisionVerifier:
         self._unmeasurable: set = set()  # pairs ComputeSignedDistancePairClosestPoints refused
         self._solo: tuple | None = None  # (context, plant context) without the arm's own pairs (self-collision on)
         self._counter = PointCounter(arm, self._lower, self._upper, point_model)  # Table 2's count, compiled
+        self._port = plant.get_geometry_query_input_port()
 
     def distances(self, q: np.ndarray, max_distance_m: float = math.inf) -> list[tuple[str, str, float]]:
         """Signed distance (m) of every (link, obstacle part) pair at ``q`` (those within ``max_distance_m``).
@@ -349,7 +350,7 @@ class CollisionVerifier:
         plant = self.model.plant
         if plant.GetPositions(plant_context).tobytes() != q.tobytes():
             plant.SetPositions(plant_context, q)  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
-        return plant.get_geometry_query_input_port().Eval(plant_context)
+        return self._port.Eval(plant_context)
 
     def _radii(self, query, near: float) -> list[float]:
         """The query radii of ``check``: doubling from ``near``, capped by the last closest pair's distance now.
