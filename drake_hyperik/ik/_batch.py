@@ -3,8 +3,9 @@
 For throughput (workspace sweeps, thousands of targets), ``solve_ik_batch``
 runs ``ik._batch_fast.solve_batch``: the chain kernel (damped least squares with
 an adaptive damping, joint limits inside the step) on every target in one
-compiled call in a worker thread, while this thread verifies the finished
-targets by Drake forward kinematics; targets that do not verify are
+compiled call, then verifies every answer by Drake forward kinematics
+(``solve_batch(workers=...)`` runs the kernel in worker threads while the
+calling thread verifies); targets that do not verify are
 restarted from new seeded random points.  A target that still fails falls
 back to ``solve_ik`` (SNOPT with restarts), so the batch is never less
 reliable than the single-target path.
