@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import os
 from math import atan2, cos, sin, sqrt
+from typing import Any
 
 
 def fk_jacobian(geom, q, mode, w, J, aw, ow, pose):
@@ -207,15 +208,23 @@ def residual(pose, target, mode, w, e):
     return ep2 + w * w * er2, ep2, er2
 
 
+NO_REFCOUNTS: dict[str, Any] = {"cache": True, "nogil": True, "_nrt": False}
+"""``numba.njit`` options of the chain kernel's functions: compiled without reference counting.
+
+Safe for a function that allocates nothing and returns no array (these return
+scalars): every array it sees is its caller's, alive for the call.  A compiled
+call with reference counting increfs each array argument on entry and decrefs
+it on exit, each an atomic ``NRT_incref``/``NRT_decref`` (~10 ns; ``box_step``'s
+11 array arguments cost more than a position step's arithmetic).
+"""
+
 if not os.environ.get("DRAKE_HYPERIK_NO_NUMBA"):
     try:
         import numba
     except ImportError:  # the plain-Python fallback stays in place
         numba = None  # type: ignore[assignment]  # the optional module's absence
     if numba is not None:
-        # Inlined into the kernel's callers (``ik._chain_kernel``): a call not inlined costs an atomic
-        # reference count on entry and exit per array argument, more than a short chain's arithmetic.
-        _inline = numba.njit(cache=True, nogil=True, inline="always")
-        fk_jacobian = _inline(fk_jacobian)
-        rotation_log = _inline(rotation_log)
-        residual = _inline(residual)
+        _jit = numba.njit(**NO_REFCOUNTS)
+        fk_jacobian = _jit(fk_jacobian)
+        rotation_log = _jit(rotation_log)
+        residual = _jit(residual)

@@ -39,9 +39,8 @@ from __future__ import annotations
 
 import os
 from math import sqrt
-from typing import Any
 
-from drake_hyperik.ik._chain_fk import fk_jacobian, residual, rotation_log  # noqa: F401 -- the kernel's FK, as chain_kernel.fk_jacobian
+from drake_hyperik.ik._chain_fk import NO_REFCOUNTS, fk_jacobian, residual, rotation_log  # noqa: F401 -- the kernel's FK, as chain_kernel.fk_jacobian
 
 
 def cholesky_solve(A, b, k):
@@ -413,9 +412,6 @@ def lm_many(
         )
 
 
-NO_REFCOUNTS: dict[str, Any] = {"cache": True, "nogil": True, "_nrt": False}
-"""``numba.njit`` options of the solve entry points: compiled without reference counting (see below)."""
-
 BACKEND = "python"
 """``numba`` when the kernel is compiled, else ``python``."""
 
@@ -425,23 +421,21 @@ if not os.environ.get("DRAKE_HYPERIK_NO_NUMBA"):
     except ImportError:  # the plain-Python fallback stays in place
         numba = None  # type: ignore[assignment]  # the optional module's absence
     if numba is not None:
-        # Why a step once cost ~1.6 us, not ~0.3: a compiled call that is not inlined increfs every
-        # array argument on entry and decrefs it on exit, each an atomic NRT_incref/NRT_decref call
-        # (~10 ns; box_step's 18 array arguments ~0.4 us a step against ~30 ns of arithmetic), and
-        # even inlined, each array variable still costs such counts per step.  So the helpers are
-        # inlined (numba IR inlining) into the solve entry points, which run without reference
-        # counting (``_nrt=False``): they allocate nothing, and every array they see (arguments,
-        # views of ``work``) lives as long as the call.  The same arithmetic: bit-identical answers.
-        _entry = numba.njit(**NO_REFCOUNTS)
-        _inline = numba.njit(cache=True, nogil=True, inline="always")
-        cholesky_solve = _inline(cholesky_solve)
-        damped_step = _inline(damped_step)
-        _box_step_position = _inline(_box_step_position)
-        box_step = _inline(box_step)
-        work_views = _inline(work_views)
-        lm_core = _inline(lm_core)
-        lm_solve = _entry(lm_solve)
-        lm_run_views = _inline(lm_run_views)
-        lm_run = _entry(lm_run)
-        lm_many = _entry(lm_many)
+        # Why a step once cost ~1.6 us, not ~0.3: each compiled call increfs and decrefs every array
+        # argument (``NO_REFCOUNTS``), and each view made per solve costs two more.  So every function
+        # here is compiled without reference counting, each once (callers in other modules call them
+        # as they are, nothing inlined into them: the cold compile stays as it was), and the scratch
+        # views are made once per batch (``work_views``, inlined into the entry points, whose bodies
+        # then hold them without counts).  The same arithmetic: bit-identical answers.
+        _jit = numba.njit(**NO_REFCOUNTS)
+        cholesky_solve = _jit(cholesky_solve)
+        damped_step = _jit(damped_step)
+        _box_step_position = _jit(_box_step_position)
+        box_step = _jit(box_step)
+        work_views = numba.njit(cache=True, nogil=True, inline="always")(work_views)  # returns views: inlined
+        lm_core = _jit(lm_core)
+        lm_solve = _jit(lm_solve)
+        lm_run_views = _jit(lm_run_views)
+        lm_run = _jit(lm_run)
+        lm_many = _jit(lm_many)
         BACKEND = "numba"
