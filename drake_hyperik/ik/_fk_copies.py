@@ -22,14 +22,15 @@ none, and its callers verify on the model's own plant.
 from __future__ import annotations
 
 import weakref
+from itertools import repeat
 
 import numpy as np
 from pydrake.math import RigidTransform
 from pydrake.multibody.tree import FixedOffsetFrame, JointIndex
 from pydrake.planning import RobotDiagramBuilder
 
-COPIES = 8
-"""Arms in the verification plant (K): most of the saving is there by 8; more copies cost build time."""
+COPIES = 16
+"""Arms in the verification plant (K): ``SetPositions`` per answer falls as 1/K; the build time grows as K."""
 
 MATCH_M = 1e-12
 """How close each copy's tool point must be to the model plant's when built (m)."""
@@ -89,20 +90,36 @@ class FkCopies:
         if plant.num_positions() != copies * self.nq or sorted(index.ravel().tolist()) != list(range(copies * self.nq)):
             raise ValueError("the copies' positions do not map one to one onto the model's")
         self.index = index.ravel()
+        self._in_order = bool(np.array_equal(self.index, np.arange(self.index.size)))  # copy k = positions k nq ...
         self.x = np.zeros(copies * self.nq)
+        self._origin = np.zeros((3, 1))  # the tip frame's origin, in the tip frame
 
     def tip_positions(self, Q: np.ndarray) -> np.ndarray:
-        """The tool point in the world (N, 3) of each row of model positions ``Q`` (N, nq), by Drake FK of the copies."""
-        Q = np.asarray(Q, dtype=float).reshape(-1, self.nq)
-        plant, ctx, K, x = self.plant, self.context, self.copies, self.x
-        set_positions, world, origin = plant.SetPositions, plant.world_frame(), np.zeros((3, 1))
-        points, tips = plant.CalcPointsPositions, self.tips
-        cols = []
-        for s in range(0, len(Q), K):
-            block = Q[s : s + K]
-            x[self.index[: block.size]] = block.ravel()
-            set_positions(ctx, x)
-            cols += [points(ctx, tips[k], origin, world) for k in range(len(block))]  # type: ignore[arg-type]
+        """The tool point in the world (N, 3) of each row of model positions ``Q`` (N, nq), by Drake FK of the copies.
+
+        Per chunk of K rows one ``SetPositions`` (the chunk itself when the
+        copies' positions are the rows laid end to end, the usual case), then
+        one ``CalcPointsPositions`` per copy, mapped over the tips without a
+        Python frame per answer; the columns joined once at the end.
+        """
+        flat = np.ascontiguousarray(Q, dtype=float).reshape(-1)
+        nq, x, index, step = self.nq, self.x, self.index, self.copies * self.nq
+        plant, ctx, tips = self.plant, self.context, self.tips
+        set_positions, points, world, origin = (
+            plant.SetPositions,
+            plant.CalcPointsPositions,
+            plant.world_frame(),
+            self._origin,
+        )
+        cols: list[np.ndarray] = []
+        for s in range(0, flat.size, step):
+            chunk = flat[s : s + step]
+            if self._in_order and chunk.size == step:
+                set_positions(ctx, chunk)
+            else:
+                x[index[: chunk.size]] = chunk
+                set_positions(ctx, x)
+            cols += map(points, repeat(ctx), tips[: chunk.size // nq], repeat(origin), repeat(world))
         return np.concatenate(cols, axis=1).T if cols else np.zeros((0, 3))
 
 
