@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import math
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -118,3 +121,29 @@ def test_chained_solves_start_from_the_last_converged_answer_in_their_segment(ar
         if e1[0] <= 1e-13:
             last = k
     assert np.sum(steps) < np.sum(lm_solve_many(arm7, P, S, max_iterations=30, converge_m=1e-13)[2])
+
+
+@pytest.mark.skipif(chain_batch.chain_kernel.BACKEND != "numba", reason="numba not installed: nothing to compare")
+def test_compiled_chained_solves_equal_the_plain_python_kernel_bit_for_bit(paper_model, tmp_path):
+    """The compiled chained LM (no reference counts) returns the plain-Python kernel's joints, errors, steps and starts bit for bit."""
+    code = (
+        "import sys, numpy as np\n"
+        "from drake_hyperik.arm._kinematics import PAPER_ARM\n"
+        "from drake_hyperik.arm._plant import build_model\n"
+        "import drake_hyperik.ik._chain_kernel as chain_kernel\n"
+        "from drake_hyperik.ik._chain_batch import solve_chained\n"
+        "assert chain_kernel.BACKEND == 'python'\n"
+        "P, S = np.load(sys.argv[1]), np.load(sys.argv[2])\n"
+        "q, e, it, st = solve_chained(build_model(PAPER_ARM), P, S, max_iterations=30, converge_m=1e-13, segment=8)\n"
+        "np.save(sys.argv[3], np.column_stack([q, e, it, st]))\n"
+    )
+    rng = np.random.default_rng(3)
+    P = verify_positions(paper_model, random_configurations(paper_model.arm, rng, 40), np.zeros((40, 3)))[0]
+    S = random_configurations(paper_model.arm, rng, 40)
+    files = [tmp_path / f for f in ("P.npy", "S.npy", "out.npy")]
+    np.save(files[0], P)
+    np.save(files[1], S)
+    env = dict(os.environ, DRAKE_HYPERIK_NO_NUMBA="1", PYTHONPATH=str(Path(__file__).resolve().parent.parent))
+    subprocess.run([sys.executable, "-c", code, *map(str, files)], env=env, check=True)
+    q, e, it, st = chain_batch.solve_chained(paper_model, P, S, max_iterations=30, converge_m=1e-13, segment=8)
+    assert np.array_equal(np.load(files[2]), np.column_stack([q, e, it, st]))

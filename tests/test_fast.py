@@ -187,6 +187,23 @@ def test_solve_batch_arrays_are_verified_and_match_the_list_form(paper_model):
     assert results[-1].status == "not_solved" and all(r.seed == 4 for r in results)
 
 
+def test_solve_batch_calls_no_answer_outside_the_joint_limits_a_success(monkeypatch):
+    """An answer on its target by Drake FK but past a joint limit is not a success of solve_batch (the acceptance's limit rule)."""
+    import drake_hyperik.ik._batch_fast as batch_fast
+    from drake_hyperik.arm._model_arm import build_model_from_file
+    from drake_hyperik.arm._model_file import ModelFileSpec
+
+    model = build_model_from_file(ModelFileSpec(ROOT / "urdf" / "arm7_tool.urdf", tip_frame="tool0"))
+    Q = random_configurations(model.arm, np.random.default_rng(5), 3)
+    Q[1, 0] = model.arm.q_upper[0] + 0.05  # past the first joint's upper limit
+    P = verify_positions(model, Q, np.zeros((3, 3)))[0]  # every answer exactly on its target
+    ones = np.ones(3, dtype=np.int64)
+    monkeypatch.setattr(batch_fast, "solve_chained", lambda *a, **k: (Q.copy(), np.zeros(3), ones, ones))
+    batch = batch_fast.solve_batch(model, P, seed=0, q_starts=Q, restarts=0, segment=1)
+    assert np.all(batch.error_m <= TOL_M) and batch.success.tolist() == [True, False, True]
+    assert batch.results()[1].reason == "batch LM answer outside the joint limits"
+
+
 def test_solve_batch_answers_do_not_depend_on_the_worker_threads():
     """solve_batch with 0, 1 and 3 worker threads returns identical joints, errors and attempts on the 7-DOF arm."""
     from drake_hyperik.arm._model_arm import build_model_from_file

@@ -16,7 +16,8 @@ own plant); with ``workers`` the kernel runs in worker threads
 (``ik._chain_batch.solve_in_background``) while this thread verifies the
 answers already done.  Targets that do not verify get rounds of seeded random
 restarts, each verified the same way.  ``success`` means the Drake-recomputed
-error is within ``tolerance_m``.  The answers do not depend on the threads:
+error is within ``tolerance_m`` and the joints within their limits (the
+acceptance's ``LIMIT_SLACK_RAD``).  The answers do not depend on the threads:
 the segments are fixed by the targets alone.
 
 ``solve_ik_batch_fast`` is its list form (one ``IkResult`` per target, solver
@@ -37,6 +38,7 @@ import numpy as np
 
 from drake_hyperik.arm._plant import ArmModel
 from drake_hyperik.ik._chain_batch import solve_chained, solve_in_background, space_filling_order
+from drake_hyperik.ik._checks import LIMIT_SLACK_RAD
 from drake_hyperik.ik._fast import lm_solve_many, solve_ik_fast
 from drake_hyperik.ik._fk_copies import FkCopies, fk_copies
 from drake_hyperik.ik._result import IkResult
@@ -112,7 +114,7 @@ class BatchSolution:
     Attributes:
         targets_m: The targets (N, 3).
         q: Answers (N, nq), plant positions.
-        success: Verified: Drake-FK error within ``tolerance_m`` (N,).
+        success: Verified: Drake-FK error within ``tolerance_m``, joints within the limits (N,).
         error_m: ||E(q) - P|| by Drake forward kinematics (N,).
         tip_m: E(q) by Drake forward kinematics (N, 3).
         error_before_polish_m: The kernel's own error (N,).
@@ -164,7 +166,11 @@ class BatchSolution:
             )
             if not ok:
                 r.status = "not_solved"
-                r.reason = f"batch LM did not converge (error {errs[i] * M_TO_MM:.3g} mm)"
+                r.reason = (
+                    f"batch LM did not converge (error {errs[i] * M_TO_MM:.3g} mm)"
+                    if not errs[i] <= self.tolerance_m
+                    else "batch LM answer outside the joint limits"
+                )
             out.append(r)
         return out
 
@@ -206,8 +212,13 @@ def solve_batch(
     arm = model.arm
     P0 = np.ascontiguousarray(targets_m, dtype=float).reshape(-1, 3)
     N = len(P0)
-    rng = np.random.default_rng(seed)
-    S = random_configurations(arm, rng, N) if q_starts is None else np.clip(q_starts, arm.q_lower, arm.q_upper)
+    # The generator made at its first draw (~0.1 ms cold: most batches draw nothing): the same stream.
+    rng: np.random.Generator | None = None
+    if q_starts is None:
+        rng = np.random.default_rng(seed)
+        S = random_configurations(arm, rng, N)
+    else:
+        S = np.clip(q_starts, arm.q_lower, arm.q_upper)
     # Everything below runs in the space-filling order; the answers are put back in target order at the end.
     order = space_filling_order(P0) if segment > 1 else np.arange(N)
     P, Q0 = P0[order], S[order]
@@ -230,6 +241,7 @@ def solve_batch(
         todo = np.flatnonzero(~(err <= tolerance_m))
         if not len(todo):
             break
+        rng = np.random.default_rng(seed) if rng is None else rng
         q2, raw2, it2 = lm_solve_many(
             model,
             P[todo],
@@ -243,12 +255,14 @@ def solve_batch(
         Q[k], ee[k], err[k], raw[k] = q2[better], ee2[better], err2[better], raw2[better]
         iters[todo] += it2
         attempts[todo] += 1
+    # The acceptance's joint-limit rule too, recomputed from every answer's joints (the kernel clamps to them).
+    within = np.max(np.maximum(arm.q_lower - Q, Q - arm.q_upper), axis=1) <= LIMIT_SLACK_RAD
     back = np.empty(N, dtype=np.int64)
     back[order] = np.arange(N)
     return BatchSolution(
         targets_m=P0,
         q=Q[back],
-        success=err[back] <= tolerance_m,
+        success=(err <= tolerance_m)[back] & within[back],
         error_m=err[back],
         tip_m=ee[back],
         error_before_polish_m=raw[back],
