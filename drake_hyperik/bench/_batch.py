@@ -96,7 +96,11 @@ class BatchFigures:
         )
 
 
-def _least_per_target(run, n: int, repeats: int = 3) -> float:
+ALONE_REPEATS = 7
+"""Runs of each part alone (LM, Drake FK) whose least time is printed: a few ms each, and the least of 7 steadier on a shared machine."""
+
+
+def _least_per_target(run, n: int, repeats: int = ALONE_REPEATS) -> float:
     """Least wall time (s) of ``run()`` over ``repeats`` calls, divided by ``n``."""
     best = np.inf
     for _ in range(repeats):
@@ -130,8 +134,8 @@ def measure_batch(
             solutions[w] = solve_batch(model, P, seed=seed, q_starts=starts, tolerance_m=tolerance_m, workers=w)
             walls[w].append((time.perf_counter() - t0) / len(P))
             cpu[w].append((time.process_time() - c0) / len(P))
-    floor = drake_fk_floor_s(model, solutions[0].q, copies=copies)
-    own_floor = drake_fk_floor_s(model, solutions[0].q) if copies is not None else floor
+    floor = drake_fk_floor_s(model, solutions[0].q, copies=copies, repeats=ALONE_REPEATS)
+    own_floor = drake_fk_floor_s(model, solutions[0].q, repeats=ALONE_REPEATS) if copies is not None else floor
     order = space_filling_order(P)
     Po, So = P[order], np.asarray(starts, dtype=float)[order]
     kernel = _least_per_target(
