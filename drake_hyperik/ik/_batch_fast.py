@@ -53,7 +53,7 @@ CHAIN_SEGMENT = 32
 
 COPIES_FROM = 64
 """Batches of at least this many targets are verified on the model's plant of K arm copies
-(``ik._fk_copies``, built once per model: ~0.1-0.3 s), smaller ones on its own plant."""
+(``ik._fk_copies``, built once per model: ~0.2-0.8 s), smaller ones on its own plant."""
 
 _CONTEXTS: "weakref.WeakKeyDictionary[object, object]" = weakref.WeakKeyDictionary()
 
