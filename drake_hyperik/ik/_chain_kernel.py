@@ -270,8 +270,8 @@ def lm_core(
     """``lm_solve`` on the limits ``lo``, ``hi`` and the scratch arrays ``views`` (``work_views``)."""
     n = q.shape[0]
     qn, Ja, Jb, aw, ow, A, y, dq, free, e, f, pose = views
-    _fk_in_core(geom, q, mode, w, Ja, aw, ow, pose)
-    cost, ep2, er2 = _residual_in_core(pose, target, mode, w, e)
+    fk_jacobian(geom, q, mode, w, Ja, aw, ow, pose)
+    cost, ep2, er2 = residual(pose, target, mode, w, e)
     it = 0
     while it < max_iterations and (ep2 > converge_p2 or er2 > converge_r2):
         it += 1
@@ -285,8 +285,8 @@ def lm_core(
                 elif v > hi[c]:
                     v = hi[c]
                 qn[c] = v
-            _fk_in_core(geom, qn, mode, w, Jb, aw, ow, pose)
-            cost_n, ep2_n, er2_n = _residual_in_core(pose, target, mode, w, f)
+            fk_jacobian(geom, qn, mode, w, Jb, aw, ow, pose)
+            cost_n, ep2_n, er2_n = residual(pose, target, mode, w, f)
             better = cost_n < cost
         if better:
             for c in range(n):
@@ -412,8 +412,6 @@ def lm_many(
         )
 
 
-_fk_in_core, _residual_in_core = fk_jacobian, residual  # lm_core's FK and residual (inlined copies when compiled)
-
 BACKEND = "python"
 """``numba`` when the kernel is compiled, else ``python``."""
 
@@ -424,23 +422,17 @@ if not os.environ.get("DRAKE_HYPERIK_NO_NUMBA"):
         numba = None  # type: ignore[assignment]  # the optional module's absence
     if numba is not None:
         # Why a step once cost ~1.6 us, not ~0.3: each compiled call increfs and decrefs every array
-        # argument (``NO_REFCOUNTS``), and each view made per solve costs two more.  So the solve
-        # functions are compiled without reference counting, and the step's helpers and the FK are
-        # inlined (numba IR inlining) into ``lm_core`` alone, compiled once: its callers call it, and
-        # callers in other modules call the FK's own compiled copy (``ik._chain_fk``), nothing inlined
-        # into them, so the cold compile stays as main's (inlining into every caller took > 9 min).
-        # The scratch views are made once per batch (``work_views``, inlined into the entry points).
-        # The same arithmetic: bit-identical answers.
+        # argument (``NO_REFCOUNTS``), and each view made per solve costs two more.  So every function
+        # here is compiled without reference counting, each once (callers in other modules call them
+        # as they are, nothing inlined into them: the cold compile stays as it was), and the scratch
+        # views are made once per batch (``work_views``, inlined into the entry points, whose bodies
+        # then hold them without counts).  The same arithmetic: bit-identical answers.
         _jit = numba.njit(**NO_REFCOUNTS)
-        _inline = numba.njit(cache=True, nogil=True, inline="always")
-        cholesky_solve = _inline(cholesky_solve)
-        damped_step = _inline(damped_step)
-        _box_step_position = _inline(_box_step_position)
-        box_step = _inline(box_step)
-        # lm_core's own copies, of the Python source behind ik._chain_fk's compiled functions.
-        _fk_in_core = numba.njit(nogil=True, inline="always")(fk_jacobian.py_func)  # type: ignore[attr-defined]  # a numba dispatcher
-        _residual_in_core = numba.njit(nogil=True, inline="always")(residual.py_func)  # type: ignore[attr-defined]  # a numba dispatcher
-        work_views = _inline(work_views)
+        cholesky_solve = _jit(cholesky_solve)
+        damped_step = _jit(damped_step)
+        _box_step_position = _jit(_box_step_position)
+        box_step = _jit(box_step)
+        work_views = numba.njit(cache=True, nogil=True, inline="always")(work_views)  # returns views: inlined
         lm_core = _jit(lm_core)
         lm_solve = _jit(lm_solve)
         lm_run_views = _jit(lm_run_views)
