@@ -115,11 +115,11 @@ class FkCopies:
         for s in range(0, flat.size, step):
             chunk = flat[s : s + step]
             if self._in_order and chunk.size == step:
-                set_positions(ctx, chunk)
+                set_positions(ctx, chunk)  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
             else:
                 x[index[: chunk.size]] = chunk
                 set_positions(ctx, x)
-            cols += map(points, repeat(ctx), tips[: chunk.size // nq], repeat(origin), repeat(world))
+            cols += map(points, repeat(ctx), tips[: chunk.size // nq], repeat(origin), repeat(world))  # type: ignore[arg-type]  # pydrake stub
         return np.concatenate(cols, axis=1).T if cols else np.zeros((0, 3))
 
 
