@@ -72,6 +72,23 @@ def test_run_writes_results_plots_and_html(tmp_path):
     assert "mini" in r.stdout  # the summary table
 
 
+def test_no_plots_writes_results_and_csv_but_no_png(tmp_path):
+    """`hyperik run --no-plots` writes results.json, the paths' CSV files and the page, and no PNG file at all."""
+    sc = tmp_path / "mini.yaml"
+    sc.write_text(
+        "targets_mm: [[18, 18, 20]]\n"
+        "paths: [{name: l, kind: line, points_mm: [[18, 18, 20], [20, 18, 20]], waypoints: 5}]\n"
+    )
+    assert _main("run", sc, "--out", tmp_path / "out", "--no-html", "--no-plots") == 0
+    d = tmp_path / "out" / "mini"
+    res = json.loads((d / "results.json").read_text())
+    assert res["targets"][0]["success"]
+    files = res["paths"][0]["files"]
+    assert files and not any(name.endswith(".png") for name in files.values())
+    assert all((d / name).is_file() for name in files.values())
+    assert not list((tmp_path / "out").rglob("*.png")) and (tmp_path / "out" / "index.html").is_file()
+
+
 def _main(*args):
     from drake_hyperik.app._cli import main
 

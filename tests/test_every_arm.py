@@ -60,7 +60,7 @@ def cell(request, tmp_path_factory):
     name = request.param
     sc = load_scenario(bundled_scenario(name))
     out = tmp_path_factory.mktemp(name)
-    res = run_scenario(sc, name=name, out_dir=out, html=False, quick=True)
+    res = run_scenario(sc, name=name, out_dir=out, html=False, quick=True, plots=False)
     urdf = bundled_scenario(name).parent.parent / "urdf" / CELLS[name][0]
     fresh = FreshPlant(urdf, CELLS[name][1])
     verifier = CollisionVerifier(sc.load_arm(), build_scene(sc.obstacles))

@@ -377,7 +377,7 @@ def test_model_clutter_penalty_method_answers_verify(tmp_path):
         "obstacles: [{name: b, kind: sphere, position_mm: [60, 20, 0], radius_mm: 15}]\n"
         "solver: {name: nelder-mead}\n",
     )
-    res = run_scenario(sc, name="s", out_dir=tmp_path / "out", html=False, quick=True)
+    res = run_scenario(sc, name="s", out_dir=tmp_path / "out", html=False, quick=True, plots=False)
     t = res["targets"][0]
     assert t["success"] and t["collision_free"] and t["clearance_holds"] and t["min_distance_mm"] >= 0
     assert t["solver"] == "nelder-mead" and t["error_mm"] <= 1e-6

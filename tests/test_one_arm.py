@@ -48,19 +48,33 @@ def _targets(res):
 
 @pytest.mark.parametrize("path", _paper_scenarios(), ids=lambda p: p.stem)
 def test_every_paper_scenario_gives_the_same_answers_with_the_arm_as_a_model_file(path, tmp_path):
-    """Each bundled scenario of the paper's arm, run again with arm.model = urdf/hyper9.urdf, gives the same answers."""
+    """Each bundled scenario of the paper's arm, run again with arm.model = urdf/hyper9.urdf, gives the same answers.
+
+    The paper's penalty path method (seconds per path) is compared on fig20_chamber alone; elsewhere both
+    runs skip it, and every other method is compared.
+    """
     raw = yaml.safe_load(path.read_text())
+    if path.stem != "fig20_chamber":
+        for p in raw.get("paths", []):
+            p["penalty_method"] = False
+    same = tmp_path / f"built_{path.name}"
+    same.write_text(yaml.safe_dump(raw))
     raw["arm"] = {"model": str(urdf_dir() / "hyper9.urdf"), "tip_frame": "tip", "tool_axis": [1, 0, 0]}
     raw.setdefault("collision", {})["self_collision"] = False  # as the built-in arm (the paper has none)
     model_file = tmp_path / path.name
     model_file.write_text(yaml.safe_dump(raw))
-    built = run_scenario(load_scenario(path), name="built", out_dir=tmp_path / "built", html=False, quick=True)
-    loaded = run_scenario(load_scenario(model_file), name="model", out_dir=tmp_path / "model", html=False, quick=True)
+    built = run_scenario(
+        load_scenario(same), name="built", out_dir=tmp_path / "built", html=False, quick=True, plots=False
+    )
+    loaded = run_scenario(
+        load_scenario(model_file), name="model", out_dir=tmp_path / "model", html=False, quick=True, plots=False
+    )
     assert _targets(built) == _targets(loaded)
     assert [m["distinct_solutions"] for m in built.get("multistart", [])] == [
         m["distinct_solutions"] for m in loaded.get("multistart", [])
     ]
     for a, b in zip(built.get("paths", []), loaded.get("paths", [])):
+        assert a.get("methods", {}).keys() == b.get("methods", {}).keys()
         for method in a.get("methods", {}):
             ma, mb = a["methods"][method], b["methods"][method]
             assert ma.get("success") == mb.get("success"), method

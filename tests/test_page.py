@@ -62,7 +62,9 @@ def test_a_run_writes_its_page_with_the_paper_tables_beside_ours(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("seed: -1\n")
     files = [str(bundled_scenario(n)) for n in ("table4_ik", "table6_multistart", "table7_global")] + [str(bad)]
-    assert main(["run", "--quick", "--out", str(tmp_path / "out"), *files]) == 2  # the bad file, the others ran
+    assert (
+        main(["run", "--quick", "--no-plots", "--out", str(tmp_path / "out"), *files]) == 2
+    )  # the bad file, the others ran
     text = (tmp_path / "out" / "index.html").read_text()
     links = re.findall(r"href='([^'#][^']*)'", text)
     for name in ("table4_ik", "table6_multistart", "table7_global"):

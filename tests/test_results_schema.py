@@ -34,7 +34,7 @@ def results(tmp_path_factory):
     from drake_hyperik.app._run import run_scenarios
 
     out = tmp_path_factory.mktemp("out")
-    run_scenarios([ROOT / "scenarios" / f"{n}.yaml" for n in NAMES], out_dir=out, html=False, quick=True)
+    run_scenarios([ROOT / "scenarios" / f"{n}.yaml" for n in NAMES], out_dir=out, html=False, quick=True, plots=False)
     return {n: json.loads((out / n / "results.json").read_text()) for n in NAMES}
 
 

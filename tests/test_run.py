@@ -119,7 +119,12 @@ def test_bundled_clutter_scenario_runs_verified(tmp_path):
     from drake_hyperik.scenario._load import load_scenario
 
     res = run_scenario(
-        load_scenario(SCENARIOS / "snake_clutter.yaml"), name="snake_clutter", out_dir=tmp_path, html=False, quick=True
+        load_scenario(SCENARIOS / "snake_clutter.yaml"),
+        name="snake_clutter",
+        out_dir=tmp_path,
+        html=False,
+        quick=True,
+        plots=False,
     )
     status = [t["status"] for t in res["targets"]]
     assert status == ["solved", "solved", "infeasible", "solved"]
@@ -171,11 +176,11 @@ def test_two_runs_at_the_same_seed_write_identical_results_even_under_load(tmp_p
     from drake_hyperik.resources import bundled_scenario
 
     files = [str(bundled_scenario(n)) for n in ("fig13_mixed", "table4_snopt", "fig19_semicircle_sphere")]
-    assert main(["run", "--quick", "--no-html", "--out", str(tmp_path / "a"), *files]) == 0
+    assert main(["run", "--quick", "--no-html", "--no-plots", "--out", str(tmp_path / "a"), *files]) == 0
     burner = multiprocessing.get_context("spawn").Process(target=_burn, args=(_time.time() + 60,), daemon=True)
     burner.start()
     try:
-        assert main(["run", "--quick", "--no-html", "--out", str(tmp_path / "b"), *files]) == 0
+        assert main(["run", "--quick", "--no-html", "--no-plots", "--out", str(tmp_path / "b"), *files]) == 0
     finally:
         burner.terminate()
     for name in ("fig13_mixed", "table4_snopt", "fig19_semicircle_sphere"):
@@ -216,7 +221,7 @@ def test_a_position_scenario_builds_one_plant(tmp_path, monkeypatch):
     sc = load_scenario_text(
         "arm: {modules: 3}\ntargets_mm: [[18, 18, 20], [20, 10, 30]]\nsolver: {history: false}\n", file="one.yaml"
     )
-    res = run_scenario(sc, name="one", out_dir=tmp_path, html=False, quick=True)
+    res = run_scenario(sc, name="one", out_dir=tmp_path, html=False, quick=True, plots=False)
     assert all(t["success"] for t in res["targets"])
     assert builds == [0]
 

@@ -182,7 +182,7 @@ def test_multistart_among_obstacles_keeps_verified_collision_free_solutions(tmp_
         "targets_mm: [[18, 18, 20]]\nmultistart: {kind: global, starts: 10}\n",
         file="x.yaml",
     )
-    res = run_scenario(sc, name="x", out_dir=tmp_path, html=False, quick=True)
+    res = run_scenario(sc, name="x", out_dir=tmp_path, html=False, quick=True, plots=False)
     sols = res["multistart"][0]["solutions"]
     assert len(sols) >= 2
     for s in sols:

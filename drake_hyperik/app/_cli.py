@@ -63,7 +63,7 @@ def _cmd_run(args) -> int:
     if not paths:
         raise InputError("scenario", "scenarios/", "holds no *.yaml scenario files")
     out = out_dir("--out", args.out)
-    return run_scenarios(paths, out_dir=out, html=not args.no_html, quick=args.quick)
+    return run_scenarios(paths, out_dir=out, html=not args.no_html, quick=args.quick, plots=not args.no_plots)
 
 
 def _cmd_ik(args) -> int:
@@ -224,6 +224,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="out", help="output folder (one subfolder per scenario)")
     p.add_argument("--no-html", action="store_true", help="skip the Meshcat HTML views")
     p.add_argument("--quick", action="store_true", help="fewer starts and sweeps (for tests)")
+    p.add_argument(
+        "--no-plots", action="store_true", help="skip the PNG plots (results.json, CSV files and the page stay)"
+    )
 
     p = add_command(sub, "ik", "solve IK for targets given on the command line", _cmd_ik)
     p.add_argument(

@@ -64,17 +64,24 @@ def _path_json(path: TaskPath, cfg, seed: int, solutions: dict[str, PathSolution
     return out
 
 
-def _file_names(stem: str, sols: dict[str, PathSolution], html: bool) -> dict[str, str]:
+def _file_names(stem: str, sols: dict[str, PathSolution], html: bool, plots: bool) -> dict[str, str]:
     files = {f"{method}_csv": f"{stem}_{method}_joints.csv" for method in sols}
-    files["joints_png"] = f"{stem}_joints.png"
-    files["configurations_png"] = f"{stem}_configurations.png"
+    if plots:
+        files["joints_png"] = f"{stem}_joints.png"
+        files["configurations_png"] = f"{stem}_configurations.png"
     if html:
         files["motion_html"] = f"{stem}_motion.html"
     return files
 
 
 def solve_paths(
-    scenario, *, quick: bool = False, html: bool = True, log=print, scene: PathScene | None = None
+    scenario,
+    *,
+    quick: bool = False,
+    html: bool = True,
+    plots: bool = True,
+    log=print,
+    scene: PathScene | None = None,
 ) -> SolvedPaths:
     """Solve and verify every path of a loaded scenario; no file is written.
 
@@ -82,6 +89,7 @@ def solve_paths(
         scenario: A loaded ``Scenario`` with a ``paths`` list.
         quick: Cap the whole-path optimisation (see ``solve_path_config``).
         html: Name the Meshcat motion view among each entry's files.
+        plots: Name the PNG plots among each entry's files.
         log: Progress printer.
         scene: The scenario's ``PathScene`` if the caller built it (its plants reused).
 
@@ -103,7 +111,7 @@ def solve_paths(
             log(f"  path {cfg.name or i}: error: {reason}")
             continue
         entry = _path_json(path, cfg, seed, sols)
-        entry["files"] = _file_names(safe_name(path.name), sols, html)
+        entry["files"] = _file_names(safe_name(path.name), sols, html, plots)
         entries.append(entry)
         solved.append((entry, path, sols))
         for method, s in sols.items():
@@ -112,7 +120,7 @@ def solve_paths(
 
 
 def write_path_files(paths: SolvedPaths, out_dir: str | Path, *, html: bool = True) -> None:
-    """Write each solved path's CSV of joints, PNG plots and (``html``) motion view, as its entry names them."""
+    """Write each solved path's CSV of joints, PNG plots and motion view, those its entry names."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     ps = paths.scene
@@ -120,19 +128,22 @@ def write_path_files(paths: SolvedPaths, out_dir: str | Path, *, html: bool = Tr
         files = entry["files"]
         for method, s in sols.items():
             write_joints_csv(s, out_dir / files[f"{method}_csv"])
-        plot_joint_angles(sols, out_dir / files["joints_png"], title=f"{path.name}: joint angles along the path")
-        plot_path_configurations(ps.arm, sols["redundancy"], out_dir / files["configurations_png"], scene=ps.scene)
+        if "joints_png" in files:
+            plot_joint_angles(sols, out_dir / files["joints_png"], title=f"{path.name}: joint angles along the path")
+            plot_path_configurations(ps.arm, sols["redundancy"], out_dir / files["configurations_png"], scene=ps.scene)
         if html and "motion_html" in files:
             obstacles = ps.scene.drawing_geometry() if ps.scene is not None else ()
             motion_html(ps.arm, sols, out_dir / files["motion_html"], obstacles=obstacles)
 
 
-def run_paths(scenario, out_dir: str | Path, *, html: bool = True, quick: bool = False, log=print) -> dict:
+def run_paths(
+    scenario, out_dir: str | Path, *, html: bool = True, quick: bool = False, plots: bool = True, log=print
+) -> dict:
     """Solve, verify and report every path of a loaded scenario (``solve_paths``, then ``write_path_files``).
 
     Returns:
         ``{"paths": [...]}``: one JSON-ready dict per path (``results.json``).
     """
-    paths = solve_paths(scenario, quick=quick, html=html, log=log)
+    paths = solve_paths(scenario, quick=quick, html=html, plots=plots, log=log)
     write_path_files(paths, out_dir, html=html)
     return {"paths": paths.entries}

@@ -275,8 +275,10 @@ def write_results(results: dict, out_file: Path) -> Path:
     return out_file
 
 
-def run_scenario(sc: Scenario, *, name: str, out_dir: Path, html: bool = True, quick: bool = False) -> dict:
-    """Run one loaded scenario; write its results into ``out_dir``.
+def run_scenario(
+    sc: Scenario, *, name: str, out_dir: Path, html: bool = True, quick: bool = False, plots: bool = True
+) -> dict:
+    """Run one loaded scenario; write its results into ``out_dir`` (``plots=False``: no PNG plots).
 
     Returns:
         The JSON-ready results (also written to ``out_dir/results.json``).
@@ -295,7 +297,11 @@ def run_scenario(sc: Scenario, *, name: str, out_dir: Path, html: bool = True, q
         # 3. Multiple solutions (Tables 3, 6, 7; Fig. 8).
         multi, sweep = _solve_multistart(sc, setup, results, quick=quick)
         # 4. Paths: redundancy resolution, baseline and whole-path, each verified.
-        paths = solve_paths(sc, quick=quick, html=html, log=_log, scene=setup.path_scene()) if sc.paths else None
+        paths = (
+            solve_paths(sc, quick=quick, html=html, plots=plots, log=_log, scene=setup.path_scene())
+            if sc.paths
+            else None
+        )
     except KeyboardInterrupt:  # Ctrl-C keeps what was solved
         results.update(interrupted=True, elapsed_s=time.perf_counter() - t_start)
         write_results(results, out_dir / "results.json")
@@ -306,7 +312,8 @@ def run_scenario(sc: Scenario, *, name: str, out_dir: Path, html: bool = True, q
     # 5. results.json first: the plots come after and cannot lose it.
     write_results(results, out_dir / "results.json")
     # 6. Plots, the paths' CSV/PNG/HTML files, and the 3-D view.
-    plot_scenario(setup, solved, multi, sweep, out_dir)
+    if plots:
+        plot_scenario(setup, solved, multi, sweep, out_dir)
     if paths is not None:
         write_path_files(paths, out_dir, html=html)
     if html:
@@ -314,11 +321,11 @@ def run_scenario(sc: Scenario, *, name: str, out_dir: Path, html: bool = True, q
     return results
 
 
-def _run_file(path: Path, out_dir: Path, *, html: bool, quick: bool) -> FileRun:
+def _run_file(path: Path, out_dir: Path, *, html: bool, quick: bool, plots: bool) -> FileRun:
     """One scenario file's ``FileRun``; every error is one line, never a raise."""
     try:
         sc = load_scenario(path)
-        res = run_scenario(sc, name=path.stem, out_dir=out_dir / path.stem, html=html, quick=quick)
+        res = run_scenario(sc, name=path.stem, out_dir=out_dir / path.stem, html=html, quick=quick, plots=plots)
     except InputError as e:
         line = error_line(e if e.file else e.in_file(str(path)))
         print(line, file=sys.stderr, flush=True)
@@ -365,7 +372,13 @@ def warm_up_kernels() -> None:
 
 
 def run_scenarios(
-    paths: list[Path], *, out_dir: Path, html: bool = True, quick: bool = False, title: str = "hyperik run"
+    paths: list[Path],
+    *,
+    out_dir: Path,
+    html: bool = True,
+    quick: bool = False,
+    plots: bool = True,
+    title: str = "hyperik run",
 ) -> int:
     """Run scenario files; print progress and a summary; write the run's page ``index.html``.
 
@@ -375,7 +388,7 @@ def run_scenarios(
     warm_up_kernels()
     for path in paths:
         _log(f"[{path.name}]")
-        run = _run_file(path, out_dir, html=html, quick=quick)
+        run = _run_file(path, out_dir, html=html, quick=quick, plots=plots)
         code = max(code, run.code)
         state = {EXIT_OK: "ok", EXIT_UNSOLVED: "not all solved", EXIT_BAD_INPUT: "refused"}.get(run.code, "failed")
         entries.append(
