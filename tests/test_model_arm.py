@@ -141,7 +141,8 @@ def test_an_unreachable_orientation_is_not_success(hyper9):
     hyper9.plant.SetPositions(hyper9.plant_context, np.zeros(9))
     R_straight = hyper9.tip.CalcPoseInWorld(hyper9.plant_context).rotation()
     target = PoseTarget(np.array([0.0, 0.0, 0.0999]), R_straight @ RotationMatrix.MakeXRotation(np.pi / 2))
-    r = solve_pose_ik(hyper9, target, options=IkOptions(max_attempts=5), seed=0)
+    # Each failing IPOPT attempt runs to its iteration cap (seconds): a short net, the verdict is the property.
+    r = solve_pose_ik(hyper9, target, options=IkOptions(max_attempts=5, time_budget_s=4.0), seed=0)
     assert not r.success and r.status in ("not_solved", "unreachable") and r.reason
 
 
