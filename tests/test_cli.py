@@ -33,6 +33,16 @@ def test_ik_multistart_from_the_command_line():
     assert len(json.loads(r.stdout)["results"][0]["solutions"]) == 10
 
 
+def test_ik_multistart_out_of_reach_says_why_and_json_stdout_is_json_alone():
+    """A multi-start target beyond the reach is `unreachable` with its reason; with --json stdout holds only JSON."""
+    r = _hyperik("ik", "--target-mm", "18", "18", "20", "--target-mm", "0", "0", "300", "--starts", "3", "--json")
+    assert r.returncode == 1  # one target out of reach
+    solved, far = json.loads(r.stdout)["results"]
+    assert solved["success"] and len(solved["solutions"]) == 3
+    assert far["status"] == "unreachable" and "beyond the arm's reach" in far["reason"] and far["seed"] == 1
+    assert far["solutions"] == [] and "kernels ready" in r.stderr
+
+
 def test_bad_scenario_exits_2_without_traceback(tmp_path):
     """A scenario with an unknown key fails with exit 2 and a one-line message naming file and field."""
     bad = tmp_path / "bad.yaml"

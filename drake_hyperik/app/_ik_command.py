@@ -138,11 +138,20 @@ def _position_entry(model, t, i: int, args, options, program, clutter=None) -> d
             ik_options=options,
             **hooks,
         )
-        entry = (
-            ms.best.to_json()
-            if ms.best is not None
-            else {"target_mm": list(t), "success": False, "status": "not_solved"}
-        )
+        if ms.best is not None:
+            entry = ms.best.to_json()
+        else:
+            from drake_hyperik.paths._check import unreachable_reason
+
+            beyond = unreachable_reason(model, p)
+            entry = {
+                "target_mm": list(t),
+                "success": False,
+                "status": "unreachable" if beyond else "not_solved",
+                "reason": beyond or f"no verified solution from {len(ms.starts)} local solve(s)",
+                "solve_time_s": ms.elapsed_s,
+                "seed": ms.seed,
+            }
         entry["solutions"] = [s.to_json() for s in ms.solutions]
         return entry
     if clutter is not None:
@@ -197,10 +206,12 @@ def run_ik(args) -> int:
     if args.orientation_tolerance_deg is not None and not rpys:
         raise InputError("--orientation-tolerance-deg", args.orientation_tolerance_deg, "needs --rpy-deg")
     model = model_from_args(args)
-    if args.solver in ("auto", "lm") and not args.json:
+    if args.solver in ("auto", "lm"):
         from drake_hyperik.app._run import warm_up_kernels
 
-        warm_up_kernels()  # the compiled kernel loads once (~0.3 s); the times below are per target
+        # The compiled kernel loads once (~0.3 s), so the times below are per target; with --json
+        # its line goes to stderr (stdout is the JSON alone).
+        warm_up_kernels(log=(lambda msg: print(msg, file=sys.stderr, flush=True)) if args.json else None)
     options = IkOptions(solver=args.solver, time_budget_s=args.time_budget_s)
     clutter = self_collision_clutter(model, args)
     program = None if rpys or clutter is not None else build_ik(model, options)

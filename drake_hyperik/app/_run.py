@@ -353,8 +353,11 @@ def _run_file(path: Path, out_dir: Path, *, html: bool, quick: bool, plots: bool
     return FileRun(EXIT_UNSOLVED if found else EXIT_OK, res, "", found, as_declared)
 
 
-def warm_up_kernels() -> None:
-    """Load the compiled kernels once per process (numba's cache), so no scenario's time carries it."""
+def warm_up_kernels(log=None) -> None:
+    """Load the compiled kernels once per process (numba's cache), so no scenario's time carries it.
+
+    ``log`` prints the one line that says so (default: standard output).
+    """
     import drake_hyperik.ik._chain_kernel as chain_kernel
     from drake_hyperik.arm._kinematics import PAPER_ARM
     from drake_hyperik.arm._plant import build_model
@@ -368,7 +371,7 @@ def warm_up_kernels() -> None:
     p = model.tip_position(q)
     solve_ik_fast(model, p, seed=0)
     solve_path(model, line_path(p, p + 1e-3, 2), q_home=q)
-    _log(f"(kernels ready: {chain_kernel.BACKEND}, {time.perf_counter() - t0:.2f} s, once per process)")
+    (log or _log)(f"(kernels ready: {chain_kernel.BACKEND}, {time.perf_counter() - t0:.2f} s, once per process)")
 
 
 def run_scenarios(
