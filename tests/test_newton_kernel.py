@@ -63,6 +63,27 @@ def test_null_space_qr_splits_each_waypoint_into_a_minimum_norm_step_and_its_nul
         assert np.allclose(dqp[k], -np.linalg.pinv(A[k, :r]) @ c[k, :r], atol=1e-12)
 
 
+def test_null_space_qr_takes_bound_rows_beyond_the_fourth():
+    """With up to 7 rows (a margin and joint-bound rows e_j), A_k Z_k = 0, Z_k orthonormal, dq_p minimum norm, and
+    the multipliers are numpy's least-squares ones."""
+    rng = np.random.default_rng(5)
+    N, n, m = 4, 9, 7
+    rows = np.array([3, 7, 5, 6], dtype=np.int64)
+    A, c = rng.normal(size=(N, m, n)), rng.normal(size=(N, m))
+    A[1, 4:7] = np.eye(n)[[0, 4, 8]]  # joint-bound rows
+    Q, R, Z, dqp = np.zeros((N, n, n)), np.zeros((N, m, m)), np.zeros((N, n, n - 3)), np.zeros((N, n))
+    assert null_space_qr(A, rows, c, Q, R, Z, dqp)
+    V, lam = rng.normal(size=(N, n)), np.zeros((N, m))
+    qr_multipliers(Q, R, rows, V, lam)
+    for k in range(N):
+        r = rows[k]
+        Zk = Z[k, :, : n - r]
+        assert np.abs(A[k, :r] @ Zk).max() <= 1e-12 and np.allclose(Zk.T @ Zk, np.eye(n - r), atol=1e-12)
+        assert np.allclose(dqp[k], -np.linalg.pinv(A[k, :r]) @ c[k, :r], atol=1e-12)
+        assert np.allclose(lam[k, :r], -np.linalg.lstsq(A[k, :r].T, V[k], rcond=None)[0], atol=1e-10)
+        assert np.all(lam[k, r:] == 0.0)
+
+
 def test_qr_multipliers_are_the_least_squares_multipliers():
     """lambda_k = -(A_k A_k^T)^-1 A_k v_k from the QR factors equals numpy's least-squares solution of A_k^T lambda = -v_k."""
     rng = np.random.default_rng(5)

@@ -1,7 +1,7 @@
 """Compiled linear algebra of the whole-path Newton steps (``paths._whole_path_newton``).
 
-* ``null_space_qr``: per waypoint, the constraint rows A_k (3, or 4 with an active
-  margin) factored by Householder QR, A_k^T = Q_k R_k: the last n - rows columns
+* ``null_space_qr``: per waypoint, the constraint rows A_k (3 for the position, then
+  an active margin's and the active joint bounds') factored by Householder QR, A_k^T = Q_k R_k: the last n - rows columns
   of Q_k are an orthonormal basis Z_k of the null space of A_k, and the
   minimum-norm solution of A_k dq = -c_k is dq_p = -Q_k1 R_k^{-T} c_k.
 * ``qr_multipliers``: the least-squares multipliers lambda_k = -(A_k A_k^T)^-1 A_k v_k
@@ -30,19 +30,19 @@ import drake_hyperik.ik._chain_kernel as chain_kernel
 
 
 def null_space_qr(A, rows, c, Q, R, Z, dqp):
-    """Householder QR of every A_k^T; fills ``Q`` (N, n, n), ``R`` (N, 4, 4), ``Z`` (N, n, n - 3) and ``dqp`` (N, n).
+    """Householder QR of every A_k^T; fills ``Q`` (N, n, n), ``R`` (N, m, m), ``Z`` (N, n, n - 3) and ``dqp`` (N, n).
 
     Args:
-        A: Constraint rows (N, 4, n); the first ``rows[k]`` of waypoint k count.
-        rows: Rows per waypoint (N,) int64 (3 or 4).
-        c: Constraint values (N, 4), the first ``rows[k]`` counting.
+        A: Constraint rows (N, m, n); the first ``rows[k]`` (3 <= rows[k] <= min(m, n)) of waypoint k count.
+        rows: Rows per waypoint (N,) int64.
+        c: Constraint values (N, m), the first ``rows[k]`` counting.
         Q, R, Z, dqp: Outputs; ``Z[k]`` is zero past its n - rows[k] columns.
 
     Returns:
         False when some A_k is rank deficient (a zero pivot), else True.
     """
-    N, n = A.shape[0], A.shape[2]
-    M = np.zeros((n, 4))
+    N, m, n = A.shape[0], A.shape[1], A.shape[2]
+    M = np.zeros((n, m))
     v = np.zeros(n)
     for k in range(N):
         r = rows[k]
@@ -81,10 +81,10 @@ def null_space_qr(A, rows, c, Q, R, Z, dqp):
                         d += Q[k, i, t] * v[t]
                     for t in range(j, n):
                         Q[k, i, t] -= 2.0 * d * v[t]
-        for i in range(4):
-            for j in range(4):
+        for i in range(m):
+            for j in range(m):
                 R[k, i, j] = M[i, j] if (i < r and j < r and i <= j) else 0.0
-        y = np.zeros(4)  # R^T y = -c (forward), dq_p = Q_1 y
+        y = np.zeros(m)  # R^T y = -c (forward), dq_p = Q_1 y
         for i in range(r):
             s = -c[k, i]
             for t in range(i):
@@ -101,11 +101,11 @@ def null_space_qr(A, rows, c, Q, R, Z, dqp):
 
 
 def qr_multipliers(Q, R, rows, V, lam):
-    """``lam[k]`` (4,) = -R_k^{-1} Q_k1^T v_k (zero past ``rows[k]``) from ``null_space_qr``'s factors."""
-    N, n = Q.shape[0], Q.shape[1]
+    """``lam[k]`` (m,) = -R_k^{-1} Q_k1^T v_k (zero past ``rows[k]``) from ``null_space_qr``'s factors."""
+    N, n, m = Q.shape[0], Q.shape[1], R.shape[1]
     for k in range(N):
         r = rows[k]
-        for i in range(4):
+        for i in range(m):
             lam[k, i] = 0.0
         for i in range(r - 1, -1, -1):
             s = 0.0

@@ -226,7 +226,7 @@ def _waypoint_failures(
             and model.arm.has_limits
             and (np.any(Q[k] < model.arm.q_lower - 1e-12) or np.any(Q[k] > model.arm.q_upper + 1e-12))
         ):
-            ok, why = False, "outside the joint limits (the Newton solver does not model them)"
+            ok, why = False, "outside the joint limits"
         if not ok:
             bad.append(f"waypoint {k}: {why}")
     return bad

@@ -1,7 +1,8 @@
 """The whole-path program's solver: Newton's method on its KKT conditions, structure used, globalised.
 
     minimise  f(Q) = sum_k ||q_{k+1} - q_k||^2  (+ ||q_0 - q_home||^2)
-    subject to  c_k = E(q_k) - P_k = 0,   m(q_k) >= 0 (optional clearance margin)
+    subject to  c_k = E(q_k) - P_k = 0,   m(q_k) >= 0 (optional clearance margin),
+                lo <= q_k <= hi (the joint limits)
 
 One iteration is a sequence of named steps:
 
@@ -9,7 +10,8 @@ One iteration is a sequence of named steps:
    cost gradient g, the exact Hessian of the Lagrangian W (block tridiagonal: the
    cost's 2/4 I and -2 I, plus each waypoint's sum_i lambda_i d^2 E_i/dq^2, exact
    from the axes and the Jacobian columns), and the active margins' rows dm/dq
-   (and their curvature, by forward differences of Drake's gradient).
+   (and their curvature, by forward differences of Drake's gradient), and the
+   active joint bounds' rows (+-e_j: the joint held on its limit).
 2. ``_null_space_split``: per waypoint, the minimum-norm step dq_p = -A_k^+ c_k onto
    the linearised constraints and an orthonormal basis Z_k of their null space, by
    Householder QR (compiled: ``paths._newton_kernel``).
@@ -25,13 +27,14 @@ One iteration is a sequence of named steps:
    (infinity norm); the radius doubles after a full step and shrinks to the
    accepted fraction otherwise.
 5. ``_line_search``: backtracking on the l1 merit f + mu sum |c| (+ active
-   margins); a trial that fails it is tried again after a second-order
-   correction (up to three Gauss-Newton sweeps back onto the waypoints and active
-   margins); a trial that makes an inactive margin negative adds that waypoint to
-   the active set and the step is recomputed.  A step below 1e-6 rad may raise
+   margins and bounds); a trial that fails it is tried again after a second-order
+   correction (up to three Gauss-Newton sweeps back onto the waypoints, active
+   margins and bounds); a trial that makes an inactive margin negative, or takes
+   a joint past its limit, adds that margin or bound to the active set and the
+   step is recomputed.  A step below 1e-6 rad may raise
    the merit by 1e-10 of itself, the rounding of the distances in it.
 6. Multipliers by least squares on W dq + g + A^T lambda = 0 (step 2's QR); an
-   active margin whose multiplier has the wrong sign leaves the set.
+   active margin or bound whose multiplier has the wrong sign leaves the set.
 
 Converged: the largest joint step below ``tolerance_rad`` with no margin leaving
 the set (at a full Newton step near the solution this means the KKT conditions
@@ -96,6 +99,13 @@ class _Problem:
         self.geom, self.cols = chain_newton.packed_chain(arm)
         arm = arm.arm if isinstance(arm, ArmModel) else as_arm(arm)
         self.arm, self.P, self.home, self.margin, self.N = arm, P, home, margin, N
+        # Joint bounds as inequalities h >= 0; a joint held at lo == hi (a model file's joint off the
+        # chain) is an equality (k, j, 0) at every waypoint, never released.
+        moves = arm.q_lower < arm.q_upper
+        self.lo = np.where(moves, arm.q_lower, -np.inf)
+        self.hi = np.where(moves, arm.q_upper, np.inf)
+        self.held_at = np.asarray(arm.q_lower, dtype=float)
+        self.holds = {(k, int(j), 0) for k in range(N) for j in np.flatnonzero(~moves)}
         self.diag = np.full(N, 4.0)  # W's cost part: diagonal blocks diag_k I, off-diagonal -2 I
         self.diag[0] = 2.0 + (2.0 if home is not None else 0.0)
         self.diag[-1] = 2.0 if N > 1 else self.diag[-1]
@@ -129,55 +139,94 @@ class _Problem:
         out[:-1] -= 2 * X[1:]
         return out
 
-    def merit(self, Qx, mu, active):
+    def bound(self, Qx, b):
+        """``(h, row)`` of joint bound ``b = (k, j, side)``: h = q_kj - lo_j (side -1), hi_j - q_kj (side +1),
+        or for a held joint q_kj - lo_j = 0 (side 0)."""
+        k, j, side = b
+        row = np.zeros(Qx.shape[1])
+        row[j] = 1.0 if side <= 0 else -1.0
+        if side == 0:
+            return Qx[k, j] - self.held_at[j], row
+        return (Qx[k, j] - self.lo[j] if side < 0 else self.hi[j] - Qx[k, j]), row
+
+    def bounds_at(self, Qx, tol: float) -> set:
+        """The joint bounds that ``Qx`` is within ``tol`` of, or beyond (as ``(k, j, side)``)."""
+        below = np.argwhere(Qx < self.lo + tol)
+        above = np.argwhere(Qx > self.hi - tol)
+        return {(int(k), int(j), -1) for k, j in below} | {(int(k), int(j), 1) for k, j in above}
+
+    def merit(self, Qx, mu, active, bounds=frozenset()):
         f = path_cost(Qx, self.home) + mu * float(np.abs(self.residual(Qx)[0]).sum())
         if active:
             f += mu * float(sum(abs(self.margin(Qx[k], False)) for k in active))
+        if bounds:
+            f += mu * float(sum(abs(self.bound(Qx, b)[0]) for b in bounds))
         return f
 
-    def corrected(self, Qx, active, sweeps: int = 3):
-        """Second-order correction: minimum-norm Gauss-Newton steps back onto every waypoint and
-        active margin (avoids the Maratos effect that stalls l1-merit steps); up to ``sweeps`` of them,
-        fewer once the positions are back within 1e-13 m."""
+    def corrected(self, Qx, active, bounds=frozenset(), sweeps: int = 3):
+        """Second-order correction: minimum-norm Gauss-Newton steps back onto every waypoint, active
+        margin and active joint bound (avoids the Maratos effect that stalls l1-merit steps); up to
+        ``sweeps`` of them, fewer once the positions are back within 1e-13 m."""
         out = Qx
         for _ in range(sweeps):
             cx, Jx = self.residual(out)
-            if not active and float(np.abs(cx).max()) < 1e-13:
+            if not active and not bounds and float(np.abs(cx).max()) < 1e-13:
                 break
             w = np.linalg.solve(Jx @ np.transpose(Jx, (0, 2, 1)), cx[..., None])[..., 0]  # J^+ c = J^T (J J^T)^-1 c
             new = out - (w[:, None, :] @ Jx)[:, 0]
-            for k in active:
-                m_k, dm_k = self.margin(out[k], True)
-                Ak = np.vstack([Jx[k], dm_k[None]])
-                rhs = np.append(cx[k], m_k)
+            for k in sorted(set(active) | {b[0] for b in bounds}):
+                rows, rhs = [Jx[k]], [cx[k]]
+                if k in active:
+                    m_k, dm_k = self.margin(out[k], True)
+                    rows.append(dm_k[None])
+                    rhs.append([m_k])
+                for b in sorted(b for b in bounds if b[0] == k):
+                    h, row = self.bound(out, b)
+                    rows.append(row[None])
+                    rhs.append([h])
+                Ak, r = np.vstack(rows), np.concatenate(rhs)
                 try:
-                    new[k] = out[k] - Ak.T @ np.linalg.solve(Ak @ Ak.T, rhs)
-                except np.linalg.LinAlgError:  # the margin's gradient is zero or in the rows' span
-                    new[k] = out[k] - np.linalg.pinv(Ak) @ rhs
+                    new[k] = out[k] - Ak.T @ np.linalg.solve(Ak @ Ak.T, r)
+                except np.linalg.LinAlgError:  # a row is zero or in the others' span
+                    new[k] = out[k] - np.linalg.pinv(Ak) @ r
             out = new
         return out
 
 
-def _linearise(pb: _Problem, Q, lam, active, nu):
+def _linearise(pb: _Problem, Q, lam, active, nu, bounds=frozenset()):
     """Step 1: residuals, gradient, W's diagonal blocks, and the constraint rows per waypoint.
 
-    Returns ``(c, g, Wd, A, ce, rows)``: ``A`` (N, 4, n) holds J_k and, for an active
-    margin, dm/dq as a fourth row; ``ce`` (N, 4) the constraint values; ``rows`` how many count."""
+    Returns ``(c, g, Wd, A, ce, rows, labels)``: ``A`` (N, m, n) holds J_k, then for an active
+    margin dm/dq and for each active joint bound its row; ``ce`` (N, m) the constraint values;
+    ``rows`` how many count; ``labels`` maps ``(k, row)`` past the position's to its margin
+    (``k``) or bound (``(k, j, side)``)."""
     c, J = pb.residual(Q)
     g = path_cost_gradient(Q, pb.home)
     N, n = Q.shape
     Wd = pb.diag[:, None, None] * np.eye(n) + pb.hessians(Q, lam)
-    A, ce = np.zeros((N, 4, n)), np.zeros((N, 4))
+    per = np.zeros(N, dtype=np.int64)
+    for b in bounds:
+        per[b[0]] += 1
+    m = 4 + int(per.max(initial=0))
+    A, ce = np.zeros((N, m, n)), np.zeros((N, m))
     A[:, :3], ce[:, :3] = J, c
     rows = np.full(N, 3, dtype=np.int64)
+    labels: dict = {}
     for k in active:
         m_k, dm_k = pb.margin(Q[k], True)
         A[k, 3], ce[k, 3], rows[k] = dm_k, m_k, 4
+        labels[(k, 3)] = k
+    for b in sorted(bounds):
+        k = b[0]
+        ce[k, rows[k]], A[k, rows[k]] = pb.bound(Q, b)
+        labels[(k, int(rows[k]))] = b
+        rows[k] += 1
+    for k in active:
         if nu.get(k, 0.0) != 0.0:  # the margin's curvature, by forward differences of its gradient
             eps = 1e-4  # distance gradients are GJK-accurate to ~1e-6: a wide stencil
             Hm = np.array([(pb.margin(Q[k] + eps * e, True)[1] - dm_k) / eps for e in np.eye(n)])
             Wd[k] = Wd[k] + nu[k] * 0.5 * (Hm + Hm.T)
-    return c, g, Wd, A, ce, rows
+    return c, g, Wd, A, ce, rows, labels
 
 
 def _null_space_split(A, ce, rows):
@@ -185,8 +234,8 @@ def _null_space_split(A, ce, rows):
     (``Z``, (N, n, n - 3); ``sizes`` its columns that count), and the minimum-norm dq_p = -A_k^+ c_k,
     by Householder QR (``paths._newton_kernel.null_space_qr``).  Returns ``(Z, sizes, dqp, (Q, R))``
     or None when some A_k is rank deficient."""
-    N, _, n = A.shape
-    Qf, R, Z, dqp = np.zeros((N, n, n)), np.zeros((N, 4, 4)), np.zeros((N, n, n - 3)), np.zeros((N, n))
+    N, m, n = A.shape
+    Qf, R, Z, dqp = np.zeros((N, n, n)), np.zeros((N, m, m)), np.zeros((N, n, n - 3)), np.zeros((N, n))
     if not null_space_qr(A, rows, ce, Qf, R, Z, dqp):
         return None
     return Z, n - rows, dqp, (Qf, R)
@@ -222,28 +271,33 @@ def _reduced_step(pb: _Problem, Wd, Z, sizes, dqp, g, damping):
     return dqp + (Z @ y[..., None])[..., 0], shift
 
 
-def _multipliers(pb: _Problem, Wd, factors, rows, g, dq, active):
+def _multipliers(pb: _Problem, Wd, factors, rows, labels, g, dq):
     """Step 6: least-squares multipliers of W dq + g + A^T lambda = 0 (from step 2's QR factors);
-    those of the active margins; the merit's weight mu = 2 max |multiplier|."""
+    those of the active margins and joint bounds (by ``labels``); the merit's weight mu = 2 max |multiplier|."""
     v = g + pb.w_times(Wd, dq)
-    lam = np.zeros((pb.N, 4))
+    lam = np.zeros((pb.N, factors[1].shape[1]))
     qr_multipliers(factors[0], factors[1], rows, v, lam)
-    nu_new = {k: float(lam[k, 3]) for k in active}
+    of = {label: float(lam[k, r]) for (k, r), label in labels.items()}
     mu = 2.0 * float(np.abs(lam).max()) + 1e-9
-    return lam[:, :3].copy(), nu_new, mu
+    return lam[:, :3].copy(), of, mu
 
 
-def _line_search(pb: _Problem, Q, dq, mu, active):
-    """Step 5: ``(accepted Q or None, alpha, waypoints whose inactive margin the step would cross)``."""
-    m0 = pb.merit(Q, mu, active)
+def _line_search(pb: _Problem, Q, dq, mu, active, bounds=frozenset()):
+    """Step 5: ``(accepted Q or None, alpha, blocking)``: ``blocking`` the waypoints whose inactive
+    margin and the ``(k, j, side)`` joint bounds the step would cross."""
+    m0 = pb.merit(Q, mu, active, bounds)
     # A step below 1e-6 rad is in Newton's quadratic range, where the merit's change is below the
     # rounding of the distances it holds: such a step may raise it by 1e-10 of itself.
     slack = 1e-10 * (1.0 + abs(m0)) if float(np.abs(dq).max()) < 1e-6 else 1e-15
     alpha, blocking = 1.0, set()
     while alpha > 1e-8:
         for corrected in (False, True):  # the plain step, then (only if it fails) its correction
-            trial = pb.corrected(Q + alpha * dq, active) if corrected else Q + alpha * dq
-            if not np.all(np.isfinite(trial)) or pb.merit(trial, mu, active) > m0 + slack:
+            trial = pb.corrected(Q + alpha * dq, active, bounds) if corrected else Q + alpha * dq
+            if not np.all(np.isfinite(trial)) or pb.merit(trial, mu, active, bounds) > m0 + slack:
+                continue
+            crossed = {b for b in pb.bounds_at(trial, -1e-12) if b not in bounds}
+            if crossed:
+                blocking |= crossed
                 continue
             if pb.margin is not None:
                 mt = pb.margins(trial, skip=active)
@@ -293,14 +347,23 @@ def newton_whole_path(
     g = path_cost_gradient(Q, home)
     lam = np.array([-np.linalg.lstsq(J[k].T, g[k], rcond=None)[0] for k in range(N)])
     nu: dict[int, float] = {}  # multipliers of the active margins
+    bounds = pb.bounds_at(Q, 1e-10) | pb.holds  # the active joint bounds (k, j, side): the joints held on them
     converged, it, replans, shift, radius, step = False, 0, 0, 0.0, 0.2, np.inf
 
     def done(ok):
-        return Q, {"iterations": it, "converged": ok, "cost": path_cost(Q, home), "active": sorted(active)}
+        return Q, {
+            "iterations": it,
+            "converged": ok,
+            "cost": path_cost(Q, home),
+            "active": sorted(active),
+            "bounds_active": len(bounds - pb.holds),
+        }
 
     while it < max_iterations:
         it += 1
-        _, g, Wd, A, ce, rows = _linearise(pb, Q, lam, active, nu)
+        _, g, Wd, A, ce, rows, labels = _linearise(pb, Q, lam, active, nu, bounds)
+        if int(rows.max()) > Q.shape[1]:
+            return done(False)  # more active constraints at a waypoint than joints
         split = _null_space_split(A, ce, rows)
         if split is None:
             return done(False)
@@ -312,11 +375,15 @@ def newton_whole_path(
         big = float(np.abs(dq).max())
         if big > radius:  # step 4: the trust region
             dq *= radius / big
-        lam_new, nu_new, mu = _multipliers(pb, Wd, factors, rows, g, dq, active)
+        lam_new, of, mu = _multipliers(pb, Wd, factors, rows, labels, g, dq)
+        nu_new = {k: of[k] for k in active}
         release = {k for k in active if nu_new[k] > 1e-12}  # m >= 0 needs a multiplier <= 0
-        accepted, alpha, blocking = _line_search(pb, Q, dq, mu, active)
+        release_bounds = {b for b in bounds if b[2] != 0 and of[b] > 1e-12}  # as h >= 0; holds stay
+        accepted, alpha, blocking = _line_search(pb, Q, dq, mu, active, bounds)
         if accepted is None and blocking and replans < 10 * N:
-            active |= blocking  # the step ran into these margins: keep them on the boundary
+            # The step ran into these margins and joint bounds: keep them on the boundary.
+            active |= {b for b in blocking if not isinstance(b, tuple)}
+            bounds |= {b for b in blocking if isinstance(b, tuple)}
             replans += 1
             it -= 1
             continue
@@ -328,7 +395,8 @@ def newton_whole_path(
         lam = lam + alpha * (lam_new - lam)
         nu = {k: nu.get(k, 0.0) + alpha * (v - nu.get(k, 0.0)) for k, v in nu_new.items() if k not in release}
         active -= release
-        if step < tolerance_rad and not release:
+        bounds -= release_bounds
+        if step < tolerance_rad and not release and not release_bounds:
             converged = True
             break
     return done(converged)
