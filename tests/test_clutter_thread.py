@@ -25,7 +25,7 @@ def test_laid_skeleton_keeps_the_link_lengths_and_its_segments_cross_free_cells(
     """Each laid point is its link's length from the next (the tip at the target), and the segment between them is free."""
     sc, problem = _problem(name)
     free = problem._screen.free
-    occs, _ = free.grids()
+    cells = free.grids()
     S = len(free.lengths) - 1
     laid = 0
     for p in sc.targets_m():
@@ -41,7 +41,7 @@ def test_laid_skeleton_keeps_the_link_lengths_and_its_segments_cross_free_cells(
             # Every laid segment is free in the grid without erosion (beyond the first link's skip near the target).
             skip = free._skips[-1] + 3 * free.h if s == S - 1 else 0.0
             seg = (*P[s + 1], *P[s]) if s == S - 1 else (*P[s], *P[s + 1])
-            assert free_segment(occs[-1], free.n, free.origin, free.h, *seg, skip)
+            assert free_segment(cells[-1], free.n, free.origin, free.h, *seg, skip)
         if low == free.s0 + 1:  # the link next to the shoulder joins it
             assert np.linalg.norm(P[low] - free.shoulder) == pytest.approx(free.lengths[low], rel=1e-9)
     assert laid > 0

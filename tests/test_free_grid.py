@@ -65,7 +65,7 @@ def test_a_wall_cuts_the_space_and_segments_across_it_are_not_free():
     assert np.all(dist[behind] == -1)
     assert np.any(dist[~behind] > 0)
     o, h = grid.origin, grid.h
-    assert not free_segment(grid.occs[0], n, o, h, 0.0, 0.0, 0.0, 0.06, 0.0, 0.0, 0.0)
-    assert free_segment(grid.occs[0], n, o, h, 0.0, 0.0, 0.0, 0.0, 0.05, 0.02, 0.0)
+    assert not free_segment(grid.cells[0], n, o, h, 0.0, 0.0, 0.0, 0.06, 0.0, 0.0, 0.0)
+    assert free_segment(grid.cells[0], n, o, h, 0.0, 0.0, 0.0, 0.0, 0.05, 0.02, 0.0)
     # The part within ``skip`` of the start is not tested: a start inside the wall.
-    assert free_segment(grid.occs[0], n, o, h, 0.035, 0.0, 0.0, 0.0, 0.0, 0.0, 0.01)
+    assert free_segment(grid.cells[0], n, o, h, 0.035, 0.0, 0.0, 0.0, 0.0, 0.0, 0.01)

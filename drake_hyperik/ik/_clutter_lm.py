@@ -35,6 +35,7 @@ import os
 import numpy as np
 
 import drake_hyperik.ik._chain_kernel as chain_kernel
+import drake_hyperik.scene._free_grid as free_grid
 import drake_hyperik.scene._point_kernel as point_kernel
 from drake_hyperik.arm._arm import Arm
 from drake_hyperik.arm._plant import as_arm
@@ -68,6 +69,7 @@ _lm_solve = chain_kernel.lm_solve
 _walk = point_kernel.skeleton_walk
 _count = point_kernel.count_in_boxes
 _count_away = point_kernel.count_axis_away
+_box_terms = free_grid.box_terms
 
 
 def lm_screen(
@@ -202,14 +204,15 @@ class LmScreen:
         Q = s.start_lo + s.start_span * rng.random((count, s.nq))
         return np.ascontiguousarray(Q[:, s.columns])
 
-    def thread(self, p: np.ndarray, Qc: np.ndarray, first: int, last: int) -> None:
+    def thread(self, p: np.ndarray, Qc: np.ndarray, first: int, last: int, normal: np.ndarray | None = None) -> None:
         """Rows ``first`` ... ``last - 1`` of ``Qc`` fitted to the skeleton laid through the free space to ``p``.
 
         ``ik._clutter_thread``; the rows stay random when nothing is laid (``p`` in free sight of the
-        shoulder, or no grid: no boxes, or no finite reach).
+        shoulder, or no grid: no boxes, or no finite reach).  ``normal``: :meth:`terms` of ``p``'s
+        (computed when None).
         """
         if self.free is not None:
-            self.free.thread(p, Qc, first, last)
+            self.free.thread(p, Qc, first, last, self.terms(p)[1] if normal is None else normal)
 
     def run(
         self, p: np.ndarray, Qc: np.ndarray, first: int, last: int, out: np.ndarray, rho2: float | None = None
@@ -265,12 +268,17 @@ class LmScreen:
         happen; g counts the points beyond that radius (their direction decides), and
         the exact check decides the tool's end.
         """
+        return self.terms(p)[0]
+
+    def terms(self, p: np.ndarray) -> tuple[float, np.ndarray]:
+        """``(rho2, normal)`` of target ``p``: :meth:`rho2`, and the way out of the box nearest ``p`` (``FreeSpace.normal``).
+
+        One compiled pass over the boxes (``scene._free_grid.box_terms``), once per solve.
+        """
         c = self.counter
-        if not len(c.lower):
-            return 0.0
-        d = np.linalg.norm(np.maximum(np.maximum(c.lower - p, p - c.upper), 0.0), axis=1)
-        rho = float(np.max(self.margin_m - d))
-        return 0.0 if rho <= 0.0 else (rho * (1.0 + 1e-6)) ** 2
+        normal = np.zeros(3)
+        rho = float(_box_terms(c.lower, c.upper, np.asarray(p, dtype=float), self.margin_m, normal))
+        return (0.0 if rho <= 0.0 else (rho * (1.0 + 1e-6)) ** 2), normal
 
     def push(self, p: np.ndarray, q: np.ndarray) -> int:
         """``ik._clutter_push.push_clear`` of one chain answer ``q`` (in place); the grown-box points left."""
@@ -335,7 +343,7 @@ def solve_lm_first(problem, p: np.ndarray, rng: np.random.Generator, seed: int):
     """
     screen = problem._screen
     Qc = screen.random_starts(rng, LM_STARTS)
-    rho2 = screen.rho2(p)
+    rho2, normal = screen.terms(p)
     out = np.zeros((LM_STARTS, 3))
     tried: set[int] = set()
     pushed: set[int] = set()
@@ -349,7 +357,7 @@ def solve_lm_first(problem, p: np.ndarray, rng: np.random.Generator, seed: int):
     for last, g_most, pushes in ((LM_GROWN_STARTS, LM_NEAR_G, 1), (LM_STARTS, None, LM_PUSHES)):
         while k < last and len(tried) < LM_EXACT_CHECKS:
             if not threaded and k >= LM_RANDOM_FIRST:
-                screen.thread(p, Qc, k, k + LM_THREADED)
+                screen.thread(p, Qc, k, k + LM_THREADED, normal)
                 threaded = True
             k = screen.run(p, Qc, k, min(last, LM_RANDOM_FIRST) if not threaded else last, out, rho2)
             if out[k - 1, 0] <= screen.tol2 and out[k - 1, 2] == 0:

@@ -71,7 +71,7 @@ def _bend(points, lengths, s, yx, yy, yz):
     return ax * bx + ay * by + az * bz
 
 
-def lay(occ, dist, n, origin, h, target, shoulder, lengths, s0, dirs, skip, normal, occ0, dist0, cosmin, base, points):
+def lay(cells, n, origin, h, target, shoulder, lengths, s0, dirs, skip, normal, cells0, cosmin, base, points):
     """Skeleton points laid back from the tip at ``target`` through the free cells; the lowest index laid.
 
     ``lengths[s]`` is the distance between skeleton points s - 1 and s.  Point S is
@@ -82,9 +82,8 @@ def lay(occ, dist, n, origin, h, target, shoulder, lengths, s0, dirs, skip, norm
     along one of ``dirs`` while two or more links are left, on the circle of points
     one link from the shoulder (its segment to the shoulder free too) for the last.
     A non-zero ``normal`` (a target near a box: the way out of it) is the tool
-    link's direction when that point qualifies, its segment tested in ``occ0`` (the
-    grid without erosion, ``dist0`` its distances: the target sits in the eroded
-    cells), and the next link's segment from it is tested beyond ``skip`` too.
+    link's direction when that point qualifies, its segment tested in ``cells0`` (the
+    grid without erosion: the target sits in the eroded cells), and the next link's segment from it is tested beyond ``skip`` too.
     Each laid point keeps the bends the joints allow: the cosine of the angle
     between consecutive links at point s at least ``cosmin[s]`` (and at the
     shoulder, between the fixed ``base`` direction, when non-zero, and the first
@@ -107,18 +106,18 @@ def lay(occ, dist, n, origin, h, target, shoulder, lengths, s0, dirs, skip, norm
             l1, l2 = lengths[s0 + 1], lengths[s0 + 2]
             near2 = l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * cosmin[s0 + 1]  # the nearest two links reach, squared
             for u in range(-1, dirs.shape[0]):
-                grid, steps = occ, dist
+                grid = cells
                 if u < 0:  # the way out of a box near the target first: taken if it qualifies
                     if s != S or normal[0] == 0.0 and normal[1] == 0.0 and normal[2] == 0.0:
                         continue
                     yx, yy, yz = xx + d * normal[0], xy + d * normal[1], xz + d * normal[2]
-                    grid, steps = occ0, dist0
+                    grid = cells0
                 elif best < 2**31 and s == S and (normal[0] != 0.0 or normal[1] != 0.0 or normal[2] != 0.0):
                     break
                 else:
                     yx, yy, yz = xx + d * dirs[u, 0], xy + d * dirs[u, 1], xz + d * dirs[u, 2]
                 c = _cell(origin, h, n, yx, yy, yz)
-                if c < 0 or steps[c] < 0 or steps[c] >= best:
+                if c < 0 or grid[c] < 0 or grid[c] >= best:
                     continue
                 px, py, pz = yx - shoulder[0], yy - shoulder[1], yz - shoulder[2]
                 D = math.sqrt(px * px + py * py + pz * pz)
@@ -129,7 +128,7 @@ def lay(occ, dist, n, origin, h, target, shoulder, lengths, s0, dirs, skip, norm
                 if _bend(points, lengths, s, yx, yy, yz) < cosmin[s]:
                     continue
                 if _free_segment(grid, n, origin, h, xx, xy, xz, yx, yy, yz, sk):
-                    best, bx, by, bz = steps[c], yx, yy, yz
+                    best, bx, by, bz = grid[c], yx, yy, yz
                     along = u < 0
         else:  # the circle at d from point s and lengths[s0 + 1] from the shoulder
             l1 = lengths[s0 + 1]
@@ -152,7 +151,7 @@ def lay(occ, dist, n, origin, h, target, shoulder, lengths, s0, dirs, skip, norm
                 yy = xy + a * wy + cs * e1y + sn * e2y
                 yz = xz + a * wz + cs * e1z + sn * e2z
                 c = _cell(origin, h, n, yx, yy, yz)
-                if c < 0 or dist[c] < 0 or dist[c] >= best:
+                if c < 0 or cells[c] < 0 or cells[c] >= best:
                     continue
                 if _bend(points, lengths, s, yx, yy, yz) < cosmin[s]:
                     continue
@@ -163,10 +162,10 @@ def lay(occ, dist, n, origin, h, target, shoulder, lengths, s0, dirs, skip, norm
                     fx * base[0] + fy * base[1] + fz * base[2] < cosmin[s0]
                 ):
                     continue  # the bend at the shoulder
-                if _free_segment(occ, n, origin, h, xx, xy, xz, yx, yy, yz, sk) and _free_segment(
-                    occ, n, origin, h, yx, yy, yz, shoulder[0], shoulder[1], shoulder[2], 0.0
+                if _free_segment(cells, n, origin, h, xx, xy, xz, yx, yy, yz, sk) and _free_segment(
+                    cells, n, origin, h, yx, yy, yz, shoulder[0], shoulder[1], shoulder[2], 0.0
                 ):
-                    best, bx, by, bz = dist[c], yx, yy, yz
+                    best, bx, by, bz = cells[c], yx, yy, yz
         if best == 2**31:
             return low
         points[s - 1, 0], points[s - 1, 1], points[s - 1, 2] = bx, by, bz
@@ -175,8 +174,7 @@ def lay(occ, dist, n, origin, h, target, shoulder, lengths, s0, dirs, skip, norm
 
 
 def thread_rows(
-    occs,
-    dists,
+    cells,
     n,
     origin,
     h,
@@ -209,15 +207,15 @@ def thread_rows(
 ):
     """Lay the skeleton to ``target`` and fit rows ``first`` ... ``last - 1`` of ``Q`` to it; the lowest point laid.
 
-    ``occs``/``dists`` hold one grid per erosion level, most eroded first: the
+    ``cells`` holds one grid per erosion level (``FreeGrid.cells``), most eroded first: the
     first level that lays every point (down to ``s0 + 1``) decides, else the one
     that laid most.  Nothing is laid or fitted (S returned) when the target is in
     free sight of the shoulder in the last grid (random starts do as well there).
     """
     S = lengths.shape[0] - 1
-    L = occs.shape[0]
+    L = cells.shape[0]
     if _free_segment(
-        occs[L - 1], n, origin, h, target[0], target[1], target[2], shoulder[0], shoulder[1], shoulder[2], skips[L - 1]
+        cells[L - 1], n, origin, h, target[0], target[1], target[2], shoulder[0], shoulder[1], shoulder[2], skips[L - 1]
     ):
         return S
     best = S
@@ -235,14 +233,13 @@ def thread_rows(
         for i in range(max(ti - w, 0), min(ti + w, n - 1) + 1):
             for j in range(max(tj - w, 0), min(tj + w, n - 1) + 1):
                 for k in range(max(tk - w, 0), min(tk + w, n - 1) + 1):
-                    steps = dists[v, (i * n + j) * n + k]
+                    steps = cells[v, (i * n + j) * n + k]
                     if 0 <= steps < fewest:
                         fewest = steps
         if fewest == 2**31 or fewest * h > math.sqrt(3.0) * span + 2.0 * w * h:
             continue
         low = lay(
-            occs[v],
-            dists[v],
+            cells[v],
             n,
             origin,
             h,
@@ -253,8 +250,7 @@ def thread_rows(
             dirs,
             skips[v],
             normal,
-            occs[L - 1],
-            dists[L - 1],
+            cells[L - 1],
             cosmin,
             base,
             scratch,
@@ -321,13 +317,13 @@ class FreeSpace:
         self._scratch = np.zeros_like(self.points)
         self._dirs = sphere_directions(DIRECTIONS)
 
-    def grids(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(blocked, distance)`` of the grid, one row per ``EROSIONS`` level (``scene._free_grid``), built once."""
+    def grids(self) -> np.ndarray:
+        """The grid's cells, one row per ``EROSIONS`` level (``scene._free_grid.FreeGrid.cells``), built once."""
         if self._grid is None:
             self._grid = FreeGrid(
                 self.shoulder, self.reach_m, self.lower, self.upper, cells=GRID_CELLS, erosions=EROSIONS
             )
-        return self._grid.occs, self._grid.dists
+        return self._grid.cells
 
     def normal(self, p: np.ndarray) -> np.ndarray:
         """The way out of the nearest true bounding box from a target within the margin of one (else zero).
@@ -335,40 +331,28 @@ class FreeSpace:
         The unit vector from the box's nearest point to ``p``, or the outward normal of
         the nearest face when ``p`` is inside the box.
         """
-        lo, hi = self.boxes
         out = np.zeros(3)
-        if not len(lo):
-            return out
-        gap = np.maximum(np.maximum(lo - p, p - hi), 0.0)
-        d = np.linalg.norm(gap, axis=1)
-        b = int(np.argmin(d))
-        if d[b] >= self.margin_m:
-            return out
-        if d[b] > 0.0:
-            return (p - np.clip(p, lo[b], hi[b])) / d[b]
-        depth = np.concatenate([p - lo[b], hi[b] - p])  # inside: the nearest face
-        f = int(np.argmin(depth))
-        out[f % 3] = -1.0 if f < 3 else 1.0
+        free_grid.box_terms(*self.boxes, np.asarray(p, dtype=float), self.margin_m, out)
         return out
 
-    def thread(self, p: np.ndarray, Q: np.ndarray, first: int, last: int) -> int:
+    def thread(self, p: np.ndarray, Q: np.ndarray, first: int, last: int, normal: np.ndarray | None = None) -> int:
         """Fit rows ``first`` ... ``last - 1`` of chain starts ``Q`` (in place) to the skeleton laid to ``p``.
 
+        ``normal``: :meth:`normal` of ``p`` (computed when None: ``ik._clutter_lm`` has it already).
         Returns the lowest skeleton point laid (S, the tip: nothing laid, the rows unchanged).
         """
-        occs, dists = self.grids()
+        cells = self.grids()
         c = self.counter
         p = np.asarray(p, dtype=float)
         return int(
             thread_rows(
-                occs,
-                dists,
+                cells,
                 self.n,
                 self.origin,
                 self.h,
                 self._skips,
                 p,
-                self.normal(p),
+                self.normal(p) if normal is None else normal,
                 self.shoulder,
                 self.lengths,
                 self.s0,

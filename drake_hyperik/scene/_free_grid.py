@@ -11,8 +11,11 @@ grown by the link radius plus the clearance).  From it, once per scene:
   steps (6 face neighbours) from the shoulder's cell through the free cells,
   -1 where unreached.
 
-``free_segment`` tells whether a segment stays in free cells (sampled every
-half cell).  Used by ``ik._clutter_thread`` to lay a chain through the free
+The levels are kept as one compact array of cells each (``cells``, int16:
+``BLOCKED``, -1 free but unreached, else the steps), so that a lay reads one
+small array, not a blocked mask beside a step count (the per-target lay is
+bound by its cache misses).  ``free_segment`` tells whether a segment stays in
+cells that are not blocked (sampled every half cell).  Used by ``ik._clutter_thread`` to lay a chain through the free
 space; nothing here decides a collision.
 
 One source, two backends, as ``scene._point_kernel``.
@@ -24,6 +27,9 @@ import math
 import os
 
 import numpy as np
+
+# A blocked cell in ``FreeGrid.cells`` (a free cell holds its steps from the shoulder, -1 if unreached).
+BLOCKED = -2
 
 
 def mark_blocked(occ, n, origin, h, lo, hi):
@@ -112,8 +118,8 @@ def bfs(occ, n, start, dist, queue):
                 tail += 1
 
 
-def free_segment(occ, n, origin, h, ax, ay, az, bx, by, bz, skip):
-    """Whether the segment a-b stays in free cells (samples every h/2; those within ``skip`` of a not tested)."""
+def free_segment(cells, n, origin, h, ax, ay, az, bx, by, bz, skip):
+    """Whether the segment a-b stays in cells of ``cells`` that are not ``BLOCKED`` (samples every h/2; those within ``skip`` of a not tested)."""
     dx, dy, dz = bx - ax, by - ay, bz - az
     length = math.sqrt(dx * dx + dy * dy + dz * dz)
     steps = int(length / (0.5 * h)) + 1
@@ -124,7 +130,7 @@ def free_segment(occ, n, origin, h, ax, ay, az, bx, by, bz, skip):
         i = int(math.floor((ax + dx * t - origin[0]) / h))
         j = int(math.floor((ay + dy * t - origin[1]) / h))
         k = int(math.floor((az + dz * t - origin[2]) / h))
-        if i < 0 or j < 0 or k < 0 or i >= n or j >= n or k >= n or occ[(i * n + j) * n + k] != 0:
+        if i < 0 or j < 0 or k < 0 or i >= n or j >= n or k >= n or cells[(i * n + j) * n + k] == BLOCKED:
             return False
     return True
 
@@ -137,6 +143,38 @@ def cell(origin, h, n, x, y, z):
     if i < 0 or j < 0 or k < 0 or i >= n or j >= n or k >= n:
         return -1
     return (i * n + j) * n + k
+
+
+def box_terms(lo, hi, p, margin, normal):
+    """Of a target ``p`` and the bounding boxes [lo, hi]: the largest ``margin - d`` over the boxes (d: p's distance to one).
+
+    Fills ``normal`` with the way out of the nearest box when ``p`` lies within
+    ``margin`` of it (the unit vector from the box's nearest point to ``p``, or
+    the outward normal of the nearest face when ``p`` is inside), else zero.
+    """
+    normal[0], normal[1], normal[2] = 0.0, 0.0, 0.0
+    most, best, b = -math.inf, math.inf, -1
+    for r in range(lo.shape[0]):
+        gx = max(max(lo[r, 0] - p[0], p[0] - hi[r, 0]), 0.0)
+        gy = max(max(lo[r, 1] - p[1], p[1] - hi[r, 1]), 0.0)
+        gz = max(max(lo[r, 2] - p[2], p[2] - hi[r, 2]), 0.0)
+        d = math.sqrt(gx * gx + gy * gy + gz * gz)
+        most = max(most, margin - d)
+        if d < best:
+            best, b = d, r
+    if b < 0 or best >= margin:
+        return most
+    if best > 0.0:
+        for a in range(3):
+            normal[a] = (p[a] - min(max(p[a], lo[b, a]), hi[b, a])) / best
+        return most
+    f, depth = 0, math.inf  # inside: the nearest face, the lower faces first
+    for a in range(6):
+        v = p[a] - lo[b, a] if a < 3 else hi[b, a - 3] - p[a - 3]
+        if v < depth:
+            f, depth = a, v
+    normal[f % 3] = -1.0 if f < 3 else 1.0
+    return most
 
 
 if not os.environ.get("DRAKE_HYPERIK_NO_NUMBA"):
@@ -152,6 +190,7 @@ if not os.environ.get("DRAKE_HYPERIK_NO_NUMBA"):
         bfs = _jit(bfs)
         free_segment = _jit(free_segment)
         cell = _jit(cell)
+        box_terms = _jit(box_terms)
 
 
 class FreeGrid:
@@ -168,6 +207,7 @@ class FreeGrid:
         n, h, origin: Cells per side (with the outer layer), cell size (m), the corner of cell 0.
         occs: Blocked cells (1), one row per level (L, n^3), uint8.
         dists: Breadth-first steps from the shoulder's cell, one row per level (L, n^3), int32.
+        cells: Both in one, what the lay reads (L, n^3), int16: ``BLOCKED``, else the steps (-1 unreached).
     """
 
     def __init__(self, shoulder_m, reach_m: float, lower_m, upper_m, *, cells: int, erosions: tuple[int, ...]):
@@ -193,3 +233,6 @@ class FreeGrid:
             self.occs[v] = clear <= steps
             self.occs[v, c] = 0  # the shoulder's own cell (a base within a margin of a box still starts)
             bfs(self.occs[v], n, c, self.dists[v], queue)
+        if self.dists.size and int(self.dists.max()) >= np.iinfo(np.int16).max:
+            raise ValueError("the grid's steps do not fit its compact cells")
+        self.cells = np.where(self.occs != 0, BLOCKED, self.dists).astype(np.int16)
