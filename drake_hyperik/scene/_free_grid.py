@@ -11,10 +11,11 @@ grown by the link radius plus the clearance).  From it, once per scene:
   steps (6 face neighbours) from the shoulder's cell through the free cells,
   -1 where unreached.
 
-The levels are kept as one compact array of cells each (``cells``, int16:
-``BLOCKED``, -1 free but unreached, else the steps), so that a lay reads one
-small array, not a blocked mask beside a step count (the per-target lay is
-bound by its cache misses).  ``free_segment`` tells whether a segment stays in
+The levels are kept as one compact array (``cells``, int16: ``BLOCKED``, -1
+free but unreached, else the steps), the levels of a cell side by side, so
+that a lay reads one small array, not a blocked mask beside a step count, and
+a lay at the next level finds the cells the last one read in the cache (the
+per-target lay is bound by its cache misses).  ``free_segment`` tells whether a segment stays in
 cells that are not blocked (sampled every half cell).  Used by ``ik._clutter_thread`` to lay a chain through the free
 space; nothing here decides a collision.
 
@@ -207,7 +208,8 @@ class FreeGrid:
         n, h, origin: Cells per side (with the outer layer), cell size (m), the corner of cell 0.
         occs: Blocked cells (1), one row per level (L, n^3), uint8.
         dists: Breadth-first steps from the shoulder's cell, one row per level (L, n^3), int32.
-        cells: Both in one, what the lay reads (L, n^3), int16: ``BLOCKED``, else the steps (-1 unreached).
+        cells: Both in one, what the lay reads (L, n^3), int16: ``BLOCKED``, else the steps (-1 unreached);
+            stored cell by cell (the levels of a cell side by side: ``cells[v]`` is a strided view).
     """
 
     def __init__(self, shoulder_m, reach_m: float, lower_m, upper_m, *, cells: int, erosions: tuple[int, ...]):
@@ -235,4 +237,6 @@ class FreeGrid:
             bfs(self.occs[v], n, c, self.dists[v], queue)
         if self.dists.size and int(self.dists.max()) >= np.iinfo(np.int16).max:
             raise ValueError("the grid's steps do not fit its compact cells")
-        self.cells = np.where(self.occs != 0, BLOCKED, self.dists).astype(np.int16)
+        # Level-major in use, cell-major in memory: the levels of one cell share a cache line, so a
+        # lay at the next level reads what the last one brought in.
+        self.cells = np.ascontiguousarray(np.where(self.occs != 0, BLOCKED, self.dists).astype(np.int16).T).T
