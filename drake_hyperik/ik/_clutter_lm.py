@@ -40,7 +40,9 @@ import drake_hyperik.scene._point_kernel as point_kernel
 from drake_hyperik.arm._arm import Arm
 from drake_hyperik.arm._plant import as_arm
 from drake_hyperik.ik._clutter_push import push_buffers, push_clear
+from drake_hyperik.ik._clutter_screen import lm_screen, lm_stage
 from drake_hyperik.ik._clutter_thread import FreeSpace
+from drake_hyperik.ik._skeleton_fit import FIT_ITERATIONS, FIT_RAISES, FIT_TOLERANCE_M
 from drake_hyperik.ik._fast import fast_solver
 from drake_hyperik.ik._result import IkResult
 from drake_hyperik.ik._solve import constraint_checks
@@ -65,70 +67,7 @@ LM_THREADED = 2
 # Most LM answers the stage verifies exactly before SNOPT takes over.
 LM_EXACT_CHECKS = 24
 
-_lm_solve = chain_kernel.lm_solve
-_walk = point_kernel.skeleton_walk
-_count = point_kernel.count_in_boxes
-_count_away = point_kernel.count_axis_away
 _box_terms = free_grid.box_terms
-
-
-def lm_screen(
-    geom,
-    limits,
-    target,
-    Q,
-    first,
-    last,
-    out,
-    work,
-    max_iterations,
-    converge_p2,
-    lam2,
-    lam2_min,
-    lam2_max,
-    sgeom,
-    skel,
-    C,
-    aw,
-    ow,
-    wts,
-    wstart,
-    lfirst,
-    radius,
-    cosv,
-    sinv,
-    lo,
-    hi,
-    gfirst,
-    glo,
-    ghi,
-    tol2,
-    rho2,
-    link_radius,
-):
-    """LM from rows ``first`` ... ``last - 1`` of ``Q`` (chain positions, in place) until one is clear.
-
-    Fills ``out[k]`` with |e_p|^2 (m^2), m and g of each row solved, and returns
-    the next row: one past the first row with |e_p|^2 <= ``tol2`` and g = 0, or
-    ``last`` when there is none.
-    """
-    for k in range(first, last):
-        ep2, er2, it = _lm_solve(
-            geom, limits, 3, target, 0.0, Q[k], work, max_iterations, converge_p2, 0.0, lam2, lam2_min, lam2_max
-        )
-        _walk(sgeom, skel, Q[k], C, aw, ow)
-        out[k, 0] = ep2
-        out[k, 1] = _count(C, wts, wstart, lfirst, radius, cosv, sinv, lo, hi)
-        out[k, 2] = _count_away(C, wts, wstart, gfirst, glo, ghi, target, rho2, link_radius, cosv, sinv)
-        if ep2 <= tol2 and out[k, 2] == 0:
-            return k + 1
-    return last
-
-
-if not os.environ.get("DRAKE_HYPERIK_NO_NUMBA") and chain_kernel.BACKEND == "numba":
-    import numba
-
-    lm_screen = numba.njit(cache=True, nogil=True)(lm_screen)
 
 
 def _static_links(arm: Arm, first: int) -> int:
@@ -191,12 +130,23 @@ class LmScreen:
                 self.grown.upper,
                 margin_m,
             )
+        # ``lm_stage``'s arguments that stay the same (buffers filled in place), laid out once.
+        self._stage_args: tuple | None = None
+        if self.free is not None:
+            c, g, s, f = self.counter, self.grown, self.solver, self.free
+            self._stage_args = (
+                (s.work, 100, 1e-26, *s.lam2, c.geom, c.skel, c.C, c.aw, c.ow, c.wts, c.wstart, c.first, c.radius)
+                + (c.cosv, c.sinv, c.lower, c.upper, self.gfirst, g.lower, g.upper, self.tol2, self.margin_m)
+                + (arm.link_radius_m, np.zeros(3), f.grids(), f.n, f.origin, f.h, f._skips, f.shoulder, f.lengths)
+                + (f.s0, f._dirs, f.cosmin, f.base, f._scratch, f.points, f.J, f.A, f.y, FIT_ITERATIONS, FIT_RAISES)
+                + (FIT_TOLERANCE_M**2,)
+            )
         # Built with the problem, not in a timed solve: the grids, and each compiled function loaded once.
         Q = self.random_starts(self.solver.generator(0), 2)
         if self.free is not None:
-            self.free.grids()
             self.free.thread(arm.shoulder_m + np.array([arm.reach_m, 0.0, 0.0]) * 0.5, Q, 0, 1)
         self.run(arm.shoulder_m, Q, 0, 1, np.zeros((2, 3)))
+        self.stage(arm.shoulder_m, Q, 0, 2, 1, np.zeros((2, 3)))
 
     def random_starts(self, rng: np.random.Generator, count: int) -> np.ndarray:
         """``count`` chain starts drawn as ``ik._starts.random_configurations`` draws plant positions."""
@@ -259,6 +209,17 @@ class LmScreen:
                 self.arm.link_radius_m,
             )
         )
+
+    def stage(self, p: np.ndarray, Qc: np.ndarray, first: int, last: int, thread_at: int, out: np.ndarray) -> int:
+        """:meth:`run` of rows ``first`` to ``last - 1``, rows ``thread_at`` on threaded (:meth:`thread`) when it reaches them.
+
+        One compiled call (``ik._clutter_screen.lm_stage``); a negative ``thread_at`` threads none (no
+        grid: :meth:`run`).  Past ``thread_at`` only once those rows were threaded.
+        """
+        if self._stage_args is None:
+            return self.run(p, Qc, first, last, out)
+        s = self.solver
+        return int(lm_stage(s.geom, s.limits, p, Qc, first, last, thread_at, LM_THREADED, out, *self._stage_args))
 
     def rho2(self, p: np.ndarray) -> float:
         """The squared radius around target ``p`` whose axis points g leaves out (0 unless ``p`` is in a grown box).
@@ -343,7 +304,6 @@ def solve_lm_first(problem, p: np.ndarray, rng: np.random.Generator, seed: int):
     """
     screen = problem._screen
     Qc = screen.random_starts(rng, LM_STARTS)
-    rho2, normal = screen.terms(p)
     out = np.zeros((LM_STARTS, 3))
     tried: set[int] = set()
     pushed: set[int] = set()
@@ -356,10 +316,9 @@ def solve_lm_first(problem, p: np.ndarray, rng: np.random.Generator, seed: int):
     threaded = False
     for last, g_most, pushes in ((LM_GROWN_STARTS, LM_NEAR_G, 1), (LM_STARTS, None, LM_PUSHES)):
         while k < last and len(tried) < LM_EXACT_CHECKS:
-            if not threaded and k >= LM_RANDOM_FIRST:
-                screen.thread(p, Qc, k, k + LM_THREADED, normal)
-                threaded = True
-            k = screen.run(p, Qc, k, min(last, LM_RANDOM_FIRST) if not threaded else last, out, rho2)
+            # One compiled call to the next clear answer, the threaded rows laid on the way.
+            k = screen.stage(p, Qc, k, last, -1 if threaded else LM_RANDOM_FIRST, out)
+            threaded = threaded or k > LM_RANDOM_FIRST
             if out[k - 1, 0] <= screen.tol2 and out[k - 1, 2] == 0:
                 result = verify(k - 1, k)
                 if result is not None:
