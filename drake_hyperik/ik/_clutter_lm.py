@@ -30,21 +30,18 @@ answer, when none passes.  Nothing here decides success.
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 
-import drake_hyperik.ik._chain_kernel as chain_kernel
 import drake_hyperik.scene._free_grid as free_grid
-import drake_hyperik.scene._point_kernel as point_kernel
 from drake_hyperik.arm._arm import Arm
 from drake_hyperik.arm._plant import as_arm
 from drake_hyperik.ik._clutter_push import push_buffers, push_clear
 from drake_hyperik.ik._clutter_screen import lm_screen, lm_stage
 from drake_hyperik.ik._clutter_thread import FreeSpace
-from drake_hyperik.ik._skeleton_fit import FIT_ITERATIONS, FIT_RAISES, FIT_TOLERANCE_M
 from drake_hyperik.ik._fast import fast_solver
 from drake_hyperik.ik._result import IkResult
+from drake_hyperik.ik._skeleton_fit import FIT_ITERATIONS, FIT_RAISES, FIT_TOLERANCE_M
 from drake_hyperik.ik._solve import constraint_checks
 from drake_hyperik.scene._point_kernel import PointCounter
 from drake_hyperik.scene._points import LinkPointModel
