@@ -106,7 +106,7 @@ def _cmd_bench(args) -> int:
     if args.what == "clutter":
         from drake_hyperik.bench._clutter import bench_clutter
 
-        return bench_clutter(seeds=args.seeds, seed=args.seed)
+        return bench_clutter(seeds=args.seeds, seed=args.seed, scenes=args.scene)
     from drake_hyperik.bench._paths import bench_main as bench_paths
 
     return bench_paths(seed=args.seed)
@@ -306,6 +306,13 @@ def _parser() -> argparse.ArgumentParser:
     b = add_command(what, "clutter", "IK in clutter: penalty vs constraint formulations", _cmd_bench)
     b.add_argument("--seeds", type=int_in(1, MAX_SEEDS), default=10, help="seeds per scene and method")
     b.add_argument("--seed", **seed)
+    b.add_argument(
+        "--scene",
+        action="append",
+        metavar="NAME",
+        help="only this scene (repeatable; the verdicts then judge the scenes run): "
+        "fig12_three_spheres ... fig17_frame, arm7_cell, snake_cell",
+    )
     b = add_command(what, "paths", "redundancy resolution along the paper's paths", _cmd_bench)
     b.add_argument("--seed", **seed)
     b = add_command(what, "scale", "one IK and the batch over DOF 9/17/33/65, and obstacles 1 to 200", _cmd_bench)

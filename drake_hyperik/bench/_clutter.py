@@ -16,6 +16,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from drake_hyperik.bench._targets import Check, Target, print_checks, print_targets
+from drake_hyperik.errors import InputError
 from drake_hyperik.ik._clutter import FORMULATIONS, build_clutter
 from drake_hyperik.ik._result import IkResult
 from drake_hyperik.resources import bundled_scenario
@@ -34,6 +35,8 @@ PAPER_SCENES = (
 )
 # A user's arm among obstacles: arms read from their own URDF files, in cells of their own.
 USER_SCENES = ("arm7_cell", "snake_cell")
+# Every scene of the benchmark, in the order it runs them (``--scene`` picks among these).
+SCENES = PAPER_SCENES + USER_SCENES
 # Median time per IK that every scene's constraint formulation aims at (s).
 TARGET_S = 1e-3
 
@@ -69,14 +72,29 @@ def user_scene_files() -> list[Path]:
     return [bundled_scenario(name) for name in USER_SCENES]
 
 
+def select_scenes(scenes: Sequence[str] | None) -> list[str]:
+    """The scenes a run solves: ``SCENES``, or those named in ``scenes`` (in ``SCENES``' order, once each).
+
+    Raises:
+        InputError: A name that is not one of ``SCENES``.
+    """
+    if not scenes:
+        return list(SCENES)
+    unknown = [name for name in scenes if name not in SCENES]
+    if unknown:
+        raise InputError("scene", unknown[0], f"must be one of {', '.join(SCENES)}")
+    return [name for name in SCENES if name in scenes]
+
+
 def _median_ms(times: Sequence[float]) -> float:
     return statistics.median(times) * 1000 if times else math.nan
 
 
-def bench_clutter(*, seeds: int = 10, seed: int = 0) -> int:
+def bench_clutter(*, seeds: int = 10, seed: int = 0, scenes: Sequence[str] | None = None) -> int:
     """``hyperik bench clutter``: verified success and median time per scene and method.
 
-    Every target of every paper scene and user's-arm scene is solved ``seeds``
+    Every target of every paper scene and user's-arm scene (or of ``scenes``
+    alone, names from ``SCENES``, in their order there) is solved ``seeds``
     times (seeds ``seed * 1000 + i, ...``) by the constraint formulation (SNOPT
     after the compiled LM stage) and the paper's penalty method (Eq. 6,
     Nelder-Mead), each answer verified.  One untimed solve per scene first
@@ -84,16 +102,23 @@ def bench_clutter(*, seeds: int = 10, seed: int = 0) -> int:
 
     Returns:
         0 when the constraint formulation solved every target of every scene
-        with every seed, verified; 1 otherwise.  The time targets (median <= 1
-        ms per IK on every paper scene, and on a user's arm among obstacles)
-        are reported as ``[met]``/``[missed]`` and never fail it.
+        run with every seed, verified; 1 otherwise.  The time targets (median
+        <= 1 ms per IK on every paper scene, and on a user's arm among
+        obstacles) are reported as ``[met]``/``[missed]`` and never fail it;
+        with ``scenes`` they judge the scenes run only, and say so (a group
+        none of whose scenes ran has no line).
+
+    Raises:
+        InputError: A name in ``scenes`` that is not a scene of the benchmark.
     """
+    run = select_scenes(scenes)
     checks: list[Check] = []
     constraint_times: list[float] = []
     medians: dict[str, float] = {}
     print(
         f"hyperik bench clutter: {seeds} seed(s) from {seed}, per target; verified = exact SceneGraph "
         "distances to the true shapes >= the clearance asked (0 for the penalty method) and error <= tolerance"
+        + ("" if len(run) == len(SCENES) else f"; scenes run: {', '.join(run)} (of {len(SCENES)})")
     )
     header = (
         f"{'scene':<24} {'targets':>7} | {'constraint ok':>13} {'median ms':>9} {'min clr mm':>10} | "
@@ -101,7 +126,7 @@ def bench_clutter(*, seeds: int = 10, seed: int = 0) -> int:
     )
     print(header)
     print("-" * len(header))
-    for path in paper_scene_files() + user_scene_files():
+    for path in (bundled_scenario(name) for name in run):
         sc = load_scenario(path)
         arm = sc.load_arm()
         scene = build_scene(sc.obstacles)
@@ -138,8 +163,18 @@ def bench_clutter(*, seeds: int = 10, seed: int = 0) -> int:
     med = _median_ms(constraint_times)
     print("-" * len(header))
     print("the paper: < 120 s per IK")
-    targets = [Target("constraint formulation: median < 10 ms per IK", med < 10, f"{med:.2f} ms")]
-    for label, names in (("every paper scene", PAPER_SCENES), ("a user's arm among obstacles", USER_SCENES)):
+    subset = "" if len(run) == len(SCENES) else " (the scenes run)"
+    targets = [Target(f"constraint formulation{subset}: median < 10 ms per IK", med < 10, f"{med:.2f} ms")]
+    groups = (
+        ("every paper scene", "the paper scenes run", PAPER_SCENES),
+        ("a user's arm among obstacles", "the user's-arm scenes run", USER_SCENES),
+    )
+    for label, part, group in groups:
+        names = [name for name in group if name in medians]
+        if not names:
+            continue
+        if len(names) < len(group):
+            label = f"{part} ({', '.join(names)}; not {label})"
         worst = max(names, key=medians.__getitem__)
         targets.append(
             Target(
