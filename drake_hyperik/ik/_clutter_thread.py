@@ -116,9 +116,7 @@ def lay(cells, n, origin, h, target, shoulder, lengths, s0, dirs, skip, normal, 
                     break
                 else:
                     yx, yy, yz = xx + d * dirs[u, 0], xy + d * dirs[u, 1], xz + d * dirs[u, 2]
-                c = _cell(origin, h, n, yx, yy, yz)
-                if c < 0 or grid[c] < 0 or grid[c] >= best:
-                    continue
+                # The tests on the points alone first, then the grid (its reads are the lay's cache misses).
                 px, py, pz = yx - shoulder[0], yy - shoulder[1], yz - shoulder[2]
                 D = math.sqrt(px * px + py * py + pz * pz)
                 if D > total or D < 2.0 * most - total:
@@ -126,6 +124,9 @@ def lay(cells, n, origin, h, target, shoulder, lengths, s0, dirs, skip, normal, 
                 if s - 1 == s0 + 2 and D * D < near2:
                     continue  # nor the two links left, bent no more than their joint allows
                 if _bend(points, lengths, s, yx, yy, yz) < cosmin[s]:
+                    continue
+                c = _cell(origin, h, n, yx, yy, yz)
+                if c < 0 or grid[c] < 0 or grid[c] >= best:
                     continue
                 if _free_segment(grid, n, origin, h, xx, xy, xz, yx, yy, yz, sk):
                     best, bx, by, bz = grid[c], yx, yy, yz
@@ -150,9 +151,6 @@ def lay(cells, n, origin, h, target, shoulder, lengths, s0, dirs, skip, normal, 
                 yx = xx + a * wx + cs * e1x + sn * e2x
                 yy = xy + a * wy + cs * e1y + sn * e2y
                 yz = xz + a * wz + cs * e1z + sn * e2z
-                c = _cell(origin, h, n, yx, yy, yz)
-                if c < 0 or cells[c] < 0 or cells[c] >= best:
-                    continue
                 if _bend(points, lengths, s, yx, yy, yz) < cosmin[s]:
                     continue
                 fx, fy, fz = (yx - shoulder[0]) / l1, (yy - shoulder[1]) / l1, (yz - shoulder[2]) / l1
@@ -162,6 +160,9 @@ def lay(cells, n, origin, h, target, shoulder, lengths, s0, dirs, skip, normal, 
                     fx * base[0] + fy * base[1] + fz * base[2] < cosmin[s0]
                 ):
                     continue  # the bend at the shoulder
+                c = _cell(origin, h, n, yx, yy, yz)
+                if c < 0 or cells[c] < 0 or cells[c] >= best:
+                    continue
                 if _free_segment(cells, n, origin, h, xx, xy, xz, yx, yy, yz, sk) and _free_segment(
                     cells, n, origin, h, yx, yy, yz, shoulder[0], shoulder[1], shoulder[2], 0.0
                 ):
