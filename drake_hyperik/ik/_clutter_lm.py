@@ -148,8 +148,10 @@ class LmScreen:
     def random_starts(self, rng: np.random.Generator, count: int) -> np.ndarray:
         """``count`` chain starts drawn as ``ik._starts.random_configurations`` draws plant positions."""
         s = self.solver
-        Q = s.start_lo + s.start_span * rng.random((count, s.nq))
-        return np.ascontiguousarray(Q[:, s.columns])
+        Q = rng.random((count, s.nq))
+        Q *= s.start_span  # in place: the same figures as start_lo + start_span * u
+        Q += s.start_lo
+        return Q if s.identity else np.ascontiguousarray(Q[:, s.columns])
 
     def thread(self, p: np.ndarray, Qc: np.ndarray, first: int, last: int, normal: np.ndarray | None = None) -> None:
         """Rows ``first`` ... ``last - 1`` of ``Qc`` fitted to the skeleton laid through the free space to ``p``.
@@ -353,7 +355,8 @@ def _verified(problem, p: np.ndarray, q: np.ndarray, seed: int, attempts: int) -
     """An LM answer verified as a SNOPT answer is, as an ``IkResult``; None if it fails."""
     model = problem.verifier.model
     ee = model.tip_position(q)
-    err = float(np.linalg.norm(ee - p))
+    d = ee - p
+    err = math.sqrt(d.dot(d))  # as np.linalg.norm of a vector
     if err > problem.options.tolerance_m:
         return None
     held, figures = constraint_checks(model, q)
