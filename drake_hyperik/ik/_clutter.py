@@ -82,6 +82,7 @@ class ClutterProblem:
         self.model: ArmModel | None = None
         self.program = None
         self.distance_binding = None
+        self._distance_bound: tuple | None = None  # (evaluator, upper bound + slack) of distance_binding
         self.penalty_program: PenaltyProgram | None = None
         if options.formulation == "constraint":
             geometry = scene.box_geometry() if options.geometry == "boxes" else scene.exact_geometry()
@@ -310,8 +311,11 @@ class ClutterProblem:
         """Whether ``q`` keeps the formulation's own clearance (a solver may stop infeasible)."""
         if self.distance_binding is None or self._constraint_is_exact:
             return True
-        ev = self.distance_binding.evaluator()
-        return bool(np.all(ev.Eval(np.asarray(q, dtype=float)) <= ev.upper_bound() + 1e-6))  # type: ignore[operator]  # pydrake stub: shape-less ndarray
+        if self._distance_bound is None:  # the evaluator and its bound, read once (each read is a binding call)
+            ev = self.distance_binding.evaluator()
+            self._distance_bound = (ev, ev.upper_bound() + 1e-6)
+        ev, bound = self._distance_bound
+        return bool(np.all(ev.Eval(np.asarray(q, dtype=float)) <= bound))  # type: ignore[operator]  # pydrake stub: shape-less ndarray
 
     def _accept_constraint(self, q: np.ndarray) -> tuple[bool, dict]:
         # Verified = its own constraint holds (clearance to the boxes or shapes it was
