@@ -1,8 +1,9 @@
 """The free-space grid (scene._free_grid): blocked cells, erosion levels, steps from the shoulder, free segments."""
 
 import numpy as np
+import pytest
 
-from drake_hyperik.scene._free_grid import FreeGrid, free_segment
+from drake_hyperik.scene._free_grid import BLOCKED, FreeGrid, box_terms, free_segment
 
 SHOULDER = np.array([0.0, 0.0, 0.0])
 
@@ -69,3 +70,35 @@ def test_a_wall_cuts_the_space_and_segments_across_it_are_not_free():
     assert free_segment(grid.cells[0], n, o, h, 0.0, 0.0, 0.0, 0.0, 0.05, 0.02, 0.0)
     # The part within ``skip`` of the start is not tested: a start inside the wall.
     assert free_segment(grid.cells[0], n, o, h, 0.035, 0.0, 0.0, 0.0, 0.0, 0.0, 0.01)
+
+
+def test_compact_cells_hold_blocked_or_the_steps_with_a_cells_levels_side_by_side():
+    """``cells`` is BLOCKED where a level blocks a cell and its steps elsewhere, the levels of one cell adjacent in memory."""
+    lo, hi = np.array([[0.02, -0.03, -0.03]]), np.array([[0.04, 0.03, 0.03]])
+    grid = FreeGrid(SHOULDER, 0.1, lo, hi, cells=20, erosions=(2, 1, 0))
+    assert grid.cells.shape == grid.occs.shape and grid.cells.dtype == np.int16
+    expected = np.where(grid.occs != 0, BLOCKED, grid.dists)
+    assert np.array_equal(grid.cells, expected)
+    assert grid.cells.strides == (2, 2 * 3)  # level v of cell c at 2 (3 c + v) bytes
+
+
+def test_box_terms_are_the_margin_less_the_nearest_distance_and_the_way_out():
+    """box_terms gives max(margin - d) over the boxes and the unit way out of the nearest box within the margin."""
+    lo, hi = np.array([[0.0, 0.0, 0.0], [0.05, 0.0, 0.0]]), np.array([[0.01, 0.01, 0.01], [0.06, 0.02, 0.01]])
+    margin = 0.004
+    rng = np.random.default_rng(0)
+    for p in np.concatenate([rng.uniform(-0.01, 0.07, (300, 3)), [[0.005, 0.005, 0.009], [0.03, 0.5, 0.0]]]):
+        normal = np.zeros(3)
+        most = box_terms(lo, hi, p, margin, normal)
+        gap = np.maximum(np.maximum(lo - p, p - hi), 0.0)
+        d = np.linalg.norm(gap, axis=1)
+        assert most == pytest.approx(np.max(margin - d), abs=1e-15)
+        b = int(np.argmin(d))
+        if d[b] >= margin:
+            assert np.all(normal == 0.0)
+        elif d[b] > 0:
+            assert np.allclose(normal, (p - np.clip(p, lo[b], hi[b])) / d[b], atol=1e-12)
+        else:  # inside: the outward normal of the nearest face
+            depth = np.concatenate([p - lo[b], hi[b] - p])
+            f = int(np.argmin(depth))
+            assert normal[f % 3] == (-1.0 if f < 3 else 1.0) and np.count_nonzero(normal) == 1
