@@ -313,9 +313,9 @@ class ClutterProblem:
             return True
         if self._distance_bound is None:  # the evaluator and its bound, read once (each read is a binding call)
             ev = self.distance_binding.evaluator()
-            self._distance_bound = (ev, ev.upper_bound() + 1e-6)
+            self._distance_bound = (ev, np.asarray(ev.upper_bound(), dtype=float) + 1e-6)
         ev, bound = self._distance_bound
-        return bool(np.all(ev.Eval(np.asarray(q, dtype=float)) <= bound))  # type: ignore[operator]  # pydrake stub: shape-less ndarray
+        return bool(np.all(ev.Eval(np.asarray(q, dtype=float)) <= bound))
 
     def _accept_constraint(self, q: np.ndarray) -> tuple[bool, dict]:
         # Verified = its own constraint holds (clearance to the boxes or shapes it was
