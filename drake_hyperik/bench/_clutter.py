@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import statistics
+import time
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -117,7 +118,8 @@ def bench_clutter(*, seeds: int = 10, seed: int = 0, scenes: Sequence[str] | Non
     medians: dict[str, float] = {}
     print(
         f"hyperik bench clutter: {seeds} seed(s) from {seed}, per target; verified = exact SceneGraph "
-        "distances to the true shapes >= the clearance asked (0 for the penalty method) and error <= tolerance"
+        "distances to the true shapes >= the clearance asked (0 for the penalty method) and error <= tolerance; "
+        "time = the solve call's wall time (the feasibility test, the solves and the acceptance)"
         + ("" if len(run) == len(SCENES) else f"; scenes run: {', '.join(run)} (of {len(SCENES)})")
     )
     header = (
@@ -139,9 +141,10 @@ def bench_clutter(*, seeds: int = 10, seed: int = 0, scenes: Sequence[str] | Non
             times, clearances = [], []
             for s in range(seed, seed + seeds):
                 for i, p in enumerate(sc.targets_m()):
+                    t0 = time.perf_counter()  # the call's wall time: feasibility test, solves, acceptance
                     r = problem.solve(p, seed=s * 1000 + i)
+                    times.append(time.perf_counter() - t0)
                     n += 1
-                    times.append(r.solve_time_s)
                     if r.success:
                         ok += 1
                         clearances.append(r.checks["min_distance_mm"])

@@ -205,6 +205,7 @@ class ClutterProblem:
             q = None if q is None else np.asarray(q, dtype=float)
             if q is not None and (q.shape != (self.arm.num_positions,) or not np.all(np.isfinite(q))):
                 raise InputError(name, q.tolist(), f"must be {self.arm.num_positions} finite angles")
+        t0 = time.perf_counter()  # the solve's time: the feasibility test, the solves and the acceptance
         margin = o.clearance_m if o.formulation == "constraint" else 0.0
         # A solid can hold the target only if its bounding box grown by the margin does; the
         # base link's test does not depend on the target (made once, in __init__).
@@ -219,8 +220,9 @@ class ClutterProblem:
                     "(not the shape itself: try geometry: exact)"
                 )
         if reason:
-            return self.infeasible_result(p, reason, seed)
-        t0 = time.perf_counter()
+            result = self.infeasible_result(p, reason, seed)
+            result.solve_time_s = time.perf_counter() - t0
+            return result
         # The LM stage's generator is reset from the seed alone (``FastSolver.generator``: no SeedSequence).
         rng = self._screen.solver.generator(seed) if self._screen is not None else np.random.default_rng(seed)
         if o.formulation == "constraint":
@@ -240,7 +242,6 @@ class ClutterProblem:
                 )
         else:
             result = self._solve_penalty(p, rng, seed, q_seed, q_start)
-        result.solve_time_s = time.perf_counter() - t0
         # The one acceptance, from the returned joints whatever was tried (ik.acceptance).
         ok, figures = accept(self.verifier.model, result.q, self.task(p), self.verifier)
         figures = {**result.checks, **figures}
@@ -260,6 +261,7 @@ class ClutterProblem:
         err_mm = figures.get("error_mm")
         if not result.success and result.reason and err_mm is not None and err_mm <= o.tolerance_m * M_TO_MM:
             result.reason += clearance_shortfall(figures)  # at the target, but not clear: say which clearance
+        result.solve_time_s = time.perf_counter() - t0
         return result
 
     def multistart_hooks(self, p_W_target: np.ndarray):
