@@ -220,9 +220,9 @@ class ClutterProblem:
                     "(not the shape itself: try geometry: exact)"
                 )
         if reason:
-            result = self.infeasible_result(p, reason, seed)
-            result.solve_time_s = time.perf_counter() - t0
-            return result
+            infeasible = self.infeasible_result(p, reason, seed)
+            infeasible.solve_time_s = time.perf_counter() - t0
+            return infeasible
         # The LM stage's generator is reset from the seed alone (``FastSolver.generator``: no SeedSequence).
         rng = self._screen.solver.generator(seed) if self._screen is not None else np.random.default_rng(seed)
         if o.formulation == "constraint":
