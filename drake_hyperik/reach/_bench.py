@@ -1,7 +1,7 @@
 """``hyperik bench reach``: points per second of a map, serially and with 1 and 2 local Dask workers.
 
-The same small grid of a cluttered paper scene (245 points, all inside the
-reach ball) is mapped into fresh folders, each run twice and the faster
+A small grid of a cluttered paper scene -- a sub-map of the target's map
+(245 points, all inside the reach ball, none blocked) -- is mapped into fresh folders, each run twice and the faster
 kept: in this process without Dask, then on a ``LocalCluster`` of 1 and of 2
 worker processes.  Printed per run: the cluster's start time (the workers'
 imports included), the models' build (once per process, on every worker at
@@ -12,7 +12,10 @@ fraction (the points' own solve times over wall time x workers).  Then the
 target line (>= 1000 points/s per worker), where the serial run's time went
 by stage, a scaling estimate computed from those figures (Amdahl's law
 through the 2-worker speed-up), printed as the calculation, and whether the
-maps agree row for row (timings apart).  Then the capability map's (point,
+maps agree row for row (timings apart).  Then the target's whole map (the
+scene's default region, 3179 points, half of them beyond reach, a few only
+the cluttered fallback decides) once, serially, with its time by status
+(``bench_full_map``).  Then the capability map's (point,
 direction) pairs per second (``bench_capability``).
 """
 
@@ -46,7 +49,8 @@ def bench_reach(*, seed: int = 0, repeats: int = 2) -> int:
     assert settings.region_mm is not None  # BENCH_SETTINGS sets it
     runs = []
     print(
-        f"hyperik bench reach: {BENCH_SCENE}, region {list(settings.region_mm)} mm, step {settings.step_mm:g} mm, "
+        f"hyperik bench reach: {BENCH_SCENE}, a sub-map (region {list(settings.region_mm)} mm; the target's whole "
+        f"map is timed serially after), step {settings.step_mm:g} mm, "
         f"{settings.starts} multi-start starts per point ({LM_STARTS * (1 + settings.starts)} LM starts), "
         f"{settings.chunk_points} points per chunk, seed {seed}; {os.cpu_count()} CPU(s), load average "
         f"{os.getloadavg()[0]:.1f} before the runs"
@@ -144,8 +148,32 @@ def bench_reach(*, seed: int = 0, repeats: int = 2) -> int:
     )
     same = all(r[3].equals(runs[0][3]) for r in runs[1:])
     print(f"the three maps agree row for row (timings apart): {'yes' if same else 'NO'}")
+    bench_full_map(seed=seed)
     same_capability = bench_capability(seed=seed, repeats=repeats)
     return 0 if same and same_capability else 1
+
+
+def bench_full_map(*, seed: int = 0) -> None:
+    """The target's own map -- the scene's whole default region at the bench's step and starts -- serially, once."""
+    from dataclasses import replace
+
+    src = scenario_source(BENCH_SCENE)
+    settings = replace(BENCH_SETTINGS, region_mm=None, seed=seed)
+    with tempfile.TemporaryDirectory() as tmp:
+        clear_cache()
+        job, s = map_reach(src, settings, out_dir=Path(tmp) / "full", workers=0, progress=False)
+        table = read_map(Path(tmp) / "full")
+    status, t = table.column("status").to_pylist(), table.column("time_s").to_numpy()
+    by = {k: float(sum(x for x, st in zip(t, status) if st == k)) for k in sorted(set(status))}
+    seconds = point_solver(src, attempts=settings.attempts, starts=settings.starts).seconds
+    assert job.settings.region_mm is not None  # resolved by plan_map
+    print(
+        f"the target's whole map ({BENCH_SCENE}, default region {list(job.settings.region_mm)} mm, "
+        f"{settings.step_mm:g} mm, {settings.starts} starts), serial, no Dask: {s.rows_computed} points in "
+        f"{s.elapsed_s:.2f} s = {s.rows_per_s:.1f} points/s (model build {s.prepare_s:.2f} s apart); "
+        + ", ".join(f"{k} {status.count(k)} ({by[k]:.2f} s)" for k in by)
+        + f"; the fallback (the cluttered SNOPT solve) {seconds['fallback']:.2f} s of it"
+    )
 
 
 CAPABILITY_SETTINGS = ReachSettings(

@@ -52,6 +52,19 @@ from drake_hyperik.errors import HyperIkError, InputError
 SCHEDULER_ENV = "DASK_SCHEDULER_ADDRESS"
 RETRIES = 2
 CONNECT_TIMEOUT_S = 10
+# A local cluster's settings (its scheduler, client and workers; an existing cluster is used unchanged).
+# The workers' statistical profiler (a thread sampling the task's stack every 10 ms, for the dashboard's
+# profile page) is off: it takes the GIL from the points it would describe.  The periodic callbacks
+# that only feed the dashboard or warnings run less often: the event loops' health tick (20 ms by
+# default), the system monitor (500 ms) and the workers' memory check (100 ms) -- idle, they cost a
+# 1-worker cluster ~0.085 CPU s a second on this machine, ~0.016 so (measured 2026-12-17), taken
+# from the points on shared CPUs.
+LOCAL_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "500ms",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -246,11 +259,10 @@ def _client(workers: int | None, scheduler: str | None):
             ) from None
     import dask
 
-    # The workers' statistical profiler (a thread sampling the task's stack every 10 ms, for the
-    # dashboard's profile page) is off: it takes the GIL from the points it would describe.
-    with dask.config.set({"distributed.worker.profile.enabled": False}):
+    with dask.config.set(LOCAL_CONFIG):
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0")
-    return Client(cluster), cluster, f"local cluster of {workers} worker(s)"
+        client = Client(cluster)
+    return client, cluster, f"local cluster of {workers} worker(s)"
 
 
 def resolve_where(workers: int | None, scheduler: str | None) -> tuple[int | None, str | None]:
