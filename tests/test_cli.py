@@ -33,6 +33,16 @@ def test_ik_multistart_from_the_command_line():
     assert len(json.loads(r.stdout)["results"][0]["solutions"]) == 10
 
 
+def test_ik_multistart_out_of_reach_says_why_and_json_stdout_is_json_alone():
+    """A multi-start target beyond the reach is `unreachable` with its reason; with --json stdout holds only JSON."""
+    r = _hyperik("ik", "--target-mm", "18", "18", "20", "--target-mm", "0", "0", "300", "--starts", "3", "--json")
+    assert r.returncode == 1  # one target out of reach
+    solved, far = json.loads(r.stdout)["results"]
+    assert solved["success"] and len(solved["solutions"]) == 3
+    assert far["status"] == "unreachable" and "beyond the arm's reach" in far["reason"] and far["seed"] == 1
+    assert far["solutions"] == [] and "kernels ready" in r.stderr
+
+
 def test_bad_scenario_exits_2_without_traceback(tmp_path):
     """A scenario with an unknown key fails with exit 2 and a one-line message naming file and field."""
     bad = tmp_path / "bad.yaml"
@@ -70,6 +80,23 @@ def test_run_writes_results_plots_and_html(tmp_path):
     html = (d / "view.html").read_text()
     assert "<html" in html.lower() and len(html) > 10000
     assert "mini" in r.stdout  # the summary table
+
+
+def test_no_plots_writes_results_and_csv_but_no_png(tmp_path):
+    """`hyperik run --no-plots` writes results.json, the paths' CSV files and the page, and no PNG file at all."""
+    sc = tmp_path / "mini.yaml"
+    sc.write_text(
+        "targets_mm: [[18, 18, 20]]\n"
+        "paths: [{name: l, kind: line, points_mm: [[18, 18, 20], [20, 18, 20]], waypoints: 5}]\n"
+    )
+    assert _main("run", sc, "--out", tmp_path / "out", "--no-html", "--no-plots") == 0
+    d = tmp_path / "out" / "mini"
+    res = json.loads((d / "results.json").read_text())
+    assert res["targets"][0]["success"]
+    files = res["paths"][0]["files"]
+    assert files and not any(name.endswith(".png") for name in files.values())
+    assert all((d / name).is_file() for name in files.values())
+    assert not list((tmp_path / "out").rglob("*.png")) and (tmp_path / "out" / "index.html").is_file()
 
 
 def _main(*args):

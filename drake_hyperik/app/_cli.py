@@ -63,7 +63,7 @@ def _cmd_run(args) -> int:
     if not paths:
         raise InputError("scenario", "scenarios/", "holds no *.yaml scenario files")
     out = out_dir("--out", args.out)
-    return run_scenarios(paths, out_dir=out, html=not args.no_html, quick=args.quick)
+    return run_scenarios(paths, out_dir=out, html=not args.no_html, quick=args.quick, plots=not args.no_plots)
 
 
 def _cmd_ik(args) -> int:
@@ -106,7 +106,7 @@ def _cmd_bench(args) -> int:
     if args.what == "clutter":
         from drake_hyperik.bench._clutter import bench_clutter
 
-        return bench_clutter(seeds=args.seeds, seed=args.seed)
+        return bench_clutter(seeds=args.seeds, seed=args.seed, scenes=args.scene)
     from drake_hyperik.bench._paths import bench_main as bench_paths
 
     return bench_paths(seed=args.seed)
@@ -224,6 +224,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="out", help="output folder (one subfolder per scenario)")
     p.add_argument("--no-html", action="store_true", help="skip the Meshcat HTML views")
     p.add_argument("--quick", action="store_true", help="fewer starts and sweeps (for tests)")
+    p.add_argument(
+        "--no-plots", action="store_true", help="skip the PNG plots (results.json, CSV files and the page stay)"
+    )
 
     p = add_command(sub, "ik", "solve IK for targets given on the command line", _cmd_ik)
     p.add_argument(
@@ -306,6 +309,13 @@ def _parser() -> argparse.ArgumentParser:
     b = add_command(what, "clutter", "IK in clutter: penalty vs constraint formulations", _cmd_bench)
     b.add_argument("--seeds", type=int_in(1, MAX_SEEDS), default=10, help="seeds per scene and method")
     b.add_argument("--seed", **seed)
+    b.add_argument(
+        "--scene",
+        action="append",
+        metavar="NAME",
+        help="only this scene (repeatable; the verdicts then judge the scenes run): "
+        "fig12_three_spheres ... fig17_frame, arm7_cell, snake_cell",
+    )
     b = add_command(what, "paths", "redundancy resolution along the paper's paths", _cmd_bench)
     b.add_argument("--seed", **seed)
     b = add_command(what, "scale", "one IK and the batch over DOF 9/17/33/65, and obstacles 1 to 200", _cmd_bench)

@@ -82,6 +82,7 @@ class ClutterProblem:
         self.model: ArmModel | None = None
         self.program = None
         self.distance_binding = None
+        self._distance_bound: tuple | None = None  # (evaluator, upper bound + slack) of distance_binding
         self.penalty_program: PenaltyProgram | None = None
         if options.formulation == "constraint":
             geometry = scene.box_geometry() if options.geometry == "boxes" else scene.exact_geometry()
@@ -204,6 +205,7 @@ class ClutterProblem:
             q = None if q is None else np.asarray(q, dtype=float)
             if q is not None and (q.shape != (self.arm.num_positions,) or not np.all(np.isfinite(q))):
                 raise InputError(name, q.tolist(), f"must be {self.arm.num_positions} finite angles")
+        t0 = time.perf_counter()  # the solve's time: the feasibility test, the solves and the acceptance
         margin = o.clearance_m if o.formulation == "constraint" else 0.0
         # A solid can hold the target only if its bounding box grown by the margin does; the
         # base link's test does not depend on the target (made once, in __init__).
@@ -218,8 +220,9 @@ class ClutterProblem:
                     "(not the shape itself: try geometry: exact)"
                 )
         if reason:
-            return self.infeasible_result(p, reason, seed)
-        t0 = time.perf_counter()
+            infeasible = self.infeasible_result(p, reason, seed)
+            infeasible.solve_time_s = time.perf_counter() - t0
+            return infeasible
         # The LM stage's generator is reset from the seed alone (``FastSolver.generator``: no SeedSequence).
         rng = self._screen.solver.generator(seed) if self._screen is not None else np.random.default_rng(seed)
         if o.formulation == "constraint":
@@ -239,7 +242,6 @@ class ClutterProblem:
                 )
         else:
             result = self._solve_penalty(p, rng, seed, q_seed, q_start)
-        result.solve_time_s = time.perf_counter() - t0
         # The one acceptance, from the returned joints whatever was tried (ik.acceptance).
         ok, figures = accept(self.verifier.model, result.q, self.task(p), self.verifier)
         figures = {**result.checks, **figures}
@@ -259,6 +261,7 @@ class ClutterProblem:
         err_mm = figures.get("error_mm")
         if not result.success and result.reason and err_mm is not None and err_mm <= o.tolerance_m * M_TO_MM:
             result.reason += clearance_shortfall(figures)  # at the target, but not clear: say which clearance
+        result.solve_time_s = time.perf_counter() - t0
         return result
 
     def multistart_hooks(self, p_W_target: np.ndarray):
@@ -310,8 +313,11 @@ class ClutterProblem:
         """Whether ``q`` keeps the formulation's own clearance (a solver may stop infeasible)."""
         if self.distance_binding is None or self._constraint_is_exact:
             return True
-        ev = self.distance_binding.evaluator()
-        return bool(np.all(ev.Eval(np.asarray(q, dtype=float)) <= ev.upper_bound() + 1e-6))  # type: ignore[operator]  # pydrake stub: shape-less ndarray
+        if self._distance_bound is None:  # the evaluator and its bound, read once (each read is a binding call)
+            ev = self.distance_binding.evaluator()
+            self._distance_bound = (ev, np.asarray(ev.upper_bound(), dtype=float) + 1e-6)
+        ev, bound = self._distance_bound
+        return bool(np.all(ev.Eval(np.asarray(q, dtype=float)) <= bound))
 
     def _accept_constraint(self, q: np.ndarray) -> tuple[bool, dict]:
         # Verified = its own constraint holds (clearance to the boxes or shapes it was
