@@ -62,6 +62,22 @@ def test_background_solves_hand_back_every_target_once_as_lm_solve_many(arm7):
     assert all((starts == 1).all() for *_, starts in parts)
 
 
+def test_background_runs_hold_at_least_the_asked_targets_but_the_blocks_last(arm7):
+    """With ``least=32`` every handed run but each block's last holds >= 32 targets, and the answers are the same."""
+    rng = np.random.default_rng(9)
+    P = tip_positions(arm7, random_configurations(arm7.arm, rng, 203))
+    S = random_configurations(arm7.arm, rng, 203)
+    parts = list(solve_in_background(arm7, P, S, max_iterations=30, converge_m=1e-13, workers=2, least=32))
+    ends = {s + len(q) for s, q, *_ in parts}
+    block_ends = set(np.linspace(0, 203, 3).astype(int)[1:].tolist())  # the two workers' blocks, as cut
+    assert all(len(q) >= 32 or s + len(q) in block_ends for s, q, *_ in parts) and block_ends <= ends
+    got = np.empty_like(S)
+    for s, q, *_ in parts:
+        got[s : s + len(q)] = q
+    Q_ref, _, _ = lm_solve_many(arm7, P, S, max_iterations=30, converge_m=1e-13)
+    assert np.array_equal(got, Q_ref) and sum(len(q) for _, q, *_ in parts) == 203
+
+
 def test_an_error_in_the_worker_is_raised_in_the_caller(paper_model, monkeypatch):
     """An exception inside the worker thread's solve ends the generator by raising it in the caller's thread."""
 

@@ -227,11 +227,17 @@ def solve_batch(
     iters, attempts = np.empty(N, dtype=np.int64), np.empty(N, dtype=np.int64)
     # 1. The kernel solves the next targets while this thread verifies those done by Drake FK.
     its, conv = max_iterations, converge_m
+    copies = batch_copies(model, N)
     if workers > 0:
-        parts = solve_in_background(model, P, Q0, max_iterations=its, converge_m=conv, workers=workers, segment=segment)
+        # Runs of whole chunks of the copies' plant (at least 32 targets): one verification call each.
+        least = max(32, copies.copies) if copies is not None else 32
+        if copies is not None:
+            least = -(-least // copies.copies) * copies.copies
+        parts = solve_in_background(
+            model, P, Q0, max_iterations=its, converge_m=conv, workers=workers, segment=segment, least=least
+        )
     else:
         parts = iter([(0, *solve_chained(model, P, Q0, max_iterations=its, converge_m=conv, segment=segment))])
-    copies = batch_copies(model, N)
     for s, q, e_raw, it, starts in parts:
         e = s + len(q)
         Q[s:e], raw[s:e], iters[s:e], attempts[s:e] = q, e_raw, it, starts

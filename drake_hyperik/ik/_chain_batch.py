@@ -219,6 +219,7 @@ def solve_in_background(
     converge_m: float,
     workers: int = 1,
     segment: int = 1,
+    least: int = 1,
 ) -> Iterator[tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
     """LM solves of targets ``P`` (N, 3) from plant starts ``Q0`` (N, nq) in worker threads, handed back as they finish.
 
@@ -228,7 +229,8 @@ def solve_in_background(
     answers do not depend on the number of workers) and counts the targets it
     has done; this generator hands over every finished run of targets when the
     caller asks for the next one, so the caller's thread verifies answers while
-    the workers solve.
+    the workers solve.  A run is handed over once it holds ``least`` targets
+    (or its block is done): the caller's cost per run is paid over that many.
 
     Yields:
         ``(start, q, err, iterations, starts)``: targets ``start ... start + len(q) - 1``
@@ -276,7 +278,7 @@ def solve_in_background(
             fresh = False
             for b, (lo, _) in enumerate(blocks):
                 done = int(progress[b])
-                if done > handed[b]:
+                if done - handed[b] >= least or (done > handed[b] and lo + done >= blocks[b][1]):
                     fresh = True
                     s, e = lo + handed[b], lo + done
                     q = Q[s:e].copy()
