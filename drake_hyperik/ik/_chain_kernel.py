@@ -71,6 +71,28 @@ def cholesky_solve(A, b, k):
     return True
 
 
+def _solve3(m00, m01, m02, m11, m12, m22, lam2, e):
+    """``(ok, y)`` of (M + lam2 I) y = e for the symmetric 3x3 M (its upper entries) in closed form; ok False if singular."""
+    m00, m11, m22 = m00 + lam2, m11 + lam2, m22 + lam2
+    c00 = m11 * m22 - m12 * m12
+    c01 = m02 * m12 - m01 * m22
+    c02 = m01 * m12 - m02 * m11
+    c11 = m00 * m22 - m02 * m02
+    c12 = m01 * m02 - m00 * m12
+    c22 = m00 * m11 - m01 * m01
+    det = m00 * c00 + m01 * c01 + m02 * c02
+    if not det > 0.0:
+        return False, 0.0, 0.0, 0.0
+    inv = 1.0 / det
+    e0, e1, e2 = e[0], e[1], e[2]
+    return (
+        True,
+        (c00 * e0 + c01 * e1 + c02 * e2) * inv,
+        (c01 * e0 + c11 * e1 + c12 * e2) * inv,
+        (c02 * e0 + c12 * e1 + c22 * e2) * inv,
+    )
+
+
 def damped_step(J, e, mode, lam2, free, A, y, dq):
     """dq (n,) = the damped least-squares step on the free columns (``free`` 1.0 / 0.0); False if singular."""
     n = dq.shape[0]
@@ -90,21 +112,9 @@ def damped_step(J, e, mode, lam2, free, A, y, dq):
                 m11 += j1 * j1
                 m12 += j1 * j2
                 m22 += j2 * j2
-        m00, m11, m22 = m00 + lam2, m11 + lam2, m22 + lam2
-        c00 = m11 * m22 - m12 * m12
-        c01 = m02 * m12 - m01 * m22
-        c02 = m01 * m12 - m02 * m11
-        c11 = m00 * m22 - m02 * m02
-        c12 = m01 * m02 - m00 * m12
-        c22 = m00 * m11 - m01 * m01
-        det = m00 * c00 + m01 * c01 + m02 * c02
-        if not det > 0.0:
+        ok, y0, y1, y2 = _solve3(m00, m01, m02, m11, m12, m22, lam2, e)
+        if not ok:
             return False
-        inv = 1.0 / det
-        e0, e1, e2 = e[0], e[1], e[2]
-        y0 = (c00 * e0 + c01 * e1 + c02 * e2) * inv
-        y1 = (c01 * e0 + c11 * e1 + c12 * e2) * inv
-        y2 = (c02 * e0 + c12 * e1 + c22 * e2) * inv
         for c in range(n):
             dq[c] = (J[0, c] * y0 + J[1, c] * y1 + J[2, c] * y2) if free[c] != 0.0 else 0.0
         return True
@@ -179,21 +189,9 @@ def _box_step_position(J, e, lam2, q, lo, hi, free, A, y, dq):
                     dq[c] = 0.0
                     dropped = True
         else:
-            m00, m11, m22 = m00 + lam2, m11 + lam2, m22 + lam2
-            c00 = m11 * m22 - m12 * m12
-            c01 = m02 * m12 - m01 * m22
-            c02 = m01 * m12 - m02 * m11
-            c11 = m00 * m22 - m02 * m02
-            c12 = m01 * m02 - m00 * m12
-            c22 = m00 * m11 - m01 * m01
-            det = m00 * c00 + m01 * c01 + m02 * c02
-            if not det > 0.0:
+            ok, y0, y1, y2 = _solve3(m00, m01, m02, m11, m12, m22, lam2, e)
+            if not ok:
                 return False
-            inv = 1.0 / det
-            e0, e1, e2 = e[0], e[1], e[2]
-            y0 = (c00 * e0 + c01 * e1 + c02 * e2) * inv
-            y1 = (c01 * e0 + c11 * e1 + c12 * e2) * inv
-            y2 = (c02 * e0 + c12 * e1 + c22 * e2) * inv
             for c in range(n):
                 d = 0.0
                 if free[c] != 0.0:
@@ -429,6 +427,7 @@ if not os.environ.get("DRAKE_HYPERIK_NO_NUMBA"):
         # then hold them without counts).  The same arithmetic: bit-identical answers.
         _jit = numba.njit(**NO_REFCOUNTS)
         cholesky_solve = _jit(cholesky_solve)
+        _solve3 = _jit(_solve3)
         damped_step = _jit(damped_step)
         _box_step_position = _jit(_box_step_position)
         box_step = _jit(box_step)
