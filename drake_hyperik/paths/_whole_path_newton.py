@@ -216,16 +216,15 @@ def _linearise(pb: _Problem, Q, lam, active, nu, bounds=frozenset()):
         m_k, dm_k = pb.margin(Q[k], True)
         A[k, 3], ce[k, 3], rows[k] = dm_k, m_k, 4
         labels[(k, 3)] = k
-    for b in sorted(bounds):
-        k = b[0]
-        ce[k, rows[k]], A[k, rows[k]] = pb.bound(Q, b)
-        labels[(k, int(rows[k]))] = b
-        rows[k] += 1
-    for k in active:
         if nu.get(k, 0.0) != 0.0:  # the margin's curvature, by forward differences of its gradient
             eps = 1e-4  # distance gradients are GJK-accurate to ~1e-6: a wide stencil
             Hm = np.array([(pb.margin(Q[k] + eps * e, True)[1] - dm_k) / eps for e in np.eye(n)])
             Wd[k] = Wd[k] + nu[k] * 0.5 * (Hm + Hm.T)
+    for b in sorted(bounds):  # the joint bounds' rows after the position's and the margin's
+        k = b[0]
+        ce[k, rows[k]], A[k, rows[k]] = pb.bound(Q, b)
+        labels[(k, int(rows[k]))] = b
+        rows[k] += 1
     return c, g, Wd, A, ce, rows, labels
 
 
@@ -312,6 +311,27 @@ def _line_search(pb: _Problem, Q, dq, mu, active, bounds=frozenset()):
     return None, alpha, blocking
 
 
+def _hold_on(pb: _Problem, blocking, active: set, bounds: set) -> bool:
+    """Add the margins (waypoint ``k``) and joint bounds (``(k, j, side)``) of ``blocking`` to the active sets,
+    each only while its waypoint keeps a free direction (fewer constraint rows than joints: with as many,
+    the rows are near dependent and the step blows up); whether any was added."""
+    rows = 3 + np.zeros(pb.N, dtype=np.int64)
+    for k in active:
+        rows[k] += 1
+    for b in bounds:
+        rows[b[0]] += 1
+    added = False
+    for x in sorted(
+        blocking, key=lambda x: x if isinstance(x, tuple) else (x, -1, 0)
+    ):  # a margin first, at its waypoint
+        k = x[0] if isinstance(x, tuple) else x
+        if rows[k] + 1 < pb.arm.num_positions:
+            (bounds if isinstance(x, tuple) else active).add(x)
+            rows[k] += 1
+            added = True
+    return added
+
+
 def newton_whole_path(
     arm: Arm | ArmModel,
     waypoints_m: np.ndarray,
@@ -380,11 +400,8 @@ def newton_whole_path(
         release = {k for k in active if nu_new[k] > 1e-12}  # m >= 0 needs a multiplier <= 0
         release_bounds = {b for b in bounds if b[2] != 0 and of[b] > 1e-12}  # as h >= 0; holds stay
         accepted, alpha, blocking = _line_search(pb, Q, dq, mu, active, bounds)
-        if accepted is None and blocking and replans < 10 * N:
-            # The step ran into these margins and joint bounds: keep them on the boundary.
-            active |= {b for b in blocking if not isinstance(b, tuple)}
-            bounds |= {b for b in blocking if isinstance(b, tuple)}
-            replans += 1
+        if accepted is None and blocking and replans < 10 * N and _hold_on(pb, blocking, active, bounds):
+            replans += 1  # the step ran into these margins and joint bounds: now kept on the boundary
             it -= 1
             continue
         if accepted is None:
