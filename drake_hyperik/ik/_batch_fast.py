@@ -229,10 +229,9 @@ def solve_batch(
     its, conv = max_iterations, converge_m
     copies = batch_copies(model, N)
     if workers > 0:
-        # Runs of whole chunks of the copies' plant (at least 32 targets): one verification call each.
-        least = max(32, copies.copies) if copies is not None else 32
-        if copies is not None:
-            least = -(-least // copies.copies) * copies.copies
+        # Runs of whole chunks of the copies' plant, at least 32 targets: one verification call each.
+        k = copies.copies if copies is not None else 1
+        least = -(-32 // k) * k
         parts = solve_in_background(
             model, P, Q0, max_iterations=its, converge_m=conv, workers=workers, segment=segment, least=least
         )
