@@ -230,8 +230,8 @@ def solve_batch(
     copies = batch_copies(model, N)
     if workers > 0:
         # Runs of whole chunks of the copies' plant, at least 32 targets: one verification call each.
-        k = copies.copies if copies is not None else 1
-        least = -(-32 // k) * k
+        per = copies.copies if copies is not None else 1
+        least = -(-32 // per) * per
         parts = solve_in_background(
             model, P, Q0, max_iterations=its, converge_m=conv, workers=workers, segment=segment, least=least
         )
