@@ -78,6 +78,25 @@ def test_background_runs_hold_at_least_the_asked_targets_but_the_blocks_last(arm
     assert np.array_equal(got, Q_ref) and sum(len(q) for _, q, *_ in parts) == 203
 
 
+def test_the_callers_own_targets_are_whole_segments_handed_first_with_the_same_answers(arm7):
+    """With ``here=20`` and segments of 16 the caller's thread solves targets 0-31 (two segments), handed first,
+    and every answer, error and step count equals solve_chained's in one thread."""
+    rng = np.random.default_rng(11)
+    P = tip_positions(arm7, random_configurations(arm7.arm, rng, 150))
+    P = P[chain_batch.space_filling_order(P)]
+    S = random_configurations(arm7.arm, rng, 150)
+    parts = list(
+        solve_in_background(arm7, P, S, max_iterations=30, converge_m=1e-13, workers=2, segment=16, least=8, here=20)
+    )
+    assert parts[0][0] == 0 and len(parts[0][1]) == 32
+    got_q, got_e, got_it = np.empty_like(S), np.empty(150), np.empty(150, dtype=np.int64)
+    for s, q, e, it, _ in parts:
+        got_q[s : s + len(q)], got_e[s : s + len(q)], got_it[s : s + len(q)] = q, e, it
+    Q, err, steps, _ = chain_batch.solve_chained(arm7, P, S, max_iterations=30, converge_m=1e-13, segment=16)
+    assert np.array_equal(got_q, Q) and np.array_equal(got_e, err) and np.array_equal(got_it, steps)
+    assert sum(len(q) for _, q, *_ in parts) == 150
+
+
 def test_an_error_in_the_worker_is_raised_in_the_caller(paper_model, monkeypatch):
     """An exception inside the worker thread's solve ends the generator by raising it in the caller's thread."""
 

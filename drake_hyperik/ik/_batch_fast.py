@@ -229,11 +229,12 @@ def solve_batch(
     its, conv = max_iterations, converge_m
     copies = batch_copies(model, N)
     if workers > 0:
-        # Runs of whole chunks of the copies' plant, at least 32 targets: one verification call each.
+        # Runs of whole chunks of the copies' plant, at least 32 targets: one verification call each;
+        # this thread solves the first run itself while the workers start.
         per = copies.copies if copies is not None else 1
         least = -(-32 // per) * per
         parts = solve_in_background(
-            model, P, Q0, max_iterations=its, converge_m=conv, workers=workers, segment=segment, least=least
+            model, P, Q0, max_iterations=its, converge_m=conv, workers=workers, segment=segment, least=least, here=least
         )
     else:
         parts = iter([(0, *solve_chained(model, P, Q0, max_iterations=its, converge_m=conv, segment=segment))])

@@ -7,9 +7,10 @@
 * :func:`joint_distances` -- wrapped joint-space distances between two sets
   of configurations (the multi-start's start filters and merge).
 * :func:`solve_in_background` -- the LM solves of a batch, one compiled call
-  per worker thread (the kernel releases the GIL), the targets done handed
-  back as they finish, so the caller verifies them by Drake forward kinematics
-  while the kernel solves the next ones.  The answers do not depend on when
+  per worker thread (threads kept for the process, ``_pool``; the kernel
+  releases the GIL), the targets done handed back as they finish, so the
+  caller verifies them by Drake forward kinematics while the kernel solves the
+  next ones; the caller's thread solves the first run itself meanwhile.  The answers do not depend on when
   they are handed back: every target is solved from its own start, and what is
   handed back is a copy taken after its solve ended.
 
@@ -22,6 +23,7 @@ import math
 import threading
 import time
 from collections.abc import Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
 
 import numpy as np
 
@@ -30,7 +32,26 @@ from drake_hyperik.ik._fast import fast_solver
 from drake_hyperik.ik._packed_chain import kernel_settings, work_buffer
 
 _TWO_PI = 2.0 * math.pi
-_POLL_S = 100e-6  # how long the verifying thread waits when no target is done yet (~15 targets solved meanwhile)
+_POLL_S = 20e-6
+"""How long the verifying thread waits when no run is ready (Linux's 50 us timer slack makes it ~70 us: ~25 targets solved)."""
+
+_POOL: list[tuple[int, ThreadPoolExecutor]] = []  # (threads, the executor): at most one
+_POOL_LOCK = threading.Lock()
+
+
+def _pool(workers: int) -> ThreadPoolExecutor:
+    """The process's kept LM worker threads, at least ``workers`` of them (started at first use).
+
+    A thread started per batch cost ~0.1-0.2 ms before its first solve, the
+    time of ~50 targets; a kept thread takes a job in ~20 us.  The threads are
+    idle between batches (blocked on the executor's queue, no CPU).
+    """
+    with _POOL_LOCK:
+        if not _POOL or _POOL[0][0] < workers:
+            if _POOL:
+                _POOL.pop()[1].shutdown(wait=False)  # its running jobs finish; its threads then end
+            _POOL.append((workers, ThreadPoolExecutor(max_workers=workers, thread_name_prefix="hyperik-batch-lm")))
+        return _POOL[0][1]
 
 
 def _tip_positions(geom, Q, out, J, aw, ow, pose):
@@ -220,85 +241,89 @@ def solve_in_background(
     workers: int = 1,
     segment: int = 1,
     least: int = 1,
+    here: int = 0,
 ) -> Iterator[tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
     """LM solves of targets ``P`` (N, 3) from plant starts ``Q0`` (N, nq) in worker threads, handed back as they finish.
 
-    Each of ``workers`` threads makes one compiled call over its own
-    contiguous block of targets (no GIL needed until it returns; blocks are
-    whole segments of ``segment`` targets, chained as ``_lm_counted`` says, so the
-    answers do not depend on the number of workers) and counts the targets it
-    has done; this generator hands over every finished run of targets when the
-    caller asks for the next one, so the caller's thread verifies answers while
-    the workers solve.  A run is handed over once it holds ``least`` targets
-    (or its block is done): the caller's cost per run is paid over that many.
+    Each of ``workers`` kept threads (``_pool``) makes one compiled call over
+    its own contiguous block of targets (no GIL needed until it returns; blocks
+    are whole segments of ``segment`` targets, chained as ``_lm_counted`` says,
+    so the answers do not depend on the number of workers) and counts the
+    targets it has done; this generator hands over every finished run of
+    targets when the caller asks for the next one, so the caller's thread
+    verifies answers while the workers solve.  A run is handed over once it
+    holds ``least`` targets (or its block is done): the caller's cost per run
+    is paid over that many.  The first ``here`` targets (rounded up to whole
+    segments) are solved in the caller's thread while the workers start, and
+    handed over first: the caller has answers to verify at once.
 
     Yields:
         ``(start, q, err, iterations, starts)``: targets ``start ... start + len(q) - 1``
-        done, each target once (in order within a worker's block): plant
+        done, each target once (in order within a block): plant
         positions (a copy, taken after the target was done), the kernel's own
-        position error (m), its steps and the starts it used.  Each worker has its own work
+        position error (m), its steps and the starts it used.  Each block has its own work
         buffer: the model's ``FastSolver`` stays free for the caller.
     """
     solver, P, Qc, settings = _prepared(model, P, Q0, max_iterations, converge_m)
     segment = max(1, int(segment))
     Q, out = np.empty_like(Qc), np.zeros((len(P), 4))
-    segments = -(-len(P) // segment)
-    cuts = np.linspace(0, segments, max(1, min(int(workers), segments)) + 1).astype(int) * segment
+    first = min(len(P), -(-max(0, int(here)) // segment) * segment)  # the caller's own targets: whole segments
+    segments = -(-(len(P) - first) // segment)
+    cuts = first + np.linspace(0, segments, max(1, min(int(workers), segments)) + 1).astype(int) * segment
     bounds = np.minimum(cuts, len(P)).tolist()
-    blocks = list(zip(bounds[:-1], bounds[1:]))
-    progress = np.zeros(len(blocks), dtype=np.int64)  # targets done in each block
-    failed: list[BaseException] = []
+    blocks = [(lo, hi) for lo, hi in zip(bounds[:-1], bounds[1:]) if hi > lo]
+    progress = np.zeros(len(blocks) + 1, dtype=np.int64)  # targets done in each block; the last: the caller's
+    m = len(solver.chain.axes)
 
     def run(b, lo, hi):
-        try:
-            _lm_counted(
-                solver.geom,
-                solver.limits,
-                P[lo:hi],
-                Qc[lo:hi],
-                Q[lo:hi],
-                out[lo:hi],
-                work_buffer(solver.n, len(solver.chain.axes)),
-                settings,
-                segment,
-                progress[b : b + 1],
-            )
-        except BaseException as error:  # noqa: BLE001 -- raised in the caller's thread
-            failed.append(error)
+        _lm_counted(
+            solver.geom,
+            solver.limits,
+            P[lo:hi],
+            Qc[lo:hi],
+            Q[lo:hi],
+            out[lo:hi],
+            work_buffer(solver.n, m),
+            settings,
+            segment,
+            progress[b : b + 1],
+        )
 
-    threads = [
-        threading.Thread(target=run, args=(b, lo, hi), name=f"hyperik-batch-lm-{b}", daemon=True)
-        for b, (lo, hi) in enumerate(blocks)
-    ]
-    for t in threads:
-        t.start()
+    def handed_over(s: int, e: int):
+        q = Q[s:e].copy()
+        return (
+            s,
+            (q if solver.identity else _to_plant(solver, q)),
+            np.sqrt(out[s:e, 0]),
+            out[s:e, 2].astype(np.int64),
+            out[s:e, 3].astype(np.int64),
+        )
+
+    pool = _pool(len(blocks)) if blocks else None
+    jobs: list[Future] = [pool.submit(run, b, lo, hi) for b, (lo, hi) in enumerate(blocks)] if pool else []
     try:
+        if first:
+            run(len(blocks), 0, first)
+            yield handed_over(0, first)
         handed = [0] * len(blocks)
-        while not failed and any(lo + h < hi for (lo, hi), h in zip(blocks, handed)):
+        while any(lo + h < hi for (lo, hi), h in zip(blocks, handed)):
             fresh = False
-            for b, (lo, _) in enumerate(blocks):
+            for b, (lo, hi) in enumerate(blocks):
                 done = int(progress[b])
-                if done - handed[b] >= least or (done > handed[b] and lo + done >= blocks[b][1]):
+                if done - handed[b] >= least or (done > handed[b] and lo + done >= hi):
                     fresh = True
                     s, e = lo + handed[b], lo + done
-                    q = Q[s:e].copy()
                     handed[b] = done
-                    yield (
-                        s,
-                        (q if solver.identity else _to_plant(solver, q)),
-                        np.sqrt(out[s:e, 0]),
-                        out[s:e, 2].astype(np.int64),
-                        out[s:e, 3].astype(np.int64),
-                    )
+                    yield handed_over(s, e)
             if not fresh:
-                if not any(t.is_alive() for t in threads) and list(progress) == handed:
-                    break
+                errors = [j.exception() for j in jobs if j.done()]
+                error = next((x for x in errors if x is not None), None)
+                if error is not None:
+                    raise error
                 time.sleep(_POLL_S)  # lets the workers run; they need no GIL until they return
     finally:
-        for t in threads:
-            t.join()
-    if failed:
-        raise failed[0]
+        for j in jobs:
+            j.exception()  # waits for the job: a generator closed early still ends its workers' solves
 
 
 def _to_plant(solver, Qc: np.ndarray) -> np.ndarray:
