@@ -39,3 +39,13 @@ def test_one_scene_alone_is_timed_and_the_verdicts_say_they_judge_it_only(capsys
     assert any("the paper scenes run (fig12_three_spheres; not every paper scene)" in ln for ln in verdicts)
     assert not any("every paper scene:" in ln or "user's arm" in ln for ln in verdicts)
     assert any("(the scenes run)" in ln for ln in verdicts)
+
+
+def test_a_scene_with_poses_prints_its_pose_row_with_the_stage_and_the_program(capsys):
+    """snake_cell's pose is timed with the pose LM stage and by the program alone, and its verification line is printed."""
+    assert bench_clutter(seeds=1, scenes=["snake_cell"]) == 0
+    out = capsys.readouterr().out
+    assert "6-D poses among obstacles" in out
+    row = next(ln for ln in out.splitlines() if ln.startswith("snake_cell") and ln.split()[1] == "1")
+    assert row.split()[3] == "1/1" and row.split()[5] != "nan"
+    assert "[verified] snake_cell: 6-D poses among obstacles, every pose solved and verified: 1/1" in out

@@ -19,9 +19,11 @@ from pathlib import Path
 from drake_hyperik.bench._targets import Check, Target, print_checks, print_targets
 from drake_hyperik.errors import InputError
 from drake_hyperik.ik._clutter import FORMULATIONS, build_clutter
+from drake_hyperik.ik._clutter_pose import solve_pose
 from drake_hyperik.ik._result import IkResult
 from drake_hyperik.resources import bundled_scenario
 from drake_hyperik.scenario._load import load_scenario
+from drake_hyperik.scenario._model import pose_targets
 from drake_hyperik.scenario._options import clutter_options
 from drake_hyperik.scene._obstacles import build_scene
 
@@ -163,8 +165,9 @@ def bench_clutter(*, seeds: int = 10, seed: int = 0, scenes: Sequence[str] | Non
             f"{path.stem:<24} {len(sc.targets_mm):>7} | {c[0]:>6}/{c[1]:<6} {c[2]:>9.2f} {c[3]:>10.3f} | "
             f"{pn[0]:>4}/{pn[1]:<5} {pn[2]:>9.1f} {pn[3]:>10.3f} | {ratio:>9.0f}x"
         )
-    med = _median_ms(constraint_times)
     print("-" * len(header))
+    checks += _bench_poses(run, seeds=seeds, seed=seed)
+    med = _median_ms(constraint_times)
     print("the paper: < 120 s per IK")
     subset = "" if len(run) == len(SCENES) else " (the scenes run)"
     targets = [Target(f"constraint formulation{subset}: median < 10 ms per IK", med < 10, f"{med:.2f} ms")]
@@ -188,3 +191,61 @@ def bench_clutter(*, seeds: int = 10, seed: int = 0, scenes: Sequence[str] | Non
         )
     print_targets(targets)
     return print_checks(checks)
+
+
+def _bench_poses(run: Sequence[str], *, seeds: int, seed: int) -> list[Check]:
+    """The 6-D poses of the scenes run that have some: the pose LM stage first (the default) vs the program alone.
+
+    Each pose ``seeds`` times (seeds ``seed * 1000 + i``), constraint
+    formulation, every answer through the one acceptance; one untimed solve
+    per scene and way first.  Returns one check per scene: every pose solved
+    and verified with the stage.
+    """
+    checks: list[Check] = []
+    # (scene, poses, then per way: (verified, solves, median ms, least clearance mm, answered by lm))
+    rows: list[tuple[str, int, tuple[int, int, float, float, int], tuple[int, int, float, float, int]]] = []
+    for path in (bundled_scenario(name) for name in run):
+        sc = load_scenario(path)
+        poses = pose_targets(sc)
+        if not poses:
+            continue
+        problem = build_clutter(sc.load_arm(), build_scene(sc.obstacles), clutter_options(sc))
+        figures: list[tuple[int, int, float, float, int]] = []
+        for stage in (True, False):
+            solve_pose(problem, poses[0], seed=10**6, lm_stage=stage)  # warm-up, untimed
+            ok, times, clearances, by_lm = 0, [], [], 0
+            for s in range(seed, seed + seeds):
+                for i, target in enumerate(poses):
+                    t0 = time.perf_counter()
+                    r = solve_pose(problem, target, seed=s * 1000 + i, lm_stage=stage)
+                    times.append(time.perf_counter() - t0)
+                    if r.success:
+                        ok += 1
+                        by_lm += r.solver == "lm"
+                        clearances.append(r.checks["min_distance_mm"])
+            figures.append((ok, len(times), _median_ms(times), min(clearances, default=math.nan), by_lm))
+        rows.append((path.stem, len(poses), figures[0], figures[1]))
+        checks.append(
+            Check(
+                f"{path.stem}: 6-D poses among obstacles, every pose solved and verified",
+                figures[0][0] == figures[0][1],
+                f"{figures[0][0]}/{figures[0][1]}",
+            )
+        )
+    if rows:
+        print(
+            "6-D poses among obstacles (constraint formulation), per pose: the pose LM stage first (default) vs the program alone"
+        )
+        head = (
+            f"{'scene':<24} {'poses':>7} | {'stage ok':>13} {'by lm':>5} {'median ms':>9} {'min clr mm':>10} | "
+            f"{'program ok':>10} {'median ms':>9} | {'time ratio':>10}"
+        )
+        print(head)
+        print("-" * len(head))
+        for name, n, (ok, tot, med, clr, lm), (pok, ptot, pmed, _, _) in rows:
+            print(
+                f"{name:<24} {n:>7} | {ok:>6}/{tot:<6} {lm:>5} {med:>9.2f} {clr:>10.3f} | "
+                f"{pok:>4}/{ptot:<5} {pmed:>9.2f} | {pmed / med if med > 0 else math.nan:>9.1f}x"
+            )
+        print("-" * len(head))
+    return checks

@@ -340,13 +340,13 @@ class ClutterProblem:
         return solve_penalty(self, p, rng, seed, q_seed, q_start=q_start)
 
     def solve_pose(self, target, *, seed: int = 0, q_seed: np.ndarray | None = None):
-        """Solve one 6-D pose among the obstacles (the constraint formulation, SNOPT/IPOPT).
+        """Solve one 6-D pose among the obstacles (the constraint formulation: pose LM first, then SNOPT/IPOPT).
 
-        Verified as :meth:`solve`: position and orientation from the returned
+        ``ik._clutter_pose.solve_pose``.  Verified as :meth:`solve`: position and orientation from the returned
         joints by Drake FK, the joint limits, exact distances to the true
         shapes of at least the clearance asked.
         """
-        from drake_hyperik.ik._clutter_penalty import solve_pose
+        from drake_hyperik.ik._clutter_pose import solve_pose
 
         return solve_pose(self, target, seed=seed, q_seed=q_seed)
 

@@ -1,7 +1,7 @@
-"""The paper's penalty method in clutter (Eq. 6 by Nelder-Mead), and 6-D poses among obstacles.
+"""The paper's penalty method in clutter (Eq. 6 by Nelder-Mead).
 
-Both solve one target of a :class:`~drake_hyperik.ik._clutter.ClutterProblem`
-and leave the final acceptance to it: ``ClutterProblem.solve`` re-checks the
+It solves one target of a :class:`~drake_hyperik.ik._clutter.ClutterProblem`
+and leaves the final acceptance to it: ``ClutterProblem.solve`` re-checks the
 returned joints (exact distances, clearance asked) whichever way they came.
 """
 
@@ -11,10 +11,6 @@ import time
 
 import numpy as np
 
-from drake_hyperik.errors import Unsupported
-from drake_hyperik.ik._acceptance import accept, clearance_shortfall
-from drake_hyperik.ik._pose import build_pose_ik, solve_pose_ik
-from drake_hyperik.ik._program import IkOptions
 from drake_hyperik.ik._result import IkResult
 from drake_hyperik.ik._solve import constraint_checks, polish
 from drake_hyperik.units import M_TO_MM
@@ -98,59 +94,4 @@ def solve_penalty(
             f"({time.perf_counter() - t0:.3f} s); best error {err * M_TO_MM:.3g} mm"
             + ("; its solve stopped at the evaluation cap unconverged" if capped else "")
         )
-    return result
-
-
-def solve_pose(problem, target, *, seed: int = 0, q_seed: np.ndarray | None = None):
-    """One pose among the obstacles of ``problem``: the constraint formulation, verified.
-
-    Raises:
-        InputError: the problem uses the penalty method (Eq. 6 has no orientation term).
-    """
-    o = problem.options
-    if o.formulation != "constraint":
-        raise Unsupported(
-            "solver.name",
-            "nelder-mead",
-            "cannot solve poses among obstacles: the paper's "
-            "penalty method (Eq. 6) has no orientation term; use snopt or ipopt",
-        )
-    t0 = time.perf_counter()
-    p = np.asarray(target.p_W_m, dtype=float)
-    margin = o.clearance_m
-    reason = problem.scene.infeasibility(problem.arm, p, clearance_m=margin)
-    prog = build_pose_ik(problem.model, target, problem.ik_options, max_solver_iterations=o.max_solver_iterations)
-    if problem.distance_binding is not None:
-        prog.ik.AddMinimumDistanceLowerBoundConstraint(o.clearance_m, o.influence_m)
-    options = (
-        problem.ik_options if not reason else IkOptions(solver=o.solver, max_attempts=1, tolerance_m=o.tolerance_m)
-    )
-    result = solve_pose_ik(
-        problem.model,
-        target,
-        options=options,
-        seed=seed,
-        program=prog,
-        accept=problem._accept_constraint,
-        q_seed=q_seed,
-    )
-    task = problem.task(p, R_WT=target.R_WT.matrix(), orientation_tolerance_rad=target.orientation_tolerance_rad)
-    ok, figures = accept(problem.verifier.model, result.q, task, problem.verifier)
-    figures = {**result.checks, **figures, "formulation": o.formulation, "geometry": o.geometry}
-    figures.update(
-        problem._clearance_figures(
-            figures["min_distance_mm"] / M_TO_MM if figures.get("min_distance_mm") is not None else -np.inf
-        )
-    )
-    result.checks = figures
-    result.success = bool(result.success and ok)
-    if reason:
-        result.success, result.status, result.reason = False, "infeasible", reason
-    elif not result.success and result.status == "ok":
-        result.status, result.reason = "not_solved", "no verified collision-free pose"
-    reached = figures.get("orientation_holds", False) and figures["error_mm"] <= o.tolerance_m * M_TO_MM
-    if not result.success and not reason and reached:
-        # Say what failed: the best pose reached the target but not the clearance asked.
-        result.reason += clearance_shortfall(figures)
-    result.solve_time_s = time.perf_counter() - t0
     return result

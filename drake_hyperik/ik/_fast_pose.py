@@ -94,31 +94,19 @@ def solve_pose_ik_fast(
         max_iterations=max_iterations,
         weight=orientation_weight_m,
     )
-    q = solver.to_plant(best_q)
-    # The independent check: Drake forward kinematics from the returned joints.
-    model.plant.SetPositions(model.plant_context, q)
-    X = model.tip.CalcPoseInWorld(model.plant_context)
-    err = float(np.linalg.norm(X.translation() - target.p_W_m))
-    ang = orientation_error_rad(X.rotation(), target.R_WT)
-    success = err <= tolerance_m and ang <= target.orientation_tolerance_rad
-    result = PoseResult(
-        target_m=target.p_W_m,
-        q=q,
-        success=success,
-        error_m=err,
-        tip_m=X.translation().copy(),
-        solver=SOLVER,
-        iterations=steps,
-        attempts=attempts,
-        solve_time_s=time.perf_counter() - t0,
+    result = drake_pose_result(
+        model,
+        target,
+        solver.to_plant(best_q),
+        tolerance_m=tolerance_m,
         seed=seed,
-        error_before_polish_m=best_raw,
-        joint_names=tuple(getattr(model, "joint_names", ())),
-        pose=target,
-        orientation_error_rad=ang,
-        ee_rpy_rad=RollPitchYaw(X.rotation()).vector(),  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
+        steps=steps,
+        attempts=attempts,
+        raw_m=best_raw,
+        t0=t0,
     )
-    if not success:
+    err, ang = result.error_m, result.orientation_error_rad
+    if not result.success:
         if outside > 0:
             result.status = "unreachable"
             result.reason = (
@@ -132,6 +120,48 @@ def solve_pose_ik_fast(
                 f"error {err * M_TO_MM:.3g} mm, orientation error {rad_to_deg(ang):.3g} deg"
             )
     return result
+
+
+def drake_pose_result(
+    model,
+    target: PoseTarget,
+    q: np.ndarray,
+    *,
+    tolerance_m: float,
+    seed: int,
+    steps: int,
+    attempts: int,
+    raw_m: float,
+    t0: float,
+) -> PoseResult:
+    """The kernel's answer ``q`` (plant positions) as a ``PoseResult`` (solver ``lm``), judged by Drake FK.
+
+    The independent check: the tool pose by Drake forward kinematics from the
+    returned joints; ``success`` when its position error is within
+    ``tolerance_m`` and its orientation error within the target's tolerance.
+    ``raw_m``: the kernel's own position error; ``t0``: the solve's start (``time.perf_counter``).
+    """
+    model.plant.SetPositions(model.plant_context, q)
+    X = model.tip.CalcPoseInWorld(model.plant_context)
+    err = float(np.linalg.norm(X.translation() - target.p_W_m))
+    ang = orientation_error_rad(X.rotation(), target.R_WT)
+    return PoseResult(
+        target_m=target.p_W_m,
+        q=q,
+        success=bool(err <= tolerance_m and ang <= target.orientation_tolerance_rad),
+        error_m=err,
+        tip_m=X.translation().copy(),
+        solver=SOLVER,
+        iterations=steps,
+        attempts=attempts,
+        solve_time_s=time.perf_counter() - t0,
+        seed=seed,
+        error_before_polish_m=raw_m,
+        joint_names=tuple(getattr(model, "joint_names", ())),
+        pose=target,
+        orientation_error_rad=ang,
+        ee_rpy_rad=RollPitchYaw(X.rotation()).vector(),  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
+    )
 
 
 def _pose_restarts(
