@@ -59,3 +59,16 @@ def test_nearest_mode_skips_the_kernel_stage(arm7_cell):
     problem = build_clutter(sc.load_arm(), build_scene(sc.obstacles), options)
     r = problem.solve_pose(POSE, seed=3)
     assert r.solver != "lm"
+
+
+def test_a_pose_beyond_the_reach_bound_makes_no_kernel_solve(arm7_cell, monkeypatch):
+    """A pose 5 m away is left to the program at once: the stage returns None without one kernel solve."""
+    from drake_hyperik.ik._fast import FastSolver
+
+    _, problem = arm7_cell
+    calls = []
+    original = FastSolver.local
+    monkeypatch.setattr(FastSolver, "local", lambda self, *a, **k: calls.append(1) or original(self, *a, **k))
+    far = PoseTarget.from_mm_deg([5000, 0, 450], [180, 0, 90])
+    r = clutter_pose._pose_lm_stage(problem, far, problem.task(far.p_W_m, R_WT=far.R_WT.matrix()), 0, None, 0.0)
+    assert r is None and calls == []

@@ -120,6 +120,8 @@ def _pose_lm_stage(
     solver = fast_solver(model)
     goal = pose_target_vector(target)
     tol_m, tol_rad = o.tolerance_m, target.orientation_tolerance_rad
+    if solver.outside_m(*target.p_W_m.tolist()) > 0:
+        return None  # beyond the reach bound: no kernel answer can be on the pose
     rng, start = solver.first_start(seed, q_seed)
     waiting: list[tuple[int, int, np.ndarray, float]] = []  # (box points m, start, plant positions, kernel error)
     checks, steps = 0, 0
