@@ -45,30 +45,10 @@ from __future__ import annotations
 
 import numpy as np
 
-import drake_hyperik.ik._chain_newton as chain_newton
 from drake_hyperik.arm._arm import Arm
-from drake_hyperik.arm._plant import ArmModel, as_arm
-from drake_hyperik.paths._newton_kernel import block_cholesky_solve, null_space_qr, qr_multipliers
-
-
-def path_cost(Q: np.ndarray, q_home: np.ndarray | None) -> float:
-    """f(Q) = sum_k ||q_{k+1} - q_k||^2 (+ ||q_0 - q_home||^2)."""
-    d = np.diff(Q, axis=0)
-    f = float(np.sum(d * d))
-    if q_home is not None:
-        f += float(np.sum((Q[0] - q_home) ** 2))
-    return f
-
-
-def path_cost_gradient(Q: np.ndarray, q_home: np.ndarray | None) -> np.ndarray:
-    """df/dQ, shape of ``Q``."""
-    g = np.zeros_like(Q)
-    d = np.diff(Q, axis=0)
-    g[1:] += 2 * d
-    g[:-1] -= 2 * d
-    if q_home is not None:
-        g[0] += 2 * (Q[0] - q_home)
-    return g
+from drake_hyperik.arm._plant import ArmModel
+from drake_hyperik.paths._newton_kernel import block_cholesky_solve, qr_multipliers
+from drake_hyperik.paths._whole_path_problem import Problem, null_space_split, path_cost, path_cost_gradient
 
 
 def block_tridiagonal_solve(D: list[np.ndarray], B: list[np.ndarray], r: list[np.ndarray]):
@@ -92,157 +72,30 @@ def block_tridiagonal_solve(D: list[np.ndarray], B: list[np.ndarray], r: list[np
     return [y[k, : sizes[k]] for k in range(N)]
 
 
-class _Problem:
-    """The data of one whole-path solve and its pieces (residuals, margins, W products)."""
-
-    def __init__(self, arm, P, home, margin, N):
-        self.geom, self.cols = chain_newton.packed_chain(arm)
-        arm = arm.arm if isinstance(arm, ArmModel) else as_arm(arm)
-        self.arm, self.P, self.home, self.margin, self.N = arm, P, home, margin, N
-        # Joint bounds as inequalities h >= 0; a joint held at lo == hi (a model file's joint off the
-        # chain) is an equality (k, j, 0) at every waypoint, never released.
-        moves = arm.q_lower < arm.q_upper
-        self.lo = np.where(moves, arm.q_lower, -np.inf)
-        self.hi = np.where(moves, arm.q_upper, np.inf)
-        self.held_at = np.asarray(arm.q_lower, dtype=float)
-        self.holds = {(k, int(j), 0) for k in range(N) for j in np.flatnonzero(~moves)}
-        self.diag = np.full(N, 4.0)  # W's cost part: diagonal blocks diag_k I, off-diagonal -2 I
-        self.diag[0] = 2.0 + (2.0 if home is not None else 0.0)
-        self.diag[-1] = 2.0 if N > 1 else self.diag[-1]
-        if N == 1:
-            self.diag[0] = 2.0 if home is not None else 0.0
-
-    def residual(self, Qx):
-        """c_k = E(q_k) - P_k and J_k = dE/dq (N, 3, n), by the compiled chain kernel."""
-        Qx = np.ascontiguousarray(Qx)
-        p, J = np.zeros((len(Qx), 3)), np.zeros((len(Qx), 3, Qx.shape[1]))
-        chain_newton.positions_jacobians(self.geom, self.cols, Qx, p, J)
-        return p - self.P, J
-
-    def hessians(self, Qx, lam):
-        """sum_i lambda_ki d^2 E_i(q_k) / dq^2 per waypoint (exact, ``ik._chain_newton``)."""
-        H = np.zeros((len(Qx), Qx.shape[1], Qx.shape[1]))
-        chain_newton.position_hessians(self.geom, self.cols, np.ascontiguousarray(Qx), np.ascontiguousarray(lam), H)
-        return H
-
-    def margins(self, Qx, skip=()):
-        """m(q_k) per waypoint (0 where there is no margin, and for the waypoints in ``skip``)."""
-        if self.margin is None:
-            return np.zeros(self.N)
-        return np.array([0.0 if k in skip else self.margin(q, False) for k, q in enumerate(Qx)])
-
-    @staticmethod
-    def w_times(Wd, X):
-        """W X for the block-tridiagonal W (diagonal blocks ``Wd``, off-diagonal -2 I)."""
-        out = (Wd @ X[..., None])[..., 0]
-        out[1:] -= 2 * X[:-1]
-        out[:-1] -= 2 * X[1:]
-        return out
-
-    def bound(self, Qx, b):
-        """``(h, row)`` of joint bound ``b = (k, j, side)``: h = q_kj - lo_j (side -1), hi_j - q_kj (side +1),
-        or for a held joint q_kj - lo_j = 0 (side 0)."""
-        k, j, side = b
-        row = np.zeros(Qx.shape[1])
-        row[j] = 1.0 if side <= 0 else -1.0
-        if side == 0:
-            return Qx[k, j] - self.held_at[j], row
-        return (Qx[k, j] - self.lo[j] if side < 0 else self.hi[j] - Qx[k, j]), row
-
-    def bounds_at(self, Qx, tol: float) -> set:
-        """The joint bounds that ``Qx`` is within ``tol`` of, or beyond (as ``(k, j, side)``)."""
-        below = np.argwhere(Qx < self.lo + tol)
-        above = np.argwhere(Qx > self.hi - tol)
-        return {(int(k), int(j), -1) for k, j in below} | {(int(k), int(j), 1) for k, j in above}
-
-    def merit(self, Qx, mu, active, bounds=frozenset()):
-        f = path_cost(Qx, self.home) + mu * float(np.abs(self.residual(Qx)[0]).sum())
-        if active:
-            f += mu * float(sum(abs(self.margin(Qx[k], False)) for k in active))
-        if bounds:
-            f += mu * float(sum(abs(self.bound(Qx, b)[0]) for b in bounds))
-        return f
-
-    def corrected(self, Qx, active, bounds=frozenset(), sweeps: int = 3):
-        """Second-order correction: minimum-norm Gauss-Newton steps back onto every waypoint, active
-        margin and active joint bound (avoids the Maratos effect that stalls l1-merit steps); up to
-        ``sweeps`` of them, fewer once the positions are back within 1e-13 m."""
-        out = Qx
-        for _ in range(sweeps):
-            cx, Jx = self.residual(out)
-            if not active and not bounds and float(np.abs(cx).max()) < 1e-13:
-                break
-            w = np.linalg.solve(Jx @ np.transpose(Jx, (0, 2, 1)), cx[..., None])[..., 0]  # J^+ c = J^T (J J^T)^-1 c
-            new = out - (w[:, None, :] @ Jx)[:, 0]
-            for k in sorted(set(active) | {b[0] for b in bounds}):
-                rows, rhs = [Jx[k]], [cx[k]]
-                if k in active:
-                    m_k, dm_k = self.margin(out[k], True)
-                    rows.append(dm_k[None])
-                    rhs.append([m_k])
-                for b in sorted(b for b in bounds if b[0] == k):
-                    h, row = self.bound(out, b)
-                    rows.append(row[None])
-                    rhs.append([h])
-                Ak, r = np.vstack(rows), np.concatenate(rhs)
-                try:
-                    new[k] = out[k] - Ak.T @ np.linalg.solve(Ak @ Ak.T, r)
-                except np.linalg.LinAlgError:  # a row is zero or in the others' span
-                    new[k] = out[k] - np.linalg.pinv(Ak) @ r
-            out = new
-        return out
-
-
-def _linearise(pb: _Problem, Q, lam, active, nu, bounds=frozenset()):
+def _linearise(pb: Problem, Q, lam, active, nu, bounds=frozenset()):
     """Step 1: residuals, gradient, W's diagonal blocks, and the constraint rows per waypoint.
 
     Returns ``(c, g, Wd, A, ce, rows, labels)``: ``A`` (N, m, n) holds J_k, then for an active
     margin dm/dq and for each active joint bound its row; ``ce`` (N, m) the constraint values;
     ``rows`` how many count; ``labels`` maps ``(k, row)`` past the position's to its margin
-    (``k``) or bound (``(k, j, side)``)."""
+    (``k``) or bound (``(k, j, side)``) (``Problem.constraint_rows``)."""
     c, J = pb.residual(Q)
     g = path_cost_gradient(Q, pb.home)
-    N, n = Q.shape
+    n = Q.shape[1]
     Wd = pb.diag[:, None, None] * np.eye(n) + pb.hessians(Q, lam)
-    per = np.zeros(N, dtype=np.int64)
-    for b in bounds:
-        per[b[0]] += 1
-    m = 4 + int(per.max(initial=0))
-    A, ce = np.zeros((N, m, n)), np.zeros((N, m))
-    A[:, :3], ce[:, :3] = J, c
-    rows = np.full(N, 3, dtype=np.int64)
-    labels: dict = {}
+    A, ce, rows, labels = pb.constraint_rows(Q, c, J, active, bounds)
     for k in active:
-        m_k, dm_k = pb.margin(Q[k], True)
-        A[k, 3], ce[k, 3], rows[k] = dm_k, m_k, 4
-        labels[(k, 3)] = k
         if nu.get(k, 0.0) != 0.0:  # the margin's curvature, by forward differences of its gradient
             eps = 1e-4  # distance gradients are GJK-accurate to ~1e-6: a wide stencil
-            Hm = np.array([(pb.margin(Q[k] + eps * e, True)[1] - dm_k) / eps for e in np.eye(n)])
+            Hm = np.array([(pb.margin(Q[k] + eps * e, True)[1] - A[k, 3]) / eps for e in np.eye(n)])
             Wd[k] = Wd[k] + nu[k] * 0.5 * (Hm + Hm.T)
-    for b in sorted(bounds):  # the joint bounds' rows after the position's and the margin's
-        k = b[0]
-        ce[k, rows[k]], A[k, rows[k]] = pb.bound(Q, b)
-        labels[(k, int(rows[k]))] = b
-        rows[k] += 1
     return c, g, Wd, A, ce, rows, labels
 
 
-def _null_space_split(A, ce, rows):
-    """Step 2: per waypoint an orthonormal null-space basis of A_k, padded with zero columns to n - 3
-    (``Z``, (N, n, n - 3); ``sizes`` its columns that count), and the minimum-norm dq_p = -A_k^+ c_k,
-    by Householder QR (``paths._newton_kernel.null_space_qr``).  Returns ``(Z, sizes, dqp, (Q, R))``
-    or None when some A_k is rank deficient."""
-    N, m, n = A.shape
-    Qf, R, Z, dqp = np.zeros((N, n, n)), np.zeros((N, m, m)), np.zeros((N, n, n - 3)), np.zeros((N, n))
-    if not null_space_qr(A, rows, ce, Qf, R, Z, dqp):
-        return None
-    return Z, n - rows, dqp, (Qf, R)
-
-
-def _reduced_step(pb: _Problem, Wd, Z, sizes, dqp, g, damping):
+def _reduced_step(pb: Problem, Wd, Z, sizes, dqp, g, damping, radius=np.inf):
     """Step 3: dq = dq_p + Z y from the reduced Newton system, with the least Levenberg shift that
-    factors (starting from half the last one).  Returns ``(dq, shift)`` or ``(None, shift)``."""
+    factors (starting from half the last one), raised until the step fits the trust region
+    (``_fit_shift``).  Returns ``(dq, shift)`` or ``(None, shift)``."""
     Wdqp = pb.w_times(Wd, dqp)
     Zt = np.transpose(Z, (0, 2, 1))
     r = -(Zt @ (g + Wdqp)[..., None])[..., 0]
@@ -267,10 +120,42 @@ def _reduced_step(pb: _Problem, Wd, Z, sizes, dqp, g, damping):
         if ok != shift:
             shift = ok
         block_cholesky_solve(ZWZ, B, r, sizes, shift, y)
-    return dqp + (Z @ y[..., None])[..., 0], shift
+    dq = dqp + (Z @ y[..., None])[..., 0]
+    if float(np.abs(dq).max()) > radius:
+        return _fit_shift(ZWZ, B, r, sizes, Z, dqp, shift, radius)
+    return dq, shift
 
 
-def _multipliers(pb: _Problem, Wd, factors, rows, labels, g, dq):
+def _fit_shift(ZWZ, B, r, sizes, Z, dqp, least, radius, halvings: int = 6):
+    """The step of a larger shift, fitted to the trust region: ``(dq, shift)`` with ``|dq|_inf <= radius``.
+
+    The least shift that factors leaves the shifted matrix nearly singular wherever the program is flat
+    or barely indefinite (every waypoint free to turn a joint that moves neither the tip nor the cost,
+    an arm without a home); its step there is huge (1e11 rad) and points along that one direction, and
+    scaling it down to the radius discards the rest.  A larger shift (Levenberg-Marquardt) bends the step
+    toward the gradient instead: the shift is quadrupled from twice the least until the step fits the
+    radius, then bisected ``halvings`` times toward the largest step that still fits.
+    """
+    y = np.zeros(r.shape)
+    lo, hi = least, max(2 * least, 1e-6)
+    while True:
+        block_cholesky_solve(ZWZ, B, r, sizes, hi, y)
+        dq = dqp + (Z @ y[..., None])[..., 0]
+        if float(np.abs(dq).max()) <= radius or hi > 1e6:
+            break
+        lo, hi = hi, 4 * hi
+    for _ in range(halvings):
+        mid = 0.5 * (lo + hi)
+        block_cholesky_solve(ZWZ, B, r, sizes, mid, y)
+        trial = dqp + (Z @ y[..., None])[..., 0]
+        if float(np.abs(trial).max()) <= radius:
+            hi, dq = mid, trial
+        else:
+            lo = mid
+    return dq, hi
+
+
+def _multipliers(pb: Problem, Wd, factors, rows, labels, g, dq):
     """Step 6: least-squares multipliers of W dq + g + A^T lambda = 0 (from step 2's QR factors);
     those of the active margins and joint bounds (by ``labels``); the merit's weight mu = 2 max |multiplier|."""
     v = g + pb.w_times(Wd, dq)
@@ -281,7 +166,7 @@ def _multipliers(pb: _Problem, Wd, factors, rows, labels, g, dq):
     return lam[:, :3].copy(), of, mu
 
 
-def _line_search(pb: _Problem, Q, dq, mu, active, bounds=frozenset()):
+def _line_search(pb: Problem, Q, dq, mu, active, bounds=frozenset()):
     """Step 5: ``(accepted Q or None, alpha, blocking)``: ``blocking`` the waypoints whose inactive
     margin and the ``(k, j, side)`` joint bounds the step would cross."""
     m0 = pb.merit(Q, mu, active, bounds)
@@ -311,7 +196,7 @@ def _line_search(pb: _Problem, Q, dq, mu, active, bounds=frozenset()):
     return None, alpha, blocking
 
 
-def _hold_on(pb: _Problem, blocking, active: set, bounds: set) -> bool:
+def _hold_on(pb: Problem, blocking, active: set, bounds: set) -> bool:
     """Add the margins (waypoint ``k``) and joint bounds (``(k, j, side)``) of ``blocking`` to the active sets,
     each only while its waypoint keeps a free direction (fewer constraint rows than joints: with as many,
     the rows are near dependent and the step blows up); whether any was added."""
@@ -361,11 +246,11 @@ def newton_whole_path(
     Q = np.array(Q0, dtype=float)
     N = Q.shape[0]
     home = None if q_home is None else np.asarray(q_home, dtype=float)
-    pb = _Problem(arm, np.asarray(waypoints_m, dtype=float), home, margin, N)
+    pb = Problem(arm, np.asarray(waypoints_m, dtype=float), home, margin, N)
     active = set(np.flatnonzero(pb.margins(Q) <= 1e-4).tolist()) if margin is not None else set()
     _, J = pb.residual(Q)
     g = path_cost_gradient(Q, home)
-    lam = np.array([-np.linalg.lstsq(J[k].T, g[k], rcond=None)[0] for k in range(N)])
+    lam = -np.linalg.solve(J @ np.transpose(J, (0, 2, 1)), (J @ g[..., None]))[..., 0]  # least squares J^T lam = -g
     nu: dict[int, float] = {}  # multipliers of the active margins
     bounds = pb.bounds_at(Q, 1e-10) | pb.holds  # the active joint bounds (k, j, side): the joints held on them
     converged, it, replans, shift, radius, step = False, 0, 0, 0.0, 0.2, np.inf
@@ -384,12 +269,12 @@ def newton_whole_path(
         _, g, Wd, A, ce, rows, labels = _linearise(pb, Q, lam, active, nu, bounds)
         if int(rows.max()) > Q.shape[1]:
             return done(False)  # more active constraints at a waypoint than joints
-        split = _null_space_split(A, ce, rows)
+        split = null_space_split(A, ce, rows)
         if split is None:
             return done(False)
         Z, sizes, dqp, factors = split
         # Near the solution (a step below 1e-2 rad) the remembered shift is dropped: Newton's own rate.
-        dq, shift = _reduced_step(pb, Wd, Z, sizes, dqp, g, shift if step >= 1e-2 else 0.0)
+        dq, shift = _reduced_step(pb, Wd, Z, sizes, dqp, g, shift if step >= 1e-2 else 0.0, radius)
         if dq is None:
             return done(False)
         big = float(np.abs(dq).max())
@@ -408,7 +293,7 @@ def newton_whole_path(
             break  # no descent: the start is already (numerically) stationary
         radius = min(2 * radius, 1.0) if alpha == 1.0 else max(alpha * radius, 1e-6)
         step = float(np.abs(accepted - Q).max())
-        Q = accepted
+        Q = pb.on_bounds(accepted, bounds)
         lam = lam + alpha * (lam_new - lam)
         nu = {k: nu.get(k, 0.0) + alpha * (v - nu.get(k, 0.0)) for k, v in nu_new.items() if k not in release}
         active -= release
