@@ -4,6 +4,8 @@
   an active margin's and the active joint bounds') factored by Householder QR, A_k^T = Q_k R_k: the last n - rows columns
   of Q_k are an orthonormal basis Z_k of the null space of A_k, and the
   minimum-norm solution of A_k dq = -c_k is dq_p = -Q_k1 R_k^{-T} c_k.
+* ``min_norm_steps``: the minimum-norm steps -A_k^+ c_k alone (the correction's), by Cholesky
+  of the 3x3 or 4x4 Gram matrices A_k A_k^T.
 * ``qr_multipliers``: the least-squares multipliers lambda_k = -(A_k A_k^T)^-1 A_k v_k
   = -R_k^{-1} Q_k1^T v_k from the same factors.
 * ``block_cholesky_solve``: the reduced system, block tridiagonal, in O(N):
@@ -100,6 +102,62 @@ def null_space_qr(A, rows, c, Q, R, Z, dqp):
     return True
 
 
+def min_norm_steps(A, rows, c, dq, ok):
+    """``dq[k]`` = -A_k^+ c_k = -A_k^T (A_k A_k^T)^-1 c_k for every waypoint (Cholesky of the Gram matrix).
+
+    The correction's Gauss-Newton steps (``_whole_path_problem.Problem.corrected``): no null space is
+    needed there, so no Householder vectors are accumulated.  ``ok[k]`` is False (and ``dq[k]`` zero)
+    where a pivot of A_k A_k^T falls below 1e-13 of its diagonal's largest (a row zero or in the
+    others' span): the caller takes the pseudo-inverse there.
+    """
+    N, m, n = A.shape[0], A.shape[1], A.shape[2]
+    G = np.zeros((m, m))
+    L = np.zeros((m, m))
+    w = np.zeros(m)
+    for k in range(N):
+        r = rows[k]
+        top = 0.0
+        for i in range(r):
+            for j in range(i + 1):
+                s = 0.0
+                for t in range(n):
+                    s += A[k, i, t] * A[k, j, t]
+                G[i, j] = s
+            top = max(top, G[i, i])
+        ok[k] = True
+        for j in range(r):  # G = L L^T
+            v = G[j, j]
+            for t in range(j):
+                v -= L[j, t] * L[j, t]
+            if not v > 1e-13 * top:
+                ok[k] = False
+                break
+            d = sqrt(v)
+            L[j, j] = d
+            for i in range(j + 1, r):
+                u = G[i, j]
+                for t in range(j):
+                    u -= L[i, t] * L[j, t]
+                L[i, j] = u / d
+        for t in range(n):
+            dq[k, t] = 0.0
+        if not ok[k]:
+            continue
+        for i in range(r):  # L z = c
+            v = c[k, i]
+            for t in range(i):
+                v -= L[i, t] * w[t]
+            w[i] = v / L[i, i]
+        for i in range(r - 1, -1, -1):  # L^T w = z
+            v = w[i]
+            for t in range(i + 1, r):
+                v -= L[t, i] * w[t]
+            w[i] = v / L[i, i]
+        for i in range(r):
+            for t in range(n):
+                dq[k, t] -= A[k, i, t] * w[i]
+
+
 def qr_multipliers(Q, R, rows, V, lam):
     """``lam[k]`` (m,) = -R_k^{-1} Q_k1^T v_k (zero past ``rows[k]``) from ``null_space_qr``'s factors."""
     N, n, m = Q.shape[0], Q.shape[1], R.shape[1]
@@ -192,3 +250,4 @@ if chain_kernel.BACKEND == "numba":
     block_cholesky_solve = _jit(block_cholesky_solve)
     null_space_qr = _jit(null_space_qr)
     qr_multipliers = _jit(qr_multipliers)
+    min_norm_steps = _jit(min_norm_steps)

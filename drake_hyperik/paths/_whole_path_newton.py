@@ -84,12 +84,33 @@ def _linearise(pb: Problem, Q, lam, active, nu, bounds=frozenset()):
     n = Q.shape[1]
     Wd = pb.diag[:, None, None] * np.eye(n) + pb.hessians(Q, lam)
     A, ce, rows, labels = pb.constraint_rows(Q, c, J, active, bounds)
-    for k in active:
-        if nu.get(k, 0.0) != 0.0:  # the margin's curvature, by forward differences of its gradient
-            eps = 1e-4  # distance gradients are GJK-accurate to ~1e-6: a wide stencil
-            Hm = np.array([(pb.margin(Q[k] + eps * e, True)[1] - A[k, 3]) / eps for e in np.eye(n)])
-            Wd[k] = Wd[k] + nu[k] * 0.5 * (Hm + Hm.T)
     return c, g, Wd, A, ce, rows, labels
+
+
+def _margin_curvature(pb: Problem, Q, Wd, A, Z, sizes, dqp, active, nu) -> dict:
+    """Step 2b: each active margin's curvature H = d^2 m/dq^2 where the step needs it, by forward
+    differences of Drake's gradient along V_k = [Z_k, dq_p / |dq_p|] (n - rows + 1 of them, not n).
+
+    Step 3 uses H only as Z_k^T H Z_k and Z_k^T H dq_p: ``Wd[k]`` gains nu_k V_k sym(V_k^T H V_k) V_k^T,
+    the same there as the whole symmetrised H.  Step 6 needs H dq_k, and dq_k = dq_p + Z_k y_k lies in
+    V_k's span: H dq_k = (H V_k) V_k^T dq_k, from the same differences.  Returns ``{k: (V_k, D_k)}``,
+    D_k = nu_k (H V_k - V_k sym(V_k^T H V_k)): what ``Wd[k]`` lacks of nu_k H dq_k is D_k V_k^T dq_k.
+    """
+    eps = 1e-4  # distance gradients are GJK-accurate to ~1e-6: a wide stencil
+    out = {}
+    for k in active:
+        if nu.get(k, 0.0) == 0.0:
+            continue
+        V = Z[k, :, : sizes[k]]
+        size = float(np.linalg.norm(dqp[k]))
+        if size > 0.0:
+            V = np.column_stack([V, dqp[k] / size])
+        HV = np.array([(pb.margin(Q[k] + eps * v, True)[1] - A[k, 3]) / eps for v in V.T]).T  # (n, p)
+        S = V.T @ HV
+        VS = V @ (0.5 * (S + S.T))
+        Wd[k] = Wd[k] + nu[k] * (VS @ V.T)
+        out[k] = (V, nu[k] * (HV - VS))
+    return out
 
 
 def _reduced_step(pb: Problem, Wd, Z, sizes, dqp, g, damping, radius=np.inf):
@@ -155,10 +176,13 @@ def _fit_shift(ZWZ, B, r, sizes, Z, dqp, least, radius, halvings: int = 6):
     return dq, hi
 
 
-def _multipliers(pb: Problem, Wd, factors, rows, labels, g, dq):
-    """Step 6: least-squares multipliers of W dq + g + A^T lambda = 0 (from step 2's QR factors);
-    those of the active margins and joint bounds (by ``labels``); the merit's weight mu = 2 max |multiplier|."""
+def _multipliers(pb: Problem, Wd, factors, rows, labels, g, dq, curved):
+    """Step 6: least-squares multipliers of W dq + g + A^T lambda = 0 (from step 2's QR factors), the
+    margins' curvature times dq whole (``_margin_curvature``); those of the active margins and joint
+    bounds (by ``labels``); the merit's weight mu = 2 max |multiplier|."""
     v = g + pb.w_times(Wd, dq)
+    for k, (V, D) in curved.items():  # Wd[k] holds nu V sym(V^T H V) V^T: D (V^T dq) turns it into nu H dq
+        v[k] += D @ (V.T @ dq[k])
     lam = np.zeros((pb.N, factors[1].shape[1]))
     qr_multipliers(factors[0], factors[1], rows, v, lam)
     of = {label: float(lam[k, r]) for (k, r), label in labels.items()}
@@ -273,6 +297,7 @@ def newton_whole_path(
         if split is None:
             return done(False)
         Z, sizes, dqp, factors = split
+        curved = _margin_curvature(pb, Q, Wd, A, Z, sizes, dqp, active, nu)
         # Near the solution (a step below 1e-2 rad) the remembered shift is dropped: Newton's own rate.
         dq, shift = _reduced_step(pb, Wd, Z, sizes, dqp, g, shift if step >= 1e-2 else 0.0, radius)
         if dq is None:
@@ -280,7 +305,7 @@ def newton_whole_path(
         big = float(np.abs(dq).max())
         if big > radius:  # step 4: the trust region
             dq *= radius / big
-        lam_new, of, mu = _multipliers(pb, Wd, factors, rows, labels, g, dq)
+        lam_new, of, mu = _multipliers(pb, Wd, factors, rows, labels, g, dq, curved)
         nu_new = {k: of[k] for k in active}
         release = {k for k in active if nu_new[k] > 1e-12}  # m >= 0 needs a multiplier <= 0
         release_bounds = {b for b in bounds if b[2] != 0 and of[b] > 1e-12}  # as h >= 0; holds stay

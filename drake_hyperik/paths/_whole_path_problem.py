@@ -12,7 +12,7 @@ import numpy as np
 
 import drake_hyperik.ik._chain_newton as chain_newton
 from drake_hyperik.arm._plant import ArmModel, as_arm
-from drake_hyperik.paths._newton_kernel import null_space_qr
+from drake_hyperik.paths._newton_kernel import min_norm_steps, null_space_qr
 
 
 def path_cost(Q: np.ndarray, q_home: np.ndarray | None) -> float:
@@ -156,16 +156,16 @@ class Problem:
         """Second-order correction: minimum-norm Gauss-Newton steps back onto every waypoint, active
         margin and active joint bound (avoids the Maratos effect that stalls l1-merit steps); up to
         ``sweeps`` of them, fewer once every one of them is back within 1e-13 (m, or rad for a bound).
-        The steps are -A_k^+ c_k of the constraint rows (``constraint_rows``), by step 2's compiled QR."""
+        The steps are -A_k^+ c_k of the constraint rows (``constraint_rows``), compiled (``min_norm_steps``)."""
         out = Qx
         for _ in range(sweeps):
             cx, Jx = self.residual(out)
             A, ce, rows, _ = self.constraint_rows(out, cx, Jx, active, bounds)
             if float(np.abs(ce).max()) < 1e-13:
                 break
-            split = null_space_split(A, ce, rows)
-            if split is not None:
-                out = out + split[2]
-            else:  # a row is zero or in the others' span: the pseudo-inverse, waypoint by waypoint
-                out = out - np.array([np.linalg.pinv(A[k, : rows[k]]) @ ce[k, : rows[k]] for k in range(self.N)])
+            dq, ok = np.zeros_like(out), np.zeros(self.N, dtype=np.bool_)
+            min_norm_steps(A, rows, ce, dq, ok)
+            for k in np.flatnonzero(~ok):  # a row is zero or in the others' span: the pseudo-inverse
+                dq[k] = -np.linalg.pinv(A[k, : rows[k]]) @ ce[k, : rows[k]]
+            out = out + dq
         return out
