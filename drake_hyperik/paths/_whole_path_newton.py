@@ -89,7 +89,8 @@ def _linearise(pb: Problem, Q, lam, active, nu, bounds=frozenset()):
 
 def _margin_curvature(pb: Problem, Q, Wd, A, Z, sizes, dqp, active, nu) -> dict:
     """Step 2b: each active margin's curvature H = d^2 m/dq^2 where the step needs it, by forward
-    differences of Drake's gradient along V_k = [Z_k, dq_p / |dq_p|] (n - rows + 1 of them, not n).
+    differences of Drake's gradient along V_k = [Z_k, dq_p / |dq_p|] (n - rows + 1 of them, not n;
+    n - rows once |dq_p| < 1e-13 rad).
 
     Step 3 uses H only as Z_k^T H Z_k and Z_k^T H dq_p: ``Wd[k]`` gains nu_k V_k sym(V_k^T H V_k) V_k^T,
     the same there as the whole symmetrised H.  Step 6 needs H dq_k, and dq_k = dq_p + Z_k y_k lies in
@@ -103,7 +104,7 @@ def _margin_curvature(pb: Problem, Q, Wd, A, Z, sizes, dqp, active, nu) -> dict:
             continue
         V = Z[k, :, : sizes[k]]
         size = float(np.linalg.norm(dqp[k]))
-        if size > 0.0:
+        if size > 1e-13:  # below, the waypoint is on its constraints to rounding: H dq_p is nil
             V = np.column_stack([V, dqp[k] / size])
         HV = np.array([(pb.margin(Q[k] + eps * v, True)[1] - A[k, 3]) / eps for v in V.T]).T  # (n, p)
         S = V.T @ HV
