@@ -106,3 +106,20 @@ def test_null_space_qr_reports_a_rank_deficient_waypoint():
     A[0, :3, :3] = np.eye(3)
     Q, R, Z, dqp = np.zeros((1, 9, 9)), np.zeros((1, 4, 4)), np.zeros((1, 9, 6)), np.zeros((1, 9))
     assert not null_space_qr(A, np.array([4], dtype=np.int64), np.zeros((1, 4)), Q, R, Z, dqp)
+
+
+def test_min_norm_steps_equal_the_pseudo_inverse_and_flag_a_zero_row():
+    """min_norm_steps gives -A_k^+ c_k (numpy's pinv) for 3 and 4 rows, and flags a waypoint with a zero row (its step zero)."""
+    from drake_hyperik.paths._newton_kernel import min_norm_steps
+
+    rng = np.random.default_rng(5)
+    N, m, n = 4, 5, 9
+    A, c = rng.normal(size=(N, m, n)), rng.normal(size=(N, m))
+    rows = np.array([3, 4, 5, 4], dtype=np.int64)
+    A[3, 3] = 0.0  # waypoint 3: its margin row is zero
+    dq, ok = np.zeros((N, n)), np.zeros(N, dtype=np.bool_)
+    min_norm_steps(A, rows, c, dq, ok)
+    assert ok.tolist() == [True, True, True, False]
+    for k in range(3):
+        assert np.allclose(dq[k], -np.linalg.pinv(A[k, : rows[k]]) @ c[k, : rows[k]], atol=1e-12)
+    assert not dq[3].any()

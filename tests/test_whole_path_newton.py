@@ -1,4 +1,5 @@
-"""The whole-path Newton solver: its block solve is exact, it keeps the joint limits, and it converges on Fig. 20."""
+"""The whole-path Newton solver: its block solve is exact, it keeps the joint limits, it converges on Fig. 20 and on an
+arm with a flat direction, its trust-region shift and its margin curvature."""
 
 import dataclasses
 
@@ -80,8 +81,9 @@ def test_newton_keeps_a_joint_within_limits_it_would_otherwise_leave():
 
 
 def test_newton_leaves_a_held_joint_where_it_is():
-    """A joint held by its limits (lo == hi, a model file's joint off the chain) keeps its value at every
-    waypoint of the Newton answer, which still reaches every waypoint."""
+    """A joint held by its limits (lo == hi, a model file's joint off the chain) keeps its value exactly (not a
+    rounding past it, which the strict limit check rejects) at every waypoint of the Newton answer, which still
+    reaches every waypoint."""
     arm, path, seq, q0 = _line_case()
     h = 3
     Q0 = seq.q.copy()
@@ -89,5 +91,84 @@ def test_newton_leaves_a_held_joint_where_it_is():
     lo, hi = np.full(arm.num_positions, -np.inf), np.full(arm.num_positions, np.inf)
     lo[h] = hi[h] = seq.q[0, h]
     Q, _ = newton_whole_path(dataclasses.replace(arm, q_lower=lo, q_upper=hi), path.waypoints_m, Q0, q0)
-    assert np.abs(Q[:, h] - seq.q[0, h]).max() <= 1e-12
+    assert np.all(Q[:, h] == seq.q[0, h])
     assert np.abs(arm.tip_position(Q) - path.waypoints_m).max() <= 1e-9
+
+
+def test_newton_converges_on_an_arm_whose_tool_point_is_on_its_last_axis():
+    """arm7_tool.urdf's tool point lies on joint 7's axis: without a home every waypoint may turn that joint alike at
+    no cost (a singular reduced matrix); the solver still converges, on every waypoint, below the sequential cost."""
+    from drake_hyperik.arm._model_file import ModelFileSpec
+    from drake_hyperik.arm._plant import build_model
+    from drake_hyperik.paths._tasks import line_path
+
+    model = build_model(ModelFileSpec(path=str(resources.urdf_dir() / "arm7_tool.urdf"), tip_frame="tool0"))
+    q0 = np.array([0.0, 0.5, 0.0, -1.0, 0.0, 0.8, 0.0])
+    p0 = model.tip_position(q0)
+    path = line_path(p0, p0 + np.array([0.0, 0.3, -0.1]), 20)
+    seq = solve_path(model, path, q_home=q0, seed=0)
+    assert seq.num_solved == path.num_waypoints
+    Q, info = newton_whole_path(model, path.waypoints_m, seq.q, None)
+    assert info["converged"] and info["iterations"] < 50
+    assert max(model.position_error_m(Q[k], path.waypoints_m[k]) for k in range(len(Q))) < 1e-12
+    assert path_cost(Q, None) < path_cost(seq.q, None)
+
+
+def test_fit_shift_gives_the_shifted_solve_within_the_radius():
+    """On a nearly singular system the fitted step is the exact solve of (M + shift I) y = r, with a shift above the
+    least and the step within the radius, and it descends (r . y > 0) rather than following the near-null direction."""
+    from drake_hyperik.paths._whole_path_newton import _fit_shift
+
+    rng = np.random.default_rng(2)
+    N, s = 3, 2
+    M = np.diag([1.0, 1e-12, 2.0, 1.0, 3.0, 0.5])  # one direction of curvature 1e-12
+    D = np.array([M[2 * k : 2 * k + 2, 2 * k : 2 * k + 2] for k in range(N)])
+    B = np.zeros((N - 1, s, s))
+    r = rng.normal(size=(N, s))
+    Z = np.tile(np.eye(s), (N, 1, 1))
+    dq, shift = _fit_shift(D, B, r, np.full(N, s, dtype=np.int64), Z, np.zeros((N, s)), 1e-12, 0.05)
+    assert shift > 1e-12 and np.abs(dq).max() <= 0.05
+    assert np.allclose(dq.ravel(), np.linalg.solve(M + shift * np.eye(2 * N), r.ravel()), rtol=1e-10, atol=1e-14)
+    assert float(r.ravel() @ dq.ravel()) > 0
+
+
+def test_margin_curvature_within_the_null_space_is_the_whole_hessian_there():
+    """With a quadratic margin (exact differences), Z^T W Z gains Z^T nu H Z and the multipliers' product nu H dq is whole,
+    from n - rows + 1 gradients instead of n."""
+    from drake_hyperik.paths._whole_path_newton import _margin_curvature
+    from drake_hyperik.paths._whole_path_problem import null_space_split
+
+    rng = np.random.default_rng(4)
+    n, N = 9, 2
+    G = rng.normal(size=(n, n))
+    H = G + G.T
+    calls = []
+
+    def margin(q, gradient=False):
+        calls.append(gradient)
+        m = 0.1 - 0.5 * q @ H @ q
+        return (m, -H @ q) if gradient else m
+
+    arm, path, seq, _ = _line_case()
+
+    class Pb:
+        pass
+
+    pb = Pb()
+    pb.margin = margin
+    Q = seq.q[:N]
+    A = np.zeros((N, 4, n))
+    A[:, :3] = rng.normal(size=(N, 3, n))
+    A[0, 3] = margin(Q[0], True)[1]
+    calls.clear()
+    rows = np.array([4, 3], dtype=np.int64)
+    ce = rng.normal(size=(N, 4)) * 1e-3
+    Z, sizes, dqp, _ = null_space_split(A, ce, rows)
+    Wd = np.tile(np.eye(n), (N, 1, 1))
+    curved = _margin_curvature(pb, Q, Wd, A, Z, sizes, dqp, {0}, {0: -0.7})
+    assert len(calls) == n - 4 + 1  # the null space's 5 directions and dq_p's
+    Zk = Z[0, :, : sizes[0]]
+    assert np.allclose(Zk.T @ Wd[0] @ Zk, Zk.T @ (np.eye(n) - 0.7 * -H) @ Zk, atol=1e-6)
+    dq = dqp[0] + Zk @ rng.normal(size=sizes[0])
+    V, D = curved[0]
+    assert np.allclose((Wd[0] - np.eye(n)) @ dq + D @ (V.T @ dq), -0.7 * -H @ dq, atol=1e-6)

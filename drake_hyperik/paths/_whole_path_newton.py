@@ -10,22 +10,25 @@ One iteration is a sequence of named steps:
    cost gradient g, the exact Hessian of the Lagrangian W (block tridiagonal: the
    cost's 2/4 I and -2 I, plus each waypoint's sum_i lambda_i d^2 E_i/dq^2, exact
    from the axes and the Jacobian columns), and the active margins' rows dm/dq
-   (and their curvature, by forward differences of Drake's gradient), and the
-   active joint bounds' rows (+-e_j: the joint held on its limit).
-2. ``_null_space_split``: per waypoint, the minimum-norm step dq_p = -A_k^+ c_k onto
-   the linearised constraints and an orthonormal basis Z_k of their null space, by
-   Householder QR (compiled: ``paths._newton_kernel``).
+   and the active joint bounds' rows (+-e_j: the joint held on its limit).
+2. ``null_space_split`` (``paths._whole_path_problem``): per waypoint, the minimum-norm
+   step dq_p = -A_k^+ c_k onto the linearised constraints and an orthonormal basis Z_k
+   of their null space, by Householder QR (compiled: ``paths._newton_kernel``);
+   ``_margin_curvature``: each active margin's curvature, by forward differences of
+   Drake's gradient along Z_k and dq_p only (all the step uses of it).
 3. ``_reduced_step``: y solves Z^T W Z y = -Z^T (g + W dq_p), block tridiagonal, by
-   compiled block Cholesky in O(N).  Where it is not positive definite (a saddle,
-   or far from the solution) a Levenberg shift mu I is added: from half the last
-   one, doubled until the factorisation succeeds and then narrowed (bisection) to
-   within 2 % of the least shift that factors, so that at a saddle the step
-   follows the negative curvature instead of creeping.  The shift is remembered
-   between iterations and fades out; once the last step is below 1e-2 rad the
-   unshifted matrix is tried first (Newton's own quadratic rate).
-4. Trust region: the joint step dq = dq_p + Z y is scaled to at most ``radius``
-   (infinity norm); the radius doubles after a full step and shrinks to the
-   accepted fraction otherwise.
+   compiled block Cholesky in O(N), with a Levenberg shift mu I of at least
+   ``SHIFT_FLOOR`` (a flat direction makes the matrix singular).  Where it is not
+   positive definite (a saddle, or far from the solution) the shift grows: from half
+   the last one, doubled until the factorisation succeeds and then narrowed
+   (bisection) to within 2 % of the least shift that factors, so that at a saddle
+   the step follows the negative curvature instead of creeping.  The shift is
+   remembered between iterations and fades out; once the last step is below
+   1e-2 rad only the floor is tried first (Newton's own rate).
+4. Trust region: a step longer than ``radius`` (infinity norm) is shortened by a
+   larger shift (``_fit_shift``: Levenberg-Marquardt, not a scaled Newton step, which
+   near a singular matrix points along its one flat direction); the radius doubles
+   after a full step and shrinks to the accepted fraction otherwise.
 5. ``_line_search``: backtracking on the l1 merit f + mu sum |c| (+ active
    margins and bounds); a trial that fails it is tried again after a second-order
    correction (up to three Gauss-Newton sweeps back onto the waypoints, active
@@ -70,6 +73,14 @@ def block_tridiagonal_solve(D: list[np.ndarray], B: list[np.ndarray], r: list[np
     if not block_cholesky_solve(Da, Ba, ra, sizes, 0.0, y):
         raise np.linalg.LinAlgError("a pivot block is not positive definite")
     return [y[k, : sizes[k]] for k in range(N)]
+
+
+SHIFT_FLOOR = 1e-8
+"""The least Levenberg shift (the cost's Hessian has entries 2 to 4).  A program with a flat direction
+(no home, and a joint that moves neither the tip nor a margin at any waypoint: the tool point on the
+last joint's axis, as on ``arm7_tool.urdf``) has a singular reduced matrix; unshifted, rounding along
+that direction makes steps of 1e-3 rad for ever (never converged).  The shift leaves the solution as it
+is and slows Newton's rate only where the curvature is below ~1e-6."""
 
 
 def _linearise(pb: Problem, Q, lam, active, nu, bounds=frozenset()):
@@ -124,11 +135,11 @@ def _reduced_step(pb: Problem, Wd, Z, sizes, dqp, g, damping, radius=np.inf):
     B = -2 * (Zt[:-1] @ Z[1:]) if pb.N > 1 else np.zeros((1,) + Z.shape[2:] * 2)
     ZWZ = Zt @ Wd @ Z
     y = np.zeros(r.shape)
-    shift = damping / 2 if damping > 0 else 0.0
+    shift = max(damping / 2, SHIFT_FLOOR)
     failed = -1.0  # the largest shift known not to factor
     while not block_cholesky_solve(ZWZ, B, r, sizes, shift, y):
         failed = shift
-        shift = 1e-8 if shift == 0.0 else shift * 2
+        shift *= 2
         if shift > 1e6:
             return None, shift
     if failed >= 0.0:  # narrow the shift down to within 2 % of the least that factors
@@ -299,12 +310,12 @@ def newton_whole_path(
             return done(False)
         Z, sizes, dqp, factors = split
         curved = _margin_curvature(pb, Q, Wd, A, Z, sizes, dqp, active, nu)
-        # Near the solution (a step below 1e-2 rad) the remembered shift is dropped: Newton's own rate.
+        # Near the solution (a step below 1e-2 rad) the remembered shift is dropped (to the floor).
         dq, shift = _reduced_step(pb, Wd, Z, sizes, dqp, g, shift if step >= 1e-2 else 0.0, radius)
         if dq is None:
             return done(False)
         big = float(np.abs(dq).max())
-        if big > radius:  # step 4: the trust region
+        if big > radius:  # step 4: the trust region (a step that no shift up to 1e6 fitted)
             dq *= radius / big
         lam_new, of, mu = _multipliers(pb, Wd, factors, rows, labels, g, dq, curved)
         nu_new = {k: of[k] for k in active}
