@@ -47,13 +47,33 @@ def null_space_split(A, ce, rows):
     return Z, n - rows, dqp, (Qf, R)
 
 
+class _Remembered:
+    """A margin function that remembers its last few answers, keyed by the joints' bytes: the merit at the
+    line search's start asks for the values whose gradients the linearisation just took, and the correction
+    may ask twice at the same joints (a value is served from a remembered gradient's answer, which holds it)."""
+
+    def __init__(self, margin, size: int = 8):
+        self.margin, self.size, self.kept = margin, size, {}
+
+    def __call__(self, q, gradient=False):
+        key = q.tobytes()
+        hit = self.kept.get(key)
+        if hit is None or (gradient and hit[1] is None):
+            hit = self.margin(q, True) if gradient else (self.margin(q, False), None)
+            if len(self.kept) >= self.size:
+                del self.kept[next(iter(self.kept))]
+            self.kept[key] = hit
+        return hit if gradient else hit[0]
+
+
 class Problem:
     """The data of one whole-path solve and its pieces (residuals, margins, W products)."""
 
     def __init__(self, arm, P, home, margin, N):
         self.geom, self.cols = chain_newton.packed_chain(arm)
         arm = arm.arm if isinstance(arm, ArmModel) else as_arm(arm)
-        self.arm, self.P, self.home, self.margin, self.N = arm, P, home, margin, N
+        self.arm, self.P, self.home, self.N = arm, P, home, N
+        self.margin = None if margin is None else _Remembered(margin)
         # Joint bounds as inequalities h >= 0; a joint held at lo == hi (a model file's joint off the
         # chain) is an equality (k, j, 0) at every waypoint, never released.
         moves = arm.q_lower < arm.q_upper
