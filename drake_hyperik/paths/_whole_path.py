@@ -22,9 +22,11 @@ it.  Without obstacles it converges quadratically in about five iterations
 (tens of ms for 100 waypoints).  With obstacles, the clearance is the
 margin m = 1 - y >= 0 of Drake's ``MinimumDistanceLowerBoundConstraint`` (y <= 1),
 handled by an active set (waypoints on the boundary carry dm/dq as one more
-row); a remembered Levenberg shift where the reduced Hessian is indefinite and a
-trust region on the joint step make it converge there too (16 to 26 iterations on the paper's scenes,
-capped at 100, and reported).  The solver is ``paths._whole_path_newton``.  Joint limits are not modelled: an answer outside them is rejected.
+row); a remembered Levenberg shift where the reduced Hessian is indefinite, raised
+until the step fits a trust region, make it converge there too (18 to 20 iterations on
+the paper's scenes with obstacles, capped at 100, and reported).  The solver is
+``paths._whole_path_newton``; it keeps the joint limits as active-set bounds, and an
+answer outside them is rejected all the same.
 
 Every answer is polished with Drake's Jacobian and verified with Drake FK and
 exact distances (at and between waypoints) before it replaces the sequential
