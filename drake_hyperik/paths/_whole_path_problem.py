@@ -53,7 +53,8 @@ class _Remembered:
     may ask twice at the same joints (a value is served from a remembered gradient's answer, which holds it)."""
 
     def __init__(self, margin, size: int = 8):
-        self.margin, self.size, self.kept = margin, size, {}
+        self.margin, self.size = margin, size
+        self.kept: dict[bytes, tuple] = {}
 
     def __call__(self, q, gradient=False):
         key = q.tobytes()
