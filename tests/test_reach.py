@@ -347,3 +347,23 @@ def test_a_point_off_a_face_is_reached_along_an_approach_direction(tmp_path):
     model, verifier = build_model(sc.arm_spec()), CollisionVerifier(sc.arm_spec(), build_scene(sc.obstacles))
     task = Task(np.array([0.02, 0.03, 0.02]), tolerance_m=1e-9, clearance_m=sc.collision.clearance_mm / 1000)
     assert accept(model, row["q_rad"], task, verifier)[0]
+
+
+def test_a_point_at_full_reach_stays_blocked_once_its_restarts_stall(tmp_path):
+    """At full reach, where the straight arm crosses the post, the fallback stops after STALL_ATTEMPTS restarts in a row without progress, and the point stays blocked (reachable), its reason naming the attempts made."""
+    import re
+
+    from drake_hyperik.reach._point import STALL_ATTEMPTS
+
+    fig13 = scenario_source("fig13_mixed")
+    settings = ReachSettings(region_mm=(80, 80, 0, 0, 20, 20), step_mm=10, starts=2, seed=0, attempts=10)
+    map_reach(fig13, settings, out_dir=tmp_path, workers=0, progress=False)
+    (row,) = read_map(tmp_path).to_pylist()
+    assert (row["status"], row["reachable"], row["collision_free"]) == ("blocked", True, False)
+    m = re.search(
+        r"and (\d+) attempt\(s\) of the constraint formulation \(the last (\d+) in a row made no progress\)",
+        row["reason"],
+    )
+    assert m is not None, row["reason"]
+    attempts, stalled = int(m.group(1)), int(m.group(2))
+    assert stalled == STALL_ATTEMPTS and STALL_ATTEMPTS < attempts < settings.attempts

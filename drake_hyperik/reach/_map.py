@@ -32,13 +32,14 @@ from drake_hyperik.reach._point import (
     LM_STARTS,
     MAP_SCHEMA,
     ROLLS,
+    STALL_ATTEMPTS,
     STATUSES,
     MapTask,
     prepare_chunk,
     solve_chunk,
 )
 
-FORMAT = "hyperik reach map 2"  # bumped when the rows or their meaning change
+FORMAT = "hyperik reach map 3"  # bumped when the rows or their meaning change
 
 
 @dataclasses.dataclass(frozen=True)
@@ -71,6 +72,7 @@ class ReachJob:
             "chunk_points": s.chunk_points,
             "lm_starts_per_solution": LM_STARTS,
             "lm_directions": [DIRECTIONS, ROLLS, FOCUS_GOALS, FOCUS_STARTS],
+            "fallback_stall_attempts": STALL_ATTEMPTS,
             "grid_shape": list(self.grid.shape),
             "points": self.grid.size,
         }

@@ -20,7 +20,8 @@ Per point p of a chunk:
 3. when the LM stage kept none: the scenario's cluttered solve (``ik._clutter``:
    the constraint formulation with SNOPT, or the paper's penalty method when
    ``solver.name`` is ``nelder-mead``), capped by attempts, not by wall
-   time, its answer put to ``accept`` again here;
+   time (and its SNOPT/IPOPT restarts ended once ``STALL_ATTEMPTS`` in a
+   row make no progress), its answer put to ``accept`` again here;
 4. when nothing verified was found, whether p is ``reachable`` at all
    (``blocked``) or not (``not_solved``): an LM answer that passes ``accept``
    without the obstacles (Drake FK, limits), else an obstacle-free SNOPT IK.
@@ -91,6 +92,9 @@ DIRECTIONS, ROLLS = 26, 2  # the second stage's approach directions and rolls ab
 FOCUS_GOALS, FOCUS_STARTS = 4, 4  # its first goals (the two directions nearest the way in) take 4 starts each
 
 _NO_TIME_LIMIT_S = 3600.0  # attempts bound the work instead (see ReachSettings.attempts)
+# The fallback's restarts end once this many in a row bring no verified answer nor progress (``ik._stall``;
+# the scenario's ``stall_attempts`` when lower): a count.  The point stays ``blocked``, its reason says so.
+STALL_ATTEMPTS = 3
 
 
 @dataclasses.dataclass(frozen=True)
@@ -137,9 +141,9 @@ class PointSolver:
         self.arm = sc.load_arm()
         self.scene = build_scene(sc.obstacles)
         formulation = "penalty" if sc.solver.name == "nelder-mead" else "constraint"
-        options = dataclasses.replace(
-            clutter_options(sc, formulation=formulation), time_budget_s=_NO_TIME_LIMIT_S, max_attempts=attempts
-        )
+        base = clutter_options(sc, formulation=formulation)
+        stall = min(base.stall_attempts, STALL_ATTEMPTS) or STALL_ATTEMPTS
+        options = dataclasses.replace(base, time_budget_s=_NO_TIME_LIMIT_S, max_attempts=attempts, stall_attempts=stall)
         self.clutter = build_clutter(self.arm, self.scene, options)
         self.verifier = self.clutter.verifier
         # Pairs of fixed bodies and obstacles are outside the verification (no joint moves them): filtered
@@ -302,6 +306,8 @@ class PointSolver:
                 pt.row["stage"] = "clutter"
         if not pt.kept:
             tried = f"{pt.solves} LM solve(s) and {r.attempts} attempt(s) of the {self.clutter.options.formulation} formulation"
+            if r.checks.get("stopped_by") == "stalled":
+                tried += f" (the last {self.clutter.options.stall_attempts} in a row made no progress)"
             reachable = pt.reached is not None and accept(self.free, pt.reached, Task(p, self.tolerance_m))[0]
             free_attempts = 0
             if not reachable and r.status != "infeasible":
