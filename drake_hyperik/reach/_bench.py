@@ -14,8 +14,8 @@ by stage, a scaling estimate computed from those figures (Amdahl's law
 through the 2-worker speed-up), printed as the calculation, and whether the
 maps agree row for row (timings apart).  Then the target's whole map (the
 scene's default region, 3179 points, half of them beyond reach, a few only
-the cluttered fallback decides) once, serially, with its time by status
-(``bench_full_map``).  Then the capability map's (point,
+the cluttered fallback decides) once serially, with its time by status,
+and once on 1 and on 2 workers (``bench_full_map``).  Then the capability map's (point,
 direction) pairs per second (``bench_capability``).
 """
 
@@ -148,24 +148,34 @@ def bench_reach(*, seed: int = 0, repeats: int = 2) -> int:
     )
     same = all(r[3].equals(runs[0][3]) for r in runs[1:])
     print(f"the three maps agree row for row (timings apart): {'yes' if same else 'NO'}")
-    bench_full_map(seed=seed)
+    same_full = bench_full_map(seed=seed)
     same_capability = bench_capability(seed=seed, repeats=repeats)
-    return 0 if same and same_capability else 1
+    return 0 if same and same_full and same_capability else 1
 
 
-def bench_full_map(*, seed: int = 0) -> None:
-    """The target's own map -- the scene's whole default region at the bench's step and starts -- serially, once."""
+def bench_full_map(*, seed: int = 0) -> bool:
+    """The target's own map -- the scene's whole default region at the bench's step and starts -- once serially
+    (its time by status), then once on 1 and on 2 local Dask workers; True when the three maps agree row for row."""
     from dataclasses import replace
 
     src = scenario_source(BENCH_SCENE)
     settings = replace(BENCH_SETTINGS, region_mm=None, seed=seed)
+    tables, rates = [], []
     with tempfile.TemporaryDirectory() as tmp:
-        clear_cache()
-        job, s = map_reach(src, settings, out_dir=Path(tmp) / "full", workers=0, progress=False)
-        table = read_map(Path(tmp) / "full")
+        for workers in (0, 1, 2):
+            clear_cache()
+            job, s = map_reach(src, settings, out_dir=Path(tmp) / f"full{workers}", workers=workers, progress=False)
+            table = read_map(Path(tmp) / f"full{workers}")
+            tables.append(table.drop_columns(["time_s"]))
+            rates.append(s.rows_per_s)
+            if workers == 0:
+                serial, seconds = (
+                    (table, s),
+                    dict(point_solver(src, attempts=settings.attempts, starts=settings.starts).seconds),
+                )
+    table, s = serial
     status, t = table.column("status").to_pylist(), table.column("time_s").to_numpy()
     by = {k: float(sum(x for x, st in zip(t, status) if st == k)) for k in sorted(set(status))}
-    seconds = point_solver(src, attempts=settings.attempts, starts=settings.starts).seconds
     assert job.settings.region_mm is not None  # resolved by plan_map
     print(
         f"the target's whole map ({BENCH_SCENE}, default region {list(job.settings.region_mm)} mm, "
@@ -174,6 +184,27 @@ def bench_full_map(*, seed: int = 0) -> None:
         + ", ".join(f"{k} {status.count(k)} ({by[k]:.2f} s)" for k in by)
         + f"; the fallback (the cluttered SNOPT solve) {seconds['fallback']:.2f} s of it"
     )
+    same = all(tb.equals(tables[0]) for tb in tables[1:])
+    print(
+        f"the whole map on Dask ({settings.chunk_points} points per chunk, {len(job.chunks)} chunks; once each): "
+        f"1 worker {rates[1]:.1f}, 2 workers {rates[2]:.1f} points/s ({rates[2] / 2:.1f} per worker); "
+        f"the three whole maps agree row for row (timings apart): {'yes' if same else 'NO'}"
+    )
+    print_targets(
+        [
+            Target(
+                f"the target's whole map >= {POINTS_TARGET:g} points/s per worker, 1 worker",
+                rates[1] >= POINTS_TARGET,
+                f"{rates[1]:.0f} points/s (serial, no Dask: {rates[0]:.0f})",
+            ),
+            Target(
+                f"the target's whole map, 2 workers on {os.cpu_count()} shared CPU(s)",
+                rates[2] / 2 >= POINTS_TARGET,
+                f"{rates[2] / 2:.0f} points/s per worker ({rates[2]:.0f} in all)",
+            ),
+        ]
+    )
+    return same
 
 
 CAPABILITY_SETTINGS = ReachSettings(

@@ -94,7 +94,7 @@ FOCUS_GOALS, FOCUS_STARTS = 4, 4  # its first goals (the two directions nearest 
 _NO_TIME_LIMIT_S = 3600.0  # attempts bound the work instead (see ReachSettings.attempts)
 # The fallback's restarts end once this many in a row bring no verified answer nor progress (``ik._stall``;
 # the scenario's ``stall_attempts`` when lower): a count.  The point stays ``blocked``, its reason says so.
-STALL_ATTEMPTS = 3
+STALL_ATTEMPTS = 2
 
 
 @dataclasses.dataclass(frozen=True)
