@@ -50,7 +50,7 @@ def bench_reach(*, seed: int = 0, repeats: int = 2) -> int:
     runs = []
     print(
         f"hyperik bench reach: {BENCH_SCENE}, a sub-map (region {list(settings.region_mm)} mm; the target's whole "
-        f"map is timed serially after), step {settings.step_mm:g} mm, "
+        f"map is timed after, serially and on 1 and 2 workers), step {settings.step_mm:g} mm, "
         f"{settings.starts} multi-start starts per point ({LM_STARTS * (1 + settings.starts)} LM starts), "
         f"{settings.chunk_points} points per chunk, seed {seed}; {os.cpu_count()} CPU(s), load average "
         f"{os.getloadavg()[0]:.1f} before the runs"
