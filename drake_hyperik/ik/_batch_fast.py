@@ -37,7 +37,7 @@ import weakref
 import numpy as np
 
 from drake_hyperik.arm._plant import ArmModel
-from drake_hyperik.ik._chain_batch import solve_chained, solve_in_background, space_filling_order
+from drake_hyperik.ik._chain_batch import BackgroundSolve, in_target_order, solve_chained, space_filling_order
 from drake_hyperik.ik._checks import LIMIT_SLACK_RAD
 from drake_hyperik.ik._fast import lm_solve_many, solve_ik_fast
 from drake_hyperik.ik._fk_copies import FkCopies, fk_copies
@@ -212,36 +212,43 @@ def solve_batch(
     arm = model.arm
     P0 = np.ascontiguousarray(targets_m, dtype=float).reshape(-1, 3)
     N = len(P0)
+    # Everything below runs in the space-filling order; the answers are put back in target order at the end.
+    order = space_filling_order(P0) if segment > 1 else np.arange(N)
+    P = P0[order]
     # The generator made at its first draw (~0.1 ms cold: most batches draw nothing): the same stream.
     rng: np.random.Generator | None = None
     if q_starts is None:
         rng = np.random.default_rng(seed)
-        S = random_configurations(arm, rng, N)
+        Q0 = random_configurations(arm, rng, N)[order]
     else:
-        S = np.clip(q_starts, arm.q_lower, arm.q_upper)
-    # Everything below runs in the space-filling order; the answers are put back in target order at the end.
-    order = space_filling_order(P0) if segment > 1 else np.arange(N)
-    P, Q0 = P0[order], S[order]
-    Q, ee = np.empty((N, model.num_positions)), np.empty((N, 3))
-    err, raw = np.empty(N), np.empty(N)
-    iters, attempts = np.empty(N, dtype=np.int64), np.empty(N, dtype=np.int64)
+        Q0 = np.asarray(q_starts, dtype=float).reshape(N, -1)[order]  # a new array: clamped in place
+        np.clip(Q0, arm.q_lower, arm.q_upper, out=Q0)
+    eeT = np.empty((3, N))  # the tool points by Drake FK, as 3 x N (the copies' columns land there)
     # 1. The kernel solves the next targets while this thread verifies those done by Drake FK.
     its, conv = max_iterations, converge_m
     copies = batch_copies(model, N)
     if workers > 0:
         # Runs of whole chunks of the copies' plant, at least 32 targets: one verification call each;
-        # this thread solves the first run itself while the workers start.
+        # this thread solves the first run itself while the workers start.  The worker writes the answers
+        # where they stay: a run is a range of rows, verified in place.
         per = copies.copies if copies is not None else 1
         least = -(-32 // per) * per
-        parts = solve_in_background(
-            model, P, Q0, max_iterations=its, converge_m=conv, workers=workers, segment=segment, least=least, here=least
+        solve = BackgroundSolve(
+            model, P, Q0, max_iterations=its, converge_m=conv, workers=workers, segment=segment, here=least, own=True
+        )
+        Q = solve.q
+        for s, e in solve.runs(least):
+            _tips(model, Q[s:e], eeT[:, s:e], copies)
+        raw, iters, attempts = (
+            np.sqrt(solve.out[:, 0]),
+            solve.out[:, 2].astype(np.int64),
+            solve.out[:, 3].astype(np.int64),
         )
     else:
-        parts = iter([(0, *solve_chained(model, P, Q0, max_iterations=its, converge_m=conv, segment=segment))])
-    for s, q, e_raw, it, starts in parts:
-        e = s + len(q)
-        Q[s:e], raw[s:e], iters[s:e], attempts[s:e] = q, e_raw, it, starts
-        ee[s:e], err[s:e] = verify_positions(model, q, P[s:e], copies=copies)
+        Q, raw, iters, attempts = solve_chained(model, P, Q0, max_iterations=its, converge_m=conv, segment=segment)
+        _tips(model, Q, eeT, copies)
+    ee = eeT.T
+    err = np.sqrt(np.sum((ee - P) ** 2, axis=1))
     # 2. Seeded random restarts for what did not verify (the set does not depend on the chunking).
     for _ in range(restarts):
         todo = np.flatnonzero(~(err <= tolerance_m))
@@ -261,23 +268,32 @@ def solve_batch(
         Q[k], ee[k], err[k], raw[k] = q2[better], ee2[better], err2[better], raw2[better]
         iters[todo] += it2
         attempts[todo] += 1
-    # The acceptance's joint-limit rule too, recomputed from every answer's joints (the kernel clamps to them).
-    within = np.max(np.maximum(arm.q_lower - Q, Q - arm.q_upper), axis=1) <= LIMIT_SLACK_RAD
-    back = np.empty(N, dtype=np.int64)
-    back[order] = np.arange(N)
+    # Back in target order, with the acceptance's joint-limit rule recomputed from every answer's joints
+    # (the kernel clamps to them): one compiled pass.
+    q, tip, err, raw, iters, attempts, success = in_target_order(
+        order, Q, eeT, err, raw, iters, attempts, arm.q_lower, arm.q_upper, LIMIT_SLACK_RAD, tolerance_m
+    )
     return BatchSolution(
         targets_m=P0,
-        q=Q[back],
-        success=(err <= tolerance_m)[back] & within[back],
-        error_m=err[back],
-        tip_m=ee[back],
-        error_before_polish_m=raw[back],
-        iterations=iters[back],
-        attempts=attempts[back],
+        q=q,
+        success=success,
+        error_m=err,
+        tip_m=tip,
+        error_before_polish_m=raw,
+        iterations=iters,
+        attempts=attempts,
         seed=seed,
         tolerance_m=tolerance_m,
         wall_s=time.perf_counter() - t0,
     )
+
+
+def _tips(model: ArmModel, Q: np.ndarray, eeT: np.ndarray, copies: FkCopies | None) -> None:
+    """Drake FK of the rows of ``Q`` into ``eeT`` (3, len(Q)): on the copies' plant, or the model's own."""
+    if copies is not None:
+        copies.tip_positions(Q, out=eeT)
+    else:
+        eeT[:] = verify_positions(model, Q, np.zeros((len(Q), 3)))[0].T
 
 
 def solve_ik_batch_fast(

@@ -137,6 +137,23 @@ def space_filling_order(P: np.ndarray, bits: int = 10) -> np.ndarray:
     return np.argsort(code, kind="stable")
 
 
+def in_target_order(order, Q, eeT, err, raw, steps, starts, lo, hi, slack: float, tolerance: float):
+    """A batch solved in ``order`` (row ``k`` is target ``order[k]``) put back in target order, in one compiled pass.
+
+    ``Q`` (N, nq) joints, ``eeT`` (3, N) tool points, ``err``/``raw`` (N,)
+    errors, ``steps``/``starts`` (N,) int64.  Returns ``(q, tip (N, 3), err,
+    raw, steps, starts, success)``, each a new array; ``success``: ``err <=
+    tolerance`` and ``max(lo - q, q - hi) <= slack`` over the joints (NaN fails).
+    """
+    N, nq = Q.shape
+    out = (np.empty((N, nq)), np.empty((N, 3)), np.empty(N), np.empty(N))
+    out += (np.empty(N, dtype=np.int64), np.empty(N, dtype=np.int64), np.empty(N, dtype=np.bool_))
+    _put_back(
+        np.asarray(order, dtype=np.int64), Q, eeT, err, raw, steps, starts, lo, hi, float(slack), float(tolerance), out
+    )
+    return out
+
+
 def _joint_distances(A, B, wrap, out):
     """Fill ``out`` (len(A), len(B)) with distances between rows; columns with ``wrap`` 1.0 wrap to [-pi, pi]."""
     n = A.shape[1]
@@ -151,6 +168,25 @@ def _joint_distances(A, B, wrap, out):
             out[a, b] = math.sqrt(s)
 
 
+def _put_back(order, Q, eeT, err, raw, steps, starts, lo, hi, slack, tolerance, out):
+    """Rows ``k`` of a batch in solving order to rows ``order[k]`` of ``out`` in target order, with each success.
+
+    ``out``: (q, tool point, err, raw, steps, starts, success), as ``in_target_order``.
+    """
+    q2, ee2, err2, raw2, steps2, starts2, success = out
+    for k in range(order.shape[0]):
+        i = order[k]
+        within = True
+        for j in range(Q.shape[1]):
+            v = Q[k, j]
+            q2[i, j] = v
+            if not (lo[j] - v <= slack and v - hi[j] <= slack):
+                within = False
+        ee2[i, 0], ee2[i, 1], ee2[i, 2] = eeT[0, k], eeT[1, k], eeT[2, k]
+        err2[i], raw2[i], steps2[i], starts2[i] = err[k], raw[k], steps[k], starts[k]
+        success[i] = within and err[k] <= tolerance
+
+
 if chain_kernel.BACKEND == "numba":
     import numba
 
@@ -158,6 +194,7 @@ if chain_kernel.BACKEND == "numba":
     _joint_distances = numba.njit(cache=True, nogil=True)(_joint_distances)
     _lm_counted = numba.njit(**chain_kernel.NO_REFCOUNTS)(_lm_counted)  # no reference counts: as lm_run
     _morton_codes = numba.njit(cache=True, nogil=True)(_morton_codes)
+    _put_back = numba.njit(cache=True, nogil=True)(_put_back)
 
 
 def tip_positions(model, Q: np.ndarray) -> np.ndarray:
@@ -188,11 +225,14 @@ def joint_distances(A: np.ndarray, B: np.ndarray, continuous: np.ndarray) -> np.
     return out
 
 
-def _prepared(model, P, Q0, max_iterations, converge_m):
-    """The solver, contiguous targets, chain starts (clamped to the limits) and the kernel's settings."""
+def _prepared(model, P, Q0, max_iterations, converge_m, own=False):
+    """The solver, contiguous targets, chain starts (clamped to the limits) and the kernel's settings.
+
+    ``own``: ``Q0`` may be clamped in place (a float array the caller made for this).
+    """
     solver = fast_solver(model)
     P = np.ascontiguousarray(P, dtype=float).reshape(-1, 3)
-    Q = np.array(Q0, dtype=float).reshape(len(P), solver.nq)
+    Q = (np.asarray if own else np.array)(Q0, dtype=float).reshape(len(P), solver.nq)
     Qc = np.ascontiguousarray(Q if solver.identity else Q[:, solver.columns])
     if solver.limited:
         np.clip(Qc, solver.limits[0], solver.limits[1], out=Qc)
@@ -231,6 +271,107 @@ def solve_chained(
     )
 
 
+class BackgroundSolve:
+    """LM solves of targets ``P`` (N, 3) from plant starts ``Q0`` (N, nq) in kept worker threads, into arrays.
+
+    Each of ``workers`` kept threads (``_pool``) makes one compiled call over
+    its own contiguous block of targets (no GIL needed until it returns; blocks
+    are whole segments of ``segment`` targets, chained as ``_lm_counted`` says,
+    so the answers do not depend on the number of workers) and counts the
+    targets it has done.  The first ``here`` targets (rounded up to whole
+    segments) are solved in the caller's thread when :meth:`runs` starts,
+    while the workers start, and handed over first.
+
+    The answers are written where they stay (no copy per hand-over): a row of
+    ``q`` (plant positions, N x nq) and of ``out`` (N x 4: squared position
+    error, squared orientation error, steps, starts used) is final once
+    handed over (the kernel never writes a target's row after counting it
+    done).  ``own``: ``Q0`` is this object's to clamp in place (no copy).
+    """
+
+    def __init__(
+        self,
+        model,
+        P: np.ndarray,
+        Q0: np.ndarray,
+        *,
+        max_iterations: int,
+        converge_m: float,
+        workers: int = 1,
+        segment: int = 1,
+        here: int = 0,
+        own: bool = False,
+    ):
+        solver, self.P, self._Qc, self._settings = _prepared(model, P, Q0, max_iterations, converge_m, own=own)
+        self._solver, self._m, N = solver, len(solver.chain.axes), len(self.P)
+        self.segment = segment = max(1, int(segment))
+        self._Q = np.empty_like(self._Qc)  # chain positions, written by the kernel
+        self.q = self._Q if solver.identity else np.empty((N, solver.nq))
+        self.out = np.zeros((N, 4))
+        self.first = min(N, -(-max(0, int(here)) // segment) * segment)  # the caller's own: whole segments
+        segments = -(-(N - self.first) // segment)
+        cuts = self.first + np.linspace(0, segments, max(1, min(int(workers), segments)) + 1).astype(int) * segment
+        bounds = np.minimum(cuts, N).tolist()
+        self.blocks = [(lo, hi) for lo, hi in zip(bounds[:-1], bounds[1:]) if hi > lo]
+        self._progress = np.zeros(len(self.blocks) + 1, dtype=np.int64)  # done per block; the last: the caller's
+
+    def _run(self, b: int, lo: int, hi: int) -> None:
+        solver = self._solver
+        _lm_counted(
+            solver.geom,
+            solver.limits,
+            self.P[lo:hi],
+            self._Qc[lo:hi],
+            self._Q[lo:hi],
+            self.out[lo:hi],
+            work_buffer(solver.n, self._m),
+            self._settings,
+            self.segment,
+            self._progress[b : b + 1],
+        )
+
+    def _handed(self, s: int, e: int) -> tuple[int, int]:
+        if not self._solver.identity:
+            self.q[s:e] = self._solver.q_fixed
+            self.q[s:e, self._solver.columns] = self._Q[s:e]
+        return s, e
+
+    def runs(self, least: int = 1) -> Iterator[tuple[int, int]]:
+        """Start the workers; yield ``(start, end)`` of every finished run of targets when asked for the next.
+
+        Each target once, in order within a block; the caller's thread
+        verifies answers while the workers solve.  A run is handed over once
+        it holds ``least`` targets (or its block is done): the caller's cost
+        per run is paid over that many.  A worker's exception is raised here.
+        """
+        blocks, progress = self.blocks, self._progress
+        pool = _pool(len(blocks)) if blocks else None
+        jobs: list[Future] = [pool.submit(self._run, b, lo, hi) for b, (lo, hi) in enumerate(blocks)] if pool else []
+        try:
+            if self.first:
+                self._run(len(blocks), 0, self.first)
+                yield self._handed(0, self.first)
+            handed = [0] * len(blocks)
+            while any(lo + h < hi for (lo, hi), h in zip(blocks, handed)):
+                fresh = False
+                for b, (lo, hi) in enumerate(blocks):
+                    done = int(progress[b])
+                    if done - handed[b] >= least or (done > handed[b] and lo + done >= hi):
+                        fresh = True
+                        s, e = lo + handed[b], lo + done
+                        handed[b] = done
+                        yield self._handed(s, e)
+                if not fresh:
+                    errors = [j.exception() for j in jobs if j.done()]
+                    error = next((x for x in errors if x is not None), None)
+                    if error is not None:
+                        raise error
+                    time.sleep(_POLL_S)  # lets the workers run; they need no GIL until they return
+        finally:
+            for j in jobs:
+                j.exception()  # waits for the job: a generator closed early still ends its workers' solves
+
+
 def solve_in_background(
     model,
     P: np.ndarray,
@@ -243,19 +384,7 @@ def solve_in_background(
     least: int = 1,
     here: int = 0,
 ) -> Iterator[tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
-    """LM solves of targets ``P`` (N, 3) from plant starts ``Q0`` (N, nq) in worker threads, handed back as they finish.
-
-    Each of ``workers`` kept threads (``_pool``) makes one compiled call over
-    its own contiguous block of targets (no GIL needed until it returns; blocks
-    are whole segments of ``segment`` targets, chained as ``_lm_counted`` says,
-    so the answers do not depend on the number of workers) and counts the
-    targets it has done; this generator hands over every finished run of
-    targets when the caller asks for the next one, so the caller's thread
-    verifies answers while the workers solve.  A run is handed over once it
-    holds ``least`` targets (or its block is done): the caller's cost per run
-    is paid over that many.  The first ``here`` targets (rounded up to whole
-    segments) are solved in the caller's thread while the workers start, and
-    handed over first: the caller has answers to verify at once.
+    """:class:`BackgroundSolve`'s runs as copies: the LM solves handed back as they finish.
 
     Yields:
         ``(start, q, err, iterations, starts)``: targets ``start ... start + len(q) - 1``
@@ -264,66 +393,12 @@ def solve_in_background(
         position error (m), its steps and the starts it used.  Each block has its own work
         buffer: the model's ``FastSolver`` stays free for the caller.
     """
-    solver, P, Qc, settings = _prepared(model, P, Q0, max_iterations, converge_m)
-    segment = max(1, int(segment))
-    Q, out = np.empty_like(Qc), np.zeros((len(P), 4))
-    first = min(len(P), -(-max(0, int(here)) // segment) * segment)  # the caller's own targets: whole segments
-    segments = -(-(len(P) - first) // segment)
-    cuts = first + np.linspace(0, segments, max(1, min(int(workers), segments)) + 1).astype(int) * segment
-    bounds = np.minimum(cuts, len(P)).tolist()
-    blocks = [(lo, hi) for lo, hi in zip(bounds[:-1], bounds[1:]) if hi > lo]
-    progress = np.zeros(len(blocks) + 1, dtype=np.int64)  # targets done in each block; the last: the caller's
-    m = len(solver.chain.axes)
-
-    def run(b, lo, hi):
-        _lm_counted(
-            solver.geom,
-            solver.limits,
-            P[lo:hi],
-            Qc[lo:hi],
-            Q[lo:hi],
-            out[lo:hi],
-            work_buffer(solver.n, m),
-            settings,
-            segment,
-            progress[b : b + 1],
-        )
-
-    def handed_over(s: int, e: int):
-        q = Q[s:e].copy()
-        return (
-            s,
-            (q if solver.identity else _to_plant(solver, q)),
-            np.sqrt(out[s:e, 0]),
-            out[s:e, 2].astype(np.int64),
-            out[s:e, 3].astype(np.int64),
-        )
-
-    pool = _pool(len(blocks)) if blocks else None
-    jobs: list[Future] = [pool.submit(run, b, lo, hi) for b, (lo, hi) in enumerate(blocks)] if pool else []
-    try:
-        if first:
-            run(len(blocks), 0, first)
-            yield handed_over(0, first)
-        handed = [0] * len(blocks)
-        while any(lo + h < hi for (lo, hi), h in zip(blocks, handed)):
-            fresh = False
-            for b, (lo, hi) in enumerate(blocks):
-                done = int(progress[b])
-                if done - handed[b] >= least or (done > handed[b] and lo + done >= hi):
-                    fresh = True
-                    s, e = lo + handed[b], lo + done
-                    handed[b] = done
-                    yield handed_over(s, e)
-            if not fresh:
-                errors = [j.exception() for j in jobs if j.done()]
-                error = next((x for x in errors if x is not None), None)
-                if error is not None:
-                    raise error
-                time.sleep(_POLL_S)  # lets the workers run; they need no GIL until they return
-    finally:
-        for j in jobs:
-            j.exception()  # waits for the job: a generator closed early still ends its workers' solves
+    solve = BackgroundSolve(
+        model, P, Q0, max_iterations=max_iterations, converge_m=converge_m, workers=workers, segment=segment, here=here
+    )
+    out = solve.out
+    for s, e in solve.runs(least):
+        yield s, solve.q[s:e].copy(), np.sqrt(out[s:e, 0]), out[s:e, 2].astype(np.int64), out[s:e, 3].astype(np.int64)
 
 
 def _to_plant(solver, Qc: np.ndarray) -> np.ndarray:

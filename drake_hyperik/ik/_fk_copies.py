@@ -22,7 +22,7 @@ none, and its callers verify on the model's own plant.
 from __future__ import annotations
 
 import weakref
-from itertools import repeat
+from itertools import starmap
 
 import numpy as np
 from pydrake.math import RigidTransform
@@ -94,34 +94,44 @@ class FkCopies:
         self._in_order = bool(np.array_equal(self.index, np.arange(self.index.size)))  # copy k = positions k nq ...
         self.x = np.zeros(copies * self.nq)
         self._origin = np.zeros((3, 1))  # the tip frame's origin, in the tip frame
+        # The arguments of each copy's CalcPointsPositions, made once (a chunk maps the call over them).
+        self._calls = [(self.context, tip, self._origin, plant.world_frame()) for tip in self.tips]
 
-    def tip_positions(self, Q: np.ndarray) -> np.ndarray:
+    def tip_positions(self, Q: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """The tool point in the world (N, 3) of each row of model positions ``Q`` (N, nq), by Drake FK of the copies.
 
         Per chunk of K rows one ``SetPositions`` (the chunk itself when the
         copies' positions are the rows laid end to end, the usual case), then
         one ``CalcPointsPositions`` per copy, mapped over the tips without a
-        Python frame per answer; the columns joined once at the end.
+        Python frame per answer; the columns joined once at the end, into
+        ``out`` (3, N) when given (the result is then its transpose, a view).
         """
         flat = np.ascontiguousarray(Q, dtype=float).reshape(-1)
         nq, x, index, step = self.nq, self.x, self.index, self.copies * self.nq
-        plant, ctx, tips = self.plant, self.context, self.tips
-        set_positions, points, world, origin = (
-            plant.SetPositions,
-            plant.CalcPointsPositions,
-            plant.world_frame(),
-            self._origin,
+        set_positions, points, ctx, calls = (
+            self.plant.SetPositions,
+            self.plant.CalcPointsPositions,
+            self.context,
+            self._calls,
         )
         cols: list[np.ndarray] = []
+        more = cols.extend
         for s in range(0, flat.size, step):
             chunk = flat[s : s + step]
-            if self._in_order and chunk.size == step:
-                set_positions(ctx, chunk)  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
+            if chunk.size == step:
+                if self._in_order:
+                    set_positions(ctx, chunk)  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
+                else:
+                    x[index] = chunk
+                    set_positions(ctx, x)
+                more(starmap(points, calls))
             else:
                 x[index[: chunk.size]] = chunk
                 set_positions(ctx, x)
-            cols += map(points, repeat(ctx), tips[: chunk.size // nq], repeat(origin), repeat(world))  # type: ignore[arg-type]  # pydrake stub
-        return np.concatenate(cols, axis=1).T if cols else np.zeros((0, 3))
+                more(starmap(points, calls[: chunk.size // nq]))
+        if not cols:
+            return np.zeros((0, 3)) if out is None else out.T
+        return np.concatenate(cols, axis=1, out=out).T
 
 
 def fk_copies(model, *, check: np.ndarray | None = None) -> FkCopies | None:
