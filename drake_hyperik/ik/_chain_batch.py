@@ -146,8 +146,8 @@ def in_target_order(order, Q, eeT, err, raw, steps, starts, lo, hi, slack: float
     tolerance`` and ``max(lo - q, q - hi) <= slack`` over the joints (NaN fails).
     """
     N, nq = Q.shape
-    out = (np.empty((N, nq)), np.empty((N, 3)), np.empty(N), np.empty(N))
-    out += (np.empty(N, dtype=np.int64), np.empty(N, dtype=np.int64), np.empty(N, dtype=np.bool_))
+    f, i = np.empty, np.int64
+    out = (f((N, nq)), f((N, 3)), f(N), f(N), f(N, dtype=i), f(N, dtype=i), f(N, dtype=np.bool_))
     _put_back(
         np.asarray(order, dtype=np.int64), Q, eeT, err, raw, steps, starts, lo, hi, float(slack), float(tolerance), out
     )

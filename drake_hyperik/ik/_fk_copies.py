@@ -114,7 +114,7 @@ class FkCopies:
             self.context,
             self._calls,
         )
-        cols: list[np.ndarray] = []
+        cols: list = []
         more = cols.extend
         for s in range(0, flat.size, step):
             chunk = flat[s : s + step]
