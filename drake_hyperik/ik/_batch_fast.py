@@ -214,29 +214,28 @@ def solve_batch(
     N = len(P0)
     # Everything below runs in the space-filling order; the answers are put back in target order at the end.
     order = space_filling_order(P0) if segment > 1 else np.arange(N)
-    P = P0[order]
     # The generator made at its first draw (~0.1 ms cold: most batches draw nothing): the same stream.
     rng: np.random.Generator | None = None
     if q_starts is None:
         rng = np.random.default_rng(seed)
-        Q0 = random_configurations(arm, rng, N)[order]
+        S = random_configurations(arm, rng, N)
     else:
-        Q0 = np.asarray(q_starts, dtype=float).reshape(N, -1)[order]  # a new array: clamped in place
-        np.clip(Q0, arm.q_lower, arm.q_upper, out=Q0)
+        S = np.asarray(q_starts, dtype=float).reshape(N, -1)  # clamped to the limits as each row is taken
     eeT = np.empty((3, N))  # the tool points by Drake FK, as 3 x N (the copies' columns land there)
     # 1. The kernel solves the next targets while this thread verifies those done by Drake FK.
     its, conv = max_iterations, converge_m
     copies = batch_copies(model, N)
     if workers > 0:
         # Runs of whole chunks of the copies' plant, at least 32 targets: one verification call each;
-        # this thread solves the first run itself while the workers start.  The worker writes the answers
+        # this thread solves the first run itself while the workers start.  Each thread takes its
+        # targets and starts in the space-filling order itself, and the worker writes the answers
         # where they stay: a run is a range of rows, verified in place.
         per = copies.copies if copies is not None else 1
         least = -(-32 // per) * per
         solve = BackgroundSolve(
-            model, P, Q0, max_iterations=its, converge_m=conv, workers=workers, segment=segment, here=least, own=True
+            model, P0, S, max_iterations=its, converge_m=conv, workers=workers, segment=segment, here=least, order=order
         )
-        Q = solve.q
+        Q, P = solve.q, solve.P
         for s, e in solve.runs(least):
             _tips(model, Q[s:e], eeT[:, s:e], copies)
         raw, iters, attempts = (
@@ -245,6 +244,8 @@ def solve_batch(
             solve.out[:, 3].astype(np.int64),
         )
     else:
+        P, Q0 = P0[order], S[order]
+        np.clip(Q0, arm.q_lower, arm.q_upper, out=Q0)
         Q, raw, iters, attempts = solve_chained(model, P, Q0, max_iterations=its, converge_m=conv, segment=segment)
         _tips(model, Q, eeT, copies)
     ee = eeT.T

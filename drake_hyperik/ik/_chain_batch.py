@@ -168,6 +168,30 @@ def _joint_distances(A, B, wrap, out):
             out[a, b] = math.sqrt(s)
 
 
+def _gather(P0, S, order, columns, lo, hi, limits, limited, start, end, P, Qc):
+    """Rows ``start ... end - 1`` in solving order: ``P[k] = P0[order[k]]``, ``Qc[k]`` its start's chain columns.
+
+    The start clamped as ``np.clip`` does, first to the arm's limits ``lo``,
+    ``hi`` (plant positions), then, if ``limited``, to the chain's ``limits``.
+    """
+    for k in range(start, end):
+        i = order[k]
+        P[k, 0], P[k, 1], P[k, 2] = P0[i, 0], P0[i, 1], P0[i, 2]
+        for c in range(Qc.shape[1]):
+            j = columns[c]
+            v = _clamp(S[i, j], lo[j], hi[j])
+            Qc[k, c] = _clamp(v, limits[0, c], limits[1, c]) if limited else v
+
+
+def _clamp(v, lo, hi):
+    """``np.clip`` of one value: NaN stays, and ``max`` then ``min`` as numpy's (signed zeros too)."""
+    if not v != v:
+        v = v if v > lo else lo
+    if not v != v:
+        v = v if v < hi else hi
+    return v
+
+
 def _put_back(order, Q, eeT, err, raw, steps, starts, lo, hi, slack, tolerance, out):
     """Rows ``k`` of a batch in solving order to rows ``order[k]`` of ``out`` in target order, with each success.
 
@@ -195,6 +219,8 @@ if chain_kernel.BACKEND == "numba":
     _lm_counted = numba.njit(**chain_kernel.NO_REFCOUNTS)(_lm_counted)  # no reference counts: as lm_run
     _morton_codes = numba.njit(cache=True, nogil=True)(_morton_codes)
     _put_back = numba.njit(cache=True, nogil=True)(_put_back)
+    _clamp = numba.njit(cache=True, nogil=True, inline="always")(_clamp)
+    _gather = numba.njit(cache=True, nogil=True)(_gather)
 
 
 def tip_positions(model, Q: np.ndarray) -> np.ndarray:
@@ -287,6 +313,12 @@ class BackgroundSolve:
     error, squared orientation error, steps, starts used) is final once
     handed over (the kernel never writes a target's row after counting it
     done).  ``own``: ``Q0`` is this object's to clamp in place (no copy).
+
+    ``order``: ``P`` and ``Q0`` are in target order and row ``k`` solves
+    target ``order[k]``, its start clamped to the arm's limits (as
+    ``np.clip``), then to the chain's; each thread gathers its own rows
+    (``_gather``, compiled), so the caller's thread does not.  ``self.P``:
+    the targets in solving order (complete once every run is handed over).
     """
 
     def __init__(
@@ -301,8 +333,19 @@ class BackgroundSolve:
         segment: int = 1,
         here: int = 0,
         own: bool = False,
+        order: np.ndarray | None = None,
     ):
-        solver, self.P, self._Qc, self._settings = _prepared(model, P, Q0, max_iterations, converge_m, own=own)
+        if order is None:
+            solver, self.P, self._Qc, self._settings = _prepared(model, P, Q0, max_iterations, converge_m, own=own)
+        else:
+            solver = fast_solver(model)
+            self._P0 = np.ascontiguousarray(P, dtype=float).reshape(-1, 3)
+            self._S = np.ascontiguousarray(Q0, dtype=float).reshape(len(self._P0), solver.nq)
+            self.P, self._Qc = np.empty_like(self._P0), np.empty((len(self._P0), solver.n))
+            self._settings = kernel_settings(
+                3, solver.orientation_weight_m, int(max_iterations), converge_m, 0.0, solver.lam2
+            )
+        self._order = None if order is None else np.ascontiguousarray(order, dtype=np.int64)
         self._solver, self._m, N = solver, len(solver.chain.axes), len(self.P)
         self.segment = segment = max(1, int(segment))
         self._Q = np.empty_like(self._Qc)  # chain positions, written by the kernel
@@ -317,6 +360,22 @@ class BackgroundSolve:
 
     def _run(self, b: int, lo: int, hi: int) -> None:
         solver = self._solver
+        if self._order is not None:
+            q_lo, q_hi = solver.q_lower, solver.q_upper
+            _gather(
+                self._P0,
+                self._S,
+                self._order,
+                solver.columns,
+                q_lo,
+                q_hi,
+                solver.limits,
+                solver.limited,
+                lo,
+                hi,
+                self.P,
+                self._Qc,
+            )
         _lm_counted(
             solver.geom,
             solver.limits,
