@@ -118,8 +118,15 @@ def _morton_codes(P, bits, out):
         for a in range(3):
             v = (P[i, a] - lo[a]) * scale[a]
             cell = 0 if not v > 0.0 else (top if v >= top else int(v))
-            for b in range(bits):
-                code |= ((cell >> b) & 1) << (3 * b + a)
+            if bits <= 10:  # bit b to bit 3 b by masks (the loop's bits, in 4 steps)
+                cell = (cell | (cell << 16)) & 0x030000FF
+                cell = (cell | (cell << 8)) & 0x0300F00F
+                cell = (cell | (cell << 4)) & 0x030C30C3
+                cell = (cell | (cell << 2)) & 0x09249249
+                code |= cell << a
+            else:
+                for b in range(bits):
+                    code |= ((cell >> b) & 1) << (3 * b + a)
         out[i] = code
 
 
@@ -132,9 +139,16 @@ def space_filling_order(P: np.ndarray, bits: int = 10) -> np.ndarray:
     P = np.ascontiguousarray(P, dtype=float).reshape(-1, 3)
     if not len(P):
         return np.zeros(0, dtype=np.int64)
-    code = np.empty(len(P), dtype=np.int64)
-    _morton_codes(P, bits, code)
-    return np.argsort(code, kind="stable")
+    n = len(P)
+    key = np.empty(n, dtype=np.int64)
+    _morton_codes(P, bits, key)
+    if 3 * bits + n.bit_length() > 62:
+        return np.argsort(key, kind="stable")
+    # code * n + index: distinct keys in the stable order, and sorting plain integers is faster than argsort.
+    key *= n
+    key += np.arange(n)
+    key.sort()
+    return key % n
 
 
 def in_target_order(order, Q, eeT, err, raw, steps, starts, lo, hi, slack: float, tolerance: float):
