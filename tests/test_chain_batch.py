@@ -182,3 +182,84 @@ def test_compiled_chained_solves_equal_the_plain_python_kernel_bit_for_bit(paper
     subprocess.run([sys.executable, "-c", code, *map(str, files)], env=env, check=True)
     q, e, it, st = chain_batch.solve_chained(paper_model, P, S, max_iterations=30, converge_m=1e-13, segment=8)
     assert np.array_equal(np.load(files[2]), np.column_stack([q, e, it, st]))
+
+
+def _morton_reference(P, bits):
+    """Each point's Morton code bit by bit (the definition), as a plain loop."""
+    lo, top = P.min(axis=0), (1 << bits) - 1
+    span = P.max(axis=0) - lo
+    scale = np.where(span > 0, top / np.where(span > 0, span, 1.0), 0.0)
+    codes = []
+    for p in P:
+        code = 0
+        for a in range(3):
+            v = (p[a] - lo[a]) * scale[a]
+            cell = 0 if not v > 0.0 else (top if v >= top else int(v))
+            for b in range(bits):
+                code |= ((cell >> b) & 1) << (3 * b + a)
+        codes.append(code)
+    return np.array(codes)
+
+
+def test_space_filling_order_is_the_stable_sort_of_the_morton_codes():
+    """space_filling_order equals a stable argsort of bit-by-bit Morton codes, ties (repeated points) in index order."""
+    rng = np.random.default_rng(21)
+    coarse = np.round(rng.uniform(-1.0, 1.0, (300, 3)), 1)  # many equal codes
+    for P in (rng.uniform(-1.0, 1.0, (500, 3)), coarse, np.zeros((4, 3)), rng.uniform(0.0, 1.0, (1, 3))):
+        for bits in (10, 12):
+            expected = np.argsort(_morton_reference(P, bits), kind="stable")
+            assert np.array_equal(chain_batch.space_filling_order(P, bits), expected)
+
+
+def test_a_start_is_clamped_as_np_clip_does_edge_values_too():
+    """_clamp of NaN, infinities, signed zeros and an inverted box equals np.clip of starts (rows of 9) to per-joint
+    bounds, as the batch called it, sign bit included."""
+    values = [-0.0, 0.0, 1.0, -1.0, math.nan, math.inf, -math.inf, 0.5]
+    boxes = [(-0.0, 0.0), (0.0, -0.0), (-1.0, 1.0), (-math.inf, math.inf), (1.0, -1.0), (-1e300, 1e300)]
+    for lo, hi in boxes:
+        for v in values:
+            want = float(np.clip(np.full((4, 9), v), np.full(9, lo), np.full(9, hi))[3, 8])
+            got = chain_batch._clamp(v, lo, hi)
+            assert (math.isnan(got) and math.isnan(want)) or (
+                got == want and math.copysign(1, got) == math.copysign(1, want)
+            )
+
+
+def test_background_solve_in_order_takes_each_target_and_its_clamped_start_itself(arm7):
+    """BackgroundSolve given an order solves row k for target order[k] from its start clamped to the limits, as
+    solve_chained on the gathered and clipped rows, with targets in solving order in P; each run a new range."""
+    rng = np.random.default_rng(22)
+    P0 = tip_positions(arm7, random_configurations(arm7.arm, rng, 150))
+    S = random_configurations(arm7.arm, rng, 150) * 1.3  # some starts outside the limits
+    order = chain_batch.space_filling_order(P0)
+    solve = chain_batch.BackgroundSolve(
+        arm7, P0, S, max_iterations=30, converge_m=1e-13, workers=2, segment=16, here=20, order=order
+    )
+    runs = list(solve.runs(8))
+    assert runs[0] == (0, 32) and all(e > s for s, e in runs)
+    assert sorted(k for s, e in runs for k in range(s, e)) == list(range(150))
+    Q0 = np.clip(S[order], arm7.arm.q_lower, arm7.arm.q_upper)
+    Q, err, steps, starts = chain_batch.solve_chained(
+        arm7, P0[order], Q0, max_iterations=30, converge_m=1e-13, segment=16
+    )
+    assert np.array_equal(solve.P, P0[order]) and np.array_equal(solve.q, Q)
+    assert np.array_equal(np.sqrt(solve.out[:, 0]), err) and np.array_equal(solve.out[:, 2], steps)
+    assert np.array_equal(solve.out[:, 3], starts)
+
+
+def test_in_target_order_puts_every_row_back_with_the_joint_limit_rule():
+    """in_target_order returns rows k at order[k], and success = err <= tolerance and max(lo - q, q - hi) <= slack
+    (NaN fails), as numpy's expressions."""
+    rng = np.random.default_rng(23)
+    N, lo, hi = 40, np.full(3, -1.0), np.array([1.0, 1.0, np.inf])
+    Q = rng.uniform(-1.2, 1.2, (N, 3))
+    Q[5, 1] = math.nan
+    eeT, err, raw = rng.normal(size=(3, N)), rng.uniform(0.0, 2e-9, N), rng.uniform(size=N)
+    steps, starts = rng.integers(0, 30, N), rng.integers(1, 3, N)
+    order = rng.permutation(N)
+    q, tip, e, r, it, st, ok = chain_batch.in_target_order(order, Q, eeT, err, raw, steps, starts, lo, hi, 1e-6, 1e-9)
+    back = np.argsort(order)
+    for got, want in ((q, Q), (tip, eeT.T), (e, err), (r, raw), (it, steps), (st, starts)):
+        assert np.array_equal(got, want[back], equal_nan=True)
+    within = np.max(np.maximum(lo - Q, Q - hi), axis=1) <= 1e-6
+    assert np.array_equal(ok, ((err <= 1e-9) & within)[back]) and 0 < ok.sum() < N and not ok[order[5]]

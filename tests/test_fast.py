@@ -220,6 +220,24 @@ def test_solve_batch_answers_do_not_depend_on_the_worker_threads():
     assert runs[0].success.all() and runs[0].attempts.max() > 1  # some targets needed a restart
 
 
+def test_solve_batch_clamps_starts_outside_the_limits_the_same_with_a_worker():
+    """Own starts outside the joint limits (segments on, 100 targets: the copies' plant) give identical answers,
+    tool points and successes with 0 and 1 worker, and the caller's starts are left as they were."""
+    from drake_hyperik.ik._batch_fast import solve_batch
+
+    lim = math.radians(50)
+    model = build_model(ArmSpec(q_lower_rad=(-lim,) * 9, q_upper_rad=(lim,) * 9))
+    rng = np.random.default_rng(13)
+    P = verify_positions(model, rng.uniform(-lim, lim, (100, 9)), np.zeros((100, 3)))[0]
+    S = rng.uniform(-2 * lim, 2 * lim, (100, 9))
+    kept = S.copy()
+    a, b = (solve_batch(model, P, q_starts=S, seed=1, workers=w) for w in (0, 1))
+    assert np.array_equal(S, kept)
+    for f in ("q", "tip_m", "error_m", "error_before_polish_m", "success", "iterations", "attempts"):
+        assert np.array_equal(getattr(a, f), getattr(b, f)), f
+    assert a.success.all() and np.all(np.abs(a.q) <= lim + 1e-12)
+
+
 def test_the_solvers_random_configurations_are_the_starts_module_draws(paper_model):
     """FastSolver.random_configurations draws exactly ik._starts.random_configurations' numbers (limits and none)."""
     from drake_hyperik.ik._fast import fast_solver

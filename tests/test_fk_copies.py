@@ -62,3 +62,14 @@ def test_a_large_batch_is_verified_on_the_copies_as_on_the_own_plant(paper_model
     _, own = verify_positions(paper_model, batch.q, P)
     assert np.max(np.abs(batch.error_m - own)) <= MATCH_M and batch.success.all()
     assert np.array_equal(batch.success, own <= batch.tolerance_m)
+
+
+def test_tool_points_can_land_in_a_given_3_by_n_array(paper_model):
+    """tip_positions(Q, out=) fills out (3, N) with the copies' tool points and returns its transpose, 13 rows (a part chunk)."""
+    copies = fk_copies(paper_model)
+    assert copies is not None
+    Q = random_configurations(paper_model.arm, np.random.default_rng(7), 13)
+    out = np.full((3, 13), np.nan)
+    got = copies.tip_positions(Q, out=out)
+    assert np.shares_memory(got, out) and np.array_equal(got, copies.tip_positions(Q))
+    assert np.max(np.abs(got - _own_plant(paper_model, Q))) <= MATCH_M
