@@ -4,7 +4,8 @@
 warm started along a space-filling order, seeded restarts, Drake FK
 verification of every answer, arrays out) over whole passes on the same
 targets and starts: per target = the pass's wall time / targets (and its
-CPU time, every thread, beside it: the machine is shared).  Beside it, what
+CPU time, every thread, beside it: the machine is shared; with a worker also
+the calling thread's own CPU time, which bounds the wall on a free core).  Beside it, what
 its parts cost alone, each the least wall time of 3 passes per target: the LM
 solves of the first pass as ``solve_batch`` makes them (warm started;
 ``ik._chain_batch.solve_chained``) and, for comparison, from each target's own
@@ -52,6 +53,8 @@ class BatchFigures:
         per_target_s: Median over the passes of wall time / targets (s).
         best_s: The fastest pass's wall time / targets (s).
         cpu_s: Median over the passes of this process's CPU time / targets (s; every thread).
+        own_cpu_s: Median over the passes of this (the calling, verifying) thread's CPU time / targets (s):
+            with a worker, what bounds the wall time on a free core; steadier than the wall on a shared machine.
         floor_s: Drake FK alone as ``solve_batch`` verifies (on the copies when it uses them), least wall time per answer (s).
         kernel_s: The first pass's LM solves alone as ``solve_batch`` makes them (warm started), least wall time per target (s).
         solution: The last pass's answers.
@@ -75,6 +78,7 @@ class BatchFigures:
     cold_kernel_s: float = float("nan")
     copies: int = 0
     build_s: float = 0.0
+    own_cpu_s: float = float("nan")
 
     @property
     def claimed_bad(self) -> int:
@@ -89,7 +93,9 @@ class BatchFigures:
         return (
             f"  {self.label:<36} {int(self.solution.success.sum()):>5}/{n:<5} {self.per_target_s * 1e6:8.2f} us/target"
             f"  ({self.threads} thread{'s' if self.threads > 1 else ''}; best pass {self.best_s * 1e6:.2f}, "
-            f"cpu {self.cpu_s * 1e6:.2f}; alone: LM {self.kernel_s * 1e6:.2f} warm-started "
+            f"cpu {self.cpu_s * 1e6:.2f}"
+            + (f", this thread {self.own_cpu_s * 1e6:.2f}" if self.threads > 1 else "")
+            + f"; alone: LM {self.kernel_s * 1e6:.2f} warm-started "
             f"({self.cold_kernel_s * 1e6:.2f} from own starts), {fk} us per answer); "
             f"max err {np.max(self.recomputed_m) * 1e3:.2e} mm"
             + (f"; the copies' plant built once in {self.build_s:.2f} s" if self.copies else "")
@@ -127,13 +133,15 @@ def measure_batch(
     solve_batch(model, P[:4], seed=seed, q_starts=starts[:4], tolerance_m=tolerance_m, workers=1)  # numba loads
     walls: dict[int, list[float]] = {w: [] for _, w in configs}
     cpu: dict[int, list[float]] = {w: [] for _, w in configs}
+    own: dict[int, list[float]] = {w: [] for _, w in configs}
     solutions: dict[int, BatchSolution] = {}
     for _ in range(passes):
         for _, w in configs:
-            t0, c0 = time.perf_counter(), time.process_time()
+            t0, c0, h0 = time.perf_counter(), time.process_time(), time.thread_time()
             solutions[w] = solve_batch(model, P, seed=seed, q_starts=starts, tolerance_m=tolerance_m, workers=w)
             walls[w].append((time.perf_counter() - t0) / len(P))
             cpu[w].append((time.process_time() - c0) / len(P))
+            own[w].append((time.thread_time() - h0) / len(P))
     floor = drake_fk_floor_s(model, solutions[0].q, copies=copies, repeats=ALONE_REPEATS)
     own_floor = drake_fk_floor_s(model, solutions[0].q, repeats=ALONE_REPEATS) if copies is not None else floor
     order = space_filling_order(P)
@@ -161,6 +169,7 @@ def measure_batch(
                 cold_kernel_s=cold,
                 copies=copies.copies if copies is not None else 0,
                 build_s=build_s,
+                own_cpu_s=float(np.median(own[w])),
             )
         )
     return out
