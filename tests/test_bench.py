@@ -40,7 +40,12 @@ def test_bench_ik_reports_every_peer_and_every_target(capsys):
     batch = out.split("\nbatch, 3 targets")[1].split("\n\n")[0].splitlines()[1:]
     assert [b.split()[0] for b in batch] == ["9-DOF", "9-DOF", "7-DOF", "7-DOF"]
     assert all("3/3" in b and "alone: LM" in b for b in batch)
-    assert ["this thread" in b for b in batch] == [False, True, False, True]  # the verifying thread's CPU, with a worker
+    assert ["this thread" in b for b in batch] == [
+        False,
+        True,
+        False,
+        True,
+    ]  # the verifying thread's CPU, with a worker
     assert "W1b: batch <= 5 us per target" in out and "in <= 2 ms (multi-start lm" in out
     # auto, lm, snopt, ipopt, nelder-mead, solve_ik_fast; batch (arrays twice, list); 3 multi-starts; 7-DOF batch (twice)
     assert out.count("[verified]") == 14

@@ -16,6 +16,7 @@ from drake_hyperik.arm._arm import wrap_angle
 from drake_hyperik.arm._model_arm import build_model_from_file
 from drake_hyperik.arm._model_file import ModelFileSpec
 from drake_hyperik.ik._batch_fast import verify_positions
+from drake_hyperik.ik._batch_order import space_filling_order
 from drake_hyperik.ik._chain_batch import joint_distances, solve_in_background, tip_positions
 from drake_hyperik.ik._fast import lm_solve_many
 from drake_hyperik.ik._starts import random_configurations
@@ -83,7 +84,7 @@ def test_the_callers_own_targets_are_whole_segments_handed_first_with_the_same_a
     and every answer, error and step count equals solve_chained's in one thread."""
     rng = np.random.default_rng(11)
     P = tip_positions(arm7, random_configurations(arm7.arm, rng, 150))
-    P = P[chain_batch.space_filling_order(P)]
+    P = P[space_filling_order(P)]
     S = random_configurations(arm7.arm, rng, 150)
     parts = list(
         solve_in_background(arm7, P, S, max_iterations=30, converge_m=1e-13, workers=2, segment=16, least=8, here=20)
@@ -122,22 +123,12 @@ def test_background_solves_keep_held_joints_at_their_value():
     assert np.all(Q[:, held] == model.arm.q_lower[held])
 
 
-def test_space_filling_order_is_a_permutation_that_keeps_neighbours_near():
-    """space_filling_order returns a permutation whose consecutive points are nearer, on average, than the given order's."""
-    P = np.random.default_rng(3).uniform(-1.0, 1.0, (400, 3))
-    order = chain_batch.space_filling_order(P)
-    assert sorted(order.tolist()) == list(range(400))
-    step = np.linalg.norm(np.diff(P[order], axis=0), axis=1).mean()
-    assert step < 0.5 * np.linalg.norm(np.diff(P, axis=0), axis=1).mean()
-    assert np.array_equal(order, chain_batch.space_filling_order(P))  # deterministic
-
-
 def test_chained_solves_start_from_the_last_converged_answer_in_their_segment(arm7):
     """With segments of 8, each segment's first target is lm_solve_many's from its own start; every later
     target is lm_solve_many's from the previous converged answer, or from its own start (2 starts) if that failed."""
     rng = np.random.default_rng(5)
     P = tip_positions(arm7, random_configurations(arm7.arm, rng, 40))
-    P = P[chain_batch.space_filling_order(P)]
+    P = P[space_filling_order(P)]
     S = random_configurations(arm7.arm, rng, 40)
     Q, err, steps, starts = chain_batch.solve_chained(arm7, P, S, max_iterations=30, converge_m=1e-13, segment=8)
     last = None
@@ -184,33 +175,6 @@ def test_compiled_chained_solves_equal_the_plain_python_kernel_bit_for_bit(paper
     assert np.array_equal(np.load(files[2]), np.column_stack([q, e, it, st]))
 
 
-def _morton_reference(P, bits):
-    """Each point's Morton code bit by bit (the definition), as a plain loop."""
-    lo, top = P.min(axis=0), (1 << bits) - 1
-    span = P.max(axis=0) - lo
-    scale = np.where(span > 0, top / np.where(span > 0, span, 1.0), 0.0)
-    codes = []
-    for p in P:
-        code = 0
-        for a in range(3):
-            v = (p[a] - lo[a]) * scale[a]
-            cell = 0 if not v > 0.0 else (top if v >= top else int(v))
-            for b in range(bits):
-                code |= ((cell >> b) & 1) << (3 * b + a)
-        codes.append(code)
-    return np.array(codes)
-
-
-def test_space_filling_order_is_the_stable_sort_of_the_morton_codes():
-    """space_filling_order equals a stable argsort of bit-by-bit Morton codes, ties (repeated points) in index order."""
-    rng = np.random.default_rng(21)
-    coarse = np.round(rng.uniform(-1.0, 1.0, (300, 3)), 1)  # many equal codes
-    for P in (rng.uniform(-1.0, 1.0, (500, 3)), coarse, np.zeros((4, 3)), rng.uniform(0.0, 1.0, (1, 3))):
-        for bits in (10, 12):
-            expected = np.argsort(_morton_reference(P, bits), kind="stable")
-            assert np.array_equal(chain_batch.space_filling_order(P, bits), expected)
-
-
 def test_a_start_is_clamped_as_np_clip_does_edge_values_too():
     """_clamp of NaN, infinities, signed zeros and an inverted box equals np.clip of starts (rows of 9) to per-joint
     bounds, as the batch called it, sign bit included."""
@@ -231,7 +195,7 @@ def test_background_solve_in_order_takes_each_target_and_its_clamped_start_itsel
     rng = np.random.default_rng(22)
     P0 = tip_positions(arm7, random_configurations(arm7.arm, rng, 150))
     S = random_configurations(arm7.arm, rng, 150) * 1.3  # some starts outside the limits
-    order = chain_batch.space_filling_order(P0)
+    order = space_filling_order(P0)
     solve = chain_batch.BackgroundSolve(
         arm7, P0, S, max_iterations=30, converge_m=1e-13, workers=2, segment=16, here=20, order=order
     )
@@ -245,21 +209,3 @@ def test_background_solve_in_order_takes_each_target_and_its_clamped_start_itsel
     assert np.array_equal(solve.P, P0[order]) and np.array_equal(solve.q, Q)
     assert np.array_equal(np.sqrt(solve.out[:, 0]), err) and np.array_equal(solve.out[:, 2], steps)
     assert np.array_equal(solve.out[:, 3], starts)
-
-
-def test_in_target_order_puts_every_row_back_with_the_joint_limit_rule():
-    """in_target_order returns rows k at order[k], and success = err <= tolerance and max(lo - q, q - hi) <= slack
-    (NaN fails), as numpy's expressions."""
-    rng = np.random.default_rng(23)
-    N, lo, hi = 40, np.full(3, -1.0), np.array([1.0, 1.0, np.inf])
-    Q = rng.uniform(-1.2, 1.2, (N, 3))
-    Q[5, 1] = math.nan
-    eeT, err, raw = rng.normal(size=(3, N)), rng.uniform(0.0, 2e-9, N), rng.uniform(size=N)
-    steps, starts = rng.integers(0, 30, N), rng.integers(1, 3, N)
-    order = rng.permutation(N)
-    q, tip, e, r, it, st, ok = chain_batch.in_target_order(order, Q, eeT, err, raw, steps, starts, lo, hi, 1e-6, 1e-9)
-    back = np.argsort(order)
-    for got, want in ((q, Q), (tip, eeT.T), (e, err), (r, raw), (it, steps), (st, starts)):
-        assert np.array_equal(got, want[back], equal_nan=True)
-    within = np.max(np.maximum(lo - Q, Q - hi), axis=1) <= 1e-6
-    assert np.array_equal(ok, ((err <= 1e-9) & within)[back]) and 0 < ok.sum() < N and not ok[order[5]]

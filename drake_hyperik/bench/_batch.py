@@ -36,7 +36,8 @@ from drake_hyperik.ik._batch_fast import (
     drake_fk_floor_s,
     solve_batch,
 )
-from drake_hyperik.ik._chain_batch import solve_chained, space_filling_order
+from drake_hyperik.ik._batch_order import space_filling_order
+from drake_hyperik.ik._chain_batch import solve_chained
 from drake_hyperik.ik._fast import lm_solve_many
 
 BATCH_TARGET_S = 5e-6

@@ -13,7 +13,7 @@ Drake forward kinematics (``verify_positions``: from ``COPIES_FROM`` targets
 on the model's plant of K arm copies, ``ik._fk_copies``, K answers per
 ``SetPositions`` and one ``CalcPointsPositions`` each; else on the model's
 own plant); with ``workers`` the kernel runs in worker threads
-(``ik._chain_batch.solve_in_background``) while this thread verifies the
+(``ik._chain_batch.BackgroundSolve``, answers written in place) while this thread verifies the
 answers already done.  Targets that do not verify get rounds of seeded random
 restarts, each verified the same way.  ``success`` means the Drake-recomputed
 error is within ``tolerance_m`` and the joints within their limits (the
@@ -37,7 +37,8 @@ import weakref
 import numpy as np
 
 from drake_hyperik.arm._plant import ArmModel
-from drake_hyperik.ik._chain_batch import BackgroundSolve, in_target_order, solve_chained, space_filling_order
+from drake_hyperik.ik._batch_order import in_target_order, space_filling_order
+from drake_hyperik.ik._chain_batch import BackgroundSolve, solve_chained
 from drake_hyperik.ik._checks import LIMIT_SLACK_RAD
 from drake_hyperik.ik._fast import lm_solve_many, solve_ik_fast
 from drake_hyperik.ik._fk_copies import FkCopies, fk_copies

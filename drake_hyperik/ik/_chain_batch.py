@@ -6,13 +6,17 @@
   point instead of a numpy walk (~0.16 ms a call, ~3 us a point in batches).
 * :func:`joint_distances` -- wrapped joint-space distances between two sets
   of configurations (the multi-start's start filters and merge).
-* :func:`solve_in_background` -- the LM solves of a batch, one compiled call
+* :class:`BackgroundSolve` -- the LM solves of a batch, one compiled call
   per worker thread (threads kept for the process, ``_pool``; the kernel
-  releases the GIL), the targets done handed back as they finish, so the
-  caller verifies them by Drake forward kinematics while the kernel solves the
-  next ones; the caller's thread solves the first run itself meanwhile.  The answers do not depend on when
-  they are handed back: every target is solved from its own start, and what is
-  handed back is a copy taken after its solve ended.
+  releases the GIL), written where they stay and handed over as ranges of
+  rows as they finish, so the caller verifies them by Drake forward
+  kinematics while the kernel solves the next ones; the caller's thread
+  solves the first run itself meanwhile.  Given the space-filling order, each
+  thread takes its own targets and clamped starts in it (``_gather``).  The
+  answers do not depend on when they are handed over: the segments are fixed
+  by the targets, and a row is final once counted done.
+  :func:`solve_in_background` hands the same runs over as copies.
+The batch's order and its way back are ``ik._batch_order``'s.
 
 All run the chain kernel's compiled source (plain Python without numba, as ``ik._fast``).
 """
@@ -101,73 +105,6 @@ def _lm_counted(geom, limits, P, Q0, Q, out, work, settings, segment, progress):
         progress[0] = k + 1
 
 
-def _morton_codes(P, bits, out):
-    """Fill ``out`` (N,) with each point's Morton code on a 2^bits grid over the bounding box of ``P`` (N, 3)."""
-    top = (1 << bits) - 1
-    lo = np.empty(3)
-    scale = np.empty(3)
-    for a in range(3):
-        a_min = a_max = P[0, a]
-        for i in range(P.shape[0]):
-            a_min = min(a_min, P[i, a])
-            a_max = max(a_max, P[i, a])
-        lo[a] = a_min
-        scale[a] = top / (a_max - a_min) if a_max > a_min else 0.0
-    for i in range(P.shape[0]):
-        code = 0
-        for a in range(3):
-            v = (P[i, a] - lo[a]) * scale[a]
-            cell = 0 if not v > 0.0 else (top if v >= top else int(v))
-            if bits <= 10:  # bit b to bit 3 b by masks (the loop's bits, in 4 steps)
-                cell = (cell | (cell << 16)) & 0x030000FF
-                cell = (cell | (cell << 8)) & 0x0300F00F
-                cell = (cell | (cell << 4)) & 0x030C30C3
-                cell = (cell | (cell << 2)) & 0x09249249
-                code |= cell << a
-            else:
-                for b in range(bits):
-                    code |= ((cell >> b) & 1) << (3 * b + a)
-        out[i] = code
-
-
-def space_filling_order(P: np.ndarray, bits: int = 10) -> np.ndarray:
-    """A deterministic order of the points ``P`` (N, 3) in which neighbours in the order are near in space.
-
-    The Morton (Z-order) code of each point on a 2^bits grid over the points'
-    bounding box, sorted stably; ties keep index order.
-    """
-    P = np.ascontiguousarray(P, dtype=float).reshape(-1, 3)
-    if not len(P):
-        return np.zeros(0, dtype=np.int64)
-    n = len(P)
-    key = np.empty(n, dtype=np.int64)
-    _morton_codes(P, bits, key)
-    if 3 * bits + n.bit_length() > 62:
-        return np.argsort(key, kind="stable")
-    # code * n + index: distinct keys in the stable order, and sorting plain integers is faster than argsort.
-    key *= n
-    key += np.arange(n)
-    key.sort()
-    return key % n
-
-
-def in_target_order(order, Q, eeT, err, raw, steps, starts, lo, hi, slack: float, tolerance: float):
-    """A batch solved in ``order`` (row ``k`` is target ``order[k]``) put back in target order, in one compiled pass.
-
-    ``Q`` (N, nq) joints, ``eeT`` (3, N) tool points, ``err``/``raw`` (N,)
-    errors, ``steps``/``starts`` (N,) int64.  Returns ``(q, tip (N, 3), err,
-    raw, steps, starts, success)``, each a new array; ``success``: ``err <=
-    tolerance`` and ``max(lo - q, q - hi) <= slack`` over the joints (NaN fails).
-    """
-    N, nq = Q.shape
-    f, i = np.empty, np.int64
-    out = (f((N, nq)), f((N, 3)), f(N), f(N), f(N, dtype=i), f(N, dtype=i), f(N, dtype=np.bool_))
-    _put_back(
-        np.asarray(order, dtype=np.int64), Q, eeT, err, raw, steps, starts, lo, hi, float(slack), float(tolerance), out
-    )
-    return out
-
-
 def _joint_distances(A, B, wrap, out):
     """Fill ``out`` (len(A), len(B)) with distances between rows; columns with ``wrap`` 1.0 wrap to [-pi, pi]."""
     n = A.shape[1]
@@ -206,33 +143,12 @@ def _clamp(v, lo, hi):
     return v
 
 
-def _put_back(order, Q, eeT, err, raw, steps, starts, lo, hi, slack, tolerance, out):
-    """Rows ``k`` of a batch in solving order to rows ``order[k]`` of ``out`` in target order, with each success.
-
-    ``out``: (q, tool point, err, raw, steps, starts, success), as ``in_target_order``.
-    """
-    q2, ee2, err2, raw2, steps2, starts2, success = out
-    for k in range(order.shape[0]):
-        i = order[k]
-        within = True
-        for j in range(Q.shape[1]):
-            v = Q[k, j]
-            q2[i, j] = v
-            if not (lo[j] - v <= slack and v - hi[j] <= slack):
-                within = False
-        ee2[i, 0], ee2[i, 1], ee2[i, 2] = eeT[0, k], eeT[1, k], eeT[2, k]
-        err2[i], raw2[i], steps2[i], starts2[i] = err[k], raw[k], steps[k], starts[k]
-        success[i] = within and err[k] <= tolerance
-
-
 if chain_kernel.BACKEND == "numba":
     import numba
 
     _tip_positions = numba.njit(**chain_kernel.NO_REFCOUNTS)(_tip_positions)
     _joint_distances = numba.njit(cache=True, nogil=True)(_joint_distances)
     _lm_counted = numba.njit(**chain_kernel.NO_REFCOUNTS)(_lm_counted)  # no reference counts: as lm_run
-    _morton_codes = numba.njit(cache=True, nogil=True)(_morton_codes)
-    _put_back = numba.njit(cache=True, nogil=True)(_put_back)
     _clamp = numba.njit(cache=True, nogil=True, inline="always")(_clamp)
     _gather = numba.njit(cache=True, nogil=True)(_gather)
 
