@@ -16,6 +16,7 @@ from drake_hyperik.arm._arm import wrap_angle
 from drake_hyperik.arm._model_arm import build_model_from_file
 from drake_hyperik.arm._model_file import ModelFileSpec
 from drake_hyperik.ik._batch_fast import verify_positions
+from drake_hyperik.ik._batch_order import space_filling_order
 from drake_hyperik.ik._chain_batch import joint_distances, solve_in_background, tip_positions
 from drake_hyperik.ik._fast import lm_solve_many
 from drake_hyperik.ik._starts import random_configurations
@@ -83,7 +84,7 @@ def test_the_callers_own_targets_are_whole_segments_handed_first_with_the_same_a
     and every answer, error and step count equals solve_chained's in one thread."""
     rng = np.random.default_rng(11)
     P = tip_positions(arm7, random_configurations(arm7.arm, rng, 150))
-    P = P[chain_batch.space_filling_order(P)]
+    P = P[space_filling_order(P)]
     S = random_configurations(arm7.arm, rng, 150)
     parts = list(
         solve_in_background(arm7, P, S, max_iterations=30, converge_m=1e-13, workers=2, segment=16, least=8, here=20)
@@ -122,22 +123,12 @@ def test_background_solves_keep_held_joints_at_their_value():
     assert np.all(Q[:, held] == model.arm.q_lower[held])
 
 
-def test_space_filling_order_is_a_permutation_that_keeps_neighbours_near():
-    """space_filling_order returns a permutation whose consecutive points are nearer, on average, than the given order's."""
-    P = np.random.default_rng(3).uniform(-1.0, 1.0, (400, 3))
-    order = chain_batch.space_filling_order(P)
-    assert sorted(order.tolist()) == list(range(400))
-    step = np.linalg.norm(np.diff(P[order], axis=0), axis=1).mean()
-    assert step < 0.5 * np.linalg.norm(np.diff(P, axis=0), axis=1).mean()
-    assert np.array_equal(order, chain_batch.space_filling_order(P))  # deterministic
-
-
 def test_chained_solves_start_from_the_last_converged_answer_in_their_segment(arm7):
     """With segments of 8, each segment's first target is lm_solve_many's from its own start; every later
     target is lm_solve_many's from the previous converged answer, or from its own start (2 starts) if that failed."""
     rng = np.random.default_rng(5)
     P = tip_positions(arm7, random_configurations(arm7.arm, rng, 40))
-    P = P[chain_batch.space_filling_order(P)]
+    P = P[space_filling_order(P)]
     S = random_configurations(arm7.arm, rng, 40)
     Q, err, steps, starts = chain_batch.solve_chained(arm7, P, S, max_iterations=30, converge_m=1e-13, segment=8)
     last = None
@@ -182,3 +173,39 @@ def test_compiled_chained_solves_equal_the_plain_python_kernel_bit_for_bit(paper
     subprocess.run([sys.executable, "-c", code, *map(str, files)], env=env, check=True)
     q, e, it, st = chain_batch.solve_chained(paper_model, P, S, max_iterations=30, converge_m=1e-13, segment=8)
     assert np.array_equal(np.load(files[2]), np.column_stack([q, e, it, st]))
+
+
+def test_a_start_is_clamped_as_np_clip_does_edge_values_too():
+    """_clamp of NaN, infinities, signed zeros and an inverted box equals np.clip of starts (rows of 9) to per-joint
+    bounds, as the batch called it, sign bit included."""
+    values = [-0.0, 0.0, 1.0, -1.0, math.nan, math.inf, -math.inf, 0.5]
+    boxes = [(-0.0, 0.0), (0.0, -0.0), (-1.0, 1.0), (-math.inf, math.inf), (1.0, -1.0), (-1e300, 1e300)]
+    for lo, hi in boxes:
+        for v in values:
+            want = float(np.clip(np.full((4, 9), v), np.full(9, lo), np.full(9, hi))[3, 8])
+            got = chain_batch._clamp(v, lo, hi)
+            assert (math.isnan(got) and math.isnan(want)) or (
+                got == want and math.copysign(1, got) == math.copysign(1, want)
+            )
+
+
+def test_background_solve_in_order_takes_each_target_and_its_clamped_start_itself(arm7):
+    """BackgroundSolve given an order solves row k for target order[k] from its start clamped to the limits, as
+    solve_chained on the gathered and clipped rows, with targets in solving order in P; each run a new range."""
+    rng = np.random.default_rng(22)
+    P0 = tip_positions(arm7, random_configurations(arm7.arm, rng, 150))
+    S = random_configurations(arm7.arm, rng, 150) * 1.3  # some starts outside the limits
+    order = space_filling_order(P0)
+    solve = chain_batch.BackgroundSolve(
+        arm7, P0, S, max_iterations=30, converge_m=1e-13, workers=2, segment=16, here=20, order=order
+    )
+    runs = list(solve.runs(8))
+    assert runs[0] == (0, 32) and all(e > s for s, e in runs)
+    assert sorted(k for s, e in runs for k in range(s, e)) == list(range(150))
+    Q0 = np.clip(S[order], arm7.arm.q_lower, arm7.arm.q_upper)
+    Q, err, steps, starts = chain_batch.solve_chained(
+        arm7, P0[order], Q0, max_iterations=30, converge_m=1e-13, segment=16
+    )
+    assert np.array_equal(solve.P, P0[order]) and np.array_equal(solve.q, Q)
+    assert np.array_equal(np.sqrt(solve.out[:, 0]), err) and np.array_equal(solve.out[:, 2], steps)
+    assert np.array_equal(solve.out[:, 3], starts)

@@ -6,13 +6,17 @@
   point instead of a numpy walk (~0.16 ms a call, ~3 us a point in batches).
 * :func:`joint_distances` -- wrapped joint-space distances between two sets
   of configurations (the multi-start's start filters and merge).
-* :func:`solve_in_background` -- the LM solves of a batch, one compiled call
+* :class:`BackgroundSolve` -- the LM solves of a batch, one compiled call
   per worker thread (threads kept for the process, ``_pool``; the kernel
-  releases the GIL), the targets done handed back as they finish, so the
-  caller verifies them by Drake forward kinematics while the kernel solves the
-  next ones; the caller's thread solves the first run itself meanwhile.  The answers do not depend on when
-  they are handed back: every target is solved from its own start, and what is
-  handed back is a copy taken after its solve ended.
+  releases the GIL), written where they stay and handed over as ranges of
+  rows as they finish, so the caller verifies them by Drake forward
+  kinematics while the kernel solves the next ones; the caller's thread
+  solves the first run itself meanwhile.  Given the space-filling order, each
+  thread takes its own targets and clamped starts in it (``_gather``).  The
+  answers do not depend on when they are handed over: the segments are fixed
+  by the targets, and a row is final once counted done.
+  :func:`solve_in_background` hands the same runs over as copies.
+The batch's order and its way back are ``ik._batch_order``'s.
 
 All run the chain kernel's compiled source (plain Python without numba, as ``ik._fast``).
 """
@@ -101,42 +105,6 @@ def _lm_counted(geom, limits, P, Q0, Q, out, work, settings, segment, progress):
         progress[0] = k + 1
 
 
-def _morton_codes(P, bits, out):
-    """Fill ``out`` (N,) with each point's Morton code on a 2^bits grid over the bounding box of ``P`` (N, 3)."""
-    top = (1 << bits) - 1
-    lo = np.empty(3)
-    scale = np.empty(3)
-    for a in range(3):
-        a_min = a_max = P[0, a]
-        for i in range(P.shape[0]):
-            a_min = min(a_min, P[i, a])
-            a_max = max(a_max, P[i, a])
-        lo[a] = a_min
-        scale[a] = top / (a_max - a_min) if a_max > a_min else 0.0
-    for i in range(P.shape[0]):
-        code = 0
-        for a in range(3):
-            v = (P[i, a] - lo[a]) * scale[a]
-            cell = 0 if not v > 0.0 else (top if v >= top else int(v))
-            for b in range(bits):
-                code |= ((cell >> b) & 1) << (3 * b + a)
-        out[i] = code
-
-
-def space_filling_order(P: np.ndarray, bits: int = 10) -> np.ndarray:
-    """A deterministic order of the points ``P`` (N, 3) in which neighbours in the order are near in space.
-
-    The Morton (Z-order) code of each point on a 2^bits grid over the points'
-    bounding box, sorted stably; ties keep index order.
-    """
-    P = np.ascontiguousarray(P, dtype=float).reshape(-1, 3)
-    if not len(P):
-        return np.zeros(0, dtype=np.int64)
-    code = np.empty(len(P), dtype=np.int64)
-    _morton_codes(P, bits, code)
-    return np.argsort(code, kind="stable")
-
-
 def _joint_distances(A, B, wrap, out):
     """Fill ``out`` (len(A), len(B)) with distances between rows; columns with ``wrap`` 1.0 wrap to [-pi, pi]."""
     n = A.shape[1]
@@ -151,13 +119,38 @@ def _joint_distances(A, B, wrap, out):
             out[a, b] = math.sqrt(s)
 
 
+def _gather(P0, S, order, columns, lo, hi, limits, limited, start, end, P, Qc):
+    """Rows ``start ... end - 1`` in solving order: ``P[k] = P0[order[k]]``, ``Qc[k]`` its start's chain columns.
+
+    The start clamped as ``np.clip`` does, first to the arm's limits ``lo``,
+    ``hi`` (plant positions), then, if ``limited``, to the chain's ``limits``.
+    """
+    for k in range(start, end):
+        i = order[k]
+        P[k, 0], P[k, 1], P[k, 2] = P0[i, 0], P0[i, 1], P0[i, 2]
+        for c in range(Qc.shape[1]):
+            j = columns[c]
+            v = _clamp(S[i, j], lo[j], hi[j])
+            Qc[k, c] = _clamp(v, limits[0, c], limits[1, c]) if limited else v
+
+
+def _clamp(v, lo, hi):
+    """``np.clip`` of one value: NaN stays, and ``max`` then ``min`` as numpy's (signed zeros too)."""
+    if not v != v:
+        v = v if v > lo else lo
+    if not v != v:
+        v = v if v < hi else hi
+    return v
+
+
 if chain_kernel.BACKEND == "numba":
     import numba
 
     _tip_positions = numba.njit(**chain_kernel.NO_REFCOUNTS)(_tip_positions)
     _joint_distances = numba.njit(cache=True, nogil=True)(_joint_distances)
     _lm_counted = numba.njit(**chain_kernel.NO_REFCOUNTS)(_lm_counted)  # no reference counts: as lm_run
-    _morton_codes = numba.njit(cache=True, nogil=True)(_morton_codes)
+    _clamp = numba.njit(cache=True, nogil=True, inline="always")(_clamp)
+    _gather = numba.njit(cache=True, nogil=True)(_gather)
 
 
 def tip_positions(model, Q: np.ndarray) -> np.ndarray:
@@ -188,11 +181,14 @@ def joint_distances(A: np.ndarray, B: np.ndarray, continuous: np.ndarray) -> np.
     return out
 
 
-def _prepared(model, P, Q0, max_iterations, converge_m):
-    """The solver, contiguous targets, chain starts (clamped to the limits) and the kernel's settings."""
+def _prepared(model, P, Q0, max_iterations, converge_m, own=False):
+    """The solver, contiguous targets, chain starts (clamped to the limits) and the kernel's settings.
+
+    ``own``: ``Q0`` may be clamped in place (a float array the caller made for this).
+    """
     solver = fast_solver(model)
     P = np.ascontiguousarray(P, dtype=float).reshape(-1, 3)
-    Q = np.array(Q0, dtype=float).reshape(len(P), solver.nq)
+    Q = (np.asarray if own else np.array)(Q0, dtype=float).reshape(len(P), solver.nq)
     Qc = np.ascontiguousarray(Q if solver.identity else Q[:, solver.columns])
     if solver.limited:
         np.clip(Qc, solver.limits[0], solver.limits[1], out=Qc)
@@ -231,6 +227,140 @@ def solve_chained(
     )
 
 
+class BackgroundSolve:
+    """LM solves of targets ``P`` (N, 3) from plant starts ``Q0`` (N, nq) in kept worker threads, into arrays.
+
+    Each of ``workers`` kept threads (``_pool``) makes one compiled call over
+    its own contiguous block of targets (no GIL needed until it returns; blocks
+    are whole segments of ``segment`` targets, chained as ``_lm_counted`` says,
+    so the answers do not depend on the number of workers) and counts the
+    targets it has done.  The first ``here`` targets (rounded up to whole
+    segments) are solved in the caller's thread when :meth:`runs` starts,
+    while the workers start, and handed over first.
+
+    The answers are written where they stay (no copy per hand-over): a row of
+    ``q`` (plant positions, N x nq) and of ``out`` (N x 4: squared position
+    error, squared orientation error, steps, starts used) is final once
+    handed over (the kernel never writes a target's row after counting it
+    done).  ``own``: ``Q0`` is this object's to clamp in place (no copy).
+
+    ``order``: ``P`` and ``Q0`` are in target order and row ``k`` solves
+    target ``order[k]``, its start clamped to the arm's limits (as
+    ``np.clip``), then to the chain's; each thread gathers its own rows
+    (``_gather``, compiled), so the caller's thread does not.  ``self.P``:
+    the targets in solving order (complete once every run is handed over).
+    """
+
+    def __init__(
+        self,
+        model,
+        P: np.ndarray,
+        Q0: np.ndarray,
+        *,
+        max_iterations: int,
+        converge_m: float,
+        workers: int = 1,
+        segment: int = 1,
+        here: int = 0,
+        own: bool = False,
+        order: np.ndarray | None = None,
+    ):
+        if order is None:
+            solver, self.P, self._Qc, self._settings = _prepared(model, P, Q0, max_iterations, converge_m, own=own)
+        else:
+            solver = fast_solver(model)
+            self._P0 = np.ascontiguousarray(P, dtype=float).reshape(-1, 3)
+            self._S = np.ascontiguousarray(Q0, dtype=float).reshape(len(self._P0), solver.nq)
+            self.P, self._Qc = np.empty_like(self._P0), np.empty((len(self._P0), solver.n))
+            self._settings = kernel_settings(
+                3, solver.orientation_weight_m, int(max_iterations), converge_m, 0.0, solver.lam2
+            )
+        self._order = None if order is None else np.ascontiguousarray(order, dtype=np.int64)
+        self._solver, self._m, N = solver, len(solver.chain.axes), len(self.P)
+        self.segment = segment = max(1, int(segment))
+        self._Q = np.empty_like(self._Qc)  # chain positions, written by the kernel
+        self.q = self._Q if solver.identity else np.empty((N, solver.nq))
+        self.out = np.zeros((N, 4))
+        self.first = min(N, -(-max(0, int(here)) // segment) * segment)  # the caller's own: whole segments
+        segments = -(-(N - self.first) // segment)
+        cuts = self.first + np.linspace(0, segments, max(1, min(int(workers), segments)) + 1).astype(int) * segment
+        bounds = np.minimum(cuts, N).tolist()
+        self.blocks = [(lo, hi) for lo, hi in zip(bounds[:-1], bounds[1:]) if hi > lo]
+        self._progress = np.zeros(len(self.blocks) + 1, dtype=np.int64)  # done per block; the last: the caller's
+
+    def _run(self, b: int, lo: int, hi: int) -> None:
+        solver = self._solver
+        if self._order is not None:
+            q_lo, q_hi = solver.q_lower, solver.q_upper
+            _gather(
+                self._P0,
+                self._S,
+                self._order,
+                solver.columns,
+                q_lo,
+                q_hi,
+                solver.limits,
+                solver.limited,
+                lo,
+                hi,
+                self.P,
+                self._Qc,
+            )
+        _lm_counted(
+            solver.geom,
+            solver.limits,
+            self.P[lo:hi],
+            self._Qc[lo:hi],
+            self._Q[lo:hi],
+            self.out[lo:hi],
+            work_buffer(solver.n, self._m),
+            self._settings,
+            self.segment,
+            self._progress[b : b + 1],
+        )
+
+    def _handed(self, s: int, e: int) -> tuple[int, int]:
+        if not self._solver.identity:
+            self.q[s:e] = self._solver.q_fixed
+            self.q[s:e, self._solver.columns] = self._Q[s:e]
+        return s, e
+
+    def runs(self, least: int = 1) -> Iterator[tuple[int, int]]:
+        """Start the workers; yield ``(start, end)`` of every finished run of targets when asked for the next.
+
+        Each target once, in order within a block; the caller's thread
+        verifies answers while the workers solve.  A run is handed over once
+        it holds ``least`` targets (or its block is done): the caller's cost
+        per run is paid over that many.  A worker's exception is raised here.
+        """
+        blocks, progress = self.blocks, self._progress
+        pool = _pool(len(blocks)) if blocks else None
+        jobs: list[Future] = [pool.submit(self._run, b, lo, hi) for b, (lo, hi) in enumerate(blocks)] if pool else []
+        try:
+            if self.first:
+                self._run(len(blocks), 0, self.first)
+                yield self._handed(0, self.first)
+            handed = [0] * len(blocks)
+            while any(lo + h < hi for (lo, hi), h in zip(blocks, handed)):
+                fresh = False
+                for b, (lo, hi) in enumerate(blocks):
+                    done = int(progress[b])
+                    if done - handed[b] >= least or (done > handed[b] and lo + done >= hi):
+                        fresh = True
+                        s, e = lo + handed[b], lo + done
+                        handed[b] = done
+                        yield self._handed(s, e)
+                if not fresh:
+                    errors = [j.exception() for j in jobs if j.done()]
+                    error = next((x for x in errors if x is not None), None)
+                    if error is not None:
+                        raise error
+                    time.sleep(_POLL_S)  # lets the workers run; they need no GIL until they return
+        finally:
+            for j in jobs:
+                j.exception()  # waits for the job: a generator closed early still ends its workers' solves
+
+
 def solve_in_background(
     model,
     P: np.ndarray,
@@ -243,19 +373,7 @@ def solve_in_background(
     least: int = 1,
     here: int = 0,
 ) -> Iterator[tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
-    """LM solves of targets ``P`` (N, 3) from plant starts ``Q0`` (N, nq) in worker threads, handed back as they finish.
-
-    Each of ``workers`` kept threads (``_pool``) makes one compiled call over
-    its own contiguous block of targets (no GIL needed until it returns; blocks
-    are whole segments of ``segment`` targets, chained as ``_lm_counted`` says,
-    so the answers do not depend on the number of workers) and counts the
-    targets it has done; this generator hands over every finished run of
-    targets when the caller asks for the next one, so the caller's thread
-    verifies answers while the workers solve.  A run is handed over once it
-    holds ``least`` targets (or its block is done): the caller's cost per run
-    is paid over that many.  The first ``here`` targets (rounded up to whole
-    segments) are solved in the caller's thread while the workers start, and
-    handed over first: the caller has answers to verify at once.
+    """:class:`BackgroundSolve`'s runs as copies: the LM solves handed back as they finish.
 
     Yields:
         ``(start, q, err, iterations, starts)``: targets ``start ... start + len(q) - 1``
@@ -264,66 +382,12 @@ def solve_in_background(
         position error (m), its steps and the starts it used.  Each block has its own work
         buffer: the model's ``FastSolver`` stays free for the caller.
     """
-    solver, P, Qc, settings = _prepared(model, P, Q0, max_iterations, converge_m)
-    segment = max(1, int(segment))
-    Q, out = np.empty_like(Qc), np.zeros((len(P), 4))
-    first = min(len(P), -(-max(0, int(here)) // segment) * segment)  # the caller's own targets: whole segments
-    segments = -(-(len(P) - first) // segment)
-    cuts = first + np.linspace(0, segments, max(1, min(int(workers), segments)) + 1).astype(int) * segment
-    bounds = np.minimum(cuts, len(P)).tolist()
-    blocks = [(lo, hi) for lo, hi in zip(bounds[:-1], bounds[1:]) if hi > lo]
-    progress = np.zeros(len(blocks) + 1, dtype=np.int64)  # targets done in each block; the last: the caller's
-    m = len(solver.chain.axes)
-
-    def run(b, lo, hi):
-        _lm_counted(
-            solver.geom,
-            solver.limits,
-            P[lo:hi],
-            Qc[lo:hi],
-            Q[lo:hi],
-            out[lo:hi],
-            work_buffer(solver.n, m),
-            settings,
-            segment,
-            progress[b : b + 1],
-        )
-
-    def handed_over(s: int, e: int):
-        q = Q[s:e].copy()
-        return (
-            s,
-            (q if solver.identity else _to_plant(solver, q)),
-            np.sqrt(out[s:e, 0]),
-            out[s:e, 2].astype(np.int64),
-            out[s:e, 3].astype(np.int64),
-        )
-
-    pool = _pool(len(blocks)) if blocks else None
-    jobs: list[Future] = [pool.submit(run, b, lo, hi) for b, (lo, hi) in enumerate(blocks)] if pool else []
-    try:
-        if first:
-            run(len(blocks), 0, first)
-            yield handed_over(0, first)
-        handed = [0] * len(blocks)
-        while any(lo + h < hi for (lo, hi), h in zip(blocks, handed)):
-            fresh = False
-            for b, (lo, hi) in enumerate(blocks):
-                done = int(progress[b])
-                if done - handed[b] >= least or (done > handed[b] and lo + done >= hi):
-                    fresh = True
-                    s, e = lo + handed[b], lo + done
-                    handed[b] = done
-                    yield handed_over(s, e)
-            if not fresh:
-                errors = [j.exception() for j in jobs if j.done()]
-                error = next((x for x in errors if x is not None), None)
-                if error is not None:
-                    raise error
-                time.sleep(_POLL_S)  # lets the workers run; they need no GIL until they return
-    finally:
-        for j in jobs:
-            j.exception()  # waits for the job: a generator closed early still ends its workers' solves
+    solve = BackgroundSolve(
+        model, P, Q0, max_iterations=max_iterations, converge_m=converge_m, workers=workers, segment=segment, here=here
+    )
+    out = solve.out
+    for s, e in solve.runs(least):
+        yield s, solve.q[s:e].copy(), np.sqrt(out[s:e, 0]), out[s:e, 2].astype(np.int64), out[s:e, 3].astype(np.int64)
 
 
 def _to_plant(solver, Qc: np.ndarray) -> np.ndarray:
