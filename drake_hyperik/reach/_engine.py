@@ -33,21 +33,29 @@ raises) is computed again, from the same payload, so gives the same rows.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import importlib
-import json
 import os
 import sys
 import time
-from collections import Counter
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pyarrow as pa
-import pyarrow.parquet as pq
 
 from drake_hyperik.errors import HyperIkError, InputError
+from drake_hyperik.reach._files import (
+    check_manifest,
+    chunk_file,
+    encode_rows,
+    read_chunks,
+    read_points,
+    status_lines,
+    write_chunk,
+)
+
+__all__ = ["Chunk", "RunSummary", "chunk_file", "read_chunks", "read_points", "run_chunks", "status_lines"]
 
 SCHEDULER_ENV = "DASK_SCHEDULER_ADDRESS"
 RETRIES = 2
@@ -115,83 +123,6 @@ class RunSummary:
     @property
     def rows_per_s(self) -> float:
         return self.rows_computed / self.elapsed_s if self.elapsed_s > 0 else float("nan")
-
-
-def chunk_file(out_dir: Path, index: int) -> Path:
-    """The Parquet file of chunk ``index``."""
-    return Path(out_dir) / "chunks" / f"chunk-{index:05d}.parquet"
-
-
-def _write_chunk(out_dir: Path, index: int, rows: list[dict], schema: pa.Schema) -> None:
-    final = chunk_file(out_dir, index)
-    tmp = final.with_name(f".{final.name}.tmp")  # hidden: Parquet readers skip dot files
-    pq.write_table(pa.Table.from_pylist(rows, schema=schema), tmp)
-    os.replace(tmp, final)
-
-
-def read_chunks(out_dir: str | Path, schema: pa.Schema | None = None) -> pa.Table:
-    """Every finished chunk of ``out_dir``, concatenated in chunk order."""
-    files = sorted((Path(out_dir) / "chunks").glob("chunk-*.parquet"))
-    if not files:
-        if schema is None:
-            raise InputError(None, None, "holds no finished chunks", file=str(out_dir))
-        return schema.empty_table()
-    return pa.concat_tables([pq.read_table(f, schema=schema) for f in files])
-
-
-def read_points(out_dir: str | Path, schema: pa.Schema) -> pa.Table:
-    """The finished rows of a map folder (reach or capability), in point order."""
-    table = read_chunks(out_dir, schema)
-    return table.take(np.argsort(table.column("point").to_numpy(), kind="stable"))
-
-
-def status_lines(table: pa.Table, meanings: dict[str, str]) -> list[str]:
-    """A map's first summary lines: its point count, then each status's count, share and meaning."""
-    n = table.num_rows
-    counts = Counter(table.column("status").to_pylist())
-    lines = [f"{n} points:"]
-    for status, meaning in meanings.items():
-        if counts.get(status):
-            lines.append(f"  {status:<11} {counts[status]:>7} ({100 * counts[status] / n:5.1f}%)  {meaning}")
-    return lines
-
-
-def check_manifest(out_dir: Path, manifest: dict) -> bool:
-    """Write ``manifest`` into a new ``out_dir``, or check it against the one there.
-
-    Returns:
-        True when the folder already held this job (a resume).
-
-    Raises:
-        InputError: The folder holds another job's results (names the first
-            differing arguments), or an unreadable manifest.
-    """
-    path = Path(out_dir) / "manifest.json"
-    if path.exists():
-        try:
-            old = json.loads(path.read_text())
-        except (OSError, json.JSONDecodeError) as e:
-            raise InputError(
-                None,
-                None,
-                f"is not a readable manifest ({e}); delete the folder or choose another --out",
-                file=str(path),
-            ) from None
-        if old == manifest:
-            return True
-        keys = [k for k in list(manifest) + [k for k in old if k not in manifest] if old.get(k) != manifest.get(k)]
-        diff = "; ".join(f"{k}: {old.get(k)!r} there, {manifest.get(k)!r} now" for k in keys[:3])
-        raise InputError(
-            "--out",
-            str(out_dir),
-            f"holds results made with other arguments ({diff}); "
-            "re-run with the same arguments to resume, or choose another folder",
-        )
-    (Path(out_dir) / "chunks").mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(".manifest.json.tmp")
-    tmp.write_text(json.dumps(manifest, indent=2))
-    os.replace(tmp, path)
-    return False
 
 
 class _Progress:
@@ -302,6 +233,16 @@ def _prepare(prepare: Callable[[Any], None], payload) -> None:
         pass
 
 
+def encoded_chunk(solve: Callable[[Any], list[dict]], schema: pa.Schema, payload) -> tuple[int, bytes]:
+    """One chunk's row count and Parquet file (the function a Dask task runs; also the serial loop's).
+
+    Encoding where the rows are made leaves the client one small message and a file write per chunk,
+    and keeps the worker's event loop from pickling and sizing the rows one by one.
+    """
+    rows = solve(payload)
+    return len(rows), encode_rows(rows, schema)
+
+
 def _run_serial(pending, solve, *, out_dir: Path, chunks, schema, bar, prepare) -> tuple[int, float, float]:
     """The pending chunks in this process, one after another; ``(rows, elapsed_s, prepare_s)``."""
     rows_done = 0
@@ -313,10 +254,10 @@ def _run_serial(pending, solve, *, out_dir: Path, chunks, schema, bar, prepare) 
     t0 = time.perf_counter()
     try:
         for c in pending:
-            rows = solve(c.payload)
-            _write_chunk(out_dir, c.index, rows, schema)
-            rows_done += len(rows)
-            bar.step(len(rows))
+            n, data = encoded_chunk(solve, schema, c.payload)
+            write_chunk(out_dir, c.index, data)
+            rows_done += n
+            bar.step(n)
     except KeyboardInterrupt:
         _say_interrupted(out_dir, chunks)
         raise
@@ -345,21 +286,22 @@ def _run_dask(pending, solve, *, out_dir: Path, chunks, schema, bar, workers, sc
         prepare_s = time.perf_counter() - t0
         bar.start_clock()
         t0 = time.perf_counter()
-        # One message for every chunk (``map``), each task retried alone.
-        futures = dict(zip(client.map(solve, [c.payload for c in pending], retries=RETRIES, pure=False), pending))
+        # One message for every chunk (``map``), each task retried alone; a task returns its file's bytes.
+        task = functools.partial(encoded_chunk, solve, schema)
+        futures = dict(zip(client.map(task, [c.payload for c in pending], retries=RETRIES, pure=False), pending))
         for fut in as_completed(futures):
             c = futures[fut]
             try:
-                rows = fut.result()
+                n, data = fut.result()
             except Exception as e:  # a chunk that failed every retry (or whose workers all died)
                 raise HyperIkError(
                     f"chunk {c.index} failed after {RETRIES} retries ({type(e).__name__}: "
                     f"{e}); the finished chunks are on disk in {out_dir}, a re-run resumes "
                     "from them"
                 ) from e
-            _write_chunk(out_dir, c.index, rows, schema)
-            rows_done += len(rows)
-            bar.step(len(rows))
+            write_chunk(out_dir, c.index, data)
+            rows_done += n
+            bar.step(n)
         elapsed = time.perf_counter() - t0
     except KeyboardInterrupt:
         _say_interrupted(out_dir, chunks)
