@@ -289,16 +289,22 @@ def _run_dask(pending, solve, *, out_dir: Path, chunks, schema, bar, workers, sc
         # One message for every chunk (``map``), each task retried alone; a task returns its file's bytes.
         task = functools.partial(encoded_chunk, solve, schema)
         futures = dict(zip(client.map(task, [c.payload for c in pending], retries=RETRIES, pure=False), pending))
-        for fut in as_completed(futures):
+        # The client's event loop fetches each result as its task finishes (``with_results``), so this
+        # thread only writes files.
+        for fut, result in as_completed(futures, with_results=True, raise_errors=False):
             c = futures[fut]
-            try:
-                n, data = fut.result()
-            except Exception as e:  # a chunk that failed every retry (or whose workers all died)
+            if fut.status != "finished":  # a chunk that failed every retry (or whose workers all died)
+                try:
+                    fut.result()
+                    e: BaseException = RuntimeError(f"task {fut.status}")
+                except Exception as raised:  # noqa: BLE001 -- reported below, naming the chunk
+                    e = raised
                 raise HyperIkError(
                     f"chunk {c.index} failed after {RETRIES} retries ({type(e).__name__}: "
                     f"{e}); the finished chunks are on disk in {out_dir}, a re-run resumes "
                     "from them"
                 ) from e
+            n, data = result
             write_chunk(out_dir, c.index, data)
             rows_done += n
             bar.step(n)
