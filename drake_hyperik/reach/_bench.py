@@ -15,7 +15,8 @@ through the 2-worker speed-up), printed as the calculation, and whether the
 maps agree row for row (timings apart).  Then the target's whole map (the
 scene's default region, 3179 points, half of them beyond reach, a few only
 the cluttered fallback decides) once serially, with its time by status,
-and once on 1 and on 2 workers (``bench_full_map``).  Then the capability map's (point,
+and once on 1 and on 2 workers, with Dask's cost per chunk (the worker seconds beyond the serial
+run's wall time, per chunk) and the points' own solve times (``bench_full_map``).  Then the capability map's (point,
 direction) pairs per second (``bench_capability``).
 """
 
@@ -160,7 +161,7 @@ def bench_full_map(*, seed: int = 0) -> bool:
 
     src = scenario_source(BENCH_SCENE)
     settings = replace(BENCH_SETTINGS, region_mm=None, seed=seed)
-    tables, rates = [], []
+    tables, rates, walls, busy = [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         for workers in (0, 1, 2):
             clear_cache()
@@ -168,6 +169,8 @@ def bench_full_map(*, seed: int = 0) -> bool:
             table = read_map(Path(tmp) / f"full{workers}")
             tables.append(table.drop_columns(["time_s"]))
             rates.append(s.rows_per_s)
+            walls.append(s.elapsed_s)
+            busy.append(float(np.sum(table.column("time_s").to_numpy())))
             if workers == 0:
                 serial, seconds = (
                     (table, s),
@@ -189,6 +192,13 @@ def bench_full_map(*, seed: int = 0) -> bool:
         f"the whole map on Dask ({settings.chunk_points} points per chunk, {len(job.chunks)} chunks; once each): "
         f"1 worker {rates[1]:.1f}, 2 workers {rates[2]:.1f} points/s ({rates[2] / 2:.1f} per worker); "
         f"the three whole maps agree row for row (timings apart): {'yes' if same else 'NO'}"
+    )
+    n = len(job.chunks)
+    print(
+        f"Dask's cost per chunk of the whole map (worker seconds over the serial run's, per chunk): 1 worker "
+        f"({walls[1]:.2f} - {walls[0]:.2f}) / {n} = {1e3 * (walls[1] - walls[0]) / n:.1f} ms, 2 workers "
+        f"(2 x {walls[2]:.2f} - {walls[0]:.2f}) / {n} = {1e3 * (2 * walls[2] - walls[0]) / n:.1f} ms; the points' own "
+        f"solve times (sum of time_s): serial {busy[0]:.2f} s, 1 worker {busy[1]:.2f} s, 2 workers {busy[2]:.2f} s"
     )
     print_targets(
         [

@@ -3,8 +3,10 @@
 The engine behind ``hyperik reach`` and ``hyperik sweep``.  A job is a list
 of ``Chunk`` s -- small picklable payloads (paths, text, numbers; never Drake
 objects) -- and a top-level function that turns one payload into rows.  The
-rows of chunk *k* are written to ``<out>/chunks/chunk-0000k.parquet`` as soon
-as the chunk finishes (atomically: a hidden temporary file, then a rename),
+rows of chunk *k* are encoded as a Parquet file where they are made (on the
+worker: a task returns the file's bytes, ``encoded_chunk``) and written to
+``<out>/chunks/chunk-0000k.parquet`` as soon as the chunk finishes
+(atomically: a hidden temporary file, then a rename; ``reach._files``),
 so ``pandas.read_parquet("<out>/chunks")``, polars, DuckDB or Spark read a
 map while it grows.  ``<out>/manifest.json`` records the job's arguments:
 running the same job again skips the chunks already on disk (resume);
