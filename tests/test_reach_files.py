@@ -47,10 +47,10 @@ def test_encoded_rows_read_back_as_the_rows_and_land_without_a_temporary_file(tm
 def test_a_chunks_file_has_the_same_bytes_serially_and_on_a_dask_worker(tmp_path, workers_import_this_module):
     """Each chunk's Parquet file is byte for byte the same whether its rows were encoded here or on a worker."""
     for workers in (0, 1):
+        out = tmp_path / f"w{workers}"
         s = run_chunks(
-            CHUNKS, rows_of, out_dir=tmp_path / f"w{workers}", manifest={"job": 1}, schema=SCHEMA,
-            workers=workers, progress=False,
-        )  # fmt: skip
+            CHUNKS, rows_of, out_dir=out, manifest={"job": 1}, schema=SCHEMA, workers=workers, progress=False
+        )
         assert s.complete and s.rows_computed == 10
     for c in CHUNKS:
         assert chunk_file(tmp_path / "w0", c.index).read_bytes() == chunk_file(tmp_path / "w1", c.index).read_bytes()

@@ -15,8 +15,8 @@ through the 2-worker speed-up), printed as the calculation, and whether the
 maps agree row for row (timings apart).  Then the target's whole map (the
 scene's default region, 3179 points, half of them beyond reach, a few only
 the cluttered fallback decides) once serially, with its time by status,
-and once on 1 and on 2 workers, with Dask's cost per chunk (the worker seconds beyond the serial
-run's wall time, per chunk) and the points' own solve times (``bench_full_map``).  Then the capability map's (point,
+and once on 1 and on 2 workers, with the time outside the points' own solves per chunk (wall time x
+workers minus the sum of the points' times: the Parquet writes and Dask) (``bench_full_map``).  Then the capability map's (point,
 direction) pairs per second (``bench_capability``).
 """
 
@@ -193,12 +193,12 @@ def bench_full_map(*, seed: int = 0) -> bool:
         f"1 worker {rates[1]:.1f}, 2 workers {rates[2]:.1f} points/s ({rates[2] / 2:.1f} per worker); "
         f"the three whole maps agree row for row (timings apart): {'yes' if same else 'NO'}"
     )
-    n = len(job.chunks)
+    n, outside = len(job.chunks), [w * max(k, 1) - b for k, w, b in zip((0, 1, 2), walls, busy)]
     print(
-        f"Dask's cost per chunk of the whole map (worker seconds over the serial run's, per chunk): 1 worker "
-        f"({walls[1]:.2f} - {walls[0]:.2f}) / {n} = {1e3 * (walls[1] - walls[0]) / n:.1f} ms, 2 workers "
-        f"(2 x {walls[2]:.2f} - {walls[0]:.2f}) / {n} = {1e3 * (2 * walls[2] - walls[0]) / n:.1f} ms; the points' own "
-        f"solve times (sum of time_s): serial {busy[0]:.2f} s, 1 worker {busy[1]:.2f} s, 2 workers {busy[2]:.2f} s"
+        f"time outside the points' own solves, per chunk ((wall x workers - sum of time_s) / {n} chunks; the "
+        f"Parquet writes, Dask): serial {1e3 * outside[0] / n:.1f} ms, 1 worker {1e3 * outside[1] / n:.1f} ms, "
+        f"2 workers {1e3 * outside[2] / n:.1f} ms; the points' own solve times (sum of time_s): serial {busy[0]:.2f} s, "
+        f"1 worker {busy[1]:.2f} s, 2 workers {busy[2]:.2f} s"
     )
     print_targets(
         [
