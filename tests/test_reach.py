@@ -10,7 +10,8 @@ import pytest
 from drake_hyperik.arm._plant import build_model
 from drake_hyperik.errors import InputError
 from drake_hyperik.ik._acceptance import Task, accept
-from drake_hyperik.reach._engine import Chunk, read_chunks, run_chunks
+from drake_hyperik.reach._engine import Chunk, run_chunks
+from drake_hyperik.reach._files import read_chunks
 from drake_hyperik.reach._grid import (
     ReachSettings,
     build_grid,

@@ -29,7 +29,8 @@ from drake_hyperik.reach._capability import (
     solve_capability_chunk,
 )
 from drake_hyperik.reach._directions import DirectionSettings, directions_json
-from drake_hyperik.reach._engine import Chunk, RunSummary, read_points, run_chunks, status_lines
+from drake_hyperik.reach._engine import Chunk, RunSummary, run_chunks
+from drake_hyperik.reach._files import read_points, status_lines
 from drake_hyperik.reach._grid import Grid, ReachSettings, ScenarioSource, build_grid, default_region_mm
 
 CAPABILITY_FORMAT = "hyperik capability map 1"
@@ -105,7 +106,7 @@ class CapabilityJob:
     chunks: list[Chunk]
 
     def manifest(self) -> dict:
-        """The arguments the map depends on (see ``engine.check_manifest``)."""
+        """The arguments the map depends on (see ``reach._files.check_manifest``)."""
         s, c = self.settings, self.capability
         assert s.region_mm is not None  # resolved by plan_capability
         return {

@@ -47,17 +47,7 @@ from typing import Any
 import pyarrow as pa
 
 from drake_hyperik.errors import HyperIkError, InputError
-from drake_hyperik.reach._files import (
-    check_manifest,
-    chunk_file,
-    encode_rows,
-    read_chunks,
-    read_points,
-    status_lines,
-    write_chunk,
-)
-
-__all__ = ["Chunk", "RunSummary", "chunk_file", "read_chunks", "read_points", "run_chunks", "status_lines"]
+from drake_hyperik.reach._files import check_manifest, chunk_file, encode_rows, write_chunk
 
 SCHEDULER_ENV = "DASK_SCHEDULER_ADDRESS"
 RETRIES = 2

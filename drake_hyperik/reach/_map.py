@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 
-from drake_hyperik.reach._engine import Chunk, RunSummary, read_points, run_chunks, status_lines
+from drake_hyperik.reach._engine import Chunk, RunSummary, run_chunks
+from drake_hyperik.reach._files import read_points, status_lines
 from drake_hyperik.reach._grid import (
     Grid,
     ReachSettings,
@@ -52,7 +53,7 @@ class ReachJob:
     chunks: list[Chunk]
 
     def manifest(self) -> dict:
-        """The arguments the map depends on (a folder holds one map: see ``engine.check_manifest``).
+        """The arguments the map depends on (a folder holds one map: see ``reach._files.check_manifest``).
 
         The scenario is recorded by name and text hash, not path, so a moved
         file resumes; workers and scheduler are not recorded (they do not

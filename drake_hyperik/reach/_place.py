@@ -35,7 +35,8 @@ from pydrake.math import RollPitchYaw, RotationMatrix
 
 from drake_hyperik.errors import InputError
 from drake_hyperik.reach._capability import PairSolver
-from drake_hyperik.reach._engine import Chunk, RunSummary, read_chunks, run_chunks
+from drake_hyperik.reach._engine import Chunk, RunSummary, run_chunks
+from drake_hyperik.reach._files import read_chunks
 from drake_hyperik.reach._grid import ScenarioSource, build_grid
 from drake_hyperik.reach._place_tasks import TaskSet
 from drake_hyperik.units import M_TO_MM, mm_to_m

@@ -37,7 +37,8 @@ from drake_hyperik.arm._plant import build_model
 from drake_hyperik.errors import InputError
 from drake_hyperik.ik._acceptance import Task, accept
 from drake_hyperik.ik._clutter import build_clutter
-from drake_hyperik.reach._engine import Chunk, RunSummary, read_chunks, run_chunks
+from drake_hyperik.reach._engine import Chunk, RunSummary, run_chunks
+from drake_hyperik.reach._files import read_chunks
 from drake_hyperik.reach._grid import ScenarioSource, scenario_source
 from drake_hyperik.scenario._options import clutter_options
 from drake_hyperik.scene._obstacles import build_scene
