@@ -21,7 +21,8 @@ from drake_hyperik.reach._grid import (
     scenario_source,
 )
 from drake_hyperik.reach._map import map_reach, plan_map, read_map
-from drake_hyperik.reach._point import MAP_SCHEMA, solve_chunk
+from drake_hyperik.reach._point import solve_chunk
+from drake_hyperik.reach._rows import MAP_SCHEMA
 from drake_hyperik.reach._sweep import load_sweep_spec, read_sweep, run_sweep
 from drake_hyperik.scene._obstacles import build_scene
 from drake_hyperik.scene._verify import CollisionVerifier
@@ -368,3 +369,36 @@ def test_a_point_at_full_reach_stays_blocked_once_its_restarts_stall(tmp_path):
     assert m is not None, row["reason"]
     attempts, stalled = int(m.group(1)), int(m.group(2))
     assert stalled == STALL_ATTEMPTS and STALL_ATTEMPTS < attempts < settings.attempts
+
+
+def test_the_lm_stages_order_changes_which_answers_are_tried_first_not_what_a_point_gets(monkeypatch):
+    """Answers near the bounding boxes wait (no screen for the clear ones): the statuses and solution counts of
+    a fig13 sub-map equal those with every answer taken in solve order, with fewer HasCollisions screens."""
+    from drake_hyperik.reach._grid import chunk_seeds
+    from drake_hyperik.reach._point import PointSolver
+
+    fig13 = scenario_source("fig13_mixed")
+    settings = ReachSettings(region_mm=(-30, 30, -30, 30, 10, 50), step_mm=20, starts=2, seed=0, attempts=4)
+    job = plan_map(fig13, settings)
+    grid = job.grid
+    points = grid.points_mm(0, grid.size)
+    seeds = list(chunk_seeds(0, 0, grid.size))
+    screens = {"guess": 0, "in order": 0}
+    out = {}
+    for label in screens:
+        solver = PointSolver(fig13, attempts=4, starts=2)
+        if label == "in order":
+            solver._near = None
+        real = solver.verifier.model.query_object
+
+        def counted(q, _real=real, _label=label):
+            screens[_label] += 1
+            return _real(q)
+
+        monkeypatch.setattr(solver.verifier.model, "query_object", counted)
+        out[label] = solver.solve_points(range(grid.size), points, seeds)
+    assert len(out["guess"]) == grid.size
+    for a, b in zip(out["guess"], out["in order"]):
+        assert (a["status"], a["n_solutions"]) == (b["status"], b["n_solutions"])
+    assert any(r["status"] == "solved" for r in out["guess"])
+    assert screens["guess"] < screens["in order"]

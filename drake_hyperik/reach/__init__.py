@@ -3,7 +3,7 @@
 Implementation modules (private by name):
 
 * ``_grid`` -- what a map covers (the scenario source, settings, grid, seeds);
-* ``_point`` -- a chunk's points solved and verified (what workers run);
+* ``_point`` -- a chunk's points solved and verified (what workers run); ``_rows`` their statuses and columns;
 * ``_engine`` -- chunks on Dask or serially, streamed to Parquet, resumable;
 * ``_map`` -- plan, run and read a map; ``_sweep`` -- scenarios x seeds x methods;
 * ``_pictures`` -- heat-map slices (PNG) and a 3-D view (HTML);
@@ -30,7 +30,7 @@ from drake_hyperik.reach._place import (
     write_best,
 )
 from drake_hyperik.reach._place_tasks import TaskSet, load_tasks
-from drake_hyperik.reach._point import STATUSES
+from drake_hyperik.reach._rows import STATUSES
 
 __all__ = [
     # reachability maps

@@ -31,14 +31,13 @@ from drake_hyperik.reach._point import (
     FOCUS_GOALS,
     FOCUS_STARTS,
     LM_STARTS,
-    MAP_SCHEMA,
     ROLLS,
     STALL_ATTEMPTS,
-    STATUSES,
     MapTask,
     prepare_chunk,
     solve_chunk,
 )
+from drake_hyperik.reach._rows import MAP_SCHEMA, STATUSES
 
 FORMAT = "hyperik reach map 3"  # bumped when the rows or their meaning change
 

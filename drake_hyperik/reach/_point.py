@@ -12,11 +12,16 @@ Per point p of a chunk:
    position task alone (``ik._fast.lm_solve_many``: one compiled call for
    every unfinished point of the chunk, ``2 x (1 + starts)`` starts a point
    per round); each answer the kernel claims converged that is not within
-   ``distinct_rad`` of one already kept is screened by SceneGraph's
-   ``HasCollisions`` (an overlap: the acceptance would refuse it) and then
-   put to the one acceptance (``ik._acceptance.accept``: Drake FK, joint
-   limits, exact SceneGraph distances >= the scenario's clearance), until
-   ``1 + starts`` distinct verified solutions are kept;
+   ``distinct_rad`` of one already kept is put to the one acceptance
+   (``ik._acceptance.accept``: Drake FK, joint limits, exact SceneGraph
+   distances >= the scenario's clearance), until ``1 + starts`` distinct
+   verified solutions are kept.  The order is a compiled guess's, never a
+   decision: an answer with no link axis point in a bounding box grown by
+   the clearance and the link radius (``scene._point_kernel.PointCounter``)
+   goes to the acceptance at once; the others wait until the point's starts
+   are spent, and are then taken fewest such points first, each screened by
+   SceneGraph's ``HasCollisions`` before (an overlap: the acceptance would
+   refuse it);
 3. when the LM stage kept none: the scenario's cluttered solve (``ik._clutter``:
    the constraint formulation with SNOPT, or the paper's penalty method when
    ``solver.name`` is ``nelder-mead``), capped by attempts, not by wall
@@ -40,7 +45,6 @@ import math
 import time
 
 import numpy as np
-import pyarrow as pa
 
 from drake_hyperik.arm._plant import build_model
 from drake_hyperik.ik._acceptance import DistancesOnly, Task, accept
@@ -52,40 +56,9 @@ from drake_hyperik.reach._directions import fibonacci_directions, pose_starts, t
 from drake_hyperik.reach._grid import Grid, ReachSettings, ScenarioSource, chunk_seeds
 from drake_hyperik.scenario._options import clutter_options, multistart_options
 from drake_hyperik.scene._obstacles import build_scene
+from drake_hyperik.scene._point_kernel import PointCounter
 from drake_hyperik.scene._verify import filter_fixed_links_from_obstacles
 from drake_hyperik.units import M_TO_MM, mm_to_m
-
-STATUSES = {
-    "solved": "a verified collision-free solution",
-    "blocked": "reachable without the obstacles, but no verified collision-free solution found",
-    "infeasible": "the target lies inside a solid (or within the scenario's clearance of one)",
-    "unreachable": "outside the reach ball about the shoulder (no configuration reaches farther)",
-    "not_solved": "inside the reach ball, but no verified solution even without the obstacles",
-    "error": "the solve raised an error (the reason column says which)",
-}
-
-MAP_SCHEMA = pa.schema(
-    [
-        ("point", pa.int64()),  # index in the grid, x fastest
-        ("x_mm", pa.float64()),
-        ("y_mm", pa.float64()),
-        ("z_mm", pa.float64()),
-        ("status", pa.string()),  # one of STATUSES
-        ("reachable", pa.bool_()),  # a verified solution ignoring the obstacles exists
-        ("collision_free", pa.bool_()),  # a verified collision-free solution exists
-        ("n_solutions", pa.int32()),  # distinct verified collision-free solutions kept (at most 1 + starts;
-        #                               null: starts = 0)
-        ("clearance_mm", pa.float64()),  # least link-solid distance of the best solution (null: none/no obstacles)
-        ("error_mm", pa.float64()),  # position error of the best solution by Drake FK (null: none)
-        ("q_rad", pa.list_(pa.float64())),  # joints of the best solution (null: none)
-        ("stage", pa.string()),  # what found the best solution: lm, lm_directions or clutter (null: none)
-        ("reason", pa.string()),  # why not solved ("" when solved)
-        ("seed_solve", pa.int64()),  # seed of the first LM_STARTS starts and of the fallback solves
-        ("seed_multistart", pa.int64()),  # seed of the other starts (null: starts = 0)
-        ("time_s", pa.float64()),  # wall time of the point: its share of the chunk's LM calls plus its own checks
-        #                            and fallback (the only column that varies run to run)
-    ]
-)
 
 LM_STARTS = 8  # LM starts per solution sought: 8 x (1 + starts) a point (a count, never a time)
 DIRECTIONS, ROLLS = 26, 2  # the second stage's approach directions and rolls about each
@@ -120,6 +93,7 @@ class _Point:
     next_start: int = 0
     solves: int = 0
     kept: list = dataclasses.field(default_factory=list)  # (q, error m, clearance m), each accepted
+    waiting: list = dataclasses.field(default_factory=list)  # (axis points near boxes, solve, q): tried last
     reached: np.ndarray | None = None  # an LM answer the kernel claims converged (obstacle-free candidate)
     seconds: float = 0.0
 
@@ -167,6 +141,11 @@ class PointSolver:
         self._distinct2 = self.distinct_rad**2
         self._lower, self._upper = self.scene.box_bounds_m()
         self._boxes_lo, self._boxes_hi = self._lower - self.clearance_m, self._upper + self.clearance_m
+        # The LM stage's order: link axis points in the boxes grown by the clearance and the link radius
+        # (an answer with none passed the screen and the acceptance in every case measured; a guess, never a check).
+        grow = self.clearance_m + float(self.arm.link_radius_m)
+        near = self._distances is not None and len(self._lower)
+        self._near = PointCounter(self.arm, self._lower, self._upper, grow_m=grow, axis_only=True) if near else None
         far = np.full(3, 1e3)  # a point in no solid: only the base link's test can fire
         self._base_blocked = bool(self.scene.parts) and bool(self.scene.infeasibility(self.arm, far))
         self.seconds = {"lm": 0.0, "screen": 0.0, "accept": 0.0, "lm_directions": 0.0, "fallback": 0.0}
@@ -207,8 +186,11 @@ class PointSolver:
         fs = self.fast
         return fs.start_lo + fs.start_span * fs.generator(seed_multi).random((LM_STARTS * self.starts, fs.nq))
 
-    def _screen_and_accept(self, pt: _Point, q: np.ndarray) -> None:
-        """Keep ``q`` when it is new (beyond ``distinct_rad``) and passes the one acceptance."""
+    def _screen_and_accept(self, pt: _Point, q: np.ndarray, *, screen: bool = True) -> None:
+        """Keep ``q`` when it is new (beyond ``distinct_rad``) and passes the one acceptance.
+
+        ``screen``: ask SceneGraph's ``HasCollisions`` first (cheaper than the exact distances when it fires).
+        """
         for kept in pt.kept:  # wrapped joint distance, as ik.multistart.joint_distance
             d = kept[0] - q
             if self._wrap:
@@ -216,7 +198,7 @@ class PointSolver:
             if float(d @ d) <= self._distinct2:
                 return  # the same solution again
         t0 = time.perf_counter()
-        if self._distances is not None and self.verifier.model.query_object(q).HasCollisions():
+        if screen and self._distances is not None and self.verifier.model.query_object(q).HasCollisions():
             self.seconds["screen"] += time.perf_counter() - t0
             return  # an overlap with a true shape (or, self-collision on, between links): accept would refuse
         t1 = time.perf_counter()
@@ -241,6 +223,7 @@ class PointSolver:
             batch = [(pt, pt.starts[pt.next_start : pt.next_start + per_round]) for pt in active]
             targets = np.repeat(np.array([pt.p for pt, _ in batch]), [len(s) for _, s in batch], axis=0)
             Q, err, _ = lm_solve_many(self.free, targets, np.vstack([s for _, s in batch]))
+            near = self._near.counts(Q).tolist() if self._near is not None else None
             dt = time.perf_counter() - t0
             self.seconds["lm"] += dt
             share = dt / len(batch)
@@ -254,8 +237,18 @@ class PointSolver:
                     if errs[j] <= tol and len(pt.kept) < want:
                         if pt.reached is None:
                             pt.reached = Q[j]
-                        self._screen_and_accept(pt, Q[j])
+                        if near is None or near[j] == 0:
+                            self._screen_and_accept(pt, Q[j], screen=near is None)
+                        else:
+                            pt.waiting.append((near[j], pt.solves - len(s) + j - k, Q[j]))
                 k += len(s)
+                if pt.waiting and (len(pt.kept) >= want or not (pt.next_start < len(pt.starts) or pt.more is not None)):
+                    for _, _, q in sorted(
+                        pt.waiting, key=lambda w: w[:2]
+                    ):  # fewest near points first, then solve order
+                        if len(pt.kept) < want:
+                            self._screen_and_accept(pt, q)
+                    pt.waiting.clear()
                 pt.seconds += share + time.perf_counter() - t1
             active = [
                 pt for pt in active if len(pt.kept) < want and (pt.next_start < len(pt.starts) or pt.more is not None)
