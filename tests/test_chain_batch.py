@@ -209,3 +209,32 @@ def test_background_solve_in_order_takes_each_target_and_its_clamped_start_itsel
     assert np.array_equal(solve.P, P0[order]) and np.array_equal(solve.q, Q)
     assert np.array_equal(np.sqrt(solve.out[:, 0]), err) and np.array_equal(solve.out[:, 2], steps)
     assert np.array_equal(solve.out[:, 3], starts)
+
+
+def test_a_late_worker_leaves_its_blocks_last_segments_to_the_caller_with_the_same_answers(arm7, monkeypatch):
+    """With the worker held back 50 ms, ``steal`` has the caller's thread solve the last segments of its block
+    (the worker begins none of them: no overlap); every row is handed over once and equals solve_chained's."""
+    import threading
+    from concurrent.futures import ThreadPoolExecutor
+
+    class Late(ThreadPoolExecutor):
+        def submit(self, fn, *args, **kwargs):
+            return super().submit(lambda: (threading.Event().wait(0.05), fn(*args, **kwargs))[1])
+
+    late = Late(max_workers=1)
+    monkeypatch.setattr(chain_batch, "_pool", lambda workers: late)
+    rng = np.random.default_rng(23)
+    P0 = tip_positions(arm7, random_configurations(arm7.arm, rng, 300))
+    S = random_configurations(arm7.arm, rng, 300)
+    order = space_filling_order(P0)
+    solve = chain_batch.BackgroundSolve(arm7, P0, S, max_iterations=30, converge_m=1e-13, segment=16, order=order)
+    runs = list(solve.runs(32, steal=True))
+    late.shutdown()
+    assert solve.stolen >= 16 and solve.overlap == 0
+    assert sorted(k for s, e in runs for k in range(s, e)) == list(range(300))
+    Q0 = np.clip(S[order], arm7.arm.q_lower, arm7.arm.q_upper)
+    Q, err, steps, starts = chain_batch.solve_chained(
+        arm7, P0[order], Q0, max_iterations=30, converge_m=1e-13, segment=16
+    )
+    assert np.array_equal(solve.q, Q) and np.array_equal(np.sqrt(solve.out[:, 0]), err)
+    assert np.array_equal(solve.out[:, 2], steps) and np.array_equal(solve.out[:, 3], starts)

@@ -46,6 +46,7 @@ from drake_hyperik.ik._result import IkResult
 from drake_hyperik.ik._starts import random_configurations
 from drake_hyperik.units import M_TO_MM
 
+_STEAL = True
 BATCH_ITERATIONS = 30
 """LM steps per start of the batch: a start stalled longer is cheaper to restart than to push on."""
 
@@ -227,17 +228,26 @@ def solve_batch(
     its, conv = max_iterations, converge_m
     copies = batch_copies(model, N)
     if workers > 0:
-        # Runs of whole chunks of the copies' plant, at least 32 targets: one verification call each;
-        # this thread solves the first run itself while the workers start.  Each thread takes its
+        # Runs of whole chunks of the copies' plant, at least 32 targets: one verification call each.
+        # When no run is ready (at the start, or when the kernel is the slower part), this thread
+        # solves the last segment of a worker's block itself (``steal``).  Each thread takes its
         # targets and starts in the space-filling order itself, and the worker writes the answers
         # where they stay: a run is a range of rows, verified in place.
         per = copies.copies if copies is not None else 1
         least = -(-32 // per) * per
         solve = BackgroundSolve(
-            model, P0, S, max_iterations=its, converge_m=conv, workers=workers, segment=segment, here=least, order=order
+            model,
+            P0,
+            S,
+            max_iterations=its,
+            converge_m=conv,
+            workers=workers,
+            segment=segment,
+            order=order,
+            here=0 if _STEAL else least,
         )
         Q, P = solve.q, solve.P
-        for s, e in solve.runs(least):
+        for s, e in solve.runs(least, steal=_STEAL):
             _tips(model, Q[s:e], eeT[:, s:e], copies)
         raw, iters, attempts = (
             np.sqrt(solve.out[:, 0]),

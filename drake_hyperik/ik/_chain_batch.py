@@ -65,8 +65,11 @@ def _tip_positions(geom, Q, out, J, aw, ow, pose):
         out[k, 0], out[k, 1], out[k, 2] = pose[0], pose[1], pose[2]
 
 
-def _lm_counted(geom, limits, P, Q0, Q, out, work, settings, segment, progress):
+def _lm_counted(geom, limits, P, Q0, Q, out, work, settings, segment, progress, stop):
     """``chain_kernel.lm_run`` for every row into ``Q``, chained within segments; ``progress[0]`` = rows done.
+
+    No segment starting at or past row ``stop[0]`` is begun (read at each segment's start: another
+    thread may lower it while this runs, to take the rows from there on itself).
 
     Rows are cut into segments of ``segment`` rows (from row 0 of these arrays).
     The first row of a segment starts from its own start ``Q0[k]``; a later row
@@ -82,6 +85,8 @@ def _lm_counted(geom, limits, P, Q0, Q, out, work, settings, segment, progress):
     last = -1
     for k in range(P.shape[0]):
         if k % segment == 0:
+            if k >= stop[0]:
+                break
             last = -1
         steps = 0
         starts = 1
@@ -218,6 +223,7 @@ def solve_chained(
         settings,
         max(1, int(segment)),
         np.zeros(1, dtype=np.int64),
+        np.array([len(P)], dtype=np.int64),
     )
     return (
         (Q if solver.identity else _to_plant(solver, Q)),
@@ -287,6 +293,11 @@ class BackgroundSolve:
         bounds = np.minimum(cuts, N).tolist()
         self.blocks = [(lo, hi) for lo, hi in zip(bounds[:-1], bounds[1:]) if hi > lo]
         self._progress = np.zeros(len(self.blocks) + 1, dtype=np.int64)  # done per block; the last: the caller's
+        # Per block, the row (from the block's start) at which its worker begins no more segments: lowered
+        # when the caller's thread takes the block's last segments (``steal``); the last: the caller's own.
+        self._stop = np.array([hi - lo for lo, hi in self.blocks] + [N], dtype=np.int64)
+        self.stolen = 0  # rows the caller's thread solved from the workers' blocks
+        self.overlap = 0  # of those, rows a worker had begun too (read its stop late): handed again at the end
 
     def _run(self, b: int, lo: int, hi: int) -> None:
         solver = self._solver
@@ -302,7 +313,7 @@ class BackgroundSolve:
                 solver.limits,
                 solver.limited,
                 lo,
-                hi,
+                min(hi, lo + int(self._stop[b])),  # not the rows the caller's thread took already
                 self.P,
                 self._Qc,
             )
@@ -317,6 +328,7 @@ class BackgroundSolve:
             self._settings,
             self.segment,
             self._progress[b : b + 1],
+            self._stop[b : b + 1],
         )
 
     def _handed(self, s: int, e: int) -> tuple[int, int]:
@@ -325,13 +337,20 @@ class BackgroundSolve:
             self.q[s:e, self._solver.columns] = self._Q[s:e]
         return s, e
 
-    def runs(self, least: int = 1) -> Iterator[tuple[int, int]]:
+    def runs(self, least: int = 1, *, steal: bool = False) -> Iterator[tuple[int, int]]:
         """Start the workers; yield ``(start, end)`` of every finished run of targets when asked for the next.
 
-        Each target once, in order within a block; the caller's thread
-        verifies answers while the workers solve.  A run is handed over once
-        it holds ``least`` targets (or its block is done): the caller's cost
-        per run is paid over that many.  A worker's exception is raised here.
+        Each target once (in order within a block, unless ``steal``); the
+        caller's thread verifies answers while the workers solve.  A run is
+        handed over once it holds ``least`` targets (or its block is done): the
+        caller's cost per run is paid over that many.  ``steal``: when no run
+        is ready, the caller's thread solves the last segment of the block
+        whose worker is farthest from it (with a whole segment between, that
+        worker never begins it: ``_lm_counted``'s stop) and hands it over,
+        instead of waiting: the two threads share the solves when the kernel
+        is the slower part.  Should a worker still have begun a taken segment,
+        those rows (solved the same by both) are handed over again once it
+        has ended (``overlap`` counts them).  A worker's exception is raised here.
         """
         blocks, progress = self.blocks, self._progress
         pool = _pool(len(blocks)) if blocks else None
@@ -341,11 +360,12 @@ class BackgroundSolve:
                 self._run(len(blocks), 0, self.first)
                 yield self._handed(0, self.first)
             handed = [0] * len(blocks)
-            while any(lo + h < hi for (lo, hi), h in zip(blocks, handed)):
+            ends = [hi for _, hi in blocks]  # a worker's rows end here; the caller's thread took the rest
+            while any(lo + h < e for (lo, _), h, e in zip(blocks, handed, ends)):
                 fresh = False
-                for b, (lo, hi) in enumerate(blocks):
-                    done = int(progress[b])
-                    if done - handed[b] >= least or (done > handed[b] and lo + done >= hi):
+                for b, (lo, _) in enumerate(blocks):
+                    done = min(int(progress[b]), ends[b] - lo)
+                    if done - handed[b] >= least or (done > handed[b] and lo + done >= ends[b]):
                         fresh = True
                         s, e = lo + handed[b], lo + done
                         handed[b] = done
@@ -355,10 +375,39 @@ class BackgroundSolve:
                     error = next((x for x in errors if x is not None), None)
                     if error is not None:
                         raise error
-                    time.sleep(_POLL_S)  # lets the workers run; they need no GIL until they return
+                    taken = self._steal(ends) if steal else None
+                    if taken is not None:
+                        yield taken
+                    else:
+                        time.sleep(_POLL_S)  # lets the workers run; they need no GIL until they return
+            for b, (lo, _) in enumerate(blocks):
+                error = jobs[b].exception()  # waits for the worker's end
+                if error is not None:
+                    raise error
+                over = lo + int(progress[b]) - ends[b]
+                if over > 0:
+                    self.overlap += over
+                    yield self._handed(ends[b], ends[b] + over)
         finally:
             for j in jobs:
                 j.exception()  # waits for the job: a generator closed early still ends its workers' solves
+
+    def _steal(self, ends: list[int]) -> tuple[int, int] | None:
+        """Solve here the last segment of the block whose worker is farthest from it; its range, or None."""
+        seg, best = self.segment, None
+        for b, (lo, _) in enumerate(self.blocks):
+            begun = lo + (int(self._progress[b]) // seg + 1) * seg  # the end of the worker's current segment
+            s = lo + ((ends[b] - lo - 1) // seg) * seg  # the start of the block's last segment left
+            if s >= begun + seg and (best is None or s - begun > best[2]):
+                best = (b, s, s - begun)
+        if best is None:
+            return None
+        b, s, _ = best
+        e, ends[b] = ends[b], s
+        self._stop[b] = s - self.blocks[b][0]  # the worker begins no segment from s on
+        self._run(len(self.blocks), s, e)
+        self.stolen += e - s
+        return self._handed(s, e)
 
 
 def solve_in_background(
