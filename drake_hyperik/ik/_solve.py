@@ -174,11 +174,12 @@ def _restart(model, prog, p, options, *, rng, start, q_ref, nearest, checks_of, 
     """Local solves from ``start`` then seeded random starts, until a count or the budget ends them.
 
     Returns:
-        ``(best, best_any, attempts, stopped_by)``: ``best`` the verified
+        ``(best, best_any, attempts, stopped_by, at_cap)``: ``best`` the verified
         candidate closest to ``q_ref`` as ``(score, q, raw_error, history,
         figures)`` or None; ``best_any`` the closest configuration found,
         verified or not, as ``(error, q, raw_error, history, figures,
-        hit_cap)``.
+        hit_cap)``; ``at_cap`` the attempts whose solve stopped at the
+        solver's iteration cap.
     """
     arm = model.arm
     best = None
@@ -187,16 +188,19 @@ def _restart(model, prog, p, options, *, rng, start, q_ref, nearest, checks_of, 
     limit = options.nearest_attempts if nearest else options.max_attempts
     stopped_by = "attempts"
     stall = Stall(0 if nearest else options.stall_attempts)
+    at_cap = 0
     while attempts < limit:
         attempts += 1
         q, solver_result, history = prog.solve_once(start)
+        capped = _hit_cap(solver_result)
+        at_cap += capped
         raw_err = model.position_error_m(q, p)
         if options.polish:
             q = polish(model, q, p)
         ok, err, figures = _verify(model, q, p, options, checks_of, accept)
         short = shortfall(err <= options.tolerance_m, err / options.tolerance_m, figures)
         if best_any is None or stall.better(short):  # the closest, or at the target the least clearance missing
-            best_any = (err, q, raw_err, history, figures, _hit_cap(solver_result))
+            best_any = (err, q, raw_err, history, figures, capped)
         if not ok and stall.update(short):
             stopped_by = "stalled"
             break
@@ -214,7 +218,7 @@ def _restart(model, prog, p, options, *, rng, start, q_ref, nearest, checks_of, 
             stopped_by = "time_budget"
             break
         start = random_configurations(arm, rng, 1)[0]
-    return best, best_any, attempts, stopped_by
+    return best, best_any, attempts, stopped_by, at_cap
 
 
 def _explain_failure(result: IkResult, arm, p, *, outside, capped, stopped_by, attempts, elapsed) -> None:
@@ -382,7 +386,7 @@ def _solve_program(model, p, options, *, seed, q_seed, q_start, program, accept,
     prog = program or build_ik(model, options)
     prog.set_target(p, q_ref)
     start = _first_start(arm, rng, q_ref, q_seed, q_start)
-    best, best_any, attempts, stopped_by = _restart(
+    best, best_any, attempts, stopped_by, at_cap = _restart(
         model,
         prog,
         p,
@@ -401,8 +405,8 @@ def _solve_program(model, p, options, *, seed, q_seed, q_start, program, accept,
         best_any = _closest_of(model, p, best_any, checks_of)
     elapsed = time.perf_counter() - t0
 
-    # 4. The result, its figures recomputed from the chosen joints.
-    return _ik_result(
+    # 4. The result, its figures recomputed from the chosen joints; the attempts the iteration cap stopped.
+    result = _ik_result(
         model,
         p,
         options,
@@ -415,3 +419,5 @@ def _solve_program(model, p, options, *, seed, q_seed, q_start, program, accept,
         outside=outside,
         nearest=nearest,
     )
+    result.checks["attempts_at_cap"] = at_cap
+    return result

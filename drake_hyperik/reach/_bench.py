@@ -172,10 +172,8 @@ def bench_full_map(*, seed: int = 0) -> bool:
             walls.append(s.elapsed_s)
             busy.append(float(np.sum(table.column("time_s").to_numpy())))
             if workers == 0:
-                serial, seconds = (
-                    (table, s),
-                    dict(point_solver(src, attempts=settings.attempts, starts=settings.starts).seconds),
-                )
+                solver = point_solver(src, attempts=settings.attempts, starts=settings.starts)
+                serial, seconds, counts = (table, s), dict(solver.seconds), dict(solver.counts)
     table, s = serial
     status, t = table.column("status").to_pylist(), table.column("time_s").to_numpy()
     by = {k: float(sum(x for x, st in zip(t, status) if st == k)) for k in sorted(set(status))}
@@ -185,7 +183,8 @@ def bench_full_map(*, seed: int = 0) -> bool:
         f"{settings.step_mm:g} mm, {settings.starts} starts), serial, no Dask: {s.rows_computed} points in "
         f"{s.elapsed_s:.2f} s = {s.rows_per_s:.1f} points/s (model build {s.prepare_s:.2f} s apart); "
         + ", ".join(f"{k} {status.count(k)} ({by[k]:.2f} s)" for k in by)
-        + f"; the fallback (the cluttered SNOPT solve) {seconds['fallback']:.2f} s of it"
+        + f"; the fallback (the cluttered SNOPT solve) {seconds['fallback']:.2f} s of it: {counts['points']} points, "
+        f"{counts['solves']} SNOPT solves, {counts['at_cap']} of them stopped at the iteration cap"
     )
     same = all(tb.equals(tables[0]) for tb in tables[1:])
     print(

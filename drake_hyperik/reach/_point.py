@@ -17,11 +17,10 @@ Per point p of a chunk:
    put to the one acceptance (``ik._acceptance.accept``: Drake FK, joint
    limits, exact SceneGraph distances >= the scenario's clearance), until
    ``1 + starts`` distinct verified solutions are kept;
-3. when the LM stage kept none: the scenario's cluttered solve (``ik._clutter``:
-   the constraint formulation with SNOPT, or the paper's penalty method when
-   ``solver.name`` is ``nelder-mead``), capped by attempts, not by wall
-   time (and its SNOPT/IPOPT restarts ended once ``STALL_ATTEMPTS`` in a
-   row make no progress), its answer put to ``accept`` again here;
+3. when the LM stages kept none: the scenario's cluttered solve (``ik._clutter``:
+   SNOPT's constraint formulation, or the penalty method for ``nelder-mead``), bounded
+   by counts, never by time (attempts; each SNOPT solve's ``max_solver_iterations``;
+   ``STALL_ATTEMPTS`` restarts in a row without progress), its answer put to ``accept``;
 4. when nothing verified was found, whether p is ``reachable`` at all
    (``blocked``) or not (``not_solved``): an LM answer that passes ``accept``
    without the obstacles (Drake FK, limits), else an obstacle-free SNOPT IK.
@@ -49,6 +48,7 @@ from drake_hyperik.ik._fast import fast_solver, lm_solve_many
 from drake_hyperik.ik._program import IkOptions, build_ik
 from drake_hyperik.ik._solve import solve_ik
 from drake_hyperik.reach._directions import fibonacci_directions, pose_starts, tool_frames
+from drake_hyperik.reach._fallback import tried_text
 from drake_hyperik.reach._grid import Grid, ReachSettings, ScenarioSource, chunk_seeds
 from drake_hyperik.scenario._options import clutter_options, multistart_options
 from drake_hyperik.scene._obstacles import build_scene
@@ -133,6 +133,7 @@ class PointSolver:
         free: The arm's model without obstacles (FK, the LM kernel, the obstacle-free IK).
         verifier: Exact distances to the true shapes (the clutter problem's).
         seconds: Where this process's time went (s), by stage (read by ``hyperik bench reach``).
+        counts: The fallback's points, SNOPT/IPOPT solves, and those stopped at the iteration cap (the same).
     """
 
     def __init__(self, source: ScenarioSource, *, attempts: int, starts: int):
@@ -170,6 +171,7 @@ class PointSolver:
         far = np.full(3, 1e3)  # a point in no solid: only the base link's test can fire
         self._base_blocked = bool(self.scene.parts) and bool(self.scene.infeasibility(self.arm, far))
         self.seconds = {"lm": 0.0, "screen": 0.0, "accept": 0.0, "lm_directions": 0.0, "fallback": 0.0}
+        self.counts = {"points": 0, "solves": 0, "at_cap": 0}
         # The second stage's pose targets without their position: R_WT row-major after three zeros.
         tool_axis = np.asarray(self.arm.tool_axis, float)
         d = fibonacci_directions(DIRECTIONS)
@@ -292,6 +294,9 @@ class PointSolver:
         t0 = time.perf_counter()
         p, row = pt.p, pt.row
         r = self.clutter.solve(p, seed=seed_solve)
+        capped = r.checks.get("attempts_at_cap")  # None: no SNOPT/IPOPT restarts ran (the LM stage's answer)
+        for key, n in (("points", 1), ("solves", 0 if capped is None else r.attempts), ("at_cap", capped or 0)):
+            self.counts[key] += n
         if r.success:
             ok, figures = accept(self.free, r.q, pt.task, self._distances)
             if ok:
@@ -305,9 +310,7 @@ class PointSolver:
                 )
                 pt.row["stage"] = "clutter"
         if not pt.kept:
-            tried = f"{pt.solves} LM solve(s) and {r.attempts} attempt(s) of the {self.clutter.options.formulation} formulation"
-            if r.checks.get("stopped_by") == "stalled":
-                tried += f" (the last {self.clutter.options.stall_attempts} in a row made no progress)"
+            tried = tried_text(pt.solves, r, self.clutter.options)
             reachable = pt.reached is not None and accept(self.free, pt.reached, Task(p, self.tolerance_m))[0]
             free_attempts = 0
             if not reachable and r.status != "infeasible":

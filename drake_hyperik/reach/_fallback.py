@@ -1,0 +1,31 @@
+"""What a map point's fallback tried, in counts: the reason text of a point left ``blocked`` or ``not_solved``.
+
+A failing SNOPT attempt of the cluttered fallback (``ik._clutter``, the
+constraint formulation) mostly ends at its major-iteration cap
+(``ClutterOptions.max_solver_iterations``); the reason says how many did, so a
+``blocked`` row tells a restart that converged to an infeasible point from one
+the cap stopped.  Counts only: rows do not depend on the machine.
+"""
+
+from __future__ import annotations
+
+
+def tried_text(lm_solves: int, result, options) -> str:
+    """``"<n> LM solve(s) and <k> attempt(s) of the <formulation> formulation (<notes>)"``.
+
+    Args:
+        lm_solves: The point's LM solves before the fallback.
+        result: The fallback's ``IkResult`` (``checks["attempts_at_cap"]``, from
+            ``ik._solve``, and ``checks["stopped_by"]``).
+        options: Its ``ClutterOptions`` (the cap and ``stall_attempts``).
+    """
+    capped = result.checks.get("attempts_at_cap")
+    notes = (
+        []
+        if capped is None
+        else [f"{capped} stopped at {options.solver}'s {options.max_solver_iterations}-iteration cap"]
+    )
+    if result.checks.get("stopped_by") == "stalled":
+        notes.append(f"the last {options.stall_attempts} in a row made no progress")
+    tried = f"{lm_solves} LM solve(s) and {result.attempts} attempt(s) of the {options.formulation} formulation"
+    return tried + (f" ({'; '.join(notes)})" if notes else "")
