@@ -232,3 +232,32 @@ def test_unverifiable_pose_stops_when_its_attempts_stop_making_progress():
     assert "ball" in r.reason and "0.5 mm clearance asked" in r.reason
     again = problem.solve_pose(target, seed=1)
     assert again.attempts == r.attempts and again.reason.split("(")[0] == r.reason.split("(")[0]
+
+
+@pytest.mark.parametrize("cap", [1, 300])
+def test_attempts_at_cap_counts_the_solves_the_iteration_cap_stopped(cap, monkeypatch):
+    """``checks["attempts_at_cap"]`` is the number of the restarts' SNOPT solves that ended at the iteration cap (all of them at a 1-iteration cap)."""
+    from pydrake.solvers import SolutionResult
+
+    import drake_hyperik.ik._program as program
+    from drake_hyperik.resources import bundled_scenario
+
+    sc = load_scenario(bundled_scenario("fig13_mixed"))
+    options = dataclasses.replace(
+        clutter_options(sc), max_attempts=10, stall_attempts=2, time_budget_s=3600.0, max_solver_iterations=cap
+    )
+    problem = build_clutter(sc.load_arm(), build_scene(sc.obstacles), options)
+    ends = []
+    solve_once = program.IkProgram.solve_once
+
+    def recorded(self, q_start):
+        q, result, history = solve_once(self, q_start)
+        ends.append(result.get_solution_result())
+        return q, result, history
+
+    monkeypatch.setattr(program.IkProgram, "solve_once", recorded)
+    r = problem.solve(np.array([0.080, 0.0, 0.020]), seed=0)  # full reach: the straight arm crosses the post
+    assert not r.success and len(ends) == r.attempts >= 3
+    assert r.checks["attempts_at_cap"] == sum(e == SolutionResult.kIterationLimit for e in ends)
+    if cap == 1:
+        assert r.checks["attempts_at_cap"] == r.attempts

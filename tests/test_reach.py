@@ -351,7 +351,7 @@ def test_a_point_off_a_face_is_reached_along_an_approach_direction(tmp_path):
 
 
 def test_a_point_at_full_reach_stays_blocked_once_its_restarts_stall(tmp_path):
-    """At full reach, where the straight arm crosses the post, the fallback stops after STALL_ATTEMPTS restarts in a row without progress, and the point stays blocked (reachable), its reason naming the attempts made."""
+    """At full reach, where the straight arm crosses the post, the fallback stops after STALL_ATTEMPTS restarts in a row without progress, and the point stays blocked (reachable), its reason naming the attempts made and those the iteration cap stopped."""
     import re
 
     from drake_hyperik.reach._point import STALL_ATTEMPTS
@@ -362,9 +362,10 @@ def test_a_point_at_full_reach_stays_blocked_once_its_restarts_stall(tmp_path):
     (row,) = read_map(tmp_path).to_pylist()
     assert (row["status"], row["reachable"], row["collision_free"]) == ("blocked", True, False)
     m = re.search(
-        r"and (\d+) attempt\(s\) of the constraint formulation \(the last (\d+) in a row made no progress\)",
+        r"and (\d+) attempt\(s\) of the constraint formulation \((\d+) stopped at snopt's 300-iteration cap; "
+        r"the last (\d+) in a row made no progress\)",
         row["reason"],
     )
     assert m is not None, row["reason"]
-    attempts, stalled = int(m.group(1)), int(m.group(2))
-    assert stalled == STALL_ATTEMPTS and STALL_ATTEMPTS < attempts < settings.attempts
+    attempts, capped, stalled = int(m.group(1)), int(m.group(2)), int(m.group(3))
+    assert stalled == STALL_ATTEMPTS and STALL_ATTEMPTS < attempts < settings.attempts and capped <= attempts

@@ -40,7 +40,7 @@ from drake_hyperik.reach._point import (
     solve_chunk,
 )
 
-FORMAT = "hyperik reach map 3"  # bumped when the rows or their meaning change
+FORMAT = "hyperik reach map 4"  # bumped when the rows or their meaning change (4: reasons count capped solves)
 
 
 @dataclasses.dataclass(frozen=True)
