@@ -45,10 +45,10 @@ from drake_hyperik.arm._plant import build_model
 from drake_hyperik.ik._acceptance import DistancesOnly, Task, accept
 from drake_hyperik.ik._clutter import build_clutter
 from drake_hyperik.ik._fast import fast_solver, lm_solve_many
-from drake_hyperik.ik._program import IkOptions, build_ik
+from drake_hyperik.ik._program import build_ik
 from drake_hyperik.ik._solve import solve_ik
 from drake_hyperik.reach._directions import fibonacci_directions, pose_starts, tool_frames
-from drake_hyperik.reach._fallback import tried_text
+from drake_hyperik.reach._fallback import free_options, free_text, tried_text
 from drake_hyperik.reach._grid import Grid, ReachSettings, ScenarioSource, chunk_seeds
 from drake_hyperik.scenario._options import clutter_options, multistart_options
 from drake_hyperik.scene._obstacles import build_scene
@@ -133,7 +133,7 @@ class PointSolver:
         free: The arm's model without obstacles (FK, the LM kernel, the obstacle-free IK).
         verifier: Exact distances to the true shapes (the clutter problem's).
         seconds: Where this process's time went (s), by stage (read by ``hyperik bench reach``).
-        counts: The fallback's points, SNOPT/IPOPT solves, and those stopped at the iteration cap (the same).
+        counts: The fallback's points, SNOPT solves, those the iteration cap stopped, obstacle-free solves (the same).
     """
 
     def __init__(self, source: ScenarioSource, *, attempts: int, starts: int):
@@ -157,9 +157,7 @@ class PointSolver:
         self.tolerance_m = options.tolerance_m
         self.clearance_m = options.required_clearance_m
         self.attempts = attempts
-        self.free_options = IkOptions(
-            solver="snopt", time_budget_s=_NO_TIME_LIMIT_S, max_attempts=attempts, tolerance_m=self.tolerance_m
-        )
+        self.free_options = free_options(attempts, self.tolerance_m, STALL_ATTEMPTS, _NO_TIME_LIMIT_S)
         self._free_program = None
         self.starts = starts
         self.distinct_rad = multistart_options(sc).distinct_rad
@@ -171,7 +169,7 @@ class PointSolver:
         far = np.full(3, 1e3)  # a point in no solid: only the base link's test can fire
         self._base_blocked = bool(self.scene.parts) and bool(self.scene.infeasibility(self.arm, far))
         self.seconds = {"lm": 0.0, "screen": 0.0, "accept": 0.0, "lm_directions": 0.0, "fallback": 0.0}
-        self.counts = {"points": 0, "solves": 0, "at_cap": 0}
+        self.counts = {"points": 0, "solves": 0, "at_cap": 0, "free_solves": 0}
         # The second stage's pose targets without their position: R_WT row-major after three zeros.
         tool_axis = np.asarray(self.arm.tool_axis, float)
         d = fibonacci_directions(DIRECTIONS)
@@ -312,11 +310,11 @@ class PointSolver:
         if not pt.kept:
             tried = tried_text(pt.solves, r, self.clutter.options)
             reachable = pt.reached is not None and accept(self.free, pt.reached, Task(p, self.tolerance_m))[0]
-            free_attempts = 0
+            free = None
             if not reachable and r.status != "infeasible":
                 free = solve_ik(self.free, p, options=self.free_options, program=self.free_program, seed=seed_solve)
                 reachable = free.success and accept(self.free, free.q, Task(p, self.tolerance_m))[0]
-                free_attempts = free.attempts
+                self.counts["free_solves"] += free.attempts
             # Reasons name counts, not times: rows do not depend on the machine (time_s apart).
             if r.status == "infeasible":
                 status, reason = "infeasible", r.reason
@@ -325,7 +323,7 @@ class PointSolver:
                 reason = f"reachable without the obstacles, but no verified collision-free solution in {tried}"
             else:
                 status = "not_solved"
-                reason = f"no verified solution in {tried}, nor in {free_attempts} obstacle-free SNOPT attempt(s)"
+                reason = f"no verified solution in {tried}, nor in {free_text(free, self.free_options)}"
             row.update({"status": status, "reachable": bool(reachable), "reason": reason})
         dt = time.perf_counter() - t0
         self.seconds["fallback"] += dt
