@@ -350,6 +350,25 @@ def test_a_point_off_a_face_is_reached_along_an_approach_direction(tmp_path):
     assert accept(model, row["q_rad"], task, verifier)[0]
 
 
+def test_a_point_outside_the_workspace_ends_not_solved_once_its_obstacle_free_restarts_stall(tmp_path):
+    """A point inside the snake's reach ball that its joint limits keep it from (no LM answer reaches it) is not_solved after STALL_ATTEMPTS obstacle-free SNOPT restarts in a row without a lower error, fewer than --attempts, its reason saying so."""
+    import re
+
+    from drake_hyperik.reach._point import STALL_ATTEMPTS
+
+    snake = scenario_source("snake_clutter")
+    settings = ReachSettings(region_mm=(-80, -80, -120, -120, 0, 0), step_mm=10, starts=2, seed=0, attempts=10)
+    map_reach(snake, settings, out_dir=tmp_path, workers=0, progress=False)
+    (row,) = read_map(tmp_path).to_pylist()
+    assert (row["status"], row["reachable"], row["collision_free"]) == ("not_solved", False, False)
+    m = re.search(
+        r"nor in (\d+) obstacle-free SNOPT attempt\(s\) \(the last (\d+) in a row made no progress\)", row["reason"]
+    )
+    assert m is not None, row["reason"]
+    free, stalled = int(m.group(1)), int(m.group(2))
+    assert stalled == STALL_ATTEMPTS and STALL_ATTEMPTS < free < settings.attempts
+
+
 def test_a_point_at_full_reach_stays_blocked_once_its_restarts_stall(tmp_path):
     """At full reach, where the straight arm crosses the post, the fallback stops after STALL_ATTEMPTS restarts in a row without progress, and the point stays blocked (reachable), its reason naming the attempts made and those the iteration cap stopped."""
     import re
