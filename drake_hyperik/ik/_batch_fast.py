@@ -46,7 +46,6 @@ from drake_hyperik.ik._result import IkResult
 from drake_hyperik.ik._starts import random_configurations
 from drake_hyperik.units import M_TO_MM
 
-_STEAL = True
 BATCH_ITERATIONS = 30
 """LM steps per start of the batch: a start stalled longer is cheaper to restart than to push on."""
 
@@ -244,10 +243,9 @@ def solve_batch(
             workers=workers,
             segment=segment,
             order=order,
-            here=0 if _STEAL else least,
         )
         Q, P = solve.q, solve.P
-        for s, e in solve.runs(least, steal=_STEAL):
+        for s, e in solve.runs(least, steal=True):
             _tips(model, Q[s:e], eeT[:, s:e], copies)
         raw, iters, attempts = (
             np.sqrt(solve.out[:, 0]),
