@@ -39,7 +39,7 @@ from drake_hyperik.reach._point import (
 )
 from drake_hyperik.reach._rows import MAP_SCHEMA, STATUSES
 
-FORMAT = "hyperik reach map 4"  # bumped when the rows or their meaning change (4: reasons count capped solves)
+FORMAT = "hyperik reach map 4"  # bumped when the rows or their meaning change (4: reasons count capped solves; clear LM answers tried first)
 
 
 @dataclasses.dataclass(frozen=True)
