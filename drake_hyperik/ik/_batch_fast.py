@@ -40,7 +40,7 @@ from drake_hyperik.arm._plant import ArmModel
 from drake_hyperik.ik._batch_order import in_target_order, space_filling_order
 from drake_hyperik.ik._chain_batch import BackgroundSolve, solve_chained
 from drake_hyperik.ik._checks import LIMIT_SLACK_RAD
-from drake_hyperik.ik._fast import lm_solve_many, solve_ik_fast
+from drake_hyperik.ik._fast import solve_ik_fast
 from drake_hyperik.ik._fk_copies import FkCopies, fk_copies
 from drake_hyperik.ik._result import IkResult
 from drake_hyperik.ik._starts import random_configurations
@@ -265,12 +265,15 @@ def solve_batch(
         if not len(todo):
             break
         rng = np.random.default_rng(seed) if rng is None else rng
-        q2, raw2, it2 = lm_solve_many(
+        # The batch's own compiled loop, each from its own start (``lm_solve_many``'s answers; its code is
+        # warm here: a restart of a few targets cost 0.1-0.7 ms through ``lm_solve_many`` after a batch).
+        q2, raw2, it2, _ = solve_chained(
             model,
             P[todo],
             random_configurations(arm, rng, len(todo)),
             max_iterations=max_iterations,
             converge_m=converge_m,
+            segment=1,
         )
         ee2, err2 = verify_positions(model, q2, P[todo], copies=copies)
         better = ~(err2 >= err[todo])
