@@ -422,3 +422,21 @@ def test_the_lm_stages_order_changes_which_answers_are_tried_first_not_what_a_po
         assert (a["status"], a["n_solutions"]) == (b["status"], b["n_solutions"])
     assert any(r["status"] == "solved" for r in out["guess"])
     assert screens["guess"] < screens["in order"]
+
+
+def test_the_warm_up_leaves_a_chunks_rows_unchanged(shelf):
+    """A solver warmed up first (the kernels, the box count, the screen and the acceptance run once) gives
+    the same rows, timings apart, as one that was not, on the 27 points beside the shelf."""
+    from drake_hyperik.reach._grid import chunk_seeds
+    from drake_hyperik.reach._point import PointSolver
+
+    grid = plan_map(shelf, dataclasses.replace(SETTINGS, seed=0)).grid
+    points, seeds = grid.points_mm(0, grid.size), list(chunk_seeds(0, 0, grid.size))
+    rows = []
+    for warm in (False, True):
+        solver = PointSolver(shelf, attempts=SETTINGS.attempts, starts=SETTINGS.starts)
+        if warm:
+            solver.warm_up()
+        solved = solver.solve_points(range(grid.size), points, seeds)
+        rows.append([{k: v for k, v in r.items() if k != "time_s"} for r in solved])
+    assert rows[0] == rows[1] and any(r["status"] == "solved" for r in rows[0])

@@ -165,10 +165,17 @@ class PointSolver:
         return self._free_program
 
     def warm_up(self) -> None:
-        """Run the compiled kernels once (loads numba's cache), so a map's first chunk does not pay it."""
+        """Run once what a point runs (loads numba's cache, warms Drake's queries), so a map's first chunk
+        does not pay it: the LM kernels, the box count, the screen and the acceptance (its verdict unused)."""
         p = self.arm.shoulder_m + np.array([0.0, 0.0, 0.5 * self.arm.reach_m])
-        lm_solve_many(self.free, p[None, :], self.arm.q_default[None, :])
+        q = self.arm.q_default
+        lm_solve_many(self.free, p[None, :], q[None, :])
         pose_starts(self.fast, p, *self._pose_goals, rng=np.random.default_rng(0), focus=(0, 0))
+        if self._near is not None:
+            self._near.counts(q[None, :])
+        if self._distances is not None:
+            self.verifier.model.query_object(q).HasCollisions()
+        accept(self.free, q, Task(p, tolerance_m=self.tolerance_m, clearance_m=self.clearance_m), self._distances)
 
     def infeasibility(self, p: np.ndarray) -> str:
         """Why no collision-free answer at ``p`` can exist ("" when none is known): true shapes, clearance."""
