@@ -97,6 +97,11 @@ class _Point:
     reached: np.ndarray | None = None  # an LM answer the kernel claims converged (obstacle-free candidate)
     seconds: float = 0.0
 
+    @property
+    def has_starts(self) -> bool:
+        """Starts are left for another LM round (drawn, or the multi-start's still to draw)."""
+        return self.next_start < len(self.starts) or self.more is not None
+
 
 class PointSolver:
     """A scenario's models and programs, built once: solves and verifies a chunk's points.
@@ -249,17 +254,14 @@ class PointSolver:
                         else:
                             pt.waiting.append((near[j], pt.solves - len(s) + j - k, Q[j]))
                 k += len(s)
-                if pt.waiting and (len(pt.kept) >= want or not (pt.next_start < len(pt.starts) or pt.more is not None)):
-                    for _, _, q in sorted(
-                        pt.waiting, key=lambda w: w[:2]
-                    ):  # fewest near points first, then solve order
+                if pt.waiting and (len(pt.kept) >= want or not pt.has_starts):
+                    pt.waiting.sort(key=lambda w: w[:2])  # fewest near points first, then solve order
+                    for _, _, q in pt.waiting:
                         if len(pt.kept) < want:
                             self._screen_and_accept(pt, q)
                     pt.waiting.clear()
                 pt.seconds += share + time.perf_counter() - t1
-            active = [
-                pt for pt in active if len(pt.kept) < want and (pt.next_start < len(pt.starts) or pt.more is not None)
-            ]
+            active = [pt for pt in active if len(pt.kept) < want and pt.has_starts]
 
     def _directions_stage(self, pt: _Point, seed_solve: int) -> None:
         """Pose LM along approach directions as starts, then position LM, for a point the first stage missed.
