@@ -104,7 +104,7 @@ def test_an_error_in_the_worker_is_raised_in_the_caller(paper_model, monkeypatch
     def boom(*args):
         raise FloatingPointError("kernel failed")
 
-    monkeypatch.setattr(chain_batch, "_lm_counted", boom)
+    monkeypatch.setattr(chain_batch, "lm_counted", boom)
     with pytest.raises(FloatingPointError, match="kernel failed"):
         list(solve_in_background(paper_model, np.zeros((2, 3)), np.zeros((2, 9)), max_iterations=5, converge_m=1e-13))
 
@@ -151,7 +151,8 @@ def test_chained_solves_start_from_the_last_converged_answer_in_their_segment(ar
 
 @pytest.mark.skipif(chain_batch.chain_kernel.BACKEND != "numba", reason="numba not installed: nothing to compare")
 def test_compiled_chained_solves_equal_the_plain_python_kernel_bit_for_bit(paper_model, tmp_path):
-    """The compiled chained LM (no reference counts) returns the plain-Python kernel's joints, errors, steps and starts bit for bit."""
+    """The compiled chained LM (no reference counts) returns the plain-Python kernel's joints, errors, steps and starts
+    bit for bit, seeded restarts of unreachable targets included (the restart stream's integers on both)."""
     code = (
         "import sys, numpy as np\n"
         "from drake_hyperik.arm._kinematics import PAPER_ARM\n"
@@ -160,19 +161,25 @@ def test_compiled_chained_solves_equal_the_plain_python_kernel_bit_for_bit(paper
         "from drake_hyperik.ik._chain_batch import solve_chained\n"
         "assert chain_kernel.BACKEND == 'python'\n"
         "P, S = np.load(sys.argv[1]), np.load(sys.argv[2])\n"
-        "q, e, it, st = solve_chained(build_model(PAPER_ARM), P, S, max_iterations=30, converge_m=1e-13, segment=8)\n"
+        "q, e, it, st = solve_chained(build_model(PAPER_ARM), P, S, max_iterations=30, converge_m=1e-13, segment=8,\n"
+        "                             restarts=3, tolerance_m=1e-9, seed=2**63 + 5)\n"
         "np.save(sys.argv[3], np.column_stack([q, e, it, st]))\n"
     )
     rng = np.random.default_rng(3)
     P = verify_positions(paper_model, random_configurations(paper_model.arm, rng, 40), np.zeros((40, 3)))[0]
+    P[::9] *= 10.0  # out of reach: every restart runs
     S = random_configurations(paper_model.arm, rng, 40)
     files = [tmp_path / f for f in ("P.npy", "S.npy", "out.npy")]
     np.save(files[0], P)
     np.save(files[1], S)
     env = dict(os.environ, DRAKE_HYPERIK_NO_NUMBA="1", PYTHONPATH=str(Path(__file__).resolve().parent.parent))
     subprocess.run([sys.executable, "-c", code, *map(str, files)], env=env, check=True)
-    q, e, it, st = chain_batch.solve_chained(paper_model, P, S, max_iterations=30, converge_m=1e-13, segment=8)
+    q, e, it, st = chain_batch.solve_chained(
+        paper_model, P, S, max_iterations=30, converge_m=1e-13, segment=8, restarts=3, tolerance_m=1e-9, seed=2**63 + 5
+    )
     assert np.array_equal(np.load(files[2]), np.column_stack([q, e, it, st]))
+    # Each far target: its warm start and own start (one at a segment's first row), then the 3 restarts.
+    assert np.array_equal(st[::9], np.where(np.arange(0, 40, 9) % 8 == 0, 4, 5)) and np.all(e[::9] > 1e-3)
 
 
 def test_a_start_is_clamped_as_np_clip_does_edge_values_too():

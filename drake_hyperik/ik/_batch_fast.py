@@ -14,8 +14,10 @@ on the model's plant of K arm copies, ``ik._fk_copies``, K answers per
 ``SetPositions`` and one ``CalcPointsPositions`` each; else on the model's
 own plant); with ``workers`` the kernel runs in worker threads
 (``ik._chain_batch.BackgroundSolve``, answers written in place) while this thread verifies the
-answers already done.  Targets that do not verify get rounds of seeded random
-restarts, each verified the same way.  ``success`` means the Drake-recomputed
+answers already done.  A target whose kernel error is still above the
+tolerance gets its seeded random restarts in the same compiled call
+(``ik._batch_kernel``: in the worker thread, beside the verification), and
+is verified once, its best answer.  ``success`` means the Drake-recomputed
 error is within ``tolerance_m`` and the joints within their limits (the
 acceptance's ``LIMIT_SLACK_RAD``).  The answers do not depend on the threads:
 the segments are fixed by the targets alone.
@@ -199,7 +201,9 @@ def solve_batch(
         tolerance_m: Success threshold of the Drake-recomputed error.
         converge_m: Kernel error at which a target stops iterating.
         max_iterations: LM steps per start (a stalled start is cheaper to restart than to push on).
-        restarts: Rounds of fresh seeded random starts for targets that do not verify.
+        restarts: Fresh random starts for a target whose kernel error is still above
+            ``tolerance_m``, in the kernel's own call (``ik._batch_kernel``: seeded by ``seed``
+            and the target's index, so a target's restarts depend on nothing else).
         workers: Threads solving while this one verifies the answers done (0, the default: solve
             all here, then verify; on a machine with a free core, 1 hides the verification's time).
         segment: Warm starts: the targets are taken in a space-filling order
@@ -215,11 +219,8 @@ def solve_batch(
     N = len(P0)
     # Everything below runs in the space-filling order; the answers are put back in target order at the end.
     order = space_filling_order(P0) if segment > 1 else np.arange(N)
-    # The generator made at its first draw (~0.1 ms cold: most batches draw nothing): the same stream.
-    rng: np.random.Generator | None = None
     if q_starts is None:
-        rng = np.random.default_rng(seed)
-        S = random_configurations(arm, rng, N)
+        S = random_configurations(arm, np.random.default_rng(seed), N)
     else:
         S = np.asarray(q_starts, dtype=float).reshape(N, -1)  # clamped to the limits as each row is taken
     eeT = np.empty((3, N))  # the tool points by Drake FK, as 3 x N (the copies' columns land there)
@@ -243,6 +244,9 @@ def solve_batch(
             workers=workers,
             segment=segment,
             order=order,
+            restarts=restarts,  # each target's restarts, in the kernel's own call
+            tolerance_m=tolerance_m,
+            seed=seed,
         )
         Q, P = solve.q, solve.P
         for s, e in solve.runs(least, steal=True):
@@ -255,32 +259,20 @@ def solve_batch(
     else:
         P, Q0 = P0[order], S[order]
         np.clip(Q0, arm.q_lower, arm.q_upper, out=Q0)
-        Q, raw, iters, attempts = solve_chained(model, P, Q0, max_iterations=its, converge_m=conv, segment=segment)
-        _tips(model, Q, eeT, copies)
-    ee = eeT.T
-    err = np.sqrt(np.sum((ee - P) ** 2, axis=1))
-    # 2. Seeded random restarts for what did not verify (the set does not depend on the chunking).
-    for _ in range(restarts):
-        todo = np.flatnonzero(~(err <= tolerance_m))
-        if not len(todo):
-            break
-        rng = np.random.default_rng(seed) if rng is None else rng
-        # The batch's own compiled loop, each from its own start (``lm_solve_many``'s answers; its code is
-        # warm here: a restart of a few targets cost 0.1-0.7 ms through ``lm_solve_many`` after a batch).
-        q2, raw2, it2, _ = solve_chained(
+        Q, raw, iters, attempts = solve_chained(
             model,
-            P[todo],
-            random_configurations(arm, rng, len(todo)),
-            max_iterations=max_iterations,
-            converge_m=converge_m,
-            segment=1,
+            P,
+            Q0,
+            max_iterations=its,
+            converge_m=conv,
+            segment=segment,
+            restarts=restarts,
+            tolerance_m=tolerance_m,
+            seed=seed,
+            ids=order,
         )
-        ee2, err2 = verify_positions(model, q2, P[todo], copies=copies)
-        better = ~(err2 >= err[todo])
-        k = todo[better]
-        Q[k], ee[k], err[k], raw[k] = q2[better], ee2[better], err2[better], raw2[better]
-        iters[todo] += it2
-        attempts[todo] += 1
+        _tips(model, Q, eeT, copies)
+    err = np.sqrt(np.sum((eeT.T - P) ** 2, axis=1))
     # Back in target order, with the acceptance's joint-limit rule recomputed from every answer's joints
     # (the kernel clamps to them): one compiled pass.
     q, tip, err, raw, iters, attempts, success = in_target_order(
@@ -329,7 +321,7 @@ def solve_ik_batch_fast(
         q_starts: Optional first starts, shape (N, nq) plant positions.
         tolerance_m: Success threshold of the Drake-recomputed error.
         max_iterations: LM steps per start.
-        restarts: Rounds of fresh seeded random starts for targets that do not verify.
+        restarts: Fresh seeded random starts per target whose kernel error stays above ``tolerance_m``.
         fallback: Give a target that still fails ``solve_ik_fast``'s restarts.
 
     Returns:

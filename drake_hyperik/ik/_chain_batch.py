@@ -32,6 +32,7 @@ from concurrent.futures import Future, ThreadPoolExecutor
 import numpy as np
 
 import drake_hyperik.ik._chain_kernel as chain_kernel
+from drake_hyperik.ik._batch_kernel import lm_counted, restart_plan
 from drake_hyperik.ik._fast import fast_solver
 from drake_hyperik.ik._packed_chain import kernel_settings, work_buffer
 
@@ -63,51 +64,6 @@ def _tip_positions(geom, Q, out, J, aw, ow, pose):
     for k in range(Q.shape[0]):
         chain_kernel.fk_jacobian(geom, Q[k], 3, 1.0, J, aw, ow, pose)
         out[k, 0], out[k, 1], out[k, 2] = pose[0], pose[1], pose[2]
-
-
-def _lm_counted(geom, limits, P, Q0, Q, out, work, settings, segment, progress, stop):
-    """``chain_kernel.lm_run`` for every row into ``Q``, chained within segments; ``progress[0]`` = rows done.
-
-    No segment starting at or past row ``stop[0]`` is begun (read at each segment's start: another
-    thread may lower it while this runs, to take the rows from there on itself).
-
-    Rows are cut into segments of ``segment`` rows (from row 0 of these arrays).
-    The first row of a segment starts from its own start ``Q0[k]``; a later row
-    starts from the answer of the last row before it in the segment that
-    converged (|e_p|^2 <= ``settings[3]``), and if that warm start does not
-    converge, again from its own start.  ``segment`` 1: every row from its own
-    start.  ``out`` (rows, 4): |e_p|^2, |e_R|^2, steps, starts used.
-    """
-    n = Q.shape[1]
-    converged2 = settings[3]
-    views = chain_kernel.work_views(work, n, geom.shape[0] - 1)
-    lo, hi = limits[0], limits[1]
-    last = -1
-    for k in range(P.shape[0]):
-        if k % segment == 0:
-            if k >= stop[0]:
-                break
-            last = -1
-        steps = 0
-        starts = 1
-        if last >= 0:
-            for c in range(n):
-                Q[k, c] = Q[last, c]
-            ep2, er2, steps = chain_kernel.lm_run_views(geom, lo, hi, P[k], Q[k], views, settings)
-            if not ep2 <= converged2:
-                starts = 2
-                for c in range(n):
-                    Q[k, c] = Q0[k, c]
-                ep2, er2, more = chain_kernel.lm_run_views(geom, lo, hi, P[k], Q[k], views, settings)
-                steps += more
-        else:
-            for c in range(n):
-                Q[k, c] = Q0[k, c]
-            ep2, er2, steps = chain_kernel.lm_run_views(geom, lo, hi, P[k], Q[k], views, settings)
-        out[k, 0], out[k, 1], out[k, 2], out[k, 3] = ep2, er2, steps, starts
-        if ep2 <= converged2:
-            last = k
-        progress[0] = k + 1
 
 
 def _joint_distances(A, B, wrap, out):
@@ -153,7 +109,6 @@ if chain_kernel.BACKEND == "numba":
 
     _tip_positions = numba.njit(**chain_kernel.NO_REFCOUNTS)(_tip_positions)
     _joint_distances = numba.njit(cache=True, nogil=True)(_joint_distances)
-    _lm_counted = numba.njit(**chain_kernel.NO_REFCOUNTS)(_lm_counted)  # no reference counts: as lm_run
     _clamp = numba.njit(cache=True, nogil=True, inline="always")(_clamp)
     _gather = numba.njit(cache=True, nogil=True)(_gather)
 
@@ -202,9 +157,23 @@ def _prepared(model, P, Q0, max_iterations, converge_m, own=False):
 
 
 def solve_chained(
-    model, P: np.ndarray, Q0: np.ndarray, *, max_iterations: int, converge_m: float, segment: int = 1
+    model,
+    P: np.ndarray,
+    Q0: np.ndarray,
+    *,
+    max_iterations: int,
+    converge_m: float,
+    segment: int = 1,
+    restarts: int = 0,
+    tolerance_m: float = 0.0,
+    seed: int = 0,
+    ids: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """LM solves of targets ``P`` (N, 3) in this thread, chained within segments (``_lm_counted``).
+    """LM solves of targets ``P`` (N, 3) in this thread, chained within segments (``lm_counted``).
+
+    ``restarts``: a target whose kernel error is still above ``tolerance_m``
+    gets up to that many seeded random restarts (``ik._batch_kernel``: the
+    stream of ``seed`` and the target's index, ``ids[k]``, default ``k``).
 
     Returns ``(q, err, iterations, starts)``: plant positions (N, nq), the
     kernel's position errors (m), steps and starts used per target.
@@ -212,7 +181,8 @@ def solve_chained(
     solver, P, Qc, settings = _prepared(model, P, Q0, max_iterations, converge_m)
     Q, out = np.empty_like(Qc), np.zeros((len(P), 4))
     m = len(solver.chain.axes)
-    _lm_counted(
+    ids = np.arange(len(P), dtype=np.int64) if ids is None else np.ascontiguousarray(ids, dtype=np.int64)
+    lm_counted(
         solver.geom,
         solver.limits,
         P,
@@ -224,6 +194,9 @@ def solve_chained(
         max(1, int(segment)),
         np.zeros(1, dtype=np.int64),
         np.array([len(P)], dtype=np.int64),
+        ids,
+        *restart_plan(solver, restarts, tolerance_m, seed),
+        np.empty(solver.n),
     )
     return (
         (Q if solver.identity else _to_plant(solver, Q)),
@@ -238,7 +211,7 @@ class BackgroundSolve:
 
     Each of ``workers`` kept threads (``_pool``) makes one compiled call over
     its own contiguous block of targets (no GIL needed until it returns; blocks
-    are whole segments of ``segment`` targets, chained as ``_lm_counted`` says,
+    are whole segments of ``segment`` targets, chained as ``lm_counted`` says,
     so the answers do not depend on the number of workers) and counts the
     targets it has done.  The first ``here`` targets (rounded up to whole
     segments) are solved in the caller's thread when :meth:`runs` starts,
@@ -255,6 +228,8 @@ class BackgroundSolve:
     ``np.clip``), then to the chain's; each thread gathers its own rows
     (``_gather``, compiled), so the caller's thread does not.  ``self.P``:
     the targets in solving order (complete once every run is handed over).
+    ``restarts``, ``tolerance_m``, ``seed``: each target's seeded restarts, as
+    :func:`solve_chained` (the target's index: ``order[k]``, else ``k``).
     """
 
     def __init__(
@@ -270,6 +245,9 @@ class BackgroundSolve:
         here: int = 0,
         own: bool = False,
         order: np.ndarray | None = None,
+        restarts: int = 0,
+        tolerance_m: float = 0.0,
+        seed: int = 0,
     ):
         if order is None:
             solver, self.P, self._Qc, self._settings = _prepared(model, P, Q0, max_iterations, converge_m, own=own)
@@ -283,14 +261,16 @@ class BackgroundSolve:
             )
         self._order = None if order is None else np.ascontiguousarray(order, dtype=np.int64)
         self._solver, self._m, N = solver, len(solver.chain.axes), len(self.P)
+        self._ids = self._order if self._order is not None else np.arange(N, dtype=np.int64)
+        self._plan = restart_plan(solver, restarts, tolerance_m, seed)
         self.segment = segment = max(1, int(segment))
         self._Q = np.empty_like(self._Qc)  # chain positions, written by the kernel
         self.q = self._Q if solver.identity else np.empty((N, solver.nq))
         self.out = np.zeros((N, 4))
         self.first = min(N, -(-max(0, int(here)) // segment) * segment)  # the caller's own: whole segments
         segments = -(-(N - self.first) // segment)
-        cuts = self.first + np.linspace(0, segments, max(1, min(int(workers), segments)) + 1).astype(int) * segment
-        bounds = np.minimum(cuts, N).tolist()
+        parts = max(1, min(int(workers), segments))  # blocks of whole segments, as even as integers allow
+        bounds = [min(N, self.first + (segments * i // parts) * segment) for i in range(parts + 1)]
         self.blocks = [(lo, hi) for lo, hi in zip(bounds[:-1], bounds[1:]) if hi > lo]
         self._progress = np.zeros(len(self.blocks) + 1, dtype=np.int64)  # done per block; the last: the caller's
         # Per block, the row (from the block's start) at which its worker begins no more segments: lowered
@@ -317,7 +297,7 @@ class BackgroundSolve:
                 self.P,
                 self._Qc,
             )
-        _lm_counted(
+        lm_counted(
             solver.geom,
             solver.limits,
             self.P[lo:hi],
@@ -329,6 +309,9 @@ class BackgroundSolve:
             self.segment,
             self._progress[b : b + 1],
             self._stop[b : b + 1],
+            self._ids[lo:hi],
+            *self._plan,
+            np.empty(solver.n),
         )
 
     def _handed(self, s: int, e: int) -> tuple[int, int]:
@@ -346,7 +329,7 @@ class BackgroundSolve:
         caller's cost per run is paid over that many.  ``steal``: when no run
         is ready, the caller's thread solves the last segment of the block
         whose worker is farthest from it (with a whole segment between, that
-        worker never begins it: ``_lm_counted``'s stop) and hands it over,
+        worker never begins it: ``lm_counted``'s stop) and hands it over,
         instead of waiting: the two threads share the solves when the kernel
         is the slower part.  Should a worker still have begun a taken segment,
         those rows (solved the same by both) are handed over again once it
