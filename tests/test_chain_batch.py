@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import drake_hyperik.ik._batch_kernel as batch_kernel
 import drake_hyperik.ik._chain_batch as chain_batch
 from drake_hyperik.arm._arm import wrap_angle
 from drake_hyperik.arm._model_arm import build_model_from_file
@@ -104,7 +105,7 @@ def test_an_error_in_the_worker_is_raised_in_the_caller(paper_model, monkeypatch
     def boom(*args):
         raise FloatingPointError("kernel failed")
 
-    monkeypatch.setattr(chain_batch, "lm_counted", boom)
+    monkeypatch.setattr(chain_batch, "solve_block", boom)
     with pytest.raises(FloatingPointError, match="kernel failed"):
         list(solve_in_background(paper_model, np.zeros((2, 3)), np.zeros((2, 9)), max_iterations=5, converge_m=1e-13))
 
@@ -183,14 +184,14 @@ def test_compiled_chained_solves_equal_the_plain_python_kernel_bit_for_bit(paper
 
 
 def test_a_start_is_clamped_as_np_clip_does_edge_values_too():
-    """_clamp of NaN, infinities, signed zeros and an inverted box equals np.clip of starts (rows of 9) to per-joint
+    """clamp of NaN, infinities, signed zeros and an inverted box equals np.clip of starts (rows of 9) to per-joint
     bounds, as the batch called it, sign bit included."""
     values = [-0.0, 0.0, 1.0, -1.0, math.nan, math.inf, -math.inf, 0.5]
     boxes = [(-0.0, 0.0), (0.0, -0.0), (-1.0, 1.0), (-math.inf, math.inf), (1.0, -1.0), (-1e300, 1e300)]
     for lo, hi in boxes:
         for v in values:
             want = float(np.clip(np.full((4, 9), v), np.full(9, lo), np.full(9, hi))[3, 8])
-            got = chain_batch._clamp(v, lo, hi)
+            got = batch_kernel.clamp(v, lo, hi)
             assert (math.isnan(got) and math.isnan(want)) or (
                 got == want and math.copysign(1, got) == math.copysign(1, want)
             )

@@ -1,5 +1,10 @@
 """The batch's compiled loop: chained LM solves of many targets, each with its seeded random restarts.
 
+:func:`solve_block` is a worker's whole job in one compiled call: it takes
+its rows' targets and clamped starts in the space-filling order
+(:func:`gather`), then solves them (a thread needing the GIL between two
+calls would wait for it while the caller's thread runs pydrake).
+
 :func:`lm_counted` solves rows of targets in one compiled call (no GIL
 needed): within segments each target starts from the answer of the last
 converged target before it, then from its own start, and a target whose
@@ -86,7 +91,8 @@ def lm_counted(geom, limits, P, Q0, Q, out, work, settings, segment, progress, s
     """``chain_kernel.lm_run`` for every row into ``Q``, chained within segments; ``progress[0]`` = rows done.
 
     No segment starting at or past row ``stop[0]`` is begun (read at each segment's start: another
-    thread may lower it while this runs, to take the rows from there on itself).
+    thread may lower it while this runs, to take the rows from there on itself); ``stop[1]`` is set
+    to 1 when this call has written its last row (another thread need not wait for the call's return).
 
     Rows are cut into segments of ``segment`` rows (from row 0 of these arrays).
     The first row of a segment starts from its own start ``Q0[k]``; a later row
@@ -141,6 +147,83 @@ def lm_counted(geom, limits, P, Q0, Q, out, work, settings, segment, progress, s
         if ep2 <= converged2:
             last = k
         progress[0] = k + 1
+    stop[1] = 1
+
+
+def gather(P0, S, order, columns, lo, hi, limits, limited, start, end, P, Qc):
+    """Rows ``start ... end - 1`` in solving order: ``P[k] = P0[order[k]]``, ``Qc[k]`` its start's chain columns.
+
+    The start clamped as ``np.clip`` does, first to the arm's limits ``lo``,
+    ``hi`` (plant positions), then, if ``limited``, to the chain's ``limits``.
+    """
+    for k in range(start, end):
+        i = order[k]
+        P[k, 0], P[k, 1], P[k, 2] = P0[i, 0], P0[i, 1], P0[i, 2]
+        for c in range(Qc.shape[1]):
+            j = columns[c]
+            v = clamp(S[i, j], lo[j], hi[j])
+            Qc[k, c] = clamp(v, limits[0, c], limits[1, c]) if limited else v
+
+
+def clamp(v, lo, hi):
+    """``np.clip`` of one value: NaN stays, and ``max`` then ``min`` as numpy's (signed zeros too)."""
+    if not v != v:
+        v = v if v > lo else lo
+    if not v != v:
+        v = v if v < hi else hi
+    return v
+
+
+def solve_block(
+    P0,
+    S,
+    order,
+    columns,
+    q_lo,
+    q_hi,
+    limited,
+    gather_end,
+    geom,
+    limits,
+    P,
+    Qc,
+    Q,
+    out,
+    work,
+    settings,
+    segment,
+    progress,
+    stop,
+    ids,
+    span,
+    redo,
+    key,
+    spare,
+    lo,
+    hi,
+):
+    """A worker's rows ``lo ... hi - 1`` in one call: ``gather`` rows ``lo ... gather_end - 1`` (none when
+    ``gather_end <= lo``: ``P`` and ``Qc`` are filled already), then ``lm_counted`` over the rows' slices."""
+    if gather_end > lo:
+        gather(P0, S, order, columns, q_lo, q_hi, limits, limited, lo, gather_end, P, Qc)
+    lm_counted(
+        geom,
+        limits,
+        P[lo:hi],
+        Qc[lo:hi],
+        Q[lo:hi],
+        out[lo:hi],
+        work,
+        settings,
+        segment,
+        progress,
+        stop,
+        ids[lo:hi],
+        span,
+        redo,
+        key,
+        spare,
+    )
 
 
 if _NUMBA:
@@ -149,3 +232,6 @@ if _NUMBA:
     _mix = numba.njit(cache=True, nogil=True, inline="always")(_mix)
     restart_start = numba.njit(cache=True, nogil=True)(restart_start)
     lm_counted = numba.njit(**chain_kernel.NO_REFCOUNTS)(lm_counted)  # no reference counts: as lm_run
+    clamp = numba.njit(cache=True, nogil=True, inline="always")(clamp)
+    gather = numba.njit(**chain_kernel.NO_REFCOUNTS)(gather)
+    solve_block = numba.njit(**chain_kernel.NO_REFCOUNTS)(solve_block)

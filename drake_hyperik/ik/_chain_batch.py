@@ -12,7 +12,7 @@
   rows as they finish, so the caller verifies them by Drake forward
   kinematics while the kernel solves the next ones; the caller's thread
   solves the first run itself meanwhile.  Given the space-filling order, each
-  thread takes its own targets and clamped starts in it (``_gather``).  The
+  thread takes its own targets and clamped starts in it (``ik._batch_kernel.gather``).  The
   answers do not depend on when they are handed over: the segments are fixed
   by the targets, and a row is final once counted done.
   :func:`solve_in_background` hands the same runs over as copies.
@@ -32,7 +32,7 @@ from concurrent.futures import Future, ThreadPoolExecutor
 import numpy as np
 
 import drake_hyperik.ik._chain_kernel as chain_kernel
-from drake_hyperik.ik._batch_kernel import lm_counted, restart_plan
+from drake_hyperik.ik._batch_kernel import lm_counted, restart_plan, solve_block
 from drake_hyperik.ik._fast import fast_solver
 from drake_hyperik.ik._packed_chain import kernel_settings, work_buffer
 
@@ -80,37 +80,11 @@ def _joint_distances(A, B, wrap, out):
             out[a, b] = math.sqrt(s)
 
 
-def _gather(P0, S, order, columns, lo, hi, limits, limited, start, end, P, Qc):
-    """Rows ``start ... end - 1`` in solving order: ``P[k] = P0[order[k]]``, ``Qc[k]`` its start's chain columns.
-
-    The start clamped as ``np.clip`` does, first to the arm's limits ``lo``,
-    ``hi`` (plant positions), then, if ``limited``, to the chain's ``limits``.
-    """
-    for k in range(start, end):
-        i = order[k]
-        P[k, 0], P[k, 1], P[k, 2] = P0[i, 0], P0[i, 1], P0[i, 2]
-        for c in range(Qc.shape[1]):
-            j = columns[c]
-            v = _clamp(S[i, j], lo[j], hi[j])
-            Qc[k, c] = _clamp(v, limits[0, c], limits[1, c]) if limited else v
-
-
-def _clamp(v, lo, hi):
-    """``np.clip`` of one value: NaN stays, and ``max`` then ``min`` as numpy's (signed zeros too)."""
-    if not v != v:
-        v = v if v > lo else lo
-    if not v != v:
-        v = v if v < hi else hi
-    return v
-
-
 if chain_kernel.BACKEND == "numba":
     import numba
 
     _tip_positions = numba.njit(**chain_kernel.NO_REFCOUNTS)(_tip_positions)
     _joint_distances = numba.njit(cache=True, nogil=True)(_joint_distances)
-    _clamp = numba.njit(cache=True, nogil=True, inline="always")(_clamp)
-    _gather = numba.njit(cache=True, nogil=True)(_gather)
 
 
 def tip_positions(model, Q: np.ndarray) -> np.ndarray:
@@ -193,7 +167,7 @@ def solve_chained(
         settings,
         max(1, int(segment)),
         np.zeros(1, dtype=np.int64),
-        np.array([len(P)], dtype=np.int64),
+        np.array([len(P), 0], dtype=np.int64),
         ids,
         *restart_plan(solver, restarts, tolerance_m, seed),
         np.empty(solver.n),
@@ -226,7 +200,7 @@ class BackgroundSolve:
     ``order``: ``P`` and ``Q0`` are in target order and row ``k`` solves
     target ``order[k]``, its start clamped to the arm's limits (as
     ``np.clip``), then to the chain's; each thread gathers its own rows
-    (``_gather``, compiled), so the caller's thread does not.  ``self.P``:
+    (``ik._batch_kernel.gather``, compiled), so the caller's thread does not.  ``self.P``:
     the targets in solving order (complete once every run is handed over).
     ``restarts``, ``tolerance_m``, ``seed``: each target's seeded restarts, as
     :func:`solve_chained` (the target's index: ``order[k]``, else ``k``).
@@ -275,43 +249,41 @@ class BackgroundSolve:
         self._progress = np.zeros(len(self.blocks) + 1, dtype=np.int64)  # done per block; the last: the caller's
         # Per block, the row (from the block's start) at which its worker begins no more segments: lowered
         # when the caller's thread takes the block's last segments (``steal``); the last: the caller's own.
-        self._stop = np.array([hi - lo for lo, hi in self.blocks] + [N], dtype=np.int64)
+        # Per row a second column: 1 once the worker wrote its last row (``lm_counted``).
+        self._stop = np.array([[hi - lo, 0] for lo, hi in self.blocks] + [[N, 0]], dtype=np.int64)
         self.stolen = 0  # rows the caller's thread solved from the workers' blocks
         self.overlap = 0  # of those, rows a worker had begun too (read its stop late): handed again at the end
 
     def _run(self, b: int, lo: int, hi: int) -> None:
         solver = self._solver
-        if self._order is not None:
-            q_lo, q_hi = solver.q_lower, solver.q_upper
-            _gather(
-                self._P0,
-                self._S,
-                self._order,
-                solver.columns,
-                q_lo,
-                q_hi,
-                solver.limits,
-                solver.limited,
-                lo,
-                min(hi, lo + int(self._stop[b])),  # not the rows the caller's thread took already
-                self.P,
-                self._Qc,
-            )
-        lm_counted(
+        gathered = self._order is not None
+        # One compiled call, gathering included: a thread that needs the GIL between two calls waits
+        # for it while the caller's thread runs pydrake (0.3-0.5 ms seen at a batch's start).
+        solve_block(
+            self._P0 if gathered else self.P,
+            self._S if gathered else self._Qc,
+            self._order if gathered else self._ids,
+            solver.columns,
+            solver.q_lower,
+            solver.q_upper,
+            solver.limited,
+            min(hi, lo + int(self._stop[b, 0])) if gathered else lo,  # not the rows the caller's thread took already
             solver.geom,
             solver.limits,
-            self.P[lo:hi],
-            self._Qc[lo:hi],
-            self._Q[lo:hi],
-            self.out[lo:hi],
+            self.P,
+            self._Qc,
+            self._Q,
+            self.out,
             work_buffer(solver.n, self._m),
             self._settings,
             self.segment,
             self._progress[b : b + 1],
-            self._stop[b : b + 1],
-            self._ids[lo:hi],
+            self._stop[b],
+            self._ids,
             *self._plan,
             np.empty(solver.n),
+            lo,
+            hi,
         )
 
     def _handed(self, s: int, e: int) -> tuple[int, int]:
@@ -338,6 +310,7 @@ class BackgroundSolve:
         blocks, progress = self.blocks, self._progress
         pool = _pool(len(blocks)) if blocks else None
         jobs: list[Future] = [pool.submit(self._run, b, lo, hi) for b, (lo, hi) in enumerate(blocks)] if pool else []
+        complete = False
         try:
             if self.first:
                 self._run(len(blocks), 0, self.first)
@@ -364,16 +337,22 @@ class BackgroundSolve:
                     else:
                         time.sleep(_POLL_S)  # lets the workers run; they need no GIL until they return
             for b, (lo, _) in enumerate(blocks):
-                error = jobs[b].exception()  # waits for the worker's end
+                # The worker's last row written (its flag), or its job ended: not the job's return, which
+                # waits for the GIL and then wakes this thread (~0.1-0.2 ms at a batch's end).
+                while not self._stop[b, 1] and not jobs[b].done():
+                    time.sleep(0)
+                error = jobs[b].exception() if jobs[b].done() else None
                 if error is not None:
                     raise error
                 over = lo + int(progress[b]) - ends[b]
                 if over > 0:
                     self.overlap += over
                     yield self._handed(ends[b], ends[b] + over)
+            complete = True
         finally:
-            for j in jobs:
-                j.exception()  # waits for the job: a generator closed early still ends its workers' solves
+            if not complete:
+                for j in jobs:
+                    j.exception()  # waits for the job: a generator closed early still ends its workers' solves
 
     def _steal(self, ends: list[int]) -> tuple[int, int] | None:
         """Solve here the last segment of the block whose worker is farthest from it; its range, or None."""
@@ -387,7 +366,7 @@ class BackgroundSolve:
             return None
         b, s, _ = best
         e, ends[b] = ends[b], s
-        self._stop[b] = s - self.blocks[b][0]  # the worker begins no segment from s on
+        self._stop[b, 0] = s - self.blocks[b][0]  # the worker begins no segment from s on
         self._run(len(self.blocks), s, e)
         self.stolen += e - s
         return self._handed(s, e)
