@@ -10,11 +10,11 @@ its parts cost alone, each the least wall time of 3 passes per target: the LM
 solves of the first pass as ``solve_batch`` makes them (warm started;
 ``ik._chain_batch.solve_chained``) and, for comparison, from each target's own
 start (``lm_solve_many``); and verification, one Drake forward kinematics per
-answer, on the model's plant of K arm copies as ``solve_batch`` does it
-(``ik._fk_copies``: K answers per ``SetPositions``, one
-``CalcPointsPositions`` each) and on the model's own plant (``SetPositions``
-and ``CalcPointsPositions`` per answer).  The copies' plant is built before
-the clock (once per model, like the model; its build time is printed).
+answer on the model's own plant, as ``solve_batch`` does it (``tool_points``:
+many answers in one pydrake call, ``ik._fk_many``) and, for comparison, by
+two pydrake calls per answer (``SetPositions`` and ``CalcPointsPositions``).
+The one-call evaluator is built before the clock (once per model, like the
+model; its build time is printed).
 Every claimed success is recomputed again from the returned joints by Drake
 FK on the model's own context (``position_error_m``), which is what the
 bench's check reports.
@@ -32,13 +32,13 @@ from drake_hyperik.ik._batch_fast import (
     BATCH_ITERATIONS,
     CHAIN_SEGMENT,
     BatchSolution,
-    batch_copies,
     drake_fk_floor_s,
     solve_batch,
 )
 from drake_hyperik.ik._batch_order import space_filling_order
 from drake_hyperik.ik._chain_batch import solve_chained
 from drake_hyperik.ik._fast import lm_solve_many
+from drake_hyperik.ik._fk_many import tip_fk
 
 BATCH_TARGET_S = 5e-6
 """Issue 16's target: the batch at or below 5 us per target, every answer verified."""
@@ -56,14 +56,14 @@ class BatchFigures:
         cpu_s: Median over the passes of this process's CPU time / targets (s; every thread).
         own_cpu_s: Median over the passes of this (the calling, verifying) thread's CPU time / targets (s):
             with a worker, what bounds the wall time on a free core; steadier than the wall on a shared machine.
-        floor_s: Drake FK alone as ``solve_batch`` verifies (on the copies when it uses them), least wall time per answer (s).
+        floor_s: Drake FK alone as ``solve_batch`` verifies (one pydrake call per run), least wall time per answer (s).
         kernel_s: The first pass's LM solves alone as ``solve_batch`` makes them (warm started), least wall time per target (s).
         solution: The last pass's answers.
         recomputed_m: Each answer's error recomputed by Drake FK on the model's context (m).
-        own_floor_s: Drake FK alone on the model's own plant, per answer (s).
+        own_floor_s: Drake FK alone by two pydrake calls per answer (``SetPositions``, ``CalcPointsPositions``) (s).
         cold_kernel_s: The LM solves from each target's own start (no warm starts), per target (s).
-        copies: Arms in the verification plant (0: the model's own plant).
-        build_s: Wall time of building and checking that plant (s; once per model, before the clock).
+        one_call: The answers are verified in one pydrake call per run (``ik._fk_many``; else two per answer).
+        build_s: Wall time of building and checking that evaluator (s; once per model, before the clock).
     """
 
     label: str
@@ -77,7 +77,7 @@ class BatchFigures:
     recomputed_m: np.ndarray
     own_floor_s: float = float("nan")
     cold_kernel_s: float = float("nan")
-    copies: int = 0
+    one_call: bool = False
     build_s: float = 0.0
     own_cpu_s: float = float("nan")
 
@@ -89,7 +89,7 @@ class BatchFigures:
     def line(self) -> str:
         n = len(self.recomputed_m)
         fk = f"Drake FK {self.floor_s * 1e6:.2f}" + (
-            f" on {self.copies} copies ({self.own_floor_s * 1e6:.2f} on the model's plant)" if self.copies else ""
+            f" in one call per run ({self.own_floor_s * 1e6:.2f} by two calls per answer)" if self.one_call else ""
         )
         return (
             f"  {self.label:<36} {int(self.solution.success.sum()):>5}/{n:<5} {self.per_target_s * 1e6:8.2f} us/target"
@@ -99,12 +99,21 @@ class BatchFigures:
             + f"; alone: LM {self.kernel_s * 1e6:.2f} warm-started "
             f"({self.cold_kernel_s * 1e6:.2f} from own starts), {fk} us per answer); "
             f"max err {np.max(self.recomputed_m) * 1e3:.2e} mm"
-            + (f"; the copies' plant built once in {self.build_s:.2f} s" if self.copies else "")
+            + (f"; the one-call evaluator built once in {self.build_s:.3f} s" if self.one_call else "")
         )
 
 
 ALONE_REPEATS = 7
 """Runs of each part alone (LM, Drake FK) whose least time is printed: a few ms each, and the least of 7 steadier on a shared machine."""
+
+
+def _two_calls_each(model, Q: np.ndarray) -> None:
+    """Drake FK of every row of ``Q`` by ``SetPositions`` and ``CalcPointsPositions`` each (the comparison)."""
+    plant, origin = model.plant, np.zeros((3, 1))
+    ctx, world = plant.CreateDefaultContext(), plant.world_frame()
+    for q in Q:
+        plant.SetPositions(ctx, q)
+        plant.CalcPointsPositions(ctx, model.tip, origin, world)
 
 
 def _least_per_target(run, n: int, repeats: int = ALONE_REPEATS) -> float:
@@ -129,7 +138,7 @@ def measure_batch(
     """
     configs = (("", 0), (", 1 worker", 1))
     t0 = time.perf_counter()
-    copies = batch_copies(model, len(P))  # the verification plant, built once per model
+    fk = tip_fk(model)  # the one-call evaluator, built once per model
     build_s = time.perf_counter() - t0
     solve_batch(model, P[:4], seed=seed, q_starts=starts[:4], tolerance_m=tolerance_m, workers=1)  # numba loads
     walls: dict[int, list[float]] = {w: [] for _, w in configs}
@@ -143,8 +152,8 @@ def measure_batch(
             walls[w].append((time.perf_counter() - t0) / len(P))
             cpu[w].append((time.process_time() - c0) / len(P))
             own[w].append((time.thread_time() - h0) / len(P))
-    floor = drake_fk_floor_s(model, solutions[0].q, copies=copies, repeats=ALONE_REPEATS)
-    own_floor = drake_fk_floor_s(model, solutions[0].q, repeats=ALONE_REPEATS) if copies is not None else floor
+    floor = drake_fk_floor_s(model, solutions[0].q, repeats=ALONE_REPEATS)
+    own_floor = _least_per_target(lambda: _two_calls_each(model, solutions[0].q), len(P)) if fk is not None else floor
     order = space_filling_order(P)
     Po, So = P[order], np.asarray(starts, dtype=float)[order]
     kernel = _least_per_target(
@@ -168,7 +177,7 @@ def measure_batch(
                 recomputed,
                 own_floor_s=own_floor,
                 cold_kernel_s=cold,
-                copies=copies.copies if copies is not None else 0,
+                one_call=fk is not None,
                 build_s=build_s,
                 own_cpu_s=float(np.median(own[w])),
             )

@@ -9,10 +9,8 @@ every target runs the Levenberg-Marquardt kernel in one compiled call, warm
 started from the answer of its predecessor in that order (within segments of
 ``CHAIN_SEGMENT``; its own start when that does not converge:
 ``ik._chain_batch.solve_chained``), and every answer is then verified by
-Drake forward kinematics (``verify_positions``: from ``COPIES_FROM`` targets
-on the model's plant of K arm copies, ``ik._fk_copies``, K answers per
-``SetPositions`` and one ``CalcPointsPositions`` each; else on the model's
-own plant); with ``workers`` the kernel runs in worker threads
+Drake forward kinematics on the model's own plant (``tool_points``: a run
+of answers in one pydrake call, ``ik._fk_many``); with ``workers`` the kernel runs in worker threads
 (``ik._chain_batch.BackgroundSolve``, answers written in place) while this thread verifies the
 answers already done.  A target whose kernel error is still above the
 tolerance gets its seeded random restarts in the same compiled call
@@ -43,7 +41,7 @@ from drake_hyperik.ik._batch_order import in_target_order, space_filling_order
 from drake_hyperik.ik._chain_batch import BackgroundSolve, solve_chained
 from drake_hyperik.ik._checks import LIMIT_SLACK_RAD
 from drake_hyperik.ik._fast import solve_ik_fast
-from drake_hyperik.ik._fk_copies import FkCopies, fk_copies
+from drake_hyperik.ik._fk_many import tip_fk
 from drake_hyperik.ik._result import IkResult
 from drake_hyperik.ik._starts import random_configurations
 from drake_hyperik.units import M_TO_MM
@@ -53,10 +51,6 @@ BATCH_ITERATIONS = 30
 
 CHAIN_SEGMENT = 32
 """Targets per warm-start segment of the batch (``solve_batch``'s ``segment``)."""
-
-COPIES_FROM = 64
-"""Batches of at least this many targets are verified on the model's plant of K arm copies
-(``ik._fk_copies``, built once per model: ~0.2-0.8 s), smaller ones on its own plant."""
 
 _CONTEXTS: "weakref.WeakKeyDictionary[object, object]" = weakref.WeakKeyDictionary()
 
@@ -69,43 +63,42 @@ def _fk_context(model):
     return ctx
 
 
-def verify_positions(
-    model: ArmModel, Q: np.ndarray, P: np.ndarray, *, copies: FkCopies | None = None
-) -> tuple[np.ndarray, np.ndarray]:
-    """Drake forward kinematics of every row of ``Q``: ``(ee (N, 3), |ee - P| (N,))`` in metres.
+def tool_points(model: ArmModel, Q: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """Drake forward kinematics of the tool point (N, 3) of every row of plant positions ``Q`` (N, nq).
 
-    On the model's own plant (one context reused: ``SetPositions`` and
-    ``CalcPointsPositions`` per row), or, given ``copies`` (``ik._fk_copies``),
-    on its plant of K copies of the arm, K rows per ``SetPositions``.
+    In one pydrake call (``ik._fk_many``), or, for a model without it, by
+    ``SetPositions`` and ``CalcPointsPositions`` per row on one context of
+    the model's own plant.  ``out`` (3, N): filled, and its transpose returned.
     """
-    Q = np.asarray(Q, dtype=float)
-    if copies is not None:
-        ee = copies.tip_positions(Q)
-    else:
-        plant, ctx, frame, world = model.plant, _fk_context(model), model.tip, model.plant.world_frame()
-        set_positions, points = plant.SetPositions, plant.CalcPointsPositions
-        origin = np.zeros((3, 1))
-        out = []
-        for q in Q:
-            set_positions(ctx, q)
-            out.append(points(ctx, frame, origin, world))  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
-        ee = np.array(out).reshape(-1, 3)
+    fk = tip_fk(model)
+    if fk is not None:
+        return fk.tip_positions(Q, out=out)
+    Q = np.asarray(Q, dtype=float).reshape(-1, model.num_positions)
+    plant, ctx, frame, world = model.plant, _fk_context(model), model.tip, model.plant.world_frame()
+    set_positions, points = plant.SetPositions, plant.CalcPointsPositions
+    origin = np.zeros((3, 1))
+    cols = []
+    for q in Q:
+        set_positions(ctx, q)  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
+        cols.append(points(ctx, frame, origin, world))  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
+    if not cols:
+        return np.zeros((0, 3)) if out is None else out.T
+    return np.concatenate(cols, axis=1, out=out).T
+
+
+def verify_positions(model: ArmModel, Q: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Drake forward kinematics of every row of ``Q``: ``(ee (N, 3), |ee - P| (N,))`` in metres (``tool_points``)."""
+    ee = tool_points(model, Q)
     return ee, np.sqrt(np.sum((ee - P) ** 2, axis=1))
 
 
-def batch_copies(model: ArmModel, n: int) -> FkCopies | None:
-    """The verification plant ``solve_batch`` uses for ``n`` targets: K copies from ``COPIES_FROM`` targets, else None."""
-    return fk_copies(model) if n >= COPIES_FROM else None
-
-
-def drake_fk_floor_s(model: ArmModel, Q: np.ndarray, *, repeats: int = 3, copies: FkCopies | None = None) -> float:
-    """Least wall time (s) per configuration of ``verify_positions`` over ``repeats`` passes: the Drake FK floor."""
+def drake_fk_floor_s(model: ArmModel, Q: np.ndarray, *, repeats: int = 3) -> float:
+    """Least wall time (s) per configuration of ``tool_points`` over ``repeats`` passes: the Drake FK floor."""
     Q = np.asarray(Q, dtype=float)
-    P = np.zeros((len(Q), 3))
     best = np.inf
     for _ in range(repeats):
         t0 = time.perf_counter()
-        verify_positions(model, Q, P, copies=copies)
+        tool_points(model, Q)
         best = min(best, time.perf_counter() - t0)
     return best / max(len(Q), 1)
 
@@ -223,18 +216,15 @@ def solve_batch(
         S = random_configurations(arm, np.random.default_rng(seed), N)
     else:
         S = np.asarray(q_starts, dtype=float).reshape(N, -1)  # clamped to the limits as each row is taken
-    eeT = np.empty((3, N))  # the tool points by Drake FK, as 3 x N (the copies' columns land there)
+    eeT = np.empty((3, N))  # the tool points by Drake FK, as 3 x N (the verification's columns land there)
     # 1. The kernel solves the next targets while this thread verifies those done by Drake FK.
     its, conv = max_iterations, converge_m
-    copies = batch_copies(model, N)
     if workers > 0:
-        # Runs of whole chunks of the copies' plant, at least 32 targets: one verification call each.
+        # Runs of at least 32 targets: one verification call each.
         # When no run is ready (at the start, or when the kernel is the slower part), this thread
         # solves the last segment of a worker's block itself (``steal``).  Each thread takes its
         # targets and starts in the space-filling order itself, and the worker writes the answers
         # where they stay: a run is a range of rows, verified in place.
-        per = copies.copies if copies is not None else 1
-        least = -(-32 // per) * per
         solve = BackgroundSolve(
             model,
             P0,
@@ -249,8 +239,8 @@ def solve_batch(
             seed=seed,
         )
         Q, P = solve.q, solve.P
-        for s, e in solve.runs(least, steal=True):
-            _tips(model, Q[s:e], eeT[:, s:e], copies)
+        for s, e in solve.runs(32, steal=True):
+            tool_points(model, Q[s:e], out=eeT[:, s:e])
         raw, iters, attempts = (
             np.sqrt(solve.out[:, 0]),
             solve.out[:, 2].astype(np.int64),
@@ -271,7 +261,7 @@ def solve_batch(
             seed=seed,
             ids=order,
         )
-        _tips(model, Q, eeT, copies)
+        tool_points(model, Q, out=eeT)
     err = np.sqrt(np.sum((eeT.T - P) ** 2, axis=1))
     # Back in target order, with the acceptance's joint-limit rule recomputed from every answer's joints
     # (the kernel clamps to them): one compiled pass.
@@ -291,14 +281,6 @@ def solve_batch(
         tolerance_m=tolerance_m,
         wall_s=time.perf_counter() - t0,
     )
-
-
-def _tips(model: ArmModel, Q: np.ndarray, eeT: np.ndarray, copies: FkCopies | None) -> None:
-    """Drake FK of the rows of ``Q`` into ``eeT`` (3, len(Q)): on the copies' plant, or the model's own."""
-    if copies is not None:
-        copies.tip_positions(Q, out=eeT)
-    else:
-        eeT[:] = verify_positions(model, Q, np.zeros((len(Q), 3)))[0].T
 
 
 def solve_ik_batch_fast(
