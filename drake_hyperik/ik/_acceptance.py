@@ -24,6 +24,7 @@ import numpy as np
 
 from drake_hyperik.ik._checks import constraint_checks, limit_checks
 from drake_hyperik.ik._fast import fast_solver
+from drake_hyperik.ik._fk_many import tip_fk
 from drake_hyperik.units import M_TO_MM
 
 # Exact distances this far below the clearance asked still count (GJK/EPA noise).
@@ -138,8 +139,13 @@ def _judge(model, q, p, tolerance_m, task: Task | None, verifier):
     solver = fast_solver(model)
     if len(values) != solver.nq or not all(map(math.isfinite, values)):
         return False, {"error_mm": None, "joint_limits_respected": False}, None, math.inf
-    X = solver.tip_transform(q)  # Drake FK (on a bare plant context of the model's plant)
-    tip = X.translation()
+    if task is None or task.R_WT is None:
+        # Drake FK of the tool point alone, one pydrake call (``ik._fk_many``: the same numbers).
+        fk = tip_fk(model)
+        tip = fk.tip_point(q) if fk is not None else solver.tip_transform(q).translation()
+    else:
+        X = solver.tip_transform(q)  # Drake FK (on a bare plant context of the model's plant)
+        tip = X.translation()
     x, y, z = tip.tolist()
     px, py, pz = p.tolist() if type(p) is np.ndarray else np.asarray(p, dtype=float).tolist()
     # Plain floats: numpy's norm of three numbers costs more than the rest of the test.

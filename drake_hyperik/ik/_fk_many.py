@@ -52,6 +52,10 @@ class TipFk:
         self.program, self.binding = prog, prog.AddConstraint(tip, q)
         self._eval = tip.Eval
 
+    def tip_point(self, q: np.ndarray) -> np.ndarray:
+        """The tool point (3,) of plant positions ``q`` (nq,): the constraint's ``Eval``, one pydrake call."""
+        return self._eval(q)
+
     def tip_positions(self, Q: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """The tool point (N, 3) of each row of plant positions ``Q`` (N, nq); into ``out`` (3, N) when given
         (the result is then its transpose, a view)."""
