@@ -21,6 +21,7 @@ returns None), and its callers verify one configuration at a time.
 
 from __future__ import annotations
 
+import threading
 import weakref
 
 import numpy as np
@@ -37,8 +38,7 @@ _BUILT: "weakref.WeakKeyDictionary[object, TipFk | None]" = weakref.WeakKeyDicti
 class TipFk:
     """The tool point in the world of many configurations of ``model`` by Drake FK, one pydrake call each batch.
 
-    Not for concurrent use from several threads on one model (one context;
-    the call holds the GIL, so Python threads take turns).
+    One context per model: threads take turns (a lock; the pydrake call holds the GIL too).
     """
 
     def __init__(self, model):
@@ -51,21 +51,23 @@ class TipFk:
         tip = PositionConstraint(plant, plant.world_frame(), -free, free, model.tip, np.zeros(3), self.context)
         self.program, self.binding = prog, prog.AddConstraint(tip, q)
         self._eval = tip.Eval
+        self._lock = threading.Lock()
 
     def tip_point(self, q: np.ndarray) -> np.ndarray:
         """The tool point (3,) of plant positions ``q`` (nq,): the constraint's ``Eval``, one pydrake call."""
-        return self._eval(q)
+        with self._lock:
+            return self._eval(q)
 
     def tip_positions(self, Q: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """The tool point (N, 3) of each row of plant positions ``Q`` (N, nq); into ``out`` (3, N) when given
         (the result is then its transpose, a view)."""
         Q = np.asarray(Q, dtype=float).reshape(-1, self.nq)
-        if len(Q) < ONE_CALL_FROM:
-            # The constraint's own Eval per configuration: the vectorized call's fixed cost is more here.
-            rows = [self._eval(q) for q in Q]
-            cols = np.array(rows).reshape(-1, 3).T
-        else:
-            cols = self.program.EvalBindingVectorized(self.binding, Q.T)  # (3, N): one column per configuration
+        with self._lock:
+            if len(Q) < ONE_CALL_FROM:
+                # The constraint's own Eval per configuration: the vectorized call's fixed cost is more here.
+                cols = np.array([self._eval(q) for q in Q]).reshape(-1, 3).T
+            else:
+                cols = self.program.EvalBindingVectorized(self.binding, Q.T)  # (3, N): one per configuration
         if out is None:
             return cols.T
         out[:] = cols
