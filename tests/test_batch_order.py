@@ -47,18 +47,22 @@ def test_space_filling_order_is_the_stable_sort_of_the_morton_codes():
 
 
 def test_in_target_order_puts_every_row_back_with_the_joint_limit_rule():
-    """in_target_order returns rows k at order[k], and success = err <= tolerance and max(lo - q, q - hi) <= slack
-    (NaN fails), as numpy's expressions."""
+    """in_target_order returns rows k at order[k] with err = numpy's |tip - P| bit for bit, the kernel's rows as
+    raw error, steps and starts, and success = err <= tolerance and max(lo - q, q - hi) <= slack (NaN fails)."""
     rng = np.random.default_rng(23)
     N, lo, hi = 40, np.full(3, -1.0), np.array([1.0, 1.0, np.inf])
     Q = rng.uniform(-1.2, 1.2, (N, 3))
     Q[5, 1] = math.nan
-    eeT, err, raw = rng.normal(size=(3, N)), rng.uniform(0.0, 2e-9, N), rng.uniform(size=N)
-    steps, starts = rng.integers(0, 30, N), rng.integers(1, 3, N)
+    eeT, P = rng.normal(size=(3, N)), rng.normal(size=(N, 3))
+    P[::2] = eeT.T[::2] + rng.uniform(-1e-9, 1e-9, (N // 2, 3))  # half the targets within ~1e-9 of their tip
+    kernel = np.column_stack([rng.uniform(size=N), rng.uniform(size=N), rng.integers(0, 30, N), rng.integers(1, 3, N)])
     order = rng.permutation(N)
-    q, tip, e, r, it, st, ok = in_target_order(order, Q, eeT, err, raw, steps, starts, lo, hi, 1e-6, 1e-9)
+    q, tip, e, r, it, st, ok = in_target_order(order, Q, eeT, P, kernel, lo, hi, 1e-6, 1e-9)
     back = np.argsort(order)
+    err = np.sqrt(np.sum((eeT.T - P) ** 2, axis=1))
+    raw, steps, starts = np.sqrt(kernel[:, 0]), kernel[:, 2].astype(np.int64), kernel[:, 3].astype(np.int64)
     for got, want in ((q, Q), (tip, eeT.T), (e, err), (r, raw), (it, steps), (st, starts)):
         assert np.array_equal(got, want[back], equal_nan=True)
+    assert it.dtype == np.int64 and st.dtype == np.int64
     within = np.max(np.maximum(lo - Q, Q - hi), axis=1) <= 1e-6
     assert np.array_equal(ok, ((err <= 1e-9) & within)[back]) and 0 < ok.sum() < N and not ok[order[5]]

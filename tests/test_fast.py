@@ -197,8 +197,8 @@ def test_solve_batch_calls_no_answer_outside_the_joint_limits_a_success(monkeypa
     Q = random_configurations(model.arm, np.random.default_rng(5), 3)
     Q[1, 0] = model.arm.q_upper[0] + 0.05  # past the first joint's upper limit
     P = verify_positions(model, Q, np.zeros((3, 3)))[0]  # every answer exactly on its target
-    ones = np.ones(3, dtype=np.int64)
-    monkeypatch.setattr(batch_fast, "solve_chained", lambda *a, **k: (Q.copy(), np.zeros(3), ones, ones))
+    rows = np.column_stack([np.zeros((3, 2)), np.ones((3, 2))])  # |e_p|^2, |e_R|^2, steps, starts
+    monkeypatch.setattr(batch_fast, "chained_rows", lambda *a, **k: (Q.copy(), rows.copy()))
     batch = batch_fast.solve_batch(model, P, seed=0, q_starts=Q, restarts=0, segment=1)
     assert np.all(batch.error_m <= TOL_M) and batch.success.tolist() == [True, False, True]
     assert batch.results()[1].reason == "batch LM answer outside the joint limits"

@@ -38,7 +38,7 @@ import numpy as np
 
 from drake_hyperik.arm._plant import ArmModel
 from drake_hyperik.ik._batch_order import in_target_order, space_filling_order
-from drake_hyperik.ik._chain_batch import BackgroundSolve, solve_chained
+from drake_hyperik.ik._chain_batch import BackgroundSolve, chained_rows
 from drake_hyperik.ik._checks import LIMIT_SLACK_RAD
 from drake_hyperik.ik._fast import solve_ik_fast
 from drake_hyperik.ik._fk_many import tip_fk
@@ -238,18 +238,13 @@ def solve_batch(
             tolerance_m=tolerance_m,
             seed=seed,
         )
-        Q, P = solve.q, solve.P
+        Q, P, rows = solve.q, solve.P, solve.out
         for s, e in solve.runs(32, steal=True):
             tool_points(model, Q[s:e], out=eeT[:, s:e])
-        raw, iters, attempts = (
-            np.sqrt(solve.out[:, 0]),
-            solve.out[:, 2].astype(np.int64),
-            solve.out[:, 3].astype(np.int64),
-        )
     else:
         P, Q0 = P0[order], S[order]
         np.clip(Q0, arm.q_lower, arm.q_upper, out=Q0)
-        Q, raw, iters, attempts = solve_chained(
+        Q, rows = chained_rows(
             model,
             P,
             Q0,
@@ -262,11 +257,10 @@ def solve_batch(
             ids=order,
         )
         tool_points(model, Q, out=eeT)
-    err = np.sqrt(np.sum((eeT.T - P) ** 2, axis=1))
-    # Back in target order, with the acceptance's joint-limit rule recomputed from every answer's joints
-    # (the kernel clamps to them): one compiled pass.
+    # Back in target order, with each error from its Drake FK tool point and the acceptance's joint-limit
+    # rule recomputed from every answer's joints (the kernel clamps to them): one compiled pass.
     q, tip, err, raw, iters, attempts, success = in_target_order(
-        order, Q, eeT, err, raw, iters, attempts, arm.q_lower, arm.q_upper, LIMIT_SLACK_RAD, tolerance_m
+        order, Q, eeT, P, rows, arm.q_lower, arm.q_upper, LIMIT_SLACK_RAD, tolerance_m
     )
     return BatchSolution(
         targets_m=P0,

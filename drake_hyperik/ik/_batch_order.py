@@ -11,6 +11,8 @@ Compiled by numba when the chain kernel is (plain Python otherwise, as ``ik._fas
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 import drake_hyperik.ik._chain_kernel as chain_kernel
@@ -66,24 +68,25 @@ def space_filling_order(P: np.ndarray, bits: int = 10) -> np.ndarray:
     return key % n
 
 
-def in_target_order(order, Q, eeT, err, raw, steps, starts, lo, hi, slack: float, tolerance: float):
+def in_target_order(order, Q, eeT, P, kernel, lo, hi, slack: float, tolerance: float):
     """A batch solved in ``order`` (row ``k`` is target ``order[k]``) put back in target order, in one compiled pass.
 
-    ``Q`` (N, nq) joints, ``eeT`` (3, N) tool points, ``err``/``raw`` (N,)
-    errors, ``steps``/``starts`` (N,) int64.  Returns ``(q, tip (N, 3), err,
-    raw, steps, starts, success)``, each a new array; ``success``: ``err <=
-    tolerance`` and ``max(lo - q, q - hi) <= slack`` over the joints (NaN fails).
+    ``Q`` (N, nq) joints, ``eeT`` (3, N) tool points by Drake FK, ``P`` (N, 3)
+    targets, ``kernel`` (N, 4) the kernel's rows (|e_p|^2, |e_R|^2, steps,
+    starts), all in solving order.  Returns ``(q, tip (N, 3), err, raw, steps,
+    starts, success)`` in target order, each a new array: ``err`` = |tip - P|
+    (as ``np.sqrt(np.sum((eeT.T - P) ** 2, axis=1))``), ``raw`` the kernel's
+    own error, ``steps``/``starts`` int64; ``success``: ``err <= tolerance``
+    and ``max(lo - q, q - hi) <= slack`` over the joints (NaN fails).
     """
     N, nq = Q.shape
     f, i = np.empty, np.int64
     out = (f((N, nq)), f((N, 3)), f(N), f(N), f(N, dtype=i), f(N, dtype=i), f(N, dtype=np.bool_))
-    _put_back(
-        np.asarray(order, dtype=np.int64), Q, eeT, err, raw, steps, starts, lo, hi, float(slack), float(tolerance), out
-    )
+    _put_back(np.asarray(order, dtype=np.int64), Q, eeT, P, kernel, lo, hi, float(slack), float(tolerance), out)
     return out
 
 
-def _put_back(order, Q, eeT, err, raw, steps, starts, lo, hi, slack, tolerance, out):
+def _put_back(order, Q, eeT, P, kernel, lo, hi, slack, tolerance, out):
     """Rows ``k`` of a batch in solving order to rows ``order[k]`` of ``out`` in target order, with each success.
 
     ``out``: (q, tool point, err, raw, steps, starts, success), as ``in_target_order``.
@@ -97,9 +100,13 @@ def _put_back(order, Q, eeT, err, raw, steps, starts, lo, hi, slack, tolerance, 
             q2[i, j] = v
             if not (lo[j] - v <= slack and v - hi[j] <= slack):
                 within = False
-        ee2[i, 0], ee2[i, 1], ee2[i, 2] = eeT[0, k], eeT[1, k], eeT[2, k]
-        err2[i], raw2[i], steps2[i], starts2[i] = err[k], raw[k], steps[k], starts[k]
-        success[i] = within and err[k] <= tolerance
+        x, y, z = eeT[0, k], eeT[1, k], eeT[2, k]
+        ee2[i, 0], ee2[i, 1], ee2[i, 2] = x, y, z
+        dx, dy, dz = x - P[k, 0], y - P[k, 1], z - P[k, 2]
+        e = math.sqrt((dx * dx + dy * dy) + dz * dz)
+        err2[i], raw2[i] = e, math.sqrt(kernel[k, 0])
+        steps2[i], starts2[i] = int(kernel[k, 2]), int(kernel[k, 3])
+        success[i] = within and e <= tolerance
 
 
 if chain_kernel.BACKEND == "numba":

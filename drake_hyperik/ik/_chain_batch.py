@@ -152,6 +152,36 @@ def solve_chained(
     Returns ``(q, err, iterations, starts)``: plant positions (N, nq), the
     kernel's position errors (m), steps and starts used per target.
     """
+    q, out = chained_rows(
+        model,
+        P,
+        Q0,
+        max_iterations=max_iterations,
+        converge_m=converge_m,
+        segment=segment,
+        restarts=restarts,
+        tolerance_m=tolerance_m,
+        seed=seed,
+        ids=ids,
+    )
+    return q, np.sqrt(out[:, 0]), out[:, 2].astype(np.int64), out[:, 3].astype(np.int64)
+
+
+def chained_rows(
+    model,
+    P: np.ndarray,
+    Q0: np.ndarray,
+    *,
+    max_iterations: int,
+    converge_m: float,
+    segment: int = 1,
+    restarts: int = 0,
+    tolerance_m: float = 0.0,
+    seed: int = 0,
+    ids: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`solve_chained`'s solves as the kernel leaves them: ``(q (N, nq), rows (N, 4))``, a row
+    |e_p|^2, |e_R|^2, steps, starts (``BackgroundSolve.out``'s layout)."""
     solver, P, Qc, settings = _prepared(model, P, Q0, max_iterations, converge_m)
     Q, out = np.empty_like(Qc), np.zeros((len(P), 4))
     m = len(solver.chain.axes)
@@ -172,12 +202,7 @@ def solve_chained(
         *restart_plan(solver, restarts, tolerance_m, seed),
         np.empty(solver.n),
     )
-    return (
-        (Q if solver.identity else _to_plant(solver, Q)),
-        np.sqrt(out[:, 0]),
-        out[:, 2].astype(np.int64),
-        out[:, 3].astype(np.int64),
-    )
+    return (Q if solver.identity else _to_plant(solver, Q)), out
 
 
 class BackgroundSolve:
