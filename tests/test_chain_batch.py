@@ -246,3 +246,20 @@ def test_a_late_worker_leaves_its_blocks_last_segments_to_the_caller_with_the_sa
     )
     assert np.array_equal(solve.q, Q) and np.array_equal(np.sqrt(solve.out[:, 0]), err)
     assert np.array_equal(solve.out[:, 2], steps) and np.array_equal(solve.out[:, 3], starts)
+
+
+def test_a_targets_restarts_depend_on_the_seed_and_its_index_alone(arm7):
+    """Each from its own start (segment 1), an out-of-reach target's restarts give the same answer alone or beside
+    other targets when its index is the same, another answer with another index or seed, and every start used."""
+    rng = np.random.default_rng(31)
+    P = tip_positions(arm7, random_configurations(arm7.arm, rng, 3))
+    P[1] *= 20.0  # out of reach: every restart runs
+    S = random_configurations(arm7.arm, rng, 3)
+    kw = {"max_iterations": 30, "converge_m": 1e-13, "segment": 1, "restarts": 3, "tolerance_m": 1e-9}
+    q3, err3, _, starts3 = chain_batch.solve_chained(arm7, P, S, seed=5, ids=np.array([4, 9, 2]), **kw)
+    q1, err1, _, starts1 = chain_batch.solve_chained(arm7, P[1:2], S[1:2], seed=5, ids=np.array([9]), **kw)
+    assert np.array_equal(q3[1], q1[0]) and err3[1] == err1[0] and starts3[1] == starts1[0] == 4
+    for other in ({"seed": 5, "ids": np.array([8])}, {"seed": 6, "ids": np.array([9])}):
+        q, _, _, _ = chain_batch.solve_chained(arm7, P[1:2], S[1:2], **other, **kw)
+        assert not np.array_equal(q[0], q1[0])
+    assert np.all(err3[[0, 2]] <= 1e-9) and np.all(starts3[[0, 2]] == 1)
