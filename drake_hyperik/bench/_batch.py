@@ -38,7 +38,7 @@ from drake_hyperik.ik._batch_fast import (
 from drake_hyperik.ik._batch_order import space_filling_order
 from drake_hyperik.ik._chain_batch import solve_chained
 from drake_hyperik.ik._fast import lm_solve_many
-from drake_hyperik.ik._fk_many import tip_fk
+from drake_hyperik.ik._fk_many import tip_fk, two_call_tips
 
 BATCH_TARGET_S = 5e-6
 """Issue 16's target: the batch at or below 5 us per target, every answer verified."""
@@ -107,15 +107,6 @@ ALONE_REPEATS = 7
 """Runs of each part alone (LM, Drake FK) whose least time is printed: a few ms each, and the least of 7 steadier on a shared machine."""
 
 
-def _two_calls_each(model, Q: np.ndarray) -> None:
-    """Drake FK of every row of ``Q`` by ``SetPositions`` and ``CalcPointsPositions`` each (the comparison)."""
-    plant, origin = model.plant, np.zeros((3, 1))
-    ctx, world = plant.CreateDefaultContext(), plant.world_frame()
-    for q in Q:
-        plant.SetPositions(ctx, q)
-        plant.CalcPointsPositions(ctx, model.tip, origin, world)
-
-
 def _least_per_target(run, n: int, repeats: int = ALONE_REPEATS) -> float:
     """Least wall time (s) of ``run()`` over ``repeats`` calls, divided by ``n``."""
     best = np.inf
@@ -153,7 +144,10 @@ def measure_batch(
             cpu[w].append((time.process_time() - c0) / len(P))
             own[w].append((time.thread_time() - h0) / len(P))
     floor = drake_fk_floor_s(model, solutions[0].q, repeats=ALONE_REPEATS)
-    own_floor = _least_per_target(lambda: _two_calls_each(model, solutions[0].q), len(P)) if fk is not None else floor
+    ctx = model.plant.CreateDefaultContext()
+    own_floor = (
+        _least_per_target(lambda: two_call_tips(model, solutions[0].q, ctx), len(P)) if fk is not None else floor
+    )
     order = space_filling_order(P)
     Po, So = P[order], np.asarray(starts, dtype=float)[order]
     kernel = _least_per_target(

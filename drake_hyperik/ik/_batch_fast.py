@@ -41,7 +41,7 @@ from drake_hyperik.ik._batch_order import in_target_order, space_filling_order
 from drake_hyperik.ik._chain_batch import BackgroundSolve, chained_rows
 from drake_hyperik.ik._checks import LIMIT_SLACK_RAD
 from drake_hyperik.ik._fast import solve_ik_fast
-from drake_hyperik.ik._fk_many import tip_fk
+from drake_hyperik.ik._fk_many import tip_fk, two_call_tips
 from drake_hyperik.ik._result import IkResult
 from drake_hyperik.ik._starts import random_configurations
 from drake_hyperik.units import M_TO_MM
@@ -73,17 +73,11 @@ def tool_points(model: ArmModel, Q: np.ndarray, out: np.ndarray | None = None) -
     fk = tip_fk(model)
     if fk is not None:
         return fk.tip_positions(Q, out=out)
-    Q = np.asarray(Q, dtype=float).reshape(-1, model.num_positions)
-    plant, ctx, frame, world = model.plant, _fk_context(model), model.tip, model.plant.world_frame()
-    set_positions, points = plant.SetPositions, plant.CalcPointsPositions
-    origin = np.zeros((3, 1))
-    cols = []
-    for q in Q:
-        set_positions(ctx, q)  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
-        cols.append(points(ctx, frame, origin, world))  # type: ignore[arg-type]  # pydrake stub: shape-less ndarray
-    if not cols:
-        return np.zeros((0, 3)) if out is None else out.T
-    return np.concatenate(cols, axis=1, out=out).T
+    ee = two_call_tips(model, Q, _fk_context(model))
+    if out is None:
+        return ee
+    out[:] = ee.T
+    return out.T
 
 
 def verify_positions(model: ArmModel, Q: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -87,12 +87,22 @@ def tip_fk(model, *, check: np.ndarray | None = None) -> TipFk | None:
 
     fk: TipFk | None = TipFk(model)
     Q = check if check is not None else random_configurations(model.arm, np.random.default_rng(0), 8)
-    plant, ctx, origin = model.plant, model.plant.CreateDefaultContext(), np.zeros((3, 1))
-    mine = np.empty((len(Q), 3))
-    for i, q in enumerate(Q):
-        plant.SetPositions(ctx, q)
-        mine[i] = plant.CalcPointsPositions(ctx, model.tip, origin, plant.world_frame())[:, 0]
-    if fk is not None and not np.array_equal(fk.tip_positions(Q), mine):
+    if fk is not None and not np.array_equal(fk.tip_positions(Q), two_call_tips(model, Q)):
         fk = None
     _BUILT[model] = fk
     return fk
+
+
+def two_call_tips(model, Q: np.ndarray, context=None) -> np.ndarray:
+    """The tool point (N, 3) of each row of plant positions ``Q`` by ``SetPositions`` and ``CalcPointsPositions``
+    per row, on ``context`` (a context of the model's plant; default a new one)."""
+    plant = model.plant
+    ctx = plant.CreateDefaultContext() if context is None else context
+    Q = np.asarray(Q, dtype=float).reshape(-1, plant.num_positions())
+    set_positions, points, frame, world = plant.SetPositions, plant.CalcPointsPositions, model.tip, plant.world_frame()
+    origin = np.zeros((3, 1))
+    cols = []
+    for q in Q:
+        set_positions(ctx, q)
+        cols.append(points(ctx, frame, origin, world))
+    return np.concatenate(cols, axis=1).T if cols else np.zeros((0, 3))
